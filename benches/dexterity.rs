@@ -33,6 +33,7 @@ fn paper_map(c: &mut Criterion) {
         voxel: dexspace::grid::VoxelSize::new(1.0).unwrap(),
         attitudes: AttitudeSet::euler_grid(72.0).expect("72 divides 360"),
         samples: 200_000,
+        workspace: dexspace::dexterity::WorkspaceMode::Sampled,
         seed: 1,
         effort: MapEffort::Fast,
         ik: MapSettings::default_ik(),

@@ -19,6 +19,7 @@
 //!     voxel: 2.0,
 //!     attitudes: AttitudeSet::uniform(27).unwrap(),
 //!     samples: 20_000,
+//!     workspace: dexterity::WorkspaceMode::Sampled,
 //!     seed: 1,
 //!     effort: dexterity::MapEffort::Fast,
 //!     ik: dexterity::MapSettings::default_ik(),

@@ -60,6 +60,8 @@ impl SurveySettings {
             voxel: crate::grid::VoxelSize::new(self.voxel).expect("voxel checked by `survey`"),
             attitudes: self.attitudes.clone(),
             samples: self.samples,
+            // The survey reproduces the paper's per-joint tables: its workspace definition.
+            workspace: crate::dexterity::WorkspaceMode::Sampled,
             seed: self.seed,
             effort: MapEffort::Fast,
             ik: MapSettings::default_ik(),

@@ -118,6 +118,7 @@ fn settings(voxel: f64, attitudes: &str, samples: usize, seed: u64, effort: MapE
         voxel: VoxelSize::new(voxel).unwrap(),
         attitudes: AttitudeSet::parse(attitudes).unwrap(),
         samples,
+        workspace: dexspace::dexterity::WorkspaceMode::Sampled,
         seed,
         effort,
         ik: MapSettings::default_ik(),

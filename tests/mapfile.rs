@@ -52,6 +52,7 @@ fn settings(attitudes: &str) -> MapSettings {
         voxel: VoxelSize::new(1.0).unwrap(),
         attitudes: AttitudeSet::parse(attitudes).unwrap(),
         samples: 5_000,
+        workspace: dexspace::dexterity::WorkspaceMode::Sampled,
         seed: 3,
         effort: MapEffort::Fast,
         ik: MapSettings::default_ik(),

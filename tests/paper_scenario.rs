@@ -25,6 +25,7 @@ fn paper_map() -> &'static DexterityMap {
             voxel: dexspace::grid::VoxelSize::new(1.0).unwrap(),
             attitudes: AttitudeSet::euler_grid(72.0).unwrap(),
             samples: 200_000,
+            workspace: dexspace::dexterity::WorkspaceMode::Sampled,
             seed: 1,
             effort: MapEffort::Fast,
             ik: MapSettings::default_ik(),

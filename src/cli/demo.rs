@@ -74,6 +74,7 @@ fn paper_settings(samples: usize, seed: u64) -> MapSettings {
         voxel: dexspace::grid::VoxelSize::new(1.0).expect("1 m is a valid voxel"),
         attitudes: AttitudeSet::euler_grid(ATTITUDE_STEP_DEG).expect("72 divides 360"),
         samples,
+        workspace: dexspace::dexterity::WorkspaceMode::Sampled,
         seed,
         effort: MapEffort::Fast,
         ik: MapSettings::default_ik(),

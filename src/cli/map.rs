@@ -4,7 +4,7 @@ use super::args::{RobotArgs, output_path, parse_numbers, parse_voxel};
 use super::progress::Bar;
 use anyhow::{Context, Result, bail};
 use dexspace::attitude::AttitudeSet;
-use dexspace::dexterity::{self, Audit, DexterityMap, MapEffort, MapSettings};
+use dexspace::dexterity::{self, Audit, DexterityMap, MapEffort, MapSettings, WorkspaceMode};
 use dexspace::grid::VoxelSize;
 use dexspace::io::{export, mapfile};
 use dexspace::math::Vector3;
@@ -41,6 +41,29 @@ pub(crate) struct MapArgs {
     /// Reference mode: a large IK restart budget (slow).
     #[arg(long)]
     pub exhaustive: bool,
+    /// Workspace cubes: `filled` (default: the sampled cubes closed by a flood fill
+    /// with position-only IK at the centres of neighbouring cubes, no holes) or
+    /// `sampled` (the paper's: cubes Monte Carlo samples fell in).
+    #[arg(long, value_enum, default_value_t = WorkspaceArg::Filled)]
+    pub workspace: WorkspaceArg,
+}
+
+/// `--workspace`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum WorkspaceArg {
+    /// Sampled cubes only (the paper's definition).
+    Sampled,
+    /// Sampled cubes closed by the position-IK flood fill.
+    Filled,
+}
+
+impl From<WorkspaceArg> for WorkspaceMode {
+    fn from(w: WorkspaceArg) -> WorkspaceMode {
+        match w {
+            WorkspaceArg::Sampled => WorkspaceMode::Sampled,
+            WorkspaceArg::Filled => WorkspaceMode::Filled,
+        }
+    }
 }
 
 impl MapArgs {
@@ -57,6 +80,7 @@ impl MapArgs {
             voxel: self.voxel,
             attitudes,
             samples: self.samples,
+            workspace: self.workspace.into(),
             seed: self.seed,
             effort: if self.exhaustive {
                 MapEffort::Exhaustive
@@ -166,7 +190,7 @@ pub(crate) fn load_or_build(
             );
         }
         if let Ok(map) = mapfile::load(path)
-            && map.header() == expected
+            && map.header().same_settings(&expected)
         {
             return Ok((map, true));
         }
@@ -210,6 +234,15 @@ pub(crate) struct MapSummary {
     ik_iterations: u64,
     attitudes: usize,
     voxel: f64,
+    /// `sampled` or `filled`.
+    workspace: WorkspaceMode,
+    /// Workspace cubes Monte Carlo samples fell in.
+    sampled_voxels: usize,
+    /// Workspace cubes the fill added.
+    added_voxels: usize,
+    /// Empty cubes enclosed by the workspace (not connected to the outside of its
+    /// bounding box through empty cubes).
+    interior_holes: usize,
 }
 
 impl MapSummary {
@@ -225,6 +258,10 @@ impl MapSummary {
             ik_iterations: s.ik_iterations,
             attitudes: map.attitude_count(),
             voxel: map.voxel(),
+            workspace: map.header().workspace,
+            sampled_voxels: map.workspace_counts().sampled,
+            added_voxels: map.workspace_counts().added,
+            interior_holes: map.interior_holes(),
         }
     }
 }
@@ -270,6 +307,17 @@ impl MapCmd {
                 map.reachable_cells(),
                 map.mean_dexterity(),
                 dexspace::attitude::dexterity_standard_error(0.5, map.attitude_count())
+            );
+            let counts = map.workspace_counts();
+            println!(
+                "workspace {}: {} sampled cubes + {} added by the fill, {} interior holes",
+                match map.header().workspace {
+                    WorkspaceMode::Sampled => "sampled",
+                    WorkspaceMode::Filled => "filled",
+                },
+                counts.sampled,
+                counts.added,
+                map.interior_holes()
             );
             println!(
                 "{seconds:.2} s, {:.0} cubes/s, {} IK queries ({:.0}/s)",

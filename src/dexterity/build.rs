@@ -4,7 +4,7 @@
 
 use super::header::{MapStats, Provenance};
 use super::map::{DexterityMap, MapCell};
-use super::{BOUNDARY_SALT, MapEffort, MapError, MapSettings, Progress, SEEDS_PER_CUBE, mix};
+use super::{BOUNDARY_SALT, MapEffort, MapError, MapSettings, Progress, SEEDS_PER_CUBE, WorkspaceMode, mix};
 use crate::grid::{GridError, GridKey, NEIGHBOUR_OFFSETS, VoxelGrid};
 use crate::ik::{IkOptions, IkSolution, IkSolver};
 use crate::math::{Pose, Real, Rotation3, Translation3, Vector3};
@@ -38,7 +38,26 @@ pub fn build(model: &Model, settings: &MapSettings, progress: &dyn Progress) -> 
     }
     settings.ik.validate()?;
     let settings = &effective_settings(settings);
-    let (grid, cubes) = workspace_cubes(model, settings, progress)?;
+    let (grid, mut cubes) = workspace_cubes(model, settings, progress)?;
+    let counters = Counters::default();
+    let grid = match settings.workspace {
+        WorkspaceMode::Sampled => grid,
+        WorkspaceMode::Filled => {
+            if super::fill::fill(model, settings, &mut cubes, &counters, progress) == 0 {
+                grid
+            } else {
+                // Added cubes may lie outside the samples' bounding box.
+                let first = cubes.first().expect("added cubes").key;
+                let (lo, hi) = cubes.iter().fold((first, first), |(lo, hi), c| {
+                    (
+                        GridKey::new(lo.i.min(c.key.i), lo.j.min(c.key.j), lo.k.min(c.key.k)),
+                        GridKey::new(hi.i.max(c.key.i), hi.j.max(c.key.j), hi.k.max(c.key.k)),
+                    )
+                });
+                VoxelGrid::from_size_keys(settings.voxel, lo, hi)?
+            }
+        }
+    };
     let neighbours = neighbour_table(&grid, &cubes);
     let rotations = settings.attitudes.rotations();
     let builder = Builder {
@@ -47,7 +66,7 @@ pub fn build(model: &Model, settings: &MapSettings, progress: &dyn Progress) -> 
         centres: cubes.iter().map(|c| grid.centre(c.key)).collect(),
         rotations,
         neighbours: &neighbours,
-        counters: Counters::default(),
+        counters,
         progress,
     };
     let mut state = State::try_new(cubes.len(), rotations.len(), model.dof())?;
@@ -78,12 +97,12 @@ pub fn build(model: &Model, settings: &MapSettings, progress: &dyn Progress) -> 
     )
 }
 
-/// Per-cube Monte Carlo seeds.
-struct CubeSeeds {
-    key: GridKey,
-    samples: u32,
-    configs: Vec<Real>,
-    rotations: Vec<Rotation3<Real>>,
+/// Per-cube IK seeds: Monte Carlo configurations, or the fill's solution.
+pub(super) struct CubeSeeds {
+    pub(super) key: GridKey,
+    pub(super) samples: u32,
+    pub(super) configs: Vec<Real>,
+    pub(super) rotations: Vec<Rotation3<Real>>,
 }
 
 /// Samples the workspace and returns its grid and its cubes with their seed
@@ -237,7 +256,7 @@ impl State {
 
 /// IK effort over all tasks of a build.
 #[derive(Default)]
-struct Counters {
+pub(super) struct Counters {
     queries: AtomicU64,
     searches: AtomicU64,
     iterations: AtomicU64,
@@ -291,14 +310,14 @@ struct Builder<'a> {
 }
 
 /// A thread's IK solver and the running task's IK tally, handed to each stage's task.
-struct Query<'s, 'm> {
+pub(super) struct Query<'s, 'm> {
     solver: &'s mut IkSolver<'m>,
     tally: &'s mut Tally,
 }
 
 impl Query<'_, '_> {
     /// Solves one query and records its IK effort.
-    fn solve(&mut self, target: &Pose, seeds: &[&[Real]], options: &IkOptions, stream: u64) -> IkSolution {
+    pub(super) fn solve(&mut self, target: &Pose, seeds: &[&[Real]], options: &IkOptions, stream: u64) -> IkSolution {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(stream);
         let sol = self
             .solver
@@ -331,40 +350,14 @@ impl Builder<'_> {
         }
     }
 
-    /// The one parallel driver: runs `task` on every cell with a per-thread IK
-    /// solver and scratch value, adds each task's IK effort to the counters and
-    /// advances the progress display by one per cell. Results come back in cell
-    /// order, and a task sees only its cell and the state of the previous stage,
-    /// so the outcome does not depend on the thread count.
+    /// [`run_stage`] over every cell.
     fn stage<S, T, I, F>(&self, name: &str, scratch: I, task: F) -> Vec<T>
     where
         T: Send,
         I: Fn() -> S + Sync + Send,
         F: Fn(&mut Query<'_, '_>, &mut S, usize) -> T + Sync + Send,
     {
-        self.progress.start(name, self.cells() as u64);
-        let results = (0..self.cells())
-            .into_par_iter()
-            .map_init(
-                || (IkSolver::new(self.model), scratch()),
-                |(solver, scratch), cell| {
-                    let mut tally = Tally::default();
-                    let out = task(
-                        &mut Query {
-                            solver,
-                            tally: &mut tally,
-                        },
-                        scratch,
-                        cell,
-                    );
-                    self.counters.add(&tally);
-                    self.progress.advance(1);
-                    out
-                },
-            )
-            .collect();
-        self.progress.finish();
-        results
+        run_stage(self.model, &self.counters, self.progress, name, self.cells(), scratch, task)
     }
 
     /// Pass 1: per query, the cube's Monte Carlo seeds nearest in tool orientation,
@@ -503,4 +496,49 @@ impl Builder<'_> {
         }
         state.apply(updates);
     }
+}
+
+/// The one parallel driver of the build's stages: runs `task` on every item
+/// `0..count` (a cell, or a fill candidate) with a per-thread IK solver and
+/// scratch value, adds each task's IK effort to `counters` and advances the
+/// progress display by one per item. Results come back in item order, and a task
+/// sees only its item and the state of the previous stage, so the outcome does
+/// not depend on the thread count.
+pub(super) fn run_stage<S, T, I, F>(
+    model: &Model,
+    counters: &Counters,
+    progress: &dyn Progress,
+    name: &str,
+    count: usize,
+    scratch: I,
+    task: F,
+) -> Vec<T>
+where
+    T: Send,
+    I: Fn() -> S + Sync + Send,
+    F: Fn(&mut Query<'_, '_>, &mut S, usize) -> T + Sync + Send,
+{
+    progress.start(name, count as u64);
+    let results = (0..count)
+        .into_par_iter()
+        .map_init(
+            || (IkSolver::new(model), scratch()),
+            |(solver, scratch), item| {
+                let mut tally = Tally::default();
+                let out = task(
+                    &mut Query {
+                        solver,
+                        tally: &mut tally,
+                    },
+                    scratch,
+                    item,
+                );
+                counters.add(&tally);
+                progress.advance(1);
+                out
+            },
+        )
+        .collect();
+    progress.finish();
+    results
 }

@@ -1,7 +1,7 @@
 //! What a map file records about a map: [`MapHeader`], derived from the map's
 //! grid, attitude set and provenance, and checked once when a map is loaded.
 
-use super::{MAP_FORMAT_VERSION, MapBudget, MapEffort, MapError, MapSettings};
+use super::{MAP_FORMAT_VERSION, MapBudget, MapEffort, MapError, MapSettings, WorkspaceMode};
 use crate::attitude::{AttitudeKind, AttitudeSet};
 use crate::grid::VoxelSize;
 use crate::math::Real;
@@ -34,6 +34,11 @@ pub struct MapHeader {
     pub attitude_fingerprint: String,
     /// Monte Carlo samples.
     pub samples: usize,
+    /// Workspace definition.
+    pub workspace: WorkspaceMode,
+    /// Workspace cubes by origin (derived from the cells; zero in
+    /// [`MapHeader::expected`], which cannot know them).
+    pub cubes: WorkspaceCounts,
     /// Seed.
     pub seed: u64,
     /// Effort level.
@@ -48,6 +53,15 @@ pub struct MapHeader {
     pub max_iterations: usize,
 }
 
+/// A map's workspace cubes by origin.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct WorkspaceCounts {
+    /// Cubes Monte Carlo samples fell in.
+    pub sampled: usize,
+    /// Cubes the workspace fill added (reached by position-only IK at the centre, no samples).
+    pub added: usize,
+}
+
 /// What the header records beyond the map's grid and attitude set.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Provenance {
@@ -57,6 +71,7 @@ pub(crate) struct Provenance {
     dof: usize,
     locks: Vec<LockedJoint>,
     samples: usize,
+    workspace: WorkspaceMode,
     seed: u64,
     effort: MapEffort,
     budget: MapBudget,
@@ -75,6 +90,7 @@ impl Provenance {
             dof: model.dof(),
             locks: model.locks().to_vec(),
             samples: settings.samples,
+            workspace: settings.workspace,
             seed: settings.seed,
             effort: settings.effort,
             budget: settings.effort.budget(),
@@ -113,11 +129,31 @@ impl MapHeader {
     /// The header a map built from `model` and `settings` will carry.
     pub fn expected(model: &Model, settings: &MapSettings) -> MapHeader {
         let settings = super::build::effective_settings(settings);
-        MapHeader::assemble(&Provenance::of(model, &settings), settings.voxel, &settings.attitudes)
+        MapHeader::assemble(
+            &Provenance::of(model, &settings),
+            settings.voxel,
+            &settings.attitudes,
+            WorkspaceCounts::default(),
+        )
     }
 
-    /// The header of a map with this provenance, cube side and attitude set.
-    pub(crate) fn assemble(p: &Provenance, voxel: VoxelSize, attitudes: &AttitudeSet) -> MapHeader {
+    /// Whether `self` and `other` describe maps built with the same settings: equal
+    /// but for the cube counts (which [`MapHeader::expected`] cannot know).
+    pub fn same_settings(&self, other: &MapHeader) -> bool {
+        let strip = |h: &MapHeader| MapHeader {
+            cubes: WorkspaceCounts::default(),
+            ..h.clone()
+        };
+        strip(self) == strip(other)
+    }
+
+    /// The header of a map with this provenance, cube side, attitude set and cube counts.
+    pub(crate) fn assemble(
+        p: &Provenance,
+        voxel: VoxelSize,
+        attitudes: &AttitudeSet,
+        cubes: WorkspaceCounts,
+    ) -> MapHeader {
         MapHeader {
             format_version: MAP_FORMAT_VERSION,
             tool_version: p.tool_version.clone(),
@@ -130,6 +166,8 @@ impl MapHeader {
             attitude_count: attitudes.len(),
             attitude_fingerprint: attitude_fingerprint(attitudes),
             samples: p.samples,
+            workspace: p.workspace,
+            cubes,
             seed: p.seed,
             effort: p.effort,
             budget: p.budget,
@@ -142,7 +180,7 @@ impl MapHeader {
     /// Splits a header read from a file into what the map keeps, rebuilding the
     /// attitude set from its description and checking it against the recorded
     /// count and fingerprint (the one check a loaded map's attitudes get).
-    pub(crate) fn into_parts(self) -> Result<(Provenance, VoxelSize, AttitudeSet), MapError> {
+    pub(crate) fn into_parts(self) -> Result<(Provenance, VoxelSize, AttitudeSet, WorkspaceCounts), MapError> {
         let attitudes = AttitudeSet::new(self.attitudes)?;
         if attitudes.len() != self.attitude_count || attitude_fingerprint(&attitudes) != self.attitude_fingerprint {
             return Err(MapError::Settings {
@@ -165,6 +203,7 @@ impl MapHeader {
             dof: self.dof,
             locks: self.locks,
             samples: self.samples,
+            workspace: self.workspace,
             seed: self.seed,
             effort: self.effort,
             budget: self.budget,
@@ -172,7 +211,7 @@ impl MapHeader {
             orientation_tolerance: self.orientation_tolerance,
             max_iterations: self.max_iterations,
         };
-        Ok((provenance, self.voxel, attitudes))
+        Ok((provenance, self.voxel, attitudes, self.cubes))
     }
 }
 

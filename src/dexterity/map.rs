@@ -2,7 +2,7 @@
 //! bitsets, and the questions asked of it.
 
 use super::MapError;
-use super::header::{MapHeader, MapStats, Provenance, model_fingerprint};
+use super::header::{MapHeader, MapStats, Provenance, WorkspaceCounts, model_fingerprint};
 use crate::attitude::AttitudeSet;
 use crate::fault::{self, JointLock};
 use crate::grid::{GridKey, VoxelGrid, VoxelSize};
@@ -51,8 +51,21 @@ impl DexterityMap {
         stats: MapStats,
         cells_bits: Vec<(MapCell, Vec<u64>)>,
     ) -> Result<DexterityMap, MapError> {
-        let (provenance, voxel, attitudes) = header.into_parts()?;
-        DexterityMap::assemble(provenance, voxel, attitudes, stats, cells_bits)
+        let (provenance, voxel, attitudes, counts) = header.into_parts()?;
+        let map = DexterityMap::assemble(provenance, voxel, attitudes, stats, cells_bits)?;
+        if map.workspace_counts() != counts {
+            return Err(MapError::Settings {
+                field: "cubes",
+                message: format!(
+                    "the header counts {} sampled and {} added cubes, the cells {} and {}",
+                    counts.sampled,
+                    counts.added,
+                    map.workspace_counts().sampled,
+                    map.workspace_counts().added
+                ),
+            });
+        }
+        Ok(map)
     }
 
     /// [`DexterityMap::from_parts`] with the attitude set already in hand.
@@ -121,7 +134,26 @@ impl DexterityMap {
 
     /// The header, derived from the map's grid, attitude set and provenance.
     pub fn header(&self) -> MapHeader {
-        MapHeader::assemble(&self.provenance, self.voxel_size(), &self.attitudes)
+        MapHeader::assemble(
+            &self.provenance,
+            self.voxel_size(),
+            &self.attitudes,
+            self.workspace_counts(),
+        )
+    }
+    /// Workspace cubes by origin: sampled (with Monte Carlo samples) and added by
+    /// the workspace fill (without).
+    pub fn workspace_counts(&self) -> WorkspaceCounts {
+        let sampled = self.cells.iter().filter(|c| c.samples > 0).count();
+        WorkspaceCounts {
+            sampled,
+            added: self.cells.len() - sampled,
+        }
+    }
+    /// Interior holes of the workspace (see [`super::interior_holes`]).
+    pub fn interior_holes(&self) -> usize {
+        let keys: Vec<GridKey> = self.cells.iter().map(|c| c.key).collect();
+        super::interior_holes(&keys)
     }
     /// Build statistics.
     pub fn stats(&self) -> &MapStats {

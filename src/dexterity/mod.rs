@@ -29,12 +29,14 @@
 
 mod audit;
 mod build;
+mod fill;
 pub mod header;
 pub mod map;
 
 pub use audit::{Audit, audit};
 pub use build::build;
-pub use header::{MapHeader, MapStats};
+pub use fill::interior_holes;
+pub use header::{MapHeader, MapStats, WorkspaceCounts};
 pub use map::{DexterityMap, MapCell};
 
 use crate::attitude::{AttitudeError, AttitudeSet};
@@ -44,8 +46,9 @@ use crate::workspace::WorkspaceError;
 use serde::{Deserialize, Serialize};
 
 /// Version of the map format and of the builder's semantics. 2: the build time
-/// left the file (content identity), locks record their joint kind.
-pub const MAP_FORMAT_VERSION: u32 = 2;
+/// left the file (content identity), locks record their joint kind. 3: the
+/// header records the workspace definition and its sampled and added cube counts.
+pub const MAP_FORMAT_VERSION: u32 = 3;
 
 /// Most Monte Carlo configurations kept per cube as IK seeds.
 pub const SEEDS_PER_CUBE: usize = 16;
@@ -106,6 +109,19 @@ impl MapEffort {
     }
 }
 
+/// Which cubes are workspace cubes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum WorkspaceMode {
+    /// The paper's definition: the cubes Monte Carlo samples fell in. Fine grids
+    /// have holes (cubes inside the workspace that no sample hit).
+    Sampled,
+    /// The sampled cubes, then a flood fill to closure: every cube next to the
+    /// workspace whose centre position-only IK reaches is added, layer by layer,
+    /// until a layer adds nothing.
+    Filled,
+}
+
 /// Everything that determines a map.
 #[derive(Debug, Clone)]
 pub struct MapSettings {
@@ -115,6 +131,8 @@ pub struct MapSettings {
     pub attitudes: AttitudeSet,
     /// Monte Carlo samples of the workspace.
     pub samples: usize,
+    /// Workspace definition: sampled cubes only, or closed by a flood fill.
+    pub workspace: WorkspaceMode,
     /// Seed of every random process.
     pub seed: u64,
     /// Effort level.
@@ -217,6 +235,8 @@ impl Progress for NoProgress {
 
 /// Salt of the boundary-restart stage's random streams (apart from the seeded pass's).
 pub(crate) const BOUNDARY_SALT: u64 = 0xB0B0;
+/// Salt of the workspace fill's random streams.
+pub(crate) const FILL_SALT: u64 = 0xF111;
 /// Salt of the audit's random streams.
 pub(crate) const AUDIT_SALT: u64 = 0xA0D1;
 

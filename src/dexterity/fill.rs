@@ -1,0 +1,169 @@
+//! The workspace fill ([`super::WorkspaceMode::Filled`]) and the hole count.
+//!
+//! Monte Carlo sampling misses cubes of a fine grid that lie inside the
+//! workspace. The fill closes the sampled cube set: every cube that touches a
+//! workspace cube (26-neighbourhood) and has not been tested yet is tested by
+//! position-only IK at its centre, seeded with the configurations of its
+//! workspace neighbours; the cubes it reaches form the next layer, whose own
+//! neighbours are tested next, until a layer adds nothing. Each layer is one run
+//! of the builder's stage driver over the layer's candidates in key order, and
+//! each candidate's random stream derives from `(seed, cube key)`, so the result
+//! does not depend on the thread count.
+
+use super::build::{CubeSeeds, Counters, run_stage};
+use super::{FILL_SALT, MapSettings, Progress, mix};
+use crate::grid::{GridKey, NEIGHBOUR_OFFSETS};
+use crate::ik::{IkOptions, TaskMask};
+use crate::math::{Pose, Real, Rotation3, Translation3};
+use crate::model::Model;
+use std::collections::{HashMap, HashSet, VecDeque};
+
+/// Random restarts per tested cube after its neighbours' configurations.
+pub const FILL_RESTARTS: usize = 2;
+/// Most neighbouring workspace cubes whose configurations seed a tested cube.
+pub const FILL_NEIGHBOUR_SEEDS: usize = 4;
+
+/// A stream code for a cube key (21 bits per axis, wrapping), for [`mix`].
+fn key_code(key: GridKey) -> u64 {
+    let part = |v: i32| (v as u32 as u64) & 0x1F_FFFF;
+    part(key.i) | part(key.j) << 21 | part(key.k) << 42
+}
+
+/// Closes `cubes` (the sampled workspace cubes, in key order) under the fill and
+/// returns how many cubes it added; `cubes` comes back sorted by `(k, j, i)`.
+/// Added cubes have no samples and one seed configuration, the IK solution.
+pub(super) fn fill(
+    model: &Model,
+    settings: &MapSettings,
+    cubes: &mut Vec<CubeSeeds>,
+    counters: &Counters,
+    progress: &dyn Progress,
+) -> usize {
+    let voxel = settings.voxel;
+    let dof = model.dof();
+    let options = IkOptions {
+        mask: TaskMask::Position,
+        random_restarts: FILL_RESTARTS,
+        ..settings.ik.clone()
+    };
+    let mut index: HashMap<GridKey, usize> = cubes.iter().enumerate().map(|(n, c)| (c.key, n)).collect();
+    let mut tested: HashSet<GridKey> = HashSet::new();
+    let mut layer: Vec<usize> = (0..cubes.len()).collect();
+    let sampled = cubes.len();
+    for round in 1.. {
+        let mut candidates: Vec<GridKey> = Vec::new();
+        for &n in &layer {
+            let key = cubes[n].key;
+            for &[di, dj, dk] in &NEIGHBOUR_OFFSETS {
+                if let Some(k) = key.checked_offset(di, dj, dk)
+                    && !index.contains_key(&k)
+                    && tested.insert(k)
+                {
+                    candidates.push(k);
+                }
+            }
+        }
+        if candidates.is_empty() {
+            break;
+        }
+        candidates.sort_unstable_by_key(|k| (k.k, k.j, k.i));
+        let (cubes_ref, index_ref) = (&*cubes, &index);
+        let found = run_stage(
+            model,
+            counters,
+            progress,
+            &format!("workspace fill {round}"),
+            candidates.len(),
+            || (),
+            |query, _, c| {
+                let key = candidates[c];
+                let mut seeds: [&[Real]; FILL_NEIGHBOUR_SEEDS] = [&[]; FILL_NEIGHBOUR_SEEDS];
+                let mut count = 0;
+                for &[di, dj, dk] in &NEIGHBOUR_OFFSETS {
+                    if count == FILL_NEIGHBOUR_SEEDS {
+                        break;
+                    }
+                    if let Some(&m) = key.checked_offset(di, dj, dk).and_then(|k| index_ref.get(&k)) {
+                        seeds[count] = &cubes_ref[m].configs[..dof];
+                        count += 1;
+                    }
+                }
+                let target = Pose::from_parts(Translation3::from(voxel.centre(key)), Rotation3::identity());
+                let stream = mix(settings.seed ^ FILL_SALT, key_code(key), 0);
+                let sol = query.solve(&target, &seeds[..count], &options, stream);
+                sol.converged.then_some(sol.q)
+            },
+        );
+        layer.clear();
+        for (key, q) in candidates.into_iter().zip(found) {
+            if let Some(q) = q {
+                let rotation = crate::kinematics::tool_pose(model, &q).rotation;
+                index.insert(key, cubes.len());
+                layer.push(cubes.len());
+                cubes.push(CubeSeeds {
+                    key,
+                    samples: 0,
+                    configs: q,
+                    rotations: vec![rotation],
+                });
+            }
+        }
+        if layer.is_empty() {
+            break;
+        }
+    }
+    cubes.sort_by_key(|c| (c.key.k, c.key.j, c.key.i));
+    cubes.len() - sampled
+}
+
+/// The interior holes of a cube set: the cubes not in `cubes` that no path of
+/// face-adjacent non-members connects to the outside of the set's bounding box
+/// (grown by one cube), counted in cubes.
+pub fn interior_holes(cubes: &[GridKey]) -> usize {
+    let Some(first) = cubes.first() else {
+        return 0;
+    };
+    let (lo, hi) = cubes.iter().fold((*first, *first), |(lo, hi), c| {
+        (
+            GridKey::new(lo.i.min(c.i), lo.j.min(c.j), lo.k.min(c.k)),
+            GridKey::new(hi.i.max(c.i), hi.j.max(c.j), hi.k.max(c.k)),
+        )
+    });
+    // The box grown by one cube: its shell is empty and connected, the "outside".
+    let (lo, hi) = (
+        GridKey::new(lo.i - 1, lo.j - 1, lo.k - 1),
+        GridKey::new(hi.i + 1, hi.j + 1, hi.k + 1),
+    );
+    let dims = [
+        (hi.i - lo.i + 1) as usize,
+        (hi.j - lo.j + 1) as usize,
+        (hi.k - lo.k + 1) as usize,
+    ];
+    let at = |i: usize, j: usize, k: usize| (k * dims[1] + j) * dims[0] + i;
+    let mut member = vec![false; dims[0] * dims[1] * dims[2]];
+    for c in cubes {
+        member[at((c.i - lo.i) as usize, (c.j - lo.j) as usize, (c.k - lo.k) as usize)] = true;
+    }
+    let mut outside = vec![false; member.len()];
+    let mut queue = VecDeque::from([[0usize, 0, 0]]);
+    outside[0] = true;
+    while let Some([i, j, k]) = queue.pop_front() {
+        let steps: [[isize; 3]; 6] = [[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]];
+        for [di, dj, dk] in steps {
+            let (ni, nj, nk) = (i as isize + di, j as isize + dj, k as isize + dk);
+            if ni < 0 || nj < 0 || nk < 0 {
+                continue;
+            }
+            let (ni, nj, nk) = (ni as usize, nj as usize, nk as usize);
+            if ni >= dims[0] || nj >= dims[1] || nk >= dims[2] {
+                continue;
+            }
+            let n = at(ni, nj, nk);
+            if !member[n] && !outside[n] {
+                outside[n] = true;
+                queue.push_back([ni, nj, nk]);
+            }
+        }
+    }
+    member.iter().zip(&outside).filter(|&(&m, &o)| !m && !o).count()
+}
