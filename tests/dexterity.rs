@@ -457,7 +457,9 @@ fn header_records_the_settings_and_the_locks() {
     let s = settings(2.0, "euler:120", 5_000, 21, MapEffort::Fast);
     let map = build(&arm, &s);
     let h = map.header();
-    assert_eq!(h, MapHeader::expected(&arm, &s));
+    assert!(h.same_settings(&MapHeader::expected(&arm, &s)));
+    // A sampled workspace: every cube has samples, none was added.
+    assert_eq!((h.cubes.sampled, h.cubes.added), (map.len(), 0));
     assert_eq!(h.format_version, MAP_FORMAT_VERSION);
     assert_eq!(h.robot, "paper-7r");
     assert_eq!(h.dof, 6);
@@ -521,4 +523,40 @@ fn bad_settings_are_errors() {
     s.voxel = VoxelSize::new(1e-4).unwrap();
     let e = dexterity::build(&paper_7r(), &s, &NoProgress).unwrap_err().to_string();
     assert!(e.contains("memory"), "{e}");
+}
+
+/// With a 0.5 m voxel the gantry box |x|, |y|, |z| ≤ 1.6 m holds exactly the centres
+/// with keys -3..=3 on each axis (|±3·0.5| = 1.5 ≤ 1.6 < 2.0), and every sample
+/// falls in one of those cubes (1.6 < 3.5·0.5), so the filled workspace is exactly
+/// those 7³ cubes and the sampled one a subset of them.
+#[test]
+fn filled_gantry_workspace_is_exactly_the_cubes_whose_centres_lie_in_the_box() {
+    use dexspace::dexterity::WorkspaceMode;
+    let arm = gantry(2);
+    let base = settings(0.5, "uniform:1", 150, 3, MapEffort::Fast);
+    let sampled = build(&arm, &base);
+    let filled = build(
+        &arm,
+        &MapSettings {
+            workspace: WorkspaceMode::Filled,
+            ..base
+        },
+    );
+    let mut expected = std::collections::BTreeSet::new();
+    for i in -3..=3 {
+        for j in -3..=3 {
+            for k in -3..=3 {
+                expected.insert(GridKey::new(i, j, k));
+            }
+        }
+    }
+    let got: std::collections::BTreeSet<GridKey> = filled.cells().iter().map(|c| c.key).collect();
+    let sampled_keys: std::collections::BTreeSet<GridKey> = sampled.cells().iter().map(|c| c.key).collect();
+    assert!(sampled_keys.is_subset(&got));
+    assert!(sampled_keys.len() < expected.len(), "150 samples cannot hit 343 cubes");
+    assert_eq!(got, expected);
+    assert_eq!(filled.header().workspace, WorkspaceMode::Filled);
+    assert_eq!(filled.header().cubes.sampled, sampled_keys.len());
+    assert_eq!(filled.header().cubes.added, 343 - sampled_keys.len());
+    assert_eq!(filled.interior_holes(), 0);
 }

@@ -288,3 +288,90 @@ fn occupied_voxels_match_a_slow_count_and_seeds_are_nearest() {
     let two = in_pool(2, || occupied_voxels(&s, &grid));
     assert_eq!(one, two);
 }
+
+// ---- The workspace fill (`WorkspaceMode::Filled`) ----
+
+use dexspace::attitude::AttitudeSet;
+use dexspace::dexterity::{self, DexterityMap, MapEffort, MapSettings, NoProgress, WorkspaceMode, interior_holes};
+use dexspace::grid::{GridKey, VoxelSize};
+use std::collections::BTreeSet;
+
+/// Cube side of the planar fill tests (m): no cube centre lies within 1e-4 m (a
+/// hundred IK tolerances) of the annulus' circles (checked in the test).
+const FILL_VOXEL: f64 = 0.25;
+
+fn fill_settings(voxel: f64, samples: usize, workspace: WorkspaceMode) -> MapSettings {
+    MapSettings {
+        voxel: VoxelSize::new(voxel).unwrap(),
+        attitudes: AttitudeSet::parse("uniform:1").unwrap(),
+        samples,
+        workspace,
+        seed: 5,
+        effort: MapEffort::Fast,
+        ik: MapSettings::default_ik(),
+    }
+}
+
+fn keys(map: &DexterityMap) -> BTreeSet<GridKey> {
+    map.cells().iter().map(|c| c.key).collect()
+}
+
+#[test]
+fn filled_planar_workspace_is_the_sampled_cubes_plus_every_cube_whose_centre_lies_in_the_annulus() {
+    let arm = planar_2r();
+    let sampled = dexterity::build(&arm, &fill_settings(FILL_VOXEL, 400, WorkspaceMode::Sampled), &NoProgress).unwrap();
+    let filled = dexterity::build(&arm, &fill_settings(FILL_VOXEL, 400, WorkspaceMode::Filled), &NoProgress).unwrap();
+    let (s, f) = (keys(&sampled), keys(&filled));
+    // Hand derivation: the centre (i·l, j·l, k·l) is reachable iff k = 0 and
+    // |L1 - L2| ≤ r ≤ L1 + L2, r = l·√(i² + j²).
+    let (r_in, r_out) = ((L1 - L2).abs(), L1 + L2);
+    let mut reachable = BTreeSet::new();
+    for i in -8..=8 {
+        for j in -8..=8 {
+            let r = FILL_VOXEL * ((i * i + j * j) as f64).sqrt();
+            assert!((r - r_in).abs() > 1e-4 && (r - r_out).abs() > 1e-4, "centre ({i}, {j}) is borderline");
+            if r >= r_in && r <= r_out {
+                reachable.insert(GridKey::new(i, j, 0));
+            }
+        }
+    }
+    let expected: BTreeSet<GridKey> = s.union(&reachable).copied().collect();
+    assert!(s.is_subset(&f), "sampled ⊆ filled");
+    assert!(s.len() < expected.len(), "400 samples must miss cubes, or the test shows nothing");
+    assert_eq!(f, expected);
+    let counts = filled.workspace_counts();
+    assert_eq!((counts.sampled, counts.added), (s.len(), f.len() - s.len()));
+    assert_eq!(sampled.workspace_counts().added, 0);
+    // Added cubes are exactly the cubes without samples.
+    for c in filled.cells() {
+        assert_eq!(c.samples == 0, !s.contains(&c.key), "cube {}", c.key);
+    }
+}
+
+#[test]
+fn the_fill_is_identical_for_any_thread_count() {
+    let arm = planar_2r();
+    let build = || dexterity::build(&arm, &fill_settings(FILL_VOXEL, 300, WorkspaceMode::Filled), &NoProgress).unwrap();
+    let one = in_pool(1, build);
+    let two = in_pool(2, build);
+    assert_eq!(one.header(), two.header());
+    assert_eq!(keys(&one), keys(&two));
+    assert_eq!(one.stats(), two.stats());
+}
+
+#[test]
+fn interior_holes_count_enclosed_empty_cubes_only() {
+    // A 3×3×3 block has no hole; without its centre it has one; with a tunnel from
+    // the centre to a face the centre is connected to the outside again.
+    let mut block: Vec<GridKey> = (0..27).map(|n| GridKey::new(n % 3, n / 3 % 3, n / 9)).collect();
+    assert_eq!(interior_holes(&block), 0);
+    block.retain(|k| *k != GridKey::new(1, 1, 1));
+    assert_eq!(interior_holes(&block), 1);
+    block.retain(|k| *k != GridKey::new(1, 1, 0));
+    assert_eq!(interior_holes(&block), 0);
+    // Two enclosed cubes in a 4×3×3 block, and a diagonal gap does not connect.
+    let mut long: Vec<GridKey> = (0..36).map(|n| GridKey::new(n % 4, n / 4 % 3, n / 12)).collect();
+    long.retain(|k| *k != GridKey::new(1, 1, 1) && *k != GridKey::new(2, 1, 1));
+    assert_eq!(interior_holes(&long), 2);
+    assert_eq!(interior_holes(&[]), 0);
+}
