@@ -98,6 +98,81 @@ pub enum AttitudeKind {
         /// Number of rotations.
         count: usize,
     },
+    /// The targets of the axis task ([`Task::Axis`]): `count` tool z directions of
+    /// the spherical Fibonacci set (see [`fibonacci_direction`]), each as a rotation
+    /// whose third column is the direction. The roll about it is free.
+    Directions {
+        /// Number of directions.
+        count: usize,
+    },
+    /// The one target of the position task ([`Task::Position`]): the identity
+    /// rotation, whose orientation the task ignores.
+    Position,
+}
+
+/// What a map's IK queries ask for at a cube centre, decided by its target set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Task {
+    /// The full tool pose (6 constraints): the paper's attitudes.
+    Pose,
+    /// The tool z axis along a direction, the roll about it free (5 constraints).
+    Axis,
+    /// The tool position only (3 constraints); D ∈ {0, 1}.
+    Position,
+}
+
+impl Task {
+    /// Constraints of the task: 6, 5 or 3.
+    pub fn dimensions(self) -> usize {
+        match self {
+            Task::Pose => 6,
+            Task::Axis => 5,
+            Task::Position => 3,
+        }
+    }
+
+    /// The name used on the command line and in headers.
+    pub fn name(self) -> &'static str {
+        match self {
+            Task::Pose => "pose",
+            Task::Axis => "axis",
+            Task::Position => "position",
+        }
+    }
+
+    /// The most demanding task an arm with `free_joints` joints can do in general,
+    /// if any.
+    pub fn fitting(free_joints: usize) -> Option<Task> {
+        [Task::Pose, Task::Axis, Task::Position]
+            .into_iter()
+            .find(|t| t.dimensions() <= free_joints)
+    }
+}
+
+/// Direction `i` of `n` of the spherical Fibonacci set (unit vector, world frame):
+/// `z = 1 - (2i + 1)/n`, `φ = 2π·i/Φ²` with `Φ` the golden ratio (so `φ` advances
+/// by the golden angle `π(3 - √5)`), `(x, y) = √(1 - z²)·(cos φ, sin φ)`.
+pub fn fibonacci_direction(i: usize, n: usize) -> Vector3<Real> {
+    let z = 1.0 - (2.0 * i as Real + 1.0) / n as Real;
+    let phi = PI * (3.0 - Real::sqrt(5.0)) * i as Real;
+    let r = (1.0 - z * z).max(0.0).sqrt();
+    Vector3::new(r * phi.cos(), r * phi.sin(), z)
+}
+
+/// A rotation whose third column is the unit vector `d` (its first column is the
+/// world axis least aligned with `d`, made orthogonal to it).
+fn rotation_with_z(d: &Vector3<Real>) -> Rotation3<Real> {
+    let helper = if d.x.abs() <= d.y.abs() && d.x.abs() <= d.z.abs() {
+        Vector3::x()
+    } else if d.y.abs() <= d.z.abs() {
+        Vector3::y()
+    } else {
+        Vector3::z()
+    };
+    let x = (helper - d * helper.dot(d)).normalize();
+    let y = d.cross(&x);
+    Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_columns(&[x, y, *d]))
 }
 
 impl fmt::Display for AttitudeKind {
@@ -105,6 +180,8 @@ impl fmt::Display for AttitudeKind {
         match self {
             AttitudeKind::EulerGrid { step_deg } => write!(f, "euler:{step_deg}"),
             AttitudeKind::Uniform { count } => write!(f, "uniform:{count}"),
+            AttitudeKind::Directions { count } => write!(f, "directions:{count}"),
+            AttitudeKind::Position => write!(f, "position"),
         }
     }
 }
@@ -118,6 +195,9 @@ impl std::str::FromStr for AttitudeKind {
             text: text.to_string(),
             message,
         };
+        if trimmed.eq_ignore_ascii_case("position") {
+            return Ok(AttitudeKind::Position);
+        }
         let (kind, value) = match trimmed.split_once(':') {
             Some((kind, value)) => (kind.trim().to_ascii_lowercase(), value.trim()),
             None => ("euler".to_string(), trimmed),
@@ -134,6 +214,12 @@ impl std::str::FromStr for AttitudeKind {
                     .parse()
                     .map_err(|_| parse_error(format!("count `{value}` is not a whole number")))?;
                 Ok(AttitudeKind::Uniform { count })
+            }
+            "directions" => {
+                let count: usize = value
+                    .parse()
+                    .map_err(|_| parse_error(format!("count `{value}` is not a whole number")))?;
+                Ok(AttitudeKind::Directions { count })
             }
             other => Err(parse_error(format!(
                 "unknown kind `{other}` (expected `euler:<step deg>`, `<step deg>` or `uniform:<count>`)"
@@ -290,11 +376,57 @@ impl AttitudeSet {
         Ok(set)
     }
 
+    /// The axis task's targets: `count ≥ 1` spherical Fibonacci directions, each as
+    /// a rotation whose z axis is the direction (see [`AttitudeKind::Directions`]).
+    pub fn directions(count: usize) -> Result<AttitudeSet, AttitudeError> {
+        if count == 0 {
+            return Err(AttitudeError::ZeroCount);
+        }
+        let kind = AttitudeKind::Directions { count };
+        if count > MAX_ATTITUDES {
+            return Err(AttitudeError::TooMany {
+                spec: kind.to_string(),
+                count: count as u128,
+                limit: MAX_ATTITUDES,
+            });
+        }
+        let rotations: Vec<Rotation3<Real>> = (0..count)
+            .map(|i| rotation_with_z(&fibonacci_direction(i, count)))
+            .collect();
+        Ok(AttitudeSet {
+            kind,
+            quaternions: rotations.iter().map(UnitQuaternion::from_rotation_matrix).collect(),
+            rotations,
+            euler: Vec::new(),
+        })
+    }
+
+    /// The position task's one target (see [`AttitudeKind::Position`]).
+    pub fn position() -> AttitudeSet {
+        AttitudeSet {
+            kind: AttitudeKind::Position,
+            rotations: vec![Rotation3::identity()],
+            quaternions: vec![UnitQuaternion::identity()],
+            euler: Vec::new(),
+        }
+    }
+
+    /// The task this target set belongs to.
+    pub fn task(&self) -> Task {
+        match self.kind {
+            AttitudeKind::EulerGrid { .. } | AttitudeKind::Uniform { .. } => Task::Pose,
+            AttitudeKind::Directions { .. } => Task::Axis,
+            AttitudeKind::Position => Task::Position,
+        }
+    }
+
     /// The set `kind` describes (its numbers checked as by the constructors).
     pub fn new(kind: AttitudeKind) -> Result<AttitudeSet, AttitudeError> {
         match kind {
             AttitudeKind::EulerGrid { step_deg } => AttitudeSet::euler_grid(step_deg),
             AttitudeKind::Uniform { count } => AttitudeSet::uniform(count),
+            AttitudeKind::Directions { count } => AttitudeSet::directions(count),
+            AttitudeKind::Position => Ok(AttitudeSet::position()),
         }
     }
 
