@@ -319,8 +319,18 @@ fn keys(map: &DexterityMap) -> BTreeSet<GridKey> {
 #[test]
 fn filled_planar_workspace_is_the_sampled_cubes_plus_every_cube_whose_centre_lies_in_the_annulus() {
     let arm = planar_2r();
-    let sampled = dexterity::build(&arm, &fill_settings(FILL_VOXEL, 400, WorkspaceMode::Sampled), &NoProgress).unwrap();
-    let filled = dexterity::build(&arm, &fill_settings(FILL_VOXEL, 400, WorkspaceMode::Filled), &NoProgress).unwrap();
+    let sampled = dexterity::build(
+        &arm,
+        &fill_settings(FILL_VOXEL, 400, WorkspaceMode::Sampled),
+        &NoProgress,
+    )
+    .unwrap();
+    let filled = dexterity::build(
+        &arm,
+        &fill_settings(FILL_VOXEL, 400, WorkspaceMode::Filled),
+        &NoProgress,
+    )
+    .unwrap();
     let (s, f) = (keys(&sampled), keys(&filled));
     // Hand derivation: the centre (i·l, j·l, k·l) is reachable iff k = 0 and
     // |L1 - L2| ≤ r ≤ L1 + L2, r = l·√(i² + j²).
@@ -329,7 +339,10 @@ fn filled_planar_workspace_is_the_sampled_cubes_plus_every_cube_whose_centre_lie
     for i in -8..=8 {
         for j in -8..=8 {
             let r = FILL_VOXEL * ((i * i + j * j) as f64).sqrt();
-            assert!((r - r_in).abs() > 1e-4 && (r - r_out).abs() > 1e-4, "centre ({i}, {j}) is borderline");
+            assert!(
+                (r - r_in).abs() > 1e-4 && (r - r_out).abs() > 1e-4,
+                "centre ({i}, {j}) is borderline"
+            );
             if r >= r_in && r <= r_out {
                 reachable.insert(GridKey::new(i, j, 0));
             }
@@ -337,7 +350,10 @@ fn filled_planar_workspace_is_the_sampled_cubes_plus_every_cube_whose_centre_lie
     }
     let expected: BTreeSet<GridKey> = s.union(&reachable).copied().collect();
     assert!(s.is_subset(&f), "sampled ⊆ filled");
-    assert!(s.len() < expected.len(), "400 samples must miss cubes, or the test shows nothing");
+    assert!(
+        s.len() < expected.len(),
+        "400 samples must miss cubes, or the test shows nothing"
+    );
     assert_eq!(f, expected);
     let counts = filled.workspace_counts();
     assert_eq!((counts.sampled, counts.added), (s.len(), f.len() - s.len()));
@@ -351,7 +367,14 @@ fn filled_planar_workspace_is_the_sampled_cubes_plus_every_cube_whose_centre_lie
 #[test]
 fn the_fill_is_identical_for_any_thread_count() {
     let arm = planar_2r();
-    let build = || dexterity::build(&arm, &fill_settings(FILL_VOXEL, 300, WorkspaceMode::Filled), &NoProgress).unwrap();
+    let build = || {
+        dexterity::build(
+            &arm,
+            &fill_settings(FILL_VOXEL, 300, WorkspaceMode::Filled),
+            &NoProgress,
+        )
+        .unwrap()
+    };
     let one = in_pool(1, build);
     let two = in_pool(2, build);
     assert_eq!(one.header(), two.header());

@@ -3,7 +3,7 @@
 use super::args::{RobotArgs, output_path, parse_numbers, parse_voxel};
 use super::progress::Bar;
 use anyhow::{Context, Result, bail};
-use dexspace::attitude::AttitudeSet;
+use dexspace::attitude::{AttitudeSet, Task};
 use dexspace::dexterity::{self, Audit, DexterityMap, MapEffort, MapSettings, WorkspaceMode};
 use dexspace::grid::VoxelSize;
 use dexspace::io::{export, mapfile};
@@ -41,11 +41,25 @@ pub(crate) struct MapArgs {
     /// Reference mode: a large IK restart budget (slow).
     #[arg(long)]
     pub exhaustive: bool,
+    /// IK task at each cube centre: `pose` (default: the full tool pose at each
+    /// attitude, 6 constraints) or `position` (the tool position only, 3
+    /// constraints, D ∈ {0, 1}).
+    #[arg(long, value_enum, default_value_t = TaskArg::Pose)]
+    pub task: TaskArg,
     /// Workspace cubes: `filled` (default: the sampled cubes closed by a flood fill
     /// with position-only IK at the centres of neighbouring cubes, no holes) or
     /// `sampled` (the paper's: cubes Monte Carlo samples fell in).
     #[arg(long, value_enum, default_value_t = WorkspaceArg::Filled)]
     pub workspace: WorkspaceArg,
+}
+
+/// `--task`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum TaskArg {
+    /// Full tool pose at each attitude.
+    Pose,
+    /// Tool position only.
+    Position,
 }
 
 /// `--workspace`.
@@ -71,10 +85,20 @@ impl MapArgs {
         if self.samples == 0 {
             bail!("--samples 0: need at least one Monte Carlo sample");
         }
-        let attitudes = match (&self.step, &self.attitudes) {
-            (Some(step), _) => AttitudeSet::euler_grid(*step).with_context(|| format!("--step {step}"))?,
-            (None, Some(spec)) => AttitudeSet::parse(spec).with_context(|| format!("--attitudes {spec}"))?,
-            (None, None) => AttitudeSet::euler_grid(DEFAULT_STEP_DEG).expect("72 divides 360"),
+        let attitudes = match (self.task, &self.step, &self.attitudes) {
+            (TaskArg::Position, None, None) => AttitudeSet::position(),
+            (TaskArg::Position, ..) => bail!("--task position tests no attitudes: drop --step/--attitudes"),
+            (TaskArg::Pose, Some(step), _) => {
+                AttitudeSet::euler_grid(*step).with_context(|| format!("--step {step}"))?
+            }
+            (TaskArg::Pose, None, Some(spec)) => {
+                let set = AttitudeSet::parse(spec).with_context(|| format!("--attitudes {spec}"))?;
+                if set.task() != Task::Pose {
+                    bail!("--attitudes {spec}: not an attitude set of the pose task (use euler:DEG or uniform:N)");
+                }
+                set
+            }
+            (TaskArg::Pose, None, None) => AttitudeSet::euler_grid(DEFAULT_STEP_DEG).expect("72 divides 360"),
         };
         Ok(MapSettings {
             voxel: self.voxel,
@@ -240,6 +264,10 @@ pub(crate) struct MapSummary {
     sampled_voxels: usize,
     /// Workspace cubes the fill added.
     added_voxels: usize,
+    /// `pose` or `position`.
+    task: Task,
+    /// Problems found before building (e.g. too few free joints for the task).
+    warnings: Vec<String>,
     /// Empty cubes enclosed by the workspace (not connected to the outside of its
     /// bounding box through empty cubes).
     interior_holes: usize,
@@ -259,6 +287,8 @@ impl MapSummary {
             attitudes: map.attitude_count(),
             voxel: map.voxel(),
             workspace: map.header().workspace,
+            task: map.header().task,
+            warnings: Vec::new(),
             sampled_voxels: map.workspace_counts().sampled,
             added_voxels: map.workspace_counts().added,
             interior_holes: map.interior_holes(),
@@ -283,20 +313,29 @@ impl MapCmd {
         {
             bail!("--plot `{}`: directory does not exist", dir.display());
         }
+        let warnings: Vec<String> = task_warning(&model, settings.attitudes.task()).into_iter().collect();
+        for w in &warnings {
+            eprintln!("warning: {w}");
+        }
         let (map, seconds) = timed_build(&model, &settings, self.quiet)?;
         mapfile::save(&map, &self.out)?;
         if let Some(dir) = &self.plot {
             super::figures::map_figures(dir, &map, "")?;
         }
         if self.json {
-            println!("{}", serde_json::to_string(&MapSummary::new(&map, seconds))?);
+            let summary = MapSummary {
+                warnings,
+                ..MapSummary::new(&map, seconds)
+            };
+            println!("{}", serde_json::to_string(&summary)?);
         } else {
             let s = map.stats();
             println!(
-                "dexterity map of `{}` ({} free joints{}), voxel {} m, {} attitudes ({})",
+                "dexterity map of `{}` ({} free joints{}), task {}, voxel {} m, {} targets ({})",
                 model.name(),
                 model.dof(),
                 locks_text(&model),
+                map.header().task.name(),
                 map.voxel(),
                 map.attitude_count(),
                 map.attitudes().spec_string()
@@ -329,6 +368,32 @@ impl MapCmd {
         }
         Ok(ExitCode::SUCCESS)
     }
+}
+
+/// The warning for a task with more constraints than `model` has free joints: it
+/// names the free joints and the task that fits (the map would be all zero but
+/// for singular luck).
+pub(crate) fn task_warning(model: &Model, task: Task) -> Option<String> {
+    let free = model.dof();
+    if free >= task.dimensions() {
+        return None;
+    }
+    let names: Vec<&str> = model.joints().iter().map(|j| j.name.as_str()).collect();
+    // Of the tasks `map` offers, the one that fits.
+    let fits = match Task::fitting(free)
+        .filter(|t| *t != Task::Axis)
+        .or(Task::fitting(free.min(3)))
+    {
+        Some(t) => format!("--task {} ({} constraints) fits", t.name(), t.dimensions()),
+        None => "no task fits".to_string(),
+    };
+    Some(format!(
+        "`{}` has {free} free joints ({}) but --task {} has {} constraints, so D would be 0 almost everywhere; {fits}",
+        model.name(),
+        names.join(", "),
+        task.name(),
+        task.dimensions()
+    ))
 }
 
 /// `, joint 6 locked at 149°` (empty for a healthy arm), to follow a robot name.
@@ -366,6 +431,7 @@ impl QueryCmd {
                 cube: [key.i, key.j, key.k],
                 centre: [c.x, c.y, c.z],
                 in_workspace: d.is_some(),
+                task: map.header().task,
                 dexterity: d,
                 reached_attitudes: reached.as_deref(),
             };
@@ -373,12 +439,13 @@ impl QueryCmd {
         } else {
             match d {
                 Some(d) => println!(
-                    "point ({x}, {y}, {z}) m is in cube {key} centred at ({:.3}, {:.3}, {:.3}) m: D = {d:.4} ({} of {} attitudes)",
+                    "point ({x}, {y}, {z}) m is in cube {key} centred at ({:.3}, {:.3}, {:.3}) m: D = {d:.4} ({} of {} targets, task {})",
                     c.x,
                     c.y,
                     c.z,
                     reached.as_ref().map_or(0, |r| r.len()),
-                    map.attitude_count()
+                    map.attitude_count(),
+                    map.header().task.name()
                 ),
                 None => {
                     println!("point ({x}, {y}, {z}) m is in cube {key}, which is outside the workspace of this map")
@@ -395,6 +462,8 @@ struct QueryAnswer<'a> {
     cube: [i32; 3],
     centre: [f64; 3],
     in_workspace: bool,
+    /// `pose` or `position`.
+    task: Task,
     dexterity: Option<f64>,
     reached_attitudes: Option<&'a [usize]>,
 }

@@ -5,8 +5,9 @@
 use super::header::{MapStats, Provenance};
 use super::map::{DexterityMap, MapCell};
 use super::{BOUNDARY_SALT, MapEffort, MapError, MapSettings, Progress, SEEDS_PER_CUBE, WorkspaceMode, mix};
+use crate::attitude::Task;
 use crate::grid::{GridError, GridKey, NEIGHBOUR_OFFSETS, VoxelGrid};
-use crate::ik::{IkOptions, IkSolution, IkSolver};
+use crate::ik::{IkOptions, IkSolution, IkSolver, TaskMask};
 use crate::math::{Pose, Real, Rotation3, Translation3, Vector3};
 use crate::model::Model;
 use crate::workspace;
@@ -37,6 +38,12 @@ pub fn build(model: &Model, settings: &MapSettings, progress: &dyn Progress) -> 
         });
     }
     settings.ik.validate()?;
+    if settings.attitudes.task() == Task::Axis {
+        return Err(MapError::Settings {
+            field: "task",
+            message: "`axis` needs the IK axis mode, which this build does not have yet".into(),
+        });
+    }
     let settings = &effective_settings(settings);
     let (grid, mut cubes) = workspace_cubes(model, settings, progress)?;
     let counters = Counters::default();
@@ -346,6 +353,10 @@ impl Builder<'_> {
     fn options(&self, restarts: usize) -> IkOptions {
         IkOptions {
             random_restarts: restarts,
+            mask: match self.settings.attitudes.task() {
+                Task::Position => TaskMask::Position,
+                Task::Pose | Task::Axis => self.settings.ik.mask,
+            },
             ..self.settings.ik.clone()
         }
     }
@@ -357,7 +368,15 @@ impl Builder<'_> {
         I: Fn() -> S + Sync + Send,
         F: Fn(&mut Query<'_, '_>, &mut S, usize) -> T + Sync + Send,
     {
-        run_stage(self.model, &self.counters, self.progress, name, self.cells(), scratch, task)
+        run_stage(
+            self.model,
+            &self.counters,
+            self.progress,
+            name,
+            self.cells(),
+            scratch,
+            task,
+        )
     }
 
     /// Pass 1: per query, the cube's Monte Carlo seeds nearest in tool orientation,

@@ -10,7 +10,7 @@
 //! each candidate's random stream derives from `(seed, cube key)`, so the result
 //! does not depend on the thread count.
 
-use super::build::{CubeSeeds, Counters, run_stage};
+use super::build::{Counters, CubeSeeds, run_stage};
 use super::{FILL_SALT, MapSettings, Progress, mix};
 use crate::grid::{GridKey, NEIGHBOUR_OFFSETS};
 use crate::ik::{IkOptions, TaskMask};

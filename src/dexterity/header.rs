@@ -2,7 +2,7 @@
 //! grid, attitude set and provenance, and checked once when a map is loaded.
 
 use super::{MAP_FORMAT_VERSION, MapBudget, MapEffort, MapError, MapSettings, WorkspaceMode};
-use crate::attitude::{AttitudeKind, AttitudeSet};
+use crate::attitude::{AttitudeKind, AttitudeSet, Task};
 use crate::grid::VoxelSize;
 use crate::math::Real;
 use crate::model::{LockedJoint, Model};
@@ -26,7 +26,9 @@ pub struct MapHeader {
     pub locks: Vec<LockedJoint>,
     /// Cube side.
     pub voxel: VoxelSize,
-    /// Attitude set, written e.g. `euler:72` or `uniform:500`.
+    /// The IK task of every query: `pose`, `axis` or `position` (decided by the target set).
+    pub task: Task,
+    /// Target set, written e.g. `euler:72`, `uniform:500`, `directions:100` or `position`.
     pub attitudes: AttitudeKind,
     /// Number of attitudes.
     pub attitude_count: usize,
@@ -162,6 +164,7 @@ impl MapHeader {
             dof: p.dof,
             locks: p.locks.clone(),
             voxel,
+            task: attitudes.task(),
             attitudes: attitudes.kind(),
             attitude_count: attitudes.len(),
             attitude_fingerprint: attitude_fingerprint(attitudes),
@@ -182,6 +185,17 @@ impl MapHeader {
     /// count and fingerprint (the one check a loaded map's attitudes get).
     pub(crate) fn into_parts(self) -> Result<(Provenance, VoxelSize, AttitudeSet, WorkspaceCounts), MapError> {
         let attitudes = AttitudeSet::new(self.attitudes)?;
+        if attitudes.task() != self.task {
+            return Err(MapError::Settings {
+                field: "task",
+                message: format!(
+                    "`{}` does not fit the target set `{}` (a `{}` set)",
+                    self.task.name(),
+                    self.attitudes,
+                    attitudes.task().name()
+                ),
+            });
+        }
         if attitudes.len() != self.attitude_count || attitude_fingerprint(&attitudes) != self.attitude_fingerprint {
             return Err(MapError::Settings {
                 field: "attitudes",

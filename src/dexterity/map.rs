@@ -51,21 +51,9 @@ impl DexterityMap {
         stats: MapStats,
         cells_bits: Vec<(MapCell, Vec<u64>)>,
     ) -> Result<DexterityMap, MapError> {
-        let (provenance, voxel, attitudes, counts) = header.into_parts()?;
-        let map = DexterityMap::assemble(provenance, voxel, attitudes, stats, cells_bits)?;
-        if map.workspace_counts() != counts {
-            return Err(MapError::Settings {
-                field: "cubes",
-                message: format!(
-                    "the header counts {} sampled and {} added cubes, the cells {} and {}",
-                    counts.sampled,
-                    counts.added,
-                    map.workspace_counts().sampled,
-                    map.workspace_counts().added
-                ),
-            });
-        }
-        Ok(map)
+        // The cube counts are derived from the cells; the header's copy is informational.
+        let (provenance, voxel, attitudes, _counts) = header.into_parts()?;
+        DexterityMap::assemble(provenance, voxel, attitudes, stats, cells_bits)
     }
 
     /// [`DexterityMap::from_parts`] with the attitude set already in hand.

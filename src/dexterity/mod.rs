@@ -47,7 +47,8 @@ use serde::{Deserialize, Serialize};
 
 /// Version of the map format and of the builder's semantics. 2: the build time
 /// left the file (content identity), locks record their joint kind. 3: the
-/// header records the workspace definition and its sampled and added cube counts.
+/// header records the workspace definition and its sampled and added cube counts,
+/// and the task (`pose`, `axis`, `position`).
 pub const MAP_FORMAT_VERSION: u32 = 3;
 
 /// Most Monte Carlo configurations kept per cube as IK seeds.
