@@ -4,7 +4,7 @@ use super::args::{RobotArgs, output_path, parse_numbers, parse_voxel};
 use super::progress::Bar;
 use anyhow::{Context, Result, bail};
 use dexspace::attitude::{AttitudeSet, Task};
-use dexspace::dexterity::{self, Audit, DexterityMap, MapEffort, MapSettings, WorkspaceMode};
+use dexspace::dexterity::{self, Audit, DexterityMap, MapEffort, MapSettings, WorkspaceMode, checkpoint};
 use dexspace::grid::VoxelSize;
 use dexspace::io::{export, mapfile};
 use dexspace::math::Vector3;
@@ -242,6 +242,12 @@ pub(crate) struct MapCmd {
     /// Print JSON: {"voxels","reachable_voxels","mean_dexterity","seconds","ik_queries"}.
     #[arg(long)]
     json: bool,
+    /// Build one shard of the attitudes into a shard file for `dexspace merge`.
+    #[command(flatten)]
+    shard: super::shard::ShardArgs,
+    /// Save finished attitude blocks here; the same command run again resumes from them.
+    #[arg(long, value_name = "DIR")]
+    checkpoint: Option<PathBuf>,
 }
 
 /// `map --json` (and the start of `bench map --json`): what the map holds and
@@ -317,7 +323,22 @@ impl MapCmd {
         for w in &warnings {
             eprintln!("warning: {w}");
         }
-        let (map, seconds) = timed_build(&model, &settings, self.quiet)?;
+        let shard = self.shard.resolve()?;
+        if shard.is_some() && self.plot.is_some() {
+            bail!("--plot needs the whole map: draw it after `dexspace merge`");
+        }
+        let (map, seconds) = if shard.is_none() && self.checkpoint.is_none() {
+            timed_build(&model, &settings, self.quiet)?
+        } else {
+            let started = Instant::now();
+            let share = shard.unwrap_or(dexspace::shard::Shard::WHOLE);
+            let bar = Bar::new(self.quiet);
+            let map = checkpoint::build_share(&model, &settings, share, self.checkpoint.as_deref(), &bar)?;
+            (map, started.elapsed().as_secs_f64())
+        };
+        if let Some(shard) = shard {
+            return super::shard::save_map_shard(&map, shard, &self.out, seconds, self.json);
+        }
         mapfile::save(&map, &self.out)?;
         if let Some(dir) = &self.plot {
             super::figures::map_figures(dir, &map, "")?;
@@ -473,15 +494,20 @@ pub(crate) struct ExportCmd {
     /// Map file.
     #[arg(long)]
     map: PathBuf,
-    /// Output: `.csv` (header x,y,z,D) or `.npy` (N×4 float64).
+    /// Output: `.csv` (header x,y,z,D) or `.npy` (N×4 float64); `.h5` with `--format reuleaux`.
     #[arg(long)]
     out: PathBuf,
+    #[command(flatten)]
+    format: super::export_format::FormatArg,
 }
 
 impl ExportCmd {
     pub(crate) fn run(self) -> Result<ExitCode> {
         let map = mapfile::load(&self.map)?;
         output_path(&self.out, "--out")?;
+        if self.format.write_other(&map, &self.out)? {
+            return Ok(ExitCode::SUCCESS);
+        }
         let rows: Vec<Vec<f64>> = map.points().map(|(p, d)| vec![p[0], p[1], p[2], d]).collect();
         export::write_table(&self.out, &["x", "y", "z", "D"], &rows)?;
         println!("wrote {} rows to {}", rows.len(), self.out.display());

@@ -1,15 +1,23 @@
 //! The command-line interface: parse → validate → call the library → print.
 
+// First, so its `out!`/`outln!` macros are in scope in every module below.
+#[macro_use]
+pub(crate) mod out;
+
 pub mod args;
 mod demo;
+mod export_format;
 mod figures;
 mod follow;
 mod ik;
 mod kin;
 mod map;
+mod merge;
 mod plan;
 mod progress;
+mod shard;
 mod survey;
+mod view;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -21,6 +29,10 @@ use std::process::ExitCode;
 pub struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Overwrite outputs even when the file is an input of this command or holds
+    /// another kind of content (symlinks, devices and directories are never replaced).
+    #[arg(long, global = true)]
+    force: bool,
 }
 
 #[derive(Debug, Subcommand)]
@@ -51,6 +63,10 @@ enum Command {
     Compare(plan::CompareCmd),
     /// Fault-tolerance survey: every joint locked at N angles, what the arm keeps.
     Survey(survey::SurveyCmd),
+    /// An interactive 3D viewer (one self-contained HTML file): map, plans, arm.
+    View(view::ViewCmd),
+    /// Merge the parts of sharded `map --shard` / `survey --shard` runs.
+    Merge(merge::MergeCmd),
     /// Benchmarks measured by the tool itself.
     #[command(subcommand)]
     Bench(BenchCmd),
@@ -67,6 +83,7 @@ enum BenchCmd {
 /// Runs the parsed command. `Ok(code)` for results (0 success, 1 "no solution"-type
 /// outcomes); `Err` for bad input (exit code 2).
 pub fn run(cli: Cli) -> Result<ExitCode> {
+    dexspace::io::policy::set_force(cli.force);
     match cli.command {
         Command::Demo(c) => c.run(),
         Command::Robot(c) => c.run(),
@@ -83,5 +100,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Plan(c) => c.run(),
         Command::Compare(c) => c.run(),
         Command::Survey(c) => c.run(),
+        Command::View(c) => c.run(),
+        Command::Merge(c) => c.run(),
     }
 }

@@ -29,12 +29,14 @@
 
 mod audit;
 mod build;
+pub mod checkpoint;
 mod fill;
 pub mod header;
 pub mod map;
+pub mod shard;
 
 pub use audit::{Audit, audit};
-pub use build::build;
+pub use build::{AttitudeBlock, Prepared, build};
 pub use fill::interior_holes;
 pub use header::{MapHeader, MapStats, WorkspaceCounts};
 pub use map::{DexterityMap, MapCell};

@@ -13,8 +13,12 @@
 //!   `m` is `|step| + Q(D(m))`, which is optimal for that cost; or the paper's literal
 //!   variants (Q in the priority only, [`QIn::Priority`]; a greedy walk, [`SearchKind::Greedy`]).
 //! - [`plan`] returns a [`SearchResult`]: a [`Plan`], "unreachable", or (greedy walk) where
-//!   it got stuck. Errors are for bad input only; [`snap_point`] turns a world point into
-//!   its cube and says why it cannot be used (with the nearest usable cube) if so.
+//!   it got stuck. Start and goal are exempt from the dexterity rule. Errors are for bad
+//!   input and unusable endpoints; [`snap_point`] turns a world point into its cube and
+//!   says why it cannot be used (with the nearest usable cube) if so; [`snap_endpoint`]
+//!   moves it there instead.
+//! - [`widest_k`] is the largest threshold that still connects start and goal (a
+//!   widest-path search); [`auto_k`] the `auto` threshold derived from it.
 //! - [`compare`] gives the paper's plain-versus-improved numbers.
 //!
 //! Costs are totally ordered floats (NaN cannot arise: dexterities are checked to lie in
@@ -45,12 +49,16 @@ mod lattice;
 mod map;
 mod metrics;
 mod space;
+mod widest;
 
 pub use attitude::AttitudeConstrained;
 pub use cost::{Blocked, CostError, CostModel, DEFAULT_K, DEFAULT_LAMBDA};
-pub use endpoint::{Endpoint, EndpointError, Location, Nearest, nearest_traversable, snap_point};
+pub use endpoint::{
+    Endpoint, EndpointError, Location, Nearest, Snapped, nearest_traversable, nearest_usable, snap_endpoint, snap_point,
+};
 pub use metrics::{Comparison, PathSample, PlanMetrics, compare, percent_change};
 pub use space::{DexteritySpace, GridSpace, SpaceError};
+pub use widest::{AUTO_K_CAP, auto_k, widest_k};
 
 use crate::grid::GridKey;
 
@@ -260,9 +268,11 @@ impl PlanError {
 
 /// Plans from cube `start` to cube `goal` over `space`.
 ///
-/// Fails (with the nearest traversable cube and its distance) when an endpoint is not a
-/// cube of the space or cannot be entered under `options.cost`, and on invalid cost
-/// parameters or an invalid space. `start == goal` gives a one-cube plan of length 0.
+/// The start and the goal are exempt from the dexterity rule: the threshold `k` (and, in
+/// reading B, `D = 0`) forbids only the cubes in between; entering the goal costs
+/// [`CostModel::endpoint_penalty`]. Fails (with the nearest usable cube and its
+/// distance) when an endpoint is not a workspace cube of the space or is not allowed, and
+/// on invalid cost parameters or an invalid space. `start == goal` gives a one-cube plan of length 0.
 ///
 /// Deterministic: the same input gives the same path. Memory is O(number of cubes the
 /// space indexes), whatever their bounding box.
@@ -282,6 +292,7 @@ pub fn plan<S: DexteritySpace + ?Sized>(
             blocked: Blocked::NotInWorkspace,
         });
     };
+    lattice.set_goal(goal);
     match options.search {
         SearchKind::AStar => astar::search(&mut lattice, start, goal, options.q_in),
         SearchKind::Greedy => greedy::walk(&mut lattice, start, goal, options.greedy_step_limit),
