@@ -19,6 +19,7 @@
 //!     voxel: dexspace::grid::VoxelSize::new(2.0).unwrap(), // m
 //!     attitudes: AttitudeSet::uniform(27).unwrap(),
 //!     samples: 20_000,
+//!     workspace: dexterity::WorkspaceMode::Sampled,
 //!     seed: 1,
 //!     effort: dexterity::MapEffort::Fast,
 //!     ik: dexterity::MapSettings::default_ik(),
