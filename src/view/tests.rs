@@ -13,6 +13,7 @@ pub(crate) fn tiny_map() -> DexterityMap {
         samples: 1,
         seed: 1,
         effort: crate::dexterity::MapEffort::Fast,
+        workspace: crate::dexterity::WorkspaceMode::Sampled,
         ik: MapSettings::default_ik(),
     };
     let header = MapHeader::expected(&model, &settings);
