@@ -5,7 +5,7 @@ use crate::errors::{io_error, require_file, require_parent_dir, value_error};
 use crate::progress::{Display, Monitor, run_interruptible};
 use crate::robot::Robot;
 use dexspace::attitude::AttitudeSet;
-use dexspace::dexterity::{self, DexterityMap, MapEffort, MapError, MapSettings};
+use dexspace::dexterity::{self, DexterityMap, MapEffort, MapError, MapSettings, WorkspaceMode};
 use dexspace::grid::VoxelSize;
 use dexspace::io::mapfile;
 use dexspace::math::Vector3;
@@ -43,8 +43,14 @@ fn settings(
     samples: usize,
     seed: u64,
     task: &str,
+    workspace: &str,
     exhaustive: bool,
 ) -> PyResult<MapSettings> {
+    let workspace = match workspace {
+        "filled" => WorkspaceMode::Filled,
+        "sampled" => WorkspaceMode::Sampled,
+        w => return Err(value_error(format!("workspace `{w}`: expected filled or sampled"))),
+    };
     match task {
         "pose" => {}
         t if TASKS.contains(&t) => {
@@ -64,6 +70,7 @@ fn settings(
         voxel,
         attitudes,
         samples,
+        workspace,
         seed,
         effort: if exhaustive {
             MapEffort::Exhaustive
@@ -80,7 +87,7 @@ impl Map {
     /// the GIL. `progress`: `False`, `True` (a bar on `sys.stderr`) or a callable
     /// `f(stage, done, total)`. Ctrl-C interrupts the build (`KeyboardInterrupt`).
     #[staticmethod]
-    #[pyo3(signature = (robot, voxel=1.0, attitudes="euler:72", samples=200_000, seed=1, task="pose", progress=None, exhaustive=false))]
+    #[pyo3(signature = (robot, voxel=1.0, attitudes="euler:72", samples=200_000, seed=1, task="pose", workspace="filled", progress=None, exhaustive=false))]
     #[allow(clippy::too_many_arguments)]
     fn build(
         py: Python<'_>,
@@ -90,10 +97,11 @@ impl Map {
         samples: usize,
         seed: u64,
         task: &str,
+        workspace: &str,
         progress: Option<&Bound<'_, PyAny>>,
         exhaustive: bool,
     ) -> PyResult<Map> {
-        let settings = settings(voxel, attitudes, samples, seed, task, exhaustive)?;
+        let settings = settings(voxel, attitudes, samples, seed, task, workspace, exhaustive)?;
         let display = match progress {
             Some(p) => Display::from_arg(p)?,
             None => Display::Quiet,

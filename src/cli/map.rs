@@ -3,8 +3,8 @@
 use super::args::{RobotArgs, output_path, parse_numbers, parse_voxel};
 use super::progress::Bar;
 use anyhow::{Context, Result, bail};
-use dexspace::attitude::AttitudeSet;
-use dexspace::dexterity::{self, Audit, DexterityMap, MapEffort, MapSettings, checkpoint};
+use dexspace::attitude::{AttitudeSet, Task};
+use dexspace::dexterity::{self, Audit, DexterityMap, MapEffort, MapSettings, WorkspaceMode, checkpoint};
 use dexspace::grid::VoxelSize;
 use dexspace::io::{export, mapfile};
 use dexspace::math::Vector3;
@@ -41,6 +41,43 @@ pub(crate) struct MapArgs {
     /// Reference mode: a large IK restart budget (slow).
     #[arg(long)]
     pub(crate) exhaustive: bool,
+    /// IK task at each cube centre: `pose` (default: the full tool pose at each
+    /// attitude, 6 constraints) or `position` (the tool position only, 3
+    /// constraints, D ∈ {0, 1}).
+    #[arg(long, value_enum, default_value_t = TaskArg::Pose)]
+    pub(crate) task: TaskArg,
+    /// Workspace cubes: `filled` (default: the sampled cubes closed by a flood fill
+    /// with position-only IK at the centres of neighbouring cubes, no holes) or
+    /// `sampled` (the paper's: cubes Monte Carlo samples fell in).
+    #[arg(long, value_enum, default_value_t = WorkspaceArg::Filled)]
+    pub(crate) workspace: WorkspaceArg,
+}
+
+/// `--task`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum TaskArg {
+    /// Full tool pose at each attitude.
+    Pose,
+    /// Tool position only.
+    Position,
+}
+
+/// `--workspace`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum WorkspaceArg {
+    /// Sampled cubes only (the paper's definition).
+    Sampled,
+    /// Sampled cubes closed by the position-IK flood fill.
+    Filled,
+}
+
+impl From<WorkspaceArg> for WorkspaceMode {
+    fn from(w: WorkspaceArg) -> WorkspaceMode {
+        match w {
+            WorkspaceArg::Sampled => WorkspaceMode::Sampled,
+            WorkspaceArg::Filled => WorkspaceMode::Filled,
+        }
+    }
 }
 
 impl MapArgs {
@@ -48,15 +85,26 @@ impl MapArgs {
         if self.samples == 0 {
             bail!("--samples 0: need at least one Monte Carlo sample");
         }
-        let attitudes = match (&self.step, &self.attitudes) {
-            (Some(step), _) => AttitudeSet::euler_grid(*step).with_context(|| format!("--step {step}"))?,
-            (None, Some(spec)) => AttitudeSet::parse(spec).with_context(|| format!("--attitudes {spec}"))?,
-            (None, None) => AttitudeSet::euler_grid(DEFAULT_STEP_DEG).expect("72 divides 360"),
+        let attitudes = match (self.task, &self.step, &self.attitudes) {
+            (TaskArg::Position, None, None) => AttitudeSet::position(),
+            (TaskArg::Position, ..) => bail!("--task position tests no attitudes: drop --step/--attitudes"),
+            (TaskArg::Pose, Some(step), _) => {
+                AttitudeSet::euler_grid(*step).with_context(|| format!("--step {step}"))?
+            }
+            (TaskArg::Pose, None, Some(spec)) => {
+                let set = AttitudeSet::parse(spec).with_context(|| format!("--attitudes {spec}"))?;
+                if set.task() != Task::Pose {
+                    bail!("--attitudes {spec}: not an attitude set of the pose task (use euler:DEG or uniform:N)");
+                }
+                set
+            }
+            (TaskArg::Pose, None, None) => AttitudeSet::euler_grid(DEFAULT_STEP_DEG).expect("72 divides 360"),
         };
         Ok(MapSettings {
             voxel: self.voxel,
             attitudes,
             samples: self.samples,
+            workspace: self.workspace.into(),
             seed: self.seed,
             effort: if self.exhaustive {
                 MapEffort::Exhaustive
@@ -171,7 +219,7 @@ pub(crate) fn load_or_build(
             );
         }
         if let Ok(map) = mapfile::load(path)
-            && map.header() == expected
+            && map.header().same_settings(&expected)
         {
             return Ok((map, true));
         }
@@ -221,6 +269,19 @@ pub(crate) struct MapSummary {
     ik_iterations: u64,
     attitudes: usize,
     voxel: f64,
+    /// `sampled` or `filled`.
+    workspace: WorkspaceMode,
+    /// Workspace cubes Monte Carlo samples fell in.
+    sampled_voxels: usize,
+    /// Workspace cubes the fill added.
+    added_voxels: usize,
+    /// `pose` or `position`.
+    task: Task,
+    /// Problems found before building (e.g. too few free joints for the task).
+    warnings: Vec<String>,
+    /// Empty cubes enclosed by the workspace (not connected to the outside of its
+    /// bounding box through empty cubes).
+    interior_holes: usize,
 }
 
 impl MapSummary {
@@ -236,6 +297,12 @@ impl MapSummary {
             ik_iterations: s.ik_iterations,
             attitudes: map.attitude_count(),
             voxel: map.voxel(),
+            workspace: map.header().workspace,
+            task: map.header().task,
+            warnings: Vec::new(),
+            sampled_voxels: map.workspace_counts().sampled,
+            added_voxels: map.workspace_counts().added,
+            interior_holes: map.interior_holes(),
         }
     }
 }
@@ -256,6 +323,10 @@ impl MapCmd {
             && !dir.is_dir()
         {
             bail!("--plot `{}`: directory does not exist", dir.display());
+        }
+        let warnings: Vec<String> = task_warning(&model, settings.attitudes.task()).into_iter().collect();
+        for w in &warnings {
+            eprintln!("warning: {w}");
         }
         let shard = self.shard.resolve()?;
         if shard.is_some() && self.plot.is_some() {
@@ -278,14 +349,19 @@ impl MapCmd {
             super::figures::map_figures(dir, &map, "")?;
         }
         if self.json {
-            outln!("{}", serde_json::to_string(&MapSummary::new(&map, seconds))?);
+            let summary = MapSummary {
+                warnings,
+                ..MapSummary::new(&map, seconds)
+            };
+            outln!("{}", serde_json::to_string(&summary)?);
         } else {
             let s = map.stats();
             outln!(
-                "dexterity map of `{}` ({} free joints{}), voxel {} m, {} attitudes ({})",
+                "dexterity map of `{}` ({} free joints{}), task {}, voxel {} m, {} targets ({})",
                 model.name(),
                 model.dof(),
                 locks_text(&model),
+                map.header().task.name(),
                 map.voxel(),
                 map.attitude_count(),
                 map.attitudes().spec_string()
@@ -297,6 +373,17 @@ impl MapCmd {
                 map.mean_dexterity(),
                 dexspace::attitude::dexterity_standard_error(0.5, map.attitude_count())
             );
+            let counts = map.workspace_counts();
+            outln!(
+                "workspace {}: {} sampled cubes + {} added by the fill, {} interior holes",
+                match map.header().workspace {
+                    WorkspaceMode::Sampled => "sampled",
+                    WorkspaceMode::Filled => "filled",
+                },
+                counts.sampled,
+                counts.added,
+                map.interior_holes()
+            );
             outln!(
                 "{seconds:.2} s, {:.0} cubes/s, {} IK queries ({:.0}/s)",
                 map.len() as f64 / seconds,
@@ -307,6 +394,32 @@ impl MapCmd {
         }
         Ok(ExitCode::SUCCESS)
     }
+}
+
+/// The warning for a task with more constraints than `model` has free joints: it
+/// names the free joints and the task that fits (the map would be all zero but
+/// for singular luck).
+pub(crate) fn task_warning(model: &Model, task: Task) -> Option<String> {
+    let free = model.dof();
+    if free >= task.dimensions() {
+        return None;
+    }
+    let names: Vec<&str> = model.joints().iter().map(|j| j.name.as_str()).collect();
+    // Of the tasks `map` offers, the one that fits.
+    let fits = match Task::fitting(free)
+        .filter(|t| *t != Task::Axis)
+        .or(Task::fitting(free.min(3)))
+    {
+        Some(t) => format!("--task {} ({} constraints) fits", t.name(), t.dimensions()),
+        None => "no task fits".to_string(),
+    };
+    Some(format!(
+        "`{}` has {free} free joints ({}) but --task {} has {} constraints, so D would be 0 almost everywhere; {fits}",
+        model.name(),
+        names.join(", "),
+        task.name(),
+        task.dimensions()
+    ))
 }
 
 /// `, joint 6 locked at 149°` (empty for a healthy arm), to follow a robot name.
@@ -344,6 +457,7 @@ impl QueryCmd {
                 cube: [key.i, key.j, key.k],
                 centre: [c.x, c.y, c.z],
                 in_workspace: d.is_some(),
+                task: map.header().task,
                 dexterity: d,
                 reached_attitudes: reached.as_deref(),
             };
@@ -351,12 +465,13 @@ impl QueryCmd {
         } else {
             match d {
                 Some(d) => outln!(
-                    "point ({x}, {y}, {z}) m is in cube {key} centred at ({:.3}, {:.3}, {:.3}) m: D = {d:.4} ({} of {} attitudes)",
+                    "point ({x}, {y}, {z}) m is in cube {key} centred at ({:.3}, {:.3}, {:.3}) m: D = {d:.4} ({} of {} targets, task {})",
                     c.x,
                     c.y,
                     c.z,
                     reached.as_ref().map_or(0, |r| r.len()),
-                    map.attitude_count()
+                    map.attitude_count(),
+                    map.header().task.name()
                 ),
                 None => {
                     outln!("point ({x}, {y}, {z}) m is in cube {key}, which is outside the workspace of this map")
@@ -373,6 +488,8 @@ struct QueryAnswer<'a> {
     cube: [i32; 3],
     centre: [f64; 3],
     in_workspace: bool,
+    /// `pose` or `position`.
+    task: Task,
     dexterity: Option<f64>,
     reached_attitudes: Option<&'a [usize]>,
 }

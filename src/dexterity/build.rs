@@ -2,11 +2,13 @@
 //! pass, propagation and boundary restarts (see the module docs of
 //! [`crate::dexterity`]), each run by one parallel driver, [`Builder::stage`].
 
+use super::header::WorkspaceCounts;
 use super::header::{MapHeader, MapStats, Provenance};
 use super::map::{DexterityMap, MapCell};
-use super::{BOUNDARY_SALT, MapEffort, MapError, MapSettings, Progress, SEEDS_PER_CUBE, mix};
+use super::{BOUNDARY_SALT, MapEffort, MapError, MapSettings, Progress, SEEDS_PER_CUBE, WorkspaceMode, mix};
+use crate::attitude::Task;
 use crate::grid::{GridError, GridKey, NEIGHBOUR_OFFSETS, VoxelGrid};
-use crate::ik::{IkOptions, IkSolution, IkSolver};
+use crate::ik::{IkOptions, IkSolution, IkSolver, TaskMask};
 use crate::math::{Pose, Real, Rotation3, Translation3, Vector3};
 use crate::model::Model;
 use crate::workspace;
@@ -66,6 +68,8 @@ pub struct Prepared<'m> {
     grid: VoxelGrid,
     cubes: Vec<CubeSeeds>,
     neighbours: Vec<Vec<u32>>,
+    /// IK effort of the workspace fill (added to the map's once, in `finish`).
+    fill_stats: MapStats,
 }
 
 impl<'m> Prepared<'m> {
@@ -78,8 +82,33 @@ impl<'m> Prepared<'m> {
             });
         }
         settings.ik.validate()?;
+        if settings.attitudes.task() == Task::Axis {
+            return Err(MapError::Settings {
+                field: "task",
+                message: "`axis` needs the IK axis mode, which this build does not have yet".into(),
+            });
+        }
         let settings = effective_settings(settings);
-        let (grid, cubes) = workspace_cubes(model, &settings, progress)?;
+        let (grid, mut cubes) = workspace_cubes(model, &settings, progress)?;
+        let counters = Counters::default();
+        let grid = match settings.workspace {
+            WorkspaceMode::Sampled => grid,
+            WorkspaceMode::Filled => {
+                if super::fill::fill(model, &settings, &mut cubes, &counters, progress) == 0 {
+                    grid
+                } else {
+                    // Added cubes may lie outside the samples' bounding box.
+                    let first = cubes.first().expect("added cubes").key;
+                    let (lo, hi) = cubes.iter().fold((first, first), |(lo, hi), c| {
+                        (
+                            GridKey::new(lo.i.min(c.key.i), lo.j.min(c.key.j), lo.k.min(c.key.k)),
+                            GridKey::new(hi.i.max(c.key.i), hi.j.max(c.key.j), hi.k.max(c.key.k)),
+                        )
+                    });
+                    VoxelGrid::from_size_keys(settings.voxel, lo, hi)?
+                }
+            }
+        };
         let neighbours = neighbour_table(&grid, &cubes);
         Ok(Prepared {
             model,
@@ -87,6 +116,7 @@ impl<'m> Prepared<'m> {
             grid,
             cubes,
             neighbours,
+            fill_stats: counters.stats(),
         })
     }
 
@@ -106,7 +136,17 @@ impl<'m> Prepared<'m> {
             &Provenance::of(self.model, &self.settings),
             self.settings.voxel,
             &self.settings.attitudes,
+            self.workspace_counts(),
         )
+    }
+
+    /// Workspace cubes by origin.
+    fn workspace_counts(&self) -> WorkspaceCounts {
+        let sampled = self.cubes.iter().filter(|c| c.samples > 0).count();
+        WorkspaceCounts {
+            sampled,
+            added: self.cubes.len() - sampled,
+        }
     }
 
     /// Runs every stage for `attitudes` (increasing, each below
@@ -152,7 +192,7 @@ impl<'m> Prepared<'m> {
         let n_cells = self.cubes.len();
         let mut seen = vec![false; n_att];
         let mut bits = vec![0u64; n_cells * words];
-        let mut stats = MapStats::default();
+        let mut stats = self.fill_stats.clone();
         let bad = |message: String| MapError::Settings {
             field: "attitude block",
             message,
@@ -206,12 +246,12 @@ impl<'m> Prepared<'m> {
     }
 }
 
-/// Per-cube Monte Carlo seeds.
-struct CubeSeeds {
-    key: GridKey,
-    samples: u32,
-    configs: Vec<Real>,
-    rotations: Vec<Rotation3<Real>>,
+/// Per-cube IK seeds: Monte Carlo configurations, or the fill's solution.
+pub(super) struct CubeSeeds {
+    pub(super) key: GridKey,
+    pub(super) samples: u32,
+    pub(super) configs: Vec<Real>,
+    pub(super) rotations: Vec<Rotation3<Real>>,
 }
 
 /// Samples the workspace and returns its grid and its cubes with their seed
@@ -365,7 +405,7 @@ impl State {
 
 /// IK effort over all tasks of a build.
 #[derive(Default)]
-struct Counters {
+pub(super) struct Counters {
     queries: AtomicU64,
     searches: AtomicU64,
     iterations: AtomicU64,
@@ -422,14 +462,14 @@ struct Builder<'a> {
 }
 
 /// A thread's IK solver and the running task's IK tally, handed to each stage's task.
-struct Query<'s, 'm> {
+pub(super) struct Query<'s, 'm> {
     solver: &'s mut IkSolver<'m>,
     tally: &'s mut Tally,
 }
 
 impl Query<'_, '_> {
     /// Solves one query and records its IK effort.
-    fn solve(&mut self, target: &Pose, seeds: &[&[Real]], options: &IkOptions, stream: u64) -> IkSolution {
+    pub(super) fn solve(&mut self, target: &Pose, seeds: &[&[Real]], options: &IkOptions, stream: u64) -> IkSolution {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(stream);
         let sol = self
             .solver
@@ -464,6 +504,10 @@ impl Builder<'_> {
     fn options(&self, restarts: usize) -> IkOptions {
         IkOptions {
             random_restarts: restarts,
+            mask: match self.settings.attitudes.task() {
+                Task::Position => TaskMask::Position,
+                Task::Pose | Task::Axis => self.settings.ik.mask,
+            },
             ..self.settings.ik.clone()
         }
     }
@@ -479,29 +523,15 @@ impl Builder<'_> {
         I: Fn() -> S + Sync + Send,
         F: Fn(&mut Query<'_, '_>, &mut S, usize) -> T + Sync + Send,
     {
-        self.progress.start(name, self.cells() as u64);
-        let results = (0..self.cells())
-            .into_par_iter()
-            .map_init(
-                || (IkSolver::new(self.model), scratch()),
-                |(solver, scratch), cell| {
-                    let mut tally = Tally::default();
-                    let out = task(
-                        &mut Query {
-                            solver,
-                            tally: &mut tally,
-                        },
-                        scratch,
-                        cell,
-                    );
-                    self.counters.add(&tally);
-                    self.progress.advance(1);
-                    out
-                },
-            )
-            .collect();
-        self.progress.finish();
-        results
+        run_stage(
+            self.model,
+            &self.counters,
+            self.progress,
+            name,
+            self.cells(),
+            scratch,
+            task,
+        )
     }
 
     /// Pass 1: per query, the cube's Monte Carlo seeds nearest in tool orientation,
@@ -640,4 +670,49 @@ impl Builder<'_> {
         }
         state.apply(updates);
     }
+}
+
+/// The one parallel driver of the build's stages: runs `task` on every item
+/// `0..count` (a cell, or a fill candidate) with a per-thread IK solver and
+/// scratch value, adds each task's IK effort to `counters` and advances the
+/// progress display by one per item. Results come back in item order, and a task
+/// sees only its item and the state of the previous stage, so the outcome does
+/// not depend on the thread count.
+pub(super) fn run_stage<S, T, I, F>(
+    model: &Model,
+    counters: &Counters,
+    progress: &dyn Progress,
+    name: &str,
+    count: usize,
+    scratch: I,
+    task: F,
+) -> Vec<T>
+where
+    T: Send,
+    I: Fn() -> S + Sync + Send,
+    F: Fn(&mut Query<'_, '_>, &mut S, usize) -> T + Sync + Send,
+{
+    progress.start(name, count as u64);
+    let results = (0..count)
+        .into_par_iter()
+        .map_init(
+            || (IkSolver::new(model), scratch()),
+            |(solver, scratch), item| {
+                let mut tally = Tally::default();
+                let out = task(
+                    &mut Query {
+                        solver,
+                        tally: &mut tally,
+                    },
+                    scratch,
+                    item,
+                );
+                counters.add(&tally);
+                progress.advance(1);
+                out
+            },
+        )
+        .collect();
+    progress.finish();
+    results
 }
