@@ -106,16 +106,26 @@ impl MergeError {
 
 /// The first field in which two serialisable values differ: `(field, a's value, b's value)`.
 pub fn first_difference<S: Serialize>(a: &S, b: &S) -> (String, String, String) {
+    differences(a, b)
+        .into_iter()
+        .next()
+        .unwrap_or_else(|| ("settings".into(), "?".into(), "?".into()))
+}
+
+/// Every top-level field in which two serialisable values differ, by field name:
+/// `(field, a's value, b's value)`. A changed setting and the counts derived from
+/// it are then named together, whatever their order.
+pub fn differences<S: Serialize>(a: &S, b: &S) -> Vec<(String, String, String)> {
     let (a, b) = (serde_json::to_value(a), serde_json::to_value(b));
-    if let (Ok(serde_json::Value::Object(a)), Ok(serde_json::Value::Object(b))) = (&a, &b) {
-        for (key, va) in a {
+    let (Ok(serde_json::Value::Object(a)), Ok(serde_json::Value::Object(b))) = (&a, &b) else {
+        return Vec::new();
+    };
+    a.iter()
+        .filter_map(|(key, va)| {
             let vb = b.get(key).unwrap_or(&serde_json::Value::Null);
-            if va != vb {
-                return (key.clone(), va.to_string(), vb.to_string());
-            }
-        }
-    }
-    ("settings".into(), "?".into(), "?".into())
+            (va != vb).then(|| (key.clone(), va.to_string(), vb.to_string()))
+        })
+        .collect()
 }
 
 /// Checks that `parts` — (file, shard, settings) — are shards `0 … N-1` of one job,

@@ -79,6 +79,7 @@ fn map_bytes() -> &'static [u8] {
             voxel: dexspace::grid::VoxelSize::new(1.0).unwrap(),
             attitudes: AttitudeSet::parse("euler:120").unwrap(),
             samples: 2_000,
+            workspace: dexspace::dexterity::WorkspaceMode::Sampled,
             seed: 3,
             effort: MapEffort::Fast,
             ik: MapSettings::default_ik(),

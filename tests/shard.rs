@@ -48,6 +48,7 @@ fn settings(attitudes: usize) -> MapSettings {
         voxel: VoxelSize::new(3.0).expect("valid"),
         attitudes: AttitudeSet::uniform(attitudes).expect("valid"),
         samples: 5000,
+        workspace: dexspace::dexterity::WorkspaceMode::Filled,
         seed: 7,
         effort: MapEffort::Fast,
         ik: MapSettings::default_ik(),

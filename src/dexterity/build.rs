@@ -184,6 +184,12 @@ impl<'m> Prepared<'m> {
         })
     }
 
+    /// Drops the fill's IK effort from the statistics `finish` reports (for every
+    /// shard but the first, which alone counts it).
+    pub(crate) fn forget_fill_stats(&mut self) {
+        self.fill_stats = MapStats::default();
+    }
+
     /// The map from `blocks` (each attitude in at most one; attitudes in none stay
     /// unreached, as in a shard's share).
     pub fn finish(self, blocks: Vec<AttitudeBlock>) -> Result<DexterityMap, MapError> {

@@ -13,7 +13,7 @@
 use super::{AttitudeBlock, DexterityMap, MapError, MapHeader, MapSettings, MapStats, Prepared, Progress};
 use crate::io::write_atomic;
 use crate::model::{Fnv1a, Model};
-use crate::shard::{Shard, first_difference};
+use crate::shard::{Shard, differences};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -73,7 +73,12 @@ pub fn build_share(
     checkpoint: Option<&Path>,
     progress: &dyn Progress,
 ) -> Result<DexterityMap, CheckpointError> {
-    let prepared = Prepared::new(model, settings, progress)?;
+    let mut prepared = Prepared::new(model, settings, progress)?;
+    // Every shard repeats the workspace fill; only shard 0 counts its IK effort, so
+    // the merged statistics equal the unsharded build's.
+    if shard.index != 0 {
+        prepared.forget_fill_stats();
+    }
     let attitudes: Vec<usize> = shard.tasks(prepared.attitude_count()).collect();
     let Some(dir) = checkpoint else {
         let block = prepared.build_block(&attitudes, progress)?;
@@ -119,16 +124,20 @@ fn open(dir: &Path, meta: &Meta) -> Result<(), CheckpointError> {
             )
         })?;
         if stored != *meta {
-            let (field, this, there) = if stored.header != meta.header {
-                first_difference(&meta.header, &stored.header)
+            let found = if stored.header != meta.header {
+                differences(&meta.header, &stored.header)
             } else {
-                first_difference(meta, &stored)
+                differences(meta, &stored)
             };
+            let found: Vec<String> = found
+                .iter()
+                .map(|(field, this, there)| format!("{field} {there}, this build has {this}"))
+                .collect();
             return Err(error(
                 &path,
                 format!(
-                    "the checkpoint belongs to another build ({field} {there}, this build has {this}); \
-                     use another folder or remove it"
+                    "the checkpoint belongs to another build ({}); use another folder or remove it",
+                    found.join("; ")
                 ),
             ));
         }
