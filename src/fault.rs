@@ -128,16 +128,10 @@ pub fn lock(model: &Model, locks: &[JointLock]) -> Result<Model, LockError> {
 }
 
 /// Expands a joint vector of a locked model to the robot's full joint vector
-/// (source numbering), filling locked joints with their lock values.
+/// (source numbering), filling locked joints with their lock values: the same as
+/// [`Model::full_configuration`].
 pub fn expand_configuration(model: &Model, q: &[Real]) -> Vec<Real> {
-    let mut full = vec![0.0; model.source_dof()];
-    for (j, v) in model.joints().iter().zip(q) {
-        full[j.source_index] = *v;
-    }
-    for l in model.locks() {
-        full[l.source_index] = l.value;
-    }
-    full
+    model.full_configuration(q)
 }
 
 /// A short description of a model's failures for titles and reports: `healthy arm`,

@@ -30,8 +30,23 @@ fn unknown_joint_in_lock() {
 fn wrong_number_of_joint_values() {
     rejects(&["fk", "--q", "1,2,3"], &["1,2,3", "expected 7", "got 3"]);
     rejects(&["fk", "--q", "0,0,0,0,0,0,0,0"], &["expected 7", "got 8"]);
-    // A locked joint is excluded from --q.
-    rejects(&["fk", "--q", Q_ZERO, "--lock", "6=149"], &["expected 6", "got 7"]);
+    // On a locked model: the free joints, or every joint with the locked one at its value.
+    rejects(
+        &["fk", "--q", "0,0,0,0,0", "--lock", "6=149"],
+        &["expected 6", "or 7 (every joint", "got 5"],
+    );
+    rejects(
+        &["fk", "--q", Q_ZERO, "--lock", "6=149"],
+        &["joint 6 `j6` is locked at 149°", "gives 0°"],
+    );
+    rejects(
+        &["fk", "--q", "0,0,0,0,0,149.01,0", "--lock", "6=149"],
+        &["joint 6 `j6`", "149.01°"],
+    );
+    let full = json_of(&["fk", "--q", "0,0,0,0,0,149,0", "--lock", "6=149", "--json"]);
+    let free = json_of(&["fk", "--q", "0,0,0,0,0,0", "--lock", "6=149", "--json"]);
+    assert_eq!(full["position"], free["position"]);
+    assert_eq!(full["q"], free["q"]);
 }
 
 #[test]
@@ -258,7 +273,30 @@ fn ik_round_trip_through_the_binary() {
     let target = format!("{},{},{},{},{},{}", p[0], p[1], p[2], e[0], e[1], e[2]);
     let sol = json_of(&["ik", "--pose", &target, "--lock", "6=149", "--json"]);
     assert_eq!(sol["converged"], true);
-    assert_eq!(sol["q"].as_array().unwrap().len(), 6);
+    // Every joint of the robot file, by name, joint 6 at the lock value given above.
+    let full = numbers(&sol["q"]);
+    assert_eq!(full.len(), 7);
+    assert_eq!(numbers(&sol["q_free"]).len(), 6);
+    assert!((full[5] - 149f64.to_radians()).abs() < 1e-12, "{full:?}");
+    let joints = sol["joints"].as_array().unwrap();
+    let names: Vec<&str> = joints.iter().map(|j| j["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["j1", "j2", "j3", "j4", "j5", "j6", "j7"]);
+    let locked: Vec<bool> = joints.iter().map(|j| j["locked"].as_bool().unwrap()).collect();
+    assert_eq!(locked, [false, false, false, false, false, true, false]);
+    assert!((joints[5]["lock_value"].as_f64().unwrap() - 149f64.to_radians()).abs() < 1e-12);
+    // The full vector in degrees goes back into `fk` on the locked model and gives the
+    // pose of the free vector; so does the healthy robot at the same seven values.
+    let q_deg: Vec<String> = numbers(&sol["q_deg"]).iter().map(|v| format!("{v:.12}")).collect();
+    assert_eq!(q_deg.len(), 7);
+    let locked_back = json_of(&["fk", "--q", &q_deg.join(","), "--lock", "6=149", "--json"]);
+    let healthy_back = json_of(&["fk", "--q", &q_deg.join(","), "--json"]);
+    for back in [&locked_back, &healthy_back] {
+        for (a, b) in numbers(&back["position"]).iter().zip(&p) {
+            assert!((a - b).abs() < 1e-5, "{a} vs {b}");
+        }
+    }
+    assert_eq!(numbers(&locked_back["q"]).len(), 7);
+    assert_eq!(locked_back["joints"][5]["locked"], true);
 
     // Zero restarts still make one search (which may or may not converge).
     let out = dexspace(&["ik", "--pose", &target, "--lock", "6=149", "--restarts", "0", "--json"]);

@@ -9,7 +9,7 @@
 mod common;
 
 use common::png::assert_default_figure;
-use common::{exits, rejects, temp_dir};
+use common::{dexterous_pair, exits, rejects, temp_dir};
 use dexspace::dexterity::DexterityMap;
 use dexspace::fault::{self, JointLock};
 use dexspace::ik::{IkOptions, IkSolver};
@@ -513,25 +513,6 @@ fn text_point(p: [Real; 3]) -> String {
     format!("{},{},{}", p[0], p[1], p[2])
 }
 
-/// The most dexterous cube and its most dexterous neighbour (cell order breaks ties).
-fn dexterous_pair(map: &DexterityMap) -> ([Real; 3], [Real; 3]) {
-    let best = |cells: &mut dyn Iterator<Item = usize>| {
-        cells.fold(None, |acc: Option<usize>, n| match acc {
-            Some(a) if map.cell_dexterity(a) >= map.cell_dexterity(n) => Some(a),
-            _ => Some(n),
-        })
-    };
-    let first = best(&mut (0..map.len())).unwrap();
-    let key = map.cells()[first].key;
-    let mut neighbours = dexspace::grid::NEIGHBOUR_OFFSETS
-        .iter()
-        .filter_map(|o| key.checked_offset(o[0], o[1], o[2]))
-        .filter_map(|k| map.cell_index(k));
-    let second = best(&mut neighbours).unwrap();
-    let centre = |n: usize| point(&map.centre(map.cells()[n].key));
-    (centre(first), centre(second))
-}
-
 fn json(text: &str) -> Value {
     serde_json::from_str(text).unwrap_or_else(|e| panic!("not JSON ({e}): {text}"))
 }
@@ -567,21 +548,40 @@ fn cli_follows_a_planned_path_and_writes_the_trajectory() {
     assert_eq!(summary["within_limits"], true);
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text.lines();
-    assert_eq!(lines.next(), Some("s,x,y,z,alpha,beta,gamma,q1,q2,q3,q4,q5,q7"));
+    // Every joint of the robot file by name, the locked one marked (docs/conventions.md).
+    assert_eq!(
+        lines.next(),
+        Some("s,t,x,y,z,alpha,beta,gamma,j1,j2,j3,j4,j5,j6 (locked),j7")
+    );
     let rows: Vec<Vec<Real>> = lines
         .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
         .collect();
     assert_eq!(rows.len() as u64, summary["samples"].as_u64().unwrap());
-    assert!(rows.iter().all(|r| r.len() == 13));
-    // Joint angles in degrees reproduce the pose in the row (independent FK).
-    let model = locked_paper_arm();
+    assert!(rows.iter().all(|r| r.len() == 15));
+    // The locked column holds the lock value of the command line (149°) on every row.
+    assert!(rows.iter().all(|r| (r[13] - 149.0).abs() < 1e-9));
+    // Times start at 0 and increase.
+    assert_eq!(rows[0][1], 0.0);
+    assert!(rows.windows(2).all(|w| w[1][1] > w[0][1]));
+    // All seven angles in degrees, through FK of the healthy robot (which knows nothing of
+    // the lock), reproduce the pose in the row; so do the six free ones on the locked arm.
+    let (healthy, model) = (builtin::paper_7r(), locked_paper_arm());
     for row in [&rows[0], &rows[rows.len() / 2], &rows[rows.len() - 1]] {
-        let q: Vec<Real> = row[7..].iter().map(|v| v.to_radians()).collect();
-        let tool = tool_pose(&model, &q);
-        assert!((tool.translation.vector - Vector3::new(row[1], row[2], row[3])).norm() < 1e-6);
-        let r = euler_zyx(row[4].to_radians(), row[5].to_radians(), row[6].to_radians());
-        assert!(rotation_distance(&tool.rotation, &r) < 1e-6);
+        let full: Vec<Real> = row[8..].iter().map(|v| v.to_radians()).collect();
+        let free: Vec<Real> = [&full[..5], &full[6..]].concat();
+        for tool in [tool_pose(&healthy, &full), tool_pose(&model, &free)] {
+            assert!((tool.translation.vector - Vector3::new(row[2], row[3], row[4])).norm() < 1e-6);
+            let r = euler_zyx(row[5].to_radians(), row[6].to_radians(), row[7].to_radians());
+            assert!(rotation_distance(&tool.rotation, &r) < 1e-6);
+        }
     }
+    // The JSON names every joint and gives the full start and end vectors.
+    let joints = summary["joints"].as_array().unwrap();
+    assert_eq!(joints.len(), 7);
+    assert_eq!(joints[5]["locked"], true);
+    assert_eq!(summary["q_start"].as_array().unwrap().len(), 7);
+    let end: Vec<Real> = summary["q_end"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    assert!((end[5] - 149f64.to_radians()).abs() < 1e-12);
     assert!((rows.last().unwrap()[0] - summary["length"].as_f64().unwrap()).abs() < 1e-9);
     assert_default_figure(&png);
 }

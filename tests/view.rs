@@ -362,8 +362,9 @@ fn view_refuses_a_trajectory_that_is_not_of_the_maps_arm() {
     let text = std::fs::read_to_string(p("traj.csv")).unwrap();
     let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
     let mut fields: Vec<String> = lines[3].split(',').map(str::to_string).collect();
-    let q1: f64 = fields[7].parse().unwrap();
-    fields[7] = (q1 + 10.0).to_string();
+    // Columns s,t,x,y,z,alpha,beta,gamma, then j1 … j7 with j6 locked.
+    let q1: f64 = fields[8].parse().unwrap();
+    fields[8] = (q1 + 10.0).to_string();
     lines[3] = fields.join(",");
     let moved = page.dir.join("moved.csv");
     std::fs::write(&moved, lines.join("\n")).unwrap();
@@ -378,6 +379,26 @@ fn view_refuses_a_trajectory_that_is_not_of_the_maps_arm() {
             out_text,
         ],
         &["moved.csv", "line 4", "FK"],
+        &out,
+    );
+    // The locked joint's column away from the lock value (149°): the joint is named.
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let mut fields: Vec<String> = lines[2].split(',').map(str::to_string).collect();
+    fields[13] = "150".to_string();
+    lines[2] = fields.join(",");
+    let unlocked = page.dir.join("unlocked.csv");
+    std::fs::write(&unlocked, lines.join("\n")).unwrap();
+    refuses(
+        &[
+            "view",
+            "--map",
+            &p("j6.dexmap"),
+            "--trajectory",
+            unlocked.to_str().unwrap(),
+            "--out",
+            out_text,
+        ],
+        &["unlocked.csv", "line 3", "joint 6 `j6` is locked at 149°", "150°"],
         &out,
     );
     // A missing output directory is named before anything is read.

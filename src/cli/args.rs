@@ -114,23 +114,43 @@ pub(crate) fn split_list(text: &str) -> Vec<&str> {
         .collect()
 }
 
-/// Parses a joint vector for `model`: one value per free joint, or a named
+/// Parses a joint vector for `model`: one value per free joint, one per joint of the
+/// robot file (a locked model: each locked entry must be its lock value), or a named
 /// configuration such as `initial`.
 pub(crate) fn parse_configuration(model: &Model, text: &str) -> Result<Vec<f64>> {
     if let Some(q) = model.configuration(text.trim()) {
         return Ok(q.to_vec());
     }
     let items = split_list(text);
-    if items.len() != model.dof() {
+    let locked = !model.locks().is_empty();
+    let q = if items.len() == model.dof() {
+        items
+            .iter()
+            .zip(model.joints())
+            .map(|(s, j)| parse_joint_value(s, j.kind).with_context(|| format!("--q joint `{}`", j.name)))
+            .collect::<Result<Vec<f64>>>()?
+    } else if locked && items.len() == model.source_dof() {
+        let full = items
+            .iter()
+            .zip(model.source_joints())
+            .map(|(s, j)| parse_joint_value(s, j.kind).with_context(|| format!("--q joint `{}`", j.name)))
+            .collect::<Result<Vec<f64>>>()?;
+        model
+            .free_configuration(&full, dexspace::model::LOCK_VALUE_TOLERANCE)
+            .map_err(|e| anyhow!("--q `{text}`: {e}"))?
+    } else {
         let names: Vec<&str> = model.configurations().iter().map(|c| c.name.as_str()).collect();
         bail!(
             "--q `{text}`: expected {} joint values for `{}`{}, got {}{}",
             model.dof(),
             model.name(),
-            if model.locks().is_empty() {
-                ""
+            if locked {
+                format!(
+                    " (its free joints) or {} (every joint, locked ones at their lock values)",
+                    model.source_dof()
+                )
             } else {
-                " (locked joints excluded)"
+                String::new()
             },
             items.len(),
             if names.is_empty() {
@@ -139,12 +159,7 @@ pub(crate) fn parse_configuration(model: &Model, text: &str) -> Result<Vec<f64>>
                 format!(" (or a configuration name: {})", names.join(", "))
             }
         );
-    }
-    let q = items
-        .iter()
-        .zip(model.joints())
-        .map(|(s, j)| parse_joint_value(s, j.kind).with_context(|| format!("--q joint `{}`", j.name)))
-        .collect::<Result<Vec<f64>>>()?;
+    };
     model.check_configuration(&q, 1e-9).map_err(|e| anyhow!("--q: {e}"))?;
     Ok(q)
 }

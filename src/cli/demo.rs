@@ -16,6 +16,7 @@ use dexspace::report::demo::{
 use dexspace::report::{self, PathsOptions, SeriesOptions, markdown};
 use dexspace::survey::SurveySettings;
 use dexspace::trajectory::{self, AttitudePolicy, FollowOptions};
+use dexspace::view::{self, ArmTrajectory, PlanPath, ViewerInput};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -32,6 +33,8 @@ const SURVEY_ANGLES: usize = 4;
 const SURVEY_VOXEL: f64 = 2.0;
 const SURVEY_ATTITUDES: usize = 64;
 const SURVEY_SAMPLES: usize = 100_000;
+/// The interactive viewer page in the output folder.
+const VIEWER_FILE: &str = "viewer.html";
 /// The search coefficients λ (voxel lengths) of the sweep.
 const SWEEP_LAMBDAS: [f64; 5] = [0.1, 0.25, 0.5, 1.0, 2.0];
 
@@ -151,7 +154,7 @@ impl DemoCmd {
         );
         let (p, i) = self.plan_figures(&map_j6, &improved_options)?;
         let c = planner::compare(&p, &i);
-        let trajectory = self.follow_part(&arm_j6, &map_j6, &map_path, &i)?;
+        let (trajectory, viewer) = self.follow_part(&arm, &arm_j6, &map_j6, &map_path, (&p, &i))?;
         let survey = self.survey_part(&arm)?;
         let lambda_sweep = lambda_sweep(&map_j6, &improved_options)?;
 
@@ -171,6 +174,7 @@ impl DemoCmd {
             node_count_change: c.node_count_change,
             paper: PaperNumbers::PUBLISHED,
             trajectory,
+            viewer,
             survey,
             lambda_sweep,
         };
@@ -267,11 +271,12 @@ impl DemoCmd {
     /// the attitude chosen per cube and with each attitude reached at every cube held fixed?
     fn follow_part(
         &self,
+        arm: &Model,
         arm_j6: &Model,
         map_j6: &DexterityMap,
         map_path: &Path,
-        i: &Plan,
-    ) -> Result<TrajectorySummary> {
+        (p, i): (&Plan, &Plan),
+    ) -> Result<(TrajectorySummary, String)> {
         let dir = &self.out;
         stage(
             self.quiet,
@@ -291,6 +296,22 @@ impl DemoCmd {
             super::follow::write_trajectory(&dir.join("trajectory_improved.csv"), arm_j6, &best)?;
             super::follow::plot_joints(&dir.join("fig12_joint_angles.png"), arm_j6, &best)?;
         }
+        // The interactive 3D view of the map, both plans and the arm along the trajectory.
+        let drawn = (!best.samples.is_empty())
+            .then(|| ArmTrajectory::from_follow(arm, arm_j6, "improved", &best))
+            .transpose()?;
+        let input = ViewerInput {
+            map: map_j6,
+            title: format!("{}, {}", arm.name(), fault::describe_locks(arm_j6)),
+            plans: [("plain", p), ("improved", i)]
+                .map(|(name, plan)| PlanPath {
+                    name: name.to_string(),
+                    points: plan.points.clone(),
+                })
+                .to_vec(),
+            trajectory: drawn,
+        };
+        view::write_html(&dir.join(VIEWER_FILE), &input)?;
         let attitudes = map_j6.attitudes();
         let everywhere =
             (0..map_j6.attitude_count()).filter(|&a| i.keys.iter().all(|k| map_j6.reached(*k, a) == Some(true)));
@@ -303,7 +324,7 @@ impl DemoCmd {
                 stop: StopPoint::of(&result.outcome),
             });
         }
-        Ok(TrajectorySummary::new(&best, fixed))
+        Ok((TrajectorySummary::new(&best, fixed), VIEWER_FILE.to_string()))
     }
 
     /// Beyond the paper: what every single-joint failure costs paper-7r.

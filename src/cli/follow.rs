@@ -4,10 +4,13 @@ use super::args::{output_path, parse_numbers, split_list};
 use super::plan::{KArg, PlannerArgs};
 use anyhow::{Context, Result, bail};
 use dexspace::dexterity::DexterityMap;
+use dexspace::io::policy::{self, OutputKind};
 use dexspace::io::{export, mapfile, plan_csv};
 use dexspace::math::{Rotation3, euler_zyx, euler_zyx_from_rotation};
 use dexspace::model::{JointKind, Model};
-use dexspace::trajectory::{self, AttitudePolicy, FailureReason, FollowOptions, FollowOutcome, FollowResult};
+use dexspace::trajectory::{
+    self, AttitudePolicy, FailureReason, FollowOptions, FollowOutcome, FollowResult, JointRateLimits, Timing,
+};
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -49,7 +52,17 @@ pub(crate) struct FollowCmd {
     /// Seed of the IK restarts.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Write the trajectory: `.csv` (columns s,x,y,z,alpha,beta,gamma,q…; degrees, m) or `.npy`.
+    /// Speed limit of every joint (deg/s; for prismatic joints the same value in radians is
+    /// the limit in m/s) [default: the robot file's velocity limit per joint, else 60°/s].
+    #[arg(long, value_name = "DEG_PER_S", allow_hyphen_values = true)]
+    max_joint_speed: Option<f64>,
+    /// Acceleration limit of every joint (deg/s²; prismatic: the value in radians as m/s²)
+    /// [default: the robot file's limit per joint (URDF 1.2), else 180°/s²].
+    #[arg(long, value_name = "DEG_PER_S2", allow_hyphen_values = true)]
+    max_joint_accel: Option<f64>,
+    /// Write the trajectory: `.csv` (columns s,t,x,y,z,alpha,beta,gamma, then every joint of
+    /// the robot file by name, locked ones `NAME (locked)`; s, m, deg), `.npy` (the same
+    /// columns) or `.json` (a ROS trajectory_msgs/JointTrajectory: rad, m, s).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Draw the joint angles (deg) against the arc length s (m) to this PNG.
@@ -124,6 +137,22 @@ impl FollowCmd {
         Ok(options)
     }
 
+    /// The speed and acceleration limits of `model`'s free joints (rad/s, rad/s²).
+    fn rate_limits(&self, model: &Model) -> Result<JointRateLimits> {
+        for (flag, v) in [("--max-joint-speed", self.max_joint_speed), ("--max-joint-accel", self.max_joint_accel)] {
+            if let Some(v) = v
+                && !(v > 0.0 && v.is_finite())
+            {
+                bail!("{flag} {v}: must be a finite value > 0");
+            }
+        }
+        Ok(JointRateLimits::of_model(
+            model,
+            self.max_joint_speed.map(f64::to_radians),
+            self.max_joint_accel.map(f64::to_radians),
+        ))
+    }
+
     pub(crate) fn run(self) -> Result<ExitCode> {
         if self.plan.is_none() && (self.start.is_none() || self.goal.is_none()) {
             bail!("give --plan FILE or both --start and --goal");
@@ -137,6 +166,7 @@ impl FollowCmd {
         }
         if let Some(o) = &self.out {
             output_path(o, "--out")?;
+            trajectory_kind(o)?;
         }
         if let Some(p) = &self.plot {
             output_path(p, "--plot")?;
@@ -173,9 +203,11 @@ impl FollowCmd {
             AttitudeArg::Best => AttitudePolicy::best_on_map(&map, &waypoints)
                 .with_context(|| format!("map `{}`", self.map.display()))?,
         };
+        let limits = self.rate_limits(&model)?;
         let result = trajectory::follow(&model, &waypoints, policy, &options)?;
+        let timing = trajectory::time_samples(&model, &result.samples, &limits)?;
         if let Some(out) = &self.out {
-            write_trajectory(out, &model, &result)?;
+            write_timed_trajectory(out, &model, &result, &timing)?;
         }
         let plotted = match &self.plot {
             Some(plot) if !result.samples.is_empty() => {
@@ -184,7 +216,7 @@ impl FollowCmd {
             }
             _ => false,
         };
-        self.print(&model, &waypoints, &result, plotted)?;
+        self.print(&model, &waypoints, &result, &timing, plotted)?;
         Ok(if result.followed() {
             ExitCode::SUCCESS
         } else {
@@ -192,8 +224,18 @@ impl FollowCmd {
         })
     }
 
-    fn print(&self, model: &Model, waypoints: &[[f64; 3]], result: &FollowResult, plotted: bool) -> Result<()> {
+    fn print(
+        &self,
+        model: &Model,
+        waypoints: &[[f64; 3]],
+        result: &FollowResult,
+        timing: &Timing,
+        plotted: bool,
+    ) -> Result<()> {
         if self.json {
+            let full = |sample: Option<&dexspace::trajectory::TrajectorySample>| {
+                sample.map(|s| model.full_configuration(&s.q))
+            };
             let mut summary = json!({
                 "robot": model.name(),
                 "dof": model.dof(),
@@ -208,6 +250,10 @@ impl FollowCmd {
                 "max_joint_jump": result.max_joint_jump,
                 "within_limits": result.within_limits,
                 "attempts": result.attempts,
+                "joints": model.source_joints(),
+                "q_start": full(result.samples.first()),
+                "q_end": full(result.samples.last()),
+                "duration": timing.duration(),
                 "followed": result.followed(),
                 "outcome": outcome_json(&result.outcome),
             });
@@ -267,6 +313,15 @@ impl FollowCmd {
                 "SOME JOINT OUTSIDE ITS LIMITS"
             }
         );
+        if !result.samples.is_empty() {
+            let limits = self.rate_limits(model)?;
+            outln!(
+                "timed: {:.3} s from the first sample to the last (joint speed and acceleration limits per joint: {} deg/s, {} deg/s²)",
+                timing.duration(),
+                limits_text(&limits.velocity),
+                limits_text(&limits.acceleration)
+            );
+        }
         if let Some(o) = &self.out {
             outln!("wrote {}", o.display());
         }
@@ -354,41 +409,63 @@ fn joint_value_for_people(kind: JointKind, v: f64) -> f64 {
     }
 }
 
+/// `60` when every joint has the same limit, else `60, 60, 90, …` (deg/s or deg/s²).
+fn limits_text(values: &[f64]) -> String {
+    let shown: Vec<String> = values.iter().map(|v| format!("{:.4}", v.to_degrees())).collect();
+    let shown: Vec<String> = shown
+        .iter()
+        .map(|t| t.trim_end_matches('0').trim_end_matches('.').to_string())
+        .collect();
+    if shown.windows(2).all(|w| w[0] == w[1]) {
+        shown.first().cloned().unwrap_or_default()
+    } else {
+        shown.join(", ")
+    }
+}
+
+/// What `--out` writes, by its extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum TrajectoryFile {
+    /// CSV or `.npy`: the table of [`trajectory::export::table_columns`].
+    Table,
+    /// A ROS `JointTrajectory` JSON.
+    RosJson,
+}
+
+fn trajectory_kind(path: &Path) -> Result<TrajectoryFile> {
+    match OutputKind::from_path(path) {
+        Some(OutputKind::Csv | OutputKind::Npy) => Ok(TrajectoryFile::Table),
+        Some(OutputKind::Json) => Ok(TrajectoryFile::RosJson),
+        _ => bail!(
+            "--out `{}`: unknown trajectory file type: expected a .csv, .npy or .json extension",
+            path.display()
+        ),
+    }
+}
+
+/// Writes a trajectory timed with the default limits of `model` (see [`write_timed_trajectory`]).
 pub(crate) fn write_trajectory(path: &Path, model: &Model, result: &FollowResult) -> Result<()> {
-    let joint_columns: Vec<String> = model
-        .joints()
-        .iter()
-        .map(|j| format!("q{}", j.source_index + 1))
-        .collect();
-    let mut columns: Vec<&str> = vec!["s", "x", "y", "z", "alpha", "beta", "gamma"];
-    columns.extend(joint_columns.iter().map(String::as_str));
-    let rows: Vec<Vec<f64>> = result
-        .samples
-        .iter()
-        .map(|sample| {
-            let (a, b, g) = sample.euler_zyx();
-            let mut row = vec![
-                sample.s,
-                sample.position.x,
-                sample.position.y,
-                sample.position.z,
-                a.to_degrees(),
-                b.to_degrees(),
-                g.to_degrees(),
-            ];
-            row.extend(
-                model
-                    .joints()
-                    .iter()
-                    .zip(&sample.q)
-                    .map(|(j, v)| joint_value_for_people(j.kind, *v)),
-            );
-            // Adding 0 turns -0 into 0, so files do not show "-0".
-            row.iter_mut().for_each(|v| *v += 0.0);
-            row
-        })
-        .collect();
-    export::write_table(path, &columns, &rows)?;
+    let timing = trajectory::time_samples(model, &result.samples, &JointRateLimits::of_model(model, None, None))?;
+    write_timed_trajectory(path, model, result, &timing)
+}
+
+/// Writes a trajectory by the output policy: the table (`.csv`, `.npy`) or the ROS
+/// `JointTrajectory` (`.json`), every joint of the robot file.
+pub(crate) fn write_timed_trajectory(path: &Path, model: &Model, result: &FollowResult, timing: &Timing) -> Result<()> {
+    match trajectory_kind(path)? {
+        TrajectoryFile::Table => {
+            let columns = trajectory::export::table_columns(model);
+            let columns: Vec<&str> = columns.iter().map(String::as_str).collect();
+            export::write_table(path, &columns, &trajectory::export::table_rows(model, result, timing))?;
+        }
+        TrajectoryFile::RosJson => {
+            let message = trajectory::export::ros_joint_trajectory(model, result, timing);
+            policy::write(path, OutputKind::Json, |w| {
+                serde_json::to_writer_pretty(&mut *w, &message)?;
+                writeln!(w)
+            })?;
+        }
+    }
     Ok(())
 }
 

@@ -8,7 +8,7 @@ use dexspace::ik::analytic::{AnalyticIk, SolutionSet};
 use dexspace::ik::{IkMethod, IkOptions, IkSolver, TaskMask};
 use dexspace::kinematics::tool_pose;
 use dexspace::math::{Pose, Translation3, Vector3, euler_zyx};
-use dexspace::model::{JointKind, Model};
+use dexspace::model::{JointKind, Model, SourceJoint};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Serialize;
@@ -162,32 +162,56 @@ fn q_display(model: &Model, q: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-/// One solution of `ik --all`, its errors measured by FK.
+/// [`q_display`] of a full joint vector (every joint of the robot file).
+fn full_display(model: &Model, full: &[f64]) -> Vec<f64> {
+    model
+        .source_joints()
+        .iter()
+        .zip(full)
+        .map(|(j, v)| {
+            if j.kind == JointKind::Revolute {
+                v.to_degrees()
+            } else {
+                *v
+            }
+        })
+        .collect()
+}
+
+/// One solution of `ik --all`, its errors measured by FK. `q` and `q_deg` hold every
+/// joint of the robot file (locked ones at their lock values, see `joints`); `q_free`
+/// the free joints the solver moved.
 #[derive(Debug, Serialize)]
 struct SolutionOut {
     q_deg: Vec<f64>,
     q: Vec<f64>,
+    q_free: Vec<f64>,
     position_error: f64,
     orientation_error: f64,
 }
 
 fn solution_out(model: &Model, target: &Pose, q: &[f64]) -> SolutionOut {
     let reached = tool_pose(model, q);
+    let full = model.full_configuration(q);
     SolutionOut {
-        q_deg: q_display(model, q),
-        q: q.to_vec(),
+        q_deg: full_display(model, &full),
+        q: full,
+        q_free: q.to_vec(),
         position_error: (target.translation.vector - reached.translation.vector).norm(),
         orientation_error: dexspace::math::rotation_distance(&target.rotation, &reached.rotation),
     }
 }
 
-/// The answer of `ik` (one solution).
+/// The answer of `ik` (one solution). `q`/`q_deg`: every joint of the robot file, in
+/// file order (`joints` names them and marks the locked ones); `q_free`: the free joints.
 #[derive(Debug, Serialize)]
 struct IkOut {
     method: IkMethod,
     converged: bool,
+    joints: Vec<SourceJoint>,
     q_deg: Vec<f64>,
     q: Vec<f64>,
+    q_free: Vec<f64>,
     position_error: f64,
     orientation_error: f64,
     iterations: usize,
@@ -243,8 +267,10 @@ impl IkCmd {
             let out = IkOut {
                 method: IkMethod::Analytic,
                 converged,
+                joints: model.source_joints(),
                 q_deg: one.q_deg,
                 q: one.q,
+                q_free: one.q_free,
                 position_error: one.position_error,
                 orientation_error: one.orientation_error,
                 iterations: 0,
@@ -305,11 +331,14 @@ impl IkCmd {
         let sol = solver.solve_configured_seeded(target, &[], self.seed)?;
         let micros = started.elapsed().as_secs_f64() * 1e6;
         if self.json {
+            let one = solution_out(model, target, &sol.q);
             let out = IkOut {
                 method: IkMethod::Numeric,
                 converged: sol.converged,
-                q_deg: q_display(model, &sol.q),
-                q: sol.q.clone(),
+                joints: model.source_joints(),
+                q_deg: one.q_deg,
+                q: one.q,
+                q_free: one.q_free,
                 position_error: sol.position_error,
                 orientation_error: sol.orientation_error,
                 iterations: sol.iterations,

@@ -91,11 +91,13 @@ fn robot_json(model: &Model) -> serde_json::Value {
 pub(crate) struct FkCmd {
     #[command(flatten)]
     robot: RobotArgs,
-    /// Joint values of the free joints, comma separated, degrees (suffix `rad`
-    /// allowed; metres for prismatic joints), or a configuration name such as `initial`.
+    /// Joint values, comma separated, degrees (suffix `rad` allowed; metres for prismatic
+    /// joints): one per free joint, or on a locked model one per joint of the robot file
+    /// (locked ones at their lock values); or a configuration name such as `initial`.
     #[arg(long, allow_hyphen_values = true)]
     q: String,
-    /// Print JSON: {"position":[x,y,z],"rotation":[[..],..],"quaternion":[w,x,y,z]}.
+    /// Print JSON: {"position":[x,y,z],"rotation":[[..],..],"quaternion":[w,x,y,z],"q":[every
+    /// joint, rad/m],"joints":[{name,kind,locked,lock_value}]}.
     #[arg(long)]
     json: bool,
 }
@@ -140,7 +142,11 @@ impl FkCmd {
         let mut data = Data::new(&model);
         let tool = forward_kinematics(&model, &mut data, &q);
         if self.json {
-            outln!("{}", serde_json::to_string(&pose_json(&tool))?);
+            let mut out = pose_json(&tool);
+            // Every joint of the robot file, locked ones at their lock values.
+            out["q"] = json!(model.full_configuration(&q));
+            out["joints"] = json!(model.source_joints());
+            outln!("{}", serde_json::to_string(&out)?);
             return Ok(ExitCode::SUCCESS);
         }
         outln!("robot `{}`, {} free joints", model.name(), model.dof());

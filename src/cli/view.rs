@@ -5,7 +5,8 @@ use anyhow::{Context, Result, anyhow, bail};
 use dexspace::dexterity::DexterityMap;
 use dexspace::io::mapfile;
 use dexspace::kinematics;
-use dexspace::model::{JointKind, Model};
+use dexspace::model::{JointKind, LOCK_VALUE_TOLERANCE, Model};
+use dexspace::trajectory;
 use dexspace::view::{self, ArmTrajectory, PlanPath, ViewerInput};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -14,8 +15,9 @@ use std::process::ExitCode;
 /// `follow` writes both at full precision, so only rounding separates them.
 const TOOL_POSITION_TOLERANCE: f64 = 1e-6;
 
-/// Leading columns of a trajectory CSV written by `follow --out` (then one per joint).
-const TRAJECTORY_COLUMNS: [&str; 7] = ["s", "x", "y", "z", "alpha", "beta", "gamma"];
+/// Leading columns of a trajectory CSV written by `follow --out` before dexspace 0.3
+/// (then one column `qN` per free joint); still read.
+const LEGACY_COLUMNS: [&str; 7] = ["s", "x", "y", "z", "alpha", "beta", "gamma"];
 
 #[derive(Debug, clap::Args)]
 pub struct ViewCmd {
@@ -25,7 +27,7 @@ pub struct ViewCmd {
     /// A planned path (CSV from `plan --out`, header `x,y,z,D` or `x,y,z`). Repeatable.
     #[arg(long)]
     plan: Vec<PathBuf>,
-    /// A trajectory (CSV from `follow --out`: s,x,y,z,alpha,beta,gamma,q…) to draw the arm along.
+    /// A trajectory (CSV from `follow --out`: s,t,x,y,z,alpha,beta,gamma, every joint) to draw the arm along.
     #[arg(long)]
     trajectory: Option<PathBuf>,
     /// The robot file, if the map's robot is not built in.
@@ -103,16 +105,28 @@ fn read_trajectory(path: &Path, map: &DexterityMap, map_path: &Path, robot: Opti
     let text = std::fs::read_to_string(path).with_context(|| format!("--trajectory `{file}`: cannot read"))?;
     let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
     let (_, header) = lines.next().ok_or_else(|| anyhow!("trajectory `{file}`: empty file"))?;
-    let mut expected: Vec<String> = TRAJECTORY_COLUMNS.iter().map(|c| c.to_string()).collect();
-    expected.extend(arm.joints().iter().map(|j| format!("q{}", j.source_index + 1)));
+    let expected = trajectory::export::table_columns(&arm);
+    let mut legacy: Vec<String> = LEGACY_COLUMNS.iter().map(|c| c.to_string()).collect();
+    legacy.extend(arm.joints().iter().map(|j| format!("q{}", j.source_index + 1)));
     let columns: Vec<&str> = header.split(',').map(str::trim).collect();
-    if columns != expected {
+    let is_legacy = columns == legacy;
+    if columns != expected && !is_legacy {
         bail!(
             "trajectory `{file}` line 1: header `{header}` is not `{}` (the map's arm, {})",
             expected.join(","),
             dexspace::fault::describe_locks(&arm)
         );
     }
+    let (position_at, joints_at) = if is_legacy {
+        (1, LEGACY_COLUMNS.len())
+    } else {
+        (2, trajectory::export::TABLE_LEADING_COLUMNS.len())
+    };
+    let kinds: Vec<JointKind> = if is_legacy {
+        arm.joints().iter().map(|j| j.kind).collect()
+    } else {
+        arm.source_joints().iter().map(|j| j.kind).collect()
+    };
     let mut samples = Vec::new();
     for (index, line) in lines {
         let n = index + 1;
@@ -127,30 +141,36 @@ fn read_trajectory(path: &Path, map: &DexterityMap, map_path: &Path, robot: Opti
                 })
             })
             .collect::<Result<Vec<f64>>>()?;
-        if values.len() != expected.len() {
+        if values.len() != columns.len() {
             bail!(
                 "trajectory `{file}` line {n}: {} values, expected {}",
                 values.len(),
-                expected.len()
+                columns.len()
             );
         }
-        let q: Vec<f64> = arm
-            .joints()
+        let q: Vec<f64> = kinds
             .iter()
-            .zip(&values[TRAJECTORY_COLUMNS.len()..])
-            .map(|(j, v)| match j.kind {
+            .zip(&values[joints_at..])
+            .map(|(kind, v)| match kind {
                 JointKind::Revolute => v.to_radians(),
                 JointKind::Prismatic => *v,
             })
             .collect();
+        let q = if is_legacy {
+            q
+        } else {
+            arm.free_configuration(&q, LOCK_VALUE_TOLERANCE)
+                .map_err(|e| anyhow!("trajectory `{file}` line {n}: {e}"))?
+        };
+        let p = &values[position_at..position_at + 3];
         let tool = kinematics::tool_pose(&arm, &q).translation.vector;
-        let gap = ((tool.x - values[1]).powi(2) + (tool.y - values[2]).powi(2) + (tool.z - values[3]).powi(2)).sqrt();
+        let gap = ((tool.x - p[0]).powi(2) + (tool.y - p[1]).powi(2) + (tool.z - p[2]).powi(2)).sqrt();
         if gap > TOOL_POSITION_TOLERANCE {
             bail!(
                 "trajectory `{file}` line {n}: tool position ({}, {}, {}) m is {gap:.3e} m from FK of its joint values: not a trajectory of this map's arm",
-                values[1],
-                values[2],
-                values[3]
+                p[0],
+                p[1],
+                p[2]
             );
         }
         samples.push((values[0], q));

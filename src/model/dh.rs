@@ -123,6 +123,8 @@ pub fn model_from_dh(
             offset,
             limits: r.limits,
             source_index: i,
+            max_velocity: None,
+            max_acceleration: None,
         });
     }
     let spec = ModelSpec {

@@ -12,6 +12,7 @@
 //! `world_from_tool = base · Π_i (origin_i · motion_i(q_i)) · tool`.
 
 pub mod builtin;
+mod configuration;
 pub mod dh;
 pub mod file;
 pub mod joint_ref;
@@ -22,6 +23,7 @@ use crate::math::{Pose, Real, Rotation3, Translation3, Unit, Vector3};
 use std::fmt;
 use std::path::Path;
 
+pub use configuration::{ConfigurationError, LOCK_VALUE_TOLERANCE, SourceJoint};
 pub use dh::{DhConvention, DhRow};
 pub use joint_ref::{JointRef, JointRefError};
 
@@ -150,6 +152,12 @@ pub struct Joint {
     /// 0-based index of this joint in the robot as first loaded (kept through
     /// locking, so results can be reported in the robot's own numbering).
     pub source_index: usize,
+    /// Largest speed the robot file allows (rad/s or m/s; URDF `<limit velocity>`),
+    /// `None` when the file gives none. Kinematics never reads it; timing does.
+    pub max_velocity: Option<Real>,
+    /// Largest acceleration the robot file allows (rad/s² or m/s²; URDF 1.2
+    /// `<limit acceleration>`), `None` when the file gives none.
+    pub max_acceleration: Option<Real>,
 }
 
 impl Joint {
@@ -414,6 +422,17 @@ impl Model {
                         absurd(v, bound, unit)
                     ),
                 ));
+            }
+            for (what, v) in [("max_velocity", j.max_velocity), ("max_acceleration", j.max_acceleration)] {
+                if let Some(v) = v
+                    && !(v > 0.0 && v.is_finite())
+                {
+                    return Err(invalid(
+                        source_name,
+                        field(what),
+                        format!("joint `{}`: {what} {} must be finite and > 0", j.name, fmt_value(v)),
+                    ));
+                }
             }
             if lower > upper {
                 return Err(invalid(

@@ -23,7 +23,9 @@
 //! last one. The model's base frame is the base link's frame (`base` = identity).
 //!
 //! Limits: revolute and prismatic joints use `<limit lower upper>`; continuous
-//! joints (and URDF 1.2 revolute joints without limits) get `[-π, π]`.
+//! joints (and URDF 1.2 revolute joints without limits) get `[-π, π]`. A positive
+//! `<limit velocity>` (rad/s or m/s) and URDF 1.2 `<limit acceleration>` become the
+//! joint's [`Joint::max_velocity`] and [`Joint::max_acceleration`] (timing only).
 
 use super::{Joint, JointKind, JointLimits, Model, ModelError, ModelSource, ModelSpec};
 use crate::math::{Pose, Real, Translation3, Unit, Vector3, rpy};
@@ -103,6 +105,8 @@ pub fn parse_urdf(
             offset: 0.0,
             limits,
             source_index: joints.len(),
+            max_velocity: positive_limit(j.limit.velocity),
+            max_acceleration: positive_limit(j.limit.acceleration),
         });
         pending = Pose::identity();
     }
@@ -190,6 +194,12 @@ fn unit_axis(j: &urdf_rs::Joint) -> Result<Unit<Vector3<Real>>, String> {
         return Err(format!("joint `{}`: axis {} has zero length", j.name, fmt_vec(&a)));
     }
     Ok(Unit::new_unchecked(v / norm))
+}
+
+/// A `<limit velocity|acceleration>` value as a limit: `None` when absent (URDF 1.2
+/// reads an omitted one as infinity), zero or negative (many files write 0 for "unused").
+fn positive_limit(v: Real) -> Option<Real> {
+    (v > 0.0 && v.is_finite()).then_some(v)
 }
 
 fn joint_limits(j: &urdf_rs::Joint) -> Result<JointLimits, String> {

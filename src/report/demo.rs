@@ -43,6 +43,9 @@ pub struct DemoSummary {
     pub paper: PaperNumbers,
     /// Following the improved path in joint space.
     pub trajectory: TrajectorySummary,
+    /// The interactive 3D viewer page (map, both plans, the arm along the trajectory),
+    /// a file name in the output folder.
+    pub viewer: String,
     /// The fault-tolerance survey of the healthy arm.
     pub survey: SurveySummary,
     /// The improved planner at other search coefficients λ.

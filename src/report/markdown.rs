@@ -161,6 +161,12 @@ pub fn demo(d: &DemoSummary) -> String {
     demo_planning(&mut r, d);
     demo_sweep(&mut r, d);
     demo_trajectory(&mut r, &d.trajectory);
+    let _ = writeln!(
+        r,
+        "Interactive 3D view of the joint-6 map, both paths and the arm along the trajectory: [{0}]({0}) \
+         (one self-contained page, opens from the file without a network).\n",
+        d.viewer
+    );
     let _ = write!(
         r,
         "\n## Beyond the paper: fault-tolerance survey of paper-7r\n\nComputed in {:.1} s \

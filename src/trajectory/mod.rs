@@ -61,10 +61,13 @@
 //! ```
 
 mod diagnose;
+pub mod export;
 mod path;
+pub mod timing;
 mod trace;
 
 pub use diagnose::FailureReason;
+pub use timing::{JointRateLimits, Timing, time_samples};
 
 use crate::dexterity::DexterityMap;
 use crate::ik::{IkError, IkOptions, TaskMask};

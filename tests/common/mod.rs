@@ -185,3 +185,26 @@ pub fn planar_2r(l1: Real, l2: Real, limits_deg: [[Real; 2]; 2]) -> Model {
     dexspace::model::file::parse_toml(&planar_2r_text(l1, l2, limits_deg), "planar-2r test robot")
         .expect("a valid planar 2R arm")
 }
+
+/// The most dexterous cube of `map` and its most dexterous neighbour (cell order breaks
+/// ties): centres (m) of a short, well-reachable path.
+pub fn dexterous_pair(map: &dexspace::dexterity::DexterityMap) -> ([Real; 3], [Real; 3]) {
+    let best = |cells: &mut dyn Iterator<Item = usize>| {
+        cells.fold(None, |acc: Option<usize>, n| match acc {
+            Some(a) if map.cell_dexterity(a) >= map.cell_dexterity(n) => Some(a),
+            _ => Some(n),
+        })
+    };
+    let first = best(&mut (0..map.len())).unwrap();
+    let key = map.cells()[first].key;
+    let mut neighbours = dexspace::grid::NEIGHBOUR_OFFSETS
+        .iter()
+        .filter_map(|o| key.checked_offset(o[0], o[1], o[2]))
+        .filter_map(|k| map.cell_index(k));
+    let second = best(&mut neighbours).unwrap();
+    let centre = |n: usize| {
+        let c = map.centre(map.cells()[n].key);
+        [c.x, c.y, c.z]
+    };
+    (centre(first), centre(second))
+}
