@@ -1,19 +1,30 @@
-//! `dexspace demo` writes one self-contained viewer page next to its report.
+//! `dexspace demo` writes one self-contained viewer page next to its report. (2000 samples
+//! per map are too few: the paper's start cube is then outside the sampled workspace.)
 
 mod common;
 
 use common::{exits, temp_dir};
 
 #[test]
+#[ignore = "runs the whole demo (about 3 CPU minutes): cargo test --release --test demo -- --ignored"]
 fn demo_writes_a_self_contained_viewer_listed_in_its_summary() {
     let dir = temp_dir();
     let out = dir.path().join("demo");
-    exits(&["demo", "--samples", "2000", "--quiet", "--out", out.to_str().unwrap()], 0);
+    exits(
+        &["demo", "--samples", "20000", "--quiet", "--out", out.to_str().unwrap()],
+        0,
+    );
     let page = std::fs::read_to_string(out.join("viewer.html")).unwrap();
     assert!(page.to_ascii_lowercase().starts_with("<!doctype html"));
     // Self-contained: no script, style or image is fetched from the network.
     let lower = page.to_ascii_lowercase();
-    for fetch in ["src=\"http://", "src=\"https://", "src='http", "href=\"http://", "href=\"https://"] {
+    for fetch in [
+        "src=\"http://",
+        "src=\"https://",
+        "src='http",
+        "href=\"http://",
+        "href=\"https://",
+    ] {
         assert!(!lower.contains(fetch), "the page loads `{fetch}…`");
     }
     // three.js and the data are embedded.

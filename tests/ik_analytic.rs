@@ -480,14 +480,24 @@ fn cli_lists_every_analytic_solution_and_refuses_analytic_on_other_chains() {
         let full: Vec<Real> = s["q"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
         assert_eq!(full.len(), 7);
         assert!((full[5] - 149f64.to_radians()).abs() < 1e-12, "{full:?}");
-        let qs: Vec<Real> = s["q_free"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        let qs: Vec<Real> = s["q_free"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
         assert_eq!([&full[..5], &full[6..]].concat(), qs);
         // The pose text has 15 decimals: the FK error is that rounding, not more.
         let (p, o) = reference_errors(&paper, &qs, &target);
         assert!(p < 1e-9 && o < 1e-9, "{p:e} {o:e}");
     }
     assert!(all.iter().any(|s| {
-        let qs: Vec<Real> = s["q_free"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        let qs: Vec<Real> = s["q_free"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
         same_q(&qs, &q)
     }));
     // Auto picks the analytic solver here; one solution in the usual JSON form.

@@ -37,7 +37,10 @@ fn urdf_velocity_limits_reach_the_model() {
     let limits = JointRateLimits::of_model(&model, None, None);
     assert_eq!(limits.velocity, from_text);
     assert_eq!(limits.acceleration, vec![timing::DEFAULT_MAX_JOINT_ACCELERATION; 6]);
-    assert_eq!(JointRateLimits::of_model(&model, Some(0.5), None).velocity, vec![0.5; 6]);
+    assert_eq!(
+        JointRateLimits::of_model(&model, Some(0.5), None).velocity,
+        vec![0.5; 6]
+    );
     // A DH robot file has no velocity limits: the documented default.
     let paper = builtin::paper_7r();
     assert!(paper.joints().iter().all(|j| j.max_velocity.is_none()));
@@ -51,7 +54,11 @@ fn full_vector_fk_equals_free_vector_fk_and_maps_back() {
     let ur5 = Model::load("ur5").unwrap();
     // Joints 2 and 5 (0-based 1 and 4) locked at values given here.
     let (v2, v5) = (-0.7, 1.1);
-    let locked = lock(&ur5, &[JointLock { joint: 4, value: v5 }, JointLock { joint: 1, value: v2 }]).unwrap();
+    let locked = lock(
+        &ur5,
+        &[JointLock { joint: 4, value: v5 }, JointLock { joint: 1, value: v2 }],
+    )
+    .unwrap();
     let names: Vec<String> = locked.source_joints().iter().map(|j| j.name.clone()).collect();
     let file_names: Vec<String> = ur5.joints().iter().map(|j| j.name.clone()).collect();
     assert_eq!(names, file_names);
@@ -73,7 +80,10 @@ fn full_vector_fk_equals_free_vector_fk_and_maps_back() {
     assert!(matches!(err, ConfigurationError::Locked { number: 5, .. }), "{err}");
     assert!(err.to_string().contains("joint 5 `"), "{err}");
     let err = locked.free_configuration(&[0.0; 4], LOCK_VALUE_TOLERANCE).unwrap_err();
-    assert!(matches!(err, ConfigurationError::Length { source_dof: 6, got: 4 }), "{err}");
+    assert!(
+        matches!(err, ConfigurationError::Length { source_dof: 6, got: 4 }),
+        "{err}"
+    );
 }
 
 /// Finite-difference speed and acceleration of every joint of a ROS `JointTrajectory`
@@ -84,7 +94,14 @@ fn worst_ratios(message: &Value, vmax: Real, amax: Real) -> (Real, Real) {
         let t = &p["time_from_start"];
         t["sec"].as_f64().unwrap() + t["nanosec"].as_f64().unwrap() * 1e-9
     };
-    let q = |p: &Value| -> Vec<Real> { p["positions"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect() };
+    let q = |p: &Value| -> Vec<Real> {
+        p["positions"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
     let t: Vec<Real> = points.iter().map(time).collect();
     let q: Vec<Vec<Real>> = points.iter().map(q).collect();
     assert_eq!(t[0], 0.0);
@@ -103,10 +120,14 @@ fn worst_ratios(message: &Value, vmax: Real, amax: Real) -> (Real, Real) {
         let before = if k > 0 { t[k] - t[k - 1] } else { 0.0 };
         let after = if k + 1 < q.len() { t[k + 1] - t[k] } else { 0.0 };
         // At the ends the whole first (last) segment ramps from (to) rest.
-        let h = if k == 0 || k + 1 == q.len() { before + after } else { (before + after) / 2.0 };
-        for j in 0..n {
-            worst_v = worst_v.max(v[k + 1][j].abs() / vmax);
-            worst_a = worst_a.max((v[k + 1][j] - v[k][j]).abs() / h / amax);
+        let h = if k == 0 || k + 1 == q.len() {
+            before + after
+        } else {
+            (before + after) / 2.0
+        };
+        for (after_v, before_v) in v[k + 1].iter().zip(&v[k]) {
+            worst_v = worst_v.max(after_v.abs() / vmax);
+            worst_a = worst_a.max((after_v - before_v).abs() / h / amax);
         }
     }
     (worst_v, worst_a)
@@ -118,11 +139,25 @@ fn follow_writes_a_timed_ros_trajectory_within_the_limits() {
     let map = dir.path().join("j6.dexmap");
     let m = map.to_str().unwrap();
     exits(
-        &["map", "--lock", "6=149", "--voxel", "2", "--samples", "20000", "--quiet", "--out", m],
+        &[
+            "map",
+            "--lock",
+            "6=149",
+            "--voxel",
+            "2",
+            "--samples",
+            "20000",
+            "--quiet",
+            "--out",
+            m,
+        ],
         0,
     );
     let (a, b) = dexterous_pair(&mapfile::load(&map).unwrap());
-    let (start, goal) = (format!("{},{},{}", a[0], a[1], a[2]), format!("{},{},{}", b[0], b[1], b[2]));
+    let (start, goal) = (
+        format!("{},{},{}", a[0], a[1], a[2]),
+        format!("{},{},{}", b[0], b[1], b[2]),
+    );
     let run = |out: &Path, extra: &[&str]| -> Value {
         let mut args = vec!["follow", "--map", m, "--start", &start, "--goal", &goal, "--json"];
         args.extend(["--out", out.to_str().unwrap()]);
@@ -133,7 +168,12 @@ fn follow_writes_a_timed_ros_trajectory_within_the_limits() {
     };
     // Defaults: paper-7r's robot file has no velocity limits, so 60°/s and 180°/s².
     let default = run(&dir.path().join("traj.json"), &[]);
-    let names: Vec<&str> = default["joint_names"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
+    let names: Vec<&str> = default["joint_names"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
     assert_eq!(names, ["j1", "j2", "j3", "j4", "j5", "j6", "j7"]);
     let points = default["points"].as_array().unwrap();
     assert!(points.len() > 10);
@@ -148,33 +188,92 @@ fn follow_writes_a_timed_ros_trajectory_within_the_limits() {
     // Finite differences within the limits (1e-6 slack for the nanosecond rounding), and the
     // profile is not padded: some joint uses at least half a limit.
     let (v, a) = worst_ratios(&default, 60f64.to_radians(), 180f64.to_radians());
-    assert!(v <= 1.0 + 1e-6 && a <= 1.0 + 1e-6, "speed {v}, acceleration {a} of the limits");
+    assert!(
+        v <= 1.0 + 1e-6 && a <= 1.0 + 1e-6,
+        "speed {v}, acceleration {a} of the limits"
+    );
     assert!(v.max(a) >= 0.5, "speed {v}, acceleration {a} of the limits");
     // Slower limits from the command line: they hold, and the motion takes longer.
-    let slow = run(&dir.path().join("slow.json"), &["--max-joint-speed", "20", "--max-joint-accel", "40"]);
+    let slow = run(
+        &dir.path().join("slow.json"),
+        &["--max-joint-speed", "20", "--max-joint-accel", "40"],
+    );
     let (v, a) = worst_ratios(&slow, 20f64.to_radians(), 40f64.to_radians());
-    assert!(v <= 1.0 + 1e-6 && a <= 1.0 + 1e-6, "speed {v}, acceleration {a} of the limits");
+    assert!(
+        v <= 1.0 + 1e-6 && a <= 1.0 + 1e-6,
+        "speed {v}, acceleration {a} of the limits"
+    );
     let end = |m: &Value| {
         let t = &m["points"].as_array().unwrap().last().unwrap()["time_from_start"];
         t["sec"].as_f64().unwrap() + t["nanosec"].as_f64().unwrap() * 1e-9
     };
-    assert!(end(&slow) > 2.0 * end(&default), "{} s vs {} s", end(&slow), end(&default));
+    assert!(
+        end(&slow) > 2.0 * end(&default),
+        "{} s vs {} s",
+        end(&slow),
+        end(&default)
+    );
     // The same positions as the CSV's joint columns (degrees there).
     let csv = dir.path().join("traj.csv");
-    let summary = exits(&["follow", "--map", m, "--start", &start, "--goal", &goal, "--out", csv.to_str().unwrap()], 0);
+    let summary = exits(
+        &[
+            "follow",
+            "--map",
+            m,
+            "--start",
+            &start,
+            "--goal",
+            &goal,
+            "--out",
+            csv.to_str().unwrap(),
+        ],
+        0,
+    );
     assert!(summary.contains("timed:"), "{summary}");
     let text = std::fs::read_to_string(&csv).unwrap();
-    let row: Vec<Real> = text.lines().nth(2).unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+    let row: Vec<Real> = text
+        .lines()
+        .nth(2)
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
     for (j, q) in default["points"][1]["positions"].as_array().unwrap().iter().enumerate() {
         assert!((row[8 + j].to_radians() - q.as_f64().unwrap()).abs() < 1e-9);
     }
     // Bad limits and an unknown output type: one line, exit 2, nothing written.
     let bad = dir.path().join("bad.json");
-    for (flag, value) in [("--max-joint-speed", "0"), ("--max-joint-accel", "-3"), ("--max-joint-speed", "inf")] {
-        let args = ["follow", "--map", m, "--start", &start, "--goal", &goal, "--out", bad.to_str().unwrap(), flag, value];
+    for (flag, value) in [
+        ("--max-joint-speed", "0"),
+        ("--max-joint-accel", "-3"),
+        ("--max-joint-speed", "inf"),
+    ] {
+        let args = [
+            "follow",
+            "--map",
+            m,
+            "--start",
+            &start,
+            "--goal",
+            &goal,
+            "--out",
+            bad.to_str().unwrap(),
+            flag,
+            value,
+        ];
         rejects_leaving(&args, &[flag, value], &[&bad]);
     }
     let txt = dir.path().join("traj.txt");
-    let args = ["follow", "--map", m, "--start", &start, "--goal", &goal, "--out", txt.to_str().unwrap()];
+    let args = [
+        "follow",
+        "--map",
+        m,
+        "--start",
+        &start,
+        "--goal",
+        &goal,
+        "--out",
+        txt.to_str().unwrap(),
+    ];
     rejects_leaving(&args, &["traj.txt", ".json"], &[&txt]);
 }

@@ -580,7 +580,12 @@ fn cli_follows_a_planned_path_and_writes_the_trajectory() {
     assert_eq!(joints.len(), 7);
     assert_eq!(joints[5]["locked"], true);
     assert_eq!(summary["q_start"].as_array().unwrap().len(), 7);
-    let end: Vec<Real> = summary["q_end"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let end: Vec<Real> = summary["q_end"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
     assert!((end[5] - 149f64.to_radians()).abs() < 1e-12);
     assert!((rows.last().unwrap()[0] - summary["length"].as_f64().unwrap()).abs() < 1e-9);
     assert_default_figure(&png);

@@ -139,7 +139,10 @@ impl FollowCmd {
 
     /// The speed and acceleration limits of `model`'s free joints (rad/s, rad/s²).
     fn rate_limits(&self, model: &Model) -> Result<JointRateLimits> {
-        for (flag, v) in [("--max-joint-speed", self.max_joint_speed), ("--max-joint-accel", self.max_joint_accel)] {
+        for (flag, v) in [
+            ("--max-joint-speed", self.max_joint_speed),
+            ("--max-joint-accel", self.max_joint_accel),
+        ] {
             if let Some(v) = v
                 && !(v > 0.0 && v.is_finite())
             {

@@ -102,8 +102,7 @@ impl Model {
         }
         for l in self.locks() {
             let v = full[l.source_index];
-            // `!(… <= …)` also refuses NaN.
-            if !((v - l.value).abs() <= tolerance) {
+            if v.is_nan() || (v - l.value).abs() > tolerance {
                 return Err(ConfigurationError::Locked {
                     number: l.number(),
                     name: l.name.clone(),

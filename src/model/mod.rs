@@ -423,7 +423,10 @@ impl Model {
                     ),
                 ));
             }
-            for (what, v) in [("max_velocity", j.max_velocity), ("max_acceleration", j.max_acceleration)] {
+            for (what, v) in [
+                ("max_velocity", j.max_velocity),
+                ("max_acceleration", j.max_acceleration),
+            ] {
                 if let Some(v) = v
                     && !(v > 0.0 && v.is_finite())
                 {

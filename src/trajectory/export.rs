@@ -25,7 +25,11 @@ pub fn table_columns(model: &Model) -> Vec<String> {
     let mut columns: Vec<String> = TABLE_LEADING_COLUMNS.iter().map(|c| c.to_string()).collect();
     columns.extend(model.source_joints().iter().map(|j| {
         let name = column_name(&j.name);
-        if j.locked { format!("{name}{LOCKED_COLUMN_SUFFIX}") } else { name }
+        if j.locked {
+            format!("{name}{LOCKED_COLUMN_SUFFIX}")
+        } else {
+            name
+        }
     }));
     columns
 }
@@ -49,7 +53,16 @@ pub fn table_rows(model: &Model, result: &FollowResult, timing: &Timing) -> Vec<
         .map(|(sample, t)| {
             let (a, b, g) = sample.euler_zyx();
             let p = sample.position;
-            let mut row = vec![sample.s, *t, p.x, p.y, p.z, a.to_degrees(), b.to_degrees(), g.to_degrees()];
+            let mut row = vec![
+                sample.s,
+                *t,
+                p.x,
+                p.y,
+                p.z,
+                a.to_degrees(),
+                b.to_degrees(),
+                g.to_degrees(),
+            ];
             let full = model.full_configuration(&sample.q);
             row.extend(joints.iter().zip(full).map(|(j, v)| table_value(j.kind, v)));
             // Adding 0 turns -0 into 0, so files do not show "-0".

@@ -58,13 +58,20 @@ impl JointRateLimits {
                 .collect(),
             acceleration: joints
                 .iter()
-                .map(|j| acceleration.or(j.max_acceleration).unwrap_or(DEFAULT_MAX_JOINT_ACCELERATION))
+                .map(|j| {
+                    acceleration
+                        .or(j.max_acceleration)
+                        .unwrap_or(DEFAULT_MAX_JOINT_ACCELERATION)
+                })
                 .collect(),
         }
     }
 
     fn validate(&self, dof: usize) -> Result<(), TrajectoryError> {
-        for (field, values) in [("velocity limits", &self.velocity), ("acceleration limits", &self.acceleration)] {
+        for (field, values) in [
+            ("velocity limits", &self.velocity),
+            ("acceleration limits", &self.acceleration),
+        ] {
             if values.len() != dof {
                 return Err(TrajectoryError::Option {
                     field,
@@ -108,7 +115,11 @@ pub fn time_samples(
     if let Some(s) = samples.iter().find(|s| s.q.len() != model.dof()) {
         return Err(TrajectoryError::Option {
             field: "samples",
-            value: format!("a sample with {} joint values for {} free joints", s.q.len(), model.dof()),
+            value: format!(
+                "a sample with {} joint values for {} free joints",
+                s.q.len(),
+                model.dof()
+            ),
         });
     }
     let path: Vec<&[Real]> = samples.iter().map(|s| s.q.as_slice()).collect();
@@ -136,7 +147,11 @@ fn time_path(path: &[&[Real]], limits: &JointRateLimits) -> Timing {
             if k == 0 || k + 1 == path.len() {
                 vec![0.0; dof]
             } else {
-                velocity(k - 1).iter().zip(velocity(k)).map(|(a, b)| (a + b) / 2.0).collect()
+                velocity(k - 1)
+                    .iter()
+                    .zip(velocity(k))
+                    .map(|(a, b)| (a + b) / 2.0)
+                    .collect()
             }
         })
         .collect();
