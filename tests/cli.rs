@@ -259,9 +259,22 @@ fn ik_round_trip_through_the_binary() {
     let sol = json_of(&["ik", "--pose", &target, "--lock", "6=149", "--json"]);
     assert_eq!(sol["converged"], true);
     assert_eq!(sol["q"].as_array().unwrap().len(), 6);
+    // The default `--ik auto` takes the analytic solver on this chain.
+    assert_eq!(sol["method"], "analytic");
 
-    // Zero restarts still make one search (which may or may not converge).
-    let out = dexspace(&["ik", "--pose", &target, "--lock", "6=149", "--restarts", "0", "--json"]);
+    // Numeric: zero restarts still make one search (which may or may not converge).
+    let out = dexspace(&[
+        "ik",
+        "--pose",
+        &target,
+        "--lock",
+        "6=149",
+        "--ik",
+        "numeric",
+        "--restarts",
+        "0",
+        "--json",
+    ]);
     let sol: Value = serde_json::from_str(&stdout_of(&out)).unwrap();
     assert_eq!(out.status.code(), Some(if sol["converged"] == true { 0 } else { 1 }));
     assert_eq!(sol["searches"], 1);

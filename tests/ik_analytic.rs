@@ -76,6 +76,22 @@ fn analytic_cases() -> Vec<(Model, String)> {
             format!("panda joint {} at {deg}°", joint + 1),
         ));
     }
+    cases.extend(search_cases());
+    cases
+}
+
+/// The shipped chains solved by the 1-D search (no closed form).
+fn search_cases() -> Vec<(Model, String)> {
+    let paper = builtin::paper_7r();
+    let panda = builtin::panda();
+    let mut cases = Vec::new();
+    for (joint, deg) in [(2, 40.0), (3, 75.0), (4, -40.0)] {
+        cases.push((
+            locked(&paper, joint, deg),
+            format!("paper-7r joint {} at {deg}°", joint + 1),
+        ));
+    }
+    cases.push((locked(&panda, 0, 30.0), "panda joint 1 at 30°".to_string()));
     cases
 }
 
@@ -88,17 +104,20 @@ fn shipped_arms_classify_as_their_dh_tables_say() {
     let paper = builtin::paper_7r();
     assert!(classify_model(&paper).is_none(), "7 joints");
     let three_parallel = |reversed| Some((Structure::ThreeParallel, reversed));
+    let search = |reversed| Some((Structure::TwoIntersecting, reversed));
     let expected = [
         // Lock 1: 2∩3, 3∥4∥5, 6∩7 → axes 2-4 of the 6R chain parallel, 5∩6.
         (0, three_parallel(false)),
         // Lock 2: 1, 3∥4∥5, 6∩7.
         (1, three_parallel(false)),
-        // Lock 3: only 4∥5 stays parallel; no three axes meet: no closed form here.
-        (2, None),
-        // Lock 4: 3∥5 (two parallel), 5∩6, 6∩7 at different points: none.
-        (3, None),
-        // Lock 5: 3∥4 only: none.
-        (4, None),
+        // Lock 3: only 4∥5 stays parallel; no three axes meet: no closed form. Read
+        // from the tool (7, 6, 5, 4, 2, 1): chain axes 2∩3 (6∩5) and 5∩6 (2∩1).
+        (2, search(true)),
+        // Lock 4: 3∥5 (two parallel), 5∩6, 6∩7 at different points: no closed
+        // form; as given, chain axes 2∩3 (2∩3) and 5∩6 (6∩7): 1-D search.
+        (3, search(false)),
+        // Lock 5: 3∥4 only; as given 2∩3 and 5∩6 (6∩7): 1-D search.
+        (4, search(false)),
         // Lock 6: 3∥4∥5 are chain axes 3-5; read from the tool (7, 5, 4, 3, 2, 1)
         // they are axes 2-4 and 2∩1 are axes 5, 6.
         (5, three_parallel(true)),
@@ -124,10 +143,13 @@ fn shipped_arms_classify_as_their_dh_tables_say() {
     // 3-4, 4-5 and 6-7 are offset by 0.0825 and 0.088 m.
     let panda = builtin::panda();
     let spherical = |position| Some((Structure::SphericalWrist { position }, true));
+    let search = |reversed| Some((Structure::TwoIntersecting, reversed));
     let expected = [
-        (0, None),
-        (1, None),
-        (2, None),
+        // Locks 1, 2, 3: read from the tool, chain axes 2∩3 are joints 6∩5 and chain
+        // axes 5∩6 meet at the shoulder (any two of joints 1, 2, 3): 1-D search.
+        (0, search(true)),
+        (1, search(true)),
+        (2, search(true)),
         // Lock 4: read from the tool (7, 6, 5, 3, 2, 1): the shoulder is a wrist,
         // chain axes 2∩3 (joints 6∩5).
         (3, spherical(PositionCase::LastTwoIntersect)),
@@ -326,8 +348,10 @@ fn unreachable_near_the_boundary_agrees_with_many_lm_restarts() {
     };
     let paper = locked(&builtin::paper_7r(), 5, 149.0);
     let ur5 = builtin::ur5();
+    // A 1-D search chain: near the boundary two zeros of a branch error close in.
+    let paper4 = locked(&builtin::paper_7r(), 3, 75.0);
     let (mut agree, mut lm_missed, mut total, mut unreachable) = (0, 0, 0, 0);
-    for (model, seed) in [(&paper, 1u64), (&ur5, 2)] {
+    for (model, seed) in [(&paper, 1u64), (&ur5, 2), (&paper4, 3)] {
         let ik = AnalyticIk::new(model).unwrap();
         let mut lm = IkSolver::new(model);
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
@@ -417,6 +441,56 @@ fn limits_exclude_solutions_and_reachable_agrees_with_solve_all() {
     assert!(rejected > 0 && empty > 0, "rejected {rejected}, empty {empty}");
 }
 
+#[test]
+fn the_search_finds_every_solution_many_lm_restarts_find() {
+    // Exhaustive numeric reference: 150 independent LM searches from random starts
+    // per target, tight tolerances; every distinct converged answer must be among
+    // the analytic solutions.
+    let options = IkOptions {
+        position_tolerance: 1e-11,
+        orientation_tolerance: 1e-11,
+        random_restarts: 0,
+        ..IkOptions::default()
+    };
+    let mut set = SolutionSet::new();
+    for (c, (model, label)) in search_cases().iter().enumerate() {
+        let ik = AnalyticIk::new(model).unwrap();
+        assert!(!ik.classification().structure.closed_form(), "{label}");
+        let mut lm = IkSolver::new(model);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(1300 + c as u64);
+        let (mut lm_distinct, mut analytic_total) = (0, 0);
+        for t in 0..6u64 {
+            let q = random_q(model, &mut rng);
+            let target = tool_pose_reference(model, &q);
+            ik.solve_all(&target, &mut set);
+            analytic_total += set.len();
+            let mut found: Vec<Vec<Real>> = Vec::new();
+            for start in 0..150u64 {
+                let sol = lm.solve_seeded(&target, &[], &options, 10_000 * t + start).unwrap();
+                if !sol.converged || found.iter().any(|f| same_q(f, &sol.q)) {
+                    continue;
+                }
+                let near = set
+                    .solutions()
+                    .iter()
+                    .any(|s| s.iter().zip(&sol.q).all(|(x, y)| wrap_angle(x - y).abs() < 1e-5));
+                assert!(
+                    near,
+                    "{label} target {t}: LM found {:?}, not among the {} analytic {:?}",
+                    sol.q,
+                    set.len(),
+                    set.branches()
+                );
+                found.push(sol.q);
+            }
+            lm_distinct += found.len();
+        }
+        // Several solutions per pose: the comparison is not vacuous.
+        assert!(lm_distinct >= 12, "{label}: LM found only {lm_distinct} solutions");
+        assert!(analytic_total >= lm_distinct, "{label}");
+    }
+}
+
 fn proptest_config() -> Config {
     Config {
         cases: 256,
@@ -430,7 +504,7 @@ proptest! {
     #![proptest_config(proptest_config())]
 
     #[test]
-    fn prop_solve_all_contains_the_generating_q(case in 0usize..7, unit in prop::collection::vec(0.0..=1.0f64, 6)) {
+    fn prop_solve_all_contains_the_generating_q(case in 0usize..11, unit in prop::collection::vec(0.0..=1.0f64, 6)) {
         let cases = analytic_cases();
         let (model, label) = &cases[case % cases.len()];
         let q: Vec<Real> = model
@@ -505,8 +579,11 @@ fn cli_lists_every_analytic_solution_and_refuses_analytic_on_other_chains() {
     ]);
     assert_eq!(out.status.code(), Some(1));
     assert_eq!(String::from_utf8_lossy(&out.stdout).trim(), "[]");
-    // Joint 4 locked does not decompose: analytic is malformed input, one line, exit 2.
-    let out = dexspace(&["ik", "--lock", "4=75", "--pose", &pose, "--ik", "analytic"]);
+    // Panda with joint 5 locked does not decompose: analytic is malformed input,
+    // one line, exit 2.
+    let out = dexspace(&[
+        "ik", "--robot", "panda", "--lock", "5=10", "--pose", &pose, "--ik", "analytic",
+    ]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(err.trim().lines().count(), 1, "{err}");

@@ -111,7 +111,7 @@ fn choose<'m>(model: &'m Model, method: IkMethod, options: &IkOptions) -> Result
                 "the analytic solver solves full poses only (--mask full)".to_string()
             } else {
                 format!(
-                    "robot `{}` ({} free joints: {}) has no analytic decomposition: it needs 6 revolute joints with a spherical wrist or three parallel axes",
+                    "robot `{}` ({} free joints: {}) has no analytic decomposition: it needs 6 revolute joints with a spherical wrist, three parallel axes, or two intersecting pairs (axes 2∩3 and 5∩6, read either way)",
                     model.name(),
                     model.dof(),
                     dexspace::ik::analytic::describe_model_axes(model).unwrap_or_else(|| "not a 6R chain".into())
@@ -135,8 +135,8 @@ pub(crate) struct IkCmd {
     #[command(flatten)]
     ik: IkArgs,
     /// Solver: numeric (LM), analytic (subproblem decomposition, every solution) or
-    /// auto (analytic where the chain allows it).
-    #[arg(long = "ik", value_enum, default_value = "numeric")]
+    /// auto (analytic where the chain allows it, numeric elsewhere).
+    #[arg(long = "ik", value_enum, default_value = "auto")]
     method: IkMethodArg,
     /// Print every solution as a JSON array (numeric: the distinct solutions found
     /// by independent searches from each restart).

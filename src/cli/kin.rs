@@ -2,6 +2,7 @@
 
 use super::args::{RobotArgs, parse_configuration};
 use anyhow::Result;
+use dexspace::ik::analytic::{AnalyticIk, describe_model_axes};
 use dexspace::kinematics::{Data, forward_kinematics};
 use dexspace::math::{Pose, euler_zyx_from_rotation};
 use dexspace::model::{JointKind, JointValue, Model};
@@ -30,6 +31,7 @@ impl RobotCmd {
         for l in model.locks() {
             outln!("locked     joint {} `{}` at {}", l.number(), l.name, l.joint_value());
         }
+        outln!("ik         {}", ik_structure(&model));
         outln!();
         outln!(
             "{:>3}  {:<12} {:<10} {:>12} {:>12} {:>10}",
@@ -71,8 +73,22 @@ impl RobotCmd {
     }
 }
 
+/// How `ik --ik auto` solves the chain: the analytic decomposition (closed form
+/// or 1-D search) or the numeric solver, with the relations of consecutive axes.
+fn ik_structure(model: &Model) -> String {
+    let axes = describe_model_axes(model)
+        .map(|a| format!("; axes {a}"))
+        .unwrap_or_default();
+    match AnalyticIk::new(model) {
+        Some(ik) => format!("analytic: {}{axes}", ik.describe()),
+        None if axes.is_empty() => format!("numeric ({} free joints, not a 6R chain)", model.dof()),
+        None => format!("numeric (no analytic decomposition){axes}"),
+    }
+}
+
 fn robot_json(model: &Model) -> serde_json::Value {
     json!({
+        "ik": ik_structure(model),
         "name": model.name(),
         "described": model.source().to_string(),
         "dof": model.dof(),

@@ -172,6 +172,16 @@ pub enum Structure {
     /// Axes 2, 3, 4 are parallel and axes 5, 6 intersect (UR-type). Closed form,
     /// up to 8 solutions.
     ThreeParallel,
+    /// Axes 2, 3 intersect and axes 5, 6 intersect, no closed form: a 1-D search
+    /// over θ1 (every sign change of four branch errors on a grid).
+    TwoIntersecting,
+}
+
+impl Structure {
+    /// Whether the decomposition is closed form (else a 1-D search).
+    pub fn closed_form(&self) -> bool {
+        !matches!(self, Structure::TwoIntersecting)
+    }
 }
 
 /// The decomposition the analytic solver uses for a chain.
@@ -219,8 +229,20 @@ impl Classification {
                     group[0], group[1], group[2]
                 )
             }
+            Structure::TwoIntersecting => {
+                let (a, b) = pair(2, 3);
+                let (c, d) = pair(5, 6);
+                format!(
+                    "axes {a} and {b} intersect, axes {c} and {d} intersect, search over joint {}",
+                    n(1)
+                )
+            }
         };
-        text + ", closed form"
+        text + if self.structure.closed_form() {
+            ", closed form"
+        } else {
+            ", 1-D search"
+        }
     }
 }
 
@@ -256,18 +278,35 @@ fn classify_forward(g: &ChainGeometry) -> Option<Structure> {
     None
 }
 
-/// The decomposition of `g`, trying the chain as given first and then reversed.
+/// Whether `g` fits [`Structure::TwoIntersecting`]: axes 2 ∩ 3 and 5 ∩ 6, and
+/// both the 5–6 point and the 2–3 point off axis 4 (else subproblem 3 for θ4
+/// does not depend on θ4).
+fn fits_search(g: &ChainGeometry) -> bool {
+    let (Some(x), Some(c)) = (g.intersection(1, 2), g.intersection(4, 5)) else {
+        return false;
+    };
+    let off_axis_4 = |v: Vector3<Real>| {
+        let d = v - g.point[3];
+        (d - g.axis[3] * g.axis[3].dot(&d)).norm() > INTERSECT_TOLERANCE * g.scale
+    };
+    off_axis_4(x) && off_axis_4(c)
+}
+
+/// The decomposition of `g`: closed form as given, then reversed; else a 1-D
+/// search as given, then reversed.
 pub fn classify(g: &ChainGeometry) -> Option<Classification> {
-    if let Some(structure) = classify_forward(g) {
-        return Some(Classification {
-            structure,
-            reversed: false,
-        });
-    }
-    classify_forward(&g.reversed()).map(|structure| Classification {
-        structure,
-        reversed: true,
-    })
+    let reversed = g.reversed();
+    let closed = |c: &ChainGeometry| classify_forward(c);
+    let search = |c: &ChainGeometry| fits_search(c).then_some(Structure::TwoIntersecting);
+    let found = [
+        (closed(g), false),
+        (closed(&reversed), true),
+        (search(g), false),
+        (search(&reversed), true),
+    ];
+    found
+        .into_iter()
+        .find_map(|(s, reversed)| s.map(|structure| Classification { structure, reversed }))
 }
 
 /// Relations of consecutive axes, e.g. `1∩2 2∩3 3∥4 4∥5 5·6` (`·` skew), for

@@ -25,6 +25,7 @@ pub mod subproblems;
 
 mod chain;
 mod parallel;
+mod search;
 mod spherical;
 
 use crate::kinematics::tool_pose;
@@ -117,6 +118,7 @@ impl SolutionSet {
 enum Solver {
     Spherical(spherical::Spherical),
     ThreeParallel(parallel::ThreeParallel),
+    Search(search::Search),
 }
 
 /// Analytic IK for one 6R model. Immutable and `Sync`: share one across threads,
@@ -164,6 +166,7 @@ impl<'m> AnalyticIk<'m> {
         let solver = match classification.structure {
             Structure::SphericalWrist { position } => Solver::Spherical(spherical::Spherical::new(&g, position)?),
             Structure::ThreeParallel => Solver::ThreeParallel(parallel::ThreeParallel::new(&g)?),
+            Structure::TwoIntersecting => Solver::Search(search::Search::new(&g)?),
         };
         let mut offset = [0.0; 6];
         let mut lower = [0.0; 6];
@@ -217,6 +220,7 @@ impl<'m> AnalyticIk<'m> {
         match &self.solver {
             Solver::Spherical(s) => s.solve(&r, &p, out),
             Solver::ThreeParallel(s) => s.solve(&r, &p, out),
+            Solver::Search(s) => s.solve(&r, &p, out),
         }
     }
 
