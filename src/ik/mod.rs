@@ -4,8 +4,9 @@
 //! - [`numeric`]: Levenberg–Marquardt on the geometric Jacobian ([`IkSolver`]); any
 //!   chain, one solution per query, from seeds and seeded random restarts.
 //! - [`analytic`]: subproblem decomposition ([`analytic::AnalyticIk`]); 6R chains
-//!   with a spherical wrist or three parallel axes, *every* solution within the
-//!   joint limits, and a decided "out of reach" with a least-squares residual.
+//!   with a spherical wrist or three parallel axes (closed form) or two
+//!   intersecting pairs of axes (1-D search), *every* solution within the joint
+//!   limits, and "out of reach" with a least-squares residual.
 //!
 //! [`IkMethod`] names the choice; [`IkMethod::Auto`] takes the analytic solver
 //! wherever [`analytic::AnalyticIk::new`] accepts the chain.

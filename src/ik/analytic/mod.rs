@@ -6,9 +6,13 @@
 //! ([`classify::Structure`]) of the chain as given or read from the tool:
 //! - a spherical wrist (axes 4, 5, 6 meet) with axes 1, 2 or 2, 3 intersecting,
 //!   or 2, 3 parallel;
-//! - three parallel axes 2, 3, 4 with axes 5, 6 intersecting (UR-type).
+//! - three parallel axes 2, 3, 4 with axes 5, 6 intersecting (UR-type);
+//! - else axes 2, 3 and axes 5, 6 intersecting: a 1-D search over θ1 (`search`).
 //!
-//! Each is closed form: subproblems 1–4 ([`subproblems`]), up to 8 branches.
+//! The first two are closed form: subproblems 1–4 ([`subproblems`]), up to 8
+//! branches. The search samples four branch errors on a fixed grid, refines each
+//! sign change and polishes the six angles by Newton steps; its candidates are
+//! always checked by FK.
 //! [`AnalyticIk::solve_all`] returns every solution within the joint limits,
 //! including the 2π-shifted copies of a joint value when its limits span more
 //! than one turn; when there is none it reports the residual of the best

@@ -27,11 +27,13 @@ use std::f64::consts::{PI, TAU};
 use std::ops::ControlFlow;
 
 /// Grid values of θ1 on which every branch error is sampled.
-pub const SEARCH_SAMPLES: usize = 128;
+pub const SEARCH_SAMPLES: usize = 256;
 /// Branches per θ1: two θ4 roots × two `(θ2, θ3)` roots.
 const BRANCHES: usize = 4;
 /// The Illinois refinement stops when the bracket is this narrow (rad).
 const BRACKET_TOLERANCE: Real = 1e-13;
+/// Bisections locating where a branch's subproblems stop being exact.
+const EDGE_BISECTIONS: usize = 40;
 /// Refinement iterations at most per bracket.
 const MAX_REFINE: usize = 60;
 /// Newton steps at most on the six angles.
@@ -101,13 +103,15 @@ impl Search {
         ([t1, t2, t3, t4], v.dot(&q.r06h6) - self.h56)
     }
 
-    /// The errors of all four branches at `t1`.
+    /// The errors of all four branches at `t1`, and whether each branch's
+    /// subproblems are exact there.
     #[inline]
-    fn errors(&self, q: &Query, t1: Turn) -> [Real; BRANCHES] {
+    fn errors(&self, q: &Query, t1: Turn) -> ([Real; BRANCHES], [bool; BRANCHES]) {
         let (h, p) = (&self.k.h, &self.k.p);
         let y = rotate(&h[0], t1.negated(), &q.w) - p[1];
         let t4s = sp3_squared(&p[4], &(-p[3]), &h[3], y.norm_squared());
         let mut e = [0.0; BRANCHES];
+        let mut exact = [false; BRANCHES];
         for (i4, t4) in t4s.turns.iter().enumerate() {
             let u = p[3] + rotate(&h[3], *t4, &p[4]);
             let h5 = rotate(&h[3], *t4, &h[4]);
@@ -115,9 +119,45 @@ impl Search {
             for (i2, (a, t3)) in pairs.pairs.iter().enumerate() {
                 let v = rotate(&h[0], t1, &rotate(&h[1], a.negated(), &rotate(&h[2], *t3, &h5)));
                 e[2 * i4 + i2] = v.dot(&q.r06h6) - self.h56;
+                exact[2 * i4 + i2] = t4s.exact && pairs.exact;
             }
         }
-        e
+        (e, exact)
+    }
+
+    /// Whether branch `b`'s subproblems are exact at `t1`.
+    #[inline]
+    fn branch_exact(&self, q: &Query, t1: Turn, b: usize) -> bool {
+        let (h, p) = (&self.k.h, &self.k.p);
+        let y = rotate(&h[0], t1.negated(), &q.w) - p[1];
+        let t4s = sp3_squared(&p[4], &(-p[3]), &h[3], y.norm_squared());
+        let u = p[3] + rotate(&h[3], t4s.turns[b >> 1], &p[4]);
+        t4s.exact && sp2(&y, &u, &h[1], &h[2]).exact
+    }
+
+    /// The point in `[a, c]` where branch `b` turns from exact to least squares
+    /// (or back), by bisection; `exact_a` is its state at `a`.
+    fn edge(&self, q: &Query, b: usize, mut a: Real, exact_a: bool, mut c: Real) -> Real {
+        for _ in 0..EDGE_BISECTIONS {
+            let m = 0.5 * (a + c);
+            if self.branch_exact(q, Turn::from_angle(m), b) == exact_a {
+                a = m;
+            } else {
+                c = m;
+            }
+        }
+        // The side that is exact.
+        if exact_a { a } else { c }
+    }
+
+    /// Refines and emits a zero of branch `b` in `[a, c]` if the signs differ.
+    fn bracket(&self, q: &Query, b: usize, ends: [(Real, Real); 2], out: &mut impl Emit) -> ControlFlow<()> {
+        let [(a, ea), (c, ec)] = ends;
+        if (ea < 0.0) != (ec < 0.0) || ea == 0.0 {
+            let t1 = self.refine(q, b, a, ea, c, ec);
+            self.finish(q, t1, b, out)?;
+        }
+        ControlFlow::Continue(())
     }
 
     /// Every candidate for `(R_0T, p_0T)`.
@@ -144,11 +184,20 @@ impl Search {
             } else {
                 self.errors(&q, Turn::from_angle(angle(j + 1)))
             };
+            let (a, c) = (angle(j), angle(j) + step);
             for b in 0..BRANCHES {
-                if (prev[b] < 0.0) != (next[b] < 0.0) || prev[b] == 0.0 {
-                    let t1 = self.refine(&q, b, angle(j), prev[b], angle(j) + step, next[b]);
-                    self.finish(&q, t1, b, out)?;
+                let (ea, ec) = (prev.0[b], next.0[b]);
+                if prev.1[b] == next.1[b] {
+                    self.bracket(&q, b, [(a, ea), (c, ec)], out)?;
+                    continue;
                 }
+                // The branch ends (or starts) inside the cell, where its zeros
+                // crowd: split the cell at the edge so that the least-squares
+                // continuation cannot hide a sign change.
+                let x = self.edge(&q, b, a, prev.1[b], c);
+                let ex = self.branch(&q, Turn::from_angle(x), b).1;
+                self.bracket(&q, b, [(a, ea), (x, ex)], out)?;
+                self.bracket(&q, b, [(x, ex), (c, ec)], out)?;
             }
             prev = next;
         }
