@@ -27,11 +27,16 @@ use std::f64::consts::{PI, TAU};
 use std::ops::ControlFlow;
 
 /// Grid values of θ1 on which every branch error is sampled.
-pub const SEARCH_SAMPLES: usize = 256;
+pub const SEARCH_SAMPLES: usize = 2048;
 /// Branches per θ1: two θ4 roots × two `(θ2, θ3)` roots.
 const BRANCHES: usize = 4;
 /// The Illinois refinement stops when the bracket is this narrow (rad).
 const BRACKET_TOLERANCE: Real = 1e-13;
+/// Candidates remembered per query for [`SEARCH_DUPLICATE`] (a 6R chain has at
+/// most 16 solutions; later ones are still emitted, unchecked).
+const MAX_CANDIDATES: usize = 32;
+/// Two candidates closer than this (rad, every joint) are one zero found twice.
+const SEARCH_DUPLICATE: Real = 1e-6;
 /// Bisections locating where a branch's subproblems stop being exact.
 const EDGE_BISECTIONS: usize = 40;
 /// Refinement iterations at most per bracket.
@@ -52,6 +57,12 @@ pub(super) struct Search {
     h56: Real,
     /// A unit vector normal to `h6`.
     u6: Vector3<Real>,
+}
+
+/// Candidates emitted so far in one query (on the stack).
+struct Seen {
+    thetas: [[Real; 6]; MAX_CANDIDATES],
+    count: usize,
 }
 
 /// One query's fixed data.
@@ -151,11 +162,26 @@ impl Search {
     }
 
     /// Refines and emits a zero of branch `b` in `[a, c]` if the signs differ.
-    fn bracket(&self, q: &Query, b: usize, ends: [(Real, Real); 2], out: &mut impl Emit) -> ControlFlow<()> {
+    fn bracket(
+        &self,
+        q: &Query,
+        b: usize,
+        ends: [(Real, Real); 2],
+        seen: &mut Seen,
+        out: &mut impl Emit,
+    ) -> ControlFlow<()> {
         let [(a, ea), (c, ec)] = ends;
         if (ea < 0.0) != (ec < 0.0) || ea == 0.0 {
             let t1 = self.refine(q, b, a, ea, c, ec);
-            self.finish(q, t1, b, out)?;
+            let theta = self.finish(q, t1, b);
+            if Search::repeats(&seen.thetas[..seen.count], &theta) {
+                return ControlFlow::Continue(());
+            }
+            if seen.count < seen.thetas.len() {
+                seen.thetas[seen.count] = theta;
+                seen.count += 1;
+            }
+            out.emit(&theta, false)?;
         }
         ControlFlow::Continue(())
     }
@@ -176,6 +202,10 @@ impl Search {
         }
         let step = TAU / SEARCH_SAMPLES as Real;
         let angle = |j: usize| -PI + step * j as Real;
+        let mut seen = Seen {
+            thetas: [[0.0; 6]; MAX_CANDIDATES],
+            count: 0,
+        };
         let first = self.errors(&q, Turn::from_angle(angle(0)));
         let mut prev = first;
         for j in 0..SEARCH_SAMPLES {
@@ -188,7 +218,7 @@ impl Search {
             for b in 0..BRANCHES {
                 let (ea, ec) = (prev.0[b], next.0[b]);
                 if prev.1[b] == next.1[b] {
-                    self.bracket(&q, b, [(a, ea), (c, ec)], out)?;
+                    self.bracket(&q, b, [(a, ea), (c, ec)], &mut seen, out)?;
                     continue;
                 }
                 // The branch ends (or starts) inside the cell, where its zeros
@@ -196,8 +226,8 @@ impl Search {
                 // continuation cannot hide a sign change.
                 let x = self.edge(&q, b, a, prev.1[b], c);
                 let ex = self.branch(&q, Turn::from_angle(x), b).1;
-                self.bracket(&q, b, [(a, ea), (x, ex)], out)?;
-                self.bracket(&q, b, [(x, ex), (c, ec)], out)?;
+                self.bracket(&q, b, [(a, ea), (x, ex)], &mut seen, out)?;
+                self.bracket(&q, b, [(x, ex), (c, ec)], &mut seen, out)?;
             }
             prev = next;
         }
@@ -239,8 +269,8 @@ impl Search {
         if ea.abs() < ec.abs() { a } else { c }
     }
 
-    /// θ5, θ6 for θ1–θ4 of branch `b` at `t1`, polished and emitted.
-    fn finish(&self, q: &Query, t1: Real, b: usize, out: &mut impl Emit) -> ControlFlow<()> {
+    /// θ5, θ6 for θ1–θ4 of branch `b` at `t1`, polished.
+    fn finish(&self, q: &Query, t1: Real, b: usize) -> [Real; 6] {
         let h = &self.k.h;
         let (arm, _) = self.branch(q, Turn::from_angle(t1), b);
         let r04 = rot(&h[0], arm[0]) * rot(&h[1], arm[1]) * rot(&h[2], arm[2]) * rot(&h[3], arm[3]);
@@ -257,7 +287,17 @@ impl Search {
             t6.angle(),
         ];
         self.polish(q, &mut theta);
-        out.emit(&theta, false)
+        theta
+    }
+
+    /// Whether `theta` repeats an already emitted candidate (two brackets of one
+    /// zero, or the cells on both sides of a branch edge).
+    fn repeats(seen: &[[Real; 6]], theta: &[Real; 6]) -> bool {
+        seen.iter().any(|s| {
+            s.iter()
+                .zip(theta)
+                .all(|(a, b)| wrap_angle(a - b).abs() < SEARCH_DUPLICATE)
+        })
     }
 
     /// Newton steps on the six angles towards the target pose (space Jacobian at
