@@ -77,7 +77,8 @@ pub(crate) enum IkMethodArg {
     Numeric,
     /// Subproblem decomposition (6R chains that decompose); exit 2 otherwise.
     Analytic,
-    /// Analytic where the chain decomposes, numeric elsewhere.
+    /// Analytic where the chain has a closed form, numeric elsewhere (including
+    /// chains only the analytic 1-D search solves).
     Auto,
 }
 
@@ -104,14 +105,15 @@ fn choose<'m>(model: &'m Model, method: IkMethod, options: &IkOptions) -> Result
         .then(|| AnalyticIk::with_tolerances(model, options.position_tolerance, options.orientation_tolerance))
         .flatten();
     Ok(match (method, analytic) {
-        (IkMethod::Numeric, _) | (IkMethod::Auto, None) => Chosen::Numeric(IkSolver::with_options(model, options)?),
-        (IkMethod::Analytic | IkMethod::Auto, Some(a)) => Chosen::Analytic(a),
+        (IkMethod::Auto, Some(a)) if a.chosen_by_auto() => Chosen::Analytic(a),
+        (IkMethod::Numeric | IkMethod::Auto, _) => Chosen::Numeric(IkSolver::with_options(model, options)?),
+        (IkMethod::Analytic, Some(a)) => Chosen::Analytic(a),
         (IkMethod::Analytic, None) => {
             let why = if options.mask != TaskMask::Full {
                 "the analytic solver solves full poses only (--mask full)".to_string()
             } else {
                 format!(
-                    "robot `{}` ({} free joints: {}) has no analytic decomposition: it needs 6 revolute joints with a spherical wrist or three parallel axes",
+                    "robot `{}` ({} free joints: {}) has no analytic decomposition: it needs 6 revolute joints with a spherical wrist, three parallel axes, or two intersecting pairs (axes 2∩3 and 5∩6, read either way)",
                     model.name(),
                     model.dof(),
                     dexspace::ik::analytic::describe_model_axes(model).unwrap_or_else(|| "not a 6R chain".into())
@@ -135,8 +137,8 @@ pub(crate) struct IkCmd {
     #[command(flatten)]
     ik: IkArgs,
     /// Solver: numeric (LM), analytic (subproblem decomposition, every solution) or
-    /// auto (analytic where the chain allows it).
-    #[arg(long = "ik", value_enum, default_value = "numeric")]
+    /// auto (analytic where the chain has a closed form, numeric elsewhere).
+    #[arg(long = "ik", value_enum, default_value = "auto")]
     method: IkMethodArg,
     /// Print every solution as a JSON array (numeric: the distinct solutions found
     /// by independent searches from each restart).

@@ -6,9 +6,13 @@
 //! ([`classify::Structure`]) of the chain as given or read from the tool:
 //! - a spherical wrist (axes 4, 5, 6 meet) with axes 1, 2 or 2, 3 intersecting,
 //!   or 2, 3 parallel;
-//! - three parallel axes 2, 3, 4 with axes 5, 6 intersecting (UR-type).
+//! - three parallel axes 2, 3, 4 with axes 5, 6 intersecting (UR-type);
+//! - else axes 2, 3 and axes 5, 6 intersecting: a 1-D search over θ1 (`search`).
 //!
-//! Each is closed form: subproblems 1–4 ([`subproblems`]), up to 8 branches.
+//! The first two are closed form: subproblems 1–4 ([`subproblems`]), up to 8
+//! branches. The search samples four branch errors on a fixed grid, refines each
+//! sign change and polishes the six angles by Newton steps; its candidates are
+//! always checked by FK.
 //! [`AnalyticIk::solve_all`] returns every solution within the joint limits,
 //! including the 2π-shifted copies of a joint value when its limits span more
 //! than one turn; when there is none it reports the residual of the best
@@ -25,6 +29,7 @@ pub mod subproblems;
 
 mod chain;
 mod parallel;
+mod search;
 mod spherical;
 
 use crate::kinematics::tool_pose;
@@ -117,6 +122,7 @@ impl SolutionSet {
 enum Solver {
     Spherical(spherical::Spherical),
     ThreeParallel(parallel::ThreeParallel),
+    Search(search::Search),
 }
 
 /// Analytic IK for one 6R model. Immutable and `Sync`: share one across threads,
@@ -164,6 +170,7 @@ impl<'m> AnalyticIk<'m> {
         let solver = match classification.structure {
             Structure::SphericalWrist { position } => Solver::Spherical(spherical::Spherical::new(&g, position)?),
             Structure::ThreeParallel => Solver::ThreeParallel(parallel::ThreeParallel::new(&g)?),
+            Structure::TwoIntersecting => Solver::Search(search::Search::new(&g)?),
         };
         let mut offset = [0.0; 6];
         let mut lower = [0.0; 6];
@@ -198,6 +205,14 @@ impl<'m> AnalyticIk<'m> {
         self.classification
     }
 
+    /// Whether `--ik auto` (and the map builder's auto mode) uses this solver: only
+    /// closed forms. The 1-D search is about 10³ times slower than LM per query and
+    /// can miss a solution where its error function only touches zero, so `auto`
+    /// keeps the numerical solver there and the search needs `--ik analytic`.
+    pub fn chosen_by_auto(&self) -> bool {
+        self.classification.structure.closed_form()
+    }
+
     /// The decomposition in words, joints in the robot's own 1-based numbering
     /// (as first loaded, before locks).
     pub fn describe(&self) -> String {
@@ -217,6 +232,7 @@ impl<'m> AnalyticIk<'m> {
         match &self.solver {
             Solver::Spherical(s) => s.solve(&r, &p, out),
             Solver::ThreeParallel(s) => s.solve(&r, &p, out),
+            Solver::Search(s) => s.solve(&r, &p, out),
         }
     }
 
