@@ -9,7 +9,7 @@
 //!   limits, and "out of reach" with a least-squares residual.
 //!
 //! [`IkMethod`] names the choice; [`IkMethod::Auto`] takes the analytic solver
-//! wherever [`analytic::AnalyticIk::new`] accepts the chain.
+//! where the chain has a closed form ([`analytic::AnalyticIk::chosen_by_auto`]).
 
 pub mod analytic;
 pub mod numeric;
