@@ -89,6 +89,9 @@ pub enum MergeError {
         /// What is wrong with it.
         message: String,
     },
+    /// A part cannot be read (the input policy's error names it).
+    #[error(transparent)]
+    Read(#[from] crate::io::IoError),
     /// The set as a whole is wrong (a part is missing).
     #[error("merge: {0}")]
     Set(String),

@@ -1,5 +1,6 @@
 //! Fuzzing on stable Rust: property tests that throw random and mutated input at
-//! every parser — robot TOML, URDF, `.dexmap` bytes, joint references and the
+//! every parser — robot TOML, URDF, `.dexmap` bytes (parsed in memory and read
+//! from a file through the input policy), plan CSV, joint references and the
 //! CLI's number, list, pose, joint-value, configuration and lock parsers — and
 //! assert that each returns (a value or an error) without panicking.
 //!
@@ -14,7 +15,8 @@
 
 use dexspace::attitude::AttitudeSet;
 use dexspace::dexterity::{self, DexterityMap, MapEffort, MapSettings, NoProgress};
-use dexspace::io::mapfile::{from_bytes, to_bytes};
+use dexspace::io::mapfile::{self, from_bytes, to_bytes};
+use dexspace::io::plan_csv;
 use dexspace::model::file::parse_toml;
 use dexspace::model::urdf::parse_urdf;
 use dexspace::model::{Fnv1a, JointKind, JointRef, Model};
@@ -45,6 +47,7 @@ const PAPER_7R: &str = include_str!("../robots/paper-7r.toml");
 const FIXED_URDF: &str = include_str!("fixtures/fixed_joints.urdf");
 const GENERAL_URDF: &str = include_str!("fixtures/general_axes.urdf");
 const DIGIT_NAMES: &str = include_str!("fixtures/digit_names.toml");
+const PLAN_CSV: &str = "x,y,z,D\n0,0,0,0.5\n0.1,0.2,0.3,1\n\n 1 , 2 , 3 , 0.25 \n";
 
 const SMALL_ARM: &str = r#"
 name = "small"
@@ -282,5 +285,46 @@ proptest! {
                 }
             }
         }
+    }
+
+    #[test]
+    fn plan_csv_never_panics(edits in edits(), base in prop::sample::select(vec![PLAN_CSV, "1,2,3\n4,5,6\n", "x,y,z\n0,0,0\n"])) {
+        let text = text(apply(base.as_bytes().to_vec(), &edits));
+        if let Ok(rows) = plan_csv::parse(&text, Path::new("fuzz.csv")) {
+            // What parses is rows of finite numbers, 3 or 4 columns alike.
+            prop_assert!(!rows.is_empty());
+            prop_assert!(rows.iter().all(|r| r.point.iter().all(|v| v.is_finite())
+                && r.dexterity.is_none_or(f64::is_finite)));
+            prop_assert!(rows.iter().all(|r| r.dexterity.is_some() == rows[0].dexterity.is_some()));
+            let map = from_bytes(map_bytes(), Path::new("m")).expect("the fuzz map loads");
+            let _ = plan_csv::check_against_map(Path::new("fuzz.csv"), &rows, &map);
+        }
+    }
+
+    #[test]
+    fn arbitrary_text_as_plan_csv_never_panics(s in "\\PC{0,400}") {
+        let _ = plan_csv::parse(&s, Path::new("fuzz.csv"));
+    }
+
+    #[test]
+    fn a_map_file_reads_as_its_bytes_parse(edits in proptest::collection::vec(edit(), 0..4), fix_checksum in any::<bool>()) {
+        limit_memory();
+        let mut bytes = apply(map_bytes().to_vec(), &edits);
+        if fix_checksum && bytes.len() >= 8 {
+            let body = bytes.len() - 8;
+            let mut h = Fnv1a::new();
+            h.bytes(&bytes[..body]);
+            bytes[body..].copy_from_slice(&h.finish().to_le_bytes());
+        }
+        // The streaming, size-checked file reader accepts exactly what the
+        // in-memory parser accepts (a second reading of the same format).
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("fuzz.dexmap");
+        std::fs::write(&path, &bytes).unwrap();
+        let from_file = mapfile::load(&path);
+        let in_memory = from_bytes(&bytes, &path);
+        prop_assert_eq!(from_file.is_ok(), in_memory.is_ok(), "file: {:?} memory: {:?}",
+            from_file.as_ref().err().map(ToString::to_string), in_memory.as_ref().err().map(ToString::to_string));
+        dexspace::io::policy::clear_inputs();
     }
 }

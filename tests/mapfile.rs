@@ -350,7 +350,7 @@ fn unreadable_path_names_the_file() {
     let e = load(&missing).unwrap_err().to_string();
     assert!(e.contains("nope.dexmap") && e.contains("cannot read map"), "{e}");
     let e = load(dir.path()).unwrap_err().to_string();
-    assert!(e.contains("cannot read map"), "{e}");
+    assert!(e.contains("is a directory, not a map file"), "{e}");
     let e = save(built_map(), &dir.path().join("no/such/dir/m.dexmap"))
         .unwrap_err()
         .to_string();

@@ -577,7 +577,7 @@ fn missing_directory_is_an_error_and_leaves_no_file() {
         Some((&values, "D", (0.0, 1.0))),
         &ScatterOptions::default(),
     );
-    assert!(matches!(result, Err(ReportError::Write { .. })), "{result:?}");
+    assert!(matches!(result, Err(ReportError::Write(_))), "{result:?}");
     assert!(result.unwrap_err().to_string().contains("no_such_dir"));
     assert!(!missing.exists());
     assert!(entries(out.path()).is_empty());
@@ -590,7 +590,7 @@ fn missing_directory_is_an_error_and_leaves_no_file() {
         &[("a", &[(0.0, 1.0)])],
         &SeriesOptions::default(),
     );
-    assert!(matches!(series_result, Err(ReportError::Write { .. })));
+    assert!(matches!(series_result, Err(ReportError::Write(_))));
     assert!(entries(out.path()).is_empty());
 }
 

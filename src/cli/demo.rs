@@ -7,6 +7,7 @@ use anyhow::{Context, Result, bail};
 use dexspace::attitude::AttitudeSet;
 use dexspace::dexterity::{DexterityMap, MapEffort, MapSettings};
 use dexspace::fault::{self, JointLock};
+use dexspace::io::policy;
 use dexspace::model::Model;
 use dexspace::planner::{self, CostModel, Plan, SearchOptions};
 use dexspace::report::demo::{
@@ -135,6 +136,39 @@ impl DemoCmd {
         std::fs::create_dir_all(&self.out)
             .with_context(|| format!("--out `{}`: cannot create directory", self.out.display()))?;
         let dir = &self.out;
+        // Every file of the demo is staged and put in place together at the end: a
+        // demo that fails part way leaves the old outputs (the maps, caches, excepted).
+        let ((summary, c), _) = policy::staged(|| self.build_outputs(dir, started, &improved_options))?;
+        outln!(
+            "plain    A*: {:.3} m, {} cubes, mean D {:.4}, min D {:.4}",
+            c.plain.length,
+            c.plain.nodes,
+            c.plain.mean_dexterity,
+            c.plain.min_dexterity
+        );
+        outln!(
+            "improved A*: {:.3} m, {} cubes, mean D {:.4}, min D {:.4}  ({})",
+            c.improved.length,
+            c.improved.nodes,
+            c.improved.mean_dexterity,
+            c.improved.min_dexterity,
+            improved_options.cost
+        );
+        outln!(
+            "wrote {}/report.md, summary.json and figures in {:.1} s",
+            dir.display(),
+            summary.seconds
+        );
+        Ok(ExitCode::SUCCESS)
+    }
+
+    /// Computes every part of the demo and writes its files into `dir`.
+    fn build_outputs(
+        &self,
+        dir: &Path,
+        started: Instant,
+        improved_options: &SearchOptions,
+    ) -> Result<(DemoSummary, planner::Comparison)> {
         let arm = Model::load("paper-7r")?;
         let settings = paper_settings(self.samples, self.seed);
 
@@ -149,11 +183,11 @@ impl DemoCmd {
             self.quiet,
             "planning plain and improved A* from (0, 6, -3) to (0, -3, 1) (Figs. 10–11)",
         );
-        let (p, i) = self.plan_figures(&map_j6, &improved_options)?;
+        let (p, i) = self.plan_figures(&map_j6, improved_options)?;
         let c = planner::compare(&p, &i);
         let trajectory = self.follow_part(&arm_j6, &map_j6, &map_path, &i)?;
         let survey = self.survey_part(&arm)?;
-        let lambda_sweep = lambda_sweep(&map_j6, &improved_options)?;
+        let lambda_sweep = lambda_sweep(&map_j6, improved_options)?;
 
         let summary = DemoSummary {
             seconds: started.elapsed().as_secs_f64(),
@@ -180,27 +214,7 @@ impl DemoCmd {
         dexspace::io::write_atomic(&dir.join("summary.json"), |w| w.write_all(json.as_bytes()))?;
         let report_text = markdown::demo(&summary);
         dexspace::io::write_atomic(&dir.join("report.md"), |w| w.write_all(report_text.as_bytes()))?;
-        outln!(
-            "plain    A*: {:.3} m, {} cubes, mean D {:.4}, min D {:.4}",
-            c.plain.length,
-            c.plain.nodes,
-            c.plain.mean_dexterity,
-            c.plain.min_dexterity
-        );
-        outln!(
-            "improved A*: {:.3} m, {} cubes, mean D {:.4}, min D {:.4}  ({})",
-            c.improved.length,
-            c.improved.nodes,
-            c.improved.mean_dexterity,
-            c.improved.min_dexterity,
-            improved_options.cost
-        );
-        outln!(
-            "wrote {}/report.md, summary.json and figures in {:.1} s",
-            dir.display(),
-            summary.seconds
-        );
-        Ok(ExitCode::SUCCESS)
+        Ok((summary, c))
     }
 
     /// Part 1: joint 4 locked at 75° — the degraded workspace and its dexterity space (Figs. 5–9).

@@ -174,16 +174,19 @@ impl FollowCmd {
                 .with_context(|| format!("map `{}`", self.map.display()))?,
         };
         let result = trajectory::follow(&model, &waypoints, policy, &options)?;
-        if let Some(out) = &self.out {
-            write_trajectory(out, &model, &result)?;
-        }
-        let plotted = match &self.plot {
-            Some(plot) if !result.samples.is_empty() => {
-                plot_joints(plot, &model, &result)?;
-                true
+        // The trajectory and its figure land together or not at all.
+        let (plotted, _) = dexspace::io::policy::staged(|| -> Result<bool> {
+            if let Some(out) = &self.out {
+                write_trajectory(out, &model, &result)?;
             }
-            _ => false,
-        };
+            Ok(match &self.plot {
+                Some(plot) if !result.samples.is_empty() => {
+                    plot_joints(plot, &model, &result)?;
+                    true
+                }
+                _ => false,
+            })
+        })?;
         self.print(&model, &waypoints, &result, plotted)?;
         Ok(if result.followed() {
             ExitCode::SUCCESS

@@ -6,7 +6,7 @@ use anyhow::{Context, Result, bail};
 use dexspace::attitude::{AttitudeSet, Task};
 use dexspace::dexterity::{self, Audit, DexterityMap, MapEffort, MapSettings, WorkspaceMode, checkpoint};
 use dexspace::grid::VoxelSize;
-use dexspace::io::{export, mapfile};
+use dexspace::io::{export, mapfile, policy};
 use dexspace::math::Vector3;
 use dexspace::model::Model;
 use serde::Serialize;
@@ -126,7 +126,8 @@ pub(crate) struct WorkspaceCmd {
     /// Seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Output points: `.csv` (header x,y,z) or `.npy` (N×3 float64), metres.
+    /// Output points: `.csv` (header x,y,z) or `.npy` (N×3 float64), metres; `-` writes
+    /// the CSV to stdout.
     #[arg(long)]
     out: Option<PathBuf>,
     /// Also draw the paper's Fig. 5 (3D scatter) to this PNG.
@@ -145,20 +146,30 @@ impl WorkspaceCmd {
         }
         if let Some(o) = &self.out {
             output_path(o, "--out")?;
+            if self.json && export::is_stdout(o) {
+                bail!("--out - writes the points to stdout; it cannot be combined with --json");
+            }
         }
         if let Some(p) = &self.plot {
             output_path(p, "--plot")?;
         }
         let samples = dexspace::workspace::sample(&model, self.samples, self.seed)?;
         let rows: Vec<Vec<f64>> = samples.positions.iter().map(|p| vec![p.x, p.y, p.z]).collect();
-        if let Some(out) = &self.out {
-            export::write_table(out, &["x", "y", "z"], &rows)?;
-        }
-        if let Some(plot) = &self.plot {
-            let pts: Vec<[f64; 3]> = samples.positions.iter().map(|p| [p.x, p.y, p.z]).collect();
-            super::figures::workspace_figure(plot, &model, &pts)?;
-        }
+        policy::staged(|| -> Result<()> {
+            if let Some(out) = &self.out {
+                export::write_table(out, &["x", "y", "z"], &rows)?;
+            }
+            if let Some(plot) = &self.plot {
+                let pts: Vec<[f64; 3]> = samples.positions.iter().map(|p| [p.x, p.y, p.z]).collect();
+                super::figures::workspace_figure(plot, &model, &pts)?;
+            }
+            Ok(())
+        })?;
         let b = &samples.bounds;
+        if self.out.as_deref().is_some_and(export::is_stdout) {
+            // The CSV is on stdout; the summary would corrupt it.
+            return Ok(ExitCode::SUCCESS);
+        }
         if self.json {
             let summary = WorkspaceSummary {
                 samples: samples.len(),
@@ -218,14 +229,15 @@ pub(crate) fn load_or_build(
                 path.display()
             );
         }
-        if let Ok(map) = mapfile::load(path)
+        if let Ok(map) = mapfile::load_replaceable(path)
             && map.header().same_settings(&expected)
         {
             return Ok((map, true));
         }
     }
     let map = dexterity::build(model, settings, &Bar::new(quiet))?;
-    mapfile::save(&map, path)?;
+    // A cache: in place at once, even inside a command's staged outputs.
+    policy::unstaged(|| mapfile::save(&map, path))?;
     Ok((map, false))
 }
 
@@ -344,10 +356,14 @@ impl MapCmd {
         if let Some(shard) = shard {
             return super::shard::save_map_shard(&map, shard, &self.out, seconds, self.json);
         }
-        mapfile::save(&map, &self.out)?;
-        if let Some(dir) = &self.plot {
-            super::figures::map_figures(dir, &map, "")?;
-        }
+        // The map and its figures land together or not at all.
+        policy::staged(|| -> Result<()> {
+            mapfile::save(&map, &self.out)?;
+            if let Some(dir) = &self.plot {
+                super::figures::map_figures(dir, &map, "")?;
+            }
+            Ok(())
+        })?;
         if self.json {
             let summary = MapSummary {
                 warnings,
@@ -499,7 +515,8 @@ pub(crate) struct ExportCmd {
     /// Map file.
     #[arg(long)]
     map: PathBuf,
-    /// Output: `.csv` (header x,y,z,D) or `.npy` (N×4 float64); `.h5` with `--format reuleaux`.
+    /// Output: `.csv` (header x,y,z,D) or `.npy` (N×4 float64); `.h5` with `--format reuleaux`;
+    /// `-` writes the CSV to stdout.
     #[arg(long)]
     out: PathBuf,
     #[command(flatten)]
@@ -515,7 +532,10 @@ impl ExportCmd {
         }
         let rows: Vec<Vec<f64>> = map.points().map(|(p, d)| vec![p[0], p[1], p[2], d]).collect();
         export::write_table(&self.out, &["x", "y", "z", "D"], &rows)?;
-        outln!("wrote {} rows to {}", rows.len(), self.out.display());
+        // `--out -`: the table is the output; a note on stdout would corrupt it.
+        if !export::is_stdout(&self.out) {
+            outln!("wrote {} rows to {}", rows.len(), self.out.display());
+        }
         Ok(ExitCode::SUCCESS)
     }
 }
@@ -536,7 +556,7 @@ impl PlotCmd {
         if !self.out.is_dir() {
             bail!("--out `{}`: directory does not exist", self.out.display());
         }
-        let written = super::figures::map_figures(&self.out, &map, "")?;
+        let (written, _) = policy::staged(|| super::figures::map_figures(&self.out, &map, ""))?;
         for w in written {
             outln!("wrote {}", w.display());
         }

@@ -241,8 +241,13 @@ pub fn print_summary(s: &Survey, files: &[PathBuf]) {
     }
 }
 
-/// Writes survey.csv, survey.md and the two heat maps into `dir` (each atomically).
+/// Writes survey.csv, survey.md and the two heat maps into `dir`, staged and put
+/// in place together (inside the demo, with the demo's files).
 pub(crate) fn write_outputs(dir: &Path, s: &Survey) -> Result<Vec<PathBuf>> {
+    Ok(dexspace::io::policy::staged(|| write_staged(dir, s))?.0)
+}
+
+fn write_staged(dir: &Path, s: &Survey) -> Result<Vec<PathBuf>> {
     let csv = dir.join("survey.csv");
     export::write_csv(&csv, &Survey::CSV_COLUMNS, &s.csv_rows())?;
     let md = dir.join("survey.md");

@@ -11,7 +11,6 @@
 //! before). A folder written for other settings or another shard is refused.
 
 use super::{AttitudeBlock, DexterityMap, MapError, MapHeader, MapSettings, MapStats, Prepared, Progress};
-use crate::io::write_atomic;
 use crate::model::{Fnv1a, Model};
 use crate::shard::{Shard, differences};
 use serde::{Deserialize, Serialize};
@@ -99,7 +98,7 @@ pub fn build_share(
             None => {
                 let block = prepared.build_block(chunk, progress)?;
                 let bytes = block_bytes(n, &block);
-                write_atomic(&path, |w| w.write_all(&bytes)).map_err(|e| error(&path, e))?;
+                write_now(&path, &bytes).map_err(|e| error(&path, e))?;
                 block
             }
         };
@@ -144,7 +143,7 @@ fn open(dir: &Path, meta: &Meta) -> Result<(), CheckpointError> {
         return Ok(());
     }
     let bytes = serde_json::to_vec_pretty(meta).expect("checkpoint metadata serialises");
-    write_atomic(&path, |w| w.write_all(&bytes)).map_err(|e| error(&path, e))
+    write_now(&path, &bytes).map_err(|e| error(&path, e))
 }
 
 fn block_bytes(n: usize, block: &AttitudeBlock) -> Vec<u8> {
@@ -214,4 +213,11 @@ pub fn finished_blocks(dir: &Path) -> Vec<PathBuf> {
         .collect();
     files.sort();
     files
+}
+
+/// Writes a checkpoint file in place at once, even inside a command's staged
+/// outputs ([`crate::io::policy::staged`]): a later failure must not take back
+/// finished work.
+fn write_now(path: &Path, bytes: &[u8]) -> Result<(), crate::io::IoError> {
+    crate::io::policy::unstaged(|| crate::io::write_atomic(path, |w| w.write_all(bytes)))
 }

@@ -200,9 +200,11 @@ impl MapShard {
         write_atomic(path, |w| w.write_all(&bytes))
     }
 
-    /// Reads a shard file.
+    /// Reads a shard file by the input policy (bounded like a map) and notes it
+    /// as an input of this run, so the merged output may not replace it.
     pub fn load(path: &Path) -> Result<MapShard, MergeError> {
-        let bytes = std::fs::read(path).map_err(|e| MergeError::part(path, format!("cannot read: {e}")))?;
+        let bytes = crate::io::input::read(path, crate::io::input::InputKind::Map)?;
+        crate::io::policy::note_input(path);
         MapShard::from_bytes(&bytes, path)
     }
 }

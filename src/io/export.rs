@@ -2,10 +2,17 @@
 
 use super::{IoError, file_error, write_atomic};
 use npyz::WriterBuilder;
+use std::io::Write;
 use std::path::Path;
 
-/// Writes a CSV file: one header line of `columns`, then `rows` (each of
-/// `columns.len()` values), full precision.
+/// `true` for the output path `-`: standard output (written through, see
+/// [`super::policy`]).
+pub fn is_stdout(path: &Path) -> bool {
+    path.as_os_str() == "-"
+}
+
+/// Writes a CSV file by the output policy: one header line of `columns`, then
+/// `rows` (each of `columns.len()` values), full precision. `-` is stdout.
 pub fn write_csv(path: &Path, columns: &[&str], rows: &[Vec<f64>]) -> Result<(), IoError> {
     if let Some(r) = rows.iter().find(|r| r.len() != columns.len()) {
         return Err(file_error(
@@ -13,14 +20,25 @@ pub fn write_csv(path: &Path, columns: &[&str], rows: &[Vec<f64>]) -> Result<(),
             format!("row of {} values for {} columns", r.len(), columns.len()),
         ));
     }
-    write_atomic(path, |w| {
-        writeln!(w, "{}", columns.join(","))?;
-        for r in rows {
-            let line: Vec<String> = r.iter().map(|v| format!("{v}")).collect();
-            writeln!(w, "{}", line.join(","))?;
+    super::policy::write(path, super::policy::OutputKind::Csv, |w| write_csv_to(w, columns, rows))
+}
+
+/// Writes the CSV of [`write_csv`] to any writer (rows of the wrong length are the
+/// caller's to check).
+pub fn write_csv_to(w: &mut dyn Write, columns: &[&str], rows: &[Vec<f64>]) -> std::io::Result<()> {
+    writeln!(w, "{}", columns.join(","))?;
+    let mut line = String::new();
+    for r in rows {
+        line.clear();
+        for (n, v) in r.iter().enumerate() {
+            if n > 0 {
+                line.push(',');
+            }
+            line.push_str(&v.to_string());
         }
-        Ok(())
-    })
+        writeln!(w, "{line}")?;
+    }
+    Ok(())
 }
 
 /// Writes an `rows × columns` little-endian float64 `.npy` array (C order).
@@ -45,8 +63,11 @@ pub(crate) fn write_npy(path: &Path, columns: usize, rows: &[Vec<f64>]) -> Resul
     })
 }
 
-/// Writes CSV or `.npy` by the file's extension.
+/// Writes CSV or `.npy` by the file's extension; `-` writes CSV to stdout.
 pub fn write_table(path: &Path, columns: &[&str], rows: &[Vec<f64>]) -> Result<(), IoError> {
+    if is_stdout(path) {
+        return write_csv(path, columns, rows);
+    }
     match path
         .extension()
         .and_then(|e| e.to_str())
@@ -57,7 +78,7 @@ pub fn write_table(path: &Path, columns: &[&str], rows: &[Vec<f64>]) -> Result<(
         Some("npy") => write_npy(path, columns.len(), rows),
         _ => Err(file_error(
             path,
-            "unknown output type: expected a .csv or .npy extension",
+            "unknown output type: expected a .csv or .npy extension, or `-` for CSV on stdout",
         )),
     }
 }

@@ -38,13 +38,13 @@ pub enum InputKind {
 
 impl InputKind {
     /// Largest accepted size in bytes. Robot files are a few KiB (URDFs with
-    /// inline collision data a few MiB); a plan is one row per cube; a map of
+    /// inline collision data a few MiB); a plan is one row per cube (a million cubes are about 40 MB); a map of
     /// 10⁷ cubes × 256 attitudes is about 480 MiB.
     pub const fn limit(self) -> u64 {
         match self {
             InputKind::RobotToml => MIB,
             InputKind::Urdf => 32 * MIB,
-            InputKind::PlanCsv => 256 * MIB,
+            InputKind::PlanCsv => 64 * MIB,
             InputKind::Map => 4096 * MIB,
         }
     }

@@ -12,6 +12,7 @@
 //! ```
 //! Attitude `a` of a cube is reached when bit `a % 64` of word `a / 64` is set.
 
+use super::input::{self, InputKind};
 use super::{IoError, file_error, write_atomic};
 use crate::dexterity::{DexterityMap, MAP_FORMAT_VERSION, MapCell, MapHeader, MapStats};
 use crate::grid::GridKey;
@@ -163,16 +164,81 @@ pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<DexterityMap, IoError> {
 
 /// `true` if `path` starts with the map magic bytes (whatever its version or state).
 pub fn looks_like_map(path: &Path) -> bool {
-    use std::io::Read;
-    let mut magic = [0u8; 8];
-    std::fs::File::open(path)
-        .and_then(|mut f| f.read_exact(&mut magic))
-        .is_ok()
-        && &magic == MAGIC
+    input::open(path, InputKind::Map)
+        .and_then(|mut f| f.read_vec(MAGIC.len() as u64, "magic bytes"))
+        .is_ok_and(|m| m == MAGIC)
 }
 
-/// Reads a map file.
+/// Reads a map file by the input policy ([`super::input`], [`InputKind::Map`]): a
+/// FIFO or device is read with the map limit and never waited on forever, and the
+/// sizes the file announces (header length, cell count × cell size) are checked
+/// against the limit and the file's length before anything is allocated for them.
+/// The file is noted as an input of this run ([`super::policy::note_input`]), so
+/// no output of the same command replaces it.
 pub fn load(path: &Path) -> Result<DexterityMap, IoError> {
-    let bytes = std::fs::read(path).map_err(|e| file_error(path, format!("cannot read map: {e}")))?;
+    let map = read(path)?;
+    super::policy::note_input(path);
+    Ok(map)
+}
+
+/// [`load`] without noting the file as an input: for a command that may rebuild
+/// and replace the very map it tried to reuse (a cache, e.g. the demo's maps).
+pub fn load_replaceable(path: &Path) -> Result<DexterityMap, IoError> {
+    read(path)
+}
+
+/// Bytes before the header JSON: magic, format version, header length.
+const PREAMBLE: u64 = MAGIC.len() as u64 + 4 + 8;
+/// Bytes between the header JSON and the cells: cell count, words per cell.
+const TABLE_PREAMBLE: u64 = 8 + 4;
+/// Bytes of a cell besides its bitset: i, j, k, samples.
+const CELL_FIXED: u64 = 16;
+/// Largest header JSON accepted (bytes): a header is a few KiB; the bound keeps a
+/// forged length on a FIFO from asking for gigabytes before the checksum is seen.
+const MAX_HEADER_BYTES: u64 = 16 << 20;
+/// The trailing checksum.
+const CHECKSUM: u64 = 8;
+
+fn read(path: &Path) -> Result<DexterityMap, IoError> {
+    let mut input = input::open(path, InputKind::Map)?;
+    let mut bytes = input.read_vec(MAGIC.len() as u64, "magic bytes").map_err(|e| {
+        // A file shorter than the magic is not a map either.
+        if input.size().is_some_and(|s| s < MAGIC.len() as u64) {
+            file_error(path, "not a dexspace map file (too short for the magic bytes)")
+        } else {
+            e
+        }
+    })?;
+    if bytes != MAGIC {
+        return Err(file_error(path, "not a dexspace map file (wrong magic bytes)"));
+    }
+    bytes.extend(input.read_vec(PREAMBLE - MAGIC.len() as u64, "header")?);
+    let header_len = u64::from_le_bytes(bytes[PREAMBLE as usize - 8..].try_into().expect("8 bytes"));
+    if header_len > MAX_HEADER_BYTES {
+        return Err(file_error(
+            path,
+            format!("its header announces {header_len} bytes of JSON, more than {MAX_HEADER_BYTES}: corrupt or forged"),
+        ));
+    }
+    bytes.extend(input.read_vec(header_len, "header")?);
+    bytes.extend(input.read_vec(TABLE_PREAMBLE, "cell table")?);
+    let at = bytes.len();
+    let count = u64::from_le_bytes(bytes[at - 12..at - 4].try_into().expect("8 bytes"));
+    let words = u64::from(u32::from_le_bytes(bytes[at - 4..].try_into().expect("4 bytes")));
+    let cells = words
+        .checked_mul(8)
+        .and_then(|w| w.checked_add(CELL_FIXED))
+        .and_then(|c| c.checked_mul(count));
+    let total = cells.and_then(|c| c.checked_add(at as u64 + CHECKSUM));
+    input.expect_total(total)?;
+    let rest = total.expect("checked by expect_total") - at as u64;
+    bytes.extend(input.read_vec(rest, "cell table")?);
+    let mut extra = [0u8; 1];
+    if std::io::Read::read(&mut input, &mut extra)
+        .map_err(|e| file_error(path, format!("cannot read map file: {e}")))?
+        > 0
+    {
+        return Err(file_error(path, "trailing bytes after the checksum (corrupt map file)"));
+    }
     from_bytes(&bytes, path)
 }

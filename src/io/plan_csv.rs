@@ -6,19 +6,19 @@
 //! Lines are counted from 1, the header included. [`check_against_map`] then checks
 //! every row names a workspace cube of a map.
 
+use super::input::{self, InputKind};
 use super::{IoError, export};
 use crate::dexterity::DexterityMap;
 use crate::math::Vector3;
 use crate::planner::Plan;
-use std::io::Read;
 use std::path::{Path, PathBuf};
 
 /// The columns written, in order.
 pub const COLUMNS: [&str; 4] = ["x", "y", "z", "D"];
 
 /// Plan files larger than this (bytes) are refused: a path of a million cubes is
-/// about 40 MB.
-pub const MAX_PLAN_CSV_BYTES: u64 = 64 << 20;
+/// about 40 MB. The input policy's limit for [`InputKind::PlanCsv`].
+pub const MAX_PLAN_CSV_BYTES: u64 = InputKind::PlanCsv.limit();
 
 /// A row's point must lie this close to a cube centre (voxel lengths).
 pub const CENTRE_TOLERANCE_VOXELS: f64 = 1e-3;
@@ -41,29 +41,10 @@ pub struct PlanRow {
 /// the field and the value.
 #[derive(Debug, thiserror::Error)]
 pub enum PlanCsvError {
-    /// The file cannot be opened or read.
-    #[error("plan `{}`: cannot read", .path.display())]
-    Read {
-        /// The file.
-        path: PathBuf,
-        /// The OS error.
-        #[source]
-        source: std::io::Error,
-    },
-    /// The file is larger than [`MAX_PLAN_CSV_BYTES`].
-    #[error("plan `{}`: larger than the limit of {limit} bytes", .path.display())]
-    TooLarge {
-        /// The file.
-        path: PathBuf,
-        /// [`MAX_PLAN_CSV_BYTES`].
-        limit: u64,
-    },
-    /// The file is not UTF-8 text.
-    #[error("plan `{}`: not UTF-8 text", .path.display())]
-    NotText {
-        /// The file.
-        path: PathBuf,
-    },
+    /// The file cannot be read by the input policy: missing, too large (over
+    /// [`MAX_PLAN_CSV_BYTES`]), a directory, not UTF-8, or a FIFO gone idle.
+    #[error(transparent)]
+    Read(#[from] IoError),
     /// The first line is neither numbers nor a known header.
     #[error("plan `{}` line {line}: header `{text}` is not `x,y,z,D` or `x,y,z`", .path.display())]
     Header {
@@ -173,26 +154,12 @@ pub fn write(path: &Path, plan: &Plan) -> Result<(), IoError> {
     export::write_table(path, &COLUMNS, &rows)
 }
 
-/// Reads the rows of the plan CSV at `path` (at most [`MAX_PLAN_CSV_BYTES`]).
+/// Reads the rows of the plan CSV at `path` by the input policy (at most
+/// [`MAX_PLAN_CSV_BYTES`]; a FIFO is never waited on forever) and notes it as an
+/// input of this run, so no output of the same command replaces it.
 pub fn read(path: &Path) -> Result<Vec<PlanRow>, PlanCsvError> {
-    let read_error = |source| PlanCsvError::Read {
-        path: path.to_path_buf(),
-        source,
-    };
-    let file = std::fs::File::open(path).map_err(read_error)?;
-    let mut bytes = Vec::new();
-    file.take(MAX_PLAN_CSV_BYTES + 1)
-        .read_to_end(&mut bytes)
-        .map_err(read_error)?;
-    if bytes.len() as u64 > MAX_PLAN_CSV_BYTES {
-        return Err(PlanCsvError::TooLarge {
-            path: path.to_path_buf(),
-            limit: MAX_PLAN_CSV_BYTES,
-        });
-    }
-    let text = String::from_utf8(bytes).map_err(|_| PlanCsvError::NotText {
-        path: path.to_path_buf(),
-    })?;
+    let text = input::read_to_string(path, InputKind::PlanCsv)?;
+    super::policy::note_input(path);
     parse(&text, path)
 }
 
@@ -397,6 +364,7 @@ mod tests {
         let file = std::fs::File::create(&path).unwrap();
         file.set_len(MAX_PLAN_CSV_BYTES + 1).unwrap();
         let m = read(&path).unwrap_err();
-        assert!(matches!(m, PlanCsvError::TooLarge { .. }), "{m}");
+        assert!(matches!(m, PlanCsvError::Read(_)), "{m}");
+        assert!(m.to_string().contains("too large for a plan CSV"), "{m}");
     }
 }

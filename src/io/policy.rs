@@ -16,6 +16,8 @@
 //!   call it before expensive work.
 //! - **Several files.** An [`OutputSet`] stages every file first and renames them
 //!   in one final step; if a rename fails the error lists what was written.
+//!   [`staged`] does the same for every output a closure writes on its thread,
+//!   so a command's writers need not know they are part of a set.
 //! - **Killed runs.** Temporary files of a process that no longer runs are removed
 //!   by the next write into the same folder; a live writer's are left alone.
 
@@ -323,6 +325,72 @@ pub fn check_path(path: &Path) -> Result<(), IoError> {
     resolve(path, OutputKind::from_path(path)).map(drop)
 }
 
+thread_local! {
+    /// The set that [`staged`] collects this thread's outputs into, if one runs.
+    static STAGING: std::cell::RefCell<Option<OutputSet>> = const { std::cell::RefCell::new(None) };
+}
+
+/// Runs `f` with every output written *on this thread* through the policy
+/// ([`write`], [`write_judged`], [`write_via_path`] and the writers built on them:
+/// maps, tables, figures, reports) staged into one [`OutputSet`] instead of put in
+/// place; if `f` succeeds the set is committed and the paths written are returned
+/// with its value, in the order written. If `f` fails (or panics) nothing at any
+/// final path has changed and the temporary files are removed. Each staged output
+/// is still judged when written, so refusals come as early as without a set.
+///
+/// Inside a running `staged` (nested), `f` just joins the outer set and the
+/// returned list is empty. Outputs that must land at once whatever happens later
+/// (checkpoints, caches) are written inside [`unstaged`].
+pub fn staged<T, E: From<IoError>>(f: impl FnOnce() -> Result<T, E>) -> Result<(T, Vec<PathBuf>), E> {
+    if STAGING.with(|s| s.borrow().is_some()) {
+        return f().map(|v| (v, Vec::new()));
+    }
+    /// Removes the set on the way out, also on a panic; dropping it removes its temporaries.
+    struct Scope;
+    impl Drop for Scope {
+        fn drop(&mut self) {
+            STAGING.with(|s| s.borrow_mut().take());
+        }
+    }
+    STAGING.with(|s| *s.borrow_mut() = Some(OutputSet::new()));
+    let scope = Scope;
+    let value = f()?;
+    let set = STAGING.with(|s| s.borrow_mut().take()).unwrap_or_default();
+    drop(scope);
+    Ok((value, set.commit()?))
+}
+
+/// Runs `f` with outputs put in place at once even inside [`staged`] (for
+/// checkpoints and caches a later failure must not take back).
+pub fn unstaged<T>(f: impl FnOnce() -> T) -> T {
+    struct Restore(Option<OutputSet>);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            if let Some(set) = self.0.take() {
+                STAGING.with(|s| *s.borrow_mut() = Some(set));
+            }
+        }
+    }
+    let _restore = Restore(STAGING.with(|s| s.borrow_mut().take()));
+    f()
+}
+
+/// Adds `staged` to this thread's [`staged`] set; gives it back if none runs.
+fn stage_in_scope(staged: Staged) -> Result<Option<Staged>, IoError> {
+    STAGING.with(|s| match s.borrow_mut().as_mut() {
+        Some(set) => {
+            set.duplicate(&staged.shown)?;
+            set.staged.push(staged);
+            Ok(None)
+        }
+        None => Ok(Some(staged)),
+    })
+}
+
+fn staging() -> bool {
+    STAGING.with(|s| s.borrow().is_some())
+}
+
 /// Writes one output of `kind` at `path` by the policy (see the module docs).
 pub fn write(
     path: &Path,
@@ -335,6 +403,18 @@ pub fn write(
 /// Like [`write`] for a kind that is not known in advance (`None`): the new bytes'
 /// kind, sniffed once they are written, is what an existing file must match.
 pub fn write_judged(
+    path: &Path,
+    kind: Option<OutputKind>,
+    write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<(), IoError> {
+    if staging() {
+        return commit_unless_staged(Staged::new(path, kind, write)?);
+    }
+    write_now(path, kind, write)
+}
+
+/// [`write_judged`] put in place at once, whether or not a [`staged`] set runs.
+fn write_now(
     path: &Path,
     kind: Option<OutputKind>,
     write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
@@ -363,7 +443,14 @@ pub fn write_via_path(
     kind: OutputKind,
     encode: impl FnOnce(&Path) -> Result<(), String>,
 ) -> Result<(), IoError> {
-    Staged::via_path(path, kind, encode)?.commit()
+    commit_unless_staged(Staged::via_path(path, kind, encode)?)
+}
+
+fn commit_unless_staged(staged: Staged) -> Result<(), IoError> {
+    match stage_in_scope(staged)? {
+        Some(s) => s.commit(),
+        None => Ok(()),
+    }
 }
 
 fn write_through(w: &mut dyn Write, write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> std::io::Result<()> {
@@ -477,7 +564,7 @@ impl Staged {
         let path = self.shown.as_path();
         let tmp = match self.body {
             StagedBody::Bytes(bytes) => {
-                return write_judged(path, self.kind, |w| w.write_all(&bytes));
+                return write_now(path, self.kind, |w| w.write_all(&bytes));
             }
             StagedBody::File(tmp) => tmp,
         };

@@ -121,12 +121,8 @@ pub enum ReportError {
         /// The library's message.
         message: String,
     },
-    /// The temporary file could not be created, written or encoded.
-    #[error("cannot write figure {path}: {message}")]
-    Write {
-        /// The destination path.
-        path: PathBuf,
-        /// What failed.
-        message: String,
-    },
+    /// The figure could not be written: refused by the output policy or failed
+    /// by the OS (the error names the file).
+    #[error(transparent)]
+    Write(#[from] crate::io::IoError),
 }

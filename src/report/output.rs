@@ -58,7 +58,7 @@ pub(crate) fn check_path(path: &Path) -> Result<(), ReportError> {
 }
 
 /// Renders with `draw` onto a white canvas of the requested size, then writes the PNG to
-/// `path` through a temporary file in the same directory and a rename.
+/// `path` by the output policy.
 ///
 /// Callers validate their data before calling, so `draw` only fails on plotting errors.
 pub(crate) fn render_png(
@@ -80,47 +80,28 @@ pub(crate) fn render_png(
             message: e.to_string(),
         })?;
     }
-    write_atomically(path, size, &pixels)
+    write_png(path, size, &pixels)
 }
 
-fn write_atomically(path: &Path, size: (u32, u32), pixels: &[u8]) -> Result<(), ReportError> {
-    let write_error = |message: String| ReportError::Write {
-        path: path.to_path_buf(),
-        message,
-    };
-    let directory = match path.parent() {
-        Some(parent) if !parent.as_os_str().is_empty() => parent,
-        _ => Path::new("."),
-    };
-    let file_name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let mut builder = tempfile::Builder::new();
-    // The image encoder picks the format from the extension, so the temporary name ends in .png.
-    let prefix = format!(".{file_name}.");
-    builder.prefix(&prefix).suffix(".tmp.png");
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        // tempfile's default 0600 would make the finished figure private to its writer.
-        builder.permissions(std::fs::Permissions::from_mode(0o644));
-    }
-    let temporary = builder.tempfile_in(directory).map_err(|e| {
-        write_error(format!(
-            "cannot create a temporary file in {}: {e}",
-            directory.display()
-        ))
+/// Encodes the RGB `pixels` as a PNG and writes it by the output policy
+/// ([`crate::io::policy`]): the same refusals, modes, fsync and messages as every
+/// other output, and staged with the others inside [`crate::io::policy::staged`].
+fn write_png(path: &Path, size: (u32, u32), pixels: &[u8]) -> Result<(), ReportError> {
+    crate::io::policy::write(path, crate::io::policy::OutputKind::Png, |w| {
+        let mut encoder = png::Encoder::new(w, size.0, size.1);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        let mut writer = encoder.write_header().map_err(png_error)?;
+        writer.write_image_data(pixels).map_err(png_error)?;
+        writer.finish().map_err(png_error)
     })?;
-    {
-        let mut encoder = BitMapBackend::new(temporary.path(), size);
-        encoder
-            .blit_bitmap((0, 0), size, pixels)
-            .and_then(|()| encoder.present())
-            .map_err(|e| write_error(format!("cannot encode the PNG: {e}")))?;
-    }
-    temporary
-        .persist(path)
-        .map_err(|e| write_error(format!("cannot rename the temporary file into place: {}", e.error)))?;
     Ok(())
+}
+
+/// The encoder's error as an I/O error, its own message kept (no Debug text).
+fn png_error(e: png::EncodingError) -> std::io::Error {
+    match e {
+        png::EncodingError::IoError(io) => io,
+        other => std::io::Error::other(other.to_string()),
+    }
 }

@@ -137,8 +137,9 @@ pub fn save(part: &SurveyPart, dir: &Path) -> Result<PathBuf, crate::io::IoError
 /// Reads the part in folder `dir`, checking its content hash and format.
 pub fn load(dir: &Path) -> Result<SurveyPart, MergeError> {
     let path = dir.join(PART_FILE);
-    let bytes =
-        std::fs::read(&path).map_err(|e| MergeError::part(&path, format!("cannot read the survey part: {e}")))?;
+    // A part is a small JSON table; bounded like a plan CSV.
+    let bytes = crate::io::input::read(&path, crate::io::input::InputKind::PlanCsv)?;
+    crate::io::policy::note_input(&path);
     let file: PartFile = serde_json::from_slice(&bytes)
         .map_err(|e| MergeError::part(&path, format!("not a dexspace survey part: {e}")))?;
     if file.part.format_version != PART_FORMAT_VERSION {
