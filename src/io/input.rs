@@ -10,7 +10,7 @@
 //!   refused.
 //! - **Messages** name the file, what it was read as, and the limit.
 
-use super::{IoError, file_error};
+use super::{IoError, file_error, os_error};
 use std::fs::{File, OpenOptions};
 use std::io::Read;
 use std::os::unix::fs::{FileTypeExt, OpenOptionsExt};
@@ -103,10 +103,10 @@ pub fn open_limited(path: &Path, kind: InputKind, limit: u64) -> Result<Input, I
         .read(true)
         .custom_flags(rustix::fs::OFlags::NONBLOCK.bits() as i32)
         .open(path)
-        .map_err(|e| file_error(path, format!("cannot read {what}: {e}")))?;
+        .map_err(|e| os_error(path, format_args!("cannot read {what}"), e))?;
     let meta = file
         .metadata()
-        .map_err(|e| file_error(path, format!("cannot read {what}: {e}")))?;
+        .map_err(|e| os_error(path, format_args!("cannot read {what}"), e))?;
     let ft = meta.file_type();
     let size = if ft.is_file() {
         if meta.len() > limit {
@@ -237,7 +237,7 @@ impl Input {
                 format!("truncated {}: its {what} ends early", self.kind.describe()),
             )
         } else {
-            file_error(&self.path, format!("cannot read {}: {e}", self.kind.describe()))
+            os_error(&self.path, format_args!("cannot read {}", self.kind.describe()), e)
         }
     }
 

@@ -11,18 +11,21 @@ pub mod plan_csv;
 pub mod policy;
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Errors of file output and input, naming the file.
 #[derive(Debug, thiserror::Error)]
 pub enum IoError {
     /// The OS refused, or the policy did.
-    #[error("{path}: {message}")]
+    #[error("{}: {message}", path.display())]
     File {
         /// The file.
-        path: String,
-        /// What went wrong.
+        path: PathBuf,
+        /// What went wrong (includes the OS error's text, if any).
         message: String,
+        /// The OS error behind it, if one (e.g. to tell a missing file).
+        #[source]
+        source: Option<std::io::Error>,
     },
     /// Writing an output given as `-` to standard output failed (a broken pipe
     /// is the reader going away, which callers may treat as a quiet end).
@@ -42,8 +45,18 @@ pub enum IoError {
 
 pub(crate) fn file_error(path: &Path, message: impl std::fmt::Display) -> IoError {
     IoError::File {
-        path: path.display().to_string(),
+        path: path.to_path_buf(),
         message: message.to_string(),
+        source: None,
+    }
+}
+
+/// An OS error on `path` while doing `what` (`"cannot read map file"`), kept as the source.
+pub(crate) fn os_error(path: &Path, what: impl std::fmt::Display, source: std::io::Error) -> IoError {
+    IoError::File {
+        path: path.to_path_buf(),
+        message: format!("{what}: {source}"),
+        source: Some(source),
     }
 }
 

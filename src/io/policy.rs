@@ -22,7 +22,7 @@
 //!   by the next write into the same folder; a live writer's are left alone.
 
 pub use super::kinds::{Content, OutputKind, may_replace, sniff};
-use super::{IoError, file_error};
+use super::{IoError, file_error, os_error};
 use std::collections::HashSet;
 use std::fs::{File, Metadata, OpenOptions};
 use std::io::{Read, Write};
@@ -427,7 +427,7 @@ fn write_now(
         }
         Target::Through(p) => {
             let mut f = open_through(&p)?;
-            write_through(&mut f, write).map_err(|e| file_error(path, format!("cannot write: {e}")))
+            write_through(&mut f, write).map_err(|e| os_error(path, "cannot write", e))
         }
         Target::Replace { .. } => {
             let staged = Staged::new(path, kind, write)?;
@@ -498,7 +498,7 @@ impl Staged {
         kind: Option<OutputKind>,
         write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
     ) -> Result<Staged, IoError> {
-        let write_err = |e: std::io::Error| file_error(path, format!("cannot write: {e}"));
+        let write_err = |e: std::io::Error| os_error(path, "cannot write", e);
         match resolve(path, kind)? {
             Target::Stdout | Target::Through(_) => {
                 let mut bytes = Vec::new();
@@ -583,7 +583,7 @@ impl Staged {
                 "changed into a device or FIFO while being written; not written",
             ));
         };
-        let fail = |what: &str, e: std::io::Error| file_error(path, format!("{what}: {e}"));
+        let fail = |what: &str, e: std::io::Error| os_error(path, what, e);
         if let Some((uid, gid)) = owner {
             // Best effort: only root may give a file away.
             let _ = std::os::unix::fs::fchown(tmp.as_file(), Some(uid), Some(gid));

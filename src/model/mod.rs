@@ -204,6 +204,39 @@ impl fmt::Display for LockedJoint {
     }
 }
 
+/// Why a joint vector does not fit a model ([`Model::check_configuration`]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConfigurationError {
+    /// Not one value per free joint.
+    #[error("expected {expected} joint values, got {got}")]
+    Length {
+        /// The model's free joints.
+        expected: usize,
+        /// Values given.
+        got: usize,
+    },
+    /// A value is NaN or infinite.
+    #[error("joint `{joint}`: value {value} is not finite")]
+    NotFinite {
+        /// Joint name.
+        joint: String,
+        /// The value given (rad or m).
+        value: Real,
+    },
+    /// A value is outside the joint's limits.
+    #[error("joint `{joint}`: value {value} is outside its limits [{lower}, {upper}]")]
+    OutsideLimits {
+        /// Joint name.
+        joint: String,
+        /// The value given, with its unit.
+        value: JointValue,
+        /// Lower limit.
+        lower: JointValue,
+        /// Upper limit.
+        upper: JointValue,
+    },
+}
+
 /// Decimals shown by [`JointValue`] (trailing zeros dropped): 1e-4° or 0.1 mm.
 const JOINT_VALUE_DECIMALS: usize = 4;
 
@@ -544,23 +577,29 @@ impl Model {
         &self.locks
     }
 
-    /// Checks a joint vector: right length, finite, within limits (slack `tolerance`).
-    pub fn check_configuration(&self, q: &[Real], tolerance: Real) -> Result<(), String> {
+    /// Checks a joint vector: right length, finite, within limits (slack `tolerance`,
+    /// rad or m).
+    pub fn check_configuration(&self, q: &[Real], tolerance: Real) -> Result<(), ConfigurationError> {
         if q.len() != self.dof() {
-            return Err(format!("expected {} joint values, got {}", self.dof(), q.len()));
+            return Err(ConfigurationError::Length {
+                expected: self.dof(),
+                got: q.len(),
+            });
         }
         for (j, v) in self.joints.iter().zip(q) {
             if !v.is_finite() {
-                return Err(format!("joint `{}`: value {v} is not finite", j.name));
+                return Err(ConfigurationError::NotFinite {
+                    joint: j.name.clone(),
+                    value: *v,
+                });
             }
             if !j.limits.contains(*v, tolerance) {
-                return Err(format!(
-                    "joint `{}`: value {} is outside its limits [{}, {}]",
-                    j.name,
-                    fmt_joint_value(j.kind, *v),
-                    fmt_joint_value(j.kind, j.limits.lower),
-                    fmt_joint_value(j.kind, j.limits.upper)
-                ));
+                return Err(ConfigurationError::OutsideLimits {
+                    joint: j.name.clone(),
+                    value: JointValue::new(j.kind, *v),
+                    lower: JointValue::new(j.kind, j.limits.lower),
+                    upper: JointValue::new(j.kind, j.limits.upper),
+                });
             }
         }
         Ok(())

@@ -203,8 +203,10 @@ pub enum TrajectoryError {
         waypoints: usize,
     },
     /// [`FollowOptions::initial_q`] does not fit the model.
+    // The cause in the text too, for readers that print only the outer error;
+    // chain printers (`message::error_line`) show it once.
     #[error("trajectory: initial configuration: {0}")]
-    InitialConfiguration(String),
+    InitialConfiguration(#[source] crate::model::ConfigurationError),
     /// The path would need more than [`MAX_SAMPLES`] samples.
     #[error("trajectory: the path needs {samples} samples, more than the limit of {limit}; use a larger step")]
     TooManySamples {

@@ -3,6 +3,7 @@
 //! Each test binary uses a different subset, hence the module-wide `dead_code` allowance.
 #![allow(dead_code)]
 
+pub mod planner;
 pub mod png;
 
 use dexspace::math::Real;
