@@ -142,8 +142,9 @@ fn fnv1a_matches_published_test_vectors() {
 
 #[test]
 fn save_then_load_is_bit_identical() {
-    let dir = tempfile::tempdir().unwrap();
     for map in [built_map().clone(), synthetic_map()] {
+        // One folder per map: a loaded map is an input the run may not replace.
+        let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("m.dexmap");
         save(&map, &path).unwrap();
         let on_disk = std::fs::read(&path).unwrap();

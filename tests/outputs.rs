@@ -145,7 +145,7 @@ fn figures_get_the_policy_refusals_and_plain_messages() {
     assert_eq!(mode & 0o111, 0, "not executable: {mode:o}");
 }
 
-fn survey_args<'a>(robot: &'a str, out: &'a str, samples: &'a str) -> Vec<&'a str> {
+fn survey_args<'a>(robot: &'a str, out: &'a str, voxel: &'a str) -> Vec<&'a str> {
     vec![
         "survey",
         "--robot",
@@ -153,11 +153,11 @@ fn survey_args<'a>(robot: &'a str, out: &'a str, samples: &'a str) -> Vec<&'a st
         "--angles",
         "2",
         "--voxel",
-        "1",
+        voxel,
         "--attitudes",
         "uniform:4",
         "--samples",
-        samples,
+        "3000",
         "--out",
         out,
         "--quiet",
@@ -169,7 +169,7 @@ fn a_survey_that_fails_part_way_leaves_the_old_outputs_intact() {
     let d = temp_dir();
     let robot = write_file(d.path(), "arm.toml", &planar_2r_text(1.0, 1.0, [[-180.0, 180.0]; 2]));
     let out = d.path().join("out");
-    succeeds(&survey_args(&robot, s(&out), "3000"));
+    succeeds(&survey_args(&robot, s(&out), "1"));
     let names = ["survey.csv", "survey.md", "survey_dexterity.png"];
     let before: Vec<Vec<u8>> = names.iter().map(|n| std::fs::read(out.join(n)).unwrap()).collect();
     // The last file of the set cannot be written: the run fails after the
@@ -177,7 +177,7 @@ fn a_survey_that_fails_part_way_leaves_the_old_outputs_intact() {
     let volume = out.join("survey_volume.png");
     std::fs::remove_file(&volume).unwrap();
     std::fs::create_dir(&volume).unwrap();
-    let run = dexspace(&survey_args(&robot, s(&out), "6000"));
+    let run = dexspace(&survey_args(&robot, s(&out), "0.5"));
     let line = one_error_line(&run);
     assert!(
         line.contains("survey_volume.png") && line.contains("is a directory"),
@@ -189,7 +189,7 @@ fn a_survey_that_fails_part_way_leaves_the_old_outputs_intact() {
     assert!(temp_files(&out).is_empty(), "{:?}", temp_files(&out));
     // With the obstacle gone the same command replaces all four.
     std::fs::remove_dir(&volume).unwrap();
-    succeeds(&survey_args(&robot, s(&out), "6000"));
+    succeeds(&survey_args(&robot, s(&out), "0.5"));
     assert_ne!(std::fs::read(out.join("survey.csv")).unwrap(), before[0]);
     assert!(volume.is_file());
 }

@@ -268,4 +268,3 @@ fn snap_endpoint_moves_to_the_nearest_usable_cube_and_says_so() {
     // Non-finite points are still refused.
     assert!(planner::snap_endpoint(&grid, Endpoint::Goal, [f64::NAN, 0.0, 0.0], &cost).is_err());
 }
-

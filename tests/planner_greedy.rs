@@ -67,4 +67,3 @@ fn greedy_walk_reaches_goal_on_open_grid() {
     assert_eq!(plan.keys.last(), Some(&gk([0, 9, 4])));
     assert!(plan.length >= 5.0 + 4.0 * SQRT2 - 1e-12);
 }
-

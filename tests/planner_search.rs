@@ -131,19 +131,6 @@ fn astar_cost_equals_independent_dijkstra_on_random_grids() {
     );
 }
 
-/// A 5 × 9 × 5 box of D = 1 with a 3 × 3 patch of D = 0.1 across the straight line
-/// from (0, 0, 0) to (0, 8, 0) at y = 4.
-fn slab_grid() -> GridSpace {
-    space_from_fn(1.0, [-2, 0, -2], [5, 9, 5], |[x, y, z]| {
-        Some(if y == 4 && x.abs() <= 1 && z.abs() <= 1 {
-            0.1
-        } else {
-            1.0
-        })
-    })
-    .unwrap()
-}
-
 #[test]
 fn improved_plan_detours_around_low_dexterity_slab() {
     let grid = slab_grid();
@@ -421,4 +408,3 @@ fn an_empty_space_says_so() {
     );
     assert!(err.to_string().contains("has no cubes"), "{err}");
 }
-

@@ -150,4 +150,3 @@ fn widest_k_on_a_hand_worked_corridor() {
             .is_some()
     );
 }
-

@@ -598,7 +598,9 @@ fn missing_directory_is_an_error_and_leaves_no_file() {
 fn success_leaves_only_the_figure_and_replaces_an_old_one() {
     let out = tempfile::tempdir().unwrap();
     let path = out.path().join("figure.png");
-    std::fs::write(&path, b"old contents").unwrap();
+    // An old figure (the policy refuses to replace a file of another kind).
+    let (old_points, _) = shell(200);
+    report::scatter3d(&path, "old", &old_points, None, &ScatterOptions::default()).unwrap();
     let (points, _) = shell(500);
     report::scatter3d(&path, "T", &points, None, &ScatterOptions::default()).unwrap();
     assert_eq!(

@@ -2,6 +2,10 @@
 //! Q from the formulas of docs/conventions.md §6 and an O(n²) array Dijkstra written
 //! from scratch (the expected values of the search tests).
 
+// Re-exported for the planner test binaries, each of which uses a different subset
+// (and the other binaries none).
+#![allow(unused_imports)]
+
 pub use dexspace::grid::{GridKey, VoxelGrid, VoxelSize};
 pub use dexspace::planner::{
     self, Blocked, CostError, CostModel, DEFAULT_K, DEFAULT_LAMBDA, DexteritySpace, Endpoint, EndpointError, GridSpace,
@@ -35,9 +39,9 @@ pub fn grid_of(voxel: f64, min: Key, dims: [usize; 3]) -> Result<VoxelGrid, Spac
 }
 
 pub fn space_from_fn(
-    pub voxel: f64,
-    pub min: Key,
-    pub dims: [usize; 3],
+    voxel: f64,
+    min: Key,
+    dims: [usize; 3],
     mut dexterity: impl FnMut(Key) -> Option<f64>,
 ) -> Result<GridSpace, SpaceError> {
     GridSpace::from_fn(grid_of(voxel, min, dims)?, |k| dexterity(arr(k)))
@@ -282,4 +286,17 @@ pub fn random_key(rng: &mut Xoshiro256PlusPlus, reference: &RefGrid) -> Key {
     } else {
         reference.key(rng.random_range(0..reference.q.len()))
     }
+}
+
+/// A 5 × 9 × 5 box of D = 1 with a 3 × 3 patch of D = 0.1 across the straight line
+/// from (0, 0, 0) to (0, 8, 0) at y = 4.
+pub fn slab_grid() -> GridSpace {
+    space_from_fn(1.0, [-2, 0, -2], [5, 9, 5], |[x, y, z]| {
+        Some(if y == 4 && x.abs() <= 1 && z.abs() <= 1 {
+            0.1
+        } else {
+            1.0
+        })
+    })
+    .unwrap()
 }
