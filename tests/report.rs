@@ -577,7 +577,7 @@ fn missing_directory_is_an_error_and_leaves_no_file() {
         Some((&values, "D", (0.0, 1.0))),
         &ScatterOptions::default(),
     );
-    assert!(matches!(result, Err(ReportError::Write { .. })), "{result:?}");
+    assert!(matches!(result, Err(ReportError::Write(_))), "{result:?}");
     assert!(result.unwrap_err().to_string().contains("no_such_dir"));
     assert!(!missing.exists());
     assert!(entries(out.path()).is_empty());
@@ -590,7 +590,7 @@ fn missing_directory_is_an_error_and_leaves_no_file() {
         &[("a", &[(0.0, 1.0)])],
         &SeriesOptions::default(),
     );
-    assert!(matches!(series_result, Err(ReportError::Write { .. })));
+    assert!(matches!(series_result, Err(ReportError::Write(_))));
     assert!(entries(out.path()).is_empty());
 }
 
@@ -598,7 +598,9 @@ fn missing_directory_is_an_error_and_leaves_no_file() {
 fn success_leaves_only_the_figure_and_replaces_an_old_one() {
     let out = tempfile::tempdir().unwrap();
     let path = out.path().join("figure.png");
-    std::fs::write(&path, b"old contents").unwrap();
+    // An old figure (the policy refuses to replace a file of another kind).
+    let (old_points, _) = shell(200);
+    report::scatter3d(&path, "old", &old_points, None, &ScatterOptions::default()).unwrap();
     let (points, _) = shell(500);
     report::scatter3d(&path, "T", &points, None, &ScatterOptions::default()).unwrap();
     assert_eq!(

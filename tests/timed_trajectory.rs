@@ -81,7 +81,7 @@ fn full_vector_fk_equals_free_vector_fk_and_maps_back() {
     assert!(err.to_string().contains("joint 5 `"), "{err}");
     let err = locked.free_configuration(&[0.0; 4], LOCK_VALUE_TOLERANCE).unwrap_err();
     assert!(
-        matches!(err, ConfigurationError::Length { source_dof: 6, got: 4 }),
+        matches!(err, ConfigurationError::FullLength { source_dof: 6, got: 4 }),
         "{err}"
     );
 }

@@ -209,16 +209,19 @@ impl FollowCmd {
         let limits = self.rate_limits(&model)?;
         let result = trajectory::follow(&model, &waypoints, policy, &options)?;
         let timing = trajectory::time_samples(&model, &result.samples, &limits)?;
-        if let Some(out) = &self.out {
-            write_timed_trajectory(out, &model, &result, &timing)?;
-        }
-        let plotted = match &self.plot {
-            Some(plot) if !result.samples.is_empty() => {
-                plot_joints(plot, &model, &result)?;
-                true
+        // The trajectory and its figure land together or not at all.
+        let (plotted, _) = dexspace::io::policy::staged(|| -> Result<bool> {
+            if let Some(out) = &self.out {
+                write_timed_trajectory(out, &model, &result, &timing)?;
             }
-            _ => false,
-        };
+            Ok(match &self.plot {
+                Some(plot) if !result.samples.is_empty() => {
+                    plot_joints(plot, &model, &result)?;
+                    true
+                }
+                _ => false,
+            })
+        })?;
         self.print(&model, &waypoints, &result, &timing, plotted)?;
         Ok(if result.followed() {
             ExitCode::SUCCESS

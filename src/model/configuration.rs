@@ -2,7 +2,7 @@
 //! locked joints at their lock values ([`Model::full_configuration`]), and back to
 //! the free joints a locked model computes with ([`Model::free_configuration`]).
 
-use super::{JointKind, JointValue, Model};
+use super::{ConfigurationError, JointKind, JointValue, Model};
 use crate::math::Real;
 
 /// A locked joint's entry of a full joint vector must equal its lock value to this
@@ -24,31 +24,6 @@ pub struct SourceJoint {
     /// 0-based index among the model's free joints, for a free joint.
     #[serde(skip)]
     pub free_index: Option<usize>,
-}
-
-/// A full joint vector that does not fit the model.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum ConfigurationError {
-    /// Neither the free-joint count nor the robot file's joint count.
-    #[error("expected {source_dof} joint values (every joint of the robot file), got {got}")]
-    Length {
-        /// Joints of the robot file.
-        source_dof: usize,
-        /// Values given.
-        got: usize,
-    },
-    /// A locked joint's entry differs from its lock value.
-    #[error("joint {number} `{name}` is locked at {lock}, but the vector gives {value}")]
-    Locked {
-        /// 1-based number in the robot file.
-        number: usize,
-        /// Joint name.
-        name: String,
-        /// The lock value, with its unit.
-        lock: JointValue,
-        /// The given value, with its unit.
-        value: JointValue,
-    },
 }
 
 impl Model {
@@ -95,7 +70,7 @@ impl Model {
     /// locked joint's entry must equal its lock value within `tolerance` (rad or m).
     pub fn free_configuration(&self, full: &[Real], tolerance: Real) -> Result<Vec<Real>, ConfigurationError> {
         if full.len() != self.source_dof() {
-            return Err(ConfigurationError::Length {
+            return Err(ConfigurationError::FullLength {
                 source_dof: self.source_dof(),
                 got: full.len(),
             });
