@@ -1,5 +1,7 @@
 //! Task modes of a map: the target sets, the position task on an arm whose
 //! workspace is known exactly, and the warning for arms with too few free joints.
+mod common;
+
 use dexspace::attitude::{AttitudeSet, Task, fibonacci_direction};
 use dexspace::dexterity::{self, MapEffort, MapSettings, NoProgress, WorkspaceMode};
 use dexspace::grid::VoxelSize;
@@ -117,7 +119,7 @@ fn too_few_free_joints_for_the_task_is_said_before_building() {
     assert!(stderr.contains("warning:") && stderr.contains("5 free joints") && stderr.contains("--task pose has 6"));
     let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let w = json["warnings"][0].as_str().unwrap();
-    assert!(w.contains("--task position"), "{w}");
+    assert!(w.contains("--task axis (5 constraints) fits"), "{w}");
     assert_eq!(json["task"], "pose");
     // A healthy 6-axis arm gets no warning.
     let o = dexspace(&[
@@ -145,6 +147,12 @@ fn position_task_rejects_attitude_options_and_pose_rejects_target_sets() {
         &["--task", "position", "--step", "72"][..],
         &["--task", "position", "--attitudes", "uniform:5"][..],
         &["--attitudes", "directions:10"][..],
+        &["--task", "axis", "--step", "72"][..],
+        &["--task", "axis", "--attitudes", "uniform:5"][..],
+        &["--task", "axis", "--directions", "0"][..],
+        &["--task", "pose", "--directions", "50"][..],
+        &["--directions", "50"][..],
+        &["--task", "position", "--directions", "5"][..],
     ] {
         let mut all = vec![
             "map",
@@ -163,6 +171,132 @@ fn position_task_rejects_attitude_options_and_pose_rejects_target_sets() {
             "{args:?}: {}",
             String::from_utf8_lossy(&o.stderr)
         );
-        assert_eq!(String::from_utf8_lossy(&o.stderr).trim().lines().count(), 1);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(stderr.trim().lines().count(), 1);
+        // The line names the offending flag and its value.
+        let (flag, value) = (args[args.len() - 2], args[args.len() - 1]);
+        assert!(stderr.contains(&format!("{flag} {value}")), "{args:?}: {stderr}");
     }
+}
+
+fn axis_settings(voxel: f64, directions: usize, samples: usize, seed: u64) -> MapSettings {
+    MapSettings {
+        voxel: VoxelSize::new(voxel).unwrap(),
+        attitudes: AttitudeSet::directions(directions).unwrap(),
+        samples,
+        workspace: WorkspaceMode::Sampled,
+        seed,
+        effort: MapEffort::Fast,
+        ik: MapSettings::default_ik(),
+    }
+}
+
+/// The gantry with a wrist (`common::gantry_wrist_urdf`) reaches, at every point
+/// of its ±1.6 m box, exactly the directions within 60° of +z. Of 100 spherical
+/// Fibonacci directions (`z_i = 1 - (2i + 1)/100`) those are i = 0..=24
+/// (`z_24 = 0.51 ≥ 1/2 > z_25 = 0.49`), so D = 1/4 at the 27 cube centres inside
+/// the box and 0 at the centres 2 m out.
+#[test]
+fn axis_task_on_the_gantry_wrist_reaches_exactly_the_directions_within_its_pitch_limit() {
+    let model = common::gantry_wrist();
+    let map = dexterity::build(&model, &axis_settings(1.0, 100, 3_000, 2), &NoProgress).unwrap();
+    assert_eq!(map.header().task, Task::Axis);
+    assert_eq!(map.attitudes().spec_string(), "directions:100");
+    let limit = common::GANTRY_WRIST_PITCH_DEG.to_radians().cos();
+    let expected: Vec<usize> = (0..100).filter(|&i| fibonacci_direction(i, 100).z >= limit).collect();
+    assert_eq!(expected, (0..=24).collect::<Vec<_>>());
+    let mut inner = 0;
+    for c in map.cells() {
+        let inside = [c.key.i, c.key.j, c.key.k].iter().all(|v| v.abs() <= 1);
+        let reached = map.reached_attitudes(c.key).unwrap();
+        if inside {
+            inner += 1;
+            assert_eq!(reached, expected, "cube {}", c.key);
+            assert_eq!(map.dexterity(c.key), Some(0.25));
+            // The reached directions are the set's own unit vectors.
+            for (d, &i) in map.reached_directions(c.key).unwrap().iter().zip(&expected) {
+                assert!((d - fibonacci_direction(i, 100)).norm() < 1e-12);
+            }
+        } else {
+            assert!(reached.is_empty(), "cube {} outside the box", c.key);
+        }
+    }
+    assert_eq!(inner, 27);
+}
+
+/// Lower bound from full-pose IK: where the analytic UR5 solver (a second,
+/// independent implementation) reaches a pose with z along `d` for some sampled
+/// roll, the axis task must reach `d`.
+#[test]
+fn axis_task_reaches_every_direction_full_pose_ik_reaches_for_some_roll() {
+    use dexspace::ik::analytic::{AnalyticIk, SolutionSet};
+    use dexspace::math::{Pose, Rotation3, Translation3, Vector3};
+    const ROLLS: usize = 12;
+    let model = dexspace::model::builtin::ur5();
+    let map = dexterity::build(&model, &axis_settings(0.3, 20, 5_000, 3), &NoProgress).unwrap();
+    let analytic = AnalyticIk::new(&model).expect("the UR5 decomposes");
+    let mut solutions = SolutionSet::new();
+    let (mut bound_total, mut map_total) = (0, 0);
+    for c in map.cells() {
+        let centre = map.centre(c.key);
+        let reached = map.reached_attitudes(c.key).unwrap();
+        let mut bound = 0;
+        for (a, r) in map.attitudes().iter().enumerate() {
+            let by_pose = (0..ROLLS).any(|k| {
+                let roll = Rotation3::from_axis_angle(&Vector3::z_axis(), k as f64 * std::f64::consts::TAU / ROLLS as f64);
+                analytic.solve_all(&Pose::from_parts(Translation3::from(centre), r * roll), &mut solutions);
+                !solutions.is_empty()
+            });
+            if by_pose {
+                bound += 1;
+                assert!(reached.contains(&a), "cube {}: direction {a} reached by a full pose, not by the axis task", c.key);
+            }
+        }
+        assert!(reached.len() >= bound);
+        bound_total += bound;
+        map_total += reached.len();
+    }
+    // The bound is not empty (the test can fail) and the free roll adds directions.
+    assert!(bound_total > 0 && map_total >= bound_total, "{bound_total} {map_total}");
+}
+
+/// A 6-axis arm with one joint locked has five free joints: full poses are out of
+/// reach almost everywhere, the axis task is not.
+#[test]
+fn a_locked_ur5_has_positive_dexterity_under_the_axis_task_and_query_lists_directions() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ur5-axis.dexmap");
+    let o = dexspace(&[
+        "map", "--robot", "ur5", "--lock", "3=45", "--task", "axis", "--directions", "30", "--voxel", "0.3",
+        "--samples", "3000", "--quiet", "--json", "--out", out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.stderr.is_empty(), "no warning for 5 joints and the axis task");
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(json["task"], "axis");
+    assert_eq!(json["attitudes"], 30);
+    assert!(json["mean_dexterity"].as_f64().unwrap() > 0.0, "{json}");
+    let map = dexspace::io::mapfile::load(&out).unwrap();
+    assert_eq!(map.header().task, Task::Axis);
+    let best = map
+        .cells()
+        .iter()
+        .max_by_key(|c| c.reached)
+        .expect("a workspace cube");
+    let centre = map.centre(best.key);
+    let point = format!("{},{},{}", centre.x, centre.y, centre.z);
+    let o = dexspace(&["query", "--map", out.to_str().unwrap(), "--point", &point, "--json"]);
+    let answer: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(answer["task"], "axis");
+    let indices = answer["reached_attitudes"].as_array().unwrap();
+    let directions = answer["reached_directions"].as_array().unwrap();
+    assert_eq!(indices.len(), directions.len());
+    assert!(!indices.is_empty());
+    for (i, d) in indices.iter().zip(directions) {
+        let expected = fibonacci_direction(i.as_u64().unwrap() as usize, 30);
+        let got: Vec<f64> = d.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        assert!((got[0] - expected.x).abs() < 1e-12 && (got[2] - expected.z).abs() < 1e-12);
+    }
+    let text = String::from_utf8(dexspace(&["query", "--map", out.to_str().unwrap(), "--point", &point]).stdout).unwrap();
+    assert!(text.contains("task axis") && text.contains("tool z directions reached"), "{text}");
 }

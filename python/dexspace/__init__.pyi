@@ -72,15 +72,21 @@ class DexterityMap:
     def build(
         robot: Robot,
         voxel: float = 1.0,
-        attitudes: str = "euler:72",
+        attitudes: Optional[str] = None,
         samples: int = 200_000,
         seed: int = 1,
         task: Literal["pose", "axis", "position"] = "pose",
+        workspace: Literal["filled", "sampled"] = "filled",
         progress: ProgressArg = None,
         exhaustive: bool = False,
+        directions: Optional[int] = None,
     ) -> "DexterityMap":
-        """Builds the map on all cores, releasing the GIL. ``attitudes``: ``euler:DEG`` or
-        ``uniform:N``. ``progress``: True (bar on stderr) or f(stage, done, total).
+        """Builds the map on all cores, releasing the GIL. ``task``: ``pose`` (the full
+        tool pose at each attitude), ``axis`` (the tool z axis along each of
+        ``directions`` spherical Fibonacci directions, default 100, roll free) or
+        ``position`` (D in {0, 1}). ``attitudes`` (pose task only): ``euler:DEG`` or
+        ``uniform:N``, default ``euler:72``; a conflicting keyword raises ValueError.
+        ``progress``: True (bar on stderr) or f(stage, done, total).
         Ctrl-C raises KeyboardInterrupt and stops the build."""
     @staticmethod
     def load(path: Union[str, "PathLike[str]"]) -> "DexterityMap":
@@ -108,6 +114,11 @@ class DexterityMap:
     @property
     def rotations(self) -> FloatArray:
         """(K, 3, 3) the attitudes tested (world_from_tool rotations)."""
+    @property
+    def directions(self) -> FloatArray:
+        """(K, 3) the targets' tool z axes (world frame): the directions of an axis-task map."""
+    @property
+    def task(self) -> Literal["pose", "axis", "position"]: ...
     @property
     def attitude_count(self) -> int: ...
     @property

@@ -4,7 +4,7 @@ use crate::arrays::{float_array, require_finite};
 use crate::errors::{io_error, require_file, require_parent_dir, value_error};
 use crate::progress::{Display, Monitor, run_interruptible};
 use crate::robot::Robot;
-use dexspace::attitude::AttitudeSet;
+use dexspace::attitude::{AttitudeSet, Task};
 use dexspace::dexterity::{self, DexterityMap, MapEffort, MapError, MapSettings, WorkspaceMode};
 use dexspace::grid::VoxelSize;
 use dexspace::io::mapfile;
@@ -36,10 +36,54 @@ fn to_python<'py>(py: Python<'py>, value: &impl serde::Serialize) -> PyResult<Bo
     py.import("json")?.call_method1("loads", (text,))
 }
 
+/// Directions of the axis task when `directions` is not given (the CLI's default).
+const DEFAULT_DIRECTIONS: usize = 100;
+
+/// The attitude set of the pose task when `attitudes` is not given (the CLI's default).
+const DEFAULT_ATTITUDES: &str = "euler:72";
+
+/// The targets of `task` from the `attitudes` and `directions` keywords, with the
+/// CLI's checks and messages (keywords in place of its flags).
+fn targets(task: &str, attitudes: Option<&str>, directions: Option<usize>) -> PyResult<AttitudeSet> {
+    if !TASKS.contains(&task) {
+        return Err(value_error(format!("task `{task}`: expected one of {}", TASKS.join(", "))));
+    }
+    if let Some(n) = directions
+        && task != "axis"
+    {
+        return Err(value_error(format!(
+            "directions {n}: only task axis has directions (the pose task takes attitudes)"
+        )));
+    }
+    match (task, attitudes) {
+        ("axis", Some(spec)) => Err(value_error(format!(
+            "attitudes {spec}: task axis takes directions=N, not attitudes"
+        ))),
+        ("axis", None) => {
+            let n = directions.unwrap_or(DEFAULT_DIRECTIONS);
+            AttitudeSet::directions(n).map_err(|e| value_error(format!("directions {n}: {e}")))
+        }
+        ("position", Some(_)) => Err(value_error("task position tests no attitudes: drop attitudes")),
+        ("position", None) => Ok(AttitudeSet::position()),
+        (_, spec) => {
+            let spec = spec.unwrap_or(DEFAULT_ATTITUDES);
+            let set = AttitudeSet::parse(spec).map_err(|e| value_error(format!("attitudes {spec}: {e}")))?;
+            if set.task() != Task::Pose {
+                return Err(value_error(format!(
+                    "attitudes {spec}: not an attitude set of the pose task (use euler:DEG or uniform:N)"
+                )));
+            }
+            Ok(set)
+        }
+    }
+}
+
 /// The map settings from the keyword arguments, with the CLI's checks and messages.
+#[allow(clippy::too_many_arguments)]
 fn settings(
     voxel: f64,
-    attitudes: &str,
+    attitudes: Option<&str>,
+    directions: Option<usize>,
     samples: usize,
     seed: u64,
     task: &str,
@@ -51,21 +95,12 @@ fn settings(
         "sampled" => WorkspaceMode::Sampled,
         w => return Err(value_error(format!("workspace `{w}`: expected filled or sampled"))),
     };
-    match task {
-        "pose" => {}
-        t if TASKS.contains(&t) => {
-            return Err(value_error(format!(
-                "task `{t}` is not available yet: this dexspace builds maps for task `pose` only"
-            )));
-        }
-        t => return Err(value_error(format!("task `{t}`: expected one of {}", TASKS.join(", ")))),
-    }
+    let attitudes = targets(task, attitudes, directions)?;
     let voxel =
         VoxelSize::new(voxel).map_err(|_| value_error(format!("voxel {voxel}: must be a finite length > 0 (m)")))?;
     if samples == 0 {
         return Err(value_error("samples 0: need at least one Monte Carlo sample"));
     }
-    let attitudes = AttitudeSet::parse(attitudes).map_err(|e| value_error(format!("attitudes {attitudes}: {e}")))?;
     Ok(MapSettings {
         voxel,
         attitudes,
@@ -87,21 +122,22 @@ impl Map {
     /// the GIL. `progress`: `False`, `True` (a bar on `sys.stderr`) or a callable
     /// `f(stage, done, total)`. Ctrl-C interrupts the build (`KeyboardInterrupt`).
     #[staticmethod]
-    #[pyo3(signature = (robot, voxel=1.0, attitudes="euler:72", samples=200_000, seed=1, task="pose", workspace="filled", progress=None, exhaustive=false))]
+    #[pyo3(signature = (robot, voxel=1.0, attitudes=None, samples=200_000, seed=1, task="pose", workspace="filled", progress=None, exhaustive=false, directions=None))]
     #[allow(clippy::too_many_arguments)]
     fn build(
         py: Python<'_>,
         robot: &Robot,
         voxel: f64,
-        attitudes: &str,
+        attitudes: Option<&str>,
         samples: usize,
         seed: u64,
         task: &str,
         workspace: &str,
         progress: Option<&Bound<'_, PyAny>>,
         exhaustive: bool,
+        directions: Option<usize>,
     ) -> PyResult<Map> {
-        let settings = settings(voxel, attitudes, samples, seed, task, workspace, exhaustive)?;
+        let settings = settings(voxel, attitudes, directions, samples, seed, task, workspace, exhaustive)?;
         let display = match progress {
             Some(p) => Display::from_arg(p)?,
             None => Display::Quiet,
@@ -186,6 +222,20 @@ impl Map {
     fn rotations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {
         let r = self.map.attitudes().rotations();
         Ok(Array3::from_shape_fn((r.len(), 3, 3), |(a, i, j)| r[a].matrix()[(i, j)]).into_pyarray(py))
+    }
+
+    /// The tool z axes `(K, 3)` of the targets (world frame): for a map of the axis
+    /// task, its directions.
+    #[getter]
+    fn directions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let r = self.map.attitudes().rotations();
+        Array2::from_shape_fn((r.len(), 3), |(a, i)| r[a].matrix()[(i, 2)]).into_pyarray(py)
+    }
+
+    /// The map's task: `pose`, `axis` or `position`.
+    #[getter]
+    fn task(&self) -> &'static str {
+        self.map.header().task.name()
     }
 
     /// Dexterity at `points` `(M, 3)` (m): `(M,)`, NaN outside the map's workspace

@@ -132,10 +132,3 @@ def test_follow_needs_the_maps_robot(arm, small_map):
         ds.follow(other, small_map, np.array([[0.0, 6.0, -4.0]]))
     with pytest.raises(ValueError, match="different robot model"):
         ds.follow(ds.Robot.load("ur5"), small_map, np.array([[0.0, 6.0, -4.0]]))
-
-
-@pytest.mark.parametrize("task", ["axis", "position"])
-def test_other_tasks_are_not_built_yet(failed, task):
-    # The library builds full-pose maps only; the task modes come with their own issue.
-    with pytest.raises(ValueError, match=f"task `{task}` is not available yet"):
-        ds.DexterityMap.build(failed, voxel=2.0, samples=1000, task=task)

@@ -27,9 +27,10 @@ pub(crate) fn map_figures(dir: &Path, map: &DexterityMap, prefix: &str) -> Resul
     report::scatter3d(
         &p,
         &format!(
-            "Dexterity space of {} ({caption}), l = {} m, {}",
+            "Dexterity space of {} ({caption}), l = {} m, task {} ({})",
             map.robot(),
             map.voxel(),
+            map.header().task.name(),
             map.header().attitudes
         ),
         &points,

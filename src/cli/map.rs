@@ -21,17 +21,26 @@ pub(crate) const DEFAULT_SAMPLES: usize = 200_000;
 /// The paper's Euler-grid step (deg), used when neither --step nor --attitudes is given.
 const DEFAULT_STEP_DEG: f64 = 72.0;
 
+/// Directions of the axis task when --directions is not given.
+pub(crate) const DEFAULT_DIRECTIONS: usize = 100;
+
 #[derive(Debug, Clone, clap::Args)]
 pub(crate) struct MapArgs {
     /// Cube side l (m).
     #[arg(long, default_value = "1", value_parser = parse_voxel, allow_negative_numbers = true)]
     pub(crate) voxel: VoxelSize,
-    /// Euler-grid step Δ (deg): attitudes (360/Δ)^3, 125 for 72 (the paper's).
+    /// Euler-grid step Δ (deg) of the pose task: attitudes (360/Δ)^3, 125 for 72.
+    /// Default with neither --step nor --attitudes: 72 (the paper's).
     #[arg(long, conflicts_with = "attitudes")]
     pub(crate) step: Option<f64>,
-    /// Attitude set: `euler:DEG` or `uniform:N` (super-Fibonacci SO(3) points).
+    /// Attitude set of the pose task: `euler:DEG` or `uniform:N` (super-Fibonacci
+    /// SO(3) points). Default: `euler:72`.
     #[arg(long)]
     pub(crate) attitudes: Option<String>,
+    /// Tool z directions of the axis task: N spherical Fibonacci directions, the
+    /// roll about each free. Default: 100 (with --task axis only).
+    #[arg(long, value_name = "N")]
+    pub(crate) directions: Option<usize>,
     /// Monte Carlo samples of the workspace.
     #[arg(long, default_value_t = DEFAULT_SAMPLES)]
     pub(crate) samples: usize,
@@ -41,9 +50,10 @@ pub(crate) struct MapArgs {
     /// Reference mode: a large IK restart budget (slow).
     #[arg(long)]
     pub(crate) exhaustive: bool,
-    /// IK task at each cube centre: `pose` (default: the full tool pose at each
-    /// attitude, 6 constraints) or `position` (the tool position only, 3
-    /// constraints, D ∈ {0, 1}).
+    /// IK task at each cube centre: `pose` (the full tool pose at each attitude,
+    /// 6 constraints), `axis` (the tool z axis along each of --directions, roll
+    /// free, 5 constraints) or `position` (the tool position only, 3 constraints,
+    /// D ∈ {0, 1}). Default: pose.
     #[arg(long, value_enum, default_value_t = TaskArg::Pose)]
     pub(crate) task: TaskArg,
     /// Workspace cubes: `filled` (default: the sampled cubes closed by a flood fill
@@ -58,6 +68,8 @@ pub(crate) struct MapArgs {
 pub(crate) enum TaskArg {
     /// Full tool pose at each attitude.
     Pose,
+    /// Tool z axis along each direction, roll free.
+    Axis,
     /// Tool position only.
     Position,
 }
@@ -85,9 +97,27 @@ impl MapArgs {
         if self.samples == 0 {
             bail!("--samples 0: need at least one Monte Carlo sample");
         }
+        if let Some(n) = self.directions
+            && self.task != TaskArg::Axis
+        {
+            bail!("--directions {n}: only --task axis has directions (the pose task takes --step/--attitudes)");
+        }
         let attitudes = match (self.task, &self.step, &self.attitudes) {
+            (TaskArg::Axis, Some(step), _) => {
+                bail!("--step {step}: --task axis takes --directions N, not attitudes")
+            }
+            (TaskArg::Axis, None, Some(spec)) => {
+                bail!("--attitudes {spec}: --task axis takes --directions N, not attitudes")
+            }
+            (TaskArg::Axis, None, None) => {
+                let n = self.directions.unwrap_or(DEFAULT_DIRECTIONS);
+                AttitudeSet::directions(n).with_context(|| format!("--directions {n}"))?
+            }
             (TaskArg::Position, None, None) => AttitudeSet::position(),
-            (TaskArg::Position, ..) => bail!("--task position tests no attitudes: drop --step/--attitudes"),
+            (TaskArg::Position, Some(step), _) => bail!("--step {step}: --task position tests no attitudes; drop it"),
+            (TaskArg::Position, None, Some(spec)) => {
+                bail!("--attitudes {spec}: --task position tests no attitudes; drop it")
+            }
             (TaskArg::Pose, Some(step), _) => {
                 AttitudeSet::euler_grid(*step).with_context(|| format!("--step {step}"))?
             }
@@ -275,7 +305,7 @@ pub(crate) struct MapSummary {
     sampled_voxels: usize,
     /// Workspace cubes the fill added.
     added_voxels: usize,
-    /// `pose` or `position`.
+    /// `pose`, `axis` or `position`.
     task: Task,
     /// Problems found before building (e.g. too few free joints for the task).
     warnings: Vec<String>,
@@ -405,11 +435,7 @@ pub(crate) fn task_warning(model: &Model, task: Task) -> Option<String> {
         return None;
     }
     let names: Vec<&str> = model.joints().iter().map(|j| j.name.as_str()).collect();
-    // Of the tasks `map` offers, the one that fits.
-    let fits = match Task::fitting(free)
-        .filter(|t| *t != Task::Axis)
-        .or(Task::fitting(free.min(3)))
-    {
+    let fits = match Task::fitting(free) {
         Some(t) => format!("--task {} ({} constraints) fits", t.name(), t.dimensions()),
         None => "no task fits".to_string(),
     };
@@ -452,14 +478,21 @@ impl QueryCmd {
         let c = map.centre(key);
         let d = map.dexterity(key);
         let reached = map.reached_attitudes(key);
+        let task = map.header().task;
+        // The axis task's targets are directions: list them as unit vectors too.
+        let directions: Option<Vec<[f64; 3]>> = (task == Task::Axis)
+            .then(|| map.reached_directions(key))
+            .flatten()
+            .map(|ds| ds.iter().map(|d| [d.x, d.y, d.z]).collect());
         if self.json {
             let answer = QueryAnswer {
                 cube: [key.i, key.j, key.k],
                 centre: [c.x, c.y, c.z],
                 in_workspace: d.is_some(),
-                task: map.header().task,
+                task,
                 dexterity: d,
                 reached_attitudes: reached.as_deref(),
+                reached_directions: directions.as_deref(),
             };
             outln!("{}", serde_json::to_string(&answer)?);
         } else {
@@ -477,6 +510,13 @@ impl QueryCmd {
                     outln!("point ({x}, {y}, {z}) m is in cube {key}, which is outside the workspace of this map")
                 }
             }
+            if let Some(ds) = &directions {
+                let list: Vec<String> = ds
+                    .iter()
+                    .map(|d| format!("({:.3}, {:.3}, {:.3})", d[0], d[1], d[2]))
+                    .collect();
+                outln!("tool z directions reached (world frame): {}", list.join(" "));
+            }
         }
         Ok(ExitCode::SUCCESS)
     }
@@ -488,10 +528,14 @@ struct QueryAnswer<'a> {
     cube: [i32; 3],
     centre: [f64; 3],
     in_workspace: bool,
-    /// `pose` or `position`.
+    /// `pose`, `axis` or `position`.
     task: Task,
     dexterity: Option<f64>,
+    /// Indices of the reached targets (attitudes, or directions of the axis task).
     reached_attitudes: Option<&'a [usize]>,
+    /// The axis task only: the reached tool z directions (unit vectors, world frame).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    reached_directions: Option<&'a [[f64; 3]]>,
 }
 
 #[derive(Debug, clap::Args)]

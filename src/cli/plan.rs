@@ -533,13 +533,16 @@ impl PlanCmd {
         if let Some(o) = &self.out {
             write_plan_csv(o, plan)?;
         }
+        let task = map.header().task;
         if self.json {
-            outln!("{}", planned_json(&planned)?);
+            let mut v = planned_json(&planned)?;
+            v["task"] = json!(task);
+            outln!("{v}");
         } else {
             snap_lines(&planned.snapped);
             let m = plan.metrics();
             let auto = if planned.auto_k { " (k auto)" } else { "" };
-            outln!("{} plan{auto}{constraint}:", planned.options.cost);
+            outln!("{} plan{auto}{constraint}, map task {}:", planned.options.cost, task.name());
             outln!(
                 "length {:.3} m, {} cubes, mean D {:.4}, min D {:.4}, cost {:.3}, {} cubes expanded",
                 m.length,

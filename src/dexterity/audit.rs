@@ -49,6 +49,7 @@ pub fn audit(
     let rotations = map.attitudes().rotations();
     let options = IkOptions {
         random_restarts: restarts,
+        mask: super::task_mask(map.header().task, settings.ik.mask),
         ..MapSettings::reference_ik(&settings.ik)
     };
     let per_cell: Vec<(usize, usize, usize)> = picked

@@ -8,7 +8,7 @@ use super::map::{DexterityMap, MapCell};
 use super::{BOUNDARY_SALT, MapEffort, MapError, MapSettings, Progress, SEEDS_PER_CUBE, WorkspaceMode, mix};
 use crate::attitude::Task;
 use crate::grid::{GridError, GridKey, NEIGHBOUR_OFFSETS, VoxelGrid};
-use crate::ik::{IkOptions, IkSolution, IkSolver, TaskMask};
+use crate::ik::{IkOptions, IkSolution, IkSolver};
 use crate::math::{Pose, Real, Rotation3, Translation3, Vector3};
 use crate::model::Model;
 use crate::workspace;
@@ -82,12 +82,6 @@ impl<'m> Prepared<'m> {
             });
         }
         settings.ik.validate()?;
-        if settings.attitudes.task() == Task::Axis {
-            return Err(MapError::Settings {
-                field: "task",
-                message: "`axis` needs the IK axis mode, which this build does not have yet".into(),
-            });
-        }
         let settings = effective_settings(settings);
         let (grid, mut cubes) = workspace_cubes(model, &settings, progress)?;
         let counters = Counters::default();
@@ -510,10 +504,7 @@ impl Builder<'_> {
     fn options(&self, restarts: usize) -> IkOptions {
         IkOptions {
             random_restarts: restarts,
-            mask: match self.settings.attitudes.task() {
-                Task::Position => TaskMask::Position,
-                Task::Pose | Task::Axis => self.settings.ik.mask,
-            },
+            mask: super::task_mask(self.settings.attitudes.task(), self.settings.ik.mask),
             ..self.settings.ik.clone()
         }
     }
@@ -545,6 +536,7 @@ impl Builder<'_> {
     fn seeded_pass(&self, cubes: &[CubeSeeds], state: &mut State) {
         let budget = self.settings.effort.budget();
         let options = self.options(budget.first_pass_restarts);
+        let axis = self.settings.attitudes.task() == Task::Axis;
         let dof = self.model.dof();
         let updates = self.stage("seeded IK pass", Vec::<(Real, usize)>::new, |query, order, cell| {
             let cube = &cubes[cell];
@@ -553,8 +545,14 @@ impl Builder<'_> {
                 order.clear();
                 let ra = self.rotations[self.block[a]].matrix();
                 for (i, r) in cube.rotations.iter().enumerate() {
-                    // Larger trace of Raᵀ·R = smaller rotation angle.
-                    order.push((-ra.component_mul(r.matrix()).sum(), i));
+                    // Larger trace of Raᵀ·R = smaller rotation angle; the axis task
+                    // compares only the z axes (the roll is free).
+                    let closeness = if axis {
+                        ra.column(2).dot(&r.matrix().column(2))
+                    } else {
+                        ra.component_mul(r.matrix()).sum()
+                    };
+                    order.push((-closeness, i));
                 }
                 order.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
                 // Seeds on the stack: no allocation per query.

@@ -234,6 +234,18 @@ impl DexterityMap {
         let rotations = self.attitudes.rotations();
         Some(self.reached_attitudes(key)?.into_iter().map(|a| rotations[a]).collect())
     }
+    /// The tool z axes (unit vectors, world frame) of the targets reached at cube
+    /// `key`, in target order; `None` outside the workspace. For a map of the axis
+    /// task these are the reached directions.
+    pub fn reached_directions(&self, key: GridKey) -> Option<Vec<Vector3<Real>>> {
+        let rotations = self.attitudes.rotations();
+        Some(
+            self.reached_attitudes(key)?
+                .into_iter()
+                .map(|a| rotations[a].matrix().column(2).into_owned())
+                .collect(),
+        )
+    }
     /// Cubes with `D > 0`.
     pub fn reachable_cells(&self) -> usize {
         self.cells.iter().filter(|c| c.reached > 0).count()

@@ -41,9 +41,9 @@ pub use fill::interior_holes;
 pub use header::{MapHeader, MapStats, WorkspaceCounts};
 pub use map::{DexterityMap, MapCell};
 
-use crate::attitude::{AttitudeError, AttitudeSet};
+use crate::attitude::{AttitudeError, AttitudeSet, Task};
 use crate::grid::{GridError, VoxelSize};
-use crate::ik::IkOptions;
+use crate::ik::{IkOptions, TaskMask};
 use crate::workspace::WorkspaceError;
 use serde::{Deserialize, Serialize};
 
@@ -234,6 +234,16 @@ impl Progress for NoProgress {
     fn start(&self, _: &str, _: u64) {}
     fn advance(&self, _: u64) {}
     fn finish(&self) {}
+}
+
+/// The IK mask of a map's queries: the task's, or for the pose task `pose_mask`
+/// (the settings' own, [`TaskMask::Full`] by default).
+pub(crate) fn task_mask(task: Task, pose_mask: TaskMask) -> TaskMask {
+    match task {
+        Task::Pose => pose_mask,
+        Task::Axis => TaskMask::Axis,
+        Task::Position => TaskMask::Position,
+    }
 }
 
 /// Salt of the boundary-restart stage's random streams (apart from the seeded pass's).

@@ -11,6 +11,7 @@
 //! wherever [`analytic::AnalyticIk::new`] accepts the chain.
 
 pub mod analytic;
+mod axis;
 pub mod numeric;
 
 pub use numeric::{IkError, IkOptions, IkSolution, IkSolver, TaskMask, project};

@@ -10,12 +10,20 @@
 //! stalls in a local minimum. Seeds given by the caller are tried first, then
 //! random restarts drawn from a seeded generator.
 //!
+//! The axis task ([`TaskMask::Axis`]) keeps the position rows and replaces the
+//! three orientation rows by two: with `z` the tool z axis, `d` the target's and
+//! `(u, v)` an orthonormal basis of the plane orthogonal to `z`, the error is the
+//! rotation vector `θ·(z × d)/|z × d|` (θ = ∠(z, d)) written in `(u, v)`, and the
+//! Jacobian rows are `uᵀ J_ω`, `vᵀ J_ω`. Rotation about `z` moves neither, so
+//! the roll is free and a 5-joint arm has a square system.
+//!
 //! Success is sharp: position error ≤ `position_tolerance` (m) and orientation
 //! error ≤ `orientation_tolerance` (rad), re-checked by an independent FK call on
 //! the returned, within-limits `q`. Not converging is a result
 //! ([`IkSolution::converged`] is false), not an error.
 
-use crate::kinematics::{Data, forward_kinematics, forward_kinematics_with_jacobian, jacobian_from_frames, tool_pose};
+use crate::kinematics::{Data, Jacobian, forward_kinematics, forward_kinematics_with_jacobian, jacobian_from_frames, tool_pose};
+use super::axis::{axis_angle, axis_error, project_axis_rows};
 use crate::math::{Matrix3, Pose, Real, Vector3, Vector6, orientation_error};
 use crate::model::{JointKind, Model};
 use rand::Rng;
@@ -31,6 +39,22 @@ pub enum TaskMask {
     Full,
     /// Position only (3 constraints); orientation is free.
     Position,
+    /// Position and the tool z axis (5 constraints): the tool z axis must point
+    /// along the target's z axis (the third column of its rotation); the roll
+    /// about that axis is free. The orientation error is the angle between the two
+    /// z axes.
+    Axis,
+}
+
+impl TaskMask {
+    /// Rows of the damped least-squares system: 6, 5 or 3.
+    fn rows(self) -> usize {
+        match self {
+            TaskMask::Full => 6,
+            TaskMask::Axis => 5,
+            TaskMask::Position => 3,
+        }
+    }
 }
 
 /// Solver settings. Tolerances are absolute: metres and radians.
@@ -110,8 +134,9 @@ pub struct IkSolution {
     pub converged: bool,
     /// Position error at `q` (m).
     pub position_error: Real,
-    /// Orientation error at `q` (rad); 0 is reported for [`TaskMask::Position`]
-    /// only if it really is 0 — it is measured, just not required.
+    /// Orientation error at `q` (rad): the angle of the rotation between target
+    /// and tool, or for [`TaskMask::Axis`] the angle between their z axes. For
+    /// [`TaskMask::Position`] it is measured, just not required.
     pub orientation_error: Real,
     /// Iterations over all searches.
     pub iterations: usize,
@@ -156,6 +181,9 @@ pub struct IkSolver<'m> {
     q_new: Vec<Real>,
     best_q: Vec<Real>,
     dq: Vec<Real>,
+    /// The Jacobian with its orientation rows projected for [`TaskMask::Axis`]
+    /// (rows 3 and 4: `uᵀ J_ω`, `vᵀ J_ω`; row 5 unused).
+    projected: Jacobian,
 }
 
 /// Pose error of one evaluation.
@@ -180,6 +208,7 @@ impl<'m> IkSolver<'m> {
             q_new: vec![0.0; n],
             best_q: vec![0.0; n],
             dq: vec![0.0; n],
+            projected: Jacobian::zeros(n),
         }
     }
 
@@ -312,7 +341,10 @@ impl<'m> IkSolver<'m> {
         // Independent re-check of the returned configuration.
         let pose = tool_pose(self.model, &self.best_q);
         let position_error = (target.translation.vector - pose.translation.vector).norm();
-        let orientation_error = orientation_error(target.rotation.matrix(), pose.rotation.matrix()).norm();
+        let orientation_error = match options.mask {
+            TaskMask::Axis => axis_angle(&target.rotation.matrix().column(2).into_owned(), &pose.rotation.matrix().column(2).into_owned()),
+            TaskMask::Full | TaskMask::Position => orientation_error(target.rotation.matrix(), pose.rotation.matrix()).norm(),
+        };
         let within_limits = self
             .model
             .joints()
@@ -341,6 +373,10 @@ impl<'m> IkSolver<'m> {
         let model = self.model;
         let tool = forward_kinematics_with_jacobian(model, &mut self.current, &self.q);
         let mut res = residual(target, &tool, o.mask);
+        let axis = o.mask == TaskMask::Axis;
+        if axis {
+            project_axis_rows(&self.current.jacobian, &tool, &mut self.projected);
+        }
         let mut lambda: Real = 1e-3;
         let mut stalled = 0;
         let mut iterations = 0;
@@ -359,7 +395,12 @@ impl<'m> IkSolver<'m> {
             // Joints resting on a limit that the step would push further out are left
             // out of the solve (an active set), so the other joints take up the motion
             // instead of the clamp bending the step.
-            let Some(mut largest) = damped_step(&self.current.jacobian, &res.e, lambda, o.mask, 0, &mut self.dq) else {
+            let jacobian = if axis {
+                &self.projected
+            } else {
+                &self.current.jacobian
+            };
+            let Some(mut largest) = damped_step(jacobian, &res.e, lambda, o.mask, 0, &mut self.dq) else {
                 lambda *= 10.0;
                 continue;
             };
@@ -370,7 +411,7 @@ impl<'m> IkSolver<'m> {
                 }
             }
             if blocked != 0 {
-                match damped_step(&self.current.jacobian, &res.e, lambda, o.mask, blocked, &mut self.dq) {
+                match damped_step(jacobian, &res.e, lambda, o.mask, blocked, &mut self.dq) {
                     Some(l) => largest = l,
                     None => {
                         lambda *= 10.0;
@@ -396,6 +437,9 @@ impl<'m> IkSolver<'m> {
                 std::mem::swap(&mut self.current, &mut self.candidate);
                 std::mem::swap(&mut self.q, &mut self.q_new);
                 jacobian_from_frames(model, &mut self.current);
+                if axis {
+                    project_axis_rows(&self.current.jacobian, &tool_new, &mut self.projected);
+                }
                 res = res_new;
                 lambda = (lambda * 0.1).max(1e-12);
             } else {
@@ -425,8 +469,10 @@ impl<'m> IkSolver<'m> {
 }
 
 /// The damped least-squares step `dq = Jᵀ (J Jᵀ + λ I)⁻¹ e` over the joints not in
-/// `skip` (bit k = joint k; skipped joints get 0). For [`TaskMask::Position`] only
-/// the 3×3 position block is solved (the orientation rows of `e` are zero). The
+/// `skip` (bit k = joint k; skipped joints get 0). Only the first
+/// [`TaskMask::rows`] rows of `j` and `e` are solved: all 6 for [`TaskMask::Full`],
+/// the position block and the two projected rows for [`TaskMask::Axis`], the 3×3
+/// position block for [`TaskMask::Position`]. The
 /// system is factored as `L D Lᵀ` in fixed-size arrays (no square root, no
 /// closure). Returns the largest `|dq_k|`, or `None` if the system is not
 /// positive definite.
@@ -439,10 +485,7 @@ fn damped_step(
     skip: u64,
     dq: &mut [Real],
 ) -> Option<Real> {
-    let m = match mask {
-        TaskMask::Full => 6,
-        TaskMask::Position => 3,
-    };
+    let m = mask.rows();
     let n = j.ncols();
     // Lower triangle of J Jᵀ, summed over the joints in order (as a dot product per entry).
     let mut a = [[0.0 as Real; 6]; 6];
@@ -554,12 +597,25 @@ fn loop_orientation_error(target: &Matrix3<Real>, current: &Matrix3<Real>) -> Ve
 #[inline]
 fn residual(target: &Pose, tool: &Pose, mask: TaskMask) -> Residual {
     let dp: Vector3<Real> = target.translation.vector - tool.translation.vector;
+    if mask == TaskMask::Axis {
+        let d = target.rotation.matrix().column(2).into_owned();
+        let z = tool.rotation.matrix().column(2).into_owned();
+        let (eu, ev, theta) = axis_error(&d, &z);
+        let e = Vector6::new(dp.x, dp.y, dp.z, eu, ev, 0.0);
+        return Residual {
+            e,
+            position: dp.norm(),
+            orientation: theta,
+            energy: 0.5 * e.norm_squared(),
+        };
+    }
     let dr = loop_orientation_error(target.rotation.matrix(), tool.rotation.matrix());
     let position = dp.norm();
     let orientation = dr.norm();
-    let e = match mask {
-        TaskMask::Full => Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z),
-        TaskMask::Position => Vector6::new(dp.x, dp.y, dp.z, 0.0, 0.0, 0.0),
+    let e = if mask == TaskMask::Full {
+        Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z)
+    } else {
+        Vector6::new(dp.x, dp.y, dp.z, 0.0, 0.0, 0.0)
     };
     let energy = 0.5 * e.norm_squared();
     Residual {

@@ -185,3 +185,43 @@ pub fn planar_2r(l1: Real, l2: Real, limits_deg: [[Real; 2]; 2]) -> Model {
     dexspace::model::file::parse_toml(&planar_2r_text(l1, l2, limits_deg), "planar-2r test robot")
         .expect("a valid planar 2R arm")
 }
+
+/// Pitch limit (deg) of [`gantry_wrist`]: the tool z axis reaches exactly the
+/// directions within this angle of world +z.
+pub const GANTRY_WRIST_PITCH_DEG: Real = 60.0;
+
+/// The URDF of a 5-joint "gantry with a wrist": prismatic x, y, z (each within
+/// ±1.6 m) carrying a yaw joint about z (±179.99°) and a pitch joint about y
+/// (±[`GANTRY_WRIST_PITCH_DEG`]), all at one point. Tool position `(x, y, z)`, tool
+/// z axis `Rz(yaw)·Ry(pitch)·ẑ = (cos yaw·sin p, sin yaw·sin p, cos p)`: every
+/// direction `d` with `d_z ≥ cos 60° = 1/2` is reached at every point of the box,
+/// with the roll about it fixed by the two angles, and no other direction.
+pub fn gantry_wrist_urdf() -> String {
+    let pitch = GANTRY_WRIST_PITCH_DEG.to_radians();
+    let yaw = 179.99_f64.to_radians();
+    let joint = |name: &str, kind: &str, parent: &str, child: &str, axis: &str, limit: Real| {
+        format!(
+            r#"  <joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="{axis}"/><limit lower="{}" upper="{limit}" effort="1" velocity="1"/></joint>
+"#,
+            -limit
+        )
+    };
+    let mut text = String::from("<robot name=\"gantry-wrist\">\n");
+    for link in ["base", "l1", "l2", "l3", "l4", "tool"] {
+        text.push_str(&format!("  <link name=\"{link}\"/>\n"));
+    }
+    text.push_str(&joint("x", "prismatic", "base", "l1", "1 0 0", 1.6));
+    text.push_str(&joint("y", "prismatic", "l1", "l2", "0 1 0", 1.6));
+    text.push_str(&joint("z", "prismatic", "l2", "l3", "0 0 1", 1.6));
+    text.push_str(&joint("yaw", "revolute", "l3", "l4", "0 0 1", yaw));
+    text.push_str(&joint("pitch", "revolute", "l4", "tool", "0 1 0", pitch));
+    text.push_str("</robot>\n");
+    text
+}
+
+/// The model of [`gantry_wrist_urdf`].
+pub fn gantry_wrist() -> Model {
+    dexspace::model::urdf::parse_urdf(&gantry_wrist_urdf(), "gantry-wrist test robot", None, None)
+        .expect("a valid gantry with a wrist")
+}

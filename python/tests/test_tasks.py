@@ -1,0 +1,68 @@
+"""Task modes of a map: position (D in {0, 1}), axis (tool z along a direction,
+roll free) and the keyword conflicts, with the CLI's messages."""
+
+import math
+
+import numpy as np
+import pytest
+
+import dexspace as ds
+from conftest import run_cli
+
+
+@pytest.fixture(scope="module")
+def ur5_locked() -> ds.Robot:
+    return ds.Robot.load("ur5").lock({3: math.radians(45)})
+
+
+def test_position_task_dexterity_is_zero_or_one(ur5_locked):
+    m = ds.DexterityMap.build(ur5_locked, voxel=0.4, samples=3000, seed=2, task="position")
+    assert m.task == "position" and m.header["task"] == "position"
+    assert m.attitude_count == 1
+    assert set(np.unique(m.dexterity)) <= {0.0, 1.0}
+    # Every sampled cube holds an FK point of the arm, but its centre may be just
+    # out of reach; most of them are reached.
+    assert m.dexterity.mean() > 0.5
+
+
+def test_axis_task_reaches_directions_on_a_five_joint_arm(ur5_locked):
+    m = ds.DexterityMap.build(ur5_locked, voxel=0.4, samples=3000, seed=2, task="axis", directions=20)
+    assert m.task == "axis" and m.header["attitudes"] == "directions:20"
+    assert m.attitude_count == 20
+    d = m.directions
+    assert d.shape == (20, 3)
+    # Hand formula of the spherical Fibonacci set: z_i = 1 - (2i + 1)/N, unit vectors.
+    np.testing.assert_allclose(d[:, 2], 1 - (2 * np.arange(20) + 1) / 20, atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(d, axis=1), 1.0, atol=1e-12)
+    np.testing.assert_allclose(m.rotations[:, :, 2], d)
+    assert m.mean_dexterity > 0
+    # D is the fraction of directions reached.
+    np.testing.assert_allclose(m.dexterity, m.reached.mean(axis=1))
+
+
+def test_axis_task_default_is_100_directions_as_on_the_cli(ur5_locked, tmp_path):
+    m = ds.DexterityMap.build(ur5_locked, voxel=1.0, samples=500, seed=4, task="axis")
+    assert m.attitude_count == 100
+    path = tmp_path / "cli.dexmap"
+    r = run_cli("map", "--robot", "ur5", "--lock", "3=45", "--task", "axis", "--voxel", "1", "--samples", "500",
+                "--seed", "4", "--quiet", "--out", str(path))
+    assert r.returncode == 0, r.stderr
+    cli = ds.DexterityMap.load(path)
+    assert cli.task == "axis"
+    np.testing.assert_array_equal(cli.reached, m.reached)
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(task="axis", attitudes="euler:72"), "attitudes euler:72: task axis takes directions=N"),
+        (dict(task="pose", directions=50), "directions 50: only task axis has directions"),
+        (dict(task="position", directions=5), "directions 5: only task axis has directions"),
+        (dict(task="position", attitudes="uniform:5"), "task position tests no attitudes"),
+        (dict(task="axis", directions=0), "directions 0"),
+        (dict(attitudes="directions:10"), "not an attitude set of the pose task"),
+    ],
+)
+def test_conflicting_task_keywords_raise_value_error(ur5_locked, kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        ds.DexterityMap.build(ur5_locked, voxel=1.0, samples=100, **kwargs)
