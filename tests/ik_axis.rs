@@ -86,18 +86,13 @@ fn five_joint_arms_reach_rolled_axis_targets_by_the_axis_task() {
     round_trip(&ur5, "ur5 healthy", 31);
 }
 
-/// The same rolled targets asked as full poses mostly fail on a 5-joint arm: the
-/// roll the axis task leaves free is not reachable.
+/// The same rolled targets asked as full poses mostly fail on a 5-joint arm whose
+/// roll joint is locked: the UR5's joint 6 turns about the tool z axis, so with it
+/// held the roll the axis task leaves free is out of reach. (With another joint
+/// locked, joint 6 takes up any roll and the full pose is as reachable as the axis.)
 #[test]
 fn the_full_pose_of_a_rolled_target_is_out_of_reach_of_five_joints() {
-    let locked = lock(
-        &builtin::ur5(),
-        &[JointLock {
-            joint: 2,
-            value: 45f64.to_radians(),
-        }],
-    )
-    .unwrap();
+    let locked = lock(&builtin::ur5(), &[JointLock { joint: 5, value: 0.0 }]).unwrap();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
     let mut solver = IkSolver::new(&locked);
     let full = IkOptions {

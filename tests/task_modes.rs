@@ -261,13 +261,16 @@ fn axis_task_reaches_every_direction_full_pose_ik_reaches_for_some_roll() {
 }
 
 /// A 6-axis arm with one joint locked has five free joints: full poses are out of
-/// reach almost everywhere, the axis task is not.
+/// reach almost everywhere, the axis task is not — when the locked joint is the
+/// UR5's joint 6, which turns about the tool z axis through the tool origin. (Any
+/// other lock leaves joint 6 moving neither the tool position nor its z axis: four
+/// useful joints for five constraints, and `map` warns.)
 #[test]
 fn a_locked_ur5_has_positive_dexterity_under_the_axis_task_and_query_lists_directions() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("ur5-axis.dexmap");
     let o = dexspace(&[
-        "map", "--robot", "ur5", "--lock", "3=45", "--task", "axis", "--directions", "30", "--voxel", "0.3",
+        "map", "--robot", "ur5", "--lock", "6=0", "--task", "axis", "--directions", "30", "--voxel", "0.3",
         "--samples", "3000", "--quiet", "--json", "--out", out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -299,4 +302,21 @@ fn a_locked_ur5_has_positive_dexterity_under_the_axis_task_and_query_lists_direc
     }
     let text = String::from_utf8(dexspace(&["query", "--map", out.to_str().unwrap(), "--point", &point]).stdout).unwrap();
     assert!(text.contains("task axis") && text.contains("tool z directions reached"), "{text}");
+}
+
+/// With a joint other than joint 6 locked, the UR5's joint 6 only rolls the tool:
+/// four useful joints for the axis task's five constraints. `map` says so.
+#[test]
+fn the_axis_task_warns_when_the_roll_joint_is_the_only_spare_joint() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ur5-axis-3.dexmap");
+    let o = dexspace(&[
+        "map", "--robot", "ur5", "--lock", "3=45", "--task", "axis", "--directions", "10", "--voxel", "0.5",
+        "--samples", "1000", "--quiet", "--json", "--out", out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("warning:") && stderr.contains("wrist_3") && stderr.contains("only 4 of the 5"), "{stderr}");
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(json["warnings"].as_array().unwrap().len(), 1);
 }

@@ -431,6 +431,20 @@ impl MapCmd {
 /// for singular luck).
 pub(crate) fn task_warning(model: &Model, task: Task) -> Option<String> {
     let free = model.dof();
+    if task == Task::Axis
+        && free >= task.dimensions()
+        && let Some(roll) = roll_joint(model)
+        && free - 1 < task.dimensions()
+    {
+        return Some(format!(
+            "`{}`: joint `{}` turns about the tool z axis through the tool origin, so under --task axis it moves \
+             neither the tool position nor its z axis and only {} of the {free} free joints count; D would be 0 \
+             almost everywhere; lock that joint instead, or --task position (3 constraints) fits",
+            model.name(),
+            model.joints()[roll].name,
+            free - 1
+        ));
+    }
     if free >= task.dimensions() {
         return None;
     }
@@ -446,6 +460,28 @@ pub(crate) fn task_warning(model: &Model, task: Task) -> Option<String> {
         task.name(),
         task.dimensions()
     ))
+}
+
+/// Largest misalignment (rad, and m of the tool origin off the axis) at which the
+/// last joint still counts as the tool's roll joint.
+const ROLL_AXIS_TOLERANCE: f64 = 1e-9;
+
+/// The last free joint if it is revolute about the tool z axis through the tool
+/// origin (a UR5's or an IRB 120's joint 6): it changes only the roll, which the
+/// axis task leaves free.
+fn roll_joint(model: &Model) -> Option<usize> {
+    let last = model.dof().checked_sub(1)?;
+    let joint = &model.joints()[last];
+    if joint.kind != dexspace::model::JointKind::Revolute {
+        return None;
+    }
+    // In the last joint's frame: its axis, the tool z axis and the tool origin.
+    let axis = joint.axis.into_inner();
+    let tool = model.tool();
+    let tool_z = tool.rotation * Vector3::z();
+    let origin = tool.translation.vector;
+    (axis.cross(&tool_z).norm() <= ROLL_AXIS_TOLERANCE && axis.cross(&origin).norm() <= ROLL_AXIS_TOLERANCE)
+        .then_some(last)
 }
 
 /// `, joint 6 locked at 149°` (empty for a healthy arm), to follow a robot name.
