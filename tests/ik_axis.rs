@@ -31,7 +31,10 @@ fn axis_errors(model: &Model, q: &[Real], target: &Pose) -> (Real, Real) {
     let pose = tool_pose(model, q);
     let z = pose.rotation.matrix().column(2).into_owned();
     let d = target.rotation.matrix().column(2).into_owned();
-    ((pose.translation.vector - target.translation.vector).norm(), angle(&z, &d))
+    (
+        (pose.translation.vector - target.translation.vector).norm(),
+        angle(&z, &d),
+    )
 }
 
 /// Reachable axis targets of `model`: FK of random configurations with the roll
@@ -53,15 +56,24 @@ fn round_trip(model: &Model, label: &str, seed: u64) -> usize {
         if sol.converged {
             converged += 1;
             let (p, a) = axis_errors(model, &sol.q, &target);
-            assert!(p <= options.position_tolerance + FK_SLACK, "{label} {i}: position {p:e}");
-            assert!(a <= options.orientation_tolerance + FK_SLACK, "{label} {i}: axis angle {a:e}");
+            assert!(
+                p <= options.position_tolerance + FK_SLACK,
+                "{label} {i}: position {p:e}"
+            );
+            assert!(
+                a <= options.orientation_tolerance + FK_SLACK,
+                "{label} {i}: axis angle {a:e}"
+            );
             assert!((a - sol.orientation_error).abs() < 1e-9, "{label} {i}: reported angle");
             for (j, v) in model.joints().iter().zip(&sol.q) {
                 assert!(j.limits.contains(*v, 0.0), "{label} {i}: {} outside its limits", j.name);
             }
         }
     }
-    assert!(converged * 10 >= TARGETS * 9, "{label}: {converged} of {TARGETS} converged");
+    assert!(
+        converged * 10 >= TARGETS * 9,
+        "{label}: {converged} of {TARGETS} converged"
+    );
     converged
 }
 
@@ -80,7 +92,11 @@ fn five_joint_arms_reach_rolled_axis_targets_by_the_axis_task() {
     let abb = builtin::abb_irb120();
     for joint in 0..abb.dof() {
         let locked = lock(&abb, &[JointLock { joint, value: 0.0 }]).unwrap();
-        round_trip(&locked, &format!("abb-irb120 joint {} at 0", joint + 1), 20 + joint as u64);
+        round_trip(
+            &locked,
+            &format!("abb-irb120 joint {} at 0", joint + 1),
+            20 + joint as u64,
+        );
     }
     // Six joints: the axis task is redundant by one and still converges.
     round_trip(&ur5, "ur5 healthy", 31);
@@ -138,7 +154,11 @@ fn the_gantry_wrist_reaches_directions_within_its_pitch_limit_only() {
             } else {
                 // The best answer sits at the pitch limit: θ ≥ polar − 60°.
                 let shortfall = Real::to_radians(polar_deg - GANTRY_WRIST_PITCH_DEG);
-                assert!(sol.orientation_error >= shortfall - 1e-6, "{polar_deg}°: {}", sol.orientation_error);
+                assert!(
+                    sol.orientation_error >= shortfall - 1e-6,
+                    "{polar_deg}°: {}",
+                    sol.orientation_error
+                );
             }
         }
     }

@@ -243,13 +243,18 @@ fn axis_task_reaches_every_direction_full_pose_ik_reaches_for_some_roll() {
         let mut bound = 0;
         for (a, r) in map.attitudes().iter().enumerate() {
             let by_pose = (0..ROLLS).any(|k| {
-                let roll = Rotation3::from_axis_angle(&Vector3::z_axis(), k as f64 * std::f64::consts::TAU / ROLLS as f64);
+                let roll =
+                    Rotation3::from_axis_angle(&Vector3::z_axis(), k as f64 * std::f64::consts::TAU / ROLLS as f64);
                 analytic.solve_all(&Pose::from_parts(Translation3::from(centre), r * roll), &mut solutions);
                 !solutions.is_empty()
             });
             if by_pose {
                 bound += 1;
-                assert!(reached.contains(&a), "cube {}: direction {a} reached by a full pose, not by the axis task", c.key);
+                assert!(
+                    reached.contains(&a),
+                    "cube {}: direction {a} reached by a full pose, not by the axis task",
+                    c.key
+                );
             }
         }
         assert!(reached.len() >= bound);
@@ -270,8 +275,23 @@ fn a_locked_ur5_has_positive_dexterity_under_the_axis_task_and_query_lists_direc
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("ur5-axis.dexmap");
     let o = dexspace(&[
-        "map", "--robot", "ur5", "--lock", "6=0", "--task", "axis", "--directions", "30", "--voxel", "0.3",
-        "--samples", "3000", "--quiet", "--json", "--out", out.to_str().unwrap(),
+        "map",
+        "--robot",
+        "ur5",
+        "--lock",
+        "6=0",
+        "--task",
+        "axis",
+        "--directions",
+        "30",
+        "--voxel",
+        "0.3",
+        "--samples",
+        "3000",
+        "--quiet",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(o.stderr.is_empty(), "no warning for 5 joints and the axis task");
@@ -281,11 +301,7 @@ fn a_locked_ur5_has_positive_dexterity_under_the_axis_task_and_query_lists_direc
     assert!(json["mean_dexterity"].as_f64().unwrap() > 0.0, "{json}");
     let map = dexspace::io::mapfile::load(&out).unwrap();
     assert_eq!(map.header().task, Task::Axis);
-    let best = map
-        .cells()
-        .iter()
-        .max_by_key(|c| c.reached)
-        .expect("a workspace cube");
+    let best = map.cells().iter().max_by_key(|c| c.reached).expect("a workspace cube");
     let centre = map.centre(best.key);
     let point = format!("{},{},{}", centre.x, centre.y, centre.z);
     let o = dexspace(&["query", "--map", out.to_str().unwrap(), "--point", &point, "--json"]);
@@ -300,8 +316,12 @@ fn a_locked_ur5_has_positive_dexterity_under_the_axis_task_and_query_lists_direc
         let got: Vec<f64> = d.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
         assert!((got[0] - expected.x).abs() < 1e-12 && (got[2] - expected.z).abs() < 1e-12);
     }
-    let text = String::from_utf8(dexspace(&["query", "--map", out.to_str().unwrap(), "--point", &point]).stdout).unwrap();
-    assert!(text.contains("task axis") && text.contains("tool z directions reached"), "{text}");
+    let text =
+        String::from_utf8(dexspace(&["query", "--map", out.to_str().unwrap(), "--point", &point]).stdout).unwrap();
+    assert!(
+        text.contains("task axis") && text.contains("tool z directions reached"),
+        "{text}"
+    );
 }
 
 /// With a joint other than joint 6 locked, the UR5's joint 6 only rolls the tool:
@@ -311,12 +331,30 @@ fn the_axis_task_warns_when_the_roll_joint_is_the_only_spare_joint() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("ur5-axis-3.dexmap");
     let o = dexspace(&[
-        "map", "--robot", "ur5", "--lock", "3=45", "--task", "axis", "--directions", "10", "--voxel", "0.5",
-        "--samples", "1000", "--quiet", "--json", "--out", out.to_str().unwrap(),
+        "map",
+        "--robot",
+        "ur5",
+        "--lock",
+        "3=45",
+        "--task",
+        "axis",
+        "--directions",
+        "10",
+        "--voxel",
+        "0.5",
+        "--samples",
+        "1000",
+        "--quiet",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(stderr.contains("warning:") && stderr.contains("wrist_3") && stderr.contains("only 4 of the 5"), "{stderr}");
+    assert!(
+        stderr.contains("warning:") && stderr.contains("wrist_3") && stderr.contains("only 4 of the 5"),
+        "{stderr}"
+    );
     let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(json["warnings"].as_array().unwrap().len(), 1);
 }

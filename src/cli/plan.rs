@@ -542,7 +542,11 @@ impl PlanCmd {
             snap_lines(&planned.snapped);
             let m = plan.metrics();
             let auto = if planned.auto_k { " (k auto)" } else { "" };
-            outln!("{} plan{auto}{constraint}, map task {}:", planned.options.cost, task.name());
+            outln!(
+                "{} plan{auto}{constraint}, map task {}:",
+                planned.options.cost,
+                task.name()
+            );
             outln!(
                 "length {:.3} m, {} cubes, mean D {:.4}, min D {:.4}, cost {:.3}, {} cubes expanded",
                 m.length,

@@ -58,7 +58,11 @@ pub(crate) fn axis_error(d: &Vector3<Real>, z: &Vector3<Real>) -> (Real, Real, R
     let theta = s.atan2(z.dot(d));
     let (u, v) = orthogonal_basis(z);
     if s == 0.0 {
-        return if theta > 0.0 { (theta, 0.0, theta) } else { (0.0, 0.0, 0.0) };
+        return if theta > 0.0 {
+            (theta, 0.0, theta)
+        } else {
+            (0.0, 0.0, 0.0)
+        };
     }
     let k = theta / s;
     (k * c.dot(&u), k * c.dot(&v), theta)
@@ -125,8 +129,14 @@ mod tests {
             let dz = (tp.rotation.matrix().column(2) - tm.rotation.matrix().column(2)) / (2.0 * h);
             let w = z.cross(&dz);
             let col = out.column(k);
-            assert!((Vector3::new(col[0], col[1], col[2]) - dp).norm() < 1e-7, "joint {k} position rows");
-            assert!((col[3] - u.dot(&w)).abs() < 1e-7 && (col[4] - v.dot(&w)).abs() < 1e-7, "joint {k}");
+            assert!(
+                (Vector3::new(col[0], col[1], col[2]) - dp).norm() < 1e-7,
+                "joint {k} position rows"
+            );
+            assert!(
+                (col[3] - u.dot(&w)).abs() < 1e-7 && (col[4] - v.dot(&w)).abs() < 1e-7,
+                "joint {k}"
+            );
             assert_eq!(col[5], 0.0);
         }
     }

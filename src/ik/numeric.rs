@@ -22,8 +22,10 @@
 //! the returned, within-limits `q`. Not converging is a result
 //! ([`IkSolution::converged`] is false), not an error.
 
-use crate::kinematics::{Data, Jacobian, forward_kinematics, forward_kinematics_with_jacobian, jacobian_from_frames, tool_pose};
 use super::axis::{axis_angle, axis_error, project_axis_rows};
+use crate::kinematics::{
+    Data, Jacobian, forward_kinematics, forward_kinematics_with_jacobian, jacobian_from_frames, tool_pose,
+};
 use crate::math::{Matrix3, Pose, Real, Vector3, Vector6, orientation_error};
 use crate::model::{JointKind, Model};
 use rand::Rng;
@@ -342,8 +344,13 @@ impl<'m> IkSolver<'m> {
         let pose = tool_pose(self.model, &self.best_q);
         let position_error = (target.translation.vector - pose.translation.vector).norm();
         let orientation_error = match options.mask {
-            TaskMask::Axis => axis_angle(&target.rotation.matrix().column(2).into_owned(), &pose.rotation.matrix().column(2).into_owned()),
-            TaskMask::Full | TaskMask::Position => orientation_error(target.rotation.matrix(), pose.rotation.matrix()).norm(),
+            TaskMask::Axis => axis_angle(
+                &target.rotation.matrix().column(2).into_owned(),
+                &pose.rotation.matrix().column(2).into_owned(),
+            ),
+            TaskMask::Full | TaskMask::Position => {
+                orientation_error(target.rotation.matrix(), pose.rotation.matrix()).norm()
+            }
         };
         let within_limits = self
             .model
@@ -395,11 +402,7 @@ impl<'m> IkSolver<'m> {
             // Joints resting on a limit that the step would push further out are left
             // out of the solve (an active set), so the other joints take up the motion
             // instead of the clamp bending the step.
-            let jacobian = if axis {
-                &self.projected
-            } else {
-                &self.current.jacobian
-            };
+            let jacobian = if axis { &self.projected } else { &self.current.jacobian };
             let Some(mut largest) = damped_step(jacobian, &res.e, lambda, o.mask, 0, &mut self.dq) else {
                 lambda *= 10.0;
                 continue;
