@@ -15,18 +15,25 @@ def ur5_locked() -> ds.Robot:
     return ds.Robot.load("ur5").lock({3: math.radians(45)})
 
 
+@pytest.fixture(scope="module")
+def ur5_roll_locked() -> ds.Robot:
+    # Joint 6 turns about the tool z axis: with it held, five joints serve the axis task.
+    return ds.Robot.load("ur5").lock({6: 0.0})
+
+
 def test_position_task_dexterity_is_zero_or_one(ur5_locked):
     m = ds.DexterityMap.build(ur5_locked, voxel=0.4, samples=3000, seed=2, task="position")
     assert m.task == "position" and m.header["task"] == "position"
     assert m.attitude_count == 1
     assert set(np.unique(m.dexterity)) <= {0.0, 1.0}
-    # Every sampled cube holds an FK point of the arm, but its centre may be just
-    # out of reach; most of them are reached.
-    assert m.dexterity.mean() > 0.5
+    np.testing.assert_array_equal(m.dexterity, m.reached[:, 0].astype(float))
+    # Every sampled cube holds an FK point of the arm, but with the elbow locked the
+    # reachable positions form a shell and many centres lie just off it.
+    assert 0.0 < m.dexterity.mean() < 1.0
 
 
-def test_axis_task_reaches_directions_on_a_five_joint_arm(ur5_locked):
-    m = ds.DexterityMap.build(ur5_locked, voxel=0.4, samples=3000, seed=2, task="axis", directions=20)
+def test_axis_task_reaches_directions_on_a_five_joint_arm(ur5_roll_locked):
+    m = ds.DexterityMap.build(ur5_roll_locked, voxel=0.4, samples=3000, seed=2, task="axis", directions=20)
     assert m.task == "axis" and m.header["attitudes"] == "directions:20"
     assert m.attitude_count == 20
     d = m.directions
@@ -40,11 +47,11 @@ def test_axis_task_reaches_directions_on_a_five_joint_arm(ur5_locked):
     np.testing.assert_allclose(m.dexterity, m.reached.mean(axis=1))
 
 
-def test_axis_task_default_is_100_directions_as_on_the_cli(ur5_locked, tmp_path):
-    m = ds.DexterityMap.build(ur5_locked, voxel=1.0, samples=500, seed=4, task="axis")
+def test_axis_task_default_is_100_directions_as_on_the_cli(ur5_roll_locked, tmp_path):
+    m = ds.DexterityMap.build(ur5_roll_locked, voxel=1.0, samples=500, seed=4, task="axis")
     assert m.attitude_count == 100
     path = tmp_path / "cli.dexmap"
-    r = run_cli("map", "--robot", "ur5", "--lock", "3=45", "--task", "axis", "--voxel", "1", "--samples", "500",
+    r = run_cli("map", "--robot", "ur5", "--lock", "6=0", "--task", "axis", "--voxel", "1", "--samples", "500",
                 "--seed", "4", "--quiet", "--out", str(path))
     assert r.returncode == 0, r.stderr
     cli = ds.DexterityMap.load(path)
