@@ -12,6 +12,7 @@
 //! where the chain has a closed form ([`analytic::AnalyticIk::chosen_by_auto`]).
 
 pub mod analytic;
+mod axis;
 pub mod numeric;
 
 pub use numeric::{IkError, IkOptions, IkSolution, IkSolver, TaskMask, project};
