@@ -37,6 +37,7 @@ fn paper_map(c: &mut Criterion) {
         seed: 1,
         effort: MapEffort::Fast,
         ik: MapSettings::default_ik(),
+        method: dexspace::ik::IkMethod::Numeric,
     };
     let mut group = c.benchmark_group("dexterity_map");
     group

@@ -23,6 +23,7 @@
 //!     seed: 1,
 //!     effort: dexterity::MapEffort::Fast,
 //!     ik: dexterity::MapSettings::default_ik(),
+//!     method: dexspace::ik::IkMethod::Auto,
 //! };
 //! let map = dexterity::build(&failed, &settings, &dexterity::NoProgress).unwrap();
 //! assert!(map.len() > 100 && map.mean_dexterity() > 0.0);

@@ -68,6 +68,7 @@ impl SurveySettings {
             seed: self.seed,
             effort: MapEffort::Fast,
             ik: MapSettings::default_ik(),
+            method: crate::ik::IkMethod::Auto,
         }
     }
 }

@@ -83,6 +83,7 @@ fn map_bytes() -> &'static [u8] {
             seed: 3,
             effort: MapEffort::Fast,
             ik: MapSettings::default_ik(),
+            method: dexspace::ik::IkMethod::Numeric,
         };
         let map: DexterityMap = dexterity::build(&arm, &settings, &NoProgress).unwrap();
         to_bytes(&map)

@@ -59,6 +59,7 @@ fn settings(attitudes: &str) -> MapSettings {
         seed: 3,
         effort: MapEffort::Fast,
         ik: MapSettings::default_ik(),
+        method: dexspace::ik::IkMethod::Numeric,
     }
 }
 
@@ -75,6 +76,8 @@ fn synthetic_map() -> DexterityMap {
         ik_queries: 7,
         ik_searches: 8,
         ik_iterations: 9,
+        analytic_pairs: 10,
+        certificate_rejected: 11,
     };
     let cells = vec![
         (

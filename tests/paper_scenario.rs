@@ -29,6 +29,7 @@ fn paper_map() -> &'static DexterityMap {
             seed: 1,
             effort: MapEffort::Fast,
             ik: MapSettings::default_ik(),
+            method: dexspace::ik::IkMethod::Numeric,
         };
         dexterity::build(&arm, &settings, &NoProgress).unwrap()
     })

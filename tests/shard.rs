@@ -52,6 +52,7 @@ fn settings(attitudes: usize) -> MapSettings {
         seed: 7,
         effort: MapEffort::Fast,
         ik: MapSettings::default_ik(),
+        method: dexspace::ik::IkMethod::Numeric,
     }
 }
 

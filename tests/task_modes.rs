@@ -69,6 +69,7 @@ fn position_task_on_the_gantry_is_one_inside_the_box_and_zero_outside() {
         seed: 2,
         effort: MapEffort::Fast,
         ik: MapSettings::default_ik(),
+        method: dexspace::ik::IkMethod::Numeric,
     };
     let map = dexterity::build(&gantry(), &settings, &NoProgress).unwrap();
     assert_eq!(map.header().task, Task::Position);

@@ -286,6 +286,7 @@ fn fill_settings(voxel: f64, samples: usize, workspace: WorkspaceMode) -> MapSet
         seed: 5,
         effort: MapEffort::Fast,
         ik: MapSettings::default_ik(),
+        method: dexspace::ik::IkMethod::Numeric,
     }
 }
 

@@ -78,6 +78,7 @@ fn settings(
             MapEffort::Fast
         },
         ik: MapSettings::default_ik(),
+        method: dexspace::ik::IkMethod::Auto,
     })
 }
 

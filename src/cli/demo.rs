@@ -78,6 +78,7 @@ fn paper_settings(samples: usize, seed: u64) -> MapSettings {
         seed,
         effort: MapEffort::Fast,
         ik: MapSettings::default_ik(),
+        method: dexspace::ik::IkMethod::Auto,
     }
 }
 

@@ -107,19 +107,27 @@ fn choose<'m>(model: &'m Model, method: IkMethod, options: &IkOptions) -> Result
         (IkMethod::Numeric, _) | (IkMethod::Auto, None) => Chosen::Numeric(IkSolver::with_options(model, options)?),
         (IkMethod::Analytic | IkMethod::Auto, Some(a)) => Chosen::Analytic(a),
         (IkMethod::Analytic, None) => {
-            let why = if options.mask != TaskMask::Full {
-                "the analytic solver solves full poses only (--mask full)".to_string()
-            } else {
-                format!(
-                    "robot `{}` ({} free joints: {}) has no analytic decomposition: it needs 6 revolute joints with a spherical wrist or three parallel axes",
-                    model.name(),
-                    model.dof(),
-                    dexspace::ik::analytic::describe_model_axes(model).unwrap_or_else(|| "not a 6R chain".into())
-                )
-            };
-            bail!("--ik analytic: {why}; use --ik numeric or --ik auto")
+            let why = analytic_unavailable(model, (options.mask != TaskMask::Full).then_some("--mask full"));
+            bail!("{why}")
         }
     })
+}
+
+/// Why `--ik analytic` cannot answer for `model`, as the one line `ik`, `map` and
+/// `bench map` print; `not_pose` names the flag that asks for the full pose when
+/// the task is not it.
+pub(crate) fn analytic_unavailable(model: &Model, not_pose: Option<&str>) -> String {
+    let why = if let Some(flag) = not_pose {
+        format!("the analytic solver solves full poses only ({flag})")
+    } else {
+        format!(
+            "robot `{}` ({} free joints: {}) has no analytic decomposition: it needs 6 revolute joints with a spherical wrist or three parallel axes",
+            model.name(),
+            model.dof(),
+            dexspace::ik::analytic::describe_model_axes(model).unwrap_or_else(|| "not a 6R chain".into())
+        )
+    };
+    format!("--ik analytic: {why}; use --ik numeric or --ik auto")
 }
 
 #[derive(Debug, clap::Args)]

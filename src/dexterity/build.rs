@@ -1,21 +1,21 @@
-//! The map builder: workspace cubes from Monte Carlo samples, then the seeded
-//! pass, propagation and boundary restarts (see the module docs of
-//! [`crate::dexterity`]), each run by one parallel driver, [`Builder::stage`].
+//! The map builder: workspace cubes from Monte Carlo samples, the choice of the
+//! deciding solver, and the assembly of a map from attitude blocks; the stages
+//! themselves live in `stages`, their parallel driver in `driver`.
 
+use super::driver::Counters;
 use super::header::WorkspaceCounts;
 use super::header::{MapHeader, MapStats, Provenance};
 use super::map::{DexterityMap, MapCell};
-use super::{BOUNDARY_SALT, MapEffort, MapError, MapSettings, Progress, SEEDS_PER_CUBE, WorkspaceMode, mix};
+use super::stages::{Builder, State};
+use super::{Certificate, MapEffort, MapError, MapSettings, Progress, SEEDS_PER_CUBE, WorkspaceMode};
 use crate::attitude::Task;
 use crate::grid::{GridError, GridKey, NEIGHBOUR_OFFSETS, VoxelGrid};
-use crate::ik::{IkOptions, IkSolution, IkSolver, TaskMask};
-use crate::math::{Pose, Real, Rotation3, Translation3, Vector3};
+use crate::ik::IkMethod;
+use crate::ik::analytic::{AnalyticIk, describe_model_axes};
+use crate::math::{Real, Rotation3};
 use crate::model::Model;
 use crate::workspace;
-use rand::SeedableRng;
-use rand_xoshiro::Xoshiro256PlusPlus;
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 /// The settings a build actually uses: the reference mode searches without the
 /// fast mode's early exits.
@@ -27,6 +27,47 @@ pub(crate) fn effective_settings(settings: &MapSettings) -> MapSettings {
             ..settings.clone()
         },
     }
+}
+
+/// The analytic solver of `model` at the map's IK tolerances, when `settings`
+/// let it decide the pairs: a method other than numeric, the pose task, and a
+/// chain that decomposes.
+fn analytic_solver<'m>(model: &'m Model, settings: &MapSettings) -> Option<AnalyticIk<'m>> {
+    if settings.method == IkMethod::Numeric || settings.attitudes.task() != Task::Pose {
+        return None;
+    }
+    AnalyticIk::with_tolerances(model, settings.ik.position_tolerance, settings.ik.orientation_tolerance)
+}
+
+/// The solver that decides the pairs of a map of `model` built with `settings`:
+/// [`IkMethod::Analytic`] or [`IkMethod::Numeric`] (what the header records).
+pub fn decided_by(model: &Model, settings: &MapSettings) -> IkMethod {
+    match analytic_solver(model, settings) {
+        Some(_) => IkMethod::Analytic,
+        None => IkMethod::Numeric,
+    }
+}
+
+/// Why `settings` ask for the analytic solver where it cannot decide the pairs.
+fn check_method(model: &Model, settings: &MapSettings) -> Result<(), MapError> {
+    if settings.method != IkMethod::Analytic || decided_by(model, settings) == IkMethod::Analytic {
+        return Ok(());
+    }
+    let message = if settings.attitudes.task() != Task::Pose {
+        format!(
+            "analytic: the analytic solver solves full poses only, not task `{}`",
+            settings.attitudes.task().name()
+        )
+    } else {
+        format!(
+            "analytic: robot `{}` ({} free joints: {}) has no analytic decomposition: it needs 6 revolute joints with a \
+             spherical wrist or three parallel axes",
+            model.name(),
+            model.dof(),
+            describe_model_axes(model).unwrap_or_else(|| "not a 6R chain".into())
+        )
+    };
+    Err(MapError::Settings { field: "ik", message })
 }
 
 /// Builds the dexterity map of `model` (already locked, if it is a failed arm).
@@ -82,6 +123,7 @@ impl<'m> Prepared<'m> {
             });
         }
         settings.ik.validate()?;
+        check_method(model, settings)?;
         if settings.attitudes.task() == Task::Axis {
             return Err(MapError::Settings {
                 field: "task",
@@ -94,7 +136,7 @@ impl<'m> Prepared<'m> {
         let grid = match settings.workspace {
             WorkspaceMode::Sampled => grid,
             WorkspaceMode::Filled => {
-                if super::fill::fill(model, &settings, &mut cubes, &counters, progress) == 0 {
+                if super::fill::fill(model, &settings, &mut cubes, &counters, progress)? == 0 {
                     grid
                 } else {
                     // Added cubes may lie outside the samples' bounding box.
@@ -169,13 +211,25 @@ impl<'m> Prepared<'m> {
             neighbours: &self.neighbours,
             counters: Counters::default(),
             progress,
+            certificate: match settings.attitudes.task() {
+                Task::Pose => Certificate::new(self.model),
+                Task::Position | Task::Axis => None,
+            },
         };
+        if let Some(ik) = analytic_solver(self.model, settings) {
+            let bits = builder.analytic_pass(&ik)?;
+            return Ok(AttitudeBlock {
+                attitudes: attitudes.to_vec(),
+                bits,
+                stats: builder.counters.stats(),
+            });
+        }
         let mut state = State::try_new(self.cubes.len(), attitudes.len(), self.model.dof())?;
-        builder.seeded_pass(&self.cubes, &mut state);
-        builder.propagate(&mut state);
+        builder.seeded_pass(&self.cubes, &mut state)?;
+        builder.propagate(&mut state)?;
         if settings.effort.budget().boundary_restarts > 0 {
-            builder.boundary_pass(&mut state);
-            builder.propagate(&mut state);
+            builder.boundary_pass(&mut state)?;
+            builder.propagate(&mut state)?;
         }
         Ok(AttitudeBlock {
             attitudes: attitudes.to_vec(),
@@ -217,9 +271,7 @@ impl<'m> Prepared<'m> {
                     return Err(bad(format!("attitude {a} is out of range or in two blocks")));
                 }
             }
-            stats.ik_queries += block.stats.ik_queries;
-            stats.ik_searches += block.stats.ik_searches;
-            stats.ik_iterations += block.stats.ik_iterations;
+            stats = stats.combined(&block.stats);
             for cell in 0..n_cells {
                 let src = &block.bits[cell * own..(cell + 1) * own];
                 for (m, &a) in block.attitudes.iter().enumerate() {
@@ -329,396 +381,4 @@ fn neighbour_table(grid: &VoxelGrid, cubes: &[CubeSeeds]) -> Vec<Vec<u32>> {
                 .collect()
         })
         .collect()
-}
-
-/// Mutable build state: per (cell, attitude) reach flag, solution, tries.
-struct State {
-    attitudes: usize,
-    dof: usize,
-    reached: Vec<bool>,
-    fresh: Vec<bool>,
-    tries: Vec<u8>,
-    boundary_done: Vec<bool>,
-    solutions: Vec<f32>,
-}
-
-impl State {
-    /// Zeroed state for `cells × attitudes` queries, or an error when it cannot be
-    /// allocated (many samples with a tiny voxel make millions of cubes).
-    fn try_new(cells: usize, attitudes: usize, dof: usize) -> Result<State, MapError> {
-        let out_of_memory = || {
-            let bytes = (cells as u128) * (attitudes as u128) * (4 + 4 * dof as u128);
-            MapError::Settings {
-                field: "build state",
-                message: format!(
-                    "for {cells} workspace cubes × {attitudes} attitudes needs {bytes} bytes, which do not fit in \
-                     memory: use a larger voxel, fewer samples or fewer attitudes"
-                ),
-            }
-        };
-        fn filled<T: Clone>(len: Option<usize>, value: T) -> Option<Vec<T>> {
-            let mut v = Vec::new();
-            v.try_reserve_exact(len?).ok()?;
-            v.resize(len?, value);
-            Some(v)
-        }
-        let queries = cells.checked_mul(attitudes);
-        let solutions = queries.and_then(|q| q.checked_mul(dof));
-        Ok(State {
-            attitudes,
-            dof,
-            solutions: filled(solutions, 0.0).ok_or_else(out_of_memory)?,
-            reached: filled(queries, false).ok_or_else(out_of_memory)?,
-            fresh: filled(queries, false).ok_or_else(out_of_memory)?,
-            tries: filled(queries, 0).ok_or_else(out_of_memory)?,
-            boundary_done: filled(queries, false).ok_or_else(out_of_memory)?,
-        })
-    }
-
-    /// Applies per-cell updates (cell order) and marks exactly them fresh; returns
-    /// how many queries became reached.
-    fn apply(&mut self, updates: Vec<Updates>) -> usize {
-        self.fresh.iter_mut().for_each(|f| *f = false);
-        let mut count = 0;
-        for (cell, list) in updates.into_iter().enumerate() {
-            for (a, q) in list {
-                let idx = cell * self.attitudes + a;
-                if self.reached[idx] {
-                    continue;
-                }
-                self.reached[idx] = true;
-                self.fresh[idx] = true;
-                for (dst, v) in self.solutions[idx * self.dof..(idx + 1) * self.dof].iter_mut().zip(&q) {
-                    *dst = *v as f32;
-                }
-                count += 1;
-            }
-        }
-        count
-    }
-
-    /// The reached-attitude bitset of `cell`.
-    fn bitset(&self, cell: usize) -> Vec<u64> {
-        let mut b = vec![0u64; self.attitudes.div_ceil(64)];
-        for a in 0..self.attitudes {
-            if self.reached[cell * self.attitudes + a] {
-                b[a / 64] |= 1 << (a % 64);
-            }
-        }
-        b
-    }
-}
-
-/// IK effort over all tasks of a build.
-#[derive(Default)]
-pub(super) struct Counters {
-    queries: AtomicU64,
-    searches: AtomicU64,
-    iterations: AtomicU64,
-}
-
-impl Counters {
-    fn add(&self, t: &Tally) {
-        self.queries.fetch_add(t.queries, Ordering::Relaxed);
-        self.searches.fetch_add(t.searches, Ordering::Relaxed);
-        self.iterations.fetch_add(t.iterations, Ordering::Relaxed);
-    }
-
-    fn stats(&self) -> MapStats {
-        MapStats {
-            ik_queries: self.queries.load(Ordering::Relaxed),
-            ik_searches: self.searches.load(Ordering::Relaxed),
-            ik_iterations: self.iterations.load(Ordering::Relaxed),
-        }
-    }
-}
-
-/// IK effort of one task, added to the shared [`Counters`] once at its end.
-#[derive(Default)]
-struct Tally {
-    queries: u64,
-    searches: u64,
-    iterations: u64,
-}
-
-impl Tally {
-    fn record(&mut self, sol: &IkSolution) {
-        self.queries += 1;
-        self.searches += sol.searches as u64;
-        self.iterations += sol.iterations as u64;
-    }
-}
-
-/// An update found by one pass for one cell: (attitude, solution).
-type Updates = Vec<(usize, Vec<Real>)>;
-
-/// What every stage reads: the model, the settings, the query targets and the
-/// neighbour table; plus the shared IK counters and the progress display.
-struct Builder<'a> {
-    model: &'a Model,
-    settings: &'a MapSettings,
-    centres: Vec<Vector3<Real>>,
-    rotations: &'a [Rotation3<Real>],
-    /// The attitudes of the block being built: local query attitude `a` is attitude
-    /// `block[a]` of the set, which picks its rotation and seeds its generator.
-    block: &'a [usize],
-    neighbours: &'a [Vec<u32>],
-    counters: Counters,
-    progress: &'a dyn Progress,
-}
-
-/// A thread's IK solver and the running task's IK tally, handed to each stage's task.
-pub(super) struct Query<'s, 'm> {
-    solver: &'s mut IkSolver<'m>,
-    tally: &'s mut Tally,
-}
-
-impl Query<'_, '_> {
-    /// Solves one query and records its IK effort.
-    pub(super) fn solve(&mut self, target: &Pose, seeds: &[&[Real]], options: &IkOptions, stream: u64) -> IkSolution {
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(stream);
-        let sol = self
-            .solver
-            .solve(target, seeds, options, &mut rng)
-            .expect("validated input");
-        self.tally.record(&sol);
-        sol
-    }
-}
-
-impl Builder<'_> {
-    fn cells(&self) -> usize {
-        self.centres.len()
-    }
-
-    fn attitudes(&self) -> usize {
-        self.block.len()
-    }
-
-    /// The tool pose of query (cell, local attitude `a`).
-    fn target(&self, cell: usize, a: usize) -> Pose {
-        Pose::from_parts(Translation3::from(self.centres[cell]), self.rotations[self.block[a]])
-    }
-
-    /// The generator stream of query (cell, local attitude `a`): from the cube's and
-    /// the attitude's indices in the whole map, never from the block's order.
-    fn stream(&self, salt: u64, cell: usize, a: usize) -> u64 {
-        mix(self.settings.seed ^ salt, cell as u64, self.block[a] as u64)
-    }
-
-    /// The IK options of a stage with `restarts` random restarts per query.
-    fn options(&self, restarts: usize) -> IkOptions {
-        IkOptions {
-            random_restarts: restarts,
-            mask: match self.settings.attitudes.task() {
-                Task::Position => TaskMask::Position,
-                Task::Pose | Task::Axis => self.settings.ik.mask,
-            },
-            ..self.settings.ik.clone()
-        }
-    }
-
-    /// The one parallel driver: runs `task` on every cell with a per-thread IK
-    /// solver and scratch value, adds each task's IK effort to the counters and
-    /// advances the progress display by one per cell. Results come back in cell
-    /// order, and a task sees only its cell and the state of the previous stage,
-    /// so the outcome does not depend on the thread count.
-    fn stage<S, T, I, F>(&self, name: &str, scratch: I, task: F) -> Vec<T>
-    where
-        T: Send,
-        I: Fn() -> S + Sync + Send,
-        F: Fn(&mut Query<'_, '_>, &mut S, usize) -> T + Sync + Send,
-    {
-        run_stage(
-            self.model,
-            &self.counters,
-            self.progress,
-            name,
-            self.cells(),
-            scratch,
-            task,
-        )
-    }
-
-    /// Pass 1: per query, the cube's Monte Carlo seeds nearest in tool orientation,
-    /// then random restarts.
-    fn seeded_pass(&self, cubes: &[CubeSeeds], state: &mut State) {
-        let budget = self.settings.effort.budget();
-        let options = self.options(budget.first_pass_restarts);
-        let dof = self.model.dof();
-        let updates = self.stage("seeded IK pass", Vec::<(Real, usize)>::new, |query, order, cell| {
-            let cube = &cubes[cell];
-            let mut updates = Updates::new();
-            for a in 0..self.attitudes() {
-                order.clear();
-                let ra = self.rotations[self.block[a]].matrix();
-                for (i, r) in cube.rotations.iter().enumerate() {
-                    // Larger trace of Raᵀ·R = smaller rotation angle.
-                    order.push((-ra.component_mul(r.matrix()).sum(), i));
-                }
-                order.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
-                // Seeds on the stack: no allocation per query.
-                let mut seeds: [&[Real]; SEEDS_PER_CUBE] = [&[]; SEEDS_PER_CUBE];
-                let count = budget.sample_seeds.min(order.len());
-                for (slot, &(_, i)) in seeds.iter_mut().zip(order.iter().take(count)) {
-                    *slot = &cube.configs[i * dof..(i + 1) * dof];
-                }
-                let stream = self.stream(0, cell, a);
-                let sol = query.solve(&self.target(cell, a), &seeds[..count], &options, stream);
-                if sol.converged {
-                    updates.push((a, sol.q));
-                }
-            }
-            updates
-        });
-        state.apply(updates);
-    }
-
-    /// Continuation: attitudes reached in a cube (freshly, in the last pass) seed
-    /// the same attitude in neighbouring cubes; repeated until no query changes.
-    fn propagate(&self, state: &mut State) {
-        let n_att = self.attitudes();
-        let dof = self.model.dof();
-        let options = self.options(0);
-        let tries_budget = self.settings.effort.budget().neighbour_tries;
-        for round in 1.. {
-            let st = &*state;
-            let results = self.stage(
-                &format!("propagation {round}"),
-                || vec![0.0; dof],
-                |query, seed, cell| {
-                    let mut updates = Updates::new();
-                    let mut tries = Vec::new();
-                    for a in 0..n_att {
-                        let idx = cell * n_att + a;
-                        if st.reached[idx] {
-                            continue;
-                        }
-                        let mut used = st.tries[idx];
-                        for &m in &self.neighbours[cell] {
-                            if used as usize >= tries_budget {
-                                break;
-                            }
-                            let midx = m as usize * n_att + a;
-                            if !st.fresh[midx] {
-                                continue;
-                            }
-                            used += 1;
-                            for (d, v) in seed.iter_mut().zip(&st.solutions[midx * dof..(midx + 1) * dof]) {
-                                *d = *v as Real;
-                            }
-                            let stream = self.stream(0, cell, a);
-                            let sol = query.solve(&self.target(cell, a), &[seed.as_slice()], &options, stream);
-                            if sol.converged {
-                                updates.push((a, sol.q));
-                                break;
-                            }
-                        }
-                        if used != st.tries[idx] {
-                            tries.push((a, used));
-                        }
-                    }
-                    (updates, tries)
-                },
-            );
-            let mut updates = Vec::with_capacity(results.len());
-            for (cell, (u, t)) in results.into_iter().enumerate() {
-                for (a, used) in t {
-                    state.tries[cell * n_att + a] = used;
-                }
-                updates.push(u);
-            }
-            if state.apply(updates) == 0 {
-                break;
-            }
-        }
-    }
-
-    /// Random restarts for queries still unreached next to a cube that reaches
-    /// the same attitude (each query at most once).
-    fn boundary_pass(&self, state: &mut State) {
-        let n_att = self.attitudes();
-        let options = self.options(self.settings.effort.budget().boundary_restarts);
-        let st = &*state;
-        let results = self.stage(
-            "boundary restarts",
-            || (),
-            |query, _, cell| {
-                let mut updates = Updates::new();
-                let mut tried = Vec::new();
-                for a in 0..n_att {
-                    let idx = cell * n_att + a;
-                    if st.reached[idx] || st.boundary_done[idx] {
-                        continue;
-                    }
-                    if !self.neighbours[cell]
-                        .iter()
-                        .any(|&m| st.reached[m as usize * n_att + a])
-                    {
-                        continue;
-                    }
-                    tried.push(a);
-                    let stream = self.stream(BOUNDARY_SALT, cell, a);
-                    let sol = query.solve(&self.target(cell, a), &[], &options, stream);
-                    if sol.converged {
-                        updates.push((a, sol.q));
-                    }
-                }
-                (updates, tried)
-            },
-        );
-        let mut updates = Vec::with_capacity(results.len());
-        for (cell, (u, tried)) in results.into_iter().enumerate() {
-            for a in tried {
-                state.boundary_done[cell * n_att + a] = true;
-            }
-            updates.push(u);
-        }
-        state.apply(updates);
-    }
-}
-
-/// The one parallel driver of the build's stages: runs `task` on every item
-/// `0..count` (a cell, or a fill candidate) with a per-thread IK solver and
-/// scratch value, adds each task's IK effort to `counters` and advances the
-/// progress display by one per item. Results come back in item order, and a task
-/// sees only its item and the state of the previous stage, so the outcome does
-/// not depend on the thread count.
-pub(super) fn run_stage<S, T, I, F>(
-    model: &Model,
-    counters: &Counters,
-    progress: &dyn Progress,
-    name: &str,
-    count: usize,
-    scratch: I,
-    task: F,
-) -> Vec<T>
-where
-    T: Send,
-    I: Fn() -> S + Sync + Send,
-    F: Fn(&mut Query<'_, '_>, &mut S, usize) -> T + Sync + Send,
-{
-    progress.start(name, count as u64);
-    let results = (0..count)
-        .into_par_iter()
-        .map_init(
-            || (IkSolver::new(model), scratch()),
-            |(solver, scratch), item| {
-                let mut tally = Tally::default();
-                let out = task(
-                    &mut Query {
-                        solver,
-                        tally: &mut tally,
-                    },
-                    scratch,
-                    item,
-                );
-                counters.add(&tally);
-                progress.advance(1);
-                out
-            },
-        )
-        .collect();
-    progress.finish();
-    results
 }

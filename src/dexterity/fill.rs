@@ -10,8 +10,9 @@
 //! each candidate's random stream derives from `(seed, cube key)`, so the result
 //! does not depend on the thread count.
 
-use super::build::{Counters, CubeSeeds, run_stage};
-use super::{FILL_SALT, MapSettings, Progress, mix};
+use super::build::CubeSeeds;
+use super::driver::{Counters, run_stage};
+use super::{FILL_SALT, MapError, MapSettings, Progress, mix};
 use crate::grid::{GridKey, NEIGHBOUR_OFFSETS};
 use crate::ik::{IkOptions, TaskMask};
 use crate::math::{Pose, Real, Rotation3, Translation3};
@@ -32,13 +33,14 @@ fn key_code(key: GridKey) -> u64 {
 /// Closes `cubes` (the sampled workspace cubes, in key order) under the fill and
 /// returns how many cubes it added; `cubes` comes back sorted by `(k, j, i)`.
 /// Added cubes have no samples and one seed configuration, the IK solution.
+/// Fails only when the build is cancelled.
 pub(super) fn fill(
     model: &Model,
     settings: &MapSettings,
     cubes: &mut Vec<CubeSeeds>,
     counters: &Counters,
     progress: &dyn Progress,
-) -> usize {
+) -> Result<usize, MapError> {
     let voxel = settings.voxel;
     let dof = model.dof();
     let options = IkOptions {
@@ -93,7 +95,7 @@ pub(super) fn fill(
                 let sol = query.solve(&target, &seeds[..count], &options, stream);
                 sol.converged.then_some(sol.q)
             },
-        );
+        )?;
         layer.clear();
         for (key, q) in candidates.into_iter().zip(found) {
             if let Some(q) = q {
@@ -113,7 +115,7 @@ pub(super) fn fill(
         }
     }
     cubes.sort_by_key(|c| (c.key.k, c.key.j, c.key.i));
-    cubes.len() - sampled
+    Ok(cubes.len() - sampled)
 }
 
 /// The interior holes of a cube set: the cubes not in `cubes` that no path of

@@ -4,6 +4,7 @@
 use super::{MAP_FORMAT_VERSION, MapBudget, MapEffort, MapError, MapSettings, WorkspaceMode};
 use crate::attitude::{AttitudeKind, AttitudeSet, Task};
 use crate::grid::VoxelSize;
+use crate::ik::IkMethod;
 use crate::math::Real;
 use crate::model::{LockedJoint, Model};
 use serde::{Deserialize, Serialize};
@@ -53,6 +54,9 @@ pub struct MapHeader {
     pub orientation_tolerance: Real,
     /// IK iterations per search.
     pub max_iterations: usize,
+    /// The solver that decided the pairs: `numeric` or `analytic` (what
+    /// [`IkMethod::Auto`] resolved to, never `auto`).
+    pub ik: IkMethod,
 }
 
 /// A map's workspace cubes by origin.
@@ -80,6 +84,7 @@ pub(crate) struct Provenance {
     position_tolerance: Real,
     orientation_tolerance: Real,
     max_iterations: usize,
+    ik: IkMethod,
 }
 
 impl Provenance {
@@ -99,6 +104,7 @@ impl Provenance {
             position_tolerance: settings.ik.position_tolerance,
             orientation_tolerance: settings.ik.orientation_tolerance,
             max_iterations: settings.ik.max_iterations,
+            ik: super::build::decided_by(model, settings),
         }
     }
 
@@ -177,6 +183,7 @@ impl MapHeader {
             position_tolerance: p.position_tolerance,
             orientation_tolerance: p.orientation_tolerance,
             max_iterations: p.max_iterations,
+            ik: p.ik,
         }
     }
 
@@ -224,6 +231,7 @@ impl MapHeader {
             position_tolerance: self.position_tolerance,
             orientation_tolerance: self.orientation_tolerance,
             max_iterations: self.max_iterations,
+            ik: self.ik,
         };
         Ok((provenance, self.voxel, attitudes, self.cubes))
     }
@@ -240,4 +248,24 @@ pub struct MapStats {
     pub ik_searches: u64,
     /// IK iterations over all queries.
     pub ik_iterations: u64,
+    /// (cube, attitude) pairs the analytic solver decided (none of them counts as
+    /// an IK query above).
+    #[serde(default)]
+    pub analytic_pairs: u64,
+    /// (cube, attitude) pairs the [`super::Certificate`] rejected before any search.
+    #[serde(default)]
+    pub certificate_rejected: u64,
+}
+
+impl MapStats {
+    /// The effort of two disjoint parts of one build: every count adds up.
+    pub fn combined(&self, other: &MapStats) -> MapStats {
+        MapStats {
+            ik_queries: self.ik_queries + other.ik_queries,
+            ik_searches: self.ik_searches + other.ik_searches,
+            ik_iterations: self.ik_iterations + other.ik_iterations,
+            analytic_pairs: self.analytic_pairs + other.analytic_pairs,
+            certificate_rejected: self.certificate_rejected + other.certificate_rejected,
+        }
+    }
 }

@@ -23,35 +23,51 @@
 //! reference mode (a large restart budget) used to measure the fast mode's
 //! false-negative rate.
 //!
+//!
+//! Where the chain decomposes ([`crate::ik::analytic::AnalyticIk`]) and the task is
+//! `pose`, [`crate::ik::IkMethod::Auto`] (the default) skips all of that: every
+//! (cube, attitude) pair is decided exactly by the analytic solver, within the
+//! joint limits, in one stage. Elsewhere the numerical stages run, and the
+//! [`Certificate`] (necessary conditions from the link geometry) rejects pairs
+//! that no configuration can reach before any LM search.
+//!
 //! The module is split by concept: [`map`] (the map and its queries), [`header`]
-//! (what a map file records), `build` (the builder, one parallel driver for its
-//! stages) and `audit` (the reference re-check).
+//! (what a map file records), `build` (the workspace cubes and the assembly of a
+//! map), `stages` (the analytic and numerical stages), `driver` (the one parallel
+//! driver of every stage), `certificate` (the unreachability certificates) and
+//! `audit` (the reference re-check).
 
 mod audit;
 mod build;
+pub mod certificate;
 pub mod checkpoint;
+mod driver;
 mod fill;
 pub mod header;
 pub mod map;
 pub mod shard;
+mod stages;
 
 pub use audit::{Audit, audit};
-pub use build::{AttitudeBlock, Prepared, build};
+pub use build::{AttitudeBlock, Prepared, build, decided_by};
+pub use certificate::Certificate;
 pub use fill::interior_holes;
 pub use header::{MapHeader, MapStats, WorkspaceCounts};
 pub use map::{DexterityMap, MapCell};
 
 use crate::attitude::{AttitudeError, AttitudeSet};
 use crate::grid::{GridError, VoxelSize};
-use crate::ik::IkOptions;
+use crate::ik::{IkMethod, IkOptions};
 use crate::workspace::WorkspaceError;
 use serde::{Deserialize, Serialize};
 
 /// Version of the map format and of the builder's semantics. 2: the build time
 /// left the file (content identity), locks record their joint kind. 3: the
 /// header records the workspace definition and its sampled and added cube counts,
-/// and the task (`pose`, `axis`, `position`).
-pub const MAP_FORMAT_VERSION: u32 = 3;
+/// and the task (`pose`, `axis`, `position`). 4: the header records the solver
+/// that decided the pairs (`numeric` or `analytic`), the statistics the pairs
+/// the analytic solver decided and the certificates rejected.
+pub const MAP_FORMAT_VERSION: u32 = 4;
 
 /// Most Monte Carlo configurations kept per cube as IK seeds.
 pub const SEEDS_PER_CUBE: usize = 16;
@@ -142,6 +158,10 @@ pub struct MapSettings {
     pub effort: MapEffort,
     /// IK tolerances and per-search iteration limit (restarts come from the budget).
     pub ik: IkOptions,
+    /// Which solver decides the (cube, attitude) pairs: [`IkMethod::Auto`] takes the
+    /// analytic one where the chain decomposes and the task is `pose`;
+    /// [`IkMethod::Analytic`] on any other chain or task is a settings error.
+    pub method: IkMethod,
 }
 
 impl MapSettings {
@@ -208,6 +228,9 @@ pub enum MapError {
     /// IK rejected its input (a bug if it happens: inputs are validated here).
     #[error("map: {0}")]
     Ik(#[from] crate::ik::IkError),
+    /// The build was cancelled through [`Progress::cancelled`]; nothing was kept.
+    #[error("map: build cancelled")]
+    Cancelled,
     /// The model a map header describes could not be rebuilt.
     #[error("map: {0}")]
     Model(#[from] crate::model::ModelError),
@@ -224,6 +247,12 @@ pub trait Progress: Sync {
     fn advance(&self, n: u64);
     /// The stage is done.
     fn finish(&self);
+    /// Whether the caller wants the build stopped: checked before every item of
+    /// every stage, so a build ends with [`MapError::Cancelled`] within one item's
+    /// work (a cube's attitudes, milliseconds) of the request. Default: never.
+    fn cancelled(&self) -> bool {
+        false
+    }
 }
 
 /// A [`Progress`] that reports nothing.

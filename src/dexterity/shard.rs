@@ -210,11 +210,7 @@ impl MapShard {
 /// The statistics of two shares of one build: IK effort adds up, since each query
 /// belongs to one attitude.
 fn combined(a: &MapStats, b: &MapStats) -> MapStats {
-    MapStats {
-        ik_queries: a.ik_queries + b.ik_queries,
-        ik_searches: a.ik_searches + b.ik_searches,
-        ik_iterations: a.ik_iterations + b.ik_iterations,
-    }
+    a.combined(b)
 }
 
 fn owned(shard: Shard, attitudes: usize) -> usize {

@@ -16,7 +16,7 @@ pub mod numeric;
 pub use numeric::{IkError, IkOptions, IkSolution, IkSolver, TaskMask, project};
 
 /// Which inverse-kinematics solver answers a query.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum IkMethod {
     /// Levenberg–Marquardt from seeds and random restarts (any chain).

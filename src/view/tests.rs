@@ -15,6 +15,7 @@ pub(crate) fn tiny_map() -> DexterityMap {
         effort: crate::dexterity::MapEffort::Fast,
         workspace: crate::dexterity::WorkspaceMode::Sampled,
         ik: MapSettings::default_ik(),
+        method: crate::ik::IkMethod::Numeric,
     };
     let header = MapHeader::expected(&model, &settings);
     let cell = |i, j, k| MapCell {

@@ -1,0 +1,133 @@
+//! The one parallel driver of the build's stages ([`run_stage`]), with the IK
+//! effort counters every stage adds to and the per-thread [`Query`] handle.
+
+use super::{MapError, MapStats, Progress};
+use crate::ik::{IkOptions, IkSolution, IkSolver};
+use crate::math::{Pose, Real};
+use crate::model::Model;
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// IK effort over all tasks of a build.
+#[derive(Default)]
+pub(super) struct Counters {
+    queries: AtomicU64,
+    searches: AtomicU64,
+    iterations: AtomicU64,
+    analytic: AtomicU64,
+    rejected: AtomicU64,
+}
+
+impl Counters {
+    fn add(&self, t: &Tally) {
+        self.queries.fetch_add(t.queries, Ordering::Relaxed);
+        self.searches.fetch_add(t.searches, Ordering::Relaxed);
+        self.iterations.fetch_add(t.iterations, Ordering::Relaxed);
+        self.analytic.fetch_add(t.analytic, Ordering::Relaxed);
+        self.rejected.fetch_add(t.rejected, Ordering::Relaxed);
+    }
+
+    pub(super) fn stats(&self) -> MapStats {
+        MapStats {
+            ik_queries: self.queries.load(Ordering::Relaxed),
+            ik_searches: self.searches.load(Ordering::Relaxed),
+            ik_iterations: self.iterations.load(Ordering::Relaxed),
+            analytic_pairs: self.analytic.load(Ordering::Relaxed),
+            certificate_rejected: self.rejected.load(Ordering::Relaxed),
+        }
+    }
+}
+
+/// IK effort of one task, added to the shared [`Counters`] once at its end.
+#[derive(Default)]
+pub(super) struct Tally {
+    queries: u64,
+    searches: u64,
+    iterations: u64,
+    /// Pairs decided by the analytic solver.
+    pub(super) analytic: u64,
+    /// Pairs rejected by the certificate.
+    pub(super) rejected: u64,
+}
+
+impl Tally {
+    fn record(&mut self, sol: &IkSolution) {
+        self.queries += 1;
+        self.searches += sol.searches as u64;
+        self.iterations += sol.iterations as u64;
+    }
+}
+
+/// A thread's IK solver and the running task's IK tally, handed to each stage's task.
+pub(super) struct Query<'s, 'm> {
+    solver: &'s mut IkSolver<'m>,
+    pub(super) tally: &'s mut Tally,
+}
+
+impl Query<'_, '_> {
+    /// Solves one query and records its IK effort.
+    pub(super) fn solve(&mut self, target: &Pose, seeds: &[&[Real]], options: &IkOptions, stream: u64) -> IkSolution {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(stream);
+        let sol = self
+            .solver
+            .solve(target, seeds, options, &mut rng)
+            .expect("validated input");
+        self.tally.record(&sol);
+        sol
+    }
+}
+
+/// The one parallel driver of the build's stages: runs `task` on every item
+/// `0..count` (a cell, or a fill candidate) with a per-thread IK solver and
+/// scratch value, adds each task's IK effort to `counters` and advances the
+/// progress display by one per item. Results come back in item order, and a task
+/// sees only its item and the state of the previous stage, so the outcome does
+/// not depend on the thread count. Before each item it asks
+/// [`Progress::cancelled`]; once that is true no further item starts and the
+/// stage returns [`MapError::Cancelled`].
+pub(super) fn run_stage<S, T, I, F>(
+    model: &Model,
+    counters: &Counters,
+    progress: &dyn Progress,
+    name: &str,
+    count: usize,
+    scratch: I,
+    task: F,
+) -> Result<Vec<T>, MapError>
+where
+    T: Send,
+    I: Fn() -> S + Sync + Send,
+    F: Fn(&mut Query<'_, '_>, &mut S, usize) -> T + Sync + Send,
+{
+    if progress.cancelled() {
+        return Err(MapError::Cancelled);
+    }
+    progress.start(name, count as u64);
+    let results: Option<Vec<T>> = (0..count)
+        .into_par_iter()
+        .map_init(
+            || (IkSolver::new(model), scratch()),
+            |(solver, scratch), item| {
+                if progress.cancelled() {
+                    return None;
+                }
+                let mut tally = Tally::default();
+                let out = task(
+                    &mut Query {
+                        solver,
+                        tally: &mut tally,
+                    },
+                    scratch,
+                    item,
+                );
+                counters.add(&tally);
+                progress.advance(1);
+                Some(out)
+            },
+        )
+        .collect();
+    progress.finish();
+    results.ok_or(MapError::Cancelled)
+}

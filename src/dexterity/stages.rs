@@ -1,0 +1,348 @@
+//! The stages of a build: the analytic decision of every pair where the chain
+//! decomposes, else the numerical seeded pass, propagation and boundary restarts
+//! (see the module docs of [`crate::dexterity`]), all run by the one parallel
+//! driver ([`run_stage`]) over the cells of one attitude block.
+
+use super::build::CubeSeeds;
+use super::driver::{Counters, Query, run_stage};
+use super::{BOUNDARY_SALT, Certificate, MapError, MapSettings, Progress, SEEDS_PER_CUBE, mix};
+use crate::attitude::Task;
+use crate::ik::analytic::AnalyticIk;
+use crate::ik::{IkOptions, TaskMask};
+use crate::math::{Pose, Real, Rotation3, Translation3, Vector3};
+use crate::model::Model;
+
+/// Mutable build state: per (cell, attitude) reach flag, solution, tries.
+pub(super) struct State {
+    attitudes: usize,
+    dof: usize,
+    reached: Vec<bool>,
+    fresh: Vec<bool>,
+    tries: Vec<u8>,
+    boundary_done: Vec<bool>,
+    solutions: Vec<f32>,
+}
+
+impl State {
+    /// Zeroed state for `cells × attitudes` queries, or an error when it cannot be
+    /// allocated (many samples with a tiny voxel make millions of cubes).
+    pub(super) fn try_new(cells: usize, attitudes: usize, dof: usize) -> Result<State, MapError> {
+        let out_of_memory = || {
+            let bytes = (cells as u128) * (attitudes as u128) * (4 + 4 * dof as u128);
+            MapError::Settings {
+                field: "build state",
+                message: format!(
+                    "for {cells} workspace cubes × {attitudes} attitudes needs {bytes} bytes, which do not fit in \
+                     memory: use a larger voxel, fewer samples or fewer attitudes"
+                ),
+            }
+        };
+        fn filled<T: Clone>(len: Option<usize>, value: T) -> Option<Vec<T>> {
+            let mut v = Vec::new();
+            v.try_reserve_exact(len?).ok()?;
+            v.resize(len?, value);
+            Some(v)
+        }
+        let queries = cells.checked_mul(attitudes);
+        let solutions = queries.and_then(|q| q.checked_mul(dof));
+        Ok(State {
+            attitudes,
+            dof,
+            solutions: filled(solutions, 0.0).ok_or_else(out_of_memory)?,
+            reached: filled(queries, false).ok_or_else(out_of_memory)?,
+            fresh: filled(queries, false).ok_or_else(out_of_memory)?,
+            tries: filled(queries, 0).ok_or_else(out_of_memory)?,
+            boundary_done: filled(queries, false).ok_or_else(out_of_memory)?,
+        })
+    }
+
+    /// Applies per-cell updates (cell order) and marks exactly them fresh; returns
+    /// how many queries became reached.
+    fn apply(&mut self, updates: Vec<Updates>) -> usize {
+        self.fresh.iter_mut().for_each(|f| *f = false);
+        let mut count = 0;
+        for (cell, list) in updates.into_iter().enumerate() {
+            for (a, q) in list {
+                let idx = cell * self.attitudes + a;
+                if self.reached[idx] {
+                    continue;
+                }
+                self.reached[idx] = true;
+                self.fresh[idx] = true;
+                for (dst, v) in self.solutions[idx * self.dof..(idx + 1) * self.dof].iter_mut().zip(&q) {
+                    *dst = *v as f32;
+                }
+                count += 1;
+            }
+        }
+        count
+    }
+
+    /// The reached-attitude bitset of `cell`.
+    pub(super) fn bitset(&self, cell: usize) -> Vec<u64> {
+        let mut b = vec![0u64; self.attitudes.div_ceil(64)];
+        for a in 0..self.attitudes {
+            if self.reached[cell * self.attitudes + a] {
+                b[a / 64] |= 1 << (a % 64);
+            }
+        }
+        b
+    }
+}
+
+/// An update found by one pass for one cell: (attitude, solution).
+type Updates = Vec<(usize, Vec<Real>)>;
+
+/// What every stage reads: the model, the settings, the query targets and the
+/// neighbour table; plus the shared IK counters and the progress display.
+pub(super) struct Builder<'a> {
+    pub(super) model: &'a Model,
+    pub(super) settings: &'a MapSettings,
+    pub(super) centres: Vec<Vector3<Real>>,
+    pub(super) rotations: &'a [Rotation3<Real>],
+    /// The attitudes of the block being built: local query attitude `a` is attitude
+    /// `block[a]` of the set, which picks its rotation and seeds its generator.
+    pub(super) block: &'a [usize],
+    pub(super) neighbours: &'a [Vec<u32>],
+    pub(super) counters: Counters,
+    pub(super) progress: &'a dyn Progress,
+    /// The unreachability certificate of the numerical stages, if the chain has one.
+    pub(super) certificate: Option<Certificate>,
+}
+
+impl Builder<'_> {
+    fn cells(&self) -> usize {
+        self.centres.len()
+    }
+
+    fn attitudes(&self) -> usize {
+        self.block.len()
+    }
+
+    /// The tool pose of query (cell, local attitude `a`).
+    fn target(&self, cell: usize, a: usize) -> Pose {
+        Pose::from_parts(Translation3::from(self.centres[cell]), self.rotations[self.block[a]])
+    }
+
+    /// The generator stream of query (cell, local attitude `a`): from the cube's and
+    /// the attitude's indices in the whole map, never from the block's order.
+    fn stream(&self, salt: u64, cell: usize, a: usize) -> u64 {
+        mix(self.settings.seed ^ salt, cell as u64, self.block[a] as u64)
+    }
+
+    /// The IK options of a stage with `restarts` random restarts per query.
+    fn options(&self, restarts: usize) -> IkOptions {
+        IkOptions {
+            random_restarts: restarts,
+            mask: match self.settings.attitudes.task() {
+                Task::Position => TaskMask::Position,
+                Task::Pose | Task::Axis => self.settings.ik.mask,
+            },
+            ..self.settings.ik.clone()
+        }
+    }
+
+    /// [`run_stage`] over the cells of the block.
+    fn stage<S, T, I, F>(&self, name: &str, scratch: I, task: F) -> Result<Vec<T>, MapError>
+    where
+        T: Send,
+        I: Fn() -> S + Sync + Send,
+        F: Fn(&mut Query<'_, '_>, &mut S, usize) -> T + Sync + Send,
+    {
+        run_stage(
+            self.model,
+            &self.counters,
+            self.progress,
+            name,
+            self.cells(),
+            scratch,
+            task,
+        )
+    }
+
+    /// Pass 1: per query, the cube's Monte Carlo seeds nearest in tool orientation,
+    /// then random restarts.
+    pub(super) fn seeded_pass(&self, cubes: &[CubeSeeds], state: &mut State) -> Result<(), MapError> {
+        let budget = self.settings.effort.budget();
+        let options = self.options(budget.first_pass_restarts);
+        let dof = self.model.dof();
+        let updates = self.stage("seeded IK pass", Vec::<(Real, usize)>::new, |query, order, cell| {
+            let cube = &cubes[cell];
+            let mut updates = Updates::new();
+            for a in 0..self.attitudes() {
+                let target = self.target(cell, a);
+                if !self.admits(&target) {
+                    query.tally.rejected += 1;
+                    continue;
+                }
+                order.clear();
+                let ra = self.rotations[self.block[a]].matrix();
+                for (i, r) in cube.rotations.iter().enumerate() {
+                    // Larger trace of Raᵀ·R = smaller rotation angle.
+                    order.push((-ra.component_mul(r.matrix()).sum(), i));
+                }
+                order.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+                // Seeds on the stack: no allocation per query.
+                let mut seeds: [&[Real]; SEEDS_PER_CUBE] = [&[]; SEEDS_PER_CUBE];
+                let count = budget.sample_seeds.min(order.len());
+                for (slot, &(_, i)) in seeds.iter_mut().zip(order.iter().take(count)) {
+                    *slot = &cube.configs[i * dof..(i + 1) * dof];
+                }
+                let stream = self.stream(0, cell, a);
+                let sol = query.solve(&target, &seeds[..count], &options, stream);
+                if sol.converged {
+                    updates.push((a, sol.q));
+                }
+            }
+            updates
+        })?;
+        state.apply(updates);
+        Ok(())
+    }
+
+    /// Continuation: attitudes reached in a cube (freshly, in the last pass) seed
+    /// the same attitude in neighbouring cubes; repeated until no query changes.
+    pub(super) fn propagate(&self, state: &mut State) -> Result<(), MapError> {
+        let n_att = self.attitudes();
+        let dof = self.model.dof();
+        let options = self.options(0);
+        let tries_budget = self.settings.effort.budget().neighbour_tries;
+        for round in 1.. {
+            let st = &*state;
+            let results = self.stage(
+                &format!("propagation {round}"),
+                || vec![0.0; dof],
+                |query, seed, cell| {
+                    let mut updates = Updates::new();
+                    let mut tries = Vec::new();
+                    for a in 0..n_att {
+                        let idx = cell * n_att + a;
+                        if st.reached[idx] {
+                            continue;
+                        }
+                        let target = self.target(cell, a);
+                        if !self.admits(&target) {
+                            continue;
+                        }
+                        let mut used = st.tries[idx];
+                        for &m in &self.neighbours[cell] {
+                            if used as usize >= tries_budget {
+                                break;
+                            }
+                            let midx = m as usize * n_att + a;
+                            if !st.fresh[midx] {
+                                continue;
+                            }
+                            used += 1;
+                            for (d, v) in seed.iter_mut().zip(&st.solutions[midx * dof..(midx + 1) * dof]) {
+                                *d = *v as Real;
+                            }
+                            let stream = self.stream(0, cell, a);
+                            let sol = query.solve(&target, &[seed.as_slice()], &options, stream);
+                            if sol.converged {
+                                updates.push((a, sol.q));
+                                break;
+                            }
+                        }
+                        if used != st.tries[idx] {
+                            tries.push((a, used));
+                        }
+                    }
+                    (updates, tries)
+                },
+            )?;
+            let mut updates = Vec::with_capacity(results.len());
+            for (cell, (u, t)) in results.into_iter().enumerate() {
+                for (a, used) in t {
+                    state.tries[cell * n_att + a] = used;
+                }
+                updates.push(u);
+            }
+            if state.apply(updates) == 0 {
+                return Ok(());
+            }
+        }
+        Ok(())
+    }
+
+    /// Random restarts for queries still unreached next to a cube that reaches
+    /// the same attitude (each query at most once).
+    pub(super) fn boundary_pass(&self, state: &mut State) -> Result<(), MapError> {
+        let n_att = self.attitudes();
+        let options = self.options(self.settings.effort.budget().boundary_restarts);
+        let st = &*state;
+        let results = self.stage(
+            "boundary restarts",
+            || (),
+            |query, _, cell| {
+                let mut updates = Updates::new();
+                let mut tried = Vec::new();
+                for a in 0..n_att {
+                    let idx = cell * n_att + a;
+                    if st.reached[idx] || st.boundary_done[idx] {
+                        continue;
+                    }
+                    if !self.neighbours[cell]
+                        .iter()
+                        .any(|&m| st.reached[m as usize * n_att + a])
+                    {
+                        continue;
+                    }
+                    let target = self.target(cell, a);
+                    if !self.admits(&target) {
+                        continue;
+                    }
+                    tried.push(a);
+                    let stream = self.stream(BOUNDARY_SALT, cell, a);
+                    let sol = query.solve(&target, &[], &options, stream);
+                    if sol.converged {
+                        updates.push((a, sol.q));
+                    }
+                }
+                (updates, tried)
+            },
+        )?;
+        let mut updates = Vec::with_capacity(results.len());
+        for (cell, (u, tried)) in results.into_iter().enumerate() {
+            for a in tried {
+                state.boundary_done[cell * n_att + a] = true;
+            }
+            updates.push(u);
+        }
+        state.apply(updates);
+        Ok(())
+    }
+
+    /// Whether the certificate (if any) lets `target` through to the IK searches.
+    fn admits(&self, target: &Pose) -> bool {
+        self.certificate.as_ref().is_none_or(|c| {
+            c.admits(
+                target,
+                self.settings.ik.position_tolerance,
+                self.settings.ik.orientation_tolerance,
+            )
+        })
+    }
+
+    /// The analytic stage: every pair of the block decided exactly (within the
+    /// joint limits) by `ik`; returns the block's bits, cells in map order.
+    pub(super) fn analytic_pass(&self, ik: &AnalyticIk<'_>) -> Result<Vec<u64>, MapError> {
+        let n_att = self.attitudes();
+        let words = n_att.div_ceil(64);
+        let per_cell = self.stage(
+            "analytic IK",
+            || (),
+            |query, _, cell| {
+                let mut bits = vec![0u64; words];
+                for a in 0..n_att {
+                    if ik.reachable(&self.target(cell, a)) {
+                        bits[a / 64] |= 1 << (a % 64);
+                    }
+                }
+                query.tally.analytic += n_att as u64;
+                bits
+            },
+        )?;
+        Ok(per_cell.concat())
+    }
+}
