@@ -3,13 +3,12 @@
 //! The work runs on a helper thread (and rayon's pool) while the calling thread,
 //! which Python delivers signals to, waits without the GIL and wakes every
 //! [`POLL_INTERVAL`] to run Python's signal handlers and the progress display. A
-//! `KeyboardInterrupt` (or an exception from a progress callback) sets a flag; the
-//! library calls [`Monitor`] (its `dexterity::Progress` hook) after every cube, and
-//! the hook then unwinds the build with a private payload, which is caught here; nothing
-//! is left behind. The hook runs *after* a cube's work, so rayon still runs the first
-//! cube of every job already split off before the unwinding reaches it: on a large
-//! build that can be most of the remaining work. A library hook checked before each
-//! cube (`Progress::cancelled`) would make the stop immediate.
+//! `KeyboardInterrupt` (or an exception from a progress callback) sets a flag. A map
+//! build asks [`Monitor`] (its `dexterity::Progress` hook) `cancelled()` before every
+//! item of every stage, so it stops within one cube's work and returns
+//! `MapError::Cancelled`; the exception is raised instead. Other parallel work
+//! (`ik_batch`) calls [`Monitor::check`] per item, which unwinds the worker with a
+//! private payload that is caught here; nothing is left behind either way.
 
 use dexspace::dexterity::Progress;
 use pyo3::prelude::*;
@@ -61,22 +60,22 @@ impl Monitor {
 
 impl Progress for Monitor {
     fn start(&self, stage: &str, total: u64) {
-        self.check();
         let mut s = self.stage();
         s.name = stage.to_string();
         s.total = total;
         self.done.store(0, Ordering::Relaxed);
     }
     fn advance(&self, n: u64) {
-        self.check();
         self.done.fetch_add(n, Ordering::Relaxed);
     }
     fn finish(&self) {
-        self.check();
         let mut s = self.stage();
         let done = (s.name.clone(), s.total);
         s.finished.push(done);
         s.name.clear();
+    }
+    fn cancelled(&self) -> bool {
+        self.cancelled.load(Ordering::Relaxed)
     }
 }
 
