@@ -5,6 +5,7 @@
 pub(crate) mod out;
 
 pub(crate) mod args;
+mod bench_map;
 mod demo;
 mod export_format;
 mod figures;
@@ -77,7 +78,7 @@ enum BenchCmd {
     /// IK on reachable targets (FK of random configurations), one thread.
     Ik(ik::BenchIkCmd),
     /// Build a dexterity map, time it, and audit its false-negative rate.
-    Map(map::BenchMapCmd),
+    Map(bench_map::BenchMapCmd),
 }
 
 /// Runs the parsed command. `Ok(code)` for results (0 success, 1 "no solution"-type

@@ -1,0 +1,207 @@
+//! `bench map`: a timed build, which solver decided how many pairs, and the
+//! false-negative audits of the map (and, for an analytic map, of the numerical
+//! map of the same settings).
+
+use super::args::RobotArgs;
+use super::map::{MapArgs, MapSummary, timed_build};
+use anyhow::Result;
+use dexspace::dexterity::{self, Audit, DexterityMap, MapSettings};
+use dexspace::ik::IkMethod;
+use serde::Serialize;
+use std::process::ExitCode;
+
+#[derive(Debug, clap::Args)]
+pub(crate) struct BenchMapCmd {
+    #[command(flatten)]
+    robot: RobotArgs,
+    #[command(flatten)]
+    map: MapArgs,
+    /// Cubes re-checked with the reference budget to measure false negatives.
+    #[arg(long, default_value_t = 100)]
+    audit_cubes: usize,
+    /// Random restarts of the reference check.
+    #[arg(long, default_value_t = 200)]
+    audit_restarts: usize,
+    /// No progress bars.
+    #[arg(long)]
+    quiet: bool,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+impl BenchMapCmd {
+    pub(crate) fn run(self) -> Result<ExitCode> {
+        let model = self.robot.load()?;
+        let settings = self.map.settings_for(&model)?;
+        let (map, seconds) = timed_build(&model, &settings, self.quiet)?;
+        let audit = dexterity::audit(&model, &map, &settings, self.audit_cubes, self.audit_restarts)?;
+        let decided = Decisions::of(&map);
+        // An analytic map is compared with the numerical map of the same settings:
+        // every numeric solution is FK-verified, so a pair only it reaches is an
+        // analytic false negative, and a pair only the analytic map reaches is a
+        // numeric one.
+        let numeric = if map.header().ik == IkMethod::Analytic {
+            let numeric_settings = MapSettings {
+                method: IkMethod::Numeric,
+                ..settings.clone()
+            };
+            let (numeric, seconds) = timed_build(&model, &numeric_settings, self.quiet)?;
+            let audit = dexterity::audit(&model, &numeric, &settings, self.audit_cubes, self.audit_restarts)?;
+            Some(NumericComparison::of(&map, &numeric, seconds, audit))
+        } else {
+            None
+        };
+        let s = map.stats();
+        if self.json {
+            let summary = BenchMapSummary {
+                map: MapSummary::new(&map, seconds),
+                ik: map.header().ik,
+                cubes_per_second: map.len() as f64 / seconds,
+                ik_queries_per_second: s.ik_queries as f64 / seconds,
+                decided,
+                audit,
+                numeric,
+            };
+            outln!("{}", serde_json::to_string(&summary)?);
+        } else {
+            outln!(
+                "map ({} IK): {} cubes, mean D {:.4}, {seconds:.2} s, {:.0} cubes/s, {:.0} IK queries/s",
+                map.header().ik,
+                map.len(),
+                map.mean_dexterity(),
+                map.len() as f64 / seconds,
+                s.ik_queries as f64 / seconds
+            );
+            outln!(
+                "pairs: {} decided analytically, {} rejected by the certificates, {} reached and {} unreached by numeric IK",
+                decided.analytic,
+                decided.certificate_rejected,
+                decided.numeric_reached,
+                decided.numeric_unreached
+            );
+            self.print_audit("audit", &audit);
+            if let Some(n) = &numeric {
+                outln!(
+                    "numeric map of the same settings: {:.2} s, {} pairs reached; {} reached only by the analytic map \
+                     (numeric false-negative rate {:.3} %), {} only by the numeric map (analytic false negatives)",
+                    n.seconds,
+                    n.reached,
+                    n.analytic_only,
+                    100.0 * n.false_negative_rate,
+                    n.numeric_only
+                );
+                self.print_audit("numeric audit", &n.audit);
+            }
+        }
+        Ok(ExitCode::SUCCESS)
+    }
+
+    fn print_audit(&self, what: &str, audit: &Audit) {
+        outln!(
+            "{what}: {} cubes, {} queries; {} reached by the map, {} more found by the reference ({} restarts): false-negative rate {:.3} %",
+            audit.cubes,
+            audit.queries,
+            audit.map_reached,
+            audit.missed,
+            self.audit_restarts,
+            100.0 * audit.false_negative_rate
+        );
+    }
+}
+
+/// Which solver decided how many (cube, attitude) pairs of a map.
+#[derive(Debug, Clone, Copy, Serialize)]
+struct Decisions {
+    /// Decided by the analytic solver (reached or not).
+    analytic: u64,
+    /// Rejected by the certificates before any numeric search.
+    certificate_rejected: u64,
+    /// Reached by numeric IK.
+    numeric_reached: u64,
+    /// Searched by numeric IK and left unreached.
+    numeric_unreached: u64,
+}
+
+/// Reached (cube, attitude) pairs of `map`.
+fn reached_pairs(map: &DexterityMap) -> u64 {
+    (0..map.len())
+        .map(|n| map.cell_bits(n).iter().map(|w| u64::from(w.count_ones())).sum::<u64>())
+        .sum()
+}
+
+impl Decisions {
+    fn of(map: &DexterityMap) -> Decisions {
+        let s = map.stats();
+        let pairs = (map.len() * map.attitude_count()) as u64;
+        let reached = reached_pairs(map);
+        let numeric = pairs.saturating_sub(s.analytic_pairs + s.certificate_rejected);
+        let numeric_reached = if s.analytic_pairs > 0 { 0 } else { reached };
+        Decisions {
+            analytic: s.analytic_pairs,
+            certificate_rejected: s.certificate_rejected,
+            numeric_reached,
+            numeric_unreached: numeric.saturating_sub(numeric_reached),
+        }
+    }
+}
+
+/// `bench map` of an analytic map: the numerical map of the same settings.
+#[derive(Debug, Serialize)]
+struct NumericComparison {
+    /// Wall-clock seconds of the numerical build.
+    seconds: f64,
+    /// Pairs the numerical map reaches.
+    reached: u64,
+    /// Pairs only the analytic map reaches (numeric false negatives).
+    analytic_only: u64,
+    /// Pairs only the numerical map reaches (analytic false negatives; 0 expected).
+    numeric_only: u64,
+    /// `analytic_only` / pairs the analytic map reaches.
+    false_negative_rate: f64,
+    /// Pairs by solver in the numerical map.
+    decided: Decisions,
+    /// The numerical map's audit against the numeric reference.
+    audit: Audit,
+}
+
+impl NumericComparison {
+    fn of(analytic: &DexterityMap, numeric: &DexterityMap, seconds: f64, audit: Audit) -> NumericComparison {
+        let (mut analytic_only, mut numeric_only) = (0u64, 0u64);
+        for n in 0..analytic.len() {
+            for (a, b) in analytic.cell_bits(n).iter().zip(numeric.cell_bits(n)) {
+                analytic_only += u64::from((a & !b).count_ones());
+                numeric_only += u64::from((b & !a).count_ones());
+            }
+        }
+        let truly = reached_pairs(analytic);
+        NumericComparison {
+            seconds,
+            reached: reached_pairs(numeric),
+            analytic_only,
+            numeric_only,
+            false_negative_rate: if truly == 0 {
+                0.0
+            } else {
+                analytic_only as f64 / truly as f64
+            },
+            decided: Decisions::of(numeric),
+            audit,
+        }
+    }
+}
+
+/// `bench map --json`: the map summary, rates, the decisions and the audits.
+#[derive(Serialize)]
+struct BenchMapSummary {
+    #[serde(flatten)]
+    map: MapSummary,
+    /// The solver that decided the pairs: `analytic` or `numeric`.
+    ik: IkMethod,
+    cubes_per_second: f64,
+    ik_queries_per_second: f64,
+    decided: Decisions,
+    audit: Audit,
+    /// For an analytic map: the numerical map of the same settings, compared pair by pair.
+    numeric: Option<NumericComparison>,
+}
