@@ -56,7 +56,6 @@ impl BenchMapCmd {
         if self.json {
             let summary = BenchMapSummary {
                 map: MapSummary::new(&map, seconds),
-                ik: map.header().ik,
                 cubes_per_second: map.len() as f64 / seconds,
                 ik_queries_per_second: s.ik_queries as f64 / seconds,
                 decided,
@@ -196,8 +195,6 @@ impl NumericComparison {
 struct BenchMapSummary {
     #[serde(flatten)]
     map: MapSummary,
-    /// The solver that decided the pairs: `analytic` or `numeric`.
-    ik: IkMethod,
     cubes_per_second: f64,
     ik_queries_per_second: f64,
     decided: Decisions,
