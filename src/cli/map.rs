@@ -1,11 +1,13 @@
 //! `workspace`, `map`, `query`, `export` and `bench map`.
 
 use super::args::{RobotArgs, output_path, parse_numbers, parse_voxel};
+use super::ik::{IkMethodArg, analytic_unavailable};
 use super::progress::Bar;
 use anyhow::{Context, Result, bail};
 use dexspace::attitude::{AttitudeSet, Task};
-use dexspace::dexterity::{self, Audit, DexterityMap, MapEffort, MapSettings, WorkspaceMode, checkpoint};
+use dexspace::dexterity::{self, DexterityMap, MapEffort, MapSettings, WorkspaceMode, checkpoint};
 use dexspace::grid::VoxelSize;
+use dexspace::ik::IkMethod;
 use dexspace::io::{export, mapfile, policy};
 use dexspace::math::Vector3;
 use dexspace::model::Model;
@@ -61,6 +63,11 @@ pub(crate) struct MapArgs {
     /// `sampled` (the paper's: cubes Monte Carlo samples fell in).
     #[arg(long, value_enum, default_value_t = WorkspaceArg::Filled)]
     pub(crate) workspace: WorkspaceArg,
+    /// Solver deciding each (cube, attitude) pair: `auto` (default: analytic where
+    /// the chain decomposes and the task is pose, exact within the joint limits;
+    /// numeric elsewhere), `analytic` (exit 2 where it cannot) or `numeric` (LM).
+    #[arg(long = "ik", value_enum, default_value_t = IkMethodArg::Auto)]
+    pub(crate) ik: IkMethodArg,
 }
 
 /// `--task`.
@@ -142,7 +149,19 @@ impl MapArgs {
                 MapEffort::Fast
             },
             ik: MapSettings::default_ik(),
+            method: self.ik.into(),
         })
+    }
+
+    /// The settings for `model`: [`MapArgs::settings`], and `--ik analytic` only
+    /// where the analytic solver decides the pairs (one line, exit 2, otherwise).
+    pub(crate) fn settings_for(&self, model: &Model) -> Result<MapSettings> {
+        let settings = self.settings()?;
+        if settings.method == IkMethod::Analytic && dexterity::decided_by(model, &settings) != IkMethod::Analytic {
+            let not_pose = (settings.attitudes.task() != Task::Pose).then_some("--task pose");
+            bail!("{}", analytic_unavailable(model, not_pose));
+        }
+        Ok(settings)
     }
 }
 
@@ -319,6 +338,10 @@ pub(crate) struct MapSummary {
     added_voxels: usize,
     /// `pose`, `axis` or `position`.
     task: Task,
+    /// The solver that decided the pairs: `analytic` or `numeric`.
+    ik: IkMethod,
+    /// Pairs rejected by the unreachability certificates before any numeric search.
+    certificate_rejected: u64,
     /// Problems found before building (e.g. too few free joints for the task).
     warnings: Vec<String>,
     /// Empty cubes enclosed by the workspace (not connected to the outside of its
@@ -341,6 +364,8 @@ impl MapSummary {
             voxel: map.voxel(),
             workspace: map.header().workspace,
             task: map.header().task,
+            ik: map.header().ik,
+            certificate_rejected: s.certificate_rejected,
             warnings: Vec::new(),
             sampled_voxels: map.workspace_counts().sampled,
             added_voxels: map.workspace_counts().added,
@@ -350,7 +375,7 @@ impl MapSummary {
 }
 
 /// Builds a map and measures how long it took (s).
-fn timed_build(model: &Model, settings: &MapSettings, quiet: bool) -> Result<(DexterityMap, f64)> {
+pub(crate) fn timed_build(model: &Model, settings: &MapSettings, quiet: bool) -> Result<(DexterityMap, f64)> {
     let started = Instant::now();
     let map = dexterity::build(model, settings, &Bar::new(quiet))?;
     Ok((map, started.elapsed().as_secs_f64()))
@@ -359,7 +384,7 @@ fn timed_build(model: &Model, settings: &MapSettings, quiet: bool) -> Result<(De
 impl MapCmd {
     pub(crate) fn run(self) -> Result<ExitCode> {
         let model = self.robot.load()?;
-        let settings = self.map.settings()?;
+        let settings = self.map.settings_for(&model)?;
         output_path(&self.out, "--out")?;
         if let Some(dir) = &self.plot
             && !dir.is_dir()
@@ -403,11 +428,12 @@ impl MapCmd {
         } else {
             let s = map.stats();
             outln!(
-                "dexterity map of `{}` ({} free joints{}), task {}, voxel {} m, {} targets ({})",
+                "dexterity map of `{}` ({} free joints{}), task {}, {} IK, voxel {} m, {} targets ({})",
                 model.name(),
                 model.dof(),
                 locks_text(&model),
                 map.header().task.name(),
+                map.header().ik,
                 map.voxel(),
                 map.attitude_count(),
                 map.attitudes().spec_string()
@@ -642,71 +668,4 @@ impl PlotCmd {
         }
         Ok(ExitCode::SUCCESS)
     }
-}
-
-#[derive(Debug, clap::Args)]
-pub(crate) struct BenchMapCmd {
-    #[command(flatten)]
-    robot: RobotArgs,
-    #[command(flatten)]
-    map: MapArgs,
-    /// Cubes re-checked with the reference budget to measure false negatives.
-    #[arg(long, default_value_t = 100)]
-    audit_cubes: usize,
-    /// Random restarts of the reference check.
-    #[arg(long, default_value_t = 200)]
-    audit_restarts: usize,
-    /// No progress bars.
-    #[arg(long)]
-    quiet: bool,
-    /// Print JSON.
-    #[arg(long)]
-    json: bool,
-}
-
-impl BenchMapCmd {
-    pub(crate) fn run(self) -> Result<ExitCode> {
-        let model = self.robot.load()?;
-        let settings = self.map.settings()?;
-        let (map, seconds) = timed_build(&model, &settings, self.quiet)?;
-        let audit = dexterity::audit(&model, &map, &settings, self.audit_cubes, self.audit_restarts)?;
-        let s = map.stats();
-        if self.json {
-            let summary = BenchMapSummary {
-                map: MapSummary::new(&map, seconds),
-                cubes_per_second: map.len() as f64 / seconds,
-                ik_queries_per_second: s.ik_queries as f64 / seconds,
-                audit,
-            };
-            outln!("{}", serde_json::to_string(&summary)?);
-        } else {
-            outln!(
-                "map: {} cubes, mean D {:.4}, {seconds:.2} s, {:.0} cubes/s, {:.0} IK queries/s",
-                map.len(),
-                map.mean_dexterity(),
-                map.len() as f64 / seconds,
-                s.ik_queries as f64 / seconds
-            );
-            outln!(
-                "audit: {} cubes, {} queries; {} reached by the map, {} more found by the reference ({} restarts): false-negative rate {:.3} %",
-                audit.cubes,
-                audit.queries,
-                audit.map_reached,
-                audit.missed,
-                self.audit_restarts,
-                100.0 * audit.false_negative_rate
-            );
-        }
-        Ok(ExitCode::SUCCESS)
-    }
-}
-
-/// `bench map --json`: the map summary, rates and the audit.
-#[derive(Serialize)]
-struct BenchMapSummary {
-    #[serde(flatten)]
-    map: MapSummary,
-    cubes_per_second: f64,
-    ik_queries_per_second: f64,
-    audit: Audit,
 }
