@@ -114,6 +114,15 @@ fn get_map(
     Ok((map, summary))
 }
 
+/// The demo draws the paper's sections x = 0, y = 0, z = 0 over the whole range of D, 0–1.
+fn demo_figures(stem: &str) -> figures::MapFigures<'_> {
+    figures::MapFigures {
+        stem,
+        sections: &[],
+        colour: figures::ColourRange::Fixed,
+    }
+}
+
 fn dexterity_series(plan: &Plan) -> Vec<(f64, f64)> {
     plan.dexterity_along()
         .iter()
@@ -144,7 +153,7 @@ impl DemoCmd {
         let arm_j6 = locked(&arm, 6, 149.0)?;
         let map_path = dir.join("paper_j6_149.dexmap");
         let (map_j6, joint6_map) = get_map(&arm_j6, &settings, &map_path, self.quiet, "joint 6 map")?;
-        figures::map_figures(dir, &map_j6, "j6_149_")?;
+        figures::map_figures(dir, &map_j6, &demo_figures("j6_149"))?;
         stage(
             self.quiet,
             "planning plain and improved A* from (0, 6, -3) to (0, -3, 1) (Figs. 10–11)",
@@ -217,7 +226,7 @@ impl DemoCmd {
         );
         let path = dir.join("paper_j4_75.dexmap");
         let (map_j4, summary) = get_map(&arm_j4, settings, &path, self.quiet, "joint 4 map")?;
-        figures::map_figures(dir, &map_j4, "j4_75_")?;
+        figures::map_figures(dir, &map_j4, &demo_figures("j4_75"))?;
         Ok(summary)
     }
 

@@ -1,10 +1,132 @@
 //! Composing the paper's figures from library results (drawing lives in `dexspace::report`).
+//!
+//! File names start with a stem (the map file's stem for `map`, `plot`, `plan` and
+//! `compare`; the demo's own names), so figures of different maps in one folder never
+//! collide: `<stem>_dexterity_space.png`, `<stem>_section_x0.png`,
+//! `<stem>_section_x1.5.png`, `<stem>_plan_fig10_paths.png`, …
 
-use anyhow::Result;
+use anyhow::{Context, Result, bail};
+use clap::ValueEnum;
 use dexspace::dexterity::DexterityMap;
 use dexspace::model::Model;
-use dexspace::report::{self, ScatterOptions, SeriesOptions};
+use dexspace::planner::Plan;
+use dexspace::report::{self, PathsOptions, PlaneFigure, PlanePath, RGBColor, ScatterOptions, SeriesOptions};
 use std::path::{Path, PathBuf};
+
+/// Colour-bar label of every dexterity figure.
+const D_LABEL: &str = "dexterity D";
+/// Paths whose nodes all share one coordinate within this fraction of the cube side are
+/// drawn in that plane (2D); cube centres are exact multiples of the side, so any
+/// rounding noise is far below it.
+const PLANE_TOLERANCE_VOXELS: f64 = 1e-6;
+
+/// How the dexterity colour range is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum ColourRange {
+    /// From the map's smallest to its largest D (0–1 when all cubes share one D).
+    Fit,
+    /// Always 0–1, the whole range of D (comparable across maps).
+    Fixed,
+}
+
+impl ColourRange {
+    /// The range for `map`.
+    pub(crate) fn of(self, map: &DexterityMap) -> (f64, f64) {
+        match self {
+            ColourRange::Fixed => (0.0, 1.0),
+            ColourRange::Fit => report::colormap::fit_range(map.points().map(|(_, d)| d), (0.0, 1.0)),
+        }
+    }
+}
+
+/// A section plane `x=V`, `y=V` or `z=V` (m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Section {
+    /// 0 = x, 1 = y, 2 = z.
+    pub(crate) axis: usize,
+    /// The plane's coordinate (m).
+    pub(crate) value: f64,
+}
+
+/// The sections drawn when none is asked for: x = 0, y = 0, z = 0 (the paper's Figs. 7–9).
+pub(crate) const DEFAULT_SECTIONS: [Section; 3] = [
+    Section { axis: 0, value: 0.0 },
+    Section { axis: 1, value: 0.0 },
+    Section { axis: 2, value: 0.0 },
+];
+
+/// clap value parser of `--section`.
+pub(crate) fn parse_section(text: &str) -> std::result::Result<Section, String> {
+    let (name, value) = text
+        .split_once('=')
+        .ok_or_else(|| format!("`{text}` is not AXIS=VALUE (e.g. x=1.5)"))?;
+    let axis = match name.trim() {
+        "x" => 0,
+        "y" => 1,
+        "z" => 2,
+        other => return Err(format!("`{other}` in `{text}` is not an axis: use x, y or z")),
+    };
+    let value: f64 = value
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{value}` in `{text}` is not a number (m)"))?;
+    if !value.is_finite() {
+        return Err(format!("`{value}` in `{text}` is not finite"));
+    }
+    Ok(Section { axis, value })
+}
+
+/// Figure options of `map --plot` and `plot`.
+#[derive(Debug, Clone, clap::Args)]
+pub(crate) struct FigureArgs {
+    /// A section to draw, `x=V`, `y=V` or `z=V` (m): the layer of cubes holding that
+    /// plane. Repeatable; without it the sections x=0, y=0 and z=0 are drawn.
+    #[arg(long = "section", value_name = "AXIS=V", value_parser = parse_section, allow_hyphen_values = true)]
+    pub(crate) sections: Vec<Section>,
+    #[command(flatten)]
+    pub(crate) colour: ColourArg,
+}
+
+/// `--colour-range`, shared by every command that draws dexterity.
+#[derive(Debug, Clone, Copy, clap::Args)]
+pub(crate) struct ColourArg {
+    /// Colour range of D: `fit` spans the map's smallest to largest D, `fixed` is 0–1.
+    #[arg(long = "colour-range", value_enum, default_value = "fit")]
+    pub(crate) range: ColourRange,
+}
+
+impl FigureArgs {
+    /// The figures of the map at `map_path`.
+    pub(crate) fn for_map<'a>(&'a self, stem: &'a str) -> MapFigures<'a> {
+        MapFigures {
+            stem,
+            sections: &self.sections,
+            colour: self.colour.range,
+        }
+    }
+}
+
+/// How `map`, `plot` and the demo draw a map.
+#[derive(Debug, Clone)]
+pub(crate) struct MapFigures<'a> {
+    /// File-name stem (see the module documentation).
+    pub(crate) stem: &'a str,
+    /// Sections to draw; empty means [`DEFAULT_SECTIONS`] (skipping empty ones).
+    pub(crate) sections: &'a [Section],
+    pub(crate) colour: ColourRange,
+}
+
+/// The stem figures of `map_path` are named with: its file stem, "map" if it has none.
+pub(crate) fn stem_of(map_path: &Path) -> String {
+    map_path
+        .file_stem()
+        .map_or_else(|| "map".to_string(), |s| s.to_string_lossy().into_owned())
+}
+
+/// Creates `dir` (and its parents) if missing, as `demo` does with its folder.
+pub(crate) fn create_dir(dir: &Path, flag: &str) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("{flag} `{}`: cannot create directory", dir.display()))
+}
 
 /// Fig. 5: the degraded workspace as a 3D scatter.
 pub(crate) fn workspace_figure(path: &Path, model: &Model, points: &[[f64; 3]]) -> Result<()> {
@@ -17,13 +139,41 @@ pub(crate) fn workspace_figure(path: &Path, model: &Model, points: &[[f64; 3]]) 
     Ok(())
 }
 
-/// Figs. 6–9: the dexterity space in 3D and its sections x = 0, y = 0, z = 0.
-/// `prefix` is prepended to the file names. Returns the files written.
-pub(crate) fn map_figures(dir: &Path, map: &DexterityMap, prefix: &str) -> Result<Vec<PathBuf>> {
+/// The cells `(u, v, D)` of the cube layer holding the plane `section`, and the centre
+/// coordinate of that layer (m).
+fn section_cells(map: &DexterityMap, section: Section) -> (Vec<(f64, f64, f64)>, f64) {
+    let mut point = nalgebra::Vector3::zeros();
+    point[section.axis] = section.value;
+    let key = map.key_at_point(&point);
+    let layer = [key.i, key.j, key.k][section.axis];
+    let centre = map.centre(key)[section.axis];
+    let cells = map
+        .cells()
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| [c.key.i, c.key.j, c.key.k][section.axis] == layer)
+        .map(|(n, c)| {
+            let centre = map.centre(c.key);
+            let others: Vec<f64> = (0..3).filter(|&a| a != section.axis).map(|a| centre[a]).collect();
+            (others[0], others[1], map.cell_dexterity(n))
+        })
+        .collect();
+    (cells, centre)
+}
+
+/// The two in-plane axis names of a plane normal to `axis`.
+fn plane_axes(axis: usize) -> [&'static str; 2] {
+    [["y", "z"], ["x", "z"], ["x", "y"]][axis]
+}
+
+/// Figs. 6–9: the dexterity space in 3D and its sections. Returns the files written.
+/// An explicitly asked-for section that holds no cube is an error naming the map's extent.
+pub(crate) fn map_figures(dir: &Path, map: &DexterityMap, figures: &MapFigures) -> Result<Vec<PathBuf>> {
     let caption = dexspace::fault::describe(&map.header().locks);
+    let range = figures.colour.of(map);
     let (points, values): (Vec<[f64; 3]>, Vec<f64>) = map.points().unzip();
     let mut written = Vec::new();
-    let p = dir.join(format!("{prefix}dexterity_space.png"));
+    let p = dir.join(format!("{}_dexterity_space.png", figures.stem));
     report::scatter3d(
         &p,
         &format!(
@@ -33,38 +183,177 @@ pub(crate) fn map_figures(dir: &Path, map: &DexterityMap, prefix: &str) -> Resul
             map.header().attitudes
         ),
         &points,
-        Some((&values, "dexterity D", (0.0, 1.0))),
+        Some((&values, D_LABEL, range)),
         &ScatterOptions::default(),
     )?;
     written.push(p);
-    for (axis, name, (u, v)) in [(0usize, "x", ("y", "z")), (1, "y", ("x", "z")), (2, "z", ("x", "y"))] {
-        let cells: Vec<(f64, f64, f64)> = map
-            .cells()
-            .iter()
-            .enumerate()
-            .filter(|(_, c)| [c.key.i, c.key.j, c.key.k][axis] == 0)
-            .map(|(n, c)| {
-                let centre = map.centre(c.key);
-                let others: Vec<f64> = (0..3).filter(|&a| a != axis).map(|a| centre[a]).collect();
-                (others[0], others[1], map.cell_dexterity(n))
-            })
-            .collect();
+    let asked = !figures.sections.is_empty();
+    let sections = if asked { figures.sections } else { &DEFAULT_SECTIONS[..] };
+    for &section in sections {
+        let (cells, centre) = section_cells(map, section);
+        let name = ["x", "y", "z"][section.axis];
+        let value = report::plane_name(section.axis, section.value);
         if cells.is_empty() {
+            if asked {
+                let (low, high) = extent(&points, section.axis);
+                bail!("--section {name}={}: no cube of the map lies in that plane (its cubes span {name} = {low}..{high} m)", section.value);
+            }
             continue;
         }
-        let p = dir.join(format!("{prefix}section_{name}0.png"));
+        let [u, v] = plane_axes(section.axis);
+        let title = if (centre - section.value).abs() <= PLANE_TOLERANCE_VOXELS * map.voxel() {
+            format!("Section {value} of the dexterity space ({caption})")
+        } else {
+            format!("Section {value} (cubes centred at {name} = {centre}) of the dexterity space ({caption})")
+        };
+        let p = dir.join(format!("{}_section_{}.png", figures.stem, value.replace(" = ", "")));
         report::heatmap_section(
             &p,
-            &format!("Section {name} = 0 of the dexterity space ({caption})"),
+            &title,
             [&format!("{u} [m]"), &format!("{v} [m]")],
             &cells,
             map.voxel(),
-            ("dexterity D", (0.0, 1.0)),
+            (D_LABEL, range),
             &Default::default(),
         )?;
         written.push(p);
     }
     Ok(written)
+}
+
+/// The smallest and largest cube centre along `axis` (m).
+fn extent(points: &[[f64; 3]], axis: usize) -> (f64, f64) {
+    points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+        (lo.min(p[axis]), hi.max(p[axis]))
+    })
+}
+
+/// One planned path of [`plan_figures`]: its label and colour.
+pub(crate) struct LabelledPlan<'a> {
+    pub(crate) label: &'a str,
+    pub(crate) plan: &'a Plan,
+    pub(crate) color: RGBColor,
+}
+
+/// Figs. 10–11 of `plans` on `map` for `plan` / `compare` (`command` goes into the file
+/// names): the paths coloured by D — in their plane when every node lies in one
+/// axis-aligned plane, else in 3D over the map's dexterity cloud — and D along them.
+pub(crate) fn plan_figures(
+    dir: &Path,
+    map: &DexterityMap,
+    stem: &str,
+    command: &str,
+    plans: &[LabelledPlan],
+    ends: ([f64; 3], [f64; 3]),
+    colour: ColourRange,
+) -> Result<Vec<PathBuf>> {
+    let range = colour.of(map);
+    let (start, goal) = ends;
+    let nodes: Vec<[f64; 3]> = plans.iter().flat_map(|p| p.plan.points.iter().copied()).collect();
+    let fig10 = dir.join(format!("{stem}_{command}_fig10_paths.png"));
+    let title = format!(
+        "Fig. 10: {} on {} ({})",
+        plans.iter().map(|p| p.label).collect::<Vec<_>>().join(" vs "),
+        map.robot(),
+        dexspace::fault::describe(&map.header().locks)
+    );
+    match report::common_plane(&nodes, PLANE_TOLERANCE_VOXELS * map.voxel()) {
+        Some((axis, value)) => plane_paths(&fig10, map, &title, plans, ends, (axis, value), range)?,
+        None => {
+            let (bg_points, bg_values): (Vec<[f64; 3]>, Vec<f64>) = map.points().unzip();
+            let paths: Vec<(&str, &[[f64; 3]], RGBColor)> =
+                plans.iter().map(|p| (p.label, &p.plan.points[..], p.color)).collect();
+            report::paths3d(
+                &fig10,
+                &title,
+                Some((&bg_points, &bg_values)),
+                &paths,
+                start,
+                goal,
+                &PathsOptions {
+                    background_range: range,
+                    path_values: plans.iter().map(|p| p.plan.dexterity.clone()).collect(),
+                    ..PathsOptions::default()
+                },
+            )?;
+        }
+    }
+    let fig11 = dir.join(format!("{stem}_{command}_fig11_dexterity_along_paths.png"));
+    let along: Vec<Vec<(f64, f64)>> = plans
+        .iter()
+        .map(|p| {
+            p.plan
+                .dexterity_along()
+                .iter()
+                .map(|s| (s.arc_length, s.dexterity))
+                .collect()
+        })
+        .collect();
+    let series: Vec<(&str, &[(f64, f64)])> = plans.iter().zip(&along).map(|(p, a)| (p.label, &a[..])).collect();
+    report::series(
+        &fig11,
+        &format!("Fig. 11: dexterity along the paths on {}", map.robot()),
+        "distance along the path [m]",
+        D_LABEL,
+        &series,
+        &SeriesOptions {
+            y_range: Some((0.0, 1.0)),
+            colors: plans.iter().map(|p| p.color).collect(),
+            ..SeriesOptions::default()
+        },
+    )?;
+    Ok(vec![fig10, fig11])
+}
+
+/// Fig. 10 in the plane `(axis, value)` every node lies in, over the map's section there.
+fn plane_paths(
+    path: &Path,
+    map: &DexterityMap,
+    title: &str,
+    plans: &[LabelledPlan],
+    (start, goal): ([f64; 3], [f64; 3]),
+    (axis, value): (usize, f64),
+    range: (f64, f64),
+) -> Result<()> {
+    let project = |p: &[f64; 3]| {
+        let others: Vec<f64> = (0..3).filter(|&a| a != axis).map(|a| p[a]).collect();
+        [others[0], others[1]]
+    };
+    let (cells, _) = section_cells(map, Section { axis, value });
+    let projected: Vec<Vec<[f64; 2]>> = plans.iter().map(|p| p.plan.points.iter().map(project).collect()).collect();
+    let paths: Vec<PlanePath> = plans
+        .iter()
+        .zip(&projected)
+        .map(|(p, nodes)| PlanePath {
+            label: p.label,
+            nodes,
+            values: &p.plan.dexterity,
+            color: p.color,
+        })
+        .collect();
+    let [u, v] = plane_axes(axis);
+    let (u_label, v_label) = (format!("{u} [m]"), format!("{v} [m]"));
+    let start_label = format!("start {}", report::format_point(start));
+    let goal_label = format!("goal {}", report::format_point(goal));
+    let caption = format!(
+        "in the plane {} (every node lies in it), over the map's section there",
+        report::plane_name(axis, value)
+    );
+    report::paths2d(
+        path,
+        &PlaneFigure {
+            title,
+            caption: &caption,
+            axis_labels: [&u_label, &v_label],
+            background: Some((&cells, map.voxel())),
+            paths: &paths,
+            start: (project(&start), &start_label),
+            goal: (project(&goal), &goal_label),
+            colorbar: (D_LABEL, range),
+        },
+        &Default::default(),
+    )?;
+    Ok(())
 }
 
 /// A line plot of several series (e.g. dexterity along paths, joint angles).
@@ -77,4 +366,19 @@ pub(crate) fn series_figure(
 ) -> Result<()> {
     report::series(path, title, xlabel, ylabel, series, &SeriesOptions::default())?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sections_parse_axis_and_value() {
+        assert_eq!(parse_section("x=1.5"), Ok(Section { axis: 0, value: 1.5 }));
+        assert_eq!(parse_section("z=-3"), Ok(Section { axis: 2, value: -3.0 }));
+        assert!(parse_section("w=1").unwrap_err().contains("not an axis"));
+        assert!(parse_section("x=abc").unwrap_err().contains("not a number"));
+        assert!(parse_section("x").unwrap_err().contains("AXIS=VALUE"));
+        assert!(parse_section("x=inf").is_err());
+    }
 }

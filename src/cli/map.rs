@@ -238,9 +238,12 @@ pub(crate) struct MapCmd {
     /// Output map file (.dexmap).
     #[arg(long)]
     out: PathBuf,
-    /// Also write the paper's Figs. 6–9 into this directory.
-    #[arg(long)]
+    /// Also write the paper's Figs. 6–9 into this directory (created if missing), named
+    /// after the --out stem (`<stem>_dexterity_space.png`, `<stem>_section_x0.png`, …).
+    #[arg(long, value_name = "DIR")]
     plot: Option<PathBuf>,
+    #[command(flatten)]
+    figures: super::figures::FigureArgs,
     /// No progress bars.
     #[arg(long)]
     quiet: bool,
@@ -319,11 +322,6 @@ impl MapCmd {
         let model = self.robot.load()?;
         let settings = self.map.settings()?;
         output_path(&self.out, "--out")?;
-        if let Some(dir) = &self.plot
-            && !dir.is_dir()
-        {
-            bail!("--plot `{}`: directory does not exist", dir.display());
-        }
         let warnings: Vec<String> = task_warning(&model, settings.attitudes.task()).into_iter().collect();
         for w in &warnings {
             eprintln!("warning: {w}");
@@ -346,7 +344,9 @@ impl MapCmd {
         }
         mapfile::save(&map, &self.out)?;
         if let Some(dir) = &self.plot {
-            super::figures::map_figures(dir, &map, "")?;
+            super::figures::create_dir(dir, "--plot")?;
+            let stem = super::figures::stem_of(&self.out);
+            super::figures::map_figures(dir, &map, &self.figures.for_map(&stem))?;
         }
         if self.json {
             let summary = MapSummary {
@@ -525,18 +525,29 @@ pub(crate) struct PlotCmd {
     /// Map file.
     #[arg(long)]
     map: PathBuf,
-    /// Output directory for the figures.
-    #[arg(long)]
+    /// Output directory for the figures (created if missing); files are named after the
+    /// map's stem (`<stem>_dexterity_space.png`, `<stem>_section_x0.png`, …).
+    #[arg(long, value_name = "DIR")]
     out: PathBuf,
+    #[command(flatten)]
+    figures: super::figures::FigureArgs,
 }
 
 impl PlotCmd {
     pub(crate) fn run(self) -> Result<ExitCode> {
         let map = mapfile::load(&self.map)?;
-        if !self.out.is_dir() {
-            bail!("--out `{}`: directory does not exist", self.out.display());
-        }
-        let written = super::figures::map_figures(&self.out, &map, "")?;
+        super::figures::create_dir(&self.out, "--out")?;
+        let stem = super::figures::stem_of(&self.map);
+        let figures = self.figures.for_map(&stem);
+        let written = super::figures::map_figures(&self.out, &map, &figures)?;
+        let (low, high) = figures.colour.of(&map);
+        outln!(
+            "colour range of D: {low} to {high} ({})",
+            match figures.colour {
+                super::figures::ColourRange::Fit => "fitted to the map",
+                super::figures::ColourRange::Fixed => "fixed",
+            }
+        );
         for w in written {
             outln!("wrote {}", w.display());
         }

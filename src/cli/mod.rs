@@ -53,7 +53,7 @@ enum Command {
     Query(map::QueryCmd),
     /// Export a map as x,y,z,D rows (.csv or .npy).
     Export(map::ExportCmd),
-    /// Draw a map's figures (3D dexterity space, sections x=0, y=0, z=0).
+    /// Draw a map's figures: the 3D dexterity space and sections (x=0, y=0, z=0, or --section AXIS=V).
     Plot(map::PlotCmd),
     /// Follow a planned path in joint space with the locked arm, verified by FK.
     Follow(follow::FollowCmd),

@@ -4,6 +4,7 @@ use super::args::{output_path, parse_numbers};
 use anyhow::{Result, anyhow, bail};
 use clap::ValueEnum;
 use dexspace::dexterity::DexterityMap;
+use dexspace::grid::GridKey;
 use dexspace::io::{mapfile, plan_csv};
 use dexspace::math::euler_zyx;
 use dexspace::planner::{
@@ -286,6 +287,21 @@ pub(crate) struct Planned {
     pub(crate) snapped: Vec<Snapped>,
 }
 
+impl NoPlan {
+    /// A "no" result with only its outcome, message and snapped endpoints.
+    fn new(outcome: &'static str, message: String, snapped: Vec<Snapped>) -> NoPlan {
+        NoPlan {
+            outcome,
+            message,
+            k: None,
+            widest_k: None,
+            suggestion: None,
+            snapped,
+            expanded: None,
+        }
+    }
+}
+
 /// Resolves the endpoints (snapping if `snap` is `Some(true)`), the threshold (`auto` or fixed) and plans.
 /// Unusable endpoints, no k and no path are "no" results; bad input is an error.
 pub(crate) fn plan_between(
@@ -296,71 +312,21 @@ pub(crate) fn plan_between(
     default_k: KArg,
     snap: Option<bool>,
 ) -> Result<std::result::Result<Planned, NoPlan>> {
-    // `None`: the command has no --snap, so no hint to use it.
-    let (snap, hint_snap) = (snap == Some(true), snap == Some(false));
     let k_arg = planner_args.k.unwrap_or(default_k);
     let base = planner_args.options_with_k(match k_arg {
         KArg::Value(k) => k,
         KArg::Auto => DEFAULT_K,
     })?;
-    let mut snapped = Vec::new();
-    let mut keys = Vec::new();
-    for (role, point) in [(Endpoint::Start, start), (Endpoint::Goal, goal)] {
-        let found = if snap {
-            planner::snap_endpoint(space, role, point, &base.cost).map(|s| {
-                if s.moved.is_some() {
-                    snapped.push(s);
-                }
-                s.key
-            })
-        } else {
-            planner::snap_point(space, role, point, &base.cost)
-        };
-        match found {
-            Ok(key) => keys.push(key),
-            Err(e) => match e.endpoint() {
-                Some((_, EndpointError::NonFinite { .. })) | None => bail!("{e}"),
-                Some((_, err)) => {
-                    let hint = if err.nearest().is_some() && hint_snap {
-                        "; rerun with --snap to move it there"
-                    } else {
-                        ""
-                    };
-                    return Ok(Err(NoPlan {
-                        outcome: "no-endpoint",
-                        message: format!("{e}{hint}"),
-                        k: None,
-                        widest_k: None,
-                        suggestion: None,
-                        snapped,
-                        expanded: None,
-                    }));
-                }
-            },
-        }
-    }
-    let (s, g) = (keys[0], keys[1]);
-    let widest = |space: &dyn DexteritySpace| planner::widest_k(space, s, g).map_err(|e| anyhow!("{e}"));
-    let options = match (k_arg, base.cost) {
-        (_, CostModel::Plain) | (KArg::Value(_), _) => base,
-        (KArg::Auto, cost) => match planner::auto_k(space, s, g).map_err(|e| anyhow!("{e}"))? {
-            Some(k) => SearchOptions {
-                cost: cost.with_k(k),
-                ..base
-            },
-            None => {
-                let w = widest(space)?;
-                return Ok(Err(NoPlan {
-                    outcome: "no-path",
-                    message: no_k_message(w),
-                    k: None,
-                    widest_k: w,
-                    suggestion: None,
-                    snapped,
-                    expanded: None,
-                }));
-            }
-        },
+    let ((s, g), snapped) = match resolve_endpoints(space, [start, goal], &base.cost, snap)? {
+        Ok(found) => found,
+        Err(no) => return Ok(Err(no)),
+    };
+    let Some(options) = threshold(space, k_arg, base, (s, g))? else {
+        let w = widest(space, (s, g))?;
+        return Ok(Err(NoPlan {
+            widest_k: w,
+            ..NoPlan::new("no-path", no_k_message(w), snapped)
+        }));
     };
     let result = planner::plan(space, s, g, &options).map_err(|e| anyhow!("{e}"))?;
     if let SearchResult::Found(plan) = result {
@@ -371,18 +337,90 @@ pub(crate) fn plan_between(
             snapped,
         }));
     }
+    Ok(Err(explain_no_path(space, &result, &options, (s, g), snapped)?))
+}
+
+/// The cubes of the start and goal, snapped when `snap` is `Some(true)`; an endpoint that
+/// cannot be used is a "no" result (with a hint at --snap when the command has it, i.e.
+/// `snap` is `Some(false)`), a non-finite one an error.
+fn resolve_endpoints(
+    space: &dyn DexteritySpace,
+    ends: [[f64; 3]; 2],
+    cost: &CostModel,
+    snap: Option<bool>,
+) -> Result<std::result::Result<((GridKey, GridKey), Vec<Snapped>), NoPlan>> {
+    let mut snapped = Vec::new();
+    let mut keys = Vec::new();
+    for (role, point) in [(Endpoint::Start, ends[0]), (Endpoint::Goal, ends[1])] {
+        let found = if snap == Some(true) {
+            planner::snap_endpoint(space, role, point, cost).map(|s| {
+                if s.moved.is_some() {
+                    snapped.push(s);
+                }
+                s.key
+            })
+        } else {
+            planner::snap_point(space, role, point, cost)
+        };
+        match found {
+            Ok(key) => keys.push(key),
+            Err(e) => match e.endpoint() {
+                Some((_, EndpointError::NonFinite { .. })) | None => bail!("{e}"),
+                Some((_, err)) => {
+                    let hint = if err.nearest().is_some() && snap == Some(false) {
+                        "; rerun with --snap to move it there"
+                    } else {
+                        ""
+                    };
+                    return Ok(Err(NoPlan::new("no-endpoint", format!("{e}{hint}"), snapped)));
+                }
+            },
+        }
+    }
+    Ok(Ok(((keys[0], keys[1]), snapped)))
+}
+
+/// The search options with the threshold resolved: fixed, or `auto` from the map
+/// (`None` when no k > 0 connects start and goal).
+fn threshold(
+    space: &dyn DexteritySpace,
+    k_arg: KArg,
+    base: SearchOptions,
+    (s, g): (GridKey, GridKey),
+) -> Result<Option<SearchOptions>> {
+    Ok(match (k_arg, base.cost) {
+        (_, CostModel::Plain) | (KArg::Value(_), _) => Some(base),
+        (KArg::Auto, cost) => planner::auto_k(space, s, g)
+            .map_err(|e| anyhow!("{e}"))?
+            .map(|k| SearchOptions {
+                cost: cost.with_k(k),
+                ..base
+            }),
+    })
+}
+
+/// The largest k that connects start and goal (widest path), if any path does.
+fn widest(space: &dyn DexteritySpace, (s, g): (GridKey, GridKey)) -> Result<Option<f64>> {
+    planner::widest_k(space, s, g).map_err(|e| anyhow!("{e}"))
+}
+
+/// Why a search found nothing and, under reading A with A*, the largest k that would
+/// connect start and goal and the command that uses it.
+fn explain_no_path(
+    space: &dyn DexteritySpace,
+    result: &SearchResult,
+    options: &SearchOptions,
+    ends: (GridKey, GridKey),
+    snapped: Vec<Snapped>,
+) -> Result<NoPlan> {
     let mut no = NoPlan {
-        outcome: "no-path",
-        message: describe_failure(&result),
         k: options.cost.k(),
-        widest_k: None,
-        suggestion: None,
-        snapped,
         expanded: Some(result.expanded()),
+        ..NoPlan::new("no-path", describe_failure(result), snapped)
     };
     // Reading A under A*: the threshold is what cut the path, and the widest path says by how much.
     if let (CostModel::PaperA { k, .. }, SearchKind::AStar) = (options.cost, options.search) {
-        let w = widest(space)?;
+        let w = widest(space, ends)?;
         no.widest_k = w;
         match w {
             Some(w) if w > 0.0 && w < k => {
@@ -397,7 +435,7 @@ pub(crate) fn plan_between(
             w => no.message = format!("{}; {}", no.message, no_k_message(w)),
         }
     }
-    Ok(Err(no))
+    Ok(no)
 }
 
 fn no_k_message(widest: Option<f64>) -> String {
@@ -477,6 +515,61 @@ impl EndpointArgs {
     }
 }
 
+/// `--plot DIR` of `plan` and `compare`.
+#[derive(Debug, clap::Args)]
+pub(crate) struct PlotArgs {
+    /// Draw Figs. 10–11 into this directory (created if missing): the paths coloured by D
+    /// (in their plane when they lie in one, else in 3D) and D along them, named
+    /// `<map stem>_plan_fig10_paths.png` (`_compare_` for compare) and `…_fig11_dexterity_along_paths.png`.
+    #[arg(long, value_name = "DIR")]
+    plot: Option<PathBuf>,
+    #[command(flatten)]
+    colour: super::figures::ColourArg,
+}
+
+impl PlotArgs {
+    /// Creates the folder before any work, as `demo` does.
+    fn prepare(&self) -> Result<()> {
+        match &self.plot {
+            Some(dir) => super::figures::create_dir(dir, "--plot"),
+            None => Ok(()),
+        }
+    }
+
+    /// Draws `plans` when --plot is given; the files written.
+    fn draw(
+        &self,
+        map: &DexterityMap,
+        endpoints: &EndpointArgs,
+        command: &str,
+        plans: &[super::figures::LabelledPlan],
+        ends: ([f64; 3], [f64; 3]),
+    ) -> Result<Vec<PathBuf>> {
+        let Some(dir) = &self.plot else {
+            return Ok(Vec::new());
+        };
+        let stem = super::figures::stem_of(&endpoints.map);
+        super::figures::plan_figures(dir, map, &stem, command, plans, ends, self.colour.range)
+    }
+}
+
+/// Label and colour of a plan in the figures: plain A* as in the demo's Fig. 10, the
+/// improved planner in the second palette colour.
+fn labelled<'a>(planned: &'a Planned, label: &'a str) -> super::figures::LabelledPlan<'a> {
+    let index = usize::from(planned.options.cost != CostModel::Plain);
+    super::figures::LabelledPlan {
+        label,
+        plan: &planned.plan,
+        color: dexspace::report::colormap::palette(index),
+    }
+}
+
+fn figure_lines(figures: &[PathBuf]) {
+    for f in figures {
+        outln!("wrote {}", f.display());
+    }
+}
+
 #[derive(Debug, clap::Args)]
 pub(crate) struct PlanCmd {
     #[command(flatten)]
@@ -490,7 +583,9 @@ pub(crate) struct PlanCmd {
     /// Write the path as CSV (x,y,z,D) or .npy.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Print JSON: {"length","nodes","mean_dexterity","min_dexterity","k","snapped","path":[[x,y,z,D],…]};
+    #[command(flatten)]
+    plot: PlotArgs,
+    /// Print JSON: {"length","nodes","mean_dexterity","min_dexterity","k","snapped","figures","path":[[x,y,z,D],…]};
     /// a "no" result prints {"outcome","message","widest_k","suggestion",…}.
     #[arg(long)]
     json: bool,
@@ -512,6 +607,7 @@ impl PlanCmd {
         if let Some(o) = &self.out {
             output_path(o, "--out")?;
         }
+        self.plot.prepare()?;
         let constraint = self
             .attitude
             .as_ref()
@@ -533,8 +629,18 @@ impl PlanCmd {
         if let Some(o) = &self.out {
             write_plan_csv(o, plan)?;
         }
+        let label = if planned.options.cost == CostModel::Plain {
+            "plain A*"
+        } else {
+            "improved A*"
+        };
+        let figures = self
+            .plot
+            .draw(&map, &self.endpoints, "plan", &[labelled(&planned, label)], (start, goal))?;
         if self.json {
-            outln!("{}", planned_json(&planned)?);
+            let mut v = planned_json(&planned)?;
+            v["figures"] = json!(figures);
+            outln!("{v}");
         } else {
             snap_lines(&planned.snapped);
             let m = plan.metrics();
@@ -555,6 +661,7 @@ impl PlanCmd {
             if let Some(o) = &self.out {
                 outln!("wrote {}", o.display());
             }
+            figure_lines(&figures);
         }
         Ok(ExitCode::SUCCESS)
     }
@@ -566,7 +673,9 @@ pub(crate) struct CompareCmd {
     endpoints: EndpointArgs,
     #[command(flatten)]
     planner: PlannerArgs,
-    /// Print JSON: {"plain","improved","cost_model",…}; "improved" is a "no" result
+    #[command(flatten)]
+    plot: PlotArgs,
+    /// Print JSON: {"plain","improved","cost_model","figures",…}; "improved" is a "no" result
     /// ({"outcome","message","widest_k",…}) when the improved planner finds no path.
     #[arg(long)]
     json: bool,
@@ -578,6 +687,7 @@ impl CompareCmd {
         if self.planner.cost == CostArg::Plain {
             bail!("--cost plain: compare runs plain A* against an improved cost model; choose paper-a or paper-b");
         }
+        self.plot.prepare()?;
         let snap = Some(self.endpoints.snap);
         let plain_args = PlannerArgs {
             cost: CostArg::Plain,
@@ -591,8 +701,13 @@ impl CompareCmd {
         };
         let improved = plan_between(&map, start, goal, &self.planner, KArg::Auto, snap)?;
         let p = &plain.plan;
+        let mut plans = vec![labelled(&plain, "plain A*")];
+        if let Ok(i) = &improved {
+            plans.insert(0, labelled(i, "improved A*"));
+        }
+        let figures = self.plot.draw(&map, &self.endpoints, "compare", &plans, (start, goal))?;
         if self.json {
-            let mut v = json!({"plain": planned_json(&plain)?});
+            let mut v = json!({"plain": planned_json(&plain)?, "figures": figures});
             match &improved {
                 Ok(i) => {
                     let c = planner::compare(p, &i.plan);
@@ -641,6 +756,7 @@ impl CompareCmd {
                 }
                 Err(_) => outln!("{:<10} no path", "improved"),
             }
+            figure_lines(&figures);
         }
         match improved {
             Ok(_) => Ok(ExitCode::SUCCESS),

@@ -48,6 +48,21 @@ pub const VIRIDIS_SAMPLES: [(u8, [f64; 3]); 33] = [
     (255, [0.993248, 0.906157, 0.143936]),
 ];
 
+/// The colour range fitted to `values`: the smallest and largest non-NaN value, or
+/// `fallback` when there is none or all are equal (a range must have `low < high`).
+/// E.g. a map's dexterity values give its `(min D, max D)`.
+pub fn fit_range(values: impl IntoIterator<Item = f64>, fallback: (f64, f64)) -> (f64, f64) {
+    let (low, high) = values
+        .into_iter()
+        .filter(|v| !v.is_nan())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    if low.is_finite() && high.is_finite() && low < high {
+        (low, high)
+    } else {
+        fallback
+    }
+}
+
 /// Viridis colour at `t ∈ [0, 1]` (0 = dark purple, 1 = yellow). Values outside `[0, 1]`
 /// are clamped; NaN maps to the low end.
 pub fn viridis(t: f64) -> RGBColor {

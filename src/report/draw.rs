@@ -425,6 +425,66 @@ impl LegendLayout {
     }
 }
 
+/// The legend entries of the start (circle) and goal (diamond) markers.
+pub(crate) fn endpoint_entries(start: String, goal: String) -> [LegendEntry; 2] {
+    [
+        LegendEntry {
+            label: start,
+            color: super::START_COLOR,
+            line: false,
+            marker: Marker::Circle,
+        },
+        LegendEntry {
+            label: goal,
+            color: super::GOAL_COLOR,
+            line: false,
+            marker: Marker::Diamond,
+        },
+    ]
+}
+
+/// Draws the start (circle) and goal (diamond) markers at pixels `start` and `goal`.
+pub(crate) fn draw_endpoints(canvas: &Canvas, start: (i32, i32), goal: (i32, i32), fonts: &Fonts) -> DrawResult {
+    let radius = (fonts.unit * 0.9).round() as i32;
+    draw_marker(canvas, Marker::Circle, start, radius, super::START_COLOR, Some(INK))?;
+    draw_marker(canvas, Marker::Diamond, goal, radius, super::GOAL_COLOR, Some(INK))
+}
+
+/// Line width (px) of a path's casing in its own colour, under the segments coloured by value.
+const CASING_WIDTH: u32 = 8;
+/// Line width (px) of the segments coloured by value.
+const VALUE_LINE_WIDTH: u32 = 4;
+
+/// A path coloured by value: a casing in `color` (which tells paths apart), each segment
+/// in the viridis colour of its two nodes' mean value over `range`, and, for at most
+/// `max_markers` nodes, a marker per node in its own value's colour outlined in `color`.
+/// `pixels` and `values` correspond one to one (checked by the callers).
+pub(crate) fn draw_valued_path(
+    canvas: &Canvas,
+    pixels: &[(i32, i32)],
+    values: &[f64],
+    range: (f64, f64),
+    color: RGBColor,
+    fonts: &Fonts,
+) -> DrawResult {
+    /// Paths with more nodes than this get no node markers (they would merge into a line).
+    const MAX_MARKERS: usize = 300;
+    canvas.draw(&PathElement::new(pixels.to_vec(), color.stroke_width(CASING_WIDTH)))?;
+    for (pair, value) in pixels.windows(2).zip(values.windows(2)) {
+        let mean = 0.5 * (value[0] + value[1]);
+        let ink = if mean.is_nan() { MISSING } else { super::colormap::viridis_scaled(mean, range) };
+        canvas.draw(&PathElement::new(pair.to_vec(), ink.stroke_width(VALUE_LINE_WIDTH)))?;
+    }
+    if pixels.len() <= MAX_MARKERS {
+        let radius = (fonts.unit * 0.6).round().max(3.0) as i32;
+        for (&pixel, &value) in pixels.iter().zip(values) {
+            let fill = if value.is_nan() { MISSING } else { super::colormap::viridis_scaled(value, range) };
+            draw_marker(canvas, Marker::Circle, pixel, radius, fill, Some(color))?;
+        }
+    }
+    Ok(())
+}
+
 /// Checks a colour range: finite with `low < high`.
 pub(crate) fn check_range(figure: &'static str, what: &str, range: (f64, f64)) -> Result<(), super::ReportError> {
     if range.0.is_finite() && range.1.is_finite() && range.0 < range.1 {

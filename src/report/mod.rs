@@ -9,8 +9,9 @@
 //! | function | figure |
 //! |---|---|
 //! | [`scatter3d`] | Fig. 5 degraded workspace (no values), Fig. 6 dexterity space (coloured by D) |
-//! | [`heatmap_section`] | Figs. 7–9: sections x = 0, y = 0, z = 0 of a voxel map |
-//! | [`paths3d`] | Fig. 10: plain and improved paths over a faint dexterity cloud |
+//! | [`heatmap_section`] | Figs. 7–9: sections of a voxel map (x = 0, y = 0, z = 0 or any axis plane) |
+//! | [`paths3d`] | Fig. 10: plain and improved paths over a faint dexterity cloud (optionally coloured by D) |
+//! | [`paths2d`] | Fig. 10 in a plane: paths coloured by D over the map's section in their plane |
 //! | [`series`] | Fig. 11: dexterity along the paths; joint angles along a trajectory |
 //! | [`heatmap_table`] | survey: joint × lock angle → mean dexterity |
 //!
@@ -30,17 +31,20 @@
 //!   never leaves a partial PNG (and never touches an existing file at `path`).
 //! - Nothing here panics on bad input; every problem is a [`ReportError`].
 
+mod axes;
 pub mod colormap;
 pub mod demo;
 mod draw;
 pub mod markdown;
 mod output;
+mod paths2d;
 mod plot3d;
 mod plots;
 
 use std::path::PathBuf;
 
-pub use plot3d::{GOAL_COLOR, PathsOptions, START_COLOR, ScatterOptions, View, paths3d, scatter3d};
+pub use plot3d::{format_point, GOAL_COLOR, PathsOptions, START_COLOR, ScatterOptions, View, paths3d, scatter3d};
+pub use paths2d::{PlaneFigure, PlanePath, common_plane, paths2d, plane_name};
 pub use plots::{SeriesOptions, TableOptions, heatmap_section, heatmap_table, series};
 pub use plotters::style::RGBColor;
 

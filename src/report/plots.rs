@@ -1,19 +1,17 @@
 //! 2D figures: voxel-map sections, line series and labelled heat-map tables.
 
-use std::error::Error;
 use std::path::Path;
 
-use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
 
+use super::axes::Axes2d;
 use super::colormap::{luminance, palette, viridis_scaled};
 use super::draw::{
-    Fonts, GRID, INK, LegendEntry, LegendLayout, Marker, Ticks, check_range, colorbar_width, draw_colorbar,
-    draw_marker, draw_title, format_number, format_short, nice_ticks, text, text_vertical, text_width, ticks_with_step,
-    title_height,
+    Fonts, GRID, INK, LegendEntry, LegendLayout, Marker, check_range, colorbar_width, draw_colorbar, draw_marker,
+    draw_title, format_number, format_short, text, text_vertical, text_width, title_height,
 };
-use super::output::{Canvas, render_png};
+use super::output::{Canvas, DrawResult, render_png};
 use super::{FigureOptions, ReportError};
 
 /// Options of [`series`].
@@ -76,157 +74,6 @@ impl Default for TableOptions {
 
 fn invalid(figure: &'static str, message: String) -> ReportError {
     ReportError::InvalidInput { figure, message }
-}
-
-/// A linear f64 axis whose grid lines and labels are exactly `ticks` (plotters' own choice
-/// of key points ignores our tick spacing and formatting).
-struct TickedAxis {
-    low: f64,
-    high: f64,
-    ticks: Vec<f64>,
-}
-
-impl Ranged for TickedAxis {
-    type FormatOption = DefaultFormatting;
-    type ValueType = f64;
-
-    fn map(&self, value: &f64, limit: (i32, i32)) -> i32 {
-        // The same rounding as plotters' f64 axes, so shared cell edges land on one pixel.
-        let fraction = (value - self.low) / (self.high - self.low);
-        let length = f64::from(limit.1 - limit.0);
-        if length >= 0.0 {
-            limit.0 + (length * fraction + 1e-3).floor() as i32
-        } else {
-            limit.0 + (length * fraction - 1e-3).ceil() as i32
-        }
-    }
-
-    fn key_points<Hint: KeyPointHint>(&self, hint: Hint) -> Vec<f64> {
-        if hint.weight().allow_light_points() {
-            Vec::new()
-        } else {
-            self.ticks.clone()
-        }
-    }
-
-    fn range(&self) -> std::ops::Range<f64> {
-        self.low..self.high
-    }
-}
-
-/// Layout of a 2D chart: label areas sized to their text, ticks chosen for the pixel size.
-struct Axes2d {
-    margin: u32,
-    margin_right: u32,
-    x_label_area: u32,
-    y_label_area: u32,
-    x: (f64, f64),
-    y: (f64, f64),
-    x_ticks: Ticks,
-    y_ticks: Ticks,
-}
-
-impl Axes2d {
-    /// With `equal_aspect`, the shorter span is widened so one unit has the same length
-    /// on both axes.
-    fn new(
-        area: &Canvas,
-        fonts: &Fonts,
-        x: (f64, f64),
-        y: (f64, f64),
-        equal_aspect: bool,
-    ) -> Result<Self, Box<dyn Error>> {
-        let (width, height) = area.dim_in_pixel();
-        let margin = (fonts.unit * 2.0).round() as u32;
-        let margin_right = (fonts.unit * 4.0).round() as u32;
-        let x_label_area = (fonts.tick * 1.3 + fonts.unit * 1.5 + fonts.label * 1.6).round() as u32;
-        let approximate_height = f64::from(height.saturating_sub(2 * margin + x_label_area).max(1));
-        let y_count = (approximate_height / (fonts.tick * 3.2)).clamp(3.0, 10.0) as usize;
-        let mut widest = 0;
-        for value in nice_ticks(y.0, y.1, y_count).values {
-            widest = widest.max(text_width(
-                area,
-                &nice_ticks(y.0, y.1, y_count).label(value),
-                fonts.tick,
-            )?);
-        }
-        let y_label_area = (f64::from(widest) + fonts.unit * 1.5 + fonts.label * 1.7).round() as u32;
-        let plot_w = f64::from(width.saturating_sub(margin + margin_right + y_label_area).max(1));
-        let plot_h = f64::from(height.saturating_sub(2 * margin + x_label_area).max(1));
-        let (x, y) = if equal_aspect {
-            let per_px = ((x.1 - x.0) / plot_w).max((y.1 - y.0) / plot_h);
-            let (cx, cy) = ((x.0 + x.1) / 2.0, (y.0 + y.1) / 2.0);
-            let (hx, hy) = (plot_w * per_px / 2.0, plot_h * per_px / 2.0);
-            ((cx - hx, cx + hx), (cy - hy, cy + hy))
-        } else {
-            (x, y)
-        };
-        let y_ticks = nice_ticks(y.0, y.1, y_count);
-        let probe = nice_ticks(x.0, x.1, 8);
-        let widest_x =
-            text_width(area, &probe.label(x.0), fonts.tick)?.max(text_width(area, &probe.label(x.1), fonts.tick)?);
-        let x_count = (plot_w / (f64::from(widest_x) + fonts.tick * 3.0)).clamp(3.0, 10.0) as usize;
-        let mut x_ticks = nice_ticks(x.0, x.1, x_count);
-        let mut y_ticks = y_ticks;
-        if equal_aspect && x_ticks.step > 0.0 && y_ticks.step > 0.0 {
-            // One grid spacing on both axes, or the squares would not look square.
-            let step = x_ticks.step.max(y_ticks.step);
-            x_ticks = ticks_with_step(x.0, x.1, step);
-            y_ticks = ticks_with_step(y.0, y.1, step);
-        }
-        Ok(Self {
-            margin,
-            margin_right,
-            x_label_area,
-            y_label_area,
-            x,
-            y,
-            x_ticks,
-            y_ticks,
-        })
-    }
-
-    /// Builds the chart on `area` and draws its mesh, axes and labels.
-    fn chart<'a, 'b>(
-        &self,
-        area: &'a Canvas<'b>,
-        fonts: &Fonts,
-        xlabel: &str,
-        ylabel: &str,
-    ) -> Result<ChartContext<'a, BitMapBackend<'b>, Cartesian2d<TickedAxis, TickedAxis>>, Box<dyn Error>> {
-        let mut chart = ChartBuilder::on(area)
-            .margin(self.margin)
-            .margin_right(self.margin_right)
-            .x_label_area_size(self.x_label_area)
-            .y_label_area_size(self.y_label_area)
-            .build_cartesian_2d(
-                TickedAxis {
-                    low: self.x.0,
-                    high: self.x.1,
-                    ticks: self.x_ticks.values.clone(),
-                },
-                TickedAxis {
-                    low: self.y.0,
-                    high: self.y.1,
-                    ticks: self.y_ticks.values.clone(),
-                },
-            )?;
-        let format_x = |v: &f64| self.x_ticks.label(*v);
-        let format_y = |v: &f64| self.y_ticks.label(*v);
-        chart
-            .configure_mesh()
-            .x_desc(xlabel)
-            .y_desc(ylabel)
-            .label_style(("sans-serif", fonts.tick).into_font().color(&INK))
-            .axis_desc_style(("sans-serif", fonts.label).into_font().color(&INK))
-            .bold_line_style(GRID.mix(0.7))
-            .light_line_style(TRANSPARENT)
-            .axis_style(INK)
-            .x_label_formatter(&format_x)
-            .y_label_formatter(&format_y)
-            .draw()?;
-        Ok(chart)
-    }
 }
 
 /// A section of a voxel map (Figs. 7–9): each cell `(u, v, value)` — the centre of a
@@ -449,15 +296,37 @@ pub fn heatmap_table(
     options: &TableOptions,
 ) -> Result<(), ReportError> {
     const FIGURE: &str = "heatmap_table";
+    check_table(FIGURE, row_labels, col_labels, values)?;
+    let range = table_range(FIGURE, values, options)?;
+    render_png(FIGURE, path.as_ref(), &options.figure, |canvas| {
+        let fonts = Fonts::new(&options.figure);
+        let (head, body) = canvas.split_vertically(title_height(&fonts, false));
+        draw_title(&head, title, None, &fonts)?;
+        let width = body.dim_in_pixel().0;
+        let (table, strip) = body.split_horizontally(width.saturating_sub(colorbar_width(&fonts)));
+        let layout = TableLayout::new(&table, row_labels, col_labels, options, &fonts)?;
+        draw_cells(&table, &layout, values, range, options, &fonts)?;
+        draw_table_labels(&table, &layout, row_labels, col_labels, options, &fonts)?;
+        draw_colorbar(&strip, range, colorbar_label, &fonts, layout.top, layout.y_at(layout.rows))
+    })
+}
+
+/// The shape checks of [`heatmap_table`]: labels present, `values` is rows × cols, no infinity.
+fn check_table(
+    figure: &'static str,
+    row_labels: &[String],
+    col_labels: &[String],
+    values: &[Vec<f64>],
+) -> Result<(), ReportError> {
     if row_labels.is_empty() || col_labels.is_empty() {
         return Err(ReportError::EmptyInput {
-            figure: FIGURE,
+            figure,
             what: "row_labels or col_labels".to_string(),
         });
     }
     if values.len() != row_labels.len() {
         return Err(invalid(
-            FIGURE,
+            figure,
             format!(
                 "values has {} rows but there are {} row labels",
                 values.len(),
@@ -468,7 +337,7 @@ pub fn heatmap_table(
     for (r, row) in values.iter().enumerate() {
         if row.len() != col_labels.len() {
             return Err(invalid(
-                FIGURE,
+                figure,
                 format!(
                     "values row {r} has {} entries but there are {} column labels",
                     row.len(),
@@ -477,37 +346,54 @@ pub fn heatmap_table(
             ));
         }
         if let Some(c) = row.iter().position(|v| v.is_infinite()) {
-            return Err(invalid(FIGURE, format!("values[{r}][{c}] = {} is infinite", row[c])));
+            return Err(invalid(figure, format!("values[{r}][{c}] = {} is infinite", row[c])));
         }
     }
-    let range = match options.value_range {
-        Some(range) => {
-            check_range(FIGURE, "value range", range)?;
-            range
-        }
-        None => {
-            let (lo, hi) = values
-                .iter()
-                .flatten()
-                .filter(|v| !v.is_nan())
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
-                    (lo.min(v), hi.max(v))
-                });
-            if !lo.is_finite() {
-                (0.0, 1.0)
-            } else if lo < hi {
-                (lo, hi)
-            } else {
-                padded(lo, hi, 0.0)
-            }
-        }
-    };
-    render_png(FIGURE, path.as_ref(), &options.figure, |canvas| {
-        let fonts = Fonts::new(&options.figure);
-        let (head, body) = canvas.split_vertically(title_height(&fonts, false));
-        draw_title(&head, title, None, &fonts)?;
-        let width = body.dim_in_pixel().0;
-        let (table, strip) = body.split_horizontally(width.saturating_sub(colorbar_width(&fonts)));
+    Ok(())
+}
+
+/// The colour range of [`heatmap_table`]: the option, or the finite range of the data.
+fn table_range(figure: &'static str, values: &[Vec<f64>], options: &TableOptions) -> Result<(f64, f64), ReportError> {
+    if let Some(range) = options.value_range {
+        check_range(figure, "value range", range)?;
+        return Ok(range);
+    }
+    let (lo, hi) = values
+        .iter()
+        .flatten()
+        .filter(|v| !v.is_nan())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+            (lo.min(v), hi.max(v))
+        });
+    Ok(if !lo.is_finite() {
+        (0.0, 1.0)
+    } else if lo < hi {
+        (lo, hi)
+    } else {
+        padded(lo, hi, 0.0)
+    })
+}
+
+/// Where the cells and labels of [`heatmap_table`] go (px in the table area).
+struct TableLayout {
+    left: i32,
+    top: i32,
+    gap: i32,
+    rows: i32,
+    cols: i32,
+    cell_w: f64,
+    cell_h: f64,
+    col_label_width: i32,
+}
+
+impl TableLayout {
+    fn new(
+        table: &Canvas,
+        row_labels: &[String],
+        col_labels: &[String],
+        options: &TableOptions,
+        fonts: &Fonts,
+    ) -> Result<Self, Box<dyn std::error::Error>> {
         let (table_w, table_h) = {
             let (w, h) = table.dim_in_pixel();
             (w as i32, h as i32)
@@ -515,32 +401,49 @@ pub fn heatmap_table(
         let gap = (fonts.unit * 0.8).round() as i32;
         let mut row_label_width = 0;
         for label in row_labels {
-            row_label_width = row_label_width.max(text_width(&table, label, fonts.tick)?);
+            row_label_width = row_label_width.max(text_width(table, label, fonts.tick)?);
         }
         let mut col_label_width = 0;
         for label in col_labels {
-            col_label_width = col_label_width.max(text_width(&table, label, fonts.tick)?);
+            col_label_width = col_label_width.max(text_width(table, label, fonts.tick)?);
         }
-        let row_title_width = if options.row_title.is_empty() {
-            0
-        } else {
-            (fonts.label * 1.8).round() as i32
+        let title_room = |title: &str| {
+            if title.is_empty() {
+                0
+            } else {
+                (fonts.label * 1.8).round() as i32
+            }
         };
-        let col_title_height = if options.col_title.is_empty() {
-            0
-        } else {
-            (fonts.label * 1.8).round() as i32
-        };
-        let left = (fonts.unit * 1.5).round() as i32 + row_title_width + row_label_width + gap;
+        let left = (fonts.unit * 1.5).round() as i32 + title_room(&options.row_title) + row_label_width + gap;
         let top = (fonts.unit * 1.5).round() as i32;
         let right = table_w - (fonts.unit * 1.5).round() as i32;
-        let bottom = table_h - col_title_height - (fonts.tick * 1.8).round() as i32 - gap;
+        let bottom = table_h - title_room(&options.col_title) - (fonts.tick * 1.8).round() as i32 - gap;
         let (rows, cols) = (row_labels.len() as i32, col_labels.len() as i32);
         let cell_w = f64::from((right - left).max(cols)) / f64::from(cols);
         let cell_h = f64::from((bottom - top).max(rows)) / f64::from(rows);
-        let x_at = |c: i32| left + (f64::from(c) * cell_w).round() as i32;
-        let y_at = |r: i32| top + (f64::from(r) * cell_h).round() as i32;
-        // Annotation size: fits the widest annotation in a cell, at most the tick size.
+        Ok(Self {
+            left,
+            top,
+            gap,
+            rows,
+            cols,
+            cell_w,
+            cell_h,
+            col_label_width,
+        })
+    }
+
+    fn x_at(&self, c: i32) -> i32 {
+        self.left + (f64::from(c) * self.cell_w).round() as i32
+    }
+
+    fn y_at(&self, r: i32) -> i32 {
+        self.top + (f64::from(r) * self.cell_h).round() as i32
+    }
+
+    /// Annotation size: fits the widest annotation in a cell, at most the tick size;
+    /// `None` when annotations are off or would be smaller than 8 px.
+    fn annotation_size(&self, values: &[Vec<f64>], options: &TableOptions, fonts: &Fonts) -> Option<f64> {
         let longest = values
             .iter()
             .flatten()
@@ -554,90 +457,120 @@ pub fn heatmap_table(
             .max()
             .unwrap_or(3)
             .max(3);
-        let annotation_size = fonts.tick.min(cell_h * 0.5).min(cell_w * 0.9 / (longest as f64 * 0.62));
-        let annotate = options.annotate && annotation_size >= 8.0;
-        for (r, row) in values.iter().enumerate() {
-            for (c, &value) in row.iter().enumerate() {
-                let (x0, y0, x1, y1) = (x_at(c as i32), y_at(r as i32), x_at(c as i32 + 1), y_at(r as i32 + 1));
-                let fill = if value.is_nan() {
-                    WHITE
+        let size = fonts
+            .tick
+            .min(self.cell_h * 0.5)
+            .min(self.cell_w * 0.9 / (longest as f64 * 0.62));
+        (options.annotate && size >= 8.0).then_some(size)
+    }
+}
+
+/// The coloured cells of [`heatmap_table`], their grid and annotations, and the frame.
+fn draw_cells(
+    table: &Canvas,
+    layout: &TableLayout,
+    values: &[Vec<f64>],
+    range: (f64, f64),
+    options: &TableOptions,
+    fonts: &Fonts,
+) -> DrawResult {
+    let annotation_size = layout.annotation_size(values, options, fonts);
+    for (r, row) in values.iter().enumerate() {
+        for (c, &value) in row.iter().enumerate() {
+            let (r, c) = (r as i32, c as i32);
+            let (x0, y0, x1, y1) = (layout.x_at(c), layout.y_at(r), layout.x_at(c + 1), layout.y_at(r + 1));
+            let fill = if value.is_nan() {
+                WHITE
+            } else {
+                viridis_scaled(value, range)
+            };
+            table.draw(&Rectangle::new([(x0, y0), (x1, y1)], fill.filled()))?;
+            table.draw(&Rectangle::new([(x0, y0), (x1, y1)], GRID.stroke_width(1)))?;
+            if let Some(size) = annotation_size {
+                let (label, ink) = if value.is_nan() {
+                    ("n/a".to_string(), RGBColor(0x88, 0x88, 0x88))
                 } else {
-                    viridis_scaled(value, range)
+                    let ink = if luminance(fill) < 0.35 { WHITE } else { INK };
+                    (format_number(value, options.decimals), ink)
                 };
-                table.draw(&Rectangle::new([(x0, y0), (x1, y1)], fill.filled()))?;
-                table.draw(&Rectangle::new([(x0, y0), (x1, y1)], GRID.stroke_width(1)))?;
-                if annotate {
-                    let (label, ink) = if value.is_nan() {
-                        ("n/a".to_string(), RGBColor(0x88, 0x88, 0x88))
-                    } else {
-                        let ink = if luminance(fill) < 0.35 { WHITE } else { INK };
-                        (format_number(value, options.decimals), ink)
-                    };
-                    text(
-                        &table,
-                        &label,
-                        ((x0 + x1) / 2, (y0 + y1) / 2),
-                        annotation_size,
-                        ink,
-                        HPos::Center,
-                        VPos::Center,
-                    )?;
-                }
+                text(
+                    table,
+                    &label,
+                    ((x0 + x1) / 2, (y0 + y1) / 2),
+                    size,
+                    ink,
+                    HPos::Center,
+                    VPos::Center,
+                )?;
             }
         }
-        table.draw(&Rectangle::new(
-            [(left, top), (x_at(cols), y_at(rows))],
-            INK.stroke_width(1),
-        ))?;
-        for (r, label) in row_labels.iter().enumerate() {
-            let y = (y_at(r as i32) + y_at(r as i32 + 1)) / 2;
-            text(
-                &table,
-                label,
-                (left - gap, y),
-                fonts.tick,
-                INK,
-                HPos::Right,
-                VPos::Center,
-            )?;
-        }
-        let every = ((f64::from(col_label_width + gap)) / cell_w).ceil().max(1.0) as usize;
-        for (c, label) in col_labels.iter().enumerate().step_by(every) {
-            let x = (x_at(c as i32) + x_at(c as i32 + 1)) / 2;
-            text(
-                &table,
-                label,
-                (x, y_at(rows) + gap),
-                fonts.tick,
-                INK,
-                HPos::Center,
-                VPos::Top,
-            )?;
-        }
-        if !options.row_title.is_empty() {
-            let x = (fonts.unit * 1.5 + fonts.label * 0.6).round() as i32;
-            text_vertical(
-                &table,
-                &options.row_title,
-                (x, (top + y_at(rows)) / 2),
-                fonts.label,
-                INK,
-            )?;
-        }
-        if !options.col_title.is_empty() {
-            let y = y_at(rows) + gap + (fonts.tick * 1.6 + fonts.label * 0.4).round() as i32;
-            text(
-                &table,
-                &options.col_title,
-                ((left + x_at(cols)) / 2, y),
-                fonts.label,
-                INK,
-                HPos::Center,
-                VPos::Top,
-            )?;
-        }
-        draw_colorbar(&strip, range, colorbar_label, &fonts, top, y_at(rows))
-    })
+    }
+    table.draw(&Rectangle::new(
+        [(layout.left, layout.top), (layout.x_at(layout.cols), layout.y_at(layout.rows))],
+        INK.stroke_width(1),
+    ))?;
+    Ok(())
+}
+
+/// Row and column labels of [`heatmap_table`] (columns thinned to every k-th when they
+/// would overlap) and the two axis titles.
+fn draw_table_labels(
+    table: &Canvas,
+    layout: &TableLayout,
+    row_labels: &[String],
+    col_labels: &[String],
+    options: &TableOptions,
+    fonts: &Fonts,
+) -> DrawResult {
+    let (gap, bottom) = (layout.gap, layout.y_at(layout.rows));
+    for (r, label) in row_labels.iter().enumerate() {
+        let y = (layout.y_at(r as i32) + layout.y_at(r as i32 + 1)) / 2;
+        text(
+            table,
+            label,
+            (layout.left - gap, y),
+            fonts.tick,
+            INK,
+            HPos::Right,
+            VPos::Center,
+        )?;
+    }
+    let every = ((f64::from(layout.col_label_width + gap)) / layout.cell_w).ceil().max(1.0) as usize;
+    for (c, label) in col_labels.iter().enumerate().step_by(every) {
+        let x = (layout.x_at(c as i32) + layout.x_at(c as i32 + 1)) / 2;
+        text(
+            table,
+            label,
+            (x, bottom + gap),
+            fonts.tick,
+            INK,
+            HPos::Center,
+            VPos::Top,
+        )?;
+    }
+    if !options.row_title.is_empty() {
+        let x = (fonts.unit * 1.5 + fonts.label * 0.6).round() as i32;
+        text_vertical(
+            table,
+            &options.row_title,
+            (x, (layout.top + bottom) / 2),
+            fonts.label,
+            INK,
+        )?;
+    }
+    if !options.col_title.is_empty() {
+        let y = bottom + gap + (fonts.tick * 1.6 + fonts.label * 0.4).round() as i32;
+        text(
+            table,
+            &options.col_title,
+            ((layout.left + layout.x_at(layout.cols)) / 2, y),
+            fonts.label,
+            INK,
+            HPos::Center,
+            VPos::Top,
+        )?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]

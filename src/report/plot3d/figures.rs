@@ -4,13 +4,13 @@ use std::path::Path;
 
 use super::camera::Bounds;
 use super::scene::{Dot, Scene, draw_dots};
-use super::{GOAL_COLOR, PathsOptions, START_COLOR, ScatterOptions};
+use super::{PathsOptions, ScatterOptions};
 use crate::report::colormap::viridis_scaled;
 use crate::report::draw::{
-    Fonts, INK, LegendEntry, LegendLayout, MISSING, Marker, check_range, draw_marker, draw_title, format_short,
-    title_height,
+    Fonts, LegendEntry, LegendLayout, MISSING, Marker, check_range, draw_endpoints, draw_marker, draw_title,
+    draw_valued_path, endpoint_entries, format_short, title_height,
 };
-use crate::report::output::render_png;
+use crate::report::output::{Canvas, DrawResult, render_png};
 use crate::report::{FigureOptions, ReportError};
 use plotters::prelude::*;
 
@@ -90,10 +90,13 @@ pub fn scatter3d(
 /// by value (e.g. the dexterity space) with a colour bar.
 ///
 /// `paths` are `(label, nodes in m, colour)`; nodes are drawn as small markers when a path
-/// has at most 300 of them. A path without nodes still appears in the legend.
+/// has at most 300 of them. A path without nodes still appears in the legend. With
+/// `options.path_values` (one value per node of each path) the paths are coloured by
+/// value instead, over `options.background_range`, each cased in its own colour.
 ///
 /// Errors: no path has a node, non-finite coordinates or values (NaN background values are
-/// allowed and drawn grey), mismatched background lengths, a bad range, an invalid path.
+/// allowed and drawn grey), mismatched background or path-value lengths, a bad range, an
+/// invalid path.
 pub fn paths3d(
     path: impl AsRef<Path>,
     title: &str,
@@ -104,32 +107,9 @@ pub fn paths3d(
     options: &PathsOptions,
 ) -> Result<(), ReportError> {
     const FIGURE: &str = "paths3d";
-    if paths.iter().all(|(_, nodes, _)| nodes.is_empty()) {
-        return Err(ReportError::EmptyInput {
-            figure: FIGURE,
-            what: "paths (no path has a node)".to_string(),
-        });
-    }
-    for (label, nodes, _) in paths {
-        check_points(FIGURE, &format!("path `{label}`"), nodes)?;
-    }
-    check_points(FIGURE, "start/goal", &[start, goal])?;
-    if let Some((points, values)) = background {
-        check_points(FIGURE, "background points", points)?;
-        check_values(FIGURE, "background values", values, points.len())?;
-        check_range(FIGURE, "background range", options.background_range)?;
-    }
+    check_paths(FIGURE, background, paths, [start, goal], options)?;
     let background = background.filter(|(points, _)| !points.is_empty());
-    let ends = [start, goal];
-    let route = || paths.iter().flat_map(|(_, nodes, _)| nodes.iter()).chain(ends.iter());
-    let bounds = match background {
-        Some((points, _)) if !options.fit_to_paths => Bounds::of(route().chain(points.iter())),
-        _ => {
-            let tight = Bounds::of_with_margin(route(), 0.0);
-            let largest = (0..3).map(|a| tight.high[a] - tight.low[a]).fold(0.0, f64::max);
-            Bounds::of_with_margin(route(), (0.25 * largest).max(1.0))
-        }
-    };
+    let bounds = frame(paths, [start, goal], background, options.fit_to_paths);
     // Background points inside the box, then evenly subsampled.
     let inside: Vec<usize> = background.map_or_else(Vec::new, |(points, _)| {
         (0..points.len()).filter(|&i| bounds.contains(points[i])).collect()
@@ -147,18 +127,10 @@ pub fn paths3d(
             marker: Marker::None,
         })
         .collect();
-    entries.push(LegendEntry {
-        label: format!("start {}", format_point(start)),
-        color: START_COLOR,
-        line: false,
-        marker: Marker::Circle,
-    });
-    entries.push(LegendEntry {
-        label: format!("goal {}", format_point(goal)),
-        color: GOAL_COLOR,
-        line: false,
-        marker: Marker::Diamond,
-    });
+    entries.extend(endpoint_entries(
+        format!("start {}", format_point(start)),
+        format!("goal {}", format_point(goal)),
+    ));
     let caption = (shown.len() < inside.len()).then(|| {
         format!(
             "background: showing {} of {} points (evenly subsampled)",
@@ -166,63 +138,135 @@ pub fn paths3d(
             inside.len()
         )
     });
+    let coloured = background.is_some() || !options.path_values.is_empty();
     render_png(FIGURE, path.as_ref(), &options.figure, |canvas| {
         let fonts = Fonts::new(&options.figure);
         let (head, rest) = canvas.split_vertically(title_height(&fonts, caption.is_some()));
         draw_title(&head, title, caption.as_deref(), &fonts)?;
         let width = rest.dim_in_pixel().0 as i32;
         let legend = LegendLayout::new(&rest, &entries, width - 2 * (fonts.unit * 2.0) as i32, &fonts)?;
-        let (legend_strip, body) = rest.split_vertically(legend.height());
+        let (legend_strip, plot) = rest.split_vertically(legend.height());
         legend.draw(&legend_strip, &entries, &fonts)?;
-        let plot = body;
-        let scene = Scene::new(&plot, &bounds, options.view, &fonts, background.is_some());
-        if background.is_some() {
+        let scene = Scene::new(&plot, &bounds, options.view, &fonts, coloured);
+        if coloured {
             scene.draw_colorbar(&plot, options.background_range, &options.background_label)?;
         }
         scene.draw_back(&plot)?;
         if let Some((points, values)) = background {
-            let dots: Vec<Dot> = shown
-                .iter()
-                .map(|&i| {
-                    let color = if values[i].is_nan() {
-                        MISSING
-                    } else {
-                        viridis_scaled(values[i], options.background_range)
-                    };
-                    scene.dot(points[i], color.mix(0.28))
-                })
-                .collect();
-            draw_dots(&plot, dots, (auto_radius(shown.len(), &options.figure) * 0.8).max(1.0))?;
+            draw_background(&plot, &scene, (points, values), &shown, options)?;
         }
-        let node_radius = (fonts.unit * 0.45).round().max(2.0) as i32;
-        for (_, nodes, color) in paths {
-            let pixels: Vec<(i32, i32)> = nodes.iter().map(|&p| scene.camera.pixel(p)).collect();
-            plot.draw(&PathElement::new(pixels.clone(), color.stroke_width(3)))?;
-            if nodes.len() <= 300 {
-                for &pixel in &pixels {
-                    draw_marker(&plot, Marker::Circle, pixel, node_radius, *color, None)?;
-                }
-            }
-        }
-        let marker_radius = (fonts.unit * 0.9).round() as i32;
-        draw_marker(
-            &plot,
-            Marker::Circle,
-            scene.camera.pixel(start),
-            marker_radius,
-            START_COLOR,
-            Some(INK),
-        )?;
-        draw_marker(
-            &plot,
-            Marker::Diamond,
-            scene.camera.pixel(goal),
-            marker_radius,
-            GOAL_COLOR,
-            Some(INK),
-        )?;
+        draw_paths(&plot, &scene, paths, options, &fonts)?;
+        draw_endpoints(&plot, scene.camera.pixel(start), scene.camera.pixel(goal), &fonts)?;
         scene.draw_front(&plot)
     })
+}
+
+/// The input checks of [`paths3d`].
+fn check_paths(
+    figure: &'static str,
+    background: Option<(&[[f64; 3]], &[f64])>,
+    paths: &[(&str, &[[f64; 3]], RGBColor)],
+    ends: [[f64; 3]; 2],
+    options: &PathsOptions,
+) -> Result<(), ReportError> {
+    if paths.iter().all(|(_, nodes, _)| nodes.is_empty()) {
+        return Err(ReportError::EmptyInput {
+            figure,
+            what: "paths (no path has a node)".to_string(),
+        });
+    }
+    for (label, nodes, _) in paths {
+        check_points(figure, &format!("path `{label}`"), nodes)?;
+    }
+    check_points(figure, "start/goal", &ends)?;
+    if let Some((points, values)) = background {
+        check_points(figure, "background points", points)?;
+        check_values(figure, "background values", values, points.len())?;
+        check_range(figure, "background range", options.background_range)?;
+    }
+    if !options.path_values.is_empty() {
+        if options.path_values.len() != paths.len() {
+            return Err(invalid(
+                figure,
+                format!(
+                    "path_values has {} entries but there are {} paths",
+                    options.path_values.len(),
+                    paths.len()
+                ),
+            ));
+        }
+        for ((label, nodes, _), values) in paths.iter().zip(&options.path_values) {
+            check_values(figure, &format!("values of path `{label}`"), values, nodes.len())?;
+        }
+        check_range(figure, "background range", options.background_range)?;
+    }
+    Ok(())
+}
+
+/// The box drawn: the paths and ends with a margin (see [`PathsOptions::fit_to_paths`]),
+/// or everything including the background.
+fn frame(
+    paths: &[(&str, &[[f64; 3]], RGBColor)],
+    ends: [[f64; 3]; 2],
+    background: Option<(&[[f64; 3]], &[f64])>,
+    fit_to_paths: bool,
+) -> Bounds {
+    let route = || paths.iter().flat_map(|(_, nodes, _)| nodes.iter()).chain(ends.iter());
+    match background {
+        Some((points, _)) if !fit_to_paths => Bounds::of(route().chain(points.iter())),
+        _ => {
+            let tight = Bounds::of_with_margin(route(), 0.0);
+            let largest = (0..3).map(|a| tight.high[a] - tight.low[a]).fold(0.0, f64::max);
+            Bounds::of_with_margin(route(), (0.25 * largest).max(1.0))
+        }
+    }
+}
+
+/// The faint background cloud of [`paths3d`]: the points `shown`, far to near.
+fn draw_background(
+    plot: &Canvas,
+    scene: &Scene,
+    (points, values): (&[[f64; 3]], &[f64]),
+    shown: &[usize],
+    options: &PathsOptions,
+) -> DrawResult {
+    let dots: Vec<Dot> = shown
+        .iter()
+        .map(|&i| {
+            let color = if values[i].is_nan() {
+                MISSING
+            } else {
+                viridis_scaled(values[i], options.background_range)
+            };
+            scene.dot(points[i], color.mix(0.28))
+        })
+        .collect();
+    draw_dots(plot, dots, (auto_radius(shown.len(), &options.figure) * 0.8).max(1.0))
+}
+
+/// The paths of [`paths3d`]: in their colours, or coloured by `options.path_values`.
+fn draw_paths(
+    plot: &Canvas,
+    scene: &Scene,
+    paths: &[(&str, &[[f64; 3]], RGBColor)],
+    options: &PathsOptions,
+    fonts: &Fonts,
+) -> DrawResult {
+    let node_radius = (fonts.unit * 0.45).round().max(2.0) as i32;
+    for (index, (_, nodes, color)) in paths.iter().enumerate() {
+        let pixels: Vec<(i32, i32)> = nodes.iter().map(|&p| scene.camera.pixel(p)).collect();
+        if let Some(values) = options.path_values.get(index) {
+            draw_valued_path(plot, &pixels, values, options.background_range, *color, fonts)?;
+            continue;
+        }
+        plot.draw(&PathElement::new(pixels.clone(), color.stroke_width(3)))?;
+        if nodes.len() <= 300 {
+            for &pixel in &pixels {
+                draw_marker(plot, Marker::Circle, pixel, node_radius, *color, None)?;
+            }
+        }
+    }
+    Ok(())
 }
 
 fn invalid(figure: &'static str, message: String) -> ReportError {
@@ -278,7 +322,7 @@ fn auto_radius(count: usize, figure: &FigureOptions) -> f64 {
 }
 
 /// `(x, y, z)` with at most two decimals, trailing zeros dropped, e.g. "(0, 6, -3)".
-fn format_point(p: [f64; 3]) -> String {
+pub fn format_point(p: [f64; 3]) -> String {
     format!(
         "({}, {}, {})",
         format_short(p[0], 2),

@@ -7,7 +7,7 @@ mod figures;
 mod scene;
 
 pub use camera::View;
-pub use figures::{paths3d, scatter3d};
+pub use figures::{format_point, paths3d, scatter3d};
 
 use plotters::prelude::*;
 
@@ -61,6 +61,11 @@ pub struct PathsOptions {
     /// inside it are drawn. With false the box encloses the whole background too, which
     /// makes short paths in a large workspace hard to see.
     pub fit_to_paths: bool,
+    /// Colour the paths by value (default empty: each path in its own colour): one list
+    /// per path, one value per node (e.g. D), over `background_range`; each path keeps
+    /// its colour as a casing and in the legend, and the colour bar is drawn even
+    /// without a background.
+    pub path_values: Vec<Vec<f64>>,
 }
 
 impl Default for PathsOptions {
@@ -72,6 +77,7 @@ impl Default for PathsOptions {
             background_range: (0.0, 1.0),
             max_background_points: 20_000,
             fit_to_paths: true,
+            path_values: Vec::new(),
         }
     }
 }
