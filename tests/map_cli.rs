@@ -254,11 +254,11 @@ fn plot_and_bench_map_run_on_a_small_map() {
         assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{}", f.display());
         assert!(text.contains(s(f)), "{text}");
     }
-    rejects_leaving(
-        &["plot", "--map", s(&map), "--out", s(&dir.path().join("missing"))],
-        &["does not exist"],
-        &[&dir.path().join("missing")],
-    );
+    // A missing folder is created, as `demo` creates its own; names start with the map's stem.
+    let missing = dir.path().join("missing").join("figs");
+    succeeds(&["plot", "--map", s(&map), "--out", s(&missing)]);
+    assert!(missing.join("m_dexterity_space.png").is_file());
+    assert!(missing.join("m_section_z0.png").is_file());
 
     let mut args = vec!["bench", "map"];
     args.extend_from_slice(&SMALL);
