@@ -68,7 +68,15 @@ fn sections_at_any_plane_differ_and_the_colour_range_fits_the_map() {
     // A nested folder that does not exist yet is created, as `demo` does.
     let fit_dir = dir.path().join("figs").join("fit");
     let text = succeeds(&[
-        "plot", "--map", s(small_map()), "--out", s(&fit_dir), "--section", "x=0", "--section", "x=2",
+        "plot",
+        "--map",
+        s(small_map()),
+        "--out",
+        s(&fit_dir),
+        "--section",
+        "x=0",
+        "--section",
+        "x=2",
     ]);
     assert_eq!(printed_range(&text), (low, high), "{text}");
     let x0 = fit_dir.join("j6_section_x0.png");
@@ -77,31 +85,72 @@ fn sections_at_any_plane_differ_and_the_colour_range_fits_the_map() {
         assert!(text.contains(s(f)), "{text}");
         assert_plausible(&read_image(f), 900, 700);
     }
-    assert!(!fit_dir.join("j6_section_y0.png").exists(), "only the asked-for sections");
+    assert!(
+        !fit_dir.join("j6_section_y0.png").exists(),
+        "only the asked-for sections"
+    );
     let (a, b) = (read_image(&x0), read_image(&x2));
     let differing = a.pixels.iter().zip(&b.pixels).filter(|(p, q)| p != q).count();
     assert!(differing > 5000, "x = 0 and x = 2 differ in only {differing} pixels");
 
     // A plane between cube centres draws the layer holding it: x = 1.2 is in the x = 2 layer
     // (floor(1.2 / 2 + 1/2) = 1), so only the title differs from x = 2.
-    succeeds(&["plot", "--map", s(small_map()), "--out", s(&fit_dir), "--section", "x=1.2"]);
+    succeeds(&[
+        "plot",
+        "--map",
+        s(small_map()),
+        "--out",
+        s(&fit_dir),
+        "--section",
+        "x=1.2",
+    ]);
     assert_plausible(&read_image(&fit_dir.join("j6_section_x1.2.png")), 900, 700);
 
     // Fitted, the best cube is viridis(1); fixed at 0–1 (max D < 1) only the colour bar is.
     let fixed_dir = dir.path().join("fixed");
     let text = succeeds(&[
-        "plot", "--map", s(small_map()), "--out", s(&fixed_dir), "--section", "x=0", "--colour-range", "fixed",
+        "plot",
+        "--map",
+        s(small_map()),
+        "--out",
+        s(&fixed_dir),
+        "--section",
+        "x=0",
+        "--colour-range",
+        "fixed",
     ]);
     assert_eq!(printed_range(&text), (0.0, 1.0));
     let fixed = read_image(&fixed_dir.join("j6_section_x0.png"));
     let top = viridis(1.0);
     let (fit_top, fixed_top) = (a.count_near(top, 3), fixed.count_near(top, 3));
-    assert!(fit_top > fixed_top + 100, "viridis(1) pixels: fit {fit_top}, fixed {fixed_top}");
+    assert!(
+        fit_top > fixed_top + 100,
+        "viridis(1) pixels: fit {fit_top}, fixed {fixed_top}"
+    );
 
     // A plane with no cube is bad input naming the map's extent.
-    let err = exits(&["plot", "--map", s(small_map()), "--out", s(&fixed_dir), "--section", "x=99"], 2);
+    let err = exits(
+        &[
+            "plot",
+            "--map",
+            s(small_map()),
+            "--out",
+            s(&fixed_dir),
+            "--section",
+            "x=99",
+        ],
+        2,
+    );
     assert!(err.is_empty());
-    let out = common::dexspace(&["plot", "--map", s(small_map()), "--out", s(&fixed_dir), "--section", "q=1"]);
+    let out = common::dexspace(&[
+        "plot",
+        "--map",
+        s(small_map()),
+        "--out",
+        s(&fixed_dir),
+        "--section",
+        "q=1",
+    ]);
     assert_eq!(out.status.code(), Some(2));
 }
 
@@ -111,8 +160,20 @@ fn map_plot_and_plot_write_different_files_into_one_folder() {
     let figs = dir.path().join("figs");
     let a = dir.path().join("a.dexmap");
     succeeds(&[
-        "map", "--lock", "6=149", "--voxel", "2", "--samples", "20000", "--step", "120", "--quiet", "--out", s(&a),
-        "--plot", s(&figs),
+        "map",
+        "--lock",
+        "6=149",
+        "--voxel",
+        "2",
+        "--samples",
+        "20000",
+        "--step",
+        "120",
+        "--quiet",
+        "--out",
+        s(&a),
+        "--plot",
+        s(&figs),
     ]);
     let a_space = figs.join("a_dexterity_space.png");
     let before = std::fs::read(&a_space).unwrap();
@@ -148,7 +209,16 @@ fn plan_and_compare_draw_figs_10_and_11() {
     let map = s(small_map());
     // Start and goal differ in every coordinate, so no axis plane holds the path: 3D.
     let v = json_of(&[
-        "plan", "--map", map, "--start", "0,6,-3", "--goal", "2,-2,2", "--plot", s(&figs), "--json",
+        "plan",
+        "--map",
+        map,
+        "--start",
+        "0,6,-3",
+        "--goal",
+        "2,-2,2",
+        "--plot",
+        s(&figs),
+        "--json",
     ]);
     assert!(!planar(&v["path"]));
     let files: Vec<PathBuf> = v["figures"]
@@ -159,7 +229,10 @@ fn plan_and_compare_draw_figs_10_and_11() {
         .collect();
     assert_eq!(
         files,
-        [figs.join("j6_plan_fig10_paths.png"), figs.join("j6_plan_fig11_dexterity_along_paths.png")]
+        [
+            figs.join("j6_plan_fig10_paths.png"),
+            figs.join("j6_plan_fig11_dexterity_along_paths.png")
+        ]
     );
     let fig10 = read_image(&files[0]);
     assert_plausible(&fig10, 900, 700);
@@ -168,7 +241,17 @@ fn plan_and_compare_draw_figs_10_and_11() {
 
     // Plain A* between two points of the plane x = 0: drawn in 2D when its path stays there.
     let v = json_of(&[
-        "plan", "--map", map, "--start", "0,6,-2", "--goal", "0,-2,2", "--cost", "plain", "--plot", s(&figs),
+        "plan",
+        "--map",
+        map,
+        "--start",
+        "0,6,-2",
+        "--goal",
+        "0,-2,2",
+        "--cost",
+        "plain",
+        "--plot",
+        s(&figs),
         "--json",
     ]);
     let fig10 = read_image(&figs.join("j6_plan_fig10_paths.png"));
@@ -180,13 +263,29 @@ fn plan_and_compare_draw_figs_10_and_11() {
         assert!(panels > 10_000);
     }
 
-    let text = succeeds(&["compare", "--map", map, "--start", "0,6,-3", "--goal", "0,-3,1", "--plot", s(&figs)]);
-    for name in ["j6_compare_fig10_paths.png", "j6_compare_fig11_dexterity_along_paths.png"] {
+    let text = succeeds(&[
+        "compare",
+        "--map",
+        map,
+        "--start",
+        "0,6,-3",
+        "--goal",
+        "0,-3,1",
+        "--plot",
+        s(&figs),
+    ]);
+    for name in [
+        "j6_compare_fig10_paths.png",
+        "j6_compare_fig11_dexterity_along_paths.png",
+    ] {
         let f = figs.join(name);
         assert!(text.contains(s(&f)), "{text}");
         assert_plausible(&read_image(&f), 900, 700);
     }
-    assert!(figs.join("j6_plan_fig10_paths.png").exists(), "compare keeps plan's figures");
+    assert!(
+        figs.join("j6_plan_fig10_paths.png").exists(),
+        "compare keeps plan's figures"
+    );
 }
 
 #[test]
@@ -196,7 +295,9 @@ fn paths_in_a_plane_are_cased_in_their_colour_and_filled_by_value() {
     let cells: Vec<(f64, f64, f64)> = (-4..=4)
         .flat_map(|u| (-4..=4).map(move |v| (f64::from(u), f64::from(v), 0.1 * f64::from(u + 4))))
         .collect();
-    let nodes: Vec<[f64; 2]> = (0..=8).map(|k| [f64::from(k) - 4.0, 0.5 * f64::from(k) - 2.0]).collect();
+    let nodes: Vec<[f64; 2]> = (0..=8)
+        .map(|k| [f64::from(k) - 4.0, 0.5 * f64::from(k) - 2.0])
+        .collect();
     // D = 0 on the first four nodes, 1 on the rest: segments of both end colours.
     let values: Vec<f64> = (0..=8).map(|k| if k < 4 { 0.0 } else { 1.0 }).collect();
     let casing = RGBColor(200, 30, 160);
@@ -222,7 +323,11 @@ fn paths_in_a_plane_are_cased_in_their_colour_and_filled_by_value() {
     .unwrap();
     let image = read_image(&path);
     assert_plausible(&image, 900, 700);
-    assert!(image.count_near(casing, 0) > 300, "casing: {}", image.count_near(casing, 0));
+    assert!(
+        image.count_near(casing, 0) > 300,
+        "casing: {}",
+        image.count_near(casing, 0)
+    );
     assert!(image.count_near(report::START_COLOR, 0) > 60, "start marker");
     assert!(image.count_near(report::GOAL_COLOR, 0) > 60, "goal marker");
     // The value-coloured segments, far more pixels of either end colour than the colour bar has.

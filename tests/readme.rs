@@ -211,12 +211,9 @@ fn options(help: &str) -> Vec<OptionHelp> {
 fn states_default(option: &OptionHelp, usage: &str) -> bool {
     let text = option.text.to_lowercase();
     let required = usage.contains(&format!(" {} <", option.flag));
-    required
-        || text.contains("[default:")
-        || text.contains("default")
-        || text.contains("without it")
-        || text.contains("when not given")
-        || text.contains("if not given")
+    // A list option (repeatable) defaults to empty; anything else names its default,
+    // through clap (`[default: …]`) or in words (`default: none, not written`).
+    required || text.contains("default") || text.contains("repeatable")
 }
 
 #[test]
@@ -246,7 +243,12 @@ fn help_states_every_default() {
         );
         for option in found.iter().filter(|o| o.takes_value) {
             if !states_default(option, &usage) {
-                missing.push(format!("dexspace {} {}: {}", command.join(" "), option.flag, option.text));
+                missing.push(format!(
+                    "dexspace {} {}: {}",
+                    command.join(" "),
+                    option.flag,
+                    option.text
+                ));
             }
         }
     }
@@ -275,4 +277,9 @@ fn the_help_parser_reads_clap_layouts() {
         text: "Write the path".to_string(),
     };
     assert!(!states_default(&bare, usage));
+    let stated = OptionHelp {
+        text: "Write the path (default: none, not written)".to_string(),
+        ..bare
+    };
+    assert!(states_default(&stated, usage));
 }

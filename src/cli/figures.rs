@@ -196,7 +196,10 @@ pub(crate) fn map_figures(dir: &Path, map: &DexterityMap, figures: &MapFigures) 
         if cells.is_empty() {
             if asked {
                 let (low, high) = extent(&points, section.axis);
-                bail!("--section {name}={}: no cube of the map lies in that plane (its cubes span {name} = {low}..{high} m)", section.value);
+                bail!(
+                    "--section {name}={}: no cube of the map lies in that plane (its cubes span {name} = {low}..{high} m)",
+                    section.value
+                );
             }
             continue;
         }
@@ -320,7 +323,10 @@ fn plane_paths(
         [others[0], others[1]]
     };
     let (cells, _) = section_cells(map, Section { axis, value });
-    let projected: Vec<Vec<[f64; 2]>> = plans.iter().map(|p| p.plan.points.iter().map(project).collect()).collect();
+    let projected: Vec<Vec<[f64; 2]>> = plans
+        .iter()
+        .map(|p| p.plan.points.iter().map(project).collect())
+        .collect();
     let paths: Vec<PlanePath> = plans
         .iter()
         .zip(&projected)

@@ -18,17 +18,17 @@ pub(crate) struct FollowCmd {
     #[arg(long)]
     map: PathBuf,
     /// Robot file (.toml or .urdf) when the map's robot is not built in; it must be the
-    /// model the map was built for.
+    /// model the map was built for (default: the map's built-in robot).
     #[arg(long)]
     robot: Option<String>,
     /// The path: a CSV written by `dexspace plan --out` (header `x,y,z,D` or `x,y,z`, one
-    /// cube centre of the map per row, m).
+    /// cube centre of the map per row, m) (default: none, plan with --start/--goal).
     #[arg(long, conflicts_with_all = ["start", "goal"])]
     plan: Option<PathBuf>,
-    /// Plan from this point `x,y,z` (m) instead of reading a plan.
+    /// Plan from this point `x,y,z` (m) instead of reading a plan (default: none).
     #[arg(long, allow_hyphen_values = true)]
     start: Option<String>,
-    /// Goal point `x,y,z` (m) of the plan.
+    /// Goal point `x,y,z` (m) of the plan (default: none).
     #[arg(long, allow_hyphen_values = true)]
     goal: Option<String>,
     /// Planner settings (with --start/--goal), as for `dexspace plan`.
@@ -49,10 +49,11 @@ pub(crate) struct FollowCmd {
     /// Seed of the IK restarts.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Write the trajectory: `.csv` (columns s,x,y,z,alpha,beta,gamma,q…; degrees, m) or `.npy`.
+    /// Write the trajectory: `.csv` (columns s,x,y,z,alpha,beta,gamma,q…; degrees, m) or `.npy`
+    /// (default: none, not written).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Draw the joint angles (deg) against the arc length s (m) to this PNG.
+    /// Draw the joint angles (deg) against the arc length s (m) to this PNG (default: none, not drawn).
     #[arg(long)]
     plot: Option<PathBuf>,
     /// Print JSON.

@@ -26,10 +26,12 @@ pub(crate) struct MapArgs {
     /// Cube side l (m).
     #[arg(long, default_value = "1", value_parser = parse_voxel, allow_negative_numbers = true)]
     pub(crate) voxel: VoxelSize,
-    /// Euler-grid step Δ (deg): attitudes (360/Δ)^3, 125 for 72 (the paper's).
+    /// Euler-grid step Δ (deg): attitudes (360/Δ)^3, 125 for 72 (the paper's)
+    /// [default: 72 for --task pose, unless --attitudes is given].
     #[arg(long, conflicts_with = "attitudes")]
     pub(crate) step: Option<f64>,
-    /// Attitude set: `euler:DEG` or `uniform:N` (super-Fibonacci SO(3) points).
+    /// Attitude set: `euler:DEG` or `uniform:N` (super-Fibonacci SO(3) points)
+    /// [default: euler:72, i.e. --step 72].
     #[arg(long)]
     pub(crate) attitudes: Option<String>,
     /// Monte Carlo samples of the workspace.
@@ -126,10 +128,10 @@ pub(crate) struct WorkspaceCmd {
     /// Seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Output points: `.csv` (header x,y,z) or `.npy` (N×3 float64), metres.
+    /// Output points: `.csv` (header x,y,z) or `.npy` (N×3 float64), metres (default: none, not written).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Also draw the paper's Fig. 5 (3D scatter) to this PNG.
+    /// Also draw the paper's Fig. 5 (3D scatter) to this PNG (default: none, not drawn).
     #[arg(long)]
     plot: Option<PathBuf>,
     /// Print JSON.
@@ -239,7 +241,8 @@ pub(crate) struct MapCmd {
     #[arg(long)]
     out: PathBuf,
     /// Also write the paper's Figs. 6–9 into this directory (created if missing), named
-    /// after the --out stem (`<stem>_dexterity_space.png`, `<stem>_section_x0.png`, …).
+    /// after the --out stem (`<stem>_dexterity_space.png`, `<stem>_section_x0.png`, …)
+    /// (default: none, no figures).
     #[arg(long, value_name = "DIR")]
     plot: Option<PathBuf>,
     #[command(flatten)]
@@ -253,7 +256,8 @@ pub(crate) struct MapCmd {
     /// Build one shard of the attitudes into a shard file for `dexspace merge`.
     #[command(flatten)]
     shard: super::shard::ShardArgs,
-    /// Save finished attitude blocks here; the same command run again resumes from them.
+    /// Save finished attitude blocks here; the same command run again resumes from them
+    /// (default: none, no checkpoints).
     #[arg(long, value_name = "DIR")]
     checkpoint: Option<PathBuf>,
 }

@@ -520,7 +520,8 @@ impl EndpointArgs {
 pub(crate) struct PlotArgs {
     /// Draw Figs. 10–11 into this directory (created if missing): the paths coloured by D
     /// (in their plane when they lie in one, else in 3D) and D along them, named
-    /// `<map stem>_plan_fig10_paths.png` (`_compare_` for compare) and `…_fig11_dexterity_along_paths.png`.
+    /// `<map stem>_plan_fig10_paths.png` (`_compare_` for compare) and
+    /// `…_fig11_dexterity_along_paths.png` (default: none, no figures).
     #[arg(long, value_name = "DIR")]
     plot: Option<PathBuf>,
     #[command(flatten)]
@@ -577,10 +578,10 @@ pub(crate) struct PlanCmd {
     #[command(flatten)]
     planner: PlannerArgs,
     /// Plan only through cubes where this attitude `alpha,beta,gamma` (deg, Z-Y-X) was
-    /// reached (start and goal included).
+    /// reached (start and goal included) (default: none, any attitude).
     #[arg(long, allow_hyphen_values = true)]
     attitude: Option<String>,
-    /// Write the path as CSV (x,y,z,D) or .npy.
+    /// Write the path as CSV (x,y,z,D) or .npy (default: none, not written).
     #[arg(long)]
     out: Option<PathBuf>,
     #[command(flatten)]
@@ -634,9 +635,13 @@ impl PlanCmd {
         } else {
             "improved A*"
         };
-        let figures = self
-            .plot
-            .draw(&map, &self.endpoints, "plan", &[labelled(&planned, label)], (start, goal))?;
+        let figures = self.plot.draw(
+            &map,
+            &self.endpoints,
+            "plan",
+            &[labelled(&planned, label)],
+            (start, goal),
+        )?;
         if self.json {
             let mut v = planned_json(&planned)?;
             v["figures"] = json!(figures);
@@ -705,7 +710,9 @@ impl CompareCmd {
         if let Ok(i) = &improved {
             plans.insert(0, labelled(i, "improved A*"));
         }
-        let figures = self.plot.draw(&map, &self.endpoints, "compare", &plans, (start, goal))?;
+        let figures = self
+            .plot
+            .draw(&map, &self.endpoints, "compare", &plans, (start, goal))?;
         if self.json {
             let mut v = json!({"plain": planned_json(&plain)?, "figures": figures});
             match &improved {

@@ -16,10 +16,11 @@ const MIN_VARIABLE: &str = "SLURM_ARRAY_TASK_MIN";
 pub(crate) struct ShardArgs {
     /// Compute only shard I of N (0-based), e.g. `3/8`, into a part for `dexspace merge`;
     /// `auto` takes I from SLURM_ARRAY_TASK_ID or JOB_COMPLETION_INDEX and N from
-    /// SLURM_ARRAY_TASK_COUNT or --shards.
+    /// SLURM_ARRAY_TASK_COUNT or --shards (default: none, the whole job).
     #[arg(long, value_name = "I/N|auto")]
     pub(crate) shard: Option<String>,
-    /// Number of shards for `--shard auto` (Kubernetes: the Job's `completions`).
+    /// Number of shards for `--shard auto` (Kubernetes: the Job's `completions`)
+    /// (default: SLURM_ARRAY_TASK_COUNT).
     #[arg(long, value_name = "N", requires = "shard")]
     pub(crate) shards: Option<usize>,
 }

@@ -44,7 +44,8 @@ pub(crate) struct SurveyCmd {
     /// Cube side l (m).
     #[arg(long, default_value_t = DEFAULT_VOXEL)]
     voxel: f64,
-    /// Euler-grid step Δ (deg) for the attitudes: (360/Δ)^3 of them.
+    /// Euler-grid step Δ (deg) for the attitudes: (360/Δ)^3 of them (default: none, the
+    /// --attitudes set).
     #[arg(long, conflicts_with = "attitudes")]
     step: Option<f64>,
     /// Attitude set: `euler:DEG` or `uniform:N` [default: uniform:64].

@@ -25,10 +25,11 @@ pub struct ViewCmd {
     /// A planned path (CSV from `plan --out`, header `x,y,z,D` or `x,y,z`). Repeatable.
     #[arg(long)]
     plan: Vec<PathBuf>,
-    /// A trajectory (CSV from `follow --out`: s,x,y,z,alpha,beta,gamma,q…) to draw the arm along.
+    /// A trajectory (CSV from `follow --out`: s,x,y,z,alpha,beta,gamma,q…) to draw the arm
+    /// along (default: none, no arm).
     #[arg(long)]
     trajectory: Option<PathBuf>,
-    /// The robot file, if the map's robot is not built in.
+    /// The robot file, if the map's robot is not built in (default: the map's built-in robot).
     #[arg(long)]
     robot: Option<String>,
     /// Output page (.html).

@@ -472,13 +472,21 @@ pub(crate) fn draw_valued_path(
     canvas.draw(&PathElement::new(pixels.to_vec(), color.stroke_width(CASING_WIDTH)))?;
     for (pair, value) in pixels.windows(2).zip(values.windows(2)) {
         let mean = 0.5 * (value[0] + value[1]);
-        let ink = if mean.is_nan() { MISSING } else { super::colormap::viridis_scaled(mean, range) };
+        let ink = if mean.is_nan() {
+            MISSING
+        } else {
+            super::colormap::viridis_scaled(mean, range)
+        };
         canvas.draw(&PathElement::new(pair.to_vec(), ink.stroke_width(VALUE_LINE_WIDTH)))?;
     }
     if pixels.len() <= MAX_MARKERS {
         let radius = (fonts.unit * 0.6).round().max(3.0) as i32;
         for (&pixel, &value) in pixels.iter().zip(values) {
-            let fill = if value.is_nan() { MISSING } else { super::colormap::viridis_scaled(value, range) };
+            let fill = if value.is_nan() {
+                MISSING
+            } else {
+                super::colormap::viridis_scaled(value, range)
+            };
             draw_marker(canvas, Marker::Circle, pixel, radius, fill, Some(color))?;
         }
     }

@@ -165,7 +165,9 @@ fn check(figure_name: &'static str, figure: &PlaneFigure) -> Result<(), ReportEr
     }
     if let Some((cells, side)) = figure.background {
         if !(side.is_finite() && side > 0.0) {
-            return Err(invalid(format!("background cell size {side} must be positive and finite")));
+            return Err(invalid(format!(
+                "background cell size {side} must be positive and finite"
+            )));
         }
         if let Some(i) = cells
             .iter()

@@ -307,7 +307,14 @@ pub fn heatmap_table(
         let layout = TableLayout::new(&table, row_labels, col_labels, options, &fonts)?;
         draw_cells(&table, &layout, values, range, options, &fonts)?;
         draw_table_labels(&table, &layout, row_labels, col_labels, options, &fonts)?;
-        draw_colorbar(&strip, range, colorbar_label, &fonts, layout.top, layout.y_at(layout.rows))
+        draw_colorbar(
+            &strip,
+            range,
+            colorbar_label,
+            &fonts,
+            layout.top,
+            layout.y_at(layout.rows),
+        )
     })
 }
 
@@ -506,7 +513,10 @@ fn draw_cells(
         }
     }
     table.draw(&Rectangle::new(
-        [(layout.left, layout.top), (layout.x_at(layout.cols), layout.y_at(layout.rows))],
+        [
+            (layout.left, layout.top),
+            (layout.x_at(layout.cols), layout.y_at(layout.rows)),
+        ],
         INK.stroke_width(1),
     ))?;
     Ok(())
@@ -535,7 +545,9 @@ fn draw_table_labels(
             VPos::Center,
         )?;
     }
-    let every = ((f64::from(layout.col_label_width + gap)) / layout.cell_w).ceil().max(1.0) as usize;
+    let every = ((f64::from(layout.col_label_width + gap)) / layout.cell_w)
+        .ceil()
+        .max(1.0) as usize;
     for (c, label) in col_labels.iter().enumerate().step_by(every) {
         let x = (layout.x_at(c as i32) + layout.x_at(c as i32 + 1)) / 2;
         text(
