@@ -340,6 +340,9 @@ pub(crate) fn plan_between(
     Ok(Err(explain_no_path(space, &result, &options, (s, g), snapped)?))
 }
 
+/// The start and goal cubes, and the endpoints --snap moved.
+type Resolved = ((GridKey, GridKey), Vec<Snapped>);
+
 /// The cubes of the start and goal, snapped when `snap` is `Some(true)`; an endpoint that
 /// cannot be used is a "no" result (with a hint at --snap when the command has it, i.e.
 /// `snap` is `Some(false)`), a non-finite one an error.
@@ -348,7 +351,7 @@ fn resolve_endpoints(
     ends: [[f64; 3]; 2],
     cost: &CostModel,
     snap: Option<bool>,
-) -> Result<std::result::Result<((GridKey, GridKey), Vec<Snapped>), NoPlan>> {
+) -> Result<std::result::Result<Resolved, NoPlan>> {
     let mut snapped = Vec::new();
     let mut keys = Vec::new();
     for (role, point) in [(Endpoint::Start, ends[0]), (Endpoint::Goal, ends[1])] {

@@ -43,7 +43,7 @@ mod plots;
 
 use std::path::PathBuf;
 
-pub use paths2d::{PlaneFigure, PlanePath, common_plane, paths2d, plane_name};
+pub use paths2d::{PlaneFigure, PlanePath, SectionCell, common_plane, paths2d, plane_name};
 pub use plot3d::{GOAL_COLOR, PathsOptions, START_COLOR, ScatterOptions, View, format_point, paths3d, scatter3d};
 pub use plots::{SeriesOptions, TableOptions, heatmap_section, heatmap_table, series};
 pub use plotters::style::RGBColor;

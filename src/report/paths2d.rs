@@ -17,6 +17,9 @@ use super::{FigureOptions, ReportError};
 /// Opacity of the background section cells, so the paths stand out on them.
 const BACKGROUND_OPACITY: f64 = 0.35;
 
+/// A cell of a section: its centre `(u, v)` in the plane (m) and its value.
+pub type SectionCell = (f64, f64, f64);
+
 /// One path of [`paths2d`].
 #[derive(Clone, Copy, Debug)]
 pub struct PlanePath<'a> {
@@ -41,7 +44,7 @@ pub struct PlaneFigure<'a> {
     pub axis_labels: [&'a str; 2],
     /// Section cells `(u, v, value)` of side `.1` (m), drawn faint under the paths; NaN
     /// cells stay white. `None` draws the paths alone.
-    pub background: Option<(&'a [(f64, f64, f64)], f64)>,
+    pub background: Option<(&'a [SectionCell], f64)>,
     /// The paths.
     pub paths: &'a [PlanePath<'a>],
     /// Start and goal `(u, v)` (m) and their legend labels.
