@@ -14,6 +14,7 @@ mod kin;
 mod map;
 mod merge;
 mod plan;
+mod plan_between;
 mod progress;
 mod shard;
 mod survey;
