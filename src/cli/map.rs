@@ -31,12 +31,12 @@ pub(crate) struct MapArgs {
     /// Cube side l (m).
     #[arg(long, default_value = "1", value_parser = parse_voxel, allow_negative_numbers = true)]
     pub(crate) voxel: VoxelSize,
-    /// Euler-grid step Δ (deg) of the pose task: attitudes (360/Δ)^3, 125 for 72.
-    /// Default with neither --step nor --attitudes: 72 (the paper's).
+    /// Euler-grid step Δ (deg) of the pose task: attitudes (360/Δ)^3, 125 for 72 (the
+    /// paper's) [default: 72 for --task pose, unless --attitudes is given].
     #[arg(long, conflicts_with = "attitudes")]
     pub(crate) step: Option<f64>,
-    /// Attitude set of the pose task: `euler:DEG` or `uniform:N` (super-Fibonacci
-    /// SO(3) points). Default: `euler:72`.
+    /// Attitude set of the pose task: `euler:DEG` or `uniform:N` (super-Fibonacci SO(3)
+    /// points) [default: euler:72, i.e. --step 72].
     #[arg(long)]
     pub(crate) attitudes: Option<String>,
     /// Tool z directions of the axis task: N spherical Fibonacci directions, the
@@ -176,10 +176,10 @@ pub(crate) struct WorkspaceCmd {
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Output points: `.csv` (header x,y,z) or `.npy` (N×3 float64), metres; `-` writes
-    /// the CSV to stdout.
+    /// the CSV to stdout (default: none, not written).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Also draw the paper's Fig. 5 (3D scatter) to this PNG.
+    /// Also draw the paper's Fig. 5 (3D scatter) to this PNG (default: none, not drawn).
     #[arg(long)]
     plot: Option<PathBuf>,
     /// Print JSON.
@@ -299,9 +299,13 @@ pub(crate) struct MapCmd {
     /// Output map file (.dexmap).
     #[arg(long)]
     out: PathBuf,
-    /// Also write the paper's Figs. 6–9 into this directory.
-    #[arg(long)]
+    /// Also write the paper's Figs. 6–9 into this directory (created if missing), named
+    /// after the --out stem (`<stem>_dexterity_space.png`, `<stem>_section_x0.png`, …)
+    /// (default: none, no figures).
+    #[arg(long, value_name = "DIR")]
     plot: Option<PathBuf>,
+    #[command(flatten)]
+    figures: super::figures::FigureArgs,
     /// No progress bars.
     #[arg(long)]
     quiet: bool,
@@ -311,7 +315,8 @@ pub(crate) struct MapCmd {
     /// Build one shard of the attitudes into a shard file for `dexspace merge`.
     #[command(flatten)]
     shard: super::shard::ShardArgs,
-    /// Save finished attitude blocks here; the same command run again resumes from them.
+    /// Save finished attitude blocks here; the same command run again resumes from them
+    /// (default: none, no checkpoints).
     #[arg(long, value_name = "DIR")]
     checkpoint: Option<PathBuf>,
 }
@@ -386,11 +391,6 @@ impl MapCmd {
         let model = self.robot.load()?;
         let settings = self.map.settings_for(&model)?;
         output_path(&self.out, "--out")?;
-        if let Some(dir) = &self.plot
-            && !dir.is_dir()
-        {
-            bail!("--plot `{}`: directory does not exist", dir.display());
-        }
         let warnings: Vec<String> = task_warning(&model, settings.attitudes.task()).into_iter().collect();
         for w in &warnings {
             eprintln!("warning: {w}");
@@ -415,7 +415,9 @@ impl MapCmd {
         policy::staged(|| -> Result<()> {
             mapfile::save(&map, &self.out)?;
             if let Some(dir) = &self.plot {
-                super::figures::map_figures(dir, &map, "")?;
+                super::figures::create_dir(dir, "--plot")?;
+                let stem = super::figures::stem_of(&self.out);
+                super::figures::map_figures(dir, &map, &self.figures.for_map(&stem))?;
             }
             Ok(())
         })?;
@@ -651,18 +653,29 @@ pub(crate) struct PlotCmd {
     /// Map file.
     #[arg(long)]
     map: PathBuf,
-    /// Output directory for the figures.
-    #[arg(long)]
+    /// Output directory for the figures (created if missing); files are named after the
+    /// map's stem (`<stem>_dexterity_space.png`, `<stem>_section_x0.png`, …).
+    #[arg(long, value_name = "DIR")]
     out: PathBuf,
+    #[command(flatten)]
+    figures: super::figures::FigureArgs,
 }
 
 impl PlotCmd {
     pub(crate) fn run(self) -> Result<ExitCode> {
         let map = mapfile::load(&self.map)?;
-        if !self.out.is_dir() {
-            bail!("--out `{}`: directory does not exist", self.out.display());
-        }
-        let (written, _) = policy::staged(|| super::figures::map_figures(&self.out, &map, ""))?;
+        super::figures::create_dir(&self.out, "--out")?;
+        let stem = super::figures::stem_of(&self.map);
+        let figures = self.figures.for_map(&stem);
+        let (written, _) = policy::staged(|| super::figures::map_figures(&self.out, &map, &figures))?;
+        let (low, high) = figures.colour.of(&map);
+        outln!(
+            "colour range of D: {low} to {high} ({})",
+            match figures.colour {
+                super::figures::ColourRange::Fit => "fitted to the map",
+                super::figures::ColourRange::Fixed => "fixed",
+            }
+        );
         for w in written {
             outln!("wrote {}", w.display());
         }

@@ -1,14 +1,16 @@
 //! `plan` and `compare`.
 
 use super::args::{output_path, parse_numbers};
+pub(crate) use super::plan_between::plan_between;
+use super::plan_between::{NoPlan, Planned, point_text};
 use anyhow::{Result, anyhow, bail};
 use clap::ValueEnum;
 use dexspace::dexterity::DexterityMap;
 use dexspace::io::{mapfile, plan_csv};
 use dexspace::math::euler_zyx;
 use dexspace::planner::{
-    self, AttitudeConstrained, CostModel, DEFAULT_K, DEFAULT_LAMBDA, DexteritySpace, Endpoint, EndpointError, Plan,
-    QIn, SearchKind, SearchOptions, SearchResult, Snapped,
+    self, AttitudeConstrained, CostModel, DEFAULT_K, DEFAULT_LAMBDA, DexteritySpace, Plan, QIn, SearchKind,
+    SearchOptions, SearchResult, Snapped,
 };
 use serde_json::json;
 use std::path::PathBuf;
@@ -206,225 +208,6 @@ pub(crate) fn space_of(map: &DexterityMap, attitude: Option<usize>) -> Result<Sp
     })
 }
 
-fn point_text(p: [f64; 3]) -> String {
-    format!("({:.3}, {:.3}, {:.3}) m", p[0], p[1], p[2])
-}
-
-/// `k` as the shortest decimal text (at least 3 decimals' worth) whose value does not
-/// exceed `k`, so the suggested `--k` still connects start and goal.
-pub(crate) fn k_text(k: f64) -> String {
-    for digits in 3..=17 {
-        let scale = 10f64.powi(digits);
-        for candidate in [k, (k * scale).floor() / scale] {
-            let text = format!("{candidate:.prec$}", prec = digits as usize);
-            let text = text.trim_end_matches('0').trim_end_matches('.').to_string();
-            if text.parse::<f64>().is_ok_and(|v| v <= k && v > 0.0) {
-                return text;
-            }
-        }
-    }
-    format!("{k}")
-}
-
-/// The command line of this run with `--k` set to `k` (other arguments kept, shell-quoted).
-pub(crate) fn command_with_k(k: &str) -> String {
-    let mut args: Vec<String> = std::env::args().skip(1).collect();
-    let mut out = vec!["dexspace".to_string()];
-    let mut i = 0;
-    while i < args.len() {
-        if args[i] == "--k" {
-            i += 2;
-            continue;
-        }
-        if args[i].starts_with("--k=") {
-            i += 1;
-            continue;
-        }
-        out.push(std::mem::take(&mut args[i]));
-        i += 1;
-    }
-    out.push("--k".to_string());
-    out.push(k.to_string());
-    out.iter()
-        .map(|a| {
-            if !a.is_empty() && a.chars().all(|c| c.is_ascii_alphanumeric() || "-_.,/=:+@".contains(c)) {
-                a.clone()
-            } else {
-                format!("'{}'", a.replace('\'', r"'\''"))
-            }
-        })
-        .collect::<Vec<_>>()
-        .join(" ")
-}
-
-/// A "no" result of planning (exit 1): why, and what would work.
-#[derive(Debug, Clone, serde::Serialize)]
-pub(crate) struct NoPlan {
-    /// `no-endpoint` (an endpoint cannot be used) or `no-path`.
-    pub(crate) outcome: &'static str,
-    /// One line for the user.
-    pub(crate) message: String,
-    /// The threshold searched with, if any.
-    pub(crate) k: Option<f64>,
-    /// The largest k that connects start and goal (widest path), when known.
-    pub(crate) widest_k: Option<f64>,
-    /// A command line that would find a path.
-    pub(crate) suggestion: Option<String>,
-    /// Endpoints moved by --snap.
-    pub(crate) snapped: Vec<Snapped>,
-    /// Nodes expanded by the search, if it ran.
-    pub(crate) expanded: Option<usize>,
-}
-
-/// A plan found, with the settings that found it.
-#[derive(Debug, Clone)]
-pub(crate) struct Planned {
-    pub(crate) plan: Plan,
-    pub(crate) options: SearchOptions,
-    /// Whether k came from `--k auto`.
-    pub(crate) auto_k: bool,
-    pub(crate) snapped: Vec<Snapped>,
-}
-
-/// Resolves the endpoints (snapping if `snap` is `Some(true)`), the threshold (`auto` or fixed) and plans.
-/// Unusable endpoints, no k and no path are "no" results; bad input is an error.
-pub(crate) fn plan_between(
-    space: &dyn DexteritySpace,
-    start: [f64; 3],
-    goal: [f64; 3],
-    planner_args: &PlannerArgs,
-    default_k: KArg,
-    snap: Option<bool>,
-) -> Result<std::result::Result<Planned, NoPlan>> {
-    // `None`: the command has no --snap, so no hint to use it.
-    let (snap, hint_snap) = (snap == Some(true), snap == Some(false));
-    let k_arg = planner_args.k.unwrap_or(default_k);
-    let base = planner_args.options_with_k(match k_arg {
-        KArg::Value(k) => k,
-        KArg::Auto => DEFAULT_K,
-    })?;
-    let mut snapped = Vec::new();
-    let mut keys = Vec::new();
-    for (role, point) in [(Endpoint::Start, start), (Endpoint::Goal, goal)] {
-        let found = if snap {
-            planner::snap_endpoint(space, role, point, &base.cost).map(|s| {
-                if s.moved.is_some() {
-                    snapped.push(s);
-                }
-                s.key
-            })
-        } else {
-            planner::snap_point(space, role, point, &base.cost)
-        };
-        match found {
-            Ok(key) => keys.push(key),
-            Err(e) => match e.endpoint() {
-                Some((_, EndpointError::NonFinite { .. })) | None => bail!("{e}"),
-                Some((_, err)) => {
-                    let hint = if err.nearest().is_some() && hint_snap {
-                        "; rerun with --snap to move it there"
-                    } else {
-                        ""
-                    };
-                    return Ok(Err(NoPlan {
-                        outcome: "no-endpoint",
-                        message: format!("{e}{hint}"),
-                        k: None,
-                        widest_k: None,
-                        suggestion: None,
-                        snapped,
-                        expanded: None,
-                    }));
-                }
-            },
-        }
-    }
-    let (s, g) = (keys[0], keys[1]);
-    let widest = |space: &dyn DexteritySpace| planner::widest_k(space, s, g).map_err(|e| anyhow!("{e}"));
-    let options = match (k_arg, base.cost) {
-        (_, CostModel::Plain) | (KArg::Value(_), _) => base,
-        (KArg::Auto, cost) => match planner::auto_k(space, s, g).map_err(|e| anyhow!("{e}"))? {
-            Some(k) => SearchOptions {
-                cost: cost.with_k(k),
-                ..base
-            },
-            None => {
-                let w = widest(space)?;
-                return Ok(Err(NoPlan {
-                    outcome: "no-path",
-                    message: no_k_message(w),
-                    k: None,
-                    widest_k: w,
-                    suggestion: None,
-                    snapped,
-                    expanded: None,
-                }));
-            }
-        },
-    };
-    let result = planner::plan(space, s, g, &options).map_err(|e| anyhow!("{e}"))?;
-    if let SearchResult::Found(plan) = result {
-        return Ok(Ok(Planned {
-            plan,
-            options,
-            auto_k: matches!(k_arg, KArg::Auto) && options.cost != CostModel::Plain,
-            snapped,
-        }));
-    }
-    let mut no = NoPlan {
-        outcome: "no-path",
-        message: describe_failure(&result),
-        k: options.cost.k(),
-        widest_k: None,
-        suggestion: None,
-        snapped,
-        expanded: Some(result.expanded()),
-    };
-    // Reading A under A*: the threshold is what cut the path, and the widest path says by how much.
-    if let (CostModel::PaperA { k, .. }, SearchKind::AStar) = (options.cost, options.search) {
-        let w = widest(space)?;
-        no.widest_k = w;
-        match w {
-            Some(w) if w > 0.0 && w < k => {
-                let text = k_text(w);
-                let command = command_with_k(&text);
-                no.message = format!(
-                    "{}; no path keeps the cubes between start and goal at D ≥ {k}: the largest k that connects them is {text} (widest path); try: {command}",
-                    no.message
-                );
-                no.suggestion = Some(command);
-            }
-            w => no.message = format!("{}; {}", no.message, no_k_message(w)),
-        }
-    }
-    Ok(Err(no))
-}
-
-fn no_k_message(widest: Option<f64>) -> String {
-    match widest {
-        None => "start and goal are not connected through the workspace cubes of this space".to_string(),
-        Some(_) => "every path from start to goal crosses a cube with D = 0, so no threshold k > 0 connects them; `--cost plain` ignores dexterity".to_string(),
-    }
-}
-
-fn describe_failure(result: &SearchResult) -> String {
-    match result {
-        SearchResult::Found(_) => String::new(),
-        SearchResult::Unreachable { expanded } => {
-            format!("no path: the goal cannot be reached from the start ({expanded} cubes explored)")
-        }
-        SearchResult::Stuck { walked, reason } => format!(
-            "no path: the greedy walk got stuck ({}) after {} cubes at {}",
-            match reason {
-                planner::StuckReason::DeadEnd => "every neighbour already visited or not traversable".to_string(),
-                planner::StuckReason::StepLimit { limit } => format!("step limit {limit}"),
-            },
-            walked.node_count(),
-            walked.points.last().map_or_else(|| "?".to_string(), |p| point_text(*p)),
-        ),
-    }
-}
-
 fn snap_lines(snapped: &[Snapped]) {
     for s in snapped {
         outln!(
@@ -477,6 +260,62 @@ impl EndpointArgs {
     }
 }
 
+/// `--plot DIR` of `plan` and `compare`.
+#[derive(Debug, clap::Args)]
+pub(crate) struct PlotArgs {
+    /// Draw Figs. 10–11 into this directory (created if missing): the paths coloured by D
+    /// (in their plane when they lie in one, else in 3D) and D along them, named
+    /// `<map stem>_plan_fig10_paths.png` (`_compare_` for compare) and
+    /// `…_fig11_dexterity_along_paths.png` (default: none, no figures).
+    #[arg(long, value_name = "DIR")]
+    plot: Option<PathBuf>,
+    #[command(flatten)]
+    colour: super::figures::ColourArg,
+}
+
+impl PlotArgs {
+    /// Creates the folder before any work, as `demo` does.
+    fn prepare(&self) -> Result<()> {
+        match &self.plot {
+            Some(dir) => super::figures::create_dir(dir, "--plot"),
+            None => Ok(()),
+        }
+    }
+
+    /// Draws `plans` when --plot is given; the files written.
+    fn draw(
+        &self,
+        map: &DexterityMap,
+        endpoints: &EndpointArgs,
+        command: &str,
+        plans: &[super::figures::LabelledPlan],
+        ends: ([f64; 3], [f64; 3]),
+    ) -> Result<Vec<PathBuf>> {
+        let Some(dir) = &self.plot else {
+            return Ok(Vec::new());
+        };
+        let stem = super::figures::stem_of(&endpoints.map);
+        super::figures::plan_figures(dir, map, &stem, command, plans, ends, self.colour.range)
+    }
+}
+
+/// Label and colour of a plan in the figures: plain A* as in the demo's Fig. 10, the
+/// improved planner in the second palette colour.
+fn labelled<'a>(planned: &'a Planned, label: &'a str) -> super::figures::LabelledPlan<'a> {
+    let index = usize::from(planned.options.cost != CostModel::Plain);
+    super::figures::LabelledPlan {
+        label,
+        plan: &planned.plan,
+        color: dexspace::report::colormap::palette(index),
+    }
+}
+
+fn figure_lines(figures: &[PathBuf]) {
+    for f in figures {
+        outln!("wrote {}", f.display());
+    }
+}
+
 #[derive(Debug, clap::Args)]
 pub(crate) struct PlanCmd {
     #[command(flatten)]
@@ -484,13 +323,15 @@ pub(crate) struct PlanCmd {
     #[command(flatten)]
     planner: PlannerArgs,
     /// Plan only through cubes where this attitude `alpha,beta,gamma` (deg, Z-Y-X) was
-    /// reached (start and goal included).
+    /// reached (start and goal included) (default: none, any attitude).
     #[arg(long, allow_hyphen_values = true)]
     attitude: Option<String>,
-    /// Write the path as CSV (x,y,z,D) or .npy.
+    /// Write the path as CSV (x,y,z,D) or .npy (default: none, not written).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Print JSON: {"length","nodes","mean_dexterity","min_dexterity","k","snapped","path":[[x,y,z,D],…]};
+    #[command(flatten)]
+    plot: PlotArgs,
+    /// Print JSON: {"length","nodes","mean_dexterity","min_dexterity","k","snapped","figures","path":[[x,y,z,D],…]};
     /// a "no" result prints {"outcome","message","widest_k","suggestion",…}.
     #[arg(long)]
     json: bool,
@@ -512,6 +353,7 @@ impl PlanCmd {
         if let Some(o) = &self.out {
             output_path(o, "--out")?;
         }
+        self.plot.prepare()?;
         let constraint = self
             .attitude
             .as_ref()
@@ -533,9 +375,22 @@ impl PlanCmd {
         if let Some(o) = &self.out {
             write_plan_csv(o, plan)?;
         }
+        let label = if planned.options.cost == CostModel::Plain {
+            "plain A*"
+        } else {
+            "improved A*"
+        };
+        let figures = self.plot.draw(
+            &map,
+            &self.endpoints,
+            "plan",
+            &[labelled(&planned, label)],
+            (start, goal),
+        )?;
         let task = map.header().task;
         if self.json {
             let mut v = planned_json(&planned)?;
+            v["figures"] = json!(figures);
             v["task"] = json!(task);
             outln!("{v}");
         } else {
@@ -562,6 +417,7 @@ impl PlanCmd {
             if let Some(o) = &self.out {
                 outln!("wrote {}", o.display());
             }
+            figure_lines(&figures);
         }
         Ok(ExitCode::SUCCESS)
     }
@@ -573,7 +429,9 @@ pub(crate) struct CompareCmd {
     endpoints: EndpointArgs,
     #[command(flatten)]
     planner: PlannerArgs,
-    /// Print JSON: {"plain","improved","cost_model",…}; "improved" is a "no" result
+    #[command(flatten)]
+    plot: PlotArgs,
+    /// Print JSON: {"plain","improved","cost_model","figures",…}; "improved" is a "no" result
     /// ({"outcome","message","widest_k",…}) when the improved planner finds no path.
     #[arg(long)]
     json: bool,
@@ -585,6 +443,7 @@ impl CompareCmd {
         if self.planner.cost == CostArg::Plain {
             bail!("--cost plain: compare runs plain A* against an improved cost model; choose paper-a or paper-b");
         }
+        self.plot.prepare()?;
         let snap = Some(self.endpoints.snap);
         let plain_args = PlannerArgs {
             cost: CostArg::Plain,
@@ -598,8 +457,15 @@ impl CompareCmd {
         };
         let improved = plan_between(&map, start, goal, &self.planner, KArg::Auto, snap)?;
         let p = &plain.plan;
+        let mut plans = vec![labelled(&plain, "plain A*")];
+        if let Ok(i) = &improved {
+            plans.insert(0, labelled(i, "improved A*"));
+        }
+        let figures = self
+            .plot
+            .draw(&map, &self.endpoints, "compare", &plans, (start, goal))?;
         if self.json {
-            let mut v = json!({"plain": planned_json(&plain)?});
+            let mut v = json!({"plain": planned_json(&plain)?, "figures": figures});
             match &improved {
                 Ok(i) => {
                     let c = planner::compare(p, &i.plan);
@@ -648,6 +514,7 @@ impl CompareCmd {
                 }
                 Err(_) => outln!("{:<10} no path", "improved"),
             }
+            figure_lines(&figures);
         }
         match improved {
             Ok(_) => Ok(ExitCode::SUCCESS),

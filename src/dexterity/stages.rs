@@ -7,8 +7,8 @@ use super::build::CubeSeeds;
 use super::driver::{Counters, Query, run_stage};
 use super::{BOUNDARY_SALT, Certificate, MapError, MapSettings, Progress, SEEDS_PER_CUBE, mix};
 use crate::attitude::Task;
-use crate::ik::analytic::AnalyticIk;
 use crate::ik::IkOptions;
+use crate::ik::analytic::AnalyticIk;
 use crate::math::{Pose, Real, Rotation3, Translation3, Vector3};
 use crate::model::Model;
 
