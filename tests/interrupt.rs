@@ -39,12 +39,17 @@ fn temps(dir: &Path) -> Vec<PathBuf> {
         .collect()
 }
 
-/// Waits until `child` has a temporary file in `dir` (its save has begun).
-/// `false` if it finished or the wait timed out first.
+/// Waits until `child` has a temporary file with content in `dir` (its save has
+/// begun; the output policy's early writability probe is an empty temporary file that
+/// is removed at once, so it does not count). `false` if it finished or the wait
+/// timed out first.
 fn wait_for_save(child: &mut Child, dir: &Path) -> bool {
     let started = Instant::now();
     while started.elapsed() < SAVE_WAIT {
-        if !temps(dir).is_empty() {
+        let writing = temps(dir)
+            .iter()
+            .any(|p| std::fs::metadata(p).is_ok_and(|m| m.len() > 0));
+        if writing {
             return true;
         }
         if child.try_wait().unwrap().is_some() {

@@ -79,8 +79,15 @@ fn map_json_reports_its_summary() {
     let d = j["mean_dexterity"].as_f64().unwrap();
     assert!(d > 0.0 && d < 1.0, "{j}");
     assert!(j["seconds"].as_f64().unwrap() >= 0.0);
-    // At least one IK query per (cube, attitude).
-    assert!(j["ik_queries"].as_u64().unwrap() >= voxels * 27, "{j}");
+    // Joint 6 locked has a closed form: `--ik auto` decides every (cube, attitude)
+    // pair analytically, and the IK queries are the workspace fill's.
+    assert_eq!(j["ik"], "analytic", "{j}");
+    assert_eq!(j["analytic_pairs"].as_u64().unwrap(), voxels * 27, "{j}");
+    // The numerical solver makes at least one IK query per pair.
+    let (_, numeric) = small_map(dir.path(), "n.dexmap", &["--lock", "6=149", "--ik", "numeric"]);
+    assert_eq!(numeric["ik"], "numeric", "{numeric}");
+    assert_eq!(numeric["analytic_pairs"].as_u64().unwrap(), 0, "{numeric}");
+    assert!(numeric["ik_queries"].as_u64().unwrap() >= voxels * 27, "{numeric}");
     assert!(out.is_file());
     // Without --json the text summary names the robot, the lock and the file.
     let out2 = dir.path().join("m2.dexmap");

@@ -345,6 +345,8 @@ pub(crate) struct MapSummary {
     task: Task,
     /// The solver that decided the pairs: `analytic` or `numeric`.
     ik: IkMethod,
+    /// (cube, attitude) pairs the analytic solver decided (no IK query counted).
+    analytic_pairs: u64,
     /// Pairs rejected by the unreachability certificates before any numeric search.
     certificate_rejected: u64,
     /// Problems found before building (e.g. too few free joints for the task).
@@ -370,6 +372,7 @@ impl MapSummary {
             workspace: map.header().workspace,
             task: map.header().task,
             ik: map.header().ik,
+            analytic_pairs: s.analytic_pairs,
             certificate_rejected: s.certificate_rejected,
             warnings: Vec::new(),
             sampled_voxels: map.workspace_counts().sampled,
