@@ -80,12 +80,16 @@ class DexterityMap:
         progress: ProgressArg = None,
         exhaustive: bool = False,
         directions: Optional[int] = None,
+        ik: Literal["auto", "analytic", "numeric"] = "auto",
     ) -> "DexterityMap":
         """Builds the map on all cores, releasing the GIL. ``task``: ``pose`` (the full
         tool pose at each attitude), ``axis`` (the tool z axis along each of
         ``directions`` spherical Fibonacci directions, default 100, roll free) or
         ``position`` (D in {0, 1}). ``attitudes`` (pose task only): ``euler:DEG`` or
         ``uniform:N``, default ``euler:72``; a conflicting keyword raises ValueError.
+        ``ik``: ``auto`` (the analytic solver decides every pair where the locked
+        chain has a closed form, the numerical solver elsewhere), ``analytic`` (a
+        ValueError where the chain does not decompose) or ``numeric``.
         ``progress``: True (bar on stderr) or f(stage, done, total).
         Ctrl-C raises KeyboardInterrupt and stops the build."""
     @staticmethod

@@ -7,6 +7,7 @@ use crate::robot::Robot;
 use dexspace::attitude::{AttitudeSet, Task};
 use dexspace::dexterity::{self, DexterityMap, MapEffort, MapError, MapSettings, WorkspaceMode};
 use dexspace::grid::VoxelSize;
+use dexspace::ik::IkMethod;
 use dexspace::io::mapfile;
 use dexspace::math::Vector3;
 use dexspace::model::Model;
@@ -46,7 +47,10 @@ const DEFAULT_ATTITUDES: &str = "euler:72";
 /// CLI's checks and messages (keywords in place of its flags).
 fn targets(task: &str, attitudes: Option<&str>, directions: Option<usize>) -> PyResult<AttitudeSet> {
     if !TASKS.contains(&task) {
-        return Err(value_error(format!("task `{task}`: expected one of {}", TASKS.join(", "))));
+        return Err(value_error(format!(
+            "task `{task}`: expected one of {}",
+            TASKS.join(", ")
+        )));
     }
     if let Some(n) = directions
         && task != "axis"
@@ -88,8 +92,15 @@ fn settings(
     seed: u64,
     task: &str,
     workspace: &str,
+    ik: &str,
     exhaustive: bool,
 ) -> PyResult<MapSettings> {
+    let method = match ik {
+        "auto" => IkMethod::Auto,
+        "analytic" => IkMethod::Analytic,
+        "numeric" => IkMethod::Numeric,
+        m => return Err(value_error(format!("ik `{m}`: expected auto, analytic or numeric"))),
+    };
     let workspace = match workspace {
         "filled" => WorkspaceMode::Filled,
         "sampled" => WorkspaceMode::Sampled,
@@ -113,7 +124,7 @@ fn settings(
             MapEffort::Fast
         },
         ik: MapSettings::default_ik(),
-        method: dexspace::ik::IkMethod::Auto,
+        method,
     })
 }
 
@@ -123,7 +134,7 @@ impl Map {
     /// the GIL. `progress`: `False`, `True` (a bar on `sys.stderr`) or a callable
     /// `f(stage, done, total)`. Ctrl-C interrupts the build (`KeyboardInterrupt`).
     #[staticmethod]
-    #[pyo3(signature = (robot, voxel=1.0, attitudes=None, samples=200_000, seed=1, task="pose", workspace="filled", progress=None, exhaustive=false, directions=None))]
+    #[pyo3(signature = (robot, voxel=1.0, attitudes=None, samples=200_000, seed=1, task="pose", workspace="filled", progress=None, exhaustive=false, directions=None, ik="auto"))]
     #[allow(clippy::too_many_arguments)]
     fn build(
         py: Python<'_>,
@@ -137,8 +148,11 @@ impl Map {
         progress: Option<&Bound<'_, PyAny>>,
         exhaustive: bool,
         directions: Option<usize>,
+        ik: &str,
     ) -> PyResult<Map> {
-        let settings = settings(voxel, attitudes, directions, samples, seed, task, workspace, exhaustive)?;
+        let settings = settings(
+            voxel, attitudes, directions, samples, seed, task, workspace, ik, exhaustive,
+        )?;
         let display = match progress {
             Some(p) => Display::from_arg(p)?,
             None => Display::Quiet,

@@ -107,7 +107,7 @@ def test_build_is_deterministic(failed, small_map):
 
 def test_progress_callback_sees_every_stage(failed):
     seen = []
-    ds.DexterityMap.build(failed, voxel=2.0, attitudes="uniform:8", samples=5000, seed=1,
+    ds.DexterityMap.build(failed, voxel=2.0, attitudes="uniform:8", samples=5000, seed=1, ik="numeric",
                           progress=lambda stage, done, total: seen.append((stage, done, total)))
     stages = [s for s, _, _ in seen]
     assert "workspace samples" in stages and "seeded IK pass" in stages
@@ -117,7 +117,8 @@ def test_progress_callback_sees_every_stage(failed):
 
 
 def test_progress_bar_goes_to_stderr(failed, capsys):
-    ds.DexterityMap.build(failed, voxel=2.0, attitudes="uniform:8", samples=5000, seed=1, progress=True)
+    ds.DexterityMap.build(failed, voxel=2.0, attitudes="uniform:8", samples=5000, seed=1, ik="numeric",
+                          progress=True)
     err = capsys.readouterr().err
     assert "seeded IK pass" in err and "#" in err
 
@@ -150,7 +151,7 @@ def test_build_releases_the_gil(failed):
     t = threading.Thread(target=count)
     t.start()
     try:
-        ds.DexterityMap.build(failed, voxel=2.0, attitudes="uniform:27", samples=20_000, seed=2)
+        ds.DexterityMap.build(failed, voxel=2.0, attitudes="uniform:27", samples=20_000, seed=2, ik="numeric")
     finally:
         done.set()
         t.join()
@@ -165,6 +166,21 @@ def test_ctrl_c_interrupts_a_build(failed):
     timer.start()
     try:
         with pytest.raises(KeyboardInterrupt):
-            ds.DexterityMap.build(failed, voxel=2.0, attitudes="uniform:100", samples=20_000)
+            ds.DexterityMap.build(failed, voxel=2.0, attitudes="uniform:100", samples=20_000, ik="numeric")
     finally:
         timer.cancel()
+
+
+def test_ik_keyword_chooses_the_solver(failed):
+    # Joint 6 locked leaves a closed-form chain: auto and analytic decide every pair
+    # analytically, and reach every pair the numerical solver reaches.
+    kw = dict(voxel=2.5, attitudes="uniform:8", samples=5000, seed=1)
+    auto = ds.DexterityMap.build(failed, **kw)
+    numeric = ds.DexterityMap.build(failed, ik="numeric", **kw)
+    assert auto.header["ik"] == "analytic" and numeric.header["ik"] == "numeric"
+    np.testing.assert_array_equal(auto.centres, numeric.centres)
+    assert not (numeric.reached & ~auto.reached).any()
+    with pytest.raises(ValueError, match="no analytic decomposition"):
+        ds.DexterityMap.build(ds.Robot.load("panda"), ik="analytic", **kw)
+    with pytest.raises(ValueError, match="ik `fast`"):
+        ds.DexterityMap.build(failed, ik="fast", **kw)
