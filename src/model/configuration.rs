@@ -2,7 +2,7 @@
 //! locked joints at their lock values ([`Model::full_configuration`]), and back to
 //! the free joints a locked model computes with ([`Model::free_configuration`]).
 
-use super::{ConfigurationError, JointKind, JointValue, Model};
+use super::{JointKind, JointValue, Model};
 use crate::math::Real;
 
 /// A locked joint's entry of a full joint vector must equal its lock value to this
@@ -24,6 +24,60 @@ pub struct SourceJoint {
     /// 0-based index among the model's free joints, for a free joint.
     #[serde(skip)]
     pub free_index: Option<usize>,
+}
+
+/// Why a joint vector does not fit a model ([`Model::check_configuration`] for a
+/// free-joint vector, [`Model::free_configuration`] for a full one).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConfigurationError {
+    /// A full vector with neither the free-joint count nor the robot file's joint count.
+    #[error("expected {source_dof} joint values (every joint of the robot file), got {got}")]
+    FullLength {
+        /// Joints of the robot file.
+        source_dof: usize,
+        /// Values given.
+        got: usize,
+    },
+    /// A locked joint's entry differs from its lock value.
+    #[error("joint {number} `{name}` is locked at {lock}, but the vector gives {value}")]
+    Locked {
+        /// 1-based number in the robot file.
+        number: usize,
+        /// Joint name.
+        name: String,
+        /// The lock value, with its unit.
+        lock: JointValue,
+        /// The given value, with its unit.
+        value: JointValue,
+    },
+    /// Not one value per free joint.
+    #[error("expected {expected} joint values, got {got}")]
+    Length {
+        /// The model's free joints.
+        expected: usize,
+        /// Values given.
+        got: usize,
+    },
+    /// A value is NaN or infinite.
+    #[error("joint `{joint}`: value {value} is not finite")]
+    NotFinite {
+        /// Joint name.
+        joint: String,
+        /// The value given (rad or m).
+        value: Real,
+    },
+    /// A value is outside the joint's limits.
+    #[error("joint `{joint}`: value {value} is outside its limits [{lower}, {upper}]")]
+    OutsideLimits {
+        /// Joint name.
+        joint: String,
+        /// The value given, with its unit.
+        value: JointValue,
+        /// Lower limit.
+        lower: JointValue,
+        /// Upper limit.
+        upper: JointValue,
+    },
 }
 
 impl Model {

@@ -23,7 +23,7 @@ use crate::math::{Pose, Real, Rotation3, Translation3, Unit, Vector3};
 use std::fmt;
 use std::path::Path;
 
-pub use configuration::{LOCK_VALUE_TOLERANCE, SourceJoint};
+pub use configuration::{ConfigurationError, LOCK_VALUE_TOLERANCE, SourceJoint};
 pub use dh::{DhConvention, DhRow};
 pub use joint_ref::{JointRef, JointRefError};
 
@@ -212,59 +212,6 @@ impl fmt::Display for LockedJoint {
     }
 }
 
-/// Why a joint vector does not fit a model ([`Model::check_configuration`] for a
-/// free-joint vector, [`Model::free_configuration`] for a full one).
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum ConfigurationError {
-    /// A full vector with neither the free-joint count nor the robot file's joint count.
-    #[error("expected {source_dof} joint values (every joint of the robot file), got {got}")]
-    FullLength {
-        /// Joints of the robot file.
-        source_dof: usize,
-        /// Values given.
-        got: usize,
-    },
-    /// A locked joint's entry differs from its lock value.
-    #[error("joint {number} `{name}` is locked at {lock}, but the vector gives {value}")]
-    Locked {
-        /// 1-based number in the robot file.
-        number: usize,
-        /// Joint name.
-        name: String,
-        /// The lock value, with its unit.
-        lock: JointValue,
-        /// The given value, with its unit.
-        value: JointValue,
-    },
-    /// Not one value per free joint.
-    #[error("expected {expected} joint values, got {got}")]
-    Length {
-        /// The model's free joints.
-        expected: usize,
-        /// Values given.
-        got: usize,
-    },
-    /// A value is NaN or infinite.
-    #[error("joint `{joint}`: value {value} is not finite")]
-    NotFinite {
-        /// Joint name.
-        joint: String,
-        /// The value given (rad or m).
-        value: Real,
-    },
-    /// A value is outside the joint's limits.
-    #[error("joint `{joint}`: value {value} is outside its limits [{lower}, {upper}]")]
-    OutsideLimits {
-        /// Joint name.
-        joint: String,
-        /// The value given, with its unit.
-        value: JointValue,
-        /// Lower limit.
-        lower: JointValue,
-        /// Upper limit.
-        upper: JointValue,
-    },
-}
 
 /// Decimals shown by [`JointValue`] (trailing zeros dropped): 1e-4° or 0.1 mm.
 const JOINT_VALUE_DECIMALS: usize = 4;
