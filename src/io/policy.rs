@@ -31,8 +31,8 @@ use std::path::{Path, PathBuf};
 use std::sync::{Mutex, OnceLock};
 
 mod staging;
-pub use staging::{staged, unstaged};
 use staging::{stage_in_scope, staging};
+pub use staging::{staged, unstaged};
 
 /// Marker in every temporary file name: `.NAME.dexspace-tmp.PID.RANDOM[.EXT]`.
 pub const TEMP_MARKER: &str = ".dexspace-tmp.";

@@ -212,7 +212,6 @@ impl fmt::Display for LockedJoint {
     }
 }
 
-
 /// Decimals shown by [`JointValue`] (trailing zeros dropped): 1e-4° or 0.1 mm.
 const JOINT_VALUE_DECIMALS: usize = 4;
 
