@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{fixture_text, fnv1a, json_of, rejects_leaving, s, succeeds, temp_dir};
+use common::{exits, fixture_text, fnv1a, json_of, rejects_leaving, s, succeeds, temp_dir};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
@@ -145,7 +145,9 @@ fn query_export_and_npy_agree() {
         let listed = q["reached_attitudes"].as_array().unwrap().len();
         assert!((listed as f64 / 27.0 - r[3]).abs() < 1e-15);
     }
-    let far = json_of(&["query", "--map", s(&map), "--point", "500,-500,0", "--json"]);
+    // Outside the workspace is a "no" result: the answer on stdout, exit 1.
+    let far = exits(&["query", "--map", s(&map), "--point", "500,-500,0", "--json"], 1);
+    let far: Value = serde_json::from_str(&far).unwrap();
     assert_eq!(far["in_workspace"], false);
     assert!(far["dexterity"].is_null());
     // The .npy holds the same rows.

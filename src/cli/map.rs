@@ -601,7 +601,12 @@ impl QueryCmd {
                 outln!("tool z directions reached (world frame): {}", list.join(" "));
             }
         }
-        Ok(ExitCode::SUCCESS)
+        // A point outside the workspace is a "no" result: the answer is printed, exit 1.
+        Ok(if d.is_some() {
+            ExitCode::SUCCESS
+        } else {
+            ExitCode::from(1)
+        })
     }
 }
 

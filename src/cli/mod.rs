@@ -51,7 +51,7 @@ enum Command {
     Workspace(map::WorkspaceCmd),
     /// Build a dexterity map (paper §2.3, Figs. 6–9) and save it.
     Map(map::MapCmd),
-    /// The cube and dexterity of a point in a map.
+    /// The cube and dexterity of a point in a map (exit 1 when the point is outside the workspace).
     Query(map::QueryCmd),
     /// Export a map as x,y,z,D rows (.csv or .npy).
     Export(map::ExportCmd),
