@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{planar_2r, random_q};
+use common::{in_pool, planar_2r, random_q};
 use dexspace::attitude::AttitudeSet;
 use dexspace::dexterity::{self, Certificate, MapEffort, MapError, MapSettings, NoProgress, Progress, WorkspaceMode};
 use dexspace::fault::{JointLock, lock};
@@ -46,6 +46,23 @@ fn settings(voxel: Real, attitudes: &str, samples: usize, effort: MapEffort, met
         ik: MapSettings::default_ik(),
         method,
     }
+}
+
+/// An analytic map (filled workspace, so the fill's numeric IK runs too) is the same
+/// file, byte for byte, on one thread and on three.
+#[test]
+fn an_analytic_map_is_byte_identical_whatever_the_thread_count() {
+    let model = locked(&builtin::paper_7r(), 5, 149.0);
+    let mut s = settings(2.5, "euler:120", 20_000, MapEffort::Fast, IkMethod::Auto);
+    s.workspace = WorkspaceMode::Filled;
+    let bytes = |threads| {
+        in_pool(threads, || {
+            let map = dexterity::build(&model, &s, &NoProgress).unwrap();
+            assert_eq!(map.header().ik, IkMethod::Analytic);
+            dexspace::io::mapfile::to_bytes(&map)
+        })
+    };
+    assert!(bytes(1) == bytes(3), "the analytic map depends on the thread count");
 }
 
 /// Every pair the exhaustive numerical reference reaches (each solution checked by
