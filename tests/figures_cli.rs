@@ -21,9 +21,7 @@ fn small_map() -> &'static Path {
     let (_, path) = MAP.get_or_init(|| {
         let dir = common::temp_dir();
         let path = dir.path().join("j6.dexmap");
-        let mut args = vec!["map", "--lock", "6=149", "--voxel", "2", "--samples", "20000"];
-        args.extend(["--step", "120", "--quiet", "--out", s(&path)]);
-        succeeds(&args);
+        common::build_small_j6_map(&path, &["--step", "120"]);
         (dir, path)
     });
     path
@@ -159,22 +157,7 @@ fn map_plot_and_plot_write_different_files_into_one_folder() {
     let dir = common::temp_dir();
     let figs = dir.path().join("figs");
     let a = dir.path().join("a.dexmap");
-    succeeds(&[
-        "map",
-        "--lock",
-        "6=149",
-        "--voxel",
-        "2",
-        "--samples",
-        "20000",
-        "--step",
-        "120",
-        "--quiet",
-        "--out",
-        s(&a),
-        "--plot",
-        s(&figs),
-    ]);
+    common::build_small_j6_map(&a, &["--step", "120", "--plot", s(&figs)]);
     let a_space = figs.join("a_dexterity_space.png");
     let before = std::fs::read(&a_space).unwrap();
     assert!(figs.join("a_section_x0.png").exists());

@@ -49,29 +49,7 @@ const GENERAL_URDF: &str = include_str!("fixtures/general_axes.urdf");
 const DIGIT_NAMES: &str = include_str!("fixtures/digit_names.toml");
 const PLAN_CSV: &str = "x,y,z,D\n0,0,0,0.5\n0.1,0.2,0.3,1\n\n 1 , 2 , 3 , 0.25 \n";
 
-const SMALL_ARM: &str = r#"
-name = "small"
-convention = "modified-dh"
-[[joints]]
-type = "prismatic"
-a = 0.0
-alpha = 0.0
-d = 0.0
-theta = 0.0
-limits = [-1.4, 1.4]
-[[joints]]
-type = "prismatic"
-a = 0.0
-alpha = 90.0
-d = 0.0
-theta = 90.0
-limits = [-1.4, 1.4]
-[[joints]]
-a = 0.0
-alpha = 90.0
-d = 0.0
-theta = 0.0
-"#;
+const SMALL_ARM: &str = include_str!("fixtures/small_ppr.toml");
 
 /// The bytes of a small built map (one bitset word per cube).
 fn map_bytes() -> &'static [u8] {

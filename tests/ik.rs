@@ -13,7 +13,6 @@ use dexspace::fault::{JointLock, lock};
 use dexspace::ik::{IkError, IkOptions, IkSolution, IkSolver, TaskMask, project};
 use dexspace::kinematics::tool_pose_reference;
 use dexspace::math::{Pose, Real, Rotation3, Translation3, UnitQuaternion, Vector3, euler_zyx, rot_x};
-use dexspace::model::file::parse_toml;
 use dexspace::model::{JointKind, Model, builtin};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -380,26 +379,7 @@ fn bad_input_is_an_error() {
 /// A planar 3R arm (standard DH, links 1, 0.8, 0.5 m, all axes along world z): its
 /// tool moves in the plane z = 0 and can only turn about z.
 fn planar_3r() -> Model {
-    let text = r#"
-        name = "planar-3r"
-        convention = "standard-dh"
-        [[joints]]
-        a = 1.0
-        alpha = 0.0
-        d = 0.0
-        theta = 0.0
-        [[joints]]
-        a = 0.8
-        alpha = 0.0
-        d = 0.0
-        theta = 0.0
-        [[joints]]
-        a = 0.5
-        alpha = 0.0
-        d = 0.0
-        theta = 0.0
-    "#;
-    parse_toml(text, "planar-3r test robot").unwrap()
+    common::fixture_robot("planar_3r.toml")
 }
 
 #[test]
@@ -512,42 +492,7 @@ fn paper_7r_locked_to_three_joints_solves_positions_but_not_arbitrary_poses() {
 
 #[test]
 fn project_wraps_by_two_pi_towards_the_middle_then_clamps() {
-    let text = r#"
-        name = "limits-fixture"
-        convention = "modified-dh"
-        [[joints]]
-        a = 0.0
-        alpha = 0.0
-        d = 0.0
-        theta = 0.0
-        limits = [-180, 180]
-        [[joints]]
-        a = 0.0
-        alpha = 0.0
-        d = 0.0
-        theta = 0.0
-        limits = [0, 360]
-        [[joints]]
-        a = 0.0
-        alpha = 0.0
-        d = 0.0
-        theta = 0.0
-        limits = [-90, 90]
-        [[joints]]
-        a = 0.0
-        alpha = 0.0
-        d = 0.0
-        theta = 0.0
-        limits = [-360, 360]
-        [[joints]]
-        type = "prismatic"
-        a = 0.0
-        alpha = 0.0
-        d = 0.0
-        theta = 0.0
-        limits = [-0.5, 0.5]
-    "#;
-    let model = parse_toml(text, "limits fixture").unwrap();
+    let model = common::fixture_robot("limits_mix.toml");
     assert_eq!(model.joints()[4].kind, JointKind::Prismatic);
     // (input, expected) per joint, derived by hand.
     let cases: [[(Real, Real); 5]; 3] = [

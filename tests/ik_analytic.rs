@@ -4,13 +4,14 @@
 //! the numeric solver, "unreachable" near the reach boundary, and a property test
 //! (random q → FK → the solution set contains q).
 
-use dexspace::fault::{JointLock, lock};
+mod common;
+
+use common::{locked, random_q};
 use dexspace::ik::analytic::classify::{PositionCase, Structure};
 use dexspace::ik::analytic::{AnalyticIk, SolutionSet, classify_model, describe_model_axes};
 use dexspace::ik::{IkOptions, IkSolver};
 use dexspace::kinematics::tool_pose_reference;
 use dexspace::math::{Pose, Real, Translation3, UnitQuaternion, wrap_angle};
-use dexspace::model::file::parse_toml;
 use dexspace::model::{Model, builtin};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
@@ -26,25 +27,6 @@ const SAME_Q: Real = 1e-7;
 const SEARCH_MISS_PERCENT: usize = 1;
 /// Random targets per analytic case.
 const TARGETS: usize = 300;
-
-fn locked(model: &Model, joint: usize, degrees: Real) -> Model {
-    lock(
-        model,
-        &[JointLock {
-            joint,
-            value: degrees.to_radians(),
-        }],
-    )
-    .unwrap()
-}
-
-fn random_q(model: &Model, rng: &mut Xoshiro256PlusPlus) -> Vec<Real> {
-    model
-        .joints()
-        .iter()
-        .map(|j| j.limits.lower + rng.random::<Real>() * j.limits.span())
-        .collect()
-}
 
 /// Position (m) and orientation (rad, from a quaternion) error by the reference FK.
 fn reference_errors(model: &Model, q: &[Real], target: &Pose) -> (Real, Real) {
@@ -178,43 +160,7 @@ fn chains_that_do_not_decompose_have_no_analytic_solver() {
     // Seven joints, five joints, a prismatic joint.
     assert!(AnalyticIk::new(&builtin::paper_7r()).is_none());
     assert!(AnalyticIk::new(&locked(&builtin::ur5(), 0, 10.0)).is_none());
-    let text = r#"
-        name = "prismatic-6"
-        convention = "standard-dh"
-        [[joints]]
-        a = 0.0
-        alpha = 90.0
-        d = 0.3
-        theta = 0.0
-        [[joints]]
-        type = "prismatic"
-        a = 0.0
-        alpha = -90.0
-        d = 0.0
-        theta = 0.0
-        limits = [0, 1]
-        [[joints]]
-        a = 0.0
-        alpha = 0.0
-        d = 0.2
-        theta = 0.0
-        [[joints]]
-        a = 0.0
-        alpha = 90.0
-        d = 0.0
-        theta = 0.0
-        [[joints]]
-        a = 0.0
-        alpha = -90.0
-        d = 0.0
-        theta = 0.0
-        [[joints]]
-        a = 0.0
-        alpha = 0.0
-        d = 0.1
-        theta = 0.0
-    "#;
-    let m = parse_toml(text, "prismatic fixture").unwrap();
+    let m = common::fixture_robot("prismatic_6.toml");
     assert_eq!(m.dof(), 6);
     assert!(AnalyticIk::new(&m).is_none());
     // Invalid tolerances.

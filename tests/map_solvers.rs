@@ -5,10 +5,9 @@
 
 mod common;
 
-use common::{in_pool, planar_2r, random_q};
+use common::{in_pool, locked, planar_2r, random_q};
 use dexspace::attitude::AttitudeSet;
 use dexspace::dexterity::{self, Certificate, MapEffort, MapError, MapSettings, NoProgress, Progress, WorkspaceMode};
-use dexspace::fault::{JointLock, lock};
 use dexspace::grid::VoxelSize;
 use dexspace::ik::IkMethod;
 use dexspace::kinematics::tool_pose_reference;
@@ -23,17 +22,6 @@ use std::sync::atomic::{AtomicU64, Ordering};
 /// The IK tolerances of the map (m, rad), which the certificates allow.
 const POSITION_TOLERANCE: Real = 1e-6;
 const ORIENTATION_TOLERANCE: Real = 1e-6;
-
-fn locked(model: &Model, joint: usize, degrees: Real) -> Model {
-    lock(
-        model,
-        &[JointLock {
-            joint,
-            value: degrees.to_radians(),
-        }],
-    )
-    .unwrap()
-}
 
 fn settings(voxel: Real, attitudes: &str, samples: usize, effort: MapEffort, method: IkMethod) -> MapSettings {
     MapSettings {

@@ -11,43 +11,14 @@ use dexspace::dexterity::{
 };
 use dexspace::grid::{GridKey, VoxelSize};
 use dexspace::io::mapfile::{from_bytes, load, save, to_bytes};
-use dexspace::model::{Model, file::parse_toml};
+use dexspace::model::Model;
 use proptest::prelude::*;
 use std::path::Path;
 use std::sync::OnceLock;
 
-/// A 2-prismatic + 1-revolute arm (the tool turns about the world x axis, see
-/// tests/dexterity.rs): cheap to map, with a mix of reached and unreached attitudes.
+/// A 2-prismatic + 1-revolute arm (tests/fixtures/small_ppr.toml).
 fn small_arm() -> Model {
-    parse_toml(
-        r#"
-name = "small"
-convention = "modified-dh"
-[[joints]]
-type = "prismatic"
-a = 0.0
-alpha = 0.0
-d = 0.0
-theta = 0.0
-limits = [-1.4, 1.4]
-[[joints]]
-type = "prismatic"
-a = 0.0
-alpha = 90.0
-d = 0.0
-theta = 90.0
-limits = [-1.4, 1.4]
-[[joints]]
-a = 0.0
-alpha = 90.0
-d = 0.0
-theta = 0.0
-[tool]
-rpy = [0, -90, 180]
-"#,
-        "small test robot",
-    )
-    .unwrap()
+    common::fixture_robot("small_ppr.toml")
 }
 
 fn settings(attitudes: &str) -> MapSettings {

@@ -19,22 +19,7 @@ fn small_map() -> &'static Path {
     let (_, path) = MAP.get_or_init(|| {
         let dir = common::temp_dir();
         let path = dir.path().join("j6.dexmap");
-        let args = [
-            "map",
-            "--lock",
-            "6=149",
-            "--voxel",
-            "2",
-            "--samples",
-            "20000",
-            "--step",
-            "120",
-            "--quiet",
-            "--out",
-        ];
-        let mut args = args.to_vec();
-        args.push(s(&path));
-        succeeds(&args);
+        common::build_small_j6_map(&path, &["--step", "120"]);
         (dir, path)
     });
     path

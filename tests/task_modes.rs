@@ -2,11 +2,11 @@
 //! workspace is known exactly, and the warning for arms with too few free joints.
 mod common;
 
+use common::{dexspace, map_json};
 use dexspace::attitude::{AttitudeSet, Task, fibonacci_direction};
 use dexspace::dexterity::{self, MapEffort, MapSettings, NoProgress, WorkspaceMode};
 use dexspace::grid::VoxelSize;
 use dexspace::model::file::parse_toml;
-use std::process::Command;
 
 /// A Cartesian gantry, tool position `(q3, -q2, q1)`, each axis within ±1.6 m.
 fn gantry() -> dexspace::model::Model {
@@ -87,58 +87,19 @@ fn position_task_on_the_gantry_is_one_inside_the_box_and_zero_outside() {
     }
 }
 
-fn dexspace(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_dexspace"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
 #[test]
 fn too_few_free_joints_for_the_task_is_said_before_building() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::temp_dir();
     let out = dir.path().join("ur5.dexmap");
-    let o = dexspace(&[
-        "map",
-        "--robot",
-        "ur5",
-        "--lock",
-        "3=45",
-        "--voxel",
-        "0.5",
-        "--samples",
-        "2000",
-        "--attitudes",
-        "uniform:2",
-        "--quiet",
-        "--json",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let small = "--robot ur5 --voxel 0.5 --samples 2000 --attitudes uniform:2";
+    let (o, json) = map_json(&format!("{small} --lock 3=45"), &out);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(stderr.contains("warning:") && stderr.contains("5 free joints") && stderr.contains("--task pose has 6"));
-    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let w = json["warnings"][0].as_str().unwrap();
     assert!(w.contains("--task axis (5 constraints) fits"), "{w}");
     assert_eq!(json["task"], "pose");
     // A healthy 6-axis arm gets no warning.
-    let o = dexspace(&[
-        "map",
-        "--robot",
-        "ur5",
-        "--voxel",
-        "0.5",
-        "--samples",
-        "2000",
-        "--attitudes",
-        "uniform:2",
-        "--quiet",
-        "--json",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let (_, json) = map_json(small, &out);
     assert_eq!(json["warnings"].as_array().unwrap().len(), 0);
 }
 
@@ -155,16 +116,7 @@ fn position_task_rejects_attitude_options_and_pose_rejects_target_sets() {
         &["--directions", "50"][..],
         &["--task", "position", "--directions", "5"][..],
     ] {
-        let mut all = vec![
-            "map",
-            "--voxel",
-            "2",
-            "--samples",
-            "100",
-            "--out",
-            "/nonexistent/x.dexmap",
-        ];
-        all.extend_from_slice(args);
+        let all = common::args_of("map --voxel 2 --samples 100 --out /nonexistent/x.dexmap", args);
         let o = dexspace(&all);
         assert_eq!(
             o.status.code(),
@@ -274,30 +226,13 @@ fn axis_task_reaches_every_direction_full_pose_ik_reaches_for_some_roll() {
 /// useful joints for five constraints, and `map` warns.)
 #[test]
 fn a_locked_ur5_has_positive_dexterity_under_the_axis_task_and_query_lists_directions() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::temp_dir();
     let out = dir.path().join("ur5-axis.dexmap");
-    let o = dexspace(&[
-        "map",
-        "--robot",
-        "ur5",
-        "--lock",
-        "6=0",
-        "--task",
-        "axis",
-        "--directions",
-        "30",
-        "--voxel",
-        "0.3",
-        "--samples",
-        "3000",
-        "--quiet",
-        "--json",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (o, json) = map_json(
+        "--robot ur5 --lock 6=0 --task axis --directions 30 --voxel 0.3 --samples 3000",
+        &out,
+    );
     assert!(o.stderr.is_empty(), "no warning for 5 joints and the axis task");
-    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(json["task"], "axis");
     assert_eq!(json["attitudes"], 30);
     assert!(json["mean_dexterity"].as_f64().unwrap() > 0.0, "{json}");
@@ -330,33 +265,16 @@ fn a_locked_ur5_has_positive_dexterity_under_the_axis_task_and_query_lists_direc
 /// four useful joints for the axis task's five constraints. `map` says so.
 #[test]
 fn the_axis_task_warns_when_the_roll_joint_is_the_only_spare_joint() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::temp_dir();
     let out = dir.path().join("ur5-axis-3.dexmap");
-    let o = dexspace(&[
-        "map",
-        "--robot",
-        "ur5",
-        "--lock",
-        "3=45",
-        "--task",
-        "axis",
-        "--directions",
-        "10",
-        "--voxel",
-        "0.5",
-        "--samples",
-        "1000",
-        "--quiet",
-        "--json",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (o, json) = map_json(
+        "--robot ur5 --lock 3=45 --task axis --directions 10 --voxel 0.5 --samples 1000",
+        &out,
+    );
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(
         stderr.contains("warning:") && stderr.contains("wrist_3") && stderr.contains("only 4 of the 5"),
         "{stderr}"
     );
-    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(json["warnings"].as_array().unwrap().len(), 1);
 }

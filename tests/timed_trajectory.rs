@@ -138,21 +138,7 @@ fn follow_writes_a_timed_ros_trajectory_within_the_limits() {
     let dir = temp_dir();
     let map = dir.path().join("j6.dexmap");
     let m = map.to_str().unwrap();
-    exits(
-        &[
-            "map",
-            "--lock",
-            "6=149",
-            "--voxel",
-            "2",
-            "--samples",
-            "20000",
-            "--quiet",
-            "--out",
-            m,
-        ],
-        0,
-    );
+    common::build_small_j6_map(&map, &[]);
     let (a, b) = dexterous_pair(&mapfile::load(&map).unwrap());
     let (start, goal) = (
         format!("{},{},{}", a[0], a[1], a[2]),

@@ -36,6 +36,15 @@ fn locked_paper_arm() -> Model {
     .unwrap()
 }
 
+/// `follow` with the default options from the joint vector `q0` (rad).
+fn follow_from(model: &Model, points: &[[Real; 3]], policy: AttitudePolicy, q0: &[Real]) -> FollowResult {
+    let options = FollowOptions {
+        initial_q: Some(q0.to_vec()),
+        ..FollowOptions::default()
+    };
+    follow(model, points, policy, &options).unwrap()
+}
+
 fn point(v: &Vector3<Real>) -> [Real; 3] {
     [v.x, v.y, v.z]
 }
@@ -99,17 +108,12 @@ fn healthy_paper_arm_follows_a_straight_segment_within_1e_6() {
     let start = tool_pose(&arm, &q0);
     let a = start.translation.vector;
     let b = a + Vector3::new(-1.2, 0.8, -0.5);
-    let options = FollowOptions {
-        initial_q: Some(q0.to_vec()),
-        ..FollowOptions::default()
-    };
-    let result = follow(
+    let result = follow_from(
         &arm,
         &[point(&a), point(&b)],
         AttitudePolicy::Fixed(start.rotation),
-        &options,
-    )
-    .unwrap();
+        &q0,
+    );
     check_straight_tracking(&arm, &result, a, b, &start.rotation);
     assert_eq!(result.waypoint_samples, vec![0, result.samples.len() - 1]);
 }
@@ -231,17 +235,12 @@ fn joint_limit_on_the_way_is_reported_as_such() {
     // Sideways, the way +q1 turns the arm: ż of the tool point for +q1 is z × p.
     let sideways = Vector3::z().cross(&a).normalize();
     let b = a + sideways * 0.6;
-    let options = FollowOptions {
-        initial_q: Some(q0.to_vec()),
-        ..FollowOptions::default()
-    };
-    let result = follow(
+    let result = follow_from(
         &model,
         &[point(&a), point(&b)],
         AttitudePolicy::Fixed(start.rotation),
-        &options,
-    )
-    .unwrap();
+        &q0,
+    );
     let FollowOutcome::Failed { reason, .. } = &result.outcome else {
         panic!("q1 must pass 30°: {:?}", result.outcome)
     };
@@ -297,14 +296,10 @@ fn best_policy_uses_only_candidates_and_the_nearest_that_works() {
             vec![previous * rot_x(std::f64::consts::PI), *r, *r * rot_z(1.5)]
         })
         .collect();
-    let options = FollowOptions {
-        initial_q: Some(q0),
-        ..FollowOptions::default()
-    };
     let policy = AttitudePolicy::Best {
         per_waypoint_candidates: candidates.clone(),
     };
-    let result = follow(&model, &points, policy, &options).unwrap();
+    let result = follow_from(&model, &points, policy, &q0);
     assert!(result.followed(), "{:?}", result.outcome);
     assert_eq!(result.waypoint_samples.len(), points.len());
     for (w, &i) in result.waypoint_samples.iter().enumerate() {
@@ -336,19 +331,14 @@ fn best_policy_keeps_the_attitude_when_it_stays_a_candidate() {
     let points = &points[..2];
     // R_0 is a candidate at both waypoints, next to R_1: it is kept (angle 0).
     let candidates = vec![vec![attitudes[0]], vec![attitudes[1], attitudes[0]]];
-    let options = FollowOptions {
-        initial_q: Some(q0),
-        ..FollowOptions::default()
-    };
-    let result = follow(
+    let result = follow_from(
         &model,
         points,
         AttitudePolicy::Best {
             per_waypoint_candidates: candidates,
         },
-        &options,
-    )
-    .unwrap();
+        &q0,
+    );
     assert!(result.followed(), "{:?}", result.outcome);
     assert!(result.samples.iter().all(|s| s.attitude == attitudes[0]));
 }
@@ -358,19 +348,14 @@ fn best_policy_reports_a_waypoint_without_candidates() {
     let model = locked_paper_arm();
     let (points, attitudes, q0) = nearby_poses(&model);
     let candidates = vec![vec![attitudes[0]], vec![], vec![attitudes[2]], vec![attitudes[3]]];
-    let options = FollowOptions {
-        initial_q: Some(q0),
-        ..FollowOptions::default()
-    };
-    let result = follow(
+    let result = follow_from(
         &model,
         &points,
         AttitudePolicy::Best {
             per_waypoint_candidates: candidates,
         },
-        &options,
-    )
-    .unwrap();
+        &q0,
+    );
     let FollowOutcome::Failed {
         s,
         segment,
@@ -483,27 +468,12 @@ fn small_map() -> &'static SmallMap {
     MAP.get_or_init(|| {
         let dir = temp_dir();
         let path = dir.path().join("j6.dexmap");
-        let path_text = path.to_str().unwrap().to_string();
-        exits(
-            &[
-                "map",
-                "--lock",
-                "6=149",
-                "--voxel",
-                "2",
-                "--samples",
-                "20000",
-                "--quiet",
-                "--out",
-                &path_text,
-            ],
-            0,
-        );
+        common::build_small_j6_map(&path, &[]);
         let map = mapfile::load(&path).unwrap();
         SmallMap {
             dir: dir.path().to_path_buf(),
             _dir: dir,
-            path: path_text,
+            path: path.to_str().unwrap().to_string(),
             map,
         }
     })

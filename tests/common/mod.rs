@@ -41,6 +41,41 @@ pub fn stdout_of(out: &Output) -> String {
     String::from_utf8(out.stdout.clone()).expect("stdout is UTF-8")
 }
 
+/// The words of `line` split at white space: an argument list written on one line
+/// (for values without spaces; paths go in as separate arguments).
+pub fn words(line: &str) -> Vec<&str> {
+    line.split_whitespace().collect()
+}
+
+/// `words(line)` followed by `rest`.
+pub fn args_of<'a>(line: &'a str, rest: &[&'a str]) -> Vec<&'a str> {
+    let mut args = words(line);
+    args.extend_from_slice(rest);
+    args
+}
+
+/// The small map of the paper arm with joint 6 locked at 149° that the CLI tests plan
+/// and follow on: 2 m cubes, 20 000 samples (seconds to build).
+pub const SMALL_J6_MAP: &str = "map --lock 6=149 --voxel 2 --samples 20000 --quiet";
+
+/// Builds [`SMALL_J6_MAP`] with the extra arguments `extra` (e.g. `--step 120`) at `path`.
+pub fn build_small_j6_map(path: &Path, extra: &[&str]) {
+    let mut args = args_of(SMALL_J6_MAP, extra);
+    args.extend(["--out", s(path)]);
+    succeeds(&args);
+}
+
+/// Runs `map ARGS --quiet --json --out OUT`, which must succeed: the run's output
+/// (for its stderr) and its JSON.
+pub fn map_json(line: &str, out: &Path) -> (Output, Value) {
+    let mut args = args_of("map", &words(line));
+    args.extend(["--quiet", "--json", "--out", s(out)]);
+    let o = dexspace(&args);
+    assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    let json = serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{args:?}: not JSON ({e})"));
+    (o, json)
+}
+
 /// Runs a command that must exit with `code`; returns its stdout.
 pub fn exits(args: &[&str], code: i32) -> String {
     let out = dexspace(args);
@@ -142,6 +177,18 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
 /// Degrees to radians, element by element (configurations written in degrees).
 pub fn deg(v: &[Real]) -> Vec<Real> {
     v.iter().map(|x| x.to_radians()).collect()
+}
+
+/// `model` with its joint `joint` (0-based) locked at `degrees`.
+pub fn locked(model: &Model, joint: usize, degrees: Real) -> Model {
+    dexspace::fault::lock(
+        model,
+        &[dexspace::fault::JointLock {
+            joint,
+            value: degrees.to_radians(),
+        }],
+    )
+    .expect("a valid lock")
 }
 
 /// A configuration drawn uniformly within the model's joint limits.
