@@ -120,33 +120,9 @@ fn toml_robot_file_with_min_above_max() {
     );
 }
 
-/// A tree: the base carries two 1R branches, so there is no single tip link.
-const BRANCHING_URDF: &str = r#"<?xml version="1.0"?>
-<robot name="fork">
-  <link name="base"/>
-  <link name="left"/>
-  <link name="right"/>
-  <joint name="to_left" type="revolute">
-    <parent link="base"/>
-    <child link="left"/>
-    <origin xyz="0 0.1 0" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-1" upper="1" effort="1" velocity="1"/>
-  </joint>
-  <joint name="to_right" type="revolute">
-    <parent link="base"/>
-    <child link="right"/>
-    <origin xyz="0 -0.1 0" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-1" upper="1" effort="1" velocity="1"/>
-  </joint>
-</robot>
-"#;
-
 #[test]
 fn urdf_that_is_not_a_serial_chain() {
-    let dir = temp_dir();
-    let path = write_file(dir.path(), "fork.urdf", BRANCHING_URDF);
+    let path = common::fixture("fork.urdf").to_str().unwrap().to_string();
     rejects(
         &["robot", "--robot", &path],
         &[&path, "not a serial chain", "left", "right"],

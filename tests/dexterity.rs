@@ -39,37 +39,7 @@ const GANTRY_HALF_RANGE: f64 = 1.6;
 /// world-axis rotations named in the module docs (derivation beside each case).
 fn gantry(wrist: usize) -> Model {
     let r = GANTRY_HALF_RANGE;
-    let mut text = format!(
-        r#"
-name = "gantry-wrist{wrist}"
-convention = "modified-dh"
-[[joints]]
-name = "z"
-type = "prismatic"
-a = 0.0
-alpha = 0.0
-d = 0.0
-theta = 0.0
-limits = [{lo}, {r}]
-[[joints]]
-name = "minus-y"
-type = "prismatic"
-a = 0.0
-alpha = 90.0
-d = 0.0
-theta = 90.0
-limits = [{lo}, {r}]
-[[joints]]
-name = "x"
-type = "prismatic"
-a = 0.0
-alpha = 90.0
-d = 0.0
-theta = 0.0
-limits = [{lo}, {r}]
-"#,
-        lo = -r
-    );
+    let mut text = common::gantry_text(&format!("gantry-wrist{wrist}"), r);
     // Z-Y-Z wrist in modified DH: alpha 0, -90, +90 between consecutive axes.
     for (n, alpha) in [0.0, -90.0, 90.0].iter().take(wrist).enumerate() {
         text += &format!(

@@ -10,21 +10,18 @@ use common::{exits, json_of, s, succeeds};
 use dexspace::report::colormap::viridis;
 use dexspace::report::{self, FigureOptions, PlaneFigure, PlanePath, RGBColor};
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
 
 /// Fill of the 3D figures' axis panels (report's `PANEL`): a 2D figure has none.
 const PANEL: RGBColor = RGBColor(0xf3, 0xf3, 0xf3);
 
 /// One small joint-6 map (2 m cubes, 27 attitudes) shared by the tests of this binary.
 fn small_map() -> &'static Path {
-    static MAP: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
-    let (_, path) = MAP.get_or_init(|| {
-        let dir = common::temp_dir();
-        let path = dir.path().join("j6.dexmap");
-        common::build_small_j6_map(&path, &["--step", "120"]);
-        (dir, path)
-    });
-    path
+    common::shared_small_j6_map()
+}
+
+/// `plot --map <the small map> --out OUT EXTRA…`.
+fn plot_args<'a>(out: &'a Path, extra: &[&'a str]) -> Vec<&'a str> {
+    [&["plot", "--map", s(small_map()), "--out", s(out)][..], extra].concat()
 }
 
 /// The map's cube centres and D, read back through `export` (not through the figures).
@@ -65,17 +62,7 @@ fn sections_at_any_plane_differ_and_the_colour_range_fits_the_map() {
 
     // A nested folder that does not exist yet is created, as `demo` does.
     let fit_dir = dir.path().join("figs").join("fit");
-    let text = succeeds(&[
-        "plot",
-        "--map",
-        s(small_map()),
-        "--out",
-        s(&fit_dir),
-        "--section",
-        "x=0",
-        "--section",
-        "x=2",
-    ]);
+    let text = succeeds(&plot_args(&fit_dir, &["--section", "x=0", "--section", "x=2"]));
     assert_eq!(printed_range(&text), (low, high), "{text}");
     let x0 = fit_dir.join("j6_section_x0.png");
     let x2 = fit_dir.join("j6_section_x2.png");
@@ -93,30 +80,12 @@ fn sections_at_any_plane_differ_and_the_colour_range_fits_the_map() {
 
     // A plane between cube centres draws the layer holding it: x = 1.2 is in the x = 2 layer
     // (floor(1.2 / 2 + 1/2) = 1), so only the title differs from x = 2.
-    succeeds(&[
-        "plot",
-        "--map",
-        s(small_map()),
-        "--out",
-        s(&fit_dir),
-        "--section",
-        "x=1.2",
-    ]);
+    succeeds(&plot_args(&fit_dir, &["--section", "x=1.2"]));
     assert_plausible(&read_image(&fit_dir.join("j6_section_x1.2.png")), 900, 700);
 
     // Fitted, the best cube is viridis(1); fixed at 0–1 (max D < 1) only the colour bar is.
     let fixed_dir = dir.path().join("fixed");
-    let text = succeeds(&[
-        "plot",
-        "--map",
-        s(small_map()),
-        "--out",
-        s(&fixed_dir),
-        "--section",
-        "x=0",
-        "--colour-range",
-        "fixed",
-    ]);
+    let text = succeeds(&plot_args(&fixed_dir, &["--section", "x=0", "--colour-range", "fixed"]));
     assert_eq!(printed_range(&text), (0.0, 1.0));
     let fixed = read_image(&fixed_dir.join("j6_section_x0.png"));
     let top = viridis(1.0);
@@ -127,28 +96,9 @@ fn sections_at_any_plane_differ_and_the_colour_range_fits_the_map() {
     );
 
     // A plane with no cube is bad input naming the map's extent.
-    let err = exits(
-        &[
-            "plot",
-            "--map",
-            s(small_map()),
-            "--out",
-            s(&fixed_dir),
-            "--section",
-            "x=99",
-        ],
-        2,
-    );
+    let err = exits(&plot_args(&fixed_dir, &["--section", "x=99"]), 2);
     assert!(err.is_empty());
-    let out = common::dexspace(&[
-        "plot",
-        "--map",
-        s(small_map()),
-        "--out",
-        s(&fixed_dir),
-        "--section",
-        "q=1",
-    ]);
+    let out = common::dexspace(&plot_args(&fixed_dir, &["--section", "q=1"]));
     assert_eq!(out.status.code(), Some(2));
 }
 

@@ -71,6 +71,17 @@ fn map_bytes() -> &'static [u8] {
     })
 }
 
+/// Rewrites the trailing FNV-1a checksum of map bytes to match their body, so the
+/// parser gets past the integrity check.
+fn fix_checksum_of(bytes: &mut [u8]) {
+    if bytes.len() >= 8 {
+        let body = bytes.len() - 8;
+        let mut h = Fnv1a::new();
+        h.bytes(&bytes[..body]);
+        bytes[body..].copy_from_slice(&h.finish().to_le_bytes());
+    }
+}
+
 fn paper_7r() -> &'static Model {
     static M: OnceLock<Model> = OnceLock::new();
     M.get_or_init(|| Model::load("paper-7r").unwrap())
@@ -218,11 +229,8 @@ proptest! {
         let mut bytes = apply(map_bytes().to_vec(), &edits);
         // With a valid checksum the parser gets past the integrity check and meets
         // the forged sizes and keys themselves.
-        if fix_checksum && bytes.len() >= 8 {
-            let body = bytes.len() - 8;
-            let mut h = Fnv1a::new();
-            h.bytes(&bytes[..body]);
-            bytes[body..].copy_from_slice(&h.finish().to_le_bytes());
+        if fix_checksum {
+            fix_checksum_of(&mut bytes);
         }
         let _ = from_bytes(&bytes, Path::new("fuzz.dexmap"));
     }
@@ -289,11 +297,8 @@ proptest! {
     fn a_map_file_reads_as_its_bytes_parse(edits in proptest::collection::vec(edit(), 0..4), fix_checksum in any::<bool>()) {
         limit_memory();
         let mut bytes = apply(map_bytes().to_vec(), &edits);
-        if fix_checksum && bytes.len() >= 8 {
-            let body = bytes.len() - 8;
-            let mut h = Fnv1a::new();
-            h.bytes(&bytes[..body]);
-            bytes[body..].copy_from_slice(&h.finish().to_le_bytes());
+        if fix_checksum {
+            fix_checksum_of(&mut bytes);
         }
         // The streaming, size-checked file reader accepts exactly what the
         // in-memory parser accepts (a second reading of the same format).

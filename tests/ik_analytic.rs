@@ -36,6 +36,13 @@ fn reference_errors(model: &Model, q: &[Real], target: &Pose) -> (Real, Real) {
     (position, 2.0 * relative.imag().norm().atan2(relative.w.abs()))
 }
 
+/// Whether an LM solution `q` is one of the analytic set's (within 1e-5 rad, modulo 2π).
+fn among(set: &SolutionSet, q: &[Real]) -> bool {
+    set.solutions()
+        .iter()
+        .any(|s| s.iter().zip(q).all(|(x, y)| wrap_angle(x - y).abs() < 1e-5))
+}
+
 fn same_q(a: &[Real], b: &[Real]) -> bool {
     a.iter().zip(b).all(|(x, y)| wrap_angle(x - y).abs() < SAME_Q)
 }
@@ -282,12 +289,8 @@ fn every_numeric_solution_is_among_the_analytic_ones() {
                 let sol = lm.solve_seeded(&target, &[], &options, start * 1000 + t).unwrap();
                 converged += sol.converged as usize;
                 if sol.converged {
-                    let near = set
-                        .solutions()
-                        .iter()
-                        .any(|s| s.iter().zip(&sol.q).all(|(x, y)| wrap_angle(x - y).abs() < 1e-5));
                     assert!(
-                        near,
+                        among(&set, &sol.q),
                         "{label} target {t}: LM found {:?}, not among {:?}",
                         sol.q,
                         set.branches()
@@ -443,12 +446,8 @@ fn the_search_finds_every_solution_many_lm_restarts_find() {
                 if !sol.converged || found.iter().any(|f| same_q(f, &sol.q)) {
                     continue;
                 }
-                let near = set
-                    .solutions()
-                    .iter()
-                    .any(|s| s.iter().zip(&sol.q).all(|(x, y)| wrap_angle(x - y).abs() < 1e-5));
                 assert!(
-                    near,
+                    among(&set, &sol.q),
                     "{label} target {t}: LM found {:?}, not among the {} analytic {:?}",
                     sol.q,
                     set.len(),

@@ -7,22 +7,14 @@ use common::{exits, json_of, rejects, s, succeeds};
 use dexspace::grid::VoxelSize;
 use dexspace::planner::{self, DexteritySpace};
 use serde_json::Value;
-use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
+use std::path::Path;
 
 const START: &str = "0,6,-3";
 const GOAL: &str = "0,-3,1";
 
 /// One small joint-6 map (2 m cubes, 27 attitudes) shared by the tests of this binary.
 fn small_map() -> &'static Path {
-    static MAP: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
-    let (_, path) = MAP.get_or_init(|| {
-        let dir = common::temp_dir();
-        let path = dir.path().join("j6.dexmap");
-        common::build_small_j6_map(&path, &["--step", "120"]);
-        (dir, path)
-    });
-    path
+    common::shared_small_j6_map()
 }
 
 fn plan_args<'a>(map: &'a str, extra: &[&'a str]) -> Vec<&'a str> {

@@ -5,32 +5,17 @@
 //! its formula and `dexspace query` answers for a few cubes.
 //!
 //! Without the venv the test fails (it does not skip): run scripts/install-test-deps.sh.
+mod common;
+
+use common::{dexspace, succeeds};
 use serde_json::Value;
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Command;
 
 /// Euler-grid step of the test map (deg): 27 attitudes, none duplicated (120° does
 /// not divide 180°), so each pose names one grid member.
 const STEP_DEG: &str = "120";
 const VOXEL: &str = "2";
-
-fn dexspace(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dexspace"))
-        .args(args)
-        .output()
-        .expect("the dexspace binary runs")
-}
-
-fn succeeds(args: &[&str]) -> String {
-    let out = dexspace(args);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "dexspace {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
 
 /// The test venv's Python (`$DEXSPACE_TEST_PYTHON` overrides it).
 fn python() -> PathBuf {

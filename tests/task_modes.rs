@@ -10,18 +10,7 @@ use dexspace::model::file::parse_toml;
 
 /// A Cartesian gantry, tool position `(q3, -q2, q1)`, each axis within ±1.6 m.
 fn gantry() -> dexspace::model::Model {
-    let joint = |name: &str, alpha: f64, theta: f64| {
-        format!(
-            "[[joints]]\nname = \"{name}\"\ntype = \"prismatic\"\na = 0.0\nalpha = {alpha}\nd = 0.0\ntheta = {theta}\nlimits = [-1.6, 1.6]\n"
-        )
-    };
-    let text = format!(
-        "name = \"gantry\"\nconvention = \"modified-dh\"\n{}{}{}",
-        joint("z", 0.0, 0.0),
-        joint("minus-y", 90.0, 90.0),
-        joint("x", 90.0, 0.0)
-    );
-    parse_toml(&text, "gantry").unwrap()
+    parse_toml(&common::gantry_text("gantry", 1.6), "gantry").unwrap()
 }
 
 #[test]

@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{dexterous_pair, exits, rejects_leaving, temp_dir};
+use common::{dexterous_pair, exits, rejects_leaving, s, temp_dir};
 use dexspace::fault::{JointLock, lock};
 use dexspace::io::mapfile;
 use dexspace::kinematics::tool_pose;
@@ -144,9 +144,9 @@ fn follow_writes_a_timed_ros_trajectory_within_the_limits() {
         format!("{},{},{}", a[0], a[1], a[2]),
         format!("{},{},{}", b[0], b[1], b[2]),
     );
+    let follow = ["follow", "--map", m, "--start", &start, "--goal", &goal];
     let run = |out: &Path, extra: &[&str]| -> Value {
-        let mut args = vec!["follow", "--map", m, "--start", &start, "--goal", &goal, "--json"];
-        args.extend(["--out", out.to_str().unwrap()]);
+        let mut args = [&follow[..], &["--json", "--out", s(out)]].concat();
         args.extend(extra);
         let summary: Value = serde_json::from_str(&exits(&args, 0)).unwrap();
         assert_eq!(summary["followed"], true);
@@ -201,20 +201,7 @@ fn follow_writes_a_timed_ros_trajectory_within_the_limits() {
     );
     // The same positions as the CSV's joint columns (degrees there).
     let csv = dir.path().join("traj.csv");
-    let summary = exits(
-        &[
-            "follow",
-            "--map",
-            m,
-            "--start",
-            &start,
-            "--goal",
-            &goal,
-            "--out",
-            csv.to_str().unwrap(),
-        ],
-        0,
-    );
+    let summary = exits(&[&follow[..], &["--out", s(&csv)]].concat(), 0);
     assert!(summary.contains("timed:"), "{summary}");
     let text = std::fs::read_to_string(&csv).unwrap();
     let row: Vec<Real> = text
@@ -234,32 +221,10 @@ fn follow_writes_a_timed_ros_trajectory_within_the_limits() {
         ("--max-joint-accel", "-3"),
         ("--max-joint-speed", "inf"),
     ] {
-        let args = [
-            "follow",
-            "--map",
-            m,
-            "--start",
-            &start,
-            "--goal",
-            &goal,
-            "--out",
-            bad.to_str().unwrap(),
-            flag,
-            value,
-        ];
+        let args = [&follow[..], &["--out", s(&bad), flag, value]].concat();
         rejects_leaving(&args, &[flag, value], &[&bad]);
     }
     let txt = dir.path().join("traj.txt");
-    let args = [
-        "follow",
-        "--map",
-        m,
-        "--start",
-        &start,
-        "--goal",
-        &goal,
-        "--out",
-        txt.to_str().unwrap(),
-    ];
+    let args = [&follow[..], &["--out", s(&txt)]].concat();
     rejects_leaving(&args, &["traj.txt", ".json"], &[&txt]);
 }

@@ -628,26 +628,12 @@ fn cli_exits_1_where_the_map_reaches_no_attitude() {
         &at,
         "--cost",
         "plain",
-        "--json",
     ];
-    let summary = json(&exits(&args, 1));
+    let summary = json(&exits(&[&args[..], &["--json"]].concat(), 1));
     assert_eq!(summary["followed"], false);
     assert_eq!(summary["outcome"]["reason"]["kind"], "no-attitude");
     assert_eq!(summary["outcome"]["s"], 0.0);
-    let text = exits(
-        &[
-            "follow",
-            "--map",
-            &small.path,
-            "--start",
-            &at,
-            "--goal",
-            &at,
-            "--cost",
-            "plain",
-        ],
-        1,
-    );
+    let text = exits(&args, 1);
     assert!(
         text.contains("cannot follow the path") && text.contains("no candidate attitude"),
         "{text}"

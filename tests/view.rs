@@ -7,6 +7,9 @@
 //! the published endpoint colours of viridis.
 //!
 //! Without Chromium the tests fail (they do not skip): run scripts/install-test-deps.sh.
+mod common;
+
+use common::succeeds;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::OnceLock;
@@ -19,20 +22,6 @@ const HEIGHT: u32 = 800;
 const VIRTUAL_TIME_BUDGET_MS: u32 = 5000;
 /// A browser run that takes longer than this has hung.
 const BROWSER_TIMEOUT: Duration = Duration::from_secs(180);
-
-fn dexspace(args: &[&str]) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_dexspace"))
-        .args(args)
-        .output()
-        .expect("the dexspace binary runs");
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "dexspace {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
 
 /// Chromium: `$DEXSPACE_CHROMIUM`, else /usr/bin/chromium, else `chromium` on the PATH.
 fn chromium() -> PathBuf {
@@ -168,7 +157,7 @@ fn page() -> &'static Page {
         let dir = tempfile::tempdir().unwrap();
         let p = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
         let (map, plan, traj, html) = (p("j6.dexmap"), p("plan.csv"), p("traj.csv"), p("view.html"));
-        dexspace(&[
+        succeeds(&[
             "map",
             "--lock",
             "6=149",
@@ -182,11 +171,11 @@ fn page() -> &'static Page {
             "--out",
             &map,
         ]);
-        dexspace(&[
+        succeeds(&[
             "plan", "--map", &map, "--start", "0,6,-4", "--goal", "0,-4,2", "--out", &plan,
         ]);
-        dexspace(&["follow", "--map", &map, "--plan", &plan, "--out", &traj]);
-        let said = dexspace(&[
+        succeeds(&["follow", "--map", &map, "--plan", &plan, "--out", &traj]);
+        let said = succeeds(&[
             "view",
             "--map",
             &map,

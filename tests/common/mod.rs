@@ -65,6 +65,19 @@ pub fn build_small_j6_map(path: &Path, extra: &[&str]) {
     succeeds(&args);
 }
 
+/// [`SMALL_J6_MAP`] at the 120° Euler step (27 attitudes, none repeated), built once
+/// per test binary in a folder that lives as long as the binary.
+pub fn shared_small_j6_map() -> &'static Path {
+    static MAP: std::sync::OnceLock<(tempfile::TempDir, PathBuf)> = std::sync::OnceLock::new();
+    let (_, path) = MAP.get_or_init(|| {
+        let dir = temp_dir();
+        let path = dir.path().join("j6.dexmap");
+        build_small_j6_map(&path, &["--step", "120"]);
+        (dir, path)
+    });
+    path
+}
+
 /// Runs `map ARGS --quiet --json --out OUT`, which must succeed: the run's output
 /// (for its stderr) and its JSON.
 pub fn map_json(line: &str, out: &Path) -> (Output, Value) {
@@ -198,6 +211,25 @@ pub fn random_q(model: &Model, rng: &mut Xoshiro256PlusPlus) -> Vec<Real> {
         .iter()
         .map(|joint| rng.random_range(joint.limits.lower..=joint.limits.upper))
         .collect()
+}
+
+/// The TOML of a Cartesian gantry named `name`: prismatic joints z, then -y, then x in
+/// modified DH (tool position `(q3, -q2, q1)` at the identity attitude), each within
+/// `±half_range` (m). Further joints and a `[tool]` table may be appended.
+pub fn gantry_text(name: &str, half_range: Real) -> String {
+    let joint = |joint: &str, alpha: Real, theta: Real| {
+        format!(
+            "[[joints]]\nname = \"{joint}\"\ntype = \"prismatic\"\na = 0.0\nalpha = {alpha}\nd = 0.0\n\
+             theta = {theta}\nlimits = [{}, {half_range}]\n",
+            -half_range
+        )
+    };
+    format!(
+        "name = \"{name}\"\nconvention = \"modified-dh\"\n{}{}{}",
+        joint("z", 0.0, 0.0),
+        joint("minus-y", 90.0, 90.0),
+        joint("x", 90.0, 0.0)
+    )
 }
 
 /// The TOML of a planar 2R arm in the x-y plane: links `l1`, `l2` (m), revolute
