@@ -43,6 +43,11 @@ fn among(set: &SolutionSet, q: &[Real]) -> bool {
         .any(|s| s.iter().zip(q).all(|(x, y)| wrap_angle(x - y).abs() < 1e-5))
 }
 
+/// A JSON array of numbers.
+fn numbers(v: &serde_json::Value) -> Vec<Real> {
+    v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+}
+
 fn same_q(a: &[Real], b: &[Real]) -> bool {
     a.iter().zip(b).all(|(x, y)| wrap_angle(x - y).abs() < SAME_Q)
 }
@@ -523,29 +528,16 @@ fn cli_lists_every_analytic_solution_and_refuses_analytic_on_other_chains() {
     assert_eq!(all.len(), 8);
     for s in all {
         // `q` holds every joint of the robot file, joint 6 at its lock value; `q_free` the six.
-        let full: Vec<Real> = s["q"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        let full = numbers(&s["q"]);
         assert_eq!(full.len(), 7);
         assert!((full[5] - 149f64.to_radians()).abs() < 1e-12, "{full:?}");
-        let qs: Vec<Real> = s["q_free"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_f64().unwrap())
-            .collect();
+        let qs = numbers(&s["q_free"]);
         assert_eq!([&full[..5], &full[6..]].concat(), qs);
         // The pose text has 15 decimals: the FK error is that rounding, not more.
         let (p, o) = reference_errors(&paper, &qs, &target);
         assert!(p < 1e-9 && o < 1e-9, "{p:e} {o:e}");
     }
-    assert!(all.iter().any(|s| {
-        let qs: Vec<Real> = s["q_free"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_f64().unwrap())
-            .collect();
-        same_q(&qs, &q)
-    }));
+    assert!(all.iter().any(|s| same_q(&numbers(&s["q_free"]), &q)));
     // Auto picks the analytic solver here; one solution in the usual JSON form.
     let out = dexspace(&["ik", "--lock", "6=149", "--pose", &pose, "--ik", "auto", "--json"]);
     assert_eq!(out.status.code(), Some(0));

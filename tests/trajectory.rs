@@ -462,6 +462,17 @@ struct SmallMap {
     map: DexterityMap,
 }
 
+impl SmallMap {
+    /// `follow --map <this map> --start START --goal GOAL EXTRA…`.
+    fn follow<'a>(&'a self, start: &'a str, goal: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+        [
+            &["follow", "--map", &self.path, "--start", start, "--goal", goal][..],
+            extra,
+        ]
+        .concat()
+    }
+}
+
 /// One small map of the paper arm with joint 6 locked at 149°, shared by the CLI tests.
 fn small_map() -> &'static SmallMap {
     static MAP: OnceLock<SmallMap> = OnceLock::new();
@@ -494,22 +505,19 @@ fn cli_follows_a_planned_path_and_writes_the_trajectory() {
     let csv = small.dir.join("trajectory.csv");
     let png = small.dir.join("joints.png");
     let (start, goal) = (text_point(start), text_point(goal));
-    let args = [
-        "follow",
-        "--map",
-        &small.path,
-        "--start",
+    let args = small.follow(
         &start,
-        "--goal",
         &goal,
-        "--attitude",
-        "best",
-        "--out",
-        csv.to_str().unwrap(),
-        "--plot",
-        png.to_str().unwrap(),
-        "--json",
-    ];
+        &[
+            "--attitude",
+            "best",
+            "--out",
+            csv.to_str().unwrap(),
+            "--plot",
+            png.to_str().unwrap(),
+            "--json",
+        ],
+    );
     let summary = json(&exits(&args, 0));
     assert_eq!(summary["followed"], true);
     assert_eq!(summary["outcome"]["status"], "followed");
@@ -592,19 +600,7 @@ fn cli_follows_a_plan_file_written_by_dexspace_plan() {
         ],
         0,
     ));
-    let planned = json(&exits(
-        &[
-            "follow",
-            "--map",
-            &small.path,
-            "--start",
-            &start,
-            "--goal",
-            &goal,
-            "--json",
-        ],
-        0,
-    ));
+    let planned = json(&exits(&small.follow(&start, &goal, &["--json"]), 0));
     for field in ["samples", "length", "max_joint_jump", "followed"] {
         assert_eq!(from_file[field], planned[field], "{field}");
     }
@@ -618,17 +614,7 @@ fn cli_exits_1_where_the_map_reaches_no_attitude() {
         .expect("a boundary cube with D = 0");
     let at = text_point(point(&small.map.centre(small.map.cells()[n].key)));
     // Plain A* may start in a D = 0 cube; `best` has no attitude to choose there.
-    let args = [
-        "follow",
-        "--map",
-        &small.path,
-        "--start",
-        &at,
-        "--goal",
-        &at,
-        "--cost",
-        "plain",
-    ];
+    let args = small.follow(&at, &at, &["--cost", "plain"]);
     let summary = json(&exits(&[&args[..], &["--json"]].concat(), 1));
     assert_eq!(summary["followed"], false);
     assert_eq!(summary["outcome"]["reason"]["kind"], "no-attitude");
@@ -673,26 +659,24 @@ fn cli_rejects_a_plan_that_does_not_match_the_map() {
         &["follow", "--map", &small.path, "--plan", &outside],
         &["outside.csv", "line 3", "not a workspace cube"],
     );
-    let wrong_d = write("wrong_d.csv", &format!("x,y,z,D\n{good},0.001\n"));
-    rejects(
-        &["follow", "--map", &small.path, "--plan", &wrong_d],
-        &["wrong_d.csv", "line 2", "D = 0.001"],
-    );
-    let header = write("header.csv", &format!("a,b,c\n{good}\n"));
-    rejects(
-        &["follow", "--map", &small.path, "--plan", &header],
-        &["header.csv", "line 1", "a,b,c"],
-    );
-    let text = write("text.csv", &format!("x,y,z\n{good}\n1,two,3\n"));
-    rejects(
-        &["follow", "--map", &small.path, "--plan", &text],
-        &["text.csv", "line 3", "two"],
-    );
-    let empty = write("empty.csv", "x,y,z\n");
-    rejects(
-        &["follow", "--map", &small.path, "--plan", &empty],
-        &["empty.csv", "no points"],
-    );
+    // (file, content, what the one-line error names)
+    let bad_plans: [(&str, String, &[&str]); 4] = [
+        (
+            "wrong_d.csv",
+            format!("x,y,z,D\n{good},0.001\n"),
+            &["line 2", "D = 0.001"],
+        ),
+        ("header.csv", format!("a,b,c\n{good}\n"), &["line 1", "a,b,c"]),
+        ("text.csv", format!("x,y,z\n{good}\n1,two,3\n"), &["line 3", "two"]),
+        ("empty.csv", "x,y,z\n".to_string(), &["no points"]),
+    ];
+    for (name, content, needles) in bad_plans {
+        let plan = write(name, &content);
+        rejects(
+            &["follow", "--map", &small.path, "--plan", &plan],
+            &[&[name][..], needles].concat(),
+        );
+    }
     rejects(
         &["follow", "--map", &small.path, "--plan", "/nonexistent/plan.csv"],
         &["/nonexistent/plan.csv"],
