@@ -1,6 +1,7 @@
 //! `follow`: a planned path as a joint-space trajectory of the locked arm, verified by FK.
 
 use super::args::{output_path, parse_numbers, split_list};
+use super::ik::IkMethodArg;
 use super::plan::{KArg, PlannerArgs};
 use anyhow::{Context, Result, bail};
 use dexspace::dexterity::DexterityMap;
@@ -52,6 +53,12 @@ pub(crate) struct FollowCmd {
     /// Seed of the IK restarts.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// IK solver of the samples: `auto` (the analytic solver where the locked chain has a
+    /// closed form: every solution at each sample, the one nearest the previous sample
+    /// kept, so the joint path stays on one branch; numeric elsewhere), `analytic` or
+    /// `numeric` (warm-started Levenberg–Marquardt).
+    #[arg(long = "ik", value_enum, default_value_t = IkMethodArg::Auto)]
+    ik: IkMethodArg,
     /// Speed limit of every joint (deg/s; for prismatic joints the same value in radians is
     /// the limit in m/s) [default: the robot file's velocity limit per joint, else 60°/s].
     #[arg(long, value_name = "DEG_PER_S", allow_hyphen_values = true)]
@@ -126,6 +133,7 @@ impl FollowCmd {
         let mut options = FollowOptions {
             step: self.step,
             seed: self.seed,
+            method: self.ik.into(),
             ..FollowOptions::default()
         };
         if let Some(jump) = self.max_jump {
@@ -176,6 +184,9 @@ impl FollowCmd {
         }
         let map = mapfile::load(&self.map)?;
         let model = map_model(&map, &self.map, self.robot.as_deref())?;
+        if self.ik == IkMethodArg::Analytic && dexspace::ik::analytic::AnalyticIk::new(&model).is_none() {
+            bail!("{}", super::ik::analytic_unavailable(&model, None));
+        }
         let waypoints = match (&self.plan, &self.start, &self.goal) {
             (Some(plan), _, _) => read_plan(plan, &map)?,
             (None, Some(start), Some(goal)) => {
@@ -256,6 +267,7 @@ impl FollowCmd {
                 "max_joint_jump": result.max_joint_jump,
                 "within_limits": result.within_limits,
                 "attempts": result.attempts,
+                "ik": result.solver,
                 "joints": model.source_joints(),
                 "q_start": full(result.samples.first()),
                 "q_end": full(result.samples.last()),
@@ -298,14 +310,15 @@ impl FollowCmd {
             "followed up to there"
         };
         outln!(
-            "{verb}: {} samples (step {} m) over {} of {} waypoints, path length {:.3} m, attitude {}; {} segment traces",
+            "{verb}: {} samples (step {} m) over {} of {} waypoints, path length {:.3} m, attitude {}; {} segment traces ({} IK)",
             result.samples.len(),
             self.step,
             result.waypoint_samples.len(),
             waypoints.len(),
             result.length,
             self.attitude,
-            result.attempts
+            result.attempts,
+            result.solver
         );
         outln!(
             "FK check: max position error {:.2e} m, max orientation error {:.2e} rad; max joint jump {:.4} rad ({:.3}°) between samples; {}",

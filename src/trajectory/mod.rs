@@ -30,6 +30,13 @@
 //!   `step / reach` rad) and far below a change of IK branch (which swings some joint by a
 //!   large angle), so it separates the two; near a singularity the joint rate grows without bound and the
 //!   threshold reports the sample where continuous tracking stops being possible.
+//! - **Branches.** Where the chain has an analytic solver ([`FollowOptions::method`]),
+//!   each sample takes every IK solution within the limits and keeps the one nearest
+//!   the previous sample's `q` (largest joint change, after the whole-turn shift), so
+//!   the joint path stays on one branch by construction and a branch change is seen,
+//!   never taken by chance; the start configurations are the pose's distinct analytic
+//!   solutions (the one nearest [`FollowOptions::initial_q`] when given). Elsewhere the
+//!   numeric solver is warm-started as above.
 //! - **Start.** IK from random configurations at the first pose finds up to
 //!   [`FollowOptions::start_branches`] distinct start configurations (or the caller's
 //!   [`FollowOptions::initial_q`] is used); the path is followed from each in turn until
@@ -70,7 +77,8 @@ pub use diagnose::FailureReason;
 pub use timing::{JointRateLimits, Timing, time_samples};
 
 use crate::dexterity::DexterityMap;
-use crate::ik::{IkError, IkOptions, TaskMask};
+use crate::ik::analytic::AnalyticIk;
+use crate::ik::{IkError, IkMethod, IkOptions, TaskMask};
 use crate::math::{Matrix3, Real, Rotation3, Vector3, euler_zyx_from_rotation};
 use crate::model::Model;
 use std::f64::consts::PI;
@@ -142,6 +150,12 @@ pub struct FollowOptions {
     /// Start from this joint vector (IK at the first pose is warm-started from it) instead
     /// of searching for start configurations.
     pub initial_q: Option<Vec<Real>>,
+    /// Which IK solver tracks the samples. [`IkMethod::Auto`] (default): the analytic
+    /// solver where the chain has a closed form
+    /// ([`crate::ik::analytic::AnalyticIk::chosen_by_auto`]), the numeric one elsewhere.
+    /// [`IkMethod::Analytic`] also takes the 1-D search; a chain with no decomposition is
+    /// then an error. See the module docs, "Branches".
+    pub method: IkMethod,
     /// Seed of every random draw.
     pub seed: u64,
 }
@@ -164,6 +178,7 @@ impl Default for FollowOptions {
             start_branches: DEFAULT_START_BRANCHES,
             max_candidates: DEFAULT_MAX_CANDIDATES,
             initial_q: None,
+            method: IkMethod::Auto,
             seed: 1,
         }
     }
@@ -294,6 +309,8 @@ pub struct FollowResult {
     pub within_limits: bool,
     /// Segment traces tried (start configurations × candidate attitudes).
     pub attempts: usize,
+    /// The solver that tracked the samples: [`IkMethod::Analytic`] or [`IkMethod::Numeric`].
+    pub solver: IkMethod,
     /// Followed, or where and why not.
     pub outcome: FollowOutcome,
 }
@@ -336,7 +353,23 @@ impl FollowOptions {
                 .check_configuration(q, 0.0)
                 .map_err(TrajectoryError::InitialConfiguration)?;
         }
+        if self.method == IkMethod::Analytic && self.analytic(model).is_none() {
+            return bad(
+                "method",
+                format!("analytic (`{}` has no analytic decomposition)", model.name()),
+            );
+        }
         Ok(())
+    }
+
+    /// The analytic solver [`FollowOptions::method`] asks for on `model`, if any, with
+    /// the samples' IK tolerances.
+    fn analytic<'m>(&self, model: &'m Model) -> Option<AnalyticIk<'m>> {
+        if self.method == IkMethod::Numeric {
+            return None;
+        }
+        AnalyticIk::with_tolerances(model, self.ik.position_tolerance, self.ik.orientation_tolerance)
+            .filter(|a| self.method == IkMethod::Analytic || a.chosen_by_auto())
     }
 }
 
@@ -394,7 +427,7 @@ pub fn follow(
         candidates,
         runs,
     };
-    let mut tracer = Tracer::new(model, relaxed.as_ref(), options.seed);
+    let mut tracer = Tracer::new(model, relaxed.as_ref(), options.analytic(model), options.seed);
     job.run(&mut tracer)
 }
 

@@ -7,7 +7,8 @@ use super::path::{Polyline, attitude_angle};
 use super::{
     FailureReason, FollowOptions, FollowOutcome, FollowResult, SAME_ATTITUDE, TrajectoryError, TrajectorySample,
 };
-use crate::ik::{IkOptions, IkSolution, IkSolver};
+use crate::ik::analytic::{AnalyticIk, SolutionSet};
+use crate::ik::{IkMethod, IkOptions, IkSolution, IkSolver};
 use crate::kinematics::tool_pose;
 use crate::math::{Pose, Real, Rotation3, pose};
 use crate::model::{JointKind, Model};
@@ -38,6 +39,9 @@ pub(super) struct Job<'a> {
 /// running totals.
 pub(super) struct Tracer<'a> {
     pub(super) solver: IkSolver<'a>,
+    /// The analytic solver, where it tracks the samples, and its solution scratch.
+    analytic: Option<AnalyticIk<'a>>,
+    solutions: SolutionSet,
     /// A solver for the model with its limits lifted (see [`super::diagnose`]).
     pub(super) relaxed: Option<IkSolver<'a>>,
     pub(super) rng: Xoshiro256PlusPlus,
@@ -50,9 +54,16 @@ pub(super) struct Tracer<'a> {
 
 impl<'a> Tracer<'a> {
     /// A tracer for `model`; `relaxed` is the same model with its limits lifted.
-    pub(super) fn new(model: &'a Model, relaxed: Option<&'a Model>, seed: u64) -> Tracer<'a> {
+    pub(super) fn new(
+        model: &'a Model,
+        relaxed: Option<&'a Model>,
+        analytic: Option<AnalyticIk<'a>>,
+        seed: u64,
+    ) -> Tracer<'a> {
         Tracer {
             solver: IkSolver::new(model),
+            analytic,
+            solutions: SolutionSet::new(),
             relaxed: relaxed.map(IkSolver::new),
             rng: Xoshiro256PlusPlus::seed_from_u64(seed),
             seed_buffer: vec![0.0; model.dof()],
@@ -62,10 +73,70 @@ impl<'a> Tracer<'a> {
     }
 
     fn note_start_error(&mut self, solution: &IkSolution) {
-        if solution.position_error < self.start_error.0 {
-            self.start_error = (solution.position_error, solution.orientation_error);
+        self.note_error(solution.position_error, solution.orientation_error);
+    }
+
+    fn note_error(&mut self, position: Real, orientation: Real) {
+        if position < self.start_error.0 {
+            self.start_error = (position, orientation);
         }
     }
+
+    /// Every analytic solution of `target`, each shifted by whole turns towards
+    /// `reference` (within the limits), with its largest joint change from `reference`
+    /// (without a reference: one per branch, change 0); `None` without an analytic
+    /// solver. Also the (position, orientation) residual of the best least-squares
+    /// candidate when there is no solution.
+    fn analytic_solutions(
+        &mut self,
+        model: &Model,
+        target: &Pose,
+        reference: Option<&[Real]>,
+    ) -> Option<AnalyticAnswer> {
+        let ik = self.analytic.as_ref()?;
+        ik.solve_all(target, &mut self.solutions);
+        let residual = self
+            .solutions
+            .best_residual()
+            .map_or((Real::INFINITY, Real::INFINITY), |(r, _)| (r.position, r.orientation));
+        let listed = match reference {
+            Some(_) => self.solutions.solutions(),
+            None => self.solutions.branches(),
+        };
+        let solutions = listed
+            .iter()
+            .map(|s| {
+                let mut q = s.to_vec();
+                let jump = match reference {
+                    Some(r) => {
+                        unwrap_towards(model, &mut q, r, true);
+                        largest_jump(&q, r)
+                    }
+                    None => (0, 0.0),
+                };
+                (q, jump)
+            })
+            .collect();
+        Some(AnalyticAnswer { solutions, residual })
+    }
+
+    /// The solver that tracks the samples.
+    pub(super) fn method(&self) -> IkMethod {
+        if self.analytic.is_some() {
+            IkMethod::Analytic
+        } else {
+            IkMethod::Numeric
+        }
+    }
+}
+
+/// The analytic solutions of one pose (see [`Tracer::analytic_solutions`]).
+struct AnalyticAnswer {
+    /// Joint vector and (joint, largest change) from the reference.
+    solutions: Vec<(Vec<Real>, (usize, Real))>,
+    /// Position (m) and orientation (rad) residual of the best least-squares candidate
+    /// when there is no solution (infinite when there is no candidate at all).
+    residual: (Real, Real),
 }
 
 /// One way along the path from one start: the samples accepted and where it stopped.
@@ -132,6 +203,7 @@ impl Job<'_> {
     /// farthest attempt otherwise, diagnosed and verified.
     pub(super) fn run(&self, tracer: &mut Tracer) -> Result<FollowResult, TrajectoryError> {
         let attempt = self.best_attempt(tracer)?;
+        let solver = tracer.method();
         let outcome = match attempt.failure {
             None => FollowOutcome::Followed,
             Some(f) => {
@@ -145,7 +217,9 @@ impl Job<'_> {
                 }
             }
         };
-        Ok(self.verify(attempt.samples, attempt.waypoint_samples, outcome, tracer.attempts))
+        let mut result = self.verify(attempt.samples, attempt.waypoint_samples, outcome, tracer.attempts);
+        result.solver = solver;
+        Ok(result)
     }
 
     fn best_attempt(&self, tracer: &mut Tracer) -> Result<Attempt, TrajectoryError> {
@@ -237,6 +311,29 @@ impl Job<'_> {
         let order = self.start_order();
         for c in order.into_iter().take(self.options.max_candidates) {
             let target = pose(self.path.points[0], self.candidates[0][c]);
+            let initial = self.options.initial_q.as_deref();
+            if let Some(answer) = tracer.analytic_solutions(self.model, &target, initial) {
+                let mut solutions = answer.solutions;
+                if solutions.is_empty() {
+                    tracer.note_error(answer.residual.0, answer.residual.1);
+                    continue;
+                }
+                if initial.is_some() {
+                    // The branch of the given start: the solution nearest it.
+                    solutions.sort_by(|a, b| a.1.1.total_cmp(&b.1.1));
+                    if let Some((q, _)) = solutions.into_iter().next() {
+                        starts.push((c, q));
+                        break;
+                    }
+                    continue;
+                }
+                let room = self.options.start_branches - starts.len();
+                starts.extend(solutions.into_iter().take(room).map(|(q, _)| (c, q)));
+                if starts.len() >= self.options.start_branches {
+                    break;
+                }
+                continue;
+            }
             if let Some(initial) = &self.options.initial_q {
                 let solution = tracer.solver.solve(&target, &[initial], &self.ik, &mut tracer.rng)?;
                 if solution.converged {
@@ -384,6 +481,9 @@ impl Job<'_> {
         let limit = self.options.max_joint_jump;
         let mut nearest_far: Option<(usize, Real)> = None;
         let mut best_error = (Real::INFINITY, Real::INFINITY);
+        if tracer.analytic.is_some() {
+            return self.analytic_step_to(tracer, target, previous, before);
+        }
         for attempt in 0..2 + self.options.restarts {
             match attempt {
                 0 => tracer.seed_buffer.copy_from_slice(previous),
@@ -429,6 +529,37 @@ impl Job<'_> {
         }))
     }
 
+    /// [`Job::step_to`] with the analytic solver: the solution nearest `previous`,
+    /// accepted if no joint jumps too far; otherwise the same diagnosis.
+    fn analytic_step_to(
+        &self,
+        tracer: &mut Tracer,
+        target: &Pose,
+        previous: &[Real],
+        before: Option<&[Real]>,
+    ) -> Result<Result<Vec<Real>, Pending>, TrajectoryError> {
+        let answer = tracer
+            .analytic_solutions(self.model, target, Some(previous))
+            .expect("called with an analytic solver");
+        let nearest = answer.solutions.into_iter().min_by(|a, b| a.1.1.total_cmp(&b.1.1));
+        if let Some((q, (_, jump))) = &nearest
+            && *jump <= self.options.max_joint_jump
+        {
+            return Ok(Ok(q.clone()));
+        }
+        if let Some(reason) = self.limit_blocks(tracer, target, previous, before)? {
+            return Ok(Err(Pending::Final(reason)));
+        }
+        if let Some((_, (joint, jump))) = nearest {
+            return Ok(Err(Pending::Final(self.jump_reason(joint, jump))));
+        }
+        let (position_error, orientation_error) = answer.residual;
+        Ok(Err(Pending::NoSolution {
+            position_error,
+            orientation_error,
+        }))
+    }
+
     /// Re-checks every sample by FK and assembles the result.
     fn verify(
         &self,
@@ -464,6 +595,7 @@ impl Job<'_> {
             max_joint_jump,
             within_limits,
             attempts,
+            solver: IkMethod::Numeric,
             outcome,
         }
     }
