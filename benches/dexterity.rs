@@ -10,7 +10,7 @@
 use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
 use dexspace::attitude::AttitudeSet;
 use dexspace::dexterity::{self, MapEffort, MapSettings, NoProgress};
-use dexspace::fault::{JointLock, lock};
+use dexspace::fault::lock_one;
 use dexspace::model::builtin::paper_7r;
 use std::hint::black_box;
 use std::time::Duration;
@@ -21,14 +21,7 @@ const CUBES: std::ops::RangeInclusive<usize> = 1_000..=9_999;
 const MEAN_DEXTERITY: std::ops::RangeInclusive<f64> = 0.3..=0.6;
 
 fn paper_map(c: &mut Criterion) {
-    let arm = lock(
-        &paper_7r(),
-        &[JointLock {
-            joint: 5,
-            value: 149f64.to_radians(),
-        }],
-    )
-    .expect("joint 6 locks");
+    let arm = lock_one(&paper_7r(), 5, 149f64.to_radians()).expect("joint 6 locks");
     let settings = MapSettings {
         voxel: dexspace::grid::VoxelSize::new(1.0).unwrap(),
         attitudes: AttitudeSet::euler_grid(72.0).expect("72 divides 360"),

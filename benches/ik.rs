@@ -7,7 +7,7 @@
 //! same kind of targets, and every query must return the generating configuration. Each target has its own fixed start seed, so a target that fails
 //! once fails on every pass and the check cannot be passed by luck.
 use criterion::{Criterion, criterion_group, criterion_main};
-use dexspace::fault::{JointLock, lock};
+use dexspace::fault::lock_one;
 use dexspace::ik::analytic::{AnalyticIk, SolutionSet};
 use dexspace::ik::{IkOptions, IkSolver};
 use dexspace::kinematics::tool_pose;
@@ -106,14 +106,7 @@ fn bench_analytic(c: &mut Criterion, name: &str, model: &Model) {
 
 fn bench(c: &mut Criterion) {
     let healthy = paper_7r();
-    let locked = lock(
-        &healthy,
-        &[JointLock {
-            joint: 5,
-            value: 149f64.to_radians(),
-        }],
-    )
-    .expect("149° is within ±180°");
+    let locked = lock_one(&healthy, 5, 149f64.to_radians()).expect("149° is within ±180°");
     bench_analytic(c, "ik analytic paper-7r joint 6 locked at 149°, all solutions", &locked);
     bench_analytic(
         c,

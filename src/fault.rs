@@ -5,101 +5,36 @@
 //! [`Model`] with fewer joints; nothing downstream checks a flag.
 
 use crate::math::{Pose, Real};
-use crate::model::{JointValue, LockedJoint, Model, NamedConfiguration};
+use crate::model::{Model, NamedConfiguration};
 
-/// A joint held at a fixed value.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct JointLock {
-    /// 0-based index into the joints of the model being locked.
-    pub joint: usize,
-    /// The value it is held at (rad for revolute, m for prismatic joints).
-    pub value: Real,
-}
+pub use crate::model::{LockError, LockedJoint};
 
-/// Why a lock request was refused.
-#[derive(Debug, thiserror::Error, PartialEq)]
-pub enum LockError {
-    /// The joint index is not a joint of the model.
-    #[error("lock: joint index {index} is out of range (the model has {dof} joints)")]
-    NoSuchJoint {
-        /// The index asked for (0-based).
-        index: usize,
-        /// The model's DOF.
-        dof: usize,
-    },
-    /// The same joint was locked twice.
-    #[error("lock: joint `{0}` is locked twice")]
-    Duplicate(String),
-    /// The lock value is not finite.
-    #[error("lock: value {value} for joint `{joint}` is not finite")]
-    NotFinite {
-        /// Joint name.
-        joint: String,
-        /// Value given.
-        value: Real,
-    },
-    /// The lock value is outside the joint's limits.
-    #[error("lock: angle {value} for joint `{joint}` is outside its limits [{lower}, {upper}]")]
-    OutsideLimits {
-        /// Joint name.
-        joint: String,
-        /// Value given, formatted with units.
-        value: String,
-        /// Lower limit, formatted.
-        lower: String,
-        /// Upper limit, formatted.
-        upper: String,
-    },
-    /// Every joint would be locked.
-    #[error("lock: cannot lock every joint of `{0}` (at least one must stay free)")]
-    NothingFree(String),
-}
-
-/// Returns a new model in which the given joints are held at their values.
-pub fn lock(model: &Model, locks: &[JointLock]) -> Result<Model, LockError> {
+/// Returns a new model in which the given joints are held at their values. Each
+/// lock names its joint by its index in the robot as first loaded
+/// ([`LockedJoint::source_index`]), so locking an already locked model names joints
+/// as the healthy robot does. Each lock is checked against `model` (it may have
+/// been made for another model, or read from a map header).
+pub fn lock(model: &Model, locks: &[LockedJoint]) -> Result<Model, LockError> {
     let n = model.dof();
-    let mut value_of: Vec<Option<Real>> = vec![None; n];
+    let mut lock_of: Vec<Option<&LockedJoint>> = vec![None; n];
     for l in locks {
-        let joint = model
-            .joints()
-            .get(l.joint)
-            .ok_or(LockError::NoSuchJoint { index: l.joint, dof: n })?;
-        if value_of[l.joint].is_some() {
-            return Err(LockError::Duplicate(joint.name.clone()));
+        let position = l.position_in(model)?;
+        if lock_of[position].is_some() {
+            return Err(LockError::Duplicate(l.name().to_string()));
         }
-        if !l.value.is_finite() {
-            return Err(LockError::NotFinite {
-                joint: joint.name.clone(),
-                value: l.value,
-            });
-        }
-        if !joint.limits.contains(l.value, 1e-12) {
-            let f = |v| JointValue::new(joint.kind, v).to_string();
-            return Err(LockError::OutsideLimits {
-                joint: joint.name.clone(),
-                value: f(l.value),
-                lower: f(joint.limits.lower),
-                upper: f(joint.limits.upper),
-            });
-        }
-        value_of[l.joint] = Some(l.value);
+        lock_of[position] = Some(l);
     }
-    if value_of.iter().all(Option::is_some) {
+    if lock_of.iter().all(Option::is_some) {
         return Err(LockError::NothingFree(model.name().to_string()));
     }
     let mut joints = Vec::with_capacity(n);
     let mut pending = Pose::identity();
     let mut applied = model.locks().to_vec();
-    for (j, v) in model.joints().iter().zip(&value_of) {
-        match v {
-            Some(v) => {
-                pending = pending * j.origin * j.motion(*v);
-                applied.push(LockedJoint {
-                    source_index: j.source_index,
-                    name: j.name.clone(),
-                    kind: j.kind,
-                    value: *v,
-                });
+    for (j, held) in model.joints().iter().zip(&lock_of) {
+        match held {
+            Some(l) => {
+                pending = pending * j.origin * j.motion(l.value());
+                applied.push((*l).clone());
             }
             None => {
                 let mut free = j.clone();
@@ -109,7 +44,7 @@ pub fn lock(model: &Model, locks: &[JointLock]) -> Result<Model, LockError> {
             }
         }
     }
-    applied.sort_by_key(|l| l.source_index);
+    applied.sort_by_key(LockedJoint::source_index);
     let tool = pending * model.tool();
     let configurations = model
         .configurations()
@@ -118,13 +53,19 @@ pub fn lock(model: &Model, locks: &[JointLock]) -> Result<Model, LockError> {
             name: c.name.clone(),
             q: c.q
                 .iter()
-                .zip(&value_of)
+                .zip(&lock_of)
                 .filter(|(_, v)| v.is_none())
                 .map(|(q, _)| *q)
                 .collect(),
         })
         .collect();
     Ok(model.derived(joints, tool, configurations, applied))
+}
+
+/// Locks one joint: joint `source_index` (0-based, in the robot as first loaded) of
+/// `model` held at `value` (rad or m); [`lock`] of one [`LockedJoint::new`].
+pub fn lock_one(model: &Model, source_index: usize, value: Real) -> Result<Model, LockError> {
+    lock(model, &[LockedJoint::new(model, source_index, value)?])
 }
 
 /// Expands a joint vector of a locked model to the robot's full joint vector

@@ -12,7 +12,7 @@
 //! let tool = kinematics::tool_pose(&arm, &q);
 //! assert!((tool.translation.vector - nalgebra::Vector3::new(1.5, 0.0, 11.2)).norm() < 1e-9);
 //! // Joint 6 locks at 149°: a new 6-DOF model.
-//! let failed = fault::lock(&arm, &[fault::JointLock { joint: 5, value: 149f64.to_radians() }]).unwrap();
+//! let failed = fault::lock_one(&arm, 5, 149f64.to_radians()).unwrap();
 //! assert_eq!(failed.dof(), 6);
 //! // A coarse dexterity map (2 m cubes, 27 uniform attitudes) and a plan through it.
 //! let settings = dexterity::MapSettings {

@@ -33,9 +33,9 @@
 
 use crate::attitude::AttitudeSet;
 use crate::dexterity::{self, DexterityMap, MapEffort, MapError, MapSettings, NoProgress, Progress};
-use crate::fault::{self, JointLock, LockError};
+use crate::fault::{self, LockError};
 use crate::math::Real;
-use crate::model::{JointKind, JointLimits, Model};
+use crate::model::{JointKind, JointLimits, JointValue, Model};
 use serde::{Deserialize, Serialize};
 
 pub mod part;
@@ -97,7 +97,7 @@ pub trait SurveyProgress: Sync {
     /// Receives the stages of every map build.
     fn map_progress(&self) -> &dyn Progress;
     /// Case `index` (0-based) of `total` begins; `lock` is `None` for the healthy arm.
-    fn case_started(&self, index: usize, total: usize, lock: Option<&LockedJoint>) {
+    fn case_started(&self, index: usize, total: usize, lock: Option<&SurveyLock>) {
         let _ = (index, total, lock);
     }
     /// Case `index` of `total` is done.
@@ -112,9 +112,10 @@ impl SurveyProgress for NoProgress {
     }
 }
 
-/// The joint a case locks.
+/// The joint a survey case locks and which of its lock values (see [`plan`]); the
+/// lock itself is [`SurveyLock::locked_joint`], a [`crate::model::LockedJoint`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct LockedJoint {
+pub struct SurveyLock {
     /// 0-based index into the joints of the surveyed model.
     pub joint: usize,
     /// 1-based joint number in the robot as first loaded (the robot's own numbering,
@@ -130,18 +131,26 @@ pub struct LockedJoint {
     pub value: Real,
 }
 
-impl LockedJoint {
+impl SurveyLock {
     /// The lock value in degrees for a revolute joint, `None` for a prismatic one.
     pub fn degrees(&self) -> Option<Real> {
         (self.kind == JointKind::Revolute).then(|| self.value.to_degrees())
     }
 
-    /// The lock value with its unit, e.g. `-135.00°` or `0.250 m`.
+    /// The 0-based index of the locked joint in the robot as first loaded.
+    pub fn source_index(&self) -> usize {
+        self.number - 1
+    }
+
+    /// The lock value with its unit.
+    pub fn joint_value(&self) -> JointValue {
+        JointValue::new(self.kind, self.value)
+    }
+
+    /// The lock value with its unit as tables show it, e.g. `-135.00°` or `0.250 m`
+    /// ([`JointValue::table_text`]).
     pub fn value_text(&self) -> String {
-        match self.kind {
-            JointKind::Revolute => format!("{:.2}°", self.value.to_degrees()),
-            JointKind::Prismatic => format!("{:.3} m", self.value),
-        }
+        self.joint_value().table_text()
     }
 
     /// `joint 4 (j4)`-style label (the name only when it is not `j<number>`).
@@ -162,7 +171,7 @@ fn joint_label(number: usize, name: &str) -> String {
 #[derive(Debug, Clone, PartialEq)]
 pub struct SurveyCase {
     /// The locked joint, `None` for the healthy arm.
-    pub lock: Option<LockedJoint>,
+    pub lock: Option<SurveyLock>,
     /// Workspace cubes (cubes hit by Monte Carlo samples).
     pub cubes: usize,
     /// Workspace volume `cubes · l³` (m³); see the module docs for its resolution.
@@ -314,7 +323,7 @@ pub fn lock_values(limits: &JointLimits, n: usize) -> Vec<Real> {
 /// The survey's lock cases of `model` after validating `settings`: joint by joint,
 /// lock values in increasing order. Task 0 of a survey is the healthy arm and task
 /// `n + 1` is case `n` (see [`crate::shard`] for how shards share them).
-pub fn plan(model: &Model, settings: &SurveySettings) -> Result<Vec<LockedJoint>, SurveyError> {
+pub fn plan(model: &Model, settings: &SurveySettings) -> Result<Vec<SurveyLock>, SurveyError> {
     if settings.angles == 0 {
         return Err(SurveyError::Settings {
             field: "angles",
@@ -351,7 +360,7 @@ pub fn plan(model: &Model, settings: &SurveySettings) -> Result<Vec<LockedJoint>
             lock_values(&joint.limits, settings.angles)
                 .into_iter()
                 .enumerate()
-                .map(move |(angle_index, value)| LockedJoint {
+                .map(move |(angle_index, value)| SurveyLock {
                     joint: j,
                     number: joint.source_index + 1,
                     name: joint.name.clone(),
@@ -368,20 +377,14 @@ pub fn plan(model: &Model, settings: &SurveySettings) -> Result<Vec<LockedJoint>
 pub fn run_case(
     model: &Model,
     settings: &SurveySettings,
-    lock: Option<&LockedJoint>,
+    lock: Option<&SurveyLock>,
     progress: &dyn Progress,
 ) -> Result<CaseCells, SurveyError> {
     let map_settings = settings.map_settings();
     let map = match lock {
         None => dexterity::build(model, &map_settings, progress)?,
         Some(lock) => {
-            let locked = fault::lock(
-                model,
-                &[JointLock {
-                    joint: lock.joint,
-                    value: lock.value,
-                }],
-            )?;
+            let locked = fault::lock_one(model, lock.source_index(), lock.value)?;
             dexterity::build(&locked, &map_settings, progress)?
         }
     };
@@ -415,7 +418,7 @@ pub fn assemble(
     robot: &str,
     settings: &SurveySettings,
     healthy: &CaseCells,
-    cases: Vec<(LockedJoint, CaseCells)>,
+    cases: Vec<(SurveyLock, CaseCells)>,
 ) -> Survey {
     let cases: Vec<SurveyCase> = cases
         .into_iter()
@@ -494,7 +497,7 @@ impl CaseCells {
 }
 
 /// The metrics of one case's cells against the healthy arm's.
-fn measure(lock: Option<LockedJoint>, map: &CaseCells, healthy: &CaseCells) -> SurveyCase {
+fn measure(lock: Option<SurveyLock>, map: &CaseCells, healthy: &CaseCells) -> SurveyCase {
     let (mut shared, mut sum, mut healthy_sum) = (0usize, 0.0, 0.0);
     for (n, key) in map.keys.iter().enumerate() {
         if let Some(h) = healthy.index_of(*key) {

@@ -17,7 +17,7 @@ mod common;
 use common::in_pool;
 use dexspace::attitude::AttitudeSet;
 use dexspace::dexterity::{self, DexterityMap, MAP_FORMAT_VERSION, MapEffort, MapHeader, MapSettings, NoProgress};
-use dexspace::fault::{JointLock, expand_configuration, lock};
+use dexspace::fault::{expand_configuration, lock_one};
 use dexspace::grid::{GridKey, VoxelSize};
 use dexspace::ik::{IkOptions, IkSolver};
 use dexspace::io::mapfile;
@@ -289,14 +289,7 @@ fn exhaustive_mode_agrees_on_the_gantry_and_audit_finds_nothing() {
 }
 
 fn paper_locked_6() -> Model {
-    lock(
-        &paper_7r(),
-        &[JointLock {
-            joint: 5,
-            value: 149f64.to_radians(),
-        }],
-    )
-    .unwrap()
+    lock_one(&paper_7r(), 5, 149f64.to_radians()).unwrap()
 }
 
 #[test]
@@ -461,8 +454,8 @@ fn header_records_the_settings_and_the_locks() {
     assert_eq!(h.dof, 6);
     assert_eq!(h.locks.len(), 1);
     assert_eq!(h.locks[0].number(), 6);
-    assert_eq!(h.locks[0].kind, JointKind::Revolute);
-    assert!((h.locks[0].value - 149f64.to_radians()).abs() < 1e-15);
+    assert_eq!(h.locks[0].kind(), JointKind::Revolute);
+    assert!((h.locks[0].value() - 149f64.to_radians()).abs() < 1e-15);
     assert_eq!(
         (h.voxel.get(), h.attitude_count, h.samples, h.seed),
         (2.0, 27, 5_000, 21)

@@ -278,7 +278,7 @@ proptest! {
     fn lock_and_joint_references_never_panic(specs in proptest::collection::vec(cli_text(), 0..4)) {
         for model in [paper_7r(), digit_model()] {
             if let Ok(locks) = args::parse_locks(model, &specs) {
-                prop_assert!(locks.iter().all(|l| l.joint < model.dof() && l.value.is_finite()));
+                prop_assert!(locks.iter().all(|l| l.source_index() < model.dof() && l.value().is_finite()));
             }
             for s in &specs {
                 if let Ok(r) = s.parse::<JointRef>() {

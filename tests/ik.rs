@@ -9,7 +9,7 @@
 mod common;
 
 use common::random_q;
-use dexspace::fault::{JointLock, lock};
+use dexspace::fault::{LockedJoint, lock, lock_one};
 use dexspace::ik::{IkError, IkOptions, IkSolution, IkSolver, TaskMask, project};
 use dexspace::kinematics::tool_pose_reference;
 use dexspace::math::{Pose, Real, Rotation3, Translation3, UnitQuaternion, Vector3, euler_zyx, rot_x};
@@ -126,7 +126,7 @@ fn round_trips_on_every_builtin_robot_healthy_and_with_each_joint_locked() {
         for joint in 0..model.dof() {
             let limits = model.joints()[joint].limits;
             let value = limits.lower + rng.random::<Real>() * limits.span();
-            let locked = lock(&model, &[JointLock { joint, value }]).unwrap();
+            let locked = lock_one(&model, joint, value).unwrap();
             assert_eq!(locked.dof(), model.dof() - 1);
             let label = format!("{name} with joint {} locked at {value} rad", joint + 1);
             round_trip(&locked, &label, 1000 * (r as u64 + 1) + joint as u64);
@@ -137,14 +137,7 @@ fn round_trips_on_every_builtin_robot_healthy_and_with_each_joint_locked() {
 #[test]
 fn paper_case_joint_6_locked_at_149_degrees() {
     let model = builtin::paper_7r();
-    let locked = lock(
-        &model,
-        &[JointLock {
-            joint: 5,
-            value: 149f64.to_radians(),
-        }],
-    )
-    .unwrap();
+    let locked = lock_one(&model, 5, 149f64.to_radians()).unwrap();
     round_trip(&locked, "paper-7r joint 6 at 149°", 149);
 }
 
@@ -465,12 +458,9 @@ fn planar_3r_position_task_converges_and_unreachable_full_pose_reports_its_resid
 fn paper_7r_locked_to_three_joints_solves_positions_but_not_arbitrary_poses() {
     let model = builtin::paper_7r();
     // Keep joints 2, 3 and 4 free (a shoulder yaw and two pitches): a 3-DOF positioning arm.
-    let locks: Vec<JointLock> = [(0, 10.0), (4, 30.0), (5, 120.0), (6, -45.0)]
+    let locks: Vec<LockedJoint> = [(0, 10.0), (4, 30.0), (5, 120.0), (6, -45.0)]
         .iter()
-        .map(|&(joint, deg): &(usize, f64)| JointLock {
-            joint,
-            value: deg.to_radians(),
-        })
+        .map(|&(joint, deg): &(usize, f64)| LockedJoint::new(&model, joint, deg.to_radians()).unwrap())
         .collect();
     let arm = lock(&model, &locks).unwrap();
     assert_eq!(arm.dof(), 3);

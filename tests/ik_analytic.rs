@@ -4,7 +4,7 @@
 //! the numeric solver, "unreachable" near the reach boundary, and a property test
 //! (random q → FK → the solution set contains q).
 
-use dexspace::fault::{JointLock, lock};
+use dexspace::fault::lock_one;
 use dexspace::ik::analytic::classify::{PositionCase, Structure};
 use dexspace::ik::analytic::{AnalyticIk, SolutionSet, classify_model, describe_model_axes};
 use dexspace::ik::{IkOptions, IkSolver};
@@ -28,14 +28,7 @@ const SEARCH_MISS_PERCENT: usize = 1;
 const TARGETS: usize = 300;
 
 fn locked(model: &Model, joint: usize, degrees: Real) -> Model {
-    lock(
-        model,
-        &[JointLock {
-            joint,
-            value: degrees.to_radians(),
-        }],
-    )
-    .unwrap()
+    lock_one(model, joint, degrees.to_radians()).unwrap()
 }
 
 fn random_q(model: &Model, rng: &mut Xoshiro256PlusPlus) -> Vec<Real> {

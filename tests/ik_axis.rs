@@ -3,7 +3,7 @@
 mod common;
 
 use common::{GANTRY_WRIST_PITCH_DEG, gantry_wrist, random_q};
-use dexspace::fault::{JointLock, lock};
+use dexspace::fault::lock_one;
 use dexspace::ik::{IkOptions, IkSolver, TaskMask};
 use dexspace::kinematics::tool_pose;
 use dexspace::math::{Pose, Real, Rotation3, Translation3, Vector3};
@@ -80,18 +80,11 @@ fn round_trip(model: &Model, label: &str, seed: u64) -> usize {
 #[test]
 fn five_joint_arms_reach_rolled_axis_targets_by_the_axis_task() {
     let ur5 = builtin::ur5();
-    let ur5_locked = lock(
-        &ur5,
-        &[JointLock {
-            joint: 2,
-            value: 45f64.to_radians(),
-        }],
-    )
-    .unwrap();
+    let ur5_locked = lock_one(&ur5, 2, 45f64.to_radians()).unwrap();
     round_trip(&ur5_locked, "ur5 joint 3 at 45°", 11);
     let abb = builtin::abb_irb120();
     for joint in 0..abb.dof() {
-        let locked = lock(&abb, &[JointLock { joint, value: 0.0 }]).unwrap();
+        let locked = lock_one(&abb, joint, 0.0).unwrap();
         round_trip(
             &locked,
             &format!("abb-irb120 joint {} at 0", joint + 1),
@@ -108,7 +101,7 @@ fn five_joint_arms_reach_rolled_axis_targets_by_the_axis_task() {
 /// locked, joint 6 takes up any roll and the full pose is as reachable as the axis.)
 #[test]
 fn the_full_pose_of_a_rolled_target_is_out_of_reach_of_five_joints() {
-    let locked = lock(&builtin::ur5(), &[JointLock { joint: 5, value: 0.0 }]).unwrap();
+    let locked = lock_one(&builtin::ur5(), 5, 0.0).unwrap();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
     let mut solver = IkSolver::new(&locked);
     let full = IkOptions {

@@ -5,7 +5,7 @@
 mod common;
 
 use common::{deg, random_q};
-use dexspace::fault::{self, JointLock};
+use dexspace::fault::{self, LockedJoint};
 use dexspace::kinematics::{
     Data, forward_kinematics, forward_kinematics_with_jacobian, tool_pose, tool_pose_reference,
 };
@@ -212,25 +212,22 @@ fn lock_sets(dof: usize) -> Vec<Vec<usize>> {
     vec![vec![0], vec![dof / 2], vec![dof - 1], vec![0, dof - 1], three]
 }
 
-fn random_locks(model: &Model, joints: &[usize], rng: &mut Xoshiro256PlusPlus) -> Vec<JointLock> {
+fn random_locks(model: &Model, joints: &[usize], rng: &mut Xoshiro256PlusPlus) -> Vec<LockedJoint> {
     joints
         .iter()
         .map(|&j| {
             let l = model.joints()[j].limits;
-            JointLock {
-                joint: j,
-                value: rng.random_range(l.lower..=l.upper),
-            }
+            LockedJoint::new(model, j, rng.random_range(l.lower..=l.upper)).unwrap()
         })
         .collect()
 }
 
 /// The full joint vector: the free values in order with the lock values inserted.
-fn with_locks_held(dof: usize, locks: &[JointLock], free: &[Real]) -> Vec<Real> {
+fn with_locks_held(dof: usize, locks: &[LockedJoint], free: &[Real]) -> Vec<Real> {
     let mut free = free.iter();
     (0..dof)
-        .map(|i| match locks.iter().find(|l| l.joint == i) {
-            Some(l) => l.value,
+        .map(|i| match locks.iter().find(|l| l.source_index() == i) {
+            Some(l) => l.value(),
             None => *free.next().unwrap(),
         })
         .collect()
@@ -289,9 +286,10 @@ fn lock_values_at_the_limits_are_accepted() {
     let robot = builtin::panda();
     for j in [0, 3, 6] {
         for value in [robot.joints()[j].limits.lower, robot.joints()[j].limits.upper] {
-            let locked = fault::lock(&robot, &[JointLock { joint: j, value }]).unwrap();
+            let lock = [LockedJoint::new(&robot, j, value).unwrap()];
+            let locked = fault::lock(&robot, &lock).unwrap();
             let q = locked.configuration("ready").unwrap();
-            let full = with_locks_held(7, &[JointLock { joint: j, value }], q);
+            let full = with_locks_held(7, &lock, q);
             assert!(pose_distance(&tool_pose(&locked, q), &tool_pose(&robot, &full)) < 1e-12);
         }
     }
@@ -325,13 +323,14 @@ fn locking_a_locked_model_keeps_source_numbering() {
     // Lock UR5 joint 2 (index 1), then joint index 2 of the 5-DOF result, which is the
     // robot's joint 4 (index 3).
     let robot = builtin::ur5();
-    let first = fault::lock(&robot, &[JointLock { joint: 1, value: 0.3 }]).unwrap();
+    let first = fault::lock_one(&robot, 1, 0.3).unwrap();
     assert_eq!(first.joints()[2].source_index, 3);
-    let second = fault::lock(&first, &[JointLock { joint: 2, value: -1.1 }]).unwrap();
+    // Joint 4 (source index 3) is the 3rd free joint of `first`: locks name source indices.
+    let second = fault::lock_one(&first, 3, -1.1).unwrap();
     assert_eq!(second.dof(), 4);
     let sources: Vec<usize> = second.joints().iter().map(|j| j.source_index).collect();
     assert_eq!(sources, [0, 2, 4, 5]);
-    let locked: Vec<(usize, Real)> = second.locks().iter().map(|l| (l.source_index, l.value)).collect();
+    let locked: Vec<(usize, Real)> = second.locks().iter().map(|l| (l.source_index(), l.value())).collect();
     assert_eq!(locked, [(1, 0.3), (3, -1.1)]);
     let free = [0.5, -0.7, 1.9, 2.5];
     let full = fault::expand_configuration(&second, &free);
@@ -406,7 +405,7 @@ proptest! {
         let robot = &ROBOTS[r];
         let joint = joint_pick % robot.dof();
         let limits = robot.joints()[joint].limits;
-        let locks = [JointLock { joint, value: limits.lower + lock_unit * limits.span() }];
+        let locks = [LockedJoint::new(robot, joint, limits.lower + lock_unit * limits.span()).unwrap()];
         let locked = fault::lock(robot, &locks).unwrap();
         let free = q_from_unit(&locked, &unit[..locked.dof()]);
         let full = with_locks_held(robot.dof(), &locks, &free);

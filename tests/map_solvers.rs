@@ -8,7 +8,7 @@ mod common;
 use common::{in_pool, planar_2r, random_q};
 use dexspace::attitude::AttitudeSet;
 use dexspace::dexterity::{self, Certificate, MapEffort, MapError, MapSettings, NoProgress, Progress, WorkspaceMode};
-use dexspace::fault::{JointLock, lock};
+use dexspace::fault::lock_one;
 use dexspace::grid::VoxelSize;
 use dexspace::ik::IkMethod;
 use dexspace::kinematics::tool_pose_reference;
@@ -25,14 +25,7 @@ const POSITION_TOLERANCE: Real = 1e-6;
 const ORIENTATION_TOLERANCE: Real = 1e-6;
 
 fn locked(model: &Model, joint: usize, degrees: Real) -> Model {
-    lock(
-        model,
-        &[JointLock {
-            joint,
-            value: degrees.to_radians(),
-        }],
-    )
-    .unwrap()
+    lock_one(model, joint, degrees.to_radians()).unwrap()
 }
 
 fn settings(voxel: Real, attitudes: &str, samples: usize, effort: MapEffort, method: IkMethod) -> MapSettings {

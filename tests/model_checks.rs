@@ -1,7 +1,7 @@
 //! Model validation against physically absurd values, and joint references
 //! (`#K`, `name:N`, bare) including the ambiguous case.
 
-use dexspace::fault::{self, JointLock};
+use dexspace::fault;
 use dexspace::model::file::parse_toml;
 use dexspace::model::urdf::parse_urdf;
 use dexspace::model::{JointRef, JointRefError, MAX_LENGTH, Model, ModelError};
@@ -122,7 +122,7 @@ fn indices_count_the_robot_as_first_loaded() {
     let msg = arm.resolve_joint("j9").unwrap_err().to_string();
     assert!(msg.contains("unknown joint `j9`") && msg.contains("j1, j2"), "{msg}");
     // After joint 2 is locked, #6 is still joint 6 (now the 5th free joint) and #2 is locked.
-    let locked = fault::lock(&arm, &[JointLock { joint: 1, value: 0.3 }]).unwrap();
+    let locked = fault::lock_one(&arm, 1, 0.3).unwrap();
     assert_eq!(locked.resolve_joint("#6"), Ok(4));
     assert_eq!(locked.joints()[4].name, "j6");
     let err = locked.resolve_joint("#2").unwrap_err();

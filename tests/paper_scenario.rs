@@ -4,7 +4,7 @@
 
 use dexspace::attitude::AttitudeSet;
 use dexspace::dexterity::{self, DexterityMap, MapEffort, MapSettings, NoProgress};
-use dexspace::fault::{JointLock, lock};
+use dexspace::fault::lock_one;
 use dexspace::grid::GridKey;
 use dexspace::model::builtin::paper_7r;
 use dexspace::planner::{self, AttitudeConstrained, Blocked, SearchOptions};
@@ -13,14 +13,7 @@ use std::sync::OnceLock;
 fn paper_map() -> &'static DexterityMap {
     static MAP: OnceLock<DexterityMap> = OnceLock::new();
     MAP.get_or_init(|| {
-        let arm = lock(
-            &paper_7r(),
-            &[JointLock {
-                joint: 5,
-                value: 149f64.to_radians(),
-            }],
-        )
-        .unwrap();
+        let arm = lock_one(&paper_7r(), 5, 149f64.to_radians()).unwrap();
         let settings = MapSettings {
             voxel: dexspace::grid::VoxelSize::new(1.0).unwrap(),
             attitudes: AttitudeSet::euler_grid(72.0).unwrap(),

@@ -7,7 +7,7 @@ use common::{rejects_leaving, s, succeeds, temp_dir};
 use dexspace::attitude::AttitudeSet;
 use dexspace::dexterity::shard::{self, MapShard};
 use dexspace::dexterity::{self, MapEffort, MapSettings, NoProgress, Prepared, checkpoint};
-use dexspace::fault::{self, JointLock};
+use dexspace::fault;
 use dexspace::grid::VoxelSize;
 use dexspace::io::mapfile;
 use dexspace::model::Model;
@@ -33,14 +33,7 @@ const MAP: [&str; 11] = [
 
 fn locked_arm() -> Model {
     let arm = Model::load("paper-7r").expect("built-in");
-    fault::lock(
-        &arm,
-        &[JointLock {
-            joint: 5,
-            value: 149f64.to_radians(),
-        }],
-    )
-    .expect("a valid lock")
+    fault::lock_one(&arm, 5, 149f64.to_radians()).expect("a valid lock")
 }
 
 fn settings(attitudes: usize) -> MapSettings {

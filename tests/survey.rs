@@ -9,7 +9,7 @@ use common::png::assert_default_figure;
 use common::{dexspace, in_pool, planar_2r, planar_2r_text, temp_dir, write_file};
 use dexspace::attitude::AttitudeSet;
 use dexspace::dexterity::{self, DexterityMap, NoProgress};
-use dexspace::fault::{JointLock, lock};
+use dexspace::fault::lock_one;
 use dexspace::model::builtin::paper_7r;
 use dexspace::report::markdown;
 use dexspace::survey::{Survey, SurveyError, SurveySettings, survey};
@@ -254,12 +254,7 @@ fn paper_7r_locking_never_raises_dexterity_on_shared_cubes() {
     // compare them cube by cube.
     let ms = st.map_settings();
     let healthy = dexterity::build(&arm, &ms, &NoProgress).unwrap();
-    let locked = dexterity::build(
-        &lock(&arm, &[JointLock { joint: 3, value: 0.0 }]).unwrap(),
-        &ms,
-        &NoProgress,
-    )
-    .unwrap();
+    let locked = dexterity::build(&lock_one(&arm, 3, 0.0).unwrap(), &ms, &NoProgress).unwrap();
     let (n, dl, dh) = shared_means(&locked, &healthy);
     let case = s.case(3, 0).unwrap();
     assert_eq!(case.lock.as_ref().unwrap().value, 0.0);
@@ -356,7 +351,7 @@ fn bad_settings_are_refused_with_the_field_named() {
         }
     }
     // One joint: locking it would leave nothing free.
-    let one = lock(&arm, &[JointLock { joint: 0, value: 0.0 }]).unwrap();
+    let one = lock_one(&arm, 0, 0.0).unwrap();
     assert!(matches!(
         survey(&one, &good, &NoProgress),
         Err(SurveyError::Settings { field: "model", .. })

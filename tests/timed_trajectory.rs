@@ -7,7 +7,7 @@
 mod common;
 
 use common::{dexterous_pair, exits, rejects_leaving, temp_dir};
-use dexspace::fault::{JointLock, lock};
+use dexspace::fault::{LockedJoint, lock};
 use dexspace::io::mapfile;
 use dexspace::kinematics::tool_pose;
 use dexspace::math::{Real, rotation_distance};
@@ -56,7 +56,10 @@ fn full_vector_fk_equals_free_vector_fk_and_maps_back() {
     let (v2, v5) = (-0.7, 1.1);
     let locked = lock(
         &ur5,
-        &[JointLock { joint: 4, value: v5 }, JointLock { joint: 1, value: v2 }],
+        &[
+            LockedJoint::new(&ur5, 4, v5).unwrap(),
+            LockedJoint::new(&ur5, 1, v2).unwrap(),
+        ],
     )
     .unwrap();
     let names: Vec<String> = locked.source_joints().iter().map(|j| j.name.clone()).collect();

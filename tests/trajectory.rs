@@ -11,7 +11,7 @@ mod common;
 use common::png::assert_default_figure;
 use common::{dexterous_pair, exits, rejects, temp_dir};
 use dexspace::dexterity::DexterityMap;
-use dexspace::fault::{self, JointLock};
+use dexspace::fault;
 use dexspace::ik::{IkOptions, IkSolver};
 use dexspace::io::mapfile;
 use dexspace::kinematics::tool_pose;
@@ -26,14 +26,7 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 fn locked_paper_arm() -> Model {
-    fault::lock(
-        &builtin::paper_7r(),
-        &[JointLock {
-            joint: 5,
-            value: 149f64.to_radians(),
-        }],
-    )
-    .unwrap()
+    fault::lock_one(&builtin::paper_7r(), 5, 149f64.to_radians()).unwrap()
 }
 
 fn point(v: &Vector3<Real>) -> [Real; 3] {

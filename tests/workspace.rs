@@ -2,7 +2,7 @@
 mod common;
 
 use common::in_pool;
-use dexspace::fault::{JointLock, lock};
+use dexspace::fault::lock_one;
 use dexspace::grid::{Bounds, VoxelGrid};
 use dexspace::kinematics::tool_pose_reference;
 use dexspace::model::Model;
@@ -125,14 +125,7 @@ fn progress_increments_sum_to_the_sample_count() {
 fn locked_joint_stays_at_its_lock_value() {
     let arm = paper_7r();
     let lock_value = 75f64.to_radians();
-    let locked = lock(
-        &arm,
-        &[JointLock {
-            joint: 3,
-            value: lock_value,
-        }],
-    )
-    .unwrap();
+    let locked = lock_one(&arm, 3, lock_value).unwrap();
     let s = sample(&locked, 5_000, 3).unwrap();
     assert_eq!(s.dof, 6);
     for i in 0..s.len() {

@@ -3,7 +3,7 @@
 use crate::arrays::{float_array, pose_from_matrix, require_finite, write_pose};
 use crate::errors::{not_found, value_error};
 use crate::progress::{Display, Monitor, run_interruptible};
-use dexspace::fault::{self, JointLock};
+use dexspace::fault::{self, LockedJoint};
 use dexspace::ik::{IkOptions, IkSolver};
 use dexspace::kinematics::tool_pose;
 use dexspace::math::Pose;
@@ -90,7 +90,7 @@ impl Robot {
         Ok(q.to_vec())
     }
 
-    fn lock_one(&self, key: &Bound<'_, PyAny>, value: &Bound<'_, PyAny>) -> PyResult<JointLock> {
+    fn lock_one(&self, key: &Bound<'_, PyAny>, value: &Bound<'_, PyAny>) -> PyResult<LockedJoint> {
         let model = &self.model;
         let reference: String = if let Ok(k) = key.extract::<i64>() {
             k.to_string()
@@ -120,7 +120,7 @@ impl Robot {
                 "lock: joint `{reference}`: value {value} is not a number (rad, or m for prismatic joints)"
             ))
         })?;
-        Ok(JointLock { joint, value })
+        LockedJoint::new(model, model.joints()[joint].source_index, value).map_err(value_error)
     }
 }
 
@@ -190,7 +190,7 @@ impl Robot {
     fn locks<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
         for l in self.model.locks() {
-            d.set_item(l.source_index + 1, l.value)?;
+            d.set_item(l.number(), l.value())?;
         }
         Ok(d)
     }

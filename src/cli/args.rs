@@ -1,7 +1,7 @@
 //! Turning raw command-line text into validated library values, in one place.
 
 use anyhow::{Context, Result, anyhow, bail};
-use dexspace::fault::{self, JointLock};
+use dexspace::fault::{self, LockedJoint};
 use dexspace::grid::VoxelSize;
 use dexspace::model::{JointKind, Model};
 use std::path::PathBuf;
@@ -60,7 +60,7 @@ impl RobotArgs {
 }
 
 /// Parses `J=VALUE` lock specifications against `model`.
-pub(crate) fn parse_locks(model: &Model, specs: &[String]) -> Result<Vec<JointLock>> {
+pub(crate) fn parse_locks(model: &Model, specs: &[String]) -> Result<Vec<LockedJoint>> {
     specs
         .iter()
         .map(|s| {
@@ -68,9 +68,9 @@ pub(crate) fn parse_locks(model: &Model, specs: &[String]) -> Result<Vec<JointLo
                 .split_once('=')
                 .ok_or_else(|| anyhow!("--lock `{s}`: expected J=ANGLE, e.g. --lock 6=149"))?;
             let joint = model.resolve_joint(j).map_err(|e| anyhow!("--lock `{s}`: {e}"))?;
-            let kind = model.joints()[joint].kind;
-            let value = parse_joint_value(v, kind).with_context(|| format!("--lock `{s}`"))?;
-            Ok(JointLock { joint, value })
+            let joint = &model.joints()[joint];
+            let value = parse_joint_value(v, joint.kind).with_context(|| format!("--lock `{s}`"))?;
+            LockedJoint::new(model, joint.source_index, value).with_context(|| format!("--lock `{s}`"))
         })
         .collect()
 }

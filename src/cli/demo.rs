@@ -6,7 +6,7 @@ use super::plan::{PlannerArgs, run_search, write_plan_csv};
 use anyhow::{Context, Result, bail};
 use dexspace::attitude::AttitudeSet;
 use dexspace::dexterity::{DexterityMap, MapEffort, MapSettings};
-use dexspace::fault::{self, JointLock};
+use dexspace::fault;
 use dexspace::io::policy;
 use dexspace::model::Model;
 use dexspace::planner::{self, CostModel, Plan, SearchOptions};
@@ -64,13 +64,7 @@ fn stage(quiet: bool, text: &str) {
 }
 
 fn locked(model: &Model, joint_1based: usize, deg: f64) -> Result<Model> {
-    Ok(fault::lock(
-        model,
-        &[JointLock {
-            joint: joint_1based - 1,
-            value: deg.to_radians(),
-        }],
-    )?)
+    Ok(fault::lock_one(model, joint_1based - 1, deg.to_radians())?)
 }
 
 fn paper_settings(samples: usize, seed: u64) -> MapSettings {

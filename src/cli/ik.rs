@@ -8,7 +8,7 @@ use dexspace::ik::analytic::{AnalyticIk, SolutionSet};
 use dexspace::ik::{IkMethod, IkOptions, IkSolver, TaskMask};
 use dexspace::kinematics::tool_pose;
 use dexspace::math::{Pose, Translation3, Vector3, euler_zyx};
-use dexspace::model::{JointKind, Model, SourceJoint};
+use dexspace::model::{JointKind, JointValue, Model, SourceJoint};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Serialize;
@@ -157,22 +157,8 @@ pub(crate) struct IkCmd {
     json: bool,
 }
 
-fn q_display(model: &Model, q: &[f64]) -> Vec<f64> {
-    model
-        .joints()
-        .iter()
-        .zip(q)
-        .map(|(j, v)| {
-            if j.kind == JointKind::Revolute {
-                v.to_degrees()
-            } else {
-                *v
-            }
-        })
-        .collect()
-}
-
-/// [`q_display`] of a full joint vector (every joint of the robot file).
+/// A full joint vector (every joint of the robot file) in degrees for revolute and
+/// metres for prismatic joints (the JSON `q_deg`).
 fn full_display(model: &Model, full: &[f64]) -> Vec<f64> {
     model
         .source_joints()
@@ -389,13 +375,12 @@ fn exit_for(found: bool) -> ExitCode {
 }
 
 fn print_joints(model: &Model, q: &[f64], position_error: f64, orientation_error: f64) {
-    for ((j, v), raw) in model.joints().iter().zip(q_display(model, q)).zip(q) {
-        let unit = if j.kind == JointKind::Revolute { "°" } else { " m" };
+    for (j, raw) in model.joints().iter().zip(q) {
         outln!(
-            "  {:>2} {:<10} {:>12.6}{unit}   ({raw:.9})",
+            "  {:>2} {:<10} {:>12.6}   ({raw:.9})",
             j.source_index + 1,
             j.name,
-            v
+            JointValue::new(j.kind, *raw)
         );
     }
     outln!("position error     {position_error:.3e} m");

@@ -29,7 +29,7 @@ impl RobotCmd {
         outln!("described  {}", model.source());
         outln!("dof        {} (of {} joints)", model.dof(), model.source_dof());
         for l in model.locks() {
-            outln!("locked     joint {} `{}` at {}", l.number(), l.name, l.joint_value());
+            outln!("locked     joint {} `{}` at {}", l.number(), l.name(), l.joint_value());
         }
         outln!("ik         {}", ik_structure(&model));
         outln!();
@@ -93,7 +93,7 @@ fn robot_json(model: &Model) -> serde_json::Value {
         "described": model.source().to_string(),
         "dof": model.dof(),
         "source_dof": model.source_dof(),
-        "locks": model.locks().iter().map(|l| json!({"joint": l.number(), "name": l.name, "kind": l.kind, "value": l.value})).collect::<Vec<_>>(),
+        "locks": model.locks().iter().map(|l| json!({"joint": l.number(), "name": l.name(), "kind": l.kind(), "value": l.value()})).collect::<Vec<_>>(),
         "joints": model.joints().iter().map(|j| json!({
             "index": j.source_index + 1, "name": j.name, "type": j.kind.to_string(),
             "lower": j.limits.lower, "upper": j.limits.upper, "offset": j.offset,

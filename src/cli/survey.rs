@@ -16,7 +16,7 @@ use dexspace::attitude::AttitudeSet;
 use dexspace::dexterity::Progress;
 use dexspace::io::{export, write_atomic};
 use dexspace::report::{self, TableOptions};
-use dexspace::survey::{self, LockedJoint, Survey, SurveyCase, SurveyProgress, SurveySettings};
+use dexspace::survey::{self, Survey, SurveyCase, SurveyLock, SurveyProgress, SurveySettings};
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -94,7 +94,7 @@ impl SurveyProgress for CaseLines {
     fn map_progress(&self) -> &dyn Progress {
         &self.bar
     }
-    fn case_started(&self, _: usize, _: usize, _: Option<&LockedJoint>) {
+    fn case_started(&self, _: usize, _: usize, _: Option<&SurveyLock>) {
         *self.started.lock().expect("timer lock") = Some(Instant::now());
     }
     fn case_finished(&self, index: usize, total: usize, case: &SurveyCase) {

@@ -4,7 +4,7 @@
 use super::MapError;
 use super::header::{MapHeader, MapStats, Provenance, WorkspaceCounts, model_fingerprint};
 use crate::attitude::AttitudeSet;
-use crate::fault::{self, JointLock};
+use crate::fault;
 use crate::grid::{GridKey, VoxelGrid, VoxelSize};
 use crate::math::{Real, Rotation3, Vector3};
 use crate::model::Model;
@@ -274,31 +274,22 @@ impl DexterityMap {
     /// named by [`DexterityMap::robot`]) with the map's locks applied, checked
     /// against the map's model fingerprint.
     pub fn model_from(&self, healthy: &Model) -> Result<Model, MapError> {
-        let locks = self
-            .provenance
-            .locks()
-            .iter()
-            .map(|l| {
-                let joint = healthy
-                    .joints()
-                    .iter()
-                    .position(|j| j.source_index == l.source_index)
-                    .ok_or_else(|| MapError::Settings {
-                        field: "locks",
-                        message: format!(
-                            "joint {} does not exist on robot `{}` ({} joints)",
-                            l.number(),
-                            healthy.name(),
-                            healthy.dof()
-                        ),
-                    })?;
-                Ok(JointLock { joint, value: l.value })
-            })
-            .collect::<Result<Vec<_>, MapError>>()?;
+        let locks = self.provenance.locks();
+        if let Some(l) = locks.iter().find(|l| l.source_index() >= healthy.dof()) {
+            return Err(MapError::Settings {
+                field: "locks",
+                message: format!(
+                    "joint {} does not exist on robot `{}` ({} joints)",
+                    l.number(),
+                    healthy.name(),
+                    healthy.dof()
+                ),
+            });
+        }
         let model = if locks.is_empty() {
             healthy.clone()
         } else {
-            fault::lock(healthy, &locks)?
+            fault::lock(healthy, locks)?
         };
         if !self.built_from(&model) {
             return Err(MapError::WrongModel {

@@ -94,11 +94,11 @@ impl Model {
             });
         }
         for l in self.locks() {
-            out[l.source_index] = Some(SourceJoint {
-                name: l.name.clone(),
-                kind: l.kind,
+            out[l.source_index()] = Some(SourceJoint {
+                name: l.name().to_string(),
+                kind: l.kind(),
                 locked: true,
-                lock_value: Some(l.value),
+                lock_value: Some(l.value()),
                 free_index: None,
             });
         }
@@ -115,7 +115,7 @@ impl Model {
             full[j.source_index] = *v;
         }
         for l in self.locks() {
-            full[l.source_index] = l.value;
+            full[l.source_index()] = l.value();
         }
         full
     }
@@ -130,13 +130,13 @@ impl Model {
             });
         }
         for l in self.locks() {
-            let v = full[l.source_index];
-            if v.is_nan() || (v - l.value).abs() > tolerance {
+            let v = full[l.source_index()];
+            if v.is_nan() || (v - l.value()).abs() > tolerance {
                 return Err(ConfigurationError::Locked {
                     number: l.number(),
-                    name: l.name.clone(),
+                    name: l.name().to_string(),
                     lock: l.joint_value(),
-                    value: JointValue::new(l.kind, v),
+                    value: JointValue::new(l.kind(), v),
                 });
             }
         }

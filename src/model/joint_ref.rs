@@ -126,7 +126,7 @@ fn source_joints(model: &Model) -> Vec<(usize, String)> {
         .joints()
         .iter()
         .map(|j| (j.source_index + 1, j.name.clone()))
-        .chain(model.locks().iter().map(|l| (l.source_index + 1, l.name.clone())))
+        .chain(model.locks().iter().map(|l| (l.number(), l.name().to_string())))
         .collect();
     all.sort_unstable();
     all

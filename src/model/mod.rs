@@ -16,6 +16,7 @@ mod configuration;
 pub mod dh;
 pub mod file;
 pub mod joint_ref;
+mod lock;
 pub mod urdf;
 pub mod xml_scan;
 
@@ -26,6 +27,7 @@ use std::path::Path;
 pub use configuration::{ConfigurationError, LOCK_VALUE_TOLERANCE, SourceJoint};
 pub use dh::{DhConvention, DhRow};
 pub use joint_ref::{JointRef, JointRefError};
+pub use lock::{LockError, LockedJoint};
 
 /// Largest length accepted anywhere in a model (m): link lengths and offsets,
 /// origins, base and tool translations, prismatic limits. Beyond it a value is a
@@ -176,48 +178,20 @@ impl Joint {
     }
 }
 
-/// A joint held at a fixed value by a failure: the one lock type, recorded in the
-/// model it produced ([`Model::locks`]) and in map headers.
-///
-/// Numbering: `source_index` is the joint's **0-based** index in the robot as first
-/// loaded (as [`Joint::source_index`]); people see [`LockedJoint::number`], the
-/// 1-based number (`joint 6`) that `--lock 6=149` takes.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct LockedJoint {
-    /// 0-based index of the joint in the robot as first loaded.
-    pub source_index: usize,
-    /// The joint's name.
-    pub name: String,
-    /// Revolute (value in rad) or prismatic (value in m).
-    pub kind: JointKind,
-    /// The value it is held at (rad or m).
-    pub value: Real,
-}
-
-impl LockedJoint {
-    /// The joint's 1-based number in the robot as first loaded (`joint 6`).
-    pub fn number(&self) -> usize {
-        self.source_index + 1
-    }
-    /// The lock value with its unit.
-    pub fn joint_value(&self) -> JointValue {
-        JointValue::new(self.kind, self.value)
-    }
-}
-
-impl fmt::Display for LockedJoint {
-    /// `joint 6 locked at 149°`.
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "joint {} locked at {}", self.number(), self.joint_value())
-    }
-}
-
 /// Decimals shown by [`JointValue`] (trailing zeros dropped): 1e-4° or 0.1 mm.
 const JOINT_VALUE_DECIMALS: usize = 4;
+/// Decimals of a revolute value in [`JointValue::table_text`]: 0.01°.
+pub const TABLE_DECIMALS_DEGREES: usize = 2;
+/// Decimals of a prismatic value in [`JointValue::table_text`]: 1 mm.
+pub const TABLE_DECIMALS_METRES: usize = 3;
 
 /// A joint value with its unit, the one way values are shown to people: degrees
-/// for revolute joints (`149°`, `-12.5°`), metres for prismatic joints (`0.3 m`),
-/// at most [`JOINT_VALUE_DECIMALS`] decimals with trailing zeros dropped.
+/// for revolute joints (`149°`, `-12.5°`), metres for prismatic joints (`0.3 m`).
+///
+/// `{}` shows at most [`JOINT_VALUE_DECIMALS`] decimals with trailing zeros dropped.
+/// A precision (`{:.2}`) shows exactly that many decimals of the number in its unit
+/// (`-135.00°`); a width (`{:>12.6}`) right-aligns the number in that many
+/// characters before the unit, so a column of values lines up whatever its units.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JointValue {
     /// The joint kind, which picks the unit.
@@ -231,6 +205,15 @@ impl JointValue {
     pub fn new(kind: JointKind, value: Real) -> JointValue {
         JointValue { kind, value }
     }
+
+    /// The fixed-decimals form of tables and reports: [`TABLE_DECIMALS_DEGREES`]
+    /// decimals in degrees, [`TABLE_DECIMALS_METRES`] in metres (`-135.00°`, `0.250 m`).
+    pub fn table_text(&self) -> String {
+        match self.kind {
+            JointKind::Revolute => format!("{self:.TABLE_DECIMALS_DEGREES$}"),
+            JointKind::Prismatic => format!("{self:.TABLE_DECIMALS_METRES$}"),
+        }
+    }
 }
 
 impl fmt::Display for JointValue {
@@ -239,15 +222,25 @@ impl fmt::Display for JointValue {
             JointKind::Revolute => (self.value.to_degrees(), "°"),
             JointKind::Prismatic => (self.value, " m"),
         };
-        let text = format!("{number:.JOINT_VALUE_DECIMALS$}");
-        let text = if text.contains('.') {
-            text.trim_end_matches('0').trim_end_matches('.')
-        } else {
-            &text
+        let text = match f.precision() {
+            Some(decimals) => format!("{number:.decimals$}"),
+            None => {
+                let text = format!("{number:.JOINT_VALUE_DECIMALS$}");
+                let text = if text.contains('.') {
+                    text.trim_end_matches('0').trim_end_matches('.')
+                } else {
+                    &text
+                };
+                // `-0` after rounding is shown as `0`.
+                if text == "-0" {
+                    "0".to_string()
+                } else {
+                    text.to_string()
+                }
+            }
         };
-        // `-0` after rounding is shown as `0`.
-        let text = if text == "-0" { "0" } else { text };
-        write!(f, "{text}{unit}")
+        let width = f.width().unwrap_or(0);
+        write!(f, "{text:>width$}{unit}")
     }
 }
 

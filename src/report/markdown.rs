@@ -2,7 +2,7 @@
 
 use super::demo::{DemoSummary, FixedAttitudeTry, MapSummary, PaperNumbers, TrajectorySummary};
 use crate::planner::{DEFAULT_K, DEFAULT_LAMBDA};
-use crate::survey::{LockedJoint, Survey};
+use crate::survey::{Survey, SurveyLock};
 use std::fmt::Write as _;
 
 /// A Markdown report of a survey: settings, the healthy arm, every case, the per-joint
@@ -88,7 +88,7 @@ fn survey_joints(s: &mut String, survey: &Survey) {
         let at = survey.cases[j.worst_case]
             .lock
             .as_ref()
-            .map(LockedJoint::value_text)
+            .map(SurveyLock::value_text)
             .unwrap_or_default();
         let _ = writeln!(
             s,

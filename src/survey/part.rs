@@ -8,7 +8,7 @@
 //! The part file, `survey-part.json`, is JSON: `{"content_hash", "part"}` where the
 //! hash is the FNV-1a of the serialised `part`.
 
-use super::{CaseCells, LockedJoint, Survey, SurveyError, SurveyProgress, SurveySettings};
+use super::{CaseCells, Survey, SurveyError, SurveyLock, SurveyProgress, SurveySettings};
 use crate::attitude::AttitudeSet;
 use crate::io::write_atomic;
 use crate::model::Model;
@@ -66,7 +66,7 @@ pub struct PartCase {
     /// Task number: 0 for the healthy arm, `n + 1` for case `n`.
     pub task: usize,
     /// The lock (`None` for the healthy arm).
-    pub lock: Option<LockedJoint>,
+    pub lock: Option<SurveyLock>,
     /// The case's measured cells.
     pub cells: CaseCells,
 }

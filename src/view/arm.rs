@@ -5,7 +5,7 @@ use super::ViewError;
 use crate::fault::expand_configuration;
 use crate::kinematics::{self, Data};
 use crate::math::Real;
-use crate::model::Model;
+use crate::model::{LockedJoint, Model};
 
 /// The locked arm and the full robot must put the tool at the same point (m): they
 /// are the same chain, so only rounding separates them.
@@ -108,7 +108,7 @@ impl ArmTrajectory {
                 .iter()
                 .map(|j| j.kind == crate::model::JointKind::Revolute)
                 .collect(),
-            locked: arm.locks().iter().map(|l| l.source_index).collect(),
+            locked: arm.locks().iter().map(LockedJoint::source_index).collect(),
             samples: out,
         })
     }
@@ -132,7 +132,7 @@ impl ArmTrajectory {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fault::{JointLock, lock};
+    use crate::fault::lock_one;
 
     #[test]
     fn straight_paper_arm_ends_at_its_published_tool_point() {
@@ -140,7 +140,7 @@ mod tests {
         // is at (1.5, 0, 11.2) m (the crate docs' example, from the paper's DH table).
         let robot = Model::load("paper-7r").unwrap();
         let q = robot.configuration("initial").unwrap().to_vec();
-        let locked = lock(&robot, &[JointLock { joint: 5, value: q[5] }]).unwrap();
+        let locked = lock_one(&robot, 5, q[5]).unwrap();
         let free: Vec<Real> = q.iter().enumerate().filter(|(i, _)| *i != 5).map(|(_, v)| *v).collect();
         let t = ArmTrajectory::new(&robot, &locked, "t", [(0.0, free)]).unwrap();
         assert_eq!(t.points_per_sample(), 9);
@@ -188,7 +188,7 @@ mod tests {
     fn a_different_robot_is_refused() {
         let robot = Model::load("ur5").unwrap();
         let paper = Model::load("paper-7r").unwrap();
-        let locked = lock(&paper, &[JointLock { joint: 5, value: 0.0 }]).unwrap();
+        let locked = lock_one(&paper, 5, 0.0).unwrap();
         let err = ArmTrajectory::new(&robot, &locked, "t", [(0.0, vec![0.0; 6])]).unwrap_err();
         assert!(err.to_string().contains("not the unlocked robot"), "{err}");
     }
