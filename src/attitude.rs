@@ -508,39 +508,9 @@ impl AttitudeSet {
     /// Cost: a sweep over quaternions sorted along one coordinate, roughly
     /// `O(n^(5/3))` for well-spread sets and `O(n^2)` at worst.
     pub fn quality(&self) -> AttitudeQuality {
-        // q and -q are the same rotation: put both in the point list, then the
-        // nearest rotation is the nearest point in R^4 (chordal distance is monotone
-        // in the rotation angle). Sorting on x lets each search stop once the x gap
-        // alone exceeds the best chord found.
         let n = self.quaternions.len();
-        let mut points: Vec<(nalgebra::Vector4<Real>, usize)> = Vec::with_capacity(2 * n);
-        for (i, q) in self.quaternions.iter().enumerate() {
-            points.push((q.as_ref().coords, 2 * i));
-            points.push((-q.as_ref().coords, 2 * i + 1));
-        }
-        points.sort_by(|a, b| a.0.x.total_cmp(&b.0.x).then(a.1.cmp(&b.1)));
-        // position_of[i]: where +q_i sits in the sorted list.
-        let mut position_of = vec![0usize; n];
-        for (pos, (_, tag)) in points.iter().enumerate() {
-            if tag % 2 == 0 {
-                position_of[tag / 2] = pos;
-            }
-        }
-        // Chord length of the duplicate angle: |p - q| = 2 sin(θ/4).
-        let duplicate_chord = 2.0 * (DUPLICATE_ANGLE / 4.0).sin();
-        // Pass 1: a rotation is a duplicate if an earlier-indexed one lies within the tolerance.
-        let mut is_duplicate = vec![false; n];
-        for i in 0..n {
-            let pos = position_of[i];
-            let p = points[pos].0;
-            let is_earlier_twin = |j: usize| {
-                let (other, tag) = &points[j];
-                tag / 2 < i && (other - p).norm() < duplicate_chord
-            };
-            let below = (0..pos).rev().take_while(|&j| p.x - points[j].0.x <= duplicate_chord);
-            let above = (pos + 1..points.len()).take_while(|&j| points[j].0.x - p.x <= duplicate_chord);
-            is_duplicate[i] = below.chain(above).any(is_earlier_twin);
-        }
+        let sorted = SortedQuaternions::new(&self.quaternions);
+        let is_duplicate = sorted.duplicates();
         let distinct = is_duplicate.iter().filter(|d| !**d).count();
         if distinct < 2 {
             return AttitudeQuality {
@@ -550,39 +520,10 @@ impl AttitudeSet {
                 nn_max: Real::NAN,
             };
         }
-        // Pass 2: the nearest other distinct rotation of each distinct rotation.
+        // The nearest other distinct rotation of each distinct rotation.
         let (mut nn_min, mut nn_sum, mut nn_max) = (Real::INFINITY, 0.0, 0.0_f64);
         for i in (0..n).filter(|&i| !is_duplicate[i]) {
-            let pos = position_of[i];
-            let p = points[pos].0;
-            let mut best_chord = Real::INFINITY;
-            let mut best_index = i;
-            for (other, tag) in points[..pos].iter().rev() {
-                if p.x - other.x > best_chord {
-                    break;
-                }
-                let k = tag / 2;
-                if k != i && !is_duplicate[k] {
-                    let chord = (other - p).norm();
-                    if chord < best_chord {
-                        best_chord = chord;
-                        best_index = k;
-                    }
-                }
-            }
-            for (other, tag) in &points[pos + 1..] {
-                if other.x - p.x > best_chord {
-                    break;
-                }
-                let k = tag / 2;
-                if k != i && !is_duplicate[k] {
-                    let chord = (other - p).norm();
-                    if chord < best_chord {
-                        best_chord = chord;
-                        best_index = k;
-                    }
-                }
-            }
+            let best_index = sorted.nearest_distinct(i, &is_duplicate);
             let angle = quaternion_angle(&self.quaternions[i], &self.quaternions[best_index]);
             nn_min = nn_min.min(angle);
             nn_max = nn_max.max(angle);
@@ -594,6 +535,81 @@ impl AttitudeSet {
             nn_mean: nn_sum / distinct as Real,
             nn_max,
         }
+    }
+}
+
+/// The search structure of [`AttitudeSet::quality`]. q and -q are the same rotation:
+/// both are in the point list, so the nearest rotation is the nearest point in R^4
+/// (chordal distance is monotone in the rotation angle). Sorting on x lets each
+/// search stop once the x gap alone exceeds the best chord found.
+struct SortedQuaternions {
+    /// `(point, tag)`: tag `2i` is `+q_i`, `2i + 1` is `-q_i`; sorted on x, then tag.
+    points: Vec<(nalgebra::Vector4<Real>, usize)>,
+    /// `position_of[i]`: where `+q_i` sits in `points`.
+    position_of: Vec<usize>,
+}
+
+impl SortedQuaternions {
+    fn new(quaternions: &[UnitQuaternion<Real>]) -> SortedQuaternions {
+        let n = quaternions.len();
+        let mut points: Vec<(nalgebra::Vector4<Real>, usize)> = Vec::with_capacity(2 * n);
+        for (i, q) in quaternions.iter().enumerate() {
+            points.push((q.as_ref().coords, 2 * i));
+            points.push((-q.as_ref().coords, 2 * i + 1));
+        }
+        points.sort_by(|a, b| a.0.x.total_cmp(&b.0.x).then(a.1.cmp(&b.1)));
+        let mut position_of = vec![0usize; n];
+        for (pos, (_, tag)) in points.iter().enumerate() {
+            if tag % 2 == 0 {
+                position_of[tag / 2] = pos;
+            }
+        }
+        SortedQuaternions { points, position_of }
+    }
+
+    /// Per rotation: `true` if an earlier-indexed one lies within [`DUPLICATE_ANGLE`].
+    fn duplicates(&self) -> Vec<bool> {
+        let points = &self.points;
+        // Chord length of the duplicate angle: |p - q| = 2 sin(θ/4).
+        let duplicate_chord = 2.0 * (DUPLICATE_ANGLE / 4.0).sin();
+        (0..self.position_of.len())
+            .map(|i| {
+                let pos = self.position_of[i];
+                let p = points[pos].0;
+                let is_earlier_twin = |j: usize| {
+                    let (other, tag) = &points[j];
+                    tag / 2 < i && (other - p).norm() < duplicate_chord
+                };
+                let below = (0..pos).rev().take_while(|&j| p.x - points[j].0.x <= duplicate_chord);
+                let above = (pos + 1..points.len()).take_while(|&j| points[j].0.x - p.x <= duplicate_chord);
+                below.chain(above).any(is_earlier_twin)
+            })
+            .collect()
+    }
+
+    /// The index of the nearest distinct rotation to rotation `i` other than itself
+    /// (`i` when there is none). Ties go to the first found, scanning down then up.
+    fn nearest_distinct(&self, i: usize, is_duplicate: &[bool]) -> usize {
+        let pos = self.position_of[i];
+        let p = self.points[pos].0;
+        let mut best = (Real::INFINITY, i);
+        let mut scan = |candidates: &mut dyn Iterator<Item = &(nalgebra::Vector4<Real>, usize)>| {
+            for (other, tag) in candidates {
+                if (other.x - p.x).abs() > best.0 {
+                    break;
+                }
+                let k = tag / 2;
+                if k != i && !is_duplicate[k] {
+                    let chord = (other - p).norm();
+                    if chord < best.0 {
+                        best = (chord, k);
+                    }
+                }
+            }
+        };
+        scan(&mut self.points[..pos].iter().rev());
+        scan(&mut self.points[pos + 1..].iter());
+        best.1
     }
 }
 

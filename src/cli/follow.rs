@@ -239,59 +239,69 @@ impl FollowCmd {
         plotted: bool,
     ) -> Result<()> {
         if self.json {
-            let full = |sample: Option<&dexspace::trajectory::TrajectorySample>| {
-                sample.map(|s| model.full_configuration(&s.q))
-            };
-            let mut summary = json!({
-                "robot": model.name(),
-                "dof": model.dof(),
-                "locks": model.locks().iter().map(|l| json!({"joint": l.number(), "value_deg": l.value().to_degrees()})).collect::<Vec<_>>(),
-                "attitude": self.attitude,
-                "waypoints": waypoints.len(),
-                "length": result.length,
-                "step": self.step,
-                "samples": result.samples.len(),
-                "max_position_error": result.max_position_error,
-                "max_orientation_error": result.max_orientation_error,
-                "max_joint_jump": result.max_joint_jump,
-                "within_limits": result.within_limits,
-                "attempts": result.attempts,
-                "joints": model.source_joints(),
-                "q_start": full(result.samples.first()),
-                "q_end": full(result.samples.last()),
-                "duration": timing.duration(),
-                "followed": result.followed(),
-                "outcome": outcome_json(&result.outcome),
-            });
-            if let Some(o) = &self.out {
-                summary["out"] = json!(o.display().to_string());
-            }
-            if plotted && let Some(p) = &self.plot {
-                summary["plot"] = json!(p.display().to_string());
-            }
-            outln!("{summary}");
+            self.print_json(model, waypoints, result, timing, plotted);
             return Ok(());
         }
-        if let FollowOutcome::Failed {
-            s,
-            segment,
-            point,
-            attitude,
-            reason,
-        } = &result.outcome
-        {
-            let attitude = attitude.map_or(String::new(), |r| format!(", attitude {}", euler_text(&r)));
-            outln!(
-                "cannot follow the path: at s = {s:.3} m on segment {segment} (waypoint {segment} -> {}, counted from 0), point ({:.3}, {:.3}, {:.3}) m{attitude}: {reason}",
-                segment + 1,
-                point[0],
-                point[1],
-                point[2]
-            );
-        }
+        print_failure(&result.outcome);
         if self.quiet {
             return Ok(());
         }
+        self.print_summary(model, waypoints, result, timing)?;
+        if let Some(o) = &self.out {
+            outln!("wrote {}", o.display());
+        }
+        if let Some(p) = &self.plot {
+            if plotted {
+                outln!("wrote {}", p.display());
+            } else {
+                outln!("no samples: {} not drawn", p.display());
+            }
+        }
+        Ok(())
+    }
+
+    /// `follow --json`: one JSON object.
+    fn print_json(&self, model: &Model, waypoints: &[[f64; 3]], result: &FollowResult, timing: &Timing, plotted: bool) {
+        let full =
+            |sample: Option<&dexspace::trajectory::TrajectorySample>| sample.map(|s| model.full_configuration(&s.q));
+        let mut summary = json!({
+            "robot": model.name(),
+            "dof": model.dof(),
+            "locks": model.locks().iter().map(|l| json!({"joint": l.number(), "value_deg": l.value().to_degrees()})).collect::<Vec<_>>(),
+            "attitude": self.attitude,
+            "waypoints": waypoints.len(),
+            "length": result.length,
+            "step": self.step,
+            "samples": result.samples.len(),
+            "max_position_error": result.max_position_error,
+            "max_orientation_error": result.max_orientation_error,
+            "max_joint_jump": result.max_joint_jump,
+            "within_limits": result.within_limits,
+            "attempts": result.attempts,
+            "joints": model.source_joints(),
+            "q_start": full(result.samples.first()),
+            "q_end": full(result.samples.last()),
+            "duration": timing.duration(),
+            "followed": result.followed(),
+            "outcome": outcome_json(&result.outcome),
+        });
+        if let Some(o) = &self.out {
+            summary["out"] = json!(o.display().to_string());
+        }
+        if plotted && let Some(p) = &self.plot {
+            summary["plot"] = json!(p.display().to_string());
+        }
+        outln!("{summary}");
+    }
+
+    /// What was followed, the FK check and the timing, in text.
+    fn print_summary(
+        &self,
+        model: &Model,
+        waypoints: &[[f64; 3]],
+        result: &FollowResult,
+        timing: &Timing,
+    ) -> Result<()> {
         let verb = if result.followed() {
             "followed the path"
         } else {
@@ -328,17 +338,28 @@ impl FollowCmd {
                 limits_text(&limits.acceleration)
             );
         }
-        if let Some(o) = &self.out {
-            outln!("wrote {}", o.display());
-        }
-        if let Some(p) = &self.plot {
-            if plotted {
-                outln!("wrote {}", p.display());
-            } else {
-                outln!("no samples: {} not drawn", p.display());
-            }
-        }
         Ok(())
+    }
+}
+
+/// Where and why following stopped (nothing when it did not stop).
+fn print_failure(outcome: &FollowOutcome) {
+    if let FollowOutcome::Failed {
+        s,
+        segment,
+        point,
+        attitude,
+        reason,
+    } = outcome
+    {
+        let attitude = attitude.map_or(String::new(), |r| format!(", attitude {}", euler_text(&r)));
+        outln!(
+            "cannot follow the path: at s = {s:.3} m on segment {segment} (waypoint {segment} -> {}, counted from 0), point ({:.3}, {:.3}, {:.3}) m{attitude}: {reason}",
+            segment + 1,
+            point[0],
+            point[1],
+            point[2]
+        );
     }
 }
 

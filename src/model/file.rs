@@ -120,69 +120,13 @@ pub fn parse_toml(text: &str, source_name: &str) -> Result<Model, ModelError> {
             ));
         }
     };
-    let mut rows = Vec::with_capacity(file.joints.len());
-    for (i, j) in file.joints.iter().enumerate() {
-        let kind = match j.kind.as_deref().unwrap_or("revolute") {
-            "revolute" => JointKind::Revolute,
-            "prismatic" => JointKind::Prismatic,
-            other => {
-                return Err(invalid(
-                    format!("joints[{}].type", i + 1),
-                    format!("unknown joint type `{other}` (expected `revolute` or `prismatic`)"),
-                ));
-            }
-        };
-        let [lo, hi] = j.limits.unwrap_or(match kind {
-            JointKind::Revolute => [-180.0, 180.0],
-            JointKind::Prismatic => [-1.0, 1.0],
-        });
-        if !lo.is_finite() || !hi.is_finite() {
-            return Err(invalid(
-                format!("joints[{}].limits", i + 1),
-                format!("[{}, {}] is not finite", super::fmt_value(lo), super::fmt_value(hi)),
-            ));
-        }
-        if lo > hi {
-            return Err(invalid(
-                format!("joints[{}].limits", i + 1),
-                format!("min {} > max {}", super::fmt_value(lo), super::fmt_value(hi)),
-            ));
-        }
-        let to_internal = |v: Real| if kind == JointKind::Revolute { v.to_radians() } else { v };
-        rows.push(DhRow {
-            name: j.name.clone().unwrap_or_else(|| format!("j{}", i + 1)),
-            kind,
-            a: j.a,
-            alpha: j.alpha.to_radians(),
-            d: j.d,
-            theta: j.theta.to_radians(),
-            limits: JointLimits {
-                lower: to_internal(lo),
-                upper: to_internal(hi),
-            },
-        });
-    }
-    let mut configurations = Vec::new();
-    for (name, values) in &file.configurations {
-        if values.len() != rows.len() {
-            return Err(invalid(
-                format!("configurations.{name}"),
-                format!("has {} values, the robot has {} joints", values.len(), rows.len()),
-            ));
-        }
-        let q = values
-            .iter()
-            .zip(&rows)
-            .map(|(v, r)| {
-                if r.kind == JointKind::Revolute {
-                    v.to_radians()
-                } else {
-                    *v
-                }
-            })
-            .collect();
-        configurations.push(NamedConfiguration { name: name.clone(), q });
-    }
+    let rows = file
+        .joints
+        .iter()
+        .enumerate()
+        .map(|(i, j)| dh_row(j, i, &invalid))
+        .collect::<Result<Vec<_>, _>>()?;
+    let configurations = configurations(&file.configurations, &rows, &invalid)?;
     let base = match &file.base {
         Some(f) => frame_pose(f, "base", source_name)?,
         None => Pose::identity(),
@@ -197,4 +141,79 @@ pub fn parse_toml(text: &str, source_name: &str) -> Result<Model, ModelError> {
             .map_or_else(|| "robot".to_string(), |s| s.to_string_lossy().into_owned())
     });
     model_from_dh(&name, convention, &rows, base, tool, configurations, source_name)
+}
+
+/// The DH row of the `index`-th (0-based) `[[joints]]` entry, in rad and m: its type,
+/// and its limits (degrees or metres in the file; ±180° or ±1 m when absent).
+fn dh_row(j: &JointEntry, index: usize, invalid: &impl Fn(String, String) -> ModelError) -> Result<DhRow, ModelError> {
+    let kind = match j.kind.as_deref().unwrap_or("revolute") {
+        "revolute" => JointKind::Revolute,
+        "prismatic" => JointKind::Prismatic,
+        other => {
+            return Err(invalid(
+                format!("joints[{}].type", index + 1),
+                format!("unknown joint type `{other}` (expected `revolute` or `prismatic`)"),
+            ));
+        }
+    };
+    let [lo, hi] = j.limits.unwrap_or(match kind {
+        JointKind::Revolute => [-180.0, 180.0],
+        JointKind::Prismatic => [-1.0, 1.0],
+    });
+    if !lo.is_finite() || !hi.is_finite() {
+        return Err(invalid(
+            format!("joints[{}].limits", index + 1),
+            format!("[{}, {}] is not finite", super::fmt_value(lo), super::fmt_value(hi)),
+        ));
+    }
+    if lo > hi {
+        return Err(invalid(
+            format!("joints[{}].limits", index + 1),
+            format!("min {} > max {}", super::fmt_value(lo), super::fmt_value(hi)),
+        ));
+    }
+    let to_internal = |v: Real| if kind == JointKind::Revolute { v.to_radians() } else { v };
+    Ok(DhRow {
+        name: j.name.clone().unwrap_or_else(|| format!("j{}", index + 1)),
+        kind,
+        a: j.a,
+        alpha: j.alpha.to_radians(),
+        d: j.d,
+        theta: j.theta.to_radians(),
+        limits: JointLimits {
+            lower: to_internal(lo),
+            upper: to_internal(hi),
+        },
+    })
+}
+
+/// The `[configurations]` table in rad and m: one value per joint, degrees for
+/// revolute joints in the file.
+fn configurations(
+    table: &BTreeMap<String, Vec<Real>>,
+    rows: &[DhRow],
+    invalid: &impl Fn(String, String) -> ModelError,
+) -> Result<Vec<NamedConfiguration>, ModelError> {
+    let mut configurations = Vec::new();
+    for (name, values) in table {
+        if values.len() != rows.len() {
+            return Err(invalid(
+                format!("configurations.{name}"),
+                format!("has {} values, the robot has {} joints", values.len(), rows.len()),
+            ));
+        }
+        let q = values
+            .iter()
+            .zip(rows)
+            .map(|(v, r)| {
+                if r.kind == JointKind::Revolute {
+                    v.to_radians()
+                } else {
+                    *v
+                }
+            })
+            .collect();
+        configurations.push(NamedConfiguration { name: name.clone(), q });
+    }
+    Ok(configurations)
 }

@@ -353,6 +353,106 @@ fn check_frame(p: &Pose, source_name: &str, field: &str, what: &str) -> Result<(
     Ok(())
 }
 
+/// One joint of a specification, the `index`-th (0-based): a name, a finite frame, a
+/// unit axis, an offset and limits within the physical bounds of its kind, positive
+/// speed and acceleration limits.
+fn check_joint(j: &Joint, index: usize, source_name: &str) -> Result<(), ModelError> {
+    let field = |f: &str| format!("joint[{}].{f}", index + 1);
+    if j.name.is_empty() {
+        return Err(invalid(source_name, field("name"), "empty name"));
+    }
+    check_frame(&j.origin, source_name, &field("origin"), &format!("joint `{}`", j.name))?;
+    if !j.axis.iter().all(|v| v.is_finite()) || (j.axis.norm() - 1.0).abs() > 1e-9 {
+        return Err(invalid(
+            source_name,
+            field("axis"),
+            format!(
+                "joint `{}` axis {} is not a finite unit vector",
+                j.name,
+                fmt_values(j.axis.as_slice())
+            ),
+        ));
+    }
+    let (bound, unit) = match j.kind {
+        JointKind::Revolute => (MAX_ANGLE, "rad"),
+        JointKind::Prismatic => (MAX_LENGTH, "m"),
+    };
+    if !j.offset.is_finite() || j.offset.abs() > bound {
+        return Err(invalid(
+            source_name,
+            field("offset"),
+            format!(
+                "joint `{}`: offset {} {unit} is {}",
+                j.name,
+                fmt_value(j.offset),
+                absurd(j.offset, bound, unit)
+            ),
+        ));
+    }
+    let JointLimits { lower, upper } = j.limits;
+    if let Some(v) = [lower, upper].into_iter().find(|v| !v.is_finite() || v.abs() > bound) {
+        return Err(invalid(
+            source_name,
+            field("limits"),
+            format!(
+                "limits {} {unit} of joint `{}`: {} is {}",
+                fmt_values(&[lower, upper]),
+                j.name,
+                fmt_value(v),
+                absurd(v, bound, unit)
+            ),
+        ));
+    }
+    for (what, v) in [
+        ("max_velocity", j.max_velocity),
+        ("max_acceleration", j.max_acceleration),
+    ] {
+        if let Some(v) = v
+            && !(v > 0.0 && v.is_finite())
+        {
+            return Err(invalid(
+                source_name,
+                field(what),
+                format!("joint `{}`: {what} {} must be finite and > 0", j.name, fmt_value(v)),
+            ));
+        }
+    }
+    if lower > upper {
+        return Err(invalid(
+            source_name,
+            field("limits"),
+            format!(
+                "min {} > max {} for joint `{}`",
+                fmt_value(lower),
+                fmt_value(upper),
+                j.name
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The named configurations: `n` finite values each.
+fn check_configurations(configurations: &[NamedConfiguration], n: usize, source_name: &str) -> Result<(), ModelError> {
+    for c in configurations {
+        if c.q.len() != n {
+            return Err(invalid(
+                source_name,
+                format!("configurations.{}", c.name),
+                format!("has {} values, the robot has {n} joints", c.q.len()),
+            ));
+        }
+        if let Some(v) = c.q.iter().find(|v| !v.is_finite()) {
+            return Err(invalid(
+                source_name,
+                format!("configurations.{}", c.name),
+                format!("value {} is not finite", fmt_value(*v)),
+            ));
+        }
+    }
+    Ok(())
+}
+
 impl Model {
     /// Validates a specification and builds the model. `source_name` names the file
     /// or robot in error messages.
@@ -363,103 +463,17 @@ impl Model {
         check_frame(&spec.base, source_name, "base", "the base frame")?;
         check_frame(&spec.tool, source_name, "tool", "the tool frame")?;
         for (i, j) in spec.joints.iter().enumerate() {
-            let field = |f: &str| format!("joint[{}].{f}", i + 1);
-            if j.name.is_empty() {
-                return Err(invalid(source_name, field("name"), "empty name"));
-            }
             if spec.joints[..i].iter().any(|k| k.name == j.name) {
                 return Err(invalid(
                     source_name,
-                    field("name"),
+                    format!("joint[{}].name", i + 1),
                     format!("duplicate joint name `{}`", j.name),
                 ));
             }
-            check_frame(&j.origin, source_name, &field("origin"), &format!("joint `{}`", j.name))?;
-            if !j.axis.iter().all(|v| v.is_finite()) || (j.axis.norm() - 1.0).abs() > 1e-9 {
-                return Err(invalid(
-                    source_name,
-                    field("axis"),
-                    format!(
-                        "joint `{}` axis {} is not a finite unit vector",
-                        j.name,
-                        fmt_values(j.axis.as_slice())
-                    ),
-                ));
-            }
-            let (bound, unit) = match j.kind {
-                JointKind::Revolute => (MAX_ANGLE, "rad"),
-                JointKind::Prismatic => (MAX_LENGTH, "m"),
-            };
-            if !j.offset.is_finite() || j.offset.abs() > bound {
-                return Err(invalid(
-                    source_name,
-                    field("offset"),
-                    format!(
-                        "joint `{}`: offset {} {unit} is {}",
-                        j.name,
-                        fmt_value(j.offset),
-                        absurd(j.offset, bound, unit)
-                    ),
-                ));
-            }
-            let JointLimits { lower, upper } = j.limits;
-            if let Some(v) = [lower, upper].into_iter().find(|v| !v.is_finite() || v.abs() > bound) {
-                return Err(invalid(
-                    source_name,
-                    field("limits"),
-                    format!(
-                        "limits {} {unit} of joint `{}`: {} is {}",
-                        fmt_values(&[lower, upper]),
-                        j.name,
-                        fmt_value(v),
-                        absurd(v, bound, unit)
-                    ),
-                ));
-            }
-            for (what, v) in [
-                ("max_velocity", j.max_velocity),
-                ("max_acceleration", j.max_acceleration),
-            ] {
-                if let Some(v) = v
-                    && !(v > 0.0 && v.is_finite())
-                {
-                    return Err(invalid(
-                        source_name,
-                        field(what),
-                        format!("joint `{}`: {what} {} must be finite and > 0", j.name, fmt_value(v)),
-                    ));
-                }
-            }
-            if lower > upper {
-                return Err(invalid(
-                    source_name,
-                    field("limits"),
-                    format!(
-                        "min {} > max {} for joint `{}`",
-                        fmt_value(lower),
-                        fmt_value(upper),
-                        j.name
-                    ),
-                ));
-            }
+            check_joint(j, i, source_name)?;
         }
         let n = spec.joints.len();
-        for c in &spec.configurations {
-            if c.q.len() != n {
-                return Err(invalid(
-                    source_name,
-                    format!("configurations.{}", c.name),
-                    format!("has {} values, the robot has {n} joints", c.q.len()),
-                ));
-            }
-            if let Some(v) = c.q.iter().find(|v| !v.is_finite()) {
-                return Err(invalid(
-                    source_name,
-                    format!("configurations.{}", c.name),
-                    format!("value {} is not finite", fmt_value(*v)),
-                ));
-            }
-        }
+        check_configurations(&spec.configurations, n, source_name)?;
         Ok(Model {
             name: spec.name,
             source: spec.source,

@@ -157,6 +157,65 @@ pub fn heatmap_section(
     })
 }
 
+/// The figure name of [`series`] in errors.
+const SERIES: &str = "series";
+/// Automatic x range of [`series`]: the data's span widened by 2 % on each side.
+const X_PADDING: f64 = 0.02;
+/// Automatic y range of [`series`]: the data's span widened by 5 % on each side.
+const Y_PADDING: f64 = 0.05;
+/// A series of more points than this is drawn without markers (they would merge).
+const MAX_MARKED_POINTS: usize = 200;
+
+/// The errors [`series`] documents, before anything is drawn.
+fn check_series(series: &[(&str, &[(f64, f64)])], options: &SeriesOptions) -> Result<(), ReportError> {
+    if series.iter().all(|(_, points)| points.is_empty()) {
+        return Err(ReportError::EmptyInput {
+            figure: SERIES,
+            what: "series (no series has a point)".to_string(),
+        });
+    }
+    for (label, points) in series {
+        if let Some(i) = points.iter().position(|p| !p.0.is_finite() || p.1.is_infinite()) {
+            return Err(invalid(
+                SERIES,
+                format!("series `{label}` point {i} = {:?} is not finite", points[i]),
+            ));
+        }
+    }
+    if let Some(range) = options.x_range {
+        check_range(SERIES, "x range", range)?;
+    }
+    if let Some(range) = options.y_range {
+        check_range(SERIES, "y range", range)?;
+    }
+    Ok(())
+}
+
+/// The x and y ranges of [`series`]: the fixed ones, else the data's padded spans
+/// (NaN y values ignored; `0..1` when there is no y value).
+fn series_ranges(series: &[(&str, &[(f64, f64)])], options: &SeriesOptions) -> ((f64, f64), (f64, f64)) {
+    let all = || series.iter().flat_map(|(_, points)| points.iter());
+    let x_range = options.x_range.unwrap_or_else(|| {
+        let (lo, hi) = all().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(p.0), hi.max(p.0))
+        });
+        padded(lo, hi, X_PADDING)
+    });
+    let y_range = options.y_range.unwrap_or_else(|| {
+        let (lo, hi) = all()
+            .filter(|p| !p.1.is_nan())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(p.1), hi.max(p.1))
+            });
+        if lo.is_finite() {
+            padded(lo, hi, Y_PADDING)
+        } else {
+            (0.0, 1.0)
+        }
+    });
+    (x_range, y_range)
+}
+
 /// A line-and-marker plot (Fig. 11, dexterity along the paths; joint angles along a
 /// trajectory): one line per `(label, points)` series with a legend under the title.
 ///
@@ -173,48 +232,10 @@ pub fn series(
     series: &[(&str, &[(f64, f64)])],
     options: &SeriesOptions,
 ) -> Result<(), ReportError> {
-    const FIGURE: &str = "series";
-    if series.iter().all(|(_, points)| points.is_empty()) {
-        return Err(ReportError::EmptyInput {
-            figure: FIGURE,
-            what: "series (no series has a point)".to_string(),
-        });
-    }
-    for (label, points) in series {
-        if let Some(i) = points.iter().position(|p| !p.0.is_finite() || p.1.is_infinite()) {
-            return Err(invalid(
-                FIGURE,
-                format!("series `{label}` point {i} = {:?} is not finite", points[i]),
-            ));
-        }
-    }
-    if let Some(range) = options.x_range {
-        check_range(FIGURE, "x range", range)?;
-    }
-    if let Some(range) = options.y_range {
-        check_range(FIGURE, "y range", range)?;
-    }
-    let all = || series.iter().flat_map(|(_, points)| points.iter());
-    let x_range = options.x_range.unwrap_or_else(|| {
-        let (lo, hi) = all().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
-            (lo.min(p.0), hi.max(p.0))
-        });
-        padded(lo, hi, 0.02)
-    });
-    let y_range = options.y_range.unwrap_or_else(|| {
-        let (lo, hi) = all()
-            .filter(|p| !p.1.is_nan())
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
-                (lo.min(p.1), hi.max(p.1))
-            });
-        if lo.is_finite() {
-            padded(lo, hi, 0.05)
-        } else {
-            (0.0, 1.0)
-        }
-    });
+    check_series(series, options)?;
+    let (x_range, y_range) = series_ranges(series, options);
     let color = |index: usize| options.colors.get(index).copied().unwrap_or_else(|| palette(index));
-    let marked = |points: &[(f64, f64)]| options.markers && points.len() <= 200;
+    let marked = |points: &[(f64, f64)]| options.markers && points.len() <= MAX_MARKED_POINTS;
     let entries: Vec<LegendEntry> = series
         .iter()
         .enumerate()
@@ -225,7 +246,7 @@ pub fn series(
             marker: if marked(points) { Marker::Circle } else { Marker::None },
         })
         .collect();
-    render_png(FIGURE, path.as_ref(), &options.figure, |canvas| {
+    render_png(SERIES, path.as_ref(), &options.figure, |canvas| {
         let fonts = Fonts::new(&options.figure);
         let (head, rest) = canvas.split_vertically(title_height(&fonts, false));
         draw_title(&head, title, None, &fonts)?;
