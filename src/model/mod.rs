@@ -16,6 +16,7 @@ mod configuration;
 pub mod dh;
 pub mod file;
 pub mod joint_ref;
+mod lock;
 pub mod urdf;
 pub mod xml_scan;
 
@@ -26,6 +27,7 @@ use std::path::Path;
 pub use configuration::{ConfigurationError, LOCK_VALUE_TOLERANCE, SourceJoint};
 pub use dh::{DhConvention, DhRow};
 pub use joint_ref::{JointRef, JointRefError};
+pub use lock::{LockError, LockedJoint};
 
 /// Largest length accepted anywhere in a model (m): link lengths and offsets,
 /// origins, base and tool translations, prismatic limits. Beyond it a value is a
@@ -176,48 +178,20 @@ impl Joint {
     }
 }
 
-/// A joint held at a fixed value by a failure: the one lock type, recorded in the
-/// model it produced ([`Model::locks`]) and in map headers.
-///
-/// Numbering: `source_index` is the joint's **0-based** index in the robot as first
-/// loaded (as [`Joint::source_index`]); people see [`LockedJoint::number`], the
-/// 1-based number (`joint 6`) that `--lock 6=149` takes.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct LockedJoint {
-    /// 0-based index of the joint in the robot as first loaded.
-    pub source_index: usize,
-    /// The joint's name.
-    pub name: String,
-    /// Revolute (value in rad) or prismatic (value in m).
-    pub kind: JointKind,
-    /// The value it is held at (rad or m).
-    pub value: Real,
-}
-
-impl LockedJoint {
-    /// The joint's 1-based number in the robot as first loaded (`joint 6`).
-    pub fn number(&self) -> usize {
-        self.source_index + 1
-    }
-    /// The lock value with its unit.
-    pub fn joint_value(&self) -> JointValue {
-        JointValue::new(self.kind, self.value)
-    }
-}
-
-impl fmt::Display for LockedJoint {
-    /// `joint 6 locked at 149°`.
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "joint {} locked at {}", self.number(), self.joint_value())
-    }
-}
-
 /// Decimals shown by [`JointValue`] (trailing zeros dropped): 1e-4° or 0.1 mm.
 const JOINT_VALUE_DECIMALS: usize = 4;
+/// Decimals of a revolute value in [`JointValue::table_text`]: 0.01°.
+pub const TABLE_DECIMALS_DEGREES: usize = 2;
+/// Decimals of a prismatic value in [`JointValue::table_text`]: 1 mm.
+pub const TABLE_DECIMALS_METRES: usize = 3;
 
 /// A joint value with its unit, the one way values are shown to people: degrees
-/// for revolute joints (`149°`, `-12.5°`), metres for prismatic joints (`0.3 m`),
-/// at most [`JOINT_VALUE_DECIMALS`] decimals with trailing zeros dropped.
+/// for revolute joints (`149°`, `-12.5°`), metres for prismatic joints (`0.3 m`).
+///
+/// `{}` shows at most [`JOINT_VALUE_DECIMALS`] decimals with trailing zeros dropped.
+/// A precision (`{:.2}`) shows exactly that many decimals of the number in its unit
+/// (`-135.00°`); a width (`{:>12.6}`) right-aligns the number in that many
+/// characters before the unit, so a column of values lines up whatever its units.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JointValue {
     /// The joint kind, which picks the unit.
@@ -231,6 +205,15 @@ impl JointValue {
     pub fn new(kind: JointKind, value: Real) -> JointValue {
         JointValue { kind, value }
     }
+
+    /// The fixed-decimals form of tables and reports: [`TABLE_DECIMALS_DEGREES`]
+    /// decimals in degrees, [`TABLE_DECIMALS_METRES`] in metres (`-135.00°`, `0.250 m`).
+    pub fn table_text(&self) -> String {
+        match self.kind {
+            JointKind::Revolute => format!("{self:.TABLE_DECIMALS_DEGREES$}"),
+            JointKind::Prismatic => format!("{self:.TABLE_DECIMALS_METRES$}"),
+        }
+    }
 }
 
 impl fmt::Display for JointValue {
@@ -239,15 +222,25 @@ impl fmt::Display for JointValue {
             JointKind::Revolute => (self.value.to_degrees(), "°"),
             JointKind::Prismatic => (self.value, " m"),
         };
-        let text = format!("{number:.JOINT_VALUE_DECIMALS$}");
-        let text = if text.contains('.') {
-            text.trim_end_matches('0').trim_end_matches('.')
-        } else {
-            &text
+        let text = match f.precision() {
+            Some(decimals) => format!("{number:.decimals$}"),
+            None => {
+                let text = format!("{number:.JOINT_VALUE_DECIMALS$}");
+                let text = if text.contains('.') {
+                    text.trim_end_matches('0').trim_end_matches('.')
+                } else {
+                    &text
+                };
+                // `-0` after rounding is shown as `0`.
+                if text == "-0" {
+                    "0".to_string()
+                } else {
+                    text.to_string()
+                }
+            }
         };
-        // `-0` after rounding is shown as `0`.
-        let text = if text == "-0" { "0" } else { text };
-        write!(f, "{text}{unit}")
+        let width = f.width().unwrap_or(0);
+        write!(f, "{text:>width$}{unit}")
     }
 }
 
@@ -360,6 +353,106 @@ fn check_frame(p: &Pose, source_name: &str, field: &str, what: &str) -> Result<(
     Ok(())
 }
 
+/// One joint of a specification, the `index`-th (0-based): a name, a finite frame, a
+/// unit axis, an offset and limits within the physical bounds of its kind, positive
+/// speed and acceleration limits.
+fn check_joint(j: &Joint, index: usize, source_name: &str) -> Result<(), ModelError> {
+    let field = |f: &str| format!("joint[{}].{f}", index + 1);
+    if j.name.is_empty() {
+        return Err(invalid(source_name, field("name"), "empty name"));
+    }
+    check_frame(&j.origin, source_name, &field("origin"), &format!("joint `{}`", j.name))?;
+    if !j.axis.iter().all(|v| v.is_finite()) || (j.axis.norm() - 1.0).abs() > 1e-9 {
+        return Err(invalid(
+            source_name,
+            field("axis"),
+            format!(
+                "joint `{}` axis {} is not a finite unit vector",
+                j.name,
+                fmt_values(j.axis.as_slice())
+            ),
+        ));
+    }
+    let (bound, unit) = match j.kind {
+        JointKind::Revolute => (MAX_ANGLE, "rad"),
+        JointKind::Prismatic => (MAX_LENGTH, "m"),
+    };
+    if !j.offset.is_finite() || j.offset.abs() > bound {
+        return Err(invalid(
+            source_name,
+            field("offset"),
+            format!(
+                "joint `{}`: offset {} {unit} is {}",
+                j.name,
+                fmt_value(j.offset),
+                absurd(j.offset, bound, unit)
+            ),
+        ));
+    }
+    let JointLimits { lower, upper } = j.limits;
+    if let Some(v) = [lower, upper].into_iter().find(|v| !v.is_finite() || v.abs() > bound) {
+        return Err(invalid(
+            source_name,
+            field("limits"),
+            format!(
+                "limits {} {unit} of joint `{}`: {} is {}",
+                fmt_values(&[lower, upper]),
+                j.name,
+                fmt_value(v),
+                absurd(v, bound, unit)
+            ),
+        ));
+    }
+    for (what, v) in [
+        ("max_velocity", j.max_velocity),
+        ("max_acceleration", j.max_acceleration),
+    ] {
+        if let Some(v) = v
+            && !(v > 0.0 && v.is_finite())
+        {
+            return Err(invalid(
+                source_name,
+                field(what),
+                format!("joint `{}`: {what} {} must be finite and > 0", j.name, fmt_value(v)),
+            ));
+        }
+    }
+    if lower > upper {
+        return Err(invalid(
+            source_name,
+            field("limits"),
+            format!(
+                "min {} > max {} for joint `{}`",
+                fmt_value(lower),
+                fmt_value(upper),
+                j.name
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The named configurations: `n` finite values each.
+fn check_configurations(configurations: &[NamedConfiguration], n: usize, source_name: &str) -> Result<(), ModelError> {
+    for c in configurations {
+        if c.q.len() != n {
+            return Err(invalid(
+                source_name,
+                format!("configurations.{}", c.name),
+                format!("has {} values, the robot has {n} joints", c.q.len()),
+            ));
+        }
+        if let Some(v) = c.q.iter().find(|v| !v.is_finite()) {
+            return Err(invalid(
+                source_name,
+                format!("configurations.{}", c.name),
+                format!("value {} is not finite", fmt_value(*v)),
+            ));
+        }
+    }
+    Ok(())
+}
+
 impl Model {
     /// Validates a specification and builds the model. `source_name` names the file
     /// or robot in error messages.
@@ -370,103 +463,17 @@ impl Model {
         check_frame(&spec.base, source_name, "base", "the base frame")?;
         check_frame(&spec.tool, source_name, "tool", "the tool frame")?;
         for (i, j) in spec.joints.iter().enumerate() {
-            let field = |f: &str| format!("joint[{}].{f}", i + 1);
-            if j.name.is_empty() {
-                return Err(invalid(source_name, field("name"), "empty name"));
-            }
             if spec.joints[..i].iter().any(|k| k.name == j.name) {
                 return Err(invalid(
                     source_name,
-                    field("name"),
+                    format!("joint[{}].name", i + 1),
                     format!("duplicate joint name `{}`", j.name),
                 ));
             }
-            check_frame(&j.origin, source_name, &field("origin"), &format!("joint `{}`", j.name))?;
-            if !j.axis.iter().all(|v| v.is_finite()) || (j.axis.norm() - 1.0).abs() > 1e-9 {
-                return Err(invalid(
-                    source_name,
-                    field("axis"),
-                    format!(
-                        "joint `{}` axis {} is not a finite unit vector",
-                        j.name,
-                        fmt_values(j.axis.as_slice())
-                    ),
-                ));
-            }
-            let (bound, unit) = match j.kind {
-                JointKind::Revolute => (MAX_ANGLE, "rad"),
-                JointKind::Prismatic => (MAX_LENGTH, "m"),
-            };
-            if !j.offset.is_finite() || j.offset.abs() > bound {
-                return Err(invalid(
-                    source_name,
-                    field("offset"),
-                    format!(
-                        "joint `{}`: offset {} {unit} is {}",
-                        j.name,
-                        fmt_value(j.offset),
-                        absurd(j.offset, bound, unit)
-                    ),
-                ));
-            }
-            let JointLimits { lower, upper } = j.limits;
-            if let Some(v) = [lower, upper].into_iter().find(|v| !v.is_finite() || v.abs() > bound) {
-                return Err(invalid(
-                    source_name,
-                    field("limits"),
-                    format!(
-                        "limits {} {unit} of joint `{}`: {} is {}",
-                        fmt_values(&[lower, upper]),
-                        j.name,
-                        fmt_value(v),
-                        absurd(v, bound, unit)
-                    ),
-                ));
-            }
-            for (what, v) in [
-                ("max_velocity", j.max_velocity),
-                ("max_acceleration", j.max_acceleration),
-            ] {
-                if let Some(v) = v
-                    && !(v > 0.0 && v.is_finite())
-                {
-                    return Err(invalid(
-                        source_name,
-                        field(what),
-                        format!("joint `{}`: {what} {} must be finite and > 0", j.name, fmt_value(v)),
-                    ));
-                }
-            }
-            if lower > upper {
-                return Err(invalid(
-                    source_name,
-                    field("limits"),
-                    format!(
-                        "min {} > max {} for joint `{}`",
-                        fmt_value(lower),
-                        fmt_value(upper),
-                        j.name
-                    ),
-                ));
-            }
+            check_joint(j, i, source_name)?;
         }
         let n = spec.joints.len();
-        for c in &spec.configurations {
-            if c.q.len() != n {
-                return Err(invalid(
-                    source_name,
-                    format!("configurations.{}", c.name),
-                    format!("has {} values, the robot has {n} joints", c.q.len()),
-                ));
-            }
-            if let Some(v) = c.q.iter().find(|v| !v.is_finite()) {
-                return Err(invalid(
-                    source_name,
-                    format!("configurations.{}", c.name),
-                    format!("value {} is not finite", fmt_value(*v)),
-                ));
-            }
-        }
+        check_configurations(&spec.configurations, n, source_name)?;
         Ok(Model {
             name: spec.name,
             source: spec.source,

@@ -192,16 +192,9 @@ pub fn deg(v: &[Real]) -> Vec<Real> {
     v.iter().map(|x| x.to_radians()).collect()
 }
 
-/// `model` with its joint `joint` (0-based) locked at `degrees`.
+/// `model` with its joint `joint` (0-based, in the robot as first loaded) locked at `degrees`.
 pub fn locked(model: &Model, joint: usize, degrees: Real) -> Model {
-    dexspace::fault::lock(
-        model,
-        &[dexspace::fault::JointLock {
-            joint,
-            value: degrees.to_radians(),
-        }],
-    )
-    .expect("a valid lock")
+    dexspace::fault::lock_one(model, joint, degrees.to_radians()).expect("a valid lock")
 }
 
 /// A configuration drawn uniformly within the model's joint limits.
