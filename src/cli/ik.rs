@@ -476,6 +476,74 @@ fn far_targets(model: &Model, count: usize, rng: &mut Xoshiro256PlusPlus) -> Vec
 /// Two analytic joint vectors closer than this (rad, modulo 2π) are the same.
 const ANALYTIC_SAME_SOLUTION: f64 = 1e-7;
 
+/// Spreads the per-target seeds of the numeric benchmark (the 64-bit golden ratio).
+const TARGET_SEED_SALT: u64 = 0x9E37_79B9_7F4A_7C15;
+
+/// What `bench ik` measured: times (µs) and counts over the targets, times over the
+/// unreachable targets.
+#[derive(Default)]
+struct Tally {
+    times: Vec<f64>,
+    far_times: Vec<f64>,
+    ok: usize,
+    iterations: usize,
+    searches: usize,
+    solutions: usize,
+}
+
+/// Times the numeric solver on each target (seeded per target from `seed`) and on
+/// each unreachable target, which must not converge.
+fn time_numeric(solver: &mut IkSolver, targets: &[(Vec<f64>, Pose)], far: &[Pose], seed: u64) -> Result<Tally> {
+    let mut tally = Tally::default();
+    for (i, (_, t)) in targets.iter().enumerate() {
+        let seed = seed.wrapping_mul(TARGET_SEED_SALT).wrapping_add(i as u64);
+        let start = Instant::now();
+        let sol = solver.solve_configured_seeded(t, &[], seed)?;
+        tally.times.push(start.elapsed().as_secs_f64() * 1e6);
+        tally.ok += sol.converged as usize;
+        tally.solutions += sol.converged as usize;
+        tally.iterations += sol.iterations;
+        tally.searches += sol.searches;
+    }
+    for (i, t) in far.iter().enumerate() {
+        let start = Instant::now();
+        let sol = solver.solve_configured_seeded(t, &[], i as u64)?;
+        tally.far_times.push(start.elapsed().as_secs_f64() * 1e6);
+        if sol.converged {
+            bail!("internal check failed: an unreachable target was reported reachable");
+        }
+    }
+    Ok(tally)
+}
+
+/// Times the analytic solver on each target (a success when one of its solutions is
+/// the target's own joint vector) and on each unreachable target, which must have none.
+fn time_analytic(ik: &AnalyticIk, targets: &[(Vec<f64>, Pose)], far: &[Pose]) -> Result<Tally> {
+    let mut tally = Tally::default();
+    let mut set = SolutionSet::new();
+    for (q, t) in targets {
+        let start = Instant::now();
+        ik.solve_all(t, &mut set);
+        tally.times.push(start.elapsed().as_secs_f64() * 1e6);
+        tally.solutions += set.len();
+        let found = set.solutions().iter().any(|s| {
+            s.iter()
+                .zip(q)
+                .all(|(a, b)| dexspace::math::wrap_angle(a - b).abs() < ANALYTIC_SAME_SOLUTION)
+        });
+        tally.ok += found as usize;
+    }
+    for t in far {
+        let start = Instant::now();
+        ik.solve_all(t, &mut set);
+        tally.far_times.push(start.elapsed().as_secs_f64() * 1e6);
+        if !set.is_empty() {
+            bail!("internal check failed: an unreachable target was reported reachable");
+        }
+    }
+    Ok(tally)
+}
+
 impl BenchIkCmd {
     pub(crate) fn run(self) -> Result<ExitCode> {
         let model = self.robot.load()?;
@@ -487,59 +555,21 @@ impl BenchIkCmd {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(self.seed);
         let targets = bench_targets(&model, self.targets, &mut rng);
         let far = far_targets(&model, self.unreachable, &mut rng);
-        let mut times = Vec::with_capacity(targets.len());
-        let mut far_times = Vec::with_capacity(far.len());
-        let (mut ok, mut iters, mut searches, mut solutions) = (0usize, 0usize, 0usize, 0usize);
-        let (method, classification) = match chosen {
-            Chosen::Numeric(mut solver) => {
-                for (i, (_, t)) in targets.iter().enumerate() {
-                    let seed = self.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(i as u64);
-                    let start = Instant::now();
-                    let sol = solver.solve_configured_seeded(t, &[], seed)?;
-                    times.push(start.elapsed().as_secs_f64() * 1e6);
-                    ok += sol.converged as usize;
-                    solutions += sol.converged as usize;
-                    iters += sol.iterations;
-                    searches += sol.searches;
-                }
-                for (i, t) in far.iter().enumerate() {
-                    let start = Instant::now();
-                    let sol = solver.solve_configured_seeded(t, &[], i as u64)?;
-                    far_times.push(start.elapsed().as_secs_f64() * 1e6);
-                    if sol.converged {
-                        bail!("internal check failed: an unreachable target was reported reachable");
-                    }
-                }
-                (IkMethod::Numeric, None)
-            }
-            Chosen::Analytic(ik) => {
-                let mut set = SolutionSet::new();
-                for (q, t) in &targets {
-                    let start = Instant::now();
-                    ik.solve_all(t, &mut set);
-                    times.push(start.elapsed().as_secs_f64() * 1e6);
-                    solutions += set.len();
-                    let found = set.solutions().iter().any(|s| {
-                        s.iter()
-                            .zip(q)
-                            .all(|(a, b)| dexspace::math::wrap_angle(a - b).abs() < ANALYTIC_SAME_SOLUTION)
-                    });
-                    ok += found as usize;
-                }
-                for t in &far {
-                    let start = Instant::now();
-                    ik.solve_all(t, &mut set);
-                    far_times.push(start.elapsed().as_secs_f64() * 1e6);
-                    if !set.is_empty() {
-                        bail!("internal check failed: an unreachable target was reported reachable");
-                    }
-                }
-                (IkMethod::Analytic, Some(ik.describe()))
-            }
+        let (method, classification, mut tally) = match chosen {
+            Chosen::Numeric(mut solver) => (
+                IkMethod::Numeric,
+                None,
+                time_numeric(&mut solver, &targets, &far, self.seed)?,
+            ),
+            Chosen::Analytic(ik) => (
+                IkMethod::Analytic,
+                Some(ik.describe()),
+                time_analytic(&ik, &targets, &far)?,
+            ),
         };
-        let mut sorted = times.clone();
+        let mut sorted = tally.times.clone();
         sorted.sort_by(f64::total_cmp);
-        far_times.sort_by(f64::total_cmp);
+        tally.far_times.sort_by(f64::total_cmp);
         let n = self.targets as f64;
         let summary = BenchOut {
             robot: model.name().to_string(),
@@ -547,14 +577,14 @@ impl BenchIkCmd {
             method,
             classification,
             targets: self.targets,
-            success_rate: ok as f64 / n,
+            success_rate: tally.ok as f64 / n,
             median_us: percentile(&sorted, 0.5),
             p90_us: percentile(&sorted, 0.9),
-            mean_us: times.iter().sum::<f64>() / n,
-            mean_iterations: iters as f64 / n,
-            mean_searches: searches as f64 / n,
-            mean_solutions: solutions as f64 / n,
-            unreachable_median_us: percentile(&far_times, 0.5),
+            mean_us: tally.times.iter().sum::<f64>() / n,
+            mean_iterations: tally.iterations as f64 / n,
+            mean_searches: tally.searches as f64 / n,
+            mean_solutions: tally.solutions as f64 / n,
+            unreachable_median_us: percentile(&tally.far_times, 0.5),
             restarts: options.random_restarts,
         };
         if self.json {

@@ -431,46 +431,52 @@ impl MapCmd {
             };
             outln!("{}", serde_json::to_string(&summary)?);
         } else {
-            let s = map.stats();
-            outln!(
-                "dexterity map of `{}` ({} free joints{}), task {}, {} IK, voxel {} m, {} targets ({})",
-                model.name(),
-                model.dof(),
-                locks_text(&model),
-                map.header().task.name(),
-                map.header().ik,
-                map.voxel(),
-                map.attitude_count(),
-                map.attitudes().spec_string()
-            );
-            outln!(
-                "{} workspace cubes, {} with D > 0, mean D {:.4} (± {:.4} per cube at D = 0.5)",
-                map.len(),
-                map.reachable_cells(),
-                map.mean_dexterity(),
-                dexspace::attitude::dexterity_standard_error(0.5, map.attitude_count())
-            );
-            let counts = map.workspace_counts();
-            outln!(
-                "workspace {}: {} sampled cubes + {} added by the fill, {} interior holes",
-                match map.header().workspace {
-                    WorkspaceMode::Sampled => "sampled",
-                    WorkspaceMode::Filled => "filled",
-                },
-                counts.sampled,
-                counts.added,
-                map.interior_holes()
-            );
-            outln!(
-                "{seconds:.2} s, {:.0} cubes/s, {} IK queries ({:.0}/s)",
-                map.len() as f64 / seconds,
-                s.ik_queries,
-                s.ik_queries as f64 / seconds
-            );
+            print_map(&model, &map, seconds);
             outln!("wrote {}", self.out.display());
         }
         Ok(ExitCode::SUCCESS)
     }
+}
+
+/// `map`'s text summary: the arm and settings, the cubes and their dexterity, the
+/// workspace, the build's speed.
+fn print_map(model: &Model, map: &DexterityMap, seconds: f64) {
+    let s = map.stats();
+    outln!(
+        "dexterity map of `{}` ({} free joints{}), task {}, {} IK, voxel {} m, {} targets ({})",
+        model.name(),
+        model.dof(),
+        locks_text(model),
+        map.header().task.name(),
+        map.header().ik,
+        map.voxel(),
+        map.attitude_count(),
+        map.attitudes().spec_string()
+    );
+    outln!(
+        "{} workspace cubes, {} with D > 0, mean D {:.4} (± {:.4} per cube at D = 0.5)",
+        map.len(),
+        map.reachable_cells(),
+        map.mean_dexterity(),
+        dexspace::attitude::dexterity_standard_error(0.5, map.attitude_count())
+    );
+    let counts = map.workspace_counts();
+    outln!(
+        "workspace {}: {} sampled cubes + {} added by the fill, {} interior holes",
+        match map.header().workspace {
+            WorkspaceMode::Sampled => "sampled",
+            WorkspaceMode::Filled => "filled",
+        },
+        counts.sampled,
+        counts.added,
+        map.interior_holes()
+    );
+    outln!(
+        "{seconds:.2} s, {:.0} cubes/s, {} IK queries ({:.0}/s)",
+        map.len() as f64 / seconds,
+        s.ik_queries,
+        s.ik_queries as f64 / seconds
+    );
 }
 
 /// The warning for a task with more constraints than `model` has free joints: it

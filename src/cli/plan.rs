@@ -456,7 +456,6 @@ impl CompareCmd {
             Err(no) => return report_no(&no, self.json, " (plain A*)"),
         };
         let improved = plan_between(&map, start, goal, &self.planner, KArg::Auto, snap)?;
-        let p = &plain.plan;
         let mut plans = vec![labelled(&plain, "plain A*")];
         if let Ok(i) = &improved {
             plans.insert(0, labelled(i, "improved A*"));
@@ -465,55 +464,10 @@ impl CompareCmd {
             .plot
             .draw(&map, &self.endpoints, "compare", &plans, (start, goal))?;
         if self.json {
-            let mut v = json!({"plain": planned_json(&plain)?, "figures": figures});
-            match &improved {
-                Ok(i) => {
-                    let c = planner::compare(p, &i.plan);
-                    v["improved"] = planned_json(i)?;
-                    v["cost_model"] = json!(i.options.cost.to_string());
-                    v["length_change_pct"] = json!(c.length_change_pct);
-                    v["mean_dexterity_change_pct"] = json!(c.mean_dexterity_change_pct);
-                    v["min_dexterity_change_pct"] = json!(c.min_dexterity_change_pct);
-                }
-                Err(no) => v["improved"] = serde_json::to_value(no)?,
-            }
-            outln!("{v}");
+            outln!("{}", compare_json(&plain, &improved, &figures)?);
         } else {
             snap_lines(&plain.snapped);
-            outln!(
-                "{:<10} {:>10} {:>6} {:>8} {:>8}",
-                "",
-                "length m",
-                "cubes",
-                "mean D",
-                "min D"
-            );
-            let row = |name: &str, m: planner::PlanMetrics| {
-                outln!(
-                    "{name:<10} {:>10.3} {:>6} {:>8.4} {:>8.4}",
-                    m.length,
-                    m.nodes,
-                    m.mean_dexterity,
-                    m.min_dexterity
-                );
-            };
-            row("plain", p.metrics());
-            match &improved {
-                Ok(i) => {
-                    row("improved", i.plan.metrics());
-                    let c = planner::compare(p, &i.plan);
-                    let pct = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{v:+.1} %"));
-                    let auto = if i.auto_k { ", k auto" } else { "" };
-                    outln!(
-                        "improved ({}{auto}): length {}, mean D {}, min D {}",
-                        i.options.cost,
-                        pct(c.length_change_pct),
-                        pct(c.mean_dexterity_change_pct),
-                        pct(c.min_dexterity_change_pct)
-                    );
-                }
-                Err(_) => outln!("{:<10} no path", "improved"),
-            }
+            print_comparison(&plain, &improved);
             figure_lines(&figures);
         }
         match improved {
@@ -523,5 +477,67 @@ impl CompareCmd {
                 Ok(ExitCode::from(1))
             }
         }
+    }
+}
+
+/// `compare --json`: both plans, the cost model and the changes in percent (the
+/// improved plan is a "no" result when there is none).
+fn compare_json(
+    plain: &Planned,
+    improved: &std::result::Result<Planned, NoPlan>,
+    figures: &[PathBuf],
+) -> Result<serde_json::Value> {
+    let p = &plain.plan;
+    let mut v = json!({"plain": planned_json(plain)?, "figures": figures});
+    match improved {
+        Ok(i) => {
+            let c = planner::compare(p, &i.plan);
+            v["improved"] = planned_json(i)?;
+            v["cost_model"] = json!(i.options.cost.to_string());
+            v["length_change_pct"] = json!(c.length_change_pct);
+            v["mean_dexterity_change_pct"] = json!(c.mean_dexterity_change_pct);
+            v["min_dexterity_change_pct"] = json!(c.min_dexterity_change_pct);
+        }
+        Err(no) => v["improved"] = serde_json::to_value(no)?,
+    }
+    Ok(v)
+}
+
+/// `compare`'s table: length, cubes, mean and min D of both plans, then the changes.
+fn print_comparison(plain: &Planned, improved: &std::result::Result<Planned, NoPlan>) {
+    let p = &plain.plan;
+    outln!(
+        "{:<10} {:>10} {:>6} {:>8} {:>8}",
+        "",
+        "length m",
+        "cubes",
+        "mean D",
+        "min D"
+    );
+    let row = |name: &str, m: planner::PlanMetrics| {
+        outln!(
+            "{name:<10} {:>10.3} {:>6} {:>8.4} {:>8.4}",
+            m.length,
+            m.nodes,
+            m.mean_dexterity,
+            m.min_dexterity
+        );
+    };
+    row("plain", p.metrics());
+    match improved {
+        Ok(i) => {
+            row("improved", i.plan.metrics());
+            let c = planner::compare(p, &i.plan);
+            let pct = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{v:+.1} %"));
+            let auto = if i.auto_k { ", k auto" } else { "" };
+            outln!(
+                "improved ({}{auto}): length {}, mean D {}, min D {}",
+                i.options.cost,
+                pct(c.length_change_pct),
+                pct(c.mean_dexterity_change_pct),
+                pct(c.min_dexterity_change_pct)
+            );
+        }
+        Err(_) => outln!("{:<10} no path", "improved"),
     }
 }

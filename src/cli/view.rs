@@ -102,35 +102,71 @@ fn file_label(path: &Path) -> String {
 fn read_trajectory(path: &Path, map: &DexterityMap, map_path: &Path, robot: Option<&str>) -> Result<ArmTrajectory> {
     let arm = map_model(map, map_path, robot)?;
     let healthy = Model::load(robot.unwrap_or(&map.header().robot))?;
-    let file = path.display();
+    let file = path.display().to_string();
     let text = std::fs::read_to_string(path).with_context(|| format!("--trajectory `{file}`: cannot read"))?;
     let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
     let (_, header) = lines.next().ok_or_else(|| anyhow!("trajectory `{file}`: empty file"))?;
-    let expected = trajectory::export::table_columns(&arm);
-    let mut legacy: Vec<String> = LEGACY_COLUMNS.iter().map(|c| c.to_string()).collect();
-    legacy.extend(arm.joints().iter().map(|j| format!("q{}", j.source_index + 1)));
-    let columns: Vec<&str> = header.split(',').map(str::trim).collect();
-    let is_legacy = columns == legacy;
-    if columns != expected && !is_legacy {
-        bail!(
-            "trajectory `{file}` line 1: header `{header}` is not `{}` (the map's arm, {})",
-            expected.join(","),
-            dexspace::fault::describe_locks(&arm)
-        );
+    let layout = TrajectoryLayout::of(&arm, header, &file)?;
+    let samples = lines
+        .map(|(index, line)| layout.sample(&arm, line, index + 1, &file))
+        .collect::<Result<Vec<_>>>()?;
+    if samples.is_empty() {
+        bail!("trajectory `{file}`: no samples after the header");
     }
-    let (position_at, joints_at) = if is_legacy {
-        (1, LEGACY_COLUMNS.len())
-    } else {
-        (2, trajectory::export::TABLE_LEADING_COLUMNS.len())
-    };
-    let kinds: Vec<JointKind> = if is_legacy {
-        arm.joints().iter().map(|j| j.kind).collect()
-    } else {
-        arm.source_joints().iter().map(|j| j.kind).collect()
-    };
-    let mut samples = Vec::new();
-    for (index, line) in lines {
-        let n = index + 1;
+    Ok(ArmTrajectory::new(&healthy, &arm, &file_label(path), samples)?)
+}
+
+/// Where a trajectory CSV keeps what: the current layout (every joint of the robot
+/// file) or the legacy one (`s,x,y,z,…,q1,…`, free joints only).
+struct TrajectoryLayout {
+    is_legacy: bool,
+    /// Number of columns.
+    columns: usize,
+    /// Column of `x`.
+    position_at: usize,
+    /// Column of the first joint.
+    joints_at: usize,
+    /// The kind of each joint column.
+    kinds: Vec<JointKind>,
+}
+
+impl TrajectoryLayout {
+    /// The layout `header` announces, which must be one of the two for `arm`.
+    fn of(arm: &Model, header: &str, file: &str) -> Result<TrajectoryLayout> {
+        let expected = trajectory::export::table_columns(arm);
+        let mut legacy: Vec<String> = LEGACY_COLUMNS.iter().map(|c| c.to_string()).collect();
+        legacy.extend(arm.joints().iter().map(|j| format!("q{}", j.source_index + 1)));
+        let columns: Vec<&str> = header.split(',').map(str::trim).collect();
+        let is_legacy = columns == legacy;
+        if columns != expected && !is_legacy {
+            bail!(
+                "trajectory `{file}` line 1: header `{header}` is not `{}` (the map's arm, {})",
+                expected.join(","),
+                dexspace::fault::describe_locks(arm)
+            );
+        }
+        Ok(if is_legacy {
+            TrajectoryLayout {
+                is_legacy,
+                columns: columns.len(),
+                position_at: 1,
+                joints_at: LEGACY_COLUMNS.len(),
+                kinds: arm.joints().iter().map(|j| j.kind).collect(),
+            }
+        } else {
+            TrajectoryLayout {
+                is_legacy,
+                columns: columns.len(),
+                position_at: 2,
+                joints_at: trajectory::export::TABLE_LEADING_COLUMNS.len(),
+                kinds: arm.source_joints().iter().map(|j| j.kind).collect(),
+            }
+        })
+    }
+
+    /// Row `n` (1-based line number): `(s, free joint vector)`, its tool position
+    /// checked against FK.
+    fn sample(&self, arm: &Model, line: &str, n: usize, file: &str) -> Result<(f64, Vec<f64>)> {
         let values = line
             .split(',')
             .map(|f| {
@@ -142,29 +178,30 @@ fn read_trajectory(path: &Path, map: &DexterityMap, map_path: &Path, robot: Opti
                 })
             })
             .collect::<Result<Vec<f64>>>()?;
-        if values.len() != columns.len() {
+        if values.len() != self.columns {
             bail!(
                 "trajectory `{file}` line {n}: {} values, expected {}",
                 values.len(),
-                columns.len()
+                self.columns
             );
         }
-        let q: Vec<f64> = kinds
+        let q: Vec<f64> = self
+            .kinds
             .iter()
-            .zip(&values[joints_at..])
+            .zip(&values[self.joints_at..])
             .map(|(kind, v)| match kind {
                 JointKind::Revolute => v.to_radians(),
                 JointKind::Prismatic => *v,
             })
             .collect();
-        let q = if is_legacy {
+        let q = if self.is_legacy {
             q
         } else {
             arm.free_configuration(&q, LOCK_VALUE_TOLERANCE)
                 .map_err(|e| anyhow!("trajectory `{file}` line {n}: {e}"))?
         };
-        let p = &values[position_at..position_at + 3];
-        let tool = kinematics::tool_pose(&arm, &q).translation.vector;
+        let p = &values[self.position_at..self.position_at + 3];
+        let tool = kinematics::tool_pose(arm, &q).translation.vector;
         let gap = ((tool.x - p[0]).powi(2) + (tool.y - p[1]).powi(2) + (tool.z - p[2]).powi(2)).sqrt();
         if gap > TOOL_POSITION_TOLERANCE {
             bail!(
@@ -174,10 +211,6 @@ fn read_trajectory(path: &Path, map: &DexterityMap, map_path: &Path, robot: Opti
                 p[2]
             );
         }
-        samples.push((values[0], q));
+        Ok((values[0], q))
     }
-    if samples.is_empty() {
-        bail!("trajectory `{file}`: no samples after the header");
-    }
-    Ok(ArmTrajectory::new(&healthy, &arm, &file_label(path), samples)?)
 }

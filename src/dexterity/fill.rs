@@ -53,22 +53,10 @@ pub(super) fn fill(
     let mut layer: Vec<usize> = (0..cubes.len()).collect();
     let sampled = cubes.len();
     for round in 1.. {
-        let mut candidates: Vec<GridKey> = Vec::new();
-        for &n in &layer {
-            let key = cubes[n].key;
-            for &[di, dj, dk] in &NEIGHBOUR_OFFSETS {
-                if let Some(k) = key.checked_offset(di, dj, dk)
-                    && !index.contains_key(&k)
-                    && tested.insert(k)
-                {
-                    candidates.push(k);
-                }
-            }
-        }
+        let candidates = next_candidates(cubes, &layer, &index, &mut tested);
         if candidates.is_empty() {
             break;
         }
-        candidates.sort_unstable_by_key(|k| (k.k, k.j, k.i));
         let (cubes_ref, index_ref) = (&*cubes, &index);
         let found = run_stage(
             model,
@@ -79,17 +67,7 @@ pub(super) fn fill(
             || (),
             |query, _, c| {
                 let key = candidates[c];
-                let mut seeds: [&[Real]; FILL_NEIGHBOUR_SEEDS] = [&[]; FILL_NEIGHBOUR_SEEDS];
-                let mut count = 0;
-                for &[di, dj, dk] in &NEIGHBOUR_OFFSETS {
-                    if count == FILL_NEIGHBOUR_SEEDS {
-                        break;
-                    }
-                    if let Some(&m) = key.checked_offset(di, dj, dk).and_then(|k| index_ref.get(&k)) {
-                        seeds[count] = &cubes_ref[m].configs[..dof];
-                        count += 1;
-                    }
-                }
+                let (seeds, count) = neighbour_seeds(key, cubes_ref, index_ref, dof);
                 let target = Pose::from_parts(Translation3::from(voxel.centre(key)), Rotation3::identity());
                 let stream = mix(settings.seed ^ FILL_SALT, key_code(key), 0);
                 let sol = query.solve(&target, &seeds[..count], &options, stream);
@@ -116,6 +94,53 @@ pub(super) fn fill(
     }
     cubes.sort_by_key(|c| (c.key.k, c.key.j, c.key.i));
     Ok(cubes.len() - sampled)
+}
+
+/// The untested cubes next to the cubes of `layer` that are not workspace cubes
+/// yet, each marked tested, sorted by `(k, j, i)`.
+fn next_candidates(
+    cubes: &[CubeSeeds],
+    layer: &[usize],
+    index: &HashMap<GridKey, usize>,
+    tested: &mut HashSet<GridKey>,
+) -> Vec<GridKey> {
+    let mut candidates: Vec<GridKey> = Vec::new();
+    for &n in layer {
+        let key = cubes[n].key;
+        for &[di, dj, dk] in &NEIGHBOUR_OFFSETS {
+            if let Some(k) = key.checked_offset(di, dj, dk)
+                && !index.contains_key(&k)
+                && tested.insert(k)
+            {
+                candidates.push(k);
+            }
+        }
+    }
+    candidates.sort_unstable_by_key(|k| (k.k, k.j, k.i));
+    candidates
+}
+
+/// The first configurations (at most [`FILL_NEIGHBOUR_SEEDS`], in neighbour order) of
+/// the workspace cubes next to `key`, and how many there are. On the stack: this runs
+/// once per tested cube.
+fn neighbour_seeds<'c>(
+    key: GridKey,
+    cubes: &'c [CubeSeeds],
+    index: &HashMap<GridKey, usize>,
+    dof: usize,
+) -> ([&'c [Real]; FILL_NEIGHBOUR_SEEDS], usize) {
+    let mut seeds: [&[Real]; FILL_NEIGHBOUR_SEEDS] = [&[]; FILL_NEIGHBOUR_SEEDS];
+    let mut count = 0;
+    for &[di, dj, dk] in &NEIGHBOUR_OFFSETS {
+        if count == FILL_NEIGHBOUR_SEEDS {
+            break;
+        }
+        if let Some(&m) = key.checked_offset(di, dj, dk).and_then(|k| index.get(&k)) {
+            seeds[count] = &cubes[m].configs[..dof];
+            count += 1;
+        }
+    }
+    (seeds, count)
 }
 
 /// The interior holes of a cube set: the cubes not in `cubes` that no path of

@@ -68,48 +68,7 @@ pub fn parse_urdf(
     let base_name = robot.links[base].name.clone();
     let tip_name = robot.links[tip].name.clone();
 
-    let mut joints = Vec::new();
-    // Fixed transforms accumulated since the last movable joint.
-    let mut pending = Pose::identity();
-    for &ji in &chain {
-        let j = &robot.joints[ji];
-        let origin = origin_pose(j).map_err(err)?;
-        let kind = match j.joint_type {
-            urdf_rs::JointType::Fixed => {
-                pending *= origin;
-                continue;
-            }
-            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => JointKind::Revolute,
-            urdf_rs::JointType::Prismatic => JointKind::Prismatic,
-            ref other => {
-                return Err(err(format!(
-                    "joint `{}` is {}: only revolute, continuous, prismatic and fixed joints can be part of a serial chain",
-                    j.name,
-                    joint_type_name(other)
-                )));
-            }
-        };
-        if let Some(m) = &j.mimic {
-            return Err(err(format!(
-                "joint `{}` mimics joint `{}`: mimic joints are not supported in the chain",
-                j.name, m.joint
-            )));
-        }
-        let axis = unit_axis(j).map_err(err)?;
-        let limits = joint_limits(j).map_err(err)?;
-        joints.push(Joint {
-            name: j.name.clone(),
-            kind,
-            origin: pending * origin,
-            axis,
-            offset: 0.0,
-            limits,
-            source_index: joints.len(),
-            max_velocity: positive_limit(j.limit.velocity),
-            max_acceleration: positive_limit(j.limit.acceleration),
-        });
-        pending = Pose::identity();
-    }
+    let (joints, tool) = chain_joints(&robot, &chain).map_err(err)?;
     if joints.is_empty() {
         return Err(err(format!(
             "the chain from link `{base_name}` to link `{tip_name}` has no movable joints"
@@ -130,10 +89,59 @@ pub fn parse_urdf(
         },
         base: Pose::identity(),
         joints,
-        tool: pending,
+        tool,
         configurations: Vec::new(),
     };
     Model::new(spec, source_name)
+}
+
+/// The movable joints along `chain` (URDF joint indices, base to tip), each fixed
+/// joint folded into the next joint's origin, and the fixed transform after the last
+/// movable joint (the tool).
+fn chain_joints(robot: &urdf_rs::Robot, chain: &[usize]) -> Result<(Vec<Joint>, Pose), String> {
+    let mut joints = Vec::new();
+    // Fixed transforms accumulated since the last movable joint.
+    let mut pending = Pose::identity();
+    for &ji in chain {
+        let j = &robot.joints[ji];
+        let origin = origin_pose(j)?;
+        let kind = match j.joint_type {
+            urdf_rs::JointType::Fixed => {
+                pending *= origin;
+                continue;
+            }
+            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => JointKind::Revolute,
+            urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+            ref other => {
+                return Err(format!(
+                    "joint `{}` is {}: only revolute, continuous, prismatic and fixed joints can be part of a serial chain",
+                    j.name,
+                    joint_type_name(other)
+                ));
+            }
+        };
+        if let Some(m) = &j.mimic {
+            return Err(format!(
+                "joint `{}` mimics joint `{}`: mimic joints are not supported in the chain",
+                j.name, m.joint
+            ));
+        }
+        let axis = unit_axis(j)?;
+        let limits = joint_limits(j)?;
+        joints.push(Joint {
+            name: j.name.clone(),
+            kind,
+            origin: pending * origin,
+            axis,
+            offset: 0.0,
+            limits,
+            source_index: joints.len(),
+            max_velocity: positive_limit(j.limit.velocity),
+            max_acceleration: positive_limit(j.limit.acceleration),
+        });
+        pending = Pose::identity();
+    }
+    Ok((joints, pending))
 }
 
 /// The parser's error on one line (it may span several), without serde's
