@@ -48,17 +48,6 @@ pub enum TaskMask {
     Axis,
 }
 
-impl TaskMask {
-    /// Rows of the damped least-squares system: 6, 5 or 3.
-    fn rows(self) -> usize {
-        match self {
-            TaskMask::Full => 6,
-            TaskMask::Axis => 5,
-            TaskMask::Position => 3,
-        }
-    }
-}
-
 /// Solver settings. Tolerances are absolute: metres and radians.
 #[derive(Debug, Clone, PartialEq)]
 pub struct IkOptions {
@@ -186,6 +175,8 @@ pub struct IkSolver<'m> {
     /// The Jacobian with its orientation rows projected for [`TaskMask::Axis`]
     /// (rows 3 and 4: `uᵀ J_ω`, `vᵀ J_ω`; row 5 unused).
     projected: Jacobian,
+    /// `J Jᵀ` of the current Jacobian, reused while steps are rejected.
+    normal: Normal,
 }
 
 /// Pose error of one evaluation.
@@ -211,6 +202,7 @@ impl<'m> IkSolver<'m> {
             best_q: vec![0.0; n],
             dq: vec![0.0; n],
             projected: Jacobian::zeros(n),
+            normal: Normal::default(),
         }
     }
 
@@ -293,30 +285,7 @@ impl<'m> IkSolver<'m> {
         options: &IkOptions,
         rng: &mut Xoshiro256PlusPlus,
     ) -> Result<IkSolution, IkError> {
-        if !target
-            .translation
-            .vector
-            .iter()
-            .chain(target.rotation.matrix().iter())
-            .all(|v| v.is_finite())
-        {
-            return Err(IkError::Target);
-        }
-        let n = self.model.dof();
-        for (index, s) in seeds.iter().enumerate() {
-            if s.len() != n {
-                return Err(IkError::Seed {
-                    index,
-                    message: format!("has {} values, the model has {n} joints", s.len()),
-                });
-            }
-            if let Some(v) = s.iter().find(|v| !v.is_finite()) {
-                return Err(IkError::Seed {
-                    index,
-                    message: format!("value {v} is not finite"),
-                });
-            }
-        }
+        check_query(target, seeds, self.model.dof())?;
         let mut iterations = 0;
         let mut searches = 0;
         let mut best: Option<Residual> = None;
@@ -340,7 +309,11 @@ impl<'m> IkSolver<'m> {
                 break;
             }
         }
-        // Independent re-check of the returned configuration.
+        Ok(self.verified(target, options, iterations, searches))
+    }
+
+    /// The answer at `best_q`, re-checked by an independent FK call.
+    fn verified(&self, target: &Pose, options: &IkOptions, iterations: usize, searches: usize) -> IkSolution {
         let pose = tool_pose(self.model, &self.best_q);
         let position_error = (target.translation.vector - pose.translation.vector).norm();
         let orientation_error = match options.mask {
@@ -361,29 +334,33 @@ impl<'m> IkSolver<'m> {
         let converged = within_limits
             && position_error <= options.position_tolerance
             && (options.mask == TaskMask::Position || orientation_error <= options.orientation_tolerance);
-        Ok(IkSolution {
+        IkSolution {
             q: self.best_q.clone(),
             converged,
             position_error,
             orientation_error,
             iterations,
             searches,
-        })
+        }
     }
 
     fn meets(&self, r: &Residual, o: &IkOptions) -> bool {
         r.position <= o.position_tolerance && (o.mask == TaskMask::Position || r.orientation <= o.orientation_tolerance)
     }
 
-    /// One LM search from `self.q`; leaves the best point in `self.q`.
-    fn search(&mut self, target: &Pose, o: &IkOptions) -> (Residual, usize) {
-        let model = self.model;
-        let tool = forward_kinematics_with_jacobian(model, &mut self.current, &self.q);
-        let mut res = residual(target, &tool, o.mask);
-        let axis = o.mask == TaskMask::Axis;
-        if axis {
+    /// FK, Jacobian (projected for the axis task) and residual at `self.q`, into `self.current`.
+    fn evaluate_current(&mut self, target: &Pose, mask: TaskMask) -> Residual {
+        let tool = forward_kinematics_with_jacobian(self.model, &mut self.current, &self.q);
+        if mask == TaskMask::Axis {
             project_axis_rows(&self.current.jacobian, &tool, &mut self.projected);
         }
+        self.normal.valid = false;
+        residual(target, &tool, mask)
+    }
+
+    /// One LM search from `self.q`; leaves the best point in `self.q`.
+    fn search(&mut self, target: &Pose, o: &IkOptions) -> (Residual, usize) {
+        let mut res = self.evaluate_current(target, o.mask);
         let mut lambda: Real = 1e-3;
         let mut stalled = 0;
         let mut iterations = 0;
@@ -399,50 +376,15 @@ impl<'m> IkSolver<'m> {
                 break;
             }
             iterations += 1;
-            // Joints resting on a limit that the step would push further out are left
-            // out of the solve (an active set), so the other joints take up the motion
-            // instead of the clamp bending the step.
-            let jacobian = if axis { &self.projected } else { &self.current.jacobian };
-            let Some(mut largest) = damped_step(jacobian, &res.e, lambda, o.mask, 0, &mut self.dq) else {
+            let Some(largest) = self.active_set_step(&res.e, lambda, o.mask) else {
                 lambda *= 10.0;
                 continue;
             };
-            let mut blocked: u64 = 0;
-            for (k, (jt, (&qk, &dk))) in model.joints().iter().zip(self.q.iter().zip(self.dq.iter())).enumerate() {
-                if k < 64 && ((qk <= jt.limits.lower && dk < 0.0) || (qk >= jt.limits.upper && dk > 0.0)) {
-                    blocked |= 1 << k;
-                }
-            }
-            if blocked != 0 {
-                match damped_step(jacobian, &res.e, lambda, o.mask, blocked, &mut self.dq) {
-                    Some(l) => largest = l,
-                    None => {
-                        lambda *= 10.0;
-                        continue;
-                    }
-                }
-            }
-            let scale = if largest > o.max_step {
-                o.max_step / largest
-            } else {
-                1.0
-            };
-            for k in 0..self.dq.len() {
-                self.q_new[k] = self.q[k] + scale * self.dq[k];
-            }
-            project(model, &mut self.q_new);
-            // The Jacobian is only needed where a step is accepted.
-            let tool_new = forward_kinematics(model, &mut self.candidate, &self.q_new);
-            let res_new = residual(target, &tool_new, o.mask);
+            let res_new = self.evaluate_candidate(target, o, largest);
             if res_new.energy < res.energy {
                 let gain = (res.energy - res_new.energy) / res.energy.max(Real::MIN_POSITIVE);
                 stalled = if gain < 1e-3 { stalled + 1 } else { 0 };
-                std::mem::swap(&mut self.current, &mut self.candidate);
-                std::mem::swap(&mut self.q, &mut self.q_new);
-                jacobian_from_frames(model, &mut self.current);
-                if axis {
-                    project_axis_rows(&self.current.jacobian, &tool_new, &mut self.projected);
-                }
+                self.accept_candidate(o.mask);
                 res = res_new;
                 lambda = (lambda * 0.1).max(1e-12);
             } else {
@@ -459,6 +401,62 @@ impl<'m> IkSolver<'m> {
         (res, iterations)
     }
 
+    /// The damped step into `self.dq` with an active set: joints resting on a limit
+    /// that the step would push further out are left out of the solve, so the other
+    /// joints take up the motion instead of the clamp bending the step. Returns the
+    /// largest `|dq_k|`, `None` when the system is not positive definite.
+    fn active_set_step(&mut self, e: &Vector6<Real>, lambda: Real, mask: TaskMask) -> Option<Real> {
+        let jacobian = if mask == TaskMask::Axis {
+            &self.projected
+        } else {
+            &self.current.jacobian
+        };
+        let largest = self.normal.step(jacobian, e, lambda, mask, 0, &mut self.dq)?;
+        let mut blocked: u64 = 0;
+        for (k, (jt, (&qk, &dk))) in self
+            .model
+            .joints()
+            .iter()
+            .zip(self.q.iter().zip(self.dq.iter()))
+            .enumerate()
+        {
+            if k < 64 && ((qk <= jt.limits.lower && dk < 0.0) || (qk >= jt.limits.upper && dk > 0.0)) {
+                blocked |= 1 << k;
+            }
+        }
+        if blocked == 0 {
+            return Some(largest);
+        }
+        self.normal.step(jacobian, e, lambda, mask, blocked, &mut self.dq)
+    }
+
+    /// `q_new = project(q + s·dq)` with `s` keeping the largest change within
+    /// `max_step`; FK (no Jacobian: only an accepted step needs it) and residual there.
+    fn evaluate_candidate(&mut self, target: &Pose, o: &IkOptions, largest: Real) -> Residual {
+        let scale = if largest > o.max_step {
+            o.max_step / largest
+        } else {
+            1.0
+        };
+        for k in 0..self.dq.len() {
+            self.q_new[k] = self.q[k] + scale * self.dq[k];
+        }
+        project(self.model, &mut self.q_new);
+        let tool_new = forward_kinematics(self.model, &mut self.candidate, &self.q_new);
+        residual(target, &tool_new, o.mask)
+    }
+
+    /// Makes the candidate the current point and computes its Jacobian.
+    fn accept_candidate(&mut self, mask: TaskMask) {
+        std::mem::swap(&mut self.current, &mut self.candidate);
+        std::mem::swap(&mut self.q, &mut self.q_new);
+        jacobian_from_frames(self.model, &mut self.current);
+        if mask == TaskMask::Axis {
+            project_axis_rows(&self.current.jacobian, &self.current.tool, &mut self.projected);
+        }
+        self.normal.valid = false;
+    }
+
     fn random_configuration(&mut self, rng: &mut Xoshiro256PlusPlus) {
         for (v, j) in self.q.iter_mut().zip(self.model.joints()) {
             let u: Real = rng.random();
@@ -471,45 +469,144 @@ impl<'m> IkSolver<'m> {
     }
 }
 
+/// Checks a query: a finite target and seeds of the model's length with finite values.
+fn check_query(target: &Pose, seeds: &[&[Real]], n: usize) -> Result<(), IkError> {
+    if !target
+        .translation
+        .vector
+        .iter()
+        .chain(target.rotation.matrix().iter())
+        .all(|v| v.is_finite())
+    {
+        return Err(IkError::Target);
+    }
+    for (index, s) in seeds.iter().enumerate() {
+        if s.len() != n {
+            return Err(IkError::Seed {
+                index,
+                message: format!("has {} values, the model has {n} joints", s.len()),
+            });
+        }
+        if let Some(v) = s.iter().find(|v| !v.is_finite()) {
+            return Err(IkError::Seed {
+                index,
+                message: format!("value {v} is not finite"),
+            });
+        }
+    }
+    Ok(())
+}
+
 /// The damped least-squares step `dq = Jᵀ (J Jᵀ + λ I)⁻¹ e` over the joints not in
-/// `skip` (bit k = joint k; skipped joints get 0). Only the first
-/// [`TaskMask::rows`] rows of `j` and `e` are solved: all 6 for [`TaskMask::Full`],
+/// `skip` (bit k = joint k; skipped joints get 0). Only the mask's rows of `j`
+/// and `e` are solved: all 6 for [`TaskMask::Full`],
 /// the position block and the two projected rows for [`TaskMask::Axis`], the 3×3
-/// position block for [`TaskMask::Position`]. The
-/// system is factored as `L D Lᵀ` in fixed-size arrays (no square root, no
-/// closure). Returns the largest `|dq_k|`, or `None` if the system is not
-/// positive definite.
-#[inline]
+/// position block for [`TaskMask::Position`]. Returns the largest `|dq_k|`, or
+/// `None` if the system is not positive definite.
+#[cfg(test)]
 fn damped_step(
-    j: &crate::kinematics::Jacobian,
+    j: &Jacobian,
     e: &Vector6<Real>,
     lambda: Real,
     mask: TaskMask,
     skip: u64,
     dq: &mut [Real],
 ) -> Option<Real> {
-    let m = mask.rows();
-    let n = j.ncols();
-    // Lower triangle of J Jᵀ, summed over the joints in order (as a dot product per entry).
-    let mut a = [[0.0 as Real; 6]; 6];
-    for k in 0..n {
-        if k < 64 && skip & (1 << k) != 0 {
+    let mut normal = Normal::default();
+    normal.step(j, e, lambda, mask, skip, dq)
+}
+
+/// The lower triangle of `J Jᵀ` (rows of the mask) for the Jacobian it was last
+/// built from with no joint skipped: a rejected step keeps the Jacobian, so the
+/// next (more damped) step only refactors `J Jᵀ + λ I`.
+#[derive(Debug, Clone, Default)]
+struct Normal {
+    a: [[Real; 6]; 6],
+    /// Whether `a` holds `J Jᵀ` of the current Jacobian with no skipped joint.
+    valid: bool,
+}
+
+impl Normal {
+    /// [`damped_step`] with the cached `J Jᵀ` when `skip` is 0 (bit-identical to
+    /// building it again: the same sums in the same order).
+    #[inline]
+    fn step(
+        &mut self,
+        j: &Jacobian,
+        e: &Vector6<Real>,
+        lambda: Real,
+        mask: TaskMask,
+        skip: u64,
+        dq: &mut [Real],
+    ) -> Option<Real> {
+        match mask {
+            TaskMask::Full => self.step_rows::<6>(j, e, lambda, skip, dq),
+            TaskMask::Axis => self.step_rows::<5>(j, e, lambda, skip, dq),
+            TaskMask::Position => self.step_rows::<3>(j, e, lambda, skip, dq),
+        }
+    }
+
+    #[inline]
+    fn step_rows<const M: usize>(
+        &mut self,
+        j: &Jacobian,
+        e: &Vector6<Real>,
+        lambda: Real,
+        skip: u64,
+        dq: &mut [Real],
+    ) -> Option<Real> {
+        let rhs: [Real; M] = std::array::from_fn(|r| e[r]);
+        let y = if skip == 0 {
+            if !self.valid {
+                normal_matrix::<M>(j, 0, &mut self.a);
+                self.valid = true;
+            }
+            ldl_solve::<M>(&self.a, lambda, &rhs)?
+        } else {
+            let mut a = [[0.0; 6]; 6];
+            normal_matrix::<M>(j, skip, &mut a);
+            ldl_solve::<M>(&a, lambda, &rhs)?
+        };
+        Some(transpose_times::<M>(j, &y, skip, dq))
+    }
+}
+
+/// Whether joint `k` is in the skip mask.
+#[inline(always)]
+fn skipped(skip: u64, k: usize) -> bool {
+    k < 64 && skip & (1 << k) != 0
+}
+
+/// The lower triangle (rows and columns below `M`) of `J Jᵀ` over the joints not in
+/// `skip` into `a`, each entry summed over the joints in order.
+#[inline]
+fn normal_matrix<const M: usize>(j: &Jacobian, skip: u64, a: &mut [[Real; 6]; 6]) {
+    for row in a.iter_mut().take(M) {
+        row[..M].fill(0.0);
+    }
+    for (k, col) in j.as_slice().chunks_exact(6).enumerate() {
+        if skipped(skip, k) {
             continue;
         }
-        let col = j.column(k);
-        for r in 0..m {
+        for r in 0..M {
             let jr = col[r];
             for c in 0..=r {
                 a[r][c] += jr * col[c];
             }
         }
     }
-    // A = L D Lᵀ: `l[r][c]` (c < r) below the unit diagonal, `u[r][c] = l[r][c]·D_c`,
-    // `inv_d[r] = 1/D_r`.
-    let mut l = [[0.0 as Real; 6]; 6];
-    let mut u = [[0.0 as Real; 6]; 6];
-    let mut inv_d = [0.0 as Real; 6];
-    for r in 0..m {
+}
+
+/// Solves `(A + λ I) y = rhs` for symmetric `A` given by its lower triangle (the
+/// first `M` rows of `a`), factored as `L D Lᵀ` in fixed-size arrays: no square
+/// root, no closure, no allocation. `None` if a pivot is not positive (or NaN).
+#[inline]
+fn ldl_solve<const M: usize>(a: &[[Real; 6]; 6], lambda: Real, rhs: &[Real; M]) -> Option<[Real; M]> {
+    // `l[r][c]` (c < r) below the unit diagonal, `u[r][c] = l[r][c]·D_c`, `inv_d[r] = 1/D_r`.
+    let mut l = [[0.0 as Real; M]; M];
+    let mut u = [[0.0 as Real; M]; M];
+    let mut inv_d = [0.0 as Real; M];
+    for r in 0..M {
         for c in 0..r {
             let mut v = a[r][c];
             for k in 0..c {
@@ -527,38 +624,44 @@ fn damped_step(
         }
         inv_d[r] = 1.0 / d;
     }
-    // Solve L z = e, D w = z, Lᵀ y = w.
-    let mut y = [0.0 as Real; 6];
-    for r in 0..m {
-        let mut v = e[r];
+    // Solve L z = rhs, D w = z, Lᵀ y = w.
+    let mut y = *rhs;
+    for r in 0..M {
+        let mut v = y[r];
         for k in 0..r {
             v -= l[r][k] * y[k];
         }
         y[r] = v;
     }
-    for r in 0..m {
+    for r in 0..M {
         y[r] *= inv_d[r];
     }
-    for r in (0..m).rev() {
+    for r in (0..M).rev() {
         let mut v = y[r];
-        for k in r + 1..m {
+        for k in r + 1..M {
             v -= l[k][r] * y[k];
         }
         y[r] = v;
     }
+    Some(y)
+}
+
+/// `dq = Jᵀ y` over the first `M` rows, 0 for the joints in `skip`; returns the
+/// largest `|dq_k|`.
+#[inline]
+fn transpose_times<const M: usize>(j: &Jacobian, y: &[Real; M], skip: u64, dq: &mut [Real]) -> Real {
     let mut largest: Real = 0.0;
-    for (k, d) in dq.iter_mut().enumerate() {
+    for (k, (d, col)) in dq.iter_mut().zip(j.as_slice().chunks_exact(6)).enumerate() {
         let mut s = 0.0;
-        if k >= 64 || skip & (1 << k) == 0 {
-            let col = j.column(k);
-            for r in 0..m {
+        if !skipped(skip, k) {
+            for r in 0..M {
                 s += col[r] * y[r];
             }
         }
         *d = s;
         largest = largest.max(s.abs());
     }
-    Some(largest)
+    largest
 }
 
 /// Wraps revolute joints by 2π towards the middle of their limits, then clamps.
@@ -567,7 +670,15 @@ pub fn project(model: &Model, q: &mut [Real]) {
     for (v, j) in q.iter_mut().zip(model.joints()) {
         if j.kind == JointKind::Revolute {
             let mid = 0.5 * (j.limits.lower + j.limits.upper);
-            *v -= TAU * ((*v - mid) / TAU).round();
+            let turns = (*v - mid) / TAU;
+            // `round` is a library call; within half a turn it is ±0 (the sign of
+            // `turns`), so the result is bit-identical without it.
+            let whole = if turns.abs() < 0.5 {
+                (0.0 as Real).copysign(turns)
+            } else {
+                turns.round()
+            };
+            *v -= TAU * whole;
         }
         *v = j.limits.clamp(*v);
     }
