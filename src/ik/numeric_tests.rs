@@ -1,5 +1,6 @@
 //! Unit tests of the numerical solver's private pieces.
 
+use super::step::{damped_step, ldl_solve};
 use super::*;
 use crate::kinematics::Jacobian;
 use crate::math::{Matrix6, Rotation3, Unit};
@@ -147,8 +148,8 @@ fn a_cached_normal_matrix_gives_bit_identical_steps() {
             j.iter_mut().for_each(|v| *v = uniform(&mut rng));
             let e = Vector6::from_fn(|_, _| uniform(&mut rng));
             let mut normal = Normal::default();
-            let mut cached = vec![0.0; 7];
-            let mut fresh = vec![0.0; 7];
+            let mut cached: Vec<Real> = vec![0.0; 7];
+            let mut fresh: Vec<Real> = vec![0.0; 7];
             for (lambda, skip) in [(1e-3, 0u64), (1e-2, 0), (1e-2, 0b1001), (1e-1, 0), (1e-12, 0)] {
                 let a = normal.step(&j, &e, lambda, mask, skip, &mut cached);
                 let b = damped_step(&j, &e, lambda, mask, skip, &mut fresh);
