@@ -497,19 +497,26 @@ fn check_query(target: &Pose, seeds: &[&[Real]], n: usize) -> Result<(), IkError
     Ok(())
 }
 
+/// Distance (rad) from the middle of a joint's limits within which [`project`]
+/// wraps by zero turns without dividing: `NO_WRAP / TAU` ≈ 0.4995 < ½ even after
+/// rounding.
+const NO_WRAP: Real = 0.999 * std::f64::consts::PI;
+
 /// Wraps revolute joints by 2π towards the middle of their limits, then clamps.
 #[inline]
 pub fn project(model: &Model, q: &mut [Real]) {
     for (v, j) in q.iter_mut().zip(model.joints()) {
         if j.kind == JointKind::Revolute {
             let mid = 0.5 * (j.limits.lower + j.limits.upper);
-            let turns = (*v - mid) / TAU;
-            // `round` is a library call; within half a turn it is ±0 (the sign of
-            // `turns`), so the result is bit-identical without it.
-            let whole = if turns.abs() < 0.5 {
-                (0.0 as Real).copysign(turns)
+            let offset = *v - mid;
+            // `round` is a library call and the division is slow; within
+            // [`NO_WRAP`] of the middle `offset / TAU` is below half a turn, its
+            // rounding is ±0 with the sign of `offset`, and the result is
+            // bit-identical to `TAU · round(offset / TAU)`.
+            let whole = if offset.abs() < NO_WRAP {
+                (0.0 as Real).copysign(offset)
             } else {
-                turns.round()
+                (offset / TAU).round()
             };
             *v -= TAU * whole;
         }

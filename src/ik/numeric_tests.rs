@@ -192,10 +192,11 @@ fn project_is_bit_identical_to_the_rounding_formula() {
                 } else {
                     let j = &model.joints()[k];
                     let mid = 0.5 * (j.limits.lower + j.limits.upper);
-                    // Around the half-turn boundaries and far out.
-                    match trial % 3 {
+                    // Around the half-turn boundaries, the no-division bound and far out.
+                    match trial % 4 {
                         0 => mid + std::f64::consts::PI * (1.0 + 1e-12 * uniform(&mut rng)),
                         1 => mid - std::f64::consts::PI + 1e-9 * uniform(&mut rng),
+                        2 => mid + NO_WRAP.copysign(uniform(&mut rng)) * (1.0 + 1e-15 * uniform(&mut rng)),
                         _ => 30.0 * uniform(&mut rng),
                     }
                 }
