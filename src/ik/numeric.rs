@@ -48,17 +48,6 @@ pub enum TaskMask {
     Axis,
 }
 
-impl TaskMask {
-    /// Rows of the damped least-squares system: 6, 5 or 3.
-    fn rows(self) -> usize {
-        match self {
-            TaskMask::Full => 6,
-            TaskMask::Axis => 5,
-            TaskMask::Position => 3,
-        }
-    }
-}
-
 /// Solver settings. Tolerances are absolute: metres and radians.
 #[derive(Debug, Clone, PartialEq)]
 pub struct IkOptions {
@@ -186,6 +175,8 @@ pub struct IkSolver<'m> {
     /// The Jacobian with its orientation rows projected for [`TaskMask::Axis`]
     /// (rows 3 and 4: `uᵀ J_ω`, `vᵀ J_ω`; row 5 unused).
     projected: Jacobian,
+    /// `J Jᵀ` of the current Jacobian, reused while steps are rejected.
+    normal: Normal,
 }
 
 /// Pose error of one evaluation.
@@ -211,6 +202,7 @@ impl<'m> IkSolver<'m> {
             best_q: vec![0.0; n],
             dq: vec![0.0; n],
             projected: Jacobian::zeros(n),
+            normal: Normal::default(),
         }
     }
 
@@ -293,30 +285,7 @@ impl<'m> IkSolver<'m> {
         options: &IkOptions,
         rng: &mut Xoshiro256PlusPlus,
     ) -> Result<IkSolution, IkError> {
-        if !target
-            .translation
-            .vector
-            .iter()
-            .chain(target.rotation.matrix().iter())
-            .all(|v| v.is_finite())
-        {
-            return Err(IkError::Target);
-        }
-        let n = self.model.dof();
-        for (index, s) in seeds.iter().enumerate() {
-            if s.len() != n {
-                return Err(IkError::Seed {
-                    index,
-                    message: format!("has {} values, the model has {n} joints", s.len()),
-                });
-            }
-            if let Some(v) = s.iter().find(|v| !v.is_finite()) {
-                return Err(IkError::Seed {
-                    index,
-                    message: format!("value {v} is not finite"),
-                });
-            }
-        }
+        check_query(target, seeds, self.model.dof())?;
         let mut iterations = 0;
         let mut searches = 0;
         let mut best: Option<Residual> = None;
@@ -340,7 +309,11 @@ impl<'m> IkSolver<'m> {
                 break;
             }
         }
-        // Independent re-check of the returned configuration.
+        Ok(self.verified(target, options, iterations, searches))
+    }
+
+    /// The answer at `best_q`, re-checked by an independent FK call.
+    fn verified(&self, target: &Pose, options: &IkOptions, iterations: usize, searches: usize) -> IkSolution {
         let pose = tool_pose(self.model, &self.best_q);
         let position_error = (target.translation.vector - pose.translation.vector).norm();
         let orientation_error = match options.mask {
@@ -361,29 +334,33 @@ impl<'m> IkSolver<'m> {
         let converged = within_limits
             && position_error <= options.position_tolerance
             && (options.mask == TaskMask::Position || orientation_error <= options.orientation_tolerance);
-        Ok(IkSolution {
+        IkSolution {
             q: self.best_q.clone(),
             converged,
             position_error,
             orientation_error,
             iterations,
             searches,
-        })
+        }
     }
 
     fn meets(&self, r: &Residual, o: &IkOptions) -> bool {
         r.position <= o.position_tolerance && (o.mask == TaskMask::Position || r.orientation <= o.orientation_tolerance)
     }
 
-    /// One LM search from `self.q`; leaves the best point in `self.q`.
-    fn search(&mut self, target: &Pose, o: &IkOptions) -> (Residual, usize) {
-        let model = self.model;
-        let tool = forward_kinematics_with_jacobian(model, &mut self.current, &self.q);
-        let mut res = residual(target, &tool, o.mask);
-        let axis = o.mask == TaskMask::Axis;
-        if axis {
+    /// FK, Jacobian (projected for the axis task) and residual at `self.q`, into `self.current`.
+    fn evaluate_current(&mut self, target: &Pose, mask: TaskMask) -> Residual {
+        let tool = forward_kinematics_with_jacobian(self.model, &mut self.current, &self.q);
+        if mask == TaskMask::Axis {
             project_axis_rows(&self.current.jacobian, &tool, &mut self.projected);
         }
+        self.normal.valid = false;
+        residual(target, &tool, mask)
+    }
+
+    /// One LM search from `self.q`; leaves the best point in `self.q`.
+    fn search(&mut self, target: &Pose, o: &IkOptions) -> (Residual, usize) {
+        let mut res = self.evaluate_current(target, o.mask);
         let mut lambda: Real = 1e-3;
         let mut stalled = 0;
         let mut iterations = 0;
@@ -399,50 +376,15 @@ impl<'m> IkSolver<'m> {
                 break;
             }
             iterations += 1;
-            // Joints resting on a limit that the step would push further out are left
-            // out of the solve (an active set), so the other joints take up the motion
-            // instead of the clamp bending the step.
-            let jacobian = if axis { &self.projected } else { &self.current.jacobian };
-            let Some(mut largest) = damped_step(jacobian, &res.e, lambda, o.mask, 0, &mut self.dq) else {
+            let Some(largest) = self.active_set_step(&res.e, lambda, o.mask) else {
                 lambda *= 10.0;
                 continue;
             };
-            let mut blocked: u64 = 0;
-            for (k, (jt, (&qk, &dk))) in model.joints().iter().zip(self.q.iter().zip(self.dq.iter())).enumerate() {
-                if k < 64 && ((qk <= jt.limits.lower && dk < 0.0) || (qk >= jt.limits.upper && dk > 0.0)) {
-                    blocked |= 1 << k;
-                }
-            }
-            if blocked != 0 {
-                match damped_step(jacobian, &res.e, lambda, o.mask, blocked, &mut self.dq) {
-                    Some(l) => largest = l,
-                    None => {
-                        lambda *= 10.0;
-                        continue;
-                    }
-                }
-            }
-            let scale = if largest > o.max_step {
-                o.max_step / largest
-            } else {
-                1.0
-            };
-            for k in 0..self.dq.len() {
-                self.q_new[k] = self.q[k] + scale * self.dq[k];
-            }
-            project(model, &mut self.q_new);
-            // The Jacobian is only needed where a step is accepted.
-            let tool_new = forward_kinematics(model, &mut self.candidate, &self.q_new);
-            let res_new = residual(target, &tool_new, o.mask);
+            let res_new = self.evaluate_candidate(target, o, largest);
             if res_new.energy < res.energy {
                 let gain = (res.energy - res_new.energy) / res.energy.max(Real::MIN_POSITIVE);
                 stalled = if gain < 1e-3 { stalled + 1 } else { 0 };
-                std::mem::swap(&mut self.current, &mut self.candidate);
-                std::mem::swap(&mut self.q, &mut self.q_new);
-                jacobian_from_frames(model, &mut self.current);
-                if axis {
-                    project_axis_rows(&self.current.jacobian, &tool_new, &mut self.projected);
-                }
+                self.accept_candidate(o.mask);
                 res = res_new;
                 lambda = (lambda * 0.1).max(1e-12);
             } else {
@@ -459,6 +401,62 @@ impl<'m> IkSolver<'m> {
         (res, iterations)
     }
 
+    /// The damped step into `self.dq` with an active set: joints resting on a limit
+    /// that the step would push further out are left out of the solve, so the other
+    /// joints take up the motion instead of the clamp bending the step. Returns the
+    /// largest `|dq_k|`, `None` when the system is not positive definite.
+    fn active_set_step(&mut self, e: &Vector6<Real>, lambda: Real, mask: TaskMask) -> Option<Real> {
+        let jacobian = if mask == TaskMask::Axis {
+            &self.projected
+        } else {
+            &self.current.jacobian
+        };
+        let largest = self.normal.step(jacobian, e, lambda, mask, 0, &mut self.dq)?;
+        let mut blocked: u64 = 0;
+        for (k, (jt, (&qk, &dk))) in self
+            .model
+            .joints()
+            .iter()
+            .zip(self.q.iter().zip(self.dq.iter()))
+            .enumerate()
+        {
+            if k < 64 && ((qk <= jt.limits.lower && dk < 0.0) || (qk >= jt.limits.upper && dk > 0.0)) {
+                blocked |= 1 << k;
+            }
+        }
+        if blocked == 0 {
+            return Some(largest);
+        }
+        self.normal.step(jacobian, e, lambda, mask, blocked, &mut self.dq)
+    }
+
+    /// `q_new = project(q + s·dq)` with `s` keeping the largest change within
+    /// `max_step`; FK (no Jacobian: only an accepted step needs it) and residual there.
+    fn evaluate_candidate(&mut self, target: &Pose, o: &IkOptions, largest: Real) -> Residual {
+        let scale = if largest > o.max_step {
+            o.max_step / largest
+        } else {
+            1.0
+        };
+        for k in 0..self.dq.len() {
+            self.q_new[k] = self.q[k] + scale * self.dq[k];
+        }
+        project(self.model, &mut self.q_new);
+        let tool_new = forward_kinematics(self.model, &mut self.candidate, &self.q_new);
+        residual(target, &tool_new, o.mask)
+    }
+
+    /// Makes the candidate the current point and computes its Jacobian.
+    fn accept_candidate(&mut self, mask: TaskMask) {
+        std::mem::swap(&mut self.current, &mut self.candidate);
+        std::mem::swap(&mut self.q, &mut self.q_new);
+        jacobian_from_frames(self.model, &mut self.current);
+        if mask == TaskMask::Axis {
+            project_axis_rows(&self.current.jacobian, &self.current.tool, &mut self.projected);
+        }
+        self.normal.valid = false;
+    }
+
     fn random_configuration(&mut self, rng: &mut Xoshiro256PlusPlus) {
         for (v, j) in self.q.iter_mut().zip(self.model.joints()) {
             let u: Real = rng.random();
@@ -471,95 +469,38 @@ impl<'m> IkSolver<'m> {
     }
 }
 
-/// The damped least-squares step `dq = Jᵀ (J Jᵀ + λ I)⁻¹ e` over the joints not in
-/// `skip` (bit k = joint k; skipped joints get 0). Only the first
-/// [`TaskMask::rows`] rows of `j` and `e` are solved: all 6 for [`TaskMask::Full`],
-/// the position block and the two projected rows for [`TaskMask::Axis`], the 3×3
-/// position block for [`TaskMask::Position`]. The
-/// system is factored as `L D Lᵀ` in fixed-size arrays (no square root, no
-/// closure). Returns the largest `|dq_k|`, or `None` if the system is not
-/// positive definite.
-#[inline]
-fn damped_step(
-    j: &crate::kinematics::Jacobian,
-    e: &Vector6<Real>,
-    lambda: Real,
-    mask: TaskMask,
-    skip: u64,
-    dq: &mut [Real],
-) -> Option<Real> {
-    let m = mask.rows();
-    let n = j.ncols();
-    // Lower triangle of J Jᵀ, summed over the joints in order (as a dot product per entry).
-    let mut a = [[0.0 as Real; 6]; 6];
-    for k in 0..n {
-        if k < 64 && skip & (1 << k) != 0 {
-            continue;
+/// Checks a query: a finite target and seeds of the model's length with finite values.
+fn check_query(target: &Pose, seeds: &[&[Real]], n: usize) -> Result<(), IkError> {
+    if !target
+        .translation
+        .vector
+        .iter()
+        .chain(target.rotation.matrix().iter())
+        .all(|v| v.is_finite())
+    {
+        return Err(IkError::Target);
+    }
+    for (index, s) in seeds.iter().enumerate() {
+        if s.len() != n {
+            return Err(IkError::Seed {
+                index,
+                message: format!("has {} values, the model has {n} joints", s.len()),
+            });
         }
-        let col = j.column(k);
-        for r in 0..m {
-            let jr = col[r];
-            for c in 0..=r {
-                a[r][c] += jr * col[c];
-            }
+        if let Some(v) = s.iter().find(|v| !v.is_finite()) {
+            return Err(IkError::Seed {
+                index,
+                message: format!("value {v} is not finite"),
+            });
         }
     }
-    // A = L D Lᵀ: `l[r][c]` (c < r) below the unit diagonal, `u[r][c] = l[r][c]·D_c`,
-    // `inv_d[r] = 1/D_r`.
-    let mut l = [[0.0 as Real; 6]; 6];
-    let mut u = [[0.0 as Real; 6]; 6];
-    let mut inv_d = [0.0 as Real; 6];
-    for r in 0..m {
-        for c in 0..r {
-            let mut v = a[r][c];
-            for k in 0..c {
-                v -= u[r][k] * l[c][k];
-            }
-            u[r][c] = v;
-            l[r][c] = v * inv_d[c];
-        }
-        let mut d = a[r][r] + lambda;
-        for k in 0..r {
-            d -= u[r][k] * l[r][k];
-        }
-        if d.is_nan() || d <= 0.0 {
-            return None;
-        }
-        inv_d[r] = 1.0 / d;
-    }
-    // Solve L z = e, D w = z, Lᵀ y = w.
-    let mut y = [0.0 as Real; 6];
-    for r in 0..m {
-        let mut v = e[r];
-        for k in 0..r {
-            v -= l[r][k] * y[k];
-        }
-        y[r] = v;
-    }
-    for r in 0..m {
-        y[r] *= inv_d[r];
-    }
-    for r in (0..m).rev() {
-        let mut v = y[r];
-        for k in r + 1..m {
-            v -= l[k][r] * y[k];
-        }
-        y[r] = v;
-    }
-    let mut largest: Real = 0.0;
-    for (k, d) in dq.iter_mut().enumerate() {
-        let mut s = 0.0;
-        if k >= 64 || skip & (1 << k) == 0 {
-            let col = j.column(k);
-            for r in 0..m {
-                s += col[r] * y[r];
-            }
-        }
-        *d = s;
-        largest = largest.max(s.abs());
-    }
-    Some(largest)
+    Ok(())
 }
+
+/// Distance (rad) from the middle of a joint's limits within which [`project`]
+/// wraps by zero turns without dividing: `NO_WRAP / TAU` ≈ 0.4995 < ½ even after
+/// rounding.
+const NO_WRAP: Real = 0.999 * std::f64::consts::PI;
 
 /// Wraps revolute joints by 2π towards the middle of their limits, then clamps.
 #[inline]
@@ -567,7 +508,17 @@ pub fn project(model: &Model, q: &mut [Real]) {
     for (v, j) in q.iter_mut().zip(model.joints()) {
         if j.kind == JointKind::Revolute {
             let mid = 0.5 * (j.limits.lower + j.limits.upper);
-            *v -= TAU * ((*v - mid) / TAU).round();
+            let offset = *v - mid;
+            // `round` is a library call and the division is slow; within
+            // [`NO_WRAP`] of the middle `offset / TAU` is below half a turn, its
+            // rounding is ±0 with the sign of `offset`, and the result is
+            // bit-identical to `TAU · round(offset / TAU)`.
+            let whole = if offset.abs() < NO_WRAP {
+                (0.0 as Real).copysign(offset)
+            } else {
+                (offset / TAU).round()
+            };
+            *v -= TAU * whole;
         }
         *v = j.limits.clamp(*v);
     }
@@ -628,6 +579,10 @@ fn residual(target: &Pose, tool: &Pose, mask: TaskMask) -> Residual {
         energy,
     }
 }
+
+#[path = "numeric_step.rs"]
+mod step;
+use step::Normal;
 
 #[cfg(test)]
 #[path = "numeric_tests.rs"]
