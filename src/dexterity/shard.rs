@@ -18,6 +18,7 @@
 
 use super::{DexterityMap, MapCell, MapHeader, MapStats};
 use crate::grid::GridKey;
+use crate::io::mapfile::Reader;
 use crate::io::{IoError, write_atomic};
 use crate::model::Fnv1a;
 use crate::shard::{MergeError, Shard, check_complete};
@@ -217,29 +218,6 @@ fn combined(a: &MapStats, b: &MapStats) -> MapStats {
 
 fn owned(shard: Shard, attitudes: usize) -> usize {
     shard.tasks(attitudes).count()
-}
-
-struct Reader<'a> {
-    bytes: &'a [u8],
-    at: usize,
-}
-
-impl<'a> Reader<'a> {
-    fn take(&mut self, n: usize) -> Option<&'a [u8]> {
-        let end = self.at.checked_add(n)?;
-        let s = self.bytes.get(self.at..end)?;
-        self.at = end;
-        Some(s)
-    }
-    fn u32(&mut self) -> Option<u32> {
-        Some(u32::from_le_bytes(self.take(4)?.try_into().ok()?))
-    }
-    fn i32(&mut self) -> Option<i32> {
-        Some(i32::from_le_bytes(self.take(4)?.try_into().ok()?))
-    }
-    fn u64(&mut self) -> Option<u64> {
-        Some(u64::from_le_bytes(self.take(8)?.try_into().ok()?))
-    }
 }
 
 /// Merges shard files into the map an unsharded build writes: checks that the parts

@@ -64,25 +64,33 @@ pub fn save(map: &DexterityMap, path: &Path) -> Result<(), IoError> {
     write_atomic(path, |w| std::io::Write::write_all(w, &bytes))
 }
 
-struct Reader<'a> {
-    bytes: &'a [u8],
-    at: usize,
+/// Little-endian reads from a byte slice, `None` past its end: the reader of map
+/// files and of map shards (`dexterity::shard`).
+pub(crate) struct Reader<'a> {
+    /// The bytes read.
+    pub(crate) bytes: &'a [u8],
+    /// The position of the next read.
+    pub(crate) at: usize,
 }
 
 impl<'a> Reader<'a> {
-    fn take(&mut self, n: usize) -> Option<&'a [u8]> {
+    /// The next `n` bytes.
+    pub(crate) fn take(&mut self, n: usize) -> Option<&'a [u8]> {
         let end = self.at.checked_add(n)?;
         let s = self.bytes.get(self.at..end)?;
         self.at = end;
         Some(s)
     }
-    fn u32(&mut self) -> Option<u32> {
+    /// The next `u32`.
+    pub(crate) fn u32(&mut self) -> Option<u32> {
         Some(u32::from_le_bytes(self.take(4)?.try_into().ok()?))
     }
-    fn i32(&mut self) -> Option<i32> {
+    /// The next `i32`.
+    pub(crate) fn i32(&mut self) -> Option<i32> {
         Some(i32::from_le_bytes(self.take(4)?.try_into().ok()?))
     }
-    fn u64(&mut self) -> Option<u64> {
+    /// The next `u64`.
+    pub(crate) fn u64(&mut self) -> Option<u64> {
         Some(u64::from_le_bytes(self.take(8)?.try_into().ok()?))
     }
 }
