@@ -278,7 +278,7 @@ impl FollowCmd {
         let mut summary = json!({
             "robot": model.name(),
             "dof": model.dof(),
-            "locks": model.locks().iter().map(|l| json!({"joint": l.number(), "value_deg": l.value().to_degrees()})).collect::<Vec<_>>(),
+            "locks": model.locks().iter().map(|l| json!({"joint": l.number(), "name": l.name(), "kind": l.kind(), "value": l.value()})).collect::<Vec<_>>(),
             "attitude": self.attitude,
             "waypoints": waypoints.len(),
             "length": result.length,
