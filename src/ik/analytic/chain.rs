@@ -41,6 +41,64 @@ impl Kin {
 /// solved chain and whether every subproblem on its branch was exact.
 pub(super) trait Emit {
     fn emit(&mut self, theta: &[Real; 6], exact: bool) -> ControlFlow<()>;
+
+    /// A candidate whose angles are computed only if the receiver needs them;
+    /// `hopeless` when a [`Pruning`] bound proves that no candidate of its branch
+    /// meets the tolerances (then `exact` is false).
+    #[inline]
+    fn emit_lazy(&mut self, theta: impl FnOnce() -> [Real; 6], exact: bool, hopeless: bool) -> ControlFlow<()> {
+        let _ = hopeless;
+        self.emit(&theta(), exact)
+    }
+
+    /// When the receiver discards candidates that miss the tolerances: the
+    /// tolerances in the solved chain's frame, so the solver may skip a branch
+    /// that provably has none (not emitting it at all).
+    #[inline]
+    fn pruning(&self) -> Option<Pruning> {
+        None
+    }
+}
+
+/// Relative margin (of the quantity's own scale) a subproblem residual must
+/// exceed its bound by before a branch counts as hopeless: far above rounding
+/// (~1e-15), far below the tolerances (~1e-6).
+pub(super) const PRUNE_MARGIN: Real = 1e-9;
+
+/// The tolerances a candidate must meet, as the decompositions bound them.
+///
+/// Let `(R, p)` be the FK pose of a candidate and `(R*, p*)` the target (both in
+/// the solved chain's frame), with `|p* - p| ≤ position` and the angle `φ` of
+/// `R* Rᵀ` at most `orientation`. For any vector `y`, `|(R* - R) y| =
+/// |(R* Rᵀ - I) R y| = 2 sin(φ/2) |y| ≤ φ |y|`. So the wrist point
+/// `w = p - p01 - R R_6Tᵀ p6T` moves by at most `position + orientation·|p6T|`
+/// between FK pose and target, and a unit vector carried by `R R_6Tᵀ` by at most
+/// `orientation`. Every subproblem equation of a decomposition is an identity at
+/// the FK pose of its own candidate; if the target's residual of that equation
+/// (minimised over the subproblem's angle, [`super::subproblems::Turns::residual`])
+/// exceeds what these moves can change, no candidate of the branch meets the
+/// tolerances.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Pruning {
+    /// Position tolerance in the solved chain's frame (m).
+    pub position: Real,
+    /// Orientation tolerance (rad).
+    pub orientation: Real,
+}
+
+impl Pruning {
+    /// The bound on the wrist point's move, `position + orientation·|p6T|` (m).
+    #[inline]
+    pub fn wrist(&self, p6t_norm: Real) -> Real {
+        self.position + self.orientation * p6t_norm
+    }
+}
+
+/// Whether a subproblem residual exceeds `bound` by more than the rounding
+/// margin of a quantity of size `scale`.
+#[inline]
+pub(super) fn exceeds(residual: Real, bound: Real, scale: Real) -> bool {
+    residual > bound + PRUNE_MARGIN * scale
 }
 
 impl<F: FnMut(&[Real; 6], bool) -> ControlFlow<()>> Emit for F {

@@ -274,25 +274,56 @@ impl<'m> AnalyticIk<'m> {
     /// written into `out` (cleared first).
     pub fn solve_all(&self, target: &Pose, out: &mut SolutionSet) {
         out.clear();
-        let _ = self.enumerate(target, &mut |theta: &[Real; 6], exact: bool| {
-            let q = self.joint_values(theta);
-            if !exact {
+        let mut collect = Collect {
+            ik: self,
+            target,
+            out,
+            deferred: [[0.0; 6]; MAX_DEFERRED],
+            n_deferred: 0,
+        };
+        let _ = self.enumerate(target, &mut collect);
+        // Hopeless candidates cannot be solutions; their residuals matter only
+        // when nothing else is.
+        let Collect {
+            out,
+            deferred,
+            n_deferred,
+            ..
+        } = collect;
+        if out.solutions.is_empty() {
+            for theta in &deferred[..n_deferred] {
+                let q = self.joint_values(theta);
                 let r = self.error(target, &q);
-                if !self.meets(&r) {
-                    if out
-                        .residual
-                        .is_none_or(|(b, _)| r.position + r.orientation < b.position + b.orientation)
-                    {
-                        out.residual = Some((r, q));
-                    }
-                    return ControlFlow::Continue(());
-                }
+                self.consider_residual(r, q, out);
             }
-            self.push_branch(&q, out);
-            ControlFlow::Continue(())
-        });
-        if !out.solutions.is_empty() {
+        } else {
             out.residual = None;
+        }
+    }
+
+    /// Keeps `(r, q)` as the best rejected candidate if it beats the current one.
+    fn consider_residual(&self, r: Residual, q: [Real; 6], out: &mut SolutionSet) {
+        if out
+            .residual
+            .is_none_or(|(b, _)| r.position + r.orientation < b.position + b.orientation)
+        {
+            out.residual = Some((r, q));
+        }
+    }
+
+    /// The tolerances in the solved chain's frame ([`chain::Pruning`]). Read from
+    /// the tool, the target is `(R*ᵀ, -R*ᵀp*)`: the orientation error is the
+    /// same angle, and `|R*ᵀp* - Rᵀp| ≤ |p* - p| + φ|p|` with `|p| ≤ |p*| + |p* - p|`.
+    fn pruning(&self, target: &Pose) -> chain::Pruning {
+        let position = if self.classification.reversed {
+            let reach = target.translation.vector.norm() + self.position_tolerance;
+            self.position_tolerance + self.orientation_tolerance * reach
+        } else {
+            self.position_tolerance
+        };
+        chain::Pruning {
+            position,
+            orientation: self.orientation_tolerance,
         }
     }
 
@@ -347,25 +378,101 @@ impl<'m> AnalyticIk<'m> {
         }
     }
 
-    /// Whether `target` has a solution within the limits; stops at the first one
-    /// and skips the angle computation for joints whose limits span a full turn.
+    /// Whether `target` has a solution within the limits; stops at the first one,
+    /// skips the angle computation for joints whose limits span a full turn, and
+    /// skips branches that provably miss the tolerances ([`chain::Pruning`]).
     pub fn reachable(&self, target: &Pose) -> bool {
-        let found = self.enumerate(target, &mut |theta: &[Real; 6], exact: bool| {
-            if exact && self.full_turn.iter().all(|&f| f) {
-                return ControlFlow::Break(());
-            }
-            let q = self.joint_values(theta);
-            if !exact && !self.meets(&self.error(target, &q)) {
+        let mut reach = Reach {
+            ik: self,
+            target,
+            pruning: self.pruning(target),
+            all_full_turn: self.full_turn.iter().all(|&f| f),
+        };
+        self.enumerate(target, &mut reach).is_break()
+    }
+
+    /// Whether a candidate is a solution within the limits (checked by FK unless exact).
+    #[inline]
+    fn accepts(&self, target: &Pose, theta: &[Real; 6], exact: bool) -> bool {
+        let q = self.joint_values(theta);
+        if !exact && !self.meets(&self.error(target, &q)) {
+            return false;
+        }
+        (0..6).all(|i| self.first_in_turn(i, q[i]) <= self.upper[i] + LIMIT_SLACK)
+    }
+}
+
+/// Least-squares candidates [`AnalyticIk::solve_all`] keeps aside (the closed
+/// forms emit at most 8 candidates; beyond this they are checked at once).
+const MAX_DEFERRED: usize = 8;
+
+/// The receiver of [`AnalyticIk::solve_all`].
+struct Collect<'a, 'm> {
+    ik: &'a AnalyticIk<'m>,
+    target: &'a Pose,
+    out: &'a mut SolutionSet,
+    /// Hopeless candidates (angles θ), checked only if no solution turns up.
+    deferred: [[Real; 6]; MAX_DEFERRED],
+    n_deferred: usize,
+}
+
+impl Emit for Collect<'_, '_> {
+    fn emit(&mut self, theta: &[Real; 6], exact: bool) -> ControlFlow<()> {
+        let q = self.ik.joint_values(theta);
+        if !exact {
+            let r = self.ik.error(self.target, &q);
+            if !self.ik.meets(&r) {
+                self.ik.consider_residual(r, q, self.out);
                 return ControlFlow::Continue(());
             }
-            let within = (0..6).all(|i| self.first_in_turn(i, q[i]) <= self.upper[i] + LIMIT_SLACK);
-            if within {
-                ControlFlow::Break(())
-            } else {
-                ControlFlow::Continue(())
-            }
-        });
-        found.is_break()
+        }
+        self.ik.push_branch(&q, self.out);
+        ControlFlow::Continue(())
+    }
+
+    #[inline]
+    fn emit_lazy(&mut self, theta: impl FnOnce() -> [Real; 6], exact: bool, hopeless: bool) -> ControlFlow<()> {
+        if hopeless && self.n_deferred < MAX_DEFERRED {
+            self.deferred[self.n_deferred] = theta();
+            self.n_deferred += 1;
+            return ControlFlow::Continue(());
+        }
+        self.emit(&theta(), exact)
+    }
+}
+
+/// The receiver of [`AnalyticIk::reachable`]: breaks at the first solution.
+struct Reach<'a, 'm> {
+    ik: &'a AnalyticIk<'m>,
+    target: &'a Pose,
+    pruning: chain::Pruning,
+    all_full_turn: bool,
+}
+
+impl Emit for Reach<'_, '_> {
+    #[inline]
+    fn emit(&mut self, theta: &[Real; 6], exact: bool) -> ControlFlow<()> {
+        if self.ik.accepts(self.target, theta, exact) {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    }
+
+    #[inline]
+    fn emit_lazy(&mut self, theta: impl FnOnce() -> [Real; 6], exact: bool, hopeless: bool) -> ControlFlow<()> {
+        if hopeless {
+            return ControlFlow::Continue(());
+        }
+        if exact && self.all_full_turn {
+            return ControlFlow::Break(());
+        }
+        self.emit(&theta(), exact)
+    }
+
+    #[inline]
+    fn pruning(&self) -> Option<chain::Pruning> {
+        Some(self.pruning)
     }
 }
 

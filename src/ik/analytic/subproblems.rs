@@ -90,6 +90,9 @@ pub struct Turns {
     /// False when no exact solution exists and `turns[0]` is the least-squares one
     /// (or, for a degenerate subproblem, an arbitrary member of a continuum).
     pub exact: bool,
+    /// A lower bound on the subproblem's residual over every angle (0 when
+    /// exact): for subproblem 4, `min_θ |hᵀR(k, θ)p - d| ≥ residual`.
+    pub residual: Real,
 }
 
 impl Turns {
@@ -135,10 +138,12 @@ pub fn sp4(h: &Vector3<Real>, p: &Vector3<Real>, k: &Vector3<Real>, d: Real) -> 
     let e = d - hk * kp;
     let rho2 = a * a + b * b;
     if rho2 <= DEGENERATE * DEGENERATE * h.norm_squared() * p.norm_squared() || rho2 == 0.0 {
+        // |A cos θ + B sin θ + C - d| ≥ |e| - ρ.
         return Turns {
             turns: [Turn::ZERO; 2],
             count: 1,
             exact: false,
+            residual: (e.abs() - rho2.sqrt()).max(0.0),
         };
     }
     let disc = rho2 - e * e;
@@ -154,6 +159,7 @@ pub fn sp4(h: &Vector3<Real>, p: &Vector3<Real>, k: &Vector3<Real>, d: Real) -> 
             turns: [t; 2],
             count: 1,
             exact: false,
+            residual: (e.abs() - rho).max(0.0),
         };
     }
     // |(a e ∓ b r, b e ± a r)| = ρ², so one division normalises both.
@@ -171,6 +177,7 @@ pub fn sp4(h: &Vector3<Real>, p: &Vector3<Real>, k: &Vector3<Real>, d: Real) -> 
         turns: [t1, t2],
         count: 2,
         exact: true,
+        residual: 0.0,
     }
 }
 
@@ -301,10 +308,15 @@ mod tests {
         let r = sp4(&h, &p, &k, 100.0);
         assert!(!r.exact && r.count == 1);
         let best = h.dot(&(axis_rot(&k, r.turns[0].angle()) * p));
-        for i in 0..360 {
-            let v = h.dot(&(axis_rot(&k, (i as Real).to_radians()) * p));
+        let mut nearest = Real::INFINITY;
+        for i in 0..3600 {
+            let v = h.dot(&(axis_rot(&k, (i as Real / 10.0).to_radians()) * p));
             assert!(v <= best + 1e-12);
+            nearest = nearest.min((v - 100.0).abs());
         }
+        // The residual bound: never above the sampled minimum, and close to it.
+        assert!(r.residual <= nearest && r.residual > nearest - 1e-4, "{} vs {nearest}", r.residual);
+        assert_eq!(sp4(&h, &p, &k, h.dot(&p)).residual, 0.0);
     }
 
     #[test]
