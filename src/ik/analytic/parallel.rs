@@ -86,6 +86,8 @@ impl ThreeParallel {
         }
         let r06h6 = r06 * h[5];
         for &t1 in t1s.as_slice() {
+            // Angles shared by a branch's candidates, computed once when first needed.
+            let mut a1: Option<Real> = None;
             // A = R1ᵀ R06 = R2 R3 R4 R5 R6.
             let t5s = sp4(&h[1], &h[5], &h[4], h[1].dot(&rotate(&h[0], t1.negated(), &r06h6)));
             let hopeless5 = hopeless1 || (!t5s.exact && exceeds(t5s.residual, orientation_bound, 1.0));
@@ -96,6 +98,7 @@ impl ThreeParallel {
             // Aᵀ h2 = R06ᵀ R1 h2.
             let ath2 = r06.tr_mul(&rotate(&h[0], t1, &h[1]));
             for &t5 in t5s.as_slice() {
+                let mut a56phi: Option<[Real; 3]> = None;
                 let t6 = sp1(&ath2, &rotate(&h[4], t5.negated(), &h[1]), &h[5]);
                 // φ from R2R3R4 u2 = A R6ᵀ R5ᵀ u2.
                 let image = rotate(
@@ -121,12 +124,14 @@ impl ThreeParallel {
                 for &t3 in t3s.as_slice() {
                     out.emit_lazy(
                         || {
+                            let a1 = *a1.get_or_insert_with(|| t1.angle());
+                            let [a5, a6, a_phi] = *a56phi.get_or_insert_with(|| [t5.angle(), t6.angle(), phi.angle()]);
                             let u = p[2] + rotate(&h[2], t3, &p[3]);
                             let a2 = sp1_angle(&u, &v, &h[1]);
                             let a3 = t3.angle();
                             // φ = θ2 + s3 θ3 + s4 θ4.
-                            let a4 = wrap_pi(self.s4 * (phi.angle() - a2 - self.s3 * a3));
-                            [t1.angle(), a2, a3, a4, t5.angle(), t6.angle()]
+                            let a4 = wrap_pi(self.s4 * (a_phi - a2 - self.s3 * a3));
+                            [a1, a2, a3, a4, a5, a6]
                         },
                         exact,
                         hopeless,

@@ -167,13 +167,15 @@ impl Wrist<'_> {
         let (bh6, bu) = (back(&self.bh6), back(&self.bu));
         // R(h4, -θ4) B h6 = R(h5, θ5) h6.
         let pairs = sp2(&bh6, &h[5], &h[3], &h[4]);
+        let mut arm_angles: Option<[Real; 3]> = None;
         for &(a, t5) in pairs.as_slice() {
             out.emit_lazy(
                 || {
                     // R6 u6 = R5ᵀ R4ᵀ B u6.
                     let q = rotate(&h[4], t5.negated(), &rotate(&h[3], a, &bu));
                     let a6 = sp1_angle(self.u6, &q, &h[5]);
-                    [arm[0].angle(), arm[1].angle(), arm[2].angle(), a.negated().angle(), t5.angle(), a6]
+                    let [a1, a2, a3] = *arm_angles.get_or_insert_with(|| arm.map(Turn::angle));
+                    [a1, a2, a3, a.negated().angle(), t5.angle(), a6]
                 },
                 exact && pairs.exact,
                 hopeless,
