@@ -11,6 +11,7 @@ use super::{Certificate, MapEffort, MapError, MapSettings, Progress, SEEDS_PER_C
 use crate::attitude::Task;
 use crate::grid::{GridError, GridKey, NEIGHBOUR_OFFSETS, VoxelGrid};
 use crate::ik::IkMethod;
+use crate::ik::analytic::axis::AxisChain;
 use crate::ik::analytic::{AnalyticIk, describe_model_axes};
 use crate::math::{Real, Rotation3};
 use crate::model::Model;
@@ -44,10 +45,24 @@ fn analytic_solver<'m>(model: &'m Model, settings: &MapSettings) -> Option<Analy
 /// The solver that decides the pairs of a map of `model` built with `settings`:
 /// [`IkMethod::Analytic`] or [`IkMethod::Numeric`] (what the header records).
 pub fn decided_by(model: &Model, settings: &MapSettings) -> IkMethod {
-    match analytic_solver(model, settings) {
-        Some(_) => IkMethod::Analytic,
-        None => IkMethod::Numeric,
+    if analytic_solver(model, settings).is_some() || axis_chain(model, settings).is_some() {
+        IkMethod::Analytic
+    } else {
+        IkMethod::Numeric
     }
+}
+
+/// The chain of the axis task's analytic solver ([`AxisChain`]: 5 joints and a
+/// virtual roll about the tool z axis), when `settings` let it decide the pairs:
+/// the axis task, and `analytic`, or `auto` with a closed form.
+fn axis_chain(model: &Model, settings: &MapSettings) -> Option<AxisChain> {
+    if settings.method == IkMethod::Numeric || settings.attitudes.task() != Task::Axis {
+        return None;
+    }
+    AxisChain::new(model).filter(|c| {
+        c.solver(settings.ik.position_tolerance, settings.ik.orientation_tolerance)
+            .is_some_and(|a| settings.method == IkMethod::Analytic || a.pose_solver().chosen_by_auto())
+    })
 }
 
 /// Why `settings` ask for the analytic solver where it cannot decide the pairs.
@@ -55,7 +70,14 @@ fn check_method(model: &Model, settings: &MapSettings) -> Result<(), MapError> {
     if settings.method != IkMethod::Analytic || decided_by(model, settings) == IkMethod::Analytic {
         return Ok(());
     }
-    let message = if settings.attitudes.task() != Task::Pose {
+    let message = if settings.attitudes.task() == Task::Axis {
+        format!(
+            "analytic: robot `{}` ({} free joints) has no analytic solver for task `axis`: it needs 5 revolute joints \
+             whose chain, with a roll joint about the tool z axis appended, decomposes (e.g. a UR-type arm with joint 6 locked)",
+            model.name(),
+            model.dof()
+        )
+    } else if settings.attitudes.task() != Task::Pose {
         format!(
             "analytic: the analytic solver solves full poses only, not task `{}`",
             settings.attitudes.task().name()
@@ -212,7 +234,12 @@ impl<'m> Prepared<'m> {
                 Task::Position | Task::Axis => None,
             },
         };
-        if let Some(ik) = analytic_solver(self.model, settings) {
+        let axis = axis_chain(self.model, settings);
+        let axis_ik = axis
+            .as_ref()
+            .and_then(|c| c.solver(settings.ik.position_tolerance, settings.ik.orientation_tolerance));
+        let analytic = analytic_solver(self.model, settings).or_else(|| axis_ik.map(|a| a.pose_solver().clone()));
+        if let Some(ik) = analytic {
             let bits = builder.analytic_pass(&ik)?;
             return Ok(AttitudeBlock {
                 attitudes: attitudes.to_vec(),

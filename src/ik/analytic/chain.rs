@@ -52,8 +52,8 @@ pub(super) trait Emit {
     }
 
     /// When the receiver discards candidates that miss the tolerances: the
-    /// tolerances in the solved chain's frame, so the solver may skip a branch
-    /// that provably has none (not emitting it at all).
+    /// tolerances in the solved chain's frame, so the solver may flag or skip
+    /// ([`Pruning::skip`]) a branch that provably has none.
     #[inline]
     fn pruning(&self) -> Option<Pruning> {
         None
@@ -84,6 +84,12 @@ pub(super) struct Pruning {
     pub position: Real,
     /// Orientation tolerance (rad).
     pub orientation: Real,
+    /// Whether bounds that hold only among the candidates sharing earlier angles
+    /// of the branch apply (see [`super::axis`]: with a virtual roll as the
+    /// solved chain's first joint they do not, as a roll changes θ1).
+    pub conditional: bool,
+    /// Skip hopeless branches (else emit them flagged).
+    pub skip: bool,
 }
 
 impl Pruning {

@@ -24,6 +24,7 @@
 //! subproblem (the pose at or beyond the reach boundary) is checked by FK and
 //! accepted only if it meets the tolerances.
 
+pub mod axis;
 pub mod classify;
 pub mod subproblems;
 
@@ -139,6 +140,10 @@ pub struct AnalyticIk<'m> {
     full_turn: [bool; 6],
     position_tolerance: Real,
     orientation_tolerance: Real,
+    /// The axis task ([`axis`]): the model's last joint is a virtual roll about
+    /// the tool z axis, and a candidate's orientation error is the angle between
+    /// its tool z axis and the target's.
+    axis_task: bool,
 }
 
 impl<'m> AnalyticIk<'m> {
@@ -192,6 +197,7 @@ impl<'m> AnalyticIk<'m> {
             full_turn,
             position_tolerance,
             orientation_tolerance,
+            axis_task: false,
         })
     }
 
@@ -260,9 +266,15 @@ impl<'m> AnalyticIk<'m> {
     fn error(&self, target: &Pose, q: &[Real; 6]) -> Residual {
         let reached = tool_pose(self.model, q);
         let d: Vector3<Real> = target.translation.vector - reached.translation.vector;
+        let (t, r) = (target.rotation.matrix(), reached.rotation.matrix());
+        let orientation = if self.axis_task {
+            crate::ik::axis::axis_angle(&t.column(2).into_owned(), &r.column(2).into_owned())
+        } else {
+            orientation_error(t, r).norm()
+        };
         Residual {
             position: d.norm(),
-            orientation: orientation_error(target.rotation.matrix(), reached.rotation.matrix()).norm(),
+            orientation,
         }
     }
 
@@ -277,6 +289,7 @@ impl<'m> AnalyticIk<'m> {
         let mut collect = Collect {
             ik: self,
             target,
+            pruning: self.pruning(target, false),
             out,
             deferred: [[0.0; 6]; MAX_DEFERRED],
             n_deferred: 0,
@@ -314,7 +327,7 @@ impl<'m> AnalyticIk<'m> {
     /// The tolerances in the solved chain's frame ([`chain::Pruning`]). Read from
     /// the tool, the target is `(R*ᵀ, -R*ᵀp*)`: the orientation error is the
     /// same angle, and `|R*ᵀp* - Rᵀp| ≤ |p* - p| + φ|p|` with `|p| ≤ |p*| + |p* - p|`.
-    fn pruning(&self, target: &Pose) -> chain::Pruning {
+    fn pruning(&self, target: &Pose, skip: bool) -> chain::Pruning {
         let position = if self.classification.reversed {
             let reach = target.translation.vector.norm() + self.position_tolerance;
             self.position_tolerance + self.orientation_tolerance * reach
@@ -324,6 +337,10 @@ impl<'m> AnalyticIk<'m> {
         chain::Pruning {
             position,
             orientation: self.orientation_tolerance,
+            // Read from the tool, the axis task's virtual roll is the solved
+            // chain's first joint ([`axis`]).
+            conditional: !(self.axis_task && self.classification.reversed),
+            skip,
         }
     }
 
@@ -385,7 +402,7 @@ impl<'m> AnalyticIk<'m> {
         let mut reach = Reach {
             ik: self,
             target,
-            pruning: self.pruning(target),
+            pruning: self.pruning(target, true),
             all_full_turn: self.full_turn.iter().all(|&f| f),
         };
         self.enumerate(target, &mut reach).is_break()
@@ -410,6 +427,7 @@ const MAX_DEFERRED: usize = 8;
 struct Collect<'a, 'm> {
     ik: &'a AnalyticIk<'m>,
     target: &'a Pose,
+    pruning: chain::Pruning,
     out: &'a mut SolutionSet,
     /// Hopeless candidates (angles θ), checked only if no solution turns up.
     deferred: [[Real; 6]; MAX_DEFERRED],
@@ -438,6 +456,11 @@ impl Emit for Collect<'_, '_> {
             return ControlFlow::Continue(());
         }
         self.emit(&theta(), exact)
+    }
+
+    #[inline]
+    fn pruning(&self) -> Option<chain::Pruning> {
+        Some(self.pruning)
     }
 }
 

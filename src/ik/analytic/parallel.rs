@@ -74,14 +74,17 @@ impl ThreeParallel {
     pub fn solve(&self, r0t: &Matrix3<Real>, p0t: &Vector3<Real>, out: &mut impl Emit) -> ControlFlow<()> {
         let (h, p) = (&self.k.h, &self.k.p);
         let prune = out.pruning();
+        let skip = prune.is_some_and(|b| b.skip);
         let r06 = r0t * self.k.r6t.transpose();
         let w = p0t - p[0] - r06 * p[6];
         let wrist_bound = prune.map_or(Real::INFINITY, |b| b.wrist(self.p6t_norm));
-        let orientation_bound = prune.map_or(Real::INFINITY, |b| b.orientation);
+        // Bounds on θ5 and θ3 hold for the candidates sharing θ1 (and φ) only.
+        let conditional = prune.is_some_and(|b| b.conditional);
+        let orientation_bound = if conditional { prune.map_or(Real::INFINITY, |b| b.orientation) } else { Real::INFINITY };
         // wᵀ R1 h2 = d1.
         let t1s = sp4(&w, &h[1], &h[0], self.d1);
         let hopeless1 = !t1s.exact && exceeds(t1s.residual, wrist_bound, self.reach);
-        if hopeless1 && prune.is_some() {
+        if hopeless1 && skip {
             return ControlFlow::Continue(());
         }
         let r06h6 = r06 * h[5];
@@ -91,7 +94,7 @@ impl ThreeParallel {
             // A = R1ᵀ R06 = R2 R3 R4 R5 R6.
             let t5s = sp4(&h[1], &h[5], &h[4], h[1].dot(&rotate(&h[0], t1.negated(), &r06h6)));
             let hopeless5 = hopeless1 || (!t5s.exact && exceeds(t5s.residual, orientation_bound, 1.0));
-            if hopeless5 && prune.is_some() {
+            if hopeless5 && skip {
                 continue;
             }
             let r1w = rotate(&h[0], t1.negated(), &w);
@@ -112,12 +115,12 @@ impl ThreeParallel {
                 let v2 = v.norm_squared();
                 let t3s = sp3_squared(&p[3], &(-p[2]), &h[2], v2);
                 let exact = t1s.exact && t5s.exact && t3s.exact;
-                let hopeless3 = !t3s.exact && {
+                let hopeless3 = conditional && !t3s.exact && {
                     let bound = 0.5 * wrist_bound * (2.0 * v2.sqrt() + wrist_bound);
                     let scale = (self.elbow + v2.sqrt()).powi(2).max(1.0);
                     exceeds(t3s.residual, bound, scale)
                 };
-                if hopeless3 && prune.is_some() {
+                if hopeless3 && skip {
                     continue;
                 }
                 let hopeless = hopeless5 || hopeless3;

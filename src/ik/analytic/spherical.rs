@@ -73,6 +73,7 @@ impl Spherical {
     pub fn solve(&self, r0t: &Matrix3<Real>, p0t: &Vector3<Real>, out: &mut impl Emit) -> ControlFlow<()> {
         let (h, p) = (&self.k.h, &self.k.p);
         let prune = out.pruning();
+        let skip = prune.is_some_and(|b| b.skip);
         let r06 = r0t * self.k.r6t.transpose();
         let w = p0t - p[0] - r06 * p[6];
         let bound = prune.map_or(Real::INFINITY, |b: Pruning| b.wrist(self.p6t_norm));
@@ -90,7 +91,7 @@ impl Spherical {
                 // w = R1 R2 (p23 + R3 p34): |w| fixes θ3.
                 let t3s = sp3_squared(&p[3], &(-p[2]), &h[2], w.norm_squared());
                 let hopeless = !t3s.exact && sp3_hopeless(t3s.residual, w.norm());
-                if hopeless && prune.is_some() {
+                if hopeless && skip {
                     return ControlFlow::Continue(());
                 }
                 for &t3 in t3s.as_slice() {
@@ -106,7 +107,7 @@ impl Spherical {
                 // R1ᵀ w - p12 = R2 R3 p34: its length fixes θ1.
                 let t1s = sp3_squared(&w, &p[1], &h[0], p[3].norm_squared());
                 let hopeless = !t1s.exact && sp3_hopeless(t1s.residual, p[3].norm());
-                if hopeless && prune.is_some() {
+                if hopeless && skip {
                     return ControlFlow::Continue(());
                 }
                 for &a in t1s.as_slice() {
@@ -123,15 +124,17 @@ impl Spherical {
                 // h2ᵀ R1ᵀ w = h2ᵀ (p12 + p23 + p34), as R2, R3 turn about h2.
                 let t1s = sp4(&w, &h[1], &h[0], self.d1);
                 let hopeless1 = !t1s.exact && exceeds(t1s.residual, bound, self.reach);
-                if hopeless1 && prune.is_some() {
+                if hopeless1 && skip {
                     return ControlFlow::Continue(());
                 }
                 for &t1 in t1s.as_slice() {
                     let v = rotate(&h[0], t1.negated(), &w) - p[1];
                     // v = R2 (p23 + R3 p34).
                     let t3s = sp3_squared(&p[3], &(-p[2]), &h[2], v.norm_squared());
-                    let hopeless = hopeless1 || (!t3s.exact && sp3_hopeless(t3s.residual, v.norm()));
-                    if hopeless && prune.is_some() {
+                    // Holds for the candidates sharing θ1 only.
+                    let conditional = prune.is_some_and(|b| b.conditional);
+                    let hopeless = hopeless1 || (conditional && !t3s.exact && sp3_hopeless(t3s.residual, v.norm()));
+                    if hopeless && skip {
                         continue;
                     }
                     for &t3 in t3s.as_slice() {
