@@ -63,8 +63,16 @@ fn round_trip(model: &Model, label: &str) {
         assert!(!out.is_empty(), "{label} {i}: no solution");
         for s in &out {
             let (ps, ds) = tool_point_and_axis(model, s);
-            assert!((ps - p).norm() < POSITION_CHECK, "{label} {i}: position {}", (ps - p).norm());
-            assert!(angle(&ds, &d) < ANGLE_CHECK, "{label} {i}: axis angle {}", angle(&ds, &d));
+            assert!(
+                (ps - p).norm() < POSITION_CHECK,
+                "{label} {i}: position {}",
+                (ps - p).norm()
+            );
+            assert!(
+                angle(&ds, &d) < ANGLE_CHECK,
+                "{label} {i}: axis angle {}",
+                angle(&ds, &d)
+            );
             for (j, v) in s.iter().enumerate() {
                 let l = &model.joints()[j].limits;
                 assert!(*v >= l.lower && *v <= l.upper, "{label} {i}: joint {j} at {v}");
@@ -79,7 +87,10 @@ fn round_trip(model: &Model, label: &str) {
         // No 5-joint solution twice (the roll's turn copies are dropped).
         for (a, s) in out.iter().enumerate() {
             for t in &out[a + 1..] {
-                assert!(s.iter().zip(t).any(|(x, y)| (x - y).abs() > 1e-9), "{label} {i}: repeated");
+                assert!(
+                    s.iter().zip(t).any(|(x, y)| (x - y).abs() > 1e-9),
+                    "{label} {i}: repeated"
+                );
             }
         }
         total += out.len();
@@ -134,7 +145,10 @@ fn the_axis_chain_needs_five_revolute_joints_that_decompose() {
         ik.pose_solver().classification().structure,
         dexspace::ik::analytic::classify::Structure::ThreeParallel
     );
-    assert!(AxisChain::new(&locked(&builtin::ur5(), 0, 10.0)).is_none(), "ur5 lock 1");
+    assert!(
+        AxisChain::new(&locked(&builtin::ur5(), 0, 10.0)).is_none(),
+        "ur5 lock 1"
+    );
 }
 
 fn axis_settings(method: IkMethod) -> MapSettings {
@@ -185,4 +199,33 @@ fn analytic_axis_map_without_a_decomposition_is_an_error() {
     let err = dexterity::build(&model, &axis_settings(IkMethod::Analytic), &NoProgress).unwrap_err();
     assert!(matches!(err, MapError::Settings { field: "ik", .. }), "{err}");
     assert!(err.to_string().contains("axis"), "{err}");
+}
+
+/// On the command line: one line, exit 2, no map written.
+#[test]
+fn cli_analytic_axis_map_that_does_not_fit_exits_2() {
+    let dir = common::temp_dir();
+    let out = dir.path().join("m.dexmap");
+    common::rejects_leaving(
+        &[
+            "map",
+            "--robot",
+            "ur5",
+            "--lock",
+            "1=10",
+            "--task",
+            "axis",
+            "--ik",
+            "analytic",
+            "--voxel",
+            "0.3",
+            "--samples",
+            "500",
+            "--quiet",
+            "--out",
+            common::s(&out),
+        ],
+        &["--ik analytic", "--task axis", "ur5"],
+        &[&out],
+    );
 }

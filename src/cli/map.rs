@@ -158,6 +158,15 @@ impl MapArgs {
     pub(crate) fn settings_for(&self, model: &Model) -> Result<MapSettings> {
         let settings = self.settings()?;
         if settings.method == IkMethod::Analytic && dexterity::decided_by(model, &settings) != IkMethod::Analytic {
+            if settings.attitudes.task() == Task::Axis {
+                bail!(
+                    "--ik analytic: robot `{}` ({} free joints) has no analytic solver for --task axis: it needs 5 revolute \
+                     joints whose chain, with a roll joint about the tool z axis appended, decomposes (e.g. a UR-type arm \
+                     with joint 6 locked); use --ik numeric or --ik auto",
+                    model.name(),
+                    model.dof()
+                );
+            }
             let not_pose = (settings.attitudes.task() != Task::Pose).then_some("--task pose");
             bail!("{}", analytic_unavailable(model, not_pose));
         }

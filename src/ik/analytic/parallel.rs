@@ -80,7 +80,11 @@ impl ThreeParallel {
         let wrist_bound = prune.map_or(Real::INFINITY, |b| b.wrist(self.p6t_norm));
         // Bounds on θ5 and θ3 hold for the candidates sharing θ1 (and φ) only.
         let conditional = prune.is_some_and(|b| b.conditional);
-        let orientation_bound = if conditional { prune.map_or(Real::INFINITY, |b| b.orientation) } else { Real::INFINITY };
+        let orientation_bound = if conditional {
+            prune.map_or(Real::INFINITY, |b| b.orientation)
+        } else {
+            Real::INFINITY
+        };
         // wᵀ R1 h2 = d1.
         let t1s = sp4(&w, &h[1], &h[0], self.d1);
         let hopeless1 = !t1s.exact && exceeds(t1s.residual, wrist_bound, self.reach);

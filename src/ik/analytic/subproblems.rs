@@ -315,7 +315,11 @@ mod tests {
             nearest = nearest.min((v - 100.0).abs());
         }
         // The residual bound: never above the sampled minimum, and close to it.
-        assert!(r.residual <= nearest && r.residual > nearest - 1e-4, "{} vs {nearest}", r.residual);
+        assert!(
+            r.residual <= nearest && r.residual > nearest - 1e-4,
+            "{} vs {nearest}",
+            r.residual
+        );
         assert_eq!(sp4(&h, &p, &k, h.dot(&p)).residual, 0.0);
     }
 
