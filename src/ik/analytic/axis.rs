@@ -100,7 +100,7 @@ impl<'c> AxisIk<'c> {
     pub fn target(position: &Vector3<Real>, direction: &Vector3<Real>) -> Pose {
         let rotation = Rotation3::rotation_between(&Vector3::z(), direction)
             .unwrap_or_else(|| Rotation3::from_axis_angle(&Vector3::x_axis(), PI));
-        Pose::from_parts(Translation3::from(*position), rotation.into())
+        Pose::from_parts(Translation3::from(*position), rotation)
     }
 
     /// Whether the tool can be at `position` with z along `direction` (unit)
