@@ -132,6 +132,17 @@ pub(crate) fn analytic_unavailable(model: &Model, not_pose: Option<&str>) -> Str
     format!("--ik analytic: {why}; use --ik numeric or --ik auto")
 }
 
+/// The one-line reason `--ik analytic` cannot decide an axis map of `model`.
+pub(crate) fn axis_analytic_unavailable(model: &Model) -> String {
+    format!(
+        "--ik analytic: robot `{}` ({} free joints) has no analytic solver for --task axis: it needs 5 revolute joints \
+         whose chain, with a roll joint about the tool z axis appended, decomposes (e.g. a UR-type arm with joint 6 \
+         locked); use --ik numeric or --ik auto",
+        model.name(),
+        model.dof()
+    )
+}
+
 #[derive(Debug, clap::Args)]
 pub(crate) struct IkCmd {
     #[command(flatten)]

@@ -1,7 +1,7 @@
 //! `workspace`, `map`, `query`, `export` and `bench map`.
 
 use super::args::{RobotArgs, output_path, parse_numbers, parse_voxel};
-use super::ik::{IkMethodArg, analytic_unavailable};
+use super::ik::{IkMethodArg, analytic_unavailable, axis_analytic_unavailable};
 use super::progress::Bar;
 use anyhow::{Context, Result, bail};
 use dexspace::attitude::{AttitudeSet, Task};
@@ -159,13 +159,7 @@ impl MapArgs {
         let settings = self.settings()?;
         if settings.method == IkMethod::Analytic && dexterity::decided_by(model, &settings) != IkMethod::Analytic {
             if settings.attitudes.task() == Task::Axis {
-                bail!(
-                    "--ik analytic: robot `{}` ({} free joints) has no analytic solver for --task axis: it needs 5 revolute \
-                     joints whose chain, with a roll joint about the tool z axis appended, decomposes (e.g. a UR-type arm \
-                     with joint 6 locked); use --ik numeric or --ik auto",
-                    model.name(),
-                    model.dof()
-                );
+                bail!("{}", axis_analytic_unavailable(model));
             }
             let not_pose = (settings.attitudes.task() != Task::Pose).then_some("--task pose");
             bail!("{}", analytic_unavailable(model, not_pose));
