@@ -1,7 +1,7 @@
 //! `workspace`, `map`, `query`, `export` and `bench map`.
 
 use super::args::{RobotArgs, output_path, parse_numbers, parse_voxel};
-use super::ik::{IkMethodArg, analytic_unavailable};
+use super::ik::{IkMethodArg, analytic_unavailable, axis_analytic_unavailable};
 use super::progress::Bar;
 use anyhow::{Context, Result, bail};
 use dexspace::attitude::{AttitudeSet, Task};
@@ -158,6 +158,9 @@ impl MapArgs {
     pub(crate) fn settings_for(&self, model: &Model) -> Result<MapSettings> {
         let settings = self.settings()?;
         if settings.method == IkMethod::Analytic && dexterity::decided_by(model, &settings) != IkMethod::Analytic {
+            if settings.attitudes.task() == Task::Axis {
+                bail!("{}", axis_analytic_unavailable(model));
+            }
             let not_pose = (settings.attitudes.task() != Task::Pose).then_some("--task pose");
             bail!("{}", analytic_unavailable(model, not_pose));
         }
