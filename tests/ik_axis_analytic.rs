@@ -7,10 +7,9 @@
 
 mod common;
 
-use common::random_q;
+use common::{locked, random_q};
 use dexspace::attitude::AttitudeSet;
 use dexspace::dexterity::{self, MapEffort, MapError, MapSettings, NoProgress, WorkspaceMode};
-use dexspace::fault::{JointLock, lock};
 use dexspace::grid::VoxelSize;
 use dexspace::ik::IkMethod;
 use dexspace::ik::analytic::SolutionSet;
@@ -24,17 +23,6 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 /// Tolerances of the exact-geometry checks (m, rad).
 const POSITION_CHECK: Real = 1e-9;
 const ANGLE_CHECK: Real = 1e-9;
-
-fn locked(model: &Model, joint: usize, degrees: Real) -> Model {
-    lock(
-        model,
-        &[JointLock {
-            joint,
-            value: degrees.to_radians(),
-        }],
-    )
-    .unwrap()
-}
 
 fn angle(a: &Vector3<Real>, b: &Vector3<Real>) -> Real {
     a.cross(b).norm().atan2(a.dot(b))
