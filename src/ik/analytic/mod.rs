@@ -30,6 +30,7 @@ pub mod subproblems;
 mod chain;
 mod parallel;
 mod search;
+mod search_scan;
 mod spherical;
 
 use crate::kinematics::tool_pose;

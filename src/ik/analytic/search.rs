@@ -4,43 +4,44 @@
 //!
 //! With `p23 = 0` (both points at the 2–3 intersection) and `p56 = 0` (at the
 //! 5–6 intersection) the 5–6 point `w = p_0T - p01 - R06 p6T` obeys
-//! `R1ᵀ w - p12 = R2 R3 (p34 + R4 p45)`. For a fixed θ1:
-//! - the length fixes θ4 (subproblem 3), then `(θ2, θ3)` (subproblem 2): four
-//!   branches `b = (θ4 root, subproblem-2 root)`;
+//! `y(θ1) = R1ᵀ w - p12 = R2 R3 (p34 + R4 p45)`. For a fixed θ1:
+//! - the length `|y|` fixes θ4 (subproblem 3), then `(θ2, θ3)` (subproblem 2):
+//!   four branches `b = (θ4 root, subproblem-2 root)`;
 //! - `R5 R6 = B = (R1R2R3R4)ᵀ R06` has a solution iff `h5ᵀ B h6 = h5ᵀ h6`, so the
 //!   scalar error `e_b(θ1) = (R1R2R3R4 h5)ᵀ (R06 h6) - h5ᵀ h6` must vanish.
 //!
-//! Each branch's subproblems fall back to their least-squares answer where no
-//! exact one exists, and the two roots of a subproblem meet where the exact ones
-//! end, so every `e_b` is continuous in θ1. Its zeros are bracketed by sign
-//! changes on a fixed grid of [`SEARCH_SAMPLES`] values, refined by the Illinois
-//! method, and the six angles are polished by Newton steps on the full pose.
-//! Every candidate is emitted as not exact, so the caller checks it by FK; a zero
-//! in a least-squares stretch (no real solution) fails that check. Tangential
-//! zeros (no sign change) are missed: they are non-generic poses.
+//! `|y|²` is a sinusoid in θ1 and `|p34 + R4 p45|` spans a fixed interval, so the
+//! θ1 where subproblem 3 is exact form at most two arcs, found in closed form
+//! (none: the 5–6 point is out of reach and the query ends before any sampling).
+//! The two θ4 roots meet at an arc's ends like `±√(θ1 - end)`; each arc is
+//! sampled uniformly in a parameter `u` with `θ1 - end ∝ u²` there
+//! ([`smoothstep`]), so every branch error is smooth in `u` up to the ends. The
+//! scan ([`scan`](super::search_scan)) finds every zero of every `e_b` on the
+//! part of an arc where its subproblem 2 is exact: sign changes between samples,
+//! and local minima of `|e_b|` whose curvature allows a zero (tangential zeros
+//! and zero pairs inside one cell), refined by golden section; where subproblem 2
+//! stops being exact, its discriminant's root is located and added as a sample.
+//! The six angles of every zero are polished by Newton steps on the full pose;
+//! every candidate is emitted as not exact, so the caller checks it by FK.
 
 use super::chain::{Emit, Kin};
 use super::classify::{ChainGeometry, perpendicular};
 use super::subproblems::{Turn, rot, rotate, sp1, sp2, sp3_squared};
 use crate::math::{Matrix3, Matrix6, Real, Vector3, Vector6, orientation_error, wrap_angle};
-use std::f64::consts::{PI, TAU};
 use std::ops::ControlFlow;
 
-/// Grid values of θ1 on which every branch error is sampled.
-pub const SEARCH_SAMPLES: usize = 2048;
+/// Grid values of θ1 per full turn on which every branch error is sampled (an arc
+/// gets its share, at least [`MIN_ARC_SAMPLES`]).
+pub const SEARCH_SAMPLES: usize = 64;
+/// Fewest sample cells of one arc.
+pub(super) const MIN_ARC_SAMPLES: usize = 8;
 /// Branches per θ1: two θ4 roots × two `(θ2, θ3)` roots.
-const BRANCHES: usize = 4;
-/// The Illinois refinement stops when the bracket is this narrow (rad).
-const BRACKET_TOLERANCE: Real = 1e-13;
+pub(super) const BRANCHES: usize = 4;
 /// Candidates remembered per query for [`SEARCH_DUPLICATE`] (a 6R chain has at
 /// most 16 solutions; later ones are still emitted, unchecked).
 const MAX_CANDIDATES: usize = 32;
 /// Two candidates closer than this (rad, every joint) are one zero found twice.
 const SEARCH_DUPLICATE: Real = 1e-6;
-/// Bisections locating where a branch's subproblems stop being exact.
-const EDGE_BISECTIONS: usize = 40;
-/// Refinement iterations at most per bracket.
-const MAX_REFINE: usize = 60;
 /// Newton steps at most on the six angles.
 const MAX_POLISH: usize = 4;
 /// Largest Newton step (rad, any joint) taken; a larger one means the Jacobian
@@ -48,25 +49,47 @@ const MAX_POLISH: usize = 4;
 const MAX_POLISH_STEP: Real = 0.1;
 /// Newton stops once the pose error (m + rad) is below this.
 const POLISH_TOLERANCE: Real = 1e-15;
+/// How far (m) beyond the exact reach of the 5–6 point the arcs extend, so that a
+/// pose out of reach by less than the IK tolerances still gets its least-squares
+/// candidate (checked by FK).
+const REACH_SLACK: Real = 1e-6;
+/// Relative size below which `|y|²` counts as constant in θ1 (the 5–6 point on axis 1).
+const FLAT: Real = 1e-14;
 
 /// Precomputed constants of one two-intersecting-pairs chain.
 #[derive(Debug, Clone)]
 pub(super) struct Search {
-    k: Kin,
+    pub(super) k: Kin,
     /// `h5ᵀ h6`.
     h56: Real,
     /// A unit vector normal to `h6`.
     u6: Vector3<Real>,
+    /// `|p12|²` and `h1ᵀ p12`.
+    p12_sq: Real,
+    h1p12: Real,
+    /// `h1 × p12`.
+    h1xp12: Vector3<Real>,
+    /// The interval of `|p34 + R4 p45|²` over θ4 (m²).
+    r2: (Real, Real),
 }
 
 /// Candidates emitted so far in one query (on the stack).
-struct Seen {
+pub(super) struct Seen {
     thetas: [[Real; 6]; MAX_CANDIDATES],
     count: usize,
 }
 
+impl Seen {
+    pub(super) fn new() -> Seen {
+        Seen {
+            thetas: [[0.0; 6]; MAX_CANDIDATES],
+            count: 0,
+        }
+    }
+}
+
 /// One query's fixed data.
-struct Query {
+pub(super) struct Query {
     r0t: Matrix3<Real>,
     p0t: Vector3<Real>,
     r06: Matrix3<Real>,
@@ -74,6 +97,48 @@ struct Query {
     w: Vector3<Real>,
     /// `R06 h6`.
     r06h6: Vector3<Real>,
+}
+
+/// An arc of θ1 where subproblem 3 is exact: `θ1(u) = start + len·smoothstep(u)`, `u ∈ [0, 1]`.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Arc {
+    pub start: Real,
+    pub len: Real,
+}
+
+impl Arc {
+    /// θ1 (rad) at parameter `u`.
+    #[inline]
+    pub fn theta(&self, u: Real) -> Real {
+        self.start + self.len * smoothstep(u)
+    }
+}
+
+/// `3u² - 2u³`: flat at both ends, so that `√(θ1 - end)` is smooth in `u`.
+#[inline]
+pub(super) fn smoothstep(u: Real) -> Real {
+    u * u * (3.0 - 2.0 * u)
+}
+
+/// Subproblem 2's discriminant for `R(k1, -θ1) p1 = R(k2, θ2) p2` (the same
+/// algebra as [`sp2`]): non-negative exactly where it has an exact solution.
+#[inline]
+fn sp2_discriminant(p1: &Vector3<Real>, p2: &Vector3<Real>, k1: &Vector3<Real>, k2: &Vector3<Real>) -> Real {
+    let a1 = k1.dot(p1);
+    let a2 = k2.dot(p2);
+    let c = k1.dot(k2);
+    let n2 = k1.cross(k2).norm_squared();
+    let alpha = (a1 - c * a2) / n2;
+    let beta = (a2 - c * a1) / n2;
+    let x0 = k1 * alpha + k2 * beta;
+    (0.5 * (p1.norm_squared() + p2.norm_squared()) - x0.norm_squared()) / n2
+}
+
+/// The four branch errors at one θ1 and each θ4 root's subproblem-2 discriminant.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct Sample {
+    pub e: [Real; BRANCHES],
+    pub disc: [Real; 2],
 }
 
 impl Search {
@@ -87,18 +152,96 @@ impl Search {
         point[4] = c;
         point[5] = c;
         let k = Kin::new(g, &point);
+        let (h, p) = (&k.h, &k.p);
+        // |p34 + R4 p45|² = K + 2(A cos θ4 + B sin θ4 + C).
+        let (h4p34, h4p45) = (h[3].dot(&p[3]), h[3].dot(&p[4]));
+        let a = p[3].dot(&p[4]) - h4p34 * h4p45;
+        let b = p[3].dot(&h[3].cross(&p[4]));
+        let base = p[3].norm_squared() + p[4].norm_squared() + 2.0 * h4p34 * h4p45;
+        let rho = a.hypot(b);
         Some(Search {
-            h56: k.h[4].dot(&k.h[5]),
-            u6: perpendicular(&k.h[5]),
+            h56: h[4].dot(&h[5]),
+            u6: perpendicular(&h[5]),
+            p12_sq: p[1].norm_squared(),
+            h1p12: h[0].dot(&p[1]),
+            h1xp12: h[0].cross(&p[1]),
+            r2: ((base - 2.0 * rho).max(0.0), base + 2.0 * rho),
             k,
         })
     }
 
+    /// The query data of `(R_0T, p_0T)`, `None` for non-finite input.
+    pub(super) fn query(&self, r0t: &Matrix3<Real>, p0t: &Vector3<Real>) -> Option<Query> {
+        let (h, p) = (&self.k.h, &self.k.p);
+        let r06 = r0t * self.k.r6t.transpose();
+        let q = Query {
+            r0t: *r0t,
+            p0t: *p0t,
+            w: p0t - p[0] - r06 * p[6],
+            r06h6: r06 * h[5],
+            r06,
+        };
+        q.w.iter().chain(q.r06h6.iter()).all(|v| v.is_finite()).then_some(q)
+    }
+
+    /// The (at most two) arcs of θ1 where `|y(θ1)|²` lies within the reach of
+    /// θ4, widened by [`REACH_SLACK`]; the count is 0 when the 5–6 point is out of
+    /// reach for every θ1 (an exact certificate: no solution).
+    pub(super) fn arcs(&self, q: &Query) -> ([Arc; 2], usize) {
+        use std::f64::consts::PI;
+        let h1 = &self.k.h[0];
+        // |y|² = |w|² + |p12|² - 2 wᵀR1 p12, wᵀR1 p12 = A cos θ1 + B sin θ1 + C.
+        let hw = h1.dot(&q.w);
+        let a = q.w.dot(&self.k.p[1]) - hw * self.h1p12;
+        let b = q.w.dot(&self.h1xp12);
+        let c = hw * self.h1p12;
+        let k = q.w.norm_squared() + self.p12_sq;
+        let slack = 2.0 * REACH_SLACK * self.r2.1.sqrt() + REACH_SLACK * REACH_SLACK;
+        // A cos + B sin ∈ [lo, hi].
+        let lo = 0.5 * (k - self.r2.1 - slack) - c;
+        let hi = 0.5 * (k - (self.r2.0 - slack).max(0.0)) - c;
+        let rho = a.hypot(b);
+        let none = [Arc { start: 0.0, len: 0.0 }; 2];
+        if rho <= FLAT * k.max(1.0) {
+            if lo <= 0.0 && hi >= 0.0 {
+                return ([Arc { start: -PI, len: PI }, Arc { start: 0.0, len: PI }], 2);
+            }
+            return (none, 0);
+        }
+        let (cl, ch) = (lo / rho, hi / rho);
+        if cl > 1.0 || ch < -1.0 {
+            return (none, 0);
+        }
+        let alpha = ch.min(1.0).acos();
+        let beta = cl.max(-1.0).acos();
+        let phi0 = b.atan2(a);
+        let len = beta - alpha;
+        (
+            [
+                Arc {
+                    start: phi0 + alpha,
+                    len,
+                },
+                Arc {
+                    start: phi0 - beta,
+                    len,
+                },
+            ],
+            2,
+        )
+    }
+
+    /// `y(θ1)`.
+    #[inline]
+    fn y(&self, q: &Query, t1: Turn) -> Vector3<Real> {
+        rotate(&self.k.h[0], t1.negated(), &q.w) - self.k.p[1]
+    }
+
     /// The branch `b`'s angles θ1–θ4 at `t1` and its error `e_b`.
     #[inline]
-    fn branch(&self, q: &Query, t1: Turn, b: usize) -> ([Turn; 4], Real) {
+    pub(super) fn branch(&self, q: &Query, t1: Turn, b: usize) -> ([Turn; 4], Real) {
         let (h, p) = (&self.k.h, &self.k.p);
-        let y = rotate(&h[0], t1.negated(), &q.w) - p[1];
+        let y = self.y(q, t1);
         let t4s = sp3_squared(&p[4], &(-p[3]), &h[3], y.norm_squared());
         let t4 = t4s.turns[b >> 1];
         let u = p[3] + rotate(&h[3], t4, &p[4]);
@@ -114,159 +257,49 @@ impl Search {
         ([t1, t2, t3, t4], v.dot(&q.r06h6) - self.h56)
     }
 
-    /// The errors of all four branches at `t1`, and whether each branch's
-    /// subproblems are exact there.
+    /// The subproblem-2 discriminant of θ4 root `i4` at `t1`.
     #[inline]
-    fn errors(&self, q: &Query, t1: Turn) -> ([Real; BRANCHES], [bool; BRANCHES]) {
+    pub(super) fn discriminant(&self, q: &Query, t1: Turn, i4: usize) -> Real {
         let (h, p) = (&self.k.h, &self.k.p);
-        let y = rotate(&h[0], t1.negated(), &q.w) - p[1];
+        let y = self.y(q, t1);
+        let t4 = sp3_squared(&p[4], &(-p[3]), &h[3], y.norm_squared()).turns[i4];
+        let u = p[3] + rotate(&h[3], t4, &p[4]);
+        sp2_discriminant(&y, &u, &h[1], &h[2])
+    }
+
+    /// All four branch errors and both discriminants at `t1`.
+    #[inline]
+    pub(super) fn sample(&self, q: &Query, t1: Turn) -> Sample {
+        let (h, p) = (&self.k.h, &self.k.p);
+        let y = self.y(q, t1);
         let t4s = sp3_squared(&p[4], &(-p[3]), &h[3], y.norm_squared());
-        let mut e = [0.0; BRANCHES];
-        let mut exact = [false; BRANCHES];
+        // Branch errors as (R2 R3 R4 h5)ᵀ (R1ᵀ R06 h6): one rotation by θ1 per sample.
+        let z = rotate(&h[0], t1.negated(), &q.r06h6);
+        let mut s = Sample::default();
         for (i4, t4) in t4s.turns.iter().enumerate() {
             let u = p[3] + rotate(&h[3], *t4, &p[4]);
+            s.disc[i4] = sp2_discriminant(&y, &u, &h[1], &h[2]);
             let h5 = rotate(&h[3], *t4, &h[4]);
             let pairs = sp2(&y, &u, &h[1], &h[2]);
             for (i2, (a, t3)) in pairs.pairs.iter().enumerate() {
-                let v = rotate(&h[0], t1, &rotate(&h[1], a.negated(), &rotate(&h[2], *t3, &h5)));
-                e[2 * i4 + i2] = v.dot(&q.r06h6) - self.h56;
-                exact[2 * i4 + i2] = t4s.exact && pairs.exact;
+                let v = rotate(&h[1], a.negated(), &rotate(&h[2], *t3, &h5));
+                s.e[2 * i4 + i2] = v.dot(&z) - self.h56;
             }
         }
-        (e, exact)
+        s
     }
 
-    /// Whether branch `b`'s subproblems are exact at `t1`.
-    #[inline]
-    fn branch_exact(&self, q: &Query, t1: Turn, b: usize) -> bool {
-        let (h, p) = (&self.k.h, &self.k.p);
-        let y = rotate(&h[0], t1.negated(), &q.w) - p[1];
-        let t4s = sp3_squared(&p[4], &(-p[3]), &h[3], y.norm_squared());
-        let u = p[3] + rotate(&h[3], t4s.turns[b >> 1], &p[4]);
-        t4s.exact && sp2(&y, &u, &h[1], &h[2]).exact
-    }
-
-    /// The point in `[a, c]` where branch `b` turns from exact to least squares
-    /// (or back), by bisection; `exact_a` is its state at `a`.
-    fn edge(&self, q: &Query, b: usize, mut a: Real, exact_a: bool, mut c: Real) -> Real {
-        for _ in 0..EDGE_BISECTIONS {
-            let m = 0.5 * (a + c);
-            if self.branch_exact(q, Turn::from_angle(m), b) == exact_a {
-                a = m;
-            } else {
-                c = m;
-            }
-        }
-        // The side that is exact.
-        if exact_a { a } else { c }
-    }
-
-    /// Refines and emits a zero of branch `b` in `[a, c]` if the signs differ.
-    fn bracket(
-        &self,
-        q: &Query,
-        b: usize,
-        ends: [(Real, Real); 2],
-        seen: &mut Seen,
-        out: &mut impl Emit,
-    ) -> ControlFlow<()> {
-        let [(a, ea), (c, ec)] = ends;
-        if (ea < 0.0) != (ec < 0.0) || ea == 0.0 {
-            let t1 = self.refine(q, b, a, ea, c, ec);
-            let theta = self.finish(q, t1, b);
-            if Search::repeats(&seen.thetas[..seen.count], &theta) {
-                return ControlFlow::Continue(());
-            }
-            if seen.count < seen.thetas.len() {
-                seen.thetas[seen.count] = theta;
-                seen.count += 1;
-            }
-            out.emit(&theta, false)?;
-        }
-        ControlFlow::Continue(())
-    }
-
-    /// Every candidate for `(R_0T, p_0T)`.
-    pub fn solve(&self, r0t: &Matrix3<Real>, p0t: &Vector3<Real>, out: &mut impl Emit) -> ControlFlow<()> {
-        let (h, p) = (&self.k.h, &self.k.p);
-        let r06 = r0t * self.k.r6t.transpose();
-        let q = Query {
-            r0t: *r0t,
-            p0t: *p0t,
-            w: p0t - p[0] - r06 * p[6],
-            r06h6: r06 * h[5],
-            r06,
-        };
-        if !q.w.iter().chain(q.r06h6.iter()).all(|v| v.is_finite()) {
+    /// Finishes the zero of branch `b` at θ1 = `t1` and emits it unless it repeats one.
+    pub(super) fn candidate(&self, q: &Query, t1: Real, b: usize, seen: &mut Seen, out: &mut impl Emit) -> ControlFlow<()> {
+        let theta = self.finish(q, t1, b);
+        if Search::repeats(&seen.thetas[..seen.count], &theta) {
             return ControlFlow::Continue(());
         }
-        let step = TAU / SEARCH_SAMPLES as Real;
-        let angle = |j: usize| -PI + step * j as Real;
-        let mut seen = Seen {
-            thetas: [[0.0; 6]; MAX_CANDIDATES],
-            count: 0,
-        };
-        let first = self.errors(&q, Turn::from_angle(angle(0)));
-        let mut prev = first;
-        for j in 0..SEARCH_SAMPLES {
-            let next = if j + 1 == SEARCH_SAMPLES {
-                first
-            } else {
-                self.errors(&q, Turn::from_angle(angle(j + 1)))
-            };
-            let (a, c) = (angle(j), angle(j) + step);
-            for b in 0..BRANCHES {
-                let (ea, ec) = (prev.0[b], next.0[b]);
-                if prev.1[b] == next.1[b] {
-                    self.bracket(&q, b, [(a, ea), (c, ec)], &mut seen, out)?;
-                    continue;
-                }
-                // The branch ends (or starts) inside the cell, where its zeros
-                // crowd: split the cell at the edge so that the least-squares
-                // continuation cannot hide a sign change.
-                let x = self.edge(&q, b, a, prev.1[b], c);
-                let ex = self.branch(&q, Turn::from_angle(x), b).1;
-                self.bracket(&q, b, [(a, ea), (x, ex)], &mut seen, out)?;
-                self.bracket(&q, b, [(x, ex), (c, ec)], &mut seen, out)?;
-            }
-            prev = next;
+        if seen.count < seen.thetas.len() {
+            seen.thetas[seen.count] = theta;
+            seen.count += 1;
         }
-        ControlFlow::Continue(())
-    }
-
-    /// A zero of `e_b` in `[a, c]` (signs of `ea`, `ec` differ) by the Illinois method.
-    fn refine(&self, q: &Query, b: usize, mut a: Real, mut ea: Real, mut c: Real, mut ec: Real) -> Real {
-        if ea == 0.0 {
-            return a;
-        }
-        let mut side = 0i8;
-        for _ in 0..MAX_REFINE {
-            if (c - a).abs() < BRACKET_TOLERANCE {
-                break;
-            }
-            let x = (a * ec - c * ea) / (ec - ea);
-            let x = if x > a.min(c) && x < a.max(c) { x } else { 0.5 * (a + c) };
-            let ex = self.branch(q, Turn::from_angle(x), b).1;
-            if ex == 0.0 {
-                return x;
-            }
-            if (ex < 0.0) == (ec < 0.0) {
-                c = x;
-                ec = ex;
-                if side == -1 {
-                    ea *= 0.5;
-                }
-                side = -1;
-            } else {
-                a = x;
-                ea = ex;
-                if side == 1 {
-                    ec *= 0.5;
-                }
-                side = 1;
-            }
-        }
-        if ea.abs() < ec.abs() { a } else { c }
+        out.emit(&theta, false)
     }
 
     /// θ5, θ6 for θ1–θ4 of branch `b` at `t1`, polished.

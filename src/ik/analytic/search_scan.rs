@@ -1,0 +1,258 @@
+//! The scan of the 1-D search ([`super::search`]): every zero of every branch
+//! error on the arcs of θ1 where subproblem 3 is exact.
+//!
+//! Each arc is sampled at `cells + 1` uniform values of its parameter `u`. Per
+//! branch, the samples where its subproblem 2 is exact form segments, closed by
+//! the roots of the discriminant (located by the Illinois method and added as
+//! points). On a segment a zero is
+//! - a sign change between neighbouring points (refined by the Illinois method), or
+//! - near a local minimum of `|e|` that does not cross zero at the points: if the
+//!   rise to the neighbours (`dip`) is large enough for the error to reach zero in
+//!   between (a parabola through three points dips at most `dip / 8` below the
+//!   smallest; [`DIP_MARGIN`] allows far more), the minimum is refined by golden
+//!   section; a crossing gives two sign changes, and a minimum within
+//!   [`TANGENT_ERROR`] of zero (a tangential zero, two solutions merging) is
+//!   emitted as it is, for the FK check to decide.
+//!
+//! At a segment's end the branch continues as its partner (the other θ4 root at
+//! an arc end, the other subproblem-2 root at a discriminant root): the partner's
+//! error at the neighbouring sample stands in for the missing neighbour.
+
+use super::chain::Emit;
+use super::search::{Arc, BRANCHES, MIN_ARC_SAMPLES, Query, SEARCH_SAMPLES, Sample, Search, Seen};
+use super::subproblems::Turn;
+use crate::math::{Matrix3, Real, Vector3};
+use std::f64::consts::TAU;
+use std::ops::ControlFlow;
+
+/// Points of one arc at most.
+const MAX_POINTS: usize = SEARCH_SAMPLES + MIN_ARC_SAMPLES + 1;
+/// The refinements stop when the bracket in `u` is this narrow.
+const BRACKET_TOLERANCE: Real = 1e-14;
+/// Illinois iterations at most per bracket.
+const MAX_REFINE: usize = 80;
+/// Golden-section iterations per local minimum (shrinks it by 0.618³⁵ ≈ 5e-8).
+const GOLDEN_ITERATIONS: usize = 35;
+/// A local minimum is refined when `|e| ≤ DIP_MARGIN · dip` (16× the parabola's bound).
+const DIP_MARGIN: Real = 2.0;
+/// A refined minimum this close to zero that does not cross it is emitted.
+const TANGENT_ERROR: Real = 1e-7;
+
+/// A point of a segment: parameter `u` and error `e`.
+#[derive(Debug, Clone, Copy, Default)]
+struct Point {
+    u: Real,
+    e: Real,
+}
+
+/// The final bracket of an Illinois iteration on `f` from `(a, fa)`, `(c, fc)`
+/// of opposite signs: the end points and their values.
+fn illinois(f: impl Fn(Real) -> Real, a: Real, fa: Real, c: Real, fc: Real) -> [(Real, Real); 2] {
+    let (mut a, mut fa, mut c, mut fc) = (a, fa, c, fc);
+    let mut side = 0i8;
+    for _ in 0..MAX_REFINE {
+        if (c - a).abs() < BRACKET_TOLERANCE || fa == 0.0 || fc == 0.0 {
+            break;
+        }
+        let x = (a * fc - c * fa) / (fc - fa);
+        let x = if x > a.min(c) && x < a.max(c) { x } else { 0.5 * (a + c) };
+        let fx = f(x);
+        if (fx < 0.0) == (fc < 0.0) {
+            c = x;
+            fc = fx;
+            if side == -1 {
+                fa *= 0.5;
+            }
+            side = -1;
+        } else {
+            a = x;
+            fa = fx;
+            if side == 1 {
+                fc *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    [(a, fa), (c, fc)]
+}
+
+/// The minimum of `f` on `[a, c]` by golden section: its argument and value.
+fn golden(f: impl Fn(Real) -> Real, mut a: Real, mut c: Real) -> (Real, Real) {
+    const R: Real = 0.618_033_988_749_894_8;
+    let mut x1 = c - R * (c - a);
+    let mut x2 = a + R * (c - a);
+    let (mut f1, mut f2) = (f(x1), f(x2));
+    for _ in 0..GOLDEN_ITERATIONS {
+        if f1 <= f2 {
+            c = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = c - R * (c - a);
+            f1 = f(x1);
+        } else {
+            a = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = a + R * (c - a);
+            f2 = f(x2);
+        }
+    }
+    if f1 <= f2 { (x1, f1) } else { (x2, f2) }
+}
+
+impl Search {
+    /// Every candidate for `(R_0T, p_0T)`.
+    pub fn solve(&self, r0t: &Matrix3<Real>, p0t: &Vector3<Real>, out: &mut impl Emit) -> ControlFlow<()> {
+        let Some(q) = self.query(r0t, p0t) else {
+            return ControlFlow::Continue(());
+        };
+        let (arcs, count) = self.arcs(&q);
+        let mut seen = Seen::new();
+        for arc in &arcs[..count] {
+            self.scan(&q, arc, &mut seen, out)?;
+        }
+        ControlFlow::Continue(())
+    }
+
+    /// Every zero on one arc.
+    fn scan(&self, q: &Query, arc: &Arc, seen: &mut Seen, out: &mut impl Emit) -> ControlFlow<()> {
+        let share = (arc.len / TAU * SEARCH_SAMPLES as Real).ceil();
+        let cells = (share as usize).clamp(MIN_ARC_SAMPLES, MAX_POINTS - 1);
+        let mut grid = [Sample::default(); MAX_POINTS];
+        let mut us = [0.0; MAX_POINTS];
+        for k in 0..=cells {
+            us[k] = k as Real / cells as Real;
+            grid[k] = self.sample(q, Turn::from_angle(arc.theta(us[k])));
+        }
+        let grid = &grid[..=cells];
+        let us = &us[..=cells];
+        let mut pts = [Point::default(); MAX_POINTS + 1];
+        for b in 0..BRANCHES {
+            let i4 = b >> 1;
+            let ok = |k: usize| grid[k].disc[i4] >= 0.0;
+            // The partner across an arc end (other θ4 root) at sample k.
+            let across_end = |k: usize| (grid[k].disc[i4 ^ 1] >= 0.0).then_some(grid[k].e[b ^ 2]);
+            let mut n = 0;
+            let mut left = None;
+            for k in 0..=cells {
+                if k > 0 && ok(k - 1) != ok(k) {
+                    let (ue, ee) = self.edge(q, arc, b, (us[k - 1], grid[k - 1].disc[i4]), (us[k], grid[k].disc[i4]));
+                    if ok(k - 1) {
+                        pts[n] = Point { u: ue, e: ee };
+                        n += 1;
+                        let right = Some(grid[k - 1].e[b ^ 1]);
+                        self.segment(q, arc, b, &pts[..n], [left, right], seen, out)?;
+                        n = 0;
+                    } else {
+                        left = Some(grid[k].e[b ^ 1]);
+                        pts[0] = Point { u: ue, e: ee };
+                        n = 1;
+                    }
+                }
+                if ok(k) {
+                    if k == 0 {
+                        left = across_end(1);
+                    }
+                    pts[n] = Point {
+                        u: us[k],
+                        e: grid[k].e[b],
+                    };
+                    n += 1;
+                }
+            }
+            if n > 0 {
+                self.segment(q, arc, b, &pts[..n], [left, across_end(cells - 1)], seen, out)?;
+            }
+        }
+        ControlFlow::Continue(())
+    }
+
+    /// Branch `b`'s error at parameter `u` of `arc`.
+    #[inline]
+    fn error_at(&self, q: &Query, arc: &Arc, b: usize, u: Real) -> Real {
+        self.branch(q, Turn::from_angle(arc.theta(u)), b).1
+    }
+
+    /// Where branch `b`'s subproblem 2 turns exact or inexact between two samples
+    /// `(u, discriminant)` of opposite signs: the root on the exact side, and the
+    /// branch error there.
+    fn edge(&self, q: &Query, arc: &Arc, b: usize, a: (Real, Real), c: (Real, Real)) -> (Real, Real) {
+        let d = |u: Real| self.discriminant(q, Turn::from_angle(arc.theta(u)), b >> 1);
+        let [x, y] = illinois(d, a.0, a.1, c.0, c.1);
+        let u = if x.1 >= 0.0 { x.0 } else { y.0 };
+        (u, self.error_at(q, arc, b, u))
+    }
+
+    /// The zeros of branch `b` on one segment of points; `mirror` the partner's
+    /// errors beyond its ends, if any.
+    #[expect(clippy::too_many_arguments, reason = "the scan's state, passed down once")]
+    fn segment(
+        &self,
+        q: &Query,
+        arc: &Arc,
+        b: usize,
+        pts: &[Point],
+        mirror: [Option<Real>; 2],
+        seen: &mut Seen,
+        out: &mut impl Emit,
+    ) -> ControlFlow<()> {
+        let f = |u: Real| self.error_at(q, arc, b, u);
+        let zero = |lo: Point, hi: Point, seen: &mut Seen, out: &mut _| {
+            let [x, y] = illinois(f, lo.u, lo.e, hi.u, hi.e);
+            let u = if x.1.abs() <= y.1.abs() { x.0 } else { y.0 };
+            self.candidate(q, arc.theta(u), b, seen, out)
+        };
+        for w in pts.windows(2) {
+            if w[0].e == 0.0 || (w[0].e < 0.0) != (w[1].e < 0.0) {
+                zero(w[0], w[1], seen, out)?;
+            }
+        }
+        let n = pts.len();
+        for i in 0..n {
+            let p = pts[i];
+            let s = if p.e < 0.0 { -1.0 } else { 1.0 };
+            let left = if i > 0 { Some(pts[i - 1].e) } else { mirror[0] };
+            let right = if i + 1 < n { Some(pts[i + 1].e) } else { mirror[1] };
+            let mut dip = 0.0;
+            let mut sides = 0;
+            let mut minimum = true;
+            for v in [left, right].into_iter().flatten() {
+                minimum &= s * v >= s * p.e;
+                dip += s * v - s * p.e;
+                sides += 1;
+            }
+            if !minimum || p.e == 0.0 {
+                continue;
+            }
+            if sides < 2 {
+                dip *= 2.0;
+            }
+            if n == 1 || s * p.e > DIP_MARGIN * dip {
+                if n == 1 && p.e.abs() < TANGENT_ERROR {
+                    self.candidate(q, arc.theta(p.u), b, seen, out)?;
+                }
+                continue;
+            }
+            let lo = pts[i.saturating_sub(1)];
+            let hi = pts[(i + 1).min(n - 1)];
+            let (um, em) = golden(|u| s * f(u), lo.u, hi.u);
+            let m = Point { u: um, e: s * em };
+            if em <= 0.0 {
+                // Crossed: two sign changes (the ends are on the minimum's side).
+                if em == 0.0 {
+                    self.candidate(q, arc.theta(um), b, seen, out)?;
+                    continue;
+                }
+                if lo.u < um {
+                    zero(lo, m, seen, out)?;
+                }
+                if um < hi.u {
+                    zero(m, hi, seen, out)?;
+                }
+            } else if em < TANGENT_ERROR {
+                self.candidate(q, arc.theta(um), b, seen, out)?;
+            }
+        }
+        ControlFlow::Continue(())
+    }
+}
