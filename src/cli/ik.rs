@@ -77,8 +77,8 @@ pub(crate) enum IkMethodArg {
     Numeric,
     /// Subproblem decomposition (6R chains that decompose); exit 2 otherwise.
     Analytic,
-    /// Analytic where the chain has a closed form, numeric elsewhere (including
-    /// chains only the analytic 1-D search solves).
+    /// Analytic where the chain decomposes (closed form or 1-D search), numeric
+    /// elsewhere.
     Auto,
 }
 
@@ -145,7 +145,7 @@ pub(crate) struct IkCmd {
     #[command(flatten)]
     ik: IkArgs,
     /// Solver: numeric (LM), analytic (subproblem decomposition, every solution) or
-    /// auto (analytic where the chain has a closed form, numeric elsewhere).
+    /// auto (analytic where the chain decomposes, numeric elsewhere).
     #[arg(long = "ik", value_enum, default_value = "auto")]
     method: IkMethodArg,
     /// Print every solution as a JSON array (numeric: the distinct solutions found

@@ -31,8 +31,7 @@ pub(crate) fn effective_settings(settings: &MapSettings) -> MapSettings {
 
 /// The analytic solver of `model` at the map's IK tolerances, when `settings`
 /// let it decide the pairs: the pose task, a chain that decomposes, and either
-/// `analytic`, or `auto` with a closed form ([`AnalyticIk::chosen_by_auto`]: the
-/// 1-D search is too slow for a map's 10⁵–10⁶ pairs).
+/// `analytic`, or `auto` where [`AnalyticIk::chosen_by_auto`] accepts the solver.
 fn analytic_solver<'m>(model: &'m Model, settings: &MapSettings) -> Option<AnalyticIk<'m>> {
     if settings.method == IkMethod::Numeric || settings.attitudes.task() != Task::Pose {
         return None;

@@ -9,7 +9,7 @@
 //!   limits, and "out of reach" with a least-squares residual.
 //!
 //! [`IkMethod`] names the choice; [`IkMethod::Auto`] takes the analytic solver
-//! where the chain has a closed form ([`analytic::AnalyticIk::chosen_by_auto`]).
+//! wherever the chain decomposes ([`analytic::AnalyticIk::chosen_by_auto`]).
 
 pub mod analytic;
 mod axis;
@@ -25,7 +25,7 @@ pub enum IkMethod {
     Numeric,
     /// Subproblem decomposition; only for chains [`analytic::AnalyticIk::new`] accepts.
     Analytic,
-    /// Analytic where the chain has a closed form ([`analytic::AnalyticIk::chosen_by_auto`]), numeric elsewhere.
+    /// Analytic where the chain decomposes ([`analytic::AnalyticIk::chosen_by_auto`]), numeric elsewhere.
     #[default]
     Auto,
 }

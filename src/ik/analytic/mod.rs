@@ -10,9 +10,10 @@
 //! - else axes 2, 3 and axes 5, 6 intersecting: a 1-D search over θ1 (`search`).
 //!
 //! The first two are closed form: subproblems 1–4 ([`subproblems`]), up to 8
-//! branches. The search samples four branch errors on a fixed grid, refines each
-//! sign change and polishes the six angles by Newton steps; its candidates are
-//! always checked by FK.
+//! branches. The search samples four branch errors on the θ1 arcs where
+//! subproblem 3 is exact (closed form), refines each sign change and each
+//! minimum of `|e|` that may touch zero, and polishes the six angles by Newton
+//! steps; its candidates are always checked by FK.
 //! [`AnalyticIk::solve_all`] returns every solution within the joint limits,
 //! including the 2π-shifted copies of a joint value when its limits span more
 //! than one turn; when there is none it reports the residual of the best
@@ -31,6 +32,8 @@ mod chain;
 mod parallel;
 mod search;
 mod search_scan;
+#[cfg(test)]
+mod search_reference;
 mod spherical;
 
 use crate::kinematics::tool_pose;
@@ -206,12 +209,14 @@ impl<'m> AnalyticIk<'m> {
         self.classification
     }
 
-    /// Whether `--ik auto` (and the map builder's auto mode) uses this solver: only
-    /// closed forms. The 1-D search is about 10³ times slower than LM per query and
-    /// can miss a solution where its error function only touches zero, so `auto`
-    /// keeps the numerical solver there and the search needs `--ik analytic`.
+    /// Whether `--ik auto` (and the map builder's auto mode) uses this solver: every
+    /// decomposition. The 1-D search scans the closed-form θ1 arcs where the elbow
+    /// reaches (a pose out of reach ends before any sampling) and refines sign
+    /// changes and touching zeros of its branch errors; on the paper arm's lock-3,
+    /// -4 and -5 maps it decides every pair faster than LM and reaches every pair
+    /// LM's exhaustive reference reaches.
     pub fn chosen_by_auto(&self) -> bool {
-        self.classification.structure.closed_form()
+        true
     }
 
     /// The decomposition in words, joints in the robot's own 1-based numbering

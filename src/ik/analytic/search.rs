@@ -233,7 +233,7 @@ impl Search {
 
     /// `y(θ1)`.
     #[inline]
-    fn y(&self, q: &Query, t1: Turn) -> Vector3<Real> {
+    pub(super) fn y(&self, q: &Query, t1: Turn) -> Vector3<Real> {
         rotate(&self.k.h[0], t1.negated(), &q.w) - self.k.p[1]
     }
 

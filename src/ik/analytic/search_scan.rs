@@ -19,7 +19,7 @@
 //! error at the neighbouring sample stands in for the missing neighbour.
 
 use super::chain::Emit;
-use super::search::{Arc, BRANCHES, MIN_ARC_SAMPLES, Query, SEARCH_SAMPLES, Sample, Search, Seen};
+use super::search::{Arc, BRANCHES, MIN_ARC_SAMPLES, Query, SEARCH_SAMPLES, Sample, Search, Seen, smoothstep};
 use super::subproblems::Turn;
 use crate::math::{Matrix3, Real, Vector3};
 use std::f64::consts::TAU;
@@ -35,6 +35,8 @@ const MAX_REFINE: usize = 80;
 const GOLDEN_ITERATIONS: usize = 35;
 /// A local minimum is refined when `|e| ≤ DIP_MARGIN · dip` (16× the parabola's bound).
 const DIP_MARGIN: Real = 2.0;
+/// Segments with fewer points are resampled at this many.
+const MIN_SEGMENT_POINTS: usize = 9;
 /// A refined minimum this close to zero that does not cross it is emitted.
 const TANGENT_ERROR: Real = 1e-7;
 
@@ -197,6 +199,22 @@ impl Search {
         out: &mut impl Emit,
     ) -> ControlFlow<()> {
         let f = |u: Real| self.error_at(q, arc, b, u);
+        if pts.len() < MIN_SEGMENT_POINTS && pts.len() >= 2 {
+            // A segment inside a cell or two (between discriminant roots): resampled
+            // with the ends' √ behaviour flattened, as the arcs are.
+            let (a, c) = (pts[0].u, pts[pts.len() - 1].u);
+            let mut fine = [Point::default(); MIN_SEGMENT_POINTS];
+            for (k, x) in fine.iter_mut().enumerate() {
+                let u = a + (c - a) * smoothstep(k as Real / (MIN_SEGMENT_POINTS - 1) as Real);
+                let e = match k {
+                    0 => pts[0].e,
+                    k if k == MIN_SEGMENT_POINTS - 1 => pts[pts.len() - 1].e,
+                    _ => f(u),
+                };
+                *x = Point { u, e };
+            }
+            return self.segment(q, arc, b, &fine, mirror, seen, out);
+        }
         let zero = |lo: Point, hi: Point, seen: &mut Seen, out: &mut _| {
             let [x, y] = illinois(f, lo.u, lo.e, hi.u, hi.e);
             let u = if x.1.abs() <= y.1.abs() { x.0 } else { y.0 };
@@ -216,7 +234,9 @@ impl Search {
             let mut dip = 0.0;
             let mut sides = 0;
             let mut minimum = true;
-            for v in [left, right].into_iter().flatten() {
+            // A neighbour across zero belongs to a sign change (refined above);
+            // the other side may still hide a touching zero.
+            for v in [left, right].into_iter().flatten().filter(|v| s * v > 0.0) {
                 minimum &= s * v >= s * p.e;
                 dip += s * v - s * p.e;
                 sides += 1;
@@ -233,8 +253,12 @@ impl Search {
                 }
                 continue;
             }
-            let lo = pts[i.saturating_sub(1)];
-            let hi = pts[(i + 1).min(n - 1)];
+            let same = |j: usize| if s * pts[j].e > 0.0 { pts[j] } else { p };
+            let lo = same(i.saturating_sub(1));
+            let hi = same((i + 1).min(n - 1));
+            if lo.u == hi.u {
+                continue;
+            }
             let (um, em) = golden(|u| s * f(u), lo.u, hi.u);
             let m = Point { u: um, e: s * em };
             if em <= 0.0 {
