@@ -22,8 +22,9 @@ const FK_TOLERANCE: Real = 1e-9;
 /// Two joint vectors within this (rad, every joint, modulo 2π) are the same solution.
 const SAME_Q: Real = 1e-7;
 /// Largest share (%) of random targets whose generating q the 1-D search may
-/// miss (measured: 0–1 of 300 per chain at 2048 samples).
-const SEARCH_MISS_PERCENT: usize = 1;
+/// miss (measured: none of 300 per chain with the arc scan; 0–1 with the old
+/// 2048-sample sign-change grid).
+const SEARCH_MISS_PERCENT: usize = 0;
 /// Random targets per analytic case.
 const TARGETS: usize = 300;
 
@@ -414,6 +415,73 @@ fn unreachable_near_the_boundary_agrees_with_many_lm_restarts() {
         lm_missed * 20 <= total,
         "LM missed {lm_missed} reachable of {total} (agree {agree})"
     );
+}
+
+/// `det` of the 6×6 Jacobian of the reference FK at `q` (central differences).
+fn jacobian_det(model: &Model, q: &[Real]) -> Real {
+    const H: Real = 1e-6;
+    let mut j = nalgebra::Matrix6::<Real>::zeros();
+    for i in 0..6 {
+        let (mut a, mut b) = (q.to_vec(), q.to_vec());
+        a[i] += H;
+        b[i] -= H;
+        let (pa, pb) = (tool_pose_reference(model, &a), tool_pose_reference(model, &b));
+        let dp = (pa.translation.vector - pb.translation.vector) / (2.0 * H);
+        let dr = (pa.rotation * pb.rotation.inverse()).scaled_axis() / (2.0 * H);
+        for k in 0..3 {
+            j[(k, i)] = dp[k];
+            j[(k + 3, i)] = dr[k];
+        }
+    }
+    j.determinant()
+}
+
+#[test]
+fn the_search_finds_the_merged_solution_where_two_solutions_meet() {
+    // At a singular configuration q* (det J = 0, a root along a random line in
+    // joint space) two solutions merge: the search's branch error only touches
+    // zero there, or the elbow is at its reach (an arc end). FK(q*) must still
+    // give q* among the solutions, and every solution must reach the target.
+    let mut set = SolutionSet::new();
+    let mut missed = 0;
+    for (c, (model, label)) in search_cases().iter().take(3).enumerate() {
+        let ik = AnalyticIk::new(model).unwrap();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(2100 + c as u64);
+        let mut tried = 0;
+        while tried < 20 {
+            let a = random_q(model, &mut rng);
+            let d = random_q(model, &mut rng);
+            let at = |x: Real| -> Vec<Real> { a.iter().zip(&d).map(|(a, d)| a + 0.3 * x * d).collect() };
+            let (mut lo, mut hi) = (0.0, 1.0);
+            let fa = jacobian_det(model, &at(lo));
+            if (fa < 0.0) == (jacobian_det(model, &at(hi)) < 0.0) {
+                continue;
+            }
+            for _ in 0..50 {
+                let m = 0.5 * (lo + hi);
+                if (jacobian_det(model, &at(m)) < 0.0) == (fa < 0.0) {
+                    lo = m;
+                } else {
+                    hi = m;
+                }
+            }
+            tried += 1;
+            let q = at(0.5 * (lo + hi));
+            let target = tool_pose_reference(model, &q);
+            ik.solve_all(&target, &mut set);
+            for s in set.solutions() {
+                let (p, o) = reference_errors(model, s, &target);
+                let tol = dexspace::ik::analytic::DEFAULT_POSITION_TOLERANCE;
+                assert!(p <= tol && o <= tol, "{label}: FK error {p:e} m, {o:e} rad");
+            }
+            // The merged solution is ill-conditioned: ~√(rounding) in the angles.
+            let near = |s: &[Real; 6]| s.iter().zip(&q).all(|(x, y)| wrap_angle(x - y).abs() < 1e-3);
+            missed += !set.solutions().iter().any(near) as usize;
+        }
+    }
+    // Measured: 1 of 60 (a third zero inside the touching pair's grid cell).
+    eprintln!("merged solutions missed: {missed} of 60");
+    assert!(missed <= 2, "{missed} of 60 merged solutions missed");
 }
 
 #[test]

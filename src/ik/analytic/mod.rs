@@ -31,9 +31,9 @@ pub mod subproblems;
 mod chain;
 mod parallel;
 mod search;
-mod search_scan;
 #[cfg(test)]
 mod search_reference;
+mod search_scan;
 mod spherical;
 
 use crate::kinematics::tool_pose;

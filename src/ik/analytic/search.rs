@@ -290,7 +290,14 @@ impl Search {
     }
 
     /// Finishes the zero of branch `b` at θ1 = `t1` and emits it unless it repeats one.
-    pub(super) fn candidate(&self, q: &Query, t1: Real, b: usize, seen: &mut Seen, out: &mut impl Emit) -> ControlFlow<()> {
+    pub(super) fn candidate(
+        &self,
+        q: &Query,
+        t1: Real,
+        b: usize,
+        seen: &mut Seen,
+        out: &mut impl Emit,
+    ) -> ControlFlow<()> {
         let theta = self.finish(q, t1, b);
         if Search::repeats(&seen.thetas[..seen.count], &theta) {
             return ControlFlow::Continue(());

@@ -122,9 +122,30 @@ impl Search {
         let cells = (share as usize).clamp(MIN_ARC_SAMPLES, MAX_POINTS - 1);
         let mut grid = [Sample::default(); MAX_POINTS];
         let mut us = [0.0; MAX_POINTS];
+        // Sign changes between grid samples are refined as the samples arrive, so
+        // that `reachable` stops at its first solution before the rest of the scan.
+        let mut done = [0u128; BRANCHES];
         for k in 0..=cells {
             us[k] = k as Real / cells as Real;
             grid[k] = self.sample(q, Turn::from_angle(arc.theta(us[k])));
+            if k == 0 {
+                continue;
+            }
+            for (b, bits) in done.iter_mut().enumerate() {
+                let (l, r) = (&grid[k - 1], &grid[k]);
+                let ok = l.disc[b >> 1] >= 0.0 && r.disc[b >> 1] >= 0.0;
+                if ok && (l.e[b] == 0.0 || (l.e[b] < 0.0) != (r.e[b] < 0.0)) {
+                    *bits |= 1 << (k - 1);
+                    let (lo, hi) = (
+                        Point {
+                            u: us[k - 1],
+                            e: l.e[b],
+                        },
+                        Point { u: us[k], e: r.e[b] },
+                    );
+                    self.zero(q, arc, b, lo, hi, seen, out)?;
+                }
+            }
         }
         let grid = &grid[..=cells];
         let us = &us[..=cells];
@@ -143,7 +164,7 @@ impl Search {
                         pts[n] = Point { u: ue, e: ee };
                         n += 1;
                         let right = Some(grid[k - 1].e[b ^ 1]);
-                        self.segment(q, arc, b, &pts[..n], [left, right], seen, out)?;
+                        self.segment(q, arc, b, &pts[..n], [left, right], (cells, done[b]), seen, out)?;
                         n = 0;
                     } else {
                         left = Some(grid[k].e[b ^ 1]);
@@ -163,7 +184,16 @@ impl Search {
                 }
             }
             if n > 0 {
-                self.segment(q, arc, b, &pts[..n], [left, across_end(cells - 1)], seen, out)?;
+                self.segment(
+                    q,
+                    arc,
+                    b,
+                    &pts[..n],
+                    [left, across_end(cells - 1)],
+                    (cells, done[b]),
+                    seen,
+                    out,
+                )?;
             }
         }
         ControlFlow::Continue(())
@@ -185,8 +215,26 @@ impl Search {
         (u, self.error_at(q, arc, b, u))
     }
 
+    /// Refines and emits the zero of branch `b` between two points of opposite signs.
+    #[expect(clippy::too_many_arguments, reason = "the scan's state, passed down once")]
+    fn zero(
+        &self,
+        q: &Query,
+        arc: &Arc,
+        b: usize,
+        lo: Point,
+        hi: Point,
+        seen: &mut Seen,
+        out: &mut impl Emit,
+    ) -> ControlFlow<()> {
+        let [x, y] = illinois(|u| self.error_at(q, arc, b, u), lo.u, lo.e, hi.u, hi.e);
+        let u = if x.1.abs() <= y.1.abs() { x.0 } else { y.0 };
+        self.candidate(q, arc.theta(u), b, seen, out)
+    }
+
     /// The zeros of branch `b` on one segment of points; `mirror` the partner's
-    /// errors beyond its ends, if any.
+    /// errors beyond its ends, if any; `refined` the grid's cell count and the
+    /// cells whose sign change the sampling loop already refined.
     #[expect(clippy::too_many_arguments, reason = "the scan's state, passed down once")]
     fn segment(
         &self,
@@ -195,10 +243,20 @@ impl Search {
         b: usize,
         pts: &[Point],
         mirror: [Option<Real>; 2],
+        refined: (usize, u128),
         seen: &mut Seen,
         out: &mut impl Emit,
     ) -> ControlFlow<()> {
         let f = |u: Real| self.error_at(q, arc, b, u);
+        // Whether points `a`, `c` are grid samples k, k + 1 whose cell was refined.
+        let (cells, bits) = refined;
+        let was_refined = |a: &Point, c: &Point| {
+            let k = (a.u * cells as Real).round() as usize;
+            k < cells
+                && a.u == k as Real / cells as Real
+                && c.u == (k + 1) as Real / cells as Real
+                && bits & (1 << k) != 0
+        };
         if pts.len() < MIN_SEGMENT_POINTS && pts.len() >= 2 {
             // A segment inside a cell or two (between discriminant roots): resampled
             // with the ends' √ behaviour flattened, as the arcs are.
@@ -213,16 +271,11 @@ impl Search {
                 };
                 *x = Point { u, e };
             }
-            return self.segment(q, arc, b, &fine, mirror, seen, out);
+            return self.segment(q, arc, b, &fine, mirror, (cells, 0), seen, out);
         }
-        let zero = |lo: Point, hi: Point, seen: &mut Seen, out: &mut _| {
-            let [x, y] = illinois(f, lo.u, lo.e, hi.u, hi.e);
-            let u = if x.1.abs() <= y.1.abs() { x.0 } else { y.0 };
-            self.candidate(q, arc.theta(u), b, seen, out)
-        };
         for w in pts.windows(2) {
-            if w[0].e == 0.0 || (w[0].e < 0.0) != (w[1].e < 0.0) {
-                zero(w[0], w[1], seen, out)?;
+            if (w[0].e == 0.0 || (w[0].e < 0.0) != (w[1].e < 0.0)) && !was_refined(&w[0], &w[1]) {
+                self.zero(q, arc, b, w[0], w[1], seen, out)?;
             }
         }
         let n = pts.len();
@@ -268,10 +321,10 @@ impl Search {
                     continue;
                 }
                 if lo.u < um {
-                    zero(lo, m, seen, out)?;
+                    self.zero(q, arc, b, lo, m, seen, out)?;
                 }
                 if um < hi.u {
-                    zero(m, hi, seen, out)?;
+                    self.zero(q, arc, b, m, hi, seen, out)?;
                 }
             } else if em < TANGENT_ERROR {
                 self.candidate(q, arc.theta(um), b, seen, out)?;
