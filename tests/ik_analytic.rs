@@ -21,10 +21,6 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 const FK_TOLERANCE: Real = 1e-9;
 /// Two joint vectors within this (rad, every joint, modulo 2π) are the same solution.
 const SAME_Q: Real = 1e-7;
-/// Largest share (%) of random targets whose generating q the 1-D search may
-/// miss (measured: none of 300 per chain with the arc scan; 0–1 with the old
-/// 2048-sample sign-change grid).
-const SEARCH_MISS_PERCENT: usize = 0;
 /// Random targets per analytic case.
 const TARGETS: usize = 300;
 
@@ -229,8 +225,8 @@ fn every_solution_reproduces_the_target_and_the_generating_q_is_among_them() {
     for (c, (model, label)) in analytic_cases().iter().enumerate() {
         let ik = AnalyticIk::new(model).unwrap_or_else(|| panic!("{label}: not analytic"));
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(500 + c as u64);
-        // The 1-D search can miss a zero pair closing in inside one grid cell
-        // (a near-tangential zero): at most SEARCH_MISS_PERCENT of the targets.
+        // The 1-D search could miss a zero pair closing in inside one grid cell
+        // (a near-tangential zero): counted, and required to be none.
         let search = !ik.classification().structure.closed_form();
         let mut missed = 0;
         for t in 0..TARGETS {
@@ -274,8 +270,10 @@ fn every_solution_reproduces_the_target_and_the_generating_q_is_among_them() {
                 }
             }
         }
-        assert!(
-            missed * 100 <= SEARCH_MISS_PERCENT * TARGETS,
+        // The arc scan misses none of 300 per chain (the old 2048-sample
+        // sign-change grid missed 0–1).
+        assert_eq!(
+            missed, 0,
             "{label}: the generating q missing for {missed} of {TARGETS} targets"
         );
     }

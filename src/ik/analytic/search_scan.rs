@@ -150,7 +150,7 @@ impl Search {
         let grid = &grid[..=cells];
         let us = &us[..=cells];
         let mut pts = [Point::default(); MAX_POINTS + 1];
-        for b in 0..BRANCHES {
+        for (b, &refined) in done.iter().enumerate() {
             let i4 = b >> 1;
             let ok = |k: usize| grid[k].disc[i4] >= 0.0;
             // The partner across an arc end (other θ4 root) at sample k.
@@ -164,7 +164,7 @@ impl Search {
                         pts[n] = Point { u: ue, e: ee };
                         n += 1;
                         let right = Some(grid[k - 1].e[b ^ 1]);
-                        self.segment(q, arc, b, &pts[..n], [left, right], (cells, done[b]), seen, out)?;
+                        self.segment(q, arc, b, &pts[..n], [left, right], (cells, refined), seen, out)?;
                         n = 0;
                     } else {
                         left = Some(grid[k].e[b ^ 1]);
@@ -190,7 +190,7 @@ impl Search {
                     b,
                     &pts[..n],
                     [left, across_end(cells - 1)],
-                    (cells, done[b]),
+                    (cells, refined),
                     seen,
                     out,
                 )?;
