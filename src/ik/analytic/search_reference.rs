@@ -125,7 +125,7 @@ impl Search {
 mod tests {
     use super::super::classify::{ChainGeometry, classify};
     use super::*;
-    use crate::fault::{JointLock, lock};
+    use crate::fault::lock_one;
     use crate::math::{Rotation3, orientation_error, wrap_angle};
     use crate::model::builtin;
     use rand::{Rng, SeedableRng};
@@ -150,14 +150,7 @@ mod tests {
             (&paper, 4, -40.0),
             (&panda, 0, 30.0),
         ] {
-            let m = lock(
-                model,
-                &[JointLock {
-                    joint,
-                    value: Real::to_radians(deg),
-                }],
-            )
-            .unwrap();
+            let m = lock_one(model, joint, Real::to_radians(deg)).unwrap();
             let g = ChainGeometry::from_model(&m).unwrap();
             let c = classify(&g).unwrap();
             assert!(!c.structure.closed_form());
