@@ -17,6 +17,7 @@ mod merge;
 mod plan;
 mod plan_between;
 mod progress;
+mod query;
 mod shard;
 mod survey;
 mod view;
@@ -52,7 +53,7 @@ enum Command {
     /// Build a dexterity map (paper §2.3, Figs. 6–9) and save it.
     Map(map::MapCmd),
     /// The cube and dexterity of a point in a map (exit 1 when the point is outside the workspace).
-    Query(map::QueryCmd),
+    Query(query::QueryCmd),
     /// Export a map as x,y,z,D rows (.csv or .npy).
     Export(map::ExportCmd),
     /// Draw a map's figures: the 3D dexterity space and sections (x=0, y=0, z=0, or --section AXIS=V).

@@ -122,8 +122,26 @@ impl Search {
         let cells = (share as usize).clamp(MIN_ARC_SAMPLES, MAX_POINTS - 1);
         let mut grid = [Sample::default(); MAX_POINTS];
         let mut us = [0.0; MAX_POINTS];
-        // Sign changes between grid samples are refined as the samples arrive, so
-        // that `reachable` stops at its first solution before the rest of the scan.
+        let done = self.sample_grid(q, arc, cells, (&mut grid, &mut us), seen, out)?;
+        for (b, &refined) in done.iter().enumerate() {
+            self.branch_segments(q, arc, b, (&grid[..=cells], &us[..=cells]), refined, seen, out)?;
+        }
+        ControlFlow::Continue(())
+    }
+
+    /// Samples `cells + 1` grid points of the arc into `(grid, us)`. Sign changes
+    /// between grid samples are refined as the samples arrive, so that `reachable`
+    /// stops at its first solution before the rest of the scan; returns, per branch,
+    /// the cells refined.
+    fn sample_grid(
+        &self,
+        q: &Query,
+        arc: &Arc,
+        cells: usize,
+        (grid, us): (&mut [Sample; MAX_POINTS], &mut [Real; MAX_POINTS]),
+        seen: &mut Seen,
+        out: &mut impl Emit,
+    ) -> ControlFlow<(), [u128; BRANCHES]> {
         let mut done = [0u128; BRANCHES];
         for k in 0..=cells {
             us[k] = k as Real / cells as Real;
@@ -147,54 +165,59 @@ impl Search {
                 }
             }
         }
-        let grid = &grid[..=cells];
-        let us = &us[..=cells];
+        ControlFlow::Continue(done)
+    }
+
+    /// Cuts branch `b`'s grid samples into the segments where its subproblem is exact
+    /// (ends located by [`Search::edge`]) and searches each ([`Search::segment`]).
+    #[expect(clippy::too_many_arguments, reason = "the scan's state, passed down once")]
+    fn branch_segments(
+        &self,
+        q: &Query,
+        arc: &Arc,
+        b: usize,
+        (grid, us): (&[Sample], &[Real]),
+        refined: u128,
+        seen: &mut Seen,
+        out: &mut impl Emit,
+    ) -> ControlFlow<()> {
+        let cells = grid.len() - 1;
         let mut pts = [Point::default(); MAX_POINTS + 1];
-        for (b, &refined) in done.iter().enumerate() {
-            let i4 = b >> 1;
-            let ok = |k: usize| grid[k].disc[i4] >= 0.0;
-            // The partner across an arc end (other θ4 root) at sample k.
-            let across_end = |k: usize| (grid[k].disc[i4 ^ 1] >= 0.0).then_some(grid[k].e[b ^ 2]);
-            let mut n = 0;
-            let mut left = None;
-            for k in 0..=cells {
-                if k > 0 && ok(k - 1) != ok(k) {
-                    let (ue, ee) = self.edge(q, arc, b, (us[k - 1], grid[k - 1].disc[i4]), (us[k], grid[k].disc[i4]));
-                    if ok(k - 1) {
-                        pts[n] = Point { u: ue, e: ee };
-                        n += 1;
-                        let right = Some(grid[k - 1].e[b ^ 1]);
-                        self.segment(q, arc, b, &pts[..n], [left, right], (cells, refined), seen, out)?;
-                        n = 0;
-                    } else {
-                        left = Some(grid[k].e[b ^ 1]);
-                        pts[0] = Point { u: ue, e: ee };
-                        n = 1;
-                    }
-                }
-                if ok(k) {
-                    if k == 0 {
-                        left = across_end(1);
-                    }
-                    pts[n] = Point {
-                        u: us[k],
-                        e: grid[k].e[b],
-                    };
+        let i4 = b >> 1;
+        let ok = |k: usize| grid[k].disc[i4] >= 0.0;
+        // The partner across an arc end (other θ4 root) at sample k.
+        let across_end = |k: usize| (grid[k].disc[i4 ^ 1] >= 0.0).then_some(grid[k].e[b ^ 2]);
+        let mut n = 0;
+        let mut left = None;
+        for k in 0..=cells {
+            if k > 0 && ok(k - 1) != ok(k) {
+                let (ue, ee) = self.edge(q, arc, b, (us[k - 1], grid[k - 1].disc[i4]), (us[k], grid[k].disc[i4]));
+                if ok(k - 1) {
+                    pts[n] = Point { u: ue, e: ee };
                     n += 1;
+                    let right = Some(grid[k - 1].e[b ^ 1]);
+                    self.segment(q, arc, b, &pts[..n], [left, right], (cells, refined), seen, out)?;
+                    n = 0;
+                } else {
+                    left = Some(grid[k].e[b ^ 1]);
+                    pts[0] = Point { u: ue, e: ee };
+                    n = 1;
                 }
             }
-            if n > 0 {
-                self.segment(
-                    q,
-                    arc,
-                    b,
-                    &pts[..n],
-                    [left, across_end(cells - 1)],
-                    (cells, refined),
-                    seen,
-                    out,
-                )?;
+            if ok(k) {
+                if k == 0 {
+                    left = across_end(1);
+                }
+                pts[n] = Point {
+                    u: us[k],
+                    e: grid[k].e[b],
+                };
+                n += 1;
             }
+        }
+        if n > 0 {
+            let mirror = [left, across_end(cells - 1)];
+            self.segment(q, arc, b, &pts[..n], mirror, (cells, refined), seen, out)?;
         }
         ControlFlow::Continue(())
     }
@@ -248,15 +271,7 @@ impl Search {
         out: &mut impl Emit,
     ) -> ControlFlow<()> {
         let f = |u: Real| self.error_at(q, arc, b, u);
-        // Whether points `a`, `c` are grid samples k, k + 1 whose cell was refined.
-        let (cells, bits) = refined;
-        let was_refined = |a: &Point, c: &Point| {
-            let k = (a.u * cells as Real).round() as usize;
-            k < cells
-                && a.u == k as Real / cells as Real
-                && c.u == (k + 1) as Real / cells as Real
-                && bits & (1 << k) != 0
-        };
+        let (cells, _) = refined;
         if pts.len() < MIN_SEGMENT_POINTS && pts.len() >= 2 {
             // A segment inside a cell or two (between discriminant roots): resampled
             // with the ends' √ behaviour flattened, as the arcs are.
@@ -273,11 +288,54 @@ impl Search {
             }
             return self.segment(q, arc, b, &fine, mirror, (cells, 0), seen, out);
         }
+        self.sign_changes(q, arc, b, pts, refined, seen, out)?;
+        self.touching_zeros(q, arc, b, pts, mirror, seen, out)
+    }
+
+    /// The zeros of branch `b` at sign changes between consecutive points, except in
+    /// grid cells the sampling loop already refined (`refined`: cell count, bits).
+    #[expect(clippy::too_many_arguments, reason = "the scan's state, passed down once")]
+    fn sign_changes(
+        &self,
+        q: &Query,
+        arc: &Arc,
+        b: usize,
+        pts: &[Point],
+        (cells, bits): (usize, u128),
+        seen: &mut Seen,
+        out: &mut impl Emit,
+    ) -> ControlFlow<()> {
+        // Whether points `a`, `c` are grid samples k, k + 1 whose cell was refined.
+        let was_refined = |a: &Point, c: &Point| {
+            let k = (a.u * cells as Real).round() as usize;
+            k < cells
+                && a.u == k as Real / cells as Real
+                && c.u == (k + 1) as Real / cells as Real
+                && bits & (1 << k) != 0
+        };
         for w in pts.windows(2) {
             if (w[0].e == 0.0 || (w[0].e < 0.0) != (w[1].e < 0.0)) && !was_refined(&w[0], &w[1]) {
                 self.zero(q, arc, b, w[0], w[1], seen, out)?;
             }
         }
+        ControlFlow::Continue(())
+    }
+
+    /// Zeros where branch `b`'s error only touches (or dips through) zero between
+    /// points: local minima of |e| refined by golden section; `mirror` the partner's
+    /// errors beyond the segment's ends, if any.
+    #[expect(clippy::too_many_arguments, reason = "the scan's state, passed down once")]
+    fn touching_zeros(
+        &self,
+        q: &Query,
+        arc: &Arc,
+        b: usize,
+        pts: &[Point],
+        mirror: [Option<Real>; 2],
+        seen: &mut Seen,
+        out: &mut impl Emit,
+    ) -> ControlFlow<()> {
+        let f = |u: Real| self.error_at(q, arc, b, u);
         let n = pts.len();
         for i in 0..n {
             let p = pts[i];
