@@ -284,10 +284,13 @@ fn kill_after_blocks(args: &[&str], dir: &Path, blocks: usize) -> usize {
 #[test]
 fn a_killed_build_resumes_from_its_checkpoint_to_the_same_bytes() {
     let dir = temp_dir();
-    let (_, whole) = unsharded(dir.path());
+    // The numeric solver: the analytic one can finish all blocks between two polls.
+    let whole_path = dir.path().join("whole.dexmap");
+    succeeds(&map_args(&["--ik", "numeric", "--out", s(&whole_path)]));
+    let whole = std::fs::read(&whole_path).expect("the unsharded map");
     let ck = dir.path().join("ck");
     let out = dir.path().join("resumed.dexmap");
-    let args = map_args(&["--checkpoint", s(&ck), "--out", s(&out)]);
+    let args = map_args(&["--ik", "numeric", "--checkpoint", s(&ck), "--out", s(&out)]);
     // 20 attitudes in blocks of 8: three blocks; kill after the first.
     let total = 20usize.div_ceil(checkpoint::BLOCK_ATTITUDES);
     assert!(total >= 3);
