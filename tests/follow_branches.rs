@@ -130,6 +130,51 @@ fn cli_follow_reports_its_solver_and_refuses_analytic_where_there_is_none() {
     assert_eq!(auto["followed"], true);
     assert!(auto["max_position_error"].as_f64().unwrap() < 1e-12);
     assert_eq!(run("numeric")["ik"], "numeric");
+    // Joint 4 locked: only the 1-D search solves the chain, and `auto` tracks with the
+    // (far cheaper per sample) warm-started LM; `--ik analytic` takes the search.
+    let j4 = dir.path().join("j4.dexmap");
+    let args = [
+        "map",
+        "--lock",
+        "4=75",
+        "--voxel",
+        "2",
+        "--samples",
+        "20000",
+        "--step",
+        "120",
+        "--quiet",
+    ];
+    assert!(dexspace(&[&args[..], &["--out", s(&j4)]].concat()).status.success());
+    let map4 = dexspace::io::mapfile::load(&j4).unwrap();
+    let (a, b) = common::dexterous_pair(&map4);
+    let (start4, goal4) = (
+        format!("{},{},{}", a[0], a[1], a[2]),
+        format!("{},{},{}", b[0], b[1], b[2]),
+    );
+    let run4 = |ik: &str| {
+        let args = [
+            "follow",
+            "--map",
+            s(&j4),
+            "--start",
+            &start4,
+            "--goal",
+            &goal4,
+            "--ik",
+            ik,
+            "--json",
+        ];
+        let out = dexspace(&args);
+        assert!(
+            out.status.code().is_some_and(|c| c <= 1),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    assert_eq!(run4("auto")["ik"], "numeric");
+    assert_eq!(run4("analytic")["ik"], "analytic");
     let five = dir.path().join("ur5.dexmap");
     let args = [
         "map",

@@ -55,8 +55,8 @@ pub(crate) struct FollowCmd {
     seed: u64,
     /// IK solver of the samples: `auto` (the analytic solver where the locked chain has a
     /// closed form: every solution at each sample, the one nearest the previous sample
-    /// kept, so the joint path stays on one branch; numeric elsewhere), `analytic` or
-    /// `numeric` (warm-started Levenberg–Marquardt).
+    /// kept, so the joint path stays on one branch; numeric elsewhere), `analytic` (also
+    /// the 1-D search, slower per sample) or `numeric` (warm-started Levenberg–Marquardt).
     #[arg(long = "ik", value_enum, default_value_t = IkMethodArg::Auto)]
     ik: IkMethodArg,
     /// Speed limit of every joint (deg/s; for prismatic joints the same value in radians is

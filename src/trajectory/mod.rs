@@ -151,10 +151,11 @@ pub struct FollowOptions {
     /// of searching for start configurations.
     pub initial_q: Option<Vec<Real>>,
     /// Which IK solver tracks the samples. [`IkMethod::Auto`] (default): the analytic
-    /// solver where the chain has a closed form
-    /// ([`crate::ik::analytic::AnalyticIk::chosen_by_auto`]), the numeric one elsewhere.
-    /// [`IkMethod::Analytic`] also takes the 1-D search; a chain with no decomposition is
-    /// then an error. See the module docs, "Branches".
+    /// solver where the chain has a closed form, the numeric one elsewhere — also for
+    /// chains only the 1-D search solves: warm-started from the previous sample, LM is
+    /// about 30 times cheaper per sample than the search. [`IkMethod::Analytic`] takes
+    /// the search too; a chain with no decomposition is then an error. See the module
+    /// docs, "Branches".
     pub method: IkMethod,
     /// Seed of every random draw.
     pub seed: u64,
@@ -369,7 +370,7 @@ impl FollowOptions {
             return None;
         }
         AnalyticIk::with_tolerances(model, self.ik.position_tolerance, self.ik.orientation_tolerance)
-            .filter(|a| self.method == IkMethod::Analytic || a.chosen_by_auto())
+            .filter(|a| self.method == IkMethod::Analytic || a.classification().structure.closed_form())
     }
 }
 
