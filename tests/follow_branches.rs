@@ -5,13 +5,14 @@
 
 mod common;
 
-use common::{dexspace, json_of, rejects, s, temp_dir};
+use common::{dexspace, rejects, s, temp_dir};
 use dexspace::ik::IkMethod;
 use dexspace::ik::analytic::{AnalyticIk, SolutionSet};
 use dexspace::kinematics::tool_pose_reference;
 use dexspace::math::{Real, Vector3, wrap_angle};
 use dexspace::model::{Model, builtin};
 use dexspace::trajectory::{AttitudePolicy, FollowOptions, FollowResult, follow};
+use std::path::Path;
 
 /// A generic UR5 configuration (rad): away from the wrist (θ5 = 0), elbow (θ3 = 0)
 /// and shoulder singularities.
@@ -100,81 +101,50 @@ fn without_a_start_the_tracker_starts_from_the_poses_distinct_branches() {
     );
 }
 
+/// `follow --json --ik IK` between the most dexterous cube of the map at `path` and
+/// its best neighbour; "followed" or not (exit 0 or 1), the JSON summary.
+fn follow_json(path: &Path, ik: &str) -> serde_json::Value {
+    let (a, b) = common::dexterous_pair(&dexspace::io::mapfile::load(path).unwrap());
+    let text = |p: [Real; 3]| format!("{},{},{}", p[0], p[1], p[2]);
+    let (start, goal) = (text(a), text(b));
+    let args = [
+        "follow",
+        "--map",
+        s(path),
+        "--start",
+        &start,
+        "--goal",
+        &goal,
+        "--ik",
+        ik,
+        "--json",
+    ];
+    let out = dexspace(&args);
+    assert!(
+        out.status.code().is_some_and(|c| c <= 1),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
 #[test]
 fn cli_follow_reports_its_solver_and_refuses_analytic_where_there_is_none() {
     let dir = temp_dir();
     let j6 = dir.path().join("j6.dexmap");
     common::build_small_j6_map(&j6, &[]);
-    let map = dexspace::io::mapfile::load(&j6).unwrap();
-    let (a, b) = common::dexterous_pair(&map);
-    let (start, goal) = (
-        format!("{},{},{}", a[0], a[1], a[2]),
-        format!("{},{},{}", b[0], b[1], b[2]),
-    );
-    let run = |ik: &str| {
-        json_of(&[
-            "follow",
-            "--map",
-            s(&j6),
-            "--start",
-            &start,
-            "--goal",
-            &goal,
-            "--ik",
-            ik,
-            "--json",
-        ])
-    };
-    let auto = run("auto");
+    let auto = follow_json(&j6, "auto");
     assert_eq!(auto["ik"], "analytic");
     assert_eq!(auto["followed"], true);
     assert!(auto["max_position_error"].as_f64().unwrap() < 1e-12);
-    assert_eq!(run("numeric")["ik"], "numeric");
+    assert_eq!(follow_json(&j6, "numeric")["ik"], "numeric");
     // Joint 4 locked: only the 1-D search solves the chain, and `auto` tracks with the
     // (far cheaper per sample) warm-started LM; `--ik analytic` takes the search.
     let j4 = dir.path().join("j4.dexmap");
-    let args = [
-        "map",
-        "--lock",
-        "4=75",
-        "--voxel",
-        "2",
-        "--samples",
-        "20000",
-        "--step",
-        "120",
-        "--quiet",
-    ];
-    assert!(dexspace(&[&args[..], &["--out", s(&j4)]].concat()).status.success());
-    let map4 = dexspace::io::mapfile::load(&j4).unwrap();
-    let (a, b) = common::dexterous_pair(&map4);
-    let (start4, goal4) = (
-        format!("{},{},{}", a[0], a[1], a[2]),
-        format!("{},{},{}", b[0], b[1], b[2]),
-    );
-    let run4 = |ik: &str| {
-        let args = [
-            "follow",
-            "--map",
-            s(&j4),
-            "--start",
-            &start4,
-            "--goal",
-            &goal4,
-            "--ik",
-            ik,
-            "--json",
-        ];
-        let out = dexspace(&args);
-        assert!(
-            out.status.code().is_some_and(|c| c <= 1),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
-    };
-    assert_eq!(run4("auto")["ik"], "numeric");
-    assert_eq!(run4("analytic")["ik"], "analytic");
+    let map = common::words("map --lock 4=75 --voxel 2 --samples 20000 --step 120 --quiet --out");
+    assert!(dexspace(&[&map[..], &[s(&j4)]].concat()).status.success());
+    assert_eq!(follow_json(&j4, "auto")["ik"], "numeric");
+    assert_eq!(follow_json(&j4, "analytic")["ik"], "analytic");
     let five = dir.path().join("ur5.dexmap");
     let args = [
         "map",

@@ -517,6 +517,20 @@ impl Job<'_> {
                 nearest_far = Some((joint, jump));
             }
         }
+        self.refused_step(tracer, (target, previous, before), nearest_far, best_error)
+    }
+
+    /// Why no sample could be accepted at `target`: the continuous solution would
+    /// leave a joint's limits, or the nearest solution found, `nearest_far` (joint,
+    /// change), jumps too far, or there is none (`residual`: the best position and
+    /// orientation error, m and rad).
+    fn refused_step(
+        &self,
+        tracer: &mut Tracer,
+        (target, previous, before): (&Pose, &[Real], Option<&[Real]>),
+        nearest_far: Option<(usize, Real)>,
+        residual: (Real, Real),
+    ) -> Result<Result<Vec<Real>, Pending>, TrajectoryError> {
         if let Some(reason) = self.limit_blocks(tracer, target, previous, before)? {
             return Ok(Err(Pending::Final(reason)));
         }
@@ -524,8 +538,8 @@ impl Job<'_> {
             return Ok(Err(Pending::Final(self.jump_reason(joint, jump))));
         }
         Ok(Err(Pending::NoSolution {
-            position_error: best_error.0,
-            orientation_error: best_error.1,
+            position_error: residual.0,
+            orientation_error: residual.1,
         }))
     }
 
@@ -547,17 +561,8 @@ impl Job<'_> {
         {
             return Ok(Ok(q.clone()));
         }
-        if let Some(reason) = self.limit_blocks(tracer, target, previous, before)? {
-            return Ok(Err(Pending::Final(reason)));
-        }
-        if let Some((_, (joint, jump))) = nearest {
-            return Ok(Err(Pending::Final(self.jump_reason(joint, jump))));
-        }
-        let (position_error, orientation_error) = answer.residual;
-        Ok(Err(Pending::NoSolution {
-            position_error,
-            orientation_error,
-        }))
+        let nearest_far = nearest.map(|(_, jump)| jump);
+        self.refused_step(tracer, (target, previous, before), nearest_far, answer.residual)
     }
 
     /// Re-checks every sample by FK and assembles the result.
