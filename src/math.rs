@@ -122,6 +122,9 @@ const ATAN_SIXTEENTHS: [Real; 17] = [
     std::f64::consts::FRAC_PI_4,
 ];
 
+/// `1.5·2⁵²`: adding it to `|x| < 2⁵¹` rounds `x` to an integer, held in the low mantissa bits.
+const ROUNDING_MAGIC: Real = 6_755_399_441_055_744.0;
+
 /// `atan2(y, x)` (rad, in `[-π, π]`) within a few ulp of `f64::atan2`, several
 /// times faster than the C library's on this project's machines (used where a
 /// solver turns many `(cos, sin)` pairs into angles). `t = min(|x|,|y|)/max(|x|,|y|)`
@@ -129,30 +132,37 @@ const ATAN_SIXTEENTHS: [Real; 17] = [
 /// `r = (t - c)/(1 + t c)`, `|r| ≤ 1/32`, and `atan r` from six terms of its
 /// series (the first omitted term is below 1e-19 relative). `(0, 0)` gives 0;
 /// a zero `y` of either sign with negative `x` gives π.
-#[inline]
+#[inline(always)]
 pub fn fast_atan2(y: Real, x: Real) -> Real {
+    // Selects rather than branches: the octant of a solver's angle is random,
+    // so branches on it would mispredict about half the time.
     let (ax, ay) = (x.abs(), y.abs());
     let swap = ay > ax;
-    let (num, den) = if swap { (ax, ay) } else { (ay, ax) };
+    let num = if swap { ax } else { ay };
+    let den = if swap { ay } else { ax };
     if den == 0.0 {
         return 0.0;
     }
     let t = num / den;
-    // Nearest k (t ≥ 0, so the cast floors); NaN casts to 0 and stays NaN through r.
-    let k = (t * 16.0 + 0.5) as usize;
-    let c = k.min(16) as Real / 16.0;
+    // Nearest k by the round-to-nearest of adding 1.5·2⁵² (no float-to-int
+    // conversion); a NaN stays NaN through c and r (its index is clamped).
+    let m = t * 16.0 + ROUNDING_MAGIC;
+    let k = ((m.to_bits() & 31) as usize).min(16);
+    let c = (m - ROUNDING_MAGIC) / 16.0;
     let r = (t - c) / (1.0 + t * c);
     let r2 = r * r;
-    let series =
-        r * (1.0 + r2 * (-1.0 / 3.0 + r2 * (1.0 / 5.0 + r2 * (-1.0 / 7.0 + r2 * (1.0 / 9.0 + r2 * (-1.0 / 11.0))))));
-    let mut a = ATAN_SIXTEENTHS[k.min(16)] + series;
-    if swap {
-        a = std::f64::consts::FRAC_PI_2 - a;
-    }
-    if x < 0.0 {
-        a = std::f64::consts::PI - a;
-    }
-    if y < 0.0 { -a } else { a }
+    // The series in r² by Estrin's scheme (a shorter dependency chain than Horner's).
+    let r4 = r2 * r2;
+    let low = 1.0 + r2 * (-1.0 / 3.0);
+    let mid = 1.0 / 5.0 + r2 * (-1.0 / 7.0);
+    let high = 1.0 / 9.0 + r2 * (-1.0 / 11.0);
+    let series = r * (low + r4 * (mid + r4 * high));
+    let a = ATAN_SIXTEENTHS[k] + series;
+    let a = if swap { std::f64::consts::FRAC_PI_2 - a } else { a };
+    let a = if x < 0.0 { std::f64::consts::PI - a } else { a };
+    // The sign by a bit flip: `if y < 0 { -a }` compiles to a branch taken for
+    // half of the random angles (a misprediction each).
+    Real::from_bits(a.to_bits() ^ (u64::from(y < 0.0) << 63))
 }
 
 /// Wraps an angle (rad) into `(-π, π]`.

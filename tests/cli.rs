@@ -206,6 +206,32 @@ fn robot_lists_seven_joints() {
     assert_eq!(locked["dof"], 6);
     assert_eq!(locked["source_dof"], 7);
     assert_eq!(locked["locks"][0]["joint"], 6);
+    assert!(locked["ik_axis"].is_null(), "the axis line is for 5-joint chains");
+}
+
+/// `robot` says how the axis task of a 5-joint chain is solved. UR5 with the last
+/// joint locked: axes 2, 3, 4 are parallel (shoulder, elbow, wrist 1) and the
+/// tool z axis, the virtual roll (numbered 7), meets axis 5: the three-parallel
+/// closed form. With the base joint locked the parallel triple is the chain's
+/// first three axes, a place none of the decompositions takes it: numeric.
+#[test]
+fn robot_reports_the_axis_task_solver_of_five_joint_chains() {
+    let wrist = succeeds(&["robot", "--robot", "ur5", "--lock", "6=0"]);
+    let line = wrist
+        .lines()
+        .find(|l| l.starts_with("ik axis"))
+        .expect("an ik axis line");
+    assert!(
+        line.contains("three parallel axes 2, 3, 4, axes 5 and 7 intersect, closed form")
+            && line.contains("axis 7: the virtual tool roll"),
+        "{line}"
+    );
+    let base = json_of(&["robot", "--robot", "ur5", "--lock", "1=0", "--json"]);
+    assert!(
+        base["ik_axis"].as_str().unwrap().starts_with("numeric"),
+        "{}",
+        base["ik_axis"]
+    );
 }
 
 fn numbers(v: &Value) -> Vec<f64> {
@@ -330,6 +356,12 @@ fn bench_ik_prints_the_documented_keys() {
     assert!((0.0..=1.0).contains(&rate) && rate >= 0.96, "success rate {rate}");
     assert!(summary["median_us"].as_f64().unwrap() <= summary["p90_us"].as_f64().unwrap());
     assert!(summary["mean_searches"].as_f64().unwrap() >= 1.0);
+    assert!(summary["unreachable_median_us"].as_f64().is_some_and(|t| t > 0.0));
+    // Without unreachable queries there is no such median: no line, JSON null.
+    let text = succeeds(&["bench", "ik", "--targets", "20", "--unreachable", "0"]);
+    assert!(!text.contains("unreachable") && !text.contains("NaN"), "{text}");
+    let none = json_of(&["bench", "ik", "--targets", "20", "--unreachable", "0", "--json"]);
+    assert!(none["unreachable_median_us"].is_null(), "{none}");
     let locked = json_of(&[
         "bench",
         "ik",
@@ -397,17 +429,19 @@ fn a_symlinked_output_writes_its_target_and_a_device_is_written_through() {
     assert_eq!(out.status.code(), Some(2));
 }
 
-/// Runs `args` with stdout a pipe whose reader is already gone.
+/// Runs `args` with stdout a stream whose reader is gone before the process
+/// starts (a socket pair, closed at one end: writes fail with EPIPE as on a
+/// pipe, and no race with a child that writes before the reader is dropped).
 fn with_closed_stdout(args: &[&str]) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_dexspace"))
+    let (writer, reader) = std::os::unix::net::UnixStream::pair().unwrap();
+    drop(reader);
+    Command::new(env!("CARGO_BIN_EXE_dexspace"))
         .args(args)
         .env_remove("RUST_BACKTRACE")
-        .stdout(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::from(std::os::fd::OwnedFd::from(writer)))
         .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    drop(child.stdout.take());
-    child.wait_with_output().unwrap()
+        .output()
+        .unwrap()
 }
 
 fn with_full_stdout(args: &[&str]) -> Output {

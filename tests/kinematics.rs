@@ -7,7 +7,8 @@ mod common;
 use common::{deg, random_q};
 use dexspace::fault::{self, LockedJoint};
 use dexspace::kinematics::{
-    Data, forward_kinematics, forward_kinematics_with_jacobian, tool_pose, tool_pose_reference,
+    Data, FkPlan, forward_kinematics, forward_kinematics_with_jacobian, jacobian_from_frames, tool_pose,
+    tool_pose_reference,
 };
 use dexspace::math::{Matrix3, Pose, Real, Vector3};
 use dexspace::model::{Model, builtin};
@@ -233,15 +234,21 @@ fn with_locks_held(dof: usize, locks: &[LockedJoint], free: &[Real]) -> Vec<Real
         .collect()
 }
 
+/// `robot` and one random locked model for every lock set of [`lock_sets`].
+fn healthy_and_locked(robot: &Model, rng: &mut Xoshiro256PlusPlus) -> Vec<Model> {
+    let mut models = vec![robot.clone()];
+    for set in lock_sets(robot.dof()) {
+        let locks = random_locks(robot, &set, rng);
+        models.push(fault::lock(robot, &locks).unwrap());
+    }
+    models
+}
+
 #[test]
 fn jacobian_matches_finite_differences_healthy_and_locked() {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
     for robot in ROBOTS.iter() {
-        let mut models = vec![robot.clone()];
-        for set in lock_sets(robot.dof()) {
-            let locks = random_locks(robot, &set, &mut rng);
-            models.push(fault::lock(robot, &locks).unwrap());
-        }
+        let models = healthy_and_locked(robot, &mut rng);
         for m in &models {
             let mut data = Data::new(m);
             for _ in 0..20 {
@@ -253,6 +260,52 @@ fn jacobian_matches_finite_differences_healthy_and_locked() {
                     m.name(),
                     m.locks().len()
                 );
+            }
+        }
+    }
+}
+
+/// The solver's FK ([`FkPlan`]: inlined sines and cosines, origins sorted by kind) against the slow homogeneous-matrix
+/// FK, its joint frames against the ordinary FK's, and the Jacobian built from its
+/// frames against finite differences, healthy and locked, including angles far
+/// outside the limits.
+#[test]
+fn fast_fk_matches_the_reference_fk_and_its_frames_give_the_jacobian() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(8);
+    for robot in ROBOTS.iter() {
+        let models = healthy_and_locked(robot, &mut rng);
+        for m in &models {
+            let plan = FkPlan::new(m);
+            let mut fast = Data::new(m);
+            let mut plain = Data::new(m);
+            for trial in 0..50 {
+                let mut q = random_q(m, &mut rng);
+                if trial % 5 == 0 {
+                    q.iter_mut().for_each(|v| *v += 40.0 * (rng.random::<Real>() - 0.5));
+                }
+                let pose = plan.forward(&mut fast, &q);
+                let reference = tool_pose_reference(m, &q);
+                let d = pose_distance(&pose, &reference);
+                assert!(d < 1e-12, "{} at {q:?}: fast FK off by {d}", m.name());
+                forward_kinematics(m, &mut plain, &q);
+                for (a, b) in fast.joint_frames.iter().zip(&plain.joint_frames) {
+                    assert!(pose_distance(a, b) < 1e-12, "{}: joint frame off", m.name());
+                }
+                let mut planned = fast.clone();
+                plan.jacobian(&mut planned);
+                jacobian_from_frames(m, &mut fast);
+                assert_eq!(planned.jacobian, fast.jacobian, "{}: the plan's Jacobian", m.name());
+                let fd = finite_difference_jacobian(m, &q, 1e-6);
+                for (i, col) in fd.iter().enumerate() {
+                    for (r, v) in col.iter().enumerate() {
+                        let j = fast.jacobian[(r, i)];
+                        assert!(
+                            (j - v).abs() < 1e-6 * (1.0 + j.abs().max(v.abs())),
+                            "{} column {i} row {r}",
+                            m.name()
+                        );
+                    }
+                }
             }
         }
     }

@@ -3,12 +3,15 @@
 //! map of the same settings).
 
 use super::args::RobotArgs;
-use super::map::{MapArgs, MapSummary, timed_build};
+use super::map::{MapArgs, MapSummary};
+use super::progress::Bar;
 use anyhow::Result;
-use dexspace::dexterity::{self, Audit, DexterityMap, MapSettings};
+use dexspace::dexterity::{self, Audit, BuildProfile, DexterityMap, MapSettings, StageFigures};
 use dexspace::ik::IkMethod;
+use dexspace::model::Model;
 use serde::Serialize;
 use std::process::ExitCode;
+use std::time::Instant;
 
 #[derive(Debug, clap::Args)]
 pub(crate) struct BenchMapCmd {
@@ -34,7 +37,7 @@ impl BenchMapCmd {
     pub(crate) fn run(self) -> Result<ExitCode> {
         let model = self.robot.load()?;
         let settings = self.map.settings_for(&model)?;
-        let (map, seconds) = timed_build(&model, &settings, self.quiet)?;
+        let (map, profile, seconds) = profiled_build(&model, &settings, self.quiet)?;
         let audit = dexterity::audit(&model, &map, &settings, self.audit_cubes, self.audit_restarts)?;
         let decided = Decisions::of(&map);
         // An analytic map is compared with the numerical map of the same settings:
@@ -46,9 +49,9 @@ impl BenchMapCmd {
                 method: IkMethod::Numeric,
                 ..settings.clone()
             };
-            let (numeric, seconds) = timed_build(&model, &numeric_settings, self.quiet)?;
+            let (numeric, profile, seconds) = profiled_build(&model, &numeric_settings, self.quiet)?;
             let audit = dexterity::audit(&model, &numeric, &settings, self.audit_cubes, self.audit_restarts)?;
-            Some(NumericComparison::of(&map, &numeric, seconds, audit))
+            Some(NumericComparison::of(&map, &numeric, seconds, audit, profile))
         } else {
             None
         };
@@ -60,6 +63,7 @@ impl BenchMapCmd {
                 ik_queries_per_second: s.ik_queries as f64 / seconds,
                 decided,
                 audit,
+                stages: profile.stages,
                 numeric,
             };
             outln!("{}", serde_json::to_string(&summary)?);
@@ -79,8 +83,10 @@ impl BenchMapCmd {
                 decided.numeric_reached,
                 decided.numeric_unreached
             );
+            print_stages("stages", &profile.stages);
             self.print_audit("audit", &audit);
             if let Some(n) = &numeric {
+                print_stages("numeric stages", &n.stages);
                 outln!(
                     "numeric map of the same settings: {:.2} s, {} pairs reached; {} reached only by the analytic map \
                      (numeric false-negative rate {:.3} %), {} only by the numeric map (analytic false negatives)",
@@ -105,6 +111,35 @@ impl BenchMapCmd {
             audit.missed,
             self.audit_restarts,
             100.0 * audit.false_negative_rate
+        );
+    }
+}
+
+/// A timed build with its per-stage figures.
+fn profiled_build(model: &Model, settings: &MapSettings, quiet: bool) -> Result<(DexterityMap, BuildProfile, f64)> {
+    let started = Instant::now();
+    let (map, profile) = dexterity::build_profiled(model, settings, &Bar::new(quiet))?;
+    Ok((map, profile, started.elapsed().as_secs_f64()))
+}
+
+/// One line per stage: time, IK effort, pairs reached, iterations per converged query.
+fn print_stages(what: &str, stages: &[StageFigures]) {
+    for s in stages {
+        outln!(
+            "{what}: {:<26} {:>3} rounds {:>7.2} s  {:>8} queries {:>9} searches {:>10} iterations {:>8} rejected \
+             {:>8} analytic  {:>7} reached; iterations per converged query p50 {} p99 {} max {}",
+            s.stage,
+            s.rounds,
+            s.seconds,
+            s.ik_queries,
+            s.ik_searches,
+            s.ik_iterations,
+            s.certificate_rejected,
+            s.analytic_pairs,
+            s.reached,
+            s.converged_iterations_p50,
+            s.converged_iterations_p99,
+            s.converged_iterations_max
         );
     }
 }
@@ -162,10 +197,18 @@ struct NumericComparison {
     decided: Decisions,
     /// The numerical map's audit against the numeric reference.
     audit: Audit,
+    /// Per-stage figures of the numerical build.
+    stages: Vec<StageFigures>,
 }
 
 impl NumericComparison {
-    fn of(analytic: &DexterityMap, numeric: &DexterityMap, seconds: f64, audit: Audit) -> NumericComparison {
+    fn of(
+        analytic: &DexterityMap,
+        numeric: &DexterityMap,
+        seconds: f64,
+        audit: Audit,
+        profile: BuildProfile,
+    ) -> NumericComparison {
         let (mut analytic_only, mut numeric_only) = (0u64, 0u64);
         for n in 0..analytic.len() {
             for (a, b) in analytic.cell_bits(n).iter().zip(numeric.cell_bits(n)) {
@@ -186,6 +229,7 @@ impl NumericComparison {
             },
             decided: Decisions::of(numeric),
             audit,
+            stages: profile.stages,
         }
     }
 }
@@ -199,6 +243,8 @@ struct BenchMapSummary {
     ik_queries_per_second: f64,
     decided: Decisions,
     audit: Audit,
+    /// Per-stage figures of the build (time, IK effort, pairs reached).
+    stages: Vec<StageFigures>,
     /// For an analytic map: the numerical map of the same settings, compared pair by pair.
     numeric: Option<NumericComparison>,
 }

@@ -449,7 +449,8 @@ struct BenchOut {
     mean_searches: f64,
     /// Analytic: solutions per query.
     mean_solutions: f64,
-    unreachable_median_us: f64,
+    /// `None` (JSON null) with `--unreachable 0`.
+    unreachable_median_us: Option<f64>,
     restarts: usize,
 }
 
@@ -595,7 +596,7 @@ impl BenchIkCmd {
             mean_iterations: tally.iterations as f64 / n,
             mean_searches: tally.searches as f64 / n,
             mean_solutions: tally.solutions as f64 / n,
-            unreachable_median_us: percentile(&tally.far_times, 0.5),
+            unreachable_median_us: (!tally.far_times.is_empty()).then(|| percentile(&tally.far_times, 0.5)),
             restarts: options.random_restarts,
         };
         if self.json {
@@ -627,18 +628,18 @@ fn print_bench(s: &BenchOut) {
     outln!("median / p90      {:.2} / {:.2} µs per {what}", s.median_us, s.p90_us);
     if s.method == IkMethod::Analytic {
         outln!("mean solutions    {:.3}", s.mean_solutions);
-        outln!("unreachable query {:.2} µs median", s.unreachable_median_us);
+        if let Some(t) = s.unreachable_median_us {
+            outln!("unreachable query {t:.2} µs median");
+        }
     } else {
         outln!(
             "mean iterations   {:.2}, mean searches {:.3}",
             s.mean_iterations,
             s.mean_searches
         );
-        outln!(
-            "unreachable query {:.1} µs median at {} restarts",
-            s.unreachable_median_us,
-            s.restarts
-        );
+        if let Some(t) = s.unreachable_median_us {
+            outln!("unreachable query {t:.1} µs median at {} restarts", s.restarts);
+        }
     }
 }
 

@@ -2,6 +2,7 @@
 
 use super::args::{RobotArgs, parse_configuration};
 use anyhow::Result;
+use dexspace::ik::analytic::axis::AxisChain;
 use dexspace::ik::analytic::{AnalyticIk, describe_model_axes};
 use dexspace::kinematics::{Data, forward_kinematics};
 use dexspace::math::{Pose, euler_zyx_from_rotation};
@@ -32,6 +33,9 @@ impl RobotCmd {
             outln!("locked     joint {} `{}` at {}", l.number(), l.name(), l.joint_value());
         }
         outln!("ik         {}", ik_structure(&model));
+        if let Some(axis) = axis_task_structure(&model) {
+            outln!("ik axis    {axis}");
+        }
         outln!();
         outln!(
             "{:>3}  {:<12} {:<10} {:>12} {:>12} {:>10}",
@@ -86,9 +90,31 @@ fn ik_structure(model: &Model) -> String {
     }
 }
 
+/// How the axis task (tool z direction, roll free) of a 5-joint chain is solved
+/// by `--ik auto`: analytically on the 6R chain with a virtual roll appended
+/// ([`AxisChain`]), else numerically; `None` for other joint counts.
+fn axis_task_structure(model: &Model) -> Option<String> {
+    if model.dof() != 5 {
+        return None;
+    }
+    // The roll is numbered after the robot file's joints.
+    let roll = model.source_dof() + 1;
+    let solver = AxisChain::new(model).and_then(|chain| {
+        let ik = AnalyticIk::new(chain.model())?;
+        let number = |m: usize| match model.joints().get(m) {
+            Some(j) => j.source_index + 1,
+            None => roll,
+        };
+        let text = ik.classification().describe_with(number);
+        Some(format!("analytic: {text} (axis {roll}: the virtual tool roll)"))
+    });
+    Some(solver.unwrap_or_else(|| "numeric (no analytic decomposition with a virtual roll)".into()))
+}
+
 fn robot_json(model: &Model) -> serde_json::Value {
     json!({
         "ik": ik_structure(model),
+        "ik_axis": axis_task_structure(model),
         "name": model.name(),
         "described": model.source().to_string(),
         "dof": model.dof(),

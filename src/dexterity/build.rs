@@ -6,7 +6,8 @@ use super::driver::Counters;
 use super::header::WorkspaceCounts;
 use super::header::{MapHeader, MapStats, Provenance};
 use super::map::{DexterityMap, MapCell};
-use super::stages::{Builder, State};
+use super::profile::BuildProfile;
+use super::stages::{Builder, PROPAGATION, PROPAGATION_AFTER_BOUNDARY, State};
 use super::{Certificate, MapEffort, MapError, MapSettings, Progress, SEEDS_PER_CUBE, WorkspaceMode};
 use crate::attitude::Task;
 use crate::grid::{GridError, GridKey, NEIGHBOUR_OFFSETS, VoxelGrid};
@@ -17,6 +18,7 @@ use crate::math::{Real, Rotation3};
 use crate::model::Model;
 use crate::workspace;
 use rayon::prelude::*;
+use std::sync::Mutex;
 
 /// The settings a build actually uses: the reference mode searches without the
 /// fast mode's early exits.
@@ -100,6 +102,19 @@ pub fn build(model: &Model, settings: &MapSettings, progress: &dyn Progress) -> 
     let all: Vec<usize> = (0..prepared.attitude_count()).collect();
     let block = prepared.build_block(&all, progress)?;
     prepared.finish(vec![block])
+}
+
+/// [`build`] with the per-stage figures of the build (time, IK effort, pairs
+/// reached, iterations per converged query); the map is the same.
+pub fn build_profiled(
+    model: &Model,
+    settings: &MapSettings,
+    progress: &dyn Progress,
+) -> Result<(DexterityMap, BuildProfile), MapError> {
+    let prepared = Prepared::new(model, settings, progress)?;
+    let all: Vec<usize> = (0..prepared.attitude_count()).collect();
+    let (block, profile) = prepared.build_block_profiled(&all, progress)?;
+    Ok((prepared.finish(vec![block])?, profile))
 }
 
 /// The reached bits of some attitudes in every cube of a [`Prepared`] build.
@@ -211,6 +226,15 @@ impl<'m> Prepared<'m> {
     /// Runs every stage for `attitudes` (increasing, each below
     /// [`Prepared::attitude_count`]) and returns their bits.
     pub fn build_block(&self, attitudes: &[usize], progress: &dyn Progress) -> Result<AttitudeBlock, MapError> {
+        Ok(self.build_block_profiled(attitudes, progress)?.0)
+    }
+
+    /// [`Prepared::build_block`] with the per-stage figures of the block's build.
+    pub fn build_block_profiled(
+        &self,
+        attitudes: &[usize],
+        progress: &dyn Progress,
+    ) -> Result<(AttitudeBlock, BuildProfile), MapError> {
         let n_att = self.attitude_count();
         if attitudes.windows(2).any(|w| w[0] >= w[1]) || attitudes.last().is_some_and(|&a| a >= n_att) {
             return Err(MapError::Settings {
@@ -232,6 +256,7 @@ impl<'m> Prepared<'m> {
                 Task::Pose => Certificate::new(self.model),
                 Task::Position | Task::Axis => None,
             },
+            profile: Mutex::new(BuildProfile::default()),
         };
         let axis = axis_chain(self.model, settings);
         let axis_ik = axis
@@ -240,24 +265,27 @@ impl<'m> Prepared<'m> {
         let analytic = analytic_solver(self.model, settings).or_else(|| axis_ik.map(|a| a.pose_solver().clone()));
         if let Some(ik) = analytic {
             let bits = builder.analytic_pass(&ik)?;
-            return Ok(AttitudeBlock {
+            let block = AttitudeBlock {
                 attitudes: attitudes.to_vec(),
                 bits,
                 stats: builder.counters.stats(),
-            });
+            };
+            return Ok((block, builder.profile.into_inner().unwrap_or_else(|e| e.into_inner())));
         }
         let mut state = State::try_new(self.cubes.len(), attitudes.len(), self.model.dof())?;
         builder.seeded_pass(&self.cubes, &mut state)?;
-        builder.propagate(&mut state)?;
-        if settings.effort.budget().boundary_restarts > 0 {
-            builder.boundary_pass(&mut state)?;
-            builder.propagate(&mut state)?;
+        builder.propagate(PROPAGATION, &mut state)?;
+        let budget = settings.effort.budget();
+        if budget.boundary_restarts > 0 || budget.boundary_seeds > 0 {
+            builder.boundary_pass(&self.cubes, &mut state)?;
+            builder.propagate(PROPAGATION_AFTER_BOUNDARY, &mut state)?;
         }
-        Ok(AttitudeBlock {
+        let block = AttitudeBlock {
             attitudes: attitudes.to_vec(),
             bits: (0..self.cubes.len()).flat_map(|cell| state.bitset(cell)).collect(),
             stats: builder.counters.stats(),
-        })
+        };
+        Ok((block, builder.profile.into_inner().unwrap_or_else(|e| e.into_inner())))
     }
 
     /// Drops the fill's IK effort from the statistics `finish` reports (for every

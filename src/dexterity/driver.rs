@@ -10,14 +10,39 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
 
+/// Bins of the histogram of iterations per converged query: one per iteration
+/// count up to the reference search's limit, the last bin holding every larger count.
+pub(super) const ITERATION_BINS: usize = super::REFERENCE_MAX_ITERATIONS + 1;
+
 /// IK effort over all tasks of a build.
-#[derive(Default)]
 pub(super) struct Counters {
     queries: AtomicU64,
     searches: AtomicU64,
     iterations: AtomicU64,
     analytic: AtomicU64,
     rejected: AtomicU64,
+    converged: [AtomicU64; ITERATION_BINS],
+}
+
+impl Default for Counters {
+    fn default() -> Self {
+        Counters {
+            queries: AtomicU64::new(0),
+            searches: AtomicU64::new(0),
+            iterations: AtomicU64::new(0),
+            analytic: AtomicU64::new(0),
+            rejected: AtomicU64::new(0),
+            converged: std::array::from_fn(|_| AtomicU64::new(0)),
+        }
+    }
+}
+
+/// A snapshot of [`Counters`], to take the effort of one stage as a difference.
+#[derive(Clone)]
+pub(super) struct Snapshot {
+    pub(super) stats: MapStats,
+    /// Converged queries by the iterations they took (all their searches).
+    pub(super) converged: [u64; ITERATION_BINS],
 }
 
 impl Counters {
@@ -27,6 +52,18 @@ impl Counters {
         self.iterations.fetch_add(t.iterations, Ordering::Relaxed);
         self.analytic.fetch_add(t.analytic, Ordering::Relaxed);
         self.rejected.fetch_add(t.rejected, Ordering::Relaxed);
+        for (c, &n) in self.converged.iter().zip(&t.converged) {
+            if n > 0 {
+                c.fetch_add(n, Ordering::Relaxed);
+            }
+        }
+    }
+
+    pub(super) fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            stats: self.stats(),
+            converged: std::array::from_fn(|i| self.converged[i].load(Ordering::Relaxed)),
+        }
     }
 
     pub(super) fn stats(&self) -> MapStats {
@@ -41,7 +78,6 @@ impl Counters {
 }
 
 /// IK effort of one task, added to the shared [`Counters`] once at its end.
-#[derive(Default)]
 pub(super) struct Tally {
     queries: u64,
     searches: u64,
@@ -50,6 +86,20 @@ pub(super) struct Tally {
     pub(super) analytic: u64,
     /// Pairs rejected by the certificate.
     pub(super) rejected: u64,
+    converged: [u64; ITERATION_BINS],
+}
+
+impl Default for Tally {
+    fn default() -> Self {
+        Tally {
+            queries: 0,
+            searches: 0,
+            iterations: 0,
+            analytic: 0,
+            rejected: 0,
+            converged: [0; ITERATION_BINS],
+        }
+    }
 }
 
 impl Tally {
@@ -57,6 +107,9 @@ impl Tally {
         self.queries += 1;
         self.searches += sol.searches as u64;
         self.iterations += sol.iterations as u64;
+        if sol.converged {
+            self.converged[sol.iterations.min(ITERATION_BINS - 1)] += 1;
+        }
     }
 }
 

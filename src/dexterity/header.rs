@@ -90,6 +90,7 @@ pub(crate) struct Provenance {
 impl Provenance {
     /// The provenance of a map built from `model` with `settings`.
     pub(crate) fn of(model: &Model, settings: &MapSettings) -> Provenance {
+        let ik = super::build::decided_by(model, settings);
         Provenance {
             tool_version: env!("CARGO_PKG_VERSION").to_string(),
             robot: model.name().to_string(),
@@ -100,11 +101,11 @@ impl Provenance {
             workspace: settings.workspace,
             seed: settings.seed,
             effort: settings.effort,
-            budget: settings.effort.budget(),
+            budget: settings.effort.recorded_budget(ik),
             position_tolerance: settings.ik.position_tolerance,
             orientation_tolerance: settings.ik.orientation_tolerance,
             max_iterations: settings.ik.max_iterations,
-            ik: super::build::decided_by(model, settings),
+            ik,
         }
     }
 

@@ -14,8 +14,13 @@
 //! 2. **propagation** — an attitude reached in a cube seeds the same attitude in
 //!    each neighbouring cube where it is not yet reached (continuation across a
 //!    1-cube step converges in a few iterations); repeated until nothing changes;
-//! 3. **boundary restarts** — queries still unreached next to a cube that reaches
-//!    the same attitude get extra random restarts, then propagation runs again.
+//!    Every neighbour that reaches the attitude is tried ([`FAST_NEIGHBOUR_TRIES`]):
+//!    a neighbour's solution may lie on an IK branch that ends before the cube;
+//! 3. **boundary seeds** — queries still unreached next to several cubes that reach
+//!    the same attitude ([`FAST_BOUNDARY_MIN_NEIGHBOURS`]) get the cube's other
+//!    Monte Carlo seeds ([`FAST_BOUNDARY_SEEDS`], other branches), then propagation
+//!    runs again. The figures each budget comes from are at its constant;
+//!    `dexspace bench map` shows them per stage.
 //!
 //! Every pass reads only the state left by the previous pass and every query's
 //! generator is seeded from `(seed, cube, attitude)`, so the map is identical for
@@ -45,15 +50,17 @@ mod driver;
 mod fill;
 pub mod header;
 pub mod map;
+pub mod profile;
 pub mod shard;
 mod stages;
 
 pub use audit::{Audit, audit};
-pub use build::{AttitudeBlock, Prepared, build, decided_by};
+pub use build::{AttitudeBlock, Prepared, build, build_profiled, decided_by};
 pub use certificate::Certificate;
 pub use fill::interior_holes;
 pub use header::{MapHeader, MapStats, WorkspaceCounts};
 pub use map::{DexterityMap, MapCell};
+pub use profile::{BuildProfile, StageFigures};
 
 use crate::attitude::{AttitudeError, AttitudeSet, Task};
 use crate::grid::{GridError, VoxelSize};
@@ -73,6 +80,11 @@ pub const MAP_FORMAT_VERSION: u32 = 4;
 pub const SEEDS_PER_CUBE: usize = 16;
 
 /// IK iterations per search of the fast mode (see [`MapSettings::default_ik`]).
+/// Also the propagation searches' limit: it sits near the 99th percentile of their
+/// converged searches (23 iterations on the joint-4 map, l = 1 m, Δ = 72°; the
+/// largest 30), and capping them at 23 saved 0.05 % of propagation iterations (the
+/// failing searches end on the stall and progress checks, 9.5 iterations on
+/// average) while losing 23 reachable pairs, so propagation keeps this limit.
 pub const FAST_MAX_ITERATIONS: usize = 30;
 /// Stalled iterations after which a fast-mode search gives up.
 pub const FAST_STALL_ITERATIONS: usize = 4;
@@ -106,24 +118,89 @@ pub struct MapBudget {
     pub neighbour_tries: usize,
     /// Random restarts per unreached query next to a cube that reaches its attitude.
     pub boundary_restarts: usize,
+    /// Monte Carlo seeds of the query's own cube tried after the seeded pass's
+    /// (next nearest in tool orientation) per unreached query next to a cube that
+    /// reaches its attitude. Not written when 0 (maps before the re-budget).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub boundary_seeds: usize,
+    /// Neighbouring cubes reaching the attitude that a query needs for the boundary
+    /// stage (0 or 1: one). Not written when 0.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub boundary_min_neighbours: usize,
 }
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
+}
+
+/// Monte Carlo seeds per query of the fast seeded pass.
+pub const FAST_SAMPLE_SEEDS: usize = 2;
+/// Neighbour solutions the fast propagation tries per query: every neighbour
+/// (26) that reaches the attitude. Measured on the joint-4 map (`bench map --lock
+/// 4=75 --ik numeric`, l = 1 m, Δ = 72°): 6 tries left 1063 of the 159 224
+/// reachable pairs unreached (0.67 %), 26 left 303, for 46 % more propagation queries
+/// (1.04 M → 1.52 M); the misses sit next to 10–11 reached neighbours (all 1063 of
+/// them next to at least one; 927 at the workspace's edge; 52 within 5° of a joint
+/// limit), on an IK branch only some of their solutions continue to. On the joint-6
+/// map (`--lock 6=149`) the unreached reachable pairs after propagation went from
+/// 71 to 6 of 330 106.
+pub const FAST_NEIGHBOUR_TRIES: usize = 26;
+/// Monte Carlo seeds of the boundary stage: the cube's remaining seeds. Measured on
+/// the joint-4 map: after full propagation, the cube's other 14 seeds reach 250
+/// more pairs (303 → 61 unreached after the last propagation), where 3 random
+/// restarts reached 12 (with 6 neighbour tries 58, for 13 % of the build's time),
+/// so the random restarts went; 6 seeds left 124 unreached. The price: the stage
+/// makes 1.6 M searches on the joint-4 map and 0.9 M on the joint-6 map (with
+/// [`FAST_BOUNDARY_MIN_NEIGHBOURS`]), where it reaches only 5 pairs (6 → 1
+/// unreached): almost every query it makes is unreachable and passes the certificates.
+pub const FAST_BOUNDARY_SEEDS: usize = SEEDS_PER_CUBE - FAST_SAMPLE_SEEDS;
+/// Neighbouring cubes reaching the attitude that a fast boundary query needs: every
+/// one of the 1063 reachable pairs the joint-4 map missed before the re-budget had
+/// at least 6 (most 10–13). Measured: 6 instead of 1 cuts the boundary stage's
+/// queries by 19 % on the joint-4 map (2.00 M → 1.61 M) and 45 % on the joint-6 map
+/// (1.62 M → 0.90 M), with the same pairs reached (61 and 1 missed).
+pub const FAST_BOUNDARY_MIN_NEIGHBOURS: usize = 6;
+/// The fast budget before the re-budget of issue 11 (6 neighbour tries, 3 boundary
+/// restarts, no boundary seeds): what the header of an analytic map records, so
+/// that analytic maps, which run no numerical stage, stay byte-identical.
+pub(crate) const FORMAT_4_FAST_BUDGET: MapBudget = MapBudget {
+    sample_seeds: FAST_SAMPLE_SEEDS,
+    first_pass_restarts: 0,
+    neighbour_tries: 6,
+    boundary_restarts: 3,
+    boundary_seeds: 0,
+    boundary_min_neighbours: 0,
+};
 
 impl MapEffort {
     /// The budget of this effort level.
     pub fn budget(self) -> MapBudget {
         match self {
             MapEffort::Fast => MapBudget {
-                sample_seeds: 2,
+                sample_seeds: FAST_SAMPLE_SEEDS,
                 first_pass_restarts: 0,
-                neighbour_tries: 6,
-                boundary_restarts: 3,
+                neighbour_tries: FAST_NEIGHBOUR_TRIES,
+                boundary_restarts: 0,
+                boundary_seeds: FAST_BOUNDARY_SEEDS,
+                boundary_min_neighbours: FAST_BOUNDARY_MIN_NEIGHBOURS,
             },
             MapEffort::Exhaustive => MapBudget {
                 sample_seeds: SEEDS_PER_CUBE,
                 first_pass_restarts: 100,
                 neighbour_tries: 26,
                 boundary_restarts: 0,
+                boundary_seeds: 0,
+                boundary_min_neighbours: 0,
             },
+        }
+    }
+
+    /// The budget a map's header records: [`MapEffort::budget`], but for a map the
+    /// analytic solver decides, the fast budget of format 4 ([`FORMAT_4_FAST_BUDGET`]).
+    pub(crate) fn recorded_budget(self, decided_by: IkMethod) -> MapBudget {
+        match (self, decided_by) {
+            (MapEffort::Fast, IkMethod::Analytic) => FORMAT_4_FAST_BUDGET,
+            _ => self.budget(),
         }
     }
 }

@@ -5,12 +5,15 @@
 
 use super::build::CubeSeeds;
 use super::driver::{Counters, Query, run_stage};
+use super::profile::BuildProfile;
 use super::{BOUNDARY_SALT, Certificate, MapError, MapSettings, Progress, SEEDS_PER_CUBE, mix};
 use crate::attitude::Task;
 use crate::ik::IkOptions;
 use crate::ik::analytic::AnalyticIk;
 use crate::math::{Pose, Real, Rotation3, Translation3, Vector3};
 use crate::model::Model;
+use std::sync::Mutex;
+use std::time::Instant;
 
 /// Mutable build state: per (cell, attitude) reach flag, solution, tries.
 pub(super) struct State {
@@ -90,6 +93,13 @@ impl State {
     }
 }
 
+/// Profile names of the stages.
+pub(super) const SEEDED: &str = "seeded";
+pub(super) const PROPAGATION: &str = "propagation";
+pub(super) const BOUNDARY: &str = "boundary";
+pub(super) const PROPAGATION_AFTER_BOUNDARY: &str = "propagation after boundary";
+pub(super) const ANALYTIC: &str = "analytic";
+
 /// An update found by one pass for one cell: (attitude, solution).
 type Updates = Vec<(usize, Vec<Real>)>;
 
@@ -108,6 +118,8 @@ pub(super) struct Builder<'a> {
     pub(super) progress: &'a dyn Progress,
     /// The unreachability certificate of the numerical stages, if the chain has one.
     pub(super) certificate: Option<Certificate>,
+    /// Per-stage figures of this block's build.
+    pub(super) profile: Mutex<BuildProfile>,
 }
 
 impl Builder<'_> {
@@ -139,14 +151,17 @@ impl Builder<'_> {
         }
     }
 
-    /// [`run_stage`] over the cells of the block.
-    fn stage<S, T, I, F>(&self, name: &str, scratch: I, task: F) -> Result<Vec<T>, MapError>
+    /// [`run_stage`] over the cells of the block, shown as `name`, its time and IK
+    /// effort counted to `stage` in the profile.
+    fn stage<S, T, I, F>(&self, stage: &str, name: &str, scratch: I, task: F) -> Result<Vec<T>, MapError>
     where
         T: Send,
         I: Fn() -> S + Sync + Send,
         F: Fn(&mut Query<'_, '_>, &mut S, usize) -> T + Sync + Send,
     {
-        run_stage(
+        let before = self.counters.snapshot();
+        let started = Instant::now();
+        let out = run_stage(
             self.model,
             &self.counters,
             self.progress,
@@ -154,7 +169,24 @@ impl Builder<'_> {
             self.cells(),
             scratch,
             task,
-        )
+        )?;
+        let seconds = started.elapsed().as_secs_f64();
+        self.lock_profile()
+            .add_round(stage, seconds, &before, &self.counters.snapshot());
+        Ok(out)
+    }
+
+    fn lock_profile(&self) -> std::sync::MutexGuard<'_, BuildProfile> {
+        // Only the thread driving the stages touches the profile: never poisoned
+        // by a panicking worker, but a poisoned lock still holds valid figures.
+        self.profile.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Applies a stage's updates and counts them to `stage`.
+    fn apply(&self, stage: &str, state: &mut State, updates: Vec<Updates>) -> usize {
+        let n = state.apply(updates);
+        self.lock_profile().add_reached(stage, n as u64);
+        n
     }
 
     /// Pass 1: per query, the cube's Monte Carlo seeds nearest in tool orientation,
@@ -163,50 +195,42 @@ impl Builder<'_> {
         let budget = self.settings.effort.budget();
         let options = self.options(budget.first_pass_restarts);
         let dof = self.model.dof();
-        let axis = self.settings.attitudes.task() == Task::Axis;
-        let updates = self.stage("seeded IK pass", Vec::<(Real, usize)>::new, |query, order, cell| {
-            let cube = &cubes[cell];
-            let mut updates = Updates::new();
-            for a in 0..self.attitudes() {
-                let target = self.target(cell, a);
-                if !self.admits(&target) {
-                    query.tally.rejected += 1;
-                    continue;
+        let updates = self.stage(
+            SEEDED,
+            "seeded IK pass",
+            Vec::<(Real, usize)>::new,
+            |query, order, cell| {
+                let cube = &cubes[cell];
+                let mut updates = Updates::new();
+                for a in 0..self.attitudes() {
+                    let target = self.target(cell, a);
+                    if !self.admits(&target) {
+                        query.tally.rejected += 1;
+                        continue;
+                    }
+                    self.closest_seeds(cube, a, order);
+                    // Seeds on the stack: no allocation per query.
+                    let mut seeds: [&[Real]; SEEDS_PER_CUBE] = [&[]; SEEDS_PER_CUBE];
+                    let count = budget.sample_seeds.min(order.len());
+                    for (slot, &(_, i)) in seeds.iter_mut().zip(order.iter().take(count)) {
+                        *slot = &cube.configs[i * dof..(i + 1) * dof];
+                    }
+                    let stream = self.stream(0, cell, a);
+                    let sol = query.solve(&target, &seeds[..count], &options, stream);
+                    if sol.converged {
+                        updates.push((a, sol.q));
+                    }
                 }
-                order.clear();
-                let ra = self.rotations[self.block[a]].matrix();
-                for (i, r) in cube.rotations.iter().enumerate() {
-                    // Larger trace of Raᵀ·R = smaller rotation angle; the axis task
-                    // compares only the z axes (the roll is free).
-                    let closeness = if axis {
-                        ra.column(2).dot(&r.matrix().column(2))
-                    } else {
-                        ra.component_mul(r.matrix()).sum()
-                    };
-                    order.push((-closeness, i));
-                }
-                order.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
-                // Seeds on the stack: no allocation per query.
-                let mut seeds: [&[Real]; SEEDS_PER_CUBE] = [&[]; SEEDS_PER_CUBE];
-                let count = budget.sample_seeds.min(order.len());
-                for (slot, &(_, i)) in seeds.iter_mut().zip(order.iter().take(count)) {
-                    *slot = &cube.configs[i * dof..(i + 1) * dof];
-                }
-                let stream = self.stream(0, cell, a);
-                let sol = query.solve(&target, &seeds[..count], &options, stream);
-                if sol.converged {
-                    updates.push((a, sol.q));
-                }
-            }
-            updates
-        })?;
-        state.apply(updates);
+                updates
+            },
+        )?;
+        self.apply(SEEDED, state, updates);
         Ok(())
     }
 
     /// Continuation: attitudes reached in a cube (freshly, in the last pass) seed
     /// the same attitude in neighbouring cubes; repeated until no query changes.
-    pub(super) fn propagate(&self, state: &mut State) -> Result<(), MapError> {
+    pub(super) fn propagate(&self, stage: &str, state: &mut State) -> Result<(), MapError> {
         let n_att = self.attitudes();
         let dof = self.model.dof();
         let options = self.options(0);
@@ -214,7 +238,8 @@ impl Builder<'_> {
         for round in 1.. {
             let st = &*state;
             let results = self.stage(
-                &format!("propagation {round}"),
+                stage,
+                &format!("{stage} {round}"),
                 || vec![0.0; dof],
                 |query, seed, cell| {
                     let mut updates = Updates::new();
@@ -262,23 +287,30 @@ impl Builder<'_> {
                 }
                 updates.push(u);
             }
-            if state.apply(updates) == 0 {
+            if self.apply(stage, state, updates) == 0 {
                 return Ok(());
             }
         }
         Ok(())
     }
 
-    /// Random restarts for queries still unreached next to a cube that reaches
-    /// the same attitude (each query at most once).
-    pub(super) fn boundary_pass(&self, state: &mut State) -> Result<(), MapError> {
+    /// Queries still unreached next to at least `boundary_min_neighbours` cubes that
+    /// reach the same attitude (each query at most once): the cube's Monte Carlo
+    /// seeds after the seeded pass's, nearest
+    /// in tool orientation first, one search each, then random restarts.
+    pub(super) fn boundary_pass(&self, cubes: &[CubeSeeds], state: &mut State) -> Result<(), MapError> {
         let n_att = self.attitudes();
-        let options = self.options(self.settings.effort.budget().boundary_restarts);
+        let budget = self.settings.effort.budget();
+        let seed_options = self.options(0);
+        let restart_options = self.options(budget.boundary_restarts);
+        let min_neighbours = budget.boundary_min_neighbours.max(1);
+        let dof = self.model.dof();
         let st = &*state;
         let results = self.stage(
-            "boundary restarts",
-            || (),
-            |query, _, cell| {
+            BOUNDARY,
+            "boundary seeds and restarts",
+            Vec::<(Real, usize)>::new,
+            |query, order, cell| {
                 let mut updates = Updates::new();
                 let mut tried = Vec::new();
                 for a in 0..n_att {
@@ -286,10 +318,11 @@ impl Builder<'_> {
                     if st.reached[idx] || st.boundary_done[idx] {
                         continue;
                     }
-                    if !self.neighbours[cell]
+                    let reached_neighbours = self.neighbours[cell]
                         .iter()
-                        .any(|&m| st.reached[m as usize * n_att + a])
-                    {
+                        .filter(|&&m| st.reached[m as usize * n_att + a])
+                        .count();
+                    if reached_neighbours < min_neighbours {
                         continue;
                     }
                     let target = self.target(cell, a);
@@ -298,9 +331,23 @@ impl Builder<'_> {
                     }
                     tried.push(a);
                     let stream = self.stream(BOUNDARY_SALT, cell, a);
-                    let sol = query.solve(&target, &[], &options, stream);
-                    if sol.converged {
-                        updates.push((a, sol.q));
+                    self.closest_seeds(&cubes[cell], a, order);
+                    let cube = &cubes[cell];
+                    let mut found = None;
+                    for &(_, i) in order.iter().skip(budget.sample_seeds).take(budget.boundary_seeds) {
+                        let seed = &cube.configs[i * dof..(i + 1) * dof];
+                        let sol = query.solve(&target, &[seed], &seed_options, stream);
+                        if sol.converged {
+                            found = Some(sol.q);
+                            break;
+                        }
+                    }
+                    if found.is_none() && budget.boundary_restarts > 0 {
+                        let sol = query.solve(&target, &[], &restart_options, stream);
+                        found = sol.converged.then_some(sol.q);
+                    }
+                    if let Some(q) = found {
+                        updates.push((a, q));
                     }
                 }
                 (updates, tried)
@@ -313,8 +360,26 @@ impl Builder<'_> {
             }
             updates.push(u);
         }
-        state.apply(updates);
+        self.apply(BOUNDARY, state, updates);
         Ok(())
+    }
+
+    /// `cube`'s Monte Carlo seeds into `order` as (−closeness, seed index), nearest
+    /// in tool orientation to local attitude `a` first: a larger trace of Raᵀ·R is a
+    /// smaller rotation angle; the axis task compares only the z axes (the roll is free).
+    fn closest_seeds(&self, cube: &CubeSeeds, a: usize, order: &mut Vec<(Real, usize)>) {
+        let axis = self.settings.attitudes.task() == Task::Axis;
+        order.clear();
+        let ra = self.rotations[self.block[a]].matrix();
+        for (i, r) in cube.rotations.iter().enumerate() {
+            let closeness = if axis {
+                ra.column(2).dot(&r.matrix().column(2))
+            } else {
+                ra.component_mul(r.matrix()).sum()
+            };
+            order.push((-closeness, i));
+        }
+        order.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
     }
 
     /// Whether the certificate (if any) lets `target` through to the IK searches.
@@ -334,6 +399,7 @@ impl Builder<'_> {
         let n_att = self.attitudes();
         let words = n_att.div_ceil(64);
         let per_cell = self.stage(
+            ANALYTIC,
             "analytic IK",
             || (),
             |query, _, cell| {

@@ -18,20 +18,17 @@
 //! the roll is free and a 5-joint arm has a square system.
 //!
 //! Success is sharp: position error ≤ `position_tolerance` (m) and orientation
-//! error ≤ `orientation_tolerance` (rad), re-checked by an independent FK call on
-//! the returned, within-limits `q`. Not converging is a result
+//! error ≤ `orientation_tolerance` (rad), re-checked with the exact errors at the
+//! FK of the returned, within-limits `q` (not the loop's approximate residual). Not converging is a result
 //! ([`IkSolution::converged`] is false), not an error.
 
 use super::axis::{axis_angle, axis_error, project_axis_rows};
-use crate::kinematics::{
-    Data, Jacobian, forward_kinematics, forward_kinematics_with_jacobian, jacobian_from_frames, tool_pose,
-};
+use crate::kinematics::{Data, FkPlan, Jacobian};
 use crate::math::{Matrix3, Pose, Real, Vector3, Vector6, orientation_error};
-use crate::model::{JointKind, Model};
+use crate::model::Model;
 use rand::Rng;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
-use std::f64::consts::TAU;
 
 /// Which components of the pose error the solver drives to zero.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -164,10 +161,18 @@ pub enum IkError {
 #[derive(Debug, Clone)]
 pub struct IkSolver<'m> {
     model: &'m Model,
+    /// The model's FK in its cheapest form, built once (boxed: it holds two
+    /// poses, and the solver sits in enums next to smaller solvers).
+    plan: Box<FkPlan>,
     /// Options checked once by [`IkSolver::with_options`] (defaults for [`IkSolver::new`]).
     options: IkOptions,
-    current: Data,
-    candidate: Data,
+    /// FK scratch of the current point (`data[current]`, always the FK of `q`) and
+    /// of the candidate (`data[1 − current]`); accepting a step flips `current`.
+    data: [Data; 2],
+    current: usize,
+    /// Per joint `(lower, upper, middle)` of the limits and whether it is revolute,
+    /// packed for [`project`] and the active set.
+    bounds: Vec<Bounds>,
     q: Vec<Real>,
     q_new: Vec<Real>,
     best_q: Vec<Real>,
@@ -177,6 +182,9 @@ pub struct IkSolver<'m> {
     projected: Jacobian,
     /// `J Jᵀ` of the current Jacobian, reused while steps are rejected.
     normal: Normal,
+    /// The largest diagonal entry of `J Jᵀ` at the start of the search (m² or
+    /// rad²): the unit of the damping.
+    diagonal_scale: Real,
 }
 
 /// Pose error of one evaluation.
@@ -194,15 +202,18 @@ impl<'m> IkSolver<'m> {
         let n = model.dof();
         IkSolver {
             model,
+            plan: Box::new(FkPlan::new(model)),
             options: IkOptions::default(),
-            current: Data::new(model),
-            candidate: Data::new(model),
+            data: [Data::new(model), Data::new(model)],
+            current: 0,
+            bounds: model.joints().iter().map(Bounds::of).collect(),
             q: vec![0.0; n],
             q_new: vec![0.0; n],
             best_q: vec![0.0; n],
             dq: vec![0.0; n],
             projected: Jacobian::zeros(n),
             normal: Normal::default(),
+            diagonal_scale: 1.0,
         }
     }
 
@@ -289,6 +300,7 @@ impl<'m> IkSolver<'m> {
         let mut iterations = 0;
         let mut searches = 0;
         let mut best: Option<Residual> = None;
+        let mut best_pose = Pose::identity();
         // At least one search, so the answer never is a stale or unset `best_q`.
         let total = (seeds.len() + options.random_restarts).max(1);
         for s in 0..total {
@@ -304,17 +316,26 @@ impl<'m> IkSolver<'m> {
             if best.is_none_or(|b| res.energy < b.energy) {
                 best = Some(res);
                 self.best_q.copy_from_slice(&self.q);
+                best_pose = self.data[self.current].tool;
             }
             if self.meets(&res, options) {
                 break;
             }
         }
-        Ok(self.verified(target, options, iterations, searches))
+        Ok(self.verified(target, &best_pose, options, iterations, searches))
     }
 
-    /// The answer at `best_q`, re-checked by an independent FK call.
-    fn verified(&self, target: &Pose, options: &IkOptions, iterations: usize, searches: usize) -> IkSolution {
-        let pose = tool_pose(self.model, &self.best_q);
+    /// The answer at `best_q`, re-checked from `pose`, the FK there (the search
+    /// evaluated it at that very vector: `data[current]` always holds the FK of
+    /// `self.q`), with the exact errors, not the loop's approximate residual.
+    fn verified(
+        &self,
+        target: &Pose,
+        pose: &Pose,
+        options: &IkOptions,
+        iterations: usize,
+        searches: usize,
+    ) -> IkSolution {
         let position_error = (target.translation.vector - pose.translation.vector).norm();
         let orientation_error = match options.mask {
             TaskMask::Axis => axis_angle(
@@ -348,20 +369,32 @@ impl<'m> IkSolver<'m> {
         r.position <= o.position_tolerance && (o.mask == TaskMask::Position || r.orientation <= o.orientation_tolerance)
     }
 
-    /// FK, Jacobian (projected for the axis task) and residual at `self.q`, into `self.current`.
+    /// FK, Jacobian (projected for the axis task) and residual at `self.q`, into `data[current]`.
     fn evaluate_current(&mut self, target: &Pose, mask: TaskMask) -> Residual {
-        let tool = forward_kinematics_with_jacobian(self.model, &mut self.current, &self.q);
+        let current = &mut self.data[self.current];
+        let tool = self.plan.forward(current, &self.q);
+        self.plan.jacobian(current);
         if mask == TaskMask::Axis {
-            project_axis_rows(&self.current.jacobian, &tool, &mut self.projected);
+            project_axis_rows(&current.jacobian, &tool, &mut self.projected);
         }
         self.normal.valid = false;
         residual(target, &tool, mask)
     }
 
     /// One LM search from `self.q`; leaves the best point in `self.q`.
+    ///
+    /// The damping follows Nielsen's rule (Madsen, Nielsen & Tingleff, "Methods for
+    /// non-linear least squares problems", 2004, §3.2): it starts at
+    /// [`INITIAL_DAMPING`] times the largest diagonal entry of `J Jᵀ`, so the first
+    /// steps are scaled to the arm's size, and moves with the gain ratio ρ (actual
+    /// over predicted decrease of `½|e|²`): an accepted step multiplies λ by
+    /// `max(1/3, 1 − (2ρ − 1)³)`, a rejected one by ν, which doubles while steps are
+    /// rejected.
     fn search(&mut self, target: &Pose, o: &IkOptions) -> (Residual, usize) {
         let mut res = self.evaluate_current(target, o.mask);
-        let mut lambda: Real = 1e-3;
+        let mut lambda = INITIAL_DAMPING * self.largest_normal_diagonal(o.mask);
+        // `diagonal_scale` is at least `Real::EPSILON`: λ starts positive.
+        let mut nu = NIELSEN_GROWTH;
         let mut stalled = 0;
         let mut iterations = 0;
         let mut window_start = res.energy;
@@ -377,20 +410,34 @@ impl<'m> IkSolver<'m> {
             }
             iterations += 1;
             let Some(largest) = self.active_set_step(&res.e, lambda, o.mask) else {
-                lambda *= 10.0;
+                lambda = lambda.max(Real::MIN_POSITIVE) * nu;
+                nu *= 2.0;
                 continue;
             };
-            let res_new = self.evaluate_candidate(target, o, largest);
+            let scale = if largest > o.max_step {
+                o.max_step / largest
+            } else {
+                1.0
+            };
+            let res_new = self.evaluate_candidate(target, o.mask, scale);
             if res_new.energy < res.energy {
-                let gain = (res.energy - res_new.energy) / res.energy.max(Real::MIN_POSITIVE);
-                stalled = if gain < 1e-3 { stalled + 1 } else { 0 };
+                let decrease = res.energy - res_new.energy;
+                stalled = if decrease < STALL_GAIN * res.energy {
+                    stalled + 1
+                } else {
+                    0
+                };
+                let predicted = self.normal.predicted_decrease(&res.e, lambda, scale);
+                let t = 2.0 * (decrease / predicted.max(Real::MIN_POSITIVE)) - 1.0;
+                lambda *= (1.0 - t * t * t).max(NIELSEN_SHRINK_LIMIT);
+                nu = NIELSEN_GROWTH;
                 self.accept_candidate(o.mask);
                 res = res_new;
-                lambda = (lambda * 0.1).max(1e-12);
             } else {
                 stalled += 1;
-                lambda *= 10.0;
-                if lambda > 1e8 {
+                lambda *= nu;
+                nu *= 2.0;
+                if lambda > MAX_DAMPING * self.diagonal_scale {
                     break;
                 }
             }
@@ -401,6 +448,24 @@ impl<'m> IkSolver<'m> {
         (res, iterations)
     }
 
+    /// The largest diagonal entry of `J Jᵀ` over the mask's rows at the current
+    /// point, at least `Real::EPSILON`; kept as the scale of [`MAX_DAMPING`].
+    fn largest_normal_diagonal(&mut self, mask: TaskMask) -> Real {
+        let (jacobian, rows) = match mask {
+            TaskMask::Full => (&self.data[self.current].jacobian, 6),
+            TaskMask::Axis => (&self.projected, 5),
+            TaskMask::Position => (&self.data[self.current].jacobian, 3),
+        };
+        let mut d = [0.0 as Real; 6];
+        for col in jacobian.as_slice().chunks_exact(6) {
+            for r in 0..rows {
+                d[r] += col[r] * col[r];
+            }
+        }
+        self.diagonal_scale = d.iter().fold(Real::EPSILON, |m: Real, v| m.max(*v));
+        self.diagonal_scale
+    }
+
     /// The damped step into `self.dq` with an active set: joints resting on a limit
     /// that the step would push further out are left out of the solve, so the other
     /// joints take up the motion instead of the clamp bending the step. Returns the
@@ -409,18 +474,12 @@ impl<'m> IkSolver<'m> {
         let jacobian = if mask == TaskMask::Axis {
             &self.projected
         } else {
-            &self.current.jacobian
+            &self.data[self.current].jacobian
         };
         let largest = self.normal.step(jacobian, e, lambda, mask, 0, &mut self.dq)?;
         let mut blocked: u64 = 0;
-        for (k, (jt, (&qk, &dk))) in self
-            .model
-            .joints()
-            .iter()
-            .zip(self.q.iter().zip(self.dq.iter()))
-            .enumerate()
-        {
-            if k < 64 && ((qk <= jt.limits.lower && dk < 0.0) || (qk >= jt.limits.upper && dk > 0.0)) {
+        for (k, (b, (&qk, &dk))) in self.bounds.iter().zip(self.q.iter().zip(self.dq.iter())).enumerate() {
+            if k < 64 && ((qk <= b.lower && dk < 0.0) || (qk >= b.upper && dk > 0.0)) {
                 blocked |= 1 << k;
             }
         }
@@ -430,29 +489,25 @@ impl<'m> IkSolver<'m> {
         self.normal.step(jacobian, e, lambda, mask, blocked, &mut self.dq)
     }
 
-    /// `q_new = project(q + s·dq)` with `s` keeping the largest change within
-    /// `max_step`; FK (no Jacobian: only an accepted step needs it) and residual there.
-    fn evaluate_candidate(&mut self, target: &Pose, o: &IkOptions, largest: Real) -> Residual {
-        let scale = if largest > o.max_step {
-            o.max_step / largest
-        } else {
-            1.0
-        };
+    /// `q_new = project(q + scale·dq)` (`scale` keeps the largest change within
+    /// `max_step`); FK (no Jacobian: only an accepted step needs it) and residual there.
+    fn evaluate_candidate(&mut self, target: &Pose, mask: TaskMask, scale: Real) -> Residual {
         for k in 0..self.dq.len() {
             self.q_new[k] = self.q[k] + scale * self.dq[k];
         }
-        project(self.model, &mut self.q_new);
-        let tool_new = forward_kinematics(self.model, &mut self.candidate, &self.q_new);
-        residual(target, &tool_new, o.mask)
+        project_within(&self.bounds, &mut self.q_new);
+        let tool_new = self.plan.forward(&mut self.data[1 - self.current], &self.q_new);
+        residual(target, &tool_new, mask)
     }
 
     /// Makes the candidate the current point and computes its Jacobian.
     fn accept_candidate(&mut self, mask: TaskMask) {
-        std::mem::swap(&mut self.current, &mut self.candidate);
+        self.current = 1 - self.current;
         std::mem::swap(&mut self.q, &mut self.q_new);
-        jacobian_from_frames(self.model, &mut self.current);
+        let current = &mut self.data[self.current];
+        self.plan.jacobian(current);
         if mask == TaskMask::Axis {
-            project_axis_rows(&self.current.jacobian, &self.current.tool, &mut self.projected);
+            project_axis_rows(&current.jacobian, &current.tool, &mut self.projected);
         }
         self.normal.valid = false;
     }
@@ -465,7 +520,7 @@ impl<'m> IkSolver<'m> {
     }
 
     fn project_q(&mut self) {
-        project(self.model, &mut self.q);
+        project_within(&self.bounds, &mut self.q);
     }
 }
 
@@ -497,55 +552,44 @@ fn check_query(target: &Pose, seeds: &[&[Real]], n: usize) -> Result<(), IkError
     Ok(())
 }
 
-/// Distance (rad) from the middle of a joint's limits within which [`project`]
-/// wraps by zero turns without dividing: `NO_WRAP / TAU` ≈ 0.4995 < ½ even after
-/// rounding.
-const NO_WRAP: Real = 0.999 * std::f64::consts::PI;
+/// `1 + trace(R)` (= 4 cos²(θ/2)) above which the iteration's orientation error
+/// divides by its square root; below it (θ beyond about 161°) it takes the exact
+/// angle and axis.
+const HALF_ANGLE_MIN_TRACE: Real = 0.1;
 
-/// Wraps revolute joints by 2π towards the middle of their limits, then clamps.
+/// `|e|` below which the angle is recovered from `|e| = 2 sin(θ/2)` by the series of
+/// `asin` (the first dropped term, `5x⁷/112`, is below 1e-22 relative).
+const SERIES_HALF_CHORD: Real = 1e-3;
+
+/// The orientation error of the iteration loop: `e = 2 sin(θ/2)·axis` of the
+/// rotation `target · currentᵀ` (world frame; the vector part of its unit quaternion,
+/// doubled), and the angle θ (rad). From the skew part `v = 2 sin θ·axis` and the
+/// trace, `e = v / √(1 + tr R)`: one square root, no `atan2`. `e` agrees with the
+/// angle-axis vector θ·axis to second order and has no spurious zero (|e| grows
+/// with θ up to π); θ is exact where the convergence test needs it (|e| below
+/// [`SERIES_HALF_CHORD`]), and `|e|` (≤ θ) farther out.
 #[inline]
-pub fn project(model: &Model, q: &mut [Real]) {
-    for (v, j) in q.iter_mut().zip(model.joints()) {
-        if j.kind == JointKind::Revolute {
-            let mid = 0.5 * (j.limits.lower + j.limits.upper);
-            let offset = *v - mid;
-            // `round` is a library call and the division is slow; within
-            // [`NO_WRAP`] of the middle `offset / TAU` is below half a turn, its
-            // rounding is ±0 with the sign of `offset`, and the result is
-            // bit-identical to `TAU · round(offset / TAU)`.
-            let whole = if offset.abs() < NO_WRAP {
-                (0.0 as Real).copysign(offset)
-            } else {
-                (offset / TAU).round()
-            };
-            *v -= TAU * whole;
-        }
-        *v = j.limits.clamp(*v);
-    }
-}
-
-/// `sin² θ` below which (with `cos θ > 0`) the iteration's orientation error takes
-/// `θ / sin θ` from a series instead of `atan2` (θ up to about 2.9°; the first
-/// dropped term is below 1e-17 relative).
-const SERIES_SIN2: Real = 2.5e-3;
-
-/// [`orientation_error`] for the iteration loop: the same angle-axis vector, with
-/// `θ = asin(sin θ)` from its series near zero, where the search spends its last
-/// iterations, and `atan2` only farther out.
-#[inline]
-fn loop_orientation_error(target: &Matrix3<Real>, current: &Matrix3<Real>) -> Vector3<Real> {
+fn loop_orientation_error(target: &Matrix3<Real>, current: &Matrix3<Real>) -> (Vector3<Real>, Real) {
     let r = target * current.transpose();
-    // 2·sin(θ)·axis from the skew part, cos(θ) from the trace.
     let v = Vector3::new(r[(2, 1)] - r[(1, 2)], r[(0, 2)] - r[(2, 0)], r[(1, 0)] - r[(0, 1)]);
-    let s2 = 0.25 * v.norm_squared();
-    let cos = 0.5 * (r.trace() - 1.0);
-    if cos > 0.0 && s2 < SERIES_SIN2 {
-        // asin(s)/s = 1 + s²/6 + 3s⁴/40 + 5s⁶/112 + 35s⁸/1152 + 63s¹⁰/2816 + …
-        let k = 1.0
-            + s2 * (1.0 / 6.0 + s2 * (3.0 / 40.0 + s2 * (5.0 / 112.0 + s2 * (35.0 / 1152.0 + s2 * (63.0 / 2816.0)))));
-        return v * (0.5 * k);
-    }
-    orientation_error(target, current)
+    let t = 1.0 + r.trace();
+    let e = if t > HALF_ANGLE_MIN_TRACE {
+        v / t.sqrt()
+    } else {
+        let angle_axis = orientation_error(target, current);
+        let theta = angle_axis.norm();
+        angle_axis * (2.0 * (0.5 * theta).sin() / theta)
+    };
+    let chord = e.norm();
+    let theta = if chord < SERIES_HALF_CHORD {
+        // θ = 2 asin(x), x = |e|/2; asin x = x (1 + x²/6 + 3x⁴/40 + …).
+        let x = 0.5 * chord;
+        let x2 = x * x;
+        2.0 * x * (1.0 + x2 * (1.0 / 6.0 + x2 * (3.0 / 40.0)))
+    } else {
+        chord
+    };
+    (e, theta)
 }
 
 #[inline]
@@ -563,9 +607,8 @@ fn residual(target: &Pose, tool: &Pose, mask: TaskMask) -> Residual {
             energy: 0.5 * e.norm_squared(),
         };
     }
-    let dr = loop_orientation_error(target.rotation.matrix(), tool.rotation.matrix());
+    let (dr, orientation) = loop_orientation_error(target.rotation.matrix(), tool.rotation.matrix());
     let position = dp.norm();
-    let orientation = dr.norm();
     let e = if mask == TaskMask::Full {
         Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z)
     } else {
@@ -580,9 +623,36 @@ fn residual(target: &Pose, tool: &Pose, mask: TaskMask) -> Residual {
     }
 }
 
+/// Initial damping of a search relative to the largest diagonal entry of `J Jᵀ`
+/// (Nielsen's τ). Measured on 4000 random targets of the paper arm with joint 6
+/// locked: 1e-3 gives 21.9 mean iterations and 92.5 % first-search success, 1e-2
+/// 19.4 and 93.3 %, 1e-1 20.3 and 93.3 %, 1 21.7.
+const INITIAL_DAMPING: Real = 1e-2;
+
+/// Nielsen's smallest factor by which an accepted step shrinks the damping
+/// (1/3; 0.1 and 0.03 measured worse: 21.0 and 22.6 mean iterations).
+const NIELSEN_SHRINK_LIMIT: Real = 1.0 / 3.0;
+
+/// The factor ν by which the first rejected step grows the damping; ν doubles with
+/// every further rejection in a row.
+const NIELSEN_GROWTH: Real = 2.0;
+
+/// A search ends when the damping exceeds this multiple of its scale (the largest
+/// diagonal entry of `J Jᵀ` at the start): the steps are then too small to matter.
+const MAX_DAMPING: Real = 1e8;
+
+/// An accepted step that lowers the error energy by less than this fraction counts
+/// as stalled (see [`IkOptions::stall_iterations`]).
+const STALL_GAIN: Real = 1e-3;
+
 #[path = "numeric_step.rs"]
 mod step;
 use step::Normal;
+
+#[path = "numeric_limits.rs"]
+mod limits;
+pub use limits::project;
+use limits::{Bounds, project_within};
 
 #[cfg(test)]
 #[path = "numeric_tests.rs"]

@@ -28,6 +28,8 @@ pub(super) struct Normal {
     /// Whether `a` holds `J Jᵀ` of the current Jacobian with no skipped joint; the
     /// solver clears it whenever the Jacobian changes.
     pub(super) valid: bool,
+    /// `(J Jᵀ + λ I)⁻¹ e` of the last step (rows past the mask's are 0).
+    y: [Real; 6],
 }
 
 impl Normal {
@@ -77,7 +79,22 @@ impl Normal {
             normal_matrix::<M>(j, skip, &mut a);
             ldl_solve::<M>(&a, lambda, &rhs)?
         };
+        self.y = [0.0; 6];
+        self.y[..M].copy_from_slice(&y);
         Some(transpose_times::<M>(j, &y, skip, dq))
+    }
+
+    /// The decrease of `½|e|²` the linear model predicts for the last step scaled by
+    /// `s`: with `J dq = e − λ y`, the model residual is `(1 − s) e + s λ y`.
+    pub(super) fn predicted_decrease(&self, e: &Vector6<Real>, lambda: Real, s: Real) -> Real {
+        let mut rest = 0.0;
+        let mut full = 0.0;
+        for r in 0..6 {
+            let m = (1.0 - s) * e[r] + s * lambda * self.y[r];
+            rest += m * m;
+            full += e[r] * e[r];
+        }
+        0.5 * (full - rest)
     }
 }
 
@@ -88,21 +105,36 @@ fn skipped(skip: u64, k: usize) -> bool {
 }
 
 /// The lower triangle (rows and columns below `M`) of `J Jᵀ` over the joints not in
-/// `skip` into `a`, each entry summed over the joints in order.
+/// `skip` into `a`, each entry summed over the joints in order. The sums are kept
+/// in registers as the six 2×2 blocks on and below the diagonal of the 6×6 matrix
+/// (pairs of rows: two lanes of one SSE2 register); blocks wholly past row `M`
+/// are left out, a row past `M` sharing a block with row `M − 1` is summed, not written.
 #[inline]
 fn normal_matrix<const M: usize>(j: &Jacobian, skip: u64, a: &mut [[Real; 6]; 6]) {
-    for row in a.iter_mut().take(M) {
-        row[..M].fill(0.0);
-    }
+    // `blocks[b][cc][rr]`: row `2i + rr`, column `2jj + cc` of block `b` = (i, jj), jj ≤ i.
+    let mut blocks = [[[0.0 as Real; 2]; 2]; 6];
     for (k, col) in j.as_slice().chunks_exact(6).enumerate() {
-        if skipped(skip, k) {
+        if skip != 0 && skipped(skip, k) {
             continue;
         }
-        for r in 0..M {
-            let jr = col[r];
-            for c in 0..=r {
-                a[r][c] += jr * col[c];
+        let v = [[col[0], col[1]], [col[2], col[3]], [col[4], col[5]]];
+        let mut b = 0;
+        for i in 0..M.div_ceil(2) {
+            for jj in 0..=i {
+                for cc in 0..2 {
+                    let s = v[jj][cc];
+                    for rr in 0..2 {
+                        blocks[b][cc][rr] += v[i][rr] * s;
+                    }
+                }
+                b += 1;
             }
+        }
+    }
+    #[allow(clippy::needless_range_loop)]
+    for r in 0..M {
+        for c in 0..=r {
+            a[r][c] = blocks[(r / 2) * (r / 2 + 1) / 2 + c / 2][c % 2][r % 2];
         }
     }
 }
@@ -163,7 +195,7 @@ fn transpose_times<const M: usize>(j: &Jacobian, y: &[Real; M], skip: u64, dq: &
     let mut largest: Real = 0.0;
     for (k, (d, col)) in dq.iter_mut().zip(j.as_slice().chunks_exact(6)).enumerate() {
         let mut s = 0.0;
-        if !skipped(skip, k) {
+        if skip == 0 || !skipped(skip, k) {
             for r in 0..M {
                 s += col[r] * y[r];
             }

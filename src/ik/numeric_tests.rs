@@ -1,24 +1,46 @@
 //! Unit tests of the numerical solver's private pieces.
 
+use super::limits::NO_WRAP;
 use super::step::{damped_step, ldl_solve};
 use super::*;
 use crate::kinematics::Jacobian;
 use crate::math::{Matrix6, Rotation3, Unit};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
+use std::f64::consts::TAU;
 
 #[test]
-fn the_loop_orientation_error_equals_the_reference_formula() {
-    let axis = Unit::new_normalize(Vector3::new(0.3, -0.5, 0.8));
-    let current = Rotation3::from_axis_angle(&Vector3::y_axis(), 0.7);
-    for angle in [0.0, 1e-12, 1e-7, 1e-3, 0.03, 0.0499, 0.0501, 0.4, 2.0, 3.1] {
+fn the_loop_orientation_error_is_the_half_angle_vector_of_the_exact_rotation() {
+    // The reference: `orientation_error` (atan2, angle-axis θ·a); the loop's vector
+    // must be 2 sin(θ/2)·a and its angle θ wherever the convergence test reads it.
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(23);
+    let mut angles: Vec<Real> = vec![
+        0.0, 1e-12, 1e-7, 1e-6, 9.99e-4, 1.001e-3, 0.03, 0.4, 2.0, 2.8, 2.85, 3.1,
+    ];
+    angles.extend((0..2000).map(|_| std::f64::consts::PI * rng.random::<Real>()));
+    angles.extend((0..2000).map(|_| 1e-3 * rng.random::<Real>()));
+    for (i, &angle) in angles.iter().enumerate() {
+        let axis = Unit::new_normalize(Vector3::new(uniform(&mut rng), uniform(&mut rng), uniform(&mut rng)));
+        let current = Rotation3::from_axis_angle(&Unit::new_normalize(Vector3::new(0.2, 1.0, -0.4)), 0.7 + i as Real);
         let target = Rotation3::from_axis_angle(&axis, angle) * current;
-        let fast = loop_orientation_error(target.matrix(), current.matrix());
-        let reference = orientation_error(target.matrix(), current.matrix());
-        assert!(
-            (fast - reference).norm() <= 4.0 * Real::EPSILON * (1.0 + angle),
-            "angle {angle}: {fast} vs {reference}"
-        );
+        let (e, theta) = loop_orientation_error(target.matrix(), current.matrix());
+        let exact = orientation_error(target.matrix(), current.matrix());
+        let expected = if angle == 0.0 {
+            Vector3::zeros()
+        } else {
+            exact * (2.0 * (0.5 * exact.norm()).sin() / exact.norm())
+        };
+        assert!((e - expected).norm() <= 1e-14, "angle {angle}: {e} vs {expected}");
+        assert!((e.norm() - 2.0 * (0.5 * angle).sin()).abs() <= 1e-14, "angle {angle}");
+        if angle < 1e-3 {
+            assert!(
+                (theta - angle).abs() <= 1e-15 + 1e-12 * angle,
+                "angle {angle}: θ {theta}"
+            );
+        } else {
+            // Farther out the angle is the chord |e| = 2 sin(θ/2).
+            assert_eq!(theta, e.norm(), "angle {angle}");
+        }
     }
 }
 

@@ -7,6 +7,11 @@ use crate::math::{Pose, Real, Rotation3, Translation3, Vector3};
 use crate::model::{JointKind, Model};
 use nalgebra::{Dyn, OMatrix, U6};
 
+mod plan;
+pub mod sincos;
+
+pub use plan::{FkPlan, SNAP};
+
 /// A 6×n geometric Jacobian: rows 0–2 linear velocity of the tool point (m/s per
 /// unit joint speed), rows 3–5 angular velocity (rad/s), both in the world frame.
 pub type Jacobian = OMatrix<Real, U6, Dyn>;
@@ -39,7 +44,7 @@ impl Data {
 fn apply_motion(frame: &mut Pose, kind: JointKind, axis: &Vector3<Real>, v: Real) {
     match kind {
         JointKind::Revolute => {
-            let (s, c) = v.sin_cos();
+            let (s, c) = sincos::sin_cos(v);
             // Fast path for DH joints (axis = +z): R·Rz(v) mixes the first two columns.
             if axis.x == 0.0 && axis.y == 0.0 && axis.z == 1.0 {
                 let m = frame.rotation.matrix();
@@ -121,28 +126,23 @@ pub fn forward_kinematics_with_jacobian(model: &Model, data: &mut Data, q: &[Rea
 /// last [`forward_kinematics`] call.
 pub fn jacobian_from_frames(model: &Model, data: &mut Data) {
     let p_tool = data.tool.translation.vector;
-    for (i, (joint, frame)) in model.joints().iter().zip(&data.joint_frames).enumerate() {
-        let axis_world = frame.rotation * joint.axis.into_inner();
-        let mut col = data.jacobian.column_mut(i);
-        match joint.kind {
+    let columns = data.jacobian.as_mut_slice().chunks_exact_mut(6);
+    for ((joint, frame), col) in model.joints().iter().zip(&data.joint_frames).zip(columns) {
+        // A DH axis (+z) is the frame's third column: skip the product.
+        let axis_world = if joint.axis.into_inner() == Vector3::z() {
+            frame.rotation.matrix().column(2).into_owned()
+        } else {
+            frame.rotation * joint.axis.into_inner()
+        };
+        let a = axis_world;
+        let values = match joint.kind {
             JointKind::Revolute => {
-                let lin = axis_world.cross(&(p_tool - frame.translation.vector));
-                col[0] = lin.x;
-                col[1] = lin.y;
-                col[2] = lin.z;
-                col[3] = axis_world.x;
-                col[4] = axis_world.y;
-                col[5] = axis_world.z;
+                let lin = a.cross(&(p_tool - frame.translation.vector));
+                [lin.x, lin.y, lin.z, a.x, a.y, a.z]
             }
-            JointKind::Prismatic => {
-                col[0] = axis_world.x;
-                col[1] = axis_world.y;
-                col[2] = axis_world.z;
-                col[3] = 0.0;
-                col[4] = 0.0;
-                col[5] = 0.0;
-            }
-        }
+            JointKind::Prismatic => [a.x, a.y, a.z, 0.0, 0.0, 0.0],
+        };
+        col.copy_from_slice(&values);
     }
 }
 

@@ -40,7 +40,23 @@ impl Kin {
 /// Receives each candidate: the six angles θ (rad, in `(-π, π]`) along the
 /// solved chain and whether every subproblem on its branch was exact.
 pub(super) trait Emit {
+    /// Whether the receiver needs every candidate's angles. The closed forms then
+    /// compute all of a query's candidates first and their angles together
+    /// (independent work the processor overlaps), and emit them in the same order
+    /// through [`Emit::emit_lazy`].
+    const EAGER: bool = false;
+
     fn emit(&mut self, theta: &[Real; 6], exact: bool) -> ControlFlow<()>;
+
+    /// Said before an eager batch: whether no two of its candidates can be the
+    /// same solution modulo 2π (every subproblem's roots were [distinct]), so a
+    /// receiver may skip its duplicate check.
+    ///
+    /// [distinct]: super::subproblems::Turns::distinct
+    #[inline]
+    fn distinct(&mut self, distinct: bool) {
+        let _ = distinct;
+    }
 
     /// A candidate whose angles are computed only if the receiver needs them;
     /// `hopeless` when a [`Pruning`] bound proves that no candidate of its branch
@@ -118,7 +134,14 @@ impl<F: FnMut(&[Real; 6], bool) -> ControlFlow<()>> Emit for F {
 #[inline]
 pub(super) fn wrap_pi(x: Real) -> Real {
     use std::f64::consts::{PI, TAU};
+    // Two turns each way by selects (the sums of a few angles in `[-π, π]`),
+    // the same steps as the loops below, which a random input's turn count
+    // would mispredict.
     let mut a = x;
+    a = if a > PI { a - TAU } else { a };
+    a = if a > PI { a - TAU } else { a };
+    a = if a <= -PI { a + TAU } else { a };
+    a = if a <= -PI { a + TAU } else { a };
     while a > PI {
         a -= TAU;
     }

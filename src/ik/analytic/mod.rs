@@ -47,6 +47,10 @@ use std::ops::ControlFlow;
 
 /// Joint values this close (rad) to a limit count as within it (then clamped).
 pub const LIMIT_SLACK: Real = 1e-12;
+/// Margin (rad) of [`AnalyticIk`]'s quick test for a joint value's second copy
+/// within the limits: far above the rounding of `x + 2π` (~1e-15 for values of a
+/// few turns), so the test never misses a copy.
+const COPY_MARGIN: Real = 1e-9;
 /// Two solutions closer than this (rad, every joint, modulo 2π) are one.
 pub const DUPLICATE_TOLERANCE: Real = 1e-9;
 /// Default position tolerance (m) for least-squares candidates: the numeric solver's default.
@@ -122,11 +126,12 @@ impl SolutionSet {
     }
 }
 
-/// The decomposition with its precomputed constants.
+/// The decomposition with its precomputed constants (the three-parallel one's
+/// are the largest, so boxed: one pointer per query).
 #[derive(Debug, Clone)]
 enum Solver {
     Spherical(spherical::Spherical),
-    ThreeParallel(parallel::ThreeParallel),
+    ThreeParallel(Box<parallel::ThreeParallel>),
     Search(search::Search),
 }
 
@@ -142,6 +147,14 @@ pub struct AnalyticIk<'m> {
     lower: [Real; 6],
     upper: [Real; 6],
     full_turn: [bool; 6],
+    /// Joint values (rad) above which a first copy has no second one within the
+    /// limits for certain: `upper + LIMIT_SLACK - 2π + COPY_MARGIN`, or -∞ for
+    /// joints whose limits span less than a turn.
+    copy_max: [Real; 6],
+    /// `lower - LIMIT_SLACK` and `upper + LIMIT_SLACK` (rad): the bounds every
+    /// candidate is tested against, computed once.
+    turn_lo: [Real; 6],
+    upper_slack: [Real; 6],
     position_tolerance: Real,
     orientation_tolerance: Real,
     /// The axis task ([`axis`]): the model's last joint is a virtual roll about
@@ -178,7 +191,7 @@ impl<'m> AnalyticIk<'m> {
         };
         let solver = match classification.structure {
             Structure::SphericalWrist { position } => Solver::Spherical(spherical::Spherical::new(&g, position)?),
-            Structure::ThreeParallel => Solver::ThreeParallel(parallel::ThreeParallel::new(&g)?),
+            Structure::ThreeParallel => Solver::ThreeParallel(Box::new(parallel::ThreeParallel::new(&g)?)),
             Structure::TwoIntersecting => Solver::Search(search::Search::new(&g)?),
         };
         let mut offset = [0.0; 6];
@@ -199,6 +212,15 @@ impl<'m> AnalyticIk<'m> {
             lower,
             upper,
             full_turn,
+            copy_max: std::array::from_fn(|i| {
+                if full_turn[i] {
+                    upper[i] + LIMIT_SLACK - TAU + COPY_MARGIN
+                } else {
+                    Real::NEG_INFINITY
+                }
+            }),
+            turn_lo: lower.map(|l| l - LIMIT_SLACK),
+            upper_slack: upper.map(|u| u + LIMIT_SLACK),
             position_tolerance,
             orientation_tolerance,
             axis_task: false,
@@ -262,7 +284,7 @@ impl<'m> AnalyticIk<'m> {
     /// The smallest value of `v + 2πk` not below `lower - LIMIT_SLACK`.
     #[inline]
     fn first_in_turn(&self, i: usize, v: Real) -> Real {
-        let lo = self.lower[i] - LIMIT_SLACK;
+        let lo = self.turn_lo[i];
         if v >= lo && v < lo + TAU {
             return v;
         }
@@ -299,18 +321,19 @@ impl<'m> AnalyticIk<'m> {
             out,
             deferred: [[0.0; 6]; MAX_DEFERRED],
             n_deferred: 0,
+            distinct: false,
         };
         let _ = self.enumerate(target, &mut collect);
         // Hopeless candidates cannot be solutions; their residuals matter only
-        // when nothing else is.
+        // when nothing else is. (Borrowed, not moved out: a move copies the array.)
         let Collect {
             out,
             deferred,
             n_deferred,
             ..
-        } = collect;
+        } = &mut collect;
         if out.solutions.is_empty() {
-            for theta in &deferred[..n_deferred] {
+            for theta in &deferred[..*n_deferred] {
                 let q = self.joint_values(theta);
                 let r = self.error(target, &q);
                 self.consider_residual(r, q, out);
@@ -350,12 +373,14 @@ impl<'m> AnalyticIk<'m> {
         }
     }
 
-    /// Adds the in-limit copies of one candidate (unless it repeats a branch).
-    fn push_branch(&self, q: &[Real; 6], out: &mut SolutionSet) {
+    /// Adds the in-limit copies of one candidate (unless it repeats a branch;
+    /// `distinct` when it cannot, see [`chain::Emit::distinct`]).
+    #[inline(always)]
+    fn push_branch(&self, q: &[Real; 6], distinct: bool, out: &mut SolutionSet) {
         let mut first = [0.0; 6];
         for i in 0..6 {
             first[i] = self.first_in_turn(i, q[i]);
-            if first[i] > self.upper[i] + LIMIT_SLACK {
+            if first[i] > self.upper_slack[i] {
                 out.outside_limits += 1;
                 return;
             }
@@ -367,21 +392,74 @@ impl<'m> AnalyticIk<'m> {
                 !(DUPLICATE_TOLERANCE..=TAU - DUPLICATE_TOLERANCE).contains(&d)
             })
         };
-        if out.branches.iter().any(same) {
+        if !distinct && out.branches.iter().any(same) {
             return;
         }
-        let clamped = |v: &[Real; 6]| {
-            let mut s = *v;
-            for ((x, lo), hi) in s.iter_mut().zip(&self.lower).zip(&self.upper) {
-                *x = x.max(*lo).min(*hi);
+        let first_clamped = std::array::from_fn(|i| self.clamp(i, first[i]));
+        out.branches.push(first_clamped);
+        // The common case: no joint has a second copy within its limits (a
+        // conservative test; `push_copies` applies the exact one).
+        let copies = (0..6).any(|i| first[i] <= self.copy_max[i]);
+        if !copies {
+            out.solutions.push(first_clamped);
+            return;
+        }
+        self.push_copies(&first, out);
+    }
+
+    /// `x` (rad) clamped into joint `i`'s limits: `x.max(lo).min(hi)` by selects
+    /// (NaN-aware max and min cost several instructions each); a NaN gives `lo`.
+    #[inline(always)]
+    fn clamp(&self, i: usize, x: Real) -> Real {
+        let y = if x >= self.lower[i] { x } else { self.lower[i] };
+        if y > self.upper[i] { self.upper[i] } else { y }
+    }
+
+    /// Every combination of the 2π copies of `first`'s joint values within the
+    /// limits, joint 1 turning fastest: each joint's copies tabulated once.
+    #[inline(never)]
+    fn push_copies(&self, first: &[Real; 6], out: &mut SolutionSet) {
+        let mut value = [[0.0; MAX_COPIES]; 6];
+        let mut count = [0; 6];
+        for i in 0..6 {
+            let mut x = first[i];
+            loop {
+                if count[i] == MAX_COPIES {
+                    return self.push_copies_odometer(first, out);
+                }
+                value[i][count[i]] = self.clamp(i, x);
+                count[i] += 1;
+                x += TAU;
+                if !(self.full_turn[i] && x <= self.upper_slack[i]) {
+                    break;
+                }
             }
-            s
-        };
-        out.branches.push(clamped(&first));
-        // Odometer over the 2π copies of each joint within its limits.
-        let mut v = first;
+        }
+        out.solutions.reserve(count.iter().product());
+        let mut k = [0; 6];
         loop {
-            out.solutions.push(clamped(&v));
+            out.solutions.push(std::array::from_fn(|i| value[i][k[i]]));
+            let mut i = 0;
+            loop {
+                if i == 6 {
+                    return;
+                }
+                k[i] += 1;
+                if k[i] < count[i] {
+                    break;
+                }
+                k[i] = 0;
+                i += 1;
+            }
+        }
+    }
+
+    /// [`AnalyticIk::push_copies`] for limits spanning more than [`MAX_COPIES`]
+    /// turns: an odometer over the copies' values.
+    fn push_copies_odometer(&self, first: &[Real; 6], out: &mut SolutionSet) {
+        let mut v = *first;
+        loop {
+            out.solutions.push(std::array::from_fn(|i| self.clamp(i, v[i])));
             let mut i = 0;
             loop {
                 if i == 6 {
@@ -392,7 +470,7 @@ impl<'m> AnalyticIk<'m> {
                     continue;
                 }
                 v[i] += TAU;
-                if v[i] <= self.upper[i] + LIMIT_SLACK {
+                if v[i] <= self.upper_slack[i] {
                     break;
                 }
                 v[i] = first[i];
@@ -421,9 +499,14 @@ impl<'m> AnalyticIk<'m> {
         if !exact && !self.meets(&self.error(target, &q)) {
             return false;
         }
-        (0..6).all(|i| self.first_in_turn(i, q[i]) <= self.upper[i] + LIMIT_SLACK)
+        (0..6).all(|i| self.first_in_turn(i, q[i]) <= self.upper_slack[i])
     }
 }
+
+/// Copies of one joint value (2π apart) within its limits that
+/// [`AnalyticIk::push_copies`] tabulates: limits spanning up to 3 turns (more
+/// take the odometer).
+const MAX_COPIES: usize = 4;
 
 /// Least-squares candidates [`AnalyticIk::solve_all`] keeps aside (the closed
 /// forms emit at most 8 candidates; beyond this they are checked at once).
@@ -438,9 +521,19 @@ struct Collect<'a, 'm> {
     /// Hopeless candidates (angles θ), checked only if no solution turns up.
     deferred: [[Real; 6]; MAX_DEFERRED],
     n_deferred: usize,
+    /// The candidates being emitted cannot repeat each other ([`Emit::distinct`]).
+    distinct: bool,
 }
 
 impl Emit for Collect<'_, '_> {
+    const EAGER: bool = true;
+
+    #[inline]
+    fn distinct(&mut self, distinct: bool) {
+        self.distinct = distinct;
+    }
+
+    #[inline(always)]
     fn emit(&mut self, theta: &[Real; 6], exact: bool) -> ControlFlow<()> {
         let q = self.ik.joint_values(theta);
         if !exact {
@@ -450,7 +543,7 @@ impl Emit for Collect<'_, '_> {
                 return ControlFlow::Continue(());
             }
         }
-        self.ik.push_branch(&q, self.out);
+        self.ik.push_branch(&q, self.distinct, self.out);
         ControlFlow::Continue(())
     }
 

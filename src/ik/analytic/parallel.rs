@@ -10,10 +10,10 @@
 //! - the sum `φ` of the three parallel turns follows from `R2R3R4 = R1ᵀ R06 R6ᵀ R5ᵀ`,
 //!   and the planar 3R problem is left: θ3 by subproblem 3, θ2 by 1, θ4 = φ - θ2 - θ3.
 
-use super::chain::{Emit, Kin, exceeds, wrap_pi};
+use super::chain::{Emit, Kin, Pruning, exceeds, wrap_pi};
 use super::classify::{ChainGeometry, perpendicular};
-use super::subproblems::{rotate, sp1, sp1_angle, sp3_squared, sp4};
-use crate::math::{Matrix3, Real, Vector3};
+use super::subproblems::{Rotor, Sp4Axis, Sp4Fixed, Turn, rotate, sp1_angle, sp1_sin_cos};
+use crate::math::{Matrix3, Real, Vector3, fast_atan2};
 use std::ops::ControlFlow;
 
 /// Precomputed constants of one three-parallel chain.
@@ -25,14 +25,27 @@ pub(super) struct ThreeParallel {
     /// `h3 = s3 h2`, `h4 = s4 h2` (±1: antiparallel axes turn the other way).
     s3: Real,
     s4: Real,
-    /// A unit vector normal to `h2`.
-    u2: Vector3<Real>,
     /// `|p6T|` (m), for the wrist bound of [`super::chain::Pruning`].
     p6t_norm: Real,
     /// Length scale (m) of the wrist point: `|p12| + ⋯ + |p45|`, at least 1.
     reach: Real,
     /// `|p23| + |p34|` (m): the elbow's reach.
     elbow: Real,
+    /// The subproblems' and rotations' constant parts (bit-identical to the
+    /// plain [`super::subproblems`] calls): θ1 from `wᵀR(h1, θ1)h2 = d1`, θ5,
+    /// θ3, and `R1 h2`, `R1 u2`, `R1 (h2 × u2)`, `R5ᵀ u2`, `R(h2, φ) p45`, `R3 p34`
+    /// (`u2` a unit vector normal to `h2`).
+    sp4_t1: Sp4Axis,
+    sp4_t5: Sp4Fixed,
+    sp3_t3: Sp4Fixed,
+    r1h2: Rotor,
+    r1u2: Rotor,
+    r1v2: Rotor,
+    r5u2: Rotor,
+    /// `R5ᵀ h2 = q0 + cos θ5 q1 + sin θ5 q2`.
+    r5h2: [Vector3<Real>; 3],
+    r2p45: Rotor,
+    r3p34: Rotor,
 }
 
 impl ThreeParallel {
@@ -48,11 +61,25 @@ impl ThreeParallel {
         let sign = |v: &Vector3<Real>| if v.dot(&h2) >= 0.0 { 1.0 } else { -1.0 };
         let (s3, s4) = (sign(&k.h[2]), sign(&k.h[3]));
         let reach = (1..5).map(|i| k.p[i].norm()).sum::<Real>().max(1.0);
+        let (h, p) = (&k.h, &k.p);
+        let u2 = perpendicular(&h2);
         Some(ThreeParallel {
+            sp4_t1: Sp4Axis::new(&h[1], &h[0]),
+            sp4_t5: Sp4Fixed::new(&h[1], &h[5], &h[4]),
+            sp3_t3: Sp4Fixed::sp3(&p[3], &(-p[2]), &h[2]),
+            r1h2: Rotor::new(&h[0], &h[1]),
+            r1u2: Rotor::new(&h[0], &u2),
+            r1v2: Rotor::new(&h[0], &h2.cross(&u2)),
+            r5h2: {
+                let kp = h[4].dot(&h[1]);
+                [h[4] * kp, h[1] - h[4] * kp, -h[4].cross(&h[1])]
+            },
+            r5u2: Rotor::new(&h[4], &u2),
+            r2p45: Rotor::new(&h[1], &p[4]),
+            r3p34: Rotor::new(&h[2], &p[3]),
             d1,
             s3,
             s4,
-            u2: perpendicular(&h2),
             p6t_norm: k.p[6].norm(),
             reach,
             elbow: k.p[2].norm() + k.p[3].norm(),
@@ -71,74 +98,71 @@ impl ThreeParallel {
     ///   most the orientation tolerance;
     /// - θ3: at the FK pose (same θ1 and φ) `|v| = |p23 + R3 p34|`, and `v` moves
     ///   by at most `B`, so `½ ||p23 + R3p34|² - |v|²| ≤ ½ B (2|v| + B)`.
-    pub fn solve(&self, r0t: &Matrix3<Real>, p0t: &Vector3<Real>, out: &mut impl Emit) -> ControlFlow<()> {
+    ///
+    /// An [`Emit::EAGER`] receiver gets the candidates as one [`Batch`].
+    pub fn solve<O: Emit>(&self, r0t: &Matrix3<Real>, p0t: &Vector3<Real>, out: &mut O) -> ControlFlow<()> {
         let (h, p) = (&self.k.h, &self.k.p);
-        let prune = out.pruning();
-        let skip = prune.is_some_and(|b| b.skip);
+        let Bounds {
+            skip,
+            wrist_bound,
+            conditional,
+            orientation_bound,
+        } = Bounds::new(out.pruning(), self.p6t_norm);
         let r06 = r0t * self.k.r6t.transpose();
         let w = p0t - p[0] - r06 * p[6];
-        let wrist_bound = prune.map_or(Real::INFINITY, |b| b.wrist(self.p6t_norm));
-        // Bounds on θ5 and θ3 hold for the candidates sharing θ1 (and φ) only.
-        let conditional = prune.is_some_and(|b| b.conditional);
-        let orientation_bound = if conditional {
-            prune.map_or(Real::INFINITY, |b| b.orientation)
-        } else {
-            Real::INFINITY
-        };
         // wᵀ R1 h2 = d1.
-        let t1s = sp4(&w, &h[1], &h[0], self.d1);
+        let t1s = self.sp4_t1.solve(&w, self.d1);
         let hopeless1 = !t1s.exact && exceeds(t1s.residual, wrist_bound, self.reach);
         if hopeless1 && skip {
             return ControlFlow::Continue(());
         }
-        let r06h6 = r06 * h[5];
+        let r06h6 = Rotor::new(&h[0], &(r06 * h[5]));
+        let r1w_of = Rotor::new(&h[0], &w);
+        let mut batch = Batch::new(t1s.distinct());
         for &t1 in t1s.as_slice() {
             // Angles shared by a branch's candidates, computed once when first needed.
             let mut a1: Option<Real> = None;
+            batch.push_t1(t1);
             // A = R1ᵀ R06 = R2 R3 R4 R5 R6.
-            let t5s = sp4(&h[1], &h[5], &h[4], h[1].dot(&rotate(&h[0], t1.negated(), &r06h6)));
+            let t5s = self.sp4_t5.solve(h[1].dot(&r06h6.apply(t1.negated())));
             let hopeless5 = hopeless1 || (!t5s.exact && exceeds(t5s.residual, orientation_bound, 1.0));
             if hopeless5 && skip {
                 continue;
             }
-            let r1w = rotate(&h[0], t1.negated(), &w);
-            // Aᵀ h2 = R06ᵀ R1 h2.
-            let ath2 = r06.tr_mul(&rotate(&h[0], t1, &h[1]));
+            batch.distinct &= t5s.distinct();
+            let r1w = r1w_of.apply(t1.negated());
+            let ([c6, s6], [phi_c, phi_s]) = self.wrist_terms(&r06, t1);
             for &t5 in t5s.as_slice() {
                 let mut a56phi: Option<[Real; 3]> = None;
-                let t6 = sp1(&ath2, &rotate(&h[4], t5.negated(), &h[1]), &h[5]);
-                // φ from R2R3R4 u2 = A R6ᵀ R5ᵀ u2.
-                let image = rotate(
-                    &h[0],
-                    t1.negated(),
-                    &(r06 * rotate(&h[5], t6.negated(), &rotate(&h[4], t5.negated(), &self.u2))),
-                );
-                let phi = sp1(&self.u2, &image, &h[1]);
+                let (c5, s5) = (t5.c, t5.s);
+                let t6 = Turn::normalised(c6[0] + c5 * c6[1] + s5 * c6[2], s6[0] + c5 * s6[1] + s5 * s6[2]);
+                let y = rotate(&h[5], t6.negated(), &self.r5u2.apply(t5.negated()));
+                let phi = Turn::normalised(phi_c.dot(&y), phi_s.dot(&y));
                 // v = R2 (p23 + R3 p34).
-                let v = r1w - p[1] - rotate(&h[1], phi, &p[4]);
+                let v = r1w - p[1] - self.r2p45.apply(phi);
                 let v2 = v.norm_squared();
-                let t3s = sp3_squared(&p[3], &(-p[2]), &h[2], v2);
+                let t3s = self.sp3_t3.solve_sp3(v2);
                 let exact = t1s.exact && t5s.exact && t3s.exact;
-                let hopeless3 = conditional && !t3s.exact && {
-                    let bound = 0.5 * wrist_bound * (2.0 * v2.sqrt() + wrist_bound);
-                    let scale = (self.elbow + v2.sqrt()).powi(2).max(1.0);
-                    exceeds(t3s.residual, bound, scale)
-                };
+                let hopeless3 = conditional && !t3s.exact && self.elbow_hopeless(t3s.residual, v2, wrist_bound);
                 if hopeless3 && skip {
                     continue;
                 }
+                batch.distinct &= t3s.distinct();
+                batch.push_t5([t5, t6, phi]);
                 let hopeless = hopeless5 || hopeless3;
                 for &t3 in t3s.as_slice() {
+                    if O::EAGER {
+                        let u = p[2] + self.r3p34.apply(t3);
+                        batch.push_t3(t3, sp1_sin_cos(&u, &v, &h[1]), exact, hopeless);
+                        continue;
+                    }
                     out.emit_lazy(
                         || {
                             let a1 = *a1.get_or_insert_with(|| t1.angle());
                             let [a5, a6, a_phi] = *a56phi.get_or_insert_with(|| [t5.angle(), t6.angle(), phi.angle()]);
-                            let u = p[2] + rotate(&h[2], t3, &p[3]);
+                            let u = p[2] + self.r3p34.apply(t3);
                             let a2 = sp1_angle(&u, &v, &h[1]);
-                            let a3 = t3.angle();
-                            // φ = θ2 + s3 θ3 + s4 θ4.
-                            let a4 = wrap_pi(self.s4 * (a_phi - a2 - self.s3 * a3));
-                            [a1, a2, a3, a4, a5, a6]
+                            self.candidate(a1, a2, t3.angle(), [a5, a6, a_phi])
                         },
                         exact,
                         hopeless,
@@ -146,6 +170,171 @@ impl ThreeParallel {
                 }
             }
         }
-        ControlFlow::Continue(())
+        if O::EAGER {
+            batch.emit(self, out)
+        } else {
+            ControlFlow::Continue(())
+        }
+    }
+
+    /// The θ1 branch's linear forms in `(1, cos θ5, sin θ5)` of θ6's cosine and
+    /// sine, and the vectors whose dot products with `y = R6ᵀR5ᵀ u2` are φ's.
+    #[inline(always)]
+    fn wrist_terms(&self, r06: &Matrix3<Real>, t1: Turn) -> ([[Real; 3]; 2], [Vector3<Real>; 2]) {
+        let h6 = &self.k.h[5];
+        // Aᵀ h2 = R06ᵀ R1 h2; θ6 = sp1(Aᵀh2, R5ᵀh2, h6), whose cosine
+        // `Pᵀ R5ᵀh2` and sine `Qᵀ R5ᵀh2` are linear in (cos θ5, sin θ5).
+        let ath2 = r06.tr_mul(&self.r1h2.apply(t1));
+        let pp = ath2 - h6 * h6.dot(&ath2);
+        let qq = h6.cross(&ath2);
+        let c6 = self.r5h2.map(|x| pp.dot(&x));
+        let s6 = self.r5h2.map(|x| qq.dot(&x));
+        // φ = sp1(u2, A R6ᵀR5ᵀ u2, h2): cosine and sine are (R06ᵀR1 u2)ᵀy and
+        // (R06ᵀR1 (h2 × u2))ᵀy with y = R6ᵀR5ᵀ u2 (u2 ⊥ h2).
+        let phi_c = r06.tr_mul(&self.r1u2.apply(t1));
+        let phi_s = r06.tr_mul(&self.r1v2.apply(t1));
+        ([c6, s6], [phi_c, phi_s])
+    }
+
+    /// Whether θ3's subproblem-3 residual on `|v|² = v2` is hopeless (see [`ThreeParallel::solve`]).
+    #[inline(always)]
+    fn elbow_hopeless(&self, residual: Real, v2: Real, wrist_bound: Real) -> bool {
+        let bound = 0.5 * wrist_bound * (2.0 * v2.sqrt() + wrist_bound);
+        let scale = (self.elbow + v2.sqrt()).powi(2).max(1.0);
+        exceeds(residual, bound, scale)
+    }
+
+    /// The angles of one candidate; `φ = θ2 + s3 θ3 + s4 θ4` gives θ4.
+    #[inline(always)]
+    fn candidate(&self, a1: Real, a2: Real, a3: Real, [a5, a6, a_phi]: [Real; 3]) -> [Real; 6] {
+        let a4 = wrap_pi(self.s4 * (a_phi - a2 - self.s3 * a3));
+        [a1, a2, a3, a4, a5, a6]
+    }
+}
+
+/// One query's pruning bounds ([`super::chain::Pruning`]; infinite without one).
+struct Bounds {
+    skip: bool,
+    /// The wrist point's move (m).
+    wrist_bound: Real,
+    /// Bounds on θ5 and θ3 hold for the candidates sharing θ1 (and φ) only.
+    conditional: bool,
+    /// The orientation tolerance (rad) when `conditional`.
+    orientation_bound: Real,
+}
+
+impl Bounds {
+    #[inline(always)]
+    fn new(prune: Option<Pruning>, p6t_norm: Real) -> Bounds {
+        let conditional = prune.is_some_and(|b| b.conditional);
+        Bounds {
+            skip: prune.is_some_and(|b| b.skip),
+            wrist_bound: prune.map_or(Real::INFINITY, |b| b.wrist(p6t_norm)),
+            conditional,
+            orientation_bound: if conditional {
+                prune.map_or(Real::INFINITY, |b| b.orientation)
+            } else {
+                Real::INFINITY
+            },
+        }
+    }
+}
+
+/// One candidate of a [`Batch`]: θ3, `(sin, cos)` of θ2 (scaled), whether it
+/// is exact and hopeless, and the index of its θ5.
+#[derive(Debug, Clone, Copy)]
+struct Leaf {
+    t3: Turn,
+    sc2: (Real, Real),
+    exact: bool,
+    hopeless: bool,
+    i5: usize,
+}
+
+/// One query's candidates as turns (at most 2 θ1 × 2 θ5 × 2 θ3), their angles
+/// computed together at the end.
+struct Batch {
+    t1: [Turn; 2],
+    n1: usize,
+    /// `[θ5, θ6, φ]` and the index of its θ1.
+    t5: [([Turn; 3], usize); 4],
+    n5: usize,
+    t3: [Leaf; 8],
+    n3: usize,
+    /// Every split so far had distinct roots.
+    distinct: bool,
+}
+
+impl Batch {
+    #[inline(always)]
+    fn new(distinct: bool) -> Batch {
+        let z = Turn::ZERO;
+        Batch {
+            t1: [z; 2],
+            n1: 0,
+            t5: [([z; 3], 0); 4],
+            n5: 0,
+            t3: [Leaf {
+                t3: z,
+                sc2: (0.0, 0.0),
+                exact: false,
+                hopeless: false,
+                i5: 0,
+            }; 8],
+            n3: 0,
+            distinct,
+        }
+    }
+
+    #[inline(always)]
+    fn push_t1(&mut self, t1: Turn) {
+        self.t1[self.n1] = t1;
+        self.n1 += 1;
+    }
+
+    #[inline(always)]
+    fn push_t5(&mut self, t: [Turn; 3]) {
+        self.t5[self.n5] = (t, self.n1 - 1);
+        self.n5 += 1;
+    }
+
+    #[inline(always)]
+    fn push_t3(&mut self, t3: Turn, sc2: (Real, Real), exact: bool, hopeless: bool) {
+        self.t3[self.n3] = Leaf {
+            t3,
+            sc2,
+            exact,
+            hopeless,
+            i5: self.n5 - 1,
+        };
+        self.n3 += 1;
+    }
+
+    /// Every angle (independent `atan2`s, overlapped), then the candidates in order.
+    #[inline(always)]
+    fn emit(&self, s: &ThreeParallel, out: &mut impl Emit) -> ControlFlow<()> {
+        let mut a1 = [0.0; 2];
+        for (a, t) in a1.iter_mut().zip(&self.t1[..self.n1]) {
+            *a = t.angle();
+        }
+        let mut a5 = [[0.0; 3]; 4];
+        for (a, (t, _)) in a5.iter_mut().zip(&self.t5[..self.n5]) {
+            *a = [t[0].angle(), t[1].angle(), t[2].angle()];
+        }
+        let mut a3 = [[0.0; 2]; 8];
+        for (a, l) in a3.iter_mut().zip(&self.t3[..self.n3]) {
+            *a = [fast_atan2(l.sc2.0, l.sc2.1), l.t3.angle()];
+        }
+        out.distinct(self.distinct);
+        let mut flow = ControlFlow::Continue(());
+        for (l, &[a2, a3]) in self.t3[..self.n3].iter().zip(&a3) {
+            let theta = s.candidate(a1[self.t5[l.i5].1], a2, a3, a5[l.i5]);
+            flow = out.emit_lazy(|| theta, l.exact, l.hopeless);
+            if flow.is_break() {
+                break;
+            }
+        }
+        out.distinct(false);
+        flow
     }
 }

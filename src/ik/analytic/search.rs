@@ -27,6 +27,7 @@
 use super::chain::{Emit, Kin};
 use super::classify::{ChainGeometry, perpendicular};
 use super::subproblems::{Turn, rot, rotate, sp1, sp2, sp3_squared};
+use crate::kinematics::sincos::sin_cos;
 use crate::math::{Matrix3, Matrix6, Real, Vector3, Vector6, orientation_error, wrap_angle};
 use std::ops::ControlFlow;
 
@@ -49,6 +50,12 @@ const MAX_POLISH: usize = 4;
 const MAX_POLISH_STEP: Real = 0.1;
 /// Newton stops once the pose error (m + rad) is below this.
 const POLISH_TOLERANCE: Real = 1e-15;
+/// For a receiver that only asks whether a solution exists ([`Pruning::skip`](super::chain::Pruning)),
+/// Newton stops once the pose error is below this fraction of the smaller
+/// tolerance: the FK check then accepts the candidate as surely as a fully
+/// polished one (read from the tool the position error grows by at most the
+/// orientation error times the reach).
+const REACH_ACCURACY: Real = 1e-4;
 /// How far (m) beyond the exact reach of the 5–6 point the arcs extend, so that a
 /// pose out of reach by less than the IK tolerances still gets its least-squares
 /// candidate (checked by FK).
@@ -71,6 +78,113 @@ pub(super) struct Search {
     h1xp12: Vector3<Real>,
     /// The interval of `|p34 + R4 p45|²` over θ4 (m²).
     r2: (Real, Real),
+    /// The θ1-independent parts of the branch errors ([`Search::sample`]).
+    fast: Fast,
+}
+
+/// Constants of the branch-error evaluation: everything that depends on neither
+/// θ1 nor the target, so a sample costs one `(cos, sin)` and no matrix.
+#[derive(Debug, Clone)]
+struct Fast {
+    /// Subproblem 3 for θ4 as subproblem 4 `hᵀR(h4, θ4)p = d` (`h = -p34`,
+    /// `p = p45`; [`sp4`](super::subproblems::sp4)'s algebra): `hk·kp`, `|p|² + |h|²`,
+    /// the sinusoid's `A`, `B`, `A² + B²`, `√(A² + B²)` and whether it is degenerate.
+    hk_kp: Real,
+    sq_sum: Real,
+    a4: Real,
+    b4: Real,
+    rho2: Real,
+    rho: Real,
+    flat4: bool,
+    /// `u(θ4) = p34 + R4 p45 = ua + cos θ4 uc + sin θ4 us`.
+    u: [Vector3<Real>; 3],
+    /// `R4 h5 = va + cos θ4 vc + sin θ4 vs`.
+    v: [Vector3<Real>; 3],
+    /// Subproblem 2 about `h2`, `h3`: `h2ᵀh3`, `h2 × h3`, `|h2 × h3|²` and its inverse.
+    c23: Real,
+    n23: Vector3<Real>,
+    n2: Real,
+    inv_n2: Real,
+}
+
+/// Relative amplitude below which subproblem 4's sinusoid is degenerate (as in
+/// [`sp4`](super::subproblems::sp4)).
+const DEGENERATE: Real = 1e-13;
+
+impl Fast {
+    fn new(h: &[Vector3<Real>; 6], p: &[Vector3<Real>; 7]) -> Fast {
+        let (hq, pp, k) = (-p[3], p[4], h[3]);
+        let hk = hq.dot(&k);
+        let kp = k.dot(&pp);
+        let a4 = hq.dot(&pp) - hk * kp;
+        let b4 = hq.dot(&k.cross(&pp));
+        let rho2 = a4 * a4 + b4 * b4;
+        let flat4 = rho2 <= DEGENERATE * DEGENERATE * hq.norm_squared() * pp.norm_squared() || rho2 == 0.0;
+        let split = |x: &Vector3<Real>| {
+            let par = k * k.dot(x);
+            [par, x - par, k.cross(x)]
+        };
+        let [ua, uc, us] = split(&pp);
+        let n23 = h[1].cross(&h[2]);
+        Fast {
+            hk_kp: hk * kp,
+            sq_sum: pp.norm_squared() + hq.norm_squared(),
+            a4,
+            b4,
+            rho2,
+            rho: rho2.sqrt(),
+            flat4,
+            u: [ua + p[3], uc, us],
+            v: split(&h[4]),
+            c23: h[1].dot(&h[2]),
+            n2: n23.norm_squared(),
+            inv_n2: 1.0 / n23.norm_squared(),
+            n23,
+        }
+    }
+
+    /// Both θ4 roots of subproblem 3 for `|y|² = d2` (the least-squares one twice
+    /// when it has no exact solution).
+    #[inline]
+    fn theta4(&self, d2: Real) -> [Turn; 2] {
+        if self.flat4 {
+            return [Turn::ZERO; 2];
+        }
+        let e = 0.5 * (self.sq_sum - d2) - self.hk_kp;
+        let disc = self.rho2 - e * e;
+        if disc < 0.0 {
+            let sign = if e >= 0.0 { 1.0 } else { -1.0 };
+            let t = Turn {
+                c: sign * self.a4 / self.rho,
+                s: sign * self.b4 / self.rho,
+            };
+            return [t; 2];
+        }
+        let root = disc.sqrt();
+        let inv = 1.0 / self.rho2;
+        [
+            Turn {
+                c: (self.a4 * e - self.b4 * root) * inv,
+                s: (self.b4 * e + self.a4 * root) * inv,
+            },
+            Turn {
+                c: (self.a4 * e + self.b4 * root) * inv,
+                s: (self.b4 * e - self.a4 * root) * inv,
+            },
+        ]
+    }
+}
+
+/// The θ1-dependent vectors of one evaluation (see [`Search::at`]).
+struct AtTheta1 {
+    y: Vector3<Real>,
+    y_sq: Real,
+    /// `h2ᵀy` and `h2 × y`.
+    h2y: Real,
+    h2xy: Vector3<Real>,
+    /// `z = R1ᵀ R06 h6` split about `h2`: `(h2ᵀz) h2`, its normal part, `h2 × z`.
+    z: [Vector3<Real>; 3],
+    t4: [Turn; 2],
 }
 
 /// Candidates emitted so far in one query (on the stack).
@@ -97,6 +211,10 @@ pub(super) struct Query {
     w: Vector3<Real>,
     /// `R06 h6`.
     r06h6: Vector3<Real>,
+    /// `y(θ1) = R1ᵀw - p12 = y[0] + cos θ1 y[1] + sin θ1 y[2]`.
+    yv: [Vector3<Real>; 3],
+    /// `R1ᵀ R06 h6 = z[0] + cos θ1 z[1] + sin θ1 z[2]`.
+    zv: [Vector3<Real>; 3],
 }
 
 /// An arc of θ1 where subproblem 3 is exact: `θ1(u) = start + len·smoothstep(u)`, `u ∈ [0, 1]`.
@@ -114,24 +232,18 @@ impl Arc {
     }
 }
 
+/// `θ` as a [`Turn`] ([`sin_cos`]: within a few ulp of the C library's and
+/// several times cheaper).
+#[inline]
+pub(super) fn turn(theta: Real) -> Turn {
+    let (s, c) = sin_cos(theta);
+    Turn { c, s }
+}
+
 /// `3u² - 2u³`: flat at both ends, so that `√(θ1 - end)` is smooth in `u`.
 #[inline]
 pub(super) fn smoothstep(u: Real) -> Real {
     u * u * (3.0 - 2.0 * u)
-}
-
-/// Subproblem 2's discriminant for `R(k1, -θ1) p1 = R(k2, θ2) p2` (the same
-/// algebra as [`sp2`]): non-negative exactly where it has an exact solution.
-#[inline]
-fn sp2_discriminant(p1: &Vector3<Real>, p2: &Vector3<Real>, k1: &Vector3<Real>, k2: &Vector3<Real>) -> Real {
-    let a1 = k1.dot(p1);
-    let a2 = k2.dot(p2);
-    let c = k1.dot(k2);
-    let n2 = k1.cross(k2).norm_squared();
-    let alpha = (a1 - c * a2) / n2;
-    let beta = (a2 - c * a1) / n2;
-    let x0 = k1 * alpha + k2 * beta;
-    (0.5 * (p1.norm_squared() + p2.norm_squared()) - x0.norm_squared()) / n2
 }
 
 /// The four branch errors at one θ1 and each θ4 root's subproblem-2 discriminant.
@@ -166,6 +278,7 @@ impl Search {
             h1p12: h[0].dot(&p[1]),
             h1xp12: h[0].cross(&p[1]),
             r2: ((base - 2.0 * rho).max(0.0), base + 2.0 * rho),
+            fast: Fast::new(h, p),
             k,
         })
     }
@@ -174,11 +287,22 @@ impl Search {
     pub(super) fn query(&self, r0t: &Matrix3<Real>, p0t: &Vector3<Real>) -> Option<Query> {
         let (h, p) = (&self.k.h, &self.k.p);
         let r06 = r0t * self.k.r6t.transpose();
+        let w = p0t - p[0] - r06 * p[6];
+        let r06h6 = r06 * h[5];
+        // R(h1, -θ1) x = (h1ᵀx) h1 + cos θ1 (x - (h1ᵀx) h1) - sin θ1 (h1 × x).
+        let split = |x: &Vector3<Real>| {
+            let par = h[0] * h[0].dot(x);
+            [par, x - par, -h[0].cross(x)]
+        };
+        let mut yv = split(&w);
+        yv[0] -= p[1];
         let q = Query {
             r0t: *r0t,
             p0t: *p0t,
-            w: p0t - p[0] - r06 * p[6],
-            r06h6: r06 * h[5],
+            w,
+            r06h6,
+            yv,
+            zv: split(&r06h6),
             r06,
         };
         q.w.iter().chain(q.r06h6.iter()).all(|v| v.is_finite()).then_some(q)
@@ -260,33 +384,102 @@ impl Search {
     /// The subproblem-2 discriminant of θ4 root `i4` at `t1`.
     #[inline]
     pub(super) fn discriminant(&self, q: &Query, t1: Turn, i4: usize) -> Real {
-        let (h, p) = (&self.k.h, &self.k.p);
-        let y = self.y(q, t1);
-        let t4 = sp3_squared(&p[4], &(-p[3]), &h[3], y.norm_squared()).turns[i4];
-        let u = p[3] + rotate(&h[3], t4, &p[4]);
-        sp2_discriminant(&y, &u, &h[1], &h[2])
+        self.sp2_errors::<false>(&self.at(q, t1), i4, 0).0
+    }
+
+    /// The θ1-dependent part of every branch error at `t1`.
+    #[inline]
+    fn at(&self, q: &Query, t1: Turn) -> AtTheta1 {
+        let h2 = &self.k.h[1];
+        let y = q.yv[0] + q.yv[1] * t1.c + q.yv[2] * t1.s;
+        let z = q.zv[0] + q.zv[1] * t1.c + q.zv[2] * t1.s;
+        let y_sq = y.norm_squared();
+        let zp = h2 * h2.dot(&z);
+        AtTheta1 {
+            y,
+            y_sq,
+            h2y: h2.dot(&y),
+            h2xy: h2.cross(&y),
+            z: [zp, z - zp, h2.cross(&z)],
+            t4: self.fast.theta4(y_sq),
+        }
+    }
+
+    /// Subproblem 2 `R(h2, -θ2) y = R(h3, θ3) u` of θ4 root `i4`: its discriminant,
+    /// then per root the branch error `(R3 R4 h5)ᵀ(R2ᵀ z) - h5ᵀh6` (the
+    /// least-squares root twice where the discriminant is negative).
+    #[inline]
+    fn sp2_errors<const BOTH: bool>(&self, at: &AtTheta1, i4: usize, only: usize) -> (Real, [Real; 2]) {
+        let (f, h) = (&self.fast, &self.k.h);
+        let t4 = at.t4[i4];
+        let u = f.u[0] + f.u[1] * t4.c + f.u[2] * t4.s;
+        let v = f.v[0] + f.v[1] * t4.c + f.v[2] * t4.s;
+        let (a1, a2) = (at.h2y, h[2].dot(&u));
+        let alpha = (a1 - f.c23 * a2) * f.inv_n2;
+        let beta = (a2 - f.c23 * a1) * f.inv_n2;
+        let x0 = h[1] * alpha + h[2] * beta;
+        let x0_sq = x0.norm_squared();
+        let u_sq = u.norm_squared();
+        let disc = (0.5 * (at.y_sq + u_sq) - x0_sq) * f.inv_n2;
+        let g = if disc < 0.0 { 0.0 } else { disc.sqrt() };
+        // Both roots x = x0 ± g (h2 × h3) have |x|² = |x0|² + g²|h2 × h3|², h3ᵀx = h3ᵀu
+        // and h2ᵀx = h2ᵀy, so subproblem 1's normalisers |u⊥||x⊥| (about h3) and
+        // |y⊥||x⊥| (about h2) are shared by the two roots.
+        let x_sq = x0_sq + g * g * f.n2;
+        let inv = |a: Real, b: Real| {
+            let n = (a.max(0.0) * b.max(0.0)).sqrt();
+            if n > 0.0 { 1.0 / n } else { 0.0 }
+        };
+        let m3 = inv(u_sq - a2 * a2, x_sq - a2 * a2);
+        let m2 = inv(at.y_sq - a1 * a1, x_sq - a1 * a1);
+        // R3 v split about h3; R2ᵀ z = R(h2, a) z with R(h2, a) y = x.
+        let h3v = h[2].dot(&v);
+        let vp = h[2] * h3v;
+        let (vn, h3xv) = (v - vp, h[2].cross(&v));
+        let h3xu = h[2].cross(&u);
+        let mut e = [0.0; 2];
+        for (i2, sign) in [1.0, -1.0].into_iter().enumerate() {
+            if !BOTH && i2 != only {
+                continue;
+            }
+            let x = x0 + f.n23 * (sign * g);
+            // Subproblem 1's (cos, sin), the zero angle where it is degenerate.
+            let (c3, s3) = if m3 > 0.0 {
+                ((u.dot(&x) - a2 * h[2].dot(&x)) * m3, h3xu.dot(&x) * m3)
+            } else {
+                (1.0, 0.0)
+            };
+            let (c2, s2) = if m2 > 0.0 {
+                ((at.y.dot(&x) - a1 * h[1].dot(&x)) * m2, at.h2xy.dot(&x) * m2)
+            } else {
+                (1.0, 0.0)
+            };
+            let r3v = vp + vn * c3 + h3xv * s3;
+            let r2z = at.z[0] + at.z[1] * c2 + at.z[2] * s2;
+            e[i2] = r3v.dot(&r2z) - self.h56;
+        }
+        (disc, e)
     }
 
     /// All four branch errors and both discriminants at `t1`.
     #[inline]
     pub(super) fn sample(&self, q: &Query, t1: Turn) -> Sample {
-        let (h, p) = (&self.k.h, &self.k.p);
-        let y = self.y(q, t1);
-        let t4s = sp3_squared(&p[4], &(-p[3]), &h[3], y.norm_squared());
-        // Branch errors as (R2 R3 R4 h5)ᵀ (R1ᵀ R06 h6): one rotation by θ1 per sample.
-        let z = rotate(&h[0], t1.negated(), &q.r06h6);
+        let at = self.at(q, t1);
         let mut s = Sample::default();
-        for (i4, t4) in t4s.turns.iter().enumerate() {
-            let u = p[3] + rotate(&h[3], *t4, &p[4]);
-            s.disc[i4] = sp2_discriminant(&y, &u, &h[1], &h[2]);
-            let h5 = rotate(&h[3], *t4, &h[4]);
-            let pairs = sp2(&y, &u, &h[1], &h[2]);
-            for (i2, (a, t3)) in pairs.pairs.iter().enumerate() {
-                let v = rotate(&h[1], a.negated(), &rotate(&h[2], *t3, &h5));
-                s.e[2 * i4 + i2] = v.dot(&z) - self.h56;
-            }
+        for i4 in 0..2 {
+            let (disc, e) = self.sp2_errors::<true>(&at, i4, 0);
+            s.disc[i4] = disc;
+            s.e[2 * i4] = e[0];
+            s.e[2 * i4 + 1] = e[1];
         }
         s
+    }
+
+    /// Branch `b`'s error at `t1` (the same evaluation as [`Search::sample`]).
+    #[inline]
+    pub(super) fn error(&self, q: &Query, t1: Turn, b: usize) -> Real {
+        let at = self.at(q, t1);
+        self.sp2_errors::<false>(&at, b >> 1, b & 1).1[b & 1]
     }
 
     /// Finishes the zero of branch `b` at θ1 = `t1` and emits it unless it repeats one.
@@ -298,7 +491,13 @@ impl Search {
         seen: &mut Seen,
         out: &mut impl Emit,
     ) -> ControlFlow<()> {
-        let theta = self.finish(q, t1, b);
+        // A receiver that only asks whether a solution exists needs no more
+        // accuracy than far inside its tolerances.
+        let enough = out
+            .pruning()
+            .filter(|p| p.skip)
+            .map_or(0.0, |p| REACH_ACCURACY * p.position.min(p.orientation));
+        let theta = self.finish(q, t1, b, enough);
         if Search::repeats(&seen.thetas[..seen.count], &theta) {
             return ControlFlow::Continue(());
         }
@@ -309,8 +508,9 @@ impl Search {
         out.emit(&theta, false)
     }
 
-    /// θ5, θ6 for θ1–θ4 of branch `b` at `t1`, polished.
-    fn finish(&self, q: &Query, t1: Real, b: usize) -> [Real; 6] {
+    /// θ5, θ6 for θ1–θ4 of branch `b` at `t1`, polished until the pose error
+    /// (m + rad) is below `enough` (or [`POLISH_TOLERANCE`]).
+    fn finish(&self, q: &Query, t1: Real, b: usize, enough: Real) -> [Real; 6] {
         let h = &self.k.h;
         let (arm, _) = self.branch(q, Turn::from_angle(t1), b);
         let r04 = rot(&h[0], arm[0]) * rot(&h[1], arm[1]) * rot(&h[2], arm[2]) * rot(&h[3], arm[3]);
@@ -326,7 +526,7 @@ impl Search {
             t5.angle(),
             t6.angle(),
         ];
-        self.polish(q, &mut theta);
+        self.polish(q, &mut theta, enough);
         theta
     }
 
@@ -341,14 +541,15 @@ impl Search {
     }
 
     /// Newton steps on the six angles towards the target pose (space Jacobian at
-    /// the tool point); keeps the last step only if it lowered the error.
-    fn polish(&self, q: &Query, theta: &mut [Real; 6]) {
-        let mut best = self.pose_error(q, theta).0;
+    /// the tool point) until the error is below `enough` or [`POLISH_TOLERANCE`];
+    /// keeps the last step only if it lowered the error.
+    fn polish(&self, q: &Query, theta: &mut [Real; 6], enough: Real) {
+        let (mut err, mut jac) = self.pose_error(q, theta);
+        let mut best = err.norm();
         for _ in 0..MAX_POLISH {
-            if best.norm() < POLISH_TOLERANCE {
+            if best < POLISH_TOLERANCE.max(enough) {
                 break;
             }
-            let (err, jac) = self.pose_error(q, theta);
             let Some(step) = jac.lu().solve(&err) else {
                 return;
             };
@@ -360,12 +561,12 @@ impl Search {
             for (t, s) in trial.iter_mut().zip(step.iter()) {
                 *t = wrap_angle(*t + s);
             }
-            let e = self.pose_error(q, &trial).0;
-            if e.norm() >= best.norm() {
+            let (e, j) = self.pose_error(q, &trial);
+            if e.norm() >= best {
                 return;
             }
             *theta = trial;
-            best = e;
+            (err, jac, best) = (e, j, e.norm());
         }
     }
 
@@ -383,7 +584,7 @@ impl Search {
             }
             axes[i] = r * h[i];
             origins[i] = o;
-            r *= rot(&h[i], Turn::from_angle(theta[i]));
+            r *= rot(&h[i], turn(theta[i]));
         }
         let tool = o + r * p[6];
         let rt = r * self.k.r6t;

@@ -190,6 +190,45 @@ mod tests {
     }
 
     #[test]
+    fn the_fast_turn_agrees_with_the_c_library() {
+        // Every quadrant and both signs over three turns each way, the quadrant
+        // boundaries and their neighbours included.
+        let mut worst: Real = 0.0;
+        for i in -300_000..=300_000 {
+            let theta = i as Real * 1e-5 * PI;
+            for x in [theta, theta.next_up(), theta.next_down()] {
+                let (s, c) = x.sin_cos();
+                let t = super::super::search::turn(x);
+                worst = worst.max((t.s - s).abs()).max((t.c - c).abs());
+            }
+        }
+        assert!(worst < 5e-16, "largest difference {worst:e}");
+        assert_eq!(super::super::search::turn(0.0), Turn { c: 1.0, s: 0.0 });
+    }
+
+    #[test]
+    fn brents_minimum_matches_hand_derived_minima() {
+        use super::super::search_scan::brent_min;
+        // (u - 0.3)² + 0.1: at 0.3, value 0.1.
+        let (x, fx) = brent_min(|u| (u - 0.3) * (u - 0.3) + 0.1, 0.0, 1.0);
+        assert!((x - 0.3).abs() < 1e-7 && (fx - 0.1).abs() < 1e-14, "{x} {fx}");
+        // cos 2πu on [0.2, 0.9]: at 0.5, value -1 (not a parabola).
+        let (x, fx) = brent_min(|u| (TAU * u).cos(), 0.2, 0.9);
+        assert!((x - 0.5).abs() < 1e-7 && (fx + 1.0).abs() < 1e-13, "{x} {fx}");
+        // A quartic minimum (flat: slow parabolic convergence) at 0.25.
+        let (x, _) = brent_min(|u| (u - 0.25).powi(4), 0.0, 1.0);
+        assert!((x - 0.25).abs() < 1e-3, "{x}");
+        // Monotone: the minimum at an end, within the tolerance.
+        let (x, _) = brent_min(|u| u, 0.0, 1.0);
+        assert!(x < 1e-7, "{x}");
+        let (x, fx) = brent_min(|u| -(TAU * u).cos(), 0.2, 0.9);
+        assert!(
+            (x - 0.9).abs() < 1e-7 && (fx + (0.9 * TAU).cos()).abs() < 1e-7,
+            "{x} {fx}"
+        );
+    }
+
+    #[test]
     fn the_scan_finds_every_solution_of_the_dense_grid() {
         for (c, (label, s)) in chains().iter().enumerate() {
             let mut rng = Xoshiro256PlusPlus::seed_from_u64(40 + c as u64);

@@ -19,8 +19,7 @@
 //! error at the neighbouring sample stands in for the missing neighbour.
 
 use super::chain::Emit;
-use super::search::{Arc, BRANCHES, MIN_ARC_SAMPLES, Query, SEARCH_SAMPLES, Sample, Search, Seen, smoothstep};
-use super::subproblems::Turn;
+use super::search::{Arc, BRANCHES, MIN_ARC_SAMPLES, Query, SEARCH_SAMPLES, Sample, Search, Seen, smoothstep, turn};
 use crate::math::{Matrix3, Real, Vector3};
 use std::f64::consts::TAU;
 use std::ops::ControlFlow;
@@ -29,12 +28,24 @@ use std::ops::ControlFlow;
 const MAX_POINTS: usize = SEARCH_SAMPLES + MIN_ARC_SAMPLES + 1;
 /// The refinements stop when the bracket in `u` is this narrow.
 const BRACKET_TOLERANCE: Real = 1e-14;
+/// For `reachable` (a receiver that skips hopeless branches), the Illinois
+/// refinement of a sign change stops once `|e|` is below this: θ1 is then within
+/// about 1e-12 rad of the zero, and the Newton polish of the six angles (which
+/// stops at 1e-4 of the tolerances) finishes it, usually without a step.
+const REACH_ERROR: Real = 1e-12;
 /// Illinois iterations at most per bracket.
 const MAX_REFINE: usize = 80;
-/// Golden-section iterations per local minimum (shrinks it by 0.618³⁵ ≈ 5e-8).
-const GOLDEN_ITERATIONS: usize = 35;
+/// Tolerance of a refined local minimum's argument, relative to the bracket:
+/// below it the minimum's value moves by rounding only (the golden section it
+/// replaced went to 0.618³⁵ ≈ 5e-8, spending ~37 evaluations).
+const MIN_TOLERANCE: Real = 1e-8;
+/// Iterations at most of Brent's minimisation (typically 10–15; golden-section
+/// steps alone would need about 40).
+const MAX_MIN_ITERATIONS: usize = 60;
 /// A local minimum is refined when `|e| ≤ DIP_MARGIN · dip` (16× the parabola's bound).
 const DIP_MARGIN: Real = 2.0;
+/// Cells of `reachable`'s coarse first pass over an arc ([`Search::sample_grid`]).
+const COARSE_CELLS: usize = 4;
 /// Segments with fewer points are resampled at this many.
 const MIN_SEGMENT_POINTS: usize = 9;
 /// A refined minimum this close to zero that does not cross it is emitted.
@@ -49,11 +60,12 @@ struct Point {
 
 /// The final bracket of an Illinois iteration on `f` from `(a, fa)`, `(c, fc)`
 /// of opposite signs: the end points and their values.
-fn illinois(f: impl Fn(Real) -> Real, a: Real, fa: Real, c: Real, fc: Real) -> [(Real, Real); 2] {
+/// It also stops at an end with `|f| < small`.
+fn illinois(f: impl Fn(Real) -> Real, (a, fa): (Real, Real), (c, fc): (Real, Real), small: Real) -> [(Real, Real); 2] {
     let (mut a, mut fa, mut c, mut fc) = (a, fa, c, fc);
     let mut side = 0i8;
     for _ in 0..MAX_REFINE {
-        if (c - a).abs() < BRACKET_TOLERANCE || fa == 0.0 || fc == 0.0 {
+        if (c - a).abs() < BRACKET_TOLERANCE || fa == 0.0 || fc == 0.0 || fa.abs() < small || fc.abs() < small {
             break;
         }
         let x = (a * fc - c * fa) / (fc - fa);
@@ -78,28 +90,73 @@ fn illinois(f: impl Fn(Real) -> Real, a: Real, fa: Real, c: Real, fc: Real) -> [
     [(a, fa), (c, fc)]
 }
 
-/// The minimum of `f` on `[a, c]` by golden section: its argument and value.
-fn golden(f: impl Fn(Real) -> Real, mut a: Real, mut c: Real) -> (Real, Real) {
-    const R: Real = 0.618_033_988_749_894_8;
-    let mut x1 = c - R * (c - a);
-    let mut x2 = a + R * (c - a);
-    let (mut f1, mut f2) = (f(x1), f(x2));
-    for _ in 0..GOLDEN_ITERATIONS {
-        if f1 <= f2 {
-            c = x2;
-            x2 = x1;
-            f2 = f1;
-            x1 = c - R * (c - a);
-            f1 = f(x1);
+/// The minimum of `f` on `[a, c]` by Brent's method (golden section with
+/// parabolic steps; R. P. Brent, "Algorithms for minimization without
+/// derivatives", ch. 5): its argument and value, the argument within
+/// [`MIN_TOLERANCE`] of `c - a`.
+pub(super) fn brent_min(f: impl Fn(Real) -> Real, mut a: Real, mut c: Real) -> (Real, Real) {
+    const G: Real = 0.381_966_011_250_105_1;
+    let mut x = a + G * (c - a);
+    let (mut w, mut v) = (x, x);
+    let mut fx = f(x);
+    let (mut fw, mut fv) = (fx, fx);
+    let (mut d, mut e): (Real, Real) = (0.0, 0.0);
+    let tol = MIN_TOLERANCE * (c - a);
+    for _ in 0..MAX_MIN_ITERATIONS {
+        let m = 0.5 * (a + c);
+        let t2 = 2.0 * tol;
+        if (x - m).abs() <= t2 - 0.5 * (c - a) {
+            break;
+        }
+        let (mut p, mut q) = (0.0, 0.0);
+        let mut r = 0.0;
+        if e.abs() > tol {
+            // The parabola through (v, fv), (w, fw), (x, fx).
+            r = (x - w) * (fx - fv);
+            q = (x - v) * (fx - fw);
+            p = (x - v) * q - (x - w) * r;
+            q = 2.0 * (q - r);
+            if q > 0.0 {
+                p = -p;
+            } else {
+                q = -q;
+            }
+            r = e;
+            e = d;
+        }
+        if p.abs() < (0.5 * q * r).abs() && p > q * (a - x) && p < q * (c - x) {
+            d = p / q;
+            let u = x + d;
+            if u - a < t2 || c - u < t2 {
+                d = if x < m { tol } else { -tol };
+            }
         } else {
-            a = x1;
-            x1 = x2;
-            f1 = f2;
-            x2 = a + R * (c - a);
-            f2 = f(x2);
+            e = if x < m { c - x } else { a - x };
+            d = G * e;
+        }
+        let u = if d.abs() >= tol { x + d } else { x + tol.copysign(d) };
+        let fu = f(u);
+        if fu <= fx {
+            if u < x {
+                c = x;
+            } else {
+                a = x;
+            }
+            (v, fv, w, fw, x, fx) = (w, fw, x, fx, u, fu);
+        } else {
+            if u < x {
+                a = u;
+            } else {
+                c = u;
+            }
+            if fu <= fw || w == x {
+                (v, fv, w, fw) = (w, fw, u, fu);
+            } else if fu <= fv || v == x || v == w {
+                (v, fv) = (u, fu);
+            }
         }
     }
-    if f1 <= f2 { (x1, f1) } else { (x2, f2) }
+    (x, fx)
 }
 
 impl Search {
@@ -131,8 +188,10 @@ impl Search {
 
     /// Samples `cells + 1` grid points of the arc into `(grid, us)`. Sign changes
     /// between grid samples are refined as the samples arrive, so that `reachable`
-    /// stops at its first solution before the rest of the scan; returns, per branch,
-    /// the cells refined.
+    /// stops at its first solution before the rest of the scan; for `reachable`
+    /// ([`Emit::pruning`] skips), every `cells / COARSE_CELLS`-th point comes first
+    /// and its sign changes are refined at once, so a reachable pose usually finds
+    /// a solution from a few samples. Returns, per branch, the cells refined.
     fn sample_grid(
         &self,
         q: &Query,
@@ -142,30 +201,69 @@ impl Search {
         seen: &mut Seen,
         out: &mut impl Emit,
     ) -> ControlFlow<(), [u128; BRANCHES]> {
-        let mut done = [0u128; BRANCHES];
-        for k in 0..=cells {
-            us[k] = k as Real / cells as Real;
-            grid[k] = self.sample(q, Turn::from_angle(arc.theta(us[k])));
-            if k == 0 {
-                continue;
+        // Grid point k, sampled once.
+        let mut have = 0u128;
+        let mut at = |k: usize| {
+            if have & (1 << k) == 0 {
+                us[k] = k as Real / cells as Real;
+                grid[k] = self.sample(q, turn(arc.theta(us[k])));
+                have |= 1 << k;
             }
-            for (b, bits) in done.iter_mut().enumerate() {
-                let (l, r) = (&grid[k - 1], &grid[k]);
-                let ok = l.disc[b >> 1] >= 0.0 && r.disc[b >> 1] >= 0.0;
-                if ok && (l.e[b] == 0.0 || (l.e[b] < 0.0) != (r.e[b] < 0.0)) {
-                    *bits |= 1 << (k - 1);
-                    let (lo, hi) = (
-                        Point {
-                            u: us[k - 1],
-                            e: l.e[b],
-                        },
-                        Point { u: us[k], e: r.e[b] },
-                    );
-                    self.zero(q, arc, b, lo, hi, seen, out)?;
+            (us[k], grid[k])
+        };
+        if out.pruning().is_some_and(|p| p.skip) && cells >= 2 * COARSE_CELLS {
+            let stride = cells / COARSE_CELLS;
+            let (mut k, mut prev) = (0, None);
+            loop {
+                let point = at(k);
+                if let Some(left) = prev {
+                    for b in 0..BRANCHES {
+                        self.bracket(q, arc, b, left, point, seen, out)?;
+                    }
                 }
+                if k == cells {
+                    break;
+                }
+                prev = Some(point);
+                k = (k + stride).min(cells);
             }
         }
+        let mut done = [0u128; BRANCHES];
+        let mut left = None;
+        for k in 0..=cells {
+            let point = at(k);
+            if let Some(left) = left {
+                for (b, bits) in done.iter_mut().enumerate() {
+                    if self.bracket(q, arc, b, left, point, seen, out)? {
+                        *bits |= 1 << (k - 1);
+                    }
+                }
+            }
+            left = Some(point);
+        }
         ControlFlow::Continue(done)
+    }
+
+    /// Refines the zero of branch `b` between two samples `(u, sample)` if its
+    /// subproblem 2 is exact at both and its error changes sign; whether it did.
+    #[expect(clippy::too_many_arguments, reason = "the scan's state, passed down once")]
+    fn bracket(
+        &self,
+        q: &Query,
+        arc: &Arc,
+        b: usize,
+        (ul, l): (Real, Sample),
+        (ur, r): (Real, Sample),
+        seen: &mut Seen,
+        out: &mut impl Emit,
+    ) -> ControlFlow<(), bool> {
+        let ok = l.disc[b >> 1] >= 0.0 && r.disc[b >> 1] >= 0.0;
+        if ok && (l.e[b] == 0.0 || (l.e[b] < 0.0) != (r.e[b] < 0.0)) {
+            let (lo, hi) = (Point { u: ul, e: l.e[b] }, Point { u: ur, e: r.e[b] });
+            self.zero(q, arc, b, lo, hi, seen, out)?;
+            return ControlFlow::Continue(true);
+        }
+        ControlFlow::Continue(false)
     }
 
     /// Cuts branch `b`'s grid samples into the segments where its subproblem is exact
@@ -225,15 +323,15 @@ impl Search {
     /// Branch `b`'s error at parameter `u` of `arc`.
     #[inline]
     fn error_at(&self, q: &Query, arc: &Arc, b: usize, u: Real) -> Real {
-        self.branch(q, Turn::from_angle(arc.theta(u)), b).1
+        self.error(q, turn(arc.theta(u)), b)
     }
 
     /// Where branch `b`'s subproblem 2 turns exact or inexact between two samples
     /// `(u, discriminant)` of opposite signs: the root on the exact side, and the
     /// branch error there.
     fn edge(&self, q: &Query, arc: &Arc, b: usize, a: (Real, Real), c: (Real, Real)) -> (Real, Real) {
-        let d = |u: Real| self.discriminant(q, Turn::from_angle(arc.theta(u)), b >> 1);
-        let [x, y] = illinois(d, a.0, a.1, c.0, c.1);
+        let d = |u: Real| self.discriminant(q, turn(arc.theta(u)), b >> 1);
+        let [x, y] = illinois(d, a, c, 0.0);
         let u = if x.1 >= 0.0 { x.0 } else { y.0 };
         (u, self.error_at(q, arc, b, u))
     }
@@ -250,7 +348,14 @@ impl Search {
         seen: &mut Seen,
         out: &mut impl Emit,
     ) -> ControlFlow<()> {
-        let [x, y] = illinois(|u| self.error_at(q, arc, b, u), lo.u, lo.e, hi.u, hi.e);
+        // A receiver that only asks whether a solution exists: the polish
+        // finishes a zero this close (see `REACH_ERROR`).
+        let small = if out.pruning().is_some_and(|p| p.skip) {
+            REACH_ERROR
+        } else {
+            0.0
+        };
+        let [x, y] = illinois(|u| self.error_at(q, arc, b, u), (lo.u, lo.e), (hi.u, hi.e), small);
         let u = if x.1.abs() <= y.1.abs() { x.0 } else { y.0 };
         self.candidate(q, arc.theta(u), b, seen, out)
     }
@@ -322,7 +427,7 @@ impl Search {
     }
 
     /// Zeros where branch `b`'s error only touches (or dips through) zero between
-    /// points: local minima of |e| refined by golden section; `mirror` the partner's
+    /// points: local minima of |e| refined by Brent's method; `mirror` the partner's
     /// errors beyond the segment's ends, if any.
     #[expect(clippy::too_many_arguments, reason = "the scan's state, passed down once")]
     fn touching_zeros(
@@ -370,7 +475,7 @@ impl Search {
             if lo.u == hi.u {
                 continue;
             }
-            let (um, em) = golden(|u| s * f(u), lo.u, hi.u);
+            let (um, em) = brent_min(|u| s * f(u), lo.u, hi.u);
             let m = Point { u: um, e: s * em };
             if em <= 0.0 {
                 // Crossed: two sign changes (the ends are on the minimum's side).

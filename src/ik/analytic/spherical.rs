@@ -7,8 +7,8 @@
 
 use super::chain::{Emit, Kin, Pruning, exceeds};
 use super::classify::{ChainGeometry, PositionCase, perpendicular};
-use super::subproblems::{Turn, rotate, sp1, sp1_angle, sp2, sp3_squared, sp4};
-use crate::math::{Matrix3, Real, Vector3};
+use super::subproblems::{Rotor, Sp4Axis, Sp4Fixed, Turn, rotate, sp1, sp1_angle, sp1_sin_cos, sp2, sp3_squared};
+use crate::math::{Matrix3, Real, Vector3, fast_atan2};
 use std::ops::ControlFlow;
 
 /// Precomputed constants of one spherical-wrist chain.
@@ -24,6 +24,11 @@ pub(super) struct Spherical {
     p6t_norm: Real,
     /// `|p12| + |p23| + |p34|` (m), at least 1: the length scale of the position problem.
     reach: Real,
+    /// Constant parts (bit-identical to the plain [`super::subproblems`] calls):
+    /// θ1 from `h2ᵀR1ᵀw = d1`, θ3 from `|p23 + R3 p34|`, and `R3 p34`.
+    sp4_t1: Sp4Axis,
+    sp3_t3: Sp4Fixed,
+    r3p34: Rotor,
 }
 
 impl Spherical {
@@ -52,6 +57,9 @@ impl Spherical {
         let u6 = perpendicular(&k.h[5]);
         let reach = (1..4).map(|i| k.p[i].norm()).sum::<Real>().max(1.0);
         Some(Spherical {
+            sp4_t1: Sp4Axis::new(&k.h[1], &k.h[0]),
+            sp3_t3: Sp4Fixed::sp3(&k.p[3], &(-k.p[2]), &k.h[2]),
+            r3p34: Rotor::new(&k.h[2], &k.p[3]),
             d1,
             u6,
             p6t_norm: k.p[6].norm(),
@@ -70,82 +78,138 @@ impl Spherical {
     /// - subproblem 3 on a distance `|x| = |y(θ)|` that holds at the FK pose, with
     ///   `x` moving by at most `B`: residual `½ ||y|² - |x|²|` at most `½ B (2|x| + B)`
     ///   (`x` is `w`, `R1ᵀw - p12`, or for `R(h1, -θ1) w - p12` the fixed `|p34|`).
-    pub fn solve(&self, r0t: &Matrix3<Real>, p0t: &Vector3<Real>, out: &mut impl Emit) -> ControlFlow<()> {
+    ///
+    /// An [`Emit::EAGER`] receiver gets the candidates as one [`WristBatch`].
+    pub fn solve<O: Emit>(&self, r0t: &Matrix3<Real>, p0t: &Vector3<Real>, out: &mut O) -> ControlFlow<()> {
         let (h, p) = (&self.k.h, &self.k.p);
         let prune = out.pruning();
-        let skip = prune.is_some_and(|b| b.skip);
         let r06 = r0t * self.k.r6t.transpose();
         let w = p0t - p[0] - r06 * p[6];
-        let bound = prune.map_or(Real::INFINITY, |b: Pruning| b.wrist(self.p6t_norm));
-        let scale2 = (self.reach + w.norm()).powi(2);
-        // Whether a subproblem-3 residual on the distance `x` is hopeless.
-        let sp3_hopeless = |residual: Real, x: Real| exceeds(residual, 0.5 * bound * (2.0 * x + bound), scale2);
-        let wrist = Wrist {
-            h,
-            bh6: r06 * h[5],
-            bu: r06 * self.u6,
-            u6: &self.u6,
+        let q = Query {
+            w,
+            skip: prune.is_some_and(|b| b.skip),
+            bound: prune.map_or(Real::INFINITY, |b: Pruning| b.wrist(self.p6t_norm)),
+            scale2: (self.reach + w.norm()).powi(2),
+            conditional: prune.is_some_and(|b| b.conditional),
+            wrist: Wrist {
+                h,
+                bh6: r06 * h[5],
+                bu: r06 * self.u6,
+                u6: &self.u6,
+            },
         };
+        let mut batch = WristBatch::new();
         match self.case {
-            PositionCase::FirstTwoIntersect => {
-                // w = R1 R2 (p23 + R3 p34): |w| fixes θ3.
-                let t3s = sp3_squared(&p[3], &(-p[2]), &h[2], w.norm_squared());
-                let hopeless = !t3s.exact && sp3_hopeless(t3s.residual, w.norm());
-                if hopeless && skip {
-                    return ControlFlow::Continue(());
-                }
-                for &t3 in t3s.as_slice() {
-                    let u = p[2] + rotate(&h[2], t3, &p[3]);
-                    // R(h1, -θ1) w = R(h2, θ2) u.
-                    let pairs = sp2(&w, &u, &h[0], &h[1]);
-                    for &(a, t2) in pairs.as_slice() {
-                        wrist.solve([a.negated(), t2, t3], t3s.exact && pairs.exact, hopeless, out)?;
-                    }
-                }
-            }
-            PositionCase::LastTwoIntersect => {
-                // R1ᵀ w - p12 = R2 R3 p34: its length fixes θ1.
-                let t1s = sp3_squared(&w, &p[1], &h[0], p[3].norm_squared());
-                let hopeless = !t1s.exact && sp3_hopeless(t1s.residual, p[3].norm());
-                if hopeless && skip {
-                    return ControlFlow::Continue(());
-                }
-                for &a in t1s.as_slice() {
-                    let y = rotate(&h[0], a, &w) - p[1];
-                    // R(h2, -θ2) y = R(h3, θ3) p34.
-                    let pairs = sp2(&y, &p[3], &h[1], &h[2]);
-                    for &(b, t3) in pairs.as_slice() {
-                        let exact = t1s.exact && pairs.exact;
-                        wrist.solve([a.negated(), b.negated(), t3], exact, hopeless, out)?;
-                    }
-                }
-            }
-            PositionCase::LastTwoParallel => {
-                // h2ᵀ R1ᵀ w = h2ᵀ (p12 + p23 + p34), as R2, R3 turn about h2.
-                let t1s = sp4(&w, &h[1], &h[0], self.d1);
-                let hopeless1 = !t1s.exact && exceeds(t1s.residual, bound, self.reach);
-                if hopeless1 && skip {
-                    return ControlFlow::Continue(());
-                }
-                for &t1 in t1s.as_slice() {
-                    let v = rotate(&h[0], t1.negated(), &w) - p[1];
-                    // v = R2 (p23 + R3 p34).
-                    let t3s = sp3_squared(&p[3], &(-p[2]), &h[2], v.norm_squared());
-                    // Holds for the candidates sharing θ1 only.
-                    let conditional = prune.is_some_and(|b| b.conditional);
-                    let hopeless = hopeless1 || (conditional && !t3s.exact && sp3_hopeless(t3s.residual, v.norm()));
-                    if hopeless && skip {
-                        continue;
-                    }
-                    for &t3 in t3s.as_slice() {
-                        let u = p[2] + rotate(&h[2], t3, &p[3]);
-                        let t2 = sp1(&u, &v, &h[1]);
-                        wrist.solve([t1, t2, t3], t1s.exact && t3s.exact, hopeless, out)?;
-                    }
-                }
+            PositionCase::FirstTwoIntersect => self.first_two_intersect(&q, out, &mut batch)?,
+            PositionCase::LastTwoIntersect => self.last_two_intersect(&q, out, &mut batch)?,
+            PositionCase::LastTwoParallel => self.last_two_parallel(&q, out, &mut batch)?,
+        }
+        if O::EAGER {
+            batch.emit(out)
+        } else {
+            ControlFlow::Continue(())
+        }
+    }
+
+    /// Axes 1, 2 intersect: `w = R1 R2 (p23 + R3 p34)`, so `|w|` fixes θ3.
+    #[inline(always)]
+    fn first_two_intersect<O: Emit>(&self, q: &Query, out: &mut O, batch: &mut WristBatch) -> ControlFlow<()> {
+        let (h, p, w) = (&self.k.h, &self.k.p, &q.w);
+        let t3s = self.sp3_t3.solve_sp3(w.norm_squared());
+        let hopeless = !t3s.exact && q.sp3_hopeless(t3s.residual, w.norm());
+        if hopeless && q.skip {
+            return ControlFlow::Continue(());
+        }
+        batch.distinct &= t3s.distinct();
+        for &t3 in t3s.as_slice() {
+            let u = p[2] + self.r3p34.apply(t3);
+            // R(h1, -θ1) w = R(h2, θ2) u.
+            let pairs = sp2(w, &u, &h[0], &h[1]);
+            batch.distinct &= pairs.distinct();
+            for &(a, t2) in pairs.as_slice() {
+                let arm = [a.negated(), t2, t3];
+                q.wrist.solve(arm, t3s.exact && pairs.exact, hopeless, out, batch)?;
             }
         }
         ControlFlow::Continue(())
+    }
+
+    /// Axes 2, 3 intersect: `R1ᵀ w - p12 = R2 R3 p34`, whose length fixes θ1.
+    #[inline(always)]
+    fn last_two_intersect<O: Emit>(&self, q: &Query, out: &mut O, batch: &mut WristBatch) -> ControlFlow<()> {
+        let (h, p, w) = (&self.k.h, &self.k.p, &q.w);
+        let t1s = sp3_squared(w, &p[1], &h[0], p[3].norm_squared());
+        let hopeless = !t1s.exact && q.sp3_hopeless(t1s.residual, p[3].norm());
+        if hopeless && q.skip {
+            return ControlFlow::Continue(());
+        }
+        batch.distinct &= t1s.distinct();
+        let r1w = Rotor::new(&h[0], w);
+        for &a in t1s.as_slice() {
+            let y = r1w.apply(a) - p[1];
+            // R(h2, -θ2) y = R(h3, θ3) p34.
+            let pairs = sp2(&y, &p[3], &h[1], &h[2]);
+            batch.distinct &= pairs.distinct();
+            for &(b, t3) in pairs.as_slice() {
+                let exact = t1s.exact && pairs.exact;
+                q.wrist
+                    .solve([a.negated(), b.negated(), t3], exact, hopeless, out, batch)?;
+            }
+        }
+        ControlFlow::Continue(())
+    }
+
+    /// Axes 2, 3 parallel: `h2ᵀ R1ᵀ w = h2ᵀ (p12 + p23 + p34)`, as R2, R3 turn about h2.
+    #[inline(always)]
+    fn last_two_parallel<O: Emit>(&self, q: &Query, out: &mut O, batch: &mut WristBatch) -> ControlFlow<()> {
+        let (h, p, w) = (&self.k.h, &self.k.p, &q.w);
+        let t1s = self.sp4_t1.solve(w, self.d1);
+        let hopeless1 = !t1s.exact && exceeds(t1s.residual, q.bound, self.reach);
+        if hopeless1 && q.skip {
+            return ControlFlow::Continue(());
+        }
+        batch.distinct &= t1s.distinct();
+        let r1w = Rotor::new(&h[0], w);
+        for &t1 in t1s.as_slice() {
+            let v = r1w.apply(t1.negated()) - p[1];
+            // v = R2 (p23 + R3 p34).
+            let t3s = self.sp3_t3.solve_sp3(v.norm_squared());
+            // Holds for the candidates sharing θ1 only.
+            let hopeless = hopeless1 || (q.conditional && !t3s.exact && q.sp3_hopeless(t3s.residual, v.norm()));
+            if hopeless && q.skip {
+                continue;
+            }
+            batch.distinct &= t3s.distinct();
+            for &t3 in t3s.as_slice() {
+                let u = p[2] + self.r3p34.apply(t3);
+                let t2 = sp1(&u, &v, &h[1]);
+                q.wrist
+                    .solve([t1, t2, t3], t1s.exact && t3s.exact, hopeless, out, batch)?;
+            }
+        }
+        ControlFlow::Continue(())
+    }
+}
+
+/// The position problem of one query: the wrist centre `w` (m) and the pruning
+/// bounds ([`Pruning`]; infinite without one).
+struct Query<'a> {
+    w: Vector3<Real>,
+    skip: bool,
+    /// The wrist bound `B` (m).
+    bound: Real,
+    /// The squared length scale (m²) of the subproblem-3 residuals.
+    scale2: Real,
+    /// Bounds that hold only among the candidates sharing θ1 apply.
+    conditional: bool,
+    wrist: Wrist<'a>,
+}
+
+impl Query<'_> {
+    /// Whether a subproblem-3 residual on the distance `x` (m) is hopeless.
+    #[inline(always)]
+    fn sp3_hopeless(&self, residual: Real, x: Real) -> bool {
+        exceeds(residual, 0.5 * self.bound * (2.0 * x + self.bound), self.scale2)
     }
 }
 
@@ -158,9 +222,17 @@ struct Wrist<'a> {
 }
 
 impl Wrist<'_> {
-    /// θ4–θ6 from `R4 R5 R6 = B = (R1 R2 R3)ᵀ R06`, applied to vectors.
-    #[inline]
-    fn solve(&self, arm: [Turn; 3], exact: bool, hopeless: bool, out: &mut impl Emit) -> ControlFlow<()> {
+    /// θ4–θ6 from `R4 R5 R6 = B = (R1 R2 R3)ᵀ R06`, applied to vectors; into
+    /// `batch` for an [`Emit::EAGER`] receiver.
+    #[inline(always)]
+    fn solve<O: Emit>(
+        &self,
+        arm: [Turn; 3],
+        exact: bool,
+        hopeless: bool,
+        out: &mut O,
+        batch: &mut WristBatch,
+    ) -> ControlFlow<()> {
         let h = self.h;
         let back = |x: &Vector3<Real>| {
             let x = rotate(&h[0], arm[0].negated(), x);
@@ -170,6 +242,25 @@ impl Wrist<'_> {
         let (bh6, bu) = (back(&self.bh6), back(&self.bu));
         // R(h4, -θ4) B h6 = R(h5, θ5) h6.
         let pairs = sp2(&bh6, &h[5], &h[3], &h[4]);
+        if O::EAGER {
+            batch.distinct &= pairs.distinct();
+            batch.arms[batch.n_arms] = arm;
+            batch.n_arms += 1;
+            for &(a, t5) in pairs.as_slice() {
+                let q = rotate(&h[4], t5.negated(), &rotate(&h[3], a, &bu));
+                let leaf = WristLeaf {
+                    arm: batch.n_arms - 1,
+                    a,
+                    t5,
+                    sc6: sp1_sin_cos(self.u6, &q, &h[5]),
+                    exact: exact && pairs.exact,
+                    hopeless,
+                };
+                batch.leaves[batch.n] = leaf;
+                batch.n += 1;
+            }
+            return ControlFlow::Continue(());
+        }
         let mut arm_angles: Option<[Real; 3]> = None;
         for &(a, t5) in pairs.as_slice() {
             out.emit_lazy(
@@ -185,5 +276,74 @@ impl Wrist<'_> {
             )?;
         }
         ControlFlow::Continue(())
+    }
+}
+
+/// One wrist candidate of a [`WristBatch`]: `(θ4, θ5)` by subproblem 2, θ6's
+/// `(sin, cos)` (scaled), and the index of its arm `(θ1, θ2, θ3)`.
+#[derive(Debug, Clone, Copy)]
+struct WristLeaf {
+    arm: usize,
+    a: Turn,
+    t5: Turn,
+    sc6: (Real, Real),
+    exact: bool,
+    hopeless: bool,
+}
+
+/// One query's candidates as turns (at most 4 arms × 2 wrists), their angles
+/// computed together at the end.
+struct WristBatch {
+    arms: [[Turn; 3]; 4],
+    n_arms: usize,
+    leaves: [WristLeaf; 8],
+    n: usize,
+    /// Every split so far had distinct roots.
+    distinct: bool,
+}
+
+impl WristBatch {
+    #[inline(always)]
+    fn new() -> WristBatch {
+        let z = Turn::ZERO;
+        let leaf = WristLeaf {
+            arm: 0,
+            a: z,
+            t5: z,
+            sc6: (0.0, 0.0),
+            exact: false,
+            hopeless: false,
+        };
+        WristBatch {
+            arms: [[z; 3]; 4],
+            n_arms: 0,
+            leaves: [leaf; 8],
+            n: 0,
+            distinct: true,
+        }
+    }
+
+    /// Every angle (independent `atan2`s, overlapped), then the candidates in order.
+    #[inline(always)]
+    fn emit(&self, out: &mut impl Emit) -> ControlFlow<()> {
+        let mut arm = [[0.0; 3]; 4];
+        for (a, t) in arm.iter_mut().zip(&self.arms[..self.n_arms]) {
+            *a = t.map(Turn::angle);
+        }
+        let mut wrist = [[0.0; 3]; 8];
+        for (a, l) in wrist.iter_mut().zip(&self.leaves[..self.n]) {
+            *a = [l.a.negated().angle(), l.t5.angle(), fast_atan2(l.sc6.0, l.sc6.1)];
+        }
+        out.distinct(self.distinct);
+        let mut flow = ControlFlow::Continue(());
+        for (l, &[a4, a5, a6]) in self.leaves[..self.n].iter().zip(&wrist) {
+            let [a1, a2, a3] = arm[l.arm];
+            flow = out.emit_lazy(|| [a1, a2, a3, a4, a5, a6], l.exact, l.hopeless);
+            if flow.is_break() {
+                break;
+            }
+        }
+        out.distinct(false);
+        flow
     }
 }

@@ -23,27 +23,27 @@ impl Turn {
     pub const ZERO: Turn = Turn { c: 1.0, s: 0.0 };
 
     /// From an angle (rad).
-    #[inline]
+    #[inline(always)]
     pub fn from_angle(theta: Real) -> Turn {
         let (s, c) = theta.sin_cos();
         Turn { c, s }
     }
 
     /// The angle in `(-π, π]` (rad).
-    #[inline]
+    #[inline(always)]
     pub fn angle(self) -> Real {
         fast_atan2(self.s, self.c)
     }
 
     /// `-θ`.
-    #[inline]
+    #[inline(always)]
     pub fn negated(self) -> Turn {
         Turn { c: self.c, s: -self.s }
     }
 
     /// Normalises `(c, s)` (not both zero); the zero angle for a zero vector.
-    #[inline]
-    fn normalised(c: Real, s: Real) -> Turn {
+    #[inline(always)]
+    pub fn normalised(c: Real, s: Real) -> Turn {
         let n = (c * c + s * s).sqrt();
         if n > 0.0 {
             Turn { c: c / n, s: s / n }
@@ -54,7 +54,7 @@ impl Turn {
 }
 
 /// `R(k, θ)` by Rodrigues' formula; `k` a unit vector.
-#[inline]
+#[inline(always)]
 pub fn rot(k: &Vector3<Real>, t: Turn) -> Matrix3<Real> {
     let (x, y, z) = (k.x, k.y, k.z);
     let (c, s) = (t.c, t.s);
@@ -73,7 +73,7 @@ pub fn rot(k: &Vector3<Real>, t: Turn) -> Matrix3<Real> {
 }
 
 /// `R(k, θ) · p` without forming the matrix.
-#[inline]
+#[inline(always)]
 pub fn rotate(k: &Vector3<Real>, t: Turn, p: &Vector3<Real>) -> Vector3<Real> {
     let kp = k.dot(p);
     let kxp = k.cross(p);
@@ -97,7 +97,7 @@ pub struct Turns {
 
 impl Turns {
     /// The solutions as a slice.
-    #[inline]
+    #[inline(always)]
     pub fn as_slice(&self) -> &[Turn] {
         &self.turns[..self.count]
     }
@@ -105,7 +105,7 @@ impl Turns {
 
 /// Subproblem 1: θ with `R(k, θ) p = q` (least squares: the angle between the
 /// projections of `p` and `q` onto the plane normal to `k`).
-#[inline]
+#[inline(always)]
 pub fn sp1(p: &Vector3<Real>, q: &Vector3<Real>, k: &Vector3<Real>) -> Turn {
     let kp = k.dot(p);
     let kq = k.dot(q);
@@ -116,11 +116,19 @@ pub fn sp1(p: &Vector3<Real>, q: &Vector3<Real>, k: &Vector3<Real>) -> Turn {
 }
 
 /// [`sp1`]'s angle (rad, `(-π, π]`) without forming the unit turn.
-#[inline]
+#[inline(always)]
 pub fn sp1_angle(p: &Vector3<Real>, q: &Vector3<Real>, k: &Vector3<Real>) -> Real {
+    let (s, c) = sp1_sin_cos(p, q, k);
+    fast_atan2(s, c)
+}
+
+/// [`sp1_angle`]'s `(sin, cos)` of its angle, both scaled by the same positive
+/// factor (`fast_atan2` of them is the angle).
+#[inline(always)]
+pub fn sp1_sin_cos(p: &Vector3<Real>, q: &Vector3<Real>, k: &Vector3<Real>) -> (Real, Real) {
     let c = p.dot(q) - k.dot(p) * k.dot(q);
     let s = k.dot(&p.cross(q));
-    fast_atan2(s, c)
+    (s, c)
 }
 
 /// Relative size below which a sinusoid's amplitude counts as zero: the
@@ -128,7 +136,7 @@ pub fn sp1_angle(p: &Vector3<Real>, q: &Vector3<Real>, k: &Vector3<Real>) -> Rea
 const DEGENERATE: Real = 1e-13;
 
 /// Subproblem 4: θ with `hᵀ R(k, θ) p = d` (`h` need not be unit).
-#[inline]
+#[inline(always)]
 pub fn sp4(h: &Vector3<Real>, p: &Vector3<Real>, k: &Vector3<Real>, d: Real) -> Turns {
     // hᵀR(k,θ)p = A cos θ + B sin θ + C.
     let hk = h.dot(k);
@@ -137,7 +145,15 @@ pub fn sp4(h: &Vector3<Real>, p: &Vector3<Real>, k: &Vector3<Real>, d: Real) -> 
     let b = h.dot(&k.cross(p));
     let e = d - hk * kp;
     let rho2 = a * a + b * b;
-    if rho2 <= DEGENERATE * DEGENERATE * h.norm_squared() * p.norm_squared() || rho2 == 0.0 {
+    let degenerate = rho2 <= DEGENERATE * DEGENERATE * h.norm_squared() * p.norm_squared() || rho2 == 0.0;
+    sp4_roots(a, b, e, rho2, degenerate)
+}
+
+/// The roots of `A cos θ + B sin θ = e` (`ρ² = A² + B²`), or the least-squares
+/// answer; `degenerate` when the amplitude counts as zero.
+#[inline(always)]
+fn sp4_roots(a: Real, b: Real, e: Real, rho2: Real, degenerate: bool) -> Turns {
+    if degenerate {
         // |A cos θ + B sin θ + C - d| ≥ |e| - ρ.
         return Turns {
             turns: [Turn::ZERO; 2],
@@ -181,14 +197,151 @@ pub fn sp4(h: &Vector3<Real>, p: &Vector3<Real>, k: &Vector3<Real>, d: Real) -> 
     }
 }
 
+/// [`sp4`] with `h`, `p` and `k` fixed, precomputed: only `d` changes between
+/// queries (the same arithmetic, so the same roots to the bit).
+#[derive(Debug, Clone, Copy)]
+pub struct Sp4Fixed {
+    a: Real,
+    b: Real,
+    hkkp: Real,
+    rho2: Real,
+    degenerate: bool,
+    /// `|p|² + |q|²` of [`Sp4Fixed::sp3`] (0 for [`Sp4Fixed::new`]).
+    sum2: Real,
+}
+
+impl Sp4Fixed {
+    /// For `hᵀ R(k, θ) p = d`.
+    pub fn new(h: &Vector3<Real>, p: &Vector3<Real>, k: &Vector3<Real>) -> Sp4Fixed {
+        let hk = h.dot(k);
+        let kp = k.dot(p);
+        let a = h.dot(p) - hk * kp;
+        let b = h.dot(&k.cross(p));
+        let rho2 = a * a + b * b;
+        Sp4Fixed {
+            a,
+            b,
+            hkkp: hk * kp,
+            rho2,
+            degenerate: rho2 <= DEGENERATE * DEGENERATE * h.norm_squared() * p.norm_squared() || rho2 == 0.0,
+            sum2: 0.0,
+        }
+    }
+
+    /// For subproblem 3, `|R(k, θ) p - q|² = d2` ([`Sp4Fixed::solve_sp3`]).
+    pub fn sp3(p: &Vector3<Real>, q: &Vector3<Real>, k: &Vector3<Real>) -> Sp4Fixed {
+        Sp4Fixed {
+            sum2: p.norm_squared() + q.norm_squared(),
+            ..Sp4Fixed::new(q, p, k)
+        }
+    }
+
+    /// The roots for `d`, as [`sp4`].
+    #[inline(always)]
+    pub fn solve(&self, d: Real) -> Turns {
+        sp4_roots(self.a, self.b, d - self.hkkp, self.rho2, self.degenerate)
+    }
+
+    /// The roots of subproblem 3 for the squared distance `d2`, as [`sp3_squared`].
+    #[inline(always)]
+    pub fn solve_sp3(&self, d2: Real) -> Turns {
+        self.solve(0.5 * (self.sum2 - d2))
+    }
+}
+
+/// [`sp4`] with `p` and `k` fixed, precomputed (`h` changes): the same roots to the bit.
+#[derive(Debug, Clone, Copy)]
+pub struct Sp4Axis {
+    p: Vector3<Real>,
+    k: Vector3<Real>,
+    kp: Real,
+    kxp: Vector3<Real>,
+    pn2: Real,
+}
+
+impl Sp4Axis {
+    /// For `hᵀ R(k, θ) p = d` with these `p`, `k`.
+    pub fn new(p: &Vector3<Real>, k: &Vector3<Real>) -> Sp4Axis {
+        Sp4Axis {
+            p: *p,
+            k: *k,
+            kp: k.dot(p),
+            kxp: k.cross(p),
+            pn2: p.norm_squared(),
+        }
+    }
+
+    /// The roots for `h`, `d`, as [`sp4`].
+    #[inline(always)]
+    pub fn solve(&self, h: &Vector3<Real>, d: Real) -> Turns {
+        let hk = h.dot(&self.k);
+        let a = h.dot(&self.p) - hk * self.kp;
+        let b = h.dot(&self.kxp);
+        let e = d - hk * self.kp;
+        let rho2 = a * a + b * b;
+        let degenerate = rho2 <= DEGENERATE * DEGENERATE * h.norm_squared() * self.pn2 || rho2 == 0.0;
+        sp4_roots(a, b, e, rho2, degenerate)
+    }
+}
+
+/// `R(k, θ) p` for a fixed `k`, `p` ([`rotate`] with `kᵀp` and `k × p` precomputed;
+/// the same result to the bit).
+#[derive(Debug, Clone, Copy)]
+pub struct Rotor {
+    k: Vector3<Real>,
+    p: Vector3<Real>,
+    kp: Real,
+    kxp: Vector3<Real>,
+}
+
+impl Rotor {
+    /// For `R(k, ·) p`.
+    #[inline(always)]
+    pub fn new(k: &Vector3<Real>, p: &Vector3<Real>) -> Rotor {
+        Rotor {
+            k: *k,
+            p: *p,
+            kp: k.dot(p),
+            kxp: k.cross(p),
+        }
+    }
+
+    /// `R(k, θ) p`.
+    #[inline(always)]
+    pub fn apply(&self, t: Turn) -> Vector3<Real> {
+        self.p * t.c + self.kxp * t.s + self.k * (self.kp * (1.0 - t.c))
+    }
+}
+
+/// `1 - cos Δ` above which two roots of one subproblem are distinct solutions
+/// for certain: `Δ > 1.4e-6` rad, far above [`super::DUPLICATE_TOLERANCE`] and
+/// the roots' rounding (~1e-16).
+const DISTINCT_ROOTS: Real = 1e-12;
+
+impl Turns {
+    /// Whether the roots are one, or two whose angles differ by far more than
+    /// [`super::DUPLICATE_TOLERANCE`] modulo 2π (whatever the rounding).
+    #[inline(always)]
+    pub fn distinct(&self) -> bool {
+        let [t, u] = self.turns;
+        self.count < 2 || separated(t, u)
+    }
+}
+
+/// Whether two unit turns are different angles for certain ([`DISTINCT_ROOTS`]).
+#[inline(always)]
+fn separated(t: Turn, u: Turn) -> bool {
+    1.0 - (t.c * u.c + t.s * u.s) > DISTINCT_ROOTS
+}
+
 /// Subproblem 3: θ with `|R(k, θ) p - q| = d`.
-#[inline]
+#[inline(always)]
 pub fn sp3(p: &Vector3<Real>, q: &Vector3<Real>, k: &Vector3<Real>, d: Real) -> Turns {
     sp3_squared(p, q, k, d * d)
 }
 
 /// Subproblem 3 given the squared distance `d2 = d²`.
-#[inline]
+#[inline(always)]
 pub fn sp3_squared(p: &Vector3<Real>, q: &Vector3<Real>, k: &Vector3<Real>, d2: Real) -> Turns {
     // |Rp - q|² = |p|² + |q|² - 2 qᵀRp.
     sp4(q, p, k, 0.5 * (p.norm_squared() + q.norm_squared() - d2))
@@ -206,8 +359,16 @@ pub struct TurnPairs {
 }
 
 impl TurnPairs {
+    /// Whether the pairs are one, or two that differ in one angle by far more
+    /// than [`super::DUPLICATE_TOLERANCE`] modulo 2π (see [`Turns::distinct`]).
+    #[inline(always)]
+    pub fn distinct(&self) -> bool {
+        let [(a, b), (c, d)] = self.pairs;
+        self.count < 2 || separated(a, c) || separated(b, d)
+    }
+
     /// The solutions as a slice.
-    #[inline]
+    #[inline(always)]
     pub fn as_slice(&self) -> &[(Turn, Turn)] {
         &self.pairs[..self.count]
     }
@@ -217,7 +378,7 @@ impl TurnPairs {
 /// and not parallel. The common image `x` has `k1ᵀx = k1ᵀp1`, `k2ᵀx = k2ᵀp2`
 /// and `|x| = |p1|`; least squares drops the out-of-plane part when no such `x`
 /// exists.
-#[inline]
+#[inline(always)]
 pub fn sp2(p1: &Vector3<Real>, p2: &Vector3<Real>, k1: &Vector3<Real>, k2: &Vector3<Real>) -> TurnPairs {
     let a1 = k1.dot(p1);
     let a2 = k2.dot(p2);
@@ -321,6 +482,50 @@ mod tests {
             r.residual
         );
         assert_eq!(sp4(&h, &p, &k, h.dot(&p)).residual, 0.0);
+    }
+
+    #[test]
+    fn precomputed_subproblems_and_rotations_equal_the_plain_ones_to_the_bit() {
+        let k = Vector3::new(0.2, 0.9, -0.3).normalize();
+        let h = Vector3::new(1.0, 0.5, 0.1);
+        let p = Vector3::new(-0.4, 0.3, 1.2);
+        let q = Vector3::new(0.7, -0.2, 0.4);
+        let same = |a: &Turns, b: &Turns| {
+            a.count == b.count && a.exact == b.exact && a.residual == b.residual && a.as_slice() == b.as_slice()
+        };
+        // Two roots, the least-squares extreme, and both sides of the reach.
+        for d in [-3.0, -0.9, -0.2, 0.0, 0.35, 0.8, 2.5] {
+            assert!(
+                same(&Sp4Fixed::new(&h, &p, &k).solve(d), &sp4(&h, &p, &k, d)),
+                "d = {d}"
+            );
+            assert!(same(&Sp4Axis::new(&p, &k).solve(&h, d), &sp4(&h, &p, &k, d)), "d = {d}");
+            let d2 = d * d;
+            assert!(same(
+                &Sp4Fixed::sp3(&p, &q, &k).solve_sp3(d2),
+                &sp3_squared(&p, &q, &k, d2)
+            ));
+        }
+        for theta in [0.0, 0.7, -2.5, 3.1] {
+            let t = Turn::from_angle(theta);
+            assert_eq!(Rotor::new(&k, &p).apply(t), rotate(&k, t, &p));
+        }
+    }
+
+    #[test]
+    fn roots_count_as_distinct_only_when_far_apart() {
+        let k = Vector3::new(0.0, 0.0, 1.0);
+        let h = Vector3::new(1.0, 0.0, 0.0);
+        let p = Vector3::new(1.0, 0.0, 0.0);
+        // hᵀR(k, θ)p = cos θ = d: the roots ±acos d, apart by 2 acos d.
+        assert!(sp4(&h, &p, &k, 0.5).distinct());
+        assert!(sp4(&h, &p, &k, -0.999_999).distinct());
+        // acos(1 - 1e-14) ≈ 1.4e-7: separated by 2.8e-7 rad, 1 - cos = 4e-14 ≤ 1e-12.
+        let close = sp4(&h, &p, &k, 1.0 - 1e-14);
+        assert!(close.exact && close.count == 2 && !close.distinct());
+        assert!(!sp4(&h, &p, &k, 1.0).distinct() || sp4(&h, &p, &k, 1.0).count < 2);
+        // One (least-squares) root is trivially distinct.
+        assert!(sp4(&h, &p, &k, 2.0).distinct());
     }
 
     #[test]
