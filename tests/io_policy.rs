@@ -378,34 +378,27 @@ fn a_fifo_input_never_blocks_forever() {
     let started = std::time::Instant::now();
     assert_eq!(input::read(&fifo, InputKind::RobotToml).unwrap(), b"");
     assert!(started.elapsed() < input::IDLE_TIMEOUT);
-    // A writer: its bytes are read.
-    let writer = std::thread::spawn({
+    // A writer: its bytes are read. A reader that opens while no writer has the
+    // FIFO open sees end of file at once, so the writer's end is opened first, as
+    // O_RDWR (which needs no reader), with the bytes already in the pipe; it is
+    // closed (the reader's end of file) once the reader has taken them.
+    const MESSAGE: &[u8] = b"name = \"x\"\n";
+    let mut writer_end = std::fs::OpenOptions::new().read(true).write(true).open(&fifo).unwrap();
+    writer_end.write_all(MESSAGE).unwrap();
+    let reader = std::thread::spawn({
         let fifo = fifo.clone();
-        // The reader may open and close (seeing no data yet) between the writer's
-        // open and write: then the write fails with EPIPE and is retried.
-        move || {
-            for _ in 0..10_000 {
-                let written = std::fs::OpenOptions::new()
-                    .write(true)
-                    .open(&fifo)
-                    .and_then(|mut f| f.write_all(b"name = \"x\"\n"));
-                if written.is_ok() {
-                    return;
-                }
-            }
-            panic!("the FIFO never had a reader");
-        }
+        move || input::read(&fifo, InputKind::RobotToml)
     });
-    let mut got = Vec::new();
-    for _ in 0..500 {
-        got = input::read(&fifo, InputKind::RobotToml).unwrap();
-        if !got.is_empty() {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(5));
+    let started = std::time::Instant::now();
+    while rustix::io::ioctl_fionread(&writer_end).unwrap() > 0 {
+        assert!(
+            started.elapsed() < input::IDLE_TIMEOUT,
+            "the reader never took the bytes"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(1));
     }
-    writer.join().unwrap();
-    assert_eq!(got, b"name = \"x\"\n");
+    drop(writer_end);
+    assert_eq!(reader.join().unwrap().unwrap(), MESSAGE);
 }
 
 #[test]
