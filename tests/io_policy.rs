@@ -200,8 +200,9 @@ fn a_fifo_without_reader_is_refused_not_waited_for() {
         .stdout(std::process::Stdio::piped())
         .spawn()
         .unwrap();
+    // `cat` may take a while to start on a loaded machine: up to 20 s.
     let mut written = Err(None);
-    for _ in 0..200 {
+    for _ in 0..2000 {
         match write_text(&fifo, OutputKind::Csv, "a,b\n1,2\n") {
             Ok(()) => {
                 written = Ok(());
