@@ -1,16 +1,16 @@
 //! `ik` and `bench ik`.
 
 use super::args::{RobotArgs, parse_numbers};
+use super::kin::axis_decomposition;
 use super::kin::{pose_json, print_pose};
 use anyhow::{Result, bail};
 use clap::ValueEnum;
+use dexspace::ik::analytic::axis::AxisChain;
 use dexspace::ik::analytic::{AnalyticIk, SolutionSet};
-use dexspace::ik::{IkMethod, IkOptions, IkSolver, TaskMask};
+use dexspace::ik::{IkMethod, IkOptions, IkSolver, TaskMask, axis_angle};
 use dexspace::kinematics::tool_pose;
 use dexspace::math::{Pose, Translation3, Vector3, euler_zyx};
 use dexspace::model::{JointKind, JointValue, Model, SourceJoint};
-use rand::{Rng, SeedableRng};
-use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Serialize;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -21,6 +21,9 @@ pub(crate) enum MaskArg {
     Full,
     /// Position only.
     Position,
+    /// Position and the tool z axis, the roll about it free (5 constraints:
+    /// drilling, welding, spraying).
+    Axis,
 }
 
 /// Solver settings on the command line.
@@ -53,6 +56,7 @@ impl IkArgs {
             mask: match self.mask {
                 MaskArg::Full => TaskMask::Full,
                 MaskArg::Position => TaskMask::Position,
+                MaskArg::Axis => TaskMask::Axis,
             },
             ..IkOptions::default()
         };
@@ -93,14 +97,23 @@ impl From<IkMethodArg> for IkMethod {
 }
 
 /// The solver picked for a model.
-enum Chosen<'m> {
+pub(crate) enum Chosen<'m> {
     Numeric(IkSolver<'m>),
     Analytic(AnalyticIk<'m>),
+    /// The axis task's analytic solver: the 6R chain with the virtual tool roll.
+    Axis(AxisChain),
 }
 
 /// Picks the solver for `--ik`; `analytic` on a chain that does not decompose (or
 /// with a position-only task) is malformed input.
-fn choose<'m>(model: &'m Model, method: IkMethod, options: &IkOptions) -> Result<Chosen<'m>> {
+pub(crate) fn choose<'m>(model: &'m Model, method: IkMethod, options: &IkOptions) -> Result<Chosen<'m>> {
+    if options.mask == TaskMask::Axis {
+        return Ok(match (method, AxisChain::new(model)) {
+            (IkMethod::Analytic | IkMethod::Auto, Some(chain)) => Chosen::Axis(chain),
+            (IkMethod::Numeric | IkMethod::Auto, _) => Chosen::Numeric(IkSolver::with_options(model, options)?),
+            (IkMethod::Analytic, None) => bail!("{}", axis_analytic_unavailable(model, "--mask axis")),
+        });
+    }
     let analytic = (options.mask == TaskMask::Full)
         .then(|| AnalyticIk::with_tolerances(model, options.position_tolerance, options.orientation_tolerance))
         .flatten();
@@ -109,7 +122,7 @@ fn choose<'m>(model: &'m Model, method: IkMethod, options: &IkOptions) -> Result
         (IkMethod::Numeric | IkMethod::Auto, _) => Chosen::Numeric(IkSolver::with_options(model, options)?),
         (IkMethod::Analytic, Some(a)) => Chosen::Analytic(a),
         (IkMethod::Analytic, None) => {
-            let why = analytic_unavailable(model, (options.mask != TaskMask::Full).then_some("--mask full"));
+            let why = analytic_unavailable(model, (options.mask != TaskMask::Full).then_some("--mask full or axis"));
             bail!("{why}")
         }
     })
@@ -133,9 +146,10 @@ pub(crate) fn analytic_unavailable(model: &Model, not_pose: Option<&str>) -> Str
 }
 
 /// The one-line reason `--ik analytic` cannot decide an axis map of `model`.
-pub(crate) fn axis_analytic_unavailable(model: &Model) -> String {
+/// `flag` names the option that asked for the axis task.
+pub(crate) fn axis_analytic_unavailable(model: &Model, flag: &str) -> String {
     format!(
-        "--ik analytic: robot `{}` ({} free joints) has no analytic solver for --task axis: it needs 5 revolute joints \
+        "--ik analytic: robot `{}` ({} free joints) has no analytic solver for {flag}: it needs 5 revolute joints \
          whose chain, with a roll joint about the tool z axis appended, decomposes (e.g. a UR-type arm with joint 6 \
          locked); use --ik numeric or --ik auto",
         model.name(),
@@ -197,15 +211,22 @@ struct SolutionOut {
     orientation_error: f64,
 }
 
-fn solution_out(model: &Model, target: &Pose, q: &[f64]) -> SolutionOut {
+/// `q`'s errors at `target` (FK): position (m) and orientation (rad; for the axis
+/// task the angle between the tool z axes).
+fn solution_out(model: &Model, target: &Pose, q: &[f64], mask: TaskMask) -> SolutionOut {
     let reached = tool_pose(model, q);
     let full = model.full_configuration(q);
+    let orientation_error = if mask == TaskMask::Axis {
+        axis_angle(&(target.rotation * Vector3::z()), &(reached.rotation * Vector3::z()))
+    } else {
+        dexspace::math::rotation_distance(&target.rotation, &reached.rotation)
+    };
     SolutionOut {
         q_deg: full_display(model, &full),
         q: full,
         q_free: q.to_vec(),
         position_error: (target.translation.vector - reached.translation.vector).norm(),
-        orientation_error: dexspace::math::rotation_distance(&target.rotation, &reached.rotation),
+        orientation_error,
     }
 }
 
@@ -230,8 +251,8 @@ struct IkOut {
 }
 
 /// The shortest joint vector (largest |q_i| smallest, then the sum of squares).
-fn nearest_zero(solutions: &[[f64; 6]]) -> Option<&[f64; 6]> {
-    let key = |q: &[f64; 6]| {
+fn nearest_zero(solutions: &[Vec<f64>]) -> Option<&Vec<f64>> {
+    let key = |q: &Vec<f64>| {
         let max = q.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         (max, q.iter().map(|v| v * v).sum::<f64>())
     };
@@ -240,36 +261,89 @@ fn nearest_zero(solutions: &[[f64; 6]]) -> Option<&[f64; 6]> {
         .min_by(|a, b| key(a).partial_cmp(&key(b)).unwrap_or(std::cmp::Ordering::Equal))
 }
 
+/// What an analytic solver answered for one target.
+struct AnalyticAnswer {
+    /// Every solution within the limits (free joints, rad or m).
+    solutions: Vec<Vec<f64>>,
+    /// How many of them differ modulo 360°.
+    distinct: usize,
+    /// Exact solutions outside the joint limits.
+    outside_limits: usize,
+    /// The best least-squares candidate (when there is no solution).
+    best_rejected: Option<Vec<f64>>,
+    /// The decomposition in words.
+    describe: String,
+    micros: f64,
+}
+
+impl AnalyticAnswer {
+    /// The pose task on a 6R chain.
+    fn pose(ik: &AnalyticIk, target: &Pose) -> AnalyticAnswer {
+        let mut set = SolutionSet::new();
+        let started = Instant::now();
+        ik.solve_all(target, &mut set);
+        let micros = started.elapsed().as_secs_f64() * 1e6;
+        AnalyticAnswer {
+            solutions: set.solutions().iter().map(|q| q.to_vec()).collect(),
+            distinct: set.branches().len(),
+            outside_limits: set.outside_limits(),
+            best_rejected: set.best_residual().map(|(_, q)| q.to_vec()),
+            describe: ik.describe(),
+            micros,
+        }
+    }
+
+    /// The axis task (`target`'s position and z axis) of a 5-joint chain, by the
+    /// 6R chain with the virtual roll (whose value is dropped).
+    fn axis(model: &Model, chain: &AxisChain, options: &IkOptions, target: &Pose) -> Result<AnalyticAnswer> {
+        let Some(ik) = chain.solver(options.position_tolerance, options.orientation_tolerance) else {
+            bail!("internal check failed: validated tolerances refused by the axis solver");
+        };
+        let (position, direction) = (target.translation.vector, target.rotation * Vector3::z());
+        let (mut set, mut found) = (SolutionSet::new(), Vec::new());
+        let started = Instant::now();
+        ik.solve_all(&position, &direction, &mut set, &mut found);
+        let micros = started.elapsed().as_secs_f64() * 1e6;
+        Ok(AnalyticAnswer {
+            solutions: found.iter().map(|q| q.to_vec()).collect(),
+            distinct: set.branches().len(),
+            outside_limits: set.outside_limits(),
+            best_rejected: set.best_residual().map(|(_, q)| q[..5].to_vec()),
+            describe: axis_decomposition(model).unwrap_or_else(|| ik.pose_solver().describe()),
+            micros,
+        })
+    }
+}
+
 impl IkCmd {
     pub(crate) fn run(self) -> Result<ExitCode> {
         let model = self.robot.load()?;
         let target = parse_pose(&self.pose)?;
         let options = self.ik.options()?;
-        match choose(&model, self.method.into(), &options)? {
-            Chosen::Analytic(ik) => self.run_analytic(&model, &ik, &target),
-            Chosen::Numeric(solver) => self.run_numeric(&model, solver, &target),
-        }
+        let answer = match choose(&model, self.method.into(), &options)? {
+            Chosen::Analytic(ik) => AnalyticAnswer::pose(&ik, &target),
+            Chosen::Axis(chain) => AnalyticAnswer::axis(&model, &chain, &options, &target)?,
+            Chosen::Numeric(solver) => return self.run_numeric(&model, solver, &target, options.mask),
+        };
+        self.report_analytic(&model, &target, options.mask, &answer)
     }
 
-    fn run_analytic(&self, model: &Model, ik: &AnalyticIk, target: &Pose) -> Result<ExitCode> {
-        let mut set = SolutionSet::new();
-        let started = Instant::now();
-        ik.solve_all(target, &mut set);
-        let micros = started.elapsed().as_secs_f64() * 1e6;
+    fn report_analytic(&self, model: &Model, target: &Pose, mask: TaskMask, a: &AnalyticAnswer) -> Result<ExitCode> {
+        let converged = !a.solutions.is_empty();
         if self.all {
-            let all: Vec<SolutionOut> = set.solutions().iter().map(|q| solution_out(model, target, q)).collect();
+            let all: Vec<SolutionOut> = a
+                .solutions
+                .iter()
+                .map(|q| solution_out(model, target, q, mask))
+                .collect();
             outln!("{}", serde_json::to_string(&all)?);
-            return Ok(exit_for(!set.is_empty()));
+            return Ok(exit_for(converged));
         }
-        let best: Vec<f64> = match nearest_zero(set.solutions()) {
-            Some(q) => q.to_vec(),
-            None => set
-                .best_residual()
-                .map(|(_, q)| q.to_vec())
-                .unwrap_or_else(|| vec![0.0; 6]),
-        };
-        let one = solution_out(model, target, &best);
-        let converged = !set.is_empty();
+        let best: Vec<f64> = nearest_zero(&a.solutions)
+            .or(a.best_rejected.as_ref())
+            .cloned()
+            .unwrap_or_else(|| vec![0.0; model.dof()]);
+        let one = solution_out(model, target, &best, mask);
         if self.json {
             let out = IkOut {
                 method: IkMethod::Analytic,
@@ -282,38 +356,40 @@ impl IkCmd {
                 orientation_error: one.orientation_error,
                 iterations: 0,
                 searches: 0,
-                solutions: set.len(),
-                micros,
+                solutions: a.solutions.len(),
+                micros: a.micros,
                 reached: pose_json(&tool_pose(model, &best)),
             };
             outln!("{}", serde_json::to_string(&out)?);
-        } else {
-            if converged {
-                outln!(
-                    "{} solutions ({} distinct modulo 360°, analytic: {}, {micros:.1} µs); the one nearest q = 0 (--all lists every one):",
-                    set.len(),
-                    set.branches().len(),
-                    ik.describe()
-                );
-            } else {
-                outln!(
-                    "no solution: out of reach (analytic: {}); best least-squares candidate: position error {:.3e} m, orientation error {:.3e} rad{}",
-                    ik.describe(),
-                    one.position_error,
-                    one.orientation_error,
-                    if set.outside_limits() > 0 {
-                        format!(" ({} exact solutions outside the joint limits)", set.outside_limits())
-                    } else {
-                        String::new()
-                    }
-                );
-            }
-            print_joints(model, &best, one.position_error, one.orientation_error);
+            return Ok(exit_for(converged));
         }
+        if converged {
+            outln!(
+                "{} solutions ({} distinct modulo 360°, analytic: {}, {:.1} µs); the one nearest q = 0 (--all lists every one):",
+                a.solutions.len(),
+                a.distinct,
+                a.describe,
+                a.micros
+            );
+        } else {
+            outln!(
+                "no solution: out of reach (analytic: {}); best least-squares candidate: position error {:.3e} m, {} {:.3e} rad{}",
+                a.describe,
+                one.position_error,
+                orientation_label(mask),
+                one.orientation_error,
+                if a.outside_limits > 0 {
+                    format!(" ({} exact solutions outside the joint limits)", a.outside_limits)
+                } else {
+                    String::new()
+                }
+            );
+        }
+        print_joints(model, &best, one.position_error, one.orientation_error, mask);
         Ok(exit_for(converged))
     }
 
-    fn run_numeric(&self, model: &Model, mut solver: IkSolver, target: &Pose) -> Result<ExitCode> {
+    fn run_numeric(&self, model: &Model, mut solver: IkSolver, target: &Pose, mask: TaskMask) -> Result<ExitCode> {
         if self.all {
             // Independent searches, one per restart, each from its own start.
             let mut single = solver.options().clone();
@@ -330,7 +406,7 @@ impl IkCmd {
                     found.push(sol.q);
                 }
             }
-            let all: Vec<SolutionOut> = found.iter().map(|q| solution_out(model, target, q)).collect();
+            let all: Vec<SolutionOut> = found.iter().map(|q| solution_out(model, target, q, mask)).collect();
             outln!("{}", serde_json::to_string(&all)?);
             return Ok(exit_for(!found.is_empty()));
         }
@@ -338,7 +414,7 @@ impl IkCmd {
         let sol = solver.solve_configured_seeded(target, &[], self.seed)?;
         let micros = started.elapsed().as_secs_f64() * 1e6;
         if self.json {
-            let one = solution_out(model, target, &sol.q);
+            let one = solution_out(model, target, &sol.q, mask);
             let out = IkOut {
                 method: IkMethod::Numeric,
                 converged: sol.converged,
@@ -365,14 +441,15 @@ impl IkCmd {
                 );
             } else {
                 outln!(
-                    "no solution: best position error {:.3e} m, orientation error {:.3e} rad after {} searches ({} iterations)",
+                    "no solution: best position error {:.3e} m, {} {:.3e} rad after {} searches ({} iterations)",
                     sol.position_error,
+                    orientation_label(mask),
                     sol.orientation_error,
                     sol.searches,
                     sol.iterations
                 );
             }
-            print_joints(model, &sol.q, sol.position_error, sol.orientation_error);
+            print_joints(model, &sol.q, sol.position_error, sol.orientation_error, mask);
         }
         Ok(exit_for(sol.converged))
     }
@@ -385,7 +462,16 @@ fn exit_for(found: bool) -> ExitCode {
     if found { ExitCode::SUCCESS } else { ExitCode::from(1) }
 }
 
-fn print_joints(model: &Model, q: &[f64], position_error: f64, orientation_error: f64) {
+/// What the orientation error measures for `mask`.
+fn orientation_label(mask: TaskMask) -> &'static str {
+    if mask == TaskMask::Axis {
+        "tool z axis error"
+    } else {
+        "orientation error"
+    }
+}
+
+fn print_joints(model: &Model, q: &[f64], position_error: f64, orientation_error: f64, mask: TaskMask) {
     for (j, raw) in model.joints().iter().zip(q) {
         outln!(
             "  {:>2} {:<10} {:>12.6}   ({raw:.9})",
@@ -395,252 +481,9 @@ fn print_joints(model: &Model, q: &[f64], position_error: f64, orientation_error
         );
     }
     outln!("position error     {position_error:.3e} m");
-    outln!("orientation error  {orientation_error:.3e} rad");
+    outln!("{:<18} {orientation_error:.3e} rad", orientation_label(mask));
     outln!("reached pose:");
     print_pose(&tool_pose(model, q));
-}
-
-#[derive(Debug, clap::Args)]
-pub(crate) struct BenchIkCmd {
-    #[command(flatten)]
-    robot: RobotArgs,
-    /// Number of reachable targets (FK of uniformly random configurations).
-    #[arg(long, default_value_t = 2000)]
-    targets: usize,
-    /// Seed of targets and starts.
-    #[arg(long, default_value_t = 7)]
-    seed: u64,
-    /// Also time this many unreachable queries (targets 10× beyond the reach).
-    #[arg(long, default_value_t = 20)]
-    unreachable: usize,
-    #[command(flatten)]
-    ik: IkArgs,
-    /// Solver: numeric, analytic (times all solutions per query) or auto.
-    #[arg(long = "ik", value_enum, default_value = "numeric")]
-    method: IkMethodArg,
-    /// Print JSON.
-    #[arg(long)]
-    json: bool,
-}
-
-fn percentile(sorted: &[f64], p: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let idx = ((sorted.len() - 1) as f64 * p).round() as usize;
-    sorted[idx]
-}
-
-/// Timings of one benchmark run (µs per query, one thread).
-#[derive(Debug, Serialize)]
-struct BenchOut {
-    robot: String,
-    dof: usize,
-    method: IkMethod,
-    /// The analytic decomposition, when that solver ran.
-    classification: Option<String>,
-    targets: usize,
-    /// Numeric: converged; analytic: the generating configuration is among the solutions.
-    success_rate: f64,
-    median_us: f64,
-    p90_us: f64,
-    mean_us: f64,
-    mean_iterations: f64,
-    mean_searches: f64,
-    /// Analytic: solutions per query.
-    mean_solutions: f64,
-    /// `None` (JSON null) with `--unreachable 0`.
-    unreachable_median_us: Option<f64>,
-    restarts: usize,
-}
-
-/// `(q, world_from_tool)` of uniformly random in-limit configurations.
-fn bench_targets(model: &Model, count: usize, rng: &mut Xoshiro256PlusPlus) -> Vec<(Vec<f64>, Pose)> {
-    (0..count)
-        .map(|_| {
-            let q: Vec<f64> = model
-                .joints()
-                .iter()
-                .map(|j| j.limits.lower + rng.random::<f64>() * j.limits.span())
-                .collect();
-            let pose = tool_pose(model, &q);
-            (q, pose)
-        })
-        .collect()
-}
-
-/// Poses ten times the reach away from the base.
-fn far_targets(model: &Model, count: usize, rng: &mut Xoshiro256PlusPlus) -> Vec<Pose> {
-    let reach: f64 = 10.0 * max_reach(model);
-    (0..count)
-        .map(|i| {
-            let dir = Vector3::new(
-                rng.random::<f64>() - 0.5,
-                rng.random::<f64>() - 0.5,
-                rng.random::<f64>() - 0.5,
-            )
-            .normalize();
-            Pose::from_parts(Translation3::from(dir * reach), euler_zyx(0.1 * i as f64, 0.2, 0.3))
-        })
-        .collect()
-}
-
-/// Two analytic joint vectors closer than this (rad, modulo 2π) are the same.
-const ANALYTIC_SAME_SOLUTION: f64 = 1e-7;
-
-/// Spreads the per-target seeds of the numeric benchmark (the 64-bit golden ratio).
-const TARGET_SEED_SALT: u64 = 0x9E37_79B9_7F4A_7C15;
-
-/// What `bench ik` measured: times (µs) and counts over the targets, times over the
-/// unreachable targets.
-#[derive(Default)]
-struct Tally {
-    times: Vec<f64>,
-    far_times: Vec<f64>,
-    ok: usize,
-    iterations: usize,
-    searches: usize,
-    solutions: usize,
-}
-
-/// Times the numeric solver on each target (seeded per target from `seed`) and on
-/// each unreachable target, which must not converge.
-fn time_numeric(solver: &mut IkSolver, targets: &[(Vec<f64>, Pose)], far: &[Pose], seed: u64) -> Result<Tally> {
-    let mut tally = Tally::default();
-    for (i, (_, t)) in targets.iter().enumerate() {
-        let seed = seed.wrapping_mul(TARGET_SEED_SALT).wrapping_add(i as u64);
-        let start = Instant::now();
-        let sol = solver.solve_configured_seeded(t, &[], seed)?;
-        tally.times.push(start.elapsed().as_secs_f64() * 1e6);
-        tally.ok += sol.converged as usize;
-        tally.solutions += sol.converged as usize;
-        tally.iterations += sol.iterations;
-        tally.searches += sol.searches;
-    }
-    for (i, t) in far.iter().enumerate() {
-        let start = Instant::now();
-        let sol = solver.solve_configured_seeded(t, &[], i as u64)?;
-        tally.far_times.push(start.elapsed().as_secs_f64() * 1e6);
-        if sol.converged {
-            bail!("internal check failed: an unreachable target was reported reachable");
-        }
-    }
-    Ok(tally)
-}
-
-/// Times the analytic solver on each target (a success when one of its solutions is
-/// the target's own joint vector) and on each unreachable target, which must have none.
-fn time_analytic(ik: &AnalyticIk, targets: &[(Vec<f64>, Pose)], far: &[Pose]) -> Result<Tally> {
-    let mut tally = Tally::default();
-    let mut set = SolutionSet::new();
-    for (q, t) in targets {
-        let start = Instant::now();
-        ik.solve_all(t, &mut set);
-        tally.times.push(start.elapsed().as_secs_f64() * 1e6);
-        tally.solutions += set.len();
-        let found = set.solutions().iter().any(|s| {
-            s.iter()
-                .zip(q)
-                .all(|(a, b)| dexspace::math::wrap_angle(a - b).abs() < ANALYTIC_SAME_SOLUTION)
-        });
-        tally.ok += found as usize;
-    }
-    for t in far {
-        let start = Instant::now();
-        ik.solve_all(t, &mut set);
-        tally.far_times.push(start.elapsed().as_secs_f64() * 1e6);
-        if !set.is_empty() {
-            bail!("internal check failed: an unreachable target was reported reachable");
-        }
-    }
-    Ok(tally)
-}
-
-impl BenchIkCmd {
-    pub(crate) fn run(self) -> Result<ExitCode> {
-        let model = self.robot.load()?;
-        if self.targets == 0 {
-            bail!("--targets 0: need at least one target");
-        }
-        let options = self.ik.options()?;
-        let chosen = choose(&model, self.method.into(), &options)?;
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(self.seed);
-        let targets = bench_targets(&model, self.targets, &mut rng);
-        let far = far_targets(&model, self.unreachable, &mut rng);
-        let (method, classification, mut tally) = match chosen {
-            Chosen::Numeric(mut solver) => (
-                IkMethod::Numeric,
-                None,
-                time_numeric(&mut solver, &targets, &far, self.seed)?,
-            ),
-            Chosen::Analytic(ik) => (
-                IkMethod::Analytic,
-                Some(ik.describe()),
-                time_analytic(&ik, &targets, &far)?,
-            ),
-        };
-        let mut sorted = tally.times.clone();
-        sorted.sort_by(f64::total_cmp);
-        tally.far_times.sort_by(f64::total_cmp);
-        let n = self.targets as f64;
-        let summary = BenchOut {
-            robot: model.name().to_string(),
-            dof: model.dof(),
-            method,
-            classification,
-            targets: self.targets,
-            success_rate: tally.ok as f64 / n,
-            median_us: percentile(&sorted, 0.5),
-            p90_us: percentile(&sorted, 0.9),
-            mean_us: tally.times.iter().sum::<f64>() / n,
-            mean_iterations: tally.iterations as f64 / n,
-            mean_searches: tally.searches as f64 / n,
-            mean_solutions: tally.solutions as f64 / n,
-            unreachable_median_us: (!tally.far_times.is_empty()).then(|| percentile(&tally.far_times, 0.5)),
-            restarts: options.random_restarts,
-        };
-        if self.json {
-            outln!("{}", serde_json::to_string(&summary)?);
-        } else {
-            print_bench(&summary);
-        }
-        Ok(ExitCode::SUCCESS)
-    }
-}
-
-fn print_bench(s: &BenchOut) {
-    outln!(
-        "robot {} ({} free joints), {} reachable targets, {} solver, one thread",
-        s.robot,
-        s.dof,
-        s.targets,
-        s.method
-    );
-    if let Some(c) = &s.classification {
-        outln!("decomposition     {c}");
-    }
-    outln!("success rate      {:.4} %", 100.0 * s.success_rate);
-    let what = if s.method == IkMethod::Analytic {
-        "query (all solutions)"
-    } else {
-        "solve"
-    };
-    outln!("median / p90      {:.2} / {:.2} µs per {what}", s.median_us, s.p90_us);
-    if s.method == IkMethod::Analytic {
-        outln!("mean solutions    {:.3}", s.mean_solutions);
-        if let Some(t) = s.unreachable_median_us {
-            outln!("unreachable query {t:.2} µs median");
-        }
-    } else {
-        outln!(
-            "mean iterations   {:.2}, mean searches {:.3}",
-            s.mean_iterations,
-            s.mean_searches
-        );
-        if let Some(t) = s.unreachable_median_us {
-            outln!("unreachable query {t:.1} µs median at {} restarts", s.restarts);
-        }
-    }
 }
 
 /// An upper bound on the distance from the base origin to the tool (m): the sum

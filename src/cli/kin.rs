@@ -97,18 +97,25 @@ fn axis_task_structure(model: &Model) -> Option<String> {
     if model.dof() != 5 {
         return None;
     }
+    Some(match axis_decomposition(model) {
+        Some(text) => format!("analytic: {text}"),
+        None => "numeric (no analytic decomposition with a virtual roll)".into(),
+    })
+}
+
+/// The decomposition of a 5-joint chain's axis task in words (joints numbered as
+/// in the robot file, the virtual roll after them), `None` without one.
+pub(crate) fn axis_decomposition(model: &Model) -> Option<String> {
+    let chain = AxisChain::new(model)?;
+    let ik = AnalyticIk::new(chain.model())?;
     // The roll is numbered after the robot file's joints.
     let roll = model.source_dof() + 1;
-    let solver = AxisChain::new(model).and_then(|chain| {
-        let ik = AnalyticIk::new(chain.model())?;
-        let number = |m: usize| match model.joints().get(m) {
-            Some(j) => j.source_index + 1,
-            None => roll,
-        };
-        let text = ik.classification().describe_with(number);
-        Some(format!("analytic: {text} (axis {roll}: the virtual tool roll)"))
-    });
-    Some(solver.unwrap_or_else(|| "numeric (no analytic decomposition with a virtual roll)".into()))
+    let number = |m: usize| match model.joints().get(m) {
+        Some(j) => j.source_index + 1,
+        None => roll,
+    };
+    let text = ik.classification().describe_with(number);
+    Some(format!("{text} (axis {roll}: the virtual tool roll)"))
 }
 
 fn robot_json(model: &Model) -> serde_json::Value {

@@ -159,7 +159,7 @@ impl MapArgs {
         let settings = self.settings()?;
         if settings.method == IkMethod::Analytic && dexterity::decided_by(model, &settings) != IkMethod::Analytic {
             if settings.attitudes.task() == Task::Axis {
-                bail!("{}", axis_analytic_unavailable(model));
+                bail!("{}", axis_analytic_unavailable(model, "--task axis"));
             }
             let not_pose = (settings.attitudes.task() != Task::Pose).then_some("--task pose");
             bail!("{}", analytic_unavailable(model, not_pose));

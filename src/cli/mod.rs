@@ -5,6 +5,7 @@
 pub(crate) mod out;
 
 pub(crate) mod args;
+mod bench_ik;
 mod bench_map;
 mod demo;
 mod export_format;
@@ -78,7 +79,7 @@ enum Command {
 #[derive(Debug, Subcommand)]
 enum BenchCmd {
     /// IK on reachable targets (FK of random configurations), one thread.
-    Ik(ik::BenchIkCmd),
+    Ik(bench_ik::BenchIkCmd),
     /// Build a dexterity map, time it, and audit its false-negative rate.
     Map(bench_map::BenchMapCmd),
 }

@@ -8,7 +8,7 @@ use crate::math::{Pose, Real, Vector3};
 
 /// Angle (rad, in `[0, π]`) between unit vectors `a` and `b`, accurate near 0 and π.
 #[inline]
-pub(crate) fn axis_angle(a: &Vector3<Real>, b: &Vector3<Real>) -> Real {
+pub fn axis_angle(a: &Vector3<Real>, b: &Vector3<Real>) -> Real {
     a.cross(b).norm().atan2(a.dot(b))
 }
 

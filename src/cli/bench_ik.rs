@@ -1,0 +1,302 @@
+//! `bench ik`: the IK solvers timed on reachable targets (FK of random in-limit
+//! configurations) and on unreachable ones, one thread.
+
+use super::args::RobotArgs;
+use super::ik::{Chosen, IkArgs, IkMethodArg, choose, max_reach};
+use super::kin::axis_decomposition;
+use anyhow::{Result, bail};
+use dexspace::ik::IkMethod;
+use dexspace::ik::IkSolver;
+use dexspace::ik::analytic::axis::AxisIk;
+use dexspace::ik::analytic::{AnalyticIk, SolutionSet};
+use dexspace::kinematics::tool_pose;
+use dexspace::math::{Pose, Translation3, Vector3, euler_zyx};
+use dexspace::model::Model;
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use serde::Serialize;
+use std::process::ExitCode;
+use std::time::Instant;
+
+#[derive(Debug, clap::Args)]
+pub(crate) struct BenchIkCmd {
+    #[command(flatten)]
+    robot: RobotArgs,
+    /// Number of reachable targets (FK of uniformly random configurations).
+    #[arg(long, default_value_t = 2000)]
+    targets: usize,
+    /// Seed of targets and starts.
+    #[arg(long, default_value_t = 7)]
+    seed: u64,
+    /// Also time this many unreachable queries (targets 10× beyond the reach).
+    #[arg(long, default_value_t = 20)]
+    unreachable: usize,
+    #[command(flatten)]
+    ik: IkArgs,
+    /// Solver: numeric, analytic (times all solutions per query) or auto.
+    #[arg(long = "ik", value_enum, default_value = "numeric")]
+    method: IkMethodArg,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+fn percentile(sorted: &[f64], p: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let idx = ((sorted.len() - 1) as f64 * p).round() as usize;
+    sorted[idx]
+}
+
+/// Timings of one benchmark run (µs per query, one thread).
+#[derive(Debug, Serialize)]
+struct BenchOut {
+    robot: String,
+    dof: usize,
+    method: IkMethod,
+    /// The analytic decomposition, when that solver ran.
+    classification: Option<String>,
+    targets: usize,
+    /// Numeric: converged; analytic: the generating configuration is among the solutions.
+    success_rate: f64,
+    median_us: f64,
+    p90_us: f64,
+    mean_us: f64,
+    mean_iterations: f64,
+    mean_searches: f64,
+    /// Analytic: solutions per query.
+    mean_solutions: f64,
+    /// `None` (JSON null) with `--unreachable 0`.
+    unreachable_median_us: Option<f64>,
+    restarts: usize,
+}
+
+/// `(q, world_from_tool)` of uniformly random in-limit configurations.
+fn bench_targets(model: &Model, count: usize, rng: &mut Xoshiro256PlusPlus) -> Vec<(Vec<f64>, Pose)> {
+    (0..count)
+        .map(|_| {
+            let q: Vec<f64> = model
+                .joints()
+                .iter()
+                .map(|j| j.limits.lower + rng.random::<f64>() * j.limits.span())
+                .collect();
+            let pose = tool_pose(model, &q);
+            (q, pose)
+        })
+        .collect()
+}
+
+/// Poses ten times the reach away from the base.
+fn far_targets(model: &Model, count: usize, rng: &mut Xoshiro256PlusPlus) -> Vec<Pose> {
+    let reach: f64 = 10.0 * max_reach(model);
+    (0..count)
+        .map(|i| {
+            let dir = Vector3::new(
+                rng.random::<f64>() - 0.5,
+                rng.random::<f64>() - 0.5,
+                rng.random::<f64>() - 0.5,
+            )
+            .normalize();
+            Pose::from_parts(Translation3::from(dir * reach), euler_zyx(0.1 * i as f64, 0.2, 0.3))
+        })
+        .collect()
+}
+
+/// Two analytic joint vectors closer than this (rad, modulo 2π) are the same.
+const ANALYTIC_SAME_SOLUTION: f64 = 1e-7;
+
+/// Spreads the per-target seeds of the numeric benchmark (the 64-bit golden ratio).
+const TARGET_SEED_SALT: u64 = 0x9E37_79B9_7F4A_7C15;
+
+/// What `bench ik` measured: times (µs) and counts over the targets, times over the
+/// unreachable targets.
+#[derive(Default)]
+struct Tally {
+    times: Vec<f64>,
+    far_times: Vec<f64>,
+    ok: usize,
+    iterations: usize,
+    searches: usize,
+    solutions: usize,
+}
+
+/// Times the numeric solver on each target (seeded per target from `seed`) and on
+/// each unreachable target, which must not converge.
+fn time_numeric(solver: &mut IkSolver, targets: &[(Vec<f64>, Pose)], far: &[Pose], seed: u64) -> Result<Tally> {
+    let mut tally = Tally::default();
+    for (i, (_, t)) in targets.iter().enumerate() {
+        let seed = seed.wrapping_mul(TARGET_SEED_SALT).wrapping_add(i as u64);
+        let start = Instant::now();
+        let sol = solver.solve_configured_seeded(t, &[], seed)?;
+        tally.times.push(start.elapsed().as_secs_f64() * 1e6);
+        tally.ok += sol.converged as usize;
+        tally.solutions += sol.converged as usize;
+        tally.iterations += sol.iterations;
+        tally.searches += sol.searches;
+    }
+    for (i, t) in far.iter().enumerate() {
+        let start = Instant::now();
+        let sol = solver.solve_configured_seeded(t, &[], i as u64)?;
+        tally.far_times.push(start.elapsed().as_secs_f64() * 1e6);
+        if sol.converged {
+            bail!("internal check failed: an unreachable target was reported reachable");
+        }
+    }
+    Ok(tally)
+}
+
+/// Times the analytic solver on each target (a success when one of its solutions is
+/// the target's own joint vector) and on each unreachable target, which must have none.
+fn time_analytic(ik: &AnalyticIk, targets: &[(Vec<f64>, Pose)], far: &[Pose]) -> Result<Tally> {
+    let mut tally = Tally::default();
+    let mut set = SolutionSet::new();
+    for (q, t) in targets {
+        let start = Instant::now();
+        ik.solve_all(t, &mut set);
+        tally.times.push(start.elapsed().as_secs_f64() * 1e6);
+        tally.solutions += set.len();
+        tally.ok += among(set.solutions(), q) as usize;
+    }
+    for t in far {
+        let start = Instant::now();
+        ik.solve_all(t, &mut set);
+        tally.far_times.push(start.elapsed().as_secs_f64() * 1e6);
+        if !set.is_empty() {
+            bail!("internal check failed: an unreachable target was reported reachable");
+        }
+    }
+    Ok(tally)
+}
+
+/// Whether `q` is among `solutions` (modulo 2π).
+fn among(solutions: &[impl AsRef<[f64]>], q: &[f64]) -> bool {
+    solutions.iter().any(|s| {
+        s.as_ref()
+            .iter()
+            .zip(q)
+            .all(|(a, b)| dexspace::math::wrap_angle(a - b).abs() < ANALYTIC_SAME_SOLUTION)
+    })
+}
+
+/// [`time_analytic`] for the axis task: each target's position and tool z axis.
+fn time_axis(ik: &AxisIk, targets: &[(Vec<f64>, Pose)], far: &[Pose]) -> Result<Tally> {
+    let mut tally = Tally::default();
+    let (mut set, mut found) = (SolutionSet::new(), Vec::new());
+    let axis_of = |t: &Pose| (t.translation.vector, t.rotation * Vector3::z());
+    for (q, t) in targets {
+        let (p, d) = axis_of(t);
+        let start = Instant::now();
+        ik.solve_all(&p, &d, &mut set, &mut found);
+        tally.times.push(start.elapsed().as_secs_f64() * 1e6);
+        tally.solutions += found.len();
+        tally.ok += among(&found, q) as usize;
+    }
+    for t in far {
+        let (p, d) = axis_of(t);
+        let start = Instant::now();
+        ik.solve_all(&p, &d, &mut set, &mut found);
+        tally.far_times.push(start.elapsed().as_secs_f64() * 1e6);
+        if !found.is_empty() {
+            bail!("internal check failed: an unreachable target was reported reachable");
+        }
+    }
+    Ok(tally)
+}
+
+impl BenchIkCmd {
+    pub(crate) fn run(self) -> Result<ExitCode> {
+        let model = self.robot.load()?;
+        if self.targets == 0 {
+            bail!("--targets 0: need at least one target");
+        }
+        let options = self.ik.options()?;
+        let chosen = choose(&model, self.method.into(), &options)?;
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(self.seed);
+        let targets = bench_targets(&model, self.targets, &mut rng);
+        let far = far_targets(&model, self.unreachable, &mut rng);
+        let (method, classification, mut tally) = match chosen {
+            Chosen::Numeric(mut solver) => (
+                IkMethod::Numeric,
+                None,
+                time_numeric(&mut solver, &targets, &far, self.seed)?,
+            ),
+            Chosen::Analytic(ik) => (
+                IkMethod::Analytic,
+                Some(ik.describe()),
+                time_analytic(&ik, &targets, &far)?,
+            ),
+            Chosen::Axis(chain) => {
+                let Some(ik) = chain.solver(options.position_tolerance, options.orientation_tolerance) else {
+                    bail!("internal check failed: validated tolerances refused by the axis solver");
+                };
+                (
+                    IkMethod::Analytic,
+                    axis_decomposition(&model),
+                    time_axis(&ik, &targets, &far)?,
+                )
+            }
+        };
+        let mut sorted = tally.times.clone();
+        sorted.sort_by(f64::total_cmp);
+        tally.far_times.sort_by(f64::total_cmp);
+        let n = self.targets as f64;
+        let summary = BenchOut {
+            robot: model.name().to_string(),
+            dof: model.dof(),
+            method,
+            classification,
+            targets: self.targets,
+            success_rate: tally.ok as f64 / n,
+            median_us: percentile(&sorted, 0.5),
+            p90_us: percentile(&sorted, 0.9),
+            mean_us: tally.times.iter().sum::<f64>() / n,
+            mean_iterations: tally.iterations as f64 / n,
+            mean_searches: tally.searches as f64 / n,
+            mean_solutions: tally.solutions as f64 / n,
+            unreachable_median_us: (!tally.far_times.is_empty()).then(|| percentile(&tally.far_times, 0.5)),
+            restarts: options.random_restarts,
+        };
+        if self.json {
+            outln!("{}", serde_json::to_string(&summary)?);
+        } else {
+            print_bench(&summary);
+        }
+        Ok(ExitCode::SUCCESS)
+    }
+}
+
+fn print_bench(s: &BenchOut) {
+    outln!(
+        "robot {} ({} free joints), {} reachable targets, {} solver, one thread",
+        s.robot,
+        s.dof,
+        s.targets,
+        s.method
+    );
+    if let Some(c) = &s.classification {
+        outln!("decomposition     {c}");
+    }
+    outln!("success rate      {:.4} %", 100.0 * s.success_rate);
+    let what = if s.method == IkMethod::Analytic {
+        "query (all solutions)"
+    } else {
+        "solve"
+    };
+    outln!("median / p90      {:.2} / {:.2} µs per {what}", s.median_us, s.p90_us);
+    if s.method == IkMethod::Analytic {
+        outln!("mean solutions    {:.3}", s.mean_solutions);
+        if let Some(t) = s.unreachable_median_us {
+            outln!("unreachable query {t:.2} µs median");
+        }
+    } else {
+        outln!(
+            "mean iterations   {:.2}, mean searches {:.3}",
+            s.mean_iterations,
+            s.mean_searches
+        );
+        if let Some(t) = s.unreachable_median_us {
+            outln!("unreachable query {t:.1} µs median at {} restarts", s.restarts);
+        }
+    }
+}
