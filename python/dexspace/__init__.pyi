@@ -192,6 +192,8 @@ class Trajectory:
     @property
     def max_joint_jump(self) -> float: ...
     @property
+    def solver(self) -> Literal["analytic", "numeric"]: ...
+    @property
     def waypoint_samples(self) -> List[int]: ...
     def __len__(self) -> int: ...
 
@@ -219,7 +221,11 @@ def follow(
     max_jump: Optional[float] = None,
     seed: int = 1,
     partial: bool = False,
+    ik: Literal["auto", "analytic", "numeric"] = "auto",
 ) -> Optional[Trajectory]:
     """Follows ``p`` with ``robot`` (the model ``m`` was built for, or the healthy robot
     it was locked from). ``attitude``: "best" or
-    a 3×3 rotation. None when the arm cannot follow (``partial=True``: the part it can)."""
+    a 3×3 rotation. None when the arm cannot follow (``partial=True``: the part it can).
+    ``ik``: "auto" (every analytic solution where the chain has a closed form, else
+    warm-started LM), "analytic" (also the 1-D search; ValueError where the chain does
+    not decompose) or "numeric"; ``Trajectory.solver`` says which tracked it."""

@@ -82,6 +82,16 @@ fn targets(task: &str, attitudes: Option<&str>, directions: Option<usize>) -> Py
     }
 }
 
+/// The solver named by an `ik=` argument: "auto", "analytic" or "numeric".
+pub(crate) fn ik_method(ik: &str) -> PyResult<IkMethod> {
+    match ik {
+        "auto" => Ok(IkMethod::Auto),
+        "analytic" => Ok(IkMethod::Analytic),
+        "numeric" => Ok(IkMethod::Numeric),
+        m => Err(value_error(format!("ik `{m}`: expected auto, analytic or numeric"))),
+    }
+}
+
 /// The map settings from the keyword arguments, with the CLI's checks and messages.
 #[allow(clippy::too_many_arguments)]
 fn settings(
@@ -95,12 +105,7 @@ fn settings(
     ik: &str,
     exhaustive: bool,
 ) -> PyResult<MapSettings> {
-    let method = match ik {
-        "auto" => IkMethod::Auto,
-        "analytic" => IkMethod::Analytic,
-        "numeric" => IkMethod::Numeric,
-        m => return Err(value_error(format!("ik `{m}`: expected auto, analytic or numeric"))),
-    };
+    let method = ik_method(ik)?;
     let workspace = match workspace {
         "filled" => WorkspaceMode::Filled,
         "sampled" => WorkspaceMode::Sampled,

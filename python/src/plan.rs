@@ -2,9 +2,11 @@
 
 use crate::arrays::{float_array, require_finite, rotation_from_matrix};
 use crate::errors::value_error;
-use crate::map::{Map, map_model};
+use crate::map::{Map, ik_method, map_model};
 use crate::robot::Robot;
 use dexspace::fault::expand_configuration;
+use dexspace::ik::IkMethod;
+use dexspace::ik::analytic::AnalyticIk;
 use dexspace::math::Matrix3;
 use dexspace::planner::{self, CostModel, DEFAULT_K, DEFAULT_LAMBDA, QIn, SearchKind, SearchOptions};
 use dexspace::trajectory::{self, AttitudePolicy, FollowOptions, FollowOutcome, FollowResult};
@@ -249,6 +251,11 @@ impl Trajectory {
     fn max_joint_jump(&self) -> f64 {
         self.result.max_joint_jump
     }
+    /// The solver that tracked the samples: "analytic" or "numeric".
+    #[getter]
+    fn solver(&self) -> String {
+        self.result.solver.to_string()
+    }
     /// Index of the sample at each waypoint reached.
     #[getter]
     fn waypoint_samples(&self) -> Vec<usize> {
@@ -321,9 +328,12 @@ fn policy(map: &Map, attitude: &Bound<'_, PyAny>, points: &[[f64; 3]]) -> PyResu
 /// Follows path `p` (a `Plan` or points `(P, 3)`, m) with `robot`: the (locked) model map
 /// `m` was built for, or the healthy robot it was locked from. `attitude`: `"best"` (per waypoint, an attitude the map reached
 /// there) or a 3×3 rotation. Returns a `Trajectory`, or `None` when the arm cannot follow
-/// the whole path (`partial=True` returns the part it could follow instead).
+/// the whole path (`partial=True` returns the part it could follow instead). `ik`:
+/// "auto" (every analytic solution where the chain has a closed form, else
+/// warm-started LM), "analytic" (also the 1-D search; an error where the chain does
+/// not decompose) or "numeric".
 #[pyfunction]
-#[pyo3(signature = (robot, m, p, attitude=None, *, step=trajectory::DEFAULT_STEP, max_jump=None, seed=1, partial=false))]
+#[pyo3(signature = (robot, m, p, attitude=None, *, step=trajectory::DEFAULT_STEP, max_jump=None, seed=1, partial=false, ik="auto"))]
 #[allow(clippy::too_many_arguments)]
 pub fn follow(
     py: Python<'_>,
@@ -335,8 +345,17 @@ pub fn follow(
     max_jump: Option<f64>,
     seed: u64,
     partial: bool,
+    ik: &str,
 ) -> PyResult<Option<Trajectory>> {
     let model = map_model(&m.map, robot)?;
+    let method = ik_method(ik)?;
+    if method == IkMethod::Analytic && AnalyticIk::new(&model).is_none() {
+        return Err(value_error(format!(
+            "follow: ik=\"analytic\": robot `{}` ({} free joints) has no analytic decomposition; use ik=\"numeric\" or \"auto\"",
+            model.name(),
+            model.dof()
+        )));
+    }
     let points = waypoints(p)?;
     let policy = match attitude {
         Some(a) => policy(m, a, &points)?,
@@ -350,6 +369,7 @@ pub fn follow(
     let mut options = FollowOptions {
         step,
         seed,
+        method,
         ..FollowOptions::default()
     };
     if let Some(jump) = max_jump {

@@ -66,3 +66,27 @@ def test_follow_with_an_unreachable_attitude_is_none(failed, paper_map):
     assert ds.follow(failed, paper_map, p) is None
     partial = ds.follow(failed, paper_map, p, partial=True)
     assert partial is not None and not partial.followed and partial.failure
+
+
+def test_follow_takes_the_solver_of_the_cli(arm, failed, paper_map):
+    # Joint 6 locked: a closed form, which auto and analytic track with; LM when asked.
+    p = ds.plan(paper_map, PAPER_START, PAPER_GOAL)
+    auto = ds.follow(failed, paper_map, p)
+    assert auto.solver == "analytic"
+    numeric = ds.follow(failed, paper_map, p, ik="numeric")
+    assert numeric is not None and numeric.followed and numeric.solver == "numeric"
+    # Both end at the goal; the healthy arm's FK checks the numeric joints.
+    np.testing.assert_allclose(numeric.positions[-1], auto.positions[-1], atol=1e-9)
+    T = arm.fk(numeric.q)
+    np.testing.assert_allclose(T[:, :3, 3], numeric.positions, atol=1e-6)
+    with pytest.raises(ValueError, match="ik `lm`: expected auto, analytic or numeric"):
+        ds.follow(failed, paper_map, p, ik="lm")
+
+
+def test_follow_analytic_needs_a_chain_that_decomposes():
+    # Joint 6 locked at 0: axes 5 and 7 parallel, no decomposition.
+    arm = ds.Robot.load("paper-7r")
+    degenerate = arm.lock({6: 0.0})
+    m = ds.DexterityMap.build(degenerate, voxel=4.0, attitudes="uniform:4", samples=2_000, seed=1, ik="numeric")
+    with pytest.raises(ValueError, match='ik="analytic"'):
+        ds.follow(degenerate, m, np.array([[0.0, 0.0, 8.0]]), ik="analytic")
