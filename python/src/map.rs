@@ -163,6 +163,13 @@ impl Map {
             None => Display::Quiet,
         };
         let model = &*robot.model;
+        // As `dexspace map` prints it: a task the free joints cannot meet.
+        let spell = |t: Task| format!("task=\"{}\"", t.name());
+        if let Some(warning) = dexterity::task_warning(model, settings.attitudes.task(), spell) {
+            let message = std::ffi::CString::new(format!("DexterityMap.build: {warning}"))
+                .map_err(|e| value_error(e.to_string()))?;
+            PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyUserWarning>(), &message, 1)?;
+        }
         let monitor = Monitor::default();
         let map = run_interruptible(py, &monitor, &display, || dexterity::build(model, &settings, &monitor))?
             .map_err(value_error)?;

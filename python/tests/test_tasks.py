@@ -73,3 +73,20 @@ def test_axis_task_default_is_100_directions_as_on_the_cli(ur5_roll_locked, tmp_
 def test_conflicting_task_keywords_raise_value_error(ur5_locked, kwargs, message):
     with pytest.raises(ValueError, match=message):
         ds.DexterityMap.build(ur5_locked, voxel=1.0, samples=100, **kwargs)
+
+
+def test_a_task_the_free_joints_cannot_meet_warns_as_the_cli_does(ur5_locked, ur5_roll_locked):
+    small = dict(voxel=0.6, samples=500, seed=2)
+    # Five free joints, six constraints.
+    with pytest.warns(UserWarning, match=r'5 free joints .* but task="pose" has 6 constraints, .*; task="axis" \(5 constraints\) fits'):
+        ds.DexterityMap.build(ur5_locked, attitudes="uniform:2", **small)
+    # Joint 6 only rolls the tool: under the axis task four joints count.
+    healthy_but_one = ds.Robot.load("ur5").lock({1: 0.0})
+    with pytest.warns(UserWarning, match="joint `wrist_3` turns about the tool z axis"):
+        ds.DexterityMap.build(healthy_but_one, task="axis", directions=4, **small)
+    # A task that fits: no warning.
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        ds.DexterityMap.build(ur5_roll_locked, task="axis", directions=4, **small)

@@ -9,7 +9,6 @@ use dexspace::dexterity::{self, DexterityMap, MapEffort, MapSettings, WorkspaceM
 use dexspace::grid::VoxelSize;
 use dexspace::ik::IkMethod;
 use dexspace::io::{export, mapfile, policy};
-use dexspace::math::Vector3;
 use dexspace::model::Model;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -482,62 +481,10 @@ fn print_map(model: &Model, map: &DexterityMap, seconds: f64) {
     );
 }
 
-/// The warning for a task with more constraints than `model` has free joints: it
-/// names the free joints and the task that fits (the map would be all zero but
-/// for singular luck).
+/// The warning for a task that does not fit `model`'s free joints
+/// ([`dexspace::dexterity::task_warning`], tasks spelled as `--task NAME`).
 pub(crate) fn task_warning(model: &Model, task: Task) -> Option<String> {
-    let free = model.dof();
-    if task == Task::Axis
-        && free >= task.dimensions()
-        && let Some(roll) = roll_joint(model)
-        && free - 1 < task.dimensions()
-    {
-        return Some(format!(
-            "`{}`: joint `{}` turns about the tool z axis through the tool origin, so under --task axis it moves \
-             neither the tool position nor its z axis and only {} of the {free} free joints count; D would be 0 \
-             almost everywhere; lock that joint instead, or --task position (3 constraints) fits",
-            model.name(),
-            model.joints()[roll].name,
-            free - 1
-        ));
-    }
-    if free >= task.dimensions() {
-        return None;
-    }
-    let names: Vec<&str> = model.joints().iter().map(|j| j.name.as_str()).collect();
-    let fits = match Task::fitting(free) {
-        Some(t) => format!("--task {} ({} constraints) fits", t.name(), t.dimensions()),
-        None => "no task fits".to_string(),
-    };
-    Some(format!(
-        "`{}` has {free} free joints ({}) but --task {} has {} constraints, so D would be 0 almost everywhere; {fits}",
-        model.name(),
-        names.join(", "),
-        task.name(),
-        task.dimensions()
-    ))
-}
-
-/// Largest misalignment (rad, and m of the tool origin off the axis) at which the
-/// last joint still counts as the tool's roll joint.
-const ROLL_AXIS_TOLERANCE: f64 = 1e-9;
-
-/// The last free joint if it is revolute about the tool z axis through the tool
-/// origin (a UR5's or an IRB 120's joint 6): it changes only the roll, which the
-/// axis task leaves free.
-fn roll_joint(model: &Model) -> Option<usize> {
-    let last = model.dof().checked_sub(1)?;
-    let joint = &model.joints()[last];
-    if joint.kind != dexspace::model::JointKind::Revolute {
-        return None;
-    }
-    // In the last joint's frame: its axis, the tool z axis and the tool origin.
-    let axis = joint.axis.into_inner();
-    let tool = model.tool();
-    let tool_z = tool.rotation * Vector3::z();
-    let origin = tool.translation.vector;
-    (axis.cross(&tool_z).norm() <= ROLL_AXIS_TOLERANCE && axis.cross(&origin).norm() <= ROLL_AXIS_TOLERANCE)
-        .then_some(last)
+    dexspace::dexterity::task_warning(model, task, |t| format!("--task {}", t.name()))
 }
 
 /// `, joint 6 locked at 149°` (empty for a healthy arm), to follow a robot name.

@@ -53,6 +53,7 @@ pub mod map;
 pub mod profile;
 pub mod shard;
 mod stages;
+mod task_fit;
 
 pub use audit::{Audit, audit};
 pub use build::{AttitudeBlock, Prepared, build, build_profiled, decided_by};
@@ -61,6 +62,7 @@ pub use fill::interior_holes;
 pub use header::{MapHeader, MapStats, WorkspaceCounts};
 pub use map::{DexterityMap, MapCell};
 pub use profile::{BuildProfile, StageFigures};
+pub use task_fit::task_warning;
 
 use crate::attitude::{AttitudeError, AttitudeSet, Task};
 use crate::grid::{GridError, VoxelSize};
