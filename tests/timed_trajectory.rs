@@ -49,6 +49,66 @@ fn urdf_velocity_limits_reach_the_model() {
     assert_eq!(limits.acceleration, vec![2.0; 7]);
 }
 
+/// A TOML arm with rate limits on its revolute joint (deg/s, deg/s²) and its prismatic
+/// joint (m/s), as written; joint 3 gives none.
+const RATED_TOML: &str = r#"
+name = "rated"
+convention = "modified-dh"
+[[joints]]
+a = 0.0
+alpha = 0.0
+d = 0.5
+theta = 0.0
+max_velocity = 90
+max_acceleration = 270
+[[joints]]
+type = "prismatic"
+a = 0.3
+alpha = 90
+d = 0.0
+theta = 0.0
+limits = [0, 0.8]
+max_velocity = 0.25
+[[joints]]
+a = 0.0
+alpha = -90
+d = 0.2
+theta = 0.0
+"#;
+
+#[test]
+fn toml_rate_limits_reach_the_model_in_si_units() {
+    let model = dexspace::model::file::parse_toml(RATED_TOML, "rated.toml").unwrap();
+    let speeds: Vec<Option<Real>> = model.joints().iter().map(|j| j.max_velocity).collect();
+    assert_eq!(speeds, [Some(std::f64::consts::FRAC_PI_2), Some(0.25), None]);
+    let accels: Vec<Option<Real>> = model.joints().iter().map(|j| j.max_acceleration).collect();
+    assert_eq!(accels, [Some(1.5 * std::f64::consts::PI), None, None]);
+    let limits = JointRateLimits::of_model(&model, None, None);
+    assert_eq!(
+        limits.velocity,
+        [std::f64::consts::FRAC_PI_2, 0.25, timing::DEFAULT_MAX_JOINT_SPEED]
+    );
+    // A bad value is one line naming the joint's field and the value as written.
+    let d = temp_dir();
+    for (from, to) in [
+        ("max_velocity = 0.25", "max_velocity = -3"),
+        ("max_acceleration = 270", "max_acceleration = nan"),
+    ] {
+        let path = d.path().join("bad.toml");
+        std::fs::write(&path, RATED_TOML.replace(from, to)).unwrap();
+        let field = if from.starts_with("max_velocity") {
+            "joints[2].max_velocity"
+        } else {
+            "joints[1].max_acceleration"
+        };
+        let value = if to.ends_with("nan") { "NaN" } else { "-3" };
+        common::rejects(
+            &["robot", "--robot", s(&path)],
+            &[field, value, "must be finite and > 0"],
+        );
+    }
+}
+
 #[test]
 fn full_vector_fk_equals_free_vector_fk_and_maps_back() {
     let ur5 = Model::load("ur5").unwrap();

@@ -49,6 +49,10 @@ pub struct DhRow {
     pub theta: Real,
     /// Joint limits (rad or m).
     pub limits: JointLimits,
+    /// Largest speed (rad/s or m/s), `None` when the file gives none.
+    pub max_velocity: Option<Real>,
+    /// Largest acceleration (rad/s² or m/s²), `None` when the file gives none.
+    pub max_acceleration: Option<Real>,
 }
 
 fn tx(a: Real) -> Pose {
@@ -123,8 +127,8 @@ pub fn model_from_dh(
             offset,
             limits: r.limits,
             source_index: i,
-            max_velocity: None,
-            max_acceleration: None,
+            max_velocity: r.max_velocity,
+            max_acceleration: r.max_acceleration,
         });
     }
     let spec = ModelSpec {

@@ -11,6 +11,8 @@
 //! d = 0.6                         # m   (offset added to q for a prismatic joint)
 //! theta = 0.0                     # deg (offset added to q for a revolute joint)
 //! limits = [-180, 180]            # deg (revolute) or m (prismatic); default ±180°
+//! max_velocity = 180              # optional: deg/s (revolute) or m/s (prismatic)
+//! max_acceleration = 360          # optional: deg/s² or m/s² (timing only, as URDF's)
 //! [tool]                          # optional flange_from_tool
 //! xyz = [0, 0, 0]                 # m
 //! rpy = [0, 0, 0]                 # deg, R = Rz(yaw)·Ry(pitch)·Rx(roll) as in URDF
@@ -51,6 +53,8 @@ struct JointEntry {
     d: Real,
     theta: Real,
     limits: Option<[Real; 2]>,
+    max_velocity: Option<Real>,
+    max_acceleration: Option<Real>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -173,6 +177,22 @@ fn dh_row(j: &JointEntry, index: usize, invalid: &impl Fn(String, String) -> Mod
         ));
     }
     let to_internal = |v: Real| if kind == JointKind::Revolute { v.to_radians() } else { v };
+    let mut rates = [None; 2];
+    for (rate, (what, v)) in rates.iter_mut().zip([
+        ("max_velocity", j.max_velocity),
+        ("max_acceleration", j.max_acceleration),
+    ]) {
+        if let Some(v) = v {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(invalid(
+                    format!("joints[{}].{what}", index + 1),
+                    format!("{} must be finite and > 0", super::fmt_value(v)),
+                ));
+            }
+            *rate = Some(to_internal(v));
+        }
+    }
+    let [max_velocity, max_acceleration] = rates;
     Ok(DhRow {
         name: j.name.clone().unwrap_or_else(|| format!("j{}", index + 1)),
         kind,
@@ -184,6 +204,8 @@ fn dh_row(j: &JointEntry, index: usize, invalid: &impl Fn(String, String) -> Mod
             lower: to_internal(lo),
             upper: to_internal(hi),
         },
+        max_velocity,
+        max_acceleration,
     })
 }
 
