@@ -8,7 +8,7 @@
 
 mod common;
 
-use common::png::assert_default_figure;
+use common::png::{assert_default_figure, read_image};
 use common::{dexterous_pair, exits, rejects, temp_dir};
 use dexspace::dexterity::DexterityMap;
 use dexspace::fault;
@@ -17,6 +17,7 @@ use dexspace::io::mapfile;
 use dexspace::kinematics::tool_pose;
 use dexspace::math::{Pose, Real, Rotation3, Vector3, euler_zyx, pose, rot_x, rot_z, rotation_distance};
 use dexspace::model::{JointLimits, Model, ModelSpec, builtin};
+use dexspace::report::colormap::PALETTE;
 use dexspace::trajectory::{
     self, AttitudePolicy, DEFAULT_MAX_JOINT_JUMP, FailureReason, FollowOptions, FollowOutcome, FollowResult,
     TrajectoryError, follow,
@@ -560,6 +561,12 @@ fn cli_follows_a_planned_path_and_writes_the_trajectory() {
     assert!((end[5] - 149f64.to_radians()).abs() < 1e-12);
     assert!((rows.last().unwrap()[0] - summary["length"].as_f64().unwrap()).abs() < 1e-9);
     assert_default_figure(&png);
+    // The plot draws every joint of the robot file, the locked one as a flat line:
+    // seven series colours.
+    let image = read_image(&png);
+    for (k, colour) in PALETTE[..7].iter().enumerate() {
+        assert!(image.count_near(*colour, 0) > 100, "joint {} is not drawn", k + 1);
+    }
 }
 
 #[test]

@@ -509,19 +509,24 @@ pub(crate) fn write_timed_trajectory(path: &Path, model: &Model, result: &Follow
     Ok(())
 }
 
+/// Every joint of the robot file along the path, named as in the file (`6 j6
+/// (locked) [deg]`): a locked joint is the flat line at its lock value.
 pub(crate) fn plot_joints(path: &Path, model: &Model, result: &FollowResult) -> Result<()> {
+    let full: Vec<Vec<f64>> = result.samples.iter().map(|s| model.full_configuration(&s.q)).collect();
     let series: Vec<(String, Vec<(f64, f64)>)> = model
-        .joints()
+        .source_joints()
         .iter()
         .enumerate()
-        .map(|(i, j)| {
+        .map(|(k, j)| {
             let unit = if j.kind == JointKind::Revolute { "deg" } else { "m" };
             let points = result
                 .samples
                 .iter()
-                .map(|s| (s.s, joint_value_for_people(j.kind, s.q[i])))
+                .zip(&full)
+                .map(|(s, q)| (s.s, joint_value_for_people(j.kind, q[k])))
                 .collect();
-            (format!("q{} [{unit}]", j.source_index + 1), points)
+            let locked = if j.locked { " (locked)" } else { "" };
+            (format!("{} {}{locked} [{unit}]", k + 1, j.name), points)
         })
         .collect();
     let refs: Vec<(&str, &[(f64, f64)])> = series.iter().map(|(l, p)| (l.as_str(), p.as_slice())).collect();
