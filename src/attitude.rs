@@ -500,6 +500,21 @@ impl AttitudeSet {
         best
     }
 
+    /// The member whose tool z axis is closest to the unit vector `z`: its index and
+    /// the angle (rad) between the two axes (the roll about z does not count, as in
+    /// the axis task). Ties go to the lowest index. Linear scan, `O(len)`.
+    pub fn nearest_direction(&self, z: &Vector3<Real>) -> (usize, Real) {
+        let mut best = (0, Real::INFINITY);
+        for (i, r) in self.rotations.iter().enumerate() {
+            let d = r * Vector3::z();
+            let angle = d.cross(z).norm().atan2(d.dot(z));
+            if angle < best.1 {
+                best = (i, angle);
+            }
+        }
+        best
+    }
+
     /// Counts distinct rotations and measures how evenly they cover SO(3): for each
     /// distinct rotation, the angle to its nearest other distinct rotation; the
     /// min / mean / max of those angles. A uniform set has max/min close to 1; the

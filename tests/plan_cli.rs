@@ -160,3 +160,109 @@ fn malformed_planner_input_exits_2() {
         &["--cost plain"],
     );
 }
+
+/// `alpha,beta,gamma` (deg) of `r` for `--attitude` (R = Rz(alpha)·Ry(beta)·Rx(gamma)).
+fn euler_text(r: &dexspace::math::Rotation3<f64>) -> String {
+    let (gamma, beta, alpha) = r.euler_angles();
+    format!(
+        "{:.12},{:.12},{:.12}",
+        alpha.to_degrees(),
+        beta.to_degrees(),
+        gamma.to_degrees()
+    )
+}
+
+#[test]
+fn on_an_axis_map_the_attitude_names_a_direction_whatever_its_roll() {
+    use dexspace::math::{Rotation3, Vector3};
+    let dir = common::temp_dir();
+    let path = dir.path().join("axis.dexmap");
+    let path = s(&path);
+    succeeds(&[
+        "map",
+        "--robot",
+        "ur5",
+        "--lock",
+        "6=0",
+        "--task",
+        "axis",
+        "--directions",
+        "8",
+        "--voxel",
+        "0.3",
+        "--samples",
+        "3000",
+        "--quiet",
+        "--out",
+        path,
+    ]);
+    let map = dexspace::io::mapfile::load(Path::new(path)).unwrap();
+    // A direction two cubes reach, and those cubes as start and goal.
+    let (attitude, cubes) = (0..map.attitude_count())
+        .map(|i| {
+            let cubes: Vec<_> = map
+                .cells()
+                .iter()
+                .filter(|c| map.reached(c.key, i) == Some(true))
+                .collect();
+            (i, cubes)
+        })
+        .find(|(_, cubes)| cubes.len() >= 2)
+        .expect("a direction reached by two cubes");
+    let text = |c: &dexspace::dexterity::MapCell| {
+        let p = map.centre(c.key);
+        format!("{},{},{}", p.x, p.y, p.z)
+    };
+    let (start, goal) = (text(cubes[0]), text(cubes[cubes.len() - 1]));
+    let member = map.attitudes().rotations()[attitude];
+    let z = member * Vector3::z();
+    // The member itself, and the same z axis with the roll turned by 1 rad: one answer.
+    let rolled = member * Rotation3::from_axis_angle(&Vector3::z_axis(), 1.0);
+    let run = |r: &Rotation3<f64>| {
+        let a = euler_text(r);
+        let out = common::dexspace(&[
+            "plan",
+            "--map",
+            path,
+            "--start",
+            &start,
+            "--goal",
+            &goal,
+            "--attitude",
+            &a,
+            "--json",
+        ]);
+        assert_ne!(
+            out.status.code(),
+            Some(2),
+            "{a}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        (out.status.code(), out.stdout)
+    };
+    assert_eq!(run(&member), run(&rolled));
+    // A z axis 10° off that direction (and off every other: 8 directions are far apart) is refused.
+    let helper = if z.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+    let across = dexspace::math::Unit::new_normalize(z.cross(&helper));
+    let off = Rotation3::from_axis_angle(&across, 10f64.to_radians()) * member;
+    assert!(((off * Vector3::z()).angle(&z) - 10f64.to_radians()).abs() < 1e-9);
+    let a = euler_text(&off);
+    rejects(
+        &[
+            "plan",
+            "--map",
+            path,
+            "--start",
+            &start,
+            "--goal",
+            &goal,
+            "--attitude",
+            &a,
+        ],
+        &[
+            "--attitude",
+            "not a direction of the map's set `directions:8`",
+            "only the z axis counts",
+        ],
+    );
+}

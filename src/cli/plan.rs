@@ -5,9 +5,10 @@ pub(crate) use super::plan_between::plan_between;
 use super::plan_between::{NoPlan, Planned, point_text};
 use anyhow::{Result, anyhow, bail};
 use clap::ValueEnum;
+use dexspace::attitude::Task;
 use dexspace::dexterity::DexterityMap;
 use dexspace::io::{mapfile, plan_csv};
-use dexspace::math::euler_zyx;
+use dexspace::math::{Vector3, euler_zyx};
 use dexspace::planner::{
     self, AttitudeConstrained, CostModel, DEFAULT_K, DEFAULT_LAMBDA, DexteritySpace, Plan, QIn, SearchKind,
     SearchOptions, SearchResult, Snapped,
@@ -135,13 +136,29 @@ impl PlannerArgs {
     }
 }
 
-/// Finds `alpha,beta,gamma` (deg) in the map's attitude set (within 1e-6 rad).
+/// Finds `alpha,beta,gamma` (deg) in the map's attitude set (within 1e-6 rad); on an
+/// axis-task map only its tool z axis counts (the roll is free there).
 pub(crate) fn attitude_index(map: &DexterityMap, text: &str) -> Result<usize> {
     let [a, b, g] = parse_numbers::<3>(text, "--attitude")?;
     let set = map.attitudes();
     let r = euler_zyx(a.to_radians(), b.to_radians(), g.to_radians());
+    if set.task() == Task::Axis {
+        let z = r * Vector3::z();
+        let (i, angle) = set.nearest_direction(&z);
+        if angle > ATTITUDE_MATCH {
+            bail!(
+                "--attitude `{text}` points the tool z axis along ({:.4}, {:.4}, {:.4}), not a direction of the map's set `{}` (axis task: only the z axis counts): the nearest is {:.2}° away",
+                z.x,
+                z.y,
+                z.z,
+                map.header().attitudes,
+                angle.to_degrees()
+            );
+        }
+        return Ok(i);
+    }
     let (i, angle) = set.nearest(&r);
-    if angle > 1e-6 {
+    if angle > ATTITUDE_MATCH {
         let near = set
             .euler(i)
             .map(|(x, y, z)| format!(" ({:.1}, {:.1}, {:.1})", x.to_degrees(), y.to_degrees(), z.to_degrees()));
@@ -154,6 +171,9 @@ pub(crate) fn attitude_index(map: &DexterityMap, text: &str) -> Result<usize> {
     }
     Ok(i)
 }
+
+/// Largest angle (rad) between `--attitude` and the member of the map's set it names.
+const ATTITUDE_MATCH: f64 = 1e-6;
 
 pub(crate) fn plan_json(plan: &Plan) -> serde_json::Value {
     let m = plan.metrics();
@@ -322,7 +342,8 @@ pub(crate) struct PlanCmd {
     endpoints: EndpointArgs,
     #[command(flatten)]
     planner: PlannerArgs,
-    /// Plan only through cubes where this attitude `alpha,beta,gamma` (deg, Z-Y-X) was
+    /// Plan only through cubes where this attitude `alpha,beta,gamma` (deg, Z-Y-X; on an
+    /// axis-task map its tool z axis, the roll free) was
     /// reached (start and goal included) (default: none, any attitude).
     #[arg(long, allow_hyphen_values = true)]
     attitude: Option<String>,
