@@ -267,3 +267,77 @@ fn the_axis_task_warns_when_the_roll_joint_is_the_only_spare_joint() {
     );
     assert_eq!(json["warnings"].as_array().unwrap().len(), 1);
 }
+
+/// The rows of a trajectory CSV: `s,t,x,y,z,alpha,beta,gamma` and the robot file's
+/// joints (deg).
+fn csv_rows(path: &std::path::Path) -> Vec<Vec<f64>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    text.lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect()
+}
+
+#[test]
+fn follow_on_an_axis_map_tracks_the_tool_z_axis_with_the_roll_free() {
+    use dexspace::kinematics::tool_pose_reference;
+    use dexspace::math::{Vector3, euler_zyx};
+    let dir = common::temp_dir();
+    let m = dir.path().join("axis.dexmap");
+    let line = "--robot ur5 --lock 6=0 --task axis --directions 20 --voxel 0.2 --samples 20000 --seed 1";
+    map_json(line, &m);
+    let map = dexspace::io::mapfile::load(&m).unwrap();
+    let (a, b) = common::dexterous_pair(&map);
+    let (start, goal) = (
+        format!("{},{},{}", a[0], a[1], a[2]),
+        format!("{},{},{}", b[0], b[1], b[2]),
+    );
+    let csv = dir.path().join("traj.csv");
+    let args = [
+        "follow",
+        "--map",
+        common::s(&m),
+        "--start",
+        &start,
+        "--goal",
+        &goal,
+        "--out",
+        common::s(&csv),
+        "--json",
+    ];
+    let out = dexspace(&args);
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["followed"], true, "{summary}");
+    // Every row by FK of the healthy UR5 at the row's full joint vector (joint 6 at 0):
+    // the position and the tool z axis of the row's attitude (its roll is the one reached).
+    let ur5 = dexspace::model::builtin::ur5();
+    let rows = csv_rows(&csv);
+    assert!(rows.len() > 2);
+    for row in &rows {
+        let q: Vec<f64> = row[8..].iter().map(|v| v.to_radians()).collect();
+        let tool = tool_pose_reference(&ur5, &q);
+        assert!(
+            (tool.translation.vector - Vector3::new(row[2], row[3], row[4])).norm() < 1e-6,
+            "{row:?}"
+        );
+        let r = euler_zyx(row[5].to_radians(), row[6].to_radians(), row[7].to_radians());
+        assert!(dexspace::math::rotation_distance(&tool.rotation, &r) < 1e-6, "{row:?}");
+    }
+    // The first row's tool z axis is a direction of the map's set.
+    let r0 = euler_zyx(
+        rows[0][5].to_radians(),
+        rows[0][6].to_radians(),
+        rows[0][7].to_radians(),
+    );
+    let z0 = r0 * Vector3::z();
+    let nearest = (0..20)
+        .map(|i| fibonacci_direction(i, 20).angle(&z0))
+        .fold(f64::INFINITY, f64::min);
+    assert!(nearest < 1e-6, "start z axis {z0:?} is {nearest:e} rad from the set");
+    // LM tracks the axis task; the analytic tracker is for poses.
+    assert_eq!(summary["ik"], "numeric", "{summary}");
+    common::rejects(
+        &[&args[..7], &["--ik", "analytic"]].concat(),
+        &["--ik analytic", "axis task", "--ik auto"],
+    );
+}

@@ -4,6 +4,7 @@ use crate::arrays::{float_array, require_finite, rotation_from_matrix};
 use crate::errors::value_error;
 use crate::map::{Map, ik_method, map_model};
 use crate::robot::Robot;
+use dexspace::attitude::Task;
 use dexspace::fault::expand_configuration;
 use dexspace::ik::IkMethod;
 use dexspace::ik::analytic::AnalyticIk;
@@ -349,6 +350,14 @@ pub fn follow(
 ) -> PyResult<Option<Trajectory>> {
     let model = map_model(&m.map, robot)?;
     let method = ik_method(ik)?;
+    // The map's task is the one tracked: the axis task leaves the roll free.
+    let task = m.map.attitudes().task();
+    if method == IkMethod::Analytic && task != Task::Pose {
+        return Err(value_error(format!(
+            "follow: ik=\"analytic\": the map is of the {} task, which follow tracks by LM; use ik=\"auto\" or \"numeric\"",
+            task.name()
+        )));
+    }
     if method == IkMethod::Analytic && AnalyticIk::new(&model).is_none() {
         return Err(value_error(format!(
             "follow: ik=\"analytic\": robot `{}` ({} free joints) has no analytic decomposition; use ik=\"numeric\" or \"auto\"",
@@ -372,6 +381,7 @@ pub fn follow(
         method,
         ..FollowOptions::default()
     };
+    options.ik.mask = trajectory::task_mask(task);
     if let Some(jump) = max_jump {
         if !(jump > 0.0 && jump.is_finite()) {
             return Err(value_error(format!(

@@ -90,3 +90,18 @@ def test_a_task_the_free_joints_cannot_meet_warns_as_the_cli_does(ur5_locked, ur
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         ds.DexterityMap.build(ur5_roll_locked, task="axis", directions=4, **small)
+
+
+def test_follow_on_an_axis_map_tracks_the_tool_z_axis(ur5_roll_locked):
+    m = ds.DexterityMap.build(ur5_roll_locked, voxel=0.2, samples=20_000, seed=1, task="axis", directions=20)
+    p = ds.plan(m, (0.4, 0.2, 0.2), (-0.2, 0.4, 0.4))
+    assert p is not None
+    t = ds.follow(ur5_roll_locked, m, p)
+    assert t is not None and t.followed and t.solver == "numeric"
+    # FK of the healthy arm at the full joint vectors: the positions and the tool z axes
+    # of the reported attitudes (their roll is the one reached).
+    T = ds.Robot.load("ur5").fk(t.q)
+    np.testing.assert_allclose(T[:, :3, 3], t.positions, atol=1e-6)
+    np.testing.assert_allclose(T[:, :3, 2], t.rotations[:, :, 2], atol=1e-6)
+    with pytest.raises(ValueError, match="axis task"):
+        ds.follow(ur5_roll_locked, m, p, ik="analytic")

@@ -5,6 +5,7 @@ use super::ik::IkMethodArg;
 use super::plan::{KArg, PlannerArgs};
 use anyhow::{Context, Result, bail};
 use dexspace::dexterity::DexterityMap;
+use dexspace::ik::TaskMask;
 use dexspace::io::policy::{self, OutputKind};
 use dexspace::io::{export, mapfile, plan_csv};
 use dexspace::math::{Rotation3, euler_zyx, euler_zyx_from_rotation};
@@ -164,12 +165,31 @@ impl FollowCmd {
         ))
     }
 
+    /// The map's task, the one tracked (the axis task leaves the roll free), checked
+    /// against `--ik analytic`.
+    fn tracked_task(&self, map: &DexterityMap, model: &Model) -> Result<TaskMask> {
+        let mask = trajectory::task_mask(map.attitudes().task());
+        if self.ik == IkMethodArg::Analytic {
+            if mask != TaskMask::Full {
+                bail!(
+                    "follow --ik analytic: map `{}` is of the {} task, which follow tracks by LM; use --ik auto or --ik numeric",
+                    self.map.display(),
+                    map.attitudes().task().name()
+                );
+            }
+            if dexspace::ik::analytic::AnalyticIk::new(model).is_none() {
+                bail!("{}", super::ik::analytic_unavailable(model, None));
+            }
+        }
+        Ok(mask)
+    }
+
     pub(crate) fn run(self) -> Result<ExitCode> {
         if self.plan.is_none() && (self.start.is_none() || self.goal.is_none()) {
             bail!("give --plan FILE or both --start and --goal");
         }
         let attitude = parse_attitude(&self.attitude)?;
-        let options = self.options()?;
+        let mut options = self.options()?;
         if self.plan.is_some() && !self.planner.is_default() {
             bail!(
                 "planner options (--cost, --lambda, --k, --q-in, --search) apply only with --start/--goal, not with --plan"
@@ -184,9 +204,7 @@ impl FollowCmd {
         }
         let map = mapfile::load(&self.map)?;
         let model = map_model(&map, &self.map, self.robot.as_deref())?;
-        if self.ik == IkMethodArg::Analytic && dexspace::ik::analytic::AnalyticIk::new(&model).is_none() {
-            bail!("{}", super::ik::analytic_unavailable(&model, None));
-        }
+        options.ik.mask = self.tracked_task(&map, &model)?;
         let waypoints = match (&self.plan, &self.start, &self.goal) {
             (Some(plan), _, _) => read_plan(plan, &map)?,
             (None, Some(start), Some(goal)) => {

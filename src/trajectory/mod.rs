@@ -46,6 +46,13 @@
 //!   all (checked with random restarts), or it is reachable only by reconfiguring
 //!   (a joint jump above the threshold), or the continuous solution would leave a
 //!   joint's limits (found by solving the same step with the limits lifted).
+//! - **Tasks.** With [`FollowOptions::ik`]'s mask [`TaskMask::Axis`] (a map of the
+//!   axis task) only the tool z axis of each attitude is tracked, the roll about it
+//!   free, and a sample's attitude is the commanded one turned about its own z axis
+//!   to the roll reached (its z axis stays the commanded one); with
+//!   [`TaskMask::Position`] the attitude is free and a sample's attitude is the one
+//!   reached. Candidates are then ordered by the angle between tool z axes (axis) or
+//!   by run length alone (position).
 //! - **Verification.** Every accepted sample is re-checked by forward kinematics: the
 //!   result reports the largest position error (m), orientation error (rad), joint jump
 //!   between consecutive samples and whether every `q` is within the joint limits.
@@ -76,6 +83,7 @@ mod trace;
 pub use diagnose::FailureReason;
 pub use timing::{JointRateLimits, Timing, time_samples};
 
+use crate::attitude::Task;
 use crate::dexterity::DexterityMap;
 use crate::ik::analytic::AnalyticIk;
 use crate::ik::{IkError, IkMethod, IkOptions, TaskMask};
@@ -133,7 +141,10 @@ pub struct FollowOptions {
     /// prismatic joints). Default [`DEFAULT_MAX_JOINT_JUMP`].
     pub max_joint_jump: Real,
     /// IK tolerances and iteration limit of each search; `random_restarts` is ignored
-    /// (the restarts below are used) and `mask` must be [`TaskMask::Full`]. Default:
+    /// (the restarts below are used). `mask` is the task: [`TaskMask::Full`] (the
+    /// pose), [`TaskMask::Axis`] (the tool z axis of the attitudes, the roll free) or
+    /// [`TaskMask::Position`]; the last two are tracked by LM, and their samples
+    /// report the attitude reached (see the module docs). Default: the pose,
     /// tolerances 1e-9 m and 1e-9 rad, 100 iterations.
     pub ik: IkOptions,
     /// Extra seeds per sample, drawn uniformly within `max_joint_jump` of the previous
@@ -337,8 +348,11 @@ impl FollowOptions {
             return bad("max_joint_jump", self.max_joint_jump.to_string());
         }
         self.ik.validate()?;
-        if self.ik.mask != TaskMask::Full {
-            return bad("ik.mask", "position (a trajectory needs the full pose)".into());
+        if self.method == IkMethod::Analytic && self.ik.mask != TaskMask::Full {
+            return bad(
+                "method",
+                "analytic with a task other than the pose (the axis and position tasks are tracked by LM)".into(),
+            );
         }
         if self.start_restarts == 0 {
             return bad("start_restarts", "0".into());
@@ -366,11 +380,21 @@ impl FollowOptions {
     /// The analytic solver [`FollowOptions::method`] asks for on `model`, if any, with
     /// the samples' IK tolerances.
     fn analytic<'m>(&self, model: &'m Model) -> Option<AnalyticIk<'m>> {
-        if self.method == IkMethod::Numeric {
+        if self.method == IkMethod::Numeric || self.ik.mask != TaskMask::Full {
             return None;
         }
         AnalyticIk::with_tolerances(model, self.ik.position_tolerance, self.ik.orientation_tolerance)
             .filter(|a| self.method == IkMethod::Analytic || a.classification().structure.closed_form())
+    }
+}
+
+/// The IK mask that tracks a map's task: the pose, the tool z axis (roll free) or the
+/// position alone.
+pub fn task_mask(task: Task) -> TaskMask {
+    match task {
+        Task::Pose => TaskMask::Full,
+        Task::Axis => TaskMask::Axis,
+        Task::Position => TaskMask::Position,
     }
 }
 

@@ -8,9 +8,9 @@ use super::{
     FailureReason, FollowOptions, FollowOutcome, FollowResult, SAME_ATTITUDE, TrajectoryError, TrajectorySample,
 };
 use crate::ik::analytic::{AnalyticIk, SolutionSet};
-use crate::ik::{IkMethod, IkOptions, IkSolution, IkSolver};
+use crate::ik::{IkMethod, IkOptions, IkSolution, IkSolver, TaskMask, axis_angle};
 use crate::kinematics::tool_pose;
-use crate::math::{Pose, Real, Rotation3, pose};
+use crate::math::{Pose, Real, Rotation3, Vector3, pose};
 use crate::model::{JointKind, Model};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -276,6 +276,32 @@ impl Job<'_> {
         Ok(best.expect("at least one attempt or a start failure"))
     }
 
+    /// The attitude a sample at `q` reports for the commanded `attitude`: itself for the
+    /// pose task; for the axis task the commanded one turned about its own z axis to
+    /// the roll FK gives at `q` (the roll is free, the z axis stays the commanded one);
+    /// for the position task the attitude FK gives.
+    fn realized(&self, attitude: &Rotation3<Real>, q: &[Real]) -> Rotation3<Real> {
+        match self.ik.mask {
+            TaskMask::Full => *attitude,
+            TaskMask::Position => tool_pose(self.model, q).rotation,
+            TaskMask::Axis => {
+                let turn = attitude.inverse() * tool_pose(self.model, q).rotation;
+                let roll = turn[(1, 0)].atan2(turn[(0, 0)]);
+                attitude * Rotation3::from_axis_angle(&Vector3::z_axis(), roll)
+            }
+        }
+    }
+
+    /// How far apart two attitudes are for the task (rad): the rotation angle for the
+    /// pose task, the angle between the tool z axes for the axis task, 0 for position.
+    fn task_angle(&self, a: &Rotation3<Real>, b: &Rotation3<Real>) -> Real {
+        match self.ik.mask {
+            TaskMask::Full => attitude_angle(a, b),
+            TaskMask::Axis => axis_angle(&(a * Vector3::z()), &(b * Vector3::z())),
+            TaskMask::Position => 0.0,
+        }
+    }
+
     /// Candidate order at the start: longest run of waypoints first, then index.
     fn start_order(&self) -> Vec<usize> {
         let mut order: Vec<usize> = (0..self.candidates[0].len()).collect();
@@ -291,7 +317,7 @@ impl Job<'_> {
             .enumerate()
             .map(|(c, r)| {
                 (
-                    (attitude_angle(current, r) * NEAREST_STEPS_PER_RAD).round() as i64,
+                    (self.task_angle(current, r) * NEAREST_STEPS_PER_RAD).round() as i64,
                     std::cmp::Reverse(self.runs[w][c]),
                     c,
                 )
@@ -372,7 +398,7 @@ impl Job<'_> {
             s: 0.0,
             segment: 0,
             position: points[0],
-            attitude: current,
+            attitude: self.realized(&current, &q0),
             q: q0,
         }];
         let mut waypoint_samples = vec![0];
@@ -450,7 +476,7 @@ impl Job<'_> {
                         s,
                         segment: k,
                         position,
-                        attitude,
+                        attitude: self.realized(&attitude, &q),
                         q: q.clone(),
                     });
                     before = Some(std::mem::replace(&mut previous, q));
