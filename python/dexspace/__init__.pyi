@@ -60,10 +60,23 @@ class Robot:
         """A new robot with joints held: {1-based number or name: value (rad or m)}."""
     def expand(self, q: ArrayLike) -> FloatArray:
         """Free-joint values (dof,) -> every joint of the robot file (source_dof,)."""
-    def ik(self, T: ArrayLike, q0: Optional[ArrayLike] = None, seed: int = 0) -> Optional[FloatArray]:
-        """Joint values (dof,) putting the tool at T (4×4), or None if IK fails."""
-    def ik_batch(self, Ts: ArrayLike, q0: Optional[ArrayLike] = None, seed: int = 0) -> FloatArray:
-        """(m, 4, 4) -> (m, dof), NaN rows where IK fails; row i is ik(Ts[i], q0, seed + i)."""
+    def ik(
+        self,
+        T: ArrayLike,
+        q0: Optional[ArrayLike] = None,
+        seed: int = 0,
+        task: Literal["pose", "axis", "position"] = "pose",
+    ) -> Optional[FloatArray]:
+        """Joint values (dof,) putting the tool at T (4×4), or None if IK fails. ``task``:
+        "pose" (all of T), "axis" (its position and z axis, the roll free) or "position"."""
+    def ik_batch(
+        self,
+        Ts: ArrayLike,
+        q0: Optional[ArrayLike] = None,
+        seed: int = 0,
+        task: Literal["pose", "axis", "position"] = "pose",
+    ) -> FloatArray:
+        """(m, 4, 4) -> (m, dof), NaN rows where IK fails; row i is ik(Ts[i], q0, seed + i, task)."""
 
 class DexterityMap:
     """Per workspace cube of side ``voxel`` (m), the tool attitudes reachable at its centre."""

@@ -4,7 +4,7 @@ use crate::arrays::{float_array, pose_from_matrix, require_finite, write_pose};
 use crate::errors::{not_found, value_error};
 use crate::progress::{Display, Monitor, run_interruptible};
 use dexspace::fault::{self, LockedJoint};
-use dexspace::ik::{IkOptions, IkSolver};
+use dexspace::ik::{IkOptions, IkSolver, TaskMask};
 use dexspace::kinematics::tool_pose;
 use dexspace::math::Pose;
 use dexspace::model::{JointKind, Model, ModelError};
@@ -278,7 +278,9 @@ impl Robot {
 
     /// Joint values putting the tool at `T` (4×4, m), or `None` if IK does not converge
     /// (tolerances 1e-6 m / 1e-6 rad). Tries `q0` first, then random restarts from `seed`.
-    #[pyo3(signature = (T, q0=None, seed=0))]
+    /// `task`: "pose" (all of `T`), "axis" (its position and tool z axis, the roll
+    /// free: 5 constraints) or "position".
+    #[pyo3(signature = (T, q0=None, seed=0, task="pose"))]
     #[allow(non_snake_case)]
     fn ik<'py>(
         &self,
@@ -286,18 +288,20 @@ impl Robot {
         T: &Bound<'py, PyAny>,
         q0: Option<&Bound<'py, PyAny>>,
         seed: u64,
+        task: &str,
     ) -> PyResult<Option<Bound<'py, PyArray1<f64>>>> {
+        let mask = task_mask(task, "ik")?;
         let target = float_array(T, "ik: T")?;
         let pose = pose_from_matrix(&target.as_array(), "ik: T")?;
         let seeds = self.seeds(q0, None, "ik: q0")?;
         let model = &*self.model;
-        let solution = py.detach(|| solve(model, &pose, seeds.first().map(Vec::as_slice), seed))?;
+        let solution = py.detach(|| solve(model, &pose, seeds.first().map(Vec::as_slice), seed, mask))?;
         Ok(solution.map(|q| Array1::from(q).into_pyarray(py)))
     }
 
     /// IK for each of `Ts` `(m, 4, 4)` on all cores: `(m, n)`, NaN rows where IK does not
-    /// converge. Row `i` is `ik(Ts[i], q0, seed + i)`; `q0` is `(n,)` or `(m, n)`.
-    #[pyo3(signature = (Ts, q0=None, seed=0))]
+    /// converge. Row `i` is `ik(Ts[i], q0, seed + i, task)`; `q0` is `(n,)` or `(m, n)`.
+    #[pyo3(signature = (Ts, q0=None, seed=0, task="pose"))]
     #[allow(non_snake_case)]
     fn ik_batch<'py>(
         &self,
@@ -305,7 +309,9 @@ impl Robot {
         Ts: &Bound<'py, PyAny>,
         q0: Option<&Bound<'py, PyAny>>,
         seed: u64,
+        task: &str,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let mask = task_mask(task, "ik_batch")?;
         let targets = float_array(Ts, "ik_batch: Ts")?;
         let view = targets.as_array();
         if view.ndim() != 3 || view.shape()[1..] != [4, 4] {
@@ -329,7 +335,7 @@ impl Robot {
             out.par_chunks_mut(n).enumerate().try_for_each(|(i, row)| {
                 monitor.check();
                 let q0 = seeds.get(if seeds.len() == 1 { 0 } else { i }).map(Vec::as_slice);
-                if let Some(q) = solve(model, &poses[i], q0, seed.wrapping_add(i as u64))? {
+                if let Some(q) = solve(model, &poses[i], q0, seed.wrapping_add(i as u64), mask)? {
                     row.copy_from_slice(&q);
                 }
                 Ok::<(), PyErr>(())
@@ -378,10 +384,26 @@ impl Robot {
 }
 
 /// One IK query with the solver's default options: `Some(q)` when converged.
-fn solve(model: &Model, target: &Pose, q0: Option<&[f64]>, seed: u64) -> PyResult<Option<Vec<f64>>> {
+/// The IK mask of a `task=` argument of `what`.
+fn task_mask(task: &str, what: &str) -> PyResult<TaskMask> {
+    match task {
+        "pose" => Ok(TaskMask::Full),
+        "axis" => Ok(TaskMask::Axis),
+        "position" => Ok(TaskMask::Position),
+        t => Err(value_error(format!(
+            "{what}: task `{t}`: expected pose, axis or position"
+        ))),
+    }
+}
+
+fn solve(model: &Model, target: &Pose, q0: Option<&[f64]>, seed: u64, mask: TaskMask) -> PyResult<Option<Vec<f64>>> {
     let seeds: Vec<&[f64]> = q0.into_iter().collect();
+    let options = IkOptions {
+        mask,
+        ..IkOptions::default()
+    };
     let solution = IkSolver::new(model)
-        .solve_seeded(target, &seeds, &IkOptions::default(), seed)
+        .solve_seeded(target, &seeds, &options, seed)
         .map_err(value_error)?;
     Ok(solution.converged.then_some(solution.q))
 }

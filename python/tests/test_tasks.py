@@ -105,3 +105,21 @@ def test_follow_on_an_axis_map_tracks_the_tool_z_axis(ur5_roll_locked):
     np.testing.assert_allclose(T[:, :3, 2], t.rotations[:, :, 2], atol=1e-6)
     with pytest.raises(ValueError, match="axis task"):
         ds.follow(ur5_roll_locked, m, p, ik="analytic")
+
+
+def test_ik_solves_the_axis_task_where_the_rolled_pose_is_out_of_reach(ur5_roll_locked):
+    rng = np.random.default_rng(4)
+    roll = np.array([[math.cos(0.9), -math.sin(0.9), 0, 0], [math.sin(0.9), math.cos(0.9), 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
+    qs = rng.uniform(-1.5, 1.5, size=(5, 5))
+    Ts = ur5_roll_locked.fk(qs) @ roll  # the same tool point and z axis, the roll turned
+    solved = ur5_roll_locked.ik_batch(Ts, task="axis", seed=2)
+    assert not np.isnan(solved).any()
+    F = ur5_roll_locked.fk(solved)
+    np.testing.assert_allclose(F[:, :3, 3], Ts[:, :3, 3], atol=1e-6)
+    np.testing.assert_allclose(F[:, :3, 2], Ts[:, :3, 2], atol=1e-6)
+    q = ur5_roll_locked.ik(Ts[0], task="axis")
+    assert q is not None
+    # Five joints with the roll joint locked cannot turn the tool about its z axis.
+    assert ur5_roll_locked.ik(Ts[0]) is None
+    with pytest.raises(ValueError, match="ik: task `roll`: expected pose, axis or position"):
+        ur5_roll_locked.ik(Ts[0], task="roll")
