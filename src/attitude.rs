@@ -506,8 +506,7 @@ impl AttitudeSet {
     pub fn nearest_direction(&self, z: &Vector3<Real>) -> (usize, Real) {
         let mut best = (0, Real::INFINITY);
         for (i, r) in self.rotations.iter().enumerate() {
-            let d = r * Vector3::z();
-            let angle = d.cross(z).norm().atan2(d.dot(z));
+            let angle = crate::ik::axis_angle(&(r * Vector3::z()), z);
             if angle < best.1 {
                 best = (i, angle);
             }

@@ -218,9 +218,8 @@ fn on_an_axis_map_the_attitude_names_a_direction_whatever_its_roll() {
     let z = member * Vector3::z();
     // The member itself, and the same z axis with the roll turned by 1 rad: one answer.
     let rolled = member * Rotation3::from_axis_angle(&Vector3::z_axis(), 1.0);
-    let run = |r: &Rotation3<f64>| {
-        let a = euler_text(r);
-        let out = common::dexspace(&[
+    let plan = |attitude: &str| -> Vec<String> {
+        [
             "plan",
             "--map",
             path,
@@ -229,9 +228,15 @@ fn on_an_axis_map_the_attitude_names_a_direction_whatever_its_roll() {
             "--goal",
             &goal,
             "--attitude",
-            &a,
-            "--json",
-        ]);
+            attitude,
+        ]
+        .map(String::from)
+        .to_vec()
+    };
+    let run = |r: &Rotation3<f64>| {
+        let a = euler_text(r);
+        let args = [plan(&a), vec!["--json".into()]].concat();
+        let out = common::dexspace(&args.iter().map(String::as_str).collect::<Vec<_>>());
         assert_ne!(
             out.status.code(),
             Some(2),
@@ -246,19 +251,9 @@ fn on_an_axis_map_the_attitude_names_a_direction_whatever_its_roll() {
     let across = dexspace::math::Unit::new_normalize(z.cross(&helper));
     let off = Rotation3::from_axis_angle(&across, 10f64.to_radians()) * member;
     assert!(((off * Vector3::z()).angle(&z) - 10f64.to_radians()).abs() < 1e-9);
-    let a = euler_text(&off);
+    let refused = plan(&euler_text(&off));
     rejects(
-        &[
-            "plan",
-            "--map",
-            path,
-            "--start",
-            &start,
-            "--goal",
-            &goal,
-            "--attitude",
-            &a,
-        ],
+        &refused.iter().map(String::as_str).collect::<Vec<_>>(),
         &[
             "--attitude",
             "not a direction of the map's set `directions:8`",
