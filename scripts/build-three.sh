@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Rebuilds assets/three/three-viewer.min.js, the minified three.js subset that
-# `dexspace view` embeds in its HTML (src/view/ includes it with include_str!),
+# `dexspace view` embeds in its HTML (crates/dexspace/src/view/ includes it with include_str!),
 # and copies three.js's licence next to it. Needs node + npm; building dexspace
 # itself does not (the bundle is committed).
 #

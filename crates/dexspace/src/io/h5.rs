@@ -121,7 +121,7 @@ pub fn write_reuleaux(
     })
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "viewer"))]
 mod tests {
     use super::*;
 

@@ -21,7 +21,7 @@ const VOXEL: &str = "2";
 fn python() -> PathBuf {
     let path = std::env::var_os("DEXSPACE_TEST_PYTHON")
         .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(".venv-test/bin/python"));
+        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).join(".venv-test/bin/python"));
     assert!(
         path.is_file(),
         "{} is missing: run scripts/install-test-deps.sh to make the test venv with h5py",

@@ -20,7 +20,8 @@ const PARALLEL: usize = 2;
 const JOB_TIMEOUT: Duration = Duration::from_secs(900);
 
 fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
+    // The repository root: the CLI crate sits at crates/dexspace-cli.
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
 }
 
 fn describe(what: &str, out: &Output) -> String {

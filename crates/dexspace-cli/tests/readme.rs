@@ -105,7 +105,8 @@ fn examples(readme: &str) -> Vec<Example> {
 }
 
 fn repository() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
+    // The repository root: the CLI crate sits at crates/dexspace-cli.
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
 }
 
 #[test]

@@ -13,10 +13,18 @@ enum Format {
 
 /// `(name, format, file text)` of every built-in robot.
 const ROBOTS: &[(&str, Format, &str)] = &[
-    ("paper-7r", Format::Toml, include_str!("../../robots/paper-7r.toml")),
-    ("ur5", Format::Toml, include_str!("../../robots/ur5.toml")),
-    ("panda", Format::Toml, include_str!("../../robots/panda.toml")),
-    ("abb-irb120", Format::Urdf, include_str!("../../robots/abb_irb120.urdf")),
+    (
+        "paper-7r",
+        Format::Toml,
+        include_str!("../../../../robots/paper-7r.toml"),
+    ),
+    ("ur5", Format::Toml, include_str!("../../../../robots/ur5.toml")),
+    ("panda", Format::Toml, include_str!("../../../../robots/panda.toml")),
+    (
+        "abb-irb120",
+        Format::Urdf,
+        include_str!("../../../../robots/abb_irb120.urdf"),
+    ),
 ];
 
 /// Names of the built-in robots.

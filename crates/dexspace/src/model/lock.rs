@@ -207,7 +207,7 @@ mod tests {
         assert!(matches!(err, LockError::OtherModel { number: 1, .. }), "{err}");
     }
 
-    const GANTRY: &str = include_str!("../../tests/fixtures/gantry_zyz.toml");
+    const GANTRY: &str = include_str!("../../../dexspace-cli/tests/fixtures/gantry_zyz.toml");
 
     #[test]
     fn a_prismatic_lock_is_shown_in_metres() {

@@ -45,9 +45,11 @@ pub mod kinematics;
 pub mod math;
 pub mod model;
 pub mod planner;
+#[cfg(feature = "figures")]
 pub mod report;
 pub mod shard;
 pub mod survey;
 pub mod trajectory;
+#[cfg(feature = "viewer")]
 pub mod view;
 pub mod workspace;
