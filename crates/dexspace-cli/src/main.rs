@@ -52,7 +52,7 @@ fn main() -> ExitCode {
         cli::out::Ending::Ok => code,
         cli::out::Ending::BrokenPipe => ExitCode::from(EXIT_BROKEN_PIPE),
         cli::out::Ending::Failed(why) => {
-            error_line(&message::sanitize(&format!("cannot write to stdout: {why}")));
+            error_line(&dexspace::text::one_line(&format!("cannot write to stdout: {why}")));
             ExitCode::from(EXIT_ERROR)
         }
     }

@@ -144,3 +144,66 @@ fn bad_outputs_and_maps() {
     std::fs::write(&text, ROBOT).unwrap();
     one_clean_line(&["query", "--map", s(&text), "--point", "0,0,0"]);
 }
+
+/// What a command prints on stdout and stderr when it succeeds or answers "no"
+/// (exit 1) follows the same rules as an error line: names from files are escaped
+/// and numbers the user typed are shortened (issue: `robot` printed an ESC raw,
+/// `query --point 1e308,…` a 310-digit number).
+#[test]
+fn printed_results_escape_names_and_shorten_numbers() {
+    let d = tempfile::tempdir().unwrap();
+    let evil = d.path().join("evil.toml");
+    let joint = |name: &str| format!("[[joints]]\nname = \"{name}\"\na = 0.5\nalpha = 0.0\nd = 0.5\ntheta = 0.0\n");
+    std::fs::write(
+        &evil,
+        format!(
+            "name = \"r\\u0007\"\nconvention = \"modified-dh\"\n{}{}",
+            joint("j\\u001b[31mred"),
+            joint("b\\u202eidi")
+        ),
+    )
+    .unwrap();
+    let out = dexspace(&["robot", "--robot", s(&evil)]);
+    assert_eq!(out.status.code(), Some(0), "{out:?}");
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        !text.contains('\u{1b}') && !text.contains('\u{7}') && !text.contains('\u{202e}'),
+        "{text:?}"
+    );
+    assert!(
+        text.contains("j\\u{1b}[31mred") && text.contains("b\\u{202e}idi"),
+        "{text}"
+    );
+
+    // `robot --json` keeps the name as data: JSON escapes it its own way.
+    let out = dexspace(&["robot", "--robot", s(&evil), "--json"]);
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("robot --json is JSON");
+    assert!(json.to_string().contains("j\\u001b[31mred"), "{json}");
+
+    let map = d.path().join("m.dexmap");
+    let built = dexspace(&[
+        "map",
+        "--robot",
+        s(&evil),
+        "--voxel",
+        "0.5",
+        "--samples",
+        "500",
+        "--out",
+        s(&map),
+        "--quiet",
+    ]);
+    assert_eq!(built.status.code(), Some(0), "{built:?}");
+    let out = dexspace(&["query", "--map", s(&map), "--point", "1e308,0,0"]);
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
+    let text = String::from_utf8(out.stdout).unwrap() + &String::from_utf8(out.stderr).unwrap();
+    assert!(longest_digit_run(&text) <= MAX_DIGIT_RUN, "{text}");
+    assert!(text.contains("1.000e308"), "{text}");
+    let out = dexspace(&["plan", "--map", s(&map), "--start", "0,0,1", "--goal", "1e300,0,0"]);
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
+    let text = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        longest_digit_run(&text) <= MAX_DIGIT_RUN && text.contains("1.000e300"),
+        "{text}"
+    );
+}

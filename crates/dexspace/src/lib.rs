@@ -49,6 +49,7 @@ pub mod planner;
 pub mod report;
 pub mod shard;
 pub mod survey;
+pub mod text;
 pub mod trajectory;
 #[cfg(feature = "viewer")]
 pub mod view;

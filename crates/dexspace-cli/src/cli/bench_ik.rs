@@ -4,6 +4,7 @@
 use super::args::RobotArgs;
 use super::ik::{Chosen, IkArgs, IkMethodArg, choose, max_reach};
 use super::kin::axis_decomposition;
+use crate::cli::out;
 use anyhow::{Result, bail};
 use dexspace::ik::IkMethod;
 use dexspace::ik::IkSolver;
@@ -258,7 +259,7 @@ impl BenchIkCmd {
             restarts: options.random_restarts,
         };
         if self.json {
-            outln!("{}", serde_json::to_string(&summary)?);
+            out::json(&summary, false)?;
         } else {
             print_bench(&summary);
         }

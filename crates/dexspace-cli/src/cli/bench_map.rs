@@ -5,6 +5,7 @@
 use super::args::RobotArgs;
 use super::map::{MapArgs, MapSummary};
 use super::progress::Bar;
+use crate::cli::out;
 use anyhow::Result;
 use dexspace::dexterity::{self, Audit, BuildProfile, DexterityMap, MapSettings, StageFigures};
 use dexspace::ik::IkMethod;
@@ -66,7 +67,7 @@ impl BenchMapCmd {
                 stages: profile.stages,
                 numeric,
             };
-            outln!("{}", serde_json::to_string(&summary)?);
+            out::json(&summary, false)?;
         } else {
             outln!(
                 "map ({} IK): {} cubes, mean D {:.4}, {seconds:.2} s, {:.0} cubes/s, {:.0} IK queries/s",

@@ -59,7 +59,7 @@ pub(crate) struct DemoCmd {
 
 fn stage(quiet: bool, text: &str) {
     if !quiet {
-        eprintln!("[demo] {text}");
+        errln!("[demo] {text}");
     }
 }
 

@@ -3,6 +3,7 @@
 use super::args::{RobotArgs, parse_numbers};
 use super::kin::axis_decomposition;
 use super::kin::{pose_json, print_pose};
+use crate::cli::out;
 use anyhow::{Result, bail};
 use clap::ValueEnum;
 use dexspace::ik::analytic::axis::AxisChain;
@@ -336,7 +337,7 @@ impl IkCmd {
                 .iter()
                 .map(|q| solution_out(model, target, q, mask))
                 .collect();
-            outln!("{}", serde_json::to_string(&all)?);
+            out::json(&all, false)?;
             return Ok(exit_for(converged));
         }
         let best: Vec<f64> = nearest_zero(&a.solutions)
@@ -360,7 +361,7 @@ impl IkCmd {
                 micros: a.micros,
                 reached: pose_json(&tool_pose(model, &best)),
             };
-            outln!("{}", serde_json::to_string(&out)?);
+            out::json(&out, false)?;
             return Ok(exit_for(converged));
         }
         if converged {
@@ -407,7 +408,7 @@ impl IkCmd {
                 }
             }
             let all: Vec<SolutionOut> = found.iter().map(|q| solution_out(model, target, q, mask)).collect();
-            outln!("{}", serde_json::to_string(&all)?);
+            out::json(&all, false)?;
             return Ok(exit_for(!found.is_empty()));
         }
         let started = Instant::now();
@@ -430,7 +431,7 @@ impl IkCmd {
                 micros,
                 reached: pose_json(&tool_pose(model, &sol.q)),
             };
-            outln!("{}", serde_json::to_string(&out)?);
+            out::json(&out, false)?;
         } else {
             if sol.converged {
                 outln!(

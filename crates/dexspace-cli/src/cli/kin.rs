@@ -1,6 +1,7 @@
 //! `robot` and `fk`.
 
 use super::args::{RobotArgs, parse_configuration};
+use crate::cli::out;
 use anyhow::Result;
 use dexspace::ik::analytic::axis::AxisChain;
 use dexspace::ik::analytic::{AnalyticIk, describe_model_axes};
@@ -23,7 +24,7 @@ impl RobotCmd {
     pub(crate) fn run(self) -> Result<ExitCode> {
         let model = self.robot.load()?;
         if self.json {
-            outln!("{}", serde_json::to_string_pretty(&robot_json(&model))?);
+            out::json(&robot_json(&model), true)?;
             return Ok(ExitCode::SUCCESS);
         }
         outln!("robot      {}", model.name());
@@ -195,7 +196,7 @@ impl FkCmd {
             // Every joint of the robot file, locked ones at their lock values.
             out["q"] = json!(model.full_configuration(&q));
             out["joints"] = json!(model.source_joints());
-            outln!("{}", serde_json::to_string(&out)?);
+            out::json(&out, false)?;
             return Ok(ExitCode::SUCCESS);
         }
         outln!("robot `{}`, {} free joints", model.name(), model.dof());

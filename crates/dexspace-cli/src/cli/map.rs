@@ -3,6 +3,7 @@
 use super::args::{RobotArgs, output_path, parse_voxel};
 use super::ik::{IkMethodArg, analytic_unavailable, axis_analytic_unavailable};
 use super::progress::Bar;
+use crate::cli::out;
 use anyhow::{Context, Result, bail};
 use dexspace::attitude::{AttitudeSet, Task};
 use dexspace::dexterity::{self, DexterityMap, MapEffort, MapSettings, WorkspaceMode, checkpoint};
@@ -227,7 +228,7 @@ impl WorkspaceCmd {
                 bounds_min: [b.min.x, b.min.y, b.min.z],
                 bounds_max: [b.max.x, b.max.y, b.max.z],
             };
-            outln!("{}", serde_json::to_string(&summary)?);
+            out::json(&summary, false)?;
         } else {
             outln!(
                 "{} Monte Carlo samples of `{}` ({} free joints), seed {}",
@@ -398,7 +399,7 @@ impl MapCmd {
         output_path(&self.out, "--out")?;
         let warnings: Vec<String> = task_warning(&model, settings.attitudes.task()).into_iter().collect();
         for w in &warnings {
-            eprintln!("warning: {w}");
+            errln!("warning: {w}");
         }
         let shard = self.shard.resolve()?;
         if shard.is_some() && self.plot.is_some() {
@@ -431,7 +432,7 @@ impl MapCmd {
                 warnings,
                 ..MapSummary::new(&map, seconds)
             };
-            outln!("{}", serde_json::to_string(&summary)?);
+            out::json(&summary, false)?;
         } else {
             print_map(&model, &map, seconds);
             outln!("wrote {}", self.out.display());

@@ -7,6 +7,7 @@
 //! coreutils end, any other error as one line with a non-zero exit code.
 //! Loops that print a lot may call [`check`] to stop early.
 
+use std::borrow::Cow;
 use std::fmt;
 use std::io::Write;
 use std::sync::Mutex;
@@ -25,14 +26,57 @@ pub(crate) fn write_fmt(args: fmt::Arguments<'_>, newline: bool) {
     if state.is_some() {
         return;
     }
+    // Every line a command prints passes here: names from files and numbers the
+    // user typed are escaped and shortened in this one place.
+    let text = args
+        .as_str()
+        .map_or_else(|| Cow::Owned(args.to_string()), Cow::Borrowed);
+    write_raw(&mut state, &dexspace::text::terminal_safe(&text), newline);
+}
+
+/// Prints `value` as JSON on one line (`pretty`: indented). serde_json escapes C0
+/// controls itself; the C1 controls and bidirectional overrides it leaves raw are
+/// written as `\uXXXX` escapes, which are valid JSON and harmless on a terminal.
+pub(crate) fn json<T: serde::Serialize>(value: &T, pretty: bool) -> serde_json::Result<()> {
+    let text = if pretty {
+        serde_json::to_string_pretty(value)?
+    } else {
+        serde_json::to_string(value)?
+    };
+    let safe = dexspace::text::json_safe(&text);
+    let mut state = failed();
+    if state.is_none() {
+        write_raw(&mut state, &safe, true);
+    }
+    Ok(())
+}
+
+fn write_raw(state: &mut Option<(std::io::ErrorKind, String)>, safe: &str, newline: bool) {
     let stdout = std::io::stdout();
     let mut lock = stdout.lock();
     let result = lock
-        .write_fmt(args)
+        .write_all(safe.as_bytes())
         .and_then(|()| if newline { lock.write_all(b"\n") } else { Ok(()) });
     if let Err(e) = result {
         *state = Some((e.kind(), e.to_string()));
     }
+}
+
+/// Writes one line to stderr, made safe like stdout's lines (what [`errln!`] calls).
+/// A failed write to stderr has nowhere to be reported, so it is ignored.
+pub(crate) fn write_err_line(args: fmt::Arguments<'_>) {
+    let text = args
+        .as_str()
+        .map_or_else(|| Cow::Owned(args.to_string()), Cow::Borrowed);
+    let safe = dexspace::text::terminal_safe(&text);
+    let _ = writeln!(std::io::stderr().lock(), "{safe}");
+}
+
+/// `eprintln!` with names and numbers made safe for the terminal.
+macro_rules! errln {
+    ($($arg:tt)*) => {
+        $crate::cli::out::write_err_line(format_args!($($arg)*))
+    };
 }
 
 /// `print!` without the panic.

@@ -3,6 +3,7 @@
 use super::args::{output_path, parse_numbers};
 pub(crate) use super::plan_between::plan_between;
 use super::plan_between::{NoPlan, Planned, point_text};
+use crate::cli::out;
 use anyhow::{Result, anyhow, bail};
 use clap::ValueEnum;
 use dexspace::attitude::Task;
@@ -244,11 +245,11 @@ fn snap_lines(snapped: &[Snapped]) {
 /// Reports a "no" result (stdout JSON or stderr line) and gives exit code 1.
 fn report_no(no: &NoPlan, json: bool, constraint: &str) -> Result<ExitCode> {
     if json {
-        outln!("{}", serde_json::to_string(no)?);
+        out::json(no, false)?;
     } else {
         snap_lines(&no.snapped);
     }
-    eprintln!("dexspace: {}{constraint}", no.message);
+    errln!("dexspace: {}{constraint}", no.message);
     Ok(ExitCode::from(1))
 }
 
@@ -494,7 +495,7 @@ impl CompareCmd {
         match improved {
             Ok(_) => Ok(ExitCode::SUCCESS),
             Err(no) => {
-                eprintln!("dexspace: improved: {}", no.message);
+                errln!("dexspace: improved: {}", no.message);
                 Ok(ExitCode::from(1))
             }
         }

@@ -1,6 +1,7 @@
 //! `query`: the cube and dexterity of a point in a map.
 
 use super::args::parse_numbers;
+use crate::cli::out;
 use anyhow::Result;
 use dexspace::attitude::Task;
 use dexspace::io::mapfile;
@@ -46,7 +47,7 @@ impl QueryCmd {
                 reached_attitudes: reached.as_deref(),
                 reached_directions: directions.as_deref(),
             };
-            outln!("{}", serde_json::to_string(&answer)?);
+            out::json(&answer, false)?;
         } else {
             match d {
                 Some(d) => outln!(

@@ -111,7 +111,7 @@ impl SurveyProgress for CaseLines {
             Some(l) => format!("{} locked at {}", l.label(), l.value_text()),
         };
         let width = total.to_string().len();
-        eprintln!(
+        errln!(
             "[{:>width$}/{total}] {what}: {} cubes ({:.1} m³), mean D {:.4}, kept {:.1} % ({seconds:.1} s)",
             index + 1,
             case.cubes,

@@ -9,6 +9,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use super::FigureOptions;
 use super::colormap::viridis;
 use super::output::{Canvas, DrawResult};
+use crate::text::one_line;
 
 /// Dark grey used for axes, ticks and text (softer than pure black, still high contrast).
 pub(crate) const INK: RGBColor = RGBColor(0x22, 0x22, 0x22);
@@ -77,7 +78,7 @@ pub(crate) fn text(
     } else {
         at.1
     };
-    canvas.draw_text(content, &style(size, color).pos(Pos::new(h, v)), (at.0, y))?;
+    canvas.draw_text(&one_line(content), &style(size, color).pos(Pos::new(h, v)), (at.0, y))?;
     Ok(())
 }
 
@@ -87,7 +88,7 @@ pub(crate) fn text_vertical(canvas: &Canvas, content: &str, at: (i32, i32), size
     let rotated = style(size, color)
         .transform(FontTransform::Rotate270)
         .pos(Pos::new(HPos::Center, VPos::Center));
-    canvas.draw_text(content, &rotated, (at.0 + (0.2 * size).round() as i32, at.1))?;
+    canvas.draw_text(&one_line(content), &rotated, (at.0 + (0.2 * size).round() as i32, at.1))?;
     Ok(())
 }
 
@@ -96,7 +97,7 @@ pub(crate) fn text_width(canvas: &Canvas, content: &str, size: f64) -> Result<i3
     if content.is_empty() {
         return Ok(0);
     }
-    Ok(canvas.estimate_text_size(content, &style(size, INK))?.0 as i32)
+    Ok(canvas.estimate_text_size(&one_line(content), &style(size, INK))?.0 as i32)
 }
 
 /// Height (px) of the title strip: the title line, plus a caption line when there is one.
