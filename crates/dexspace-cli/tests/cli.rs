@@ -543,3 +543,47 @@ fn an_unusable_output_fails_before_the_build() {
         &["input of this command"],
     );
 }
+
+/// `fk --json` carries the fault-tolerance measures on the rows asked for: the
+/// optimally fault-tolerant planar 3R (links √3, √3, 1 at 0°, −120°, −150°, rows
+/// x, y) has w = 3/2, ρ_i = 1/√3 and k = 1/√2 (derived by hand in tests/kinematics.rs).
+#[test]
+fn fk_json_gives_the_measures_on_the_chosen_rows() {
+    let dir = temp_dir();
+    let joint = |a: &str| format!("[[joints]]\na = {a}\nalpha = 0.0\nd = 0.0\ntheta = 0.0\nlimits = [-180, 180]\n");
+    let s3 = "1.7320508075688772";
+    let text = format!(
+        "name = \"planar-3r\"\nconvention = \"modified-dh\"\n{}{}{}[tool]\nxyz = [1, 0, 0]\n",
+        joint("0.0"),
+        joint(s3),
+        joint(s3)
+    );
+    let robot = write(dir.path(), "planar3r.toml", &text);
+    let json = json_of(&["fk", "--robot", &robot, "--q", "0,-120,-150", "--rows", "x,y", "--json"]);
+    assert_eq!(json["rows"], "x,y");
+    assert!((json["manipulability"].as_f64().unwrap() - 1.5).abs() < 1e-12, "{json}");
+    let rho = json["relative_manipulability"].as_array().unwrap();
+    assert_eq!(rho.len(), 3);
+    for r in rho {
+        assert!((r.as_f64().unwrap() - 1.0 / 3f64.sqrt()).abs() < 1e-12, "{json}");
+    }
+    assert!(
+        (json["fault_tolerance"].as_f64().unwrap() - 0.5f64.sqrt()).abs() < 1e-12,
+        "{json}"
+    );
+    // All six rows of a 3-joint arm: more rows than joints, w = 0 and ρ undefined (null).
+    let json = json_of(&["fk", "--robot", &robot, "--q", "0,-120,-150", "--json"]);
+    assert_eq!(json["manipulability"], 0.0);
+    assert!(
+        json["relative_manipulability"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(Value::is_null),
+        "{json}"
+    );
+    rejects(
+        &["fk", "--robot", &robot, "--q", "0,0,0", "--rows", "x,q"],
+        &["--rows", "x,q", "unknown row `q`"],
+    );
+}

@@ -5,6 +5,7 @@ use crate::cli::out;
 use anyhow::Result;
 use dexspace::ik::analytic::axis::AxisChain;
 use dexspace::ik::analytic::{AnalyticIk, describe_model_axes};
+use dexspace::kinematics::measures::{TaskRows, measures};
 use dexspace::kinematics::{Data, forward_kinematics};
 use dexspace::math::{Pose, euler_zyx_from_rotation};
 use dexspace::model::{JointKind, JointValue, Model};
@@ -147,9 +148,14 @@ pub(crate) struct FkCmd {
     #[arg(long, allow_hyphen_values = true)]
     q: String,
     /// Print JSON: {"position":[x,y,z],"rotation":[[..],..],"quaternion":[w,x,y,z],"q":[every
-    /// joint, rad/m],"joints":[{name,kind,locked,lock_value}]}.
+    /// joint, rad/m],"joints":[{name,kind,locked,lock_value}],"rows","manipulability",
+    /// "relative_manipulability":[one per free joint],"fault_tolerance"}.
     #[arg(long)]
     json: bool,
+    /// The task rows of the Jacobian the measures use: all, position, orientation, or a
+    /// list of x, y, z, rx, ry, rz (e.g. x,y for a planar arm).
+    #[arg(long, default_value = "all")]
+    rows: TaskRows,
 }
 
 /// `{"position","rotation","quaternion","euler_zyx_deg"}` of a pose.
@@ -196,11 +202,25 @@ impl FkCmd {
             // Every joint of the robot file, locked ones at their lock values.
             out["q"] = json!(model.full_configuration(&q));
             out["joints"] = json!(model.source_joints());
+            let m = measures(&model, &q, &self.rows);
+            out["rows"] = json!(m.rows);
+            out["manipulability"] = json!(m.manipulability);
+            out["relative_manipulability"] = json!(m.relative_manipulability);
+            out["fault_tolerance"] = json!(m.fault_tolerance);
             out::json(&out, false)?;
             return Ok(ExitCode::SUCCESS);
         }
         outln!("robot `{}`, {} free joints", model.name(), model.dof());
         print_pose(&tool);
+        let m = measures(&model, &q, &self.rows);
+        let rho: Vec<String> = m.relative_manipulability.iter().map(|r| format!("{r:.4}")).collect();
+        outln!(
+            "measures    rows {}: manipulability {:.6}, fault tolerance {:.6}, relative manipulability [{}]",
+            m.rows,
+            m.manipulability,
+            m.fault_tolerance,
+            rho.join(", ")
+        );
         outln!("\njoint frame origins (world, m):");
         for (j, f) in model.joints().iter().zip(&data.joint_frames) {
             let t = f.translation.vector;
