@@ -1,7 +1,7 @@
 """Type stubs of dexspace. Units: metres and radians; poses are 4×4 float64 arrays."""
 
 from os import PathLike
-from typing import Callable, Dict, List, Literal, Optional, Sequence, Union, overload
+from typing import Any, Callable, Dict, List, Literal, Optional, Sequence, Union, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -56,6 +56,10 @@ class Robot:
     @overload
     def fk(self, q: ArrayLike) -> FloatArray:
         """(dof,) -> (4, 4); (m, dof) -> (m, 4, 4). World frame, metres."""
+    def measures(self, q: ArrayLike, rows: str = "all") -> Dict[str, Any]:
+        """Fault-tolerance measures at free configuration q (rad, m): {"rows", "manipulability",
+        "relative_manipulability" (dof,), "fault_tolerance"} on the Jacobian rows "all",
+        "position", "orientation" or a list such as "x,y" (docs/fault-tolerance.md)."""
     def lock(self, locks: Dict[Union[int, str], float]) -> "Robot":
         """A new robot with joints held: {1-based number or name: value (rad or m)}."""
     def expand(self, q: ArrayLike) -> FloatArray:

@@ -5,6 +5,7 @@ use crate::errors::{not_found, value_error};
 use crate::progress::{Display, Monitor, run_interruptible};
 use dexspace::fault::{self, LockedJoint};
 use dexspace::ik::{IkOptions, IkSolver, TaskMask};
+use dexspace::kinematics::measures::{TaskRows, measures};
 use dexspace::kinematics::tool_pose;
 use dexspace::math::Pose;
 use dexspace::model::{JointKind, Model, ModelError};
@@ -255,6 +256,25 @@ impl Robot {
                 view.shape()
             ))),
         }
+    }
+
+    /// The fault-tolerance measures at the free configuration `q` (rad, m for prismatic
+    /// joints) on the Jacobian rows `rows` ("all", "position", "orientation" or a list
+    /// such as "x,y"): `{"rows", "manipulability", "relative_manipulability" (one per
+    /// free joint, NaN where w = 0), "fault_tolerance"}` (docs/fault-tolerance.md).
+    #[pyo3(signature = (q, rows="all"))]
+    fn measures<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, rows: &str) -> PyResult<Bound<'py, PyDict>> {
+        let array = float_array(q, "measures: q")?;
+        let q = self.joint_vector(&array.as_array(), "measures: q")?;
+        self.check_q(&q, "measures: q")?;
+        let rows: TaskRows = rows.parse().map_err(|e| value_error(format!("measures: {e}")))?;
+        let m = measures(&self.model, &q, &rows);
+        let d = PyDict::new(py);
+        d.set_item("rows", m.rows)?;
+        d.set_item("manipulability", m.manipulability)?;
+        d.set_item("relative_manipulability", m.relative_manipulability.into_pyarray(py))?;
+        d.set_item("fault_tolerance", m.fault_tolerance)?;
+        Ok(d)
     }
 
     /// A new robot with the given joints held: `{joint: value}`, joint a 1-based number

@@ -160,3 +160,37 @@ def test_ik_batch_rows_and_nan(failed):
         np.testing.assert_array_equal(out[i], failed.ik(Ts[i], seed=9 + i))
     seeded = failed.ik_batch(Ts, q0=Q, seed=9)
     np.testing.assert_allclose(failed.fk(seeded[0]), Ts[0], atol=2e-6)
+
+
+def test_measures_of_the_optimally_fault_tolerant_planar_3r():
+    # Links (√3, √3, 1) at (0°, −120°, −150°), rows x, y: the Jacobian columns are unit
+    # vectors 120° apart, so J Jᵀ = 1.5·I, ρ_i = 1/√3 and k = 1/√2 (docs/fault-tolerance.md).
+    from conftest import ROOT
+
+    robot = ds.Robot.load(str(ROOT / "robots" / "planar3r-ft.toml"))
+    q = np.radians([0.0, -120.0, -150.0])
+    m = robot.measures(q, rows="x,y")
+    assert m["rows"] == "x,y"
+    assert m["manipulability"] == pytest.approx(1.5, abs=1e-12)
+    np.testing.assert_allclose(m["relative_manipulability"], [1 / math.sqrt(3)] * 3, atol=1e-12)
+    assert m["fault_tolerance"] == pytest.approx(1 / math.sqrt(2), abs=1e-12)
+    # Six rows on three joints: no manipulability, ρ undefined.
+    full = robot.measures(q)
+    assert full["manipulability"] == 0.0 and np.isnan(full["relative_manipulability"]).all()
+    with pytest.raises(ValueError, match="rows `x,q`"):
+        robot.measures(q, rows="x,q")
+
+
+def test_measures_identity_on_the_paper_arm(arm):
+    # ρ_i² = [I − J⁺J]_ii with J the position rows from central finite differences of fk.
+    q = np.radians([10.0, 80.0, -20.0, 30.0, 40.0, 60.0, -15.0])
+    h = 1e-6
+    J = np.empty((3, 7))
+    for i in range(7):
+        up, down = q.copy(), q.copy()
+        up[i] += h
+        down[i] -= h
+        J[:, i] = (arm.fk(up)[:3, 3] - arm.fk(down)[:3, 3]) / (2 * h)
+    projector = np.eye(7) - np.linalg.pinv(J) @ J
+    rho = arm.measures(q, rows="position")["relative_manipulability"]
+    np.testing.assert_allclose(rho**2, np.diag(projector), atol=1e-6)
