@@ -587,3 +587,44 @@ fn fk_json_gives_the_measures_on_the_chosen_rows() {
         &["--rows", "x,q", "unknown row `q`"],
     );
 }
+
+/// A lock that lines up axes is named before any map is built. By the paper arm's DH
+/// table (robots/paper-7r.toml): α4 = α5 = 0 makes z3 ∥ z4 ∥ z5, and α6 = α7 = 90° turn
+/// z7 by 180° about x from z5 when θ6 = 0, so joint 6 at 0° leaves 3∥4∥5∥7, four
+/// parallel revolute joints with 3 independent tool motions: 6 free joints act as 5.
+/// Joint 2 at 0° lines up z1 and z3 the same way (α2 = α3 = 90°).
+#[test]
+fn a_lock_that_lines_up_axes_is_named() {
+    let text = succeeds(&["robot", "--lock", "6=0"]);
+    let line = text.lines().find(|l| l.starts_with("warning")).expect("a warning line");
+    assert!(
+        line.contains("3∥4∥5∥7") && line.contains("act as 5") && line.contains("position"),
+        "{line}"
+    );
+    let text = succeeds(&["robot", "--lock", "2=0"]);
+    assert!(text.contains("1∥3∥4∥5"), "{text}");
+    let text = succeeds(&["robot", "--lock", "6=149"]);
+    assert!(!text.contains("warning"), "{text}");
+    assert!(json_of(&["robot", "--lock", "6=149", "--json"])["warning"].is_null());
+    assert!(
+        json_of(&["robot", "--lock", "6=0", "--json"])["warning"]
+            .as_str()
+            .unwrap()
+            .contains("3∥4∥5∥7")
+    );
+    let dir = temp_dir();
+    let out = dexspace(&[
+        "map",
+        "--lock",
+        "6=0",
+        "--voxel",
+        "3",
+        "--samples",
+        "500",
+        "--quiet",
+        "--out",
+        &dir.path().join("m.dexmap").to_string_lossy(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{out:?}");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("3∥4∥5∥7"), "{out:?}");
+}

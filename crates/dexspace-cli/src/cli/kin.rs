@@ -1,8 +1,10 @@
 //! `robot` and `fk`.
 
 use super::args::{RobotArgs, parse_configuration};
+use super::map::task_warning;
 use crate::cli::out;
 use anyhow::Result;
+use dexspace::attitude::Task;
 use dexspace::ik::analytic::axis::AxisChain;
 use dexspace::ik::analytic::{AnalyticIk, describe_model_axes};
 use dexspace::kinematics::measures::{TaskRows, measures};
@@ -37,6 +39,9 @@ impl RobotCmd {
         outln!("ik         {}", ik_structure(&model));
         if let Some(axis) = axis_task_structure(&model) {
             outln!("ik axis    {axis}");
+        }
+        if let Some(w) = degenerate_warning(&model) {
+            outln!("warning    {w}");
         }
         outln!();
         outln!(
@@ -120,9 +125,16 @@ pub(crate) fn axis_decomposition(model: &Model) -> Option<String> {
     Some(format!("{text} (axis {roll}: the virtual tool roll)"))
 }
 
+/// The warning for a chain that cannot do the task its free-joint count promises
+/// (a lock that lines up axes), as `map` prints it.
+fn degenerate_warning(model: &Model) -> Option<String> {
+    Task::fitting(model.dof()).and_then(|task| task_warning(model, task))
+}
+
 fn robot_json(model: &Model) -> serde_json::Value {
     json!({
         "ik": ik_structure(model),
+        "warning": degenerate_warning(model),
         "ik_axis": axis_task_structure(model),
         "name": model.name(),
         "described": model.source().to_string(),

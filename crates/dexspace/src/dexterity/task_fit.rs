@@ -2,6 +2,7 @@
 //! `UserWarning`) before building a map that would be all zero.
 
 use crate::attitude::Task;
+use crate::kinematics::effective::{EffectiveJoints, effective_joints};
 use crate::math::Vector3;
 use crate::model::{JointKind, Model};
 
@@ -29,7 +30,7 @@ pub fn task_warning(model: &Model, task: Task, spell: impl Fn(Task) -> String) -
         ));
     }
     if free >= task.dimensions() {
-        return None;
+        return degenerate_warning(model, task, &spell);
     }
     let names: Vec<&str> = model.joints().iter().map(|j| j.name.as_str()).collect();
     let fits = match Task::fitting(free) {
@@ -65,4 +66,57 @@ fn roll_joint(model: &Model) -> Option<usize> {
     let origin = tool.translation.vector;
     (axis.cross(&tool_z).norm() <= ROLL_AXIS_TOLERANCE && axis.cross(&origin).norm() <= ROLL_AXIS_TOLERANCE)
         .then_some(last)
+}
+
+/// The generic rank of `task`'s rows on `model` (see [`effective_joints`]).
+fn task_rank(e: &EffectiveJoints, task: Task) -> usize {
+    match task {
+        Task::Pose => e.pose_rank,
+        Task::Axis => e.axis_rank,
+        Task::Position => e.position_rank,
+    }
+}
+
+/// The warning for an arm with enough free joints whose chain still cannot meet
+/// `task`: collinear axes (a lock such as the paper arm's joint 6 at 0° lines up
+/// joints 5 and 7) or another drop of the Jacobian's generic rank.
+fn degenerate_warning(model: &Model, task: Task, spell: &impl Fn(Task) -> String) -> Option<String> {
+    let e = effective_joints(model);
+    let rank = task_rank(&e, task);
+    if rank >= task.dimensions() {
+        return None;
+    }
+    let number = |i: usize| model.joints()[i].source_index + 1;
+    let why = if e.degenerate_groups.is_empty() {
+        format!("the chain's Jacobian has generic rank {rank}")
+    } else {
+        let groups: Vec<String> = e
+            .degenerate_groups
+            .iter()
+            .map(|g| {
+                let numbers: Vec<String> = g.joints.iter().map(|&i| number(i).to_string()).collect();
+                format!(
+                    "joints {} (parallel axes, {} joints with {} independent motions)",
+                    numbers.join("∥"),
+                    g.joints.len(),
+                    g.span
+                )
+            })
+            .collect();
+        groups.join(" and ")
+    };
+    let fits = [Task::Pose, Task::Axis, Task::Position]
+        .into_iter()
+        .find(|&t| task_rank(&e, t) >= t.dimensions())
+        .map_or("no task fits".to_string(), |t| {
+            format!("{} ({} constraints) fits", spell(t), t.dimensions())
+        });
+    Some(format!(
+        "`{}`: {why}: the {} free joints act as {rank} for {} ({} constraints), so D = 0 everywhere but on a set \
+         of measure zero; {fits}",
+        model.name(),
+        model.dof(),
+        spell(task),
+        task.dimensions()
+    ))
 }

@@ -7,6 +7,7 @@ use crate::math::{Pose, Real, Rotation3, Translation3, Vector3};
 use crate::model::{JointKind, Model};
 use nalgebra::{Dyn, OMatrix, U6};
 
+pub mod effective;
 pub mod measures;
 mod plan;
 pub mod sincos;
