@@ -30,7 +30,7 @@ pub const PARALLEL_TOLERANCE: Real = 1e-9;
 /// Random configurations the generic rank is taken over.
 const RANK_SAMPLES: usize = 8;
 /// Seed of those configurations (the answer must not change between runs).
-const RANK_SEED: u64 = 0x5eed_0f_7a11;
+const RANK_SEED: u64 = 0x5eed_0f7a;
 
 /// The effective joints of a chain (see the module docs).
 #[derive(Debug, Clone, PartialEq, Eq)]
