@@ -1,39 +1,93 @@
 #!/usr/bin/env bash
 # Installs what the browser and HDF5 tests need, only when it is missing:
-#   - Debian's `chromium` (headless rendering of the viewer, tests/view.rs);
-#   - a Python venv `.venv-test` with h5py (reading exported HDF5 files, tests/reuleaux.rs).
+#   - chromium: Debian's `chromium` (headless rendering of the viewer,
+#     tests/external/view.rs); installing it needs root;
+#   - h5py: a Python venv `.venv-test` with h5py (reading exported HDF5 files,
+#     tests/external/reuleaux.rs); needs python3 with venv (root installs python3-venv).
+#     With $DEXSPACE_TEST_PYTHON set (the test's override) that Python is checked instead;
+#   - venv: a python3 ($PYTHON) that makes venvs (for h5py and scripts/python-tests.sh).
+#
+#   scripts/install-test-deps.sh [chromium] [h5py] [venv]    # no argument: all three
+#
+# Exit 2 with one line naming the part and how to get it when a part cannot be had.
 # Idempotent: a second run changes nothing and needs no network.
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-CHROMIUM="${DEXSPACE_CHROMIUM:-/usr/bin/chromium}"
 VENV="$ROOT/.venv-test"
 
-if [ ! -x "$CHROMIUM" ]; then
-    if [ "$(id -u)" -ne 0 ]; then
-        echo "install-test-deps: $CHROMIUM is missing; run this script as root to apt-get install chromium" >&2
-        exit 2
-    fi
-    export DEBIAN_FRONTEND=noninteractive
-    # Refresh the package lists only when they are absent (a fresh image) or apt cannot find the package.
-    if ! apt-cache show chromium >/dev/null 2>&1; then
-        apt-get update
-    fi
-    apt-get install -y --no-install-recommends chromium
-fi
-echo "install-test-deps: chromium: $("$CHROMIUM" --version 2>/dev/null || echo "$CHROMIUM")"
+fail() { echo "install-test-deps: $*" >&2; exit 2; }
 
-if [ ! -x "$VENV/bin/python" ] || ! "$VENV/bin/python" -c 'import h5py, numpy' >/dev/null 2>&1; then
-    PYTHON="${PYTHON:-python3}"
-    # Debian's python3 makes venvs only with python3-venv (ensurepip) installed.
-    if ! "$PYTHON" -c 'import venv, ensurepip' >/dev/null 2>&1 && [ "$(id -u)" -eq 0 ] && command -v apt-get >/dev/null; then
-        export DEBIAN_FRONTEND=noninteractive
-        if ! apt-cache show python3-venv >/dev/null 2>&1; then
-            apt-get update
+# Chromium as tests/external/view.rs finds it: $DEXSPACE_CHROMIUM, /usr/bin/chromium, the PATH.
+find_chromium() {
+    local c
+    for c in "${DEXSPACE_CHROMIUM:-}" /usr/bin/chromium "$(command -v chromium || true)"; do
+        if [ -n "$c" ] && [ -f "$c" ] && [ -x "$c" ]; then
+            echo "$c"
+            return 0
         fi
-        apt-get install -y --no-install-recommends python3-venv
+    done
+    return 1
+}
+
+# apt-get install PACKAGE, refreshing the package lists only when they are absent (a
+# fresh image) or apt cannot find the package.
+apt_install() {
+    export DEBIAN_FRONTEND=noninteractive
+    if ! apt-cache show "$1" >/dev/null 2>&1; then
+        apt-get update || fail "apt-get update failed (no network?)"
     fi
-    "$PYTHON" -m venv "$VENV"
-    "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check h5py
-fi
-echo "install-test-deps: h5py $("$VENV/bin/python" -c 'import h5py; print(h5py.__version__)') in $VENV"
+    apt-get install -y --no-install-recommends "$1" || fail "apt-get install $1 failed"
+}
+
+part_chromium() {
+    local c
+    if ! c="$(find_chromium)"; then
+        if [ "$(id -u)" -ne 0 ]; then
+            fail "chromium is missing and this is not root: run this script as root, or apt-get install chromium"
+        fi
+        apt_install chromium
+        c="$(find_chromium)" || fail "chromium is still missing after apt-get install chromium"
+    fi
+    echo "install-test-deps: chromium: $("$c" --version 2>/dev/null || echo "$c")"
+}
+
+part_venv() {
+    local python="${PYTHON:-python3}"
+    command -v "$python" >/dev/null || fail "$python is missing: apt-get install python3 python3-venv"
+    # Debian's python3 makes venvs only with python3-venv (ensurepip) installed.
+    if ! "$python" -c 'import venv, ensurepip' >/dev/null 2>&1; then
+        if [ "$(id -u)" -ne 0 ] || ! command -v apt-get >/dev/null; then
+            fail "$python cannot make a venv: run this script as root, or apt-get install python3-venv"
+        fi
+        apt_install python3-venv
+    fi
+    echo "install-test-deps: venv: $("$python" --version 2>&1) makes venvs"
+}
+
+part_h5py() {
+    # The test's own override: checked, never made.
+    if [ -n "${DEXSPACE_TEST_PYTHON:-}" ]; then
+        "$DEXSPACE_TEST_PYTHON" -c 'import h5py, numpy' >/dev/null 2>&1 \
+            || fail "DEXSPACE_TEST_PYTHON=$DEXSPACE_TEST_PYTHON cannot import h5py and numpy"
+        echo "install-test-deps: h5py in $DEXSPACE_TEST_PYTHON"
+        return 0
+    fi
+    if [ ! -x "$VENV/bin/python" ] || ! "$VENV/bin/python" -c 'import h5py, numpy' >/dev/null 2>&1; then
+        local python="${PYTHON:-python3}"
+        part_venv
+        "$python" -m venv "$VENV" || fail "$python -m venv $VENV failed"
+        "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check h5py \
+            || fail "pip install h5py into $VENV failed (no network?)"
+    fi
+    echo "install-test-deps: h5py $("$VENV/bin/python" -c 'import h5py; print(h5py.__version__)') in $VENV"
+}
+
+parts=("$@")
+[ ${#parts[@]} -gt 0 ] || parts=(chromium h5py venv)
+for part in "${parts[@]}"; do
+    case "$part" in
+        chromium | h5py | venv) "part_$part" ;;
+        *) fail "unknown part \`$part\` (chromium, h5py, venv)" ;;
+    esac
+done

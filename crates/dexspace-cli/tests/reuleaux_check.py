@@ -1,5 +1,5 @@
 """Reads a `dexspace export --format reuleaux` file with h5py and checks it against
-the map's own CSV export and `dexspace query` answers (called by tests/reuleaux.rs).
+the map's own CSV export and `dexspace query` answers (called by tests/external/reuleaux.rs).
 
 Expected values come from outside the exporter: the CSV (x,y,z,D per cube), the
 paper's Z-Y-X Euler grid rebuilt here from its formula, and the reached attitude

@@ -178,7 +178,7 @@ pub fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
 }
 
 /// 64-bit FNV-1a, the checksum of `.dexmap` files and attitude-set fingerprints
-/// (checked against the published test vectors in tests/mapfile.rs).
+/// (checked against the published test vectors in tests/dexterity/mapfile.rs).
 pub fn fnv1a(bytes: &[u8]) -> u64 {
     const OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
     const PRIME: u64 = 0x0000_0100_0000_01b3;

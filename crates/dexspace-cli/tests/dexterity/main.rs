@@ -1,0 +1,17 @@
+//! Dexterity maps: workspace sampling, the map builder's solvers and stages, task modes,
+//! the `.dexmap` file, sharded and checkpointed builds, and the fault-tolerance survey.
+//!
+//! One test binary per area (linking a binary is the slow part of building the suite):
+//! each file of this folder is a module, `tests/common/` is shared once.
+
+#[path = "../common/mod.rs"]
+mod common;
+
+mod dexterity;
+mod map_solvers;
+mod map_stages;
+mod mapfile;
+mod shard;
+mod survey;
+mod task_modes;
+mod workspace;

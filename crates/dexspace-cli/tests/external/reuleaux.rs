@@ -1,0 +1,122 @@
+//! `dexspace export --format reuleaux` (issue "See it in 3D and take it to ROS"): the
+//! HDF5 file is read back by an independent reader, h5py in the test venv
+//! (`.venv-test`, made by scripts/install-test-deps.sh), and checked by
+//! tests/reuleaux_check.py against the map's CSV export, the Euler grid rebuilt from
+//! its formula and `dexspace query` answers for a few cubes.
+//!
+//! Without the venv the test fails (it does not skip): run scripts/install-test-deps.sh.
+//! Only `scripts/test` skips it, by `DEXSPACE_SKIP_H5PY=1`, where it cannot make the
+//! venv (never under `CI=true`).
+use crate::common;
+
+use common::{dexspace, succeeds};
+use serde_json::Value;
+use std::path::PathBuf;
+use std::process::Command;
+
+/// Euler-grid step of the test map (deg): 27 attitudes, none duplicated (120° does
+/// not divide 180°), so each pose names one grid member.
+const STEP_DEG: &str = "120";
+const VOXEL: &str = "2";
+
+/// The test venv's Python (`$DEXSPACE_TEST_PYTHON` overrides it).
+fn python() -> PathBuf {
+    let path = std::env::var_os("DEXSPACE_TEST_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).join(".venv-test/bin/python"));
+    assert!(
+        path.is_file(),
+        "{} is missing: run scripts/install-test-deps.sh to make the test venv with h5py",
+        path.display()
+    );
+    path
+}
+
+#[test]
+fn reuleaux_export_reads_back_in_h5py_with_the_maps_values() {
+    if crate::skipped(crate::SKIP_H5PY, "the h5py venv") {
+        return;
+    }
+    let python = python();
+    let dir = tempfile::tempdir().unwrap();
+    let p = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let (map, csv, h5, spots) = (p("j6.dexmap"), p("j6.csv"), p("j6.h5"), p("spots.json"));
+    succeeds(&[
+        "map",
+        "--lock",
+        "6=149",
+        "--voxel",
+        VOXEL,
+        "--step",
+        STEP_DEG,
+        "--samples",
+        "20000",
+        "--quiet",
+        "--out",
+        &map,
+    ]);
+    succeeds(&["export", "--map", &map, "--out", &csv]);
+    let said = succeeds(&["export", "--map", &map, "--format", "reuleaux", "--out", &h5]);
+    assert!(said.contains("Reuleaux HDF5 layout"), "{said}");
+
+    // A few cubes' reached attitudes from `query`: the first and last rows of the
+    // CSV, the most dexterous cube and a D = 0 cube if there is one.
+    let rows: Vec<Vec<f64>> = std::fs::read_to_string(&csv)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let best = rows.iter().max_by(|a, b| a[3].total_cmp(&b[3])).unwrap();
+    let mut picks = vec![&rows[0], &rows[rows.len() - 1], best];
+    picks.extend(rows.iter().find(|r| r[3] == 0.0));
+    let spot_values: Vec<Value> = picks
+        .iter()
+        .map(|r| {
+            let point = format!("{},{},{}", r[0], r[1], r[2]);
+            let v: Value =
+                serde_json::from_str(&succeeds(&["query", "--map", &map, "--point", &point, "--json"])).unwrap();
+            serde_json::json!({"centre": v["centre"], "reached": v["reached_attitudes"]})
+        })
+        .collect();
+    std::fs::write(&spots, serde_json::to_string(&spot_values).unwrap()).unwrap();
+
+    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/reuleaux_check.py");
+    let out = Command::new(&python)
+        .arg(&script)
+        .args([&h5, &csv, STEP_DEG, VOXEL, &spots])
+        .output()
+        .expect("python runs");
+    assert!(
+        out.status.success(),
+        "h5py check failed:\n{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.starts_with("ok: "), "{text}");
+    eprintln!("{text}");
+}
+
+#[test]
+fn bad_reuleaux_output_is_refused_without_a_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_path = dir.path().join("no/such/dir/m.h5");
+    let out_text = out_path.to_str().unwrap();
+    let missing = dir.path().join("missing.dexmap");
+    let out = dexspace(&[
+        "export",
+        "--map",
+        missing.to_str().unwrap(),
+        "--format",
+        "reuleaux",
+        "--out",
+        out_text,
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("missing.dexmap"));
+    let out = dexspace(&["export", "--map", "m.dexmap", "--format", "hdf4", "--out", "m.h5"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("hdf4"));
+    assert!(!out_path.exists());
+}

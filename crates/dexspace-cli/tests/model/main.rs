@@ -1,0 +1,20 @@
+//! The robot model: forward kinematics, IK (numeric and analytic, pose and axis tasks),
+//! robot files (TOML and URDF) and their checks, attitude sets and the voxel grid.
+//!
+//! One test binary per area (linking a binary is the slow part of building the suite):
+//! each file of this folder is a module, `tests/common/` is shared once.
+
+#[path = "../common/mod.rs"]
+mod common;
+
+mod attitude;
+mod fk_paper;
+mod grid;
+mod ik;
+mod ik_analytic;
+mod ik_axis;
+mod ik_axis_analytic;
+mod kinematics;
+mod model_checks;
+mod urdf;
+mod urdf_vendor;

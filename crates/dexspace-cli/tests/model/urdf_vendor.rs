@@ -1,0 +1,394 @@
+//! URDF files as vendors ship them (ROS-Industrial `base`/`flange`/`tool0` frames,
+//! UR's `base_link_inertia` and `ft_frame`, prefixed multi-robot cells): the default
+//! chain, the default tip, the tie error, and FK of the shipped ABB IRB 120 and the
+//! vendor-structured fixtures. Expected poses are derived by hand from the link
+//! dimensions printed in the vendors' data, or come from UR's published DH table
+//! (the built-in `ur5`), never from the URDF loader under test.
+use crate::common;
+
+use common::{deg, fixture, random_q};
+use dexspace::kinematics::tool_pose;
+use dexspace::math::{Pose, Real, Rotation3, Translation3, Vector3};
+use dexspace::model::urdf::{load_urdf, parse_urdf};
+use dexspace::model::{Model, ModelError, ModelSource, builtin};
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use std::path::{Path, PathBuf};
+
+/// Position tolerance (m) for poses derived by hand from exact file values.
+const EXACT: Real = 1e-12;
+/// Half a millimetre: datasheets print reaches rounded to the millimetre (or 0.5 mm).
+const DATASHEET_MM: Real = 0.5e-3;
+
+fn shipped(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("robots").join(name)
+}
+
+fn joint_names(m: &Model) -> Vec<&str> {
+    m.joints().iter().map(|j| j.name.as_str()).collect()
+}
+
+fn chain_ends(m: &Model) -> (&str, &str) {
+    match m.source() {
+        ModelSource::Urdf { base_link, tip_link } => (base_link.as_str(), tip_link.as_str()),
+        other => panic!("expected a URDF source, got {other:?}"),
+    }
+}
+
+/// The message of a `ModelError::Urdf`, or a panic naming what came instead.
+fn urdf_message(result: Result<Model, ModelError>) -> String {
+    match result {
+        Err(ModelError::Urdf { message, .. }) => message,
+        Err(other) => panic!("expected ModelError::Urdf, got {other:?}"),
+        Ok(m) => panic!("expected an error, got a chain {:?}", m.source()),
+    }
+}
+
+fn tool_z(p: &Pose) -> Vector3<Real> {
+    p.rotation * Vector3::z()
+}
+
+fn assert_close(actual: Vector3<Real>, expected: Vector3<Real>, tol: Real, what: &str) {
+    assert!(
+        (actual - expected).norm() < tol,
+        "{what}: {actual} != expected {expected}"
+    );
+}
+
+// ---------------------------------------------------------------- ABB IRB 120
+
+/// IRB 120 link dimensions (m), as in ABB's product specification drawing and the
+/// ROS-Industrial file: base to axis 2, axis 2 to 3, axis 3 to the forearm axis,
+/// axis 3 to the wrist centre along the forearm, wrist centre to the flange.
+const IRB120_BASE: Real = 0.290;
+const IRB120_UPPER_ARM: Real = 0.270;
+const IRB120_ELBOW_OFFSET: Real = 0.070;
+const IRB120_FOREARM: Real = 0.302;
+const IRB120_WRIST_TO_FLANGE: Real = 0.072;
+/// Published reach of the IRB 120-3/0.58 (m): the wrist centre's largest distance
+/// from axis 1.
+const IRB120_REACH: Real = 0.580;
+
+/// The wrist centre from a tool0 pose: 0.072 m back along the flange axis (tool0 z).
+fn irb120_wrist_centre(p: &Pose) -> Vector3<Real> {
+    p.translation.vector - IRB120_WRIST_TO_FLANGE * tool_z(p)
+}
+
+/// Angle of joint 3 that puts the wrist centre in line with the upper arm: the
+/// forearm vector (0.302, 0, 0.070) in link 3 turned onto link 2's z axis.
+fn irb120_stretched_q3() -> Real {
+    -IRB120_FOREARM.atan2(IRB120_ELBOW_OFFSET)
+}
+
+#[test]
+fn irb120_is_built_in_and_its_ros_i_file_loads_without_a_tip_link() {
+    let by_name = Model::load("abb-irb120").unwrap();
+    let by_file = load_urdf(&shipped("abb_irb120.urdf"), None, None).unwrap();
+    for m in [&by_name, &by_file, &builtin::abb_irb120()] {
+        assert_eq!(m.dof(), 6);
+        assert_eq!(
+            joint_names(m),
+            ["joint_1", "joint_2", "joint_3", "joint_4", "joint_5", "joint_6"]
+        );
+        assert_eq!(chain_ends(m), ("base_link", "tool0"));
+        assert_eq!(m.name(), "abb-irb120");
+    }
+    assert!(builtin::NAMES.contains(&"abb-irb120"));
+}
+
+#[test]
+fn irb120_limits_are_the_datasheet_axis_ranges() {
+    // IRB 120 axis working ranges (deg); the ROS-I file rounds their radians to 1e-5.
+    let ranges: [(Real, Real); 6] = [
+        (-165.0, 165.0),
+        (-110.0, 110.0),
+        (-110.0, 70.0),
+        (-160.0, 160.0),
+        (-120.0, 120.0),
+        (-400.0, 400.0),
+    ];
+    let m = builtin::abb_irb120();
+    for (j, (lo, hi)) in m.joints().iter().zip(ranges) {
+        assert!((j.limits.lower - lo.to_radians()).abs() < 1e-5, "{}", j.name);
+        assert!((j.limits.upper - hi.to_radians()).abs() < 1e-5, "{}", j.name);
+    }
+}
+
+#[test]
+fn irb120_zero_pose_from_the_link_dimensions() {
+    // q = 0: upper arm up, forearm forward along x. Wrist centre at
+    // (0.302, 0, 0.29 + 0.27 + 0.07) = (0.302, 0, 0.63); the flange 0.072 further
+    // along x; tool0 = flange turned +90° about y, so tool0 z points along +x.
+    let m = builtin::abb_irb120();
+    let p = tool_pose(&m, &[0.0; 6]);
+    let height = IRB120_BASE + IRB120_UPPER_ARM + IRB120_ELBOW_OFFSET;
+    let flange_x = IRB120_FOREARM + IRB120_WRIST_TO_FLANGE;
+    assert_close(
+        p.translation.vector,
+        Vector3::new(flange_x, 0.0, height),
+        EXACT,
+        "tool0",
+    );
+    let r = Rotation3::from_axis_angle(&Vector3::y_axis(), std::f64::consts::FRAC_PI_2);
+    assert!((p.rotation.matrix() - r.matrix()).norm() < EXACT);
+    assert_close(
+        irb120_wrist_centre(&p),
+        Vector3::new(0.302, 0.0, 0.63),
+        EXACT,
+        "wrist centre",
+    );
+}
+
+#[test]
+fn irb120_wrist_bent_down_by_joint_5() {
+    // q5 = 90° turns the flange axis from +x to -z about the wrist centre.
+    let m = builtin::abb_irb120();
+    let p = tool_pose(&m, &deg(&[0.0, 0.0, 0.0, 0.0, 90.0, 0.0]));
+    assert_close(
+        p.translation.vector,
+        Vector3::new(0.302, 0.0, 0.63 - 0.072),
+        EXACT,
+        "tool0",
+    );
+    assert_close(tool_z(&p), -Vector3::z(), EXACT, "flange axis");
+}
+
+#[test]
+fn irb120_stretched_arm_reaches_the_published_580_mm() {
+    let m = builtin::abb_irb120();
+    let q3 = irb120_stretched_q3();
+    // Stretched line from axis 2: 0.27 + |(0.302, 0.07)| = 0.580007 m.
+    let line = IRB120_UPPER_ARM + IRB120_FOREARM.hypot(IRB120_ELBOW_OFFSET);
+    assert!((line - IRB120_REACH).abs() < DATASHEET_MM, "stretched length {line}");
+
+    // Stretched straight up: the wrist centre above axis 1 at 0.29 + line.
+    let up = tool_pose(&m, &[0.0, 0.0, q3, 0.0, 0.0, 0.0]);
+    assert_close(
+        irb120_wrist_centre(&up),
+        Vector3::new(0.0, 0.0, IRB120_BASE + line),
+        EXACT,
+        "upright wrist centre",
+    );
+    // Stretched forward (q2 = 90°) with axis 1 at 30°: horizontal distance = reach.
+    let a1: Real = 30f64.to_radians();
+    let forward = tool_pose(&m, &[a1, 90f64.to_radians(), q3, 0.0, 0.0, 0.0]);
+    let wc = irb120_wrist_centre(&forward);
+    assert_close(
+        wc,
+        Vector3::new(line * a1.cos(), line * a1.sin(), IRB120_BASE),
+        EXACT,
+        "forward wrist centre",
+    );
+    assert!((wc.xy().norm() - IRB120_REACH).abs() < DATASHEET_MM);
+}
+
+#[test]
+fn irb120_has_a_spherical_wrist() {
+    // Joints 4-6 turn about the wrist centre: it depends on q1..q3 only.
+    let m = builtin::abb_irb120();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(120);
+    for _ in 0..50 {
+        let mut q = random_q(&m, &mut rng);
+        let wc = irb120_wrist_centre(&tool_pose(&m, &q));
+        for (joint, value) in m.joints()[3..6].iter().zip(&mut q[3..6]) {
+            *value = rng.random_range(joint.limits.lower..=joint.limits.upper);
+        }
+        assert_close(irb120_wrist_centre(&tool_pose(&m, &q)), wc, 1e-12, "wrist centre");
+    }
+}
+
+#[test]
+fn irb120_explicit_links_keep_working() {
+    let path = shipped("abb_irb120.urdf");
+    let flange = load_urdf(&path, None, Some("flange")).unwrap();
+    assert_eq!(chain_ends(&flange), ("base_link", "flange"));
+    let p = tool_pose(&flange, &[0.0; 6]);
+    assert_close(p.translation.vector, Vector3::new(0.374, 0.0, 0.63), EXACT, "flange");
+    assert_close(tool_z(&p), Vector3::z(), EXACT, "flange frame z");
+    let sub = load_urdf(&path, Some("link_3"), Some("link_6")).unwrap();
+    assert_eq!(joint_names(&sub), ["joint_4", "joint_5", "joint_6"]);
+    // The ROS-I `base` frame is a leaf: nothing hangs below it.
+    let msg = urdf_message(load_urdf(&path, Some("base"), None));
+    assert!(msg.contains("`base`") && msg.contains("no joints below"), "{msg}");
+}
+
+// ------------------------------------------------ other vendors' structures
+
+#[test]
+fn ur_description_structure_gives_ur5_dh_frame_6_at_tool0() {
+    // ur_description: base_link_inertia (the DH base) is base_link turned by π about
+    // z, and tool0 is the DH flange frame 6. So world_from_tool0 = Rz(π)·DH(q),
+    // with DH from UR's published table (the built-in ur5).
+    let urdf = load_urdf(&fixture("ur5_ros_i.urdf"), None, None).unwrap();
+    assert_eq!(chain_ends(&urdf), ("world", "tool0"));
+    assert_eq!(
+        joint_names(&urdf),
+        [
+            "shoulder_pan_joint",
+            "shoulder_lift_joint",
+            "elbow_joint",
+            "wrist_1_joint",
+            "wrist_2_joint",
+            "wrist_3_joint"
+        ]
+    );
+    let dh = builtin::ur5();
+    let turn = Pose::from_parts(
+        Translation3::identity(),
+        Rotation3::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI),
+    );
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+    for _ in 0..200 {
+        let q: Vec<Real> = (0..6).map(|_| rng.random_range(-3.0..3.0)).collect();
+        let a = tool_pose(&urdf, &q).to_homogeneous();
+        let b = (turn * tool_pose(&dh, &q)).to_homogeneous();
+        // The file's rpy values are π/2 to 1e-9 rad.
+        assert!((a - b).norm() < 1e-8, "q = {q:?}: differs by {}", (a - b).norm());
+    }
+}
+
+#[test]
+fn fanuc_lr_mate_200id_tool0_off_link_6_and_published_reach() {
+    let m = load_urdf(&fixture("fanuc_lrmate200id.urdf"), None, None).unwrap();
+    assert_eq!(chain_ends(&m), ("base_link", "tool0"));
+    assert_eq!(m.dof(), 6);
+    // q = 0: J1 at 0.33, J2 0.05 forward, upper arm 0.33 up, 0.035 to the forearm,
+    // forearm 0.335 and flange 0.08 forward: (0.465, 0, 0.695), tool0 z along +x.
+    let p = tool_pose(&m, &[0.0; 6]);
+    assert_close(p.translation.vector, Vector3::new(0.465, 0.0, 0.695), EXACT, "zero");
+    assert_close(tool_z(&p), Vector3::x(), EXACT, "zero tool z");
+    // J3 = 90° about -y swings the forearm from +x to +z:
+    // (0.05 - 0.035, 0, 0.33 + 0.33 + 0.335 + 0.08) = (0.015, 0, 1.075).
+    let p = tool_pose(&m, &deg(&[0.0, 0.0, 90.0, 0.0, 0.0, 0.0]));
+    assert_close(p.translation.vector, Vector3::new(0.015, 0.0, 1.075), EXACT, "J3 = 90°");
+    assert_close(tool_z(&p), Vector3::z(), EXACT, "J3 = 90° tool z");
+    // Published reach 717 mm: 0.05 + 0.33 + |(0.335, 0.035)|.
+    let reach: Real = 0.05 + 0.33 + 0.335f64.hypot(0.035);
+    assert!((reach - 0.717).abs() < DATASHEET_MM, "{reach}");
+}
+
+#[test]
+fn kuka_kr6_r900_negative_axes_and_published_reach() {
+    let m = load_urdf(&fixture("kuka_kr6r900sixx.urdf"), None, None).unwrap();
+    assert_eq!(chain_ends(&m), ("base_link", "tool0"));
+    assert_eq!(m.dof(), 6);
+    // q = 0: arm stretched forward, (0.025 + 0.455 + 0.42 + 0.08, 0, 0.4 + 0.035).
+    let p = tool_pose(&m, &[0.0; 6]);
+    assert_close(p.translation.vector, Vector3::new(0.98, 0.0, 0.435), EXACT, "zero");
+    assert_close(tool_z(&p), Vector3::x(), EXACT, "zero tool z");
+    // A1's axis is -z: A1 = +90° turns x into -y.
+    let p = tool_pose(&m, &deg(&[90.0, 0.0, 0.0, 0.0, 0.0, 0.0]));
+    assert_close(p.translation.vector, Vector3::new(0.0, -0.98, 0.435), EXACT, "A1 = 90°");
+    // Published maximum reach 901.5 mm: 0.025 + 0.455 + |(0.42, 0.035)|.
+    let reach: Real = 0.025 + 0.455 + 0.42f64.hypot(0.035);
+    assert!((reach - 0.9015).abs() < DATASHEET_MM, "{reach}");
+}
+
+#[test]
+fn fixed_side_branches_and_shorter_movable_branches_never_compete() {
+    let path = fixture("side_branches.urdf");
+    let m = load_urdf(&path, None, None).unwrap();
+    assert_eq!(chain_ends(&m), ("world", "tool0"));
+    assert_eq!(joint_names(&m), ["joint_1", "joint_2", "joint_3"]);
+    // Hand values from the fixture's header: (0, 0, 1.25) at q = 0; with q2 = 90°
+    // the 0.75 m above joint 2 (at z = 0.5) turns onto +x.
+    let p = tool_pose(&m, &[0.0; 3]);
+    assert_close(p.translation.vector, Vector3::new(0.0, 0.0, 1.25), EXACT, "zero");
+    assert_close(
+        tool_z(&p),
+        -Vector3::x(),
+        EXACT,
+        "tool0 z = Ry(-90°)·z = (sin -90°, 0, cos -90°)",
+    );
+    let p = tool_pose(&m, &deg(&[0.0, 90.0, 0.0]));
+    assert_close(p.translation.vector, Vector3::new(0.75, 0.0, 0.5), EXACT, "q2 = 90°");
+    // The other branches stay reachable with explicit tips.
+    let ft = load_urdf(&path, None, Some("ft_frame")).unwrap();
+    assert_eq!(ft.dof(), 3);
+    let p = tool_pose(&ft, &[0.0; 3]);
+    assert_close(p.translation.vector, Vector3::new(0.0, 0.0, 1.22), EXACT, "ft_frame");
+    let ptu = load_urdf(&path, None, Some("ptu_camera")).unwrap();
+    assert_eq!(joint_names(&ptu), ["ptu_pan", "ptu_tilt"]);
+}
+
+#[test]
+fn two_equal_movable_branches_are_an_error_naming_both() {
+    let path = fixture("dual_arm_tool0.urdf");
+    let msg = urdf_message(load_urdf(&path, None, None));
+    assert!(msg.contains("not a serial chain"), "{msg}");
+    assert!(msg.contains("left_tool0") && msg.contains("right_tool0"), "{msg}");
+    assert!(msg.contains("--tip-link"), "{msg}");
+    // Neither the fixed mast nor the one-joint pan unit is a candidate.
+    assert!(!msg.contains("head_camera") && !msg.contains("tilt_camera"), "{msg}");
+    assert!(!msg.contains('\n'), "{msg}");
+
+    let right = load_urdf(&path, None, Some("right_tool0")).unwrap();
+    assert_eq!(joint_names(&right), ["right_joint_1", "right_joint_2", "right_joint_3"]);
+    assert_eq!(chain_ends(&right), ("torso", "right_tool0"));
+    // A base on one arm leaves one movable branch: the tip defaults to its tool0.
+    let left = load_urdf(&path, Some("left_base_link"), None).unwrap();
+    assert_eq!(chain_ends(&left), ("left_base_link", "left_tool0"));
+    assert_eq!(left.dof(), 3);
+}
+
+// ------------------------------------------------ the tip rule in small trees
+
+/// `parent`'s fixed child `child` at `z` metres.
+fn fixed(parent: &str, child: &str, z: Real) -> String {
+    format!(
+        r#"<link name="{child}"/><joint name="{parent}-{child}" type="fixed"><parent link="{parent}"/>
+        <child link="{child}"/><origin xyz="0 0 {z}"/></joint>"#
+    )
+}
+
+/// A one-joint arm a -> b (revolute about z) followed by `extra` (links and joints).
+fn arm(extra: &str) -> String {
+    format!(
+        r#"<robot name="r"><link name="a"/><link name="b"/>
+        <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
+        <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>{extra}</robot>"#
+    )
+}
+
+fn default_tip(text: &str) -> String {
+    let m = parse_urdf(text, "test.urdf", None, None).unwrap();
+    chain_ends(&m).1.to_string()
+}
+
+#[test]
+fn tip_follows_an_unbranched_fixed_chain_to_its_end() {
+    let text = arm(&(fixed("b", "c", 0.1) + &fixed("c", "d", 0.2)));
+    assert_eq!(default_tip(&text), "d");
+    let m = parse_urdf(&text, "test.urdf", None, None).unwrap();
+    assert!((m.tool().translation.vector - Vector3::new(0.0, 0.0, 0.3)).norm() < EXACT);
+}
+
+#[test]
+fn tip_stops_where_fixed_branches_split_without_a_tool0() {
+    let text = arm(&(fixed("b", "c", 0.1) + &fixed("c", "camera", 0.2) + &fixed("c", "light", 0.3)));
+    assert_eq!(default_tip(&text), "c");
+}
+
+#[test]
+fn tip_prefers_tool0_where_fixed_branches_split() {
+    // UR-style: ft_frame beside flange -> tool0, and a user's tcp below tool0.
+    let text = arm(&(fixed("b", "ft_frame", 0.0)
+        + &fixed("b", "flange", 0.0)
+        + &fixed("flange", "tool0", 0.0)
+        + &fixed("tool0", "tcp", 0.15)));
+    assert_eq!(default_tip(&text), "tool0");
+    // A prefixed multi-robot name counts too.
+    let text = arm(&(fixed("b", "r1_flange", 0.0) + &fixed("r1_flange", "r1_tool0", 0.0) + &fixed("b", "r1_ft", 0.0)));
+    assert_eq!(default_tip(&text), "r1_tool0");
+    // Two tool frames: no preference, the split link.
+    let text = arm(&(fixed("b", "tool0", 0.0) + &fixed("b", "cam_tool0", 0.0)));
+    assert_eq!(default_tip(&text), "b");
+}
+
+#[test]
+fn only_fixed_joints_below_the_base_is_an_error() {
+    let text =
+        r#"<robot name="f"><link name="a"/>"#.to_string() + &fixed("a", "b", 0.1) + &fixed("a", "c", 0.1) + "</robot>";
+    let msg = urdf_message(parse_urdf(&text, "test.urdf", None, None));
+    assert!(msg.contains("no movable joints") && msg.contains("`a`"), "{msg}");
+}

@@ -1,0 +1,12 @@
+//! Following a planned path in joint space: trajectories, timed trajectories and the
+//! analytic solver's branches.
+//!
+//! One test binary per area (linking a binary is the slow part of building the suite):
+//! each file of this folder is a module, `tests/common/` is shared once.
+
+#[path = "../common/mod.rs"]
+mod common;
+
+mod follow_branches;
+mod timed_trajectory;
+mod trajectory;
