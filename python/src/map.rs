@@ -8,7 +8,7 @@ use dexspace::attitude::{AttitudeSet, Task};
 use dexspace::dexterity::{self, DexterityMap, MapEffort, MapError, MapSettings, WorkspaceMode};
 use dexspace::grid::VoxelSize;
 use dexspace::ik::IkMethod;
-use dexspace::io::mapfile;
+use dexspace::dexterity::mapfile;
 use dexspace::math::Vector3;
 use dexspace::model::Model;
 use numpy::ndarray::{Array1, Array2, Array3, Ix1, Ix2};

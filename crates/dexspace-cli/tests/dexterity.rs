@@ -16,11 +16,11 @@ mod common;
 
 use common::in_pool;
 use dexspace::attitude::AttitudeSet;
+use dexspace::dexterity::mapfile;
 use dexspace::dexterity::{self, DexterityMap, MAP_FORMAT_VERSION, MapEffort, MapHeader, MapSettings, NoProgress};
 use dexspace::fault::{expand_configuration, lock_one};
 use dexspace::grid::{GridKey, VoxelSize};
 use dexspace::ik::{IkOptions, IkSolver};
-use dexspace::io::mapfile;
 use dexspace::kinematics::tool_pose;
 use dexspace::math::{Pose, Translation3};
 use dexspace::model::builtin::paper_7r;

@@ -104,7 +104,7 @@ fn without_a_start_the_tracker_starts_from_the_poses_distinct_branches() {
 /// `follow --json --ik IK` between the most dexterous cube of the map at `path` and
 /// its best neighbour; "followed" or not (exit 0 or 1), the JSON summary.
 fn follow_json(path: &Path, ik: &str) -> serde_json::Value {
-    let (a, b) = common::dexterous_pair(&dexspace::io::mapfile::load(path).unwrap());
+    let (a, b) = common::dexterous_pair(&dexspace::dexterity::mapfile::load(path).unwrap());
     let text = |p: [Real; 3]| format!("{},{},{}", p[0], p[1], p[2]);
     let (start, goal) = (text(a), text(b));
     let args = [

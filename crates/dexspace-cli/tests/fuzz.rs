@@ -14,9 +14,9 @@
 //! `PROPTEST_CASES=100000 cargo test --release --test fuzz` (cases per property).
 
 use dexspace::attitude::AttitudeSet;
+use dexspace::dexterity::mapfile::{self, from_bytes, to_bytes};
 use dexspace::dexterity::{self, DexterityMap, MapEffort, MapSettings, NoProgress};
-use dexspace::io::mapfile::{self, from_bytes, to_bytes};
-use dexspace::io::plan_csv;
+use dexspace::formats::plan_csv;
 use dexspace::model::file::parse_toml;
 use dexspace::model::urdf::parse_urdf;
 use dexspace::model::{Fnv1a, JointKind, JointRef, Model};

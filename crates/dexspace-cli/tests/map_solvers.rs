@@ -47,7 +47,7 @@ fn an_analytic_map_is_byte_identical_whatever_the_thread_count() {
         in_pool(threads, || {
             let map = dexterity::build(&model, &s, &NoProgress).unwrap();
             assert_eq!(map.header().ik, IkMethod::Analytic);
-            dexspace::io::mapfile::to_bytes(&map)
+            dexspace::dexterity::mapfile::to_bytes(&map)
         })
     };
     assert!(bytes(1) == bytes(3), "the analytic map depends on the thread count");

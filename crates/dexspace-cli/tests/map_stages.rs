@@ -67,8 +67,8 @@ fn a_profiled_build_is_the_same_map_and_its_stage_figures_add_up() {
     let plain = dexterity::build(&model, &s, &NoProgress).unwrap();
     let (map, profile) = dexterity::build_profiled(&model, &s, &NoProgress).unwrap();
     assert_eq!(
-        dexspace::io::mapfile::to_bytes(&map),
-        dexspace::io::mapfile::to_bytes(&plain),
+        dexspace::dexterity::mapfile::to_bytes(&map),
+        dexspace::dexterity::mapfile::to_bytes(&plain),
         "profiling changes the map"
     );
     let names: Vec<&str> = profile.stages.iter().map(|s| s.stage.as_str()).collect();

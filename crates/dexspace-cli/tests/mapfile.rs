@@ -6,11 +6,11 @@ mod common;
 
 use common::fnv1a;
 use dexspace::attitude::AttitudeSet;
+use dexspace::dexterity::mapfile::{from_bytes, load, save, to_bytes};
 use dexspace::dexterity::{
     self, DexterityMap, MAP_FORMAT_VERSION, MapCell, MapEffort, MapHeader, MapSettings, MapStats, NoProgress,
 };
 use dexspace::grid::{GridKey, VoxelSize};
-use dexspace::io::mapfile::{from_bytes, load, save, to_bytes};
 use dexspace::model::Model;
 use proptest::prelude::*;
 use std::path::Path;
@@ -156,7 +156,7 @@ fn synthetic_map_counts_bits_in_both_words() {
     assert_eq!(m.reached(GridKey::new(1, -2, 3), 125), None);
 }
 
-/// Reads the file by the layout documented in `io::mapfile`.
+/// Reads the file by the layout documented in `dexterity::mapfile`.
 #[test]
 fn layout_is_the_documented_one() {
     let map = synthetic_map();

@@ -56,7 +56,7 @@ fn no_path_above_k_exits_1_with_the_widest_k_and_a_command_that_works() {
     assert!(widest > 0.0 && widest < 0.95, "{widest}");
     // The library agrees on the map file (the widest-path search itself is checked
     // against a brute force in tests/planner.rs).
-    let loaded = dexspace::io::mapfile::load(small_map()).unwrap();
+    let loaded = dexspace::dexterity::mapfile::load(small_map()).unwrap();
     let key = |p: [f64; 3]| VoxelSize::new(2.0).unwrap().key_at_point(&p.into());
     let (sk, gk) = (key([0.0, 6.0, -3.0]), key([0.0, -3.0, 1.0]));
     assert!(loaded.cube_index(sk).is_some() && loaded.cube_index(gk).is_some());
@@ -196,7 +196,7 @@ fn on_an_axis_map_the_attitude_names_a_direction_whatever_its_roll() {
         "--out",
         path,
     ]);
-    let map = dexspace::io::mapfile::load(Path::new(path)).unwrap();
+    let map = dexspace::dexterity::mapfile::load(Path::new(path)).unwrap();
     // A direction two cubes reach, and those cubes as start and goal.
     let (attitude, cubes) = (0..map.attitude_count())
         .map(|i| {

@@ -5,11 +5,11 @@ mod common;
 
 use common::{rejects_leaving, s, succeeds, temp_dir};
 use dexspace::attitude::AttitudeSet;
+use dexspace::dexterity::mapfile;
 use dexspace::dexterity::shard::{self, MapShard};
 use dexspace::dexterity::{self, MapEffort, MapSettings, NoProgress, Prepared, checkpoint};
 use dexspace::fault;
 use dexspace::grid::VoxelSize;
-use dexspace::io::mapfile;
 use dexspace::model::Model;
 use dexspace::shard::Shard;
 use std::path::{Path, PathBuf};

@@ -225,7 +225,7 @@ fn a_locked_ur5_has_positive_dexterity_under_the_axis_task_and_query_lists_direc
     assert_eq!(json["task"], "axis");
     assert_eq!(json["attitudes"], 30);
     assert!(json["mean_dexterity"].as_f64().unwrap() > 0.0, "{json}");
-    let map = dexspace::io::mapfile::load(&out).unwrap();
+    let map = dexspace::dexterity::mapfile::load(&out).unwrap();
     assert_eq!(map.header().task, Task::Axis);
     let best = map.cells().iter().max_by_key(|c| c.reached).expect("a workspace cube");
     let centre = map.centre(best.key);
@@ -286,7 +286,7 @@ fn follow_on_an_axis_map_tracks_the_tool_z_axis_with_the_roll_free() {
     let m = dir.path().join("axis.dexmap");
     let line = "--robot ur5 --lock 6=0 --task axis --directions 20 --voxel 0.2 --samples 20000 --seed 1";
     map_json(line, &m);
-    let map = dexspace::io::mapfile::load(&m).unwrap();
+    let map = dexspace::dexterity::mapfile::load(&m).unwrap();
     let (a, b) = common::dexterous_pair(&map);
     let (start, goal) = (
         format!("{},{},{}", a[0], a[1], a[2]),

@@ -7,8 +7,8 @@
 mod common;
 
 use common::{dexterous_pair, exits, rejects_leaving, s, temp_dir};
+use dexspace::dexterity::mapfile;
 use dexspace::fault::{LockedJoint, lock};
-use dexspace::io::mapfile;
 use dexspace::kinematics::tool_pose;
 use dexspace::math::{Real, rotation_distance};
 use dexspace::model::{ConfigurationError, LOCK_VALUE_TOLERANCE, Model, builtin};

@@ -38,6 +38,7 @@
 pub mod attitude;
 pub mod dexterity;
 pub mod fault;
+pub mod formats;
 pub mod grid;
 pub mod ik;
 pub mod io;

@@ -2,7 +2,7 @@
 
 use anyhow::Result;
 use dexspace::dexterity::DexterityMap;
-use dexspace::io::h5;
+use dexspace::formats::h5;
 use std::path::Path;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]

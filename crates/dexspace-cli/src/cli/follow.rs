@@ -5,9 +5,10 @@ use super::ik::IkMethodArg;
 use super::plan::{KArg, PlannerArgs};
 use anyhow::{Context, Result, bail};
 use dexspace::dexterity::DexterityMap;
+use dexspace::dexterity::mapfile;
+use dexspace::formats::{export, plan_csv};
 use dexspace::ik::TaskMask;
 use dexspace::io::policy::{self, OutputKind};
-use dexspace::io::{export, mapfile, plan_csv};
 use dexspace::math::{Rotation3, euler_zyx, euler_zyx_from_rotation};
 use dexspace::model::{JointKind, Model};
 use dexspace::trajectory::{

@@ -2,8 +2,8 @@
 //! (`.dexmap` shard files) into one map, survey part folders into the survey's files.
 
 use anyhow::{Result, bail};
+use dexspace::dexterity::mapfile;
 use dexspace::dexterity::shard::{self, MapShard};
-use dexspace::io::mapfile;
 use dexspace::survey;
 use serde_json::json;
 use std::path::PathBuf;

@@ -7,7 +7,8 @@ use anyhow::{Result, anyhow, bail};
 use clap::ValueEnum;
 use dexspace::attitude::Task;
 use dexspace::dexterity::DexterityMap;
-use dexspace::io::{mapfile, plan_csv};
+use dexspace::dexterity::mapfile;
+use dexspace::formats::plan_csv;
 use dexspace::math::{Vector3, euler_zyx};
 use dexspace::planner::{
     self, AttitudeConstrained, CostModel, DEFAULT_K, DEFAULT_LAMBDA, DexteritySpace, Plan, QIn, SearchKind,

@@ -3,7 +3,7 @@
 use super::args::parse_numbers;
 use anyhow::Result;
 use dexspace::attitude::Task;
-use dexspace::io::mapfile;
+use dexspace::dexterity::mapfile;
 use dexspace::math::Vector3;
 use serde::Serialize;
 use std::path::PathBuf;

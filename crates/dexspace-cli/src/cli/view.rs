@@ -3,7 +3,7 @@
 use super::follow::{map_model, read_plan};
 use anyhow::{Context, Result, anyhow, bail};
 use dexspace::dexterity::DexterityMap;
-use dexspace::io::mapfile;
+use dexspace::dexterity::mapfile;
 use dexspace::kinematics;
 use dexspace::model::{JointKind, LOCK_VALUE_TOLERANCE, Model};
 use dexspace::trajectory;

@@ -50,6 +50,7 @@ mod driver;
 mod fill;
 pub mod header;
 pub mod map;
+pub mod mapfile;
 pub mod profile;
 pub mod shard;
 mod stages;

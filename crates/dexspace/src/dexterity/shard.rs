@@ -16,9 +16,9 @@
 //! ```
 //! Bit `m` of a cell's bitset is attitude `I + m·N`.
 
+use super::mapfile::Reader;
 use super::{DexterityMap, MapCell, MapHeader, MapStats};
 use crate::grid::GridKey;
-use crate::io::mapfile::Reader;
 use crate::io::{IoError, write_atomic};
 use crate::model::Fnv1a;
 use crate::shard::{MergeError, Shard, check_complete};

@@ -1,13 +1,10 @@
-//! Files: the versioned binary map format, CSV and `.npy` exports, and the two
-//! policies every file goes through — [`policy`] for outputs (atomic, never
-//! destroying data) and [`input`] for inputs (bounded, never waiting forever).
+//! Files: the two policies every file goes through — [`policy`] for outputs
+//! (atomic, never destroying data) and [`input`] for inputs (bounded, never waiting
+//! forever). The formats written through them live with the layers they serialise:
+//! the map file in `dexterity::mapfile`, tables, plan CSVs and HDF5 in `formats`.
 
-pub mod export;
-pub mod h5;
 pub mod input;
 pub mod kinds;
-pub mod mapfile;
-pub mod plan_csv;
 pub mod policy;
 
 use std::io::Write;

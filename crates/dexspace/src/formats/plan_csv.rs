@@ -6,9 +6,10 @@
 //! Lines are counted from 1, the header included. [`check_against_map`] then checks
 //! every row names a workspace cube of a map.
 
-use super::input::{self, InputKind};
-use super::{IoError, export};
+use super::export;
 use crate::dexterity::DexterityMap;
+use crate::io::input::{self, InputKind};
+use crate::io::{IoError, policy};
 use crate::math::Vector3;
 use crate::planner::Plan;
 use std::path::{Path, PathBuf};
@@ -159,7 +160,7 @@ pub fn write(path: &Path, plan: &Plan) -> Result<(), IoError> {
 /// input of this run, so no output of the same command replaces it.
 pub fn read(path: &Path) -> Result<Vec<PlanRow>, PlanCsvError> {
     let text = input::read_to_string(path, InputKind::PlanCsv)?;
-    super::policy::note_input(path);
+    policy::note_input(path);
     parse(&text, path)
 }
 

@@ -15,8 +15,8 @@
 //! Cubes with D = 0 are left out: in a Reuleaux map every sphere holds at least one
 //! reached pose.
 
-use super::{IoError, file_error, write_atomic};
 use crate::dexterity::DexterityMap;
+use crate::io::{IoError, file_error, write_atomic};
 use crate::math::Real;
 use hdf5_pure::{AttrValue, FileBuilder, MaxExtent};
 use nalgebra::UnitQuaternion;

@@ -1,12 +1,12 @@
 //! Tables for numpy and pandas: CSV with a header line, and `.npy` float64 arrays.
 
-use super::{IoError, file_error, write_atomic};
+use crate::io::{IoError, file_error, policy, write_atomic};
 use npyz::WriterBuilder;
 use std::io::Write;
 use std::path::Path;
 
 /// `true` for the output path `-`: standard output (written through, see
-/// [`super::policy`]).
+/// [`crate::io::policy`]).
 pub fn is_stdout(path: &Path) -> bool {
     path.as_os_str() == "-"
 }
@@ -20,7 +20,7 @@ pub fn write_csv(path: &Path, columns: &[&str], rows: &[Vec<f64>]) -> Result<(),
             format!("row of {} values for {} columns", r.len(), columns.len()),
         ));
     }
-    super::policy::write(path, super::policy::OutputKind::Csv, |w| write_csv_to(w, columns, rows))
+    policy::write(path, policy::OutputKind::Csv, |w| write_csv_to(w, columns, rows))
 }
 
 /// Writes the CSV of [`write_csv`] to any writer (rows of the wrong length are the

@@ -12,10 +12,10 @@
 //! ```
 //! Attitude `a` of a cube is reached when bit `a % 64` of word `a / 64` is set.
 
-use super::input::{self, InputKind};
-use super::{IoError, file_error, write_atomic};
-use crate::dexterity::{DexterityMap, MAP_FORMAT_VERSION, MapCell, MapHeader, MapStats};
+use super::{DexterityMap, MAP_FORMAT_VERSION, MapCell, MapHeader, MapStats};
 use crate::grid::GridKey;
+use crate::io::input::{self, InputKind};
+use crate::io::{IoError, file_error, policy, write_atomic};
 use crate::model::Fnv1a;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -177,15 +177,15 @@ pub fn looks_like_map(path: &Path) -> bool {
         .is_ok_and(|m| m == MAGIC)
 }
 
-/// Reads a map file by the input policy ([`super::input`], [`InputKind::Map`]): a
+/// Reads a map file by the input policy ([`crate::io::input`], [`InputKind::Map`]): a
 /// FIFO or device is read with the map limit and never waited on forever, and the
 /// sizes the file announces (header length, cell count × cell size) are checked
 /// against the limit and the file's length before anything is allocated for them.
-/// The file is noted as an input of this run ([`super::policy::note_input`]), so
+/// The file is noted as an input of this run ([`crate::io::policy::note_input`]), so
 /// no output of the same command replaces it.
 pub fn load(path: &Path) -> Result<DexterityMap, IoError> {
     let map = read(path)?;
-    super::policy::note_input(path);
+    policy::note_input(path);
     Ok(map)
 }
 
