@@ -25,8 +25,7 @@
 //! angles between rotations accurate down to 1e-15 rad (the trace formula loses
 //! precision below about 1e-8 rad).
 
-use crate::math::{Real, Rotation3, Vector3, euler_zyx};
-use crate::model::Fnv1a;
+use crate::math::{Fnv1a, Real, Rotation3, Vector3, axis_angle, euler_zyx};
 use nalgebra::{Quaternion, UnitQuaternion};
 use std::f64::consts::PI;
 use std::fmt;
@@ -506,7 +505,7 @@ impl AttitudeSet {
     pub fn nearest_direction(&self, z: &Vector3<Real>) -> (usize, Real) {
         let mut best = (0, Real::INFINITY);
         for (i, r) in self.rotations.iter().enumerate() {
-            let angle = crate::ik::axis_angle(&(r * Vector3::z()), z);
+            let angle = axis_angle(&(r * Vector3::z()), z);
             if angle < best.1 {
                 best = (i, angle);
             }

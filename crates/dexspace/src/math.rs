@@ -1,4 +1,5 @@
-//! Scalar, pose and rotation helpers shared by every module.
+//! Scalar, pose and rotation helpers shared by every module, and the stable hash
+//! ([`Fnv1a`]) of fingerprints and file checksums.
 //!
 //! Conventions: lengths in metres, angles in radians inside the library (files
 //! and the command line use degrees). A [`Pose`] `a_from_b` maps coordinates in
@@ -165,6 +166,12 @@ pub fn fast_atan2(y: Real, x: Real) -> Real {
     Real::from_bits(a.to_bits() ^ (u64::from(y < 0.0) << 63))
 }
 
+/// Angle (rad, in `[0, π]`) between unit vectors `a` and `b`, accurate near 0 and π.
+#[inline]
+pub fn axis_angle(a: &Vector3<Real>, b: &Vector3<Real>) -> Real {
+    a.cross(b).norm().atan2(a.dot(b))
+}
+
 /// Wraps an angle (rad) into `(-π, π]`.
 pub fn wrap_angle(angle: Real) -> Real {
     let two_pi = std::f64::consts::TAU;
@@ -175,6 +182,39 @@ pub fn wrap_angle(angle: Real) -> Real {
         a += two_pi;
     }
     a
+}
+
+/// FNV-1a, 64 bit: a tiny stable hash (std's hasher is not stable across releases).
+#[derive(Debug, Clone)]
+pub struct Fnv1a(u64);
+
+impl Fnv1a {
+    /// A new hasher.
+    pub fn new() -> Self {
+        Fnv1a(0xcbf2_9ce4_8422_2325)
+    }
+    /// Feeds bytes.
+    pub fn bytes(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.0 ^= u64::from(*b);
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    /// Feeds a float by its bits (with -0.0 normalised to 0.0).
+    pub fn f64(&mut self, v: f64) {
+        let v = if v == 0.0 { 0.0 } else { v };
+        self.bytes(&v.to_bits().to_le_bytes());
+    }
+    /// The hash.
+    pub fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+impl Default for Fnv1a {
+    fn default() -> Self {
+        Self::new()
+    }
 }
 
 #[cfg(test)]

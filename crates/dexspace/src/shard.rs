@@ -73,7 +73,7 @@ impl std::fmt::Display for Shard {
 /// The 64-bit FNV-1a hash of `bytes` as 16 hex digits: the content hash of shard
 /// and checkpoint files.
 pub fn content_hash(bytes: &[u8]) -> String {
-    let mut h = crate::model::Fnv1a::new();
+    let mut h = crate::math::Fnv1a::new();
     h.bytes(bytes);
     format!("{:016x}", h.finish())
 }

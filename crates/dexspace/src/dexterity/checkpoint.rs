@@ -11,7 +11,8 @@
 //! before). A folder written for other settings or another shard is refused.
 
 use super::{AttitudeBlock, DexterityMap, MapError, MapHeader, MapSettings, MapStats, Prepared, Progress};
-use crate::model::{Fnv1a, Model};
+use crate::math::Fnv1a;
+use crate::model::Model;
 use crate::shard::{Shard, differences};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};

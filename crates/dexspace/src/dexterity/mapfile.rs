@@ -16,7 +16,7 @@ use super::{DexterityMap, MAP_FORMAT_VERSION, MapCell, MapHeader, MapStats};
 use crate::grid::GridKey;
 use crate::io::input::{self, InputKind};
 use crate::io::{IoError, file_error, policy, write_atomic};
-use crate::model::Fnv1a;
+use crate::math::Fnv1a;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 

@@ -20,7 +20,7 @@ use super::mapfile::Reader;
 use super::{DexterityMap, MapCell, MapHeader, MapStats};
 use crate::grid::GridKey;
 use crate::io::{IoError, write_atomic};
-use crate::model::Fnv1a;
+use crate::math::Fnv1a;
 use crate::shard::{MergeError, Shard, check_complete};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};

@@ -6,12 +6,6 @@
 use crate::kinematics::Jacobian;
 use crate::math::{Pose, Real, Vector3};
 
-/// Angle (rad, in `[0, π]`) between unit vectors `a` and `b`, accurate near 0 and π.
-#[inline]
-pub fn axis_angle(a: &Vector3<Real>, b: &Vector3<Real>) -> Real {
-    a.cross(b).norm().atan2(a.dot(b))
-}
-
 /// An orthonormal basis `(u, v)` of the plane orthogonal to the unit vector `z`:
 /// `u` from the world axis least aligned with `z`, `v = z × u`.
 #[inline]
@@ -72,7 +66,7 @@ pub(crate) fn axis_error(d: &Vector3<Real>, z: &Vector3<Real>) -> (Real, Real, R
 mod tests {
     use super::*;
     use crate::kinematics::{Data, forward_kinematics_with_jacobian, tool_pose};
-    use crate::math::Rotation3;
+    use crate::math::{Rotation3, axis_angle};
     use crate::model::builtin;
 
     fn unit(x: Real, y: Real, z: Real) -> Vector3<Real> {

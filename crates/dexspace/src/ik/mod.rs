@@ -15,7 +15,6 @@ pub mod analytic;
 mod axis;
 pub mod numeric;
 
-pub use axis::axis_angle;
 pub use numeric::{IkError, IkOptions, IkSolution, IkSolver, TaskMask, project};
 
 /// Which inverse-kinematics solver answers a query.

@@ -22,9 +22,9 @@
 //! FK of the returned, within-limits `q` (not the loop's approximate residual). Not converging is a result
 //! ([`IkSolution::converged`] is false), not an error.
 
-use super::axis::{axis_angle, axis_error, project_axis_rows};
+use super::axis::{axis_error, project_axis_rows};
 use crate::kinematics::{Data, FkPlan, Jacobian};
-use crate::math::{Matrix3, Pose, Real, Vector3, Vector6, orientation_error};
+use crate::math::{Matrix3, Pose, Real, Vector3, Vector6, axis_angle, orientation_error};
 use crate::model::Model;
 use rand::Rng;
 use rand::SeedableRng;

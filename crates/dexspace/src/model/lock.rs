@@ -177,35 +177,7 @@ impl fmt::Display for LockedJoint {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fault::lock;
     use crate::model::builtin;
-
-    #[test]
-    fn locks_name_joints_by_their_index_in_the_robot_as_first_loaded() {
-        let arm = builtin::paper_7r();
-        let first = lock(&arm, &[LockedJoint::new(&arm, 1, 0.3).unwrap()]).unwrap();
-        // Source index 3 is `j4`, the 3rd free joint of `first`.
-        let l = LockedJoint::new(&first, 3, -1.1).unwrap();
-        assert_eq!((l.number(), l.name(), l.kind()), (4, "j4", JointKind::Revolute));
-        let second = lock(&first, &[l]).unwrap();
-        let names: Vec<&str> = second.locks().iter().map(LockedJoint::name).collect();
-        assert_eq!(names, ["j2", "j4"]);
-        assert_eq!(
-            LockedJoint::new(&first, 1, 0.0),
-            Err(LockError::AlreadyLocked("j2".into()))
-        );
-        let err = LockedJoint::new(&arm, 7, 0.0).unwrap_err();
-        assert_eq!(err, LockError::NoSuchJoint { index: 7, dof: 7 });
-        assert!(err.to_string().contains("no joint 8"), "{err}");
-    }
-
-    #[test]
-    fn a_lock_made_for_another_robot_is_refused() {
-        let ur5 = builtin::ur5();
-        let panda = builtin::panda();
-        let err = lock(&panda, &[LockedJoint::new(&ur5, 0, 0.0).unwrap()]).unwrap_err();
-        assert!(matches!(err, LockError::OtherModel { number: 1, .. }), "{err}");
-    }
 
     const GANTRY: &str = include_str!("../../../dexspace-cli/tests/fixtures/gantry_zyz.toml");
 

@@ -20,7 +20,7 @@ mod lock;
 pub mod urdf;
 pub mod xml_scan;
 
-use crate::math::{Pose, Real, Rotation3, Translation3, Unit, Vector3};
+use crate::math::{Fnv1a, Pose, Real, Rotation3, Translation3, Unit, Vector3};
 use std::fmt;
 use std::path::Path;
 
@@ -631,37 +631,4 @@ impl Model {
 /// Formats a joint value for people: [`JointValue`]'s display.
 pub fn fmt_joint_value(kind: JointKind, v: Real) -> String {
     JointValue::new(kind, v).to_string()
-}
-
-/// FNV-1a, 64 bit: a tiny stable hash (std's hasher is not stable across releases).
-#[derive(Debug, Clone)]
-pub struct Fnv1a(u64);
-
-impl Fnv1a {
-    /// A new hasher.
-    pub fn new() -> Self {
-        Fnv1a(0xcbf2_9ce4_8422_2325)
-    }
-    /// Feeds bytes.
-    pub fn bytes(&mut self, bytes: &[u8]) {
-        for b in bytes {
-            self.0 ^= u64::from(*b);
-            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    }
-    /// Feeds a float by its bits (with -0.0 normalised to 0.0).
-    pub fn f64(&mut self, v: f64) {
-        let v = if v == 0.0 { 0.0 } else { v };
-        self.bytes(&v.to_bits().to_le_bytes());
-    }
-    /// The hash.
-    pub fn finish(&self) -> u64 {
-        self.0
-    }
-}
-
-impl Default for Fnv1a {
-    fn default() -> Self {
-        Self::new()
-    }
 }

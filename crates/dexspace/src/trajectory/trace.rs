@@ -8,9 +8,9 @@ use super::{
     FailureReason, FollowOptions, FollowOutcome, FollowResult, SAME_ATTITUDE, TrajectoryError, TrajectorySample,
 };
 use crate::ik::analytic::{AnalyticIk, SolutionSet};
-use crate::ik::{IkMethod, IkOptions, IkSolution, IkSolver, TaskMask, axis_angle};
+use crate::ik::{IkMethod, IkOptions, IkSolution, IkSolver, TaskMask};
 use crate::kinematics::tool_pose;
-use crate::math::{Pose, Real, Rotation3, Vector3, pose};
+use crate::math::{Pose, Real, Rotation3, Vector3, axis_angle, pose};
 use crate::model::{JointKind, Model};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;

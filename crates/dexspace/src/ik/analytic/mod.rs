@@ -296,7 +296,7 @@ impl<'m> AnalyticIk<'m> {
         let d: Vector3<Real> = target.translation.vector - reached.translation.vector;
         let (t, r) = (target.rotation.matrix(), reached.rotation.matrix());
         let orientation = if self.axis_task {
-            crate::ik::axis::axis_angle(&t.column(2).into_owned(), &r.column(2).into_owned())
+            crate::math::axis_angle(&t.column(2).into_owned(), &r.column(2).into_owned())
         } else {
             orientation_error(t, r).norm()
         };
