@@ -13,9 +13,11 @@
 //! stores no per-cube values). Its cubes are numbered by a linear index with `i`
 //! fastest: `index = di + nx·(dj + ny·dk)`, `d* = key - min_key`. Keys and world
 //! points are distinct types: [`VoxelGrid::key_at_point`] goes one way,
-//! [`VoxelGrid::centre`] the other.
+//! [`VoxelGrid::centre`] the other. [`interior_holes`] counts the enclosed empty
+//! cubes of a cube set.
 
 use crate::math::{Real, Vector3};
+use std::collections::VecDeque;
 use std::fmt;
 
 /// Grids with more cubes than this are refused (a per-cube value map would not fit
@@ -510,4 +512,56 @@ impl VoxelGrid {
     pub fn neighbours26(&self, key: GridKey) -> impl Iterator<Item = (GridKey, Real)> + '_ {
         self.voxel.neighbours26(key)
     }
+}
+
+/// The interior holes of a cube set: the cubes not in `cubes` that no path of
+/// face-adjacent non-members connects to the outside of the set's bounding box
+/// (grown by one cube), counted in cubes.
+pub fn interior_holes(cubes: &[GridKey]) -> usize {
+    let Some(first) = cubes.first() else {
+        return 0;
+    };
+    let (lo, hi) = cubes.iter().fold((*first, *first), |(lo, hi), c| {
+        (
+            GridKey::new(lo.i.min(c.i), lo.j.min(c.j), lo.k.min(c.k)),
+            GridKey::new(hi.i.max(c.i), hi.j.max(c.j), hi.k.max(c.k)),
+        )
+    });
+    // The box grown by one cube: its shell is empty and connected, the "outside".
+    let (lo, hi) = (
+        GridKey::new(lo.i - 1, lo.j - 1, lo.k - 1),
+        GridKey::new(hi.i + 1, hi.j + 1, hi.k + 1),
+    );
+    let dims = [
+        (hi.i - lo.i + 1) as usize,
+        (hi.j - lo.j + 1) as usize,
+        (hi.k - lo.k + 1) as usize,
+    ];
+    let at = |i: usize, j: usize, k: usize| (k * dims[1] + j) * dims[0] + i;
+    let mut member = vec![false; dims[0] * dims[1] * dims[2]];
+    for c in cubes {
+        member[at((c.i - lo.i) as usize, (c.j - lo.j) as usize, (c.k - lo.k) as usize)] = true;
+    }
+    let mut outside = vec![false; member.len()];
+    let mut queue = VecDeque::from([[0usize, 0, 0]]);
+    outside[0] = true;
+    while let Some([i, j, k]) = queue.pop_front() {
+        let steps: [[isize; 3]; 6] = [[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]];
+        for [di, dj, dk] in steps {
+            let (ni, nj, nk) = (i as isize + di, j as isize + dj, k as isize + dk);
+            if ni < 0 || nj < 0 || nk < 0 {
+                continue;
+            }
+            let (ni, nj, nk) = (ni as usize, nj as usize, nk as usize);
+            if ni >= dims[0] || nj >= dims[1] || nk >= dims[2] {
+                continue;
+            }
+            let n = at(ni, nj, nk);
+            if !member[n] && !outside[n] {
+                outside[n] = true;
+                queue.push_back([ni, nj, nk]);
+            }
+        }
+    }
+    member.iter().zip(&outside).filter(|&(&m, &o)| !m && !o).count()
 }

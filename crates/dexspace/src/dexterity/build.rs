@@ -1,99 +1,20 @@
-//! The map builder: workspace cubes from Monte Carlo samples, the choice of the
-//! deciding solver, and the assembly of a map from attitude blocks; the stages
-//! themselves live in `stages`, their parallel driver in `driver`.
+//! The map builder: the assembly of a map from attitude blocks over the workspace
+//! cubes (`seeds`), decided by the solver `solver` chooses; the stages themselves
+//! live in `stages`, their parallel driver in `driver`.
 
 use super::driver::Counters;
 use super::header::WorkspaceCounts;
 use super::header::{MapHeader, MapStats, Provenance};
 use super::map::{DexterityMap, MapCell};
 use super::profile::BuildProfile;
+use super::seeds::{CubeSeeds, neighbour_table, workspace_cubes};
+use super::solver::{analytic_solver, axis_chain, check_method, effective_settings};
 use super::stages::{Builder, PROPAGATION, PROPAGATION_AFTER_BOUNDARY, State};
-use super::{Certificate, MapEffort, MapError, MapSettings, Progress, SEEDS_PER_CUBE, WorkspaceMode};
+use super::{Certificate, MapError, MapSettings, Progress, WorkspaceMode};
 use crate::attitude::Task;
-use crate::grid::{GridError, GridKey, NEIGHBOUR_OFFSETS, VoxelGrid};
-use crate::ik::IkMethod;
-use crate::ik::analytic::axis::AxisChain;
-use crate::ik::analytic::{AnalyticIk, describe_model_axes};
-use crate::math::{Real, Rotation3};
+use crate::grid::{GridKey, VoxelGrid};
 use crate::model::Model;
-use crate::workspace;
-use rayon::prelude::*;
 use std::sync::Mutex;
-
-/// The settings a build actually uses: the reference mode searches without the
-/// fast mode's early exits.
-pub(crate) fn effective_settings(settings: &MapSettings) -> MapSettings {
-    match settings.effort {
-        MapEffort::Fast => settings.clone(),
-        MapEffort::Exhaustive => MapSettings {
-            ik: MapSettings::reference_ik(&settings.ik),
-            ..settings.clone()
-        },
-    }
-}
-
-/// The analytic solver of `model` at the map's IK tolerances, when `settings`
-/// let it decide the pairs: the pose task, a chain that decomposes, and either
-/// `analytic`, or `auto` where [`AnalyticIk::chosen_by_auto`] accepts the solver.
-fn analytic_solver<'m>(model: &'m Model, settings: &MapSettings) -> Option<AnalyticIk<'m>> {
-    if settings.method == IkMethod::Numeric || settings.attitudes.task() != Task::Pose {
-        return None;
-    }
-    AnalyticIk::with_tolerances(model, settings.ik.position_tolerance, settings.ik.orientation_tolerance)
-        .filter(|a| settings.method == IkMethod::Analytic || a.chosen_by_auto())
-}
-
-/// The solver that decides the pairs of a map of `model` built with `settings`:
-/// [`IkMethod::Analytic`] or [`IkMethod::Numeric`] (what the header records).
-pub fn decided_by(model: &Model, settings: &MapSettings) -> IkMethod {
-    if analytic_solver(model, settings).is_some() || axis_chain(model, settings).is_some() {
-        IkMethod::Analytic
-    } else {
-        IkMethod::Numeric
-    }
-}
-
-/// The chain of the axis task's analytic solver ([`AxisChain`]: 5 joints and a
-/// virtual roll about the tool z axis), when `settings` let it decide the pairs:
-/// the axis task, and `analytic`, or `auto` with a closed form.
-fn axis_chain(model: &Model, settings: &MapSettings) -> Option<AxisChain> {
-    if settings.method == IkMethod::Numeric || settings.attitudes.task() != Task::Axis {
-        return None;
-    }
-    AxisChain::new(model).filter(|c| {
-        c.solver(settings.ik.position_tolerance, settings.ik.orientation_tolerance)
-            .is_some_and(|a| settings.method == IkMethod::Analytic || a.pose_solver().chosen_by_auto())
-    })
-}
-
-/// Why `settings` ask for the analytic solver where it cannot decide the pairs.
-fn check_method(model: &Model, settings: &MapSettings) -> Result<(), MapError> {
-    if settings.method != IkMethod::Analytic || decided_by(model, settings) == IkMethod::Analytic {
-        return Ok(());
-    }
-    let message = if settings.attitudes.task() == Task::Axis {
-        format!(
-            "analytic: robot `{}` ({} free joints) has no analytic solver for task `axis`: it needs 5 revolute joints \
-             whose chain, with a roll joint about the tool z axis appended, decomposes (e.g. a UR-type arm with joint 6 locked)",
-            model.name(),
-            model.dof()
-        )
-    } else if settings.attitudes.task() != Task::Pose {
-        format!(
-            "analytic: the analytic solver solves full poses only, not task `{}`",
-            settings.attitudes.task().name()
-        )
-    } else {
-        format!(
-            "analytic: robot `{}` ({} free joints: {}) has no analytic decomposition: it needs 6 revolute joints with a \
-             spherical wrist, three parallel axes, or two intersecting pairs (axes 2∩3 and 5∩6, read either way)",
-            model.name(),
-            model.dof(),
-            describe_model_axes(model).unwrap_or_else(|| "not a 6R chain".into())
-        )
-    };
-    Err(MapError::Settings { field: "ik", message })
-}
 
 /// Builds the dexterity map of `model` (already locked, if it is a failed arm).
 /// The result depends only on `model` and `settings`, not on the thread count.
@@ -352,83 +273,4 @@ impl<'m> Prepared<'m> {
             cells_bits,
         )
     }
-}
-
-/// Per-cube IK seeds: Monte Carlo configurations, or the fill's solution.
-pub(super) struct CubeSeeds {
-    pub(super) key: GridKey,
-    pub(super) samples: u32,
-    pub(super) configs: Vec<Real>,
-    pub(super) rotations: Vec<Rotation3<Real>>,
-}
-
-/// Samples the workspace and returns its grid and its cubes with their seed
-/// configurations (nearest the centre first), in linear-index order.
-fn workspace_cubes(
-    model: &Model,
-    settings: &MapSettings,
-    progress: &dyn Progress,
-) -> Result<(VoxelGrid, Vec<CubeSeeds>), MapError> {
-    progress.start("workspace samples", settings.samples as u64);
-    let report = |n: u64| progress.advance(n);
-    let samples = workspace::sample_with_progress(model, settings.samples, settings.seed, &report)?;
-    progress.finish();
-    let grid = VoxelGrid::new(&samples.bounds, settings.voxel.get()).map_err(|e| match e {
-        GridError::TooLarge { .. } => MapError::Settings {
-            field: "voxel",
-            message: format!(
-                "{} is too small for this workspace: the grid would not fit in memory ({e})",
-                settings.voxel
-            ),
-        },
-        e => MapError::Grid(e),
-    })?;
-    let occupancy = workspace::occupied_voxels_with_seeds(&samples, &grid, SEEDS_PER_CUBE);
-    let dof = model.dof();
-    // Occupancy is in linear-index order, i.e. sorted by (k, j, i): deterministic.
-    let cubes = occupancy
-        .voxels
-        .par_iter()
-        .map(|v| {
-            let mut configs = Vec::with_capacity(v.seeds.len() * dof);
-            let mut rotations = Vec::with_capacity(v.seeds.len());
-            for &s in &v.seeds {
-                let q = samples.configuration(s).expect("seed index from occupancy");
-                configs.extend_from_slice(q);
-                rotations.push(crate::kinematics::tool_pose(model, q).rotation);
-            }
-            CubeSeeds {
-                key: v.key,
-                samples: v.count.min(u32::MAX as usize) as u32,
-                configs,
-                rotations,
-            }
-        })
-        .collect();
-    Ok((grid, cubes))
-}
-
-/// Per cube, the indices of its neighbouring workspace cubes, face neighbours
-/// first (they are the best continuation seeds).
-fn neighbour_table(grid: &VoxelGrid, cubes: &[CubeSeeds]) -> Vec<Vec<u32>> {
-    const NONE: u32 = u32::MAX;
-    let mut slot = vec![NONE; grid.len()];
-    for (n, c) in cubes.iter().enumerate() {
-        slot[grid.index_of(c.key).expect("a cube of the grid")] = n as u32;
-    }
-    let cell_of_key = |key: GridKey| -> Option<u32> {
-        let i = grid.index_of(key)?;
-        (slot[i] != NONE).then_some(slot[i])
-    };
-    let mut offsets = NEIGHBOUR_OFFSETS;
-    offsets.sort_by_key(|o| o.iter().map(|v| v.abs()).sum::<i32>());
-    cubes
-        .iter()
-        .map(|c| {
-            offsets
-                .iter()
-                .filter_map(|&[di, dj, dk]| c.key.checked_offset(di, dj, dk).and_then(cell_of_key))
-                .collect()
-        })
-        .collect()
 }

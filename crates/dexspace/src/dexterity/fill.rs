@@ -1,4 +1,5 @@
-//! The workspace fill ([`super::WorkspaceMode::Filled`]) and the hole count.
+//! The workspace fill ([`super::WorkspaceMode::Filled`]); its hole count is
+//! [`crate::grid::interior_holes`].
 //!
 //! Monte Carlo sampling misses cubes of a fine grid that lie inside the
 //! workspace. The fill closes the sampled cube set: every cube that touches a
@@ -10,14 +11,14 @@
 //! each candidate's random stream derives from `(seed, cube key)`, so the result
 //! does not depend on the thread count.
 
-use super::build::CubeSeeds;
 use super::driver::{Counters, run_stage};
+use super::seeds::CubeSeeds;
 use super::{FILL_SALT, MapError, MapSettings, Progress, mix};
 use crate::grid::{GridKey, NEIGHBOUR_OFFSETS};
 use crate::ik::{IkOptions, TaskMask};
 use crate::math::{Pose, Real, Rotation3, Translation3};
 use crate::model::Model;
-use std::collections::{HashMap, HashSet, VecDeque};
+use std::collections::{HashMap, HashSet};
 
 /// Random restarts per tested cube after its neighbours' configurations.
 pub const FILL_RESTARTS: usize = 2;
@@ -141,56 +142,4 @@ fn neighbour_seeds<'c>(
         }
     }
     (seeds, count)
-}
-
-/// The interior holes of a cube set: the cubes not in `cubes` that no path of
-/// face-adjacent non-members connects to the outside of the set's bounding box
-/// (grown by one cube), counted in cubes.
-pub fn interior_holes(cubes: &[GridKey]) -> usize {
-    let Some(first) = cubes.first() else {
-        return 0;
-    };
-    let (lo, hi) = cubes.iter().fold((*first, *first), |(lo, hi), c| {
-        (
-            GridKey::new(lo.i.min(c.i), lo.j.min(c.j), lo.k.min(c.k)),
-            GridKey::new(hi.i.max(c.i), hi.j.max(c.j), hi.k.max(c.k)),
-        )
-    });
-    // The box grown by one cube: its shell is empty and connected, the "outside".
-    let (lo, hi) = (
-        GridKey::new(lo.i - 1, lo.j - 1, lo.k - 1),
-        GridKey::new(hi.i + 1, hi.j + 1, hi.k + 1),
-    );
-    let dims = [
-        (hi.i - lo.i + 1) as usize,
-        (hi.j - lo.j + 1) as usize,
-        (hi.k - lo.k + 1) as usize,
-    ];
-    let at = |i: usize, j: usize, k: usize| (k * dims[1] + j) * dims[0] + i;
-    let mut member = vec![false; dims[0] * dims[1] * dims[2]];
-    for c in cubes {
-        member[at((c.i - lo.i) as usize, (c.j - lo.j) as usize, (c.k - lo.k) as usize)] = true;
-    }
-    let mut outside = vec![false; member.len()];
-    let mut queue = VecDeque::from([[0usize, 0, 0]]);
-    outside[0] = true;
-    while let Some([i, j, k]) = queue.pop_front() {
-        let steps: [[isize; 3]; 6] = [[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]];
-        for [di, dj, dk] in steps {
-            let (ni, nj, nk) = (i as isize + di, j as isize + dj, k as isize + dk);
-            if ni < 0 || nj < 0 || nk < 0 {
-                continue;
-            }
-            let (ni, nj, nk) = (ni as usize, nj as usize, nk as usize);
-            if ni >= dims[0] || nj >= dims[1] || nk >= dims[2] {
-                continue;
-            }
-            let n = at(ni, nj, nk);
-            if !member[n] && !outside[n] {
-                outside[n] = true;
-                queue.push_back([ni, nj, nk]);
-            }
-        }
-    }
-    member.iter().zip(&outside).filter(|&(&m, &o)| !m && !o).count()
 }

@@ -90,7 +90,7 @@ pub(crate) struct Provenance {
 impl Provenance {
     /// The provenance of a map built from `model` with `settings`.
     pub(crate) fn of(model: &Model, settings: &MapSettings) -> Provenance {
-        let ik = super::build::decided_by(model, settings);
+        let ik = super::solver::decided_by(model, settings);
         Provenance {
             tool_version: env!("CARGO_PKG_VERSION").to_string(),
             robot: model.name().to_string(),
@@ -137,7 +137,7 @@ fn attitude_fingerprint(attitudes: &AttitudeSet) -> String {
 impl MapHeader {
     /// The header a map built from `model` and `settings` will carry.
     pub fn expected(model: &Model, settings: &MapSettings) -> MapHeader {
-        let settings = super::build::effective_settings(settings);
+        let settings = super::solver::effective_settings(settings);
         MapHeader::assemble(
             &Provenance::of(model, &settings),
             settings.voxel,

@@ -138,10 +138,10 @@ impl DexterityMap {
             added: self.cells.len() - sampled,
         }
     }
-    /// Interior holes of the workspace (see [`super::interior_holes`]).
+    /// Interior holes of the workspace (see [`crate::grid::interior_holes`]).
     pub fn interior_holes(&self) -> usize {
         let keys: Vec<GridKey> = self.cells.iter().map(|c| c.key).collect();
-        super::interior_holes(&keys)
+        crate::grid::interior_holes(&keys)
     }
     /// Build statistics.
     pub fn stats(&self) -> &MapStats {

@@ -37,10 +37,11 @@
 //! that no configuration can reach before any LM search.
 //!
 //! The module is split by concept: [`map`] (the map and its queries), [`header`]
-//! (what a map file records), `build` (the workspace cubes and the assembly of a
-//! map), `stages` (the analytic and numerical stages), `driver` (the one parallel
-//! driver of every stage), `certificate` (the unreachability certificates) and
-//! `audit` (the reference re-check).
+//! (what a map file records), [`mapfile`] (the `.dexmap` file), `seeds` (the
+//! workspace cubes and their IK seeds), `solver` (the choice of the deciding
+//! solver), `build` (the assembly of a map), `stages` (the analytic and numerical
+//! stages), `driver` (the one parallel driver of every stage), `certificate` (the
+//! unreachability certificates) and `audit` (the reference re-check).
 
 mod audit;
 mod build;
@@ -52,17 +53,20 @@ pub mod header;
 pub mod map;
 pub mod mapfile;
 pub mod profile;
+mod seeds;
 pub mod shard;
+mod solver;
 mod stages;
 mod task_fit;
 
+pub use crate::grid::interior_holes;
 pub use audit::{Audit, audit};
-pub use build::{AttitudeBlock, Prepared, build, build_profiled, decided_by};
+pub use build::{AttitudeBlock, Prepared, build, build_profiled};
 pub use certificate::Certificate;
-pub use fill::interior_holes;
 pub use header::{MapHeader, MapStats, WorkspaceCounts};
 pub use map::{DexterityMap, MapCell};
 pub use profile::{BuildProfile, StageFigures};
+pub use solver::decided_by;
 pub use task_fit::task_warning;
 
 use crate::attitude::{AttitudeError, AttitudeSet, Task};

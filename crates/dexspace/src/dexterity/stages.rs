@@ -3,9 +3,9 @@
 //! (see the module docs of [`crate::dexterity`]), all run by the one parallel
 //! driver ([`run_stage`]) over the cells of one attitude block.
 
-use super::build::CubeSeeds;
 use super::driver::{Counters, Query, run_stage};
 use super::profile::BuildProfile;
+use super::seeds::CubeSeeds;
 use super::{BOUNDARY_SALT, Certificate, MapError, MapSettings, Progress, SEEDS_PER_CUBE, mix};
 use crate::attitude::Task;
 use crate::ik::IkOptions;
