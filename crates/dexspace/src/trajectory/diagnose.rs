@@ -3,9 +3,9 @@
 //! copy of the model whose limits are lifted).
 
 use super::TrajectoryError;
-use super::trace::{Job, Tracer, largest_jump, unwrap_towards};
+use super::job::{Job, Step, Tracer, largest_jump, unwrap_towards};
 use crate::ik::IkSolution;
-use crate::math::{Pose, Real, Rotation3, Vector3, pose};
+use crate::math::{Real, Rotation3, Vector3, pose};
 use crate::model::{JointKind, JointLimits, Model, ModelSpec, fmt_joint_value};
 use std::f64::consts::PI;
 use std::fmt;
@@ -179,10 +179,13 @@ impl Job<'_> {
     pub(super) fn limit_blocks(
         &self,
         tracer: &mut Tracer,
-        target: &Pose,
-        previous: &[Real],
-        before: Option<&[Real]>,
+        step: Step,
     ) -> Result<Option<FailureReason>, TrajectoryError> {
+        let Step {
+            target,
+            previous,
+            before,
+        } = step;
         let Some(relaxed) = tracer.relaxed.as_mut() else {
             return Ok(None);
         };
@@ -257,15 +260,9 @@ impl Job<'_> {
         let mut best_error = (position_error, orientation_error);
         let mut nearest: Option<(usize, Real)> = None;
         for _ in 0..self.options.start_restarts {
-            let mut solution = tracer.solver.solve(&target, &[], &self.ik, &mut tracer.rng)?;
-            if !solution.converged {
-                if solution.position_error < best_error.0 {
-                    best_error = (solution.position_error, solution.orientation_error);
-                }
+            let Some((_, (joint, jump))) = self.solve_near(tracer, &target, false, previous, &mut best_error)? else {
                 continue;
-            }
-            unwrap_towards(self.model, &mut solution.q, previous, true);
-            let (joint, jump) = largest_jump(&solution.q, previous);
+            };
             if nearest.is_none_or(|(_, j)| jump < j) {
                 nearest = Some((joint, jump));
             }

@@ -76,6 +76,7 @@
 
 mod diagnose;
 pub mod export;
+mod job;
 mod path;
 pub mod timing;
 mod trace;
@@ -89,8 +90,8 @@ use crate::ik::analytic::AnalyticIk;
 use crate::ik::{IkError, IkMethod, IkOptions, TaskMask};
 use crate::math::{Matrix3, Real, Rotation3, Vector3, euler_zyx_from_rotation};
 use crate::model::Model;
+use job::{Job, Tracer};
 use std::f64::consts::PI;
-use trace::{Job, Tracer};
 
 /// Default sample spacing along a segment (m).
 pub const DEFAULT_STEP: Real = 0.01;
@@ -440,7 +441,7 @@ pub fn follow(
         }
     };
     let path = path::Polyline::new(waypoints, options)?;
-    let runs = trace::persistence(&candidates);
+    let runs = job::persistence(&candidates);
     let relaxed = diagnose::relaxed_model(model);
     let mut ik = options.ik.clone();
     ik.random_restarts = 0;

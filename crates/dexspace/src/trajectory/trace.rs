@@ -1,143 +1,24 @@
-//! Tracing the path sample by sample: the fixed description of one run ([`Job`]:
-//! model, settings, path, candidate attitudes) apart from the mutable state it needs
-//! ([`Tracer`]: IK solvers, random stream, seed buffer and running totals).
+//! Tracing the path sample by sample: the start configurations, each segment's
+//! samples, the candidate attitudes in turn, and the FK check of the result; the
+//! run's description and state are in `job`, the diagnosis of a stop in `diagnose`.
 
 use super::diagnose::{Failure, Pending};
-use super::path::{Polyline, attitude_angle};
-use super::{
-    FailureReason, FollowOptions, FollowOutcome, FollowResult, SAME_ATTITUDE, TrajectoryError, TrajectorySample,
-};
-use crate::ik::analytic::{AnalyticIk, SolutionSet};
-use crate::ik::{IkMethod, IkOptions, IkSolution, IkSolver, TaskMask};
+use super::job::{Job, Step, Tracer, keep_lower, largest_jump};
+use super::path::attitude_angle;
+use super::{FailureReason, FollowOutcome, FollowResult, TrajectoryError, TrajectorySample};
+use crate::ik::{IkMethod, TaskMask};
 use crate::kinematics::tool_pose;
-use crate::math::{Pose, Real, Rotation3, Vector3, axis_angle, pose};
-use crate::model::{JointKind, Model};
-use rand::{Rng, SeedableRng};
-use rand_xoshiro::Xoshiro256PlusPlus;
-use std::f64::consts::TAU;
+use crate::math::{Real, Rotation3, Vector3, axis_angle, pose};
+use rand::Rng;
+
+/// A sample placed (its configuration) or refused (why), or bad input.
+type StepResult = Result<Result<Vec<Real>, Pending>, TrajectoryError>;
 
 /// Two start configurations closer than this (rad or m, on every joint) count as one.
 const DISTINCT_START: Real = 1e-3;
 /// Angles to the current attitude are compared in steps of 1e-9 rad, so two candidates
 /// equally near up to rounding tie (and the longer run ahead decides).
 const NEAREST_STEPS_PER_RAD: Real = 1e9;
-
-/// Everything one run of [`super::follow`] reads and never changes.
-pub(super) struct Job<'a> {
-    pub(super) model: &'a Model,
-    pub(super) options: &'a FollowOptions,
-    /// The IK settings of every search (`random_restarts` = 0).
-    pub(super) ik: IkOptions,
-    pub(super) path: Polyline,
-    /// Per waypoint, the candidate attitudes (`world_from_tool`).
-    pub(super) candidates: Vec<Vec<Rotation3<Real>>>,
-    /// Per waypoint and candidate, the run of following waypoints listing it (≥ 1).
-    pub(super) runs: Vec<Vec<usize>>,
-}
-
-/// The mutable state of one run: solvers with their scratch, the random stream and
-/// running totals.
-pub(super) struct Tracer<'a> {
-    pub(super) solver: IkSolver<'a>,
-    /// The analytic solver, where it tracks the samples, and its solution scratch.
-    analytic: Option<AnalyticIk<'a>>,
-    solutions: SolutionSet,
-    /// A solver for the model with its limits lifted (see [`super::diagnose`]).
-    pub(super) relaxed: Option<IkSolver<'a>>,
-    pub(super) rng: Xoshiro256PlusPlus,
-    seed_buffer: Vec<Real>,
-    /// Segment traces tried.
-    attempts: usize,
-    /// Smallest (position, orientation) error of the start searches, when none converged.
-    start_error: (Real, Real),
-}
-
-impl<'a> Tracer<'a> {
-    /// A tracer for `model`; `relaxed` is the same model with its limits lifted.
-    pub(super) fn new(
-        model: &'a Model,
-        relaxed: Option<&'a Model>,
-        analytic: Option<AnalyticIk<'a>>,
-        seed: u64,
-    ) -> Tracer<'a> {
-        Tracer {
-            solver: IkSolver::new(model),
-            analytic,
-            solutions: SolutionSet::new(),
-            relaxed: relaxed.map(IkSolver::new),
-            rng: Xoshiro256PlusPlus::seed_from_u64(seed),
-            seed_buffer: vec![0.0; model.dof()],
-            attempts: 0,
-            start_error: (Real::INFINITY, Real::INFINITY),
-        }
-    }
-
-    fn note_start_error(&mut self, solution: &IkSolution) {
-        self.note_error(solution.position_error, solution.orientation_error);
-    }
-
-    fn note_error(&mut self, position: Real, orientation: Real) {
-        if position < self.start_error.0 {
-            self.start_error = (position, orientation);
-        }
-    }
-
-    /// Every analytic solution of `target`, each shifted by whole turns towards
-    /// `reference` (within the limits), with its largest joint change from `reference`
-    /// (without a reference: one per branch, change 0); `None` without an analytic
-    /// solver. Also the (position, orientation) residual of the best least-squares
-    /// candidate when there is no solution.
-    fn analytic_solutions(
-        &mut self,
-        model: &Model,
-        target: &Pose,
-        reference: Option<&[Real]>,
-    ) -> Option<AnalyticAnswer> {
-        let ik = self.analytic.as_ref()?;
-        ik.solve_all(target, &mut self.solutions);
-        let residual = self
-            .solutions
-            .best_residual()
-            .map_or((Real::INFINITY, Real::INFINITY), |(r, _)| (r.position, r.orientation));
-        let listed = match reference {
-            Some(_) => self.solutions.solutions(),
-            None => self.solutions.branches(),
-        };
-        let solutions = listed
-            .iter()
-            .map(|s| {
-                let mut q = s.to_vec();
-                let jump = match reference {
-                    Some(r) => {
-                        unwrap_towards(model, &mut q, r, true);
-                        largest_jump(&q, r)
-                    }
-                    None => (0, 0.0),
-                };
-                (q, jump)
-            })
-            .collect();
-        Some(AnalyticAnswer { solutions, residual })
-    }
-
-    /// The solver that tracks the samples.
-    pub(super) fn method(&self) -> IkMethod {
-        if self.analytic.is_some() {
-            IkMethod::Analytic
-        } else {
-            IkMethod::Numeric
-        }
-    }
-}
-
-/// The analytic solutions of one pose (see [`Tracer::analytic_solutions`]).
-struct AnalyticAnswer {
-    /// Joint vector and (joint, largest change) from the reference.
-    solutions: Vec<(Vec<Real>, (usize, Real))>,
-    /// Position (m) and orientation (rad) residual of the best least-squares candidate
-    /// when there is no solution (infinite when there is no candidate at all).
-    residual: (Real, Real),
-}
 
 /// One way along the path from one start: the samples accepted and where it stopped.
 pub(super) struct Attempt {
@@ -154,48 +35,6 @@ impl Attempt {
             failure: Some(failure),
         }
     }
-}
-
-/// For each waypoint and candidate, how many consecutive waypoints from it on list the
-/// same attitude (≥ 1).
-pub(super) fn persistence(candidates: &[Vec<Rotation3<Real>>]) -> Vec<Vec<usize>> {
-    let mut runs: Vec<Vec<usize>> = candidates.iter().map(|l| vec![1; l.len()]).collect();
-    for w in (0..candidates.len().saturating_sub(1)).rev() {
-        for c in 0..candidates[w].len() {
-            let next = candidates[w + 1]
-                .iter()
-                .position(|r| same_attitude(r, &candidates[w][c]));
-            runs[w][c] = 1 + next.map_or(0, |n| runs[w + 1][n]);
-        }
-    }
-    runs
-}
-
-fn same_attitude(a: &Rotation3<Real>, b: &Rotation3<Real>) -> bool {
-    (a.matrix() - b.matrix()).abs().max() < SAME_ATTITUDE
-}
-
-/// Shifts revolute joints of `q` by whole turns towards `reference`, keeping them within
-/// the limits of `model` when `respect_limits`.
-pub(super) fn unwrap_towards(model: &Model, q: &mut [Real], reference: &[Real], respect_limits: bool) {
-    for ((v, r), j) in q.iter_mut().zip(reference).zip(model.joints()) {
-        if j.kind == JointKind::Revolute {
-            let shifted = *v + TAU * ((*r - *v) / TAU).round();
-            if !respect_limits || j.limits.contains(shifted, 0.0) {
-                *v = shifted;
-            }
-        }
-    }
-}
-
-/// The joint that moves most from `a` to `b` and by how much.
-pub(super) fn largest_jump(a: &[Real], b: &[Real]) -> (usize, Real) {
-    a.iter().zip(b).map(|(x, y)| (x - y).abs()).enumerate().fold(
-        (0, 0.0),
-        |best, (i, d)| {
-            if d > best.1 { (i, d) } else { best }
-        },
-    )
 }
 
 impl Job<'_> {
@@ -341,7 +180,7 @@ impl Job<'_> {
             if let Some(answer) = tracer.analytic_solutions(self.model, &target, initial) {
                 let mut solutions = answer.solutions;
                 if solutions.is_empty() {
-                    tracer.note_error(answer.residual.0, answer.residual.1);
+                    keep_lower(&mut tracer.start_error, answer.residual);
                     continue;
                 }
                 if initial.is_some() {
@@ -470,7 +309,13 @@ impl Job<'_> {
         let mut previous = q.to_vec();
         let mut before = before.map(|x| x.to_vec());
         for (position, s, attitude) in self.path.segment_samples(k, from, to, self.options) {
-            match self.step_to(tracer, &pose(position, attitude), &previous, before.as_deref())? {
+            let target = pose(position, attitude);
+            let step = Step {
+                target: &target,
+                previous: &previous,
+                before: before.as_deref(),
+            };
+            match self.step_to(tracer, step)? {
                 Ok(q) => {
                     out.push(TrajectorySample {
                         s,
@@ -497,18 +342,13 @@ impl Job<'_> {
     }
 
     /// One sample: IK warm-started from `previous`, accepted if no joint jumps too far.
-    fn step_to(
-        &self,
-        tracer: &mut Tracer,
-        target: &Pose,
-        previous: &[Real],
-        before: Option<&[Real]>,
-    ) -> Result<Result<Vec<Real>, Pending>, TrajectoryError> {
+    fn step_to(&self, tracer: &mut Tracer, step: Step) -> StepResult {
+        let Step { previous, before, .. } = step;
         let limit = self.options.max_joint_jump;
         let mut nearest_far: Option<(usize, Real)> = None;
         let mut best_error = (Real::INFINITY, Real::INFINITY);
         if tracer.analytic.is_some() {
-            return self.analytic_step_to(tracer, target, previous, before);
+            return self.analytic_step_to(tracer, step);
         }
         for attempt in 0..2 + self.options.restarts {
             match attempt {
@@ -525,25 +365,18 @@ impl Job<'_> {
                     }
                 }
             }
-            let mut solution = tracer
-                .solver
-                .solve(target, &[&tracer.seed_buffer], &self.ik, &mut tracer.rng)?;
-            if !solution.converged {
-                if solution.position_error < best_error.0 {
-                    best_error = (solution.position_error, solution.orientation_error);
-                }
+            let Some((q, (joint, jump))) = self.solve_near(tracer, step.target, true, previous, &mut best_error)?
+            else {
                 continue;
-            }
-            unwrap_towards(self.model, &mut solution.q, previous, true);
-            let (joint, jump) = largest_jump(&solution.q, previous);
+            };
             if jump <= limit {
-                return Ok(Ok(solution.q));
+                return Ok(Ok(q));
             }
             if nearest_far.is_none_or(|(_, j)| jump < j) {
                 nearest_far = Some((joint, jump));
             }
         }
-        self.refused_step(tracer, (target, previous, before), nearest_far, best_error)
+        self.refused_step(tracer, step, nearest_far, best_error)
     }
 
     /// Why no sample could be accepted at `target`: the continuous solution would
@@ -553,11 +386,11 @@ impl Job<'_> {
     fn refused_step(
         &self,
         tracer: &mut Tracer,
-        (target, previous, before): (&Pose, &[Real], Option<&[Real]>),
+        step: Step,
         nearest_far: Option<(usize, Real)>,
         residual: (Real, Real),
-    ) -> Result<Result<Vec<Real>, Pending>, TrajectoryError> {
-        if let Some(reason) = self.limit_blocks(tracer, target, previous, before)? {
+    ) -> StepResult {
+        if let Some(reason) = self.limit_blocks(tracer, step)? {
             return Ok(Err(Pending::Final(reason)));
         }
         if let Some((joint, jump)) = nearest_far {
@@ -571,15 +404,9 @@ impl Job<'_> {
 
     /// [`Job::step_to`] with the analytic solver: the solution nearest `previous`,
     /// accepted if no joint jumps too far; otherwise the same diagnosis.
-    fn analytic_step_to(
-        &self,
-        tracer: &mut Tracer,
-        target: &Pose,
-        previous: &[Real],
-        before: Option<&[Real]>,
-    ) -> Result<Result<Vec<Real>, Pending>, TrajectoryError> {
+    fn analytic_step_to(&self, tracer: &mut Tracer, step: Step) -> StepResult {
         let answer = tracer
-            .analytic_solutions(self.model, target, Some(previous))
+            .analytic_solutions(self.model, step.target, Some(step.previous))
             .expect("called with an analytic solver");
         let nearest = answer.solutions.into_iter().min_by(|a, b| a.1.1.total_cmp(&b.1.1));
         if let Some((q, (_, jump))) = &nearest
@@ -588,7 +415,7 @@ impl Job<'_> {
             return Ok(Ok(q.clone()));
         }
         let nearest_far = nearest.map(|(_, jump)| jump);
-        self.refused_step(tracer, (target, previous, before), nearest_far, answer.residual)
+        self.refused_step(tracer, step, nearest_far, answer.residual)
     }
 
     /// Re-checks every sample by FK and assembles the result.
@@ -629,20 +456,5 @@ impl Job<'_> {
             solver: IkMethod::Numeric,
             outcome,
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::math::rot_z;
-
-    #[test]
-    fn persistence_counts_runs_of_the_same_attitude() {
-        let a = rot_z(0.1);
-        let b = rot_z(0.7);
-        let c = vec![vec![a, b], vec![b], vec![b, a], vec![a]];
-        let runs = persistence(&c);
-        assert_eq!(runs, vec![vec![1, 3], vec![2], vec![1, 2], vec![1]]);
     }
 }
