@@ -6,12 +6,14 @@ use super::progress::Bar;
 use anyhow::{Context, Result, bail};
 use dexspace::attitude::{AttitudeSet, Task};
 use dexspace::dexterity::mapfile;
+use dexspace::dexterity::shard::MapShard;
 use dexspace::dexterity::{self, DexterityMap, MapEffort, MapSettings, WorkspaceMode, checkpoint};
 use dexspace::formats::export;
 use dexspace::grid::VoxelSize;
 use dexspace::ik::IkMethod;
 use dexspace::io::policy;
 use dexspace::model::Model;
+use dexspace::shard::Shard;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -386,6 +388,28 @@ impl MapSummary {
     }
 }
 
+/// Writes `shard`'s share of `map` (built with `map --shard`) to `out` and reports it.
+fn save_map_shard(map: &DexterityMap, shard: Shard, out: &Path, seconds: f64, json: bool) -> Result<ExitCode> {
+    let part = MapShard::of_map(map, shard);
+    part.save(out)?;
+    if json {
+        let mut value = serde_json::to_value(MapSummary::new(map, seconds))?;
+        value["shard"] = serde_json::json!(shard.to_string());
+        value["shard_attitudes"] = serde_json::json!(part.owned());
+        outln!("{value}");
+    } else {
+        outln!(
+            "shard {shard} of the dexterity map of `{}`: {} of {} attitudes in {} workspace cubes, {seconds:.2} s",
+            map.robot(),
+            part.owned(),
+            map.attitude_count(),
+            map.len()
+        );
+        outln!("wrote {}", out.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 /// Builds a map and measures how long it took (s).
 pub(crate) fn timed_build(model: &Model, settings: &MapSettings, quiet: bool) -> Result<(DexterityMap, f64)> {
     let started = Instant::now();
@@ -410,13 +434,13 @@ impl MapCmd {
             timed_build(&model, &settings, self.quiet)?
         } else {
             let started = Instant::now();
-            let share = shard.unwrap_or(dexspace::shard::Shard::WHOLE);
+            let share = shard.unwrap_or(Shard::WHOLE);
             let bar = Bar::new(self.quiet);
             let map = checkpoint::build_share(&model, &settings, share, self.checkpoint.as_deref(), &bar)?;
             (map, started.elapsed().as_secs_f64())
         };
         if let Some(shard) = shard {
-            return super::shard::save_map_shard(&map, shard, &self.out, seconds, self.json);
+            return save_map_shard(&map, shard, &self.out, seconds, self.json);
         }
         // The map and its figures land together or not at all.
         policy::staged(|| -> Result<()> {

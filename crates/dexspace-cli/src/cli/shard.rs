@@ -1,11 +1,8 @@
-//! `--shard I/N | auto` and `--shards N`: which share of a job this process computes.
+//! `--shard I/N | auto` and `--shards N`: which share of a job this process computes
+//! (`map --shard` writes its part in `map`).
 
 use anyhow::{Context, Result, bail};
-use dexspace::dexterity::DexterityMap;
-use dexspace::dexterity::shard::MapShard;
 use dexspace::shard::Shard;
-use std::path::Path;
-use std::process::ExitCode;
 
 /// Environment variables `--shard auto` reads, in order of preference.
 const INDEX_VARIABLES: [&str; 2] = ["SLURM_ARRAY_TASK_ID", "JOB_COMPLETION_INDEX"];
@@ -75,32 +72,4 @@ impl ShardArgs {
             .with_context(|| format!("--shard auto: {index_name} gives shard {index}, but there are {count} shards"))
             .map(Some)
     }
-}
-
-/// Writes `shard`'s share of `map` (built with `map --shard`) to `out` and reports it.
-pub(crate) fn save_map_shard(
-    map: &DexterityMap,
-    shard: Shard,
-    out: &Path,
-    seconds: f64,
-    json: bool,
-) -> Result<ExitCode> {
-    let part = MapShard::of_map(map, shard);
-    part.save(out)?;
-    if json {
-        let mut value = serde_json::to_value(super::map::MapSummary::new(map, seconds))?;
-        value["shard"] = serde_json::json!(shard.to_string());
-        value["shard_attitudes"] = serde_json::json!(part.owned());
-        outln!("{value}");
-    } else {
-        outln!(
-            "shard {shard} of the dexterity map of `{}`: {} of {} attitudes in {} workspace cubes, {seconds:.2} s",
-            map.robot(),
-            part.owned(),
-            map.attitude_count(),
-            map.len()
-        );
-        outln!("wrote {}", out.display());
-    }
-    Ok(ExitCode::SUCCESS)
 }
