@@ -43,6 +43,8 @@ pub mod grid;
 pub mod ik;
 pub mod io;
 pub mod kinematics;
+#[cfg(test)]
+mod layers;
 pub mod math;
 pub mod model;
 pub mod planner;
