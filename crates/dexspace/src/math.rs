@@ -166,6 +166,26 @@ pub fn fast_atan2(y: Real, x: Real) -> Real {
     Real::from_bits(a.to_bits() ^ (u64::from(y < 0.0) << 63))
 }
 
+/// The rotation matrix `R(k, θ)` about the unit axis `k` by Rodrigues' formula,
+/// from `s = sin θ`, `c = cos θ`: `c I + s [k]× + (1 − c) k kᵀ`. Inlined into the FK
+/// and the subproblems.
+#[inline(always)]
+pub fn rodrigues(k: &Vector3<Real>, s: Real, c: Real) -> Matrix3<Real> {
+    let (x, y, z) = (k.x, k.y, k.z);
+    let v = 1.0 - c;
+    Matrix3::new(
+        v * x * x + c,
+        v * x * y - s * z,
+        v * x * z + s * y,
+        v * x * y + s * z,
+        v * y * y + c,
+        v * y * z - s * x,
+        v * x * z - s * y,
+        v * y * z + s * x,
+        v * z * z + c,
+    )
+}
+
 /// Angle (rad, in `[0, π]`) between unit vectors `a` and `b`, accurate near 0 and π.
 #[inline]
 pub fn axis_angle(a: &Vector3<Real>, b: &Vector3<Real>) -> Real {

@@ -3,7 +3,7 @@
 //! Algorithms are free functions over an immutable [`Model`] and a per-thread
 //! [`Data`] scratch; after [`Data::new`] no call allocates.
 
-use crate::math::{Pose, Real, Rotation3, Translation3, Vector3};
+use crate::math::{Pose, Real, Rotation3, Translation3, Vector3, rodrigues};
 use crate::model::{JointKind, Model};
 use nalgebra::{Dyn, OMatrix, U6};
 
@@ -57,7 +57,7 @@ fn apply_motion(frame: &mut Pose, kind: JointKind, axis: &Vector3<Real>, v: Real
                 r.set_column(1, &n1);
                 frame.rotation = Rotation3::from_matrix_unchecked(r);
             } else {
-                let rot = rodrigues(axis, s, c);
+                let rot = Rotation3::from_matrix_unchecked(rodrigues(axis, s, c));
                 frame.rotation *= rot;
             }
         }
@@ -66,23 +66,6 @@ fn apply_motion(frame: &mut Pose, kind: JointKind, axis: &Vector3<Real>, v: Real
             frame.translation.vector += t;
         }
     }
-}
-
-#[inline(always)]
-fn rodrigues(axis: &Vector3<Real>, s: Real, c: Real) -> Rotation3<Real> {
-    let (x, y, z) = (axis.x, axis.y, axis.z);
-    let t = 1.0 - c;
-    Rotation3::from_matrix_unchecked(nalgebra::Matrix3::new(
-        t * x * x + c,
-        t * x * y - s * z,
-        t * x * z + s * y,
-        t * x * y + s * z,
-        t * y * y + c,
-        t * y * z - s * x,
-        t * x * z - s * y,
-        t * y * z + s * x,
-        t * z * z + c,
-    ))
 }
 
 /// `world_from_tool` at `q` (rad / m), without storing joint frames.

@@ -8,7 +8,7 @@
 //! and a translation on the stack and written to [`Data`] once per joint.
 
 use super::{Data, sincos};
-use crate::math::{Matrix3, Pose, Real, Rotation3, Translation3, Vector3};
+use crate::math::{Matrix3, Pose, Real, Rotation3, Translation3, Vector3, rodrigues};
 use crate::model::{JointKind, Model};
 
 /// An origin entry within this of 0 or ±1 counts as exactly that when the plan
@@ -149,8 +149,7 @@ impl Frame {
                 self.c[1] = c1 * c - c0 * s;
             }
             Motion::Revolute(axis) => {
-                let m = super::rodrigues(axis, s, c);
-                self.rotate(m.matrix());
+                self.rotate(&rodrigues(axis, s, c));
             }
             Motion::Prismatic(axis) => {
                 self.t += self.c[0] * (axis.x * v) + self.c[1] * (axis.y * v) + self.c[2] * (axis.z * v);

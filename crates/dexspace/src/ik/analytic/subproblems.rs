@@ -7,7 +7,7 @@
 //! answer is exact; when it is not, the answer is the least-squares one (the
 //! angle that minimises the subproblem's own residual), as IK-Geo does.
 
-use crate::math::{Matrix3, Real, Vector3, fast_atan2};
+use crate::math::{Matrix3, Real, Vector3, fast_atan2, rodrigues};
 
 /// An angle as `(cos θ, sin θ)` with `cos² + sin² = 1`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -56,20 +56,7 @@ impl Turn {
 /// `R(k, θ)` by Rodrigues' formula; `k` a unit vector.
 #[inline(always)]
 pub fn rot(k: &Vector3<Real>, t: Turn) -> Matrix3<Real> {
-    let (x, y, z) = (k.x, k.y, k.z);
-    let (c, s) = (t.c, t.s);
-    let v = 1.0 - c;
-    Matrix3::new(
-        v * x * x + c,
-        v * x * y - s * z,
-        v * x * z + s * y,
-        v * x * y + s * z,
-        v * y * y + c,
-        v * y * z - s * x,
-        v * x * z - s * y,
-        v * y * z + s * x,
-        v * z * z + c,
-    )
+    rodrigues(k, t.s, t.c)
 }
 
 /// `R(k, θ) · p` without forming the matrix.
