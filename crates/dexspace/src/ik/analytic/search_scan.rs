@@ -58,6 +58,14 @@ struct Point {
     e: Real,
 }
 
+/// Branch `b` of query `q` on one arc: what each step of the scan passes down.
+#[derive(Clone, Copy)]
+struct OnArc<'a> {
+    q: &'a Query,
+    arc: &'a Arc,
+    b: usize,
+}
+
 /// The final bracket of an Illinois iteration on `f` from `(a, fa)`, `(c, fc)`
 /// of opposite signs: the end points and their values.
 /// It also stops at an end with `|f| < small`.
@@ -181,7 +189,13 @@ impl Search {
         let mut us = [0.0; MAX_POINTS];
         let done = self.sample_grid(q, arc, cells, (&mut grid, &mut us), seen, out)?;
         for (b, &refined) in done.iter().enumerate() {
-            self.branch_segments(q, arc, b, (&grid[..=cells], &us[..=cells]), refined, seen, out)?;
+            self.branch_segments(
+                OnArc { q, arc, b },
+                (&grid[..=cells], &us[..=cells]),
+                refined,
+                seen,
+                out,
+            )?;
         }
         ControlFlow::Continue(())
     }
@@ -218,7 +232,7 @@ impl Search {
                 let point = at(k);
                 if let Some(left) = prev {
                     for b in 0..BRANCHES {
-                        self.bracket(q, arc, b, left, point, seen, out)?;
+                        self.bracket(OnArc { q, arc, b }, left, point, seen, out)?;
                     }
                 }
                 if k == cells {
@@ -234,7 +248,7 @@ impl Search {
             let point = at(k);
             if let Some(left) = left {
                 for (b, bits) in done.iter_mut().enumerate() {
-                    if self.bracket(q, arc, b, left, point, seen, out)? {
+                    if self.bracket(OnArc { q, arc, b }, left, point, seen, out)? {
                         *bits |= 1 << (k - 1);
                     }
                 }
@@ -246,21 +260,19 @@ impl Search {
 
     /// Refines the zero of branch `b` between two samples `(u, sample)` if its
     /// subproblem 2 is exact at both and its error changes sign; whether it did.
-    #[expect(clippy::too_many_arguments, reason = "the scan's state, passed down once")]
     fn bracket(
         &self,
-        q: &Query,
-        arc: &Arc,
-        b: usize,
+        on: OnArc,
         (ul, l): (Real, Sample),
         (ur, r): (Real, Sample),
         seen: &mut Seen,
         out: &mut impl Emit,
     ) -> ControlFlow<(), bool> {
+        let b = on.b;
         let ok = l.disc[b >> 1] >= 0.0 && r.disc[b >> 1] >= 0.0;
         if ok && (l.e[b] == 0.0 || (l.e[b] < 0.0) != (r.e[b] < 0.0)) {
             let (lo, hi) = (Point { u: ul, e: l.e[b] }, Point { u: ur, e: r.e[b] });
-            self.zero(q, arc, b, lo, hi, seen, out)?;
+            self.zero(on, lo, hi, seen, out)?;
             return ControlFlow::Continue(true);
         }
         ControlFlow::Continue(false)
@@ -268,18 +280,15 @@ impl Search {
 
     /// Cuts branch `b`'s grid samples into the segments where its subproblem is exact
     /// (ends located by [`Search::edge`]) and searches each ([`Search::segment`]).
-    #[expect(clippy::too_many_arguments, reason = "the scan's state, passed down once")]
     fn branch_segments(
         &self,
-        q: &Query,
-        arc: &Arc,
-        b: usize,
+        on: OnArc,
         (grid, us): (&[Sample], &[Real]),
         refined: u128,
         seen: &mut Seen,
         out: &mut impl Emit,
     ) -> ControlFlow<()> {
-        let cells = grid.len() - 1;
+        let (b, cells) = (on.b, grid.len() - 1);
         let mut pts = [Point::default(); MAX_POINTS + 1];
         let i4 = b >> 1;
         let ok = |k: usize| grid[k].disc[i4] >= 0.0;
@@ -289,12 +298,12 @@ impl Search {
         let mut left = None;
         for k in 0..=cells {
             if k > 0 && ok(k - 1) != ok(k) {
-                let (ue, ee) = self.edge(q, arc, b, (us[k - 1], grid[k - 1].disc[i4]), (us[k], grid[k].disc[i4]));
+                let (ue, ee) = self.edge(on, (us[k - 1], grid[k - 1].disc[i4]), (us[k], grid[k].disc[i4]));
                 if ok(k - 1) {
                     pts[n] = Point { u: ue, e: ee };
                     n += 1;
                     let right = Some(grid[k - 1].e[b ^ 1]);
-                    self.segment(q, arc, b, &pts[..n], [left, right], (cells, refined), seen, out)?;
+                    self.segment(on, &pts[..n], [left, right], (cells, refined), seen, out)?;
                     n = 0;
                 } else {
                     left = Some(grid[k].e[b ^ 1]);
@@ -315,39 +324,29 @@ impl Search {
         }
         if n > 0 {
             let mirror = [left, across_end(cells - 1)];
-            self.segment(q, arc, b, &pts[..n], mirror, (cells, refined), seen, out)?;
+            self.segment(on, &pts[..n], mirror, (cells, refined), seen, out)?;
         }
         ControlFlow::Continue(())
     }
 
     /// Branch `b`'s error at parameter `u` of `arc`.
     #[inline]
-    fn error_at(&self, q: &Query, arc: &Arc, b: usize, u: Real) -> Real {
-        self.error(q, turn(arc.theta(u)), b)
+    fn error_at(&self, on: OnArc, u: Real) -> Real {
+        self.error(on.q, turn(on.arc.theta(u)), on.b)
     }
 
     /// Where branch `b`'s subproblem 2 turns exact or inexact between two samples
     /// `(u, discriminant)` of opposite signs: the root on the exact side, and the
     /// branch error there.
-    fn edge(&self, q: &Query, arc: &Arc, b: usize, a: (Real, Real), c: (Real, Real)) -> (Real, Real) {
-        let d = |u: Real| self.discriminant(q, turn(arc.theta(u)), b >> 1);
+    fn edge(&self, on: OnArc, a: (Real, Real), c: (Real, Real)) -> (Real, Real) {
+        let d = |u: Real| self.discriminant(on.q, turn(on.arc.theta(u)), on.b >> 1);
         let [x, y] = illinois(d, a, c, 0.0);
         let u = if x.1 >= 0.0 { x.0 } else { y.0 };
-        (u, self.error_at(q, arc, b, u))
+        (u, self.error_at(on, u))
     }
 
     /// Refines and emits the zero of branch `b` between two points of opposite signs.
-    #[expect(clippy::too_many_arguments, reason = "the scan's state, passed down once")]
-    fn zero(
-        &self,
-        q: &Query,
-        arc: &Arc,
-        b: usize,
-        lo: Point,
-        hi: Point,
-        seen: &mut Seen,
-        out: &mut impl Emit,
-    ) -> ControlFlow<()> {
+    fn zero(&self, on: OnArc, lo: Point, hi: Point, seen: &mut Seen, out: &mut impl Emit) -> ControlFlow<()> {
         // A receiver that only asks whether a solution exists: the polish
         // finishes a zero this close (see `REACH_ERROR`).
         let small = if out.pruning().is_some_and(|p| p.skip) {
@@ -355,27 +354,24 @@ impl Search {
         } else {
             0.0
         };
-        let [x, y] = illinois(|u| self.error_at(q, arc, b, u), (lo.u, lo.e), (hi.u, hi.e), small);
+        let [x, y] = illinois(|u| self.error_at(on, u), (lo.u, lo.e), (hi.u, hi.e), small);
         let u = if x.1.abs() <= y.1.abs() { x.0 } else { y.0 };
-        self.candidate(q, arc.theta(u), b, seen, out)
+        self.candidate(on.q, on.arc.theta(u), on.b, seen, out)
     }
 
     /// The zeros of branch `b` on one segment of points; `mirror` the partner's
     /// errors beyond its ends, if any; `refined` the grid's cell count and the
     /// cells whose sign change the sampling loop already refined.
-    #[expect(clippy::too_many_arguments, reason = "the scan's state, passed down once")]
     fn segment(
         &self,
-        q: &Query,
-        arc: &Arc,
-        b: usize,
+        on: OnArc,
         pts: &[Point],
         mirror: [Option<Real>; 2],
         refined: (usize, u128),
         seen: &mut Seen,
         out: &mut impl Emit,
     ) -> ControlFlow<()> {
-        let f = |u: Real| self.error_at(q, arc, b, u);
+        let f = |u: Real| self.error_at(on, u);
         let (cells, _) = refined;
         if pts.len() < MIN_SEGMENT_POINTS && pts.len() >= 2 {
             // A segment inside a cell or two (between discriminant roots): resampled
@@ -391,20 +387,17 @@ impl Search {
                 };
                 *x = Point { u, e };
             }
-            return self.segment(q, arc, b, &fine, mirror, (cells, 0), seen, out);
+            return self.segment(on, &fine, mirror, (cells, 0), seen, out);
         }
-        self.sign_changes(q, arc, b, pts, refined, seen, out)?;
-        self.touching_zeros(q, arc, b, pts, mirror, seen, out)
+        self.sign_changes(on, pts, refined, seen, out)?;
+        self.touching_zeros(on, pts, mirror, seen, out)
     }
 
     /// The zeros of branch `b` at sign changes between consecutive points, except in
     /// grid cells the sampling loop already refined (`refined`: cell count, bits).
-    #[expect(clippy::too_many_arguments, reason = "the scan's state, passed down once")]
     fn sign_changes(
         &self,
-        q: &Query,
-        arc: &Arc,
-        b: usize,
+        on: OnArc,
         pts: &[Point],
         (cells, bits): (usize, u128),
         seen: &mut Seen,
@@ -420,7 +413,7 @@ impl Search {
         };
         for w in pts.windows(2) {
             if (w[0].e == 0.0 || (w[0].e < 0.0) != (w[1].e < 0.0)) && !was_refined(&w[0], &w[1]) {
-                self.zero(q, arc, b, w[0], w[1], seen, out)?;
+                self.zero(on, w[0], w[1], seen, out)?;
             }
         }
         ControlFlow::Continue(())
@@ -429,18 +422,15 @@ impl Search {
     /// Zeros where branch `b`'s error only touches (or dips through) zero between
     /// points: local minima of |e| refined by Brent's method; `mirror` the partner's
     /// errors beyond the segment's ends, if any.
-    #[expect(clippy::too_many_arguments, reason = "the scan's state, passed down once")]
     fn touching_zeros(
         &self,
-        q: &Query,
-        arc: &Arc,
-        b: usize,
+        on: OnArc,
         pts: &[Point],
         mirror: [Option<Real>; 2],
         seen: &mut Seen,
         out: &mut impl Emit,
     ) -> ControlFlow<()> {
-        let f = |u: Real| self.error_at(q, arc, b, u);
+        let f = |u: Real| self.error_at(on, u);
         let n = pts.len();
         for i in 0..n {
             let p = pts[i];
@@ -465,7 +455,7 @@ impl Search {
             }
             if n == 1 || s * p.e > DIP_MARGIN * dip {
                 if n == 1 && p.e.abs() < TANGENT_ERROR {
-                    self.candidate(q, arc.theta(p.u), b, seen, out)?;
+                    self.candidate(on.q, on.arc.theta(p.u), on.b, seen, out)?;
                 }
                 continue;
             }
@@ -480,17 +470,17 @@ impl Search {
             if em <= 0.0 {
                 // Crossed: two sign changes (the ends are on the minimum's side).
                 if em == 0.0 {
-                    self.candidate(q, arc.theta(um), b, seen, out)?;
+                    self.candidate(on.q, on.arc.theta(um), on.b, seen, out)?;
                     continue;
                 }
                 if lo.u < um {
-                    self.zero(q, arc, b, lo, m, seen, out)?;
+                    self.zero(on, lo, m, seen, out)?;
                 }
                 if um < hi.u {
-                    self.zero(q, arc, b, m, hi, seen, out)?;
+                    self.zero(on, m, hi, seen, out)?;
                 }
             } else if em < TANGENT_ERROR {
-                self.candidate(q, arc.theta(um), b, seen, out)?;
+                self.candidate(on.q, on.arc.theta(um), on.b, seen, out)?;
             }
         }
         ControlFlow::Continue(())
