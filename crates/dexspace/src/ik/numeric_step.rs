@@ -5,20 +5,6 @@ use super::TaskMask;
 use crate::kinematics::Jacobian;
 use crate::math::{Real, Vector6};
 
-/// [`Normal::step`] without a cache (tests compare the two).
-#[cfg(test)]
-pub(super) fn damped_step(
-    j: &Jacobian,
-    e: &Vector6<Real>,
-    lambda: Real,
-    mask: TaskMask,
-    skip: u64,
-    dq: &mut [Real],
-) -> Option<Real> {
-    let mut normal = Normal::default();
-    normal.step(j, e, lambda, mask, skip, dq)
-}
-
 /// The lower triangle of `J Jᵀ` (rows of the mask) for the Jacobian it was last
 /// built from with no joint skipped: a rejected step keeps the Jacobian, so the
 /// next (more damped) step only refactors `J Jᵀ + λ I`.

@@ -1,7 +1,7 @@
 //! Unit tests of the numerical solver's private pieces.
 
 use super::limits::NO_WRAP;
-use super::step::{damped_step, ldl_solve};
+use super::step::ldl_solve;
 use super::*;
 use crate::kinematics::Jacobian;
 use crate::math::{Matrix6, Rotation3, Unit};
@@ -62,7 +62,7 @@ fn the_ldl_step_matches_a_dense_solve_with_and_without_skipped_joints() {
     ] {
         let lambda = 1e-3;
         let mut dq = vec![0.0; 7];
-        let largest = damped_step(&j, &e, lambda, mask, skip, &mut dq).unwrap();
+        let largest = Normal::default().step(&j, &e, lambda, mask, skip, &mut dq).unwrap();
         let mut ju = j.clone();
         for c in 0..7 {
             if skip & (1 << c) != 0 {
@@ -91,7 +91,11 @@ fn the_ldl_step_matches_a_dense_solve_with_and_without_skipped_joints() {
     }
     // Not positive definite: a negative damping overwhelms J Jᵀ.
     let mut dq = vec![0.0; 7];
-    assert!(damped_step(&Jacobian::zeros(7), &e, -1.0, TaskMask::Full, 0, &mut dq).is_none());
+    assert!(
+        Normal::default()
+            .step(&Jacobian::zeros(7), &e, -1.0, TaskMask::Full, 0, &mut dq)
+            .is_none()
+    );
 }
 
 /// Random entries in [-1, 1) from `rng`.
@@ -174,7 +178,7 @@ fn a_cached_normal_matrix_gives_bit_identical_steps() {
             let mut fresh: Vec<Real> = vec![0.0; 7];
             for (lambda, skip) in [(1e-3, 0u64), (1e-2, 0), (1e-2, 0b1001), (1e-1, 0), (1e-12, 0)] {
                 let a = normal.step(&j, &e, lambda, mask, skip, &mut cached);
-                let b = damped_step(&j, &e, lambda, mask, skip, &mut fresh);
+                let b = Normal::default().step(&j, &e, lambda, mask, skip, &mut fresh);
                 assert_eq!(a.map(Real::to_bits), b.map(Real::to_bits));
                 for k in 0..7 {
                     assert_eq!(cached[k].to_bits(), fresh[k].to_bits(), "{mask:?} λ {lambda} joint {k}");
@@ -184,7 +188,7 @@ fn a_cached_normal_matrix_gives_bit_identical_steps() {
             j[(0, 0)] += 1.0;
             normal.valid = false;
             normal.step(&j, &e, 1e-3, mask, 0, &mut cached);
-            damped_step(&j, &e, 1e-3, mask, 0, &mut fresh);
+            Normal::default().step(&j, &e, 1e-3, mask, 0, &mut fresh);
             assert_eq!(cached, fresh);
         }
     }
