@@ -60,43 +60,43 @@ fn skip_past(b: &[u8], from: usize, pat: &[u8]) -> usize {
         .map_or(b.len(), |p| from + p + pat.len())
 }
 
-/// Skips a tag's attributes to just past its `>`; also says whether it was `/>`.
-fn skip_tag(b: &[u8], mut i: usize) -> (usize, bool) {
+/// The first `found(i, byte)` over the bytes from `i` on that lie outside quoted
+/// (`"…"` or `'…'`) attribute values, or `None` at the end of the text.
+fn first_unquoted<T>(b: &[u8], i: usize, mut found: impl FnMut(usize, u8) -> Option<T>) -> Option<T> {
     let mut quote = None;
-    while i < b.len() {
-        let c = b[i];
+    for (i, &c) in b.iter().enumerate().skip(i) {
         match quote {
             Some(q) if c == q => quote = None,
             Some(_) => {}
             None if c == b'"' || c == b'\'' => quote = Some(c),
-            None if c == b'>' => return (i + 1, i > 0 && b[i - 1] == b'/'),
-            None => {}
+            None => {
+                if let Some(t) = found(i, c) {
+                    return Some(t);
+                }
+            }
         }
-        i += 1;
     }
-    (b.len(), false)
+    None
+}
+
+/// Skips a tag's attributes to just past its `>`; also says whether it was `/>`.
+fn skip_tag(b: &[u8], i: usize) -> (usize, bool) {
+    first_unquoted(b, i, |i, c| (c == b'>').then(|| (i + 1, i > 0 && b[i - 1] == b'/'))).unwrap_or((b.len(), false))
 }
 
 /// Skips `<!DOCTYPE …>` (with an internal `[…]` subset) or another `<!…>` declaration.
-fn skip_declaration(b: &[u8], mut i: usize) -> usize {
+fn skip_declaration(b: &[u8], i: usize) -> usize {
     let mut brackets = 0usize;
-    let mut quote = None;
-    while i < b.len() {
-        let c = b[i];
-        match quote {
-            Some(q) if c == q => quote = None,
-            Some(_) => {}
-            None => match c {
-                b'"' | b'\'' => quote = Some(c),
-                b'[' => brackets += 1,
-                b']' => brackets = brackets.saturating_sub(1),
-                b'>' if brackets == 0 => return i + 1,
-                _ => {}
-            },
+    let end = first_unquoted(b, i, |i, c| {
+        match c {
+            b'[' => brackets += 1,
+            b']' => brackets = brackets.saturating_sub(1),
+            b'>' if brackets == 0 => return Some(i + 1),
+            _ => {}
         }
-        i += 1;
-    }
-    b.len()
+        None
+    });
+    end.unwrap_or(b.len())
 }
 
 #[cfg(test)]

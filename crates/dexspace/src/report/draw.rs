@@ -119,26 +119,20 @@ pub(crate) fn draw_title(canvas: &Canvas, title: &str, caption: Option<&str>, fo
             size
         })
     };
-    let title_y = (fonts.title * 0.95).round() as i32;
-    let title_size = fitted(title, fonts.title)?;
-    text(
-        canvas,
-        title,
-        (width / 2, title_y),
-        title_size,
-        INK,
-        HPos::Center,
-        VPos::Center,
-    )?;
-    if let Some(caption) = caption {
-        let caption_y = (fonts.title * 1.9 + fonts.caption * 0.45).round() as i32;
-        let caption_size = fitted(caption, fonts.caption)?;
+    // (text, font size, centre height, colour) of the title and the caption below it.
+    let title_line = (title, fonts.title, fonts.title * 0.95, INK);
+    let caption_line = caption.map(|c| {
+        let y = fonts.title * 1.9 + fonts.caption * 0.45;
+        (c, fonts.caption, y, RGBColor(0x55, 0x55, 0x55))
+    });
+    for (content, size, y, colour) in std::iter::once(title_line).chain(caption_line) {
+        let at = (width / 2, y.round() as i32);
         text(
             canvas,
-            caption,
-            (width / 2, caption_y),
-            caption_size,
-            RGBColor(0x55, 0x55, 0x55),
+            content,
+            at,
+            fitted(content, size)?,
+            colour,
             HPos::Center,
             VPos::Center,
         )?;
