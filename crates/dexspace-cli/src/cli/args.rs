@@ -190,3 +190,9 @@ pub(crate) fn output_path(path: &std::path::Path, what: &str) -> Result<PathBuf>
     dexspace::io::policy::check_path(path).with_context(|| what.to_string())?;
     Ok(path.to_path_buf())
 }
+
+/// The warning for a task that does not fit `model`'s free joints
+/// ([`dexspace::dexterity::task_warning`], tasks spelled as `--task NAME`).
+pub(crate) fn task_warning(model: &dexspace::model::Model, task: dexspace::attitude::Task) -> Option<String> {
+    dexspace::dexterity::task_warning(model, task, |t| format!("--task {}", t.name()))
+}

@@ -1,7 +1,6 @@
 //! `robot` and `fk`.
 
-use super::args::{RobotArgs, parse_configuration};
-use super::map::task_warning;
+use super::args::{RobotArgs, parse_configuration, task_warning};
 use crate::cli::out;
 use anyhow::Result;
 use dexspace::attitude::Task;
