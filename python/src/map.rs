@@ -9,6 +9,7 @@ use dexspace::dexterity::{self, DexterityMap, MapEffort, MapError, MapSettings, 
 use dexspace::grid::VoxelSize;
 use dexspace::ik::IkMethod;
 use dexspace::io::mapfile;
+use dexspace::io::policy::Outputs;
 use dexspace::math::Vector3;
 use dexspace::model::Model;
 use numpy::ndarray::{Array1, Array2, Array3, Ix1, Ix2};
@@ -186,10 +187,12 @@ impl Map {
         Ok(Map { map: Arc::new(map) })
     }
 
-    /// Writes the map atomically as a `.dexmap` file (the CLI's format).
+    /// Writes the map atomically as a `.dexmap` file (the CLI's format), over any
+    /// file already there, as `numpy.save` does.
     fn save(&self, path: PathBuf) -> PyResult<()> {
         require_parent_dir(&path)?;
-        mapfile::save(&self.map, &path).map_err(|e| pyo3::exceptions::PyOSError::new_err(e.to_string()))
+        mapfile::save(&self.map, &path, &Outputs::overwriting())
+            .map_err(|e| pyo3::exceptions::PyOSError::new_err(e.to_string()))
     }
 
     /// Cube side (m).

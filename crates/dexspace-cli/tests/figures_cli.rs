@@ -7,6 +7,7 @@ mod common;
 
 use common::png::{assert_plausible, read_image};
 use common::{exits, json_of, s, succeeds};
+use dexspace::io::policy::Outputs;
 use dexspace::report::colormap::viridis;
 use dexspace::report::{self, FigureOptions, PlaneFigure, PlanePath, RGBColor};
 use std::path::{Path, PathBuf};
@@ -252,6 +253,7 @@ fn paths_in_a_plane_are_cased_in_their_colour_and_filled_by_value() {
             colorbar: ("dexterity D", (0.0, 1.0)),
         },
         &FigureOptions::default(),
+        &Outputs::default(),
     )
     .unwrap();
     let image = read_image(&path);
@@ -286,6 +288,7 @@ fn paths_in_a_plane_are_cased_in_their_colour_and_filled_by_value() {
             colorbar: ("D", (0.0, 1.0)),
         },
         &FigureOptions::default(),
+        &Outputs::default(),
     );
     assert!(matches!(mismatched, Err(report::ReportError::InvalidInput { .. })));
     assert!(!dir.path().join("bad.png").exists());

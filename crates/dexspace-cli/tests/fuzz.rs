@@ -309,6 +309,5 @@ proptest! {
         let in_memory = from_bytes(&bytes, &path);
         prop_assert_eq!(from_file.is_ok(), in_memory.is_ok(), "file: {:?} memory: {:?}",
             from_file.as_ref().err().map(ToString::to_string), in_memory.as_ref().err().map(ToString::to_string));
-        dexspace::io::policy::clear_inputs();
     }
 }

@@ -2,22 +2,16 @@
 //! what may be replaced, where bytes go, modes, multi-file outputs, stale
 //! temporary files, size limits and special files.
 //!
-//! The policy's force flag and input registry are process-wide, so every test
-//! that depends on them takes `LOCK`.
+//! The policy is a value ([`Outputs`]): each test builds its own, so they share
+//! no state and run in parallel.
 
 use dexspace::io::input::{self, InputKind};
-use dexspace::io::policy::{self, Content, OutputKind, OutputSet, may_replace, sniff};
-use dexspace::io::{IoError, write_atomic};
+use dexspace::io::IoError;
+use dexspace::model::Model;
+use dexspace::io::policy::{self, Content, OutputKind, OutputSet, Outputs, Replace, Sink, may_replace, sniff};
 use std::io::Write;
 use std::os::unix::fs::{FileTypeExt, PermissionsExt};
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
-
-static LOCK: Mutex<()> = Mutex::new(());
-
-fn serial() -> std::sync::MutexGuard<'static, ()> {
-    LOCK.lock().unwrap_or_else(|p| p.into_inner())
-}
 
 fn tmp() -> tempfile::TempDir {
     tempfile::tempdir().unwrap()
@@ -27,8 +21,13 @@ fn put(path: &Path, bytes: &[u8]) {
     std::fs::write(path, bytes).unwrap();
 }
 
+/// Writes `text` by the CLI's default policy (no input protected).
 fn write_text(path: &Path, kind: OutputKind, text: &str) -> Result<(), IoError> {
-    policy::write(path, kind, |w| w.write_all(text.as_bytes()))
+    write_text_by(&Outputs::default(), path, kind, text)
+}
+
+fn write_text_by(outputs: &Outputs, path: &Path, kind: OutputKind, text: &str) -> Result<(), IoError> {
+    outputs.write(path, kind, |w| w.write_all(text.as_bytes()))
 }
 
 fn temp_files(dir: &Path) -> Vec<PathBuf> {
@@ -79,11 +78,13 @@ fn replacement_rules() {
 
 #[test]
 fn refuses_a_file_of_another_kind_unless_forced() {
-    let _g = serial();
     let d = tmp();
     let robot = d.path().join("arm.toml");
     put(&robot, ROBOT_TOML.as_bytes());
-    let err = policy::write(&robot, OutputKind::Map, |w| w.write_all(b"DEXMAP\r\nxx")).unwrap_err();
+    let outputs = Outputs::default();
+    let err = outputs
+        .write(&robot, OutputKind::Map, |w| w.write_all(b"DEXMAP\r\nxx"))
+        .unwrap_err();
     let msg = err.to_string();
     assert!(
         msg.contains("arm.toml") && msg.contains("TOML") && msg.contains("--force"),
@@ -95,63 +96,64 @@ fn refuses_a_file_of_another_kind_unless_forced() {
         "the file is untouched"
     );
     // The early check says the same before any work.
-    assert!(policy::check(&robot, OutputKind::Map).is_err());
-    policy::set_force(true);
-    let forced = policy::write(&robot, OutputKind::Map, |w| w.write_all(b"DEXMAP\r\nxx"));
-    policy::set_force(false);
+    assert!(outputs.check(&robot, OutputKind::Map).is_err());
+    let forced = Outputs::new(Replace::Any).write(&robot, OutputKind::Map, |w| w.write_all(b"DEXMAP\r\nxx"));
     forced.unwrap();
     assert_eq!(std::fs::read(&robot).unwrap(), b"DEXMAP\r\nxx");
 }
 
 #[test]
 fn refuses_an_input_of_the_run() {
-    let _g = serial();
     let d = tmp();
     let csv = d.path().join("plan.csv");
     put(&csv, b"x,y\n1,2\n");
     // A CSV over a CSV is the same kind: only the input rule stops it.
     write_text(&csv, OutputKind::Csv, "x,y\n3,4\n").unwrap();
-    policy::note_input(&csv);
-    let err = write_text(&csv, OutputKind::Csv, "x,y\n5,6\n").unwrap_err();
-    policy::clear_inputs();
+    let outputs = Outputs::default();
+    outputs.protect(&csv);
+    let err = write_text_by(&outputs, &csv, OutputKind::Csv, "x,y\n5,6\n").unwrap_err();
     assert!(err.to_string().contains("input of this command"), "{err}");
     assert_eq!(std::fs::read_to_string(&csv).unwrap(), "x,y\n3,4\n");
     // Also through a hard link: the rule compares device and inode, not names.
     let link = d.path().join("same.csv");
     std::fs::hard_link(&csv, &link).unwrap();
-    policy::note_input(&csv);
-    let err = write_text(&link, OutputKind::Csv, "x,y\n7,8\n");
-    policy::clear_inputs();
+    let err = write_text_by(&outputs, &link, OutputKind::Csv, "x,y\n7,8\n");
     assert!(err.is_err());
+    // Another policy value has protected nothing: the same write passes there.
+    write_text(&link, OutputKind::Csv, "x,y\n7,8\n").unwrap();
 }
 
 #[test]
-fn loading_a_robot_file_marks_it_as_an_input() {
-    let _g = serial();
+fn the_robot_file_a_load_reads_is_protected_by_its_caller() {
     let d = tmp();
     let robot = d.path().join("arm.toml");
     put(&robot, ROBOT_TOML.as_bytes());
-    dexspace::model::Model::load(robot.to_str().unwrap()).unwrap();
+    let name = robot.to_str().unwrap();
+    Model::load(name).unwrap();
+    // The loader names the file it read; a built-in robot has none.
+    assert_eq!(Model::file_of(name), Some(robot.as_path()));
+    assert_eq!(Model::file_of("ur5"), None);
+    let outputs = Outputs::default();
+    outputs.protect(Model::file_of(name).unwrap());
     // Even with the kind check forced off, the input check would stop a same-kind
     // output; with neither forced, the robot file is refused as an input first.
-    let err = write_text(&robot, OutputKind::Text, "overwritten").unwrap_err();
-    policy::clear_inputs();
+    let err = write_text_by(&outputs, &robot, OutputKind::Text, "overwritten").unwrap_err();
     assert!(err.to_string().contains("input of this command"), "{err}");
 }
 
 #[test]
 fn directories_missing_folders_and_files_as_folders_fail_early() {
-    let _g = serial();
     let d = tmp();
-    let err = policy::check(d.path(), OutputKind::Csv).unwrap_err();
+    let outputs = Outputs::default();
+    let err = outputs.check(d.path(), OutputKind::Csv).unwrap_err();
     assert!(err.to_string().contains("is a directory"), "{err}");
-    let err = policy::check(&d.path().join("no/such/dir/out.csv"), OutputKind::Csv).unwrap_err();
+    let err = outputs.check(&d.path().join("no/such/dir/out.csv"), OutputKind::Csv).unwrap_err();
     assert!(err.to_string().contains("does not exist"), "{err}");
     let file = d.path().join("plain");
     put(&file, b"");
-    let err = policy::check(&file.join("out.csv"), OutputKind::Csv).unwrap_err();
+    let err = outputs.check(&file.join("out.csv"), OutputKind::Csv).unwrap_err();
     assert!(err.to_string().contains("not a directory"), "{err}");
-    policy::check(&d.path().join("new.csv"), OutputKind::Csv).unwrap();
+    outputs.check(&d.path().join("new.csv"), OutputKind::Csv).unwrap();
     assert!(
         std::fs::read_dir(d.path()).unwrap().count() == 1,
         "check leaves no file behind"
@@ -160,7 +162,6 @@ fn directories_missing_folders_and_files_as_folders_fail_early() {
 
 #[test]
 fn a_symlink_to_a_file_replaces_the_target_and_keeps_the_link() {
-    let _g = serial();
     let d = tmp();
     let target = d.path().join("real.csv");
     put(&target, b"a,b\n1,2\n");
@@ -177,7 +178,6 @@ fn a_symlink_to_a_file_replaces_the_target_and_keeps_the_link() {
 
 #[test]
 fn a_character_device_is_written_through() {
-    let _g = serial();
     // /dev/null stays a device; /dev/full reports its error instead of exit 0.
     write_text(Path::new("/dev/null"), OutputKind::Csv, "a,b\n").unwrap();
     assert!(std::fs::metadata("/dev/null").unwrap().file_type().is_char_device());
@@ -187,7 +187,6 @@ fn a_character_device_is_written_through() {
 
 #[test]
 fn a_fifo_without_reader_is_refused_not_waited_for() {
-    let _g = serial();
     let d = tmp();
     let fifo = d.path().join("pipe.csv");
     let made = std::process::Command::new("mkfifo").arg(&fifo).status().unwrap();
@@ -220,7 +219,6 @@ fn a_fifo_without_reader_is_refused_not_waited_for() {
 
 #[test]
 fn new_files_honour_the_umask_and_replaced_files_keep_their_mode() {
-    let _g = serial();
     let d = tmp();
     let new = d.path().join("new.csv");
     write_text(&new, OutputKind::Csv, "a\n").unwrap();
@@ -243,11 +241,10 @@ fn new_files_honour_the_umask_and_replaced_files_keep_their_mode() {
 
 #[test]
 fn a_failed_write_leaves_the_old_file_and_no_temporary() {
-    let _g = serial();
     let d = tmp();
     let path = d.path().join("t.csv");
     put(&path, b"a,b\nold,old\n");
-    let err = policy::write(&path, OutputKind::Csv, |w| {
+    let err = Outputs::default().write(&path, OutputKind::Csv, |w| {
         w.write_all(b"a,b\nnew")?;
         Err(std::io::Error::other("disk on fire"))
     })
@@ -259,7 +256,6 @@ fn a_failed_write_leaves_the_old_file_and_no_temporary() {
 
 #[test]
 fn stale_temporaries_of_dead_processes_are_removed_live_ones_kept() {
-    let _g = serial();
     let d = tmp();
     let path = d.path().join("m.csv");
     // A pid that cannot belong to a running process (above Linux's pid_max limit).
@@ -285,21 +281,21 @@ fn stale_temporaries_of_dead_processes_are_removed_live_ones_kept() {
 
 #[test]
 fn an_output_set_commits_all_or_names_what_was_written() {
-    let _g = serial();
     let d = tmp();
     let (a, b) = (d.path().join("a.csv"), d.path().join("b.md"));
-    let mut set = OutputSet::new();
-    set.add(&a, OutputKind::Csv, |w| w.write_all(b"x,y\n1,2\n")).unwrap();
-    set.add(&b, OutputKind::Markdown, |w| w.write_all(b"# B\n")).unwrap();
+    let outputs = Outputs::default();
+    let set = OutputSet::new(&outputs);
+    set.write(&a, OutputKind::Csv, |w| w.write_all(b"x,y\n1,2\n")).unwrap();
+    set.write(&b, OutputKind::Markdown, |w| w.write_all(b"# B\n")).unwrap();
     assert!(!a.exists() && !b.exists(), "nothing is in place before commit");
     assert_eq!(set.commit().unwrap(), vec![a.clone(), b.clone()]);
     assert_eq!(std::fs::read(&a).unwrap(), b"x,y\n1,2\n");
     // A staging error drops the set: no file of it appears, old files stay.
     let c = d.path().join("c.csv");
-    let mut set = OutputSet::new();
-    set.add(&c, OutputKind::Csv, |w| w.write_all(b"x,y\n")).unwrap();
+    let set = outputs.set();
+    set.write(&c, OutputKind::Csv, |w| w.write_all(b"x,y\n")).unwrap();
     assert!(
-        set.add(&a, OutputKind::Csv, |_| Err(std::io::Error::other("boom")))
+        set.write(&a, OutputKind::Csv, |_| Err(std::io::Error::other("boom")))
             .is_err()
     );
     drop(set);
@@ -307,10 +303,10 @@ fn an_output_set_commits_all_or_names_what_was_written() {
     assert_eq!(std::fs::read(&a).unwrap(), b"x,y\n1,2\n");
     assert!(temp_files(d.path()).is_empty());
     // A file that changes kind between staging and commit: the error lists both lists.
-    let mut set = OutputSet::new();
-    set.add(&c, OutputKind::Csv, |w| w.write_all(b"x,y\n")).unwrap();
-    set.add(&a, OutputKind::Csv, |w| w.write_all(b"x,y\n3,4\n")).unwrap();
-    set.add(&b, OutputKind::Markdown, |w| w.write_all(b"# B2\n")).unwrap();
+    let set = outputs.set();
+    set.write(&c, OutputKind::Csv, |w| w.write_all(b"x,y\n")).unwrap();
+    set.write(&a, OutputKind::Csv, |w| w.write_all(b"x,y\n3,4\n")).unwrap();
+    set.write(&b, OutputKind::Markdown, |w| w.write_all(b"# B2\n")).unwrap();
     put(&a, ROBOT_TOML.as_bytes());
     let err = set.commit().unwrap_err().to_string();
     assert!(
@@ -326,15 +322,17 @@ fn an_output_set_commits_all_or_names_what_was_written() {
 
 #[test]
 fn write_atomic_judges_unknown_extensions_by_the_new_bytes() {
-    let _g = serial();
     let d = tmp();
     let path = d.path().join("arm.map");
     put(&path, ROBOT_TOML.as_bytes());
-    let err = write_atomic(&path, |w| w.write_all(b"DEXMAP\r\nrest")).unwrap_err();
+    let outputs = Outputs::default();
+    let err = outputs
+        .write_atomic(&path, |w| w.write_all(b"DEXMAP\r\nrest"))
+        .unwrap_err();
     assert!(err.to_string().contains("TOML"), "{err}");
     assert_eq!(std::fs::read_to_string(&path).unwrap(), ROBOT_TOML);
     put(&path, b"DEXMAP\r\nold");
-    write_atomic(&path, |w| w.write_all(b"DEXMAP\r\nnew")).unwrap();
+    outputs.write_atomic(&path, |w| w.write_all(b"DEXMAP\r\nnew")).unwrap();
     assert_eq!(std::fs::read(&path).unwrap(), b"DEXMAP\r\nnew");
 }
 

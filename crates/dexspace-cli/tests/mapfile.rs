@@ -11,6 +11,7 @@ use dexspace::dexterity::{
 };
 use dexspace::grid::{GridKey, VoxelSize};
 use dexspace::io::mapfile::{from_bytes, load, save, to_bytes};
+use dexspace::io::policy::Outputs;
 use dexspace::model::Model;
 use proptest::prelude::*;
 use std::path::Path;
@@ -120,7 +121,7 @@ fn save_then_load_is_bit_identical() {
         // One folder per map: a loaded map is an input the run may not replace.
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("m.dexmap");
-        save(&map, &path).unwrap();
+        save(&map, &path, &Outputs::default()).unwrap();
         let on_disk = std::fs::read(&path).unwrap();
         assert_eq!(on_disk, to_bytes(&map));
         let loaded = load(&path).unwrap();
@@ -326,7 +327,7 @@ fn unreadable_path_names_the_file() {
     assert!(e.contains("nope.dexmap") && e.contains("cannot read map"), "{e}");
     let e = load(dir.path()).unwrap_err().to_string();
     assert!(e.contains("is a directory, not a map file"), "{e}");
-    let e = save(built_map(), &dir.path().join("no/such/dir/m.dexmap"))
+    let e = save(built_map(), &dir.path().join("no/such/dir/m.dexmap"), &Outputs::default())
         .unwrap_err()
         .to_string();
     assert!(e.contains("does not exist"), "{e}");
@@ -388,7 +389,7 @@ fn same_settings_give_byte_identical_files_whatever_the_thread_count() {
             .unwrap()
             .install(|| dexterity::build(&small_arm(), &settings("euler:120"), &NoProgress).unwrap());
         let path = dir.path().join(format!("t{threads}.dexmap"));
-        save(&map, &path).unwrap();
+        save(&map, &path, &Outputs::default()).unwrap();
         files.push(std::fs::read(&path).unwrap());
     }
     assert!(files[0].len() > 100);

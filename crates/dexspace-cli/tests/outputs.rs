@@ -6,7 +6,7 @@ mod common;
 
 use common::{dexspace, planar_2r_text, rejects, s, succeeds, temp_dir, write_file};
 use dexspace::io::IoError;
-use dexspace::io::policy::{self, OutputKind};
+use dexspace::io::policy::{self, OutputKind, Outputs, Sink};
 use dexspace::report::{self, ReportError, ScatterOptions};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -113,7 +113,8 @@ fn figures_get_the_policy_refusals_and_plain_messages() {
     let points = [[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]];
     let notes = d.path().join("notes.png");
     std::fs::write(&notes, "dear diary\n").unwrap();
-    let refused = report::scatter3d(&notes, "T", &points, None, &ScatterOptions::default());
+    let outputs = Outputs::default();
+    let refused = report::scatter3d(&notes, "T", &points, None, &ScatterOptions::default(), &outputs);
     let Err(ReportError::Write(e)) = refused else {
         panic!("expected a policy refusal, got {refused:?}");
     };
@@ -126,7 +127,7 @@ fn figures_get_the_policy_refusals_and_plain_messages() {
     // A figure to a full device: one Display line, no Debug dump of the encoder's error.
     let full_link = d.path().join("full.png");
     std::os::unix::fs::symlink("/dev/full", &full_link).unwrap();
-    let full = report::scatter3d(&full_link, "T", &points, None, &ScatterOptions::default());
+    let full = report::scatter3d(&full_link, "T", &points, None, &ScatterOptions::default(), &outputs);
     let message = full.unwrap_err().to_string();
     assert!(message.contains("No space left"), "{message}");
     assert!(
@@ -138,7 +139,7 @@ fn figures_get_the_policy_refusals_and_plain_messages() {
     assert!(line.contains("does not exist") && !line.contains("Custom {"), "{line}");
     // A new figure honours the umask like every other output (0666 & !022).
     let fresh = d.path().join("fresh.png");
-    report::scatter3d(&fresh, "T", &points, None, &ScatterOptions::default()).unwrap();
+    report::scatter3d(&fresh, "T", &points, None, &ScatterOptions::default(), &outputs).unwrap();
     use std::os::unix::fs::PermissionsExt;
     let mode = std::fs::metadata(&fresh).unwrap().permissions().mode() & 0o777;
     assert_eq!(mode & 0o200, 0o200, "owner-writable: {mode:o}");
@@ -194,19 +195,20 @@ fn a_survey_that_fails_part_way_leaves_the_old_outputs_intact() {
     assert!(volume.is_file());
 }
 
-fn write_text(path: &Path, text: &str) -> Result<(), IoError> {
-    policy::write(path, OutputKind::Text, |w| w.write_all(text.as_bytes()))
+fn write_text(out: &impl Sink, path: &Path, text: &str) -> Result<(), IoError> {
+    out.write(path, OutputKind::Text, |w| w.write_all(text.as_bytes()))
 }
 
 #[test]
 fn staged_outputs_land_together_or_not_at_all() {
     let d = temp_dir();
     let (a, b, c) = (d.path().join("a.txt"), d.path().join("b.txt"), d.path().join("c.txt"));
-    write_text(&a, "old a\n").unwrap();
+    let outputs = Outputs::default();
+    write_text(&outputs, &a, "old a\n").unwrap();
     // A failure after two writes: neither lands, no temporaries stay.
-    let failed = policy::staged(|| -> Result<(), IoError> {
-        write_text(&a, "new a\n")?;
-        write_text(&b, "new b\n")?;
+    let failed = outputs.staged(|set| -> Result<(), IoError> {
+        write_text(set, &a, "new a\n")?;
+        write_text(set, &b, "new b\n")?;
         assert!(!b.exists(), "staged, not yet in place");
         Err(dexspace::io::IoError::Stdout(std::io::Error::other("stop")))
     });
@@ -215,23 +217,24 @@ fn staged_outputs_land_together_or_not_at_all() {
     assert!(!b.exists());
     assert!(temp_files(d.path()).is_empty());
     // Success: all in place, listed in the order written; a nested set joins the
-    // outer one; an unstaged write lands at once.
-    let ((), written) = policy::staged(|| -> Result<(), IoError> {
-        write_text(&a, "new a\n")?;
-        let ((), inner) = policy::staged(|| write_text(&b, "new b\n"))?;
-        assert!(inner.is_empty() && !b.exists());
-        policy::unstaged(|| write_text(&c, "at once\n"))?;
-        assert!(c.exists());
-        Ok(())
-    })
-    .unwrap();
+    // outer one; a write through the policy itself lands at once.
+    let ((), written) = outputs
+        .staged(|set| -> Result<(), IoError> {
+            write_text(set, &a, "new a\n")?;
+            let ((), inner) = set.staged(|inner| write_text(inner, &b, "new b\n"))?;
+            assert!(inner.is_empty() && !b.exists());
+            write_text(set.policy(), &c, "at once\n")?;
+            assert!(c.exists());
+            Ok(())
+        })
+        .unwrap();
     assert_eq!(written, vec![a.clone(), b.clone()]);
     assert_eq!(std::fs::read_to_string(&a).unwrap(), "new a\n");
     assert_eq!(std::fs::read_to_string(&b).unwrap(), "new b\n");
     // One path twice in a set is a bug of the caller, named.
-    let twice = policy::staged(|| -> Result<(), IoError> {
-        write_text(&a, "1\n")?;
-        write_text(&a, "2\n")
+    let twice = outputs.staged(|set| -> Result<(), IoError> {
+        write_text(set, &a, "1\n")?;
+        write_text(set, &a, "2\n")
     });
     assert!(twice.unwrap_err().to_string().contains("written twice"));
     assert_eq!(std::fs::read_to_string(&a).unwrap(), "new a\n");

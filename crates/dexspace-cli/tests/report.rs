@@ -9,6 +9,7 @@ mod common;
 use common::png::{assert_plausible, decode_png, ihdr_size, near, read_image};
 use std::path::{Path, PathBuf};
 
+use dexspace::io::policy::Outputs;
 use dexspace::report::colormap::{PALETTE, luminance, viridis, viridis_scaled};
 use dexspace::report::{
     self, FigureOptions, PathsOptions, RGBColor, ReportError, ScatterOptions, SeriesOptions, TableOptions,
@@ -117,6 +118,7 @@ fn scatter3d_workspace_writes_a_valid_png() {
         &points,
         None,
         &ScatterOptions::default(),
+        &Outputs::default(),
     )
     .unwrap();
     let bytes = std::fs::read(&path).unwrap();
@@ -137,6 +139,7 @@ fn scatter3d_colours_follow_the_values() {
         &points,
         Some((&graded, "dexterity D", (0.0, 1.0))),
         &options,
+        &Outputs::default(),
     )
     .unwrap();
     let graded_image = read_image(&graded_path);
@@ -155,6 +158,7 @@ fn scatter3d_colours_follow_the_values() {
         &points,
         Some((&all_high, "D", (0.0, 1.0))),
         &options,
+        &Outputs::default(),
     )
     .unwrap();
     report::scatter3d(
@@ -163,6 +167,7 @@ fn scatter3d_colours_follow_the_values() {
         &points,
         Some((&all_low, "D", (0.0, 1.0))),
         &options,
+        &Outputs::default(),
     )
     .unwrap();
     let (high, low) = (read_image(&high_path), read_image(&low_path));
@@ -180,6 +185,7 @@ fn scatter3d_colours_follow_the_values() {
         &points,
         Some((&beyond, "D", (0.0, 1.0))),
         &options,
+        &Outputs::default(),
     )
     .unwrap();
     assert_eq!(std::fs::read(&beyond_path).unwrap(), std::fs::read(&high_path).unwrap());
@@ -201,6 +207,7 @@ fn scatter3d_subsamples_large_clouds_deterministically() {
         &points,
         Some((&values, "D", (0.0, 1.0))),
         &options,
+        &Outputs::default(),
     )
     .unwrap();
     report::scatter3d(
@@ -209,6 +216,7 @@ fn scatter3d_subsamples_large_clouds_deterministically() {
         &points,
         Some((&values, "D", (0.0, 1.0))),
         &options,
+        &Outputs::default(),
     )
     .unwrap();
     assert_eq!(
@@ -228,6 +236,7 @@ fn scatter3d_subsamples_large_clouds_deterministically() {
         &points,
         Some((&values, "D", (0.0, 1.0))),
         &everything,
+        &Outputs::default(),
     )
     .unwrap();
     assert_ne!(std::fs::read(&first).unwrap(), std::fs::read(&all).unwrap());
@@ -246,7 +255,7 @@ fn scatter3d_honours_the_image_size_and_view() {
         ..ScatterOptions::default()
     };
     let path = out.path("small.png");
-    report::scatter3d(&path, "Small", &points, None, &options).unwrap();
+    report::scatter3d(&path, "Small", &points, None, &options, &Outputs::default()).unwrap();
     assert_eq!(ihdr_size(&std::fs::read(&path).unwrap()), (640, 480));
     assert_plausible(&read_image(&path), 640, 480);
     let turned = ScatterOptions {
@@ -257,7 +266,7 @@ fn scatter3d_honours_the_image_size_and_view() {
         ..options
     };
     let other = out.path("turned.png");
-    report::scatter3d(&other, "Small", &points, None, &turned).unwrap();
+    report::scatter3d(&other, "Small", &points, None, &turned, &Outputs::default()).unwrap();
     assert_ne!(std::fs::read(&path).unwrap(), std::fs::read(&other).unwrap());
 }
 
@@ -273,6 +282,7 @@ fn heatmap_section_writes_square_cells() {
         1.0,
         ("dexterity D", (0.0, 1.0)),
         &FigureOptions::default(),
+        &Outputs::default(),
     )
     .unwrap();
     let image = read_image(&path);
@@ -303,6 +313,7 @@ fn heatmap_section_writes_square_cells() {
             1.0,
             ("D", (0.0, 1.0)),
             &options,
+            &Outputs::default(),
         )
         .unwrap();
         let image = read_image(&block_path);
@@ -342,6 +353,7 @@ fn heatmap_section_leaves_missing_cells_white() {
         1.0,
         ("D", (0.0, 1.0)),
         &options,
+        &Outputs::default(),
     )
     .unwrap();
     report::heatmap_section(
@@ -352,6 +364,7 @@ fn heatmap_section_leaves_missing_cells_white() {
         1.0,
         ("D", (0.0, 1.0)),
         &options,
+        &Outputs::default(),
     )
     .unwrap();
     // A NaN cell and an absent cell are both blank (the caption's cell count is the same too).
@@ -388,6 +401,7 @@ fn paths3d_writes_paths_markers_and_background() {
         [0.0, 6.0, -3.0],
         [0.0, -3.0, 1.0],
         &PathsOptions::default(),
+        &Outputs::default(),
     )
     .unwrap();
     let image = read_image(&path);
@@ -411,6 +425,7 @@ fn paths3d_writes_paths_markers_and_background() {
         [0.0, 6.0, -3.0],
         [0.0, -3.0, 1.0],
         &PathsOptions::default(),
+        &Outputs::default(),
     )
     .unwrap();
     assert_plausible(&read_image(&bare), 900, 700);
@@ -438,6 +453,7 @@ fn series_writes_lines_with_gaps_and_legend() {
         "dexterity D",
         &[("plain A*", &plain), ("improved A*", &improved)],
         &options,
+        &Outputs::default(),
     )
     .unwrap();
     let image = read_image(&path);
@@ -467,6 +483,7 @@ fn series_writes_lines_with_gaps_and_legend() {
         "angle [deg]",
         &named,
         &SeriesOptions::default(),
+        &Outputs::default(),
     )
     .unwrap();
     let image = read_image(&joints_path);
@@ -507,6 +524,7 @@ fn heatmap_table_writes_cells_and_annotations() {
         &values,
         "mean D",
         &options,
+        &Outputs::default(),
     )
     .unwrap();
     let unannotated = TableOptions {
@@ -521,6 +539,7 @@ fn heatmap_table_writes_cells_and_annotations() {
         &values,
         "mean D",
         &unannotated,
+        &Outputs::default(),
     )
     .unwrap();
     let (annotated_image, plain_image) = (read_image(&annotated), read_image(&plain));
@@ -547,6 +566,7 @@ fn heatmap_table_writes_cells_and_annotations() {
         &values,
         "mean D",
         &TableOptions::default(),
+        &Outputs::default(),
     )
     .unwrap();
     assert_plausible(&read_image(&auto), 900, 700);
@@ -576,6 +596,7 @@ fn missing_directory_is_an_error_and_leaves_no_file() {
         &points,
         Some((&values, "D", (0.0, 1.0))),
         &ScatterOptions::default(),
+        &Outputs::default(),
     );
     assert!(matches!(result, Err(ReportError::Write(_))), "{result:?}");
     assert!(result.unwrap_err().to_string().contains("no_such_dir"));
@@ -589,6 +610,7 @@ fn missing_directory_is_an_error_and_leaves_no_file() {
         "y",
         &[("a", &[(0.0, 1.0)])],
         &SeriesOptions::default(),
+        &Outputs::default(),
     );
     assert!(matches!(series_result, Err(ReportError::Write(_))));
     assert!(entries(out.path()).is_empty());
@@ -600,9 +622,9 @@ fn success_leaves_only_the_figure_and_replaces_an_old_one() {
     let path = out.path().join("figure.png");
     // An old figure (the policy refuses to replace a file of another kind).
     let (old_points, _) = shell(200);
-    report::scatter3d(&path, "old", &old_points, None, &ScatterOptions::default()).unwrap();
+    report::scatter3d(&path, "old", &old_points, None, &ScatterOptions::default(), &Outputs::default()).unwrap();
     let (points, _) = shell(500);
-    report::scatter3d(&path, "T", &points, None, &ScatterOptions::default()).unwrap();
+    report::scatter3d(&path, "T", &points, None, &ScatterOptions::default(), &Outputs::default()).unwrap();
     assert_eq!(
         entries(out.path()),
         vec!["figure.png".to_string()],
@@ -619,6 +641,7 @@ fn success_leaves_only_the_figure_and_replaces_an_old_one() {
         &points,
         Some((&[0.5], "D", (0.0, 1.0))),
         &ScatterOptions::default(),
+        &Outputs::default(),
     );
     assert!(matches!(bad, Err(ReportError::InvalidInput { .. })), "{bad:?}");
     assert_eq!(std::fs::read(&path).unwrap(), written);
@@ -636,7 +659,7 @@ fn empty_inputs_are_errors() {
         &[],
         None,
         &ScatterOptions::default()
-    )));
+    , &Outputs::default())));
     assert!(empty(report::heatmap_section(
         p("b.png"),
         "T",
@@ -645,7 +668,7 @@ fn empty_inputs_are_errors() {
         1.0,
         ("D", (0.0, 1.0)),
         &FigureOptions::default()
-    )));
+    , &Outputs::default())));
     assert!(empty(report::paths3d(
         p("c.png"),
         "T",
@@ -654,7 +677,7 @@ fn empty_inputs_are_errors() {
         [0.0; 3],
         [1.0; 3],
         &PathsOptions::default()
-    )));
+    , &Outputs::default())));
     assert!(empty(report::paths3d(
         p("c.png"),
         "T",
@@ -663,7 +686,7 @@ fn empty_inputs_are_errors() {
         [0.0; 3],
         [1.0; 3],
         &PathsOptions::default()
-    )));
+    , &Outputs::default())));
     assert!(empty(report::series(
         p("d.png"),
         "T",
@@ -671,7 +694,7 @@ fn empty_inputs_are_errors() {
         "y",
         &[("a", &[])],
         &SeriesOptions::default()
-    )));
+    , &Outputs::default())));
     assert!(empty(report::series(
         p("d.png"),
         "T",
@@ -679,7 +702,7 @@ fn empty_inputs_are_errors() {
         "y",
         &[],
         &SeriesOptions::default()
-    )));
+    , &Outputs::default())));
     assert!(empty(report::heatmap_table(
         p("e.png"),
         "T",
@@ -688,8 +711,8 @@ fn empty_inputs_are_errors() {
         &[],
         "D",
         &TableOptions::default()
-    )));
-    let message = report::scatter3d(p("a.png"), "T", &[], None, &ScatterOptions::default())
+    , &Outputs::default())));
+    let message = report::scatter3d(p("a.png"), "T", &[], None, &ScatterOptions::default(), &Outputs::default())
         .unwrap_err()
         .to_string();
     assert!(message.contains("points") && message.contains("empty"), "{message}");
@@ -709,28 +732,28 @@ fn malformed_inputs_are_errors() {
         &[[0.0, f64::NAN, 0.0]],
         None,
         &options
-    )));
+    , &Outputs::default())));
     assert!(invalid(report::scatter3d(
         p("a.png"),
         "T",
         &points,
         Some((&[1.0], "D", (0.0, 1.0))),
         &options
-    )));
+    , &Outputs::default())));
     assert!(invalid(report::scatter3d(
         p("a.png"),
         "T",
         &points,
         Some((&[1.0, 0.0], "D", (1.0, 0.0))),
         &options
-    )));
+    , &Outputs::default())));
     assert!(invalid(report::scatter3d(
         p("a.png"),
         "T",
         &points,
         Some((&[1.0, f64::INFINITY], "D", (0.0, 1.0))),
         &options
-    )));
+    , &Outputs::default())));
     let figure = FigureOptions::default();
     assert!(invalid(report::heatmap_section(
         p("b.png"),
@@ -740,7 +763,7 @@ fn malformed_inputs_are_errors() {
         0.0,
         ("D", (0.0, 1.0)),
         &figure
-    )));
+    , &Outputs::default())));
     assert!(invalid(report::heatmap_section(
         p("b.png"),
         "T",
@@ -749,7 +772,7 @@ fn malformed_inputs_are_errors() {
         1.0,
         ("D", (0.0, 1.0)),
         &figure
-    )));
+    , &Outputs::default())));
     assert!(invalid(report::paths3d(
         p("c.png"),
         "T",
@@ -758,7 +781,7 @@ fn malformed_inputs_are_errors() {
         [f64::NAN; 3],
         [1.0; 3],
         &PathsOptions::default()
-    )));
+    , &Outputs::default())));
     assert!(invalid(report::paths3d(
         p("c.png"),
         "T",
@@ -767,7 +790,7 @@ fn malformed_inputs_are_errors() {
         [0.0; 3],
         [1.0; 3],
         &PathsOptions::default()
-    )));
+    , &Outputs::default())));
     assert!(invalid(report::series(
         p("d.png"),
         "T",
@@ -775,7 +798,7 @@ fn malformed_inputs_are_errors() {
         "y",
         &[("a", &[(f64::NAN, 1.0)])],
         &SeriesOptions::default()
-    )));
+    , &Outputs::default())));
     let rows = vec!["r".to_string()];
     let cols = vec!["a".to_string(), "b".to_string()];
     assert!(invalid(report::heatmap_table(
@@ -786,7 +809,7 @@ fn malformed_inputs_are_errors() {
         &[vec![1.0]],
         "D",
         &TableOptions::default()
-    )));
+    , &Outputs::default())));
     assert!(invalid(report::heatmap_table(
         p("e.png"),
         "T",
@@ -795,7 +818,7 @@ fn malformed_inputs_are_errors() {
         &[vec![1.0, f64::INFINITY]],
         "D",
         &TableOptions::default()
-    )));
+    , &Outputs::default())));
     // Size and path checks.
     let tiny = ScatterOptions {
         figure: FigureOptions {
@@ -806,15 +829,15 @@ fn malformed_inputs_are_errors() {
         ..ScatterOptions::default()
     };
     assert!(matches!(
-        report::scatter3d(p("a.png"), "T", &points, None, &tiny),
+        report::scatter3d(p("a.png"), "T", &points, None, &tiny, &Outputs::default()),
         Err(ReportError::InvalidSize { .. })
     ));
     assert!(matches!(
-        report::scatter3d(p("a.jpg"), "T", &points, None, &options),
+        report::scatter3d(p("a.jpg"), "T", &points, None, &options, &Outputs::default()),
         Err(ReportError::NotPng { .. })
     ));
     assert!(matches!(
-        report::scatter3d(out.path(), "T", &points, None, &options),
+        report::scatter3d(out.path(), "T", &points, None, &options, &Outputs::default()),
         Err(ReportError::NotPng { .. })
     ));
     assert!(entries(out.path()).is_empty());
@@ -834,6 +857,7 @@ fn all_nan_table_is_a_blank_but_valid_figure() {
         &[vec![f64::NAN, f64::NAN]],
         "D",
         &TableOptions::default(),
+        &Outputs::default(),
     )
     .unwrap();
     let image = read_image(&path);
@@ -882,6 +906,7 @@ fn extreme_sizes_and_font_scales_within_the_limits_are_drawn() {
                     &points,
                     Some((&values, "D", (0.0, 1.0))),
                     &scatter,
+                    &Outputs::default(),
                 ),
             ),
             (
@@ -894,6 +919,7 @@ fn extreme_sizes_and_font_scales_within_the_limits_are_drawn() {
                     1.0,
                     ("D", (0.0, 1.0)),
                     &figure,
+                    &Outputs::default(),
                 ),
             ),
             (
@@ -906,15 +932,16 @@ fn extreme_sizes_and_font_scales_within_the_limits_are_drawn() {
                     points[0],
                     points[4],
                     &paths,
+                    &Outputs::default(),
                 ),
             ),
             (
                 name("series"),
-                report::series(name("series"), "T", "x", "y", &[("a", &line)], &series_options),
+                report::series(name("series"), "T", "x", "y", &[("a", &line)], &series_options, &Outputs::default()),
             ),
             (
                 name("table"),
-                report::heatmap_table(name("table"), "T", &rows, &cols, &table, "D", &table_options),
+                report::heatmap_table(name("table"), "T", &rows, &cols, &table, "D", &table_options, &Outputs::default()),
             ),
         ];
         assert!((report::MIN_SIDE..=report::MAX_SIDE).contains(&width));
@@ -951,6 +978,7 @@ fn paths3d_framing_is_optional() {
             route[0],
             route[5],
             &options,
+            &Outputs::default(),
         )
     };
     draw(&framed, true).unwrap();

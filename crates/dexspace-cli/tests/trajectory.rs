@@ -14,6 +14,7 @@ use dexspace::dexterity::DexterityMap;
 use dexspace::fault;
 use dexspace::ik::{IkOptions, IkSolver};
 use dexspace::io::mapfile;
+use dexspace::io::policy::Outputs;
 use dexspace::kinematics::tool_pose;
 use dexspace::math::{Pose, Real, Rotation3, Vector3, euler_zyx, pose, rot_x, rot_z, rotation_distance};
 use dexspace::model::{JointLimits, Model, ModelSpec, builtin};
@@ -731,7 +732,7 @@ fn cli_rejects_a_map_built_for_another_model() {
         .collect();
     let forged = DexterityMap::from_parts(header, small.map.stats().clone(), cells).unwrap();
     let path = small.dir.join("forged.dexmap");
-    mapfile::save(&forged, Path::new(&path)).unwrap();
+    mapfile::save(&forged, Path::new(&path), &Outputs::default()).unwrap();
     let (start, goal) = dexterous_pair(&small.map);
     rejects(
         &[

@@ -3,6 +3,7 @@
 use anyhow::{Context, Result, anyhow, bail};
 use dexspace::fault::{self, LockedJoint};
 use dexspace::grid::VoxelSize;
+use dexspace::io::policy::Outputs;
 use dexspace::model::{JointKind, Model};
 use std::path::PathBuf;
 
@@ -46,6 +47,14 @@ impl RobotArgs {
             Model::load(&self.robot)?
         };
         Ok(model)
+    }
+
+    /// Protects the robot file `--robot` names (none for a built-in robot) from
+    /// this command's outputs.
+    pub(crate) fn protect(&self, outputs: &Outputs) {
+        if let Some(file) = Model::file_of(&self.robot) {
+            outputs.protect(file);
+        }
     }
 
     /// The robot with its `--lock`s applied.
@@ -185,8 +194,8 @@ pub(crate) fn parse_numbers<const N: usize>(text: &str, what: &str) -> Result<[f
 
 /// An output path checked by the output policy before any expensive work: its
 /// folder exists and takes files, and it is not a directory, an input of this
-/// command or a file of another kind (see `dexspace::io::policy::check_path`).
-pub(crate) fn output_path(path: &std::path::Path, what: &str) -> Result<PathBuf> {
-    dexspace::io::policy::check_path(path).with_context(|| what.to_string())?;
+/// command or a file of another kind (see `dexspace::io::policy::Outputs::check_path`).
+pub(crate) fn output_path(path: &std::path::Path, what: &str, outputs: &Outputs) -> Result<PathBuf> {
+    outputs.check_path(path).with_context(|| what.to_string())?;
     Ok(path.to_path_buf())
 }

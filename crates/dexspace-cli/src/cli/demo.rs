@@ -7,7 +7,7 @@ use anyhow::{Context, Result, bail};
 use dexspace::attitude::AttitudeSet;
 use dexspace::dexterity::{DexterityMap, MapEffort, MapSettings};
 use dexspace::fault;
-use dexspace::io::policy;
+use dexspace::io::policy::{OutputSet, Outputs, Sink};
 use dexspace::model::Model;
 use dexspace::planner::{self, CostModel, Plan, SearchOptions};
 use dexspace::report::demo::{
@@ -80,16 +80,18 @@ fn paper_settings(samples: usize, seed: u64) -> MapSettings {
     }
 }
 
-/// Loads or builds the map of `model` at `path`, with its summary.
+/// Loads or builds the map of `model` at `path` (a cache, written at once by
+/// `outputs`), with its summary.
 fn get_map(
     model: &Model,
     settings: &MapSettings,
     path: &Path,
     quiet: bool,
     name: &str,
+    outputs: &Outputs,
 ) -> Result<(DexterityMap, MapSummary)> {
     let t = Instant::now();
-    let (map, reused) = load_or_build(model, settings, path, quiet)?;
+    let (map, reused) = load_or_build(model, settings, path, quiet, outputs)?;
     let secs = t.elapsed().as_secs_f64();
     stage(
         quiet,
@@ -130,7 +132,7 @@ fn dexterity_series(plan: &Plan) -> Vec<(f64, f64)> {
 }
 
 impl DemoCmd {
-    pub(crate) fn run(self) -> Result<ExitCode> {
+    pub(crate) fn run(self, outputs: &Outputs) -> Result<ExitCode> {
         let started = Instant::now();
         if self.samples == 0 {
             bail!("--samples 0: need at least one Monte Carlo sample");
@@ -145,7 +147,7 @@ impl DemoCmd {
         let dir = &self.out;
         // Every file of the demo is staged and put in place together at the end: a
         // demo that fails part way leaves the old outputs (the maps, caches, excepted).
-        let ((summary, c), _) = policy::staged(|| self.build_outputs(dir, started, &improved_options))?;
+        let ((summary, c), _) = outputs.staged(|set| self.build_outputs(dir, started, &improved_options, set))?;
         outln!(
             "plain    A*: {:.3} m, {} cubes, mean D {:.4}, min D {:.4}",
             c.plain.length,
@@ -169,31 +171,32 @@ impl DemoCmd {
         Ok(ExitCode::SUCCESS)
     }
 
-    /// Computes every part of the demo and writes its files into `dir`.
+    /// Computes every part of the demo and stages its files in `dir` into `set`.
     fn build_outputs(
         &self,
         dir: &Path,
         started: Instant,
         improved_options: &SearchOptions,
+        set: &OutputSet,
     ) -> Result<(DemoSummary, planner::Comparison)> {
         let arm = Model::load("paper-7r")?;
         let settings = paper_settings(self.samples, self.seed);
 
-        let joint4_map = self.joint4_part(&arm, &settings)?;
+        let joint4_map = self.joint4_part(&arm, &settings, set)?;
         // Part 2: joint 6 locked at 149° — path planning, Figs. 10–11.
         stage(self.quiet, "joint 6 locked at 149°: dexterity space, l = 1 m, Δ = 72°");
         let arm_j6 = locked(&arm, 6, 149.0)?;
         let map_path = dir.join("paper_j6_149.dexmap");
-        let (map_j6, joint6_map) = get_map(&arm_j6, &settings, &map_path, self.quiet, "joint 6 map")?;
-        figures::map_figures(dir, &map_j6, &demo_figures("j6_149"))?;
+        let (map_j6, joint6_map) = get_map(&arm_j6, &settings, &map_path, self.quiet, "joint 6 map", set.policy())?;
+        figures::map_figures(dir, &map_j6, &demo_figures("j6_149"), set)?;
         stage(
             self.quiet,
             "planning plain and improved A* from (0, 6, -3) to (0, -3, 1) (Figs. 10–11)",
         );
-        let (p, i) = self.plan_figures(&map_j6, improved_options)?;
+        let (p, i) = self.plan_figures(&map_j6, improved_options, set)?;
         let c = planner::compare(&p, &i);
-        let (trajectory, viewer) = self.follow_part(&arm, &arm_j6, &map_j6, &map_path, (&p, &i))?;
-        let survey = self.survey_part(&arm)?;
+        let (trajectory, viewer) = self.follow_part(&arm, &arm_j6, &map_j6, &map_path, (&p, &i), set)?;
+        let survey = self.survey_part(&arm, set)?;
         let lambda_sweep = lambda_sweep(&map_j6, improved_options)?;
 
         let summary = DemoSummary {
@@ -219,32 +222,37 @@ impl DemoCmd {
         // Through a `Value` so the keys come out sorted, as they always have.
         let json = serde_json::to_value(&summary).context("summary.json")?;
         let json = serde_json::to_string_pretty(&json).context("summary.json")?;
-        dexspace::io::write_atomic(&dir.join("summary.json"), |w| w.write_all(json.as_bytes()))?;
+        set.write_atomic(&dir.join("summary.json"), |w| w.write_all(json.as_bytes()))?;
         let report_text = markdown::demo(&summary);
-        dexspace::io::write_atomic(&dir.join("report.md"), |w| w.write_all(report_text.as_bytes()))?;
+        set.write_atomic(&dir.join("report.md"), |w| w.write_all(report_text.as_bytes()))?;
         Ok((summary, c))
     }
 
     /// Part 1: joint 4 locked at 75° — the degraded workspace and its dexterity space (Figs. 5–9).
-    fn joint4_part(&self, arm: &Model, settings: &MapSettings) -> Result<MapSummary> {
+    fn joint4_part(&self, arm: &Model, settings: &MapSettings, set: &OutputSet) -> Result<MapSummary> {
         let dir = &self.out;
         stage(self.quiet, "joint 4 locked at 75°: degraded workspace (Fig. 5)");
         let arm_j4 = locked(arm, 4, 75.0)?;
         let cloud = dexspace::workspace::sample(&arm_j4, WORKSPACE_SAMPLES, self.seed)?;
         let cloud_points: Vec<[f64; 3]> = cloud.positions.iter().map(|p| [p.x, p.y, p.z]).collect();
-        figures::workspace_figure(&dir.join("fig5_workspace_j4_75.png"), &arm_j4, &cloud_points)?;
+        figures::workspace_figure(&dir.join("fig5_workspace_j4_75.png"), &arm_j4, &cloud_points, set)?;
         stage(
             self.quiet,
             "joint 4 locked at 75°: dexterity space, l = 1 m, Δ = 72° (Figs. 6–9)",
         );
         let path = dir.join("paper_j4_75.dexmap");
-        let (map_j4, summary) = get_map(&arm_j4, settings, &path, self.quiet, "joint 4 map")?;
-        figures::map_figures(dir, &map_j4, &demo_figures("j4_75"))?;
+        let (map_j4, summary) = get_map(&arm_j4, settings, &path, self.quiet, "joint 4 map", set.policy())?;
+        figures::map_figures(dir, &map_j4, &demo_figures("j4_75"), set)?;
         Ok(summary)
     }
 
     /// Plain and improved A* on the joint-6 map, their CSVs and Figs. 10–11.
-    fn plan_figures(&self, map_j6: &DexterityMap, improved_options: &SearchOptions) -> Result<(Plan, Plan)> {
+    fn plan_figures(
+        &self,
+        map_j6: &DexterityMap,
+        improved_options: &SearchOptions,
+        set: &OutputSet,
+    ) -> Result<(Plan, Plan)> {
         let dir = &self.out;
         let plain = run_search(map_j6, None, START, GOAL, &SearchOptions::plain())?;
         let improved = run_search(map_j6, None, START, GOAL, improved_options)?;
@@ -255,8 +263,8 @@ impl DemoCmd {
                 improved.plan().is_some()
             );
         };
-        write_plan_csv(&dir.join("plan_plain.csv"), p)?;
-        write_plan_csv(&dir.join("plan_improved.csv"), i)?;
+        write_plan_csv(&dir.join("plan_plain.csv"), p, set)?;
+        write_plan_csv(&dir.join("plan_improved.csv"), i, set)?;
         let (bg_points, bg_values): (Vec<[f64; 3]>, Vec<f64>) = map_j6.points().unzip();
         report::paths3d(
             dir.join("fig10_paths.png"),
@@ -269,6 +277,7 @@ impl DemoCmd {
             START,
             GOAL,
             &PathsOptions::default(),
+            set,
         )?;
         let (sp, si) = (dexterity_series(p), dexterity_series(i));
         report::series(
@@ -281,6 +290,7 @@ impl DemoCmd {
                 y_range: Some((0.0, 1.0)),
                 ..SeriesOptions::default()
             },
+            set,
         )?;
         Ok((p.clone(), i.clone()))
     }
@@ -294,6 +304,7 @@ impl DemoCmd {
         map_j6: &DexterityMap,
         map_path: &Path,
         (p, i): (&Plan, &Plan),
+        set: &OutputSet,
     ) -> Result<(TrajectorySummary, String)> {
         let dir = &self.out;
         stage(
@@ -311,8 +322,8 @@ impl DemoCmd {
             &follow_options,
         )?;
         if !best.samples.is_empty() {
-            super::follow::write_trajectory(&dir.join("trajectory_improved.csv"), arm_j6, &best)?;
-            super::follow::plot_joints(&dir.join("fig12_joint_angles.png"), arm_j6, &best)?;
+            super::follow::write_trajectory(&dir.join("trajectory_improved.csv"), arm_j6, &best, set)?;
+            super::follow::plot_joints(&dir.join("fig12_joint_angles.png"), arm_j6, &best, set)?;
         }
         // The interactive 3D view of the map, both plans and the arm along the trajectory.
         let drawn = (!best.samples.is_empty())
@@ -329,7 +340,7 @@ impl DemoCmd {
                 .to_vec(),
             trajectory: drawn,
         };
-        view::write_html(&dir.join(VIEWER_FILE), &input)?;
+        view::write_html(&dir.join(VIEWER_FILE), &input, set)?;
         let attitudes = map_j6.attitudes();
         let everywhere =
             (0..map_j6.attitude_count()).filter(|&a| i.keys.iter().all(|k| map_j6.reached(*k, a) == Some(true)));
@@ -346,7 +357,7 @@ impl DemoCmd {
     }
 
     /// Beyond the paper: what every single-joint failure costs paper-7r.
-    fn survey_part(&self, arm: &Model) -> Result<SurveySummary> {
+    fn survey_part(&self, arm: &Model, set: &OutputSet) -> Result<SurveySummary> {
         stage(
             self.quiet,
             "fault-tolerance survey of paper-7r (7 joints × 4 lock angles, l = 2 m, 64 attitudes)",
@@ -361,7 +372,7 @@ impl DemoCmd {
         let t = Instant::now();
         let survey = dexspace::survey::survey(arm, &survey_settings, &super::survey::CaseLines::new(self.quiet))?;
         let seconds = t.elapsed().as_secs_f64();
-        super::survey::write_outputs(&self.out, &survey)?;
+        super::survey::write_outputs(&self.out, &survey, set)?;
         Ok(SurveySummary::new(survey, seconds))
     }
 }

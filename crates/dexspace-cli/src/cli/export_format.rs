@@ -3,6 +3,7 @@
 use anyhow::Result;
 use dexspace::dexterity::DexterityMap;
 use dexspace::io::h5;
+use dexspace::io::policy::Outputs;
 use std::path::Path;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -22,13 +23,14 @@ pub struct FormatArg {
 }
 
 impl FormatArg {
-    /// Writes `map` when the format is not a table; `Ok(false)` leaves it to the caller.
-    pub fn write_other(&self, map: &DexterityMap, out: &Path) -> Result<bool> {
+    /// Writes `map` to `out` by `outputs` when the format is not a table; `Ok(false)`
+    /// leaves it to the caller.
+    pub fn write_other(&self, map: &DexterityMap, out: &Path, outputs: &Outputs) -> Result<bool> {
         match self.format {
             ExportFormat::Table => Ok(false),
             ExportFormat::Reuleaux => {
                 let set = map.attitudes();
-                let counts = h5::write_reuleaux(out, map, set.rotations())?;
+                let counts = h5::write_reuleaux(out, map, set.rotations(), outputs)?;
                 outln!(
                     "wrote {} spheres and {} poses (Reuleaux HDF5 layout) to {}",
                     counts.spheres,

@@ -8,6 +8,7 @@
 use anyhow::{Context, Result, bail};
 use clap::ValueEnum;
 use dexspace::dexterity::DexterityMap;
+use dexspace::io::policy::Sink;
 use dexspace::model::Model;
 use dexspace::planner::Plan;
 use dexspace::report::{self, PathsOptions, PlaneFigure, PlanePath, RGBColor, ScatterOptions, SeriesOptions};
@@ -129,13 +130,13 @@ pub(crate) fn create_dir(dir: &Path, flag: &str) -> Result<()> {
 }
 
 /// Fig. 5: the degraded workspace as a 3D scatter.
-pub(crate) fn workspace_figure(path: &Path, model: &Model, points: &[[f64; 3]]) -> Result<()> {
+pub(crate) fn workspace_figure(path: &Path, model: &Model, points: &[[f64; 3]], out: &impl Sink) -> Result<()> {
     let title = format!(
         "Degraded workspace of {} ({})",
         model.name(),
         dexspace::fault::describe_locks(model)
     );
-    report::scatter3d(path, &title, points, None, &ScatterOptions::default())?;
+    report::scatter3d(path, &title, points, None, &ScatterOptions::default(), out)?;
     Ok(())
 }
 
@@ -168,7 +169,12 @@ fn plane_axes(axis: usize) -> [&'static str; 2] {
 
 /// Figs. 6–9: the dexterity space in 3D and its sections. Returns the files written.
 /// An explicitly asked-for section that holds no cube is an error naming the map's extent.
-pub(crate) fn map_figures(dir: &Path, map: &DexterityMap, figures: &MapFigures) -> Result<Vec<PathBuf>> {
+pub(crate) fn map_figures(
+    dir: &Path,
+    map: &DexterityMap,
+    figures: &MapFigures,
+    out: &impl Sink,
+) -> Result<Vec<PathBuf>> {
     let caption = dexspace::fault::describe(&map.header().locks);
     let range = figures.colour.of(map);
     let (points, values): (Vec<[f64; 3]>, Vec<f64>) = map.points().unzip();
@@ -186,6 +192,7 @@ pub(crate) fn map_figures(dir: &Path, map: &DexterityMap, figures: &MapFigures) 
         &points,
         Some((&values, D_LABEL, range)),
         &ScatterOptions::default(),
+        out,
     )?;
     written.push(p);
     let asked = !figures.sections.is_empty();
@@ -219,6 +226,7 @@ pub(crate) fn map_figures(dir: &Path, map: &DexterityMap, figures: &MapFigures) 
             map.voxel(),
             (D_LABEL, range),
             &Default::default(),
+            out,
         )?;
         written.push(p);
     }
@@ -250,6 +258,7 @@ pub(crate) fn plan_figures(
     plans: &[LabelledPlan],
     ends: ([f64; 3], [f64; 3]),
     colour: ColourRange,
+    out: &impl Sink,
 ) -> Result<Vec<PathBuf>> {
     let range = colour.of(map);
     let (start, goal) = ends;
@@ -262,7 +271,7 @@ pub(crate) fn plan_figures(
         dexspace::fault::describe(&map.header().locks)
     );
     match report::common_plane(&nodes, PLANE_TOLERANCE_VOXELS * map.voxel()) {
-        Some((axis, value)) => plane_paths(&fig10, map, &title, plans, ends, (axis, value), range)?,
+        Some((axis, value)) => plane_paths(&fig10, map, &title, plans, ends, (axis, value), range, out)?,
         None => {
             let (bg_points, bg_values): (Vec<[f64; 3]>, Vec<f64>) = map.points().unzip();
             let paths: Vec<(&str, &[[f64; 3]], RGBColor)> =
@@ -279,6 +288,7 @@ pub(crate) fn plan_figures(
                     path_values: plans.iter().map(|p| p.plan.dexterity.clone()).collect(),
                     ..PathsOptions::default()
                 },
+                out,
             )?;
         }
     }
@@ -305,6 +315,7 @@ pub(crate) fn plan_figures(
             colors: plans.iter().map(|p| p.color).collect(),
             ..SeriesOptions::default()
         },
+        out,
     )?;
     Ok(vec![fig10, fig11])
 }
@@ -318,6 +329,7 @@ fn plane_paths(
     (start, goal): ([f64; 3], [f64; 3]),
     (axis, value): (usize, f64),
     range: (f64, f64),
+    out: &impl Sink,
 ) -> Result<()> {
     let project = |p: &[f64; 3]| {
         let others: Vec<f64> = (0..3).filter(|&a| a != axis).map(|a| p[a]).collect();
@@ -359,6 +371,7 @@ fn plane_paths(
             colorbar: (D_LABEL, range),
         },
         &Default::default(),
+        out,
     )?;
     Ok(())
 }
@@ -370,8 +383,9 @@ pub(crate) fn series_figure(
     xlabel: &str,
     ylabel: &str,
     series: &[(&str, &[(f64, f64)])],
+    out: &impl Sink,
 ) -> Result<()> {
-    report::series(path, title, xlabel, ylabel, series, &SeriesOptions::default())?;
+    report::series(path, title, xlabel, ylabel, series, &SeriesOptions::default(), out)?;
     Ok(())
 }
 

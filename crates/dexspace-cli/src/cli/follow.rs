@@ -6,7 +6,7 @@ use super::plan::{KArg, PlannerArgs};
 use anyhow::{Context, Result, bail};
 use dexspace::dexterity::DexterityMap;
 use dexspace::ik::TaskMask;
-use dexspace::io::policy::{self, OutputKind};
+use dexspace::io::policy::{OutputKind, Outputs, Sink};
 use dexspace::io::{export, mapfile, plan_csv};
 use dexspace::math::{Rotation3, euler_zyx, euler_zyx_from_rotation};
 use dexspace::model::{JointKind, Model};
@@ -102,9 +102,13 @@ fn parse_attitude(text: &str) -> Result<AttitudeArg> {
 }
 
 /// The robot the map was built for: loaded by name (or `--robot`), the header's locks
-/// re-applied, and its fingerprint checked against the header.
-pub(crate) fn map_model(map: &DexterityMap, map_path: &Path, robot: Option<&str>) -> Result<Model> {
+/// re-applied, and its fingerprint checked against the header. Its file, if it has
+/// one, is protected from `outputs`.
+pub(crate) fn map_model(map: &DexterityMap, map_path: &Path, robot: Option<&str>, outputs: &Outputs) -> Result<Model> {
     let name = robot.unwrap_or(map.robot());
+    if let Some(file) = Model::file_of(name) {
+        outputs.protect(file);
+    }
     let healthy = Model::load(name).with_context(|| {
         format!(
             "map `{}` was built for robot `{}`{}",
@@ -184,7 +188,11 @@ impl FollowCmd {
         Ok(mask)
     }
 
-    pub(crate) fn run(self) -> Result<ExitCode> {
+    pub(crate) fn run(self, outputs: &Outputs) -> Result<ExitCode> {
+        outputs.protect(&self.map);
+        if let Some(plan) = &self.plan {
+            outputs.protect(plan);
+        }
         if self.plan.is_none() && (self.start.is_none() || self.goal.is_none()) {
             bail!("give --plan FILE or both --start and --goal");
         }
@@ -196,14 +204,14 @@ impl FollowCmd {
             );
         }
         if let Some(o) = &self.out {
-            output_path(o, "--out")?;
+            output_path(o, "--out", outputs)?;
             trajectory_kind(o)?;
         }
         if let Some(p) = &self.plot {
-            output_path(p, "--plot")?;
+            output_path(p, "--plot", outputs)?;
         }
         let map = mapfile::load(&self.map)?;
-        let model = map_model(&map, &self.map, self.robot.as_deref())?;
+        let model = map_model(&map, &self.map, self.robot.as_deref(), outputs)?;
         options.ik.mask = self.tracked_task(&map, &model)?;
         let waypoints = match (&self.plan, &self.start, &self.goal) {
             (Some(plan), _, _) => read_plan(plan, &map)?,
@@ -239,13 +247,13 @@ impl FollowCmd {
         let result = trajectory::follow(&model, &waypoints, policy, &options)?;
         let timing = trajectory::time_samples(&model, &result.samples, &limits)?;
         // The trajectory and its figure land together or not at all.
-        let (plotted, _) = dexspace::io::policy::staged(|| -> Result<bool> {
+        let (plotted, _) = outputs.staged(|set| -> Result<bool> {
             if let Some(out) = &self.out {
-                write_timed_trajectory(out, &model, &result, &timing)?;
+                write_timed_trajectory(out, &model, &result, &timing, set)?;
             }
             Ok(match &self.plot {
                 Some(plot) if !result.samples.is_empty() => {
-                    plot_joints(plot, &model, &result)?;
+                    plot_joints(plot, &model, &result, set)?;
                     true
                 }
                 _ => false,
@@ -502,23 +510,29 @@ fn trajectory_kind(path: &Path) -> Result<TrajectoryFile> {
 }
 
 /// Writes a trajectory timed with the default limits of `model` (see [`write_timed_trajectory`]).
-pub(crate) fn write_trajectory(path: &Path, model: &Model, result: &FollowResult) -> Result<()> {
+pub(crate) fn write_trajectory(path: &Path, model: &Model, result: &FollowResult, out: &impl Sink) -> Result<()> {
     let timing = trajectory::time_samples(model, &result.samples, &JointRateLimits::of_model(model, None, None))?;
-    write_timed_trajectory(path, model, result, &timing)
+    write_timed_trajectory(path, model, result, &timing, out)
 }
 
-/// Writes a trajectory by the output policy: the table (`.csv`, `.npy`) or the ROS
+/// Writes a trajectory to `out`: the table (`.csv`, `.npy`) or the ROS
 /// `JointTrajectory` (`.json`), every joint of the robot file.
-pub(crate) fn write_timed_trajectory(path: &Path, model: &Model, result: &FollowResult, timing: &Timing) -> Result<()> {
+pub(crate) fn write_timed_trajectory(
+    path: &Path,
+    model: &Model,
+    result: &FollowResult,
+    timing: &Timing,
+    out: &impl Sink,
+) -> Result<()> {
     match trajectory_kind(path)? {
         TrajectoryFile::Table => {
             let columns = trajectory::export::table_columns(model);
             let columns: Vec<&str> = columns.iter().map(String::as_str).collect();
-            export::write_table(path, &columns, &trajectory::export::table_rows(model, result, timing))?;
+            export::write_table(path, &columns, &trajectory::export::table_rows(model, result, timing), out)?;
         }
         TrajectoryFile::RosJson => {
             let message = trajectory::export::ros_joint_trajectory(model, result, timing);
-            policy::write(path, OutputKind::Json, |w| {
+            out.write(path, OutputKind::Json, |w| {
                 serde_json::to_writer_pretty(&mut *w, &message)?;
                 writeln!(w)
             })?;
@@ -529,7 +543,7 @@ pub(crate) fn write_timed_trajectory(path: &Path, model: &Model, result: &Follow
 
 /// Every joint of the robot file along the path, named as in the file (`6 j6
 /// (locked) [deg]`): a locked joint is the flat line at its lock value.
-pub(crate) fn plot_joints(path: &Path, model: &Model, result: &FollowResult) -> Result<()> {
+pub(crate) fn plot_joints(path: &Path, model: &Model, result: &FollowResult, out: &impl Sink) -> Result<()> {
     let full: Vec<Vec<f64>> = result.samples.iter().map(|s| model.full_configuration(&s.q)).collect();
     let series: Vec<(String, Vec<(f64, f64)>)> = model
         .source_joints()
@@ -558,5 +572,5 @@ pub(crate) fn plot_joints(path: &Path, model: &Model, result: &FollowResult) -> 
     } else {
         "joint angle [deg]"
     };
-    super::figures::series_figure(path, &title, "arc length s [m]", ylabel, &refs)
+    super::figures::series_figure(path, &title, "arc length s [m]", ylabel, &refs, out)
 }

@@ -8,7 +8,8 @@ use dexspace::attitude::{AttitudeSet, Task};
 use dexspace::dexterity::{self, DexterityMap, MapEffort, MapSettings, WorkspaceMode, checkpoint};
 use dexspace::grid::VoxelSize;
 use dexspace::ik::IkMethod;
-use dexspace::io::{export, mapfile, policy};
+use dexspace::io::policy::{Outputs, Sink};
+use dexspace::io::{export, mapfile};
 use dexspace::model::Model;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -190,29 +191,30 @@ pub(crate) struct WorkspaceCmd {
 }
 
 impl WorkspaceCmd {
-    pub(crate) fn run(self) -> Result<ExitCode> {
+    pub(crate) fn run(self, outputs: &Outputs) -> Result<ExitCode> {
+        self.robot.protect(outputs);
         let model = self.robot.load()?;
         if self.samples == 0 {
             bail!("--samples 0: need at least one Monte Carlo sample");
         }
         if let Some(o) = &self.out {
-            output_path(o, "--out")?;
+            output_path(o, "--out", outputs)?;
             if self.json && export::is_stdout(o) {
                 bail!("--out - writes the points to stdout; it cannot be combined with --json");
             }
         }
         if let Some(p) = &self.plot {
-            output_path(p, "--plot")?;
+            output_path(p, "--plot", outputs)?;
         }
         let samples = dexspace::workspace::sample(&model, self.samples, self.seed)?;
         let rows: Vec<Vec<f64>> = samples.positions.iter().map(|p| vec![p.x, p.y, p.z]).collect();
-        policy::staged(|| -> Result<()> {
+        outputs.staged(|set| -> Result<()> {
             if let Some(out) = &self.out {
-                export::write_table(out, &["x", "y", "z"], &rows)?;
+                export::write_table(out, &["x", "y", "z"], &rows, set)?;
             }
             if let Some(plot) = &self.plot {
                 let pts: Vec<[f64; 3]> = samples.positions.iter().map(|p| [p.x, p.y, p.z]).collect();
-                super::figures::workspace_figure(plot, &model, &pts)?;
+                super::figures::workspace_figure(plot, &model, &pts, set)?;
             }
             Ok(())
         })?;
@@ -264,13 +266,15 @@ struct WorkspaceSummary {
     bounds_max: [f64; 3],
 }
 
-/// Loads a map whose header matches `model` + `settings`, or builds and saves one.
-/// Returns the map and whether it was reused.
+/// Loads a map whose header matches `model` + `settings`, or builds and saves one
+/// at once by `outputs` (a cache: not staged with a command's other outputs, and
+/// not protected, so a rebuild replaces it). Returns the map and whether it was reused.
 pub(crate) fn load_or_build(
     model: &Model,
     settings: &MapSettings,
     path: &Path,
     quiet: bool,
+    outputs: &Outputs,
 ) -> Result<(DexterityMap, bool)> {
     let expected = dexterity::MapHeader::expected(model, settings);
     if path.exists() {
@@ -280,15 +284,14 @@ pub(crate) fn load_or_build(
                 path.display()
             );
         }
-        if let Ok(map) = mapfile::load_replaceable(path)
+        if let Ok(map) = mapfile::load(path)
             && map.header().same_settings(&expected)
         {
             return Ok((map, true));
         }
     }
     let map = dexterity::build(model, settings, &Bar::new(quiet))?;
-    // A cache: in place at once, even inside a command's staged outputs.
-    policy::unstaged(|| mapfile::save(&map, path))?;
+    mapfile::save(&map, path, outputs)?;
     Ok((map, false))
 }
 
@@ -392,10 +395,11 @@ pub(crate) fn timed_build(model: &Model, settings: &MapSettings, quiet: bool) ->
 }
 
 impl MapCmd {
-    pub(crate) fn run(self) -> Result<ExitCode> {
+    pub(crate) fn run(self, outputs: &Outputs) -> Result<ExitCode> {
+        self.robot.protect(outputs);
         let model = self.robot.load()?;
         let settings = self.map.settings_for(&model)?;
-        output_path(&self.out, "--out")?;
+        output_path(&self.out, "--out", outputs)?;
         let warnings: Vec<String> = task_warning(&model, settings.attitudes.task()).into_iter().collect();
         for w in &warnings {
             eprintln!("warning: {w}");
@@ -410,19 +414,19 @@ impl MapCmd {
             let started = Instant::now();
             let share = shard.unwrap_or(dexspace::shard::Shard::WHOLE);
             let bar = Bar::new(self.quiet);
-            let map = checkpoint::build_share(&model, &settings, share, self.checkpoint.as_deref(), &bar)?;
+            let map = checkpoint::build_share(&model, &settings, share, self.checkpoint.as_deref(), &bar, outputs)?;
             (map, started.elapsed().as_secs_f64())
         };
         if let Some(shard) = shard {
-            return super::shard::save_map_shard(&map, shard, &self.out, seconds, self.json);
+            return super::shard::save_map_shard(&map, shard, &self.out, seconds, self.json, outputs);
         }
         // The map and its figures land together or not at all.
-        policy::staged(|| -> Result<()> {
-            mapfile::save(&map, &self.out)?;
+        outputs.staged(|set| -> Result<()> {
+            mapfile::save(&map, &self.out, set)?;
             if let Some(dir) = &self.plot {
                 super::figures::create_dir(dir, "--plot")?;
                 let stem = super::figures::stem_of(&self.out);
-                super::figures::map_figures(dir, &map, &self.figures.for_map(&stem))?;
+                super::figures::map_figures(dir, &map, &self.figures.for_map(&stem), set)?;
             }
             Ok(())
         })?;
@@ -510,14 +514,15 @@ pub(crate) struct ExportCmd {
 }
 
 impl ExportCmd {
-    pub(crate) fn run(self) -> Result<ExitCode> {
+    pub(crate) fn run(self, outputs: &Outputs) -> Result<ExitCode> {
+        outputs.protect(&self.map);
         let map = mapfile::load(&self.map)?;
-        output_path(&self.out, "--out")?;
-        if self.format.write_other(&map, &self.out)? {
+        output_path(&self.out, "--out", outputs)?;
+        if self.format.write_other(&map, &self.out, outputs)? {
             return Ok(ExitCode::SUCCESS);
         }
         let rows: Vec<Vec<f64>> = map.points().map(|(p, d)| vec![p[0], p[1], p[2], d]).collect();
-        export::write_table(&self.out, &["x", "y", "z", "D"], &rows)?;
+        export::write_table(&self.out, &["x", "y", "z", "D"], &rows, outputs)?;
         // `--out -`: the table is the output; a note on stdout would corrupt it.
         if !export::is_stdout(&self.out) {
             outln!("wrote {} rows to {}", rows.len(), self.out.display());
@@ -540,12 +545,13 @@ pub(crate) struct PlotCmd {
 }
 
 impl PlotCmd {
-    pub(crate) fn run(self) -> Result<ExitCode> {
+    pub(crate) fn run(self, outputs: &Outputs) -> Result<ExitCode> {
+        outputs.protect(&self.map);
         let map = mapfile::load(&self.map)?;
         super::figures::create_dir(&self.out, "--out")?;
         let stem = super::figures::stem_of(&self.map);
         let figures = self.figures.for_map(&stem);
-        let (written, _) = policy::staged(|| super::figures::map_figures(&self.out, &map, &figures))?;
+        let (written, _) = outputs.staged(|set| super::figures::map_figures(&self.out, &map, &figures, set))?;
         let (low, high) = figures.colour.of(&map);
         outln!(
             "colour range of D: {low} to {high} ({})",

@@ -4,6 +4,7 @@
 use anyhow::{Result, bail};
 use dexspace::dexterity::shard::{self, MapShard};
 use dexspace::io::mapfile;
+use dexspace::io::policy::Outputs;
 use dexspace::survey;
 use serde_json::json;
 use std::path::PathBuf;
@@ -24,10 +25,10 @@ pub(crate) struct MergeCmd {
 }
 
 impl MergeCmd {
-    pub(crate) fn run(self) -> Result<ExitCode> {
+    pub(crate) fn run(self, outputs: &Outputs) -> Result<ExitCode> {
         let dirs = self.parts.iter().filter(|p| p.is_dir()).count();
         if dirs == self.parts.len() {
-            return self.merge_survey();
+            return self.merge_survey(outputs);
         }
         if let Some(missing) = self.parts.iter().find(|p| !p.exists()) {
             bail!("{}: no such part", missing.display());
@@ -35,18 +36,19 @@ impl MergeCmd {
         if dirs > 0 {
             bail!("PART: give either map shard files or survey part folders, not both");
         }
-        self.merge_maps()
+        self.merge_maps(outputs)
     }
 
-    fn merge_maps(&self) -> Result<ExitCode> {
-        super::args::output_path(&self.out, "--out")?;
+    fn merge_maps(&self, outputs: &Outputs) -> Result<ExitCode> {
+        self.parts.iter().for_each(|p| outputs.protect(p));
+        super::args::output_path(&self.out, "--out", outputs)?;
         let started = std::time::Instant::now();
         let mut parts = Vec::with_capacity(self.parts.len());
         for path in &self.parts {
             parts.push((path.clone(), MapShard::load(path)?));
         }
         let map = shard::merge(&parts)?;
-        mapfile::save(&map, &self.out)?;
+        mapfile::save(&map, &self.out, outputs)?;
         let seconds = started.elapsed().as_secs_f64();
         if self.json {
             let mut value = serde_json::to_value(super::map::MapSummary::new(&map, seconds))?;
@@ -66,7 +68,8 @@ impl MergeCmd {
         Ok(ExitCode::SUCCESS)
     }
 
-    fn merge_survey(&self) -> Result<ExitCode> {
+    fn merge_survey(&self, outputs: &Outputs) -> Result<ExitCode> {
+        self.parts.iter().for_each(|dir| outputs.protect(survey::part::part_path(dir)));
         if self.out.exists() && !self.out.is_dir() {
             bail!(
                 "--out `{}`: not a directory (survey parts merge into a folder)",
@@ -76,7 +79,7 @@ impl MergeCmd {
         let result = survey::part::merge(&self.parts)?;
         std::fs::create_dir_all(&self.out)
             .map_err(|e| anyhow::anyhow!("--out `{}`: cannot create the directory: {e}", self.out.display()))?;
-        let files = super::survey::write_outputs(&self.out, &result)?;
+        let files = super::survey::write_outputs(&self.out, &result, outputs)?;
         if self.json {
             let mut value = super::survey::survey_json(&result);
             value["files"] = json!(files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>());

@@ -24,6 +24,7 @@ mod survey;
 mod view;
 
 use anyhow::Result;
+use dexspace::io::policy::{Outputs, Replace};
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
@@ -85,26 +86,28 @@ enum BenchCmd {
 }
 
 /// Runs the parsed command. `Ok(code)` for results (0 success, 1 "no solution"-type
-/// outcomes); `Err` for bad input (exit code 2).
+/// outcomes); `Err` for bad input (exit code 2). Commands that write files get the
+/// run's output policy, built from `--force`; each protects the files it reads.
 pub(crate) fn run(cli: Cli) -> Result<ExitCode> {
-    dexspace::io::policy::set_force(cli.force);
+    let outputs = Outputs::new(if cli.force { Replace::Any } else { Replace::SameKind });
+    let outputs = &outputs;
     match cli.command {
-        Command::Demo(c) => c.run(),
+        Command::Demo(c) => c.run(outputs),
         Command::Robot(c) => c.run(),
         Command::Fk(c) => c.run(),
         Command::Ik(c) => c.run(),
         Command::Bench(BenchCmd::Ik(c)) => c.run(),
         Command::Bench(BenchCmd::Map(c)) => c.run(),
-        Command::Workspace(c) => c.run(),
-        Command::Map(c) => c.run(),
+        Command::Workspace(c) => c.run(outputs),
+        Command::Map(c) => c.run(outputs),
         Command::Query(c) => c.run(),
-        Command::Export(c) => c.run(),
-        Command::Plot(c) => c.run(),
-        Command::Follow(c) => c.run(),
-        Command::Plan(c) => c.run(),
-        Command::Compare(c) => c.run(),
-        Command::Survey(c) => c.run(),
-        Command::View(c) => c.run(),
-        Command::Merge(c) => c.run(),
+        Command::Export(c) => c.run(outputs),
+        Command::Plot(c) => c.run(outputs),
+        Command::Follow(c) => c.run(outputs),
+        Command::Plan(c) => c.run(outputs),
+        Command::Compare(c) => c.run(outputs),
+        Command::Survey(c) => c.run(outputs),
+        Command::View(c) => c.run(outputs),
+        Command::Merge(c) => c.run(outputs),
     }
 }

@@ -7,6 +7,7 @@ use anyhow::{Result, anyhow, bail};
 use clap::ValueEnum;
 use dexspace::attitude::Task;
 use dexspace::dexterity::DexterityMap;
+use dexspace::io::policy::{Outputs, Sink};
 use dexspace::io::{mapfile, plan_csv};
 use dexspace::math::{Vector3, euler_zyx};
 use dexspace::planner::{
@@ -188,8 +189,8 @@ pub(crate) fn plan_json(plan: &Plan) -> serde_json::Value {
     })
 }
 
-pub(crate) fn write_plan_csv(path: &std::path::Path, plan: &Plan) -> Result<()> {
-    Ok(plan_csv::write(path, plan)?)
+pub(crate) fn write_plan_csv(path: &std::path::Path, plan: &Plan, out: &impl Sink) -> Result<()> {
+    Ok(plan_csv::write(path, plan, out)?)
 }
 
 /// Runs one search over the map (optionally attitude-constrained), options fixed.
@@ -271,8 +272,9 @@ pub(crate) struct EndpointArgs {
 }
 
 impl EndpointArgs {
-    /// Loads the map and parses the two points.
-    pub(crate) fn load(&self) -> Result<(DexterityMap, [f64; 3], [f64; 3])> {
+    /// Loads the map (protected from `outputs`) and parses the two points.
+    pub(crate) fn load(&self, outputs: &Outputs) -> Result<(DexterityMap, [f64; 3], [f64; 3])> {
+        outputs.protect(&self.map);
         let map = mapfile::load(&self.map)?;
         let start = parse_numbers::<3>(&self.start, "--start")?;
         let goal = parse_numbers::<3>(&self.goal, "--goal")?;
@@ -310,12 +312,13 @@ impl PlotArgs {
         command: &str,
         plans: &[super::figures::LabelledPlan],
         ends: ([f64; 3], [f64; 3]),
+        out: &impl Sink,
     ) -> Result<Vec<PathBuf>> {
         let Some(dir) = &self.plot else {
             return Ok(Vec::new());
         };
         let stem = super::figures::stem_of(&endpoints.map);
-        super::figures::plan_figures(dir, map, &stem, command, plans, ends, self.colour.range)
+        super::figures::plan_figures(dir, map, &stem, command, plans, ends, self.colour.range, out)
     }
 }
 
@@ -368,11 +371,11 @@ fn planned_json(p: &Planned) -> Result<serde_json::Value> {
 }
 
 impl PlanCmd {
-    pub(crate) fn run(self) -> Result<ExitCode> {
-        let (map, start, goal) = self.endpoints.load()?;
+    pub(crate) fn run(self, outputs: &Outputs) -> Result<ExitCode> {
+        let (map, start, goal) = self.endpoints.load(outputs)?;
         let attitude = self.attitude.as_deref().map(|a| attitude_index(&map, a)).transpose()?;
         if let Some(o) = &self.out {
-            output_path(o, "--out")?;
+            output_path(o, "--out", outputs)?;
         }
         self.plot.prepare()?;
         let constraint = self
@@ -394,7 +397,7 @@ impl PlanCmd {
         };
         let plan = &planned.plan;
         if let Some(o) = &self.out {
-            write_plan_csv(o, plan)?;
+            write_plan_csv(o, plan, outputs)?;
         }
         let label = if planned.options.cost == CostModel::Plain {
             "plain A*"
@@ -407,6 +410,7 @@ impl PlanCmd {
             "plan",
             &[labelled(&planned, label)],
             (start, goal),
+            outputs,
         )?;
         let task = map.header().task;
         if self.json {
@@ -459,8 +463,8 @@ pub(crate) struct CompareCmd {
 }
 
 impl CompareCmd {
-    pub(crate) fn run(self) -> Result<ExitCode> {
-        let (map, start, goal) = self.endpoints.load()?;
+    pub(crate) fn run(self, outputs: &Outputs) -> Result<ExitCode> {
+        let (map, start, goal) = self.endpoints.load(outputs)?;
         if self.planner.cost == CostArg::Plain {
             bail!("--cost plain: compare runs plain A* against an improved cost model; choose paper-a or paper-b");
         }
@@ -483,7 +487,7 @@ impl CompareCmd {
         }
         let figures = self
             .plot
-            .draw(&map, &self.endpoints, "compare", &plans, (start, goal))?;
+            .draw(&map, &self.endpoints, "compare", &plans, (start, goal), outputs)?;
         if self.json {
             outln!("{}", compare_json(&plain, &improved, &figures)?);
         } else {

@@ -3,6 +3,7 @@
 use anyhow::{Context, Result, bail};
 use dexspace::dexterity::DexterityMap;
 use dexspace::dexterity::shard::MapShard;
+use dexspace::io::policy::Outputs;
 use dexspace::shard::Shard;
 use std::path::Path;
 use std::process::ExitCode;
@@ -84,9 +85,10 @@ pub(crate) fn save_map_shard(
     out: &Path,
     seconds: f64,
     json: bool,
+    outputs: &Outputs,
 ) -> Result<ExitCode> {
     let part = MapShard::of_map(map, shard);
-    part.save(out)?;
+    part.save(out, outputs)?;
     if json {
         let mut value = serde_json::to_value(super::map::MapSummary::new(map, seconds))?;
         value["shard"] = serde_json::json!(shard.to_string());

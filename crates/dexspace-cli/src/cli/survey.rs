@@ -14,7 +14,8 @@ use super::progress::Bar;
 use anyhow::{Context, Result, bail};
 use dexspace::attitude::AttitudeSet;
 use dexspace::dexterity::Progress;
-use dexspace::io::{export, write_atomic};
+use dexspace::io::export;
+use dexspace::io::policy::{OutputSet, Outputs, Sink};
 use dexspace::report::{self, TableOptions};
 use dexspace::survey::{self, Survey, SurveyCase, SurveyLock, SurveyProgress, SurveySettings};
 use serde_json::{Value, json};
@@ -147,8 +148,9 @@ impl SurveyCmd {
         })
     }
 
-    pub(crate) fn run(self) -> Result<ExitCode> {
+    pub(crate) fn run(self, outputs: &Outputs) -> Result<ExitCode> {
         let settings = self.settings()?;
+        self.robot.protect(outputs);
         let model = self.robot.load()?;
         if model.dof() < 2 {
             bail!(
@@ -170,7 +172,7 @@ impl SurveyCmd {
         };
         if let Some(shard) = self.shard.resolve()? {
             let part = survey::part::compute(&model, &settings, shard, &progress)?;
-            let path = survey::part::save(&part, &self.out)?;
+            let path = survey::part::save(&part, &self.out, outputs)?;
             if self.json {
                 outln!(
                     "{}",
@@ -188,7 +190,7 @@ impl SurveyCmd {
             return Ok(ExitCode::SUCCESS);
         }
         let result = survey::survey(&model, &settings, &progress)?;
-        let files = write_outputs(&self.out, &result)?;
+        let files = write_outputs(&self.out, &result, outputs)?;
 
         if self.json {
             let mut value = survey_json(&result);
@@ -243,17 +245,17 @@ pub fn print_summary(s: &Survey, files: &[PathBuf]) {
 }
 
 /// Writes survey.csv, survey.md and the two heat maps into `dir`, staged and put
-/// in place together (inside the demo, with the demo's files).
-pub(crate) fn write_outputs(dir: &Path, s: &Survey) -> Result<Vec<PathBuf>> {
-    Ok(dexspace::io::policy::staged(|| write_staged(dir, s))?.0)
+/// in place together (when `out` is a set, e.g. the demo's, with its files).
+pub(crate) fn write_outputs(dir: &Path, s: &Survey, out: &impl Sink) -> Result<Vec<PathBuf>> {
+    Ok(out.staged(|set| write_staged(dir, s, set))?.0)
 }
 
-fn write_staged(dir: &Path, s: &Survey) -> Result<Vec<PathBuf>> {
+fn write_staged(dir: &Path, s: &Survey, out: &OutputSet) -> Result<Vec<PathBuf>> {
     let csv = dir.join("survey.csv");
-    export::write_csv(&csv, &Survey::CSV_COLUMNS, &s.csv_rows())?;
+    export::write_csv(&csv, &Survey::CSV_COLUMNS, &s.csv_rows(), out)?;
     let md = dir.join("survey.md");
     let text = dexspace::report::markdown::survey(s);
-    write_atomic(&md, |w| w.write_all(text.as_bytes()))?;
+    out.write_atomic(&md, |w| w.write_all(text.as_bytes()))?;
 
     let rows: Vec<String> = s.joints.iter().map(|j| j.label()).collect();
     let cols = column_labels(s);
@@ -289,6 +291,7 @@ fn write_staged(dir: &Path, s: &Survey) -> Result<Vec<PathBuf>> {
         &table(|c| c.mean_dexterity),
         "mean D",
         &options(3),
+        out,
     )?;
     let volume_png = dir.join("survey_volume.png");
     report::heatmap_table(
@@ -302,6 +305,7 @@ fn write_staged(dir: &Path, s: &Survey) -> Result<Vec<PathBuf>> {
         &table(|c| c.volume),
         "volume [m³]",
         &options(0),
+        out,
     )?;
     Ok(vec![csv, md, dexterity_png, volume_png])
 }

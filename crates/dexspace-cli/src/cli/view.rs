@@ -4,6 +4,7 @@ use super::follow::{map_model, read_plan};
 use anyhow::{Context, Result, anyhow, bail};
 use dexspace::dexterity::DexterityMap;
 use dexspace::io::mapfile;
+use dexspace::io::policy::Outputs;
 use dexspace::kinematics;
 use dexspace::model::{JointKind, LOCK_VALUE_TOLERANCE, Model};
 use dexspace::trajectory;
@@ -40,8 +41,10 @@ pub struct ViewCmd {
 }
 
 impl ViewCmd {
-    pub fn run(self) -> Result<ExitCode> {
-        super::args::output_path(&self.out, "--out")?;
+    pub fn run(self, outputs: &Outputs) -> Result<ExitCode> {
+        let inputs = std::iter::once(&self.map).chain(&self.plan).chain(&self.trajectory);
+        inputs.for_each(|p| outputs.protect(p));
+        super::args::output_path(&self.out, "--out", outputs)?;
         let map = mapfile::load(&self.map)?;
         let plans = self
             .plan
@@ -54,17 +57,17 @@ impl ViewCmd {
             })
             .collect::<Result<Vec<_>>>()?;
         let trajectory = match &self.trajectory {
-            Some(path) => Some(read_trajectory(path, &map, &self.map, self.robot.as_deref())?),
+            Some(path) => Some(read_trajectory(path, &map, &self.map, self.robot.as_deref(), outputs)?),
             None => None,
         };
-        let title = map_title(&map, &self.map, self.robot.as_deref());
+        let title = map_title(&map, &self.map, self.robot.as_deref(), outputs);
         let input = ViewerInput {
             map: &map,
             title,
             plans,
             trajectory,
         };
-        view::write_html(&self.out, &input)?;
+        view::write_html(&self.out, &input, outputs)?;
         let bytes = std::fs::metadata(&self.out).map(|m| m.len()).unwrap_or(0);
         outln!(
             "wrote {} ({:.2} MB: {} cubes, {} plans{})",
@@ -84,8 +87,8 @@ impl ViewCmd {
 
 /// `paper-7r, joint 6 locked at 149°` (the failure from the robot when it loads, else
 /// from the header).
-fn map_title(map: &DexterityMap, map_path: &Path, robot: Option<&str>) -> String {
-    match map_model(map, map_path, robot) {
+fn map_title(map: &DexterityMap, map_path: &Path, robot: Option<&str>, outputs: &Outputs) -> String {
+    match map_model(map, map_path, robot, outputs) {
         Ok(model) => format!("{}, {}", model.name(), dexspace::fault::describe_locks(&model)),
         Err(_) => map.header().robot.clone(),
     }
@@ -99,8 +102,14 @@ fn file_label(path: &Path) -> String {
 
 /// Reads a `follow --out` CSV and computes the arm's frames at each sample on the
 /// map's robot; every row's tool position is checked against FK of its joint values.
-fn read_trajectory(path: &Path, map: &DexterityMap, map_path: &Path, robot: Option<&str>) -> Result<ArmTrajectory> {
-    let arm = map_model(map, map_path, robot)?;
+fn read_trajectory(
+    path: &Path,
+    map: &DexterityMap,
+    map_path: &Path,
+    robot: Option<&str>,
+    outputs: &Outputs,
+) -> Result<ArmTrajectory> {
+    let arm = map_model(map, map_path, robot, outputs)?;
     let healthy = Model::load(robot.unwrap_or(&map.header().robot))?;
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path).with_context(|| format!("--trajectory `{file}`: cannot read"))?;

@@ -11,6 +11,8 @@
 //! before). A folder written for other settings or another shard is refused.
 
 use super::{AttitudeBlock, DexterityMap, MapError, MapHeader, MapSettings, MapStats, Prepared, Progress};
+use crate::io::os_error;
+use crate::io::policy::{Outputs, Sink};
 use crate::model::{Fnv1a, Model};
 use crate::shard::{Shard, differences};
 use serde::{Deserialize, Serialize};
@@ -42,7 +44,7 @@ struct BlockHeader {
 /// Why a checkpointed build failed.
 #[derive(Debug, thiserror::Error)]
 pub enum CheckpointError {
-    /// The checkpoint folder or one of its files is refused or cannot be written.
+    /// The checkpoint folder or one of its files does not belong to this build.
     #[error("{path}: {message}")]
     File {
         /// The file or folder.
@@ -50,6 +52,9 @@ pub enum CheckpointError {
         /// What is wrong.
         message: String,
     },
+    /// A checkpoint file cannot be read or written (the error names it).
+    #[error(transparent)]
+    Io(#[from] crate::io::IoError),
     /// The build itself failed.
     #[error(transparent)]
     Map(#[from] MapError),
@@ -64,13 +69,15 @@ fn error(path: &Path, message: impl std::fmt::Display) -> CheckpointError {
 
 /// Builds `shard`'s share of the map of `model` (the whole map for [`Shard::WHOLE`]):
 /// a map whose other attitudes are unreached. With `checkpoint`, finished blocks are
-/// saved there and reused when the same build runs again.
+/// saved there by `outputs` at once (a later failure must not take back finished
+/// work) and reused when the same build runs again.
 pub fn build_share(
     model: &Model,
     settings: &MapSettings,
     shard: Shard,
     checkpoint: Option<&Path>,
     progress: &dyn Progress,
+    outputs: &Outputs,
 ) -> Result<DexterityMap, CheckpointError> {
     let mut prepared = Prepared::new(model, settings, progress)?;
     // Every shard repeats the workspace fill; only shard 0 counts its IK effort, so
@@ -89,7 +96,7 @@ pub fn build_share(
         block_attitudes: BLOCK_ATTITUDES,
         cubes: prepared.cube_count(),
     };
-    open(dir, &meta)?;
+    open(dir, &meta, outputs)?;
     let mut blocks = Vec::new();
     for (n, chunk) in attitudes.chunks(BLOCK_ATTITUDES).enumerate() {
         let path = dir.join(format!("block-{n:05}.bin"));
@@ -98,7 +105,7 @@ pub fn build_share(
             None => {
                 let block = prepared.build_block(chunk, progress)?;
                 let bytes = block_bytes(n, &block);
-                write_now(&path, &bytes).map_err(|e| error(&path, e))?;
+                write_now(&path, &bytes, outputs)?;
                 block
             }
         };
@@ -108,14 +115,14 @@ pub fn build_share(
 }
 
 /// Creates the folder for `meta`, or checks that it already belongs to it.
-fn open(dir: &Path, meta: &Meta) -> Result<(), CheckpointError> {
+fn open(dir: &Path, meta: &Meta, outputs: &Outputs) -> Result<(), CheckpointError> {
     if dir.exists() && !dir.is_dir() {
         return Err(error(dir, "--checkpoint is not a directory"));
     }
-    std::fs::create_dir_all(dir).map_err(|e| error(dir, format!("cannot create the checkpoint folder: {e}")))?;
+    std::fs::create_dir_all(dir).map_err(|e| os_error(dir, "cannot create the checkpoint folder", e))?;
     let path = dir.join(META_FILE);
     if path.exists() {
-        let text = std::fs::read(&path).map_err(|e| error(&path, format!("cannot read: {e}")))?;
+        let text = std::fs::read(&path).map_err(|e| os_error(&path, "cannot read", e))?;
         let stored: Meta = serde_json::from_slice(&text).map_err(|e| {
             error(
                 &path,
@@ -143,7 +150,7 @@ fn open(dir: &Path, meta: &Meta) -> Result<(), CheckpointError> {
         return Ok(());
     }
     let bytes = serde_json::to_vec_pretty(meta).expect("checkpoint metadata serialises");
-    write_now(&path, &bytes).map_err(|e| error(&path, e))
+    Ok(write_now(&path, &bytes, outputs)?)
 }
 
 fn block_bytes(n: usize, block: &AttitudeBlock) -> Vec<u8> {
@@ -215,9 +222,8 @@ pub fn finished_blocks(dir: &Path) -> Vec<PathBuf> {
     files
 }
 
-/// Writes a checkpoint file in place at once, even inside a command's staged
-/// outputs ([`crate::io::policy::staged`]): a later failure must not take back
-/// finished work.
-fn write_now(path: &Path, bytes: &[u8]) -> Result<(), crate::io::IoError> {
-    crate::io::policy::unstaged(|| crate::io::write_atomic(path, |w| w.write_all(bytes)))
+/// Writes a checkpoint file in place at once: through the policy itself, never a
+/// set of a command's staged outputs.
+fn write_now(path: &Path, bytes: &[u8], outputs: &Outputs) -> Result<(), crate::io::IoError> {
+    outputs.write_atomic(path, |w| w.write_all(bytes))
 }

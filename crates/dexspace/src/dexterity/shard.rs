@@ -19,7 +19,8 @@
 use super::{DexterityMap, MapCell, MapHeader, MapStats};
 use crate::grid::GridKey;
 use crate::io::mapfile::Reader;
-use crate::io::{IoError, write_atomic};
+use crate::io::IoError;
+use crate::io::policy::Sink;
 use crate::model::Fnv1a;
 use crate::shard::{MergeError, Shard, check_complete};
 use serde::{Deserialize, Serialize};
@@ -195,17 +196,16 @@ impl MapShard {
         })
     }
 
-    /// Writes the shard file atomically.
-    pub fn save(&self, path: &Path) -> Result<(), IoError> {
+    /// Writes the shard file atomically, to `out`.
+    pub fn save(&self, path: &Path, out: &impl Sink) -> Result<(), IoError> {
         let bytes = self.to_bytes();
-        write_atomic(path, |w| w.write_all(&bytes))
+        out.write_atomic(path, |w| w.write_all(&bytes))
     }
 
-    /// Reads a shard file by the input policy (bounded like a map) and notes it
-    /// as an input of this run, so the merged output may not replace it.
+    /// Reads a shard file by the input policy (bounded like a map). A merge protects
+    /// `path`, so the merged output may not replace it.
     pub fn load(path: &Path) -> Result<MapShard, MergeError> {
         let bytes = crate::io::input::read(path, crate::io::input::InputKind::Map)?;
-        crate::io::policy::note_input(path);
         MapShard::from_bytes(&bytes, path)
     }
 }

@@ -1,6 +1,7 @@
 //! Tables for numpy and pandas: CSV with a header line, and `.npy` float64 arrays.
 
-use super::{IoError, file_error, write_atomic};
+use super::policy::{OutputKind, Sink};
+use super::{IoError, file_error};
 use npyz::WriterBuilder;
 use std::io::Write;
 use std::path::Path;
@@ -11,16 +12,16 @@ pub fn is_stdout(path: &Path) -> bool {
     path.as_os_str() == "-"
 }
 
-/// Writes a CSV file by the output policy: one header line of `columns`, then
-/// `rows` (each of `columns.len()` values), full precision. `-` is stdout.
-pub fn write_csv(path: &Path, columns: &[&str], rows: &[Vec<f64>]) -> Result<(), IoError> {
+/// Writes a CSV file to `out`: one header line of `columns`, then `rows` (each of
+/// `columns.len()` values), full precision. `-` is stdout.
+pub fn write_csv(path: &Path, columns: &[&str], rows: &[Vec<f64>], out: &impl Sink) -> Result<(), IoError> {
     if let Some(r) = rows.iter().find(|r| r.len() != columns.len()) {
         return Err(file_error(
             path,
             format!("row of {} values for {} columns", r.len(), columns.len()),
         ));
     }
-    super::policy::write(path, super::policy::OutputKind::Csv, |w| write_csv_to(w, columns, rows))
+    out.write(path, OutputKind::Csv, |w| write_csv_to(w, columns, rows))
 }
 
 /// Writes the CSV of [`write_csv`] to any writer (rows of the wrong length are the
@@ -42,14 +43,14 @@ pub fn write_csv_to(w: &mut dyn Write, columns: &[&str], rows: &[Vec<f64>]) -> s
 }
 
 /// Writes an `rows × columns` little-endian float64 `.npy` array (C order).
-pub(crate) fn write_npy(path: &Path, columns: usize, rows: &[Vec<f64>]) -> Result<(), IoError> {
+pub(crate) fn write_npy(path: &Path, columns: usize, rows: &[Vec<f64>], out: &impl Sink) -> Result<(), IoError> {
     if let Some(r) = rows.iter().find(|r| r.len() != columns) {
         return Err(file_error(
             path,
             format!("row of {} values for {columns} columns", r.len()),
         ));
     }
-    write_atomic(path, |w| {
+    out.write_atomic(path, |w| {
         let mut writer = npyz::WriteOptions::<f64>::new()
             .default_dtype()
             .shape(&[rows.len() as u64, columns as u64])
@@ -63,10 +64,10 @@ pub(crate) fn write_npy(path: &Path, columns: usize, rows: &[Vec<f64>]) -> Resul
     })
 }
 
-/// Writes CSV or `.npy` by the file's extension; `-` writes CSV to stdout.
-pub fn write_table(path: &Path, columns: &[&str], rows: &[Vec<f64>]) -> Result<(), IoError> {
+/// Writes CSV or `.npy` to `out` by the file's extension; `-` writes CSV to stdout.
+pub fn write_table(path: &Path, columns: &[&str], rows: &[Vec<f64>], out: &impl Sink) -> Result<(), IoError> {
     if is_stdout(path) {
-        return write_csv(path, columns, rows);
+        return write_csv(path, columns, rows, out);
     }
     match path
         .extension()
@@ -74,8 +75,8 @@ pub fn write_table(path: &Path, columns: &[&str], rows: &[Vec<f64>]) -> Result<(
         .map(|e| e.to_ascii_lowercase())
         .as_deref()
     {
-        Some("csv") => write_csv(path, columns, rows),
-        Some("npy") => write_npy(path, columns.len(), rows),
+        Some("csv") => write_csv(path, columns, rows, out),
+        Some("npy") => write_npy(path, columns.len(), rows, out),
         _ => Err(file_error(
             path,
             "unknown output type: expected a .csv or .npy extension, or `-` for CSV on stdout",

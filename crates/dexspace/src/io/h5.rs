@@ -15,7 +15,8 @@
 //! Cubes with D = 0 are left out: in a Reuleaux map every sphere holds at least one
 //! reached pose.
 
-use super::{IoError, file_error, write_atomic};
+use super::policy::Sink;
+use super::{IoError, file_error};
 use crate::dexterity::DexterityMap;
 use crate::math::Real;
 use hdf5_pure::{AttrValue, FileBuilder, MaxExtent};
@@ -79,6 +80,7 @@ pub fn write_reuleaux(
     path: &Path,
     map: &DexterityMap,
     rotations: &[crate::math::Rotation3<Real>],
+    out: &impl Sink,
 ) -> Result<ReuleauxCounts, IoError> {
     if rotations.len() != map.attitude_count() {
         return Err(file_error(
@@ -114,7 +116,7 @@ pub fn write_reuleaux(
     let bytes = builder
         .finish()
         .map_err(|e| file_error(path, format!("cannot encode HDF5: {e}")))?;
-    write_atomic(path, |w| w.write_all(&bytes))?;
+    out.write_atomic(path, |w| w.write_all(&bytes))?;
     Ok(ReuleauxCounts {
         spheres: spheres.len(),
         poses: poses.len(),
@@ -165,12 +167,13 @@ mod tests {
         let set = map.attitudes();
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("m.h5");
-        let counts = write_reuleaux(&path, &map, set.rotations()).unwrap();
+        let outputs = crate::io::policy::Outputs::default();
+        let counts = write_reuleaux(&path, &map, set.rotations(), &outputs).unwrap();
         assert_eq!(counts, ReuleauxCounts { spheres: 2, poses: 30 });
         // The HDF5 signature (HDF5 File Format Specification, superblock).
         let bytes = std::fs::read(&path).unwrap();
         assert_eq!(&bytes[..8], b"\x89HDF\r\n\x1a\n");
-        let err = write_reuleaux(&dir.path().join("x.h5"), &map, &set.rotations()[..3]).unwrap_err();
+        let err = write_reuleaux(&dir.path().join("x.h5"), &map, &set.rotations()[..3], &outputs).unwrap_err();
         assert!(
             err.to_string().contains("3 rotations for a map of 27 attitudes"),
             "{err}"

@@ -13,7 +13,8 @@
 //! Attitude `a` of a cube is reached when bit `a % 64` of word `a / 64` is set.
 
 use super::input::{self, InputKind};
-use super::{IoError, file_error, write_atomic};
+use super::policy::Sink;
+use super::{IoError, file_error};
 use crate::dexterity::{DexterityMap, MAP_FORMAT_VERSION, MapCell, MapHeader, MapStats};
 use crate::grid::GridKey;
 use crate::model::Fnv1a;
@@ -58,10 +59,10 @@ pub fn to_bytes(map: &DexterityMap) -> Vec<u8> {
     out
 }
 
-/// Writes a map atomically.
-pub fn save(map: &DexterityMap, path: &Path) -> Result<(), IoError> {
+/// Writes a map atomically to `out` (an [`super::policy::Outputs`] policy or a set of it).
+pub fn save(map: &DexterityMap, path: &Path, out: &impl Sink) -> Result<(), IoError> {
     let bytes = to_bytes(map);
-    write_atomic(path, |w| std::io::Write::write_all(w, &bytes))
+    out.write_atomic(path, |w| std::io::Write::write_all(w, &bytes))
 }
 
 /// Little-endian reads from a byte slice, `None` past its end: the reader of map
@@ -177,24 +178,6 @@ pub fn looks_like_map(path: &Path) -> bool {
         .is_ok_and(|m| m == MAGIC)
 }
 
-/// Reads a map file by the input policy ([`super::input`], [`InputKind::Map`]): a
-/// FIFO or device is read with the map limit and never waited on forever, and the
-/// sizes the file announces (header length, cell count × cell size) are checked
-/// against the limit and the file's length before anything is allocated for them.
-/// The file is noted as an input of this run ([`super::policy::note_input`]), so
-/// no output of the same command replaces it.
-pub fn load(path: &Path) -> Result<DexterityMap, IoError> {
-    let map = read(path)?;
-    super::policy::note_input(path);
-    Ok(map)
-}
-
-/// [`load`] without noting the file as an input: for a command that may rebuild
-/// and replace the very map it tried to reuse (a cache, e.g. the demo's maps).
-pub fn load_replaceable(path: &Path) -> Result<DexterityMap, IoError> {
-    read(path)
-}
-
 /// Bytes before the header JSON: magic, format version, header length.
 const PREAMBLE: u64 = MAGIC.len() as u64 + 4 + 8;
 /// Bytes between the header JSON and the cells: cell count, words per cell.
@@ -207,7 +190,13 @@ const MAX_HEADER_BYTES: u64 = 16 << 20;
 /// The trailing checksum.
 const CHECKSUM: u64 = 8;
 
-fn read(path: &Path) -> Result<DexterityMap, IoError> {
+/// Reads a map file by the input policy ([`super::input`], [`InputKind::Map`]): a
+/// FIFO or device is read with the map limit and never waited on forever, and the
+/// sizes the file announces (header length, cell count × cell size) are checked
+/// against the limit and the file's length before anything is allocated for them.
+/// A caller that writes outputs too protects `path` ([`super::policy::Outputs::protect`]),
+/// unless its outputs may replace the map (a cache it rebuilds, e.g. the demo's maps).
+pub fn load(path: &Path) -> Result<DexterityMap, IoError> {
     let mut input = input::open(path, InputKind::Map)?;
     let mut bytes = input.read_vec(MAGIC.len() as u64, "magic bytes").map_err(|e| {
         // A file shorter than the magic is not a map either.

@@ -10,7 +10,6 @@ pub mod mapfile;
 pub mod plan_csv;
 pub mod policy;
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Errors of file output and input, naming the file.
@@ -58,13 +57,4 @@ pub(crate) fn os_error(path: &Path, what: impl std::fmt::Display, source: std::i
         message: format!("{what}: {source}"),
         source: Some(source),
     }
-}
-
-/// Writes a file by the output [`policy`]: the kind comes from the extension
-/// ([`policy::OutputKind::from_path`]) or, for other names, from the bytes
-/// written. The bytes go to a temporary file in the same directory, which is
-/// fsynced and renamed over `path` only once complete, so a crash or an error
-/// never leaves a half-written file.
-pub fn write_atomic(path: &Path, write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<(), IoError> {
-    policy::write_judged(path, policy::OutputKind::from_path(path), write)
 }

@@ -7,6 +7,7 @@
 //! every row names a workspace cube of a map.
 
 use super::input::{self, InputKind};
+use super::policy::Sink;
 use super::{IoError, export};
 use crate::dexterity::DexterityMap;
 use crate::math::Vector3;
@@ -143,23 +144,22 @@ pub enum PlanCsvError {
 }
 
 /// Writes `plan` to `path`: CSV with [`COLUMNS`], or `.npy` (`n × 4` float64) by the
-/// extension; atomically.
-pub fn write(path: &Path, plan: &Plan) -> Result<(), IoError> {
+/// extension; atomically, to `out`.
+pub fn write(path: &Path, plan: &Plan, out: &impl Sink) -> Result<(), IoError> {
     let rows: Vec<Vec<f64>> = plan
         .points
         .iter()
         .zip(&plan.dexterity)
         .map(|(p, d)| vec![p[0], p[1], p[2], *d])
         .collect();
-    export::write_table(path, &COLUMNS, &rows)
+    export::write_table(path, &COLUMNS, &rows, out)
 }
 
 /// Reads the rows of the plan CSV at `path` by the input policy (at most
-/// [`MAX_PLAN_CSV_BYTES`]; a FIFO is never waited on forever) and notes it as an
-/// input of this run, so no output of the same command replaces it.
+/// [`MAX_PLAN_CSV_BYTES`]; a FIFO is never waited on forever). A caller that
+/// writes outputs too protects `path` ([`super::policy::Outputs::protect`]).
 pub fn read(path: &Path) -> Result<Vec<PlanRow>, PlanCsvError> {
     let text = input::read_to_string(path, InputKind::PlanCsv)?;
-    super::policy::note_input(path);
     parse(&text, path)
 }
 
@@ -344,7 +344,7 @@ mod tests {
             cost: 0.0,
             expanded: 0,
         };
-        write(&path, &plan).unwrap();
+        write(&path, &plan, &crate::io::policy::Outputs::default()).unwrap();
         let text = std::fs::read_to_string(&path).unwrap();
         assert!(text.starts_with("x,y,z,D\n0,6,-3,0.48\n"), "{text}");
         let rows = read(&path).unwrap();

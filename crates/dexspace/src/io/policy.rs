@@ -1,9 +1,12 @@
-//! The output policy: every file dexspace writes goes through here.
+//! The output policy: every file dexspace writes goes through here, judged by an
+//! [`Outputs`] value the caller owns (nothing of it is process state).
 //!
-//! - **What may be replaced.** A file that is an input of the same run (same
-//!   device and inode, see [`note_input`]) or whose content is not of the kind
-//!   being written ([`OutputKind`], judged by [`sniff`]) is refused unless the run
-//!   set [`set_force`]. An empty file may always be replaced.
+//! - **What may be replaced.** A file the caller protected as an input
+//!   ([`Outputs::protect`]: same device and inode, so also through a hard link or
+//!   symlink) or whose content is not of the kind being written ([`OutputKind`],
+//!   judged by [`sniff`]) is refused unless the policy replaces any file
+//!   ([`Replace::Any`]: the CLI's `--force`, Python's `save`). An empty file may
+//!   always be replaced.
 //! - **Where bytes go.** A new or regular file is written to a temporary file in
 //!   the same folder (named `.NAME.dexspace-tmp.PID.RANDOM[.EXT]`), fsynced,
 //!   renamed over the final name, and the folder fsynced: a reader or a crash sees
@@ -12,27 +15,30 @@
 //!   written through; a directory, socket or block device is refused.
 //! - **Permissions.** A new file gets `0666 & !umask`; a replaced file keeps its
 //!   mode (set-id bits dropped) and, where allowed, its owner.
-//! - **Early failure.** [`check`] runs every test that does not need the bytes —
-//!   call it before expensive work.
-//! - **Several files.** An [`OutputSet`] stages every file first and renames them
-//!   in one final step; if a rename fails the error lists what was written.
-//!   [`staged`] does the same for every output a closure writes on its thread,
-//!   so a command's writers need not know they are part of a set.
+//! - **Early failure.** [`Outputs::check`] runs every test that does not need the
+//!   bytes — call it before expensive work.
+//! - **Where writers write.** Every writer takes a [`Sink`]: the [`Outputs`]
+//!   itself puts each file in place at once; an [`OutputSet`] of it stages every
+//!   file (judged when added, so refusals come as early) and renames them all in
+//!   one final [`OutputSet::commit`]. Dropped uncommitted, the set leaves every
+//!   final path untouched; if a rename fails the error lists what was written.
+//!   Files that must land at once inside a set (checkpoints, caches) are written
+//!   through [`Sink::policy`].
 //! - **Killed runs.** Temporary files of a process that no longer runs are removed
 //!   by the next write into the same folder; a live writer's are left alone.
 
 pub use super::kinds::{Content, OutputKind, may_replace, sniff};
-use super::{IoError, file_error, os_error};
+use super::{IoError, file_error};
 use std::collections::HashSet;
-use std::fs::{File, Metadata, OpenOptions};
+use std::fs::{File, Metadata};
 use std::io::{Read, Write};
-use std::os::unix::fs::{FileTypeExt, MetadataExt, OpenOptionsExt, PermissionsExt};
+use std::os::unix::fs::{FileTypeExt, MetadataExt};
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, OnceLock};
 
 mod staging;
-use staging::{stage_in_scope, staging};
-pub use staging::{staged, unstaged};
+pub use staging::OutputSet;
+use staging::{Staged, write_now};
 
 /// Marker in every temporary file name: `.NAME.dexspace-tmp.PID.RANDOM[.EXT]`.
 pub const TEMP_MARKER: &str = ".dexspace-tmp.";
@@ -46,47 +52,171 @@ const SNIFF_PARSE_LIMIT: u64 = 1024 * 1024;
 /// Mode bits kept from a replaced file: permissions and sticky, no set-id bits.
 const KEPT_MODE_BITS: u32 = 0o1777;
 
-/// The run's policy state: shared by the whole process (a run is one command).
-#[derive(Default)]
-struct RunState {
-    force: bool,
-    inputs: HashSet<(u64, u64)>,
+/// Which existing regular files an output may replace. Symlinks, devices and
+/// directories are handled the same either way.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Replace {
+    /// An empty file or one of the kind being written, never a protected input:
+    /// the CLI's default.
+    #[default]
+    SameKind,
+    /// Any regular file, protected inputs and other kinds too: the CLI's
+    /// `--force`, and Python's `save` (which overwrites, as `numpy.save` does).
+    Any,
 }
 
-fn run_state() -> std::sync::MutexGuard<'static, RunState> {
-    static STATE: OnceLock<Mutex<RunState>> = OnceLock::new();
-    let m = STATE.get_or_init(|| Mutex::new(RunState::default()));
-    // The state is two plain values: a panic elsewhere cannot leave it inconsistent.
-    m.lock().unwrap_or_else(|p| p.into_inner())
+/// One caller's output policy: which files may be replaced and the inputs to
+/// protect. Build one per run (the CLI: one per command, from `--force`) and pass
+/// it, or an [`OutputSet`] of it, to every writer; it is `Sync`, so threads share it.
+#[derive(Debug, Default)]
+pub struct Outputs {
+    replace: Replace,
+    /// (device, inode) of every protected input.
+    protected: Mutex<HashSet<(u64, u64)>>,
 }
 
-/// Sets whether this run may overwrite its own inputs and files of another kind
-/// (the CLI's `--force`). Symlinks, devices and directories are handled the same
-/// either way.
-pub fn set_force(force: bool) {
-    run_state().force = force;
-}
+impl Outputs {
+    /// A policy that replaces files as `replace` says and protects no input yet.
+    pub fn new(replace: Replace) -> Outputs {
+        Outputs {
+            replace,
+            protected: Mutex::default(),
+        }
+    }
 
-/// Whether [`set_force`] is on.
-pub fn force() -> bool {
-    run_state().force
-}
+    /// A policy that replaces any regular file ([`Replace::Any`]): Python's `save`,
+    /// which overwrites as `numpy.save` does, also the file a map was loaded from.
+    pub fn overwriting() -> Outputs {
+        Outputs::new(Replace::Any)
+    }
 
-/// Records `path` as an input of this run: outputs will refuse to replace it.
-/// Paths that cannot be inspected are ignored (reading them fails anyway).
-pub fn note_input(path: &Path) {
-    if let Ok(m) = std::fs::metadata(path) {
-        run_state().inputs.insert((m.dev(), m.ino()));
+    /// Which files this policy replaces.
+    pub fn replace(&self) -> Replace {
+        self.replace
+    }
+
+    /// Protects the file at `path` (as it is now: its device and inode) as an input:
+    /// no output replaces it unless the policy replaces any file. A path that cannot
+    /// be inspected is ignored (reading it fails anyway).
+    pub fn protect(&self, path: impl AsRef<Path>) {
+        if let Ok(m) = std::fs::metadata(path.as_ref()) {
+            self.protected_set().insert((m.dev(), m.ino()));
+        }
+    }
+
+    fn is_protected(&self, meta: &Metadata) -> bool {
+        self.protected_set().contains(&(meta.dev(), meta.ino()))
+    }
+
+    fn protected_set(&self) -> std::sync::MutexGuard<'_, HashSet<(u64, u64)>> {
+        // A set of plain values: a panic elsewhere cannot leave it inconsistent.
+        self.protected.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// Checks that `path` can take an output of `kind`, without writing it: call
+    /// before expensive work. The same checks run again when the file is written.
+    pub fn check(&self, path: &Path, kind: OutputKind) -> Result<(), IoError> {
+        self.resolve(path, Some(kind)).map(drop)
+    }
+
+    /// [`Outputs::check`] with the kind the extension stands for
+    /// ([`OutputKind::from_path`]); for other names only the checks that need no kind.
+    pub fn check_path(&self, path: &Path) -> Result<(), IoError> {
+        self.resolve(path, OutputKind::from_path(path)).map(drop)
+    }
+
+    /// A new, empty set of outputs staged under this policy.
+    pub fn set(&self) -> OutputSet<'_> {
+        OutputSet::new(self)
     }
 }
 
-/// Forgets every input noted so far (for long-lived processes and tests).
-pub fn clear_inputs() {
-    run_state().inputs.clear();
+/// Where a writer's files go: put in place at once ([`Outputs`]) or staged until
+/// one final commit ([`OutputSet`]). Every writer of the library takes one.
+pub trait Sink {
+    /// The policy the outputs are judged by; writing through it puts a file in
+    /// place at once, also while a set of it is open (checkpoints, caches).
+    fn policy(&self) -> &Outputs;
+
+    /// Writes (or stages) one output at `path`: `kind` is what an existing file
+    /// must hold; `None` judges it by the new bytes' kind, sniffed once written.
+    fn write_judged(
+        &self,
+        path: &Path,
+        kind: Option<OutputKind>,
+        write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+    ) -> Result<(), IoError>;
+
+    /// Like [`Sink::write`] for encoders that write to a path themselves: `encode`
+    /// gets a temporary path with the same extension as `path`.
+    fn write_via_path(
+        &self,
+        path: &Path,
+        kind: OutputKind,
+        encode: impl FnOnce(&Path) -> Result<(), String>,
+    ) -> Result<(), IoError>;
+
+    /// Runs `f` with a set that every output it writes joins, committed if `f`
+    /// succeeds: the paths written come back with its value, in order. If `f` fails
+    /// (or panics) nothing at a final path has changed. For a set, `f` joins it
+    /// (and the list is empty: the set's own commit writes them).
+    fn staged<T, E: From<IoError>>(
+        &self,
+        f: impl FnOnce(&OutputSet<'_>) -> Result<T, E>,
+    ) -> Result<(T, Vec<PathBuf>), E>;
+
+    /// Writes (or stages) one output of `kind` at `path` by the policy (module docs).
+    fn write(
+        &self,
+        path: &Path,
+        kind: OutputKind,
+        write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+    ) -> Result<(), IoError> {
+        self.write_judged(path, Some(kind), write)
+    }
+
+    /// [`Sink::write`] with the kind of the extension ([`OutputKind::from_path`]) or,
+    /// for other names, of the bytes written.
+    fn write_atomic(
+        &self,
+        path: &Path,
+        write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+    ) -> Result<(), IoError> {
+        self.write_judged(path, OutputKind::from_path(path), write)
+    }
 }
 
-fn is_input(meta: &Metadata) -> bool {
-    run_state().inputs.contains(&(meta.dev(), meta.ino()))
+impl Sink for Outputs {
+    fn policy(&self) -> &Outputs {
+        self
+    }
+
+    fn write_judged(
+        &self,
+        path: &Path,
+        kind: Option<OutputKind>,
+        write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+    ) -> Result<(), IoError> {
+        write_now(self, path, kind, write)
+    }
+
+    fn write_via_path(
+        &self,
+        path: &Path,
+        kind: OutputKind,
+        encode: impl FnOnce(&Path) -> Result<(), String>,
+    ) -> Result<(), IoError> {
+        Staged::via_path(self, path, kind, encode)?.commit(self)
+    }
+
+    fn staged<T, E: From<IoError>>(
+        &self,
+        f: impl FnOnce(&OutputSet<'_>) -> Result<T, E>,
+    ) -> Result<(T, Vec<PathBuf>), E> {
+        let set = self.set();
+        let value = f(&set)?;
+        Ok((value, set.commit()?))
+    }
 }
 
 /// Where an output's bytes go, after the policy has judged the path.
@@ -134,8 +264,9 @@ fn refuse(path: &Path, why: String) -> IoError {
     file_error(path, why)
 }
 
+impl Outputs {
 /// Judges `path` as an output of `kind` (`None`: judged later from the bytes).
-fn resolve(path: &Path, kind: Option<OutputKind>) -> Result<Target, IoError> {
+fn resolve(&self, path: &Path, kind: Option<OutputKind>) -> Result<Target, IoError> {
     if path.as_os_str() == "-" {
         return Ok(Target::Stdout);
     }
@@ -191,8 +322,8 @@ fn resolve(path: &Path, kind: Option<OutputKind>) -> Result<Target, IoError> {
     } else {
         path.to_path_buf()
     };
-    if !force() {
-        if is_input(&meta) {
+    if self.replace == Replace::SameKind {
+        if self.is_protected(&meta) {
             return Err(refuse(
                 path,
                 "is an input of this command; refusing to overwrite it (pass --force to overwrite)".into(),
@@ -208,6 +339,7 @@ fn resolve(path: &Path, kind: Option<OutputKind>) -> Result<Target, IoError> {
         mode: meta.mode() & KEPT_MODE_BITS,
         owner: Some((meta.uid(), meta.gid())),
     })
+}
 }
 
 fn existing_content(path: &Path, meta: &Metadata) -> Result<Content, IoError> {
@@ -317,325 +449,3 @@ fn process_alive(pid: i32) -> bool {
     }
 }
 
-/// Checks that `path` can take an output of `kind`, without writing it: call
-/// before expensive work. The same checks run again when the file is written.
-pub fn check(path: &Path, kind: OutputKind) -> Result<(), IoError> {
-    resolve(path, Some(kind)).map(drop)
-}
-
-/// [`check`] with the kind the extension stands for ([`OutputKind::from_path`]);
-/// for other names only the checks that need no kind.
-pub fn check_path(path: &Path) -> Result<(), IoError> {
-    resolve(path, OutputKind::from_path(path)).map(drop)
-}
-
-/// Writes one output of `kind` at `path` by the policy (see the module docs).
-pub fn write(
-    path: &Path,
-    kind: OutputKind,
-    write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
-) -> Result<(), IoError> {
-    write_judged(path, Some(kind), write)
-}
-
-/// Like [`write`] for a kind that is not known in advance (`None`): the new bytes'
-/// kind, sniffed once they are written, is what an existing file must match.
-pub fn write_judged(
-    path: &Path,
-    kind: Option<OutputKind>,
-    write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
-) -> Result<(), IoError> {
-    if staging() {
-        return commit_unless_staged(Staged::new(path, kind, write)?);
-    }
-    write_now(path, kind, write)
-}
-
-/// [`write_judged`] put in place at once, whether or not a [`staged`] set runs.
-fn write_now(
-    path: &Path,
-    kind: Option<OutputKind>,
-    write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
-) -> Result<(), IoError> {
-    match resolve(path, kind)? {
-        Target::Stdout => {
-            let stdout = std::io::stdout();
-            let mut lock = stdout.lock();
-            write_through(&mut lock, write).map_err(IoError::Stdout)
-        }
-        Target::Through(p) => {
-            let mut f = open_through(&p)?;
-            write_through(&mut f, write).map_err(|e| os_error(path, "cannot write", e))
-        }
-        Target::Replace { .. } => {
-            let staged = Staged::new(path, kind, write)?;
-            staged.commit()
-        }
-    }
-}
-
-/// Like [`write`] for encoders that write to a path themselves: `encode` gets a
-/// temporary path with the same extension as `path`.
-pub fn write_via_path(
-    path: &Path,
-    kind: OutputKind,
-    encode: impl FnOnce(&Path) -> Result<(), String>,
-) -> Result<(), IoError> {
-    commit_unless_staged(Staged::via_path(path, kind, encode)?)
-}
-
-fn commit_unless_staged(staged: Staged) -> Result<(), IoError> {
-    match stage_in_scope(staged)? {
-        Some(s) => s.commit(),
-        None => Ok(()),
-    }
-}
-
-fn write_through(w: &mut dyn Write, write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> std::io::Result<()> {
-    let mut buffered = std::io::BufWriter::new(w);
-    write(&mut buffered).and_then(|()| buffered.flush())
-}
-
-/// Opens a FIFO or device for writing without waiting for a reader forever.
-fn open_through(path: &Path) -> Result<File, IoError> {
-    let nonblock = rustix::fs::OFlags::NONBLOCK.bits() as i32;
-    let f = OpenOptions::new()
-        .write(true)
-        .custom_flags(nonblock)
-        .open(path)
-        .map_err(|e| match e.raw_os_error() {
-            Some(code) if code == rustix::io::Errno::NXIO.raw_os_error() => {
-                file_error(path, "is a FIFO with no reader; refusing to wait for one")
-            }
-            _ => file_error(path, format!("cannot open for writing: {e}")),
-        })?;
-    // Writes then block as usual: a slow reader is waited for, a missing one was not.
-    let flags = rustix::fs::fcntl_getfl(&f).map_err(|e| file_error(path, e))?;
-    rustix::fs::fcntl_setfl(&f, flags.difference(rustix::fs::OFlags::NONBLOCK)).map_err(|e| file_error(path, e))?;
-    Ok(f)
-}
-
-/// One output written to its temporary file, not yet in place.
-struct Staged {
-    /// The path as the user gave it (for messages and the final re-check).
-    shown: PathBuf,
-    kind: Option<OutputKind>,
-    body: StagedBody,
-}
-
-enum StagedBody {
-    /// A temporary file next to the final one.
-    File(tempfile::NamedTempFile),
-    /// Bytes for stdout or a device, written at commit.
-    Bytes(Vec<u8>),
-}
-
-impl Staged {
-    fn new(
-        path: &Path,
-        kind: Option<OutputKind>,
-        write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
-    ) -> Result<Staged, IoError> {
-        let write_err = |e: std::io::Error| os_error(path, "cannot write", e);
-        match resolve(path, kind)? {
-            Target::Stdout | Target::Through(_) => {
-                let mut bytes = Vec::new();
-                write(&mut bytes).map_err(write_err)?;
-                Ok(Staged {
-                    shown: path.to_path_buf(),
-                    kind,
-                    body: StagedBody::Bytes(bytes),
-                })
-            }
-            Target::Replace { path: real, .. } => {
-                let mut tmp = new_temp(path, &real)?;
-                {
-                    let mut buffered = std::io::BufWriter::new(tmp.as_file_mut());
-                    write(&mut buffered)
-                        .and_then(|()| buffered.flush())
-                        .map_err(write_err)?;
-                }
-                Ok(Staged {
-                    shown: path.to_path_buf(),
-                    kind,
-                    body: StagedBody::File(tmp),
-                })
-            }
-        }
-    }
-
-    fn via_path(
-        path: &Path,
-        kind: OutputKind,
-        encode: impl FnOnce(&Path) -> Result<(), String>,
-    ) -> Result<Staged, IoError> {
-        let encode_err = |m: String| file_error(path, format!("cannot write: {m}"));
-        let tmp = match resolve(path, Some(kind))? {
-            Target::Replace { path: real, .. } => new_temp(path, &real)?,
-            // Devices and stdout: encode into a private temporary file, copy at commit.
-            Target::Stdout | Target::Through(_) => {
-                let suffix = path
-                    .extension()
-                    .map(|e| format!(".{}", e.to_string_lossy()))
-                    .unwrap_or_default();
-                tempfile::Builder::new()
-                    .suffix(&suffix)
-                    .tempfile()
-                    .map_err(|e| file_error(path, format!("cannot create a temporary file: {e}")))?
-            }
-        };
-        encode(tmp.path()).map_err(encode_err)?;
-        let body = match resolve(path, Some(kind))? {
-            Target::Replace { .. } => StagedBody::File(tmp),
-            _ => StagedBody::Bytes(std::fs::read(tmp.path()).map_err(|e| encode_err(e.to_string()))?),
-        };
-        Ok(Staged {
-            shown: path.to_path_buf(),
-            kind: Some(kind),
-            body,
-        })
-    }
-
-    /// Puts the output in place: re-judges the path (it may have changed while the
-    /// bytes were computed), fixes mode and owner, fsyncs, renames, fsyncs the folder.
-    fn commit(self) -> Result<(), IoError> {
-        let path = self.shown.as_path();
-        let tmp = match self.body {
-            StagedBody::Bytes(bytes) => {
-                return write_now(path, self.kind, |w| w.write_all(&bytes));
-            }
-            StagedBody::File(tmp) => tmp,
-        };
-        let kind = match self.kind {
-            Some(k) => Some(k),
-            None => new_content_kind(tmp.path()),
-        };
-        let Target::Replace {
-            path: real,
-            mode,
-            owner,
-        } = resolve(path, kind)?
-        else {
-            return Err(file_error(
-                path,
-                "changed into a device or FIFO while being written; not written",
-            ));
-        };
-        let fail = |what: &str, e: std::io::Error| os_error(path, what, e);
-        if let Some((uid, gid)) = owner {
-            // Best effort: only root may give a file away.
-            let _ = std::os::unix::fs::fchown(tmp.as_file(), Some(uid), Some(gid));
-        }
-        tmp.as_file()
-            .set_permissions(std::fs::Permissions::from_mode(mode))
-            .map_err(|e| fail("cannot set the file mode", e))?;
-        tmp.as_file().sync_all().map_err(|e| fail("cannot write (fsync)", e))?;
-        tmp.persist(&real)
-            .map_err(|e| fail("cannot rename the temporary file into place", e.error))?;
-        sync_folder(&real).map_err(|e| fail("cannot sync the directory", e))
-    }
-}
-
-fn new_temp(shown: &Path, real: &Path) -> Result<tempfile::NamedTempFile, IoError> {
-    remove_stale_temps(real);
-    temp_in(real).map_err(|e| file_error(shown, format!("cannot create a temporary file: {e}")))
-}
-
-/// The kind of freshly written bytes, for outputs whose kind was not given.
-fn new_content_kind(tmp: &Path) -> Option<OutputKind> {
-    let meta = std::fs::metadata(tmp).ok()?;
-    match existing_content(tmp, &meta).ok()? {
-        Content::Kind(k) => Some(k),
-        Content::OtherText => Some(OutputKind::Text),
-        // Empty output or an unrecognised format: no kind to hold an old file to.
-        _ => None,
-    }
-}
-
-fn sync_folder(real: &Path) -> std::io::Result<()> {
-    match File::open(folder_of(real)).and_then(|d| d.sync_all()) {
-        // Some file systems cannot sync a directory; the rename itself stands.
-        Err(e) if matches!(e.raw_os_error(), Some(c) if c == rustix::io::Errno::INVAL.raw_os_error()) => Ok(()),
-        other => other,
-    }
-}
-
-/// Several outputs put in place together: each is staged (written to its
-/// temporary file) when added, and all are renamed into place by
-/// [`OutputSet::commit`]. Dropping an uncommitted set removes its temporary files
-/// and leaves every final path untouched.
-#[derive(Default)]
-pub struct OutputSet {
-    staged: Vec<Staged>,
-}
-
-impl OutputSet {
-    /// An empty set.
-    pub fn new() -> OutputSet {
-        OutputSet::default()
-    }
-
-    /// Stages one output of `kind` at `path` (nothing at `path` changes yet).
-    pub fn add(
-        &mut self,
-        path: &Path,
-        kind: OutputKind,
-        write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
-    ) -> Result<(), IoError> {
-        self.duplicate(path)?;
-        self.staged.push(Staged::new(path, Some(kind), write)?);
-        Ok(())
-    }
-
-    /// Stages one output written by an encoder that takes a path (see [`write_via_path`]).
-    pub fn add_via_path(
-        &mut self,
-        path: &Path,
-        kind: OutputKind,
-        encode: impl FnOnce(&Path) -> Result<(), String>,
-    ) -> Result<(), IoError> {
-        self.duplicate(path)?;
-        self.staged.push(Staged::via_path(path, kind, encode)?);
-        Ok(())
-    }
-
-    fn duplicate(&self, path: &Path) -> Result<(), IoError> {
-        if self.staged.iter().any(|s| s.shown == path) {
-            return Err(file_error(path, "is written twice by one command"));
-        }
-        Ok(())
-    }
-
-    /// The paths staged so far, in order.
-    pub fn paths(&self) -> Vec<PathBuf> {
-        self.staged.iter().map(|s| s.shown.clone()).collect()
-    }
-
-    /// Puts every staged output in place, in the order added. On failure the error
-    /// names the file that failed, those already written and those not written.
-    pub fn commit(self) -> Result<Vec<PathBuf>, IoError> {
-        let all = self.paths();
-        let mut written = Vec::with_capacity(all.len());
-        let mut rest = self.staged.into_iter();
-        while let Some(s) = rest.next() {
-            let path = s.shown.clone();
-            if let Err(e) = s.commit() {
-                let list = |v: &mut dyn Iterator<Item = PathBuf>| {
-                    let names: Vec<String> = v.map(|p| p.display().to_string()).collect();
-                    if names.is_empty() {
-                        "none".to_string()
-                    } else {
-                        names.join(", ")
-                    }
-                };
-                return Err(IoError::Partial {
-                    failed: e.to_string(),
-                    written: list(&mut written.clone().into_iter()),
-                    not_written: list(&mut rest.map(|s| s.shown)),
-                });
-            }
-            written.push(path);
-        }
-        Ok(written)
-    }
-}

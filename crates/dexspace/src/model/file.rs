@@ -81,12 +81,11 @@ fn frame_pose(f: &FrameEntry, field: &str, src: &str) -> Result<Pose, ModelError
 }
 
 /// Reads a TOML robot file by the input policy ([`crate::io::input`]: at most
-/// 1 MiB, FIFOs and devices bounded) and notes it as an input of this run, so no
-/// output replaces it ([`crate::io::policy::note_input`]).
+/// 1 MiB, FIFOs and devices bounded). A caller that writes outputs too protects
+/// `path` ([`crate::io::policy::Outputs::protect`]).
 pub fn load_toml(path: &Path) -> Result<Model, ModelError> {
     let shown = path.display().to_string();
     let text = crate::io::input::read_to_string(path, crate::io::input::InputKind::RobotToml)?;
-    crate::io::policy::note_input(path);
     parse_toml(&text, &shown)
 }
 

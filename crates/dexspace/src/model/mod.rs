@@ -529,6 +529,12 @@ impl Model {
         }
     }
 
+    /// The file [`Model::load`] reads for `robot`: `None` for a built-in name. A
+    /// caller that writes outputs protects it ([`crate::io::policy::Outputs::protect`]).
+    pub fn file_of(robot: &str) -> Option<&Path> {
+        (!builtin::NAMES.contains(&robot)).then(|| Path::new(robot))
+    }
+
     /// Robot name.
     pub fn name(&self) -> &str {
         &self.name

@@ -37,11 +37,11 @@ use std::path::Path;
 /// module docs for the defaults when either is `None`).
 ///
 /// The file is read by the input policy ([`crate::io::input`]: at most 32 MiB,
-/// FIFOs and devices bounded) and noted as an input of this run.
+/// FIFOs and devices bounded). A caller that writes outputs too protects `path`
+/// ([`crate::io::policy::Outputs::protect`]).
 pub fn load_urdf(path: &Path, base_link: Option<&str>, tip_link: Option<&str>) -> Result<Model, ModelError> {
     let shown = path.display().to_string();
     let text = crate::io::input::read_to_string(path, crate::io::input::InputKind::Urdf)?;
-    crate::io::policy::note_input(path);
     parse_urdf(&text, &shown, base_link, tip_link)
 }
 

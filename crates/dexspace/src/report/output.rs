@@ -4,6 +4,7 @@ use std::error::Error;
 use std::path::Path;
 use std::sync::OnceLock;
 
+use crate::io::policy::{OutputKind, Sink};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::register_font;
@@ -58,10 +59,11 @@ pub(crate) fn check_path(path: &Path) -> Result<(), ReportError> {
 }
 
 /// Renders with `draw` onto a white canvas of the requested size, then writes the PNG to
-/// `path` by the output policy.
+/// `path` through `out`.
 ///
 /// Callers validate their data before calling, so `draw` only fails on plotting errors.
 pub(crate) fn render_png(
+    out: &impl Sink,
     figure: &'static str,
     path: &Path,
     options: &FigureOptions,
@@ -80,14 +82,14 @@ pub(crate) fn render_png(
             message: e.to_string(),
         })?;
     }
-    write_png(path, size, &pixels)
+    write_png(out, path, size, &pixels)
 }
 
-/// Encodes the RGB `pixels` as a PNG and writes it by the output policy
+/// Encodes the RGB `pixels` as a PNG and writes it to `out` by the output policy
 /// ([`crate::io::policy`]): the same refusals, modes, fsync and messages as every
-/// other output, and staged with the others inside [`crate::io::policy::staged`].
-fn write_png(path: &Path, size: (u32, u32), pixels: &[u8]) -> Result<(), ReportError> {
-    crate::io::policy::write(path, crate::io::policy::OutputKind::Png, |w| {
+/// other output, and staged with the others when `out` is a set.
+fn write_png(out: &impl Sink, path: &Path, size: (u32, u32), pixels: &[u8]) -> Result<(), ReportError> {
+    out.write(path, OutputKind::Png, |w| {
         let mut encoder = png::Encoder::new(w, size.0, size.1);
         encoder.set_color(png::ColorType::Rgb);
         encoder.set_depth(png::BitDepth::Eight);

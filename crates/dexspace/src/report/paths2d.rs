@@ -1,6 +1,7 @@
 //! Paths that lie in one plane, drawn in that plane (a 2D Fig. 10): over the map's
 //! section in that plane, each path coloured by value (e.g. D) with a colour bar.
 
+use crate::io::policy::Sink;
 use std::path::Path;
 
 use plotters::prelude::*;
@@ -76,7 +77,7 @@ pub fn common_plane(points: &[[f64; 3]], tolerance: f64) -> Option<(usize, f64)>
 /// Errors: no path has a node, a node count different from the value count, non-finite
 /// coordinates, infinite values, a background cell size not positive, a bad range, a path
 /// not ending in `.png`, any failure to write.
-pub fn paths2d(path: impl AsRef<Path>, figure: &PlaneFigure, options: &FigureOptions) -> Result<(), ReportError> {
+pub fn paths2d(path: impl AsRef<Path>, figure: &PlaneFigure, options: &FigureOptions, out: &impl Sink) -> Result<(), ReportError> {
     const FIGURE: &str = "paths2d";
     check(FIGURE, figure)?;
     let (colorbar_label, range) = figure.colorbar;
@@ -92,7 +93,7 @@ pub fn paths2d(path: impl AsRef<Path>, figure: &PlaneFigure, options: &FigureOpt
         })
         .collect();
     entries.extend(endpoint_entries(figure.start.1.to_string(), figure.goal.1.to_string()));
-    render_png(FIGURE, path.as_ref(), options, |canvas| {
+    render_png(out, FIGURE, path.as_ref(), options, |canvas| {
         let fonts = Fonts::new(options);
         let (head, rest) = canvas.split_vertically(title_height(&fonts, true));
         draw_title(&head, figure.title, Some(figure.caption), &fonts)?;

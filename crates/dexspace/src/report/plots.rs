@@ -1,5 +1,6 @@
 //! 2D figures: voxel-map sections, line series and labelled heat-map tables.
 
+use crate::io::policy::Sink;
 use std::path::Path;
 
 use plotters::prelude::*;
@@ -92,6 +93,7 @@ pub fn heatmap_section(
     cell_size: f64,
     colorbar: (&str, (f64, f64)),
     options: &FigureOptions,
+    out: &impl Sink,
 ) -> Result<(), ReportError> {
     let [xlabel, ylabel] = axis_labels;
     let (colorbar_label, value_range) = colorbar;
@@ -135,7 +137,7 @@ pub fn heatmap_section(
     let v_span = (v_low - 2.0 * half, v_high + 2.0 * half);
     let filled = cells.iter().filter(|c| !c.2.is_nan()).count();
     let caption = format!("{filled} cells of {} m", format_short(cell_size, 4));
-    render_png(FIGURE, path.as_ref(), options, |canvas| {
+    render_png(out, FIGURE, path.as_ref(), options, |canvas| {
         let fonts = Fonts::new(options);
         let (head, body) = canvas.split_vertically(title_height(&fonts, true));
         draw_title(&head, title, Some(&caption), &fonts)?;
@@ -231,6 +233,7 @@ pub fn series(
     ylabel: &str,
     series: &[(&str, &[(f64, f64)])],
     options: &SeriesOptions,
+    out: &impl Sink,
 ) -> Result<(), ReportError> {
     check_series(series, options)?;
     let (x_range, y_range) = series_ranges(series, options);
@@ -246,7 +249,7 @@ pub fn series(
             marker: if marked(points) { Marker::Circle } else { Marker::None },
         })
         .collect();
-    render_png(SERIES, path.as_ref(), &options.figure, |canvas| {
+    render_png(out, SERIES, path.as_ref(), &options.figure, |canvas| {
         let fonts = Fonts::new(&options.figure);
         let (head, rest) = canvas.split_vertically(title_height(&fonts, false));
         draw_title(&head, title, None, &fonts)?;
@@ -315,11 +318,12 @@ pub fn heatmap_table(
     values: &[Vec<f64>],
     colorbar_label: &str,
     options: &TableOptions,
+    out: &impl Sink,
 ) -> Result<(), ReportError> {
     const FIGURE: &str = "heatmap_table";
     check_table(FIGURE, row_labels, col_labels, values)?;
     let range = table_range(FIGURE, values, options)?;
-    render_png(FIGURE, path.as_ref(), &options.figure, |canvas| {
+    render_png(out, FIGURE, path.as_ref(), &options.figure, |canvas| {
         let fonts = Fonts::new(&options.figure);
         let (head, body) = canvas.split_vertically(title_height(&fonts, false));
         draw_title(&head, title, None, &fonts)?;

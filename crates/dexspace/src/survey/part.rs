@@ -10,7 +10,7 @@
 
 use super::{CaseCells, Survey, SurveyError, SurveyLock, SurveyProgress, SurveySettings};
 use crate::attitude::AttitudeSet;
-use crate::io::write_atomic;
+use crate::io::policy::Sink;
 use crate::model::Model;
 use crate::shard::{MergeError, Shard, check_complete, content_hash};
 use serde::{Deserialize, Serialize};
@@ -121,25 +121,30 @@ pub fn compute(
     })
 }
 
-/// Writes `part` to `dir/survey-part.json`, atomically.
-pub fn save(part: &SurveyPart, dir: &Path) -> Result<PathBuf, crate::io::IoError> {
+/// The part file in the shard folder `dir`: what [`save`] writes and [`load`] reads.
+pub fn part_path(dir: &Path) -> PathBuf {
+    dir.join(PART_FILE)
+}
+
+/// Writes `part` to `dir/survey-part.json`, atomically, to `out`.
+pub fn save(part: &SurveyPart, dir: &Path, out: &impl Sink) -> Result<PathBuf, crate::io::IoError> {
     let body = serde_json::to_vec(part).expect("parts serialise");
     let file = PartFile {
         content_hash: content_hash(&body),
         part: part.clone(),
     };
     let bytes = serde_json::to_vec(&file).expect("parts serialise");
-    let path = dir.join(PART_FILE);
-    write_atomic(&path, |w| w.write_all(&bytes))?;
+    let path = part_path(dir);
+    out.write_atomic(&path, |w| w.write_all(&bytes))?;
     Ok(path)
 }
 
-/// Reads the part in folder `dir`, checking its content hash and format.
+/// Reads the part in folder `dir` ([`part_path`]), checking its content hash and
+/// format. A caller that writes outputs too protects that file.
 pub fn load(dir: &Path) -> Result<SurveyPart, MergeError> {
-    let path = dir.join(PART_FILE);
+    let path = part_path(dir);
     // A part is a small JSON table; bounded like a plan CSV.
     let bytes = crate::io::input::read(&path, crate::io::input::InputKind::PlanCsv)?;
-    crate::io::policy::note_input(&path);
     let file: PartFile = serde_json::from_slice(&bytes)
         .map_err(|e| MergeError::part(&path, format!("not a dexspace survey part: {e}")))?;
     if file.part.format_version != PART_FORMAT_VERSION {
@@ -166,7 +171,7 @@ pub fn load(dir: &Path) -> Result<SurveyPart, MergeError> {
 pub fn merge(dirs: &[PathBuf]) -> Result<Survey, MergeError> {
     let mut parts = Vec::with_capacity(dirs.len());
     for dir in dirs {
-        parts.push((dir.join(PART_FILE), load(dir)?));
+        parts.push((part_path(dir), load(dir)?));
     }
     let checks: Vec<(&Path, Shard, &PartSettings)> = parts
         .iter()

@@ -31,7 +31,8 @@ pub use arm::{ArmSample, ArmTrajectory};
 
 use crate::attitude::AttitudeSet;
 use crate::dexterity::DexterityMap;
-use crate::io::{IoError, write_atomic};
+use crate::io::IoError;
+use crate::io::policy::Sink;
 use crate::math::{Real, euler_zyx_from_rotation};
 use serde::Serialize;
 use std::path::Path;
@@ -308,10 +309,10 @@ pub fn render_html(input: &ViewerInput) -> Result<String, ViewError> {
     Ok(fill(&input.title, &json))
 }
 
-/// Writes the viewer page for `input` to `path` atomically.
-pub fn write_html(path: &Path, input: &ViewerInput) -> Result<(), ViewError> {
+/// Writes the viewer page for `input` to `path` atomically, to `out`.
+pub fn write_html(path: &Path, input: &ViewerInput, out: &impl Sink) -> Result<(), ViewError> {
     let html = render_html(input)?;
-    write_atomic(path, |w| w.write_all(html.as_bytes()))?;
+    out.write_atomic(path, |w| w.write_all(html.as_bytes()))?;
     Ok(())
 }
 

@@ -184,11 +184,12 @@ fn write_html_writes_the_rendered_page() {
     let map = tiny_map();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("v.html");
-    write_html(&path, &input(&map)).unwrap();
+    let outputs = crate::io::policy::Outputs::default();
+    write_html(&path, &input(&map), &outputs).unwrap();
     assert_eq!(
         std::fs::read_to_string(&path).unwrap(),
         render_html(&input(&map)).unwrap()
     );
     let missing = dir.path().join("no/such/dir/v.html");
-    assert!(matches!(write_html(&missing, &input(&map)), Err(ViewError::Io(_))));
+    assert!(matches!(write_html(&missing, &input(&map), &outputs), Err(ViewError::Io(_))));
 }

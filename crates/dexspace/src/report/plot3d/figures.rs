@@ -1,5 +1,6 @@
 //! The two 3D figures: point clouds and paths.
 
+use crate::io::policy::Sink;
 use std::path::Path;
 
 use super::camera::Bounds;
@@ -32,6 +33,7 @@ pub fn scatter3d(
     points: &[[f64; 3]],
     values: Option<(&[f64], &str, (f64, f64))>,
     options: &ScatterOptions,
+    out: &impl Sink,
 ) -> Result<(), ReportError> {
     const FIGURE: &str = "scatter3d";
     if points.is_empty() {
@@ -59,7 +61,7 @@ pub fn scatter3d(
         .unwrap_or_else(|| auto_radius(shown.len(), &options.figure))
         .clamp(0.5, 50.0);
     let bounds = Bounds::of(points.iter());
-    render_png(FIGURE, path.as_ref(), &options.figure, |canvas| {
+    render_png(out, FIGURE, path.as_ref(), &options.figure, |canvas| {
         let fonts = Fonts::new(&options.figure);
         let (head, body) = canvas.split_vertically(title_height(&fonts, true));
         draw_title(&head, title, Some(&caption), &fonts)?;
@@ -105,6 +107,7 @@ pub fn paths3d(
     start: [f64; 3],
     goal: [f64; 3],
     options: &PathsOptions,
+    out: &impl Sink,
 ) -> Result<(), ReportError> {
     const FIGURE: &str = "paths3d";
     check_paths(FIGURE, background, paths, [start, goal], options)?;
@@ -139,7 +142,7 @@ pub fn paths3d(
         )
     });
     let coloured = background.is_some() || !options.path_values.is_empty();
-    render_png(FIGURE, path.as_ref(), &options.figure, |canvas| {
+    render_png(out, FIGURE, path.as_ref(), &options.figure, |canvas| {
         let fonts = Fonts::new(&options.figure);
         let (head, rest) = canvas.split_vertically(title_height(&fonts, caption.is_some()));
         draw_title(&head, title, caption.as_deref(), &fonts)?;
