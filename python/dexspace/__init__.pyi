@@ -109,7 +109,8 @@ class DexterityMap:
     def load(path: Union[str, "PathLike[str]"]) -> "DexterityMap":
         """Reads a .dexmap file (as written by ``save`` or ``dexspace map``)."""
     def save(self, path: Union[str, "PathLike[str]"]) -> None:
-        """Writes a .dexmap file atomically."""
+        """Writes a .dexmap file atomically, over any file already there (as
+        ``numpy.save`` does)."""
     @property
     def voxel(self) -> float: ...
     @property

@@ -26,7 +26,9 @@
 //! - Empty input is an error ([`ReportError::EmptyInput`]): a figure with nothing in it
 //!   is never what the caller meant. Within a non-empty figure, an individual empty
 //!   series or path still gets its legend entry.
-//! - Files are written atomically: the image is rendered in memory, encoded into a
+//! - Files are written atomically through the `out` every function takes (an
+//!   [`crate::io::policy::Outputs`] policy, or a set of it that commits with a
+//!   command's other files): the image is rendered in memory, encoded into a
 //!   temporary file in the destination directory and renamed over `path`, so a failure
 //!   never leaves a partial PNG (and never touches an existing file at `path`).
 //! - Nothing here panics on bad input; every problem is a [`ReportError`].
