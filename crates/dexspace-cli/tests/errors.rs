@@ -121,6 +121,36 @@ fn bad_numbers_and_references() {
     one_clean_line(&["map", "--samples", &big, "--out", "x.dexmap"]);
 }
 
+/// A checkpoint block that cannot be written: the line names it once. The policy's
+/// error used to be wrapped as text under the same path (`P: P: is a directory`).
+#[test]
+fn a_refused_checkpoint_block_is_named_once() {
+    let d = tempfile::tempdir().unwrap();
+    let checkpoint = d.path().join("ck");
+    let block = checkpoint.join("block-00000.bin");
+    std::fs::create_dir_all(&block).unwrap();
+    let out = d.path().join("m.dexmap");
+    let line = one_clean_line(&[
+        "map",
+        "--lock",
+        "6=149",
+        "--voxel",
+        "3",
+        "--samples",
+        "500",
+        "--step",
+        "120",
+        "--quiet",
+        "--checkpoint",
+        s(&checkpoint),
+        "--out",
+        s(&out),
+    ]);
+    assert_eq!(line.matches("block-00000.bin").count(), 1, "{line}");
+    assert!(line.contains("is a directory"), "{line}");
+    assert!(!out.exists());
+}
+
 #[test]
 fn bad_outputs_and_maps() {
     let d = tempfile::tempdir().unwrap();

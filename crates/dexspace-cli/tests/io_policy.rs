@@ -5,10 +5,10 @@
 //! The policy is a value ([`Outputs`]): each test builds its own, so they share
 //! no state and run in parallel.
 
-use dexspace::io::input::{self, InputKind};
 use dexspace::io::IoError;
-use dexspace::model::Model;
+use dexspace::io::input::{self, InputKind};
 use dexspace::io::policy::{self, Content, OutputKind, OutputSet, Outputs, Replace, Sink, may_replace, sniff};
+use dexspace::model::Model;
 use std::io::Write;
 use std::os::unix::fs::{FileTypeExt, PermissionsExt};
 use std::path::{Path, PathBuf};
@@ -147,7 +147,9 @@ fn directories_missing_folders_and_files_as_folders_fail_early() {
     let outputs = Outputs::default();
     let err = outputs.check(d.path(), OutputKind::Csv).unwrap_err();
     assert!(err.to_string().contains("is a directory"), "{err}");
-    let err = outputs.check(&d.path().join("no/such/dir/out.csv"), OutputKind::Csv).unwrap_err();
+    let err = outputs
+        .check(&d.path().join("no/such/dir/out.csv"), OutputKind::Csv)
+        .unwrap_err();
     assert!(err.to_string().contains("does not exist"), "{err}");
     let file = d.path().join("plain");
     put(&file, b"");
@@ -244,11 +246,12 @@ fn a_failed_write_leaves_the_old_file_and_no_temporary() {
     let d = tmp();
     let path = d.path().join("t.csv");
     put(&path, b"a,b\nold,old\n");
-    let err = Outputs::default().write(&path, OutputKind::Csv, |w| {
-        w.write_all(b"a,b\nnew")?;
-        Err(std::io::Error::other("disk on fire"))
-    })
-    .unwrap_err();
+    let err = Outputs::default()
+        .write(&path, OutputKind::Csv, |w| {
+            w.write_all(b"a,b\nnew")?;
+            Err(std::io::Error::other("disk on fire"))
+        })
+        .unwrap_err();
     assert!(err.to_string().contains("disk on fire"), "{err}");
     assert_eq!(std::fs::read(&path).unwrap(), b"a,b\nold,old\n");
     assert!(temp_files(d.path()).is_empty());
@@ -308,7 +311,12 @@ fn an_output_set_commits_all_or_names_what_was_written() {
     set.write(&a, OutputKind::Csv, |w| w.write_all(b"x,y\n3,4\n")).unwrap();
     set.write(&b, OutputKind::Markdown, |w| w.write_all(b"# B2\n")).unwrap();
     put(&a, ROBOT_TOML.as_bytes());
-    let err = set.commit().unwrap_err().to_string();
+    let err = set.commit().unwrap_err();
+    // The failed file's own error stays the source, not only its text.
+    let failed = std::error::Error::source(&err).expect("the failed file's error");
+    let failed = failed.to_string();
+    assert!(failed.contains("a.csv") && failed.contains("refusing"), "{failed}");
+    let err = err.to_string();
     assert!(
         err.contains("a.csv") && err.contains("already written: ") && err.contains("not written: "),
         "{err}"

@@ -327,9 +327,13 @@ fn unreadable_path_names_the_file() {
     assert!(e.contains("nope.dexmap") && e.contains("cannot read map"), "{e}");
     let e = load(dir.path()).unwrap_err().to_string();
     assert!(e.contains("is a directory, not a map file"), "{e}");
-    let e = save(built_map(), &dir.path().join("no/such/dir/m.dexmap"), &Outputs::default())
-        .unwrap_err()
-        .to_string();
+    let e = save(
+        built_map(),
+        &dir.path().join("no/such/dir/m.dexmap"),
+        &Outputs::default(),
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("does not exist"), "{e}");
 }
 

@@ -622,9 +622,25 @@ fn success_leaves_only_the_figure_and_replaces_an_old_one() {
     let path = out.path().join("figure.png");
     // An old figure (the policy refuses to replace a file of another kind).
     let (old_points, _) = shell(200);
-    report::scatter3d(&path, "old", &old_points, None, &ScatterOptions::default(), &Outputs::default()).unwrap();
+    report::scatter3d(
+        &path,
+        "old",
+        &old_points,
+        None,
+        &ScatterOptions::default(),
+        &Outputs::default(),
+    )
+    .unwrap();
     let (points, _) = shell(500);
-    report::scatter3d(&path, "T", &points, None, &ScatterOptions::default(), &Outputs::default()).unwrap();
+    report::scatter3d(
+        &path,
+        "T",
+        &points,
+        None,
+        &ScatterOptions::default(),
+        &Outputs::default(),
+    )
+    .unwrap();
     assert_eq!(
         entries(out.path()),
         vec!["figure.png".to_string()],
@@ -658,8 +674,9 @@ fn empty_inputs_are_errors() {
         "T",
         &[],
         None,
-        &ScatterOptions::default()
-    , &Outputs::default())));
+        &ScatterOptions::default(),
+        &Outputs::default()
+    )));
     assert!(empty(report::heatmap_section(
         p("b.png"),
         "T",
@@ -667,8 +684,9 @@ fn empty_inputs_are_errors() {
         &[],
         1.0,
         ("D", (0.0, 1.0)),
-        &FigureOptions::default()
-    , &Outputs::default())));
+        &FigureOptions::default(),
+        &Outputs::default()
+    )));
     assert!(empty(report::paths3d(
         p("c.png"),
         "T",
@@ -676,8 +694,9 @@ fn empty_inputs_are_errors() {
         &[("a", &[], PALETTE[0])],
         [0.0; 3],
         [1.0; 3],
-        &PathsOptions::default()
-    , &Outputs::default())));
+        &PathsOptions::default(),
+        &Outputs::default()
+    )));
     assert!(empty(report::paths3d(
         p("c.png"),
         "T",
@@ -685,24 +704,27 @@ fn empty_inputs_are_errors() {
         &[],
         [0.0; 3],
         [1.0; 3],
-        &PathsOptions::default()
-    , &Outputs::default())));
+        &PathsOptions::default(),
+        &Outputs::default()
+    )));
     assert!(empty(report::series(
         p("d.png"),
         "T",
         "x",
         "y",
         &[("a", &[])],
-        &SeriesOptions::default()
-    , &Outputs::default())));
+        &SeriesOptions::default(),
+        &Outputs::default()
+    )));
     assert!(empty(report::series(
         p("d.png"),
         "T",
         "x",
         "y",
         &[],
-        &SeriesOptions::default()
-    , &Outputs::default())));
+        &SeriesOptions::default(),
+        &Outputs::default()
+    )));
     assert!(empty(report::heatmap_table(
         p("e.png"),
         "T",
@@ -710,11 +732,19 @@ fn empty_inputs_are_errors() {
         &[],
         &[],
         "D",
-        &TableOptions::default()
-    , &Outputs::default())));
-    let message = report::scatter3d(p("a.png"), "T", &[], None, &ScatterOptions::default(), &Outputs::default())
-        .unwrap_err()
-        .to_string();
+        &TableOptions::default(),
+        &Outputs::default()
+    )));
+    let message = report::scatter3d(
+        p("a.png"),
+        "T",
+        &[],
+        None,
+        &ScatterOptions::default(),
+        &Outputs::default(),
+    )
+    .unwrap_err()
+    .to_string();
     assert!(message.contains("points") && message.contains("empty"), "{message}");
     assert!(entries(out.path()).is_empty());
 }
@@ -731,29 +761,33 @@ fn malformed_inputs_are_errors() {
         "T",
         &[[0.0, f64::NAN, 0.0]],
         None,
-        &options
-    , &Outputs::default())));
+        &options,
+        &Outputs::default()
+    )));
     assert!(invalid(report::scatter3d(
         p("a.png"),
         "T",
         &points,
         Some((&[1.0], "D", (0.0, 1.0))),
-        &options
-    , &Outputs::default())));
+        &options,
+        &Outputs::default()
+    )));
     assert!(invalid(report::scatter3d(
         p("a.png"),
         "T",
         &points,
         Some((&[1.0, 0.0], "D", (1.0, 0.0))),
-        &options
-    , &Outputs::default())));
+        &options,
+        &Outputs::default()
+    )));
     assert!(invalid(report::scatter3d(
         p("a.png"),
         "T",
         &points,
         Some((&[1.0, f64::INFINITY], "D", (0.0, 1.0))),
-        &options
-    , &Outputs::default())));
+        &options,
+        &Outputs::default()
+    )));
     let figure = FigureOptions::default();
     assert!(invalid(report::heatmap_section(
         p("b.png"),
@@ -762,8 +796,9 @@ fn malformed_inputs_are_errors() {
         &[(0.0, 0.0, 1.0)],
         0.0,
         ("D", (0.0, 1.0)),
-        &figure
-    , &Outputs::default())));
+        &figure,
+        &Outputs::default()
+    )));
     assert!(invalid(report::heatmap_section(
         p("b.png"),
         "T",
@@ -771,8 +806,9 @@ fn malformed_inputs_are_errors() {
         &[(f64::NAN, 0.0, 1.0)],
         1.0,
         ("D", (0.0, 1.0)),
-        &figure
-    , &Outputs::default())));
+        &figure,
+        &Outputs::default()
+    )));
     assert!(invalid(report::paths3d(
         p("c.png"),
         "T",
@@ -780,8 +816,9 @@ fn malformed_inputs_are_errors() {
         &[("a", &points, PALETTE[0])],
         [f64::NAN; 3],
         [1.0; 3],
-        &PathsOptions::default()
-    , &Outputs::default())));
+        &PathsOptions::default(),
+        &Outputs::default()
+    )));
     assert!(invalid(report::paths3d(
         p("c.png"),
         "T",
@@ -789,16 +826,18 @@ fn malformed_inputs_are_errors() {
         &[("a", &points, PALETTE[0])],
         [0.0; 3],
         [1.0; 3],
-        &PathsOptions::default()
-    , &Outputs::default())));
+        &PathsOptions::default(),
+        &Outputs::default()
+    )));
     assert!(invalid(report::series(
         p("d.png"),
         "T",
         "x",
         "y",
         &[("a", &[(f64::NAN, 1.0)])],
-        &SeriesOptions::default()
-    , &Outputs::default())));
+        &SeriesOptions::default(),
+        &Outputs::default()
+    )));
     let rows = vec!["r".to_string()];
     let cols = vec!["a".to_string(), "b".to_string()];
     assert!(invalid(report::heatmap_table(
@@ -808,8 +847,9 @@ fn malformed_inputs_are_errors() {
         &cols,
         &[vec![1.0]],
         "D",
-        &TableOptions::default()
-    , &Outputs::default())));
+        &TableOptions::default(),
+        &Outputs::default()
+    )));
     assert!(invalid(report::heatmap_table(
         p("e.png"),
         "T",
@@ -817,8 +857,9 @@ fn malformed_inputs_are_errors() {
         &cols,
         &[vec![1.0, f64::INFINITY]],
         "D",
-        &TableOptions::default()
-    , &Outputs::default())));
+        &TableOptions::default(),
+        &Outputs::default()
+    )));
     // Size and path checks.
     let tiny = ScatterOptions {
         figure: FigureOptions {
@@ -937,11 +978,28 @@ fn extreme_sizes_and_font_scales_within_the_limits_are_drawn() {
             ),
             (
                 name("series"),
-                report::series(name("series"), "T", "x", "y", &[("a", &line)], &series_options, &Outputs::default()),
+                report::series(
+                    name("series"),
+                    "T",
+                    "x",
+                    "y",
+                    &[("a", &line)],
+                    &series_options,
+                    &Outputs::default(),
+                ),
             ),
             (
                 name("table"),
-                report::heatmap_table(name("table"), "T", &rows, &cols, &table, "D", &table_options, &Outputs::default()),
+                report::heatmap_table(
+                    name("table"),
+                    "T",
+                    &rows,
+                    &cols,
+                    &table,
+                    "D",
+                    &table_options,
+                    &Outputs::default(),
+                ),
             ),
         ];
         assert!((report::MIN_SIDE..=report::MAX_SIDE).contains(&width));

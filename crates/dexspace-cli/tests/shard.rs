@@ -87,7 +87,8 @@ fn shards_merge_into_the_unsharded_map_for_any_shard_count() {
         let parts: Vec<(PathBuf, MapShard)> = (0..n)
             .map(|i| {
                 let shard = Shard::new(i, n).expect("valid");
-                let share = checkpoint::build_share(&model, &settings, shard, None, &NoProgress, &Outputs::default()).expect("a share");
+                let share = checkpoint::build_share(&model, &settings, shard, None, &NoProgress, &Outputs::default())
+                    .expect("a share");
                 let path = PathBuf::from(format!("part-{i}"));
                 // Through the file format, as a cluster would.
                 let part =

@@ -76,7 +76,7 @@ pub(crate) fn parse_locks(model: &Model, specs: &[String]) -> Result<Vec<LockedJ
             let (j, v) = s
                 .split_once('=')
                 .ok_or_else(|| anyhow!("--lock `{s}`: expected J=ANGLE, e.g. --lock 6=149"))?;
-            let joint = model.resolve_joint(j).map_err(|e| anyhow!("--lock `{s}`: {e}"))?;
+            let joint = model.resolve_joint(j).with_context(|| format!("--lock `{s}`"))?;
             let joint = &model.joints()[joint];
             let value = parse_joint_value(v, joint.kind).with_context(|| format!("--lock `{s}`"))?;
             LockedJoint::new(model, joint.source_index, value).with_context(|| format!("--lock `{s}`"))
@@ -146,7 +146,7 @@ pub(crate) fn parse_configuration(model: &Model, text: &str) -> Result<Vec<f64>>
             .collect::<Result<Vec<f64>>>()?;
         model
             .free_configuration(&full, dexspace::model::LOCK_VALUE_TOLERANCE)
-            .map_err(|e| anyhow!("--q `{text}`: {e}"))?
+            .with_context(|| format!("--q `{text}`"))?
     } else {
         let names: Vec<&str> = model.configurations().iter().map(|c| c.name.as_str()).collect();
         bail!(
@@ -169,7 +169,7 @@ pub(crate) fn parse_configuration(model: &Model, text: &str) -> Result<Vec<f64>>
             }
         );
     };
-    model.check_configuration(&q, 1e-9).map_err(|e| anyhow!("--q: {e}"))?;
+    model.check_configuration(&q, 1e-9).context("--q")?;
     Ok(q)
 }
 

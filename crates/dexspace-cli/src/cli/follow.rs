@@ -528,7 +528,12 @@ pub(crate) fn write_timed_trajectory(
         TrajectoryFile::Table => {
             let columns = trajectory::export::table_columns(model);
             let columns: Vec<&str> = columns.iter().map(String::as_str).collect();
-            export::write_table(path, &columns, &trajectory::export::table_rows(model, result, timing), out)?;
+            export::write_table(
+                path,
+                &columns,
+                &trajectory::export::table_rows(model, result, timing),
+                out,
+            )?;
         }
         TrajectoryFile::RosJson => {
             let message = trajectory::export::ros_joint_trajectory(model, result, timing);

@@ -1,7 +1,7 @@
 //! `merge`: shard parts back into the file(s) an unsharded run writes — map parts
 //! (`.dexmap` shard files) into one map, survey part folders into the survey's files.
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use dexspace::dexterity::shard::{self, MapShard};
 use dexspace::io::mapfile;
 use dexspace::io::policy::Outputs;
@@ -69,7 +69,9 @@ impl MergeCmd {
     }
 
     fn merge_survey(&self, outputs: &Outputs) -> Result<ExitCode> {
-        self.parts.iter().for_each(|dir| outputs.protect(survey::part::part_path(dir)));
+        self.parts
+            .iter()
+            .for_each(|dir| outputs.protect(survey::part::part_path(dir)));
         if self.out.exists() && !self.out.is_dir() {
             bail!(
                 "--out `{}`: not a directory (survey parts merge into a folder)",
@@ -78,7 +80,7 @@ impl MergeCmd {
         }
         let result = survey::part::merge(&self.parts)?;
         std::fs::create_dir_all(&self.out)
-            .map_err(|e| anyhow::anyhow!("--out `{}`: cannot create the directory: {e}", self.out.display()))?;
+            .with_context(|| format!("--out `{}`: cannot create the directory", self.out.display()))?;
         let files = super::survey::write_outputs(&self.out, &result, outputs)?;
         if self.json {
             let mut value = super::survey::survey_json(&result);

@@ -24,8 +24,8 @@ mod survey;
 mod view;
 
 use anyhow::Result;
-use dexspace::io::policy::{Outputs, Replace};
 use clap::{Parser, Subcommand};
+use dexspace::io::policy::{Outputs, Replace};
 use std::process::ExitCode;
 
 /// Fault-tolerant path planning for robot manipulators with locked joints.

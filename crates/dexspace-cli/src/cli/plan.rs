@@ -3,7 +3,7 @@
 use super::args::{output_path, parse_numbers};
 pub(crate) use super::plan_between::plan_between;
 use super::plan_between::{NoPlan, Planned, point_text};
-use anyhow::{Result, anyhow, bail};
+use anyhow::{Context, Result, anyhow, bail};
 use clap::ValueEnum;
 use dexspace::attitude::Task;
 use dexspace::dexterity::DexterityMap;
@@ -90,7 +90,7 @@ impl PlannerArgs {
     /// The options with threshold `k` (validated).
     pub(crate) fn options_with_k(&self, k: f64) -> Result<SearchOptions> {
         let cost = self.cost_model(self.cost).with_k(k);
-        cost.validate().map_err(|e| anyhow!("--lambda/--k: {e}"))?;
+        cost.validate().context("--lambda/--k")?;
         Ok(SearchOptions {
             cost,
             q_in: match self.q_in {
@@ -202,7 +202,7 @@ pub(crate) fn run_search(
     options: &SearchOptions,
 ) -> Result<SearchResult> {
     let space = space_of(map, attitude)?;
-    planner::plan_points(space.as_dyn(), start, goal, options).map_err(|e| anyhow!("{e}"))
+    Ok(planner::plan_points(space.as_dyn(), start, goal, options)?)
 }
 
 /// The space a plan runs over: the map, or the map holding one attitude.

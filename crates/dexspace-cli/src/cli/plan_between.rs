@@ -3,7 +3,7 @@
 //! what would work (the widest path's k and a command that uses it).
 
 use super::plan::{KArg, PlannerArgs};
-use anyhow::{Result, anyhow, bail};
+use anyhow::Result;
 use dexspace::grid::GridKey;
 use dexspace::planner::{
     self, CostModel, DEFAULT_K, DexteritySpace, Endpoint, EndpointError, Plan, SearchKind, SearchOptions, SearchResult,
@@ -131,7 +131,7 @@ pub(crate) fn plan_between(
             ..NoPlan::new("no-path", no_k_message(w), snapped)
         }));
     };
-    let result = planner::plan(space, s, g, &options).map_err(|e| anyhow!("{e}"))?;
+    let result = planner::plan(space, s, g, &options)?;
     if let SearchResult::Found(plan) = result {
         return Ok(Ok(Planned {
             plan,
@@ -171,7 +171,7 @@ fn resolve_endpoints(
         match found {
             Ok(key) => keys.push(key),
             Err(e) => match e.endpoint() {
-                Some((_, EndpointError::NonFinite { .. })) | None => bail!("{e}"),
+                Some((_, EndpointError::NonFinite { .. })) | None => return Err(e.into()),
                 Some((_, err)) => {
                     let hint = if err.nearest().is_some() && snap == Some(false) {
                         "; rerun with --snap to move it there"
@@ -196,18 +196,16 @@ fn threshold(
 ) -> Result<Option<SearchOptions>> {
     Ok(match (k_arg, base.cost) {
         (_, CostModel::Plain) | (KArg::Value(_), _) => Some(base),
-        (KArg::Auto, cost) => planner::auto_k(space, s, g)
-            .map_err(|e| anyhow!("{e}"))?
-            .map(|k| SearchOptions {
-                cost: cost.with_k(k),
-                ..base
-            }),
+        (KArg::Auto, cost) => planner::auto_k(space, s, g)?.map(|k| SearchOptions {
+            cost: cost.with_k(k),
+            ..base
+        }),
     })
 }
 
 /// The largest k that connects start and goal (widest path), if any path does.
 fn widest(space: &dyn DexteritySpace, (s, g): (GridKey, GridKey)) -> Result<Option<f64>> {
-    planner::widest_k(space, s, g).map_err(|e| anyhow!("{e}"))
+    Ok(planner::widest_k(space, s, g)?)
 }
 
 /// Why a search found nothing and, under reading A with A*, the largest k that would
@@ -266,5 +264,47 @@ fn describe_failure(result: &SearchResult) -> String {
             walked.node_count(),
             walked.points.last().map_or_else(|| "?".to_string(), |p| point_text(*p)),
         ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dexspace::grid::VoxelSize;
+    use dexspace::planner::PlanError;
+
+    /// One cube of dexterity 2: a space the planner must refuse.
+    struct Broken;
+
+    impl DexteritySpace for Broken {
+        fn voxel(&self) -> VoxelSize {
+            VoxelSize::new(1.0).expect("1 m is a valid voxel")
+        }
+        fn cube_count(&self) -> usize {
+            1
+        }
+        fn cube_key(&self, _: usize) -> GridKey {
+            GridKey::new(0, 0, 0)
+        }
+        fn cube_index(&self, key: GridKey) -> Option<usize> {
+            (key == GridKey::new(0, 0, 0)).then_some(0)
+        }
+        fn cube_dexterity(&self, _: usize) -> Option<f64> {
+            Some(2.0)
+        }
+    }
+
+    /// A planner error reaches the binary as itself (it was `anyhow!("{e}")`, its
+    /// text alone): the `PlanError` stays in the chain, and the line is its text once.
+    #[test]
+    fn a_planner_error_keeps_its_type_in_the_chain() {
+        let key = GridKey::new(0, 0, 0);
+        let err = widest(&Broken, (key, key)).unwrap_err();
+        let planner = err
+            .chain()
+            .find_map(|c| c.downcast_ref::<PlanError>())
+            .expect("the PlanError itself is in the chain");
+        assert!(planner.to_string().contains("dexterity 2"), "{planner}");
+        assert_eq!(crate::message::error_line(&err), planner.to_string());
     }
 }

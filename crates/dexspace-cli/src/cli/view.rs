@@ -207,7 +207,7 @@ impl TrajectoryLayout {
             q
         } else {
             arm.free_configuration(&q, LOCK_VALUE_TOLERANCE)
-                .map_err(|e| anyhow!("trajectory `{file}` line {n}: {e}"))?
+                .with_context(|| format!("trajectory `{file}` line {n}"))?
         };
         let p = &values[self.position_at..self.position_at + 3];
         let tool = kinematics::tool_pose(arm, &q).translation.vector;

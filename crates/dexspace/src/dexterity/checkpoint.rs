@@ -227,3 +227,55 @@ pub fn finished_blocks(dir: &Path) -> Vec<PathBuf> {
 fn write_now(path: &Path, bytes: &[u8], outputs: &Outputs) -> Result<(), crate::io::IoError> {
     outputs.write_atomic(path, |w| w.write_all(bytes))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::attitude::AttitudeSet;
+
+    fn meta() -> Meta {
+        let settings = MapSettings {
+            voxel: crate::grid::VoxelSize::new(1.0).unwrap(),
+            attitudes: AttitudeSet::euler_grid(120.0).unwrap(),
+            samples: 1,
+            seed: 1,
+            effort: super::super::MapEffort::Fast,
+            workspace: super::super::WorkspaceMode::Sampled,
+            ik: MapSettings::default_ik(),
+            method: crate::ik::IkMethod::Numeric,
+        };
+        Meta {
+            header: MapHeader::expected(&crate::model::builtin::paper_7r(), &settings),
+            shard: Shard::WHOLE,
+            block_attitudes: BLOCK_ATTITUDES,
+            cubes: 1,
+        }
+    }
+
+    /// A refused checkpoint file is named once: the policy's error used to be
+    /// wrapped as text under the same path (`P: P: is a symlink …`).
+    #[test]
+    fn a_refused_checkpoint_file_is_named_once() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join(META_FILE);
+        std::os::unix::fs::symlink(dir.path().join("missing/target"), &file).unwrap();
+        let err = open(dir.path(), &meta(), &Outputs::default()).unwrap_err();
+        let text = err.to_string();
+        assert_eq!(text.matches(&*file.display().to_string()).count(), 1, "{text}");
+        assert!(text.contains("refusing to replace the link"), "{text}");
+    }
+
+    /// An OS error stays the source of the checkpoint error (it was only its text).
+    #[test]
+    fn a_folder_that_cannot_be_made_keeps_the_os_error_as_its_source() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("file");
+        std::fs::write(&file, "").unwrap();
+        let err = open(&file.join("ck"), &meta(), &Outputs::default()).unwrap_err();
+        let os = std::error::Error::source(&err)
+            .and_then(|s| s.downcast_ref::<std::io::Error>())
+            .expect("the OS error is the source");
+        assert_eq!(os.kind(), std::io::ErrorKind::NotADirectory);
+        assert!(err.to_string().contains("cannot create the checkpoint folder"), "{err}");
+    }
+}

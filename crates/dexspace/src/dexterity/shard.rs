@@ -18,8 +18,8 @@
 
 use super::{DexterityMap, MapCell, MapHeader, MapStats};
 use crate::grid::GridKey;
-use crate::io::mapfile::Reader;
 use crate::io::IoError;
+use crate::io::mapfile::Reader;
 use crate::io::policy::Sink;
 use crate::model::Fnv1a;
 use crate::shard::{MergeError, Shard, check_complete};

@@ -33,8 +33,10 @@ pub enum IoError {
     /// A multi-file output ([`policy::OutputSet`]) stopped part way.
     #[error("{failed}; already written: {written}; not written: {not_written}")]
     Partial {
-        /// The error of the file that failed (names it).
-        failed: String,
+        /// The error of the file that failed (names it), kept as the source (a
+        /// broken pipe on stdout stays one).
+        #[source]
+        failed: Box<IoError>,
         /// Files already in place, comma-separated (or `none`).
         written: String,
         /// Files not written, comma-separated (or `none`).

@@ -265,81 +265,81 @@ fn refuse(path: &Path, why: String) -> IoError {
 }
 
 impl Outputs {
-/// Judges `path` as an output of `kind` (`None`: judged later from the bytes).
-fn resolve(&self, path: &Path, kind: Option<OutputKind>) -> Result<Target, IoError> {
-    if path.as_os_str() == "-" {
-        return Ok(Target::Stdout);
-    }
-    if path.as_os_str().is_empty() {
-        return Err(refuse(path, "empty output path".into()));
-    }
-    let link = match std::fs::symlink_metadata(path) {
-        Ok(m) => m,
-        // ENOTDIR: a parent is a file; check_folder names it.
-        Err(e)
-            if matches!(
-                e.kind(),
-                std::io::ErrorKind::NotFound | std::io::ErrorKind::NotADirectory
-            ) =>
-        {
-            check_folder(path, path)?;
-            return Ok(Target::Replace {
-                path: path.to_path_buf(),
-                mode: 0o666 & !umask(),
-                owner: None,
-            });
+    /// Judges `path` as an output of `kind` (`None`: judged later from the bytes).
+    fn resolve(&self, path: &Path, kind: Option<OutputKind>) -> Result<Target, IoError> {
+        if path.as_os_str() == "-" {
+            return Ok(Target::Stdout);
         }
-        Err(e) => return Err(file_error(path, format!("cannot inspect the output path: {e}"))),
-    };
-    let is_link = link.file_type().is_symlink();
-    let meta = if is_link {
-        std::fs::metadata(path).map_err(|e| {
-            file_error(
-                path,
-                format!("is a symlink whose target cannot be written ({e}); refusing to replace the link"),
-            )
-        })?
-    } else {
-        link
-    };
-    let ft = meta.file_type();
-    if ft.is_dir() {
-        return Err(refuse(path, "is a directory, not a file".into()));
-    }
-    if ft.is_fifo() || ft.is_char_device() {
-        return Ok(Target::Through(path.to_path_buf()));
-    }
-    if !ft.is_file() {
-        let what = if ft.is_block_device() {
-            "a block device"
-        } else {
-            "a socket or special file"
+        if path.as_os_str().is_empty() {
+            return Err(refuse(path, "empty output path".into()));
+        }
+        let link = match std::fs::symlink_metadata(path) {
+            Ok(m) => m,
+            // ENOTDIR: a parent is a file; check_folder names it.
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::NotFound | std::io::ErrorKind::NotADirectory
+                ) =>
+            {
+                check_folder(path, path)?;
+                return Ok(Target::Replace {
+                    path: path.to_path_buf(),
+                    mode: 0o666 & !umask(),
+                    owner: None,
+                });
+            }
+            Err(e) => return Err(file_error(path, format!("cannot inspect the output path: {e}"))),
         };
-        return Err(refuse(path, format!("is {what}; refusing to write to it")));
-    }
-    let real = if is_link {
-        std::fs::canonicalize(path).map_err(|e| file_error(path, format!("cannot resolve the symlink: {e}")))?
-    } else {
-        path.to_path_buf()
-    };
-    if self.replace == Replace::SameKind {
-        if self.is_protected(&meta) {
-            return Err(refuse(
-                path,
-                "is an input of this command; refusing to overwrite it (pass --force to overwrite)".into(),
-            ));
+        let is_link = link.file_type().is_symlink();
+        let meta = if is_link {
+            std::fs::metadata(path).map_err(|e| {
+                file_error(
+                    path,
+                    format!("is a symlink whose target cannot be written ({e}); refusing to replace the link"),
+                )
+            })?
+        } else {
+            link
+        };
+        let ft = meta.file_type();
+        if ft.is_dir() {
+            return Err(refuse(path, "is a directory, not a file".into()));
         }
-        if let Some(kind) = kind {
-            judge_existing(path, &meta, kind)?;
+        if ft.is_fifo() || ft.is_char_device() {
+            return Ok(Target::Through(path.to_path_buf()));
         }
+        if !ft.is_file() {
+            let what = if ft.is_block_device() {
+                "a block device"
+            } else {
+                "a socket or special file"
+            };
+            return Err(refuse(path, format!("is {what}; refusing to write to it")));
+        }
+        let real = if is_link {
+            std::fs::canonicalize(path).map_err(|e| file_error(path, format!("cannot resolve the symlink: {e}")))?
+        } else {
+            path.to_path_buf()
+        };
+        if self.replace == Replace::SameKind {
+            if self.is_protected(&meta) {
+                return Err(refuse(
+                    path,
+                    "is an input of this command; refusing to overwrite it (pass --force to overwrite)".into(),
+                ));
+            }
+            if let Some(kind) = kind {
+                judge_existing(path, &meta, kind)?;
+            }
+        }
+        check_folder(path, &real)?;
+        Ok(Target::Replace {
+            path: real,
+            mode: meta.mode() & KEPT_MODE_BITS,
+            owner: Some((meta.uid(), meta.gid())),
+        })
     }
-    check_folder(path, &real)?;
-    Ok(Target::Replace {
-        path: real,
-        mode: meta.mode() & KEPT_MODE_BITS,
-        owner: Some((meta.uid(), meta.gid())),
-    })
-}
 }
 
 fn existing_content(path: &Path, meta: &Metadata) -> Result<Content, IoError> {
@@ -448,4 +448,3 @@ fn process_alive(pid: i32) -> bool {
         None => false,
     }
 }
-

@@ -77,7 +77,12 @@ pub fn common_plane(points: &[[f64; 3]], tolerance: f64) -> Option<(usize, f64)>
 /// Errors: no path has a node, a node count different from the value count, non-finite
 /// coordinates, infinite values, a background cell size not positive, a bad range, a path
 /// not ending in `.png`, any failure to write.
-pub fn paths2d(path: impl AsRef<Path>, figure: &PlaneFigure, options: &FigureOptions, out: &impl Sink) -> Result<(), ReportError> {
+pub fn paths2d(
+    path: impl AsRef<Path>,
+    figure: &PlaneFigure,
+    options: &FigureOptions,
+    out: &impl Sink,
+) -> Result<(), ReportError> {
     const FIGURE: &str = "paths2d";
     check(FIGURE, figure)?;
     let (colorbar_label, range) = figure.colorbar;

@@ -191,5 +191,8 @@ fn write_html_writes_the_rendered_page() {
         render_html(&input(&map)).unwrap()
     );
     let missing = dir.path().join("no/such/dir/v.html");
-    assert!(matches!(write_html(&missing, &input(&map), &outputs), Err(ViewError::Io(_))));
+    assert!(matches!(
+        write_html(&missing, &input(&map), &outputs),
+        Err(ViewError::Io(_))
+    ));
 }

@@ -272,7 +272,7 @@ impl<'a> OutputSet<'a> {
                     }
                 };
                 return Err(IoError::Partial {
-                    failed: e.to_string(),
+                    failed: Box::new(e),
                     written: list(&mut written.clone().into_iter()),
                     not_written: list(&mut rest.map(|s| s.shown)),
                 });
