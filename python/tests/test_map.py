@@ -54,6 +54,18 @@ def test_save_load_round_trip(small_map, tmp_path):
     np.testing.assert_array_equal(again.reached, small_map.reached)
 
 
+def test_save_overwrites_like_numpy_save(small_map, tmp_path):
+    # Over the very file the map was loaded from, and over a file of another kind.
+    path = tmp_path / "m.dexmap"
+    small_map.save(path)
+    ds.DexterityMap.load(path).save(path)
+    assert ds.DexterityMap.load(path).header == small_map.header
+    other = tmp_path / "robot.dexmap"
+    other.write_text('name = "r"\nconvention = "modified-dh"\n')
+    small_map.save(other)
+    np.testing.assert_array_equal(ds.DexterityMap.load(other).reached, small_map.reached)
+
+
 def test_array_shapes_and_consistency(small_map):
     n, k = len(small_map), small_map.attitude_count
     assert k == 27 and n > 0
