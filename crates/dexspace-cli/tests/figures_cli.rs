@@ -7,10 +7,14 @@ mod common;
 
 use common::png::{assert_plausible, read_image};
 use common::{exits, json_of, s, succeeds};
-use dexspace::io::policy::Outputs;
+use dexspace::io::policy::{Outputs, Replace};
 use dexspace::report::colormap::viridis;
 use dexspace::report::{self, FigureOptions, PlaneFigure, PlanePath, RGBColor};
 use std::path::{Path, PathBuf};
+
+/// The CLI's default output policy, for the figures these tests write (it protects
+/// no input).
+static OUT: Outputs = Outputs::new(Replace::SameKind);
 
 /// Fill of the 3D figures' axis panels (report's `PANEL`): a 2D figure has none.
 const PANEL: RGBColor = RGBColor(0xf3, 0xf3, 0xf3);
@@ -253,7 +257,7 @@ fn paths_in_a_plane_are_cased_in_their_colour_and_filled_by_value() {
             colorbar: ("dexterity D", (0.0, 1.0)),
         },
         &FigureOptions::default(),
-        &Outputs::default(),
+        &OUT,
     )
     .unwrap();
     let image = read_image(&path);
@@ -288,7 +292,7 @@ fn paths_in_a_plane_are_cased_in_their_colour_and_filled_by_value() {
             colorbar: ("D", (0.0, 1.0)),
         },
         &FigureOptions::default(),
-        &Outputs::default(),
+        &OUT,
     );
     assert!(matches!(mismatched, Err(report::ReportError::InvalidInput { .. })));
     assert!(!dir.path().join("bad.png").exists());

@@ -9,11 +9,15 @@ mod common;
 use common::png::{assert_plausible, decode_png, ihdr_size, near, read_image};
 use std::path::{Path, PathBuf};
 
-use dexspace::io::policy::Outputs;
+use dexspace::io::policy::{Outputs, Replace};
 use dexspace::report::colormap::{PALETTE, luminance, viridis, viridis_scaled};
 use dexspace::report::{
     self, FigureOptions, PathsOptions, RGBColor, ReportError, ScatterOptions, SeriesOptions, TableOptions,
 };
+
+/// The CLI's default output policy, for the figures these tests write (it protects
+/// no input).
+static OUT: Outputs = Outputs::new(Replace::SameKind);
 
 // ---------------------------------------------------------------------------------------
 // Fixtures
@@ -118,7 +122,7 @@ fn scatter3d_workspace_writes_a_valid_png() {
         &points,
         None,
         &ScatterOptions::default(),
-        &Outputs::default(),
+        &OUT,
     )
     .unwrap();
     let bytes = std::fs::read(&path).unwrap();
@@ -139,7 +143,7 @@ fn scatter3d_colours_follow_the_values() {
         &points,
         Some((&graded, "dexterity D", (0.0, 1.0))),
         &options,
-        &Outputs::default(),
+        &OUT,
     )
     .unwrap();
     let graded_image = read_image(&graded_path);
@@ -158,7 +162,7 @@ fn scatter3d_colours_follow_the_values() {
         &points,
         Some((&all_high, "D", (0.0, 1.0))),
         &options,
-        &Outputs::default(),
+        &OUT,
     )
     .unwrap();
     report::scatter3d(
@@ -167,7 +171,7 @@ fn scatter3d_colours_follow_the_values() {
         &points,
         Some((&all_low, "D", (0.0, 1.0))),
         &options,
-        &Outputs::default(),
+        &OUT,
     )
     .unwrap();
     let (high, low) = (read_image(&high_path), read_image(&low_path));
@@ -185,7 +189,7 @@ fn scatter3d_colours_follow_the_values() {
         &points,
         Some((&beyond, "D", (0.0, 1.0))),
         &options,
-        &Outputs::default(),
+        &OUT,
     )
     .unwrap();
     assert_eq!(std::fs::read(&beyond_path).unwrap(), std::fs::read(&high_path).unwrap());
@@ -207,7 +211,7 @@ fn scatter3d_subsamples_large_clouds_deterministically() {
         &points,
         Some((&values, "D", (0.0, 1.0))),
         &options,
-        &Outputs::default(),
+        &OUT,
     )
     .unwrap();
     report::scatter3d(
@@ -216,7 +220,7 @@ fn scatter3d_subsamples_large_clouds_deterministically() {
         &points,
         Some((&values, "D", (0.0, 1.0))),
         &options,
-        &Outputs::default(),
+        &OUT,
     )
     .unwrap();
     assert_eq!(
@@ -236,7 +240,7 @@ fn scatter3d_subsamples_large_clouds_deterministically() {
         &points,
         Some((&values, "D", (0.0, 1.0))),
         &everything,
-        &Outputs::default(),
+        &OUT,
     )
     .unwrap();
     assert_ne!(std::fs::read(&first).unwrap(), std::fs::read(&all).unwrap());
@@ -255,7 +259,7 @@ fn scatter3d_honours_the_image_size_and_view() {
         ..ScatterOptions::default()
     };
     let path = out.path("small.png");
-    report::scatter3d(&path, "Small", &points, None, &options, &Outputs::default()).unwrap();
+    report::scatter3d(&path, "Small", &points, None, &options, &OUT).unwrap();
     assert_eq!(ihdr_size(&std::fs::read(&path).unwrap()), (640, 480));
     assert_plausible(&read_image(&path), 640, 480);
     let turned = ScatterOptions {
@@ -266,7 +270,7 @@ fn scatter3d_honours_the_image_size_and_view() {
         ..options
     };
     let other = out.path("turned.png");
-    report::scatter3d(&other, "Small", &points, None, &turned, &Outputs::default()).unwrap();
+    report::scatter3d(&other, "Small", &points, None, &turned, &OUT).unwrap();
     assert_ne!(std::fs::read(&path).unwrap(), std::fs::read(&other).unwrap());
 }
 
@@ -282,7 +286,7 @@ fn heatmap_section_writes_square_cells() {
         1.0,
         ("dexterity D", (0.0, 1.0)),
         &FigureOptions::default(),
-        &Outputs::default(),
+        &OUT,
     )
     .unwrap();
     let image = read_image(&path);
@@ -313,7 +317,7 @@ fn heatmap_section_writes_square_cells() {
             1.0,
             ("D", (0.0, 1.0)),
             &options,
-            &Outputs::default(),
+            &OUT,
         )
         .unwrap();
         let image = read_image(&block_path);
@@ -353,7 +357,7 @@ fn heatmap_section_leaves_missing_cells_white() {
         1.0,
         ("D", (0.0, 1.0)),
         &options,
-        &Outputs::default(),
+        &OUT,
     )
     .unwrap();
     report::heatmap_section(
@@ -364,7 +368,7 @@ fn heatmap_section_leaves_missing_cells_white() {
         1.0,
         ("D", (0.0, 1.0)),
         &options,
-        &Outputs::default(),
+        &OUT,
     )
     .unwrap();
     // A NaN cell and an absent cell are both blank (the caption's cell count is the same too).
@@ -401,7 +405,7 @@ fn paths3d_writes_paths_markers_and_background() {
         [0.0, 6.0, -3.0],
         [0.0, -3.0, 1.0],
         &PathsOptions::default(),
-        &Outputs::default(),
+        &OUT,
     )
     .unwrap();
     let image = read_image(&path);
@@ -425,7 +429,7 @@ fn paths3d_writes_paths_markers_and_background() {
         [0.0, 6.0, -3.0],
         [0.0, -3.0, 1.0],
         &PathsOptions::default(),
-        &Outputs::default(),
+        &OUT,
     )
     .unwrap();
     assert_plausible(&read_image(&bare), 900, 700);
@@ -453,7 +457,7 @@ fn series_writes_lines_with_gaps_and_legend() {
         "dexterity D",
         &[("plain A*", &plain), ("improved A*", &improved)],
         &options,
-        &Outputs::default(),
+        &OUT,
     )
     .unwrap();
     let image = read_image(&path);
@@ -483,7 +487,7 @@ fn series_writes_lines_with_gaps_and_legend() {
         "angle [deg]",
         &named,
         &SeriesOptions::default(),
-        &Outputs::default(),
+        &OUT,
     )
     .unwrap();
     let image = read_image(&joints_path);
@@ -524,7 +528,7 @@ fn heatmap_table_writes_cells_and_annotations() {
         &values,
         "mean D",
         &options,
-        &Outputs::default(),
+        &OUT,
     )
     .unwrap();
     let unannotated = TableOptions {
@@ -539,7 +543,7 @@ fn heatmap_table_writes_cells_and_annotations() {
         &values,
         "mean D",
         &unannotated,
-        &Outputs::default(),
+        &OUT,
     )
     .unwrap();
     let (annotated_image, plain_image) = (read_image(&annotated), read_image(&plain));
@@ -566,7 +570,7 @@ fn heatmap_table_writes_cells_and_annotations() {
         &values,
         "mean D",
         &TableOptions::default(),
-        &Outputs::default(),
+        &OUT,
     )
     .unwrap();
     assert_plausible(&read_image(&auto), 900, 700);
@@ -596,7 +600,7 @@ fn missing_directory_is_an_error_and_leaves_no_file() {
         &points,
         Some((&values, "D", (0.0, 1.0))),
         &ScatterOptions::default(),
-        &Outputs::default(),
+        &OUT,
     );
     assert!(matches!(result, Err(ReportError::Write(_))), "{result:?}");
     assert!(result.unwrap_err().to_string().contains("no_such_dir"));
@@ -610,7 +614,7 @@ fn missing_directory_is_an_error_and_leaves_no_file() {
         "y",
         &[("a", &[(0.0, 1.0)])],
         &SeriesOptions::default(),
-        &Outputs::default(),
+        &OUT,
     );
     assert!(matches!(series_result, Err(ReportError::Write(_))));
     assert!(entries(out.path()).is_empty());
@@ -622,25 +626,9 @@ fn success_leaves_only_the_figure_and_replaces_an_old_one() {
     let path = out.path().join("figure.png");
     // An old figure (the policy refuses to replace a file of another kind).
     let (old_points, _) = shell(200);
-    report::scatter3d(
-        &path,
-        "old",
-        &old_points,
-        None,
-        &ScatterOptions::default(),
-        &Outputs::default(),
-    )
-    .unwrap();
+    report::scatter3d(&path, "old", &old_points, None, &ScatterOptions::default(), &OUT).unwrap();
     let (points, _) = shell(500);
-    report::scatter3d(
-        &path,
-        "T",
-        &points,
-        None,
-        &ScatterOptions::default(),
-        &Outputs::default(),
-    )
-    .unwrap();
+    report::scatter3d(&path, "T", &points, None, &ScatterOptions::default(), &OUT).unwrap();
     assert_eq!(
         entries(out.path()),
         vec!["figure.png".to_string()],
@@ -657,7 +645,7 @@ fn success_leaves_only_the_figure_and_replaces_an_old_one() {
         &points,
         Some((&[0.5], "D", (0.0, 1.0))),
         &ScatterOptions::default(),
-        &Outputs::default(),
+        &OUT,
     );
     assert!(matches!(bad, Err(ReportError::InvalidInput { .. })), "{bad:?}");
     assert_eq!(std::fs::read(&path).unwrap(), written);
@@ -675,7 +663,7 @@ fn empty_inputs_are_errors() {
         &[],
         None,
         &ScatterOptions::default(),
-        &Outputs::default()
+        &OUT
     )));
     assert!(empty(report::heatmap_section(
         p("b.png"),
@@ -685,7 +673,7 @@ fn empty_inputs_are_errors() {
         1.0,
         ("D", (0.0, 1.0)),
         &FigureOptions::default(),
-        &Outputs::default()
+        &OUT
     )));
     assert!(empty(report::paths3d(
         p("c.png"),
@@ -695,7 +683,7 @@ fn empty_inputs_are_errors() {
         [0.0; 3],
         [1.0; 3],
         &PathsOptions::default(),
-        &Outputs::default()
+        &OUT
     )));
     assert!(empty(report::paths3d(
         p("c.png"),
@@ -705,7 +693,7 @@ fn empty_inputs_are_errors() {
         [0.0; 3],
         [1.0; 3],
         &PathsOptions::default(),
-        &Outputs::default()
+        &OUT
     )));
     assert!(empty(report::series(
         p("d.png"),
@@ -714,7 +702,7 @@ fn empty_inputs_are_errors() {
         "y",
         &[("a", &[])],
         &SeriesOptions::default(),
-        &Outputs::default()
+        &OUT
     )));
     assert!(empty(report::series(
         p("d.png"),
@@ -723,7 +711,7 @@ fn empty_inputs_are_errors() {
         "y",
         &[],
         &SeriesOptions::default(),
-        &Outputs::default()
+        &OUT
     )));
     assert!(empty(report::heatmap_table(
         p("e.png"),
@@ -733,18 +721,11 @@ fn empty_inputs_are_errors() {
         &[],
         "D",
         &TableOptions::default(),
-        &Outputs::default()
+        &OUT
     )));
-    let message = report::scatter3d(
-        p("a.png"),
-        "T",
-        &[],
-        None,
-        &ScatterOptions::default(),
-        &Outputs::default(),
-    )
-    .unwrap_err()
-    .to_string();
+    let message = report::scatter3d(p("a.png"), "T", &[], None, &ScatterOptions::default(), &OUT)
+        .unwrap_err()
+        .to_string();
     assert!(message.contains("points") && message.contains("empty"), "{message}");
     assert!(entries(out.path()).is_empty());
 }
@@ -762,7 +743,7 @@ fn malformed_inputs_are_errors() {
         &[[0.0, f64::NAN, 0.0]],
         None,
         &options,
-        &Outputs::default()
+        &OUT
     )));
     assert!(invalid(report::scatter3d(
         p("a.png"),
@@ -770,7 +751,7 @@ fn malformed_inputs_are_errors() {
         &points,
         Some((&[1.0], "D", (0.0, 1.0))),
         &options,
-        &Outputs::default()
+        &OUT
     )));
     assert!(invalid(report::scatter3d(
         p("a.png"),
@@ -778,7 +759,7 @@ fn malformed_inputs_are_errors() {
         &points,
         Some((&[1.0, 0.0], "D", (1.0, 0.0))),
         &options,
-        &Outputs::default()
+        &OUT
     )));
     assert!(invalid(report::scatter3d(
         p("a.png"),
@@ -786,7 +767,7 @@ fn malformed_inputs_are_errors() {
         &points,
         Some((&[1.0, f64::INFINITY], "D", (0.0, 1.0))),
         &options,
-        &Outputs::default()
+        &OUT
     )));
     let figure = FigureOptions::default();
     assert!(invalid(report::heatmap_section(
@@ -797,7 +778,7 @@ fn malformed_inputs_are_errors() {
         0.0,
         ("D", (0.0, 1.0)),
         &figure,
-        &Outputs::default()
+        &OUT
     )));
     assert!(invalid(report::heatmap_section(
         p("b.png"),
@@ -807,7 +788,7 @@ fn malformed_inputs_are_errors() {
         1.0,
         ("D", (0.0, 1.0)),
         &figure,
-        &Outputs::default()
+        &OUT
     )));
     assert!(invalid(report::paths3d(
         p("c.png"),
@@ -817,7 +798,7 @@ fn malformed_inputs_are_errors() {
         [f64::NAN; 3],
         [1.0; 3],
         &PathsOptions::default(),
-        &Outputs::default()
+        &OUT
     )));
     assert!(invalid(report::paths3d(
         p("c.png"),
@@ -827,7 +808,7 @@ fn malformed_inputs_are_errors() {
         [0.0; 3],
         [1.0; 3],
         &PathsOptions::default(),
-        &Outputs::default()
+        &OUT
     )));
     assert!(invalid(report::series(
         p("d.png"),
@@ -836,7 +817,7 @@ fn malformed_inputs_are_errors() {
         "y",
         &[("a", &[(f64::NAN, 1.0)])],
         &SeriesOptions::default(),
-        &Outputs::default()
+        &OUT
     )));
     let rows = vec!["r".to_string()];
     let cols = vec!["a".to_string(), "b".to_string()];
@@ -848,7 +829,7 @@ fn malformed_inputs_are_errors() {
         &[vec![1.0]],
         "D",
         &TableOptions::default(),
-        &Outputs::default()
+        &OUT
     )));
     assert!(invalid(report::heatmap_table(
         p("e.png"),
@@ -858,7 +839,7 @@ fn malformed_inputs_are_errors() {
         &[vec![1.0, f64::INFINITY]],
         "D",
         &TableOptions::default(),
-        &Outputs::default()
+        &OUT
     )));
     // Size and path checks.
     let tiny = ScatterOptions {
@@ -870,15 +851,15 @@ fn malformed_inputs_are_errors() {
         ..ScatterOptions::default()
     };
     assert!(matches!(
-        report::scatter3d(p("a.png"), "T", &points, None, &tiny, &Outputs::default()),
+        report::scatter3d(p("a.png"), "T", &points, None, &tiny, &OUT),
         Err(ReportError::InvalidSize { .. })
     ));
     assert!(matches!(
-        report::scatter3d(p("a.jpg"), "T", &points, None, &options, &Outputs::default()),
+        report::scatter3d(p("a.jpg"), "T", &points, None, &options, &OUT),
         Err(ReportError::NotPng { .. })
     ));
     assert!(matches!(
-        report::scatter3d(out.path(), "T", &points, None, &options, &Outputs::default()),
+        report::scatter3d(out.path(), "T", &points, None, &options, &OUT),
         Err(ReportError::NotPng { .. })
     ));
     assert!(entries(out.path()).is_empty());
@@ -898,7 +879,7 @@ fn all_nan_table_is_a_blank_but_valid_figure() {
         &[vec![f64::NAN, f64::NAN]],
         "D",
         &TableOptions::default(),
-        &Outputs::default(),
+        &OUT,
     )
     .unwrap();
     let image = read_image(&path);
@@ -947,7 +928,7 @@ fn extreme_sizes_and_font_scales_within_the_limits_are_drawn() {
                     &points,
                     Some((&values, "D", (0.0, 1.0))),
                     &scatter,
-                    &Outputs::default(),
+                    &OUT,
                 ),
             ),
             (
@@ -960,7 +941,7 @@ fn extreme_sizes_and_font_scales_within_the_limits_are_drawn() {
                     1.0,
                     ("D", (0.0, 1.0)),
                     &figure,
-                    &Outputs::default(),
+                    &OUT,
                 ),
             ),
             (
@@ -973,33 +954,16 @@ fn extreme_sizes_and_font_scales_within_the_limits_are_drawn() {
                     points[0],
                     points[4],
                     &paths,
-                    &Outputs::default(),
+                    &OUT,
                 ),
             ),
             (
                 name("series"),
-                report::series(
-                    name("series"),
-                    "T",
-                    "x",
-                    "y",
-                    &[("a", &line)],
-                    &series_options,
-                    &Outputs::default(),
-                ),
+                report::series(name("series"), "T", "x", "y", &[("a", &line)], &series_options, &OUT),
             ),
             (
                 name("table"),
-                report::heatmap_table(
-                    name("table"),
-                    "T",
-                    &rows,
-                    &cols,
-                    &table,
-                    "D",
-                    &table_options,
-                    &Outputs::default(),
-                ),
+                report::heatmap_table(name("table"), "T", &rows, &cols, &table, "D", &table_options, &OUT),
             ),
         ];
         assert!((report::MIN_SIDE..=report::MAX_SIDE).contains(&width));
@@ -1036,7 +1000,7 @@ fn paths3d_framing_is_optional() {
             route[0],
             route[5],
             &options,
-            &Outputs::default(),
+            &OUT,
         )
     };
     draw(&framed, true).unwrap();

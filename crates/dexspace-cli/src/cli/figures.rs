@@ -250,6 +250,10 @@ pub(crate) struct LabelledPlan<'a> {
 /// Figs. 10–11 of `plans` on `map` for `plan` / `compare` (`command` goes into the file
 /// names): the paths coloured by D — in their plane when every node lies in one
 /// axis-aligned plane, else in 3D over the map's dexterity cloud — and D along them.
+#[expect(
+    clippy::too_many_arguments,
+    reason = "the figure's data and options, then where it is written"
+)]
 pub(crate) fn plan_figures(
     dir: &Path,
     map: &DexterityMap,
@@ -321,6 +325,10 @@ pub(crate) fn plan_figures(
 }
 
 /// Fig. 10 in the plane `(axis, value)` every node lies in, over the map's section there.
+#[expect(
+    clippy::too_many_arguments,
+    reason = "the figure's data and options, then where it is written"
+)]
 fn plane_paths(
     path: &Path,
     map: &DexterityMap,

@@ -29,7 +29,7 @@
 
 pub use super::kinds::{Content, OutputKind, may_replace, sniff};
 use super::{IoError, file_error};
-use std::collections::HashSet;
+use std::collections::BTreeSet;
 use std::fs::{File, Metadata};
 use std::io::{Read, Write};
 use std::os::unix::fs::{FileTypeExt, MetadataExt};
@@ -67,26 +67,27 @@ pub enum Replace {
 
 /// One caller's output policy: which files may be replaced and the inputs to
 /// protect. Build one per run (the CLI: one per command, from `--force`) and pass
-/// it, or an [`OutputSet`] of it, to every writer; it is `Sync`, so threads share it.
+/// it, or an [`OutputSet`] of it, to every writer; it is `Sync`, so threads share it,
+/// and [`Outputs::new`] is `const`, so it can be a `static`.
 #[derive(Debug, Default)]
 pub struct Outputs {
     replace: Replace,
     /// (device, inode) of every protected input.
-    protected: Mutex<HashSet<(u64, u64)>>,
+    protected: Mutex<BTreeSet<(u64, u64)>>,
 }
 
 impl Outputs {
     /// A policy that replaces files as `replace` says and protects no input yet.
-    pub fn new(replace: Replace) -> Outputs {
+    pub const fn new(replace: Replace) -> Outputs {
         Outputs {
             replace,
-            protected: Mutex::default(),
+            protected: Mutex::new(BTreeSet::new()),
         }
     }
 
     /// A policy that replaces any regular file ([`Replace::Any`]): Python's `save`,
     /// which overwrites as `numpy.save` does, also the file a map was loaded from.
-    pub fn overwriting() -> Outputs {
+    pub const fn overwriting() -> Outputs {
         Outputs::new(Replace::Any)
     }
 
@@ -108,7 +109,7 @@ impl Outputs {
         self.protected_set().contains(&(meta.dev(), meta.ino()))
     }
 
-    fn protected_set(&self) -> std::sync::MutexGuard<'_, HashSet<(u64, u64)>> {
+    fn protected_set(&self) -> std::sync::MutexGuard<'_, BTreeSet<(u64, u64)>> {
         // A set of plain values: a panic elsewhere cannot leave it inconsistent.
         self.protected.lock().unwrap_or_else(|p| p.into_inner())
     }

@@ -85,6 +85,10 @@ fn invalid(figure: &'static str, message: String) -> ReportError {
 ///
 /// Errors: no cells, non-finite `u`/`v` or infinite values, `cell_size` not positive and
 /// finite, a bad range, a path not ending in `.png`, any failure to write.
+#[expect(
+    clippy::too_many_arguments,
+    reason = "the figure's data and options, then where it is written"
+)]
 pub fn heatmap_section(
     path: impl AsRef<Path>,
     title: &str,
@@ -310,6 +314,10 @@ fn padded(lo: f64, hi: f64, fraction: f64) -> (f64, f64) {
 ///
 /// Errors: no rows or no columns, `values` not `rows × cols`, an infinite value, a bad
 /// range, a path not ending in `.png`, any failure to write.
+#[expect(
+    clippy::too_many_arguments,
+    reason = "the figure's data and options, then where it is written"
+)]
 pub fn heatmap_table(
     path: impl AsRef<Path>,
     title: &str,

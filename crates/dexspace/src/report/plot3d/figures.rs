@@ -99,6 +99,10 @@ pub fn scatter3d(
 /// Errors: no path has a node, non-finite coordinates or values (NaN background values are
 /// allowed and drawn grey), mismatched background or path-value lengths, a bad range, an
 /// invalid path.
+#[expect(
+    clippy::too_many_arguments,
+    reason = "the figure's data and options, then where it is written"
+)]
 pub fn paths3d(
     path: impl AsRef<Path>,
     title: &str,
