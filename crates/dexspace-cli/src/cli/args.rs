@@ -3,6 +3,7 @@
 use anyhow::{Context, Result, anyhow, bail};
 use dexspace::fault::{self, LockedJoint};
 use dexspace::grid::VoxelSize;
+use dexspace::io::policy::Outputs;
 use dexspace::model::{JointKind, Model};
 use std::path::PathBuf;
 
@@ -48,6 +49,14 @@ impl RobotArgs {
         Ok(model)
     }
 
+    /// Protects the robot file `--robot` names (none for a built-in robot) from
+    /// this command's outputs.
+    pub(crate) fn protect(&self, outputs: &Outputs) {
+        if let Some(file) = Model::file_of(&self.robot) {
+            outputs.protect(file);
+        }
+    }
+
     /// The robot with its `--lock`s applied.
     pub(crate) fn load(&self) -> Result<Model> {
         let model = self.load_healthy()?;
@@ -67,7 +76,7 @@ pub(crate) fn parse_locks(model: &Model, specs: &[String]) -> Result<Vec<LockedJ
             let (j, v) = s
                 .split_once('=')
                 .ok_or_else(|| anyhow!("--lock `{s}`: expected J=ANGLE, e.g. --lock 6=149"))?;
-            let joint = model.resolve_joint(j).map_err(|e| anyhow!("--lock `{s}`: {e}"))?;
+            let joint = model.resolve_joint(j).with_context(|| format!("--lock `{s}`"))?;
             let joint = &model.joints()[joint];
             let value = parse_joint_value(v, joint.kind).with_context(|| format!("--lock `{s}`"))?;
             LockedJoint::new(model, joint.source_index, value).with_context(|| format!("--lock `{s}`"))
@@ -137,7 +146,7 @@ pub(crate) fn parse_configuration(model: &Model, text: &str) -> Result<Vec<f64>>
             .collect::<Result<Vec<f64>>>()?;
         model
             .free_configuration(&full, dexspace::model::LOCK_VALUE_TOLERANCE)
-            .map_err(|e| anyhow!("--q `{text}`: {e}"))?
+            .with_context(|| format!("--q `{text}`"))?
     } else {
         let names: Vec<&str> = model.configurations().iter().map(|c| c.name.as_str()).collect();
         bail!(
@@ -160,7 +169,7 @@ pub(crate) fn parse_configuration(model: &Model, text: &str) -> Result<Vec<f64>>
             }
         );
     };
-    model.check_configuration(&q, 1e-9).map_err(|e| anyhow!("--q: {e}"))?;
+    model.check_configuration(&q, 1e-9).context("--q")?;
     Ok(q)
 }
 
@@ -185,9 +194,9 @@ pub(crate) fn parse_numbers<const N: usize>(text: &str, what: &str) -> Result<[f
 
 /// An output path checked by the output policy before any expensive work: its
 /// folder exists and takes files, and it is not a directory, an input of this
-/// command or a file of another kind (see `dexspace::io::policy::check_path`).
-pub(crate) fn output_path(path: &std::path::Path, what: &str) -> Result<PathBuf> {
-    dexspace::io::policy::check_path(path).with_context(|| what.to_string())?;
+/// command or a file of another kind (see `dexspace::io::policy::Outputs::check_path`).
+pub(crate) fn output_path(path: &std::path::Path, what: &str, outputs: &Outputs) -> Result<PathBuf> {
+    outputs.check_path(path).with_context(|| what.to_string())?;
     Ok(path.to_path_buf())
 }
 

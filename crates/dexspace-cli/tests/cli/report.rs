@@ -9,10 +9,15 @@ use crate::common;
 use common::png::{assert_plausible, decode_png, ihdr_size, near, read_image};
 use std::path::{Path, PathBuf};
 
+use dexspace::io::policy::{Outputs, Replace};
 use dexspace::report::colormap::{PALETTE, luminance, viridis, viridis_scaled};
 use dexspace::report::{
     self, FigureOptions, PathsOptions, RGBColor, ReportError, ScatterOptions, SeriesOptions, TableOptions,
 };
+
+/// The CLI's default output policy, for the figures these tests write (it protects
+/// no input).
+static OUT: Outputs = Outputs::new(Replace::SameKind);
 
 // ---------------------------------------------------------------------------------------
 // Fixtures
@@ -117,6 +122,7 @@ fn scatter3d_workspace_writes_a_valid_png() {
         &points,
         None,
         &ScatterOptions::default(),
+        &OUT,
     )
     .unwrap();
     let bytes = std::fs::read(&path).unwrap();
@@ -137,6 +143,7 @@ fn scatter3d_colours_follow_the_values() {
         &points,
         Some((&graded, "dexterity D", (0.0, 1.0))),
         &options,
+        &OUT,
     )
     .unwrap();
     let graded_image = read_image(&graded_path);
@@ -155,6 +162,7 @@ fn scatter3d_colours_follow_the_values() {
         &points,
         Some((&all_high, "D", (0.0, 1.0))),
         &options,
+        &OUT,
     )
     .unwrap();
     report::scatter3d(
@@ -163,6 +171,7 @@ fn scatter3d_colours_follow_the_values() {
         &points,
         Some((&all_low, "D", (0.0, 1.0))),
         &options,
+        &OUT,
     )
     .unwrap();
     let (high, low) = (read_image(&high_path), read_image(&low_path));
@@ -180,6 +189,7 @@ fn scatter3d_colours_follow_the_values() {
         &points,
         Some((&beyond, "D", (0.0, 1.0))),
         &options,
+        &OUT,
     )
     .unwrap();
     assert_eq!(std::fs::read(&beyond_path).unwrap(), std::fs::read(&high_path).unwrap());
@@ -201,6 +211,7 @@ fn scatter3d_subsamples_large_clouds_deterministically() {
         &points,
         Some((&values, "D", (0.0, 1.0))),
         &options,
+        &OUT,
     )
     .unwrap();
     report::scatter3d(
@@ -209,6 +220,7 @@ fn scatter3d_subsamples_large_clouds_deterministically() {
         &points,
         Some((&values, "D", (0.0, 1.0))),
         &options,
+        &OUT,
     )
     .unwrap();
     assert_eq!(
@@ -228,6 +240,7 @@ fn scatter3d_subsamples_large_clouds_deterministically() {
         &points,
         Some((&values, "D", (0.0, 1.0))),
         &everything,
+        &OUT,
     )
     .unwrap();
     assert_ne!(std::fs::read(&first).unwrap(), std::fs::read(&all).unwrap());
@@ -246,7 +259,7 @@ fn scatter3d_honours_the_image_size_and_view() {
         ..ScatterOptions::default()
     };
     let path = out.path("small.png");
-    report::scatter3d(&path, "Small", &points, None, &options).unwrap();
+    report::scatter3d(&path, "Small", &points, None, &options, &OUT).unwrap();
     assert_eq!(ihdr_size(&std::fs::read(&path).unwrap()), (640, 480));
     assert_plausible(&read_image(&path), 640, 480);
     let turned = ScatterOptions {
@@ -257,7 +270,7 @@ fn scatter3d_honours_the_image_size_and_view() {
         ..options
     };
     let other = out.path("turned.png");
-    report::scatter3d(&other, "Small", &points, None, &turned).unwrap();
+    report::scatter3d(&other, "Small", &points, None, &turned, &OUT).unwrap();
     assert_ne!(std::fs::read(&path).unwrap(), std::fs::read(&other).unwrap());
 }
 
@@ -273,6 +286,7 @@ fn heatmap_section_writes_square_cells() {
         1.0,
         ("dexterity D", (0.0, 1.0)),
         &FigureOptions::default(),
+        &OUT,
     )
     .unwrap();
     let image = read_image(&path);
@@ -303,6 +317,7 @@ fn heatmap_section_writes_square_cells() {
             1.0,
             ("D", (0.0, 1.0)),
             &options,
+            &OUT,
         )
         .unwrap();
         let image = read_image(&block_path);
@@ -342,6 +357,7 @@ fn heatmap_section_leaves_missing_cells_white() {
         1.0,
         ("D", (0.0, 1.0)),
         &options,
+        &OUT,
     )
     .unwrap();
     report::heatmap_section(
@@ -352,6 +368,7 @@ fn heatmap_section_leaves_missing_cells_white() {
         1.0,
         ("D", (0.0, 1.0)),
         &options,
+        &OUT,
     )
     .unwrap();
     // A NaN cell and an absent cell are both blank (the caption's cell count is the same too).
@@ -388,6 +405,7 @@ fn paths3d_writes_paths_markers_and_background() {
         [0.0, 6.0, -3.0],
         [0.0, -3.0, 1.0],
         &PathsOptions::default(),
+        &OUT,
     )
     .unwrap();
     let image = read_image(&path);
@@ -411,6 +429,7 @@ fn paths3d_writes_paths_markers_and_background() {
         [0.0, 6.0, -3.0],
         [0.0, -3.0, 1.0],
         &PathsOptions::default(),
+        &OUT,
     )
     .unwrap();
     assert_plausible(&read_image(&bare), 900, 700);
@@ -438,6 +457,7 @@ fn series_writes_lines_with_gaps_and_legend() {
         "dexterity D",
         &[("plain A*", &plain), ("improved A*", &improved)],
         &options,
+        &OUT,
     )
     .unwrap();
     let image = read_image(&path);
@@ -467,6 +487,7 @@ fn series_writes_lines_with_gaps_and_legend() {
         "angle [deg]",
         &named,
         &SeriesOptions::default(),
+        &OUT,
     )
     .unwrap();
     let image = read_image(&joints_path);
@@ -507,6 +528,7 @@ fn heatmap_table_writes_cells_and_annotations() {
         &values,
         "mean D",
         &options,
+        &OUT,
     )
     .unwrap();
     let unannotated = TableOptions {
@@ -521,6 +543,7 @@ fn heatmap_table_writes_cells_and_annotations() {
         &values,
         "mean D",
         &unannotated,
+        &OUT,
     )
     .unwrap();
     let (annotated_image, plain_image) = (read_image(&annotated), read_image(&plain));
@@ -547,6 +570,7 @@ fn heatmap_table_writes_cells_and_annotations() {
         &values,
         "mean D",
         &TableOptions::default(),
+        &OUT,
     )
     .unwrap();
     assert_plausible(&read_image(&auto), 900, 700);
@@ -576,6 +600,7 @@ fn missing_directory_is_an_error_and_leaves_no_file() {
         &points,
         Some((&values, "D", (0.0, 1.0))),
         &ScatterOptions::default(),
+        &OUT,
     );
     assert!(matches!(result, Err(ReportError::Write(_))), "{result:?}");
     assert!(result.unwrap_err().to_string().contains("no_such_dir"));
@@ -589,6 +614,7 @@ fn missing_directory_is_an_error_and_leaves_no_file() {
         "y",
         &[("a", &[(0.0, 1.0)])],
         &SeriesOptions::default(),
+        &OUT,
     );
     assert!(matches!(series_result, Err(ReportError::Write(_))));
     assert!(entries(out.path()).is_empty());
@@ -600,9 +626,9 @@ fn success_leaves_only_the_figure_and_replaces_an_old_one() {
     let path = out.path().join("figure.png");
     // An old figure (the policy refuses to replace a file of another kind).
     let (old_points, _) = shell(200);
-    report::scatter3d(&path, "old", &old_points, None, &ScatterOptions::default()).unwrap();
+    report::scatter3d(&path, "old", &old_points, None, &ScatterOptions::default(), &OUT).unwrap();
     let (points, _) = shell(500);
-    report::scatter3d(&path, "T", &points, None, &ScatterOptions::default()).unwrap();
+    report::scatter3d(&path, "T", &points, None, &ScatterOptions::default(), &OUT).unwrap();
     assert_eq!(
         entries(out.path()),
         vec!["figure.png".to_string()],
@@ -619,6 +645,7 @@ fn success_leaves_only_the_figure_and_replaces_an_old_one() {
         &points,
         Some((&[0.5], "D", (0.0, 1.0))),
         &ScatterOptions::default(),
+        &OUT,
     );
     assert!(matches!(bad, Err(ReportError::InvalidInput { .. })), "{bad:?}");
     assert_eq!(std::fs::read(&path).unwrap(), written);
@@ -635,7 +662,8 @@ fn empty_inputs_are_errors() {
         "T",
         &[],
         None,
-        &ScatterOptions::default()
+        &ScatterOptions::default(),
+        &OUT
     )));
     assert!(empty(report::heatmap_section(
         p("b.png"),
@@ -644,7 +672,8 @@ fn empty_inputs_are_errors() {
         &[],
         1.0,
         ("D", (0.0, 1.0)),
-        &FigureOptions::default()
+        &FigureOptions::default(),
+        &OUT
     )));
     assert!(empty(report::paths3d(
         p("c.png"),
@@ -653,7 +682,8 @@ fn empty_inputs_are_errors() {
         &[("a", &[], PALETTE[0])],
         [0.0; 3],
         [1.0; 3],
-        &PathsOptions::default()
+        &PathsOptions::default(),
+        &OUT
     )));
     assert!(empty(report::paths3d(
         p("c.png"),
@@ -662,7 +692,8 @@ fn empty_inputs_are_errors() {
         &[],
         [0.0; 3],
         [1.0; 3],
-        &PathsOptions::default()
+        &PathsOptions::default(),
+        &OUT
     )));
     assert!(empty(report::series(
         p("d.png"),
@@ -670,7 +701,8 @@ fn empty_inputs_are_errors() {
         "x",
         "y",
         &[("a", &[])],
-        &SeriesOptions::default()
+        &SeriesOptions::default(),
+        &OUT
     )));
     assert!(empty(report::series(
         p("d.png"),
@@ -678,7 +710,8 @@ fn empty_inputs_are_errors() {
         "x",
         "y",
         &[],
-        &SeriesOptions::default()
+        &SeriesOptions::default(),
+        &OUT
     )));
     assert!(empty(report::heatmap_table(
         p("e.png"),
@@ -687,9 +720,10 @@ fn empty_inputs_are_errors() {
         &[],
         &[],
         "D",
-        &TableOptions::default()
+        &TableOptions::default(),
+        &OUT
     )));
-    let message = report::scatter3d(p("a.png"), "T", &[], None, &ScatterOptions::default())
+    let message = report::scatter3d(p("a.png"), "T", &[], None, &ScatterOptions::default(), &OUT)
         .unwrap_err()
         .to_string();
     assert!(message.contains("points") && message.contains("empty"), "{message}");
@@ -708,28 +742,32 @@ fn malformed_inputs_are_errors() {
         "T",
         &[[0.0, f64::NAN, 0.0]],
         None,
-        &options
+        &options,
+        &OUT
     )));
     assert!(invalid(report::scatter3d(
         p("a.png"),
         "T",
         &points,
         Some((&[1.0], "D", (0.0, 1.0))),
-        &options
+        &options,
+        &OUT
     )));
     assert!(invalid(report::scatter3d(
         p("a.png"),
         "T",
         &points,
         Some((&[1.0, 0.0], "D", (1.0, 0.0))),
-        &options
+        &options,
+        &OUT
     )));
     assert!(invalid(report::scatter3d(
         p("a.png"),
         "T",
         &points,
         Some((&[1.0, f64::INFINITY], "D", (0.0, 1.0))),
-        &options
+        &options,
+        &OUT
     )));
     let figure = FigureOptions::default();
     assert!(invalid(report::heatmap_section(
@@ -739,7 +777,8 @@ fn malformed_inputs_are_errors() {
         &[(0.0, 0.0, 1.0)],
         0.0,
         ("D", (0.0, 1.0)),
-        &figure
+        &figure,
+        &OUT
     )));
     assert!(invalid(report::heatmap_section(
         p("b.png"),
@@ -748,7 +787,8 @@ fn malformed_inputs_are_errors() {
         &[(f64::NAN, 0.0, 1.0)],
         1.0,
         ("D", (0.0, 1.0)),
-        &figure
+        &figure,
+        &OUT
     )));
     assert!(invalid(report::paths3d(
         p("c.png"),
@@ -757,7 +797,8 @@ fn malformed_inputs_are_errors() {
         &[("a", &points, PALETTE[0])],
         [f64::NAN; 3],
         [1.0; 3],
-        &PathsOptions::default()
+        &PathsOptions::default(),
+        &OUT
     )));
     assert!(invalid(report::paths3d(
         p("c.png"),
@@ -766,7 +807,8 @@ fn malformed_inputs_are_errors() {
         &[("a", &points, PALETTE[0])],
         [0.0; 3],
         [1.0; 3],
-        &PathsOptions::default()
+        &PathsOptions::default(),
+        &OUT
     )));
     assert!(invalid(report::series(
         p("d.png"),
@@ -774,7 +816,8 @@ fn malformed_inputs_are_errors() {
         "x",
         "y",
         &[("a", &[(f64::NAN, 1.0)])],
-        &SeriesOptions::default()
+        &SeriesOptions::default(),
+        &OUT
     )));
     let rows = vec!["r".to_string()];
     let cols = vec!["a".to_string(), "b".to_string()];
@@ -785,7 +828,8 @@ fn malformed_inputs_are_errors() {
         &cols,
         &[vec![1.0]],
         "D",
-        &TableOptions::default()
+        &TableOptions::default(),
+        &OUT
     )));
     assert!(invalid(report::heatmap_table(
         p("e.png"),
@@ -794,7 +838,8 @@ fn malformed_inputs_are_errors() {
         &cols,
         &[vec![1.0, f64::INFINITY]],
         "D",
-        &TableOptions::default()
+        &TableOptions::default(),
+        &OUT
     )));
     // Size and path checks.
     let tiny = ScatterOptions {
@@ -806,15 +851,15 @@ fn malformed_inputs_are_errors() {
         ..ScatterOptions::default()
     };
     assert!(matches!(
-        report::scatter3d(p("a.png"), "T", &points, None, &tiny),
+        report::scatter3d(p("a.png"), "T", &points, None, &tiny, &OUT),
         Err(ReportError::InvalidSize { .. })
     ));
     assert!(matches!(
-        report::scatter3d(p("a.jpg"), "T", &points, None, &options),
+        report::scatter3d(p("a.jpg"), "T", &points, None, &options, &OUT),
         Err(ReportError::NotPng { .. })
     ));
     assert!(matches!(
-        report::scatter3d(out.path(), "T", &points, None, &options),
+        report::scatter3d(out.path(), "T", &points, None, &options, &OUT),
         Err(ReportError::NotPng { .. })
     ));
     assert!(entries(out.path()).is_empty());
@@ -834,6 +879,7 @@ fn all_nan_table_is_a_blank_but_valid_figure() {
         &[vec![f64::NAN, f64::NAN]],
         "D",
         &TableOptions::default(),
+        &OUT,
     )
     .unwrap();
     let image = read_image(&path);
@@ -882,6 +928,7 @@ fn extreme_sizes_and_font_scales_within_the_limits_are_drawn() {
                     &points,
                     Some((&values, "D", (0.0, 1.0))),
                     &scatter,
+                    &OUT,
                 ),
             ),
             (
@@ -894,6 +941,7 @@ fn extreme_sizes_and_font_scales_within_the_limits_are_drawn() {
                     1.0,
                     ("D", (0.0, 1.0)),
                     &figure,
+                    &OUT,
                 ),
             ),
             (
@@ -906,15 +954,16 @@ fn extreme_sizes_and_font_scales_within_the_limits_are_drawn() {
                     points[0],
                     points[4],
                     &paths,
+                    &OUT,
                 ),
             ),
             (
                 name("series"),
-                report::series(name("series"), "T", "x", "y", &[("a", &line)], &series_options),
+                report::series(name("series"), "T", "x", "y", &[("a", &line)], &series_options, &OUT),
             ),
             (
                 name("table"),
-                report::heatmap_table(name("table"), "T", &rows, &cols, &table, "D", &table_options),
+                report::heatmap_table(name("table"), "T", &rows, &cols, &table, "D", &table_options, &OUT),
             ),
         ];
         assert!((report::MIN_SIDE..=report::MAX_SIDE).contains(&width));
@@ -951,6 +1000,7 @@ fn paths3d_framing_is_optional() {
             route[0],
             route[5],
             &options,
+            &OUT,
         )
     };
     draw(&framed, true).unwrap();

@@ -11,6 +11,8 @@
 //! before). A folder written for other settings or another shard is refused.
 
 use super::{AttitudeBlock, DexterityMap, MapError, MapHeader, MapSettings, MapStats, Prepared, Progress};
+use crate::io::os_error;
+use crate::io::policy::{Outputs, Sink};
 use crate::math::Fnv1a;
 use crate::model::Model;
 use crate::shard::{Shard, differences};
@@ -43,7 +45,7 @@ struct BlockHeader {
 /// Why a checkpointed build failed.
 #[derive(Debug, thiserror::Error)]
 pub enum CheckpointError {
-    /// The checkpoint folder or one of its files is refused or cannot be written.
+    /// The checkpoint folder or one of its files does not belong to this build.
     #[error("{path}: {message}")]
     File {
         /// The file or folder.
@@ -51,6 +53,9 @@ pub enum CheckpointError {
         /// What is wrong.
         message: String,
     },
+    /// A checkpoint file cannot be read or written (the error names it).
+    #[error(transparent)]
+    Io(#[from] crate::io::IoError),
     /// The build itself failed.
     #[error(transparent)]
     Map(#[from] MapError),
@@ -65,13 +70,15 @@ fn error(path: &Path, message: impl std::fmt::Display) -> CheckpointError {
 
 /// Builds `shard`'s share of the map of `model` (the whole map for [`Shard::WHOLE`]):
 /// a map whose other attitudes are unreached. With `checkpoint`, finished blocks are
-/// saved there and reused when the same build runs again.
+/// saved there by `outputs` at once (a later failure must not take back finished
+/// work) and reused when the same build runs again.
 pub fn build_share(
     model: &Model,
     settings: &MapSettings,
     shard: Shard,
     checkpoint: Option<&Path>,
     progress: &dyn Progress,
+    outputs: &Outputs,
 ) -> Result<DexterityMap, CheckpointError> {
     let mut prepared = Prepared::new(model, settings, progress)?;
     // Every shard repeats the workspace fill; only shard 0 counts its IK effort, so
@@ -90,7 +97,7 @@ pub fn build_share(
         block_attitudes: BLOCK_ATTITUDES,
         cubes: prepared.cube_count(),
     };
-    open(dir, &meta)?;
+    open(dir, &meta, outputs)?;
     let mut blocks = Vec::new();
     for (n, chunk) in attitudes.chunks(BLOCK_ATTITUDES).enumerate() {
         let path = dir.join(format!("block-{n:05}.bin"));
@@ -99,7 +106,7 @@ pub fn build_share(
             None => {
                 let block = prepared.build_block(chunk, progress)?;
                 let bytes = block_bytes(n, &block);
-                write_now(&path, &bytes).map_err(|e| error(&path, e))?;
+                write_now(&path, &bytes, outputs)?;
                 block
             }
         };
@@ -109,14 +116,14 @@ pub fn build_share(
 }
 
 /// Creates the folder for `meta`, or checks that it already belongs to it.
-fn open(dir: &Path, meta: &Meta) -> Result<(), CheckpointError> {
+fn open(dir: &Path, meta: &Meta, outputs: &Outputs) -> Result<(), CheckpointError> {
     if dir.exists() && !dir.is_dir() {
         return Err(error(dir, "--checkpoint is not a directory"));
     }
-    std::fs::create_dir_all(dir).map_err(|e| error(dir, format!("cannot create the checkpoint folder: {e}")))?;
+    std::fs::create_dir_all(dir).map_err(|e| os_error(dir, "cannot create the checkpoint folder", e))?;
     let path = dir.join(META_FILE);
     if path.exists() {
-        let text = std::fs::read(&path).map_err(|e| error(&path, format!("cannot read: {e}")))?;
+        let text = std::fs::read(&path).map_err(|e| os_error(&path, "cannot read", e))?;
         let stored: Meta = serde_json::from_slice(&text).map_err(|e| {
             error(
                 &path,
@@ -144,7 +151,7 @@ fn open(dir: &Path, meta: &Meta) -> Result<(), CheckpointError> {
         return Ok(());
     }
     let bytes = serde_json::to_vec_pretty(meta).expect("checkpoint metadata serialises");
-    write_now(&path, &bytes).map_err(|e| error(&path, e))
+    Ok(write_now(&path, &bytes, outputs)?)
 }
 
 fn block_bytes(n: usize, block: &AttitudeBlock) -> Vec<u8> {
@@ -216,9 +223,60 @@ pub fn finished_blocks(dir: &Path) -> Vec<PathBuf> {
     files
 }
 
-/// Writes a checkpoint file in place at once, even inside a command's staged
-/// outputs ([`crate::io::policy::staged`]): a later failure must not take back
-/// finished work.
-fn write_now(path: &Path, bytes: &[u8]) -> Result<(), crate::io::IoError> {
-    crate::io::policy::unstaged(|| crate::io::write_atomic(path, |w| w.write_all(bytes)))
+/// Writes a checkpoint file in place at once: through the policy itself, never a
+/// set of a command's staged outputs.
+fn write_now(path: &Path, bytes: &[u8], outputs: &Outputs) -> Result<(), crate::io::IoError> {
+    outputs.write_atomic(path, |w| w.write_all(bytes))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::attitude::AttitudeSet;
+
+    fn meta() -> Meta {
+        let settings = MapSettings {
+            voxel: crate::grid::VoxelSize::new(1.0).unwrap(),
+            attitudes: AttitudeSet::euler_grid(120.0).unwrap(),
+            samples: 1,
+            seed: 1,
+            effort: super::super::MapEffort::Fast,
+            workspace: super::super::WorkspaceMode::Sampled,
+            ik: MapSettings::default_ik(),
+            method: crate::ik::IkMethod::Numeric,
+        };
+        Meta {
+            header: MapHeader::expected(&crate::model::builtin::paper_7r(), &settings),
+            shard: Shard::WHOLE,
+            block_attitudes: BLOCK_ATTITUDES,
+            cubes: 1,
+        }
+    }
+
+    /// A refused checkpoint file is named once: the policy's error used to be
+    /// wrapped as text under the same path (`P: P: is a symlink …`).
+    #[test]
+    fn a_refused_checkpoint_file_is_named_once() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join(META_FILE);
+        std::os::unix::fs::symlink(dir.path().join("missing/target"), &file).unwrap();
+        let err = open(dir.path(), &meta(), &Outputs::default()).unwrap_err();
+        let text = err.to_string();
+        assert_eq!(text.matches(&*file.display().to_string()).count(), 1, "{text}");
+        assert!(text.contains("refusing to replace the link"), "{text}");
+    }
+
+    /// An OS error stays the source of the checkpoint error (it was only its text).
+    #[test]
+    fn a_folder_that_cannot_be_made_keeps_the_os_error_as_its_source() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("file");
+        std::fs::write(&file, "").unwrap();
+        let err = open(&file.join("ck"), &meta(), &Outputs::default()).unwrap_err();
+        let os = std::error::Error::source(&err)
+            .and_then(|s| s.downcast_ref::<std::io::Error>())
+            .expect("the OS error is the source");
+        assert_eq!(os.kind(), std::io::ErrorKind::NotADirectory);
+        assert!(err.to_string().contains("cannot create the checkpoint folder"), "{err}");
+    }
 }

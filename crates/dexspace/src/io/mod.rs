@@ -7,7 +7,6 @@ pub mod input;
 pub mod kinds;
 pub mod policy;
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Errors of file output and input, naming the file.
@@ -31,8 +30,10 @@ pub enum IoError {
     /// A multi-file output ([`policy::OutputSet`]) stopped part way.
     #[error("{failed}; already written: {written}; not written: {not_written}")]
     Partial {
-        /// The error of the file that failed (names it).
-        failed: String,
+        /// The error of the file that failed (names it), kept as the source (a
+        /// broken pipe on stdout stays one).
+        #[source]
+        failed: Box<IoError>,
         /// Files already in place, comma-separated (or `none`).
         written: String,
         /// Files not written, comma-separated (or `none`).
@@ -55,13 +56,4 @@ pub(crate) fn os_error(path: &Path, what: impl std::fmt::Display, source: std::i
         message: format!("{what}: {source}"),
         source: Some(source),
     }
-}
-
-/// Writes a file by the output [`policy`]: the kind comes from the extension
-/// ([`policy::OutputKind::from_path`]) or, for other names, from the bytes
-/// written. The bytes go to a temporary file in the same directory, which is
-/// fsynced and renamed over `path` only once complete, so a crash or an error
-/// never leaves a half-written file.
-pub fn write_atomic(path: &Path, write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<(), IoError> {
-    policy::write_judged(path, policy::OutputKind::from_path(path), write)
 }

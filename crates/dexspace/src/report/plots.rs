@@ -1,5 +1,6 @@
 //! 2D figures: voxel-map sections, line series and labelled heat-map tables.
 
+use crate::io::policy::Sink;
 use std::path::Path;
 
 use plotters::prelude::*;
@@ -84,6 +85,10 @@ fn invalid(figure: &'static str, message: String) -> ReportError {
 ///
 /// Errors: no cells, non-finite `u`/`v` or infinite values, `cell_size` not positive and
 /// finite, a bad range, a path not ending in `.png`, any failure to write.
+#[expect(
+    clippy::too_many_arguments,
+    reason = "the figure's data and options, then where it is written"
+)]
 pub fn heatmap_section(
     path: impl AsRef<Path>,
     title: &str,
@@ -92,6 +97,7 @@ pub fn heatmap_section(
     cell_size: f64,
     colorbar: (&str, (f64, f64)),
     options: &FigureOptions,
+    out: &impl Sink,
 ) -> Result<(), ReportError> {
     let [xlabel, ylabel] = axis_labels;
     let (colorbar_label, value_range) = colorbar;
@@ -135,7 +141,7 @@ pub fn heatmap_section(
     let v_span = (v_low - 2.0 * half, v_high + 2.0 * half);
     let filled = cells.iter().filter(|c| !c.2.is_nan()).count();
     let caption = format!("{filled} cells of {} m", format_short(cell_size, 4));
-    render_png(FIGURE, path.as_ref(), options, |canvas| {
+    render_png(out, FIGURE, path.as_ref(), options, |canvas| {
         let fonts = Fonts::new(options);
         let (head, body) = canvas.split_vertically(title_height(&fonts, true));
         draw_title(&head, title, Some(&caption), &fonts)?;
@@ -231,6 +237,7 @@ pub fn series(
     ylabel: &str,
     series: &[(&str, &[(f64, f64)])],
     options: &SeriesOptions,
+    out: &impl Sink,
 ) -> Result<(), ReportError> {
     check_series(series, options)?;
     let (x_range, y_range) = series_ranges(series, options);
@@ -246,7 +253,7 @@ pub fn series(
             marker: if marked(points) { Marker::Circle } else { Marker::None },
         })
         .collect();
-    render_png(SERIES, path.as_ref(), &options.figure, |canvas| {
+    render_png(out, SERIES, path.as_ref(), &options.figure, |canvas| {
         let fonts = Fonts::new(&options.figure);
         let (head, rest) = canvas.split_vertically(title_height(&fonts, false));
         draw_title(&head, title, None, &fonts)?;
@@ -307,6 +314,10 @@ fn padded(lo: f64, hi: f64, fraction: f64) -> (f64, f64) {
 ///
 /// Errors: no rows or no columns, `values` not `rows × cols`, an infinite value, a bad
 /// range, a path not ending in `.png`, any failure to write.
+#[expect(
+    clippy::too_many_arguments,
+    reason = "the figure's data and options, then where it is written"
+)]
 pub fn heatmap_table(
     path: impl AsRef<Path>,
     title: &str,
@@ -315,11 +326,12 @@ pub fn heatmap_table(
     values: &[Vec<f64>],
     colorbar_label: &str,
     options: &TableOptions,
+    out: &impl Sink,
 ) -> Result<(), ReportError> {
     const FIGURE: &str = "heatmap_table";
     check_table(FIGURE, row_labels, col_labels, values)?;
     let range = table_range(FIGURE, values, options)?;
-    render_png(FIGURE, path.as_ref(), &options.figure, |canvas| {
+    render_png(out, FIGURE, path.as_ref(), &options.figure, |canvas| {
         let fonts = Fonts::new(&options.figure);
         let (head, body) = canvas.split_vertically(title_height(&fonts, false));
         draw_title(&head, title, None, &fonts)?;
