@@ -132,15 +132,6 @@ impl Task {
         }
     }
 
-    /// The name used on the command line and in headers.
-    pub fn name(self) -> &'static str {
-        match self {
-            Task::Pose => "pose",
-            Task::Axis => "axis",
-            Task::Position => "position",
-        }
-    }
-
     /// The most demanding task an arm with `free_joints` joints can do in general,
     /// if any.
     pub fn fitting(free_joints: usize) -> Option<Task> {
@@ -149,6 +140,12 @@ impl Task {
             .find(|t| t.dimensions() <= free_joints)
     }
 }
+
+crate::request::named_enum!(Task, "task", {
+    Task::Pose => "pose",
+    Task::Axis => "axis",
+    Task::Position => "position",
+});
 
 /// Direction `i` of `n` of the spherical Fibonacci set (unit vector, world frame):
 /// `z = 1 - (2i + 1)/n`, `φ = 2π·i/Φ²` with `Φ` the golden ratio (so `φ` advances

@@ -47,6 +47,7 @@ pub mod model;
 pub mod planner;
 #[cfg(feature = "figures")]
 pub mod report;
+pub mod request;
 pub mod shard;
 pub mod survey;
 pub mod trajectory;

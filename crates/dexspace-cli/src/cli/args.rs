@@ -190,3 +190,10 @@ pub(crate) fn output_path(path: &std::path::Path, what: &str) -> Result<PathBuf>
     dexspace::io::policy::check_path(path).with_context(|| what.to_string())?;
     Ok(path.to_path_buf())
 }
+
+/// clap's parser of an enum a user types by name ([`dexspace::request::Named`]): the
+/// library's `FromStr`, its spellings listed in `--help` and in clap's error.
+pub(crate) fn named<T: dexspace::request::Named + Send + Sync>() -> impl clap::builder::TypedValueParser<Value = T> {
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(T::NAMES).map(|text| text.parse::<T>().unwrap_or_else(|e| unreachable!("a listed spelling: {e}")))
+}

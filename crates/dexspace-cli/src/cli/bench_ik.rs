@@ -1,8 +1,8 @@
 //! `bench ik`: the IK solvers timed on reachable targets (FK of random in-limit
 //! configurations) and on unreachable ones, one thread.
 
-use super::args::RobotArgs;
-use super::ik::{Chosen, IkArgs, IkMethodArg, choose, max_reach};
+use super::args::{RobotArgs, named};
+use super::ik::{Chosen, IkArgs, choose, max_reach};
 use super::kin::axis_decomposition;
 use anyhow::{Result, bail};
 use dexspace::ik::IkMethod;
@@ -34,8 +34,8 @@ pub(crate) struct BenchIkCmd {
     #[command(flatten)]
     ik: IkArgs,
     /// Solver: numeric, analytic (times all solutions per query) or auto.
-    #[arg(long = "ik", value_enum, default_value = "numeric")]
-    method: IkMethodArg,
+    #[arg(long = "ik", value_parser = named::<IkMethod>(), default_value_t = IkMethod::Numeric)]
+    method: IkMethod,
     /// Print JSON.
     #[arg(long)]
     json: bool,
@@ -211,7 +211,7 @@ impl BenchIkCmd {
             bail!("--targets 0: need at least one target");
         }
         let options = self.ik.options()?;
-        let chosen = choose(&model, self.method.into(), &options)?;
+        let chosen = choose(&model, self.method, &options)?;
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(self.seed);
         let targets = bench_targets(&model, self.targets, &mut rng);
         let far = far_targets(&model, self.unreachable, &mut rng);

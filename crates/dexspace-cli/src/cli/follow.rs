@@ -1,11 +1,10 @@
 //! `follow`: a planned path as a joint-space trajectory of the locked arm, verified by FK.
 
-use super::args::{output_path, parse_numbers, split_list};
-use super::ik::IkMethodArg;
+use super::args::{named, output_path, parse_numbers, split_list};
 use super::plan::{KArg, PlannerArgs};
 use anyhow::{Context, Result, bail};
 use dexspace::dexterity::DexterityMap;
-use dexspace::ik::TaskMask;
+use dexspace::ik::{IkMethod, TaskMask};
 use dexspace::io::policy::{self, OutputKind};
 use dexspace::io::{export, mapfile, plan_csv};
 use dexspace::math::{Rotation3, euler_zyx, euler_zyx_from_rotation};
@@ -58,8 +57,8 @@ pub(crate) struct FollowCmd {
     /// closed form: every solution at each sample, the one nearest the previous sample
     /// kept, so the joint path stays on one branch; numeric elsewhere), `analytic` (also
     /// the 1-D search, slower per sample) or `numeric` (warm-started Levenberg–Marquardt).
-    #[arg(long = "ik", value_enum, default_value_t = IkMethodArg::Auto)]
-    ik: IkMethodArg,
+    #[arg(long = "ik", value_parser = named::<IkMethod>(), default_value_t = IkMethod::Auto)]
+    ik: IkMethod,
     /// Speed limit of every joint (deg/s; for prismatic joints the same value in radians is
     /// the limit in m/s) [default: the robot file's velocity limit per joint, else 60°/s].
     #[arg(long, value_name = "DEG_PER_S", allow_hyphen_values = true)]
@@ -134,7 +133,7 @@ impl FollowCmd {
         let mut options = FollowOptions {
             step: self.step,
             seed: self.seed,
-            method: self.ik.into(),
+            method: self.ik,
             ..FollowOptions::default()
         };
         if let Some(jump) = self.max_jump {
@@ -169,7 +168,7 @@ impl FollowCmd {
     /// against `--ik analytic`.
     fn tracked_task(&self, map: &DexterityMap, model: &Model) -> Result<TaskMask> {
         let mask = trajectory::task_mask(map.attitudes().task());
-        if self.ik == IkMethodArg::Analytic {
+        if self.ik == IkMethod::Analytic {
             if mask != TaskMask::Full {
                 bail!(
                     "follow --ik analytic: map `{}` is of the {} task, which follow tracks by LM; use --ik auto or --ik numeric",

@@ -1,10 +1,9 @@
 //! `ik` and `bench ik`.
 
-use super::args::{RobotArgs, parse_numbers};
+use super::args::{RobotArgs, named, parse_numbers};
 use super::kin::axis_decomposition;
 use super::kin::{pose_json, print_pose};
 use anyhow::{Result, bail};
-use clap::ValueEnum;
 use dexspace::ik::analytic::axis::AxisChain;
 use dexspace::ik::analytic::{AnalyticIk, SolutionSet};
 use dexspace::ik::{IkMethod, IkOptions, IkSolver, TaskMask, axis_angle};
@@ -14,17 +13,6 @@ use dexspace::model::{JointKind, JointValue, Model, SourceJoint};
 use serde::Serialize;
 use std::process::ExitCode;
 use std::time::Instant;
-
-#[derive(Debug, Clone, Copy, ValueEnum)]
-pub(crate) enum MaskArg {
-    /// Position and orientation.
-    Full,
-    /// Position only.
-    Position,
-    /// Position and the tool z axis, the roll about it free (5 constraints:
-    /// drilling, welding, spraying).
-    Axis,
-}
 
 /// Solver settings on the command line.
 #[derive(Debug, Clone, clap::Args)]
@@ -41,9 +29,11 @@ pub(crate) struct IkArgs {
     /// Random starts (searches) per query; 0 still makes one search.
     #[arg(long, default_value_t = IkOptions::default().random_restarts)]
     pub(crate) restarts: usize,
-    /// Which pose components to solve for.
-    #[arg(long, value_enum, default_value = "full")]
-    pub(crate) mask: MaskArg,
+    /// Which pose components to solve for: `full` (position and orientation),
+    /// `position` (position only) or `axis` (position and the tool z axis, the roll
+    /// about it free, 5 constraints: drilling, welding, spraying).
+    #[arg(long, value_parser = named::<TaskMask>(), default_value_t = TaskMask::Full)]
+    pub(crate) mask: TaskMask,
 }
 
 impl IkArgs {
@@ -53,11 +43,7 @@ impl IkArgs {
             orientation_tolerance: self.tol_orientation,
             max_iterations: self.max_iterations,
             random_restarts: self.restarts,
-            mask: match self.mask {
-                MaskArg::Full => TaskMask::Full,
-                MaskArg::Position => TaskMask::Position,
-                MaskArg::Axis => TaskMask::Axis,
-            },
+            mask: self.mask,
             ..IkOptions::default()
         };
         o.validate()?;
@@ -72,28 +58,6 @@ pub(crate) fn parse_pose(text: &str) -> Result<Pose> {
         Translation3::new(x, y, z),
         euler_zyx(a.to_radians(), b.to_radians(), g.to_radians()),
     ))
-}
-
-/// `--ik`: which solver answers.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub(crate) enum IkMethodArg {
-    /// Levenberg–Marquardt from random restarts (any chain).
-    Numeric,
-    /// Subproblem decomposition (6R chains that decompose); exit 2 otherwise.
-    Analytic,
-    /// Analytic where the chain decomposes (closed form or 1-D search), numeric
-    /// elsewhere.
-    Auto,
-}
-
-impl From<IkMethodArg> for IkMethod {
-    fn from(m: IkMethodArg) -> IkMethod {
-        match m {
-            IkMethodArg::Numeric => IkMethod::Numeric,
-            IkMethodArg::Analytic => IkMethod::Analytic,
-            IkMethodArg::Auto => IkMethod::Auto,
-        }
-    }
 }
 
 /// The solver picked for a model.
@@ -171,8 +135,8 @@ pub(crate) struct IkCmd {
     ik: IkArgs,
     /// Solver: numeric (LM), analytic (subproblem decomposition, every solution) or
     /// auto (analytic where the chain decomposes, numeric elsewhere).
-    #[arg(long = "ik", value_enum, default_value = "auto")]
-    method: IkMethodArg,
+    #[arg(long = "ik", value_parser = named::<IkMethod>(), default_value_t = IkMethod::Auto)]
+    method: IkMethod,
     /// Print every solution as a JSON array (numeric: the distinct solutions found
     /// by independent searches from each restart).
     #[arg(long)]
@@ -320,7 +284,7 @@ impl IkCmd {
         let model = self.robot.load()?;
         let target = parse_pose(&self.pose)?;
         let options = self.ik.options()?;
-        let answer = match choose(&model, self.method.into(), &options)? {
+        let answer = match choose(&model, self.method, &options)? {
             Chosen::Analytic(ik) => AnalyticAnswer::pose(&ik, &target),
             Chosen::Axis(chain) => AnalyticAnswer::axis(&model, &chain, &options, &target)?,
             Chosen::Numeric(solver) => return self.run_numeric(&model, solver, &target, options.mask),

@@ -1,7 +1,7 @@
 //! `workspace`, `map`, `export` and `plot`.
 
-use super::args::{RobotArgs, output_path, parse_voxel};
-use super::ik::{IkMethodArg, analytic_unavailable, axis_analytic_unavailable};
+use super::args::{RobotArgs, named, output_path, parse_voxel};
+use super::ik::{analytic_unavailable, axis_analytic_unavailable};
 use super::progress::Bar;
 use anyhow::{Context, Result, bail};
 use dexspace::attitude::{AttitudeSet, Task};
@@ -55,47 +55,18 @@ pub(crate) struct MapArgs {
     /// 6 constraints), `axis` (the tool z axis along each of --directions, roll
     /// free, 5 constraints) or `position` (the tool position only, 3 constraints,
     /// D ∈ {0, 1}). Default: pose.
-    #[arg(long, value_enum, default_value_t = TaskArg::Pose)]
-    pub(crate) task: TaskArg,
+    #[arg(long, value_parser = named::<Task>(), default_value_t = Task::Pose)]
+    pub(crate) task: Task,
     /// Workspace cubes: `filled` (default: the sampled cubes closed by a flood fill
     /// with position-only IK at the centres of neighbouring cubes, no holes) or
     /// `sampled` (the paper's: cubes Monte Carlo samples fell in).
-    #[arg(long, value_enum, default_value_t = WorkspaceArg::Filled)]
-    pub(crate) workspace: WorkspaceArg,
+    #[arg(long, value_parser = named::<WorkspaceMode>(), default_value_t = WorkspaceMode::Filled)]
+    pub(crate) workspace: WorkspaceMode,
     /// Solver deciding each (cube, attitude) pair: `auto` (default: analytic where
     /// the chain decomposes and the task is pose, exact within the joint limits;
     /// numeric elsewhere), `analytic` (exit 2 where it cannot) or `numeric` (LM).
-    #[arg(long = "ik", value_enum, default_value_t = IkMethodArg::Auto)]
-    pub(crate) ik: IkMethodArg,
-}
-
-/// `--task`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub(crate) enum TaskArg {
-    /// Full tool pose at each attitude.
-    Pose,
-    /// Tool z axis along each direction, roll free.
-    Axis,
-    /// Tool position only.
-    Position,
-}
-
-/// `--workspace`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub(crate) enum WorkspaceArg {
-    /// Sampled cubes only (the paper's definition).
-    Sampled,
-    /// Sampled cubes closed by the position-IK flood fill.
-    Filled,
-}
-
-impl From<WorkspaceArg> for WorkspaceMode {
-    fn from(w: WorkspaceArg) -> WorkspaceMode {
-        match w {
-            WorkspaceArg::Sampled => WorkspaceMode::Sampled,
-            WorkspaceArg::Filled => WorkspaceMode::Filled,
-        }
-    }
+    #[arg(long = "ik", value_parser = named::<IkMethod>(), default_value_t = IkMethod::Auto)]
+    pub(crate) ik: IkMethod,
 }
 
 impl MapArgs {
@@ -104,43 +75,43 @@ impl MapArgs {
             bail!("--samples 0: need at least one Monte Carlo sample");
         }
         if let Some(n) = self.directions
-            && self.task != TaskArg::Axis
+            && self.task != Task::Axis
         {
             bail!("--directions {n}: only --task axis has directions (the pose task takes --step/--attitudes)");
         }
         let attitudes = match (self.task, &self.step, &self.attitudes) {
-            (TaskArg::Axis, Some(step), _) => {
+            (Task::Axis, Some(step), _) => {
                 bail!("--step {step}: --task axis takes --directions N, not attitudes")
             }
-            (TaskArg::Axis, None, Some(spec)) => {
+            (Task::Axis, None, Some(spec)) => {
                 bail!("--attitudes {spec}: --task axis takes --directions N, not attitudes")
             }
-            (TaskArg::Axis, None, None) => {
+            (Task::Axis, None, None) => {
                 let n = self.directions.unwrap_or(DEFAULT_DIRECTIONS);
                 AttitudeSet::directions(n).with_context(|| format!("--directions {n}"))?
             }
-            (TaskArg::Position, None, None) => AttitudeSet::position(),
-            (TaskArg::Position, Some(step), _) => bail!("--step {step}: --task position tests no attitudes; drop it"),
-            (TaskArg::Position, None, Some(spec)) => {
+            (Task::Position, None, None) => AttitudeSet::position(),
+            (Task::Position, Some(step), _) => bail!("--step {step}: --task position tests no attitudes; drop it"),
+            (Task::Position, None, Some(spec)) => {
                 bail!("--attitudes {spec}: --task position tests no attitudes; drop it")
             }
-            (TaskArg::Pose, Some(step), _) => {
+            (Task::Pose, Some(step), _) => {
                 AttitudeSet::euler_grid(*step).with_context(|| format!("--step {step}"))?
             }
-            (TaskArg::Pose, None, Some(spec)) => {
+            (Task::Pose, None, Some(spec)) => {
                 let set = AttitudeSet::parse(spec).with_context(|| format!("--attitudes {spec}"))?;
                 if set.task() != Task::Pose {
                     bail!("--attitudes {spec}: not an attitude set of the pose task (use euler:DEG or uniform:N)");
                 }
                 set
             }
-            (TaskArg::Pose, None, None) => AttitudeSet::euler_grid(DEFAULT_STEP_DEG).expect("72 divides 360"),
+            (Task::Pose, None, None) => AttitudeSet::euler_grid(DEFAULT_STEP_DEG).expect("72 divides 360"),
         };
         Ok(MapSettings {
             voxel: self.voxel,
             attitudes,
             samples: self.samples,
-            workspace: self.workspace.into(),
+            workspace: self.workspace,
             seed: self.seed,
             effort: if self.exhaustive {
                 MapEffort::Exhaustive
@@ -148,7 +119,7 @@ impl MapArgs {
                 MapEffort::Fast
             },
             ik: MapSettings::default_ik(),
-            method: self.ik.into(),
+            method: self.ik,
         })
     }
 

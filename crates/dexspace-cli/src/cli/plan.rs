@@ -1,47 +1,20 @@
 //! `plan` and `compare`.
 
-use super::args::{output_path, parse_numbers};
+use super::args::{named, output_path, parse_numbers};
 pub(crate) use super::plan_between::plan_between;
 use super::plan_between::{NoPlan, Planned, point_text};
 use anyhow::{Result, anyhow, bail};
-use clap::ValueEnum;
 use dexspace::attitude::Task;
 use dexspace::dexterity::DexterityMap;
 use dexspace::io::{mapfile, plan_csv};
 use dexspace::math::{Vector3, euler_zyx};
 use dexspace::planner::{
-    self, AttitudeConstrained, CostModel, DEFAULT_K, DEFAULT_LAMBDA, DexteritySpace, Plan, QIn, SearchKind,
+    self, AttitudeConstrained, CostKind, CostModel, DEFAULT_K, DEFAULT_LAMBDA, DexteritySpace, Plan, QIn, SearchKind,
     SearchOptions, SearchResult, Snapped,
 };
 use serde_json::json;
 use std::path::PathBuf;
 use std::process::ExitCode;
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub(crate) enum CostArg {
-    /// Plain A*: shortest path, dexterity ignored.
-    Plain,
-    /// Reading A of Eq. 7: cubes with D < k forbidden, λ/D otherwise (default).
-    PaperA,
-    /// Reading B of Eq. 7: λ if D ≥ k, λ/D otherwise.
-    PaperB,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub(crate) enum QInArg {
-    /// Q accumulated in the path cost (optimal A*).
-    Cost,
-    /// Q only in the priority (the paper's literal Eq. 6).
-    Priority,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub(crate) enum SearchArg {
-    /// A* search.
-    Astar,
-    /// The paper's STEP 1–3 greedy walk.
-    Greedy,
-}
 
 /// The dexterity threshold on the command line: a number in (0, 1) or `auto`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -64,9 +37,11 @@ fn parse_k(text: &str) -> std::result::Result<KArg, String> {
 /// Planner settings on the command line.
 #[derive(Debug, Clone, clap::Args)]
 pub(crate) struct PlannerArgs {
-    /// Cost model.
-    #[arg(long, value_enum, default_value = "paper-a")]
-    pub(crate) cost: CostArg,
+    /// Cost model: `plain` (plain A*: shortest path, dexterity ignored), `paper-a`
+    /// (reading A of Eq. 7: cubes with D < k forbidden, λ/D otherwise) or `paper-b`
+    /// (reading B: λ if D ≥ k, λ/D otherwise).
+    #[arg(long, value_parser = named::<CostKind>(), default_value_t = CostKind::PaperA)]
+    pub(crate) cost: CostKind,
     /// Search coefficient λ of the dexterity (voxel lengths).
     #[arg(long, default_value_t = DEFAULT_LAMBDA)]
     pub(crate) lambda: f64,
@@ -77,12 +52,13 @@ pub(crate) struct PlannerArgs {
     /// through cubes with D > 0.
     #[arg(long, value_parser = parse_k, value_name = "K|auto")]
     pub(crate) k: Option<KArg>,
-    /// Where Q enters the search.
-    #[arg(long, value_enum, default_value = "cost")]
-    pub(crate) q_in: QInArg,
-    /// Search algorithm.
-    #[arg(long, value_enum, default_value = "astar")]
-    pub(crate) search: SearchArg,
+    /// Where Q enters the search: `cost` (accumulated in the path cost, optimal A*)
+    /// or `priority` (only in the priority, the paper's literal Eq. 6).
+    #[arg(long, value_parser = named::<QIn>(), default_value_t = QIn::Cost)]
+    pub(crate) q_in: QIn,
+    /// Search algorithm: `astar` (A*) or `greedy` (the paper's STEP 1–3 walk).
+    #[arg(long, value_parser = named::<SearchKind>(), default_value_t = SearchKind::AStar)]
+    pub(crate) search: SearchKind,
 }
 
 impl PlannerArgs {
@@ -92,14 +68,8 @@ impl PlannerArgs {
         cost.validate().map_err(|e| anyhow!("--lambda/--k: {e}"))?;
         Ok(SearchOptions {
             cost,
-            q_in: match self.q_in {
-                QInArg::Cost => QIn::Cost,
-                QInArg::Priority => QIn::Priority,
-            },
-            search: match self.search {
-                SearchArg::Astar => SearchKind::AStar,
-                SearchArg::Greedy => SearchKind::Greedy,
-            },
+            q_in: self.q_in,
+            search: self.search,
             greedy_step_limit: None,
         })
     }
@@ -116,23 +86,19 @@ impl PlannerArgs {
 
     /// Whether every planner option is at its default.
     pub(crate) fn is_default(&self) -> bool {
-        self.cost == CostArg::PaperA
+        self.cost == CostKind::PaperA
             && self.lambda == DEFAULT_LAMBDA
             && matches!(self.k, None | Some(KArg::Auto))
-            && self.q_in == QInArg::Cost
-            && self.search == SearchArg::Astar
+            && self.q_in == QIn::Cost
+            && self.search == SearchKind::AStar
     }
 
-    pub(crate) fn cost_model(&self, c: CostArg) -> CostModel {
+    pub(crate) fn cost_model(&self, c: CostKind) -> CostModel {
         let k = match self.k {
             Some(KArg::Value(k)) => k,
             None | Some(KArg::Auto) => DEFAULT_K,
         };
-        match c {
-            CostArg::Plain => CostModel::Plain,
-            CostArg::PaperA => CostModel::PaperA { lambda: self.lambda, k },
-            CostArg::PaperB => CostModel::PaperB { lambda: self.lambda, k },
-        }
+        c.with(self.lambda, k)
     }
 }
 
@@ -461,15 +427,15 @@ pub(crate) struct CompareCmd {
 impl CompareCmd {
     pub(crate) fn run(self) -> Result<ExitCode> {
         let (map, start, goal) = self.endpoints.load()?;
-        if self.planner.cost == CostArg::Plain {
+        if self.planner.cost == CostKind::Plain {
             bail!("--cost plain: compare runs plain A* against an improved cost model; choose paper-a or paper-b");
         }
         self.plot.prepare()?;
         let snap = Some(self.endpoints.snap);
         let plain_args = PlannerArgs {
-            cost: CostArg::Plain,
-            q_in: QInArg::Cost,
-            search: SearchArg::Astar,
+            cost: CostKind::Plain,
+            q_in: QIn::Cost,
+            search: SearchKind::AStar,
             ..self.planner.clone()
         };
         let plain = match plan_between(&map, start, goal, &plain_args, KArg::Auto, snap)? {

@@ -109,6 +109,11 @@ pub enum MapEffort {
     Exhaustive,
 }
 
+crate::request::named_enum!(MapEffort, "map effort", {
+    MapEffort::Fast => "fast",
+    MapEffort::Exhaustive => "exhaustive",
+});
+
 /// The IK budget of each stage (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct MapBudget {
@@ -219,6 +224,11 @@ pub enum WorkspaceMode {
     /// until a layer adds nothing.
     Filled,
 }
+
+crate::request::named_enum!(WorkspaceMode, "workspace mode", {
+    WorkspaceMode::Sampled => "sampled",
+    WorkspaceMode::Filled => "filled",
+});
 
 /// Everything that determines a map.
 #[derive(Debug, Clone)]

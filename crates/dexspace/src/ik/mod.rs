@@ -31,12 +31,8 @@ pub enum IkMethod {
     Auto,
 }
 
-impl std::fmt::Display for IkMethod {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            IkMethod::Numeric => "numeric",
-            IkMethod::Analytic => "analytic",
-            IkMethod::Auto => "auto",
-        })
-    }
-}
+crate::request::named_enum!(IkMethod, "solver", {
+    IkMethod::Auto => "auto",
+    IkMethod::Analytic => "analytic",
+    IkMethod::Numeric => "numeric",
+});

@@ -45,6 +45,12 @@ pub enum TaskMask {
     Axis,
 }
 
+crate::request::named_enum!(TaskMask, "task mask", {
+    TaskMask::Full => "full",
+    TaskMask::Position => "position",
+    TaskMask::Axis => "axis",
+});
+
 /// Solver settings. Tolerances are absolute: metres and radians.
 #[derive(Debug, Clone, PartialEq)]
 pub struct IkOptions {

@@ -68,6 +68,37 @@ impl Default for CostModel {
     }
 }
 
+/// A [`CostModel`] without its parameters: what a user names (`--cost`, `cost=`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CostKind {
+    /// [`CostModel::Plain`].
+    Plain,
+    /// [`CostModel::PaperA`] (the default).
+    #[default]
+    PaperA,
+    /// [`CostModel::PaperB`].
+    PaperB,
+}
+
+crate::request::named_enum!(CostKind, "cost model", {
+    CostKind::Plain => "plain",
+    CostKind::PaperA => "paper-a",
+    CostKind::PaperB => "paper-b",
+});
+
+impl CostKind {
+    /// The model of this kind with search coefficient `lambda` (voxel lengths) and
+    /// threshold `k` (both ignored by [`CostKind::Plain`]); not validated.
+    pub fn with(self, lambda: f64, k: f64) -> CostModel {
+        match self {
+            CostKind::Plain => CostModel::Plain,
+            CostKind::PaperA => CostModel::PaperA { lambda, k },
+            CostKind::PaperB => CostModel::PaperB { lambda, k },
+        }
+    }
+}
+
 /// A cost model's parameters are out of range.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum CostError {
@@ -165,10 +196,15 @@ impl CostModel {
 
     /// The model's short name: `plain`, `paper-a` or `paper-b`.
     pub fn name(&self) -> &'static str {
+        self.kind().name()
+    }
+
+    /// Which model this is, without its parameters.
+    pub fn kind(&self) -> CostKind {
         match self {
-            CostModel::Plain => "plain",
-            CostModel::PaperA { .. } => "paper-a",
-            CostModel::PaperB { .. } => "paper-b",
+            CostModel::Plain => CostKind::Plain,
+            CostModel::PaperA { .. } => CostKind::PaperA,
+            CostModel::PaperB { .. } => CostKind::PaperB,
         }
     }
 

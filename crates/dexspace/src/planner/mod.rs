@@ -52,7 +52,7 @@ mod space;
 mod widest;
 
 pub use attitude::AttitudeConstrained;
-pub use cost::{Blocked, CostError, CostModel, DEFAULT_K, DEFAULT_LAMBDA};
+pub use cost::{Blocked, CostError, CostKind, CostModel, DEFAULT_K, DEFAULT_LAMBDA};
 pub use endpoint::{
     Endpoint, EndpointError, Location, Nearest, Snapped, nearest_traversable, nearest_usable, snap_endpoint, snap_point,
 };
@@ -90,6 +90,16 @@ pub enum SearchKind {
     /// difference to it (every neighbour shares the same `g` so far).
     Greedy,
 }
+
+crate::request::named_enum!(QIn, "place of Q", {
+    QIn::Cost => "cost",
+    QIn::Priority => "priority",
+});
+
+crate::request::named_enum!(SearchKind, "search", {
+    SearchKind::AStar => "astar",
+    SearchKind::Greedy => "greedy",
+});
 
 /// How to search.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -1,0 +1,197 @@
+//! What every interface shares when it turns a user's text into library values:
+//! the names of the enums a user types (one spelling, `FromStr` and `Display`), and
+//! the error of a request field out of range. The CLI and the Python package parse
+//! the same strings into the same types and build the same requests
+//! ([`crate::dexterity::MapRequest`], [`crate::planner::PlanRequest`],
+//! [`crate::trajectory::FollowRequest`], [`crate::survey::SurveyRequest`]).
+
+use std::num::NonZeroUsize;
+
+/// A name that is not one of an enum's spellings.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("`{text}`: expected {}", one_of(.accepted))]
+pub struct UnknownName {
+    /// What was being named, e.g. `task`.
+    pub what: &'static str,
+    /// The text given.
+    pub text: String,
+    /// Every accepted spelling.
+    pub accepted: &'static [&'static str],
+}
+
+/// `a, b or c`.
+fn one_of(names: &[&str]) -> String {
+    match names.split_last() {
+        Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
+        _ => names.join(""),
+    }
+}
+
+/// An enum a user types by name: its spellings, in the order of its variants
+/// (for help texts and error messages).
+pub trait Named: Sized + Copy + std::str::FromStr<Err = UnknownName> + std::fmt::Display + 'static {
+    /// Every spelling.
+    const NAMES: &'static [&'static str];
+}
+
+/// A request field with a value out of range: `samples 0: need at least one Monte
+/// Carlo sample`. `field` is the library's (and Python's) name of the field; the CLI
+/// spells it as a flag ([`RequestError::flag`]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{field} {value}: {message}")]
+pub struct RequestError {
+    /// The field, e.g. `samples` or `max_jump`.
+    pub field: &'static str,
+    /// The value given, as the user wrote it (or as it displays).
+    pub value: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl RequestError {
+    /// An error of `field` with `value`.
+    pub fn new(field: &'static str, value: impl ToString, message: impl Into<String>) -> RequestError {
+        RequestError {
+            field,
+            value: value.to_string(),
+            message: message.into(),
+        }
+    }
+
+    /// The field as a command-line flag: `max_jump` → `--max-jump`.
+    pub fn flag(&self) -> String {
+        format!("--{}", self.field.replace('_', "-"))
+    }
+
+    /// The error with the field spelled as a command-line flag:
+    /// `--samples 0: need at least one Monte Carlo sample`.
+    pub fn cli_line(&self) -> String {
+        format!("{} {}: {}", self.flag(), self.value, self.message)
+    }
+}
+
+/// Monte Carlo samples: at least one.
+pub fn samples(n: usize) -> Result<NonZeroUsize, RequestError> {
+    NonZeroUsize::new(n).ok_or_else(|| RequestError::new("samples", n, "need at least one Monte Carlo sample"))
+}
+
+/// A finite value `> 0` of `field` (`unit` names its unit in the message).
+pub fn positive(field: &'static str, value: f64, unit: &str) -> Result<f64, RequestError> {
+    if value > 0.0 && value.is_finite() {
+        Ok(value)
+    } else {
+        Err(RequestError::new(
+            field,
+            value,
+            format!("must be a finite value > 0 ({unit})"),
+        ))
+    }
+}
+
+/// `FromStr`, `Display` and the list of spellings (`NAMES`) of an enum a user types,
+/// from one table of `variant => "name"`: the spelling of the CLI and of Python.
+macro_rules! named_enum {
+    ($ty:ty, $what:literal, { $($variant:path => $name:literal),+ $(,)? }) => {
+        impl $crate::request::Named for $ty {
+            const NAMES: &'static [&'static str] = &[$($name),+];
+        }
+
+        impl $ty {
+            /// The spelling of the CLI and of Python.
+            pub fn name(self) -> &'static str {
+                match self {
+                    $($variant => $name),+
+                }
+            }
+        }
+
+        impl std::fmt::Display for $ty {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.name())
+            }
+        }
+
+        impl std::str::FromStr for $ty {
+            type Err = $crate::request::UnknownName;
+            fn from_str(text: &str) -> Result<Self, Self::Err> {
+                match text.trim() {
+                    $($name => Ok($variant),)+
+                    _ => Err($crate::request::UnknownName {
+                        what: $what,
+                        text: text.to_string(),
+                        accepted: <Self as $crate::request::Named>::NAMES,
+                    }),
+                }
+            }
+        }
+    };
+}
+
+pub(crate) use named_enum;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn errors_name_the_field_and_value() {
+        let e = samples(0).unwrap_err();
+        assert_eq!(e.to_string(), "samples 0: need at least one Monte Carlo sample");
+        assert_eq!(e.cli_line(), "--samples 0: need at least one Monte Carlo sample");
+        let e = positive("max_jump", -1.0, "deg").unwrap_err();
+        assert_eq!(e.cli_line(), "--max-jump -1: must be a finite value > 0 (deg)");
+        assert_eq!(samples(3).unwrap().get(), 3);
+    }
+
+    /// Parses every spelling, writes it back, and refuses a wrong one with the list.
+    fn round_trip<T: Named + PartialEq + std::fmt::Debug>(table: &[(&str, T)]) {
+        assert_eq!(T::NAMES.len(), table.len(), "{:?}", T::NAMES);
+        for (text, value) in table {
+            assert_eq!(text.parse::<T>().unwrap(), *value, "{text}");
+            assert_eq!(value.to_string(), *text);
+            assert!(T::NAMES.contains(text), "{text}");
+        }
+        let e = "nonsense".parse::<T>().unwrap_err();
+        for (text, _) in table {
+            assert!(e.to_string().contains(text), "{e}");
+        }
+        assert!(e.to_string().starts_with("`nonsense`: expected "), "{e}");
+    }
+
+    // The spellings below are the CLI's (its former clap value names, the README and
+    // docs/conventions.md), written out by hand.
+    #[test]
+    fn every_user_typed_enum_round_trips_with_the_cli_spelling() {
+        use crate::attitude::Task;
+        use crate::dexterity::{MapEffort, WorkspaceMode};
+        use crate::ik::{IkMethod, TaskMask};
+        use crate::planner::{CostKind, QIn, SearchKind};
+        round_trip(&[("pose", Task::Pose), ("axis", Task::Axis), ("position", Task::Position)]);
+        round_trip(&[
+            ("auto", IkMethod::Auto),
+            ("analytic", IkMethod::Analytic),
+            ("numeric", IkMethod::Numeric),
+        ]);
+        round_trip(&[
+            ("full", TaskMask::Full),
+            ("position", TaskMask::Position),
+            ("axis", TaskMask::Axis),
+        ]);
+        round_trip(&[("sampled", WorkspaceMode::Sampled), ("filled", WorkspaceMode::Filled)]);
+        round_trip(&[("fast", MapEffort::Fast), ("exhaustive", MapEffort::Exhaustive)]);
+        round_trip(&[
+            ("plain", CostKind::Plain),
+            ("paper-a", CostKind::PaperA),
+            ("paper-b", CostKind::PaperB),
+        ]);
+        round_trip(&[("cost", QIn::Cost), ("priority", QIn::Priority)]);
+        round_trip(&[("astar", SearchKind::AStar), ("greedy", SearchKind::Greedy)]);
+    }
+
+    #[test]
+    fn unknown_names_list_the_accepted_ones() {
+        let e = "lm".parse::<crate::ik::IkMethod>().unwrap_err();
+        assert_eq!(e.to_string(), "`lm`: expected auto, analytic or numeric");
+        assert_eq!(e.what, "solver");
+    }
+}
