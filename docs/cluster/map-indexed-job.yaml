@@ -30,7 +30,7 @@ spec:
             requests:
               cpu: "1"
           # --shard auto: I from JOB_COMPLETION_INDEX, N from --shards.
-          command: ["/bin/sh", "-c", "mkdir -p \"$WORK/parts\" && exec dexspace map --robot paper-7r --lock 6=149 --voxel 2 --samples 20000 --step 120 --quiet --shard auto --shards 4 --checkpoint \"$WORK/checkpoints/index-$JOB_COMPLETION_INDEX\" --out \"$WORK/parts/part-$JOB_COMPLETION_INDEX.dexmap\""]
+          command: ["/bin/sh", "-c", "mkdir -p \"$WORK/parts\" && exec dexspace map --robot paper-7r --lock 6=149 --voxel 2 --samples 20000 --attitudes euler:120 --quiet --shard auto --shards 4 --checkpoint \"$WORK/checkpoints/index-$JOB_COMPLETION_INDEX\" --out \"$WORK/parts/part-$JOB_COMPLETION_INDEX.dexmap\""]
           volumeMounts:
             - name: work
               mountPath: /work

@@ -201,8 +201,8 @@ fn cli_analytic_axis_map_that_does_not_fit_exits_2() {
             "ur5",
             "--lock",
             "1=10",
-            "--task",
-            "axis",
+            "--attitudes",
+            "directions:100",
             "--ik",
             "analytic",
             "--voxel",
@@ -213,7 +213,7 @@ fn cli_analytic_axis_map_that_does_not_fit_exits_2() {
             "--out",
             common::s(&out),
         ],
-        &["--ik analytic", "--task axis", "ur5"],
+        &["--ik analytic", "axis task", "ur5"],
         &[&out],
     );
 }

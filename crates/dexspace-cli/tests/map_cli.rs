@@ -486,3 +486,24 @@ fn bad_map_files_exit_2_and_write_nothing() {
     // The good map is still loadable after all this.
     succeeds(&["query", "--map", s(&good), "--point", "0,0,0"]);
 }
+
+/// One spelling of the target set: `--attitudes euler:120` is the map `--step 120`
+/// builds (byte for byte), `uniform:N` has N attitudes, `directions:N` is the axis
+/// task and `position` the position task (one target).
+#[test]
+fn attitudes_name_the_set_and_the_task() {
+    let dir = temp_dir();
+    let (stepped, _) = small_map(dir.path(), "step.dexmap", &[]);
+    let out = dir.path().join("euler.dexmap");
+    let args = ["map", "--voxel", "2", "--samples", "20000", "--attitudes", "euler:120"];
+    let euler = json_of(&[&args[..], &["--quiet", "--json", "--out", s(&out)]].concat());
+    assert_eq!(std::fs::read(&stepped).unwrap(), std::fs::read(&out).unwrap());
+    // (360/120)^3 = 27 attitudes of the pose task.
+    assert_eq!((euler["attitudes"].as_u64(), euler["task"].as_str()), (Some(27), Some("pose")));
+    for (set, count, task) in [("uniform:5", 5, "pose"), ("directions:7", 7, "axis"), ("position", 1, "position")] {
+        let out = dir.path().join("set.dexmap");
+        let args = ["map", "--voxel", "2", "--samples", "2000", "--attitudes", set, "--quiet", "--json", "--out", s(&out)];
+        let json = json_of(&args);
+        assert_eq!((json["attitudes"].as_u64(), json["task"].as_str()), (Some(count), Some(task)), "{set}");
+    }
+}

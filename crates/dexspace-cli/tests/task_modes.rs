@@ -83,27 +83,27 @@ fn too_few_free_joints_for_the_task_is_said_before_building() {
     let small = "--robot ur5 --voxel 0.5 --samples 2000 --attitudes uniform:2";
     let (o, json) = map_json(&format!("{small} --lock 3=45"), &out);
     let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(stderr.contains("warning:") && stderr.contains("5 free joints") && stderr.contains("--task pose has 6"));
+    assert!(stderr.contains("warning:") && stderr.contains("5 free joints") && stderr.contains("--attitudes euler:DEG|uniform:N has 6"));
     let w = json["warnings"][0].as_str().unwrap();
-    assert!(w.contains("--task axis (5 constraints) fits"), "{w}");
+    assert!(w.contains("--attitudes directions:N (5 constraints) fits"), "{w}");
     assert_eq!(json["task"], "pose");
     // A healthy 6-axis arm gets no warning.
     let (_, json) = map_json(small, &out);
     assert_eq!(json["warnings"].as_array().unwrap().len(), 0);
 }
 
+/// `--attitudes` names the task with the set; a set that cannot be built is one line
+/// naming the flag and the value (the former `--task`/`--directions` combinations are
+/// gone with the flags).
 #[test]
-fn position_task_rejects_attitude_options_and_pose_rejects_target_sets() {
+fn bad_attitude_sets_are_one_line_naming_the_flag_and_value() {
     for args in [
-        &["--task", "position", "--step", "72"][..],
-        &["--task", "position", "--attitudes", "uniform:5"][..],
-        &["--attitudes", "directions:10"][..],
-        &["--task", "axis", "--step", "72"][..],
-        &["--task", "axis", "--attitudes", "uniform:5"][..],
-        &["--task", "axis", "--directions", "0"][..],
-        &["--task", "pose", "--directions", "50"][..],
-        &["--directions", "50"][..],
-        &["--task", "position", "--directions", "5"][..],
+        &["--attitudes", "directions:0"][..],
+        &["--attitudes", "uniform:0"][..],
+        &["--attitudes", "euler:7"][..],
+        &["--attitudes", "directions:x"][..],
+        &["--attitudes", "drill:5"][..],
+        &["--step", "7"][..],
     ] {
         let all = common::args_of("map --voxel 2 --samples 100 --out /nonexistent/x.dexmap", args);
         let o = dexspace(&all);
@@ -118,6 +118,17 @@ fn position_task_rejects_attitude_options_and_pose_rejects_target_sets() {
         // The line names the offending flag and its value.
         let (flag, value) = (args[args.len() - 2], args[args.len() - 1]);
         assert!(stderr.contains(&format!("{flag} {value}")), "{args:?}: {stderr}");
+    }
+    // `--step` is the former spelling of `--attitudes euler:DEG`: not both.
+    let o = dexspace(&common::args_of(
+        "map --voxel 2 --samples 100 --out /nonexistent/x.dexmap",
+        &["--step", "72", "--attitudes", "uniform:5"],
+    ));
+    assert_eq!(o.status.code(), Some(2));
+    // The removed flags are refused.
+    for gone in ["--task", "--directions"] {
+        let o = dexspace(&common::args_of("map --voxel 2 --samples 100 --out /nonexistent/x.dexmap", &[gone, "5"]));
+        assert_eq!(o.status.code(), Some(2), "{gone}");
     }
 }
 
@@ -218,7 +229,7 @@ fn a_locked_ur5_has_positive_dexterity_under_the_axis_task_and_query_lists_direc
     let dir = common::temp_dir();
     let out = dir.path().join("ur5-axis.dexmap");
     let (o, json) = map_json(
-        "--robot ur5 --lock 6=0 --task axis --directions 30 --voxel 0.3 --samples 3000",
+        "--robot ur5 --lock 6=0 --attitudes directions:30 --voxel 0.3 --samples 3000",
         &out,
     );
     assert!(o.stderr.is_empty(), "no warning for 5 joints and the axis task");
@@ -257,7 +268,7 @@ fn the_axis_task_warns_when_the_roll_joint_is_the_only_spare_joint() {
     let dir = common::temp_dir();
     let out = dir.path().join("ur5-axis-3.dexmap");
     let (o, json) = map_json(
-        "--robot ur5 --lock 3=45 --task axis --directions 10 --voxel 0.5 --samples 1000",
+        "--robot ur5 --lock 3=45 --attitudes directions:10 --voxel 0.5 --samples 1000",
         &out,
     );
     let stderr = String::from_utf8_lossy(&o.stderr);
@@ -284,7 +295,7 @@ fn follow_on_an_axis_map_tracks_the_tool_z_axis_with_the_roll_free() {
     use dexspace::math::{Vector3, euler_zyx};
     let dir = common::temp_dir();
     let m = dir.path().join("axis.dexmap");
-    let line = "--robot ur5 --lock 6=0 --task axis --directions 20 --voxel 0.2 --samples 20000 --seed 1";
+    let line = "--robot ur5 --lock 6=0 --attitudes directions:20 --voxel 0.2 --samples 20000 --seed 1";
     map_json(line, &m);
     let map = dexspace::io::mapfile::load(&m).unwrap();
     let (a, b) = common::dexterous_pair(&map);

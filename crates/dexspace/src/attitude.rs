@@ -132,6 +132,16 @@ impl Task {
         }
     }
 
+    /// The attitude sets of the task, as `--attitudes` (and Python's `attitudes=`)
+    /// spell them: `euler:DEG|uniform:N`, `directions:N` or `position`.
+    pub fn attitudes_hint(self) -> &'static str {
+        match self {
+            Task::Pose => "euler:DEG|uniform:N",
+            Task::Axis => "directions:N",
+            Task::Position => "position",
+        }
+    }
+
     /// The most demanding task an arm with `free_joints` joints can do in general,
     /// if any.
     pub fn fitting(free_joints: usize) -> Option<Task> {
@@ -219,7 +229,7 @@ impl std::str::FromStr for AttitudeKind {
                 Ok(AttitudeKind::Directions { count })
             }
             other => Err(parse_error(format!(
-                "unknown kind `{other}` (expected `euler:<step deg>`, `<step deg>` or `uniform:<count>`)"
+                "unknown kind `{other}` (expected `euler:<step deg>`, `<step deg>`, `uniform:<count>`, `directions:<count>` or `position`)"
             ))),
         }
     }

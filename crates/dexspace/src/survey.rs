@@ -39,6 +39,9 @@ use crate::model::{JointKind, JointLimits, JointValue, Model};
 use serde::{Deserialize, Serialize};
 
 pub mod part;
+mod request;
+
+pub use request::{DEFAULT_ANGLES, DEFAULT_ATTITUDES, DEFAULT_SAMPLES, DEFAULT_VOXEL, SurveyRequest};
 
 /// Everything that determines a survey.
 #[derive(Debug, Clone)]

@@ -255,3 +255,16 @@ pub fn occupied_voxels_with_seeds(samples: &WorkspaceSamples, grid: &VoxelGrid, 
         .collect();
     Occupancy { voxels, outside }
 }
+
+/// An upper bound on the distance from the base origin to the tool (m): the sum
+/// of the base, joint-origin and tool translations plus the prismatic ranges.
+pub fn max_reach(model: &Model) -> Real {
+    let mut r = model.tool().translation.vector.norm();
+    for j in model.joints() {
+        r += j.origin.translation.vector.norm();
+        if j.kind == crate::model::JointKind::Prismatic {
+            r += j.limits.lower.abs().max(j.limits.upper.abs()) + j.offset.abs();
+        }
+    }
+    r + model.base().translation.vector.norm()
+}

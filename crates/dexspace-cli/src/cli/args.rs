@@ -2,7 +2,10 @@
 
 use anyhow::{Context, Result, anyhow, bail};
 use dexspace::fault::{self, LockedJoint};
+use dexspace::attitude::AttitudeSet;
 use dexspace::grid::VoxelSize;
+use dexspace::request;
+use std::num::NonZeroUsize;
 use dexspace::model::{JointKind, Model};
 use std::path::PathBuf;
 
@@ -103,15 +106,40 @@ pub(crate) fn parse_joint_value(text: &str, kind: JointKind) -> Result<f64> {
 
 /// clap's value parser for `--voxel`: a [`VoxelSize`], checked here once.
 pub(crate) fn parse_voxel(text: &str) -> std::result::Result<VoxelSize, String> {
-    text.parse::<VoxelSize>()
-        .map_err(|_| format!("--voxel {}: must be a finite length > 0 (m)", text.trim()))
+    request::voxel_text(text).map_err(|e| e.cli_line())
+}
+
+/// clap's value parser for `--samples`: at least one Monte Carlo sample.
+pub(crate) fn parse_samples(text: &str) -> std::result::Result<NonZeroUsize, String> {
+    let n: usize = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("--samples {text}: not a whole number"))?;
+    request::samples(n).map_err(|e| e.cli_line())
+}
+
+/// clap's value parser for `--attitudes`: the set built and checked once.
+pub(crate) fn parse_attitudes(text: &str) -> std::result::Result<AttitudeSet, String> {
+    request::attitudes(text).map_err(|e| e.cli_line())
+}
+
+/// clap's value parser for the hidden `--step DEG` (`--attitudes euler:DEG`).
+pub(crate) fn parse_step(text: &str) -> std::result::Result<AttitudeSet, String> {
+    let step: f64 = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("--step {text}: not a number of degrees"))?;
+    request::euler_step(step).map_err(|e| e.cli_line())
+}
+
+/// A library request error as the CLI's one line (`--samples 0: …`).
+pub(crate) fn request_error(e: request::RequestError) -> anyhow::Error {
+    anyhow!(e.cli_line())
 }
 
 /// Splits a list given as `a,b,c` (commas and/or spaces).
 pub(crate) fn split_list(text: &str) -> Vec<&str> {
-    text.split(|c: char| c == ',' || c.is_whitespace())
-        .filter(|s| !s.is_empty())
-        .collect()
+    request::split_list(text)
 }
 
 /// Parses a joint vector for `model`: one value per free joint, one per joint of the
@@ -166,21 +194,18 @@ pub(crate) fn parse_configuration(model: &Model, text: &str) -> Result<Vec<f64>>
 
 /// Parses `N` finite numbers separated by commas/spaces; `what` names the option.
 pub(crate) fn parse_numbers<const N: usize>(text: &str, what: &str) -> Result<[f64; N]> {
-    let items = split_list(text);
-    if items.len() != N {
-        bail!("{what} `{text}`: expected {N} numbers, got {}", items.len());
+    request::numbers::<N>(text).map_err(|why| anyhow!("{what} `{text}`: {why}"))
+}
+
+/// clap's value parser of a finite value `> 0` of the flag `field` (its library
+/// name, e.g. `max_joint_speed`), in `unit`.
+pub(crate) fn positive(field: &'static str, unit: &'static str) -> impl Fn(&str) -> std::result::Result<f64, String> + Clone {
+    move |text| {
+        let value: f64 = text.trim().parse().map_err(|_| {
+            request::RequestError::new(field, text.trim(), format!("not a number ({unit})")).cli_line()
+        })?;
+        request::positive(field, value, unit).map_err(|e| e.cli_line())
     }
-    let mut out = [0.0; N];
-    for (o, s) in out.iter_mut().zip(&items) {
-        let v: f64 = s
-            .parse()
-            .map_err(|_| anyhow!("{what} `{text}`: `{s}` is not a number"))?;
-        if !v.is_finite() {
-            bail!("{what} `{text}`: `{s}` is not finite");
-        }
-        *o = v;
-    }
-    Ok(out)
 }
 
 /// An output path checked by the output policy before any expensive work: its

@@ -2,7 +2,7 @@
 //! configurations) and on unreachable ones, one thread.
 
 use super::args::{RobotArgs, named};
-use super::ik::{Chosen, IkArgs, choose, max_reach};
+use super::ik::{Chosen, IkArgs, choose};
 use super::kin::axis_decomposition;
 use anyhow::{Result, bail};
 use dexspace::ik::IkMethod;
@@ -89,7 +89,7 @@ fn bench_targets(model: &Model, count: usize, rng: &mut Xoshiro256PlusPlus) -> V
 
 /// Poses ten times the reach away from the base.
 fn far_targets(model: &Model, count: usize, rng: &mut Xoshiro256PlusPlus) -> Vec<Pose> {
-    let reach: f64 = 10.0 * max_reach(model);
+    let reach: f64 = 10.0 * dexspace::workspace::max_reach(model);
     (0..count)
         .map(|i| {
             let dir = Vector3::new(

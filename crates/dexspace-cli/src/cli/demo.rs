@@ -45,8 +45,8 @@ pub(crate) struct DemoCmd {
     #[arg(long, default_value = "dexspace-demo")]
     out: PathBuf,
     /// Monte Carlo samples per map.
-    #[arg(long, default_value_t = super::map::DEFAULT_SAMPLES)]
-    samples: usize,
+    #[arg(long, default_value_t = super::map::DEFAULT_SAMPLES, value_parser = super::args::parse_samples)]
+    samples: std::num::NonZeroUsize,
     /// Seed of every random process.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -132,9 +132,6 @@ fn dexterity_series(plan: &Plan) -> Vec<(f64, f64)> {
 impl DemoCmd {
     pub(crate) fn run(self) -> Result<ExitCode> {
         let started = Instant::now();
-        if self.samples == 0 {
-            bail!("--samples 0: need at least one Monte Carlo sample");
-        }
         // The paper's k = 0.25 unless --k says otherwise: the demo reproduces the paper.
         let improved_options = self.planner.fixed_options(planner::DEFAULT_K)?;
         if improved_options.cost == CostModel::Plain {
@@ -177,7 +174,7 @@ impl DemoCmd {
         improved_options: &SearchOptions,
     ) -> Result<(DemoSummary, planner::Comparison)> {
         let arm = Model::load("paper-7r")?;
-        let settings = paper_settings(self.samples, self.seed);
+        let settings = paper_settings(self.samples.get(), self.seed);
 
         let joint4_map = self.joint4_part(&arm, &settings)?;
         // Part 2: joint 6 locked at 149° — path planning, Figs. 10–11.
@@ -198,7 +195,7 @@ impl DemoCmd {
 
         let summary = DemoSummary {
             seconds: started.elapsed().as_secs_f64(),
-            samples: self.samples,
+            samples: self.samples.get(),
             seed: self.seed,
             joint4_map,
             joint6_map,

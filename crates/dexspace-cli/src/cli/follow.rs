@@ -1,16 +1,16 @@
 //! `follow`: a planned path as a joint-space trajectory of the locked arm, verified by FK.
 
-use super::args::{named, output_path, parse_numbers, split_list};
+use super::args::{named, output_path, parse_numbers, positive, request_error};
 use super::plan::{KArg, PlannerArgs};
 use anyhow::{Context, Result, bail};
 use dexspace::dexterity::DexterityMap;
-use dexspace::ik::{IkMethod, TaskMask};
+use dexspace::ik::IkMethod;
 use dexspace::io::policy::{self, OutputKind};
 use dexspace::io::{export, mapfile, plan_csv};
-use dexspace::math::{Rotation3, euler_zyx, euler_zyx_from_rotation};
+use dexspace::math::{Rotation3, euler_zyx_from_rotation};
 use dexspace::model::{JointKind, Model};
 use dexspace::trajectory::{
-    self, AttitudePolicy, FailureReason, FollowOptions, FollowOutcome, FollowResult, JointRateLimits, Timing,
+    self, AttitudeChoice, FailureReason, FollowOutcome, FollowRequest, FollowResult, JointRateLimits, Timing,
 };
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
@@ -44,11 +44,11 @@ pub(crate) struct FollowCmd {
     #[arg(long, default_value = "best", allow_hyphen_values = true)]
     attitude: String,
     /// Sample spacing along the path (m).
-    #[arg(long, default_value_t = trajectory::DEFAULT_STEP, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = trajectory::DEFAULT_STEP, allow_hyphen_values = true, value_parser = positive("step", "m"))]
     step: f64,
     /// Largest joint change between consecutive samples (deg) [default: 0.2 rad = 11.46°];
     /// for prismatic joints the same value in radians is the limit in metres.
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_hyphen_values = true, value_parser = positive("max_jump", "deg"))]
     max_jump: Option<f64>,
     /// Seed of the IK restarts.
     #[arg(long, default_value_t = 1)]
@@ -61,11 +61,11 @@ pub(crate) struct FollowCmd {
     ik: IkMethod,
     /// Speed limit of every joint (deg/s; for prismatic joints the same value in radians is
     /// the limit in m/s) [default: the robot file's velocity limit per joint, else 60°/s].
-    #[arg(long, value_name = "DEG_PER_S", allow_hyphen_values = true)]
+    #[arg(long, value_name = "DEG_PER_S", allow_hyphen_values = true, value_parser = positive("max_joint_speed", "deg/s"))]
     max_joint_speed: Option<f64>,
     /// Acceleration limit of every joint (deg/s²; prismatic: the value in radians as m/s²)
     /// [default: the robot file's limit per joint (URDF 1.2), else 180°/s²].
-    #[arg(long, value_name = "DEG_PER_S2", allow_hyphen_values = true)]
+    #[arg(long, value_name = "DEG_PER_S2", allow_hyphen_values = true, value_parser = positive("max_joint_accel", "deg/s²"))]
     max_joint_accel: Option<f64>,
     /// Write the trajectory: `.csv` (columns s,t,x,y,z,alpha,beta,gamma, then every joint of
     /// the robot file by name, locked ones `NAME (locked)`; s, m, deg), `.npy` (the same
@@ -81,23 +81,6 @@ pub(crate) struct FollowCmd {
     /// Print only where and why the arm cannot follow (nothing when it can).
     #[arg(long)]
     quiet: bool,
-}
-
-/// The attitude option, parsed.
-enum AttitudeArg {
-    Best,
-    Fixed([f64; 3]),
-}
-
-fn parse_attitude(text: &str) -> Result<AttitudeArg> {
-    if text.trim().eq_ignore_ascii_case("best") {
-        return Ok(AttitudeArg::Best);
-    }
-    let items = split_list(text);
-    if items.len() != 3 {
-        bail!("--attitude `{text}`: expected `best` or three angles alpha,beta,gamma in degrees");
-    }
-    Ok(AttitudeArg::Fixed(parse_numbers::<3>(text, "--attitude")?))
 }
 
 /// The robot the map was built for: loaded by name (or `--robot`), the header's locks
@@ -126,69 +109,30 @@ pub(crate) fn read_plan(path: &Path, map: &DexterityMap) -> Result<Vec<[f64; 3]>
 }
 
 impl FollowCmd {
-    fn options(&self) -> Result<FollowOptions> {
-        if !(self.step > 0.0 && self.step.is_finite()) {
-            bail!("--step {}: must be a finite length > 0 (m)", self.step);
-        }
-        let mut options = FollowOptions {
+    /// The library request of these arguments (each value checked by its parser).
+    fn request(&self) -> FollowRequest {
+        FollowRequest {
             step: self.step,
+            max_joint_jump: self.max_jump.map(f64::to_radians),
             seed: self.seed,
-            method: self.ik,
-            ..FollowOptions::default()
-        };
-        if let Some(jump) = self.max_jump {
-            if !(jump > 0.0 && jump.is_finite()) {
-                bail!("--max-jump {jump}: must be a finite value > 0 (deg)");
-            }
-            options.max_joint_jump = jump.to_radians();
+            ik: self.ik,
         }
-        Ok(options)
     }
 
     /// The speed and acceleration limits of `model`'s free joints (rad/s, rad/s²).
-    fn rate_limits(&self, model: &Model) -> Result<JointRateLimits> {
-        for (flag, v) in [
-            ("--max-joint-speed", self.max_joint_speed),
-            ("--max-joint-accel", self.max_joint_accel),
-        ] {
-            if let Some(v) = v
-                && !(v > 0.0 && v.is_finite())
-            {
-                bail!("{flag} {v}: must be a finite value > 0");
-            }
-        }
-        Ok(JointRateLimits::of_model(
+    fn rate_limits(&self, model: &Model) -> JointRateLimits {
+        JointRateLimits::of_model(
             model,
             self.max_joint_speed.map(f64::to_radians),
             self.max_joint_accel.map(f64::to_radians),
-        ))
-    }
-
-    /// The map's task, the one tracked (the axis task leaves the roll free), checked
-    /// against `--ik analytic`.
-    fn tracked_task(&self, map: &DexterityMap, model: &Model) -> Result<TaskMask> {
-        let mask = trajectory::task_mask(map.attitudes().task());
-        if self.ik == IkMethod::Analytic {
-            if mask != TaskMask::Full {
-                bail!(
-                    "follow --ik analytic: map `{}` is of the {} task, which follow tracks by LM; use --ik auto or --ik numeric",
-                    self.map.display(),
-                    map.attitudes().task().name()
-                );
-            }
-            if dexspace::ik::analytic::AnalyticIk::new(model).is_none() {
-                bail!("{}", super::ik::analytic_unavailable(model, None));
-            }
-        }
-        Ok(mask)
+        )
     }
 
     pub(crate) fn run(self) -> Result<ExitCode> {
         if self.plan.is_none() && (self.start.is_none() || self.goal.is_none()) {
             bail!("give --plan FILE or both --start and --goal");
         }
-        let attitude = parse_attitude(&self.attitude)?;
-        let mut options = self.options()?;
+        let attitude: AttitudeChoice = self.attitude.parse().map_err(request_error)?;
         if self.plan.is_some() && !self.planner.is_default() {
             bail!(
                 "planner options (--cost, --lambda, --k, --q-in, --search) apply only with --start/--goal, not with --plan"
@@ -203,7 +147,10 @@ impl FollowCmd {
         }
         let map = mapfile::load(&self.map)?;
         let model = map_model(&map, &self.map, self.robot.as_deref())?;
-        options.ik.mask = self.tracked_task(&map, &model)?;
+        let options = self
+            .request()
+            .options_for(&model, map.attitudes().task())
+            .map_err(request_error)?;
         let waypoints = match (&self.plan, &self.start, &self.goal) {
             (Some(plan), _, _) => read_plan(plan, &map)?,
             (None, Some(start), Some(goal)) => {
@@ -227,14 +174,10 @@ impl FollowCmd {
             }
             _ => bail!("give --plan FILE or both --start and --goal"),
         };
-        let policy = match attitude {
-            AttitudeArg::Fixed([a, b, g]) => {
-                AttitudePolicy::Fixed(euler_zyx(a.to_radians(), b.to_radians(), g.to_radians()))
-            }
-            AttitudeArg::Best => AttitudePolicy::best_on_map(&map, &waypoints)
-                .with_context(|| format!("map `{}`", self.map.display()))?,
-        };
-        let limits = self.rate_limits(&model)?;
+        let policy = attitude
+            .policy(&map, &waypoints)
+            .with_context(|| format!("map `{}`", self.map.display()))?;
+        let limits = self.rate_limits(&model);
         let result = trajectory::follow(&model, &waypoints, policy, &options)?;
         let timing = trajectory::time_samples(&model, &result.samples, &limits)?;
         // The trajectory and its figure land together or not at all.
@@ -360,7 +303,7 @@ impl FollowCmd {
             }
         );
         if !result.samples.is_empty() {
-            let limits = self.rate_limits(model)?;
+            let limits = self.rate_limits(model);
             outln!(
                 "timed: {:.3} s from the first sample to the last (joint speed and acceleration limits per joint: {} deg/s, {} deg/s²)",
                 timing.duration(),

@@ -3,10 +3,10 @@
 use super::args::{RobotArgs, named, parse_numbers};
 use super::kin::axis_decomposition;
 use super::kin::{pose_json, print_pose};
-use anyhow::{Result, bail};
+use anyhow::{Result, anyhow, bail};
 use dexspace::ik::analytic::axis::AxisChain;
 use dexspace::ik::analytic::{AnalyticIk, SolutionSet};
-use dexspace::ik::{IkMethod, IkOptions, IkSolver, TaskMask, axis_angle};
+use dexspace::ik::{self, IkMethod, IkOptions, IkSolver, SolverUnavailable, SolverUse, TaskMask, axis_angle};
 use dexspace::kinematics::tool_pose;
 use dexspace::math::{Pose, Translation3, Vector3, euler_zyx};
 use dexspace::model::{JointKind, JointValue, Model, SourceJoint};
@@ -60,7 +60,7 @@ pub(crate) fn parse_pose(text: &str) -> Result<Pose> {
     ))
 }
 
-/// The solver picked for a model.
+/// The solver picked for a model, built.
 pub(crate) enum Chosen<'m> {
     Numeric(IkSolver<'m>),
     Analytic(AnalyticIk<'m>),
@@ -68,57 +68,21 @@ pub(crate) enum Chosen<'m> {
     Axis(AxisChain),
 }
 
-/// Picks the solver for `--ik`; `analytic` on a chain that does not decompose (or
-/// with a position-only task) is malformed input.
+/// The solver for `--ik` ([`dexspace::ik::choose`]); `analytic` where it cannot answer
+/// is malformed input.
 pub(crate) fn choose<'m>(model: &'m Model, method: IkMethod, options: &IkOptions) -> Result<Chosen<'m>> {
-    if options.mask == TaskMask::Axis {
-        return Ok(match (method, AxisChain::new(model)) {
-            (IkMethod::Analytic | IkMethod::Auto, Some(chain)) => Chosen::Axis(chain),
-            (IkMethod::Numeric | IkMethod::Auto, _) => Chosen::Numeric(IkSolver::with_options(model, options)?),
-            (IkMethod::Analytic, None) => bail!("{}", axis_analytic_unavailable(model, "--mask axis")),
-        });
-    }
-    let analytic = (options.mask == TaskMask::Full)
-        .then(|| AnalyticIk::with_tolerances(model, options.position_tolerance, options.orientation_tolerance))
-        .flatten();
-    Ok(match (method, analytic) {
-        (IkMethod::Auto, Some(a)) if a.chosen_by_auto() => Chosen::Analytic(a),
-        (IkMethod::Numeric | IkMethod::Auto, _) => Chosen::Numeric(IkSolver::with_options(model, options)?),
-        (IkMethod::Analytic, Some(a)) => Chosen::Analytic(a),
-        (IkMethod::Analytic, None) => {
-            let why = analytic_unavailable(model, (options.mask != TaskMask::Full).then_some("--mask full or axis"));
-            bail!("{why}")
-        }
-    })
-}
-
-/// Why `--ik analytic` cannot answer for `model`, as the one line `ik`, `map` and
-/// `bench map` print; `not_pose` names the flag that asks for the full pose when
-/// the task is not it.
-pub(crate) fn analytic_unavailable(model: &Model, not_pose: Option<&str>) -> String {
-    let why = if let Some(flag) = not_pose {
-        format!("the analytic solver solves full poses only ({flag})")
-    } else {
-        format!(
-            "robot `{}` ({} free joints: {}) has no analytic decomposition: it needs 6 revolute joints with a spherical wrist, three parallel axes, or two intersecting pairs (axes 2∩3 and 5∩6, read either way)",
-            model.name(),
-            model.dof(),
-            dexspace::ik::analytic::describe_model_axes(model).unwrap_or_else(|| "not a 6R chain".into())
-        )
-    };
-    format!("--ik analytic: {why}; use --ik numeric or --ik auto")
-}
-
-/// The one-line reason `--ik analytic` cannot decide an axis map of `model`.
-/// `flag` names the option that asked for the axis task.
-pub(crate) fn axis_analytic_unavailable(model: &Model, flag: &str) -> String {
-    format!(
-        "--ik analytic: robot `{}` ({} free joints) has no analytic solver for {flag}: it needs 5 revolute joints \
-         whose chain, with a roll joint about the tool z axis appended, decomposes (e.g. a UR-type arm with joint 6 \
-         locked); use --ik numeric or --ik auto",
-        model.name(),
-        model.dof()
+    Ok(
+        match ik::choose(model, method, options, SolverUse::Queries).map_err(|e| anyhow!(unavailable(&e)))? {
+            ik::Chosen::Numeric => Chosen::Numeric(IkSolver::with_options(model, options)?),
+            ik::Chosen::Analytic(a) => Chosen::Analytic(a),
+            ik::Chosen::Axis(chain) => Chosen::Axis(chain),
+        },
     )
+}
+
+/// The one line `ik`, `map`, `bench` and `follow` print when `--ik analytic` cannot answer.
+pub(crate) fn unavailable(why: &SolverUnavailable) -> String {
+    format!("--ik analytic: {why}; use --ik numeric or --ik auto")
 }
 
 #[derive(Debug, clap::Args)]
@@ -448,17 +412,4 @@ fn print_joints(model: &Model, q: &[f64], position_error: f64, orientation_error
     outln!("{:<18} {orientation_error:.3e} rad", orientation_label(mask));
     outln!("reached pose:");
     print_pose(&tool_pose(model, q));
-}
-
-/// An upper bound on the distance from the base origin to the tool (m): the sum
-/// of joint-origin and tool translations plus prismatic ranges.
-pub(crate) fn max_reach(model: &Model) -> f64 {
-    let mut r = model.tool().translation.vector.norm();
-    for j in model.joints() {
-        r += j.origin.translation.vector.norm();
-        if j.kind == JointKind::Prismatic {
-            r += j.limits.lower.abs().max(j.limits.upper.abs()) + j.offset.abs();
-        }
-    }
-    r + model.base().translation.vector.norm()
 }

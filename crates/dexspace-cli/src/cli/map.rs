@@ -1,140 +1,83 @@
 //! `workspace`, `map`, `export` and `plot`.
 
-use super::args::{RobotArgs, named, output_path, parse_voxel};
-use super::ik::{analytic_unavailable, axis_analytic_unavailable};
+use super::args::{RobotArgs, named, output_path, parse_attitudes, parse_samples, parse_step, parse_voxel, request_error};
 use super::progress::Bar;
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use dexspace::attitude::{AttitudeSet, Task};
-use dexspace::dexterity::{self, DexterityMap, MapEffort, MapSettings, WorkspaceMode, checkpoint};
+use dexspace::dexterity::{self, DexterityMap, MapEffort, MapRequest, MapSettings, WorkspaceMode, checkpoint};
 use dexspace::grid::VoxelSize;
 use dexspace::ik::IkMethod;
 use dexspace::io::{export, mapfile, policy};
 use dexspace::model::Model;
 use serde::Serialize;
+use std::num::NonZeroUsize;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-/// Default Monte Carlo samples: enough to hit every cube of a 1 m grid over an
-/// 11 m arm many times (the paper's 1000 leaves most cubes empty).
-pub(crate) const DEFAULT_SAMPLES: usize = 200_000;
-
-/// The paper's Euler-grid step (deg), used when neither --step nor --attitudes is given.
-const DEFAULT_STEP_DEG: f64 = 72.0;
-
-/// Directions of the axis task when --directions is not given.
-pub(crate) const DEFAULT_DIRECTIONS: usize = 100;
+/// `--samples` when not given ([`dexterity::DEFAULT_SAMPLES`]).
+pub(crate) const DEFAULT_SAMPLES: NonZeroUsize = NonZeroUsize::new(dexterity::DEFAULT_SAMPLES).expect("non-zero");
 
 #[derive(Debug, Clone, clap::Args)]
 pub(crate) struct MapArgs {
     /// Cube side l (m).
     #[arg(long, default_value = "1", value_parser = parse_voxel, allow_negative_numbers = true)]
     pub(crate) voxel: VoxelSize,
-    /// Euler-grid step Δ (deg) of the pose task: attitudes (360/Δ)^3, 125 for 72 (the
-    /// paper's) [default: 72 for --task pose, unless --attitudes is given].
-    #[arg(long, conflicts_with = "attitudes")]
-    pub(crate) step: Option<f64>,
-    /// Attitude set of the pose task: `euler:DEG` or `uniform:N` (super-Fibonacci SO(3)
-    /// points) [default: euler:72, i.e. --step 72].
-    #[arg(long)]
-    pub(crate) attitudes: Option<String>,
-    /// Tool z directions of the axis task: N spherical Fibonacci directions, the
-    /// roll about each free. Default: 100 (with --task axis only).
-    #[arg(long, value_name = "N")]
-    pub(crate) directions: Option<usize>,
+    /// The targets at each cube centre, and with them the IK task: `euler:DEG` (the
+    /// paper's Z-Y-X Euler grid of step DEG: (360/DEG)^3 attitudes, 125 for 72) or
+    /// `uniform:N` (N super-Fibonacci SO(3) points) for the pose task (6 constraints);
+    /// `directions:N` (N spherical Fibonacci tool z directions, the roll about each
+    /// free) for the axis task (5 constraints); `position` for the position task (the
+    /// tool position only, 3 constraints, D ∈ {0, 1}).
+    #[arg(long, value_name = "SET", default_value = dexterity::DEFAULT_ATTITUDES, value_parser = parse_attitudes)]
+    pub(crate) attitudes: AttitudeSet,
+    /// `--step DEG` is `--attitudes euler:DEG` (the former spelling).
+    #[arg(long, hide = true, conflicts_with = "attitudes", value_parser = parse_step, allow_negative_numbers = true)]
+    pub(crate) step: Option<AttitudeSet>,
     /// Monte Carlo samples of the workspace.
-    #[arg(long, default_value_t = DEFAULT_SAMPLES)]
-    pub(crate) samples: usize,
+    #[arg(long, default_value_t = DEFAULT_SAMPLES, value_parser = parse_samples)]
+    pub(crate) samples: NonZeroUsize,
     /// Seed of every random process.
     #[arg(long, default_value_t = 1)]
     pub(crate) seed: u64,
     /// Reference mode: a large IK restart budget (slow).
     #[arg(long)]
     pub(crate) exhaustive: bool,
-    /// IK task at each cube centre: `pose` (the full tool pose at each attitude,
-    /// 6 constraints), `axis` (the tool z axis along each of --directions, roll
-    /// free, 5 constraints) or `position` (the tool position only, 3 constraints,
-    /// D ∈ {0, 1}). Default: pose.
-    #[arg(long, value_parser = named::<Task>(), default_value_t = Task::Pose)]
-    pub(crate) task: Task,
     /// Workspace cubes: `filled` (default: the sampled cubes closed by a flood fill
     /// with position-only IK at the centres of neighbouring cubes, no holes) or
     /// `sampled` (the paper's: cubes Monte Carlo samples fell in).
     #[arg(long, value_parser = named::<WorkspaceMode>(), default_value_t = WorkspaceMode::Filled)]
     pub(crate) workspace: WorkspaceMode,
     /// Solver deciding each (cube, attitude) pair: `auto` (default: analytic where
-    /// the chain decomposes and the task is pose, exact within the joint limits;
+    /// the chain decomposes, exact within the joint limits: the pose task on a 6R
+    /// chain, the axis task on a 5R chain that decomposes with a virtual tool roll;
     /// numeric elsewhere), `analytic` (exit 2 where it cannot) or `numeric` (LM).
     #[arg(long = "ik", value_parser = named::<IkMethod>(), default_value_t = IkMethod::Auto)]
     pub(crate) ik: IkMethod,
 }
 
 impl MapArgs {
-    pub(crate) fn settings(&self) -> Result<MapSettings> {
-        if self.samples == 0 {
-            bail!("--samples 0: need at least one Monte Carlo sample");
-        }
-        if let Some(n) = self.directions
-            && self.task != Task::Axis
-        {
-            bail!("--directions {n}: only --task axis has directions (the pose task takes --step/--attitudes)");
-        }
-        let attitudes = match (self.task, &self.step, &self.attitudes) {
-            (Task::Axis, Some(step), _) => {
-                bail!("--step {step}: --task axis takes --directions N, not attitudes")
-            }
-            (Task::Axis, None, Some(spec)) => {
-                bail!("--attitudes {spec}: --task axis takes --directions N, not attitudes")
-            }
-            (Task::Axis, None, None) => {
-                let n = self.directions.unwrap_or(DEFAULT_DIRECTIONS);
-                AttitudeSet::directions(n).with_context(|| format!("--directions {n}"))?
-            }
-            (Task::Position, None, None) => AttitudeSet::position(),
-            (Task::Position, Some(step), _) => bail!("--step {step}: --task position tests no attitudes; drop it"),
-            (Task::Position, None, Some(spec)) => {
-                bail!("--attitudes {spec}: --task position tests no attitudes; drop it")
-            }
-            (Task::Pose, Some(step), _) => {
-                AttitudeSet::euler_grid(*step).with_context(|| format!("--step {step}"))?
-            }
-            (Task::Pose, None, Some(spec)) => {
-                let set = AttitudeSet::parse(spec).with_context(|| format!("--attitudes {spec}"))?;
-                if set.task() != Task::Pose {
-                    bail!("--attitudes {spec}: not an attitude set of the pose task (use euler:DEG or uniform:N)");
-                }
-                set
-            }
-            (Task::Pose, None, None) => AttitudeSet::euler_grid(DEFAULT_STEP_DEG).expect("72 divides 360"),
-        };
-        Ok(MapSettings {
+    /// The library request of these arguments.
+    pub(crate) fn request(&self) -> MapRequest {
+        MapRequest {
             voxel: self.voxel,
-            attitudes,
+            attitudes: self.step.clone().unwrap_or_else(|| self.attitudes.clone()),
             samples: self.samples,
-            workspace: self.workspace,
             seed: self.seed,
+            workspace: self.workspace,
             effort: if self.exhaustive {
                 MapEffort::Exhaustive
             } else {
                 MapEffort::Fast
             },
-            ik: MapSettings::default_ik(),
-            method: self.ik,
-        })
+            ik: self.ik,
+        }
     }
 
-    /// The settings for `model`: [`MapArgs::settings`], and `--ik analytic` only
+    /// The settings for `model` ([`MapRequest::settings_for`]): `--ik analytic` only
     /// where the analytic solver decides the pairs (one line, exit 2, otherwise).
     pub(crate) fn settings_for(&self, model: &Model) -> Result<MapSettings> {
-        let settings = self.settings()?;
-        if settings.method == IkMethod::Analytic && dexterity::decided_by(model, &settings) != IkMethod::Analytic {
-            if settings.attitudes.task() == Task::Axis {
-                bail!("{}", axis_analytic_unavailable(model, "--task axis"));
-            }
-            let not_pose = (settings.attitudes.task() != Task::Pose).then_some("--task pose");
-            bail!("{}", analytic_unavailable(model, not_pose));
-        }
-        Ok(settings)
+        self.request().settings_for(model).map_err(request_error)
     }
 }
 
@@ -143,8 +86,8 @@ pub(crate) struct WorkspaceCmd {
     #[command(flatten)]
     robot: RobotArgs,
     /// Monte Carlo samples.
-    #[arg(long, default_value_t = DEFAULT_SAMPLES)]
-    samples: usize,
+    #[arg(long, default_value_t = DEFAULT_SAMPLES, value_parser = parse_samples)]
+    samples: NonZeroUsize,
     /// Seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -163,9 +106,6 @@ pub(crate) struct WorkspaceCmd {
 impl WorkspaceCmd {
     pub(crate) fn run(self) -> Result<ExitCode> {
         let model = self.robot.load()?;
-        if self.samples == 0 {
-            bail!("--samples 0: need at least one Monte Carlo sample");
-        }
         if let Some(o) = &self.out {
             output_path(o, "--out")?;
             if self.json && export::is_stdout(o) {
@@ -175,7 +115,7 @@ impl WorkspaceCmd {
         if let Some(p) = &self.plot {
             output_path(p, "--plot")?;
         }
-        let samples = dexspace::workspace::sample(&model, self.samples, self.seed)?;
+        let samples = dexspace::workspace::sample(&model, self.samples.get(), self.seed)?;
         let rows: Vec<Vec<f64>> = samples.positions.iter().map(|p| vec![p.x, p.y, p.z]).collect();
         policy::staged(|| -> Result<()> {
             if let Some(out) = &self.out {
@@ -453,9 +393,9 @@ fn print_map(model: &Model, map: &DexterityMap, seconds: f64) {
 }
 
 /// The warning for a task that does not fit `model`'s free joints
-/// ([`dexspace::dexterity::task_warning`], tasks spelled as `--task NAME`).
+/// ([`dexspace::dexterity::task_warning`], tasks spelled as `--attitudes SET`).
 pub(crate) fn task_warning(model: &Model, task: Task) -> Option<String> {
-    dexspace::dexterity::task_warning(model, task, |t| format!("--task {}", t.name()))
+    dexspace::dexterity::task_warning(model, task, |t| format!("--attitudes {}", t.attitudes_hint()))
 }
 
 /// `, joint 6 locked at 149°` (empty for a healthy arm), to follow a robot name.

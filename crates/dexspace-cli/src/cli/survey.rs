@@ -1,36 +1,24 @@
 //! `survey`: the fault-tolerance survey (every joint locked at N angles) to CSV,
 //! Markdown and two heat maps.
 //!
-//! Defaults (`--angles 4 --voxel 1.5 --attitudes uniform:64 --samples 200000`) make
-//! `dexspace survey --robot paper-7r` (29 dexterity maps) finish in about a minute on
-//! two cores: one such map takes ~2 s, against ~5 s at the paper's 1 m cube, which
-//! would make the whole survey take 2–3 minutes. 64 uniform attitudes give each
-//! cube's D a standard error ≤ 0.0625; the mean over the ~1000–2000 cubes of a case
-//! is far more precise than that. 200 000 samples fill the 1.5 m grid: doubling
-//! them adds about 2 % of (nearly unreachable) boundary cubes.
+//! The defaults and why: [`dexspace::survey::SurveyRequest`].
 
-use super::args::RobotArgs;
+use super::args::{RobotArgs, parse_attitudes, parse_samples, parse_step, parse_voxel};
 use super::progress::Bar;
 use anyhow::{Context, Result, bail};
 use dexspace::attitude::AttitudeSet;
 use dexspace::dexterity::Progress;
 use dexspace::io::{export, write_atomic};
 use dexspace::report::{self, TableOptions};
-use dexspace::survey::{self, Survey, SurveyCase, SurveyLock, SurveyProgress, SurveySettings};
+use dexspace::survey::{self, Survey, SurveyCase, SurveyLock, SurveyProgress, SurveyRequest};
+use dexspace::grid::VoxelSize;
+use dexspace::request;
+use std::num::NonZeroUsize;
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Mutex;
 use std::time::Instant;
-
-/// Default lock angles per joint.
-pub(crate) const DEFAULT_ANGLES: usize = 4;
-/// Default cube side (m).
-pub(crate) const DEFAULT_VOXEL: f64 = 1.5;
-/// Default attitude set.
-pub(crate) const DEFAULT_ATTITUDES: &str = "uniform:64";
-/// Default Monte Carlo samples per case.
-pub(crate) const DEFAULT_SAMPLES: usize = 200_000;
 
 #[derive(Debug, clap::Args)]
 pub(crate) struct SurveyCmd {
@@ -39,21 +27,21 @@ pub(crate) struct SurveyCmd {
     robot: RobotArgs,
     /// Lock angles per joint: the midpoints of N equal bins of the joint's limits
     /// (N = 4 and ±180° give -135°, -45°, 45°, 135°).
-    #[arg(long, default_value_t = DEFAULT_ANGLES)]
-    angles: usize,
+    #[arg(long, default_value_t = NonZeroUsize::new(survey::DEFAULT_ANGLES).expect("non-zero"), value_parser = parse_angles)]
+    angles: NonZeroUsize,
     /// Cube side l (m).
-    #[arg(long, default_value_t = DEFAULT_VOXEL)]
-    voxel: f64,
-    /// Euler-grid step Δ (deg) for the attitudes: (360/Δ)^3 of them (default: none, the
-    /// --attitudes set).
-    #[arg(long, conflicts_with = "attitudes")]
-    step: Option<f64>,
-    /// Attitude set: `euler:DEG` or `uniform:N` [default: uniform:64].
-    #[arg(long)]
-    attitudes: Option<String>,
+    #[arg(long, default_value = "1.5", value_parser = parse_voxel, allow_negative_numbers = true)]
+    voxel: VoxelSize,
+    /// Attitude set: `euler:DEG` (the Z-Y-X Euler grid of step DEG, (360/DEG)^3
+    /// attitudes) or `uniform:N` (N super-Fibonacci SO(3) points).
+    #[arg(long, value_name = "SET", default_value = survey::DEFAULT_ATTITUDES, value_parser = parse_attitudes)]
+    attitudes: AttitudeSet,
+    /// `--step DEG` is `--attitudes euler:DEG` (the former spelling).
+    #[arg(long, hide = true, conflicts_with = "attitudes", value_parser = parse_step, allow_negative_numbers = true)]
+    step: Option<AttitudeSet>,
     /// Monte Carlo samples per case.
-    #[arg(long, default_value_t = DEFAULT_SAMPLES)]
-    samples: usize,
+    #[arg(long, default_value_t = NonZeroUsize::new(survey::DEFAULT_SAMPLES).expect("non-zero"), value_parser = parse_samples)]
+    samples: NonZeroUsize,
     /// Seed of every random process (the same for every case).
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -122,33 +110,29 @@ impl SurveyProgress for CaseLines {
     }
 }
 
+/// clap's value parser for `--angles`: at least one lock angle per joint.
+fn parse_angles(text: &str) -> std::result::Result<NonZeroUsize, String> {
+    let n: usize = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("--angles {text}: not a whole number"))?;
+    request::at_least_one("angles", n, "lock angle per joint").map_err(|e| e.cli_line())
+}
+
 impl SurveyCmd {
-    fn settings(&self) -> Result<SurveySettings> {
-        if self.angles == 0 {
-            bail!("--angles 0: need at least one lock angle per joint");
-        }
-        if !(self.voxel > 0.0 && self.voxel.is_finite()) {
-            bail!("--voxel {}: must be a finite length > 0 (m)", self.voxel);
-        }
-        if self.samples == 0 {
-            bail!("--samples 0: need at least one Monte Carlo sample");
-        }
-        let attitudes = match (&self.step, &self.attitudes) {
-            (Some(step), _) => AttitudeSet::euler_grid(*step).with_context(|| format!("--step {step}"))?,
-            (None, Some(spec)) => AttitudeSet::parse(spec).with_context(|| format!("--attitudes {spec}"))?,
-            (None, None) => AttitudeSet::parse(DEFAULT_ATTITUDES).expect("the default attitude set is valid"),
-        };
-        Ok(SurveySettings {
+    /// The library request of these arguments (each value checked by its parser).
+    fn request(&self) -> SurveyRequest {
+        SurveyRequest {
             angles: self.angles,
             voxel: self.voxel,
-            attitudes,
+            attitudes: self.step.clone().unwrap_or_else(|| self.attitudes.clone()),
             samples: self.samples,
             seed: self.seed,
-        })
+        }
     }
 
     pub(crate) fn run(self) -> Result<ExitCode> {
-        let settings = self.settings()?;
+        let settings = self.request().settings();
         let model = self.robot.load()?;
         if model.dof() < 2 {
             bail!(

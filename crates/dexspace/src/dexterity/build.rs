@@ -11,9 +11,7 @@ use super::stages::{Builder, PROPAGATION, PROPAGATION_AFTER_BOUNDARY, State};
 use super::{Certificate, MapEffort, MapError, MapSettings, Progress, SEEDS_PER_CUBE, WorkspaceMode};
 use crate::attitude::Task;
 use crate::grid::{GridError, GridKey, NEIGHBOUR_OFFSETS, VoxelGrid};
-use crate::ik::IkMethod;
-use crate::ik::analytic::axis::AxisChain;
-use crate::ik::analytic::{AnalyticIk, describe_model_axes};
+use crate::ik::{self, Chosen, IkMethod, IkOptions, SolverUnavailable, SolverUse, TaskMask};
 use crate::math::{Real, Rotation3};
 use crate::model::Model;
 use crate::workspace;
@@ -32,67 +30,28 @@ pub(crate) fn effective_settings(settings: &MapSettings) -> MapSettings {
     }
 }
 
-/// The analytic solver of `model` at the map's IK tolerances, when `settings`
-/// let it decide the pairs: the pose task, a chain that decomposes, and either
-/// `analytic`, or `auto` where [`AnalyticIk::chosen_by_auto`] accepts the solver.
-fn analytic_solver<'m>(model: &'m Model, settings: &MapSettings) -> Option<AnalyticIk<'m>> {
-    if settings.method == IkMethod::Numeric || settings.attitudes.task() != Task::Pose {
-        return None;
-    }
-    AnalyticIk::with_tolerances(model, settings.ik.position_tolerance, settings.ik.orientation_tolerance)
-        .filter(|a| settings.method == IkMethod::Analytic || a.chosen_by_auto())
+/// The solver that decides the pairs of a map of `model` built with `settings`:
+/// [`ik::choose`] for the map's task at its IK tolerances.
+pub(crate) fn chosen<'m>(model: &'m Model, settings: &MapSettings) -> Result<Chosen<'m>, SolverUnavailable> {
+    let options = IkOptions {
+        mask: super::task_mask(settings.attitudes.task(), TaskMask::Full),
+        ..settings.ik.clone()
+    };
+    ik::choose(model, settings.method, &options, SolverUse::Queries)
 }
 
 /// The solver that decides the pairs of a map of `model` built with `settings`:
 /// [`IkMethod::Analytic`] or [`IkMethod::Numeric`] (what the header records).
 pub fn decided_by(model: &Model, settings: &MapSettings) -> IkMethod {
-    if analytic_solver(model, settings).is_some() || axis_chain(model, settings).is_some() {
-        IkMethod::Analytic
-    } else {
-        IkMethod::Numeric
-    }
-}
-
-/// The chain of the axis task's analytic solver ([`AxisChain`]: 5 joints and a
-/// virtual roll about the tool z axis), when `settings` let it decide the pairs:
-/// the axis task, and `analytic`, or `auto` with a closed form.
-fn axis_chain(model: &Model, settings: &MapSettings) -> Option<AxisChain> {
-    if settings.method == IkMethod::Numeric || settings.attitudes.task() != Task::Axis {
-        return None;
-    }
-    AxisChain::new(model).filter(|c| {
-        c.solver(settings.ik.position_tolerance, settings.ik.orientation_tolerance)
-            .is_some_and(|a| settings.method == IkMethod::Analytic || a.pose_solver().chosen_by_auto())
-    })
+    chosen(model, settings).map_or(IkMethod::Numeric, |c| c.method())
 }
 
 /// Why `settings` ask for the analytic solver where it cannot decide the pairs.
 fn check_method(model: &Model, settings: &MapSettings) -> Result<(), MapError> {
-    if settings.method != IkMethod::Analytic || decided_by(model, settings) == IkMethod::Analytic {
-        return Ok(());
-    }
-    let message = if settings.attitudes.task() == Task::Axis {
-        format!(
-            "analytic: robot `{}` ({} free joints) has no analytic solver for task `axis`: it needs 5 revolute joints \
-             whose chain, with a roll joint about the tool z axis appended, decomposes (e.g. a UR-type arm with joint 6 locked)",
-            model.name(),
-            model.dof()
-        )
-    } else if settings.attitudes.task() != Task::Pose {
-        format!(
-            "analytic: the analytic solver solves full poses only, not task `{}`",
-            settings.attitudes.task().name()
-        )
-    } else {
-        format!(
-            "analytic: robot `{}` ({} free joints: {}) has no analytic decomposition: it needs 6 revolute joints with a \
-             spherical wrist, three parallel axes, or two intersecting pairs (axes 2∩3 and 5∩6, read either way)",
-            model.name(),
-            model.dof(),
-            describe_model_axes(model).unwrap_or_else(|| "not a 6R chain".into())
-        )
-    };
-    Err(MapError::Settings { field: "ik", message })
+    chosen(model, settings).map(|_| ()).map_err(|e| MapError::Settings {
+        field: "ik",
+        message: format!("analytic: {e}"),
+    })
 }
 
 /// Builds the dexterity map of `model` (already locked, if it is a failed arm).
@@ -258,11 +217,15 @@ impl<'m> Prepared<'m> {
             },
             profile: Mutex::new(BuildProfile::default()),
         };
-        let axis = axis_chain(self.model, settings);
-        let axis_ik = axis
-            .as_ref()
-            .and_then(|c| c.solver(settings.ik.position_tolerance, settings.ik.orientation_tolerance));
-        let analytic = analytic_solver(self.model, settings).or_else(|| axis_ik.map(|a| a.pose_solver().clone()));
+        let chosen = chosen(self.model, settings).ok();
+        let axis_ik = match &chosen {
+            Some(Chosen::Axis(c)) => c.solver(settings.ik.position_tolerance, settings.ik.orientation_tolerance),
+            _ => None,
+        };
+        let analytic = match &chosen {
+            Some(Chosen::Analytic(a)) => Some(a.clone()),
+            _ => axis_ik.map(|a| a.pose_solver().clone()),
+        };
         if let Some(ik) = analytic {
             let bits = builder.analytic_pass(&ik)?;
             let block = AttitudeBlock {

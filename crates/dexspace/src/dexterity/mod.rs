@@ -51,6 +51,7 @@ mod fill;
 pub mod header;
 pub mod map;
 pub mod profile;
+mod request;
 pub mod shard;
 mod stages;
 mod task_fit;
@@ -62,6 +63,7 @@ pub use fill::interior_holes;
 pub use header::{MapHeader, MapStats, WorkspaceCounts};
 pub use map::{DexterityMap, MapCell};
 pub use profile::{BuildProfile, StageFigures};
+pub use request::{DEFAULT_ATTITUDES, DEFAULT_SAMPLES, DEFAULT_VOXEL, MapRequest};
 pub use task_fit::task_warning;
 
 use crate::attitude::{AttitudeError, AttitudeSet, Task};

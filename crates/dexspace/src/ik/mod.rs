@@ -13,9 +13,11 @@
 
 pub mod analytic;
 mod axis;
+mod choice;
 pub mod numeric;
 
 pub use axis::axis_angle;
+pub use choice::{Chosen, SolverUnavailable, SolverUse, choose};
 pub use numeric::{IkError, IkOptions, IkSolution, IkSolver, TaskMask, project};
 
 /// Which inverse-kinematics solver answers a query.

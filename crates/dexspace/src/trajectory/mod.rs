@@ -77,16 +77,18 @@
 mod diagnose;
 pub mod export;
 mod path;
+mod request;
 pub mod timing;
 mod trace;
 
 pub use diagnose::FailureReason;
+pub use request::{AttitudeChoice, FollowRequest};
 pub use timing::{JointRateLimits, Timing, time_samples};
 
 use crate::attitude::Task;
 use crate::dexterity::DexterityMap;
 use crate::ik::analytic::AnalyticIk;
-use crate::ik::{IkError, IkMethod, IkOptions, TaskMask};
+use crate::ik::{Chosen, IkError, IkMethod, IkOptions, SolverUnavailable, SolverUse, TaskMask};
 use crate::math::{Matrix3, Real, Rotation3, Vector3, euler_zyx_from_rotation};
 use crate::model::Model;
 use std::f64::consts::PI;
@@ -348,12 +350,6 @@ impl FollowOptions {
             return bad("max_joint_jump", self.max_joint_jump.to_string());
         }
         self.ik.validate()?;
-        if self.method == IkMethod::Analytic && self.ik.mask != TaskMask::Full {
-            return bad(
-                "method",
-                "analytic with a task other than the pose (the axis and position tasks are tracked by LM)".into(),
-            );
-        }
         if self.start_restarts == 0 {
             return bad("start_restarts", "0".into());
         }
@@ -368,23 +364,26 @@ impl FollowOptions {
                 .check_configuration(q, 0.0)
                 .map_err(TrajectoryError::InitialConfiguration)?;
         }
-        if self.method == IkMethod::Analytic && self.analytic(model).is_none() {
-            return bad(
-                "method",
-                format!("analytic (`{}` has no analytic decomposition)", model.name()),
-            );
-        }
-        Ok(())
+        self.chosen(model)
+            .map_err(|e| TrajectoryError::Option {
+                field: "method",
+                value: format!("analytic ({e})"),
+            })
+            .map(|_| ())
     }
 
-    /// The analytic solver [`FollowOptions::method`] asks for on `model`, if any, with
-    /// the samples' IK tolerances.
+    /// The solver [`FollowOptions::method`] resolves to on `model` for tracking
+    /// ([`crate::ik::choose`]), at the samples' IK tolerances.
+    fn chosen<'m>(&self, model: &'m Model) -> Result<Chosen<'m>, SolverUnavailable> {
+        crate::ik::choose(model, self.method, &self.ik, SolverUse::Tracking)
+    }
+
+    /// The analytic solver that tracks the samples on `model`, if any.
     fn analytic<'m>(&self, model: &'m Model) -> Option<AnalyticIk<'m>> {
-        if self.method == IkMethod::Numeric || self.ik.mask != TaskMask::Full {
-            return None;
+        match self.chosen(model) {
+            Ok(Chosen::Analytic(a)) => Some(a),
+            _ => None,
         }
-        AnalyticIk::with_tolerances(model, self.ik.position_tolerance, self.ik.orientation_tolerance)
-            .filter(|a| self.method == IkMethod::Analytic || a.classification().structure.closed_form())
     }
 }
 

@@ -1,0 +1,87 @@
+//! [`MapRequest`]: a dexterity map as a user asks for it (`dexspace map`, `bench
+//! map`, Python's `DexterityMap.build`), every field already of its checked type.
+
+use super::{MapEffort, MapSettings, WorkspaceMode, build};
+use crate::attitude::{AttitudeSet, Task};
+use crate::grid::VoxelSize;
+use crate::ik::IkMethod;
+use crate::model::Model;
+use crate::request::RequestError;
+use std::num::NonZeroUsize;
+
+/// Default Monte Carlo samples: enough to hit every cube of a 1 m grid over an
+/// 11 m arm many times (the paper's 1000 leaves most cubes empty).
+pub const DEFAULT_SAMPLES: usize = 200_000;
+
+/// The default attitude set: the paper's Euler grid, Δ = 72°, 125 attitudes.
+pub const DEFAULT_ATTITUDES: &str = "euler:72";
+
+/// Default cube side (m): the paper's.
+pub const DEFAULT_VOXEL: f64 = 1.0;
+
+/// A map request: what the user chooses; [`MapRequest::settings_for`] adds the IK
+/// budget and checks the solver against the model. The task follows from the
+/// attitude set (`directions:N` → axis, `position` → position, else pose).
+#[derive(Debug, Clone)]
+pub struct MapRequest {
+    /// Cube side `l`.
+    pub voxel: VoxelSize,
+    /// The targets tested at each cube centre.
+    pub attitudes: AttitudeSet,
+    /// Monte Carlo samples of the workspace.
+    pub samples: NonZeroUsize,
+    /// Seed of every random process.
+    pub seed: u64,
+    /// Workspace cubes: sampled, or closed by the flood fill (default).
+    pub workspace: WorkspaceMode,
+    /// Fast (default) or the exhaustive reference mode.
+    pub effort: MapEffort,
+    /// The solver deciding the pairs; `auto` by default.
+    pub ik: IkMethod,
+}
+
+impl Default for MapRequest {
+    /// The CLI's defaults: 1 m cubes, `euler:72`, 200 000 samples, seed 1, filled
+    /// workspace, fast effort, `auto` solver.
+    fn default() -> MapRequest {
+        MapRequest {
+            voxel: VoxelSize::new(DEFAULT_VOXEL).expect("1 m is a valid cube side"),
+            attitudes: AttitudeSet::euler_grid(72.0).expect("72 divides 360"),
+            samples: NonZeroUsize::new(DEFAULT_SAMPLES).expect("non-zero"),
+            seed: 1,
+            workspace: WorkspaceMode::Filled,
+            effort: MapEffort::Fast,
+            ik: IkMethod::Auto,
+        }
+    }
+}
+
+impl MapRequest {
+    /// The task of the attitude set.
+    pub fn task(&self) -> Task {
+        self.attitudes.task()
+    }
+
+    /// The settings of this request without the model check.
+    pub fn settings(&self) -> MapSettings {
+        MapSettings {
+            voxel: self.voxel,
+            attitudes: self.attitudes.clone(),
+            samples: self.samples.get(),
+            workspace: self.workspace,
+            seed: self.seed,
+            effort: self.effort,
+            ik: MapSettings::default_ik(),
+            method: self.ik,
+        }
+    }
+
+    /// The settings for `model`: [`MapRequest::settings`], and `ik analytic` only
+    /// where the analytic solver decides the pairs (an error of field `ik` otherwise).
+    pub fn settings_for(&self, model: &Model) -> Result<MapSettings, RequestError> {
+        let settings = self.settings();
+        build::chosen(model, &settings)
+            .map_err(|e| RequestError::new("ik", self.ik, e.to_string()).or_use(&["numeric", "auto"]))?;
+        Ok(settings)
+    }
+}

@@ -1,0 +1,78 @@
+//! [`SurveyRequest`]: a survey as a user asks for it (`dexspace survey`), every field
+//! already of its checked type.
+//!
+//! Defaults (`angles 4`, `voxel 1.5`, `uniform:64`, 200 000 samples) make the
+//! paper-7r survey (29 dexterity maps) finish in about a minute on two cores: one
+//! such map takes ~2 s, against ~5 s at the paper's 1 m cube, which would make the
+//! whole survey take 2–3 minutes. 64 uniform attitudes give each cube's D a standard
+//! error ≤ 0.0625; the mean over the ~1000–2000 cubes of a case is far more precise
+//! than that. 200 000 samples fill the 1.5 m grid: doubling them adds about 2 % of
+//! (nearly unreachable) boundary cubes.
+
+use super::SurveySettings;
+use crate::attitude::AttitudeSet;
+use crate::grid::VoxelSize;
+use std::num::NonZeroUsize;
+
+/// Default lock angles per joint.
+pub const DEFAULT_ANGLES: usize = 4;
+/// Default cube side (m).
+pub const DEFAULT_VOXEL: f64 = 1.5;
+/// Default attitude set.
+pub const DEFAULT_ATTITUDES: &str = "uniform:64";
+/// Default Monte Carlo samples per case.
+pub const DEFAULT_SAMPLES: usize = 200_000;
+
+/// A survey request; [`SurveyRequest::settings`] is what the survey runs with.
+#[derive(Debug, Clone)]
+pub struct SurveyRequest {
+    /// Lock angles per joint (midpoints of `N` equal bins of the joint's limits).
+    pub angles: NonZeroUsize,
+    /// Cube side `l`.
+    pub voxel: VoxelSize,
+    /// The attitudes tested at each cube centre.
+    pub attitudes: AttitudeSet,
+    /// Monte Carlo samples of each case's workspace.
+    pub samples: NonZeroUsize,
+    /// Seed of every random process (the same for every case).
+    pub seed: u64,
+}
+
+impl Default for SurveyRequest {
+    /// The defaults above, seed 1.
+    fn default() -> SurveyRequest {
+        SurveyRequest {
+            angles: NonZeroUsize::new(DEFAULT_ANGLES).expect("non-zero"),
+            voxel: VoxelSize::new(DEFAULT_VOXEL).expect("1.5 m is a valid cube side"),
+            attitudes: AttitudeSet::uniform(64).expect("64 rotations"),
+            samples: NonZeroUsize::new(DEFAULT_SAMPLES).expect("non-zero"),
+            seed: 1,
+        }
+    }
+}
+
+impl SurveyRequest {
+    /// The survey's settings.
+    pub fn settings(&self) -> SurveySettings {
+        SurveySettings {
+            angles: self.angles.get(),
+            voxel: self.voxel.get(),
+            attitudes: self.attitudes.clone(),
+            samples: self.samples.get(),
+            seed: self.seed,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_defaults_are_the_documented_ones() {
+        let s = SurveyRequest::default().settings();
+        assert_eq!((s.angles, s.voxel, s.samples, s.seed), (4, 1.5, 200_000, 1));
+        assert_eq!(s.attitudes.spec_string(), "uniform:64");
+        assert_eq!(AttitudeSet::parse(DEFAULT_ATTITUDES).unwrap().len(), 64);
+    }
+}
