@@ -1,10 +1,11 @@
 //! `follow`: a planned path as a joint-space trajectory of the locked arm, verified by FK.
 
 use super::args::{named, output_path, parse_numbers, positive, request_error};
-use super::plan::{KArg, PlannerArgs};
+use super::plan::PlannerArgs;
 use anyhow::{Context, Result, bail};
 use dexspace::dexterity::DexterityMap;
 use dexspace::ik::IkMethod;
+use dexspace::planner::Snapping;
 use dexspace::io::policy::{self, OutputKind};
 use dexspace::io::{export, mapfile, plan_csv};
 use dexspace::math::{Rotation3, euler_zyx_from_rotation};
@@ -133,7 +134,7 @@ impl FollowCmd {
             bail!("give --plan FILE or both --start and --goal");
         }
         let attitude: AttitudeChoice = self.attitude.parse().map_err(request_error)?;
-        if self.plan.is_some() && !self.planner.is_default() {
+        if self.plan.is_some() && !self.planner.request().is_default() {
             bail!(
                 "planner options (--cost, --lambda, --k, --q-in, --search) apply only with --start/--goal, not with --plan"
             );
@@ -156,7 +157,7 @@ impl FollowCmd {
             (None, Some(start), Some(goal)) => {
                 let start = parse_numbers::<3>(start, "--start")?;
                 let goal = parse_numbers::<3>(goal, "--goal")?;
-                match super::plan::plan_between(&map, start, goal, &self.planner, KArg::Auto, None)? {
+                match super::plan::plan_between(&map, start, goal, &self.planner.request(), Snapping::Refuse { hint: "" })? {
                     Ok(planned) => planned.plan.points,
                     Err(no) => {
                         let message = no.message;

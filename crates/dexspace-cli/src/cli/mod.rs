@@ -16,7 +16,6 @@ mod kin;
 mod map;
 mod merge;
 mod plan;
-mod plan_between;
 mod progress;
 mod query;
 mod shard;

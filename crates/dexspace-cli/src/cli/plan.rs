@@ -1,37 +1,23 @@
 //! `plan` and `compare`.
 
 use super::args::{named, output_path, parse_numbers};
-pub(crate) use super::plan_between::plan_between;
-use super::plan_between::{NoPlan, Planned, point_text};
 use anyhow::{Result, anyhow, bail};
 use dexspace::attitude::Task;
 use dexspace::dexterity::DexterityMap;
 use dexspace::io::{mapfile, plan_csv};
 use dexspace::math::{Vector3, euler_zyx};
 use dexspace::planner::{
-    self, AttitudeConstrained, CostKind, CostModel, DEFAULT_K, DEFAULT_LAMBDA, DexteritySpace, Plan, QIn, SearchKind,
-    SearchOptions, SearchResult, Snapped,
+    self, AttitudeConstrained, CostKind, CostModel, DEFAULT_LAMBDA, DexteritySpace, NoPlan, Plan, PlanError,
+    PlanRequest, PlanRequestError, Planned, QIn, SearchKind, SearchOptions, SearchResult, Snapped, Snapping,
+    Threshold, point_text,
 };
 use serde_json::json;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-/// The dexterity threshold on the command line: a number in (0, 1) or `auto`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) enum KArg {
-    /// Derived from the map: [`planner::auto_k`].
-    Auto,
-    /// A fixed threshold.
-    Value(f64),
-}
-
-fn parse_k(text: &str) -> std::result::Result<KArg, String> {
-    if text == "auto" {
-        return Ok(KArg::Auto);
-    }
-    text.parse::<f64>()
-        .map(KArg::Value)
-        .map_err(|_| format!("`{text}` is neither `auto` nor a number"))
+/// clap's value parser for `--k`: a number or `auto`.
+fn parse_k(text: &str) -> std::result::Result<Threshold, String> {
+    text.parse::<Threshold>().map_err(|e| e.cli_line())
 }
 
 /// Planner settings on the command line.
@@ -51,7 +37,7 @@ pub(crate) struct PlannerArgs {
     /// does (the widest path's bottleneck), so a path is found whenever one exists
     /// through cubes with D > 0.
     #[arg(long, value_parser = parse_k, value_name = "K|auto")]
-    pub(crate) k: Option<KArg>,
+    pub(crate) k: Option<Threshold>,
     /// Where Q enters the search: `cost` (accumulated in the path cost, optimal A*)
     /// or `priority` (only in the priority, the paper's literal Eq. 6).
     #[arg(long, value_parser = named::<QIn>(), default_value_t = QIn::Cost)]
@@ -62,44 +48,73 @@ pub(crate) struct PlannerArgs {
 }
 
 impl PlannerArgs {
-    /// The options with threshold `k` (validated).
-    pub(crate) fn options_with_k(&self, k: f64) -> Result<SearchOptions> {
-        let cost = self.cost_model(self.cost).with_k(k);
-        cost.validate().map_err(|e| anyhow!("--lambda/--k: {e}"))?;
-        Ok(SearchOptions {
-            cost,
+    /// The library request of these arguments.
+    pub(crate) fn request(&self) -> PlanRequest {
+        PlanRequest {
+            cost: self.cost,
+            lambda: self.lambda,
+            k: self.k,
             q_in: self.q_in,
             search: self.search,
-            greedy_step_limit: None,
-        })
+        }
     }
 
     /// The options with a fixed k: `--k` or `default_k` when not given; `--k auto` is
     /// refused (for commands without a start and goal to derive it from).
     pub(crate) fn fixed_options(&self, default_k: f64) -> Result<SearchOptions> {
-        match self.k {
-            None => self.options_with_k(default_k),
-            Some(KArg::Value(k)) => self.options_with_k(k),
-            Some(KArg::Auto) => bail!("--k auto: this command needs a fixed threshold; give a number in (0, 1)"),
+        self.request().fixed_options(default_k).map_err(|e| match e {
+            PlanRequestError::Cost(e) => anyhow!("--lambda/--k: {e}"),
+            PlanRequestError::AutoNotAllowed => anyhow!("--{e}"),
+        })
+    }
+}
+
+/// Plans between `start` and `goal` ([`planner::plan_between`], k `auto` unless
+/// `--k` fixes it); a "no" result that a smaller `--k` would fix suggests this
+/// command line with it.
+pub(crate) fn plan_between(
+    space: &dyn DexteritySpace,
+    start: [f64; 3],
+    goal: [f64; 3],
+    request: &PlanRequest,
+    snapping: Snapping,
+) -> Result<std::result::Result<Planned, NoPlan>> {
+    let outcome = planner::plan_between(space, start, goal, request, snapping).map_err(|e| match e {
+        PlanError::Cost(e) => anyhow!("--lambda/--k: {e}"),
+        e => anyhow!("{e}"),
+    })?;
+    Ok(outcome.map_err(|no| no.suggest(command_with_k)))
+}
+
+/// The command line of this run with `--k` set to `k` (other arguments kept, shell-quoted).
+pub(crate) fn command_with_k(k: &str) -> String {
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let mut out = vec!["dexspace".to_string()];
+    let mut i = 0;
+    while i < args.len() {
+        if args[i] == "--k" {
+            i += 2;
+            continue;
         }
+        if args[i].starts_with("--k=") {
+            i += 1;
+            continue;
+        }
+        out.push(std::mem::take(&mut args[i]));
+        i += 1;
     }
-
-    /// Whether every planner option is at its default.
-    pub(crate) fn is_default(&self) -> bool {
-        self.cost == CostKind::PaperA
-            && self.lambda == DEFAULT_LAMBDA
-            && matches!(self.k, None | Some(KArg::Auto))
-            && self.q_in == QIn::Cost
-            && self.search == SearchKind::AStar
-    }
-
-    pub(crate) fn cost_model(&self, c: CostKind) -> CostModel {
-        let k = match self.k {
-            Some(KArg::Value(k)) => k,
-            None | Some(KArg::Auto) => DEFAULT_K,
-        };
-        c.with(self.lambda, k)
-    }
+    out.push("--k".to_string());
+    out.push(k.to_string());
+    out.iter()
+        .map(|a| {
+            if !a.is_empty() && a.chars().all(|c| c.is_ascii_alphanumeric() || "-_.,/=:+@".contains(c)) {
+                a.clone()
+            } else {
+                format!("'{}'", a.replace('\'', r"'\''"))
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 /// Finds `alpha,beta,gamma` (deg) in the map's attitude set (within 1e-6 rad); on an
@@ -237,6 +252,17 @@ pub(crate) struct EndpointArgs {
 }
 
 impl EndpointArgs {
+    /// How `--snap` treats an unusable endpoint.
+    pub(crate) fn snapping(&self) -> Snapping {
+        if self.snap {
+            Snapping::Snap
+        } else {
+            Snapping::Refuse {
+                hint: "; rerun with --snap to move it there",
+            }
+        }
+    }
+
     /// Loads the map and parses the two points.
     pub(crate) fn load(&self) -> Result<(DexterityMap, [f64; 3], [f64; 3])> {
         let map = mapfile::load(&self.map)?;
@@ -351,9 +377,8 @@ impl PlanCmd {
             space.as_dyn(),
             start,
             goal,
-            &self.planner,
-            KArg::Auto,
-            Some(self.endpoints.snap),
+            &self.planner.request(),
+            self.endpoints.snapping(),
         )? {
             Ok(p) => p,
             Err(no) => return report_no(&no, self.json, &constraint),
@@ -431,18 +456,13 @@ impl CompareCmd {
             bail!("--cost plain: compare runs plain A* against an improved cost model; choose paper-a or paper-b");
         }
         self.plot.prepare()?;
-        let snap = Some(self.endpoints.snap);
-        let plain_args = PlannerArgs {
-            cost: CostKind::Plain,
-            q_in: QIn::Cost,
-            search: SearchKind::AStar,
-            ..self.planner.clone()
-        };
-        let plain = match plan_between(&map, start, goal, &plain_args, KArg::Auto, snap)? {
+        let snap = self.endpoints.snapping();
+        let request = self.planner.request();
+        let plain = match plan_between(&map, start, goal, &request.plain(), snap)? {
             Ok(p) => p,
             Err(no) => return report_no(&no, self.json, " (plain A*)"),
         };
-        let improved = plan_between(&map, start, goal, &self.planner, KArg::Auto, snap)?;
+        let improved = plan_between(&map, start, goal, &request, snap)?;
         let mut plans = vec![labelled(&plain, "plain A*")];
         if let Ok(i) = &improved {
             plans.insert(0, labelled(i, "improved A*"));

@@ -42,21 +42,25 @@
 
 mod astar;
 mod attitude;
+mod between;
 mod cost;
 mod endpoint;
 mod greedy;
 mod lattice;
 mod map;
 mod metrics;
+mod request;
 mod space;
 mod widest;
 
 pub use attitude::AttitudeConstrained;
+pub use between::{NoPlan, Planned, Snapping, k_text, plan_between, point_text};
 pub use cost::{Blocked, CostError, CostKind, CostModel, DEFAULT_K, DEFAULT_LAMBDA};
 pub use endpoint::{
     Endpoint, EndpointError, Location, Nearest, Snapped, nearest_traversable, nearest_usable, snap_endpoint, snap_point,
 };
 pub use metrics::{Comparison, PathSample, PlanMetrics, compare, percent_change};
+pub use request::{PlanRequest, PlanRequestError, Threshold};
 pub use space::{DexteritySpace, GridSpace, SpaceError};
 pub use widest::{AUTO_K_CAP, auto_k, widest_k};
 
