@@ -85,21 +85,20 @@ class DexterityMap:
     def build(
         robot: Robot,
         voxel: float = 1.0,
-        attitudes: Optional[str] = None,
+        attitudes: str = "euler:72",
         samples: int = 200_000,
         seed: int = 1,
-        task: Literal["pose", "axis", "position"] = "pose",
         workspace: Literal["filled", "sampled"] = "filled",
         progress: ProgressArg = None,
         exhaustive: bool = False,
-        directions: Optional[int] = None,
         ik: Literal["auto", "analytic", "numeric"] = "auto",
     ) -> "DexterityMap":
-        """Builds the map on all cores, releasing the GIL. ``task``: ``pose`` (the full
-        tool pose at each attitude), ``axis`` (the tool z axis along each of
-        ``directions`` spherical Fibonacci directions, default 100, roll free) or
-        ``position`` (D in {0, 1}). ``attitudes`` (pose task only): ``euler:DEG`` or
-        ``uniform:N``, default ``euler:72``; a conflicting keyword raises ValueError.
+        """Builds the map on all cores, releasing the GIL. ``attitudes`` names the
+        targets and with them the task, as the CLI's ``--attitudes``: ``euler:DEG``
+        (the paper's grid, default ``euler:72``) or ``uniform:N`` for the pose task
+        (the full tool pose at each attitude), ``directions:N`` for the axis task (the
+        tool z axis along each of N spherical Fibonacci directions, roll free) or
+        ``position`` (D in {0, 1}); a set that cannot be built raises ValueError.
         ``ik``: ``auto`` (the analytic solver decides every pair where the locked
         chain has a closed form, the numerical solver elsewhere), ``analytic`` (a
         ValueError where the chain does not decompose) or ``numeric``.

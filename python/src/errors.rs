@@ -48,3 +48,9 @@ pub fn require_parent_dir(path: &Path) -> Result<(), PyErr> {
         _ => Ok(()),
     }
 }
+
+/// `text` as the enum `T` a user names ([`dexspace::request::Named`]), or
+/// `ValueError("{arg} `{text}`: expected a, b or c")`.
+pub fn named<T: dexspace::request::Named>(text: &str, arg: &str) -> Result<T, PyErr> {
+    text.parse::<T>().map_err(|e| value_error(format!("{arg} {e}")))
+}

@@ -1,13 +1,12 @@
 //! `DexterityMap`: build, save, load, arrays and point queries.
 
 use crate::arrays::{float_array, require_finite};
-use crate::errors::{io_error, require_file, require_parent_dir, value_error};
+use crate::errors::{io_error, named, require_file, require_parent_dir, value_error};
 use crate::progress::{Display, Monitor, run_interruptible};
 use crate::robot::Robot;
-use dexspace::attitude::{AttitudeSet, Task};
-use dexspace::dexterity::{self, DexterityMap, MapEffort, MapError, MapSettings, WorkspaceMode};
-use dexspace::grid::VoxelSize;
-use dexspace::ik::IkMethod;
+use dexspace::attitude::Task;
+use dexspace::dexterity::{self, DexterityMap, MapEffort, MapError, MapRequest};
+use dexspace::request::{self, RequestError};
 use dexspace::io::mapfile;
 use dexspace::math::Vector3;
 use dexspace::model::Model;
@@ -22,9 +21,6 @@ use std::sync::Arc;
 /// Queries of at least this many points run without the GIL on all cores.
 const PARALLEL_POINTS: usize = 16_384;
 
-/// The IK tasks a map can be built for (the CLI's `--task`).
-const TASKS: [&str; 3] = ["pose", "axis", "position"];
-
 /// A dexterity map: per workspace cube of side `voxel` (m), the attitudes reached at its centre.
 #[pyclass(frozen, module = "dexspace", name = "DexterityMap")]
 pub struct Map {
@@ -37,99 +33,30 @@ fn to_python<'py>(py: Python<'py>, value: &impl serde::Serialize) -> PyResult<Bo
     py.import("json")?.call_method1("loads", (text,))
 }
 
-/// Directions of the axis task when `directions` is not given (the CLI's default).
-const DEFAULT_DIRECTIONS: usize = 100;
-
-/// The attitude set of the pose task when `attitudes` is not given (the CLI's default).
-const DEFAULT_ATTITUDES: &str = "euler:72";
-
-/// The targets of `task` from the `attitudes` and `directions` keywords, with the
-/// CLI's checks and messages (keywords in place of its flags).
-fn targets(task: &str, attitudes: Option<&str>, directions: Option<usize>) -> PyResult<AttitudeSet> {
-    if !TASKS.contains(&task) {
-        return Err(value_error(format!(
-            "task `{task}`: expected one of {}",
-            TASKS.join(", ")
-        )));
-    }
-    if let Some(n) = directions
-        && task != "axis"
-    {
-        return Err(value_error(format!(
-            "directions {n}: only task axis has directions (the pose task takes attitudes)"
-        )));
-    }
-    match (task, attitudes) {
-        ("axis", Some(spec)) => Err(value_error(format!(
-            "attitudes {spec}: task axis takes directions=N, not attitudes"
-        ))),
-        ("axis", None) => {
-            let n = directions.unwrap_or(DEFAULT_DIRECTIONS);
-            AttitudeSet::directions(n).map_err(|e| value_error(format!("directions {n}: {e}")))
-        }
-        ("position", Some(_)) => Err(value_error("task position tests no attitudes: drop attitudes")),
-        ("position", None) => Ok(AttitudeSet::position()),
-        (_, spec) => {
-            let spec = spec.unwrap_or(DEFAULT_ATTITUDES);
-            let set = AttitudeSet::parse(spec).map_err(|e| value_error(format!("attitudes {spec}: {e}")))?;
-            if set.task() != Task::Pose {
-                return Err(value_error(format!(
-                    "attitudes {spec}: not an attitude set of the pose task (use euler:DEG or uniform:N)"
-                )));
-            }
-            Ok(set)
-        }
-    }
-}
-
-/// The solver named by an `ik=` argument: "auto", "analytic" or "numeric".
-pub(crate) fn ik_method(ik: &str) -> PyResult<IkMethod> {
-    match ik {
-        "auto" => Ok(IkMethod::Auto),
-        "analytic" => Ok(IkMethod::Analytic),
-        "numeric" => Ok(IkMethod::Numeric),
-        m => Err(value_error(format!("ik `{m}`: expected auto, analytic or numeric"))),
-    }
-}
-
-/// The map settings from the keyword arguments, with the CLI's checks and messages.
-#[allow(clippy::too_many_arguments)]
-fn settings(
+/// The map request of the keyword arguments, each parsed and checked by the library
+/// as the CLI's flags are.
+fn request(
     voxel: f64,
-    attitudes: Option<&str>,
-    directions: Option<usize>,
+    attitudes: &str,
     samples: usize,
     seed: u64,
-    task: &str,
     workspace: &str,
     ik: &str,
     exhaustive: bool,
-) -> PyResult<MapSettings> {
-    let method = ik_method(ik)?;
-    let workspace = match workspace {
-        "filled" => WorkspaceMode::Filled,
-        "sampled" => WorkspaceMode::Sampled,
-        w => return Err(value_error(format!("workspace `{w}`: expected filled or sampled"))),
-    };
-    let attitudes = targets(task, attitudes, directions)?;
-    let voxel =
-        VoxelSize::new(voxel).map_err(|_| value_error(format!("voxel {voxel}: must be a finite length > 0 (m)")))?;
-    if samples == 0 {
-        return Err(value_error("samples 0: need at least one Monte Carlo sample"));
-    }
-    Ok(MapSettings {
-        voxel,
-        attitudes,
-        samples,
-        workspace,
+) -> PyResult<MapRequest> {
+    let checked = |e: RequestError| value_error(e.python_line());
+    Ok(MapRequest {
+        voxel: request::voxel(voxel).map_err(checked)?,
+        attitudes: request::attitudes(attitudes).map_err(checked)?,
+        samples: request::samples(samples).map_err(checked)?,
         seed,
+        workspace: named(workspace, "workspace")?,
         effort: if exhaustive {
             MapEffort::Exhaustive
         } else {
             MapEffort::Fast
         },
-        ik: MapSettings::default_ik(),
-        method,
+        ik: named(ik, "ik")?,
     })
 }
 
@@ -139,32 +66,30 @@ impl Map {
     /// the GIL. `progress`: `False`, `True` (a bar on `sys.stderr`) or a callable
     /// `f(stage, done, total)`. Ctrl-C interrupts the build (`KeyboardInterrupt`).
     #[staticmethod]
-    #[pyo3(signature = (robot, voxel=1.0, attitudes=None, samples=200_000, seed=1, task="pose", workspace="filled", progress=None, exhaustive=false, directions=None, ik="auto"))]
+    #[pyo3(signature = (robot, voxel=dexterity::DEFAULT_VOXEL, attitudes=dexterity::DEFAULT_ATTITUDES, samples=dexterity::DEFAULT_SAMPLES, seed=1, workspace="filled", progress=None, exhaustive=false, ik="auto"))]
     #[allow(clippy::too_many_arguments)]
     fn build(
         py: Python<'_>,
         robot: &Robot,
         voxel: f64,
-        attitudes: Option<&str>,
+        attitudes: &str,
         samples: usize,
         seed: u64,
-        task: &str,
         workspace: &str,
         progress: Option<&Bound<'_, PyAny>>,
         exhaustive: bool,
-        directions: Option<usize>,
         ik: &str,
     ) -> PyResult<Map> {
-        let settings = settings(
-            voxel, attitudes, directions, samples, seed, task, workspace, ik, exhaustive,
-        )?;
+        let model = &*robot.model;
+        let settings = request(voxel, attitudes, samples, seed, workspace, ik, exhaustive)?
+            .settings_for(model)
+            .map_err(|e| value_error(e.python_line()))?;
         let display = match progress {
             Some(p) => Display::from_arg(p)?,
             None => Display::Quiet,
         };
-        let model = &*robot.model;
         // As `dexspace map` prints it: a task the free joints cannot meet.
-        let spell = |t: Task| format!("task=\"{}\"", t.name());
+        let spell = |t: Task| format!("attitudes=\"{}\"", t.attitudes_hint());
         if let Some(warning) = dexterity::task_warning(model, settings.attitudes.task(), spell) {
             let message = std::ffi::CString::new(format!("DexterityMap.build: {warning}"))
                 .map_err(|e| value_error(e.to_string()))?;

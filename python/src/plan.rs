@@ -1,16 +1,13 @@
 //! `plan` and `follow`, with their results `Plan` and `Trajectory`.
 
 use crate::arrays::{float_array, require_finite, rotation_from_matrix};
-use crate::errors::value_error;
-use crate::map::{Map, ik_method, map_model};
+use crate::errors::{named, value_error};
+use crate::map::{Map, map_model};
 use crate::robot::Robot;
-use dexspace::attitude::Task;
 use dexspace::fault::expand_configuration;
-use dexspace::ik::IkMethod;
-use dexspace::ik::analytic::AnalyticIk;
 use dexspace::math::Matrix3;
-use dexspace::planner::{self, CostModel, DEFAULT_K, DEFAULT_LAMBDA, QIn, SearchKind, SearchOptions};
-use dexspace::trajectory::{self, AttitudePolicy, FollowOptions, FollowOutcome, FollowResult};
+use dexspace::planner::{self, CostKind, DEFAULT_K, DEFAULT_LAMBDA, PlanRequest, SearchOptions, Threshold};
+use dexspace::trajectory::{self, AttitudeChoice, AttitudePolicy, FollowOutcome, FollowRequest, FollowResult};
 use numpy::ndarray::{Array1, Array2, Array3, Ix2};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3};
 use pyo3::prelude::*;
@@ -101,40 +98,25 @@ fn point(value: &Bound<'_, PyAny>, what: &str) -> PyResult<[f64; 3]> {
     }
 }
 
+/// The search options of the keyword arguments: the CLI's planner request with k
+/// fixed (`k` or [`DEFAULT_K`]), names parsed by the library.
 fn search_options(cost: &str, lam: Option<f64>, k: Option<f64>, q_in: &str, search: &str) -> PyResult<SearchOptions> {
-    let (lambda, k_value) = (lam.unwrap_or(DEFAULT_LAMBDA), k.unwrap_or(DEFAULT_K));
-    let cost = match cost {
-        "plain" if lam.is_some() || k.is_some() => {
-            return Err(value_error(
-                "plan: lam and k apply only to cost `paper-a` and `paper-b`, not `plain`",
-            ));
-        }
-        "plain" => CostModel::Plain,
-        "paper-a" => CostModel::PaperA { lambda, k: k_value },
-        "paper-b" => CostModel::PaperB { lambda, k: k_value },
-        other => {
-            return Err(value_error(format!(
-                "plan: cost `{other}`: expected plain, paper-a or paper-b"
-            )));
-        }
-    };
-    cost.validate().map_err(|e| value_error(format!("plan: lam/k: {e}")))?;
-    let q_in = match q_in {
-        "cost" => QIn::Cost,
-        "priority" => QIn::Priority,
-        other => return Err(value_error(format!("plan: q_in `{other}`: expected cost or priority"))),
-    };
-    let search = match search {
-        "astar" => SearchKind::AStar,
-        "greedy" => SearchKind::Greedy,
-        other => return Err(value_error(format!("plan: search `{other}`: expected astar or greedy"))),
-    };
-    Ok(SearchOptions {
+    let cost: CostKind = named(cost, "plan: cost")?;
+    if cost == CostKind::Plain && (lam.is_some() || k.is_some()) {
+        return Err(value_error(
+            "plan: lam and k apply only to cost `paper-a` and `paper-b`, not `plain`",
+        ));
+    }
+    let request = PlanRequest {
         cost,
-        q_in,
-        search,
-        greedy_step_limit: None,
-    })
+        lambda: lam.unwrap_or(DEFAULT_LAMBDA),
+        k: k.map(Threshold::Fixed),
+        q_in: named(q_in, "plan: q_in")?,
+        search: named(search, "plan: search")?,
+    };
+    request
+        .fixed_options(DEFAULT_K)
+        .map_err(|e| value_error(format!("plan: lam/k: {e}")))
 }
 
 /// Plans a tool path from `start` to `goal` (points, m) through map `m`, or `None` when
@@ -301,12 +283,12 @@ fn waypoints(p: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 3]>> {
 fn policy(map: &Map, attitude: &Bound<'_, PyAny>, points: &[[f64; 3]]) -> PyResult<AttitudePolicy> {
     if attitude.is_instance_of::<PyString>() {
         let s: String = attitude.extract()?;
-        if s.trim().eq_ignore_ascii_case("best") {
-            return AttitudePolicy::best_on_map(&map.map, points).map_err(|e| value_error(format!("follow: {e}")));
-        }
-        return Err(value_error(format!(
-            "follow: attitude `{s}`: expected \"best\" or a 3×3 rotation matrix"
-        )));
+        let choice: AttitudeChoice = s
+            .parse()
+            .map_err(|_| value_error(format!("follow: attitude `{s}`: expected \"best\" or a 3×3 rotation matrix")))?;
+        return choice
+            .policy(&map.map, points)
+            .map_err(|e| value_error(format!("follow: {e}")));
     }
     let array = float_array(attitude, "follow: attitude")?;
     let view = array.as_array();
@@ -349,47 +331,21 @@ pub fn follow(
     ik: &str,
 ) -> PyResult<Option<Trajectory>> {
     let model = map_model(&m.map, robot)?;
-    let method = ik_method(ik)?;
+    let request = FollowRequest {
+        step,
+        max_joint_jump: max_jump,
+        seed,
+        ik: named(ik, "ik")?,
+    };
     // The map's task is the one tracked: the axis task leaves the roll free.
-    let task = m.map.attitudes().task();
-    if method == IkMethod::Analytic && task != Task::Pose {
-        return Err(value_error(format!(
-            "follow: ik=\"analytic\": the map is of the {} task, which follow tracks by LM; use ik=\"auto\" or \"numeric\"",
-            task.name()
-        )));
-    }
-    if method == IkMethod::Analytic && AnalyticIk::new(&model).is_none() {
-        return Err(value_error(format!(
-            "follow: ik=\"analytic\": robot `{}` ({} free joints) has no analytic decomposition; use ik=\"numeric\" or \"auto\"",
-            model.name(),
-            model.dof()
-        )));
-    }
+    let options = request
+        .options_for(&model, m.map.attitudes().task())
+        .map_err(|e| value_error(format!("follow: {}", e.python_line())))?;
     let points = waypoints(p)?;
     let policy = match attitude {
         Some(a) => policy(m, a, &points)?,
         None => policy(m, &PyString::new(py, "best").into_any(), &points)?,
     };
-    if !(step > 0.0 && step.is_finite()) {
-        return Err(value_error(format!(
-            "follow: step {step}: must be a finite length > 0 (m)"
-        )));
-    }
-    let mut options = FollowOptions {
-        step,
-        seed,
-        method,
-        ..FollowOptions::default()
-    };
-    options.ik.mask = trajectory::task_mask(task);
-    if let Some(jump) = max_jump {
-        if !(jump > 0.0 && jump.is_finite()) {
-            return Err(value_error(format!(
-                "follow: max_jump {jump}: must be a finite value > 0 (rad)"
-            )));
-        }
-        options.max_joint_jump = jump;
-    }
     let result = py
         .detach(|| trajectory::follow(&model, &points, policy, &options))
         .map_err(value_error)?;

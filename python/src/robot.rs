@@ -1,7 +1,8 @@
 //! `Robot`: a loaded (possibly locked) serial chain with FK and IK.
 
 use crate::arrays::{float_array, pose_from_matrix, require_finite, write_pose};
-use crate::errors::{not_found, value_error};
+use crate::errors::{named, not_found, value_error};
+use dexspace::attitude::Task;
 use crate::progress::{Display, Monitor, run_interruptible};
 use dexspace::fault::{self, LockedJoint};
 use dexspace::ik::{IkOptions, IkSolver, TaskMask};
@@ -383,19 +384,12 @@ impl Robot {
     }
 }
 
-/// One IK query with the solver's default options: `Some(q)` when converged.
-/// The IK mask of a `task=` argument of `what`.
+/// The IK mask of a `task=` argument of `what`: the mask that tracks the task.
 fn task_mask(task: &str, what: &str) -> PyResult<TaskMask> {
-    match task {
-        "pose" => Ok(TaskMask::Full),
-        "axis" => Ok(TaskMask::Axis),
-        "position" => Ok(TaskMask::Position),
-        t => Err(value_error(format!(
-            "{what}: task `{t}`: expected pose, axis or position"
-        ))),
-    }
+    Ok(dexspace::trajectory::task_mask(named::<Task>(task, &format!("{what}: task"))?))
 }
 
+/// One IK query with the solver's default options: `Some(q)` when converged.
 fn solve(model: &Model, target: &Pose, q0: Option<&[f64]>, seed: u64, mask: TaskMask) -> PyResult<Option<Vec<f64>>> {
     let seeds: Vec<&[f64]> = q0.into_iter().collect();
     let options = IkOptions {

@@ -94,8 +94,8 @@ def test_map_build_errors(failed):
         ds.DexterityMap.build(failed, samples=0)
     with pytest.raises(ValueError, match="attitudes euler:7"):
         ds.DexterityMap.build(failed, attitudes="euler:7")
-    with pytest.raises(ValueError, match="task `drill`"):
-        ds.DexterityMap.build(failed, task="drill")
+    with pytest.raises(ValueError, match="workspace `drill`"):
+        ds.DexterityMap.build(failed, workspace="drill")
     with pytest.raises(ValueError):
         ds.DexterityMap.build(failed, progress="yes")
 

@@ -1,5 +1,5 @@
 """Task modes of a map: position (D in {0, 1}), axis (tool z along a direction,
-roll free) and the keyword conflicts, with the CLI's messages."""
+roll free) named by the attitude set, with the CLI's messages."""
 
 import math
 
@@ -22,7 +22,7 @@ def ur5_roll_locked() -> ds.Robot:
 
 
 def test_position_task_dexterity_is_zero_or_one(ur5_locked):
-    m = ds.DexterityMap.build(ur5_locked, voxel=0.4, samples=3000, seed=2, task="position")
+    m = ds.DexterityMap.build(ur5_locked, voxel=0.4, samples=3000, seed=2, attitudes="position")
     assert m.task == "position" and m.header["task"] == "position"
     assert m.attitude_count == 1
     assert set(np.unique(m.dexterity)) <= {0.0, 1.0}
@@ -33,7 +33,7 @@ def test_position_task_dexterity_is_zero_or_one(ur5_locked):
 
 
 def test_axis_task_reaches_directions_on_a_five_joint_arm(ur5_roll_locked):
-    m = ds.DexterityMap.build(ur5_roll_locked, voxel=0.4, samples=3000, seed=2, task="axis", directions=20)
+    m = ds.DexterityMap.build(ur5_roll_locked, voxel=0.4, samples=3000, seed=2, attitudes="directions:20")
     assert m.task == "axis" and m.header["attitudes"] == "directions:20"
     assert m.attitude_count == 20
     d = m.directions
@@ -47,11 +47,11 @@ def test_axis_task_reaches_directions_on_a_five_joint_arm(ur5_roll_locked):
     np.testing.assert_allclose(m.dexterity, m.reached.mean(axis=1))
 
 
-def test_axis_task_default_is_100_directions_as_on_the_cli(ur5_roll_locked, tmp_path):
-    m = ds.DexterityMap.build(ur5_roll_locked, voxel=1.0, samples=500, seed=4, task="axis")
+def test_axis_task_of_100_directions_as_on_the_cli(ur5_roll_locked, tmp_path):
+    m = ds.DexterityMap.build(ur5_roll_locked, voxel=1.0, samples=500, seed=4, attitudes="directions:100")
     assert m.attitude_count == 100
     path = tmp_path / "cli.dexmap"
-    r = run_cli("map", "--robot", "ur5", "--lock", "6=0", "--task", "axis", "--voxel", "1", "--samples", "500",
+    r = run_cli("map", "--robot", "ur5", "--lock", "6=0", "--attitudes", "directions:100", "--voxel", "1", "--samples", "500",
                 "--seed", "4", "--quiet", "--out", str(path))
     assert r.returncode == 0, r.stderr
     cli = ds.DexterityMap.load(path)
@@ -62,38 +62,43 @@ def test_axis_task_default_is_100_directions_as_on_the_cli(ur5_roll_locked, tmp_
 @pytest.mark.parametrize(
     "kwargs, message",
     [
-        (dict(task="axis", attitudes="euler:72"), "attitudes euler:72: task axis takes directions=N"),
-        (dict(task="pose", directions=50), "directions 50: only task axis has directions"),
-        (dict(task="position", directions=5), "directions 5: only task axis has directions"),
-        (dict(task="position", attitudes="uniform:5"), "task position tests no attitudes"),
-        (dict(task="axis", directions=0), "directions 0"),
-        (dict(attitudes="directions:10"), "not an attitude set of the pose task"),
+        (dict(attitudes="directions:0"), "attitudes directions:0"),
+        (dict(attitudes="uniform:0"), "attitudes uniform:0"),
+        (dict(attitudes="euler:7"), "attitudes euler:7: attitude step 7° does not divide 360°"),
+        (dict(attitudes="drill:5"), "attitudes drill:5: .*unknown kind `drill`"),
     ],
 )
-def test_conflicting_task_keywords_raise_value_error(ur5_locked, kwargs, message):
+def test_bad_attitude_sets_raise_value_error_naming_the_keyword(ur5_locked, kwargs, message):
+    # One keyword names the set and with it the task (the CLI's --attitudes).
     with pytest.raises(ValueError, match=message):
         ds.DexterityMap.build(ur5_locked, voxel=1.0, samples=100, **kwargs)
+
+
+def test_the_task_and_directions_keywords_are_gone(ur5_locked):
+    for gone in (dict(task="axis"), dict(directions=10)):
+        with pytest.raises(TypeError):
+            ds.DexterityMap.build(ur5_locked, voxel=1.0, samples=100, **gone)
 
 
 def test_a_task_the_free_joints_cannot_meet_warns_as_the_cli_does(ur5_locked, ur5_roll_locked):
     small = dict(voxel=0.6, samples=500, seed=2)
     # Five free joints, six constraints.
-    with pytest.warns(UserWarning, match=r'5 free joints .* but task="pose" has 6 constraints, .*; task="axis" \(5 constraints\) fits'):
+    with pytest.warns(UserWarning, match=r'5 free joints .* but attitudes="euler:DEG\|uniform:N" has 6 constraints, .*; attitudes="directions:N" \(5 constraints\) fits'):
         ds.DexterityMap.build(ur5_locked, attitudes="uniform:2", **small)
     # Joint 6 only rolls the tool: under the axis task four joints count.
     healthy_but_one = ds.Robot.load("ur5").lock({1: 0.0})
     with pytest.warns(UserWarning, match="joint `wrist_3` turns about the tool z axis"):
-        ds.DexterityMap.build(healthy_but_one, task="axis", directions=4, **small)
+        ds.DexterityMap.build(healthy_but_one, attitudes="directions:4", **small)
     # A task that fits: no warning.
     import warnings
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        ds.DexterityMap.build(ur5_roll_locked, task="axis", directions=4, **small)
+        ds.DexterityMap.build(ur5_roll_locked, attitudes="directions:4", **small)
 
 
 def test_follow_on_an_axis_map_tracks_the_tool_z_axis(ur5_roll_locked):
-    m = ds.DexterityMap.build(ur5_roll_locked, voxel=0.2, samples=20_000, seed=1, task="axis", directions=20)
+    m = ds.DexterityMap.build(ur5_roll_locked, voxel=0.2, samples=20_000, seed=1, attitudes="directions:20")
     p = ds.plan(m, (0.4, 0.2, 0.2), (-0.2, 0.4, 0.4))
     assert p is not None
     t = ds.follow(ur5_roll_locked, m, p)

@@ -543,3 +543,34 @@ fn an_unusable_output_fails_before_the_build() {
         &["input of this command"],
     );
 }
+
+/// Every flag that names a library enum takes the spellings of the README and
+/// docs/conventions.md (written out here by hand), lists them in `--help`, and
+/// refuses anything else with one line naming the flag, the value and the list.
+#[test]
+fn named_flags_take_the_documented_spellings() {
+    let cases: [(&[&str], &str, &[&str]); 7] = [
+        (&["ik"], "--mask", &["full", "position", "axis"]),
+        (&["ik"], "--ik", &["auto", "analytic", "numeric"]),
+        (&["map"], "--workspace", &["sampled", "filled"]),
+        (&["map"], "--ik", &["auto", "analytic", "numeric"]),
+        (&["plan"], "--cost", &["plain", "paper-a", "paper-b"]),
+        (&["plan"], "--q-in", &["cost", "priority"]),
+        (&["plan"], "--search", &["astar", "greedy"]),
+    ];
+    for (command, flag, names) in cases {
+        let help = stdout_of(&dexspace(&[command, &["--help"]].concat()));
+        let listed = format!("[possible values: {}]", names.join(", "));
+        assert!(help.contains(&listed), "{command:?} {flag}: {listed} not in\n{help}");
+        let out = dexspace(&[command, &[flag, "nonsense"]].concat());
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{flag}: {stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{stderr}");
+        assert!(stderr.contains(flag) && stderr.contains("nonsense") && stderr.contains(&listed[1..listed.len() - 1]), "{stderr}");
+    }
+    // `follow --ik` and `bench ik --ik` parse the same names.
+    for command in [&["follow"][..], &["bench", "ik"][..]] {
+        let help = stdout_of(&dexspace(&[command, &["--help"]].concat()));
+        assert!(help.contains("[possible values: auto, analytic, numeric]"), "{command:?}");
+    }
+}

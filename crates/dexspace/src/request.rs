@@ -117,11 +117,6 @@ impl RequestError {
     }
 }
 
-/// `text` as the enum `T`, an error of `field` otherwise (Python's keyword arguments).
-pub fn name<T: Named>(field: &'static str, text: &str) -> Result<T, RequestError> {
-    text.parse::<T>().map_err(|e| RequestError::new(field, text, e.to_string()))
-}
-
 /// A cube side `l` (m): finite and `> 0`.
 pub fn voxel(value: f64) -> Result<VoxelSize, RequestError> {
     VoxelSize::new(value).map_err(|_| RequestError::new("voxel", value, "must be a finite length > 0 (m)"))

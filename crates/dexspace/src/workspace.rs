@@ -268,3 +268,27 @@ pub fn max_reach(model: &Model) -> Real {
     }
     r + model.base().translation.vector.norm()
 }
+
+#[cfg(test)]
+mod reach_tests {
+    use super::max_reach;
+    use crate::model::file::parse_toml;
+
+    /// A planar 2R arm with links 3 m and 2 m reaches exactly 5 m when stretched: the
+    /// bound is tight there. A second joint made prismatic (0.8 m origin, travel to
+    /// 1.2 m) adds its largest travel.
+    #[test]
+    fn the_reach_bound_is_the_sum_of_the_links() {
+        let arm = |kind: &str, limits: &str| {
+            let text = format!(
+                "name = \"two\"\nconvention = \"modified-dh\"\n\n[[joints]]\na = 0.0\nalpha = 0.0\nd = 0.0\ntheta = 0.0\n\
+                 limits = [-180, 180]\n\n[[joints]]\na = 3.0\nalpha = 0.0\nd = 0.0\ntheta = 0.0\n{kind}limits = {limits}\n\n\
+                 [tool]\nxyz = [2, 0, 0]\n"
+            );
+            parse_toml(&text, "reach test").unwrap()
+        };
+        assert!((max_reach(&arm("", "[-180, 180]")) - 5.0).abs() < 1e-12);
+        let prismatic = arm("type = \"prismatic\"\n", "[-0.5, 1.2]");
+        assert!((max_reach(&prismatic) - 6.2).abs() < 1e-12, "{}", max_reach(&prismatic));
+    }
+}

@@ -376,10 +376,7 @@ fn print_map(model: &Model, map: &DexterityMap, seconds: f64) {
     let counts = map.workspace_counts();
     outln!(
         "workspace {}: {} sampled cubes + {} added by the fill, {} interior holes",
-        match map.header().workspace {
-            WorkspaceMode::Sampled => "sampled",
-            WorkspaceMode::Filled => "filled",
-        },
+        map.header().workspace,
         counts.sampled,
         counts.added,
         map.interior_holes()
