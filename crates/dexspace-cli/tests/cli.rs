@@ -566,11 +566,17 @@ fn named_flags_take_the_documented_spellings() {
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{flag}: {stderr}");
         assert_eq!(stderr.lines().count(), 1, "{stderr}");
-        assert!(stderr.contains(flag) && stderr.contains("nonsense") && stderr.contains(&listed[1..listed.len() - 1]), "{stderr}");
+        assert!(
+            stderr.contains(flag) && stderr.contains("nonsense") && stderr.contains(&listed[1..listed.len() - 1]),
+            "{stderr}"
+        );
     }
     // `follow --ik` and `bench ik --ik` parse the same names.
     for command in [&["follow"][..], &["bench", "ik"][..]] {
         let help = stdout_of(&dexspace(&[command, &["--help"]].concat()));
-        assert!(help.contains("[possible values: auto, analytic, numeric]"), "{command:?}");
+        assert!(
+            help.contains("[possible values: auto, analytic, numeric]"),
+            "{command:?}"
+        );
     }
 }

@@ -499,11 +499,34 @@ fn attitudes_name_the_set_and_the_task() {
     let euler = json_of(&[&args[..], &["--quiet", "--json", "--out", s(&out)]].concat());
     assert_eq!(std::fs::read(&stepped).unwrap(), std::fs::read(&out).unwrap());
     // (360/120)^3 = 27 attitudes of the pose task.
-    assert_eq!((euler["attitudes"].as_u64(), euler["task"].as_str()), (Some(27), Some("pose")));
-    for (set, count, task) in [("uniform:5", 5, "pose"), ("directions:7", 7, "axis"), ("position", 1, "position")] {
+    assert_eq!(
+        (euler["attitudes"].as_u64(), euler["task"].as_str()),
+        (Some(27), Some("pose"))
+    );
+    for (set, count, task) in [
+        ("uniform:5", 5, "pose"),
+        ("directions:7", 7, "axis"),
+        ("position", 1, "position"),
+    ] {
         let out = dir.path().join("set.dexmap");
-        let args = ["map", "--voxel", "2", "--samples", "2000", "--attitudes", set, "--quiet", "--json", "--out", s(&out)];
+        let args = [
+            "map",
+            "--voxel",
+            "2",
+            "--samples",
+            "2000",
+            "--attitudes",
+            set,
+            "--quiet",
+            "--json",
+            "--out",
+            s(&out),
+        ];
         let json = json_of(&args);
-        assert_eq!((json["attitudes"].as_u64(), json["task"].as_str()), (Some(count), Some(task)), "{set}");
+        assert_eq!(
+            (json["attitudes"].as_u64(), json["task"].as_str()),
+            (Some(count), Some(task)),
+            "{set}"
+        );
     }
 }

@@ -83,7 +83,11 @@ fn too_few_free_joints_for_the_task_is_said_before_building() {
     let small = "--robot ur5 --voxel 0.5 --samples 2000 --attitudes uniform:2";
     let (o, json) = map_json(&format!("{small} --lock 3=45"), &out);
     let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(stderr.contains("warning:") && stderr.contains("5 free joints") && stderr.contains("--attitudes euler:DEG|uniform:N has 6"));
+    assert!(
+        stderr.contains("warning:")
+            && stderr.contains("5 free joints")
+            && stderr.contains("--attitudes euler:DEG|uniform:N has 6")
+    );
     let w = json["warnings"][0].as_str().unwrap();
     assert!(w.contains("--attitudes directions:N (5 constraints) fits"), "{w}");
     assert_eq!(json["task"], "pose");
@@ -127,7 +131,10 @@ fn bad_attitude_sets_are_one_line_naming_the_flag_and_value() {
     assert_eq!(o.status.code(), Some(2));
     // The removed flags are refused.
     for gone in ["--task", "--directions"] {
-        let o = dexspace(&common::args_of("map --voxel 2 --samples 100 --out /nonexistent/x.dexmap", &[gone, "5"]));
+        let o = dexspace(&common::args_of(
+            "map --voxel 2 --samples 100 --out /nonexistent/x.dexmap",
+            &[gone, "5"],
+        ));
         assert_eq!(o.status.code(), Some(2), "{gone}");
     }
 }

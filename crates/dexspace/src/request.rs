@@ -179,7 +179,11 @@ pub fn positive(field: &'static str, value: f64, unit: &str) -> Result<f64, Requ
     if value > 0.0 && value.is_finite() {
         Ok(value)
     } else {
-        Err(RequestError::new(field, value, format!("must be a finite value > 0 ({unit})")))
+        Err(RequestError::new(
+            field,
+            value,
+            format!("must be a finite value > 0 ({unit})"),
+        ))
     }
 }
 
@@ -243,11 +247,25 @@ mod tests {
         assert_eq!(samples(3).unwrap().get(), 3);
         let e = RequestError::new("ik", "analytic", "no decomposition").or_use(&["auto", "numeric"]);
         assert_eq!(e.to_string(), "ik analytic: no decomposition; use auto or numeric");
-        assert_eq!(e.cli_line(), "--ik analytic: no decomposition; use --ik auto or --ik numeric");
-        assert_eq!(e.python_line(), r#"ik="analytic": no decomposition; use ik="auto" or "numeric""#);
-        assert_eq!(voxel(-1.0).unwrap_err().cli_line(), "--voxel -1: must be a finite length > 0 (m)");
+        assert_eq!(
+            e.cli_line(),
+            "--ik analytic: no decomposition; use --ik auto or --ik numeric"
+        );
+        assert_eq!(
+            e.python_line(),
+            r#"ik="analytic": no decomposition; use ik="auto" or "numeric""#
+        );
+        assert_eq!(
+            voxel(-1.0).unwrap_err().cli_line(),
+            "--voxel -1: must be a finite length > 0 (m)"
+        );
         assert_eq!(voxel_text("x").unwrap_err().field, "voxel");
-        assert!(attitudes("euler:7").unwrap_err().to_string().starts_with("attitudes euler:7: "));
+        assert!(
+            attitudes("euler:7")
+                .unwrap_err()
+                .to_string()
+                .starts_with("attitudes euler:7: ")
+        );
         assert_eq!(attitudes("directions:9").unwrap().len(), 9);
         assert_eq!(numbers::<2>("1, 2"), Ok([1.0, 2.0]));
         assert_eq!(numbers::<2>("1,nan"), Err("`nan` is not finite".to_string()));

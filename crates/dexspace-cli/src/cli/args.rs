@@ -1,12 +1,12 @@
 //! Turning raw command-line text into validated library values, in one place.
 
 use anyhow::{Context, Result, anyhow, bail};
-use dexspace::fault::{self, LockedJoint};
 use dexspace::attitude::AttitudeSet;
+use dexspace::fault::{self, LockedJoint};
 use dexspace::grid::VoxelSize;
+use dexspace::model::{JointKind, Model};
 use dexspace::request;
 use std::num::NonZeroUsize;
-use dexspace::model::{JointKind, Model};
 use std::path::PathBuf;
 
 /// Robot selection shared by every command that loads a robot.
@@ -199,11 +199,15 @@ pub(crate) fn parse_numbers<const N: usize>(text: &str, what: &str) -> Result<[f
 
 /// clap's value parser of a finite value `> 0` of the flag `field` (its library
 /// name, e.g. `max_joint_speed`), in `unit`.
-pub(crate) fn positive(field: &'static str, unit: &'static str) -> impl Fn(&str) -> std::result::Result<f64, String> + Clone {
+pub(crate) fn positive(
+    field: &'static str,
+    unit: &'static str,
+) -> impl Fn(&str) -> std::result::Result<f64, String> + Clone {
     move |text| {
-        let value: f64 = text.trim().parse().map_err(|_| {
-            request::RequestError::new(field, text.trim(), format!("not a number ({unit})")).cli_line()
-        })?;
+        let value: f64 = text
+            .trim()
+            .parse()
+            .map_err(|_| request::RequestError::new(field, text.trim(), format!("not a number ({unit})")).cli_line())?;
         request::positive(field, value, unit).map_err(|e| e.cli_line())
     }
 }
@@ -220,5 +224,8 @@ pub(crate) fn output_path(path: &std::path::Path, what: &str) -> Result<PathBuf>
 /// library's `FromStr`, its spellings listed in `--help` and in clap's error.
 pub(crate) fn named<T: dexspace::request::Named + Send + Sync>() -> impl clap::builder::TypedValueParser<Value = T> {
     use clap::builder::TypedValueParser;
-    clap::builder::PossibleValuesParser::new(T::NAMES).map(|text| text.parse::<T>().unwrap_or_else(|e| unreachable!("a listed spelling: {e}")))
+    clap::builder::PossibleValuesParser::new(T::NAMES).map(|text| {
+        text.parse::<T>()
+            .unwrap_or_else(|e| unreachable!("a listed spelling: {e}"))
+    })
 }

@@ -5,11 +5,11 @@ use super::plan::PlannerArgs;
 use anyhow::{Context, Result, bail};
 use dexspace::dexterity::DexterityMap;
 use dexspace::ik::IkMethod;
-use dexspace::planner::Snapping;
 use dexspace::io::policy::{self, OutputKind};
 use dexspace::io::{export, mapfile, plan_csv};
 use dexspace::math::{Rotation3, euler_zyx_from_rotation};
 use dexspace::model::{JointKind, Model};
+use dexspace::planner::Snapping;
 use dexspace::trajectory::{
     self, AttitudeChoice, FailureReason, FollowOutcome, FollowRequest, FollowResult, JointRateLimits, Timing,
 };
@@ -157,7 +157,13 @@ impl FollowCmd {
             (None, Some(start), Some(goal)) => {
                 let start = parse_numbers::<3>(start, "--start")?;
                 let goal = parse_numbers::<3>(goal, "--goal")?;
-                match super::plan::plan_between(&map, start, goal, &self.planner.request(), Snapping::Refuse { hint: "" })? {
+                match super::plan::plan_between(
+                    &map,
+                    start,
+                    goal,
+                    &self.planner.request(),
+                    Snapping::Refuse { hint: "" },
+                )? {
                     Ok(planned) => planned.plan.points,
                     Err(no) => {
                         let message = no.message;

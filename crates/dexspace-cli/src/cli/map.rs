@@ -1,6 +1,8 @@
 //! `workspace`, `map`, `export` and `plot`.
 
-use super::args::{RobotArgs, named, output_path, parse_attitudes, parse_samples, parse_step, parse_voxel, request_error};
+use super::args::{
+    RobotArgs, named, output_path, parse_attitudes, parse_samples, parse_step, parse_voxel, request_error,
+};
 use super::progress::Bar;
 use anyhow::{Result, bail};
 use dexspace::attitude::{AttitudeSet, Task};

@@ -8,8 +8,8 @@ use dexspace::io::{mapfile, plan_csv};
 use dexspace::math::{Vector3, euler_zyx};
 use dexspace::planner::{
     self, AttitudeConstrained, CostKind, CostModel, DEFAULT_LAMBDA, DexteritySpace, NoPlan, Plan, PlanError,
-    PlanRequest, PlanRequestError, Planned, QIn, SearchKind, SearchOptions, SearchResult, Snapped, Snapping,
-    Threshold, point_text,
+    PlanRequest, PlanRequestError, Planned, QIn, SearchKind, SearchOptions, SearchResult, Snapped, Snapping, Threshold,
+    point_text,
 };
 use serde_json::json;
 use std::path::PathBuf;

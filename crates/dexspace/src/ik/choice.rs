@@ -21,6 +21,8 @@ pub enum SolverUse {
 }
 
 /// The solver a method resolved to.
+// Made once per command or build and taken apart at once: boxing would buy nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 pub enum Chosen<'m> {
     /// Levenberg–Marquardt ([`super::IkSolver`], built by the caller with its options).
@@ -80,7 +82,11 @@ pub enum SolverUnavailable {
 }
 
 fn tracking_note(tracking: &bool) -> &'static str {
-    if *tracking { " when tracking a path (the axis and position tasks are tracked by LM)" } else { "" }
+    if *tracking {
+        " when tracking a path (the axis and position tasks are tracked by LM)"
+    } else {
+        ""
+    }
 }
 
 /// The solver `method` resolves to for the task `options.mask` on `model`, at the

@@ -154,7 +154,10 @@ mod tests {
             k: Some(Threshold::Fixed(1.5)),
             ..request
         };
-        assert!(matches!(bad.fixed_options(0.25), Err(PlanRequestError::Cost(CostError::Threshold { .. }))));
+        assert!(matches!(
+            bad.fixed_options(0.25),
+            Err(PlanRequestError::Cost(CostError::Threshold { .. }))
+        ));
         assert_eq!(request.plain().fixed_options(0.25).unwrap(), SearchOptions::plain());
     }
 }

@@ -28,10 +28,16 @@ impl std::str::FromStr for AttitudeChoice {
         }
         let fail = |message: String| RequestError::new("attitude", text.trim(), message);
         if request::split_list(text).len() != 3 {
-            return Err(fail("expected `best` or three angles alpha,beta,gamma in degrees".into()));
+            return Err(fail(
+                "expected `best` or three angles alpha,beta,gamma in degrees".into(),
+            ));
         }
         let [a, b, g] = request::numbers::<3>(text).map_err(fail)?;
-        Ok(AttitudeChoice::Fixed(euler_zyx(a.to_radians(), b.to_radians(), g.to_radians())))
+        Ok(AttitudeChoice::Fixed(euler_zyx(
+            a.to_radians(),
+            b.to_radians(),
+            g.to_radians(),
+        )))
     }
 }
 
