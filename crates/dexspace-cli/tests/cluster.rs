@@ -12,7 +12,7 @@ use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
 /// The small map every recipe builds (seconds on one core).
-const MAP_ARGS: &str = "--robot paper-7r --lock 6=149 --voxel 2 --samples 20000 --step 120";
+const MAP_ARGS: &str = "--robot paper-7r --lock 6=149 --voxel 2 --samples 20000 --attitudes euler:120";
 /// Array size and throttle of the Slurm run.
 const SHARDS: usize = 4;
 const PARALLEL: usize = 2;
