@@ -72,7 +72,9 @@ pub(crate) enum Chosen<'m> {
 /// is malformed input.
 pub(crate) fn choose<'m>(model: &'m Model, method: IkMethod, options: &IkOptions) -> Result<Chosen<'m>> {
     Ok(
-        match ik::choose(model, method, options, SolverUse::Queries).map_err(|e| anyhow!(unavailable(&e)))? {
+        match ik::choose(model, method, options, SolverUse::Queries)
+            .map_err(|e| anyhow!(unavailable(&e, options.mask)))?
+        {
             ik::Chosen::Numeric => Chosen::Numeric(IkSolver::with_options(model, options)?),
             ik::Chosen::Analytic(a) => Chosen::Analytic(a),
             ik::Chosen::Axis(chain) => Chosen::Axis(chain),
@@ -80,9 +82,10 @@ pub(crate) fn choose<'m>(model: &'m Model, method: IkMethod, options: &IkOptions
     )
 }
 
-/// The one line `ik`, `map`, `bench` and `follow` print when `--ik analytic` cannot answer.
-pub(crate) fn unavailable(why: &SolverUnavailable) -> String {
-    format!("--ik analytic: {why}; use --ik numeric or --ik auto")
+/// The one line `ik` and `bench ik` print when `--ik analytic` cannot answer the
+/// task of `--mask`.
+fn unavailable(why: &SolverUnavailable, mask: TaskMask) -> String {
+    format!("--ik analytic --mask {mask}: {why}; use --ik numeric or --ik auto")
 }
 
 #[derive(Debug, clap::Args)]
