@@ -131,11 +131,12 @@ impl Task {
         }
     }
 
-    /// The name used on the command line and in headers.
-    pub fn name(self) -> &'static str {
+    /// The attitude sets of the task, as `--attitudes` (and Python's `attitudes=`)
+    /// spell them: `euler:DEG|uniform:N`, `directions:N` or `position`.
+    pub fn attitudes_hint(self) -> &'static str {
         match self {
-            Task::Pose => "pose",
-            Task::Axis => "axis",
+            Task::Pose => "euler:DEG|uniform:N",
+            Task::Axis => "directions:N",
             Task::Position => "position",
         }
     }
@@ -148,6 +149,12 @@ impl Task {
             .find(|t| t.dimensions() <= free_joints)
     }
 }
+
+crate::names::named_enum!(Task, "task", {
+    Task::Pose => "pose",
+    Task::Axis => "axis",
+    Task::Position => "position",
+});
 
 /// Direction `i` of `n` of the spherical Fibonacci set (unit vector, world frame):
 /// `z = 1 - (2i + 1)/n`, `φ = 2π·i/Φ²` with `Φ` the golden ratio (so `φ` advances
@@ -221,7 +228,7 @@ impl std::str::FromStr for AttitudeKind {
                 Ok(AttitudeKind::Directions { count })
             }
             other => Err(parse_error(format!(
-                "unknown kind `{other}` (expected `euler:<step deg>`, `<step deg>` or `uniform:<count>`)"
+                "unknown kind `{other}` (expected `euler:<step deg>`, `<step deg>`, `uniform:<count>`, `directions:<count>` or `position`)"
             ))),
         }
     }

@@ -23,10 +23,12 @@ use std::path::Path;
 /// The library's top-level modules by layer, low to high. A module may import its
 /// own layer and those below; the CLI crate stands above them all.
 const LAYERS: &[(&str, &[&str])] = &[
-    // `layers`: this check, std only; `text`: printable text, std only.
-    ("math", &["math", "text", "layers"]),
+    // `layers`: this check, std only; `text`: printable text and `names`: the
+    // spellings of user-typed enums, std only.
+    ("math", &["math", "text", "names", "layers"]),
     ("geometry", &["grid", "attitude"]),
-    ("io", &["io", "shard"]),
+    // `request`: the checked parsers every interface shares (voxel, attitudes, ...).
+    ("io", &["io", "shard", "request"]),
     ("model", &["model", "fault"]),
     ("kinematics", &["kinematics"]),
     ("ik", &["ik"]),
@@ -246,7 +248,7 @@ fn the_library_keeps_its_layers() {
 
 /// CLI cycles another change removes (`cli/plan_between.rs` goes into `cli/plan.rs`).
 /// The check fails once one is gone, so its entry goes with it.
-const CLI_CYCLES_BEING_REMOVED: &[&str] = &["cli/plan.rs, cli/plan_between.rs"];
+const CLI_CYCLES_BEING_REMOVED: &[&str] = &[];
 
 #[test]
 fn the_cli_files_import_each_other_without_cycles() {

@@ -47,9 +47,11 @@ pub mod kinematics;
 mod layers;
 pub mod math;
 pub mod model;
+pub mod names;
 pub mod planner;
 #[cfg(feature = "figures")]
 pub mod report;
+pub mod request;
 pub mod shard;
 pub mod survey;
 pub mod text;

@@ -1,31 +1,19 @@
 //! `ik` and `bench ik`.
 
-use super::args::{RobotArgs, parse_numbers};
+use super::args::{RobotArgs, named, parse_numbers};
 use super::kin::axis_decomposition;
 use super::kin::{pose_json, print_pose};
 use crate::cli::out;
-use anyhow::{Result, bail};
-use clap::ValueEnum;
+use anyhow::{Result, anyhow, bail};
 use dexspace::ik::analytic::axis::AxisChain;
 use dexspace::ik::analytic::{AnalyticIk, SolutionSet};
-use dexspace::ik::{IkMethod, IkOptions, IkSolver, TaskMask};
+use dexspace::ik::{self, IkMethod, IkOptions, IkSolver, SolverUnavailable, SolverUse, TaskMask};
 use dexspace::kinematics::tool_pose;
 use dexspace::math::{Pose, Translation3, Vector3, axis_angle, euler_zyx};
 use dexspace::model::{JointKind, JointValue, Model, SourceJoint};
 use serde::Serialize;
 use std::process::ExitCode;
 use std::time::Instant;
-
-#[derive(Debug, Clone, Copy, ValueEnum)]
-pub(crate) enum MaskArg {
-    /// Position and orientation.
-    Full,
-    /// Position only.
-    Position,
-    /// Position and the tool z axis, the roll about it free (5 constraints:
-    /// drilling, welding, spraying).
-    Axis,
-}
 
 /// Solver settings on the command line.
 #[derive(Debug, Clone, clap::Args)]
@@ -42,9 +30,11 @@ pub(crate) struct IkArgs {
     /// Random starts (searches) per query; 0 still makes one search.
     #[arg(long, default_value_t = IkOptions::default().random_restarts)]
     pub(crate) restarts: usize,
-    /// Which pose components to solve for.
-    #[arg(long, value_enum, default_value = "full")]
-    pub(crate) mask: MaskArg,
+    /// Which pose components to solve for: `full` (position and orientation),
+    /// `position` (position only) or `axis` (position and the tool z axis, the roll
+    /// about it free, 5 constraints: drilling, welding, spraying).
+    #[arg(long, value_parser = named::<TaskMask>(), default_value_t = TaskMask::Full)]
+    pub(crate) mask: TaskMask,
 }
 
 impl IkArgs {
@@ -54,11 +44,7 @@ impl IkArgs {
             orientation_tolerance: self.tol_orientation,
             max_iterations: self.max_iterations,
             random_restarts: self.restarts,
-            mask: match self.mask {
-                MaskArg::Full => TaskMask::Full,
-                MaskArg::Position => TaskMask::Position,
-                MaskArg::Axis => TaskMask::Axis,
-            },
+            mask: self.mask,
             ..IkOptions::default()
         };
         o.validate()?;
@@ -75,29 +61,7 @@ pub(crate) fn parse_pose(text: &str) -> Result<Pose> {
     ))
 }
 
-/// `--ik`: which solver answers.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub(crate) enum IkMethodArg {
-    /// Levenberg–Marquardt from random restarts (any chain).
-    Numeric,
-    /// Subproblem decomposition (6R chains that decompose); exit 2 otherwise.
-    Analytic,
-    /// Analytic where the chain decomposes (closed form or 1-D search), numeric
-    /// elsewhere.
-    Auto,
-}
-
-impl From<IkMethodArg> for IkMethod {
-    fn from(m: IkMethodArg) -> IkMethod {
-        match m {
-            IkMethodArg::Numeric => IkMethod::Numeric,
-            IkMethodArg::Analytic => IkMethod::Analytic,
-            IkMethodArg::Auto => IkMethod::Auto,
-        }
-    }
-}
-
-/// The solver picked for a model.
+/// The solver picked for a model, built.
 pub(crate) enum Chosen<'m> {
     Numeric(IkSolver<'m>),
     Analytic(AnalyticIk<'m>),
@@ -105,57 +69,24 @@ pub(crate) enum Chosen<'m> {
     Axis(AxisChain),
 }
 
-/// Picks the solver for `--ik`; `analytic` on a chain that does not decompose (or
-/// with a position-only task) is malformed input.
+/// The solver for `--ik` ([`dexspace::ik::choose`]); `analytic` where it cannot answer
+/// is malformed input.
 pub(crate) fn choose<'m>(model: &'m Model, method: IkMethod, options: &IkOptions) -> Result<Chosen<'m>> {
-    if options.mask == TaskMask::Axis {
-        return Ok(match (method, AxisChain::new(model)) {
-            (IkMethod::Analytic | IkMethod::Auto, Some(chain)) => Chosen::Axis(chain),
-            (IkMethod::Numeric | IkMethod::Auto, _) => Chosen::Numeric(IkSolver::with_options(model, options)?),
-            (IkMethod::Analytic, None) => bail!("{}", axis_analytic_unavailable(model, "--mask axis")),
-        });
-    }
-    let analytic = (options.mask == TaskMask::Full)
-        .then(|| AnalyticIk::with_tolerances(model, options.position_tolerance, options.orientation_tolerance))
-        .flatten();
-    Ok(match (method, analytic) {
-        (IkMethod::Auto, Some(a)) if a.chosen_by_auto() => Chosen::Analytic(a),
-        (IkMethod::Numeric | IkMethod::Auto, _) => Chosen::Numeric(IkSolver::with_options(model, options)?),
-        (IkMethod::Analytic, Some(a)) => Chosen::Analytic(a),
-        (IkMethod::Analytic, None) => {
-            let why = analytic_unavailable(model, (options.mask != TaskMask::Full).then_some("--mask full or axis"));
-            bail!("{why}")
-        }
-    })
-}
-
-/// Why `--ik analytic` cannot answer for `model`, as the one line `ik`, `map` and
-/// `bench map` print; `not_pose` names the flag that asks for the full pose when
-/// the task is not it.
-pub(crate) fn analytic_unavailable(model: &Model, not_pose: Option<&str>) -> String {
-    let why = if let Some(flag) = not_pose {
-        format!("the analytic solver solves full poses only ({flag})")
-    } else {
-        format!(
-            "robot `{}` ({} free joints: {}) has no analytic decomposition: it needs 6 revolute joints with a spherical wrist, three parallel axes, or two intersecting pairs (axes 2∩3 and 5∩6, read either way)",
-            model.name(),
-            model.dof(),
-            dexspace::ik::analytic::describe_model_axes(model).unwrap_or_else(|| "not a 6R chain".into())
-        )
-    };
-    format!("--ik analytic: {why}; use --ik numeric or --ik auto")
-}
-
-/// The one-line reason `--ik analytic` cannot decide an axis map of `model`.
-/// `flag` names the option that asked for the axis task.
-pub(crate) fn axis_analytic_unavailable(model: &Model, flag: &str) -> String {
-    format!(
-        "--ik analytic: robot `{}` ({} free joints) has no analytic solver for {flag}: it needs 5 revolute joints \
-         whose chain, with a roll joint about the tool z axis appended, decomposes (e.g. a UR-type arm with joint 6 \
-         locked); use --ik numeric or --ik auto",
-        model.name(),
-        model.dof()
+    Ok(
+        match ik::choose(model, method, options, SolverUse::Queries)
+            .map_err(|e| anyhow!(unavailable(&e, options.mask)))?
+        {
+            ik::Chosen::Numeric => Chosen::Numeric(IkSolver::with_options(model, options)?),
+            ik::Chosen::Analytic(a) => Chosen::Analytic(a),
+            ik::Chosen::Axis(chain) => Chosen::Axis(chain),
+        },
     )
+}
+
+/// The one line `ik` and `bench ik` print when `--ik analytic` cannot answer the
+/// task of `--mask`.
+fn unavailable(why: &SolverUnavailable, mask: TaskMask) -> String {
+    format!("--ik analytic --mask {mask}: {why}; use --ik numeric or --ik auto")
 }
 
 #[derive(Debug, clap::Args)]
@@ -172,8 +103,8 @@ pub(crate) struct IkCmd {
     ik: IkArgs,
     /// Solver: numeric (LM), analytic (subproblem decomposition, every solution) or
     /// auto (analytic where the chain decomposes, numeric elsewhere).
-    #[arg(long = "ik", value_enum, default_value = "auto")]
-    method: IkMethodArg,
+    #[arg(long = "ik", value_parser = named::<IkMethod>(), default_value_t = IkMethod::Auto)]
+    method: IkMethod,
     /// Print every solution as a JSON array (numeric: the distinct solutions found
     /// by independent searches from each restart).
     #[arg(long)]
@@ -321,7 +252,7 @@ impl IkCmd {
         let model = self.robot.load()?;
         let target = parse_pose(&self.pose)?;
         let options = self.ik.options()?;
-        let answer = match choose(&model, self.method.into(), &options)? {
+        let answer = match choose(&model, self.method, &options)? {
             Chosen::Analytic(ik) => AnalyticAnswer::pose(&ik, &target),
             Chosen::Axis(chain) => AnalyticAnswer::axis(&model, &chain, &options, &target)?,
             Chosen::Numeric(solver) => return self.run_numeric(&model, solver, &target, options.mask),
@@ -485,17 +416,4 @@ fn print_joints(model: &Model, q: &[f64], position_error: f64, orientation_error
     outln!("{:<18} {orientation_error:.3e} rad", orientation_label(mask));
     outln!("reached pose:");
     print_pose(&tool_pose(model, q));
-}
-
-/// An upper bound on the distance from the base origin to the tool (m): the sum
-/// of joint-origin and tool translations plus prismatic ranges.
-pub(crate) fn max_reach(model: &Model) -> f64 {
-    let mut r = model.tool().translation.vector.norm();
-    for j in model.joints() {
-        r += j.origin.translation.vector.norm();
-        if j.kind == JointKind::Prismatic {
-            r += j.limits.lower.abs().max(j.limits.upper.abs()) + j.offset.abs();
-        }
-    }
-    r + model.base().translation.vector.norm()
 }

@@ -1,11 +1,8 @@
 //! `plan` and `compare`.
 
-use super::args::{output_path, parse_numbers};
-pub(crate) use super::plan_between::plan_between;
-use super::plan_between::{NoPlan, Planned, point_text};
+use super::args::{named, output_path, parse_numbers};
 use crate::cli::out;
-use anyhow::{Context, Result, anyhow, bail};
-use clap::ValueEnum;
+use anyhow::{Result, anyhow, bail};
 use dexspace::attitude::Task;
 use dexspace::dexterity::DexterityMap;
 use dexspace::dexterity::mapfile;
@@ -13,63 +10,27 @@ use dexspace::formats::plan_csv;
 use dexspace::io::policy::{Outputs, Sink};
 use dexspace::math::{Vector3, euler_zyx};
 use dexspace::planner::{
-    self, AttitudeConstrained, CostModel, DEFAULT_K, DEFAULT_LAMBDA, DexteritySpace, Plan, QIn, SearchKind,
-    SearchOptions, SearchResult, Snapped,
+    self, AttitudeConstrained, CostKind, CostModel, DEFAULT_LAMBDA, DexteritySpace, NoPlan, Plan, PlanError,
+    PlanRequest, PlanRequestError, Planned, QIn, SearchKind, SearchOptions, SearchResult, Snapped, Snapping, Threshold,
+    point_text,
 };
 use serde_json::json;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub(crate) enum CostArg {
-    /// Plain A*: shortest path, dexterity ignored.
-    Plain,
-    /// Reading A of Eq. 7: cubes with D < k forbidden, λ/D otherwise (default).
-    PaperA,
-    /// Reading B of Eq. 7: λ if D ≥ k, λ/D otherwise.
-    PaperB,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub(crate) enum QInArg {
-    /// Q accumulated in the path cost (optimal A*).
-    Cost,
-    /// Q only in the priority (the paper's literal Eq. 6).
-    Priority,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub(crate) enum SearchArg {
-    /// A* search.
-    Astar,
-    /// The paper's STEP 1–3 greedy walk.
-    Greedy,
-}
-
-/// The dexterity threshold on the command line: a number in (0, 1) or `auto`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) enum KArg {
-    /// Derived from the map: [`planner::auto_k`].
-    Auto,
-    /// A fixed threshold.
-    Value(f64),
-}
-
-fn parse_k(text: &str) -> std::result::Result<KArg, String> {
-    if text == "auto" {
-        return Ok(KArg::Auto);
-    }
-    text.parse::<f64>()
-        .map(KArg::Value)
-        .map_err(|_| format!("`{text}` is neither `auto` nor a number"))
+/// clap's value parser for `--k`: a number or `auto`.
+fn parse_k(text: &str) -> std::result::Result<Threshold, String> {
+    text.parse::<Threshold>().map_err(|e| e.cli_line())
 }
 
 /// Planner settings on the command line.
 #[derive(Debug, Clone, clap::Args)]
 pub(crate) struct PlannerArgs {
-    /// Cost model.
-    #[arg(long, value_enum, default_value = "paper-a")]
-    pub(crate) cost: CostArg,
+    /// Cost model: `plain` (plain A*: shortest path, dexterity ignored), `paper-a`
+    /// (reading A of Eq. 7: cubes with D < k forbidden, λ/D otherwise) or `paper-b`
+    /// (reading B: λ if D ≥ k, λ/D otherwise).
+    #[arg(long, value_parser = named::<CostKind>(), default_value_t = CostKind::PaperA)]
+    pub(crate) cost: CostKind,
     /// Search coefficient λ of the dexterity (voxel lengths).
     #[arg(long, default_value_t = DEFAULT_LAMBDA)]
     pub(crate) lambda: f64,
@@ -79,64 +40,84 @@ pub(crate) struct PlannerArgs {
     /// does (the widest path's bottleneck), so a path is found whenever one exists
     /// through cubes with D > 0.
     #[arg(long, value_parser = parse_k, value_name = "K|auto")]
-    pub(crate) k: Option<KArg>,
-    /// Where Q enters the search.
-    #[arg(long, value_enum, default_value = "cost")]
-    pub(crate) q_in: QInArg,
-    /// Search algorithm.
-    #[arg(long, value_enum, default_value = "astar")]
-    pub(crate) search: SearchArg,
+    pub(crate) k: Option<Threshold>,
+    /// Where Q enters the search: `cost` (accumulated in the path cost, optimal A*)
+    /// or `priority` (only in the priority, the paper's literal Eq. 6).
+    #[arg(long, value_parser = named::<QIn>(), default_value_t = QIn::Cost)]
+    pub(crate) q_in: QIn,
+    /// Search algorithm: `astar` (A*) or `greedy` (the paper's STEP 1–3 walk).
+    #[arg(long, value_parser = named::<SearchKind>(), default_value_t = SearchKind::AStar)]
+    pub(crate) search: SearchKind,
 }
 
 impl PlannerArgs {
-    /// The options with threshold `k` (validated).
-    pub(crate) fn options_with_k(&self, k: f64) -> Result<SearchOptions> {
-        let cost = self.cost_model(self.cost).with_k(k);
-        cost.validate().context("--lambda/--k")?;
-        Ok(SearchOptions {
-            cost,
-            q_in: match self.q_in {
-                QInArg::Cost => QIn::Cost,
-                QInArg::Priority => QIn::Priority,
-            },
-            search: match self.search {
-                SearchArg::Astar => SearchKind::AStar,
-                SearchArg::Greedy => SearchKind::Greedy,
-            },
-            greedy_step_limit: None,
-        })
+    /// The library request of these arguments.
+    pub(crate) fn request(&self) -> PlanRequest {
+        PlanRequest {
+            cost: self.cost,
+            lambda: self.lambda,
+            k: self.k,
+            q_in: self.q_in,
+            search: self.search,
+        }
     }
 
     /// The options with a fixed k: `--k` or `default_k` when not given; `--k auto` is
     /// refused (for commands without a start and goal to derive it from).
     pub(crate) fn fixed_options(&self, default_k: f64) -> Result<SearchOptions> {
-        match self.k {
-            None => self.options_with_k(default_k),
-            Some(KArg::Value(k)) => self.options_with_k(k),
-            Some(KArg::Auto) => bail!("--k auto: this command needs a fixed threshold; give a number in (0, 1)"),
-        }
+        self.request().fixed_options(default_k).map_err(|e| match e {
+            PlanRequestError::Cost(e) => anyhow!("--lambda/--k: {e}"),
+            PlanRequestError::AutoNotAllowed => anyhow!("--{e}"),
+        })
     }
+}
 
-    /// Whether every planner option is at its default.
-    pub(crate) fn is_default(&self) -> bool {
-        self.cost == CostArg::PaperA
-            && self.lambda == DEFAULT_LAMBDA
-            && matches!(self.k, None | Some(KArg::Auto))
-            && self.q_in == QInArg::Cost
-            && self.search == SearchArg::Astar
-    }
+/// Plans between `start` and `goal` ([`planner::plan_between`], k `auto` unless
+/// `--k` fixes it); a "no" result that a smaller `--k` would fix suggests this
+/// command line with it.
+pub(crate) fn plan_between(
+    space: &dyn DexteritySpace,
+    start: [f64; 3],
+    goal: [f64; 3],
+    request: &PlanRequest,
+    snapping: Snapping,
+) -> Result<std::result::Result<Planned, NoPlan>> {
+    let outcome = planner::plan_between(space, start, goal, request, snapping).map_err(|e| match e {
+        PlanError::Cost(e) => anyhow::Error::new(e).context("--lambda/--k"),
+        e => anyhow::Error::new(e),
+    })?;
+    Ok(outcome.map_err(|no| no.suggest(command_with_k)))
+}
 
-    pub(crate) fn cost_model(&self, c: CostArg) -> CostModel {
-        let k = match self.k {
-            Some(KArg::Value(k)) => k,
-            None | Some(KArg::Auto) => DEFAULT_K,
-        };
-        match c {
-            CostArg::Plain => CostModel::Plain,
-            CostArg::PaperA => CostModel::PaperA { lambda: self.lambda, k },
-            CostArg::PaperB => CostModel::PaperB { lambda: self.lambda, k },
+/// The command line of this run with `--k` set to `k` (other arguments kept, shell-quoted).
+pub(crate) fn command_with_k(k: &str) -> String {
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let mut out = vec!["dexspace".to_string()];
+    let mut i = 0;
+    while i < args.len() {
+        if args[i] == "--k" {
+            i += 2;
+            continue;
         }
+        if args[i].starts_with("--k=") {
+            i += 1;
+            continue;
+        }
+        out.push(std::mem::take(&mut args[i]));
+        i += 1;
     }
+    out.push("--k".to_string());
+    out.push(k.to_string());
+    out.iter()
+        .map(|a| {
+            if !a.is_empty() && a.chars().all(|c| c.is_ascii_alphanumeric() || "-_.,/=:+@".contains(c)) {
+                a.clone()
+            } else {
+                format!("'{}'", a.replace('\'', r"'\''"))
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 /// Finds `alpha,beta,gamma` (deg) in the map's attitude set (within 1e-6 rad); on an
@@ -274,6 +255,17 @@ pub(crate) struct EndpointArgs {
 }
 
 impl EndpointArgs {
+    /// How `--snap` treats an unusable endpoint.
+    pub(crate) fn snapping(&self) -> Snapping {
+        if self.snap {
+            Snapping::Snap
+        } else {
+            Snapping::Refuse {
+                hint: "; rerun with --snap to move it there",
+            }
+        }
+    }
+
     /// Loads the map (protected from `outputs`) and parses the two points.
     pub(crate) fn load(&self, outputs: &Outputs) -> Result<(DexterityMap, [f64; 3], [f64; 3])> {
         outputs.protect(&self.map);
@@ -390,9 +382,8 @@ impl PlanCmd {
             space.as_dyn(),
             start,
             goal,
-            &self.planner,
-            KArg::Auto,
-            Some(self.endpoints.snap),
+            &self.planner.request(),
+            self.endpoints.snapping(),
         )? {
             Ok(p) => p,
             Err(no) => return report_no(&no, self.json, &constraint),
@@ -467,22 +458,17 @@ pub(crate) struct CompareCmd {
 impl CompareCmd {
     pub(crate) fn run(self, outputs: &Outputs) -> Result<ExitCode> {
         let (map, start, goal) = self.endpoints.load(outputs)?;
-        if self.planner.cost == CostArg::Plain {
+        if self.planner.cost == CostKind::Plain {
             bail!("--cost plain: compare runs plain A* against an improved cost model; choose paper-a or paper-b");
         }
         self.plot.prepare()?;
-        let snap = Some(self.endpoints.snap);
-        let plain_args = PlannerArgs {
-            cost: CostArg::Plain,
-            q_in: QInArg::Cost,
-            search: SearchArg::Astar,
-            ..self.planner.clone()
-        };
-        let plain = match plan_between(&map, start, goal, &plain_args, KArg::Auto, snap)? {
+        let snap = self.endpoints.snapping();
+        let request = self.planner.request();
+        let plain = match plan_between(&map, start, goal, &request.plain(), snap)? {
             Ok(p) => p,
             Err(no) => return report_no(&no, self.json, " (plain A*)"),
         };
-        let improved = plan_between(&map, start, goal, &self.planner, KArg::Auto, snap)?;
+        let improved = plan_between(&map, start, goal, &request, snap)?;
         let mut plans = vec![labelled(&plain, "plain A*")];
         if let Ok(i) = &improved {
             plans.insert(0, labelled(i, "improved A*"));

@@ -8,11 +8,12 @@ use super::header::{MapHeader, MapStats, Provenance};
 use super::map::{DexterityMap, MapCell};
 use super::profile::BuildProfile;
 use super::seeds::{CubeSeeds, neighbour_table, workspace_cubes};
-use super::solver::{analytic_solver, axis_chain, check_method, effective_settings};
+use super::solver::{check_method, chosen, effective_settings};
 use super::stages::{Builder, PROPAGATION, PROPAGATION_AFTER_BOUNDARY, State};
 use super::{Certificate, MapError, MapSettings, Progress, WorkspaceMode};
 use crate::attitude::Task;
 use crate::grid::{GridKey, VoxelGrid};
+use crate::ik::Chosen;
 use crate::model::Model;
 use std::sync::Mutex;
 
@@ -179,11 +180,15 @@ impl<'m> Prepared<'m> {
             },
             profile: Mutex::new(BuildProfile::default()),
         };
-        let axis = axis_chain(self.model, settings);
-        let axis_ik = axis
-            .as_ref()
-            .and_then(|c| c.solver(settings.ik.position_tolerance, settings.ik.orientation_tolerance));
-        let analytic = analytic_solver(self.model, settings).or_else(|| axis_ik.map(|a| a.pose_solver().clone()));
+        let chosen = chosen(self.model, settings).ok();
+        let axis_ik = match &chosen {
+            Some(Chosen::Axis(c)) => c.solver(settings.ik.position_tolerance, settings.ik.orientation_tolerance),
+            _ => None,
+        };
+        let analytic = match &chosen {
+            Some(Chosen::Analytic(a)) => Some(a.clone()),
+            _ => axis_ik.map(|a| a.pose_solver().clone()),
+        };
         if let Some(ik) = analytic {
             let bits = builder.analytic_pass(&ik)?;
             let block = AttitudeBlock {

@@ -53,6 +53,7 @@ pub mod header;
 pub mod map;
 pub mod mapfile;
 pub mod profile;
+mod request;
 mod seeds;
 pub mod shard;
 mod solver;
@@ -66,6 +67,7 @@ pub use certificate::Certificate;
 pub use header::{MapHeader, MapStats, WorkspaceCounts};
 pub use map::{DexterityMap, MapCell};
 pub use profile::{BuildProfile, StageFigures};
+pub use request::{DEFAULT_ATTITUDES, DEFAULT_SAMPLES, DEFAULT_VOXEL, MapRequest};
 pub use solver::decided_by;
 pub use task_fit::task_warning;
 
@@ -113,6 +115,11 @@ pub enum MapEffort {
     /// Reference mode: every seed, a large random-restart budget, full propagation.
     Exhaustive,
 }
+
+crate::names::named_enum!(MapEffort, "map effort", {
+    MapEffort::Fast => "fast",
+    MapEffort::Exhaustive => "exhaustive",
+});
 
 /// The IK budget of each stage (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -224,6 +231,11 @@ pub enum WorkspaceMode {
     /// until a layer adds nothing.
     Filled,
 }
+
+crate::names::named_enum!(WorkspaceMode, "workspace mode", {
+    WorkspaceMode::Sampled => "sampled",
+    WorkspaceMode::Filled => "filled",
+});
 
 /// Everything that determines a map.
 #[derive(Debug, Clone)]

@@ -13,8 +13,10 @@
 
 pub mod analytic;
 mod axis;
+mod choice;
 pub mod numeric;
 
+pub use choice::{Chosen, SolverUnavailable, SolverUse, choose};
 pub use numeric::{IkError, IkOptions, IkSolution, IkSolver, TaskMask, project};
 
 /// Which inverse-kinematics solver answers a query.
@@ -30,12 +32,8 @@ pub enum IkMethod {
     Auto,
 }
 
-impl std::fmt::Display for IkMethod {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            IkMethod::Numeric => "numeric",
-            IkMethod::Analytic => "analytic",
-            IkMethod::Auto => "auto",
-        })
-    }
-}
+crate::names::named_enum!(IkMethod, "solver", {
+    IkMethod::Auto => "auto",
+    IkMethod::Analytic => "analytic",
+    IkMethod::Numeric => "numeric",
+});

@@ -42,21 +42,25 @@
 
 mod astar;
 mod attitude;
+mod between;
 mod cost;
 mod endpoint;
 mod greedy;
 mod lattice;
 mod map;
 mod metrics;
+mod request;
 mod space;
 mod widest;
 
 pub use attitude::AttitudeConstrained;
-pub use cost::{Blocked, CostError, CostModel, DEFAULT_K, DEFAULT_LAMBDA};
+pub use between::{NoPlan, Planned, Snapping, k_text, plan_between, point_text};
+pub use cost::{Blocked, CostError, CostKind, CostModel, DEFAULT_K, DEFAULT_LAMBDA};
 pub use endpoint::{
     Endpoint, EndpointError, Location, Nearest, Snapped, nearest_traversable, nearest_usable, snap_endpoint, snap_point,
 };
 pub use metrics::{Comparison, PathSample, PlanMetrics, compare, percent_change};
+pub use request::{PlanRequest, PlanRequestError, Threshold};
 pub use space::{DexteritySpace, GridSpace, SpaceError};
 pub use widest::{AUTO_K_CAP, auto_k, widest_k};
 
@@ -90,6 +94,16 @@ pub enum SearchKind {
     /// difference to it (every neighbour shares the same `g` so far).
     Greedy,
 }
+
+crate::names::named_enum!(QIn, "place of Q", {
+    QIn::Cost => "cost",
+    QIn::Priority => "priority",
+});
+
+crate::names::named_enum!(SearchKind, "search", {
+    SearchKind::AStar => "astar",
+    SearchKind::Greedy => "greedy",
+});
 
 /// How to search.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
