@@ -30,6 +30,8 @@ pub enum InputKind {
     RobotToml,
     /// A URDF robot file.
     Urdf,
+    /// A xacro file (a robot description, or a file it includes).
+    Xacro,
     /// A planned path as CSV.
     PlanCsv,
     /// A `.dexmap` dexterity map.
@@ -38,12 +40,13 @@ pub enum InputKind {
 
 impl InputKind {
     /// Largest accepted size in bytes. Robot files are a few KiB (URDFs with
-    /// inline collision data a few MiB); a plan is one row per cube (a million cubes are about 40 MB); a map of
+    /// inline collision data a few MiB; a xacro file, each of its includes); a plan is one row per cube (a million cubes are about 40 MB); a map of
     /// 10⁷ cubes × 256 attitudes is about 480 MiB.
     pub const fn limit(self) -> u64 {
         match self {
             InputKind::RobotToml => MIB,
             InputKind::Urdf => 32 * MIB,
+            InputKind::Xacro => 8 * MIB,
             InputKind::PlanCsv => 64 * MIB,
             InputKind::Map => 4096 * MIB,
         }
@@ -54,6 +57,7 @@ impl InputKind {
         match self {
             InputKind::RobotToml => "robot file",
             InputKind::Urdf => "URDF file",
+            InputKind::Xacro => "xacro file",
             InputKind::PlanCsv => "plan CSV",
             InputKind::Map => "map file",
         }

@@ -18,6 +18,7 @@ pub mod file;
 pub mod joint_ref;
 mod lock;
 pub mod urdf;
+pub mod xacro;
 pub mod xml_scan;
 
 use crate::math::{Pose, Real, Rotation3, Translation3, Unit, Vector3};
@@ -85,8 +86,11 @@ pub enum ModelError {
         /// What is wrong, with the value.
         message: String,
     },
+    /// A xacro file could not be expanded (one line naming its file and line).
+    #[error(transparent)]
+    Xacro(#[from] xacro::XacroError),
     /// The robot name is neither built in nor a path to a robot file.
-    #[error("unknown robot `{0}`: built-in robots are {builtins}; otherwise give a path to a .toml or .urdf file", builtins = builtin::NAMES.join(", "))]
+    #[error("unknown robot `{0}`: built-in robots are {builtins}; otherwise give a path to a .toml, .urdf or .urdf.xacro file", builtins = builtin::NAMES.join(", "))]
     UnknownRobot(String),
 }
 
@@ -507,7 +511,8 @@ impl Model {
     }
 
     /// Loads a robot: a built-in name (see [`builtin::NAMES`]) or a path to a
-    /// `.toml` robot file or a `.urdf` file (default base and tip links).
+    /// `.toml` robot file, a `.urdf` file or a `.xacro` file (expanded with its
+    /// default arguments, packages searched above it; default base and tip links).
     pub fn load(robot: &str) -> Result<Model, ModelError> {
         if let Some(m) = builtin::get(robot) {
             return m;
@@ -521,9 +526,10 @@ impl Model {
             Some(ext) if ext == "toml" => file::load_toml(path),
             // A URDF is XML; `.xml` is read the same way.
             Some(ext) if ext == "urdf" || ext == "xml" => urdf::load_urdf(path, None, None),
+            Some(ext) if ext == "xacro" => xacro::load_xacro(path, &xacro::XacroOptions::default(), None, None),
             _ if path.exists() => Err(ModelError::Urdf {
                 path: robot.to_string(),
-                message: "unknown robot file type: expected a .toml or .urdf extension".into(),
+                message: "unknown robot file type: expected a .toml, .urdf or .xacro extension".into(),
             }),
             _ => Err(ModelError::UnknownRobot(robot.to_string())),
         }

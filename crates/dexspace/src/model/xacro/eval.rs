@@ -1,0 +1,444 @@
+//! Evaluates an [`Expr`] with Python's semantics for the values xacro files use:
+//! int and float arithmetic (`/` is true division, `//` and `%` floor, `**` an int
+//! for int operands), string and list `+` and `*`, comparisons, short-circuit
+//! `and`/`or`, and the functions xacro exposes (Python's `math` module directly
+//! and as `math.NAME`, a few builtins directly and as `python.NAME`, `xacro.arg`).
+
+use super::XacroError;
+use super::expr::{BinOp, CmpOp, Expr};
+use super::value::{Number, Value, parse_py_float, parse_py_int};
+use std::cmp::Ordering;
+
+/// Longest string or list an expression may build (bytes or items): a bound on
+/// `'x' * 10**9` and on text that doubles through properties.
+pub const MAX_VALUE_LEN: usize = 1 << 20;
+
+/// Why an evaluation failed.
+#[derive(Debug)]
+pub(crate) enum EvalError {
+    /// A name that is neither a property nor a function or constant.
+    Unknown(String),
+    /// A Python error (type, value, division by zero, …).
+    Message(String),
+    /// An error while evaluating a property the expression uses (already located).
+    Nested(Box<XacroError>),
+}
+
+type R<T> = Result<T, EvalError>;
+
+fn err<T>(m: impl Into<String>) -> R<T> {
+    Err(EvalError::Message(m.into()))
+}
+
+/// Where names come from: properties (or `$(eval)`'s arguments) and `xacro.arg`.
+pub(crate) trait Names {
+    /// The value of a property, `None` if there is none of that name.
+    fn lookup(&mut self, name: &str) -> R<Option<Value>>;
+    /// `xacro.arg(name)`: a substitution argument's text.
+    fn arg(&mut self, name: &str) -> R<Value>;
+    /// Whether a bare `arg(name)` means [`Names::arg`] (inside `$(eval …)`).
+    fn direct_arg(&self) -> bool {
+        false
+    }
+}
+
+/// Namespaces xacro exposes to expressions.
+const NAMESPACES: [&str; 3] = ["math", "python", "xacro"];
+
+/// Evaluates `e`.
+pub(crate) fn eval(e: &Expr, names: &mut dyn Names) -> R<Value> {
+    match e {
+        Expr::Lit(v) => Ok(v.clone()),
+        Expr::Name(n) => match names.lookup(n)? {
+            Some(v) => Ok(v),
+            None => constant(n).ok_or_else(|| EvalError::Unknown(n.clone())),
+        },
+        Expr::Attr(base, attr) => match namespace(base, names)? {
+            Some("math") => constant(attr).ok_or_else(|| EvalError::Message(format!("math has no constant `{attr}`"))),
+            Some(ns) => err(format!("`{ns}.{attr}` is a function; call it")),
+            None => err(format!("attribute `.{attr}` is not supported here")),
+        },
+        Expr::Call(callee, args) => call(callee, args, names),
+        Expr::Index(base, index) => {
+            let (base, index) = (eval(base, names)?, eval(index, names)?);
+            subscript(&base, &index)
+        }
+        Expr::List(items) => Ok(Value::List(items.iter().map(|i| eval(i, names)).collect::<R<_>>()?)),
+        Expr::Tuple(items) => Ok(Value::Tuple(items.iter().map(|i| eval(i, names)).collect::<R<_>>()?)),
+        Expr::Neg(x) => match eval(x, names)?.number() {
+            Some(Number::Int(i)) => i.checked_neg().map(Value::Int).ok_or_else(overflow),
+            Some(Number::Float(f)) => Ok(Value::Float(-f)),
+            None => err("bad operand type for unary -"),
+        },
+        Expr::Pos(x) => match eval(x, names)?.number() {
+            Some(n) => Ok(n.value()),
+            None => err("bad operand type for unary +"),
+        },
+        Expr::Not(x) => Ok(Value::Bool(!eval(x, names)?.truthy())),
+        Expr::Binary(op, a, b) => {
+            let (a, b) = (eval(a, names)?, eval(b, names)?);
+            binary(*op, &a, &b)
+        }
+        Expr::Compare(first, rest) => {
+            let mut left = eval(first, names)?;
+            for (op, right) in rest {
+                let right = eval(right, names)?;
+                if !compare(*op, &left, &right)? {
+                    return Ok(Value::Bool(false));
+                }
+                left = right;
+            }
+            Ok(Value::Bool(true))
+        }
+        Expr::And(a, b) => {
+            let a = eval(a, names)?;
+            if a.truthy() { eval(b, names) } else { Ok(a) }
+        }
+        Expr::Or(a, b) => {
+            let a = eval(a, names)?;
+            if a.truthy() { Ok(a) } else { eval(b, names) }
+        }
+        Expr::IfElse(cond, then, other) => {
+            if eval(cond, names)?.truthy() {
+                eval(then, names)
+            } else {
+                eval(other, names)
+            }
+        }
+    }
+}
+
+/// `math`, `python` or `xacro` when `e` names one of them (and no property shadows it).
+fn namespace(e: &Expr, names: &mut dyn Names) -> R<Option<&'static str>> {
+    if let Expr::Name(n) = e
+        && let Some(ns) = NAMESPACES.iter().find(|ns| **ns == n)
+        && names.lookup(n)?.is_none()
+    {
+        return Ok(Some(ns));
+    }
+    Ok(None)
+}
+
+fn overflow() -> EvalError {
+    EvalError::Message("integer overflow (beyond 64 bits)".into())
+}
+
+/// The math constants xacro exposes directly.
+fn constant(name: &str) -> Option<Value> {
+    Some(Value::Float(match name {
+        "pi" => std::f64::consts::PI,
+        "e" => std::f64::consts::E,
+        "tau" => std::f64::consts::TAU,
+        "inf" => f64::INFINITY,
+        "nan" => f64::NAN,
+        _ => return None,
+    }))
+}
+
+fn call(callee: &Expr, args: &[Expr], names: &mut dyn Names) -> R<Value> {
+    let (ns, name) = match callee {
+        Expr::Name(n) if n == "arg" && names.direct_arg() => {
+            return match args.iter().map(|a| eval(a, names)).collect::<R<Vec<_>>>()?.as_slice() {
+                [Value::Str(a)] => names.arg(a),
+                _ => err("arg() takes one string"),
+            };
+        }
+        Expr::Name(n) => {
+            if names.lookup(n)?.is_some() {
+                return err(format!("property `{n}` is not a function"));
+            }
+            (None, n.as_str())
+        }
+        Expr::Attr(base, attr) => match namespace(base, names)? {
+            Some(ns) => (Some(ns), attr.as_str()),
+            None => {
+                let target = eval(base, names)?;
+                let args = args.iter().map(|a| eval(a, names)).collect::<R<Vec<_>>>()?;
+                return super::builtins::method(&target, attr, &args);
+            }
+        },
+        _ => return err("this expression cannot be called"),
+    };
+    let args = args.iter().map(|a| eval(a, names)).collect::<R<Vec<_>>>()?;
+    if ns == Some("xacro") {
+        return match (name, args.as_slice()) {
+            ("arg", [Value::Str(a)]) => names.arg(a),
+            ("arg", _) => err("xacro.arg() takes one string"),
+            ("load_yaml" | "dotify", _) => err(format!("xacro.{name}() is not supported (YAML files are not read)")),
+            _ => err(format!("unknown function `xacro.{name}`")),
+        };
+    }
+    super::builtins::call(ns, name, &args)
+}
+
+fn subscript(base: &Value, index: &Value) -> R<Value> {
+    let Some(Number::Int(i)) = index.number() else {
+        return err(format!("indices must be integers, not {}", index.type_name()));
+    };
+    let pick = |len: usize| -> R<usize> {
+        let len = len as i64;
+        let k = if i < 0 { i + len } else { i };
+        if (0..len).contains(&k) {
+            Ok(k as usize)
+        } else {
+            err("index out of range")
+        }
+    };
+    match base {
+        Value::List(v) | Value::Tuple(v) => Ok(v[pick(v.len())?].clone()),
+        Value::Str(s) => {
+            let chars: Vec<char> = s.chars().collect();
+            Ok(Value::Str(chars[pick(chars.len())?].to_string()))
+        }
+        other => err(format!("'{}' object is not subscriptable", other.type_name())),
+    }
+}
+
+fn type_error(op: &str, a: &Value, b: &Value) -> EvalError {
+    EvalError::Message(format!(
+        "unsupported operand types for {op}: '{}' and '{}'",
+        a.type_name(),
+        b.type_name()
+    ))
+}
+
+fn check_len(len: usize) -> R<()> {
+    if len > MAX_VALUE_LEN {
+        return err(format!("result longer than {MAX_VALUE_LEN} (a bound of the expander)"));
+    }
+    Ok(())
+}
+
+pub(crate) fn binary(op: BinOp, a: &Value, b: &Value) -> R<Value> {
+    let sym = match op {
+        BinOp::Add => "+",
+        BinOp::Sub => "-",
+        BinOp::Mul => "*",
+        BinOp::Div => "/",
+        BinOp::FloorDiv => "//",
+        BinOp::Mod => "%",
+        BinOp::Pow => "**",
+    };
+    match (op, a, b) {
+        (BinOp::Add, Value::Str(x), Value::Str(y)) => {
+            check_len(x.len() + y.len())?;
+            return Ok(Value::Str(format!("{x}{y}")));
+        }
+        (BinOp::Add, Value::List(x), Value::List(y)) => {
+            check_len(x.len() + y.len())?;
+            return Ok(Value::List(x.iter().chain(y).cloned().collect()));
+        }
+        (BinOp::Mul, Value::Str(_) | Value::List(_), _) | (BinOp::Mul, _, Value::Str(_) | Value::List(_)) => {
+            return repeat(a, b);
+        }
+        (BinOp::Mod, Value::Str(_), _) => return err("%-formatting of strings is not supported"),
+        _ => {}
+    }
+    let (Some(x), Some(y)) = (a.number(), b.number()) else {
+        return Err(type_error(sym, a, b));
+    };
+    arithmetic(op, x, y).map(Number::value)
+}
+
+fn repeat(a: &Value, b: &Value) -> R<Value> {
+    let (seq, n) = if matches!(a, Value::Str(_) | Value::List(_)) {
+        (a, b)
+    } else {
+        (b, a)
+    };
+    let Some(Number::Int(n)) = n.number() else {
+        return err(format!(
+            "can't multiply sequence by non-int of type '{}'",
+            n.type_name()
+        ));
+    };
+    let n = n.max(0) as usize;
+    match seq {
+        Value::Str(s) => {
+            check_len(s.len().saturating_mul(n))?;
+            Ok(Value::Str(s.repeat(n)))
+        }
+        Value::List(v) => {
+            check_len(v.len().saturating_mul(n))?;
+            Ok(Value::List((0..n).flat_map(|_| v.iter().cloned()).collect()))
+        }
+        _ => Err(type_error("*", a, b)),
+    }
+}
+
+fn arithmetic(op: BinOp, x: Number, y: Number) -> R<Number> {
+    use Number::{Float, Int};
+    let zero = || EvalError::Message("division by zero".into());
+    if let (Int(a), Int(b)) = (x, y) {
+        return match op {
+            BinOp::Add => a.checked_add(b).map(Int).ok_or_else(overflow),
+            BinOp::Sub => a.checked_sub(b).map(Int).ok_or_else(overflow),
+            BinOp::Mul => a.checked_mul(b).map(Int).ok_or_else(overflow),
+            BinOp::Div if b == 0 => Err(zero()),
+            BinOp::Div => Ok(Float(a as f64 / b as f64)),
+            BinOp::FloorDiv | BinOp::Mod if b == 0 => Err(zero()),
+            BinOp::FloorDiv => {
+                let q = a.checked_div(b).ok_or_else(overflow)?;
+                Ok(Int(if (a % b != 0) && ((a < 0) != (b < 0)) { q - 1 } else { q }))
+            }
+            BinOp::Mod => {
+                let r = a.checked_rem(b).ok_or_else(overflow)?;
+                Ok(Int(if r != 0 && ((r < 0) != (b < 0)) { r + b } else { r }))
+            }
+            BinOp::Pow if b >= 0 => {
+                let e = u32::try_from(b).map_err(|_| overflow())?;
+                a.checked_pow(e).map(Int).ok_or_else(overflow)
+            }
+            BinOp::Pow => float_pow(a as f64, b as f64).map(Float),
+        };
+    }
+    let (a, b) = (x.as_f64(), y.as_f64());
+    Ok(Float(match op {
+        BinOp::Add => a + b,
+        BinOp::Sub => a - b,
+        BinOp::Mul => a * b,
+        BinOp::Div if b == 0.0 => return Err(zero()),
+        BinOp::Div => a / b,
+        BinOp::FloorDiv if b == 0.0 => return Err(zero()),
+        BinOp::FloorDiv => (a / b).floor(),
+        BinOp::Mod if b == 0.0 => return Err(zero()),
+        BinOp::Mod => {
+            let r = a % b;
+            if r != 0.0 && ((r < 0.0) != (b < 0.0)) { r + b } else { r }
+        }
+        BinOp::Pow => float_pow(a, b)?,
+    }))
+}
+
+/// Python's float `**`: errors where Python raises (zero to a negative power, a
+/// negative base to a fractional power, overflow).
+fn float_pow(a: f64, b: f64) -> R<f64> {
+    if a == 0.0 && b < 0.0 {
+        return err("0.0 cannot be raised to a negative power");
+    }
+    if a < 0.0 && b.fract() != 0.0 && b.is_finite() {
+        return err("a negative number to a fractional power is complex");
+    }
+    let r = a.powf(b);
+    if r.is_infinite() && a.is_finite() && b.is_finite() {
+        return err("numerical result out of range");
+    }
+    Ok(r)
+}
+
+/// Python's `==` between values (numbers across int/float/bool).
+pub(crate) fn equal(a: &Value, b: &Value) -> bool {
+    match (a.number(), b.number()) {
+        (Some(x), Some(y)) => match (x, y) {
+            (Number::Int(i), Number::Int(j)) => i == j,
+            _ => x.as_f64() == y.as_f64(),
+        },
+        _ => match (a, b) {
+            (Value::Str(x), Value::Str(y)) => x == y,
+            (Value::None, Value::None) => true,
+            (Value::List(x), Value::List(y)) | (Value::Tuple(x), Value::Tuple(y)) => {
+                x.len() == y.len() && x.iter().zip(y).all(|(p, q)| equal(p, q))
+            }
+            _ => false,
+        },
+    }
+}
+
+/// Python's ordering between values; `None` when Python raises a TypeError.
+pub(crate) fn order(a: &Value, b: &Value) -> Option<Ordering> {
+    match (a.number(), b.number()) {
+        (Some(Number::Int(i)), Some(Number::Int(j))) => Some(i.cmp(&j)),
+        (Some(x), Some(y)) => x.as_f64().partial_cmp(&y.as_f64()).or(Some(Ordering::Greater)),
+        _ => match (a, b) {
+            (Value::Str(x), Value::Str(y)) => Some(x.cmp(y)),
+            (Value::List(x), Value::List(y)) | (Value::Tuple(x), Value::Tuple(y)) => {
+                for (p, q) in x.iter().zip(y) {
+                    if !equal(p, q) {
+                        return order(p, q);
+                    }
+                }
+                Some(x.len().cmp(&y.len()))
+            }
+            _ => None,
+        },
+    }
+}
+
+fn compare(op: CmpOp, a: &Value, b: &Value) -> R<bool> {
+    let ordered = |want: fn(Ordering) -> bool, sym: &str| -> R<bool> {
+        // NaN compares false with everything, as in Python.
+        let nan = |v: &Value| matches!(v, Value::Float(f) if f.is_nan());
+        if nan(a) || nan(b) {
+            return Ok(false);
+        }
+        order(a, b).map(want).ok_or_else(|| {
+            EvalError::Message(format!(
+                "'{sym}' not supported between '{}' and '{}'",
+                a.type_name(),
+                b.type_name()
+            ))
+        })
+    };
+    match op {
+        CmpOp::Eq => Ok(equal(a, b)),
+        CmpOp::Ne => Ok(!equal(a, b)),
+        CmpOp::Lt => ordered(|o| o == Ordering::Less, "<"),
+        CmpOp::Le => ordered(|o| o != Ordering::Greater, "<="),
+        CmpOp::Gt => ordered(|o| o == Ordering::Greater, ">"),
+        CmpOp::Ge => ordered(|o| o != Ordering::Less, ">="),
+        CmpOp::In | CmpOp::NotIn => {
+            let found = match b {
+                Value::Str(hay) => match a {
+                    Value::Str(needle) => hay.contains(needle.as_str()),
+                    _ => return err("'in <string>' requires a string on the left"),
+                },
+                Value::List(v) | Value::Tuple(v) => v.iter().any(|x| equal(a, x)),
+                other => return err(format!("argument of type '{}' is not iterable", other.type_name())),
+            };
+            Ok(found == (op == CmpOp::In))
+        }
+        CmpOp::Is | CmpOp::IsNot => {
+            let same = match (a, b) {
+                (Value::None, Value::None) => true,
+                (Value::None, _) | (_, Value::None) => false,
+                _ => a.type_name() == b.type_name() && equal(a, b),
+            };
+            Ok(same == (op == CmpOp::Is))
+        }
+    }
+}
+
+/// Python's `float(v)`.
+pub(crate) fn to_float(v: &Value) -> R<f64> {
+    match v {
+        Value::Str(s) => parse_py_float(s)
+            .ok_or_else(|| EvalError::Message(format!("could not convert string to float: {}", v.repr()))),
+        other => other.number().map(Number::as_f64).ok_or_else(|| {
+            EvalError::Message(format!(
+                "float() argument must be a string or a number, not '{}'",
+                other.type_name()
+            ))
+        }),
+    }
+}
+
+/// Python's `int(v)` (truncating floats).
+pub(crate) fn to_int(v: &Value) -> R<i64> {
+    match v {
+        Value::Str(s) => {
+            parse_py_int(s).ok_or_else(|| EvalError::Message(format!("invalid literal for int(): {}", v.repr())))
+        }
+        Value::Float(f) if f.is_finite() && f.abs() < 9.2e18 => Ok(f.trunc() as i64),
+        Value::Float(f) => err(format!(
+            "cannot convert float {} to integer",
+            super::value::float_repr(*f)
+        )),
+        other => match other.number() {
+            Some(Number::Int(i)) => Ok(i),
+            _ => err(format!(
+                "int() argument must be a string or a number, not '{}'",
+                other.type_name()
+            )),
+        },
+    }
+}
