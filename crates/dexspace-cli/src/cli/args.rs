@@ -3,13 +3,13 @@
 use anyhow::{Context, Result, anyhow, bail};
 use dexspace::fault::{self, LockedJoint};
 use dexspace::grid::VoxelSize;
-use dexspace::model::{JointKind, Model};
+use dexspace::model::{JointKind, Model, xacro};
 use std::path::PathBuf;
 
 /// Robot selection shared by every command that loads a robot.
 #[derive(Debug, Clone, clap::Args)]
 pub(crate) struct RobotArgs {
-    /// A built-in robot (paper-7r, ur5, panda) or a path to a .toml or .urdf file.
+    /// A built-in robot (paper-7r, ur5, panda) or a path to a .toml, .urdf or .xacro file.
     #[arg(long, short = 'r', default_value = "paper-7r")]
     pub(crate) robot: String,
     /// Lock a joint: `J=VALUE`, J a 1-based joint index (`6` or `#6`) or a joint name
@@ -18,32 +18,95 @@ pub(crate) struct RobotArgs {
     /// prismatic joints). Repeatable.
     #[arg(long = "lock", value_name = "J=ANGLE")]
     pub(crate) locks: Vec<String>,
-    /// URDF only: the chain's base link (default: the root link).
+    /// URDF and xacro only: the chain's base link (default: the root link).
     #[arg(long)]
     pub(crate) base_link: Option<String>,
-    /// URDF only: the chain's tip link (default: the unique leaf link).
+    /// URDF and xacro only: the chain's tip link (default: the unique leaf link).
     #[arg(long)]
     pub(crate) tip_link: Option<String>,
+    #[command(flatten)]
+    pub(crate) xacro: XacroArgs,
+}
+
+/// What a `.xacro` robot file is expanded with (every command that loads a robot).
+#[derive(Debug, Clone, Default, clap::Args)]
+pub(crate) struct XacroArgs {
+    /// .xacro robots only: a substitution argument `NAME=VALUE` for `$(arg NAME)`,
+    /// overriding the file's `<xacro:arg default=…>`. Repeatable.
+    #[arg(long = "xacro-arg", value_name = "NAME=VALUE")]
+    pub(crate) args: Vec<String>,
+    /// .xacro robots only: the folder of ROS package NAME for `$(find NAME)` and
+    /// `package://NAME/` [default: searched in the folders above the file: one whose
+    /// package.xml names NAME or named NAME, or a subfolder NAME]. Repeatable.
+    #[arg(long = "package", value_name = "NAME=DIR")]
+    pub(crate) packages: Vec<String>,
+}
+
+impl XacroArgs {
+    /// Whether any option was given.
+    pub(crate) fn given(&self) -> bool {
+        !self.args.is_empty() || !self.packages.is_empty()
+    }
+
+    /// The expander's options.
+    pub(crate) fn options(&self) -> Result<xacro::XacroOptions> {
+        let mut opts = xacro::XacroOptions::default();
+        for a in &self.args {
+            let (name, value) =
+                xacro::parse_assignment(a).ok_or_else(|| anyhow!("--xacro-arg `{a}`: expected NAME=VALUE"))?;
+            opts.args.insert(name, value);
+        }
+        for p in &self.packages {
+            let (name, dir) =
+                xacro::parse_assignment(p).ok_or_else(|| anyhow!("--package `{p}`: expected NAME=DIR"))?;
+            opts.packages.insert(name, PathBuf::from(dir));
+        }
+        Ok(opts)
+    }
+
+    /// Loads `robot` as [`Model::load`] does; a `.xacro` file with these options.
+    pub(crate) fn load(&self, robot: &str, base_link: Option<&str>, tip_link: Option<&str>) -> Result<Model> {
+        if !xacro::is_xacro(robot) {
+            if self.given() {
+                bail!("--xacro-arg/--package apply only to .xacro robots, not `{robot}`");
+            }
+            return Ok(Model::load(robot)?);
+        }
+        Ok(xacro::load_xacro(
+            std::path::Path::new(robot),
+            &self.options()?,
+            base_link,
+            tip_link,
+        )?)
+    }
 }
 
 impl RobotArgs {
     /// The robot as loaded, before locks.
     pub(crate) fn load_healthy(&self) -> Result<Model> {
         let is_urdf = self.robot.to_ascii_lowercase().ends_with(".urdf");
-        if (self.base_link.is_some() || self.tip_link.is_some()) && !is_urdf {
+        let is_xacro = xacro::is_xacro(&self.robot);
+        if (self.base_link.is_some() || self.tip_link.is_some()) && !is_urdf && !is_xacro {
             bail!(
-                "--base-link/--tip-link apply only to .urdf robots, not `{}`",
+                "--base-link/--tip-link apply only to .urdf and .xacro robots, not `{}`",
                 self.robot
             );
         }
         let model = if is_urdf {
+            if self.xacro.given() {
+                bail!(
+                    "--xacro-arg/--package apply only to .xacro robots, not `{}`",
+                    self.robot
+                );
+            }
             dexspace::model::urdf::load_urdf(
                 std::path::Path::new(&self.robot),
                 self.base_link.as_deref(),
                 self.tip_link.as_deref(),
             )?
         } else {
-            Model::load(&self.robot)?
+            self.xacro
+                .load(&self.robot, self.base_link.as_deref(), self.tip_link.as_deref())?
         };
         Ok(model)
     }

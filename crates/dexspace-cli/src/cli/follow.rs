@@ -1,6 +1,6 @@
 //! `follow`: a planned path as a joint-space trajectory of the locked arm, verified by FK.
 
-use super::args::{output_path, parse_numbers, split_list};
+use super::args::{XacroArgs, output_path, parse_numbers, split_list};
 use super::ik::IkMethodArg;
 use super::plan::{KArg, PlannerArgs};
 use anyhow::{Context, Result, bail};
@@ -22,10 +22,12 @@ pub(crate) struct FollowCmd {
     /// Dexterity map (.dexmap). The robot and its locked joints come from its header.
     #[arg(long)]
     map: PathBuf,
-    /// Robot file (.toml or .urdf) when the map's robot is not built in; it must be the
-    /// model the map was built for (default: the map's built-in robot).
+    /// Robot file (.toml, .urdf or .xacro) when the map's robot is not built in; it must
+    /// be the model the map was built for (default: the map's built-in robot).
     #[arg(long)]
     robot: Option<String>,
+    #[command(flatten)]
+    xacro: XacroArgs,
     /// The path: a CSV written by `dexspace plan --out` (header `x,y,z,D` or `x,y,z`, one
     /// cube centre of the map per row, m) (default: none, plan with --start/--goal).
     #[arg(long, conflicts_with_all = ["start", "goal"])]
@@ -103,9 +105,9 @@ fn parse_attitude(text: &str) -> Result<AttitudeArg> {
 
 /// The robot the map was built for: loaded by name (or `--robot`), the header's locks
 /// re-applied, and its fingerprint checked against the header.
-pub(crate) fn map_model(map: &DexterityMap, map_path: &Path, robot: Option<&str>) -> Result<Model> {
+pub(crate) fn map_model(map: &DexterityMap, map_path: &Path, robot: Option<&str>, xacro: &XacroArgs) -> Result<Model> {
     let name = robot.unwrap_or(map.robot());
-    let healthy = Model::load(name).with_context(|| {
+    let healthy = xacro.load(name, None, None).with_context(|| {
         format!(
             "map `{}` was built for robot `{}`{}",
             map_path.display(),
@@ -203,7 +205,7 @@ impl FollowCmd {
             output_path(p, "--plot")?;
         }
         let map = mapfile::load(&self.map)?;
-        let model = map_model(&map, &self.map, self.robot.as_deref())?;
+        let model = map_model(&map, &self.map, self.robot.as_deref(), &self.xacro)?;
         options.ik.mask = self.tracked_task(&map, &model)?;
         let waypoints = match (&self.plan, &self.start, &self.goal) {
             (Some(plan), _, _) => read_plan(plan, &map)?,

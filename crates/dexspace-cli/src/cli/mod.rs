@@ -22,6 +22,7 @@ mod query;
 mod shard;
 mod survey;
 mod view;
+mod xacro;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -71,6 +72,8 @@ enum Command {
     View(view::ViewCmd),
     /// Merge the parts of sharded `map --shard` / `survey --shard` runs.
     Merge(merge::MergeCmd),
+    /// Expand a .xacro robot description into a plain URDF file (no ROS needed).
+    Xacro(xacro::XacroCmd),
     /// Benchmarks measured by the tool itself.
     #[command(subcommand)]
     Bench(BenchCmd),
@@ -106,5 +109,6 @@ pub(crate) fn run(cli: Cli) -> Result<ExitCode> {
         Command::Survey(c) => c.run(),
         Command::View(c) => c.run(),
         Command::Merge(c) => c.run(),
+        Command::Xacro(c) => c.run(),
     }
 }

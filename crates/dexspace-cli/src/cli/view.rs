@@ -34,6 +34,8 @@ pub struct ViewCmd {
     /// The robot file, if the map's robot is not built in (default: the map's built-in robot).
     #[arg(long)]
     robot: Option<String>,
+    #[command(flatten)]
+    xacro: super::args::XacroArgs,
     /// Output page (.html).
     #[arg(long)]
     out: PathBuf,
@@ -54,10 +56,16 @@ impl ViewCmd {
             })
             .collect::<Result<Vec<_>>>()?;
         let trajectory = match &self.trajectory {
-            Some(path) => Some(read_trajectory(path, &map, &self.map, self.robot.as_deref())?),
+            Some(path) => Some(read_trajectory(
+                path,
+                &map,
+                &self.map,
+                self.robot.as_deref(),
+                &self.xacro,
+            )?),
             None => None,
         };
-        let title = map_title(&map, &self.map, self.robot.as_deref());
+        let title = map_title(&map, &self.map, self.robot.as_deref(), &self.xacro);
         let input = ViewerInput {
             map: &map,
             title,
@@ -84,8 +92,8 @@ impl ViewCmd {
 
 /// `paper-7r, joint 6 locked at 149°` (the failure from the robot when it loads, else
 /// from the header).
-fn map_title(map: &DexterityMap, map_path: &Path, robot: Option<&str>) -> String {
-    match map_model(map, map_path, robot) {
+fn map_title(map: &DexterityMap, map_path: &Path, robot: Option<&str>, xacro: &super::args::XacroArgs) -> String {
+    match map_model(map, map_path, robot, xacro) {
         Ok(model) => format!("{}, {}", model.name(), dexspace::fault::describe_locks(&model)),
         Err(_) => map.header().robot.clone(),
     }
@@ -99,9 +107,15 @@ fn file_label(path: &Path) -> String {
 
 /// Reads a `follow --out` CSV and computes the arm's frames at each sample on the
 /// map's robot; every row's tool position is checked against FK of its joint values.
-fn read_trajectory(path: &Path, map: &DexterityMap, map_path: &Path, robot: Option<&str>) -> Result<ArmTrajectory> {
-    let arm = map_model(map, map_path, robot)?;
-    let healthy = Model::load(robot.unwrap_or(&map.header().robot))?;
+fn read_trajectory(
+    path: &Path,
+    map: &DexterityMap,
+    map_path: &Path,
+    robot: Option<&str>,
+    xacro: &super::args::XacroArgs,
+) -> Result<ArmTrajectory> {
+    let arm = map_model(map, map_path, robot, xacro)?;
+    let healthy = xacro.load(robot.unwrap_or(&map.header().robot), None, None)?;
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path).with_context(|| format!("--trajectory `{file}`: cannot read"))?;
     let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());

@@ -25,6 +25,8 @@ pub enum OutputKind {
     Html,
     /// Plain text.
     Text,
+    /// A URDF robot description (XML), e.g. a xacro file's expansion.
+    Urdf,
 }
 
 impl OutputKind {
@@ -41,6 +43,7 @@ impl OutputKind {
             "md" | "markdown" => OutputKind::Markdown,
             "html" | "htm" => OutputKind::Html,
             "txt" => OutputKind::Text,
+            "urdf" => OutputKind::Urdf,
             _ => return None,
         })
     }
@@ -57,6 +60,7 @@ impl OutputKind {
             OutputKind::Markdown => "a Markdown document",
             OutputKind::Html => "an HTML page",
             OutputKind::Text => "a text file",
+            OutputKind::Urdf => "a URDF file",
         }
     }
 
@@ -171,6 +175,8 @@ pub fn may_replace(kind: OutputKind, existing: Content) -> bool {
         Content::Empty => true,
         Content::Kind(k) => k == kind || (kind == OutputKind::Text && !k.is_binary()),
         Content::OtherText => kind == OutputKind::Text,
-        Content::Toml | Content::Xml | Content::OtherBinary => false,
+        // A URDF replaces XML (an older URDF); nothing else replaces XML.
+        Content::Xml => kind == OutputKind::Urdf,
+        Content::Toml | Content::OtherBinary => false,
     }
 }
