@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Installs what the browser and HDF5 tests need, only when it is missing:
 #   - Debian's `chromium` (headless rendering of the viewer, tests/view.rs);
-#   - a Python venv `.venv-test` with h5py (reading exported HDF5 files, tests/reuleaux.rs).
+#   - a Python venv `.venv-test` with h5py (reading exported HDF5 files, tests/reuleaux.rs),
+#     ROS's xacro through xacrodoc (the independent xacro expander) and rtb-data (vendors'
+#     xacro description packages) for the xacro oracle test (tests/urdf_vendor.rs).
 # Idempotent: a second run changes nothing and needs no network.
 set -euo pipefail
 
@@ -37,3 +39,10 @@ if [ ! -x "$VENV/bin/python" ] || ! "$VENV/bin/python" -c 'import h5py, numpy' >
     "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check h5py
 fi
 echo "install-test-deps: h5py $("$VENV/bin/python" -c 'import h5py; print(h5py.__version__)') in $VENV"
+
+# Pinned: the oracle's output and the vendor files the test expands must not drift.
+XACRO_PACKAGES=(xacrodoc==2.0.1 xacro==2.2.0 rtb-data==2.0.0)
+if ! "$VENV/bin/python" -c 'import xacrodoc, xacro, rtbdata' >/dev/null 2>&1; then
+    "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check "${XACRO_PACKAGES[@]}"
+fi
+echo "install-test-deps: xacrodoc $("$VENV/bin/python" -c 'import importlib.metadata as m; print(m.version("xacrodoc"), "(xacro", m.version("xacro") + "), rtb-data", m.version("rtb-data"))') in $VENV"

@@ -207,3 +207,54 @@ fn printed_results_escape_names_and_shorten_numbers() {
         "{text}"
     );
 }
+
+#[test]
+fn bad_xacro_files_name_the_file_and_line() {
+    let d = tempfile::tempdir().unwrap();
+    let write = |name: &str, text: &str| {
+        let p = d.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    let head = "<robot name=\"r\" xmlns:xacro=\"http://www.ros.org/wiki/xacro\">\n";
+    let wheel = write(
+        "arm.urdf.xacro",
+        &format!("{head}  <link name=\"a\"/>\n  <xacro:wheel/>\n</robot>\n"),
+    );
+    for args in [
+        &["robot", "--robot", s(&wheel)][..],
+        &["xacro", s(&wheel), "--out", "-"],
+    ] {
+        let line = one_clean_line(args);
+        assert!(line.contains("arm.urdf.xacro:3: unknown macro `xacro:wheel`"), "{line}");
+    }
+    write(
+        "a.xacro",
+        &format!("{head}<xacro:include filename=\"b.xacro\"/></robot>"),
+    );
+    let b = write(
+        "b.xacro",
+        &format!("{head}\n<xacro:include filename=\"a.xacro\"/></robot>"),
+    );
+    let line = one_clean_line(&["xacro", s(&b)]);
+    assert!(line.contains("a.xacro:2: include cycle: "), "{line}");
+    let find = write(
+        "find.xacro",
+        &format!("{head}<xacro:include filename=\"$(find nowhere_pkg)/x.xacro\"/></robot>"),
+    );
+    let line = one_clean_line(&["xacro", s(&find)]);
+    assert!(line.contains("find.xacro:2: package `nowhere_pkg` not found"), "{line}");
+    let expr = write("expr.xacro", &format!("{head}<v x=\"${{1/0}}\"/></robot>"));
+    let line = one_clean_line(&["fk", "--robot", s(&expr), "--q", "0"]);
+    assert!(
+        line.contains("expr.xacro:2: expression `1/0`: division by zero"),
+        "{line}"
+    );
+    let line = one_clean_line(&["robot", "--robot", "ur5", "--xacro-arg", "a=1"]);
+    assert!(
+        line.contains("--xacro-arg/--package apply only to .xacro robots"),
+        "{line}"
+    );
+    let line = one_clean_line(&["robot", "--robot", s(&wheel), "--xacro-arg", "novalue"]);
+    assert!(line.contains("--xacro-arg `novalue`: expected NAME=VALUE"), "{line}");
+}

@@ -1,6 +1,8 @@
 //! Fuzzing on stable Rust: property tests that throw random and mutated input at
-//! every parser — robot TOML, URDF, `.dexmap` bytes (parsed in memory and read
-//! from a file through the input policy), plan CSV, joint references and the
+//! every parser — robot TOML, URDF, xacro (the expander, on mutated files and on
+//! documents built from random macro, property and expression fragments), `.dexmap`
+//! bytes (parsed in memory and read from a file through the input policy), plan CSV,
+//! joint references and the
 //! CLI's number, list, pose, joint-value, configuration and lock parsers — and
 //! assert that each returns (a value or an error) without panicking.
 //!
@@ -50,6 +52,75 @@ const DIGIT_NAMES: &str = include_str!("fixtures/digit_names.toml");
 const PLAN_CSV: &str = "x,y,z,D\n0,0,0,0.5\n0.1,0.2,0.3,1\n\n 1 , 2 , 3 , 0.25 \n";
 
 const SMALL_ARM: &str = include_str!("fixtures/small_ppr.toml");
+const UR5_XACRO: &str = include_str!("../robots/ur5.urdf.xacro");
+/// Most constructs of the expander in one small file.
+const XACRO_MIX: &str = r#"<robot name="mix" xmlns:xacro="http://www.ros.org/wiki/xacro">
+  <xacro:arg name="n" default="3"/>
+  <xacro:property name="w" value="${0.1 * $(arg n)}"/>
+  <xacro:property name="blk"><origin xyz="0 0 ${w}"/></xacro:property>
+  <xacro:macro name="seg" params="i parent *joint_origin len:=^|0.5">
+    <link name="l${i}"/>
+    <joint name="j${i}" type="revolute"><parent link="${parent}"/><child link="l${i}"/>
+      <xacro:insert_block name="joint_origin"/><axis xyz="0 0 1"/>
+      <limit lower="${-pi/2}" upper="${radians(90)}" effort="1" velocity="1"/></joint>
+    <xacro:if value="${i &lt; 3}"><xacro:seg i="${i+1}" parent="l${i}"><origin xyz="${len} 0 0"/></xacro:seg></xacro:if>
+  </xacro:macro>
+  <link name="base"/>
+  <xacro:seg i="1" parent="base"><xacro:insert_block name="blk"/></xacro:seg>
+  <xacro:unless value="false"><xacro:element xacro:name="gazebo"><xacro:attribute name="a" value="$${x}"/></xacro:element></xacro:unless>
+</robot>
+"#;
+
+/// Small bounds so that a fuzzed document that explodes stops at once.
+fn fuzz_xacro_options() -> dexspace::model::xacro::XacroOptions {
+    dexspace::model::xacro::XacroOptions {
+        search_packages: false,
+        limits: dexspace::model::xacro::Limits {
+            steps: 200_000,
+            elements: 20_000,
+            bytes: 4 << 20,
+            ..Default::default()
+        },
+        ..Default::default()
+    }
+}
+
+/// Expands `text`; an error must be one line, an expansion within the bounds.
+fn expand_checked(text: &str) -> Result<(), TestCaseError> {
+    let opts = fuzz_xacro_options();
+    match dexspace::model::xacro::expand_text(text, Path::new("/nonexistent/fuzz.urdf.xacro"), &opts) {
+        Ok(e) => prop_assert!(e.urdf.len() as u64 <= 2 * opts.limits.bytes, "{} bytes", e.urdf.len()),
+        Err(e) => prop_assert!(!e.to_string().contains('\n'), "not one line: {e}"),
+    }
+    Ok(())
+}
+
+/// A document of random fragments: properties that refer to each other, macros that
+/// call each other (with blocks), expressions, conditions.
+fn xacro_fragments() -> impl Strategy<Value = String> {
+    let fragment = (0usize..11, 0usize..4, 0usize..4, "[-+*/%()0-9.a-z ]{0,12}").prop_map(|(kind, i, j, expr)| {
+        let expr = expr.replace('<', "&lt;");
+        match kind {
+            0 => format!("<xacro:property name=\"p{i}\" value=\"${{p{j} {expr}}}\"/>"),
+            1 => format!("<xacro:property name=\"p{i}\" value=\"{expr}\"/>"),
+            2 => format!("<xacro:macro name=\"m{i}\" params=\"a:=1 *b\"><l v=\"${{a}}\"/><xacro:insert_block name=\"b\"/><xacro:m{j} a=\"${{a+1}}\"><x/></xacro:m{j}></xacro:macro>"),
+            3 => format!("<xacro:macro name=\"m{i}\" params=\"a:=^ **b\"><xacro:insert_block name=\"b\"/></xacro:macro>"),
+            4 => format!("<xacro:m{i} a=\"{expr}\"><y v=\"${{p{j}}}\"/></xacro:m{i}>"),
+            5 => format!("<v x=\"${{{expr}}}\"/>"),
+            6 => format!("<xacro:if value=\"${{p{i} {expr}}}\"><z/></xacro:if>"),
+            7 => format!("<xacro:arg name=\"a{i}\" default=\"{expr}\"/><w v=\"$(arg a{j})\"/>"),
+            8 => format!("<xacro:property name=\"b{i}\"><xacro:m{j}><q/></xacro:m{j}></xacro:property><xacro:insert_block name=\"b{j}\"/>"),
+            9 => format!("<v x=\"$(eval {expr})\"/>"),
+            _ => format!("<xacro:call macro=\"m{i}\"><r/></xacro:call>"),
+        }
+    });
+    proptest::collection::vec(fragment, 0..14).prop_map(|parts| {
+        format!(
+            "<robot name=\"f\" xmlns:xacro=\"http://ros.org/wiki/xacro\">{}</robot>",
+            parts.concat()
+        )
+    })
+}
 
 /// The bytes of a small built map (one bitset word per cube).
 fn map_bytes() -> &'static [u8] {
@@ -150,6 +221,23 @@ fn token() -> impl Strategy<Value = Vec<u8>> {
         "\u{1b}",
         "é",
         "99999999999999999999999",
+        "${",
+        "}",
+        "$(",
+        ")",
+        "$${",
+        "$(arg x)",
+        "$(find p)",
+        "${p*2}",
+        "${2**64}",
+        "<xacro:property name=\"p\" value=\"${p}\"/>",
+        "<xacro:macro name=\"m\" params=\"a:=^|1 *b\">",
+        "</xacro:macro>",
+        "<xacro:m a=\"1\"><x/></xacro:m>",
+        "<xacro:insert_block name=\"b\"/>",
+        "<xacro:if value=\"",
+        "</xacro:if>",
+        "<xacro:include filename=\"",
     ])
     .prop_map(|t| t.as_bytes().to_vec())
 }
@@ -221,6 +309,24 @@ proptest! {
         limit_memory();
         let body = open.repeat(depth);
         let _ = parse_urdf(&format!("<robot name=\"r\">{body}</robot>"), "deep.urdf", None, None);
+    }
+
+    #[test]
+    fn xacro_never_panics(edits in edits(), base in prop::sample::select(vec![UR5_XACRO, XACRO_MIX])) {
+        limit_memory();
+        expand_checked(&text(apply(base.as_bytes().to_vec(), &edits)))?;
+    }
+
+    #[test]
+    fn xacro_from_fragments_never_panics(doc in xacro_fragments()) {
+        limit_memory();
+        expand_checked(&doc)?;
+    }
+
+    #[test]
+    fn xacro_expressions_never_panic(expr in "[-+*/%()0-9.a-z<>=!'\",\\[\\] ]{0,40}") {
+        let escaped = expr.replace('&', "&amp;").replace('<', "&lt;").replace('"', "&quot;");
+        expand_checked(&format!("<robot><v x=\"${{{escaped}}}\"/><t>${{{escaped}}}</t></robot>"))?;
     }
 
     #[test]

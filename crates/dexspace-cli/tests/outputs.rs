@@ -1,6 +1,7 @@
 //! The output and input policies as the commands use them (#15): figures through
 //! the policy, multi-file outputs staged as a whole, maps and plan CSVs as noted
-//! and bounded inputs, `--out -` for tables, absurd values through the binary.
+//! and bounded inputs, `--out -` for tables, absurd values through the binary, the
+//! URDF that `dexspace xacro` writes.
 
 mod common;
 
@@ -380,4 +381,44 @@ fn an_absurd_dh_length_is_rejected_by_the_binary() {
         "{line}"
     );
     assert!(out.stdout.is_empty());
+}
+
+/// `dexspace xacro` writes the expansion as a URDF output: the file loads as the same
+/// robot, a second run replaces it, `-` prints it; it never replaces its own input or
+/// a file of another kind (a TOML robot).
+#[test]
+fn xacro_writes_a_urdf_by_the_output_policy() {
+    let dir = temp_dir();
+    let xacro = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/ur5.urdf.xacro");
+    let urdf = dir.path().join("ur5.urdf");
+    for _ in 0..2 {
+        let out = dexspace(&["xacro", xacro, "--xacro-arg", "prefix=r1_", "--out", s(&urdf)]);
+        assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(String::from_utf8_lossy(&out.stderr).contains("wrote"), "{out:?}");
+    }
+    let said = succeeds(&["robot", "--robot", s(&urdf)]);
+    assert!(
+        said.contains("URDF chain r1_base_link -> r1_tool0") && said.contains("dof        6"),
+        "{said}"
+    );
+    let printed = succeeds(&["xacro", xacro]);
+    assert!(
+        printed.starts_with("<?xml") && printed.contains("<robot name=\"ur5-xacro\">"),
+        "{printed}"
+    );
+    let toml = write_file(
+        dir.path(),
+        "robot.toml",
+        "name = \"two\"\nconvention = \"modified-dh\"\n",
+    );
+    rejects(
+        &["xacro", xacro, "--out", &toml],
+        &["robot.toml", "refusing to overwrite"],
+    );
+    let copy = dir.path().join("copy.urdf.xacro");
+    std::fs::copy(xacro, &copy).unwrap();
+    rejects(
+        &["xacro", s(&copy), "--out", s(&copy)],
+        &["is an input of this command"],
+    );
 }

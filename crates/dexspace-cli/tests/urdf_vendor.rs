@@ -392,3 +392,259 @@ fn only_fixed_joints_below_the_base_is_an_error() {
     let msg = urdf_message(parse_urdf(&text, "test.urdf", None, None));
     assert!(msg.contains("no movable joints") && msg.contains("`a`"), "{msg}");
 }
+
+// ------------------------------------------------ xacro: the shipped UR5 and vendors' files
+
+/// The shipped `robots/ur5.urdf.xacro` (macros over UR's DH table) is the built-in UR5
+/// (`robots/ur5.toml`, the same table read as DH): the same FK at random configurations
+/// and the same limits; `--xacro-arg prefix=…` renames every link.
+#[test]
+fn shipped_ur5_xacro_is_the_dh_ur5() {
+    use dexspace::model::xacro::{XacroOptions, load_xacro};
+    let path = shipped("ur5.urdf.xacro");
+    let xacro = load_xacro(&path, &XacroOptions::default(), None, None).unwrap();
+    let dh = builtin::ur5();
+    assert_eq!(chain_ends(&xacro), ("base_link", "tool0"));
+    assert_eq!(xacro.dof(), dh.dof());
+    for (x, d) in xacro.joints().iter().zip(dh.joints()) {
+        assert_eq!(
+            (x.limits.lower, x.limits.upper),
+            (d.limits.lower, d.limits.upper),
+            "{}",
+            x.name
+        );
+    }
+    assert_same_fk(&xacro, &dh, "ur5.urdf.xacro vs ur5.toml");
+    let mut opts = XacroOptions::default();
+    opts.args.insert("prefix".into(), "left_".into());
+    let left = load_xacro(&path, &opts, None, None).unwrap();
+    assert_eq!(chain_ends(&left), ("left_base_link", "left_tool0"));
+}
+
+/// FK of `a` and `b` agrees to [`EXACT`] (position and rotation) at seeded random
+/// configurations within `a`'s limits.
+fn assert_same_fk(a: &Model, b: &Model, what: &str) {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+    for _ in 0..50 {
+        let q = random_q(a, &mut rng);
+        let (pa, pb) = (tool_pose(a, &q), tool_pose(b, &q));
+        let dp = (pa.translation.vector - pb.translation.vector).norm();
+        let dr = (pa.rotation.matrix() - pb.rotation.matrix()).norm();
+        assert!(
+            dp <= EXACT && dr <= EXACT,
+            "{what}: at q = {q:?}: position {dp:e} m, rotation {dr:e} apart"
+        );
+    }
+}
+
+/// A vendor's xacro description as rtb-data ships it: the top file, the packages
+/// `$(find)` needs (name, folder; relative to rtb-data's folder) and the chain's tip
+/// where the default tip is ambiguous (grippers).
+struct VendorXacro {
+    what: &'static str,
+    file: &'static str,
+    packages: &'static [(&'static str, &'static str)],
+    tip: Option<&'static str>,
+    dof: usize,
+}
+
+const VENDOR_XACROS: &[VendorXacro] = &[
+    VendorXacro {
+        what: "KUKA KR 6 R900 sixx",
+        file: "xacro/kuka_description/kuka_kr6/urdf/kr6r900sixx.xacro",
+        packages: &[
+            ("kuka_kr6_support", "xacro/kuka_description/kuka_kr6"),
+            ("kuka_resources", "xacro/kuka_description/kuka_resources"),
+        ],
+        tip: None,
+        dof: 6,
+    },
+    VendorXacro {
+        what: "KUKA LBR iiwa 14 R820",
+        file: "xacro/kuka_description/kuka_lbr_iiwa/urdf/lbr_iiwa_14_r820.xacro",
+        packages: &[
+            ("kuka_lbr_iiwa_support", "xacro/kuka_description/kuka_lbr_iiwa"),
+            ("kuka_resources", "xacro/kuka_description/kuka_resources"),
+        ],
+        tip: None,
+        dof: 7,
+    },
+    VendorXacro {
+        what: "ABB IRB 140",
+        file: "xacro/abb_irb140_description/urdf/irb140.xacro",
+        packages: &[("abb_irb140", "xacro/abb_irb140_description")],
+        tip: None,
+        dof: 6,
+    },
+    VendorXacro {
+        what: "Franka Emika Panda",
+        file: "xacro/qut_frankie_description/robots/panda_arm.urdf.xacro",
+        packages: &[("qut_frankie_description", "xacro/qut_frankie_description")],
+        tip: None,
+        dof: 7,
+    },
+    VendorXacro {
+        what: "Trossen Robotics (Interbotix) WidowX 250 6DOF",
+        file: "xacro/trossen_descriptions/urdf/wx250s.urdf.xacro",
+        packages: &[("trossen_descriptions", "xacro/trossen_descriptions")],
+        tip: Some("/ee_arm_link"),
+        dof: 6,
+    },
+    VendorXacro {
+        what: "UFACTORY xArm 6",
+        file: "armer_xarm/data/xacro/robots/xarm6/xarm6.xacro",
+        packages: &[],
+        tip: None,
+        dof: 6,
+    },
+    VendorXacro {
+        what: "Unimation PUMA 560",
+        file: "xacro/unimation_puma560_description/urdf/puma560_robot.urdf.xacro",
+        packages: &[],
+        tip: None,
+        dof: 6,
+    },
+];
+
+/// The test venv's Python with ROS's xacro (xacrodoc) and rtb-data, and rtb-data's
+/// folder; made by scripts/install-test-deps.sh. Missing: the test fails under
+/// `CI=true` and is skipped (with a message) elsewhere.
+fn xacro_oracle() -> Option<(PathBuf, PathBuf)> {
+    let python = std::env::var_os("DEXSPACE_TEST_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../.venv-test/bin/python"));
+    let found = std::process::Command::new(&python)
+        .args([
+            "-c",
+            "import os, xacrodoc, rtbdata; print(os.path.dirname(rtbdata.__file__))",
+        ])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| PathBuf::from(String::from_utf8_lossy(&o.stdout).trim()));
+    match found {
+        Some(data) => Some((python, data)),
+        None if std::env::var("CI").is_ok_and(|v| v == "true") => panic!(
+            "{} lacks xacrodoc or rtb-data: run scripts/install-test-deps.sh (the xacro oracle must run on CI)",
+            python.display()
+        ),
+        None => {
+            eprintln!(
+                "SKIPPED: the xacro oracle (xacrodoc, rtb-data) is not installed in {}; run scripts/install-test-deps.sh",
+                python.display()
+            );
+            None
+        }
+    }
+}
+
+fn vendor_options(data: &Path, v: &VendorXacro) -> dexspace::model::xacro::XacroOptions {
+    let mut opts = dexspace::model::xacro::XacroOptions::default();
+    for (name, dir) in v.packages {
+        opts.packages.insert((*name).to_string(), data.join(dir));
+    }
+    opts
+}
+
+/// ROS's xacro's expansion of a vendor file (tests/xacro_oracle.py, run from the
+/// file's folder since xacrodoc resolves relative includes from there).
+fn oracle_expansion(python: &Path, data: &Path, v: &VendorXacro, out: &Path) -> String {
+    let file = data.join(v.file);
+    let mut cmd = std::process::Command::new(python);
+    cmd.arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/xacro_oracle.py"))
+        .arg(file.file_name().unwrap())
+        .arg(out)
+        .current_dir(file.parent().unwrap());
+    for (name, dir) in v.packages {
+        cmd.arg(format!("--package={name}={}", data.join(dir).display()));
+    }
+    let run = cmd.output().unwrap();
+    assert!(
+        run.status.success(),
+        "{}: oracle failed: {}",
+        v.what,
+        String::from_utf8_lossy(&run.stderr)
+    );
+    std::fs::read_to_string(out).unwrap()
+}
+
+/// Seven arms of six vendors as their xacro packages ship them (rtb-data: KUKA, ABB,
+/// Franka, Trossen, UFACTORY, Unimation) expand to the URDF ROS's own xacro writes: the same text
+/// (but for dexspace's banner line) and, read as chains, the same FK to 1e-12.
+#[test]
+fn vendor_xacro_files_expand_as_ros_xacro_does() {
+    let Some((python, data)) = xacro_oracle() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    for v in VENDOR_XACROS {
+        let file = data.join(v.file);
+        let ours = dexspace::model::xacro::expand_file(&file, &vendor_options(&data, v))
+            .unwrap_or_else(|e| panic!("{}: {e}", v.what))
+            .urdf;
+        let theirs = oracle_expansion(&python, &data, v, &dir.path().join("oracle.urdf"));
+        let without_banner: String = ours
+            .lines()
+            .filter(|l| !l.starts_with("<!-- expanded by dexspace"))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        assert_eq!(without_banner, theirs, "{}: the expansions differ", v.what);
+        let a = parse_urdf(&ours, v.file, None, v.tip).unwrap_or_else(|e| panic!("{}: {e}", v.what));
+        let b = parse_urdf(&theirs, v.file, None, v.tip).unwrap();
+        assert_eq!(a.dof(), v.dof, "{}", v.what);
+        assert_eq!(joint_names(&a), joint_names(&b), "{}", v.what);
+        assert_same_fk(&a, &b, v.what);
+    }
+}
+
+/// A vendor's xacro file goes through the whole tool: a map, a plan through it and a
+/// follow of the plan on the KUKA KR 6 R900 sixx, joint 6 locked.
+#[test]
+fn a_vendor_xacro_maps_plans_and_follows() {
+    let Some((_, data)) = xacro_oracle() else { return };
+    let v = &VENDOR_XACROS[0];
+    let dir = tempfile::tempdir().unwrap();
+    let p = |name: &str| dir.path().join(name).display().to_string();
+    let (map, plan, traj) = (p("kr6.dexmap"), p("plan.csv"), p("traj.csv"));
+    let file = data.join(v.file).display().to_string();
+    let mut robot = vec!["--robot".to_string(), file];
+    for (name, folder) in v.packages {
+        robot.extend([
+            "--package".to_string(),
+            format!("{name}={}", data.join(folder).display()),
+        ]);
+    }
+    let robot: Vec<&str> = robot.iter().map(String::as_str).collect();
+    let run = |args: &[&str]| {
+        let all: Vec<&str> = args.iter().chain(robot.iter()).copied().collect();
+        common::succeeds(&all)
+    };
+    run(&[
+        "map",
+        "--lock",
+        "6=0",
+        "--task",
+        "position",
+        "--voxel",
+        "0.3",
+        "--samples",
+        "5000",
+        "--quiet",
+        "--out",
+        &map,
+    ]);
+    let said = common::succeeds(&[
+        "plan",
+        "--map",
+        &map,
+        "--start",
+        "0.4,0.3,0.5",
+        "--goal",
+        "0.4,-0.3,0.5",
+        "--out",
+        &plan,
+    ]);
+    assert!(said.contains("wrote"), "{said}");
+    let followed = run(&["follow", "--map", &map, "--plan", &plan, "--out", &traj]);
+    assert!(followed.contains("followed the path"), "{followed}");
+    let header = std::fs::read_to_string(&traj).unwrap();
+    assert!(header.starts_with("s,t,x,y,z,alpha,beta,gamma,joint_a1,"), "{header}");
+}
