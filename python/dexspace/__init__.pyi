@@ -22,9 +22,14 @@ class Robot:
         *,
         tip_link: Optional[str] = None,
         base_link: Optional[str] = None,
+        xacro_args: Optional[Dict[str, object]] = None,
+        packages: Optional[Dict[str, Union[str, "PathLike[str]"]]] = None,
     ) -> "Robot":
-        """A built-in name (``paper-7r``, ``ur5``, ``panda``) or a .toml/.urdf path.
-        ``tip_link``/``base_link`` choose the chain of a URDF file."""
+        """A built-in name (``paper-7r``, ``ur5``, ``panda``) or a .toml/.urdf/.xacro path.
+        ``tip_link``/``base_link`` choose the chain of a URDF or xacro file. A .xacro
+        file is expanded without ROS: ``xacro_args`` set ``$(arg NAME)`` (values as
+        ``str()``), ``packages`` give ``$(find NAME)`` folders (others are searched in
+        the folders above the file)."""
     @property
     def name(self) -> str: ...
     @property

@@ -7,6 +7,7 @@ use dexspace::fault::{self, LockedJoint};
 use dexspace::ik::{IkOptions, IkSolver, TaskMask};
 use dexspace::kinematics::tool_pose;
 use dexspace::math::Pose;
+use dexspace::model::xacro::{self, XacroOptions};
 use dexspace::model::{JointKind, Model, ModelError};
 use numpy::ndarray::{Array1, Array2, Array3, ArrayView2, ArrayViewD, Axis, Ix1, Ix2};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, ToPyArray};
@@ -39,20 +40,56 @@ pub fn model_error(robot: &str, e: ModelError) -> PyErr {
     }
 }
 
-/// Loads a robot as the CLI does: `base_link`/`tip_link` only for `.urdf` files.
-pub fn load_model(robot: &str, base_link: Option<&str>, tip_link: Option<&str>) -> PyResult<Model> {
+/// Loads a robot as the CLI does: `base_link`/`tip_link` only for `.urdf` and
+/// `.xacro` files; a `.xacro` file expanded with `xacro` (arguments, package folders).
+pub fn load_model(
+    robot: &str,
+    base_link: Option<&str>,
+    tip_link: Option<&str>,
+    xacro: Option<&XacroOptions>,
+) -> PyResult<Model> {
     let is_urdf = robot.to_ascii_lowercase().ends_with(".urdf");
-    if (base_link.is_some() || tip_link.is_some()) && !is_urdf {
+    let is_xacro = xacro::is_xacro(robot);
+    if (base_link.is_some() || tip_link.is_some()) && !is_urdf && !is_xacro {
         return Err(value_error(format!(
-            "base_link/tip_link apply only to .urdf robots, not `{robot}`"
+            "base_link/tip_link apply only to .urdf robots and .xacro files, not `{robot}`"
+        )));
+    }
+    if xacro.is_some() && !is_xacro {
+        return Err(value_error(format!(
+            "xacro_args/packages apply only to .xacro files, not `{robot}`"
         )));
     }
     let model = if is_urdf {
         dexspace::model::urdf::load_urdf(Path::new(robot), base_link, tip_link)
+    } else if is_xacro {
+        let defaults = XacroOptions::default();
+        xacro::load_xacro(Path::new(robot), xacro.unwrap_or(&defaults), base_link, tip_link)
     } else {
         Model::load(robot)
     };
     model.map_err(|e| model_error(robot, e))
+}
+
+/// The expander's options from `xacro_args={NAME: value}` (values as `str()`) and
+/// `packages={NAME: folder}`; `None` when neither is given.
+fn xacro_options(args: Option<&Bound<'_, PyDict>>, packages: Option<&Bound<'_, PyDict>>) -> PyResult<Option<XacroOptions>> {
+    if args.is_none() && packages.is_none() {
+        return Ok(None);
+    }
+    let mut opts = XacroOptions::default();
+    for (k, v) in args.into_iter().flat_map(|d| d.iter()) {
+        let name: String = k.extract().map_err(|_| value_error("xacro_args: names must be strings"))?;
+        opts.args.insert(name, v.str()?.to_string());
+    }
+    for (k, v) in packages.into_iter().flat_map(|d| d.iter()) {
+        let name: String = k.extract().map_err(|_| value_error("packages: names must be strings"))?;
+        let dir: PathBuf = v
+            .extract()
+            .map_err(|_| value_error(format!("packages: `{name}`: expected a folder (str or os.PathLike)")))?;
+        opts.packages.insert(name, dir);
+    }
+    Ok(Some(opts))
 }
 
 /// A robot name or path given as `str` or `os.PathLike`.
@@ -62,7 +99,7 @@ fn robot_text(robot: &Bound<'_, PyAny>) -> PyResult<String> {
     }
     let path: PathBuf = robot
         .extract()
-        .map_err(|_| value_error("robot: expected a built-in name or a path to a .toml or .urdf file"))?;
+        .map_err(|_| value_error("robot: expected a built-in name or a path to a .toml, .urdf or .xacro file"))?;
     Ok(path.to_string_lossy().into_owned())
 }
 
@@ -126,12 +163,21 @@ impl Robot {
 
 #[pymethods]
 impl Robot {
-    /// Loads a built-in robot (`paper-7r`, `ur5`, `panda`) or a `.toml` / `.urdf` file.
+    /// Loads a built-in robot (`paper-7r`, `ur5`, `panda`) or a `.toml` / `.urdf` /
+    /// `.xacro` file; a xacro file is expanded with `xacro_args` (`$(arg NAME)`) and
+    /// `packages` (`$(find NAME)` folders; others are searched above the file).
     #[staticmethod]
-    #[pyo3(signature = (robot, *, tip_link=None, base_link=None))]
-    fn load(robot: &Bound<'_, PyAny>, tip_link: Option<&str>, base_link: Option<&str>) -> PyResult<Robot> {
+    #[pyo3(signature = (robot, *, tip_link=None, base_link=None, xacro_args=None, packages=None))]
+    fn load(
+        robot: &Bound<'_, PyAny>,
+        tip_link: Option<&str>,
+        base_link: Option<&str>,
+        xacro_args: Option<&Bound<'_, PyDict>>,
+        packages: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Robot> {
         let text = robot_text(robot)?;
-        Ok(Robot::new(load_model(&text, base_link, tip_link)?))
+        let xacro = xacro_options(xacro_args, packages)?;
+        Ok(Robot::new(load_model(&text, base_link, tip_link, xacro.as_ref())?))
     }
 
     /// Robot name.

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import dexspace as ds
+from conftest import ROOT
 
 # A planar 3R arm (standard DH, links 1.0, 0.8, 0.5 m) with a prismatic joint along the
 # last z axis: by hand, x = Σ a_i cos(θ1+…+θi), y = Σ a_i sin(θ1+…+θi), z = d4 + q4 and
@@ -160,3 +161,15 @@ def test_ik_batch_rows_and_nan(failed):
         np.testing.assert_array_equal(out[i], failed.ik(Ts[i], seed=9 + i))
     seeded = failed.ik_batch(Ts, q0=Q, seed=9)
     np.testing.assert_allclose(failed.fk(seeded[0]), Ts[0], atol=2e-6)
+
+
+def test_xacro_robot_loads_with_arguments():
+    # robots/ur5.urdf.xacro is UR's DH table as xacro macros: the same FK as the
+    # built-in ur5 (its TOML DH table) at a configuration chosen by hand.
+    xacro = ROOT / "robots" / "ur5.urdf.xacro"
+    q = np.radians([10.0, -20.0, 30.0, -40.0, 50.0, 60.0])
+    arm = ds.Robot.load(xacro, xacro_args={"prefix": "r1_"})
+    assert arm.dof == 6
+    np.testing.assert_allclose(arm.fk(q), ds.Robot.load("ur5").fk(q), atol=1e-12)
+    with pytest.raises(ValueError, match="apply only to .xacro files"):
+        ds.Robot.load("ur5", xacro_args={"prefix": "x"})
