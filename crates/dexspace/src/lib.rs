@@ -38,10 +38,13 @@
 pub mod attitude;
 pub mod dexterity;
 pub mod fault;
+pub mod formats;
 pub mod grid;
 pub mod ik;
 pub mod io;
 pub mod kinematics;
+#[cfg(test)]
+mod layers;
 pub mod math;
 pub mod model;
 pub mod planner;

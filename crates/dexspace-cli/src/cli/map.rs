@@ -1,16 +1,21 @@
 //! `workspace`, `map`, `export` and `plot`.
 
+use super::args::task_warning;
 use super::args::{RobotArgs, output_path, parse_voxel};
 use super::ik::{IkMethodArg, analytic_unavailable, axis_analytic_unavailable};
 use super::progress::Bar;
 use crate::cli::out;
 use anyhow::{Context, Result, bail};
 use dexspace::attitude::{AttitudeSet, Task};
+use dexspace::dexterity::mapfile;
+use dexspace::dexterity::shard::MapShard;
 use dexspace::dexterity::{self, DexterityMap, MapEffort, MapSettings, WorkspaceMode, checkpoint};
+use dexspace::formats::export;
 use dexspace::grid::VoxelSize;
 use dexspace::ik::IkMethod;
-use dexspace::io::{export, mapfile, policy};
+use dexspace::io::policy;
 use dexspace::model::Model;
+use dexspace::shard::Shard;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -385,6 +390,28 @@ impl MapSummary {
     }
 }
 
+/// Writes `shard`'s share of `map` (built with `map --shard`) to `out` and reports it.
+fn save_map_shard(map: &DexterityMap, shard: Shard, out: &Path, seconds: f64, json: bool) -> Result<ExitCode> {
+    let part = MapShard::of_map(map, shard);
+    part.save(out)?;
+    if json {
+        let mut value = serde_json::to_value(MapSummary::new(map, seconds))?;
+        value["shard"] = serde_json::json!(shard.to_string());
+        value["shard_attitudes"] = serde_json::json!(part.owned());
+        outln!("{value}");
+    } else {
+        outln!(
+            "shard {shard} of the dexterity map of `{}`: {} of {} attitudes in {} workspace cubes, {seconds:.2} s",
+            map.robot(),
+            part.owned(),
+            map.attitude_count(),
+            map.len()
+        );
+        outln!("wrote {}", out.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 /// Builds a map and measures how long it took (s).
 pub(crate) fn timed_build(model: &Model, settings: &MapSettings, quiet: bool) -> Result<(DexterityMap, f64)> {
     let started = Instant::now();
@@ -409,13 +436,13 @@ impl MapCmd {
             timed_build(&model, &settings, self.quiet)?
         } else {
             let started = Instant::now();
-            let share = shard.unwrap_or(dexspace::shard::Shard::WHOLE);
+            let share = shard.unwrap_or(Shard::WHOLE);
             let bar = Bar::new(self.quiet);
             let map = checkpoint::build_share(&model, &settings, share, self.checkpoint.as_deref(), &bar)?;
             (map, started.elapsed().as_secs_f64())
         };
         if let Some(shard) = shard {
-            return super::shard::save_map_shard(&map, shard, &self.out, seconds, self.json);
+            return save_map_shard(&map, shard, &self.out, seconds, self.json);
         }
         // The map and its figures land together or not at all.
         policy::staged(|| -> Result<()> {
@@ -480,12 +507,6 @@ fn print_map(model: &Model, map: &DexterityMap, seconds: f64) {
         s.ik_queries,
         s.ik_queries as f64 / seconds
     );
-}
-
-/// The warning for a task that does not fit `model`'s free joints
-/// ([`dexspace::dexterity::task_warning`], tasks spelled as `--task NAME`).
-pub(crate) fn task_warning(model: &Model, task: Task) -> Option<String> {
-    dexspace::dexterity::task_warning(model, task, |t| format!("--task {}", t.name()))
 }
 
 /// `, joint 6 locked at 149°` (empty for a healthy arm), to follow a robot name.

@@ -4,7 +4,7 @@ use super::args::parse_numbers;
 use crate::cli::out;
 use anyhow::Result;
 use dexspace::attitude::Task;
-use dexspace::io::mapfile;
+use dexspace::dexterity::mapfile;
 use dexspace::math::Vector3;
 use serde::Serialize;
 use std::path::PathBuf;

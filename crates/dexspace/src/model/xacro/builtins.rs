@@ -3,15 +3,9 @@
 //! bool min max round`, and `abs sum sorted range list tuple all any` as
 //! `python.NAME`; `abs`, `sorted` and `range` directly too), and a few `str` methods.
 
-use super::eval::{EvalError, MAX_VALUE_LEN, order, to_float, to_int};
+use super::ops::{EvalError, MAX_VALUE_LEN, R, err, order, to_float, to_int};
 use super::value::{Number, Value, float_repr};
 use std::cmp::Ordering;
-
-type R<T> = Result<T, EvalError>;
-
-fn err<T>(m: impl Into<String>) -> R<T> {
-    Err(EvalError::Message(m.into()))
-}
 
 /// Calls `name` in namespace `ns` (`None`: the names xacro exposes directly).
 pub(crate) fn call(ns: Option<&str>, name: &str, args: &[Value]) -> R<Value> {
@@ -75,7 +69,7 @@ fn builtin(name: &str, args: &[Value]) -> R<Option<Value>> {
             let items = sequence(name, args.first())?;
             let mut total = args.get(1).cloned().unwrap_or(Value::Int(0));
             for item in items {
-                total = super::eval::binary(super::expr::BinOp::Add, &total, &item)?;
+                total = super::ops::binary(super::expr::BinOp::Add, &total, &item)?;
             }
             total
         }

@@ -4,7 +4,8 @@
 //! substitutions in `include.rs`.
 
 use super::error::{Context, XacroError, XacroErrorKind};
-use super::eval::{EvalError, Names};
+use super::eval::Names;
+use super::ops::EvalError;
 use super::text::{Param, Segment, segments};
 use super::tree::{Element, Node, Src};
 use super::value::{Value, eval_literal};

@@ -5,8 +5,9 @@
 //! `$(…)` substitutions (`arg`, `dirname`, `env`, `optenv`, `eval`, `cwd`).
 
 use super::error::XacroErrorKind;
-use super::eval::{EvalError, Names};
+use super::eval::Names;
 use super::expand::{Expander, Res, SourceFile};
+use super::ops::EvalError;
 use super::tree::{Element, Src};
 use super::value::{Value, convert_auto};
 use crate::io::input::{self, InputKind};

@@ -40,6 +40,7 @@ mod eval;
 mod expand;
 mod expr;
 mod include;
+mod ops;
 mod text;
 mod tree;
 mod value;

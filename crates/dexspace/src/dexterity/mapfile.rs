@@ -1,0 +1,252 @@
+//! The `.dexmap` file: a versioned, checksummed binary dexterity map.
+//!
+//! Layout (little-endian):
+//! ```text
+//! magic            8 bytes  "DEXMAP\r\n"
+//! format_version   u32      MAP_FORMAT_VERSION
+//! header_len       u64      then header_len bytes of JSON: {"header": MapHeader, "stats": MapStats}
+//! cell_count       u64
+//! words_per_cell   u32      ceil(attitudes / 64)
+//! cells            cell_count × (i32 i, i32 j, i32 k, u32 samples, words_per_cell × u64 bitset)
+//! checksum         u64      FNV-1a of every byte before it
+//! ```
+//! Attitude `a` of a cube is reached when bit `a % 64` of word `a / 64` is set.
+
+use super::{DexterityMap, MAP_FORMAT_VERSION, MapCell, MapHeader, MapStats};
+use crate::grid::GridKey;
+use crate::io::input::{self, InputKind};
+use crate::io::{IoError, file_error, policy, write_atomic};
+use crate::math::Fnv1a;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+const MAGIC: &[u8; 8] = b"DEXMAP\r\n";
+
+#[derive(Serialize, Deserialize)]
+struct HeaderBlock {
+    header: MapHeader,
+    stats: MapStats,
+}
+
+/// Serialises a map to bytes.
+pub fn to_bytes(map: &DexterityMap) -> Vec<u8> {
+    let words = map.words_per_cell();
+    let json = serde_json::to_vec(&HeaderBlock {
+        header: map.header().clone(),
+        stats: map.stats().clone(),
+    })
+    .expect("headers serialise");
+    let mut out = Vec::with_capacity(64 + json.len() + map.len() * (16 + 8 * words));
+    out.extend_from_slice(MAGIC);
+    out.extend_from_slice(&MAP_FORMAT_VERSION.to_le_bytes());
+    out.extend_from_slice(&(json.len() as u64).to_le_bytes());
+    out.extend_from_slice(&json);
+    out.extend_from_slice(&(map.len() as u64).to_le_bytes());
+    out.extend_from_slice(&(words as u32).to_le_bytes());
+    for (n, c) in map.cells().iter().enumerate() {
+        for v in [c.key.i, c.key.j, c.key.k] {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        out.extend_from_slice(&c.samples.to_le_bytes());
+        for w in map.cell_bits(n) {
+            out.extend_from_slice(&w.to_le_bytes());
+        }
+    }
+    let mut h = Fnv1a::new();
+    h.bytes(&out);
+    out.extend_from_slice(&h.finish().to_le_bytes());
+    out
+}
+
+/// Writes a map atomically.
+pub fn save(map: &DexterityMap, path: &Path) -> Result<(), IoError> {
+    let bytes = to_bytes(map);
+    write_atomic(path, |w| std::io::Write::write_all(w, &bytes))
+}
+
+/// Little-endian reads from a byte slice, `None` past its end: the reader of map
+/// files and of map shards (`dexterity::shard`).
+pub(crate) struct Reader<'a> {
+    /// The bytes read.
+    pub(crate) bytes: &'a [u8],
+    /// The position of the next read.
+    pub(crate) at: usize,
+}
+
+impl<'a> Reader<'a> {
+    /// The next `n` bytes.
+    pub(crate) fn take(&mut self, n: usize) -> Option<&'a [u8]> {
+        let end = self.at.checked_add(n)?;
+        let s = self.bytes.get(self.at..end)?;
+        self.at = end;
+        Some(s)
+    }
+    /// The next `u32`.
+    pub(crate) fn u32(&mut self) -> Option<u32> {
+        Some(u32::from_le_bytes(self.take(4)?.try_into().ok()?))
+    }
+    /// The next `i32`.
+    pub(crate) fn i32(&mut self) -> Option<i32> {
+        Some(i32::from_le_bytes(self.take(4)?.try_into().ok()?))
+    }
+    /// The next `u64`.
+    pub(crate) fn u64(&mut self) -> Option<u64> {
+        Some(u64::from_le_bytes(self.take(8)?.try_into().ok()?))
+    }
+}
+
+/// Parses a map from bytes; `path` names the source in errors.
+pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<DexterityMap, IoError> {
+    let bad = |m: &str| file_error(path, m);
+    if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
+        return Err(bad("not a dexspace map file (wrong magic bytes)"));
+    }
+    if bytes.len() < MAGIC.len() + 4 + 8 + 8 {
+        return Err(bad("truncated map file"));
+    }
+    let body_len = bytes.len() - 8;
+    let stored = u64::from_le_bytes(bytes[body_len..].try_into().expect("8 bytes"));
+    let mut h = Fnv1a::new();
+    h.bytes(&bytes[..body_len]);
+    let mut r = Reader {
+        bytes: &bytes[..body_len],
+        at: MAGIC.len(),
+    };
+    let version = r.u32().ok_or_else(|| bad("truncated map file"))?;
+    if version != MAP_FORMAT_VERSION {
+        return Err(file_error(
+            path,
+            format!(
+                "map format version {version} is not supported (this dexspace reads version {MAP_FORMAT_VERSION}); rebuild the map"
+            ),
+        ));
+    }
+    if h.finish() != stored {
+        return Err(bad("checksum mismatch: the map file is corrupt or truncated"));
+    }
+    let header_len = r.u64().ok_or_else(|| bad("truncated header"))? as usize;
+    let json = r.take(header_len).ok_or_else(|| bad("truncated header"))?;
+    let block: HeaderBlock =
+        serde_json::from_slice(json).map_err(|e| file_error(path, format!("malformed map header: {e}")))?;
+    if block.header.format_version != MAP_FORMAT_VERSION {
+        return Err(bad("header format version does not match the file's"));
+    }
+    let count = r.u64().ok_or_else(|| bad("truncated cell table"))? as usize;
+    let words = r.u32().ok_or_else(|| bad("truncated cell table"))? as usize;
+    if words != block.header.attitude_count.div_ceil(64) {
+        return Err(bad("bitset width does not match the header's attitude count"));
+    }
+    // Checked against the bytes present before anything is allocated: a corrupt
+    // count or width must not ask for gigabytes.
+    let cell_bytes = words.checked_mul(8).and_then(|w| w.checked_add(16));
+    if cell_bytes.and_then(|b| b.checked_mul(count)) != Some(body_len - r.at) {
+        return Err(bad(
+            "cell table size does not match the file length (truncated or corrupt)",
+        ));
+    }
+    let mut cells = Vec::with_capacity(count);
+    for _ in 0..count {
+        let (i, j, k) = (r.i32(), r.i32(), r.i32());
+        let samples = r.u32();
+        let (Some(i), Some(j), Some(k), Some(samples)) = (i, j, k, samples) else {
+            return Err(bad("truncated cell table"));
+        };
+        let mut bits = Vec::with_capacity(words);
+        for _ in 0..words {
+            bits.push(r.u64().ok_or_else(|| bad("truncated cell table"))?);
+        }
+        cells.push((
+            MapCell {
+                key: GridKey::new(i, j, k),
+                samples,
+                reached: 0,
+            },
+            bits,
+        ));
+    }
+    if r.at != body_len {
+        return Err(bad("trailing bytes after the cell table"));
+    }
+    DexterityMap::from_parts(block.header, block.stats, cells).map_err(|e| file_error(path, e))
+}
+
+/// `true` if `path` starts with the map magic bytes (whatever its version or state).
+pub fn looks_like_map(path: &Path) -> bool {
+    input::open(path, InputKind::Map)
+        .and_then(|mut f| f.read_vec(MAGIC.len() as u64, "magic bytes"))
+        .is_ok_and(|m| m == MAGIC)
+}
+
+/// Reads a map file by the input policy ([`crate::io::input`], [`InputKind::Map`]): a
+/// FIFO or device is read with the map limit and never waited on forever, and the
+/// sizes the file announces (header length, cell count × cell size) are checked
+/// against the limit and the file's length before anything is allocated for them.
+/// The file is noted as an input of this run ([`crate::io::policy::note_input`]), so
+/// no output of the same command replaces it.
+pub fn load(path: &Path) -> Result<DexterityMap, IoError> {
+    let map = read(path)?;
+    policy::note_input(path);
+    Ok(map)
+}
+
+/// [`load`] without noting the file as an input: for a command that may rebuild
+/// and replace the very map it tried to reuse (a cache, e.g. the demo's maps).
+pub fn load_replaceable(path: &Path) -> Result<DexterityMap, IoError> {
+    read(path)
+}
+
+/// Bytes before the header JSON: magic, format version, header length.
+const PREAMBLE: u64 = MAGIC.len() as u64 + 4 + 8;
+/// Bytes between the header JSON and the cells: cell count, words per cell.
+const TABLE_PREAMBLE: u64 = 8 + 4;
+/// Bytes of a cell besides its bitset: i, j, k, samples.
+const CELL_FIXED: u64 = 16;
+/// Largest header JSON accepted (bytes): a header is a few KiB; the bound keeps a
+/// forged length on a FIFO from asking for gigabytes before the checksum is seen.
+const MAX_HEADER_BYTES: u64 = 16 << 20;
+/// The trailing checksum.
+const CHECKSUM: u64 = 8;
+
+fn read(path: &Path) -> Result<DexterityMap, IoError> {
+    let mut input = input::open(path, InputKind::Map)?;
+    let mut bytes = input.read_vec(MAGIC.len() as u64, "magic bytes").map_err(|e| {
+        // A file shorter than the magic is not a map either.
+        if input.size().is_some_and(|s| s < MAGIC.len() as u64) {
+            file_error(path, "not a dexspace map file (too short for the magic bytes)")
+        } else {
+            e
+        }
+    })?;
+    if bytes != MAGIC {
+        return Err(file_error(path, "not a dexspace map file (wrong magic bytes)"));
+    }
+    bytes.extend(input.read_vec(PREAMBLE - MAGIC.len() as u64, "header")?);
+    let header_len = u64::from_le_bytes(bytes[PREAMBLE as usize - 8..].try_into().expect("8 bytes"));
+    if header_len > MAX_HEADER_BYTES {
+        return Err(file_error(
+            path,
+            format!("its header announces {header_len} bytes of JSON, more than {MAX_HEADER_BYTES}: corrupt or forged"),
+        ));
+    }
+    bytes.extend(input.read_vec(header_len, "header")?);
+    bytes.extend(input.read_vec(TABLE_PREAMBLE, "cell table")?);
+    let at = bytes.len();
+    let count = u64::from_le_bytes(bytes[at - 12..at - 4].try_into().expect("8 bytes"));
+    let words = u64::from(u32::from_le_bytes(bytes[at - 4..].try_into().expect("4 bytes")));
+    let cells = words
+        .checked_mul(8)
+        .and_then(|w| w.checked_add(CELL_FIXED))
+        .and_then(|c| c.checked_mul(count));
+    let total = cells.and_then(|c| c.checked_add(at as u64 + CHECKSUM));
+    input.expect_total(total)?;
+    let rest = total.expect("checked by expect_total") - at as u64;
+    bytes.extend(input.read_vec(rest, "cell table")?);
+    let mut extra = [0u8; 1];
+    if std::io::Read::read(&mut input, &mut extra)
+        .map_err(|e| file_error(path, format!("cannot read map file: {e}")))?
+        > 0
+    {
+        return Err(file_error(path, "trailing bytes after the checksum (corrupt map file)"));
+    }
+    from_bytes(&bytes, path)
+}
