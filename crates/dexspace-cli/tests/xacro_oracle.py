@@ -1,4 +1,4 @@
-"""The independent xacro expander of tests/urdf_vendor.rs: ROS's own xacro (the
+"""The independent xacro expander of tests/model/urdf_vendor.rs: ROS's own xacro (the
 PyPI package `xacro`) driven by xacrodoc, which supplies `$(find)` without ROS.
 
     python xacro_oracle.py FILE OUT [--package NAME=DIR]... [NAME:=VALUE]...
