@@ -90,7 +90,11 @@ fn fuzz_xacro_options() -> dexspace::model::xacro::XacroOptions {
 fn expand_checked(text: &str) -> Result<(), TestCaseError> {
     let opts = fuzz_xacro_options();
     match dexspace::model::xacro::expand_text(text, Path::new("/nonexistent/fuzz.urdf.xacro"), &opts) {
-        Ok(e) => prop_assert!(e.urdf.len() as u64 <= 2 * opts.limits.bytes, "{} bytes", e.urdf.len()),
+        Ok(e) => prop_assert!(
+            e.urdf.len() as u64 <= dexspace::io::input::InputKind::Urdf.limit(),
+            "{} bytes",
+            e.urdf.len()
+        ),
         Err(e) => prop_assert!(!e.to_string().contains('\n'), "not one line: {e}"),
     }
     Ok(())

@@ -90,7 +90,12 @@ fn repeat(a: &Value, b: &Value) -> R<Value> {
             n.type_name()
         ));
     };
-    let n = n.max(0) as usize;
+    // An empty sequence stays empty however large `n` is (no loop over `n`).
+    let n = if matches!(seq, Value::Str(s) if s.is_empty()) || matches!(seq, Value::List(v) if v.is_empty()) {
+        0
+    } else {
+        n.max(0) as usize
+    };
     match seq {
         Value::Str(s) => {
             check_len(s.len().saturating_mul(n))?;

@@ -62,6 +62,8 @@ fn expression_errors_name_the_expression() {
     assert!(e.contains("substitution `${unclosed`: is not closed"), "{e}");
     let e = error("<v x=\"${'x' * 10**7}\"/>");
     assert!(e.contains("result longer than"), "{e}");
+    // An empty sequence times a huge count is empty at once.
+    assert!(error("<v x=\"${([] * 10**18)[0]}\"/>").contains("index out of range"));
 }
 
 #[test]
