@@ -5,9 +5,13 @@
 #   - h5py: a Python venv `.venv-test` with h5py (reading exported HDF5 files,
 #     tests/external/reuleaux.rs); needs python3 with venv (root installs python3-venv).
 #     With $DEXSPACE_TEST_PYTHON set (the test's override) that Python is checked instead;
-#   - venv: a python3 ($PYTHON) that makes venvs (for h5py and scripts/python-tests.sh).
+#   - venv: a python3 ($PYTHON) that makes venvs (for h5py and scripts/python-tests.sh);
+#   - xacro: in the same `.venv-test`, ROS's xacro through xacrodoc (the independent xacro
+#     expander) and rtb-data (vendors' xacro description packages), pinned, for the
+#     xacro oracle tests (tests/model/urdf_vendor.rs). With $DEXSPACE_TEST_PYTHON set
+#     that Python is checked instead.
 #
-#   scripts/install-test-deps.sh [chromium] [h5py] [venv]    # no argument: all three
+#   scripts/install-test-deps.sh [chromium] [h5py] [venv] [xacro]    # no argument: all four
 #
 # Exit 2 with one line naming the part and how to get it when a part cannot be had.
 # Idempotent: a second run changes nothing and needs no network.
@@ -83,11 +87,34 @@ part_h5py() {
     echo "install-test-deps: h5py $("$VENV/bin/python" -c 'import h5py; print(h5py.__version__)') in $VENV"
 }
 
+# Pinned: the oracle's output and the vendor files the tests expand must not drift.
+XACRO_PACKAGES=(xacrodoc==2.0.1 xacro==2.2.0 rtb-data==2.0.0)
+XACRO_IMPORT='import xacrodoc, xacro, rtbdata'
+
+part_xacro() {
+    if [ -n "${DEXSPACE_TEST_PYTHON:-}" ]; then
+        "$DEXSPACE_TEST_PYTHON" -c "$XACRO_IMPORT" >/dev/null 2>&1 \
+            || fail "DEXSPACE_TEST_PYTHON=$DEXSPACE_TEST_PYTHON cannot import xacrodoc, xacro and rtbdata"
+        echo "install-test-deps: xacro oracle in $DEXSPACE_TEST_PYTHON"
+        return 0
+    fi
+    if [ ! -x "$VENV/bin/python" ]; then
+        local python="${PYTHON:-python3}"
+        part_venv
+        "$python" -m venv "$VENV" || fail "$python -m venv $VENV failed"
+    fi
+    if ! "$VENV/bin/python" -c "$XACRO_IMPORT" >/dev/null 2>&1; then
+        "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check "${XACRO_PACKAGES[@]}" \
+            || fail "pip install ${XACRO_PACKAGES[*]} into $VENV failed (no network?)"
+    fi
+    echo "install-test-deps: xacro oracle: $("$VENV/bin/python" -c 'import importlib.metadata as m; print("xacrodoc", m.version("xacrodoc"), "xacro", m.version("xacro"), "rtb-data", m.version("rtb-data"))') in $VENV"
+}
+
 parts=("$@")
-[ ${#parts[@]} -gt 0 ] || parts=(chromium h5py venv)
+[ ${#parts[@]} -gt 0 ] || parts=(chromium h5py venv xacro)
 for part in "${parts[@]}"; do
     case "$part" in
-        chromium | h5py | venv) "part_$part" ;;
-        *) fail "unknown part \`$part\` (chromium, h5py, venv)" ;;
+        chromium | h5py | venv | xacro) "part_$part" ;;
+        *) fail "unknown part \`$part\` (chromium, h5py, venv, xacro)" ;;
     esac
 done

@@ -1,6 +1,6 @@
 //! `follow`: a planned path as a joint-space trajectory of the locked arm, verified by FK.
 
-use super::args::{named, output_path, parse_numbers, positive, request_error};
+use super::args::{XacroArgs, named, output_path, parse_numbers, positive, request_error};
 use super::plan::PlannerArgs;
 use anyhow::{Context, Result, bail};
 use dexspace::dexterity::DexterityMap;
@@ -23,10 +23,12 @@ pub(crate) struct FollowCmd {
     /// Dexterity map (.dexmap). The robot and its locked joints come from its header.
     #[arg(long)]
     map: PathBuf,
-    /// Robot file (.toml or .urdf) when the map's robot is not built in; it must be the
-    /// model the map was built for (default: the map's built-in robot).
+    /// Robot file (.toml, .urdf or .xacro) when the map's robot is not built in; it must
+    /// be the model the map was built for (default: the map's built-in robot).
     #[arg(long)]
     robot: Option<String>,
+    #[command(flatten)]
+    xacro: XacroArgs,
     /// The path: a CSV written by `dexspace plan --out` (header `x,y,z,D` or `x,y,z`, one
     /// cube centre of the map per row, m) (default: none, plan with --start/--goal).
     #[arg(long, conflicts_with_all = ["start", "goal"])]
@@ -88,12 +90,18 @@ pub(crate) struct FollowCmd {
 /// The robot the map was built for: loaded by name (or `--robot`), the header's locks
 /// re-applied, and its fingerprint checked against the header. Its file, if it has
 /// one, is protected from `outputs`.
-pub(crate) fn map_model(map: &DexterityMap, map_path: &Path, robot: Option<&str>, outputs: &Outputs) -> Result<Model> {
+pub(crate) fn map_model(
+    map: &DexterityMap,
+    map_path: &Path,
+    robot: Option<&str>,
+    outputs: &Outputs,
+    xacro: &XacroArgs,
+) -> Result<Model> {
     let name = robot.unwrap_or(map.robot());
     if let Some(file) = Model::file_of(name) {
         outputs.protect(file);
     }
-    let healthy = Model::load(name).with_context(|| {
+    let healthy = xacro.load(name, None, None).with_context(|| {
         format!(
             "map `{}` was built for robot `{}`{}",
             map_path.display(),
@@ -156,7 +164,7 @@ impl FollowCmd {
             output_path(p, "--plot", outputs)?;
         }
         let map = mapfile::load(&self.map)?;
-        let model = map_model(&map, &self.map, self.robot.as_deref(), outputs)?;
+        let model = map_model(&map, &self.map, self.robot.as_deref(), outputs, &self.xacro)?;
         let options = self
             .request()
             .options_for(&model, map.attitudes().task())

@@ -35,6 +35,8 @@ pub struct ViewCmd {
     /// The robot file, if the map's robot is not built in (default: the map's built-in robot).
     #[arg(long)]
     robot: Option<String>,
+    #[command(flatten)]
+    xacro: super::args::XacroArgs,
     /// Output page (.html).
     #[arg(long)]
     out: PathBuf,
@@ -57,10 +59,17 @@ impl ViewCmd {
             })
             .collect::<Result<Vec<_>>>()?;
         let trajectory = match &self.trajectory {
-            Some(path) => Some(read_trajectory(path, &map, &self.map, self.robot.as_deref(), outputs)?),
+            Some(path) => Some(read_trajectory(
+                path,
+                &map,
+                &self.map,
+                self.robot.as_deref(),
+                outputs,
+                &self.xacro,
+            )?),
             None => None,
         };
-        let title = map_title(&map, &self.map, self.robot.as_deref(), outputs);
+        let title = map_title(&map, &self.map, self.robot.as_deref(), outputs, &self.xacro);
         let input = ViewerInput {
             map: &map,
             title,
@@ -87,8 +96,14 @@ impl ViewCmd {
 
 /// `paper-7r, joint 6 locked at 149°` (the failure from the robot when it loads, else
 /// from the header).
-fn map_title(map: &DexterityMap, map_path: &Path, robot: Option<&str>, outputs: &Outputs) -> String {
-    match map_model(map, map_path, robot, outputs) {
+fn map_title(
+    map: &DexterityMap,
+    map_path: &Path,
+    robot: Option<&str>,
+    outputs: &Outputs,
+    xacro: &super::args::XacroArgs,
+) -> String {
+    match map_model(map, map_path, robot, outputs, xacro) {
         Ok(model) => format!("{}, {}", model.name(), dexspace::fault::describe_locks(&model)),
         Err(_) => map.header().robot.clone(),
     }
@@ -108,9 +123,10 @@ fn read_trajectory(
     map_path: &Path,
     robot: Option<&str>,
     outputs: &Outputs,
+    xacro: &super::args::XacroArgs,
 ) -> Result<ArmTrajectory> {
-    let arm = map_model(map, map_path, robot, outputs)?;
-    let healthy = Model::load(robot.unwrap_or(&map.header().robot))?;
+    let arm = map_model(map, map_path, robot, outputs, xacro)?;
+    let healthy = xacro.load(robot.unwrap_or(&map.header().robot), None, None)?;
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path).with_context(|| format!("--trajectory `{file}`: cannot read"))?;
     let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
