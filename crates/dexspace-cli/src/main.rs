@@ -8,7 +8,6 @@
 mod cli;
 mod message;
 
-use clap::Parser;
 use clap::error::ErrorKind;
 use std::io::Write;
 use std::process::ExitCode;
@@ -19,7 +18,7 @@ const EXIT_ERROR: u8 = 2;
 const EXIT_BROKEN_PIPE: u8 = 141;
 
 fn main() -> ExitCode {
-    let code = match cli::Cli::try_parse() {
+    let code = match cli::parse() {
         Ok(parsed) => match cli::run(parsed) {
             Ok(code) => code,
             Err(err) if message::is_broken_pipe(&err) => ExitCode::from(EXIT_BROKEN_PIPE),

@@ -87,6 +87,18 @@ enum BenchCmd {
     Map(bench_map::BenchMapCmd),
 }
 
+/// Parses the process's arguments. A value that starts with `-` and reads as a
+/// number (`--k -1`, `--step -72`, `--goal -1,0,0`) is taken as the flag's value in
+/// every command, so the flag's own check names it, not clap's "unexpected argument".
+pub(crate) fn parse() -> Result<Cli, clap::Error> {
+    use clap::{CommandFactory, FromArgMatches};
+    fn negatives(command: clap::Command) -> clap::Command {
+        command.allow_negative_numbers(true).mut_subcommands(negatives)
+    }
+    let matches = negatives(Cli::command()).try_get_matches()?;
+    Cli::from_arg_matches(&matches)
+}
+
 /// Runs the parsed command. `Ok(code)` for results (0 success, 1 "no solution"-type
 /// outcomes); `Err` for bad input (exit code 2). Commands that write files get the
 /// run's output policy, built from `--force`; each protects the files it reads.

@@ -288,3 +288,36 @@ fn bad_xacro_files_name_the_file_and_line() {
     let line = one_clean_line(&["robot", "--robot", s(&wheel), "--xacro-arg", "novalue"]);
     assert!(line.contains("--xacro-arg `novalue`: expected NAME=VALUE"), "{line}");
 }
+
+/// Negative values are read as the flag's values and checked there, and absurd
+/// planner parameters are bad input naming the flag and the documented range (issue:
+/// `--k -1` got clap's "unexpected argument '-1'", `--lambda 1e308` was reported as
+/// "no path" with exit 1).
+#[test]
+fn negative_and_absurd_values_name_their_flag_and_range() {
+    let map = crate::common::shared_small_j6_map().to_str().unwrap().to_string();
+    let plan = |extra: &[&str]| {
+        let mut args = vec!["plan", "--map", map.as_str(), "--start", "0,6,-3", "--goal", "0,-3,1"];
+        args.extend_from_slice(extra);
+        one_clean_line(&args)
+    };
+    let line = plan(&["--k", "-1"]);
+    assert!(
+        line.contains("--lambda/--k") && line.contains("k = -1") && line.contains("between 0 and 1"),
+        "{line}"
+    );
+    let line = plan(&["--lambda", "1e308"]);
+    assert!(
+        line.contains("--lambda") && line.contains("[0, 1e6]") && line.contains("1.000e308"),
+        "{line}"
+    );
+    let line = plan(&["--lambda", "-0.5"]);
+    assert!(line.contains("lambda = -0.5") && line.contains("[0, 1e6]"), "{line}");
+    let line = one_clean_line(&["map", "--step", "-72", "--out", "x.dexmap"]);
+    assert!(line.contains("--step") && line.contains("-72"), "{line}");
+    let line = one_clean_line(&["map", "--voxel", "-1", "--out", "x.dexmap"]);
+    assert!(line.contains("--voxel -1"), "{line}");
+    // A negative coordinate is a value, not a flag.
+    let out = dexspace(&["plan", "--map", map.as_str(), "--start", "-0,6,-3", "--goal", "0,-3,1"]);
+    assert_eq!(out.status.code(), Some(0), "{out:?}");
+}

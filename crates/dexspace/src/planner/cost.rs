@@ -17,6 +17,10 @@ use thiserror::Error;
 /// 13 % more length for 3 points more mean dexterity. 0.25 is the largest value of the
 /// plateau, so the penalty still counts where the threshold alone does not decide.
 pub const DEFAULT_LAMBDA: f64 = 0.25;
+/// Largest accepted search coefficient λ (voxel lengths): 4·10⁶ times the paper's
+/// 0.25, far past where the path length stops mattering, and far below where the
+/// penalty λ/D of the smallest nonzero D (one attitude of a few thousand) overflows.
+pub const MAX_LAMBDA: f64 = 1e6;
 
 /// Default dexterity threshold `k` of the paper's cost models.
 ///
@@ -102,8 +106,10 @@ impl CostKind {
 /// A cost model's parameters are out of range.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum CostError {
-    /// `λ` is negative, infinite or NaN.
-    #[error("search coefficient lambda = {lambda} of cost model {model} must be finite and ≥ 0 (voxel lengths)")]
+    /// `λ` is negative, above [`MAX_LAMBDA`], infinite or NaN.
+    #[error(
+        "search coefficient lambda = {lambda} of cost model {model} must lie in [0, {MAX_LAMBDA:e}] (voxel lengths)"
+    )]
     Lambda {
         /// The model's name.
         model: &'static str,
@@ -214,7 +220,7 @@ impl CostModel {
             CostModel::Plain => Ok(()),
             CostModel::PaperA { lambda, k } | CostModel::PaperB { lambda, k } => {
                 let model = self.name();
-                if !(lambda.is_finite() && lambda >= 0.0) {
+                if !(0.0..=MAX_LAMBDA).contains(&lambda) {
                     return Err(CostError::Lambda { model, lambda });
                 }
                 if !(k > 0.0 && k < 1.0) {

@@ -55,7 +55,7 @@ mod widest;
 
 pub use attitude::AttitudeConstrained;
 pub use between::{NoPlan, Planned, Snapping, k_text, plan_between, point_text};
-pub use cost::{Blocked, CostError, CostKind, CostModel, DEFAULT_K, DEFAULT_LAMBDA};
+pub use cost::{Blocked, CostError, CostKind, CostModel, DEFAULT_K, DEFAULT_LAMBDA, MAX_LAMBDA};
 pub use endpoint::{
     Endpoint, EndpointError, Location, Nearest, Snapped, nearest_traversable, nearest_usable, snap_endpoint, snap_point,
 };
