@@ -2,7 +2,7 @@
 //! one-line message, a missing file is `FileNotFoundError`, other I/O is `OSError`.
 
 use pyo3::PyErr;
-use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyValueError};
+use pyo3::exceptions::{PyFileNotFoundError, PyValueError};
 use std::path::Path;
 
 /// `ValueError(message)`, the message on one line.
@@ -13,20 +13,6 @@ pub fn value_error(message: impl std::fmt::Display) -> PyErr {
 /// `FileNotFoundError(ENOENT, message, path)` (so `e.filename` is set, as for `open`).
 pub fn not_found(path: &Path, message: impl std::fmt::Display) -> PyErr {
     PyFileNotFoundError::new_err((2, message.to_string(), path.display().to_string()))
-}
-
-/// An I/O error on `path`: `FileNotFoundError` when the file or its directory is
-/// missing, `OSError` otherwise.
-pub fn io_error(path: &Path, error: &std::io::Error, message: impl std::fmt::Display) -> PyErr {
-    if error.kind() == std::io::ErrorKind::NotFound {
-        not_found(path, message)
-    } else {
-        PyOSError::new_err((
-            error.raw_os_error().unwrap_or(0),
-            message.to_string(),
-            path.display().to_string(),
-        ))
-    }
 }
 
 /// Fails with `FileNotFoundError` unless `path` exists.

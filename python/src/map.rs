@@ -1,7 +1,7 @@
 //! `DexterityMap`: build, save, load, arrays and point queries.
 
 use crate::arrays::{float_array, require_finite};
-use crate::errors::{io_error, named, require_file, require_parent_dir, value_error};
+use crate::errors::{named, require_file, require_parent_dir, value_error};
 use crate::progress::{Display, Monitor, run_interruptible};
 use crate::robot::Robot;
 use dexspace::attitude::Task;
@@ -39,13 +39,24 @@ fn to_python<'py>(py: Python<'py>, value: &impl serde::Serialize) -> PyResult<Bo
 fn request(
     voxel: f64,
     attitudes: &str,
-    samples: usize,
-    seed: u64,
+    samples: i64,
+    seed: i64,
     workspace: &str,
     ik: &str,
     exhaustive: bool,
 ) -> PyResult<MapRequest> {
     let checked = |e: RequestError| value_error(e.python_line());
+    // Python ints are signed: a negative count is a ValueError naming its keyword,
+    // not PyO3's OverflowError for an unsigned parameter.
+    let samples = usize::try_from(samples).map_err(|_| {
+        checked(RequestError::new(
+            "samples",
+            samples,
+            "need at least one Monte Carlo sample",
+        ))
+    })?;
+    let seed =
+        u64::try_from(seed).map_err(|_| checked(RequestError::new("seed", seed, "must be a whole number ≥ 0")))?;
     Ok(MapRequest {
         voxel: request::voxel(voxel).map_err(checked)?,
         attitudes: request::attitudes(attitudes).map_err(checked)?,
@@ -67,15 +78,15 @@ impl Map {
     /// the GIL. `progress`: `False`, `True` (a bar on `sys.stderr`) or a callable
     /// `f(stage, done, total)`. Ctrl-C interrupts the build (`KeyboardInterrupt`).
     #[staticmethod]
-    #[pyo3(signature = (robot, voxel=dexterity::DEFAULT_VOXEL, attitudes=dexterity::DEFAULT_ATTITUDES, samples=dexterity::DEFAULT_SAMPLES, seed=1, workspace="filled", progress=None, exhaustive=false, ik="auto"))]
+    #[pyo3(signature = (robot, voxel=dexterity::DEFAULT_VOXEL, attitudes=dexterity::DEFAULT_ATTITUDES, samples=dexterity::DEFAULT_SAMPLES as i64, seed=1, workspace="filled", progress=None, exhaustive=false, ik="auto"))]
     #[allow(clippy::too_many_arguments)]
     fn build(
         py: Python<'_>,
         robot: &Robot,
         voxel: f64,
         attitudes: &str,
-        samples: usize,
-        seed: u64,
+        samples: i64,
+        seed: i64,
         workspace: &str,
         progress: Option<&Bound<'_, PyAny>>,
         exhaustive: bool,
@@ -106,9 +117,9 @@ impl Map {
     #[staticmethod]
     fn load(path: PathBuf) -> PyResult<Map> {
         require_file(&path, "map file")?;
-        let bytes = std::fs::read(&path)
-            .map_err(|e| io_error(&path, &e, format!("{}: cannot read map: {e}", path.display())))?;
-        let map = mapfile::from_bytes(&bytes, &path).map_err(value_error)?;
+        // Through the input policy, as the CLI reads it: size-bounded, and a FIFO or
+        // device is never waited on (a directory, /dev/zero or a FIFO is a ValueError).
+        let map = mapfile::load(&path).map_err(value_error)?;
         Ok(Map { map: Arc::new(map) })
     }
 

@@ -75,17 +75,24 @@ pub fn load_model(
 
 /// The expander's options from `xacro_args={NAME: value}` (values as `str()`) and
 /// `packages={NAME: folder}`; `None` when neither is given.
-fn xacro_options(args: Option<&Bound<'_, PyDict>>, packages: Option<&Bound<'_, PyDict>>) -> PyResult<Option<XacroOptions>> {
+fn xacro_options(
+    args: Option<&Bound<'_, PyDict>>,
+    packages: Option<&Bound<'_, PyDict>>,
+) -> PyResult<Option<XacroOptions>> {
     if args.is_none() && packages.is_none() {
         return Ok(None);
     }
     let mut opts = XacroOptions::default();
     for (k, v) in args.into_iter().flat_map(|d| d.iter()) {
-        let name: String = k.extract().map_err(|_| value_error("xacro_args: names must be strings"))?;
+        let name: String = k
+            .extract()
+            .map_err(|_| value_error("xacro_args: names must be strings"))?;
         opts.args.insert(name, v.str()?.to_string());
     }
     for (k, v) in packages.into_iter().flat_map(|d| d.iter()) {
-        let name: String = k.extract().map_err(|_| value_error("packages: names must be strings"))?;
+        let name: String = k
+            .extract()
+            .map_err(|_| value_error("packages: names must be strings"))?;
         let dir: PathBuf = v
             .extract()
             .map_err(|_| value_error(format!("packages: `{name}`: expected a folder (str or os.PathLike)")))?;

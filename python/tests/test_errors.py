@@ -132,3 +132,23 @@ def test_follow_needs_the_maps_robot(arm, small_map):
         ds.follow(other, small_map, np.array([[0.0, 6.0, -4.0]]))
     with pytest.raises(ValueError, match="different robot model"):
         ds.follow(ds.Robot.load("ur5"), small_map, np.array([[0.0, 6.0, -4.0]]))
+
+
+def test_map_load_reads_through_the_input_policy(tmp_path):
+    # The CLI refuses these in one line; DexterityMap.load read /dev/zero until memory ran
+    # out and waited forever on a FIFO (issue #27). Now each is a one-line ValueError.
+    import os
+
+    fifo = tmp_path / "pipe.dexmap"
+    os.mkfifo(fifo)
+    for path, needle in [("/dev/zero", "/dev/zero"), (fifo, "pipe.dexmap"), (tmp_path, str(tmp_path))]:
+        with pytest.raises(ValueError) as e:
+            ds.DexterityMap.load(path)
+        assert needle in one_line(e)
+
+
+def test_negative_counts_name_their_keyword(failed):
+    with pytest.raises(ValueError, match="samples -1"):
+        ds.DexterityMap.build(failed, samples=-1)
+    with pytest.raises(ValueError, match="seed -3"):
+        ds.DexterityMap.build(failed, seed=-3)

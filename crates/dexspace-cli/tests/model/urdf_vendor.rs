@@ -633,7 +633,7 @@ fn a_vendor_xacro_maps_plans_and_follows() {
         "map",
         "--lock",
         "6=0",
-        "--task",
+        "--attitudes",
         "position",
         "--voxel",
         "0.3",
