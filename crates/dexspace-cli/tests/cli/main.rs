@@ -14,6 +14,7 @@ mod figures_cli;
 mod ik_axis_cli;
 mod interrupt;
 mod map_cli;
+mod names;
 mod outputs;
 mod plan_cli;
 mod readme;
