@@ -19,3 +19,4 @@ mod outputs;
 mod plan_cli;
 mod readme;
 mod report;
+mod report_errors;
