@@ -8,5 +8,6 @@
 mod common;
 
 mod follow_branches;
+mod follow_cli;
 mod timed_trajectory;
 mod trajectory;
