@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Python tests: builds and installs the package from ./python into its own venv
 # (.venv-py/, made with python3 -m venv; numpy, pytest and maturin come from the
-# registry), then runs pytest on python/tests. Extra arguments go to pytest.
+# registry, and for the notebook and pandas tests nbclient, ipykernel and pandas),
+# then runs pytest on python/tests. Extra arguments go to pytest.
 #
 # Re-runs skip the install when nothing the extension is built from has changed
 # (a hash of python/ and the library's sources is kept in the venv). The Rust CLI
@@ -32,9 +33,12 @@ stamp="$venv/.dexspace-build"
 want="$(fingerprint)"
 have="$(cat "$stamp" 2>/dev/null || true)"
 
-if ! "$vpy" -c "import numpy, pytest" 2>/dev/null; then
-    echo "python-tests: installing numpy and pytest" >&2
-    "$vpy" -m pip install --quiet --disable-pip-version-check numpy pytest
+# The test venv's packages: nbclient and ipykernel run examples/quickstart.ipynb,
+# pandas is DexterityMap.to_pandas's optional dependency.
+test_packages=(numpy pytest nbclient ipykernel pandas)
+if ! "$vpy" -c "import numpy, pytest, nbclient, ipykernel, pandas" 2>/dev/null; then
+    echo "python-tests: installing ${test_packages[*]}" >&2
+    "$vpy" -m pip install --quiet --disable-pip-version-check "${test_packages[@]}"
 fi
 if [ "${DEXSPACE_PY_FORCE:-0}" = 1 ] || [ "$want" != "$have" ] || ! "$vpy" -c "import dexspace" 2>/dev/null; then
     echo "python-tests: building and installing ./python (maturin, release)" >&2

@@ -2,6 +2,8 @@
 
 SI units throughout (metres, radians); poses are 4×4 float64 ``world_from_tool``
 matrices. Joints are given by 1-based number (the robot file's numbering) or name.
+In a notebook, ``m.show()``, ``p.show()`` and ``ds.view(m, plans=[p], trajectory=t)``
+draw the 3D viewer of ``dexspace view`` in the cell.
 Bad input raises ``ValueError`` with the CLI's one-line message, missing files raise
 ``FileNotFoundError``, and "no solution" / "no path" results are ``None``.
 
@@ -18,9 +20,11 @@ from ._dexspace import (
     Plan,
     Robot,
     Trajectory,
+    Viewer,
     __version__,
     follow,
     plan,
+    view,
 )
 
 __all__ = [
@@ -29,7 +33,9 @@ __all__ = [
     "Plan",
     "Robot",
     "Trajectory",
+    "Viewer",
     "__version__",
     "follow",
     "plan",
+    "view",
 ]

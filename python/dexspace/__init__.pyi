@@ -1,17 +1,20 @@
 """Type stubs of dexspace. Units: metres and radians; poses are 4×4 float64 arrays."""
 
 from os import PathLike
-from typing import Any, Callable, Dict, List, Literal, Optional, Sequence, Union, overload
+from typing import TYPE_CHECKING, Any, Callable, Dict, List, Literal, Mapping, Optional, Sequence, Union, overload
 
 import numpy as np
 import numpy.typing as npt
 
+if TYPE_CHECKING:
+    import pandas
+
 __version__: str
 BUILTIN_ROBOTS: List[str]
 
-ArrayLike = npt.ArrayLike
-FloatArray = npt.NDArray[np.float64]
-ProgressArg = Union[bool, Callable[[str, int, int], object], None]
+_ArrayLike = npt.ArrayLike
+_FloatArray = npt.NDArray[np.float64]
+_ProgressArg = Union[bool, Callable[[str, int, int], object], None]
 
 class Robot:
     """A serial-chain robot (built-in, TOML DH table or URDF chain). Immutable."""
@@ -48,43 +51,43 @@ class Robot:
     def prismatic(self) -> List[bool]:
         """Per free joint: prismatic (m) rather than revolute (rad)."""
     @property
-    def limits(self) -> FloatArray:
+    def limits(self) -> _FloatArray:
         """(dof, 2): lower, upper (rad, or m for prismatic joints)."""
     @property
     def locks(self) -> Dict[int, float]:
         """Locked joints: {1-based joint number: value (rad or m)}."""
     @property
-    def configurations(self) -> Dict[str, FloatArray]:
+    def configurations(self) -> Dict[str, _FloatArray]:
         """Named configurations of the free joints, e.g. ``initial``."""
     @overload
-    def fk(self, q: Sequence[float]) -> FloatArray: ...
+    def fk(self, q: Sequence[float]) -> _FloatArray: ...
     @overload
-    def fk(self, q: ArrayLike) -> FloatArray:
+    def fk(self, q: _ArrayLike) -> _FloatArray:
         """(dof,) -> (4, 4); (m, dof) -> (m, 4, 4). World frame, metres."""
-    def measures(self, q: ArrayLike, rows: str = "all") -> Dict[str, Any]:
+    def measures(self, q: _ArrayLike, rows: str = "all") -> Dict[str, Any]:
         """Fault-tolerance measures at free configuration q (rad, m): {"rows", "manipulability",
         "relative_manipulability" (dof,), "fault_tolerance"} on the Jacobian rows "all",
         "position", "orientation" or a list such as "x,y" (docs/fault-tolerance.md)."""
     def lock(self, locks: Dict[Union[int, str], float]) -> "Robot":
         """A new robot with joints held: {1-based number or name: value (rad or m)}."""
-    def expand(self, q: ArrayLike) -> FloatArray:
+    def expand(self, q: _ArrayLike) -> _FloatArray:
         """Free-joint values (dof,) -> every joint of the robot file (source_dof,)."""
     def ik(
         self,
-        T: ArrayLike,
-        q0: Optional[ArrayLike] = None,
+        T: _ArrayLike,
+        q0: Optional[_ArrayLike] = None,
         seed: int = 0,
         task: Literal["pose", "axis", "position"] = "pose",
-    ) -> Optional[FloatArray]:
+    ) -> Optional[_FloatArray]:
         """Joint values (dof,) putting the tool at T (4×4), or None if IK fails. ``task``:
         "pose" (all of T), "axis" (its position and z axis, the roll free) or "position"."""
     def ik_batch(
         self,
-        Ts: ArrayLike,
-        q0: Optional[ArrayLike] = None,
+        Ts: _ArrayLike,
+        q0: Optional[_ArrayLike] = None,
         seed: int = 0,
         task: Literal["pose", "axis", "position"] = "pose",
-    ) -> FloatArray:
+    ) -> _FloatArray:
         """(m, 4, 4) -> (m, dof), NaN rows where IK fails; row i is ik(Ts[i], q0, seed + i, task)."""
 
 class DexterityMap:
@@ -98,7 +101,7 @@ class DexterityMap:
         samples: int = 200_000,
         seed: int = 1,
         workspace: Literal["filled", "sampled"] = "filled",
-        progress: ProgressArg = None,
+        progress: _ProgressArg = None,
         exhaustive: bool = False,
         ik: Literal["auto", "analytic", "numeric"] = "auto",
     ) -> "DexterityMap":
@@ -126,22 +129,22 @@ class DexterityMap:
     @property
     def stats(self) -> Dict[str, object]: ...
     @property
-    def centres(self) -> FloatArray:
+    def centres(self) -> _FloatArray:
         """(N, 3) cube centres (m)."""
     @property
     def keys(self) -> npt.NDArray[np.int32]:
         """(N, 3) integer cube keys; centre = key * voxel."""
     @property
-    def dexterity(self) -> FloatArray:
+    def dexterity(self) -> _FloatArray:
         """(N,) reached attitudes / attitudes."""
     @property
     def reached(self) -> npt.NDArray[np.bool_]:
         """(N, K) attitude k reached at cube n."""
     @property
-    def rotations(self) -> FloatArray:
+    def rotations(self) -> _FloatArray:
         """(K, 3, 3) the attitudes tested (world_from_tool rotations)."""
     @property
-    def directions(self) -> FloatArray:
+    def directions(self) -> _FloatArray:
         """(K, 3) the targets' tool z axes (world frame): the directions of an axis-task map."""
     @property
     def task(self) -> Literal["pose", "axis", "position"]: ...
@@ -152,20 +155,28 @@ class DexterityMap:
     @overload
     def query(self, points: Sequence[float]) -> float: ...
     @overload
-    def query(self, points: ArrayLike) -> FloatArray:
+    def query(self, points: _ArrayLike) -> _FloatArray:
         """(M, 3) points (m) -> (M,) dexterity, NaN outside the map; (3,) -> float."""
+    def to_numpy(self) -> _FloatArray:
+        """(N, 4) float64, one row per workspace cube (D = 0 included), map order:
+        x, y, z (cube centre, m, world frame), D (0-1); the rows of ``dexspace export``."""
+    def to_pandas(self) -> "pandas.DataFrame":
+        """``to_numpy()`` as a DataFrame with columns x, y, z (m), D. Needs pandas
+        (optional: ``pip install pandas``); ImportError naming it otherwise."""
+    def show(self) -> "Viewer":
+        """The viewer of this map (the page ``dexspace view`` writes), drawn in a notebook cell."""
     def __len__(self) -> int: ...
 
 class Plan:
     """A path through cube centres, start first."""
 
     @property
-    def path(self) -> FloatArray:
+    def path(self) -> _FloatArray:
         """(P, 3) cube centres (m)."""
     @property
     def keys(self) -> npt.NDArray[np.int32]: ...
     @property
-    def dexterity(self) -> FloatArray:
+    def dexterity(self) -> _FloatArray:
         """(P,) dexterity of each cube."""
     @property
     def length(self) -> float:
@@ -181,25 +192,30 @@ class Plan:
     def mean_dexterity(self) -> float: ...
     @property
     def min_dexterity(self) -> float: ...
+    def to_numpy(self) -> _FloatArray:
+        """(P, 4) float64: x, y, z (cube centre, m, world frame), D (0-1), start first;
+        the rows of ``dexspace plan --out``."""
+    def show(self) -> "Viewer":
+        """The viewer of the map planned on with this path drawn over it."""
     def __len__(self) -> int: ...
 
 class Trajectory:
     """Joint-space samples along a path, each verified by FK."""
 
     @property
-    def s(self) -> FloatArray:
+    def s(self) -> _FloatArray:
         """(S,) arc length (m)."""
     @property
-    def q(self) -> FloatArray:
+    def q(self) -> _FloatArray:
         """(S, source_dof) every joint of the robot file; locked joints at their lock value."""
     @property
-    def q_free(self) -> FloatArray:
+    def q_free(self) -> _FloatArray:
         """(S, dof) the free joints."""
     @property
-    def positions(self) -> FloatArray:
+    def positions(self) -> _FloatArray:
         """(S, 3) tool positions (m)."""
     @property
-    def rotations(self) -> FloatArray:
+    def rotations(self) -> _FloatArray:
         """(S, 3, 3) tool attitudes."""
     @property
     def followed(self) -> bool: ...
@@ -217,12 +233,41 @@ class Trajectory:
     def solver(self) -> Literal["analytic", "numeric"]: ...
     @property
     def waypoint_samples(self) -> List[int]: ...
+    def to_joint_trajectory(
+        self,
+        *,
+        max_joint_speed: Optional[float] = None,
+        max_joint_acceleration: Optional[float] = None,
+    ) -> Dict[str, Any]:
+        """A ROS ``trajectory_msgs/JointTrajectory`` dict, as ``dexspace follow --out traj.json``
+        writes it: ``header``, ``joint_names`` (every joint of the robot file) and
+        ``points`` (``positions`` rad or m, ``velocities`` rad/s or m/s, ``accelerations``,
+        ``effort``, ``time_from_start`` {sec, nanosec}). Timed under ``max_joint_speed``
+        (rad/s) and ``max_joint_acceleration`` (rad/s²) for every joint; by default the
+        robot file's limits, else 60°/s and 180°/s²."""
+    def show(self) -> "Viewer":
+        """The viewer of the map followed on with the arm drawn along this trajectory."""
     def __len__(self) -> int: ...
+
+class Viewer:
+    """A viewer page; a notebook draws it in the cell (an iframe ``srcdoc``: no server,
+    no network)."""
+
+    @property
+    def html(self) -> str:
+        """The self-contained page (three.js and the data inlined), as ``dexspace view`` writes it."""
+    @property
+    def title(self) -> str:
+        """The page's heading, e.g. ``paper-7r, joint 6 locked at 149°``."""
+    def save(self, path: Union[str, "PathLike[str]"]) -> None:
+        """Writes the page (.html) atomically, over any file already there."""
+    def _repr_html_(self) -> str:
+        """The page in an iframe (``srcdoc``, 100 % wide, 600 px high)."""
 
 def plan(
     m: DexterityMap,
-    start: ArrayLike,
-    goal: ArrayLike,
+    start: _ArrayLike,
+    goal: _ArrayLike,
     cost: Literal["plain", "paper-a", "paper-b"] = "paper-a",
     lam: Optional[float] = None,
     k: Optional[float] = None,
@@ -236,8 +281,8 @@ def plan(
 def follow(
     robot: Robot,
     m: DexterityMap,
-    p: Union[Plan, ArrayLike],
-    attitude: Union[Literal["best"], ArrayLike, None] = "best",
+    p: Union[Plan, _ArrayLike],
+    attitude: Union[Literal["best"], _ArrayLike, None] = "best",
     *,
     step: float = 0.01,
     max_jump: Optional[float] = None,
@@ -251,3 +296,14 @@ def follow(
     ``ik``: "auto" (every analytic solution where the chain has a closed form, else
     warm-started LM), "analytic" (also the 1-D search; ValueError where the chain does
     not decompose) or "numeric"; ``Trajectory.solver`` says which tracked it."""
+
+def view(
+    m: DexterityMap,
+    plans: Union[Sequence[Union[Plan, _ArrayLike]], Mapping[str, Union[Plan, _ArrayLike]], None] = None,
+    trajectory: Optional[Trajectory] = None,
+    *,
+    title: Optional[str] = None,
+) -> Viewer:
+    """The viewer of ``m`` (the page ``dexspace view`` writes) with ``plans`` drawn over
+    it (Plans or (P, 3) points in m; a dict names them) and the arm along ``trajectory``
+    (of the map's arm). A notebook draws it in the cell; ``.html`` is the page."""

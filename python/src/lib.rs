@@ -1,4 +1,4 @@
-//! Python bindings of dexspace: `Robot`, `DexterityMap`, `plan`, `follow`.
+//! Python bindings of dexspace: `Robot`, `DexterityMap`, `plan`, `follow`, `view`.
 //!
 //! Units are SI (m, rad); poses are 4×4 float64 `world_from_tool` matrices. Bad input
 //! raises `ValueError` with the CLI's one-line message, missing files
@@ -10,6 +10,7 @@ mod map;
 mod plan;
 mod progress;
 mod robot;
+mod view;
 
 use pyo3::prelude::*;
 
@@ -21,6 +22,8 @@ fn _dexspace(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<plan::Trajectory>()?;
     m.add_function(wrap_pyfunction!(plan::plan, m)?)?;
     m.add_function(wrap_pyfunction!(plan::follow, m)?)?;
+    m.add_class::<view::Viewer>()?;
+    m.add_function(wrap_pyfunction!(view::view, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("BUILTIN_ROBOTS", dexspace::model::builtin::NAMES.to_vec())?;
     Ok(())

@@ -6,6 +6,7 @@ use crate::progress::{Display, Monitor, run_interruptible};
 use crate::robot::Robot;
 use dexspace::attitude::Task;
 use dexspace::dexterity::mapfile;
+use dexspace::formats::plan_csv;
 use dexspace::dexterity::{self, DexterityMap, MapEffort, MapError, MapRequest};
 use dexspace::io::policy::Outputs;
 use dexspace::math::Vector3;
@@ -29,7 +30,7 @@ pub struct Map {
 }
 
 /// Python's `json.loads` of a serialisable value (headers become plain dicts).
-fn to_python<'py>(py: Python<'py>, value: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
+pub fn to_python<'py>(py: Python<'py>, value: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
     let text = serde_json::to_string(value).map_err(value_error)?;
     py.import("json")?.call_method1("loads", (text,))
 }
@@ -240,6 +241,33 @@ impl Map {
         Ok(Array1::from(out).into_pyarray(py).into_any())
     }
 
+    /// `(N, 4)` float64, one row per workspace cube in the map's cell order (cubes of
+    /// D = 0 included): columns `x, y, z` (cube centre, m, world frame) and `D` (0–1);
+    /// the rows of `dexspace export` (CSV header `x,y,z,D`, `.npy` N×4 float64).
+    fn to_numpy<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        table(py, &self.map)
+    }
+
+    /// `to_numpy()` as a `pandas.DataFrame` with columns `x, y, z` (m) and `D`. Needs
+    /// pandas (an optional dependency: `pip install pandas`).
+    fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let pandas = py.import("pandas").map_err(|e| {
+            pyo3::exceptions::PyImportError::new_err(format!(
+                "DexterityMap.to_pandas needs pandas, an optional dependency: pip install pandas \
+                 (or use to_numpy(), columns x, y, z, D) ({e})"
+            ))
+        })?;
+        let kwargs = pyo3::types::PyDict::new(py);
+        kwargs.set_item("columns", plan_csv::COLUMNS.to_vec())?;
+        pandas.getattr("DataFrame")?.call((table(py, &self.map),), Some(&kwargs))
+    }
+
+    /// The viewer of this map: the page `dexspace view` writes, drawn in a notebook
+    /// cell (see `view`, which also draws plans and a trajectory).
+    fn show(&self, py: Python<'_>) -> PyResult<crate::view::Viewer> {
+        crate::view::viewer(py, &self.map, Vec::new(), None, None)
+    }
+
     /// Number of workspace cubes.
     fn __len__(&self) -> usize {
         self.map.len()
@@ -269,6 +297,14 @@ impl Map {
             self.map.mean_dexterity()
         )
     }
+}
+
+/// The `x, y, z, D` table of `map` (`to_numpy`).
+fn table<'py>(py: Python<'py>, map: &DexterityMap) -> Bound<'py, PyArray2<f64>> {
+    let rows: Vec<f64> = map.points().flat_map(|(p, d)| [p[0], p[1], p[2], d]).collect();
+    Array2::from_shape_vec((map.len(), 4), rows)
+        .expect("N × 4")
+        .into_pyarray(py)
 }
 
 /// The model `map` was built for, from `robot`: that model itself, or the healthy robot

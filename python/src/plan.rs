@@ -2,22 +2,32 @@
 
 use crate::arrays::{float_array, require_finite, rotation_from_matrix};
 use crate::errors::{named, value_error};
-use crate::map::{Map, map_model};
+use crate::map::{Map, map_model, to_python};
 use crate::robot::Robot;
+use crate::view::{Viewer, viewer};
+use dexspace::dexterity::DexterityMap;
 use dexspace::fault::expand_configuration;
 use dexspace::math::Matrix3;
+use dexspace::model::Model;
 use dexspace::planner::{self, CostKind, DEFAULT_K, DEFAULT_LAMBDA, PlanRequest, SearchOptions, Threshold};
-use dexspace::trajectory::{self, AttitudeChoice, AttitudePolicy, FollowOutcome, FollowRequest, FollowResult};
+use dexspace::request::{self, RequestError};
+use dexspace::trajectory::{
+    self, AttitudeChoice, AttitudePolicy, FollowOutcome, FollowRequest, FollowResult, JointRateLimits,
+};
+use dexspace::view::PlanPath;
 use numpy::ndarray::{Array1, Array2, Array3, Ix2};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3};
 use pyo3::prelude::*;
 use pyo3::types::PyString;
 use std::sync::Arc;
 
-/// A path through cube centres from start to goal.
+/// A path through cube centres (m, world frame) from start to goal, on the map it was
+/// planned on.
 #[pyclass(frozen, module = "dexspace", name = "Plan")]
 pub struct Plan {
-    plan: planner::Plan,
+    pub plan: planner::Plan,
+    /// The map searched (drawn by `show`).
+    map: Arc<DexterityMap>,
 }
 
 #[pymethods]
@@ -68,6 +78,23 @@ impl Plan {
     #[getter]
     fn min_dexterity(&self) -> f64 {
         self.plan.min_dexterity()
+    }
+    /// `(P, 4)` float64, one row per cube: columns `x, y, z` (cube centre, m, world
+    /// frame) and `D` (its dexterity, 0–1), start first; the rows of `dexspace plan --out`.
+    fn to_numpy<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let p = &self.plan;
+        Array2::from_shape_fn((p.points.len(), 4), |(i, c)| {
+            if c < 3 { p.points[i][c] } else { p.dexterity[i] }
+        })
+        .into_pyarray(py)
+    }
+    /// The viewer of the map planned on with this path drawn over it (see `view`).
+    fn show(&self, py: Python<'_>) -> PyResult<Viewer> {
+        let path = PlanPath {
+            name: "plan 1".to_string(),
+            points: self.plan.points.clone(),
+        };
+        viewer(py, &self.map, vec![path], None, None)
     }
     fn __len__(&self) -> usize {
         self.plan.node_count()
@@ -142,14 +169,23 @@ pub fn plan(
     let result = py
         .detach(|| planner::plan_points(map, start, goal, &options))
         .map_err(|e| value_error(format!("plan: {e}")))?;
-    Ok(result.into_plan().map(|plan| Plan { plan }))
+    Ok(result.into_plan().map(|plan| Plan {
+        plan,
+        map: m.map.clone(),
+    }))
 }
 
 /// A joint-space trajectory along a path, verified by FK.
 #[pyclass(frozen, module = "dexspace", name = "Trajectory")]
 pub struct Trajectory {
-    result: FollowResult,
-    model: Arc<dexspace::model::Model>,
+    pub result: FollowResult,
+    /// The (locked) arm that follows.
+    pub model: Arc<Model>,
+    /// The robot as loaded, without locks, that `model` was locked from (the viewer
+    /// draws its locked joints too).
+    pub healthy: Arc<Model>,
+    /// The map followed on (drawn by `show`).
+    map: Arc<DexterityMap>,
 }
 
 #[pymethods]
@@ -243,6 +279,39 @@ impl Trajectory {
     #[getter]
     fn waypoint_samples(&self) -> Vec<usize> {
         self.result.waypoint_samples.clone()
+    }
+    /// The trajectory as a ROS `trajectory_msgs/JointTrajectory` dict, the one
+    /// `dexspace follow --out traj.json` writes: `header`, `joint_names` (every joint
+    /// of the robot file, locked ones included) and `points`, each with `positions`
+    /// (rad, or m for prismatic joints), `velocities` (rad/s or m/s; locked joints 0)
+    /// and `time_from_start` (`sec`, `nanosec`). Timed under `max_joint_speed` (rad/s)
+    /// and `max_joint_acceleration` (rad/s²) for every joint, by default the robot
+    /// file's limit per joint, else 60°/s and 180°/s².
+    #[pyo3(signature = (*, max_joint_speed=None, max_joint_acceleration=None))]
+    fn to_joint_trajectory<'py>(
+        &self,
+        py: Python<'py>,
+        max_joint_speed: Option<f64>,
+        max_joint_acceleration: Option<f64>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let checked = |field, v: Option<f64>, unit| {
+            v.map(|v| request::positive(field, v, unit))
+                .transpose()
+                .map_err(|e: RequestError| value_error(format!("to_joint_trajectory: {}", e.python_line())))
+        };
+        let limits = JointRateLimits::of_model(
+            &self.model,
+            checked("max_joint_speed", max_joint_speed, "rad/s")?,
+            checked("max_joint_acceleration", max_joint_acceleration, "rad/s²")?,
+        );
+        let timing = trajectory::time_samples(&self.model, &self.result.samples, &limits).map_err(value_error)?;
+        let message = trajectory::export::ros_joint_trajectory(&self.model, &self.result, &timing);
+        to_python(py, &message)
+    }
+    /// The viewer of the map followed on with the arm drawn along this trajectory
+    /// (locked joints in red) and its path (see `view`).
+    fn show(&self, py: Python<'_>) -> PyResult<Viewer> {
+        viewer(py, &self.map, Vec::new(), Some(self), None)
     }
     fn __len__(&self) -> usize {
         self.result.samples.len()
@@ -354,5 +423,10 @@ pub fn follow(
     if !result.followed() && !partial {
         return Ok(None);
     }
-    Ok(Some(Trajectory { result, model }))
+    Ok(Some(Trajectory {
+        result,
+        model,
+        healthy: robot.healthy.clone(),
+        map: m.map.clone(),
+    }))
 }

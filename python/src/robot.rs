@@ -29,6 +29,9 @@ const LIMIT_SLACK: f64 = 1e-9;
 #[pyclass(frozen, module = "dexspace", name = "Robot")]
 pub struct Robot {
     pub model: Arc<Model>,
+    /// The robot as loaded, without locks: `model` itself, or the robot it was locked
+    /// from (the viewer draws an arm's locked joints on it).
+    pub healthy: Arc<Model>,
 }
 
 /// `ModelError` as a Python exception: missing files are `FileNotFoundError`.
@@ -113,8 +116,13 @@ fn robot_text(robot: &Bound<'_, PyAny>) -> PyResult<String> {
 }
 
 impl Robot {
+    /// A robot as loaded (no locks yet): its own healthy robot.
     pub fn new(model: Model) -> Robot {
-        Robot { model: Arc::new(model) }
+        let model = Arc::new(model);
+        Robot {
+            healthy: model.clone(),
+            model,
+        }
     }
 
     /// Checks one joint vector (length, finite, limits) with the CLI's message.
@@ -338,7 +346,11 @@ impl Robot {
             .iter()
             .map(|(k, v)| self.lock_one(&k, &v))
             .collect::<PyResult<Vec<_>>>()?;
-        fault::lock(&self.model, &locks).map(Robot::new).map_err(value_error)
+        let locked = fault::lock(&self.model, &locks).map_err(value_error)?;
+        Ok(Robot {
+            model: Arc::new(locked),
+            healthy: self.healthy.clone(),
+        })
     }
 
     /// The full joint vector of the robot file `(source_dof,)` for free-joint values
