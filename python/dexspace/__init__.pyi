@@ -282,7 +282,7 @@ def follow(
     robot: Robot,
     m: DexterityMap,
     p: Union[Plan, _ArrayLike],
-    attitude: Union[Literal["best"], _ArrayLike, None] = "best",
+    attitude: Union[Literal["best"], _ArrayLike, None] = None,
     *,
     step: float = 0.01,
     max_jump: Optional[float] = None,
@@ -291,8 +291,8 @@ def follow(
     ik: Literal["auto", "analytic", "numeric"] = "auto",
 ) -> Optional[Trajectory]:
     """Follows ``p`` with ``robot`` (the model ``m`` was built for, or the healthy robot
-    it was locked from). ``attitude``: "best" or
-    a 3×3 rotation. None when the arm cannot follow (``partial=True``: the part it can).
+    it was locked from). ``attitude``: "best" (also None, the
+    default) or a 3×3 rotation. None when the arm cannot follow (``partial=True``: the part it can).
     ``ik``: "auto" (every analytic solution where the chain has a closed form, else
     warm-started LM), "analytic" (also the 1-D search; ValueError where the chain does
     not decompose) or "numeric"; ``Trajectory.solver`` says which tracked it."""

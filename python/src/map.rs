@@ -6,8 +6,8 @@ use crate::progress::{Display, Monitor, run_interruptible};
 use crate::robot::Robot;
 use dexspace::attitude::Task;
 use dexspace::dexterity::mapfile;
-use dexspace::formats::plan_csv;
 use dexspace::dexterity::{self, DexterityMap, MapEffort, MapError, MapRequest};
+use dexspace::formats::plan_csv;
 use dexspace::io::policy::Outputs;
 use dexspace::math::Vector3;
 use dexspace::model::Model;
@@ -259,7 +259,9 @@ impl Map {
         })?;
         let kwargs = pyo3::types::PyDict::new(py);
         kwargs.set_item("columns", plan_csv::COLUMNS.to_vec())?;
-        pandas.getattr("DataFrame")?.call((table(py, &self.map),), Some(&kwargs))
+        pandas
+            .getattr("DataFrame")?
+            .call((table(py, &self.map),), Some(&kwargs))
     }
 
     /// The viewer of this map: the page `dexspace view` writes, drawn in a notebook

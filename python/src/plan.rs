@@ -44,7 +44,7 @@ impl Plan {
         let k = &self.plan.keys;
         Array2::from_shape_fn((k.len(), 3), |(i, c)| [k[i].i, k[i].j, k[i].k][c]).into_pyarray(py)
     }
-    /// Dexterity of each cube `(P,)`.
+    /// Dexterity of each cube `(P,)`, 0–1 (reached attitudes / attitudes).
     #[getter]
     fn dexterity<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         Array1::from(self.plan.dexterity.clone()).into_pyarray(py)
@@ -79,13 +79,16 @@ impl Plan {
     fn min_dexterity(&self) -> f64 {
         self.plan.min_dexterity()
     }
-    /// `(P, 4)` float64, one row per cube: columns `x, y, z` (cube centre, m, world
-    /// frame) and `D` (its dexterity, 0–1), start first; the rows of `dexspace plan --out`.
+    /// `(P, 4)` float64, one row per cube, start first: columns `x, y, z` (cube
+    /// centre, m, world frame) and `D` (its dexterity, 0–1); the rows of `dexspace plan --out`.
     fn to_numpy<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         let p = &self.plan;
-        Array2::from_shape_fn((p.points.len(), 4), |(i, c)| {
-            if c < 3 { p.points[i][c] } else { p.dexterity[i] }
-        })
+        Array2::from_shape_fn(
+            (p.points.len(), 4),
+            |(i, c)| {
+                if c < 3 { p.points[i][c] } else { p.dexterity[i] }
+            },
+        )
         .into_pyarray(py)
     }
     /// The viewer of the map planned on with this path drawn over it (see `view`).
@@ -195,7 +198,8 @@ impl Trajectory {
     fn s<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         Array1::from_iter(self.result.samples.iter().map(|s| s.s)).into_pyarray(py)
     }
-    /// Every joint of the robot file `(S, source_dof)`, locked joints at their lock values.
+    /// Every joint of the robot file `(S, source_dof)` (rad, or m for prismatic joints),
+    /// locked joints at their lock values.
     #[getter]
     fn q<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         let n = self.model.source_dof();
@@ -209,7 +213,7 @@ impl Trajectory {
             .expect("S × n")
             .into_pyarray(py)
     }
-    /// The free joints only `(S, dof)`.
+    /// The free joints only `(S, dof)` (rad, or m for prismatic joints).
     #[getter]
     fn q_free<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         let n = self.model.dof();

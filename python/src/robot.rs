@@ -258,7 +258,8 @@ impl Robot {
         Ok(d)
     }
 
-    /// Named configurations of the free joints: `{name: (n,)}`.
+    /// Named configurations of the free joints: `{name: (n,)}` (rad, or m for
+    /// prismatic joints).
     #[getter]
     fn configurations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
@@ -268,7 +269,8 @@ impl Robot {
         Ok(d)
     }
 
-    /// Tool pose(s) `world_from_tool`: `q` `(n,)` gives `(4, 4)`, `Q` `(m, n)` gives `(m, 4, 4)`.
+    /// Tool pose(s) `world_from_tool` (world frame, translation in m): `q` `(n,)` (free
+    /// joints, rad, or m for prismatic joints) gives `(4, 4)`, `Q` `(m, n)` gives `(m, 4, 4)`.
     fn fk<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let array = float_array(q, "fk: q")?;
         let view = array.as_array();
@@ -354,7 +356,7 @@ impl Robot {
     }
 
     /// The full joint vector of the robot file `(source_dof,)` for free-joint values
-    /// `q` `(n,)`: locked joints at their lock values.
+    /// `q` `(n,)` (rad, or m for prismatic joints): locked joints at their lock values.
     fn expand<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let array = float_array(q, "expand: q")?;
         let q = self.joint_vector(&array.as_array(), "expand: q")?;

@@ -99,7 +99,8 @@ fn arm_trajectory(map: &DexterityMap, t: &Trajectory) -> PyResult<ArmTrajectory>
             dexspace::fault::describe(&map.header().locks)
         )));
     }
-    ArmTrajectory::from_follow(&t.healthy, &t.model, "trajectory", &t.result).map_err(|e| value_error(format!("view: {e}")))
+    ArmTrajectory::from_follow(&t.healthy, &t.model, "trajectory", &t.result)
+        .map_err(|e| value_error(format!("view: {e}")))
 }
 
 /// A plan's points: a `Plan` or an array `(P, 3)` (m).
