@@ -7,6 +7,9 @@ nbclient and ipykernel come with the test venv (scripts/python-tests.sh); withou
 the tests skip, except under CI=true, where they fail.
 """
 
+import json
+import sys
+
 import numpy as np
 import pytest
 
@@ -22,18 +25,30 @@ CELL_TIMEOUT_S = 120
 FLOAT32_POINTS_ATOL = 1e-5
 
 
+# The kernel the test runs the notebook in: this venv's Python, under a name of its
+# own, so a `python3` kernelspec of the user's elsewhere is never picked instead.
+KERNEL = "dexspace-test-venv"
+
+
 @pytest.fixture(scope="module")
 def executed(tmp_path_factory):
-    """The notebook after a run by nbclient (python3 kernel of this venv, in a temp folder)."""
+    """The notebook after a run by nbclient (this venv's Python as the kernel, in a temp folder)."""
     nbformat, nbclient = need("nbformat"), need("nbclient")
     need("ipykernel")
     nb = nbformat.read(NOTEBOOK, as_version=4)
     # The stored notebook carries no outputs: the viewer page is ~1 MB.
     assert all(not c.get("outputs") for c in nb.cells if c.cell_type == "code")
+    jupyter = tmp_path_factory.mktemp("jupyter")
+    spec = jupyter / "kernels" / KERNEL
+    spec.mkdir(parents=True)
+    argv = [sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"]
+    (spec / "kernel.json").write_text(json.dumps({"argv": argv, "display_name": KERNEL, "language": "python"}))
     cwd = tmp_path_factory.mktemp("notebook")
-    client = nbclient.NotebookClient(nb, timeout=CELL_TIMEOUT_S, kernel_name="python3",
-                                     resources={"metadata": {"path": str(cwd)}})
-    client.execute()
+    with pytest.MonkeyPatch.context() as env:
+        env.setenv("JUPYTER_PATH", str(jupyter))
+        client = nbclient.NotebookClient(nb, timeout=CELL_TIMEOUT_S, kernel_name=KERNEL,
+                                         resources={"metadata": {"path": str(cwd)}})
+        client.execute()
     return nb
 
 
