@@ -330,14 +330,14 @@ impl Trajectory {
     }
 }
 
-/// Waypoints from a `Plan` or an array `(P, 3)` (m).
-fn waypoints(p: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 3]>> {
+/// Waypoints from a `Plan` or an array `(P, 3)` (m); `what` names the argument in errors.
+pub fn waypoints(p: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<[f64; 3]>> {
     if let Ok(plan) = p.cast::<Plan>() {
         return Ok(plan.get().plan.points.clone());
     }
-    let array = float_array(p, "follow: p")?;
+    let array = float_array(p, what)?;
     let view = array.as_array();
-    require_finite(&view, "follow: p")?;
+    require_finite(&view, what)?;
     let rows = view
         .view()
         .into_dimensionality::<Ix2>()
@@ -345,7 +345,7 @@ fn waypoints(p: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 3]>> {
         .filter(|r| r.ncols() == 3 && r.nrows() > 0)
         .ok_or_else(|| {
             value_error(format!(
-                "follow: p: expected a Plan or points (P, 3), got shape {:?}",
+                "{what}: expected a Plan or points (P, 3) in m, got shape {:?}",
                 view.shape()
             ))
         })?;
@@ -416,7 +416,7 @@ pub fn follow(
     let options = request
         .options_for(&model, m.map.attitudes().task())
         .map_err(|e| value_error(format!("follow: {}", e.python_line())))?;
-    let points = waypoints(p)?;
+    let points = waypoints(p, "follow: p")?;
     let policy = match attitude {
         Some(a) => policy(m, a, &points)?,
         None => policy(m, &PyString::new(py, "best").into_any(), &points)?,

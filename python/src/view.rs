@@ -4,14 +4,12 @@
 //! `_repr_html_` puts the page in an iframe `srcdoc`, so Jupyter, VS Code and
 //! nbconvert's HTML draw it with no server and no network.
 
-use crate::arrays::{float_array, require_finite};
 use crate::errors::{require_parent_dir, value_error};
 use crate::map::Map;
-use crate::plan::{Plan, Trajectory};
+use crate::plan::{Plan, Trajectory, waypoints};
 use dexspace::dexterity::DexterityMap;
 use dexspace::io::policy::{Outputs, Sink};
 use dexspace::view::{ArmTrajectory, PlanPath, ViewerInput, render_html};
-use numpy::ndarray::Ix2;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 use std::path::PathBuf;
@@ -103,28 +101,6 @@ fn arm_trajectory(map: &DexterityMap, t: &Trajectory) -> PyResult<ArmTrajectory>
         .map_err(|e| value_error(format!("view: {e}")))
 }
 
-/// A plan's points: a `Plan` or an array `(P, 3)` (m).
-fn plan_points(value: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<[f64; 3]>> {
-    if let Ok(plan) = value.cast::<Plan>() {
-        return Ok(plan.get().plan.points.clone());
-    }
-    let array = float_array(value, what)?;
-    let view = array.as_array();
-    require_finite(&view, what)?;
-    let rows = view
-        .view()
-        .into_dimensionality::<Ix2>()
-        .ok()
-        .filter(|r| r.ncols() == 3 && r.nrows() > 0)
-        .ok_or_else(|| {
-            value_error(format!(
-                "{what}: expected a Plan or points (P, 3) in m, got shape {:?}",
-                view.shape()
-            ))
-        })?;
-    Ok(rows.rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect())
-}
-
 /// The plans of `plans=`: a sequence (named `plan 1`, `plan 2`, …) or a dict
 /// `{name: plan}`, each a `Plan` or points `(P, 3)`.
 fn plan_paths(plans: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<PlanPath>> {
@@ -138,7 +114,7 @@ fn plan_paths(plans: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<PlanPath>> {
                 let name: String = name
                     .extract()
                     .map_err(|_| value_error("view: plans: dict keys must be names (str)"))?;
-                let points = plan_points(&p, &format!("view: plans[{name:?}]"))?;
+                let points = waypoints(&p, &format!("view: plans[{name:?}]"))?;
                 Ok(PlanPath { name, points })
             })
             .collect();
@@ -153,7 +129,7 @@ fn plan_paths(plans: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<PlanPath>> {
         .map_err(|_| value_error("view: plans: expected a list of plans (or a dict {name: plan})"))?
         .enumerate()
         .map(|(i, p)| {
-            let points = plan_points(&p?, &format!("view: plans[{i}]"))?;
+            let points = waypoints(&p?, &format!("view: plans[{i}]"))?;
             Ok(PlanPath {
                 name: format!("plan {}", i + 1),
                 points,
