@@ -252,10 +252,12 @@ impl Map {
     /// pandas (an optional dependency: `pip install pandas`).
     fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let pandas = py.import("pandas").map_err(|e| {
-            pyo3::exceptions::PyImportError::new_err(format!(
+            let missing = pyo3::exceptions::PyImportError::new_err(
                 "DexterityMap.to_pandas needs pandas, an optional dependency: pip install pandas \
-                 (or use to_numpy(), columns x, y, z, D) ({e})"
-            ))
+                 (or use to_numpy(), columns x, y, z, D)",
+            );
+            missing.set_cause(py, Some(e));
+            missing
         })?;
         let kwargs = pyo3::types::PyDict::new(py);
         kwargs.set_item("columns", plan_csv::COLUMNS.to_vec())?;

@@ -46,8 +46,9 @@ def test_map_to_pandas_is_the_same_table(coarse_map):
 def test_to_pandas_without_pandas_names_it(coarse_map, monkeypatch):
     # `None` in sys.modules makes `import pandas` raise ImportError, as if absent.
     monkeypatch.setitem(sys.modules, "pandas", None)
-    with pytest.raises(ImportError, match=r"DexterityMap.to_pandas needs pandas, an optional dependency: pip install pandas"):
+    with pytest.raises(ImportError, match=r"DexterityMap.to_pandas needs pandas, an optional dependency: pip install pandas") as e:
         coarse_map.to_pandas()
+    assert isinstance(e.value.__cause__, ImportError)  # the import's own error, chained
 
 
 def test_plan_to_numpy_is_the_cli_plan_csv(coarse_plan, coarse_cli):
