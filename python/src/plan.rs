@@ -83,13 +83,15 @@ impl Plan {
     /// centre, m, world frame) and `D` (its dexterity, 0–1); the rows of `dexspace plan --out`.
     fn to_numpy<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         let p = &self.plan;
-        Array2::from_shape_fn(
-            (p.points.len(), 4),
-            |(i, c)| {
-                if c < 3 { p.points[i][c] } else { p.dexterity[i] }
-            },
-        )
-        .into_pyarray(py)
+        let rows: Vec<f64> = p
+            .points
+            .iter()
+            .zip(&p.dexterity)
+            .flat_map(|(c, d)| [c[0], c[1], c[2], *d])
+            .collect();
+        Array2::from_shape_vec((p.points.len(), 4), rows)
+            .expect("P × 4")
+            .into_pyarray(py)
     }
     /// The viewer of the map planned on with this path drawn over it (see `view`).
     fn show(&self, py: Python<'_>) -> PyResult<Viewer> {
