@@ -12,9 +12,9 @@ if TYPE_CHECKING:
 __version__: str
 BUILTIN_ROBOTS: List[str]
 
-_ArrayLike = npt.ArrayLike
-_FloatArray = npt.NDArray[np.float64]
-_ProgressArg = Union[bool, Callable[[str, int, int], object], None]
+ArrayLike = npt.ArrayLike
+FloatArray = npt.NDArray[np.float64]
+ProgressArg = Union[bool, Callable[[str, int, int], object], None]
 
 class Robot:
     """A serial-chain robot (built-in, TOML DH table or URDF chain). Immutable."""
@@ -51,43 +51,43 @@ class Robot:
     def prismatic(self) -> List[bool]:
         """Per free joint: prismatic (m) rather than revolute (rad)."""
     @property
-    def limits(self) -> _FloatArray:
+    def limits(self) -> FloatArray:
         """(dof, 2): lower, upper (rad, or m for prismatic joints)."""
     @property
     def locks(self) -> Dict[int, float]:
         """Locked joints: {1-based joint number: value (rad or m)}."""
     @property
-    def configurations(self) -> Dict[str, _FloatArray]:
+    def configurations(self) -> Dict[str, FloatArray]:
         """Named configurations of the free joints, e.g. ``initial``."""
     @overload
-    def fk(self, q: Sequence[float]) -> _FloatArray: ...
+    def fk(self, q: Sequence[float]) -> FloatArray: ...
     @overload
-    def fk(self, q: _ArrayLike) -> _FloatArray:
+    def fk(self, q: ArrayLike) -> FloatArray:
         """(dof,) -> (4, 4); (m, dof) -> (m, 4, 4). World frame, metres."""
-    def measures(self, q: _ArrayLike, rows: str = "all") -> Dict[str, Any]:
+    def measures(self, q: ArrayLike, rows: str = "all") -> Dict[str, Any]:
         """Fault-tolerance measures at free configuration q (rad, m): {"rows", "manipulability",
         "relative_manipulability" (dof,), "fault_tolerance"} on the Jacobian rows "all",
         "position", "orientation" or a list such as "x,y" (docs/fault-tolerance.md)."""
     def lock(self, locks: Dict[Union[int, str], float]) -> "Robot":
         """A new robot with joints held: {1-based number or name: value (rad or m)}."""
-    def expand(self, q: _ArrayLike) -> _FloatArray:
+    def expand(self, q: ArrayLike) -> FloatArray:
         """Free-joint values (dof,) -> every joint of the robot file (source_dof,)."""
     def ik(
         self,
-        T: _ArrayLike,
-        q0: Optional[_ArrayLike] = None,
+        T: ArrayLike,
+        q0: Optional[ArrayLike] = None,
         seed: int = 0,
         task: Literal["pose", "axis", "position"] = "pose",
-    ) -> Optional[_FloatArray]:
+    ) -> Optional[FloatArray]:
         """Joint values (dof,) putting the tool at T (4×4), or None if IK fails. ``task``:
         "pose" (all of T), "axis" (its position and z axis, the roll free) or "position"."""
     def ik_batch(
         self,
-        Ts: _ArrayLike,
-        q0: Optional[_ArrayLike] = None,
+        Ts: ArrayLike,
+        q0: Optional[ArrayLike] = None,
         seed: int = 0,
         task: Literal["pose", "axis", "position"] = "pose",
-    ) -> _FloatArray:
+    ) -> FloatArray:
         """(m, 4, 4) -> (m, dof), NaN rows where IK fails; row i is ik(Ts[i], q0, seed + i, task)."""
 
 class DexterityMap:
@@ -101,7 +101,7 @@ class DexterityMap:
         samples: int = 200_000,
         seed: int = 1,
         workspace: Literal["filled", "sampled"] = "filled",
-        progress: _ProgressArg = None,
+        progress: ProgressArg = None,
         exhaustive: bool = False,
         ik: Literal["auto", "analytic", "numeric"] = "auto",
     ) -> "DexterityMap":
@@ -129,22 +129,22 @@ class DexterityMap:
     @property
     def stats(self) -> Dict[str, object]: ...
     @property
-    def centres(self) -> _FloatArray:
+    def centres(self) -> FloatArray:
         """(N, 3) cube centres (m)."""
     @property
     def keys(self) -> npt.NDArray[np.int32]:
         """(N, 3) integer cube keys; centre = key * voxel."""
     @property
-    def dexterity(self) -> _FloatArray:
+    def dexterity(self) -> FloatArray:
         """(N,) reached attitudes / attitudes."""
     @property
     def reached(self) -> npt.NDArray[np.bool_]:
         """(N, K) attitude k reached at cube n."""
     @property
-    def rotations(self) -> _FloatArray:
+    def rotations(self) -> FloatArray:
         """(K, 3, 3) the attitudes tested (world_from_tool rotations)."""
     @property
-    def directions(self) -> _FloatArray:
+    def directions(self) -> FloatArray:
         """(K, 3) the targets' tool z axes (world frame): the directions of an axis-task map."""
     @property
     def task(self) -> Literal["pose", "axis", "position"]: ...
@@ -155,9 +155,9 @@ class DexterityMap:
     @overload
     def query(self, points: Sequence[float]) -> float: ...
     @overload
-    def query(self, points: _ArrayLike) -> _FloatArray:
+    def query(self, points: ArrayLike) -> FloatArray:
         """(M, 3) points (m) -> (M,) dexterity, NaN outside the map; (3,) -> float."""
-    def to_numpy(self) -> _FloatArray:
+    def to_numpy(self) -> FloatArray:
         """(N, 4) float64, one row per workspace cube (D = 0 included), map order:
         x, y, z (cube centre, m, world frame), D (0-1); the rows of ``dexspace export``."""
     def to_pandas(self) -> "pandas.DataFrame":
@@ -171,12 +171,12 @@ class Plan:
     """A path through cube centres, start first."""
 
     @property
-    def path(self) -> _FloatArray:
+    def path(self) -> FloatArray:
         """(P, 3) cube centres (m)."""
     @property
     def keys(self) -> npt.NDArray[np.int32]: ...
     @property
-    def dexterity(self) -> _FloatArray:
+    def dexterity(self) -> FloatArray:
         """(P,) dexterity of each cube."""
     @property
     def length(self) -> float:
@@ -192,7 +192,7 @@ class Plan:
     def mean_dexterity(self) -> float: ...
     @property
     def min_dexterity(self) -> float: ...
-    def to_numpy(self) -> _FloatArray:
+    def to_numpy(self) -> FloatArray:
         """(P, 4) float64: x, y, z (cube centre, m, world frame), D (0-1), start first;
         the rows of ``dexspace plan --out``."""
     def show(self) -> "Viewer":
@@ -203,19 +203,19 @@ class Trajectory:
     """Joint-space samples along a path, each verified by FK."""
 
     @property
-    def s(self) -> _FloatArray:
+    def s(self) -> FloatArray:
         """(S,) arc length (m)."""
     @property
-    def q(self) -> _FloatArray:
+    def q(self) -> FloatArray:
         """(S, source_dof) every joint of the robot file; locked joints at their lock value."""
     @property
-    def q_free(self) -> _FloatArray:
+    def q_free(self) -> FloatArray:
         """(S, dof) the free joints."""
     @property
-    def positions(self) -> _FloatArray:
+    def positions(self) -> FloatArray:
         """(S, 3) tool positions (m)."""
     @property
-    def rotations(self) -> _FloatArray:
+    def rotations(self) -> FloatArray:
         """(S, 3, 3) tool attitudes."""
     @property
     def followed(self) -> bool: ...
@@ -266,8 +266,8 @@ class Viewer:
 
 def plan(
     m: DexterityMap,
-    start: _ArrayLike,
-    goal: _ArrayLike,
+    start: ArrayLike,
+    goal: ArrayLike,
     cost: Literal["plain", "paper-a", "paper-b"] = "paper-a",
     lam: Optional[float] = None,
     k: Optional[float] = None,
@@ -281,8 +281,8 @@ def plan(
 def follow(
     robot: Robot,
     m: DexterityMap,
-    p: Union[Plan, _ArrayLike],
-    attitude: Union[Literal["best"], _ArrayLike, None] = None,
+    p: Union[Plan, ArrayLike],
+    attitude: Union[Literal["best"], ArrayLike, None] = None,
     *,
     step: float = 0.01,
     max_jump: Optional[float] = None,
@@ -299,7 +299,7 @@ def follow(
 
 def view(
     m: DexterityMap,
-    plans: Union[Sequence[Union[Plan, _ArrayLike]], Mapping[str, Union[Plan, _ArrayLike]], None] = None,
+    plans: Union[Sequence[Union[Plan, ArrayLike]], Mapping[str, Union[Plan, ArrayLike]], None] = None,
     trajectory: Optional[Trajectory] = None,
     *,
     title: Optional[str] = None,

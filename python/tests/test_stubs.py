@@ -30,14 +30,15 @@ def stub_tree():
 
 
 def top_level(tree):
+    """The stub's module names: classes, functions and annotated values (`name: type`).
+    A plain assignment (`FloatArray = npt.NDArray[...]`) is a type alias of the stub,
+    not a name of the module."""
     names = {}
     for node in tree.body:
         if isinstance(node, (ast.ClassDef, ast.FunctionDef)):
             names[node.name] = node
         elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
             names[node.target.id] = node
-        elif isinstance(node, ast.Assign):
-            names.update({t.id: node for t in node.targets if isinstance(t, ast.Name)})
     return {k: v for k, v in names.items() if k in public([k])}
 
 
