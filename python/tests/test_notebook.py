@@ -20,8 +20,9 @@ from conftest import ROOT, need
 NOTEBOOK = ROOT / "examples" / "quickstart.ipynb"
 # Seconds a notebook cell may take: the coarse map builds in well under one.
 CELL_TIMEOUT_S = 120
-# float32 of the same f64 value, within one float32 rounding of the trajectory's
-# joint values read back from the CLI's CSV (m): arm points are at most ~12 m out.
+# The arm's points and arc lengths (m) as the page stores them, float32: the CLI's come
+# from joint values read back from its CSV in degrees, so they may differ by a few float32
+# steps (about 1e-6 m at the arm's 12 m reach).
 FLOAT32_POINTS_ATOL = 1e-5
 
 
