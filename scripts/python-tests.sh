@@ -9,6 +9,8 @@
 # (target/release/dexspace) is built too: the tests compare against its output.
 #
 # Environment: PYTHON (default python3) makes the venv; DEXSPACE_PY_FORCE=1 reinstalls.
+# `--prepare` only makes the venv with its test packages (scripts/test does it while
+# cargo builds), building nothing.
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -24,7 +26,7 @@ vpy="$venv/bin/python"
 
 # Everything the wheel is built from: the binding crate, the library and its data.
 fingerprint() {
-    find python/Cargo.toml python/Cargo.lock python/pyproject.toml python/src python/dexspace \
+    find python/Cargo.toml python/pyproject.toml python/src python/dexspace \
         Cargo.toml Cargo.lock crates/dexspace/Cargo.toml crates/dexspace/src crates/dexspace/assets robots -type f \
         -not -name '*.pyc' -not -path '*/__pycache__/*' -not -name '*.so' -print0 |
         sort -z | xargs -0 sha256sum | sha256sum | cut -d' ' -f1
@@ -39,6 +41,9 @@ test_packages=(numpy pytest nbclient ipykernel pandas)
 if ! "$vpy" -c "import numpy, pytest, nbclient, ipykernel, pandas" 2>/dev/null; then
     echo "python-tests: installing ${test_packages[*]}" >&2
     "$vpy" -m pip install --quiet --disable-pip-version-check "${test_packages[@]}"
+fi
+if [ "${1:-}" = --prepare ]; then
+    exit 0
 fi
 if [ "${DEXSPACE_PY_FORCE:-0}" = 1 ] || [ "$want" != "$have" ] || ! "$vpy" -c "import dexspace" 2>/dev/null; then
     echo "python-tests: building and installing ./python (maturin, release)" >&2
