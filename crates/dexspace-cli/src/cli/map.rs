@@ -271,6 +271,8 @@ pub(crate) struct MapSummary {
     analytic_pairs: u64,
     /// Pairs rejected by the unreachability certificates before any numeric search.
     certificate_rejected: u64,
+    /// Pairs decided unreachable by the chain's generic rank (a degenerate lock), none searched.
+    rank_decided: u64,
     /// Problems found before building (e.g. too few free joints for the task).
     warnings: Vec<String>,
     /// Empty cubes enclosed by the workspace (not connected to the outside of its
@@ -296,6 +298,7 @@ impl MapSummary {
             ik: map.header().ik,
             analytic_pairs: s.analytic_pairs,
             certificate_rejected: s.certificate_rejected,
+            rank_decided: s.rank_decided,
             warnings: Vec::new(),
             sampled_voxels: map.workspace_counts().sampled,
             added_voxels: map.workspace_counts().added,

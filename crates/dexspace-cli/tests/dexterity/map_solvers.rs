@@ -244,3 +244,58 @@ fn cancelled_builds_stop_promptly() {
         );
     }
 }
+
+/// A degenerate lock is decided by the rank, with no search (issue 23, item 3): the
+/// paper arm with joint 6 at 0° lines up joints 5 and 7 (joints 3, 4, 5 and 7
+/// parallel), so its pose map is all zero and every pair counts as rank-decided. An
+/// independent decision agrees: LM with many restarts reaches none of a sample of
+/// the map's (cube centre, attitude) targets, while the same search reaches poses
+/// of the locked arm's own reference FK (it can succeed on this chain).
+#[test]
+fn a_degenerate_lock_is_decided_by_the_rank_without_search() {
+    let paper = builtin::paper_7r();
+    let model = locked(&paper, 5, 0.0);
+    let s = settings(1.0, "euler:72", 20_000, MapEffort::Fast, IkMethod::Auto);
+    let map = dexterity::build(&model, &s, &NoProgress).unwrap();
+    assert!(map.len() > 100, "{} cubes", map.len());
+    let pairs = (map.len() * map.attitude_count()) as u64;
+    assert_eq!(map.stats().rank_decided, pairs);
+    assert_eq!(map.stats().ik_queries, 0, "no IK query (sampled workspace: no fill)");
+    assert_eq!(map.reachable_cells(), 0);
+    assert!(dexterity::rank_decides(&model, dexspace::attitude::Task::Pose));
+    assert!(!dexterity::rank_decides(&model, dexspace::attitude::Task::Position));
+
+    // At 149° nothing lines up: the map is searched (analytically) as before.
+    let searched = locked(&paper, 5, 149.0);
+    let map149 = dexterity::build(
+        &searched,
+        &settings(2.5, "euler:120", 5_000, MapEffort::Fast, IkMethod::Auto),
+        &NoProgress,
+    )
+    .unwrap();
+    assert_eq!(map149.stats().rank_decided, 0);
+    assert!(map149.reachable_cells() > 0);
+
+    let options = dexspace::ik::IkOptions {
+        random_restarts: 300,
+        ..dexspace::ik::IkOptions::default()
+    };
+    let mut solver = dexspace::ik::IkSolver::new(&model);
+    let rotations = s.attitudes.rotations();
+    let step = (map.len() / 6).max(1);
+    for (n, cell) in map.cells().iter().enumerate().step_by(step) {
+        let centre = map.centre(cell.key);
+        for a in [0, rotations.len() / 3, rotations.len() - 1] {
+            let target = Pose::from_parts(Translation3::from(centre), rotations[a].into());
+            let sol = solver.solve_seeded(&target, &[], &options, n as u64).unwrap();
+            assert!(!sol.converged, "cube {n}, attitude {a}: LM reached {sol:?}");
+        }
+    }
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(23);
+    for i in 0..5 {
+        let q = random_q(&model, &mut rng);
+        let target = tool_pose_reference(&model, &q);
+        let sol = solver.solve_seeded(&target, &[], &options, i).unwrap();
+        assert!(sol.converged, "a pose of the arm's own FK: {sol:?}");
+    }
+}

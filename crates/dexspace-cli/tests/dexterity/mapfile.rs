@@ -50,6 +50,7 @@ fn synthetic_map() -> DexterityMap {
         ik_iterations: 9,
         analytic_pairs: 10,
         certificate_rejected: 11,
+        rank_decided: 12,
     };
     let cells = vec![
         (

@@ -71,6 +71,8 @@ pub struct Prepared<'m> {
     neighbours: Vec<Vec<u32>>,
     /// IK effort of the workspace fill (added to the map's once, in `finish`).
     fill_stats: MapStats,
+    /// Every pair is unreachable by the chain's generic rank ([`super::rank_decides`]).
+    rank_decides: bool,
 }
 
 impl<'m> Prepared<'m> {
@@ -106,6 +108,7 @@ impl<'m> Prepared<'m> {
             }
         };
         let neighbours = neighbour_table(&grid, &cubes);
+        let rank_decides = super::rank_decides(model, settings.attitudes.task());
         Ok(Prepared {
             model,
             settings,
@@ -113,6 +116,7 @@ impl<'m> Prepared<'m> {
             cubes,
             neighbours,
             fill_stats: counters.stats(),
+            rank_decides,
         })
     }
 
@@ -163,6 +167,18 @@ impl<'m> Prepared<'m> {
                 field: "attitudes",
                 message: format!("block {attitudes:?} is not increasing below {n_att}"),
             });
+        }
+        if self.rank_decides {
+            let words = attitudes.len().div_ceil(64);
+            let block = AttitudeBlock {
+                attitudes: attitudes.to_vec(),
+                bits: vec![0; self.cubes.len() * words],
+                stats: MapStats {
+                    rank_decided: (self.cubes.len() * attitudes.len()) as u64,
+                    ..MapStats::default()
+                },
+            };
+            return Ok((block, BuildProfile::default()));
         }
         let settings = &self.settings;
         let builder = Builder {

@@ -73,6 +73,7 @@ impl Counters {
             ik_iterations: self.iterations.load(Ordering::Relaxed),
             analytic_pairs: self.analytic.load(Ordering::Relaxed),
             certificate_rejected: self.rejected.load(Ordering::Relaxed),
+            rank_decided: 0,
         }
     }
 }

@@ -256,6 +256,15 @@ pub struct MapStats {
     /// (cube, attitude) pairs the [`super::Certificate`] rejected before any search.
     #[serde(default)]
     pub certificate_rejected: u64,
+    /// (cube, attitude) pairs decided unreachable by the chain's generic rank, none
+    /// of them searched: a degenerate lock (collinear axes) leaves fewer effective
+    /// joints than the task's constraints ([`super::rank_decides`]). Not written when 0.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub rank_decided: u64,
+}
+
+fn is_zero(n: &u64) -> bool {
+    *n == 0
 }
 
 impl MapStats {
@@ -267,6 +276,7 @@ impl MapStats {
             ik_iterations: self.ik_iterations + other.ik_iterations,
             analytic_pairs: self.analytic_pairs + other.analytic_pairs,
             certificate_rejected: self.certificate_rejected + other.certificate_rejected,
+            rank_decided: self.rank_decided + other.rank_decided,
         }
     }
 }

@@ -69,7 +69,7 @@ pub use map::{DexterityMap, MapCell};
 pub use profile::{BuildProfile, StageFigures};
 pub use request::{DEFAULT_ATTITUDES, DEFAULT_SAMPLES, DEFAULT_VOXEL, MapRequest};
 pub use solver::decided_by;
-pub use task_fit::task_warning;
+pub use task_fit::{rank_decides, task_warning};
 
 use crate::attitude::{AttitudeError, AttitudeSet, Task};
 use crate::grid::{GridError, VoxelSize};

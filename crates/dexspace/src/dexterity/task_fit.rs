@@ -68,6 +68,18 @@ fn roll_joint(model: &Model) -> Option<usize> {
         .then_some(last)
 }
 
+/// Whether `model`'s chain is degenerate for `task`: a parallel group of free joints
+/// outnumbers its span (collinear axes after a lock, as the paper arm's joints 5 and
+/// 7 with joint 6 at 0°) and the task Jacobian's generic rank is below the task's
+/// constraints. The poses the arm reaches then form a set of measure zero, and a map
+/// decides every (cube, attitude) pair unreachable without searching ("proven by the
+/// rank"). Arms that are rank-deficient by design with no degenerate group (a planar
+/// arm, whose cube centres may lie in its plane) are left to the solver.
+pub fn rank_decides(model: &Model, task: Task) -> bool {
+    let e = effective_joints(model);
+    !e.degenerate_groups.is_empty() && task_rank(&e, task) < task.dimensions()
+}
+
 /// The generic rank of `task`'s rows on `model` (see [`effective_joints`]).
 fn task_rank(e: &EffectiveJoints, task: Task) -> usize {
     match task {
