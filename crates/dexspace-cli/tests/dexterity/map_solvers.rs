@@ -286,7 +286,7 @@ fn a_degenerate_lock_is_decided_by_the_rank_without_search() {
     for (n, cell) in map.cells().iter().enumerate().step_by(step) {
         let centre = map.centre(cell.key);
         for a in [0, rotations.len() / 3, rotations.len() - 1] {
-            let target = Pose::from_parts(Translation3::from(centre), rotations[a].into());
+            let target = Pose::from_parts(Translation3::from(centre), rotations[a]);
             let sol = solver.solve_seeded(&target, &[], &options, n as u64).unwrap();
             assert!(!sol.converged, "cube {n}, attitude {a}: LM reached {sol:?}");
         }
