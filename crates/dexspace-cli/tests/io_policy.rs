@@ -48,6 +48,8 @@ fn sniffing_tells_the_kinds_apart() {
     assert_eq!(sniff(b"DEXMAP\r\n\x01\x00", true), Content::Kind(OutputKind::Map));
     assert_eq!(sniff(b"\x89PNG\r\n\x1a\n....", true), Content::Kind(OutputKind::Png));
     assert_eq!(sniff(b"\x93NUMPY\x01\x00", true), Content::Kind(OutputKind::Npy));
+    // The MCAP magic of the format's specification: 0x89 "MCAP" '0' CR LF.
+    assert_eq!(sniff(b"\x89MCAP0\r\n\x01", true), Content::Kind(OutputKind::Mcap));
     assert_eq!(sniff(b"x,y,z\n1,2,3\n", true), Content::Kind(OutputKind::Csv));
     assert_eq!(sniff(b"{\"a\": [1, 2]}\n", true), Content::Kind(OutputKind::Json));
     assert_eq!(sniff(b"# Survey\n\ntext\n", true), Content::Kind(OutputKind::Markdown));

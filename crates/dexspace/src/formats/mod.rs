@@ -1,8 +1,13 @@
 //! Output formats of results above the map: tables for numpy and pandas (CSV and
-//! `.npy`), the plan CSV, and the map in Reuleaux's HDF5 layout. Every file goes
+//! `.npy`), the plan CSV, the map in Reuleaux's HDF5 layout, and the map, plans and a
+//! trajectory as ROS 2 messages in an MCAP file (feature `mcap`). Every file goes
 //! through the policies of [`crate::io`]; the map's own file format is
 //! `dexterity::mapfile`.
 
+pub mod cdr;
 pub mod export;
 pub mod h5;
+#[cfg(feature = "mcap")]
+pub mod mcap;
 pub mod plan_csv;
+pub mod ros2;

@@ -27,6 +27,8 @@ pub enum OutputKind {
     Text,
     /// A URDF robot description (XML), e.g. a xacro file's expansion.
     Urdf,
+    /// An MCAP file (ROS 2 bag, Foxglove).
+    Mcap,
 }
 
 impl OutputKind {
@@ -44,6 +46,7 @@ impl OutputKind {
             "html" | "htm" => OutputKind::Html,
             "txt" => OutputKind::Text,
             "urdf" => OutputKind::Urdf,
+            "mcap" => OutputKind::Mcap,
             _ => return None,
         })
     }
@@ -61,13 +64,14 @@ impl OutputKind {
             OutputKind::Html => "an HTML page",
             OutputKind::Text => "a text file",
             OutputKind::Urdf => "a URDF file",
+            OutputKind::Mcap => "an MCAP file",
         }
     }
 
     fn is_binary(self) -> bool {
         matches!(
             self,
-            OutputKind::Map | OutputKind::Png | OutputKind::Npy | OutputKind::Hdf5
+            OutputKind::Map | OutputKind::Png | OutputKind::Npy | OutputKind::Hdf5 | OutputKind::Mcap
         )
     }
 }
@@ -111,13 +115,15 @@ impl Content {
 /// leading `<`; Markdown by a first line that is a `#` heading; CSV by a first
 /// line with a comma and a second line (if any) with as many commas.
 pub fn sniff(head: &[u8], complete: bool) -> Content {
-    const MAGICS: [(&[u8], OutputKind); 5] = [
+    const MAGICS: [(&[u8], OutputKind); 6] = [
         (b"DEXMAP\r\n", OutputKind::Map),
         // A shard of a map (`map --shard`) is the same kind of output.
         (b"DEXSHRD\n", OutputKind::Map),
         (b"\x89PNG\r\n\x1a\n", OutputKind::Png),
         (b"\x93NUMPY", OutputKind::Npy),
         (b"\x89HDF\r\n\x1a\n", OutputKind::Hdf5),
+        // The MCAP magic (major version 0).
+        (b"\x89MCAP0\r\n", OutputKind::Mcap),
     ];
     if head.is_empty() {
         return Content::Empty;
