@@ -9,9 +9,13 @@
 #   - xacro: in the same `.venv-test`, ROS's xacro through xacrodoc (the independent xacro
 #     expander) and rtb-data (vendors' xacro description packages), pinned, for the
 #     xacro oracle tests (tests/model/urdf_vendor.rs). With $DEXSPACE_TEST_PYTHON set
-#     that Python is checked instead.
+#     that Python is checked instead;
+#   - mcap: in the same `.venv-test`, Foxglove's `mcap` reader and `mcap-ros2-support`
+#     (a CDR decoder driven by the embedded ros2msg schemas), pinned, for the MCAP
+#     export test (tests/external/mcap.rs). With $DEXSPACE_TEST_PYTHON set that Python
+#     is checked instead.
 #
-#   scripts/install-test-deps.sh [chromium] [h5py] [venv] [xacro]    # no argument: all four
+#   scripts/install-test-deps.sh [chromium] [h5py] [venv] [xacro] [mcap]    # no argument: all five
 #
 # Exit 2 with one line naming the part and how to get it when a part cannot be had.
 # Idempotent: a second run changes nothing and needs no network.
@@ -110,11 +114,34 @@ part_xacro() {
     echo "install-test-deps: xacro oracle: $("$VENV/bin/python" -c 'import importlib.metadata as m; print("xacrodoc", m.version("xacrodoc"), "xacro", m.version("xacro"), "rtb-data", m.version("rtb-data"))') in $VENV"
 }
 
+# Pinned: an independent reader of the files `export --format mcap` writes.
+MCAP_PACKAGES=(mcap==1.6.0 mcap-ros2-support==0.6.0)
+MCAP_IMPORT='import mcap.reader, mcap_ros2.decoder'
+
+part_mcap() {
+    if [ -n "${DEXSPACE_TEST_PYTHON:-}" ]; then
+        "$DEXSPACE_TEST_PYTHON" -c "$MCAP_IMPORT" >/dev/null 2>&1 \
+            || fail "DEXSPACE_TEST_PYTHON=$DEXSPACE_TEST_PYTHON cannot import mcap and mcap_ros2"
+        echo "install-test-deps: mcap reader in $DEXSPACE_TEST_PYTHON"
+        return 0
+    fi
+    if [ ! -x "$VENV/bin/python" ]; then
+        local python="${PYTHON:-python3}"
+        part_venv
+        "$python" -m venv "$VENV" || fail "$python -m venv $VENV failed"
+    fi
+    if ! "$VENV/bin/python" -c "$MCAP_IMPORT" >/dev/null 2>&1; then
+        "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check "${MCAP_PACKAGES[@]}" \
+            || fail "pip install ${MCAP_PACKAGES[*]} into $VENV failed (no network?)"
+    fi
+    echo "install-test-deps: mcap reader: $("$VENV/bin/python" -c 'import importlib.metadata as m; print("mcap", m.version("mcap"), "mcap-ros2-support", m.version("mcap-ros2-support"))') in $VENV"
+}
+
 parts=("$@")
-[ ${#parts[@]} -gt 0 ] || parts=(chromium h5py venv xacro)
+[ ${#parts[@]} -gt 0 ] || parts=(chromium h5py venv xacro mcap)
 for part in "${parts[@]}"; do
     case "$part" in
-        chromium | h5py | venv | xacro) "part_$part" ;;
-        *) fail "unknown part \`$part\` (chromium, h5py, venv, xacro)" ;;
+        chromium | h5py | venv | xacro | mcap) "part_$part" ;;
+        *) fail "unknown part \`$part\` (chromium, h5py, venv, xacro, mcap)" ;;
     esac
 done

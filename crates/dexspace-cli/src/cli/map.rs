@@ -443,7 +443,7 @@ pub(crate) struct ExportCmd {
     #[arg(long)]
     map: PathBuf,
     /// Output: `.csv` (header x,y,z,D) or `.npy` (N×4 float64); `.h5` with `--format reuleaux`;
-    /// `-` writes the CSV to stdout.
+    /// `.mcap` with `--format mcap`; `-` writes the CSV to stdout.
     #[arg(long)]
     out: PathBuf,
     #[command(flatten)]
@@ -453,9 +453,10 @@ pub(crate) struct ExportCmd {
 impl ExportCmd {
     pub(crate) fn run(self, outputs: &Outputs) -> Result<ExitCode> {
         outputs.protect(&self.map);
+        self.format.protect_inputs(outputs)?;
         let map = mapfile::load(&self.map)?;
         output_path(&self.out, "--out", outputs)?;
-        if self.format.write_other(&map, &self.out, outputs)? {
+        if self.format.write_other(&map, &self.map, &self.out, outputs)? {
             return Ok(ExitCode::SUCCESS);
         }
         let rows: Vec<Vec<f64>> = map.points().map(|(p, d)| vec![p[0], p[1], p[2], d]).collect();

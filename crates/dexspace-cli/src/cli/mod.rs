@@ -9,6 +9,7 @@ mod bench_ik;
 mod bench_map;
 mod demo;
 mod export_format;
+mod export_mcap;
 mod figures;
 mod follow;
 mod ik;
@@ -20,6 +21,7 @@ mod progress;
 mod query;
 mod shard;
 mod survey;
+mod trajectory_csv;
 mod view;
 mod xacro;
 
@@ -56,7 +58,7 @@ enum Command {
     Map(map::MapCmd),
     /// The cube and dexterity of a point in a map (exit 1 when the point is outside the workspace).
     Query(query::QueryCmd),
-    /// Export a map as x,y,z,D rows (.csv or .npy).
+    /// Export a map as x,y,z,D rows (.csv or .npy), Reuleaux HDF5, or ROS 2 MCAP (with plans and a trajectory).
     Export(map::ExportCmd),
     /// Draw a map's figures: the 3D dexterity space and sections (x=0, y=0, z=0, or --section AXIS=V).
     Plot(map::PlotCmd),

@@ -152,10 +152,7 @@ mod tests {
         assert_eq!(bytes(|w| w.u32(1)), [0, 1, 0, 0, 1, 0, 0, 0]);
         assert_eq!(bytes(|w| w.i32(-2)), [0, 1, 0, 0, 0xfe, 0xff, 0xff, 0xff]);
         assert_eq!(bytes(|w| w.f32(1.0)), [0, 1, 0, 0, 0, 0, 0x80, 0x3f]);
-        assert_eq!(
-            bytes(|w| w.f64(1.0)),
-            [0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0xf0, 0x3f]
-        );
+        assert_eq!(bytes(|w| w.f64(1.0)), [0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0xf0, 0x3f]);
         assert_eq!(bytes(|w| w.bool(true)), [0, 1, 0, 0, 1]);
     }
 
@@ -191,7 +188,9 @@ mod tests {
         // the next length.
         assert_eq!(
             bytes(|w| w.string_sequence(&["a".into(), "bc".into()]).unwrap()),
-            [0, 1, 0, 0, 2, 0, 0, 0, 2, 0, 0, 0, b'a', 0, 0, 0, 3, 0, 0, 0, b'b', b'c', 0]
+            [
+                0, 1, 0, 0, 2, 0, 0, 0, 2, 0, 0, 0, b'a', 0, 0, 0, 3, 0, 0, 0, b'b', b'c', 0
+            ]
         );
         // float64[] [1.5]: count at 0, the value padded to offset 8.
         let b = bytes(|w| w.f64_sequence(&[1.5]).unwrap());
@@ -211,7 +210,9 @@ mod tests {
         // std_msgs/msg/String "hello" as ROS 2 publishes it (rmw_fastrtps, rosbag2).
         assert_eq!(
             bytes(|w| w.string("hello").unwrap()),
-            [0x00, 0x01, 0x00, 0x00, 0x06, 0x00, 0x00, 0x00, 0x68, 0x65, 0x6c, 0x6c, 0x6f, 0x00]
+            [
+                0x00, 0x01, 0x00, 0x00, 0x06, 0x00, 0x00, 0x00, 0x68, 0x65, 0x6c, 0x6c, 0x6f, 0x00
+            ]
         );
     }
 

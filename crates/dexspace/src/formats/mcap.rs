@@ -226,7 +226,10 @@ fn encode(messages: &[Message]) -> Result<Vec<u8>, ::mcap::McapError> {
 pub fn write_mcap(path: &Path, input: &McapInput<'_>, out: &impl Sink) -> Result<McapCounts, IoError> {
     let (low, high) = input.colour_range;
     if !(low.is_finite() && high.is_finite() && low < high) {
-        return Err(file_error(path, format!("colour range {low}..{high}: needs low < high")));
+        return Err(file_error(
+            path,
+            format!("colour range {low}..{high}: needs low < high"),
+        ));
     }
     let messages = messages(input).map_err(|e| file_error(path, format!("cannot encode a ROS 2 message: {e}")))?;
     let bytes = encode(&messages).map_err(|e| file_error(path, format!("cannot encode MCAP: {e}")))?;
@@ -302,12 +305,18 @@ mod tests {
         ];
         let markers = plan_markers(&plans, 2.0, "world");
         assert_eq!(markers.len(), 2);
-        assert_eq!((markers[1].ns.as_str(), markers[1].id, markers[1].kind), ("plan b", 1, 4));
+        assert_eq!(
+            (markers[1].ns.as_str(), markers[1].id, markers[1].kind),
+            ("plan b", 1, 4)
+        );
         assert_eq!(markers[0].points, plans[0].points);
         assert_eq!(markers[0].scale[0], 0.2);
         // tab10's first colour, #1f77b4.
         let c = markers[0].color;
-        assert_eq!([c[0], c[1], c[2]].map(|v| (v * 255.0).round() as u8), [0x1f, 0x77, 0xb4]);
+        assert_eq!(
+            [c[0], c[1], c[2]].map(|v| (v * 255.0).round() as u8),
+            [0x1f, 0x77, 0xb4]
+        );
     }
 
     #[test]
@@ -349,12 +358,19 @@ mod tests {
         for m in ::mcap::MessageStream::new(&bytes).unwrap() {
             let m = m.unwrap();
             let schema = m.channel.schema.as_ref().unwrap();
-            assert_eq!((m.channel.message_encoding.as_str(), schema.encoding.as_str()), ("cdr", "ros2msg"));
+            assert_eq!(
+                (m.channel.message_encoding.as_str(), schema.encoding.as_str()),
+                ("cdr", "ros2msg")
+            );
             seen.push((m.channel.topic.clone(), schema.name.clone(), m.log_time));
         }
         assert_eq!(seen.len(), 6);
         assert!(seen.contains(&(MAP_TOPIC.into(), "visualization_msgs/msg/MarkerArray".into(), 0)));
-        assert!(seen.contains(&(JOINT_STATES_TOPIC.into(), "sensor_msgs/msg/JointState".into(), 1_500_000_000)));
+        assert!(seen.contains(&(
+            JOINT_STATES_TOPIC.into(),
+            "sensor_msgs/msg/JointState".into(),
+            1_500_000_000
+        )));
     }
 
     #[test]

@@ -34,13 +34,15 @@ pub enum InputKind {
     Xacro,
     /// A planned path as CSV.
     PlanCsv,
+    /// A trajectory as CSV (`follow --out`).
+    TrajectoryCsv,
     /// A `.dexmap` dexterity map.
     Map,
 }
 
 impl InputKind {
     /// Largest accepted size in bytes. Robot files are a few KiB (URDFs with
-    /// inline collision data a few MiB; a xacro file, each of its includes); a plan is one row per cube (a million cubes are about 40 MB); a map of
+    /// inline collision data a few MiB; a xacro file, each of its includes); a plan is one row per cube (a million cubes are about 40 MB), a trajectory one row per centimetre of path; a map of
     /// 10⁷ cubes × 256 attitudes is about 480 MiB.
     pub const fn limit(self) -> u64 {
         match self {
@@ -48,6 +50,7 @@ impl InputKind {
             InputKind::Urdf => 32 * MIB,
             InputKind::Xacro => 8 * MIB,
             InputKind::PlanCsv => 64 * MIB,
+            InputKind::TrajectoryCsv => 64 * MIB,
             InputKind::Map => 4096 * MIB,
         }
     }
@@ -59,6 +62,7 @@ impl InputKind {
             InputKind::Urdf => "URDF file",
             InputKind::Xacro => "xacro file",
             InputKind::PlanCsv => "plan CSV",
+            InputKind::TrajectoryCsv => "trajectory CSV",
             InputKind::Map => "map file",
         }
     }

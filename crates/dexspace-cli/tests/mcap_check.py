@@ -1,0 +1,163 @@
+"""Checks a `dexspace export --format mcap` file with Foxglove's own readers.
+
+The file is read by `mcap` (records, summary, indexes) and its messages decoded by
+`mcap-ros2-support` from the schemas embedded in the file; every message is compared
+with files dexspace wrote independently of the MCAP path: the map's `export` CSV, the
+plan CSVs and the trajectory CSV of `follow`.
+
+    python mcap_check.py RUN.mcap CUBES.csv TRAJ.csv|- FRAME VOXEL PLAN.csv...
+
+Prints `ok: ...` and exits 0, or raises.
+"""
+
+import csv
+import math
+import sys
+
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+# viridis(0) of matplotlib's published table (_cm_listed.py, entry 0): #440154.
+VIRIDIS_LOW = (0x44 / 255, 0x01 / 255, 0x54 / 255)
+CUBE_LIST, LINE_STRIP = 6, 4
+TYPES = {
+    "/dexspace/map": "visualization_msgs/msg/MarkerArray",
+    "/dexspace/plans": "visualization_msgs/msg/MarkerArray",
+    "/joint_states": "sensor_msgs/msg/JointState",
+    "/dexspace/joint_trajectory": "trajectory_msgs/msg/JointTrajectory",
+}
+
+
+def rows(path):
+    with open(path, newline="") as f:
+        reader = csv.reader(f)
+        header = [h.strip() for h in next(reader)]
+        return header, [[float(v) for v in r] for r in reader if r]
+
+
+def luminance(c):
+    """Relative luminance (sRGB, BT.709), which viridis raises monotonically."""
+
+    def lin(v):
+        return v / 12.92 if v <= 0.04045 else ((v + 0.055) / 1.055) ** 2.4
+
+    return 0.2126 * lin(c.r) + 0.7152 * lin(c.g) + 0.0722 * lin(c.b)
+
+
+def check_map(msg, cubes_csv, frame, voxel):
+    header, cubes = rows(cubes_csv)
+    assert header == ["x", "y", "z", "D"], header
+    assert len(msg.markers) == 1, len(msg.markers)
+    m = msg.markers[0]
+    assert m.type == CUBE_LIST and m.action == 0, (m.type, m.action)
+    assert m.ns == "dexterity D 0..1", m.ns
+    assert m.header.frame_id == frame, (m.header.frame_id, frame)
+    assert abs(m.scale.x - 0.9 * voxel) < 1e-12 and m.scale.x == m.scale.y == m.scale.z, m.scale
+    assert (m.pose.orientation.w, m.pose.position.x) == (1.0, 0.0), m.pose
+    assert len(m.points) == len(cubes) == len(m.colors), (len(m.points), len(cubes), len(m.colors))
+    d_of = {tuple(r[:3]): r[3] for r in cubes}
+    assert len(d_of) == len(cubes), "the CSV repeats a cube"
+    got = [(p.x, p.y, p.z) for p in m.points]
+    assert set(got) == set(d_of), "marker cubes differ from the CSV's"
+    assert any(d == 0 for d in d_of.values()), "the test map should hold a D = 0 cube"
+    # Colours: one colour per D, luminance non-decreasing in D, D = 0 at viridis' low end.
+    by_d = sorted((d_of[p], luminance(c), (c.r, c.g, c.b, c.a)) for p, c in zip(got, m.colors))
+    colour_of = {}
+    for d, _, c in by_d:
+        assert colour_of.setdefault(d, c) == c, f"D = {d} has two colours"
+        assert c[3] == 1.0, c
+    lums = [l for _, l, _ in by_d]
+    assert all(a <= b + 1e-9 for a, b in zip(lums, lums[1:])), "colours not monotone in D"
+    low = colour_of[0.0]
+    assert all(abs(a - b) < 1e-6 for a, b in zip(low, VIRIDIS_LOW)), low
+    if len(colour_of) > 1:
+        assert lums[-1] > lums[0], "every D has the same colour"
+    return len(cubes)
+
+
+def check_plans(msg, plan_paths, frame, voxel):
+    assert len(msg.markers) == len(plan_paths), (len(msg.markers), plan_paths)
+    for n, (m, path) in enumerate(zip(msg.markers, plan_paths)):
+        _, plan = rows(path)
+        assert m.type == LINE_STRIP and m.id == n, (m.type, m.id)
+        assert m.header.frame_id == frame
+        assert m.ns.startswith("plan "), m.ns
+        assert abs(m.scale.x - 0.1 * voxel) < 1e-12, m.scale
+        assert [(p.x, p.y, p.z) for p in m.points] == [tuple(r[:3]) for r in plan], path
+    colours = {(m.color.r, m.color.g, m.color.b) for m in msg.markers}
+    assert len(colours) == len(msg.markers), "two plans share a colour"
+
+
+def expected_joints(traj_csv):
+    """Names (the CSV's joint columns, `(locked)` dropped), times, positions in rad."""
+    header, table = rows(traj_csv)
+    assert header[:8] == ["s", "t", "x", "y", "z", "alpha", "beta", "gamma"], header
+    names = [h.removesuffix(" (locked)") for h in header[8:]]
+    # Every joint of the test arm (paper-7r) is revolute: the CSV has degrees.
+    return names, [r[1] for r in table], [[math.radians(v) for v in r[8:]] for r in table]
+
+
+def close(a, b):
+    return len(a) == len(b) and all(abs(x - y) <= 1e-12 * max(1.0, abs(y)) for x, y in zip(a, b))
+
+
+def seconds(t):
+    return t.sec + t.nanosec * 1e-9
+
+
+def check_trajectory(states, trajectories, traj_csv):
+    names, times, positions = expected_joints(traj_csv)
+    assert len(states) == len(times), (len(states), len(times))
+    for (log_time, s), t, q in zip(states, times, positions):
+        assert list(s.name) == names, s.name
+        assert close(list(s.position), q), (list(s.position), q)
+        assert abs(seconds(s.header.stamp) - t) <= 1e-9, (s.header.stamp, t)
+        assert log_time == s.header.stamp.sec * 10**9 + s.header.stamp.nanosec
+        assert list(s.effort) == [] and s.header.frame_id == ""
+    assert len(trajectories) == 1, len(trajectories)
+    jt = trajectories[0]
+    assert list(jt.joint_names) == names
+    assert len(jt.points) == len(times)
+    for p, t, q in zip(jt.points, times, positions):
+        assert close(list(p.positions), q)
+        assert abs(seconds(p.time_from_start) - t) <= 1e-9
+    return len(states)
+
+
+def main():
+    run, cubes_csv, traj_csv, frame, voxel = sys.argv[1:6]
+    plan_paths, voxel = sys.argv[6:], float(voxel)
+    by_topic = {t: [] for t in TYPES}
+    with open(run, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        assert reader.get_header().profile == "ros2"
+        summary = reader.get_summary()
+        for channel in summary.channels.values():
+            schema = summary.schemas[channel.schema_id]
+            assert channel.message_encoding == "cdr", channel
+            assert schema.encoding == "ros2msg", schema.encoding
+            assert TYPES[channel.topic] == schema.name, (channel.topic, schema.name)
+        total = 0
+        for _, channel, message, msg in reader.iter_decoded_messages(log_time_order=True):
+            by_topic[channel.topic].append((message.log_time, msg))
+            total += 1
+        assert total == summary.statistics.message_count, (total, summary.statistics.message_count)
+    [(t0, map_msg)] = by_topic["/dexspace/map"]
+    assert t0 == 0
+    cubes = check_map(map_msg, cubes_csv, frame, voxel)
+    if plan_paths:
+        [(t0, plans_msg)] = by_topic["/dexspace/plans"]
+        check_plans(plans_msg, plan_paths, frame, voxel)
+    else:
+        assert not by_topic["/dexspace/plans"]
+    states = 0
+    if traj_csv != "-":
+        trajectories = [m for _, m in by_topic["/dexspace/joint_trajectory"]]
+        states = check_trajectory(by_topic["/joint_states"], trajectories, traj_csv)
+    else:
+        assert not by_topic["/joint_states"] and not by_topic["/dexspace/joint_trajectory"]
+    print(f"ok: {total} messages: {cubes} cubes, {len(plan_paths)} plans, {states} joint states, frame {frame}")
+
+
+if __name__ == "__main__":
+    main()
