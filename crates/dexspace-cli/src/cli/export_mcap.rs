@@ -23,7 +23,8 @@ pub(crate) struct McapArgs {
     #[arg(long)]
     plan: Vec<PathBuf>,
     /// --format mcap: a trajectory (CSV from `follow --out`), as sensor_msgs/JointState
-    /// on /joint_states at each row's t and one trajectory_msgs/JointTrajectory.
+    /// on /joint_states at each row's t and one trajectory_msgs/JointTrajectory
+    /// (default: none).
     #[arg(long)]
     trajectory: Option<PathBuf>,
     /// --format mcap: the robot file, if the map's robot is not built in (default: the
@@ -107,11 +108,12 @@ impl McapArgs {
             trajectory,
         };
         let counts = mcap::write_mcap(out, &input, outputs)?;
+        let count = |n: usize, what: &str| format!("{n} {what}{}", if n == 1 { "" } else { "s" });
         outln!(
-            "wrote {} cubes, {} plans and {} joint states (ROS 2 MCAP, frame `{}`, colour range D {}..{}) to {}",
+            "wrote {} cubes, {} and {} (ROS 2 MCAP, frame `{}`, colour range D {}..{}) to {}",
             counts.cubes,
-            counts.plans,
-            counts.joint_states,
+            count(counts.plans, "plan"),
+            count(counts.joint_states, "joint state"),
             dexspace::text::terminal_safe(&input.frame_id),
             COLOUR_RANGE.0,
             COLOUR_RANGE.1,

@@ -9,7 +9,7 @@
 //! venv (never under `CI=true`).
 use crate::common;
 
-use common::{dexspace, rejects_leaving, s, shared_small_j6_map, succeeds, temp_dir};
+use common::{rejects_leaving, s, shared_small_j6_map, succeeds, temp_dir};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -164,60 +164,69 @@ fn a_urdf_robot_s_markers_are_in_its_base_link_and_a_map_alone_is_one_message() 
     check(&run2, &cubes, None, "odom", voxel, &[]);
 }
 
+/// A plan and the trajectory that follows it on [`shared_small_j6_map`], in `dir`.
+fn plan_and_trajectory(dir: &Path) -> (PathBuf, PathBuf) {
+    let map = shared_small_j6_map();
+    let (plan, traj) = (dir.join("plan.csv"), dir.join("traj.csv"));
+    let ends = ["--start", "0,6,-4", "--goal", "0,-4,2"];
+    let mut args = vec!["plan", "--map", s(map), "--out", s(&plan)];
+    args.extend(ends);
+    succeeds(&args);
+    succeeds(&["follow", "--map", s(map), "--plan", s(&plan), "--out", s(&traj)]);
+    (plan, traj)
+}
+
+/// `export --format mcap` with `rest` must exit 2 with one line holding `needles`,
+/// leaving none of `no_files`.
+fn refuse(rest: &[&str], needles: &[&str], no_files: &[&Path]) {
+    let mut args = vec!["export", "--format", "mcap"];
+    args.extend(rest);
+    rejects_leaving(&args, needles, no_files);
+}
+
+#[test]
+fn an_mcap_out_over_an_input_is_refused_and_leaves_it_as_it_was() {
+    let dir = temp_dir();
+    let map = shared_small_j6_map();
+    let (plan, traj) = plan_and_trajectory(dir.path());
+    for input in [map, plan.as_path(), traj.as_path()] {
+        let before = std::fs::read(input).unwrap();
+        refuse(
+            &[
+                "--map",
+                s(map),
+                "--plan",
+                s(&plan),
+                "--trajectory",
+                s(&traj),
+                "--out",
+                s(input),
+            ],
+            &[s(input), "input"],
+            &[],
+        );
+        assert_eq!(std::fs::read(input).unwrap(), before, "{} changed", input.display());
+    }
+}
+
 #[test]
 fn bad_mcap_input_is_one_line_and_exit_2_without_a_file() {
     let dir = temp_dir();
     let p = |name: &str| dir.path().join(name);
     let map = shared_small_j6_map();
-    let (plan, traj, run) = (p("plan.csv"), p("traj.csv"), p("run.mcap"));
-    succeeds(&[
-        "plan",
-        "--map",
-        s(map),
-        "--start",
-        "0,6,-4",
-        "--goal",
-        "0,-4,2",
-        "--out",
-        s(&plan),
-    ]);
-    succeeds(&["follow", "--map", s(map), "--plan", s(&plan), "--out", s(&traj)]);
-    let mcap = |rest: &[&str]| {
-        let mut args = vec!["export", "--format", "mcap"];
-        args.extend(rest);
-        args.into_iter().map(str::to_string).collect::<Vec<_>>()
-    };
-    let refuse = |args: Vec<String>, needles: &[&str], no_files: &[&Path]| {
-        let args: Vec<&str> = args.iter().map(String::as_str).collect();
-        rejects_leaving(&args, needles, no_files);
-    };
+    let (plan, traj) = plan_and_trajectory(dir.path());
+    let run = p("run.mcap");
     // No --map.
-    refuse(mcap(&["--out", s(&run)]), &["--map"], &[&run]);
-    // --out over an input: the map, a plan, the trajectory; each left as it was.
-    for input in [map, plan.as_path(), traj.as_path()] {
-        let before = std::fs::read(input).unwrap();
-        let args = mcap(&[
-            "--map",
-            s(map),
-            "--plan",
-            s(&plan),
-            "--trajectory",
-            s(&traj),
-            "--out",
-            s(input),
-        ]);
-        refuse(args, &[s(input), "input"], &[]);
-        assert_eq!(std::fs::read(input).unwrap(), before, "{} changed", input.display());
-    }
-    // A trajectory CSV without joint columns: its header is named.
+    refuse(&["--out", s(&run)], &["--map"], &[&run]);
+    // A trajectory CSV without joint columns: its header is named, and the one expected.
     let bare = p("bare.csv");
     std::fs::write(&bare, "s,t,x,y,z,alpha,beta,gamma\n0,0,0,6,-2,0,0,0\n").unwrap();
     refuse(
-        mcap(&["--map", s(map), "--trajectory", s(&bare), "--out", s(&run)]),
+        &["--map", s(map), "--trajectory", s(&bare), "--out", s(&run)],
         &["bare.csv", "line 1", "header", "j6 (locked)"],
         &[&run],
     );
-    // Decreasing times.
+    // A time before the previous row's.
     let text = std::fs::read_to_string(&traj).unwrap();
     let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
     let mut fields: Vec<String> = lines[2].split(',').map(str::to_string).collect();
@@ -226,7 +235,7 @@ fn bad_mcap_input_is_one_line_and_exit_2_without_a_file() {
     let back = p("back.csv");
     std::fs::write(&back, lines.join("\n")).unwrap();
     refuse(
-        mcap(&["--map", s(map), "--trajectory", s(&back), "--out", s(&run)]),
+        &["--map", s(map), "--trajectory", s(&back), "--out", s(&run)],
         &["back.csv", "line 3", "t = -1"],
         &[&run],
     );
@@ -237,24 +246,15 @@ fn bad_mcap_input_is_one_line_and_exit_2_without_a_file() {
         &["--plan", "--format mcap"],
         &[&csv],
     );
-    // A missing map is named, and nothing is written.
-    let missing = p("missing.dexmap");
+    // A missing map is named; an empty frame is refused.
     refuse(
-        mcap(&["--map", s(&missing), "--out", s(&run)]),
+        &["--map", s(&p("missing.dexmap")), "--out", s(&run)],
         &["missing.dexmap"],
         &[&run],
     );
-    let out = dexspace(&[
-        "export",
-        "--format",
-        "mcap",
-        "--map",
-        s(map),
-        "--frame-id",
-        "",
-        "--out",
-        s(&run),
-    ]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(!run.exists());
+    refuse(
+        &["--map", s(map), "--frame-id", "", "--out", s(&run)],
+        &["--frame-id"],
+        &[&run],
+    );
 }
