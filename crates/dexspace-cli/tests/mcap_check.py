@@ -3,7 +3,9 @@
 The file is read by `mcap` (records, summary, indexes) and its messages decoded by
 `mcap-ros2-support` from the schemas embedded in the file; every message is compared
 with files dexspace wrote independently of the MCAP path: the map's `export` CSV, the
-plan CSVs and the trajectory CSV of `follow`.
+plan CSVs and the trajectory CSV of `follow`. Every message's bytes must also equal
+mcap-ros2-support's own CDR encoding of the decoded message (its `serialize_dynamic`,
+which its `mcap_ros2.writer` uses), padding included.
 
     python mcap_check.py RUN.mcap CUBES.csv TRAJ.csv|- FRAME VOXEL PLAN.csv...
 
@@ -15,6 +17,7 @@ import math
 import sys
 
 from mcap.reader import make_reader
+from mcap_ros2._dynamic import serialize_dynamic
 from mcap_ros2.decoder import DecoderFactory
 
 # viridis(0) of matplotlib's published table (_cm_listed.py, entry 0): #440154.
@@ -138,9 +141,14 @@ def main():
             assert schema.encoding == "ros2msg", schema.encoding
             assert TYPES[channel.topic] == schema.name, (channel.topic, schema.name)
         total = 0
-        for _, channel, message, msg in reader.iter_decoded_messages(log_time_order=True):
+        encoders = {}
+        for schema, channel, message, msg in reader.iter_decoded_messages(log_time_order=True):
             by_topic[channel.topic].append((message.log_time, msg))
             total += 1
+            if schema.id not in encoders:
+                encoders[schema.id] = serialize_dynamic(schema.name, schema.data.decode())[schema.name]
+            again = bytes(encoders[schema.id](msg))
+            assert again == message.data, f"{channel.topic}: bytes differ from mcap-ros2-support's encoding"
         assert total == summary.statistics.message_count, (total, summary.statistics.message_count)
     [(t0, map_msg)] = by_topic["/dexspace/map"]
     assert t0 == 0
