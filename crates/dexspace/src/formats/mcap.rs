@@ -157,68 +157,84 @@ fn nanoseconds(t: RosTime) -> u64 {
     u64::try_from(t.sec).unwrap_or(0) * 1_000_000_000 + u64::from(t.nanosec)
 }
 
-/// One message to write: topic, log time (ns), CDR bytes.
-type Message = (&'static str, u64, Vec<u8>);
+/// One message to write.
+struct Message {
+    topic: &'static str,
+    /// Its type, e.g. [`ros2::MARKER_ARRAY`].
+    schema: &'static str,
+    /// Log and publish time (ns).
+    time: u64,
+    /// The CDR bytes.
+    bytes: Vec<u8>,
+}
 
 /// Every message of `input`, in log-time order within each topic.
 fn messages(input: &McapInput<'_>) -> Result<Vec<Message>, CdrError> {
+    let message = |topic, schema, time, bytes| Message {
+        topic,
+        schema,
+        time,
+        bytes,
+    };
     let map = map_marker(input.map, &input.frame_id, input.colour_range);
-    let mut out = vec![(MAP_TOPIC, 0, ros2::marker_array(&[map])?)];
+    let mut out = vec![message(MAP_TOPIC, ros2::MARKER_ARRAY, 0, ros2::marker_array(&[map])?)];
     if !input.plans.is_empty() {
         let plans = plan_markers(&input.plans, input.map.voxel(), &input.frame_id);
-        out.push((PLANS_TOPIC, 0, ros2::marker_array(&plans)?));
+        out.push(message(PLANS_TOPIC, ros2::MARKER_ARRAY, 0, ros2::marker_array(&plans)?));
     }
     if let Some(t) = &input.trajectory {
-        out.push((TRAJECTORY_TOPIC, 0, ros2::joint_trajectory(t)?));
+        out.push(message(
+            TRAJECTORY_TOPIC,
+            ros2::JOINT_TRAJECTORY,
+            0,
+            ros2::joint_trajectory(t)?,
+        ));
         for p in &t.points {
             let header = Header {
                 stamp: p.time_from_start,
                 frame_id: String::new(),
             };
             let bytes = ros2::joint_state(&header, &t.joint_names, &p.positions, &p.velocities)?;
-            out.push((JOINT_STATES_TOPIC, nanoseconds(p.time_from_start), bytes));
+            let time = nanoseconds(p.time_from_start);
+            out.push(message(JOINT_STATES_TOPIC, ros2::JOINT_STATE, time, bytes));
         }
     }
     Ok(out)
 }
 
-/// The schema of each topic.
-fn schema_of(topic: &str) -> &'static str {
-    match topic {
-        MAP_TOPIC | PLANS_TOPIC => ros2::MARKER_ARRAY,
-        JOINT_STATES_TOPIC => ros2::JOINT_STATE,
-        _ => ros2::JOINT_TRAJECTORY,
-    }
-}
-
-/// The MCAP bytes of `messages`.
-fn encode(messages: &[Message]) -> Result<Vec<u8>, ::mcap::McapError> {
+/// The MCAP bytes of `messages`, each topic a channel with its schema.
+fn encode(messages: &[Message]) -> Result<Vec<u8>, String> {
     let options = ::mcap::WriteOptions::new()
         .profile(PROFILE)
         .library(format!("dexspace {}", env!("CARGO_PKG_VERSION")));
-    let mut writer = options.create(Cursor::new(Vec::new()))?;
+    let mut writer = options.create(Cursor::new(Vec::new())).map_err(|e| e.to_string())?;
     let mut channels: BTreeMap<&str, (u16, u32)> = BTreeMap::new();
-    for (topic, time, bytes) in messages {
-        let (channel, sequence) = match channels.get_mut(topic) {
+    for m in messages {
+        let (channel, sequence) = match channels.get_mut(m.topic) {
             Some(c) => c,
             None => {
-                let name = schema_of(topic);
-                let text = ros2::definition(name).unwrap_or_default();
-                let schema = writer.add_schema(name, SCHEMA_ENCODING, text.as_bytes())?;
-                let channel = writer.add_channel(schema, topic, MESSAGE_ENCODING, &BTreeMap::new())?;
-                channels.entry(topic).or_insert((channel, 0))
+                let text = ros2::definition(m.schema).ok_or_else(|| format!("no definition of {}", m.schema))?;
+                let schema = writer
+                    .add_schema(m.schema, SCHEMA_ENCODING, text.as_bytes())
+                    .map_err(|e| e.to_string())?;
+                let channel = writer
+                    .add_channel(schema, m.topic, MESSAGE_ENCODING, &BTreeMap::new())
+                    .map_err(|e| e.to_string())?;
+                channels.entry(m.topic).or_insert((channel, 0))
             }
         };
         *sequence += 1;
         let header = ::mcap::records::MessageHeader {
             channel_id: *channel,
             sequence: *sequence,
-            log_time: *time,
-            publish_time: *time,
+            log_time: m.time,
+            publish_time: m.time,
         };
-        writer.write_to_known_channel(&header, bytes)?;
+        writer
+            .write_to_known_channel(&header, &m.bytes)
+            .map_err(|e| e.to_string())?;
     }
-    writer.finish()?;
+    writer.finish().map_err(|e| e.to_string())?;
     Ok(writer.into_inner().into_inner())
 }
 
@@ -349,8 +365,8 @@ mod tests {
         let listed = messages(&input).unwrap();
         let states: Vec<u64> = listed
             .iter()
-            .filter(|m| m.0 == JOINT_STATES_TOPIC)
-            .map(|m| m.1)
+            .filter(|m| m.topic == JOINT_STATES_TOPIC)
+            .map(|m| m.time)
             .collect();
         assert_eq!(states, [0, 250_000_000, 1_500_000_000]);
         // Read back by the mcap crate: topics, schemas and encodings as written.
