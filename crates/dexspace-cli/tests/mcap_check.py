@@ -7,7 +7,9 @@ plan CSVs and the trajectory CSV of `follow`. Every message's bytes must also eq
 mcap-ros2-support's own CDR encoding of the decoded message (its `serialize_dynamic`,
 which its `mcap_ros2.writer` uses), padding included.
 
-    python mcap_check.py RUN.mcap CUBES.csv TRAJ.csv|- FRAME VOXEL PLAN.csv...
+    python mcap_check.py RUN.mcap CUBES.csv TRAJ.csv|- FRAME VOXEL fixed|fit PLAN.csv...
+
+`fixed` expects the colour range 0..1, `fit` the map's smallest to largest D.
 
 Prints `ok: ...` and exits 0, or raises.
 """
@@ -20,8 +22,11 @@ from mcap.reader import make_reader
 from mcap_ros2._dynamic import serialize_dynamic
 from mcap_ros2.decoder import DecoderFactory
 
-# viridis(0) of matplotlib's published table (_cm_listed.py, entry 0): #440154.
+# viridis(0) and viridis(1) of matplotlib's published table (_cm_listed.py, entries 0
+# and 255): #440154 and #fde725.
 VIRIDIS_LOW = (0x44 / 255, 0x01 / 255, 0x54 / 255)
+VIRIDIS_HIGH = (0xFD / 255, 0xE7 / 255, 0x25 / 255)
+NAMESPACE = "dexterity D "
 CUBE_LIST, LINE_STRIP = 6, 4
 TYPES = {
     "/dexspace/map": "visualization_msgs/msg/MarkerArray",
@@ -47,13 +52,21 @@ def luminance(c):
     return 0.2126 * lin(c.r) + 0.7152 * lin(c.g) + 0.0722 * lin(c.b)
 
 
-def check_map(msg, cubes_csv, frame, voxel):
+def same_colour(c, want):
+    return all(abs(a - b) < 1e-6 for a, b in zip(c, want))
+
+
+def check_map(msg, cubes_csv, frame, voxel, fit):
     header, cubes = rows(cubes_csv)
     assert header == ["x", "y", "z", "D"], header
     assert len(msg.markers) == 1, len(msg.markers)
     m = msg.markers[0]
     assert m.type == CUBE_LIST and m.action == 0, (m.type, m.action)
-    assert m.ns == "dexterity D 0..1", m.ns
+    ds = [r[3] for r in cubes]
+    low, high = (min(ds), max(ds)) if fit else (0.0, 1.0)
+    assert m.ns.startswith(NAMESPACE), m.ns
+    named = [float(v) for v in m.ns.removeprefix(NAMESPACE).split("..")]
+    assert named == [low, high], (m.ns, low, high)
     assert m.header.frame_id == frame, (m.header.frame_id, frame)
     assert abs(m.scale.x - 0.9 * voxel) < 1e-12 and m.scale.x == m.scale.y == m.scale.z, m.scale
     assert (m.pose.orientation.w, m.pose.position.x) == (1.0, 0.0), m.pose
@@ -62,7 +75,8 @@ def check_map(msg, cubes_csv, frame, voxel):
     assert len(d_of) == len(cubes), "the CSV repeats a cube"
     got = [(p.x, p.y, p.z) for p in m.points]
     assert set(got) == set(d_of), "marker cubes differ from the CSV's"
-    assert any(d == 0 for d in d_of.values()), "the test map should hold a D = 0 cube"
+    assert low in ds or not fit, "the fitted range starts at the smallest D"
+    assert any(d == 0 for d in ds), "the test map should hold a D = 0 cube"
     # Colours: one colour per D, luminance non-decreasing in D, D = 0 at viridis' low end.
     by_d = sorted((d_of[p], luminance(c), (c.r, c.g, c.b, c.a)) for p, c in zip(got, m.colors))
     colour_of = {}
@@ -71,8 +85,10 @@ def check_map(msg, cubes_csv, frame, voxel):
         assert c[3] == 1.0, c
     lums = [l for _, l, _ in by_d]
     assert all(a <= b + 1e-9 for a, b in zip(lums, lums[1:])), "colours not monotone in D"
-    low = colour_of[0.0]
-    assert all(abs(a - b) < 1e-6 for a, b in zip(low, VIRIDIS_LOW)), low
+    # The ends of the range take viridis' ends (D at or below low: the low end).
+    assert same_colour(colour_of[min(ds)], VIRIDIS_LOW), colour_of[min(ds)]
+    if high in colour_of:
+        assert same_colour(colour_of[high], VIRIDIS_HIGH), colour_of[high]
     if len(colour_of) > 1:
         assert lums[-1] > lums[0], "every D has the same colour"
     return len(cubes)
@@ -128,8 +144,9 @@ def check_trajectory(states, trajectories, traj_csv):
 
 
 def main():
-    run, cubes_csv, traj_csv, frame, voxel = sys.argv[1:6]
-    plan_paths, voxel = sys.argv[6:], float(voxel)
+    run, cubes_csv, traj_csv, frame, voxel, colour_range = sys.argv[1:7]
+    plan_paths, voxel = sys.argv[7:], float(voxel)
+    assert colour_range in ("fixed", "fit"), colour_range
     by_topic = {t: [] for t in TYPES}
     with open(run, "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
@@ -152,7 +169,7 @@ def main():
         assert total == summary.statistics.message_count, (total, summary.statistics.message_count)
     [(t0, map_msg)] = by_topic["/dexspace/map"]
     assert t0 == 0
-    cubes = check_map(map_msg, cubes_csv, frame, voxel)
+    cubes = check_map(map_msg, cubes_csv, frame, voxel, colour_range == "fit")
     if plan_paths:
         [(t0, plans_msg)] = by_topic["/dexspace/plans"]
         check_plans(plans_msg, plan_paths, frame, voxel)
@@ -164,7 +181,10 @@ def main():
         states = check_trajectory(by_topic["/joint_states"], trajectories, traj_csv)
     else:
         assert not by_topic["/joint_states"] and not by_topic["/dexspace/joint_trajectory"]
-    print(f"ok: {total} messages: {cubes} cubes, {len(plan_paths)} plans, {states} joint states, frame {frame}")
+    print(
+        f"ok: {total} messages: {cubes} cubes, {len(plan_paths)} plans, {states} joint states,"
+        f" frame {frame}, colour range {colour_range}"
+    )
 
 
 if __name__ == "__main__":

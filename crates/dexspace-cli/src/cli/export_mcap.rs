@@ -2,6 +2,7 @@
 //! MCAP file (`dexspace::formats::mcap`; topics and frame in docs/ros.md).
 
 use super::args::XacroArgs;
+use super::figures::ColourRange;
 use super::follow::{map_model, read_plan};
 use super::trajectory_csv::{self, TrajectoryRow};
 use anyhow::{Result, bail};
@@ -11,9 +12,6 @@ use dexspace::io::policy::Outputs;
 use dexspace::model::Model;
 use dexspace::trajectory::export::{JointTrajectory, JointTrajectoryPoint, RosHeader, RosTime};
 use std::path::{Path, PathBuf};
-
-/// The colour range of D: the viewer's, the whole range of D, so files compare.
-const COLOUR_RANGE: (f64, f64) = (0.0, 1.0);
 
 /// The options only `--format mcap` reads.
 #[derive(Debug, Clone, clap::Args)]
@@ -37,6 +35,11 @@ pub(crate) struct McapArgs {
     /// for a DH robot, the frame its [base] is given in].
     #[arg(long = "frame-id", value_name = "FRAME")]
     frame_id: Option<String>,
+    /// --format mcap: the colour range of D, named in the map marker's namespace: `fixed`
+    /// 0–1 (the viewer's, files compare) or `fit`, the map's smallest to largest D
+    /// [default: fixed].
+    #[arg(long = "colour-range", value_enum)]
+    colour_range: Option<ColourRange>,
 }
 
 impl McapArgs {
@@ -52,6 +55,8 @@ impl McapArgs {
             Some("--xacro-arg/--package")
         } else if self.frame_id.is_some() {
             Some("--frame-id")
+        } else if self.colour_range.is_some() {
+            Some("--colour-range")
         } else {
             None
         }
@@ -100,10 +105,11 @@ impl McapArgs {
         if frame_id.is_empty() {
             bail!("--frame-id ``: a frame needs a name");
         }
+        let colour_range = self.colour_range.unwrap_or(ColourRange::Fixed).of(map);
         let input = McapInput {
             map,
             frame_id,
-            colour_range: COLOUR_RANGE,
+            colour_range,
             plans,
             trajectory,
         };
@@ -115,8 +121,8 @@ impl McapArgs {
             count(counts.plans, "plan"),
             count(counts.joint_states, "joint state"),
             dexspace::text::terminal_safe(&input.frame_id),
-            COLOUR_RANGE.0,
-            COLOUR_RANGE.1,
+            colour_range.0,
+            colour_range.1,
             out.display()
         );
         Ok(())

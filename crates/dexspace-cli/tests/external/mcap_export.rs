@@ -31,15 +31,23 @@ fn python() -> PathBuf {
     path
 }
 
+/// What a file should hold besides its messages' sources.
+struct Expected<'a> {
+    frame: &'a str,
+    voxel: &'a str,
+    /// `fixed` (0..1) or `fit` (the map's D range).
+    colour_range: &'a str,
+}
+
 /// Runs tests/mcap_check.py on `run` against `cubes` (the map's CSV export), `traj`
-/// (or none), the expected frame and voxel, and `plans`; returns its `ok:` line.
-fn check(run: &Path, cubes: &Path, traj: Option<&Path>, frame: &str, voxel: &str, plans: &[&Path]) -> String {
+/// (or none) and `plans`; returns its `ok:` line.
+fn check(run: &Path, cubes: &Path, traj: Option<&Path>, want: &Expected<'_>, plans: &[&Path]) -> String {
     let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/mcap_check.py");
     let out = Command::new(python())
         .arg(&script)
         .args([run, cubes])
         .arg(traj.unwrap_or(Path::new("-")))
-        .args([frame, voxel])
+        .args([want.frame, want.voxel, want.colour_range])
         .args(plans)
         .output()
         .expect("python runs");
@@ -95,7 +103,12 @@ fn mcap_export_decodes_in_foxglove_s_reader_with_every_message() {
         s(&run),
     ]);
     assert!(said.contains("ROS 2 MCAP, frame `world`"), "{said}");
-    let ok = check(&run, &cubes, Some(&traj), DH_FRAME, J6_VOXEL, &[&improved, &plain]);
+    let want = Expected {
+        frame: DH_FRAME,
+        voxel: J6_VOXEL,
+        colour_range: "fixed",
+    };
+    let ok = check(&run, &cubes, Some(&traj), &want, &[&improved, &plain]);
     assert!(ok.contains("2 plans"), "{ok}");
     eprintln!("{ok}");
 }
@@ -147,8 +160,13 @@ fn a_urdf_robot_s_markers_are_in_its_base_link_and_a_map_alone_is_one_message() 
     succeeds(&["export", "--format", "mcap", "--map", s(&map), "--out", s(&run)]);
     let urdf = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/abb_irb120.urdf")).unwrap();
     let frame = urdf_root_link(&urdf);
-    check(&run, &cubes, None, &frame, voxel, &[]);
-    // --frame-id names another frame.
+    let want = Expected {
+        frame: &frame,
+        voxel,
+        colour_range: "fixed",
+    };
+    check(&run, &cubes, None, &want, &[]);
+    // --frame-id names another frame; --colour-range fit spans the map's D.
     let run2 = p("tool.mcap");
     succeeds(&[
         "export",
@@ -158,10 +176,18 @@ fn a_urdf_robot_s_markers_are_in_its_base_link_and_a_map_alone_is_one_message() 
         s(&map),
         "--frame-id",
         "odom",
+        "--colour-range",
+        "fit",
         "--out",
         s(&run2),
     ]);
-    check(&run2, &cubes, None, "odom", voxel, &[]);
+    let want = Expected {
+        frame: "odom",
+        voxel,
+        colour_range: "fit",
+    };
+    let ok = check(&run2, &cubes, None, &want, &[]);
+    assert!(ok.contains("frame odom, colour range fit"), "{ok}");
 }
 
 /// A plan and the trajectory that follows it on [`shared_small_j6_map`], in `dir`.
