@@ -8,6 +8,7 @@ use dexspace::attitude::Task;
 use dexspace::dexterity::mapfile;
 use dexspace::dexterity::{self, DexterityMap, MapEffort, MapError, MapRequest};
 use dexspace::io::policy::Outputs;
+use dexspace::memory::MemoryLimit;
 use dexspace::math::Vector3;
 use dexspace::model::Model;
 use dexspace::request::{self, RequestError};
@@ -36,6 +37,7 @@ fn to_python<'py>(py: Python<'py>, value: &impl serde::Serialize) -> PyResult<Bo
 
 /// The map request of the keyword arguments, each parsed and checked by the library
 /// as the CLI's flags are.
+#[allow(clippy::too_many_arguments)]
 fn request(
     voxel: f64,
     attitudes: &str,
@@ -44,6 +46,7 @@ fn request(
     workspace: &str,
     ik: &str,
     exhaustive: bool,
+    max_memory: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<MapRequest> {
     let checked = |e: RequestError| value_error(e.python_line());
     // Python ints are signed: a negative count is a ValueError naming its keyword,
@@ -69,7 +72,26 @@ fn request(
             MapEffort::Fast
         },
         ik: named(ik, "ik")?,
+        max_memory: memory_limit(max_memory)?,
     })
+}
+
+/// `max_memory=`: `None` (the available memory), a size as text (`"2G"`, `"512M"`)
+/// or a whole number of bytes ≥ 1.
+fn memory_limit(value: Option<&Bound<'_, PyAny>>) -> PyResult<MemoryLimit> {
+    let Some(value) = value.filter(|v| !v.is_none()) else {
+        return Ok(MemoryLimit::Available);
+    };
+    if let Ok(text) = value.extract::<String>() {
+        return request::max_memory(&text).map_err(|e| value_error(e.python_line()));
+    }
+    match value.extract::<i128>() {
+        Ok(bytes) if bytes >= 1 => Ok(MemoryLimit::Bytes(u64::try_from(bytes).unwrap_or(u64::MAX))),
+        Ok(bytes) => Err(value_error(format!("max_memory {bytes}: must be at least 1 byte"))),
+        Err(_) => Err(pyo3::exceptions::PyTypeError::new_err(
+            "max_memory: expected a size such as \"2G\" or a whole number of bytes",
+        )),
+    }
 }
 
 #[pymethods]
@@ -78,7 +100,7 @@ impl Map {
     /// the GIL. `progress`: `False`, `True` (a bar on `sys.stderr`) or a callable
     /// `f(stage, done, total)`. Ctrl-C interrupts the build (`KeyboardInterrupt`).
     #[staticmethod]
-    #[pyo3(signature = (robot, voxel=dexterity::DEFAULT_VOXEL, attitudes=dexterity::DEFAULT_ATTITUDES, samples=dexterity::DEFAULT_SAMPLES as i64, seed=1, workspace="filled", progress=None, exhaustive=false, ik="auto"))]
+    #[pyo3(signature = (robot, voxel=dexterity::DEFAULT_VOXEL, attitudes=dexterity::DEFAULT_ATTITUDES, samples=dexterity::DEFAULT_SAMPLES as i64, seed=1, workspace="filled", progress=None, exhaustive=false, ik="auto", max_memory=None))]
     #[allow(clippy::too_many_arguments)]
     fn build(
         py: Python<'_>,
@@ -91,11 +113,15 @@ impl Map {
         progress: Option<&Bound<'_, PyAny>>,
         exhaustive: bool,
         ik: &str,
+        max_memory: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Map> {
         let model = &*robot.model;
-        let settings = request(voxel, attitudes, samples, seed, workspace, ik, exhaustive)?
-            .settings_for(model)
-            .map_err(|e| value_error(e.python_line()))?;
+        let request = request(voxel, attitudes, samples, seed, workspace, ik, exhaustive, max_memory)?;
+        let settings = request.settings_for(model).map_err(|e| value_error(e.python_line()))?;
+        // Refused before anything is allocated when the estimate exceeds max_memory.
+        request
+            .check_memory(model)
+            .map_err(|r| value_error(r.python_line()))?;
         let display = match progress {
             Some(p) => Display::from_arg(p)?,
             None => Display::Quiet,
@@ -108,8 +134,14 @@ impl Map {
             PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyUserWarning>(), &message, 1)?;
         }
         let monitor = Monitor::default();
-        let map = run_interruptible(py, &monitor, &display, || dexterity::build(model, &settings, &monitor))?
-            .map_err(value_error)?;
+        let limit = request.max_memory;
+        let map = run_interruptible(py, &monitor, &display, || {
+            dexterity::build_within(model, &settings, limit, &monitor)
+        })?
+        .map_err(|e| match e {
+            MapError::Memory(r) => value_error(r.python_line()),
+            e => value_error(e),
+        })?;
         Ok(Map { map: Arc::new(map) })
     }
 

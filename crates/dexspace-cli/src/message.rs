@@ -5,8 +5,20 @@ use dexspace::text::one_line;
 
 /// The chain of `err` on one line: each cause's Display joined by `: `, a cause
 /// left out when the text so far already contains it (the outer message quoted
-/// it), then made safe by [`one_line`].
+/// it), then made safe by [`one_line`]. A memory refusal names the command line's
+/// flags (`--voxel`, `--max-memory`) where the library names its fields.
 pub fn error_line(err: &anyhow::Error) -> String {
+    let refusal = err
+        .chain()
+        .find_map(|c| c.downcast_ref::<dexspace::dexterity::MemoryRefusal>());
+    let line = causes_line(err);
+    match refusal {
+        Some(r) => one_line(&line.replace(&r.to_string(), &r.cli_line())),
+        None => one_line(&line),
+    }
+}
+
+fn causes_line(err: &anyhow::Error) -> String {
     let mut line = String::new();
     for cause in err.chain() {
         let text = cause.to_string();
@@ -19,7 +31,7 @@ pub fn error_line(err: &anyhow::Error) -> String {
         }
         line.push_str(&text);
     }
-    one_line(&line)
+    line
 }
 
 /// clap's message (error, tip, usage) as its first paragraph on one line.

@@ -27,8 +27,9 @@ const LAYERS: &[(&str, &[&str])] = &[
     // spellings of user-typed enums, std only.
     ("math", &["math", "text", "names", "layers"]),
     ("geometry", &["grid", "attitude"]),
-    // `request`: the checked parsers every interface shares (voxel, attitudes, ...).
-    ("io", &["io", "shard", "request"]),
+    // `request`: the checked parsers every interface shares (voxel, attitudes, ...);
+    // `memory`: memory limits, sizes and the available memory.
+    ("io", &["io", "shard", "request", "memory"]),
     ("model", &["model", "fault"]),
     ("kinematics", &["kinematics"]),
     ("ik", &["ik"]),

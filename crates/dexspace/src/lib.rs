@@ -46,6 +46,7 @@ pub mod kinematics;
 #[cfg(test)]
 mod layers;
 pub mod math;
+pub mod memory;
 pub mod model;
 pub mod names;
 pub mod planner;

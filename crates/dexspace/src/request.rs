@@ -145,6 +145,14 @@ pub fn numbers<const N: usize>(text: &str) -> Result<[f64; N], String> {
     Ok(out)
 }
 
+/// A memory limit as text (`--max-memory`, Python's `max_memory=`): a size such as
+/// `512M` or `2G` ([`crate::memory::parse_size`]).
+pub fn max_memory(text: &str) -> Result<crate::memory::MemoryLimit, RequestError> {
+    crate::memory::parse_size(text)
+        .map(crate::memory::MemoryLimit::Bytes)
+        .map_err(|message| RequestError::new("max_memory", text, message))
+}
+
 /// Monte Carlo samples: at least one.
 pub fn samples(n: usize) -> Result<NonZeroUsize, RequestError> {
     at_least_one("samples", n, "Monte Carlo sample")
@@ -204,5 +212,12 @@ mod tests {
         assert_eq!(attitudes("directions:9").unwrap().len(), 9);
         assert_eq!(numbers::<2>("1, 2"), Ok([1.0, 2.0]));
         assert_eq!(numbers::<2>("1,nan"), Err("`nan` is not finite".to_string()));
+        assert_eq!(max_memory("2G"), Ok(crate::memory::MemoryLimit::Bytes(2 << 30)));
+        assert!(
+            max_memory("2GB")
+                .unwrap_err()
+                .cli_line()
+                .starts_with("--max-memory 2GB: not a size")
+        );
     }
 }

@@ -32,9 +32,10 @@
 //! only on the model and the settings, never on the thread count.
 
 use crate::attitude::AttitudeSet;
-use crate::dexterity::{self, DexterityMap, MapEffort, MapError, MapSettings, NoProgress, Progress};
+use crate::dexterity::{self, DexterityMap, MapEffort, MapError, MapEstimate, MapSettings, NoProgress, Progress};
 use crate::fault::{self, LockError};
 use crate::math::Real;
+use crate::memory::MemoryLimit;
 use crate::model::{JointKind, JointLimits, JointValue, Model};
 use serde::{Deserialize, Serialize};
 
@@ -56,6 +57,8 @@ pub struct SurveySettings {
     pub samples: usize,
     /// Seed of every random process (the same for every case).
     pub seed: u64,
+    /// How much memory each case's build may use (not part of the result).
+    pub max_memory: MemoryLimit,
 }
 
 impl SurveySettings {
@@ -384,19 +387,51 @@ pub fn run_case(
     progress: &dyn Progress,
 ) -> Result<CaseCells, SurveyError> {
     let map_settings = settings.map_settings();
+    let limit = settings.max_memory;
     let map = match lock {
-        None => dexterity::build(model, &map_settings, progress)?,
+        None => dexterity::build_within(model, &map_settings, limit, progress)?,
         Some(lock) => {
             let locked = fault::lock_one(model, lock.source_index(), lock.value)?;
-            dexterity::build(&locked, &map_settings, progress)?
+            dexterity::build_within(&locked, &map_settings, limit, progress)?
         }
     };
     Ok(CaseCells::of(&map))
 }
 
+/// What the survey of `model` will take before anything is allocated: the
+/// estimate of its largest case's map ([`MapEstimate`]; cases run one after
+/// another), its peak raised by the cells every case keeps (a key and a count per cube).
+pub fn estimate(model: &Model, settings: &SurveySettings) -> Result<MapEstimate, SurveyError> {
+    let locks = plan(model, settings)?;
+    let map_settings = settings.map_settings();
+    let mut worst = MapEstimate::of(model, &map_settings);
+    for lock in &locks {
+        let locked = fault::lock_one(model, lock.source_index(), lock.value)?;
+        let case = MapEstimate::of(&locked, &map_settings);
+        if case.peak_bytes > worst.peak_bytes {
+            worst = case;
+        }
+    }
+    let per_cube = (std::mem::size_of::<[i32; 3]>() + std::mem::size_of::<u32>()) as u64;
+    let kept = (locks.len() as u64 + 1)
+        .saturating_mul(worst.cubes)
+        .saturating_mul(per_cube);
+    worst.peak_bytes = worst.peak_bytes.saturating_add(kept);
+    Ok(worst)
+}
+
+/// [`estimate`], refused ([`MapError::Memory`]) when it exceeds the settings' limit.
+pub fn check_memory(model: &Model, settings: &SurveySettings) -> Result<MapEstimate, SurveyError> {
+    let estimate = estimate(model, settings)?;
+    estimate.check(&settings.max_memory.resolve()).map_err(MapError::from)?;
+    Ok(estimate)
+}
+
 /// Runs the survey of `model` (see the module docs). Cases run sequentially; each map
-/// build is parallel inside and reports through `progress`.
+/// build is parallel inside and reports through `progress`. Refused before the first
+/// case when its [`estimate`] exceeds the memory limit.
 pub fn survey(model: &Model, settings: &SurveySettings, progress: &dyn SurveyProgress) -> Result<Survey, SurveyError> {
+    check_memory(model, settings)?;
     let locks = plan(model, settings)?;
     let total = locks.len() + 1;
 

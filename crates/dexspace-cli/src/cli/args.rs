@@ -181,6 +181,16 @@ pub(crate) fn parse_voxel(text: &str) -> std::result::Result<VoxelSize, String> 
     request::voxel_text(text).map_err(|e| e.cli_line())
 }
 
+/// clap's value parser for `--max-memory`: a size such as `512M` or `2G`.
+pub(crate) fn parse_max_memory(text: &str) -> std::result::Result<dexspace::memory::MemoryLimit, String> {
+    request::max_memory(text).map_err(|e| e.cli_line())
+}
+
+/// The estimate line a map build prints before its progress bars.
+pub(crate) fn estimate_line(estimate: &dexspace::dexterity::MapEstimate, budget: &dexspace::memory::Budget) -> String {
+    format!("estimate: {}, limit {budget}", estimate.summary())
+}
+
 /// clap's value parser for `--samples`: at least one Monte Carlo sample.
 pub(crate) fn parse_samples(text: &str) -> std::result::Result<NonZeroUsize, String> {
     let n: usize = text

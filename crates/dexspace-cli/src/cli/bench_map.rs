@@ -9,6 +9,7 @@ use crate::cli::out;
 use anyhow::Result;
 use dexspace::dexterity::{self, Audit, BuildProfile, DexterityMap, MapSettings, StageFigures};
 use dexspace::ik::IkMethod;
+use dexspace::memory::MemoryLimit;
 use dexspace::model::Model;
 use serde::Serialize;
 use std::process::ExitCode;
@@ -38,7 +39,10 @@ impl BenchMapCmd {
     pub(crate) fn run(self) -> Result<ExitCode> {
         let model = self.robot.load()?;
         let settings = self.map.settings_for(&model)?;
-        let (map, profile, seconds) = profiled_build(&model, &settings, self.quiet)?;
+        let bar = Bar::new(self.quiet);
+        let all = settings.attitudes.len();
+        self.map.check_memory(&model, &settings, all, &bar)?;
+        let (map, profile, seconds) = profiled_build(&model, &settings, self.map.limit(), &bar)?;
         let audit = dexterity::audit(&model, &map, &settings, self.audit_cubes, self.audit_restarts)?;
         let decided = Decisions::of(&map);
         // An analytic map is compared with the numerical map of the same settings:
@@ -50,7 +54,8 @@ impl BenchMapCmd {
                 method: IkMethod::Numeric,
                 ..settings.clone()
             };
-            let (numeric, profile, seconds) = profiled_build(&model, &numeric_settings, self.quiet)?;
+            self.map.check_memory(&model, &numeric_settings, all, &bar)?;
+            let (numeric, profile, seconds) = profiled_build(&model, &numeric_settings, self.map.limit(), &bar)?;
             let audit = dexterity::audit(&model, &numeric, &settings, self.audit_cubes, self.audit_restarts)?;
             Some(NumericComparison::of(&map, &numeric, seconds, audit, profile))
         } else {
@@ -116,10 +121,15 @@ impl BenchMapCmd {
     }
 }
 
-/// A timed build with its per-stage figures.
-fn profiled_build(model: &Model, settings: &MapSettings, quiet: bool) -> Result<(DexterityMap, BuildProfile, f64)> {
+/// A timed build under `limit` with its per-stage figures.
+fn profiled_build(
+    model: &Model,
+    settings: &MapSettings,
+    limit: MemoryLimit,
+    bar: &Bar,
+) -> Result<(DexterityMap, BuildProfile, f64)> {
     let started = Instant::now();
-    let (map, profile) = dexterity::build_profiled(model, settings, &Bar::new(quiet))?;
+    let (map, profile) = dexterity::build_profiled_within(model, settings, limit, bar)?;
     Ok((map, profile, started.elapsed().as_secs_f64()))
 }
 

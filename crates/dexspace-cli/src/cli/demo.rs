@@ -365,6 +365,7 @@ impl DemoCmd {
             attitudes: AttitudeSet::uniform(SURVEY_ATTITUDES)?,
             samples: SURVEY_SAMPLES,
             seed: self.seed,
+            max_memory: dexspace::memory::MemoryLimit::Available,
         };
         let t = Instant::now();
         let survey = dexspace::survey::survey(arm, &survey_settings, &super::survey::CaseLines::new(self.quiet))?;

@@ -1,7 +1,8 @@
 //! `workspace`, `map`, `export` and `plot`.
 
 use super::args::{
-    RobotArgs, named, output_path, parse_attitudes, parse_samples, parse_step, parse_voxel, request_error, task_warning,
+    RobotArgs, estimate_line, named, output_path, parse_attitudes, parse_max_memory, parse_samples, parse_step,
+    parse_voxel, request_error, task_warning,
 };
 use super::progress::Bar;
 use crate::cli::out;
@@ -9,11 +10,14 @@ use anyhow::{Result, bail};
 use dexspace::attitude::{AttitudeSet, Task};
 use dexspace::dexterity::mapfile;
 use dexspace::dexterity::shard::MapShard;
-use dexspace::dexterity::{self, DexterityMap, MapEffort, MapRequest, MapSettings, WorkspaceMode, checkpoint};
+use dexspace::dexterity::{
+    self, DexterityMap, MapEffort, MapEstimate, MapRequest, MapSettings, WorkspaceMode, checkpoint,
+};
 use dexspace::formats::export;
 use dexspace::grid::VoxelSize;
 use dexspace::ik::IkMethod;
 use dexspace::io::policy::{Outputs, Sink};
+use dexspace::memory::{Budget, MemoryLimit};
 use dexspace::model::Model;
 use dexspace::shard::Shard;
 use serde::Serialize;
@@ -61,6 +65,11 @@ pub(crate) struct MapArgs {
     /// numeric elsewhere), `analytic` (exit 2 where it cannot) or `numeric` (LM).
     #[arg(long = "ik", value_parser = named::<IkMethod>(), default_value_t = IkMethod::Auto)]
     pub(crate) ik: IkMethod,
+    /// Most memory the build may use, e.g. `512M`, `2G` (K, M, G, T: powers of 1024;
+    /// no unit: bytes). A build whose estimate exceeds it is refused before it starts
+    /// (default: the machine's available memory; docs/files-and-safety.md).
+    #[arg(long, value_name = "SIZE", value_parser = parse_max_memory)]
+    pub(crate) max_memory: Option<MemoryLimit>,
 }
 
 impl MapArgs {
@@ -78,7 +87,32 @@ impl MapArgs {
                 MapEffort::Fast
             },
             ik: self.ik,
+            max_memory: self.limit(),
         }
+    }
+
+    /// `--max-memory`, or the available memory.
+    pub(crate) fn limit(&self) -> MemoryLimit {
+        self.max_memory.unwrap_or_default()
+    }
+
+    /// The estimate of building `settings` for `model`, `block` attitudes at a time,
+    /// refused (one line naming it and `--max-memory`) past the limit; else printed
+    /// before the progress bars.
+    pub(crate) fn check_memory(
+        &self,
+        model: &Model,
+        settings: &MapSettings,
+        block: usize,
+        bar: &Bar,
+    ) -> Result<(MapEstimate, Budget)> {
+        let estimate = MapEstimate::of_block(model, settings, block);
+        let budget = self.limit().resolve();
+        estimate
+            .check(&budget)
+            .map_err(|refusal| anyhow::anyhow!(refusal.cli_line()))?;
+        bar.note(&estimate_line(&estimate, &budget));
+        Ok((estimate, budget))
     }
 
     /// The settings for `model` ([`MapRequest::settings_for`]): `--ik analytic` only
@@ -276,6 +310,36 @@ pub(crate) struct MapSummary {
     /// Empty cubes enclosed by the workspace (not connected to the outside of its
     /// bounding box through empty cubes).
     interior_holes: usize,
+    /// What the build was estimated to take before it started (`map --json` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    estimate: Option<EstimateSummary>,
+}
+
+/// `map --json`'s `estimate`: the bounds the build was checked against.
+#[derive(Debug, Serialize)]
+pub(crate) struct EstimateSummary {
+    /// At most this many workspace cubes.
+    cubes: u64,
+    /// At most this many (cube, attitude) pairs.
+    pairs: u64,
+    /// Estimated peak memory (bytes).
+    peak_bytes: u64,
+    /// The limit it was checked against (bytes).
+    limit_bytes: u64,
+    /// The reach bound the cube count comes from (m).
+    reach: f64,
+}
+
+impl EstimateSummary {
+    pub(crate) fn of(e: &MapEstimate, budget: &Budget) -> EstimateSummary {
+        EstimateSummary {
+            cubes: e.cubes,
+            pairs: e.pairs,
+            peak_bytes: e.peak_bytes,
+            limit_bytes: budget.bytes,
+            reach: e.reach,
+        }
+    }
 }
 
 impl MapSummary {
@@ -300,6 +364,7 @@ impl MapSummary {
             sampled_voxels: map.workspace_counts().sampled,
             added_voxels: map.workspace_counts().added,
             interior_holes: map.interior_holes(),
+            estimate: None,
         }
     }
 }
@@ -333,10 +398,15 @@ fn save_map_shard(
     Ok(ExitCode::SUCCESS)
 }
 
-/// Builds a map and measures how long it took (s).
-pub(crate) fn timed_build(model: &Model, settings: &MapSettings, quiet: bool) -> Result<(DexterityMap, f64)> {
+/// Builds a map under `limit` and measures how long it took (s).
+pub(crate) fn timed_build(
+    model: &Model,
+    settings: &MapSettings,
+    limit: MemoryLimit,
+    bar: &Bar,
+) -> Result<(DexterityMap, f64)> {
     let started = Instant::now();
-    let map = dexterity::build(model, settings, &Bar::new(quiet))?;
+    let map = dexterity::build_within(model, settings, limit, bar)?;
     Ok((map, started.elapsed().as_secs_f64()))
 }
 
@@ -354,13 +424,20 @@ impl MapCmd {
         if shard.is_some() && self.plot.is_some() {
             bail!("--plot needs the whole map: draw it after `dexspace merge`");
         }
+        let bar = Bar::new(self.quiet);
+        let share = shard.unwrap_or(Shard::WHOLE);
+        let mut block = share.tasks(settings.attitudes.len()).count();
+        if self.checkpoint.is_some() {
+            block = block.min(checkpoint::BLOCK_ATTITUDES);
+        }
+        let (estimate, budget) = self.map.check_memory(&model, &settings, block, &bar)?;
+        let limit = self.map.limit();
         let (map, seconds) = if shard.is_none() && self.checkpoint.is_none() {
-            timed_build(&model, &settings, self.quiet)?
+            timed_build(&model, &settings, limit, &bar)?
         } else {
             let started = Instant::now();
-            let share = shard.unwrap_or(Shard::WHOLE);
-            let bar = Bar::new(self.quiet);
-            let map = checkpoint::build_share(&model, &settings, share, self.checkpoint.as_deref(), &bar, outputs)?;
+            let dir = self.checkpoint.as_deref();
+            let map = checkpoint::build_share(&model, &settings, share, dir, limit, &bar, outputs)?;
             (map, started.elapsed().as_secs_f64())
         };
         if let Some(shard) = shard {
@@ -379,6 +456,7 @@ impl MapCmd {
         if self.json {
             let summary = MapSummary {
                 warnings,
+                estimate: Some(EstimateSummary::of(&estimate, &budget)),
                 ..MapSummary::new(&map, seconds)
             };
             out::json(&summary, false)?;

@@ -20,6 +20,16 @@ impl Bar {
     }
 }
 
+impl Bar {
+    /// One line on stderr where the bars are drawn (a terminal, not `--quiet`):
+    /// what a build will take, before its first bar.
+    pub(crate) fn note(&self, text: &str) {
+        if self.enabled {
+            errln!("{text}");
+        }
+    }
+}
+
 impl Progress for Bar {
     fn start(&self, stage: &str, total: u64) {
         if !self.enabled {

@@ -3,7 +3,7 @@
 //!
 //! The defaults and why: [`dexspace::survey::SurveyRequest`].
 
-use super::args::{RobotArgs, parse_attitudes, parse_samples, parse_step, parse_voxel};
+use super::args::{RobotArgs, parse_attitudes, parse_max_memory, parse_samples, parse_step, parse_voxel};
 use super::progress::Bar;
 use anyhow::{Context, Result, bail};
 use dexspace::attitude::AttitudeSet;
@@ -56,6 +56,10 @@ pub(crate) struct SurveyCmd {
     /// No progress on stderr.
     #[arg(long)]
     quiet: bool,
+    /// Most memory a case's map build may use, e.g. `512M`, `2G` (default: the
+    /// machine's available memory); a survey whose estimate exceeds it is refused.
+    #[arg(long, value_name = "SIZE", value_parser = parse_max_memory)]
+    max_memory: Option<dexspace::memory::MemoryLimit>,
     /// Compute one shard of the cases into OUT/survey-part.json (see docs/cluster.md).
     #[command(flatten)]
     shard: super::shard::ShardArgs,
@@ -129,6 +133,7 @@ impl SurveyCmd {
             attitudes: self.step.clone().unwrap_or_else(|| self.attitudes.clone()),
             samples: self.samples,
             seed: self.seed,
+            max_memory: self.max_memory.unwrap_or_default(),
         }
     }
 
@@ -143,6 +148,7 @@ impl SurveyCmd {
                 model.dof()
             );
         }
+        self.check_memory(&model, &settings)?;
         if self.out.exists() && !self.out.is_dir() {
             bail!("--out `{}`: not a directory", self.out.display());
         }
@@ -184,6 +190,23 @@ impl SurveyCmd {
             print_summary(&result, &files);
         }
         Ok(ExitCode::SUCCESS)
+    }
+}
+
+impl SurveyCmd {
+    /// The survey's estimate (its largest case's map), refused in one line naming it
+    /// and `--max-memory` past the limit; else one line on stderr unless `--quiet`.
+    fn check_memory(&self, model: &dexspace::model::Model, settings: &survey::SurveySettings) -> Result<()> {
+        let estimate = survey::estimate(model, settings)?;
+        let budget = settings.max_memory.resolve();
+        estimate
+            .check(&budget)
+            .map_err(|refusal| anyhow::anyhow!(refusal.cli_line()))?;
+        if !self.quiet {
+            let line = super::args::estimate_line(&estimate, &budget);
+            errln!("{}", line.replacen("estimate:", "estimate (the largest case):", 1));
+        }
+        Ok(())
     }
 }
 

@@ -11,6 +11,7 @@ mod dexterity;
 mod map_solvers;
 mod map_stages;
 mod mapfile;
+mod memory_estimate;
 mod shard;
 mod survey;
 mod task_modes;

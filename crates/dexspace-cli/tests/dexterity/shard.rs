@@ -11,6 +11,7 @@ use dexspace::dexterity::{self, MapEffort, MapSettings, NoProgress, Prepared, ch
 use dexspace::fault;
 use dexspace::grid::VoxelSize;
 use dexspace::io::policy::Outputs;
+use dexspace::memory::MemoryLimit;
 use dexspace::model::Model;
 use dexspace::shard::Shard;
 use std::path::{Path, PathBuf};
@@ -87,8 +88,10 @@ fn shards_merge_into_the_unsharded_map_for_any_shard_count() {
         let parts: Vec<(PathBuf, MapShard)> = (0..n)
             .map(|i| {
                 let shard = Shard::new(i, n).expect("valid");
-                let share = checkpoint::build_share(&model, &settings, shard, None, &NoProgress, &Outputs::default())
-                    .expect("a share");
+                let limit = MemoryLimit::Available;
+                let share =
+                    checkpoint::build_share(&model, &settings, shard, None, limit, &NoProgress, &Outputs::default())
+                        .expect("a share");
                 let path = PathBuf::from(format!("part-{i}"));
                 // Through the file format, as a cluster would.
                 let part =

@@ -32,6 +32,7 @@ fn settings(angles: usize, voxel: f64, attitudes: &str, samples: usize) -> Surve
         attitudes: AttitudeSet::parse(attitudes).unwrap(),
         samples,
         seed: 7,
+        max_memory: dexspace::memory::MemoryLimit::Available,
     }
 }
 

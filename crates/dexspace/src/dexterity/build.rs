@@ -3,6 +3,8 @@
 //! live in `stages`, their parallel driver in `driver`.
 
 use super::driver::Counters;
+use super::estimate::MapEstimate;
+use super::fill::FillGuard;
 use super::header::WorkspaceCounts;
 use super::header::{MapHeader, MapStats, Provenance};
 use super::map::{DexterityMap, MapCell};
@@ -14,13 +16,26 @@ use super::{Certificate, MapError, MapSettings, Progress, WorkspaceMode};
 use crate::attitude::Task;
 use crate::grid::{GridKey, VoxelGrid};
 use crate::ik::Chosen;
+use crate::memory::MemoryLimit;
 use crate::model::Model;
 use std::sync::Mutex;
 
 /// Builds the dexterity map of `model` (already locked, if it is a failed arm).
 /// The result depends only on `model` and `settings`, not on the thread count.
+/// The memory limit is the machine's available memory ([`build_within`]).
 pub fn build(model: &Model, settings: &MapSettings, progress: &dyn Progress) -> Result<DexterityMap, MapError> {
-    let prepared = Prepared::new(model, settings, progress)?;
+    build_within(model, settings, MemoryLimit::Available, progress)
+}
+
+/// [`build`] under `limit`: refused ([`MapError::Memory`]) before anything is
+/// allocated when the [`MapEstimate`] exceeds it, or when the flood fill outgrows it.
+pub fn build_within(
+    model: &Model,
+    settings: &MapSettings,
+    limit: MemoryLimit,
+    progress: &dyn Progress,
+) -> Result<DexterityMap, MapError> {
+    let prepared = Prepared::new_within(model, settings, limit, progress)?;
     let all: Vec<usize> = (0..prepared.attitude_count()).collect();
     let block = prepared.build_block(&all, progress)?;
     prepared.finish(vec![block])
@@ -33,7 +48,17 @@ pub fn build_profiled(
     settings: &MapSettings,
     progress: &dyn Progress,
 ) -> Result<(DexterityMap, BuildProfile), MapError> {
-    let prepared = Prepared::new(model, settings, progress)?;
+    build_profiled_within(model, settings, MemoryLimit::Available, progress)
+}
+
+/// [`build_profiled`] under `limit` (as [`build_within`]).
+pub fn build_profiled_within(
+    model: &Model,
+    settings: &MapSettings,
+    limit: MemoryLimit,
+    progress: &dyn Progress,
+) -> Result<(DexterityMap, BuildProfile), MapError> {
+    let prepared = Prepared::new_within(model, settings, limit, progress)?;
     let all: Vec<usize> = (0..prepared.attitude_count()).collect();
     let (block, profile) = prepared.build_block_profiled(&all, progress)?;
     Ok((prepared.finish(vec![block])?, profile))
@@ -74,8 +99,31 @@ pub struct Prepared<'m> {
 }
 
 impl<'m> Prepared<'m> {
-    /// Validates `settings`, samples the workspace and finds its cubes.
+    /// Validates `settings`, samples the workspace and finds its cubes, under the
+    /// machine's available memory ([`Prepared::new_within`]).
     pub fn new(model: &'m Model, settings: &MapSettings, progress: &dyn Progress) -> Result<Prepared<'m>, MapError> {
+        Prepared::new_within(model, settings, MemoryLimit::Available, progress)
+    }
+
+    /// [`Prepared::new`] under `limit`, for a build of every attitude at once.
+    pub fn new_within(
+        model: &'m Model,
+        settings: &MapSettings,
+        limit: MemoryLimit,
+        progress: &dyn Progress,
+    ) -> Result<Prepared<'m>, MapError> {
+        Prepared::prepare(model, settings, limit, settings.attitudes.len(), progress)
+    }
+
+    /// [`Prepared::new_within`] for builds of `block` attitudes at a time: refused
+    /// when the [`MapEstimate`] exceeds `limit`, and the flood fill guarded by it.
+    pub(crate) fn prepare(
+        model: &'m Model,
+        settings: &MapSettings,
+        limit: MemoryLimit,
+        block: usize,
+        progress: &dyn Progress,
+    ) -> Result<Prepared<'m>, MapError> {
         if settings.samples == 0 {
             return Err(MapError::Settings {
                 field: "samples",
@@ -85,12 +133,17 @@ impl<'m> Prepared<'m> {
         settings.ik.validate()?;
         check_method(model, settings)?;
         let settings = effective_settings(settings);
+        let guard = FillGuard {
+            estimate: MapEstimate::of_block(model, &settings, block),
+            budget: limit.resolve(),
+        };
+        guard.estimate.check(&guard.budget)?;
         let (grid, mut cubes) = workspace_cubes(model, &settings, progress)?;
         let counters = Counters::default();
         let grid = match settings.workspace {
             WorkspaceMode::Sampled => grid,
             WorkspaceMode::Filled => {
-                if super::fill::fill(model, &settings, &mut cubes, &counters, progress)? == 0 {
+                if super::fill::fill(model, &settings, &mut cubes, &counters, &guard, progress)? == 0 {
                     grid
                 } else {
                     // Added cubes may lie outside the samples' bounding box.

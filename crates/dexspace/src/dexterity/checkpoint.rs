@@ -14,6 +14,7 @@ use super::{AttitudeBlock, DexterityMap, MapError, MapHeader, MapSettings, MapSt
 use crate::io::os_error;
 use crate::io::policy::{Outputs, Sink};
 use crate::math::Fnv1a;
+use crate::memory::MemoryLimit;
 use crate::model::Model;
 use crate::shard::{Shard, differences};
 use serde::{Deserialize, Serialize};
@@ -71,16 +72,24 @@ fn error(path: &Path, message: impl std::fmt::Display) -> CheckpointError {
 /// Builds `shard`'s share of the map of `model` (the whole map for [`Shard::WHOLE`]):
 /// a map whose other attitudes are unreached. With `checkpoint`, finished blocks are
 /// saved there by `outputs` at once (a later failure must not take back finished
-/// work) and reused when the same build runs again.
+/// work) and reused when the same build runs again. Refused when its
+/// [`super::MapEstimate`] (for blocks of the share's attitudes) exceeds `limit`.
 pub fn build_share(
     model: &Model,
     settings: &MapSettings,
     shard: Shard,
     checkpoint: Option<&Path>,
+    limit: MemoryLimit,
     progress: &dyn Progress,
     outputs: &Outputs,
 ) -> Result<DexterityMap, CheckpointError> {
-    let mut prepared = Prepared::new(model, settings, progress)?;
+    let share = shard.tasks(settings.attitudes.len()).count();
+    let block = if checkpoint.is_some() {
+        share.min(BLOCK_ATTITUDES)
+    } else {
+        share
+    };
+    let mut prepared = Prepared::prepare(model, settings, limit, block, progress)?;
     // Every shard repeats the workspace fill; only shard 0 counts its IK effort, so
     // the merged statistics equal the unsharded build's.
     if shard.index != 0 {

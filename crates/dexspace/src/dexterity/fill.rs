@@ -12,11 +12,13 @@
 //! does not depend on the thread count.
 
 use super::driver::{Counters, run_stage};
+use super::estimate::{MapEstimate, MemoryRefusal};
 use super::seeds::CubeSeeds;
 use super::{FILL_SALT, MapError, MapSettings, Progress, mix};
 use crate::grid::{GridKey, NEIGHBOUR_OFFSETS};
 use crate::ik::{IkOptions, TaskMask};
 use crate::math::{Pose, Real, Rotation3, Translation3};
+use crate::memory::Budget;
 use crate::model::Model;
 use std::collections::{HashMap, HashSet};
 
@@ -24,6 +26,36 @@ use std::collections::{HashMap, HashSet};
 pub const FILL_RESTARTS: usize = 2;
 /// Most neighbouring workspace cubes whose configurations seed a tested cube.
 pub const FILL_NEIGHBOUR_SEEDS: usize = 4;
+
+/// The fill's bound: the build's estimate and limit. After each layer the peak at
+/// the fill's real counts must stay within the limit, so a wrong estimate (a reach
+/// bound that does not hold) still cannot run away.
+pub(super) struct FillGuard {
+    pub(super) estimate: MapEstimate,
+    pub(super) budget: Budget,
+}
+
+impl FillGuard {
+    /// The same refusal as the estimate's, at `cubes` (of which `sampled` from
+    /// samples) after `tested` fill tests, if they need more than the limit.
+    fn check(&self, sampled: usize, cubes: usize, tested: usize) -> Result<(), MapError> {
+        let peak = self.estimate.peak_at(sampled as u64, cubes as u64, tested as u64);
+        if peak <= self.budget.bytes {
+            return Ok(());
+        }
+        Err(MapError::Memory(MemoryRefusal {
+            estimate: MapEstimate {
+                peak_bytes: peak,
+                cubes: cubes as u64,
+                tested: tested as u64,
+                pairs: (cubes as u64).saturating_mul(self.estimate.attitudes as u64),
+                ..self.estimate.clone()
+            },
+            budget: self.budget,
+            fill_cubes: Some(cubes as u64),
+        }))
+    }
+}
 
 /// A stream code for a cube key (21 bits per axis, wrapping), for [`mix`].
 fn key_code(key: GridKey) -> u64 {
@@ -34,12 +66,14 @@ fn key_code(key: GridKey) -> u64 {
 /// Closes `cubes` (the sampled workspace cubes, in key order) under the fill and
 /// returns how many cubes it added; `cubes` comes back sorted by `(k, j, i)`.
 /// Added cubes have no samples and one seed configuration, the IK solution.
-/// Fails only when the build is cancelled.
+/// Fails when the build is cancelled, or when `guard` finds the cubes and tests so
+/// far need more memory than its limit.
 pub(super) fn fill(
     model: &Model,
     settings: &MapSettings,
     cubes: &mut Vec<CubeSeeds>,
     counters: &Counters,
+    guard: &FillGuard,
     progress: &dyn Progress,
 ) -> Result<usize, MapError> {
     let voxel = settings.voxel;
@@ -58,6 +92,9 @@ pub(super) fn fill(
         if candidates.is_empty() {
             break;
         }
+        // Before the layer's IK: the cubes so far (the last layer's included) and
+        // every cube tested, this layer's candidates included.
+        guard.check(sampled, cubes.len(), tested.len())?;
         let (cubes_ref, index_ref) = (&*cubes, &index);
         let found = run_stage(
             model,
@@ -142,4 +179,83 @@ fn neighbour_seeds<'c>(
         }
     }
     (seeds, count)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::seeds::workspace_cubes;
+    use super::super::{MapError, MapSettings, NoProgress, WorkspaceMode};
+    use super::*;
+    use crate::attitude::AttitudeSet;
+    use crate::grid::VoxelSize;
+    use crate::memory::BudgetSource;
+
+    /// The guard stops the fill once its real cubes and tests need more than the
+    /// limit, with the estimate's refusal, whatever the estimate said before: a limit
+    /// the sampled cubes fit but not ten more cubes with their tests; under the
+    /// estimate itself the same fill completes.
+    #[test]
+    fn the_guard_stops_a_fill_that_outgrows_its_limit() {
+        let arm = crate::model::Model::load("paper-7r").unwrap();
+        let locked = crate::fault::lock_one(&arm, 5, 149f64.to_radians()).unwrap();
+        let settings = MapSettings {
+            voxel: VoxelSize::new(1.0).unwrap(),
+            attitudes: AttitudeSet::euler_grid(120.0).unwrap(),
+            samples: 3000,
+            workspace: WorkspaceMode::Filled,
+            seed: 1,
+            effort: super::super::MapEffort::Fast,
+            ik: MapSettings::default_ik(),
+            method: crate::ik::IkMethod::Auto,
+        };
+        let (_, mut cubes) = workspace_cubes(&locked, &settings, &NoProgress).unwrap();
+        let (_, mut again) = workspace_cubes(&locked, &settings, &NoProgress).unwrap();
+        let sampled = cubes.len();
+        let estimate = MapEstimate::of(&locked, &settings);
+        let whole = FillGuard {
+            estimate: estimate.clone(),
+            budget: Budget {
+                bytes: estimate.peak_bytes,
+                source: BudgetSource::Given,
+            },
+        };
+        let added = fill(
+            &locked,
+            &settings,
+            &mut again,
+            &Counters::default(),
+            &whole,
+            &NoProgress,
+        )
+        .unwrap();
+        assert!(added > 10, "the fill adds cubes to 3000 samples at 1 m: {added}");
+        let room = estimate.peak_at(sampled as u64, sampled as u64 + 10, 0);
+        let guard = FillGuard {
+            estimate,
+            budget: Budget {
+                bytes: room,
+                source: BudgetSource::Given,
+            },
+        };
+        let result = fill(
+            &locked,
+            &settings,
+            &mut cubes,
+            &Counters::default(),
+            &guard,
+            &NoProgress,
+        );
+        let Err(MapError::Memory(refusal)) = result else {
+            panic!("the fill was not stopped: {:?}", result.map(|_| ()));
+        };
+        let stopped = refusal.fill_cubes.expect("a fill refusal");
+        assert!(
+            stopped >= sampled as u64 && stopped < (sampled + added) as u64,
+            "{stopped} of {sampled}"
+        );
+        assert!(
+            refusal.to_string().contains("the workspace fill stopped at"),
+            "{refusal}"
+        );
+    }
 }

@@ -37,7 +37,8 @@
 //! that no configuration can reach before any LM search.
 //!
 //! The module is split by concept: [`map`] (the map and its queries), [`header`]
-//! (what a map file records), [`mapfile`] (the `.dexmap` file), `seeds` (the
+//! (what a map file records), [`mapfile`] (the `.dexmap` file), `estimate` (the
+//! cubes, pairs and memory of a build before it starts), `seeds` (the
 //! workspace cubes and their IK seeds), `solver` (the choice of the deciding
 //! solver), `build` (the assembly of a map), `stages` (the analytic and numerical
 //! stages), `driver` (the one parallel driver of every stage), `certificate` (the
@@ -48,6 +49,7 @@ mod build;
 pub mod certificate;
 pub mod checkpoint;
 mod driver;
+mod estimate;
 mod fill;
 pub mod header;
 pub mod map;
@@ -62,8 +64,9 @@ mod task_fit;
 
 pub use crate::grid::interior_holes;
 pub use audit::{Audit, audit};
-pub use build::{AttitudeBlock, Prepared, build, build_profiled};
+pub use build::{AttitudeBlock, Prepared, build, build_profiled, build_profiled_within, build_within};
 pub use certificate::Certificate;
+pub use estimate::{MapEstimate, MemoryRefusal, PROCESS_BASELINE};
 pub use header::{MapHeader, MapStats, WorkspaceCounts};
 pub use map::{DexterityMap, MapCell};
 pub use profile::{BuildProfile, StageFigures};
@@ -324,6 +327,10 @@ pub enum MapError {
     /// IK rejected its input (a bug if it happens: inputs are validated here).
     #[error("map: {0}")]
     Ik(#[from] crate::ik::IkError),
+    /// The build would need more memory than its limit ([`MapEstimate`]), refused
+    /// before anything was allocated or when the flood fill outgrew the limit.
+    #[error("{0}")]
+    Memory(#[from] MemoryRefusal),
     /// The build was cancelled through [`Progress::cancelled`]; nothing was kept.
     #[error("map: build cancelled")]
     Cancelled,

@@ -1,10 +1,11 @@
 //! [`MapRequest`]: a dexterity map as a user asks for it (`dexspace map`, `bench
 //! map`, Python's `DexterityMap.build`), every field already of its checked type.
 
-use super::{MapEffort, MapSettings, WorkspaceMode, solver};
+use super::{MapEffort, MapEstimate, MapSettings, MemoryRefusal, WorkspaceMode, solver};
 use crate::attitude::{AttitudeSet, Task};
 use crate::grid::VoxelSize;
 use crate::ik::IkMethod;
+use crate::memory::MemoryLimit;
 use crate::model::Model;
 use crate::request::RequestError;
 use std::num::NonZeroUsize;
@@ -21,7 +22,8 @@ pub const DEFAULT_VOXEL: f64 = 1.0;
 
 /// A map request: what the user chooses; [`MapRequest::settings_for`] adds the IK
 /// budget and checks the solver against the model. The task follows from the
-/// attitude set (`directions:N` → axis, `position` → position, else pose).
+/// attitude set (`directions:N` → axis, `position` → position, else pose). Build
+/// it with `dexterity::build_within(model, &settings, request.max_memory, …)`.
 #[derive(Debug, Clone)]
 pub struct MapRequest {
     /// Cube side `l`.
@@ -38,6 +40,9 @@ pub struct MapRequest {
     pub effort: MapEffort,
     /// The solver deciding the pairs; `auto` by default.
     pub ik: IkMethod,
+    /// How much memory the build may use: the machine's available memory by default.
+    /// Not part of the map: only whether it is built.
+    pub max_memory: MemoryLimit,
 }
 
 impl Default for MapRequest {
@@ -52,6 +57,7 @@ impl Default for MapRequest {
             workspace: WorkspaceMode::Filled,
             effort: MapEffort::Fast,
             ik: IkMethod::Auto,
+            max_memory: MemoryLimit::Available,
         }
     }
 }
@@ -60,6 +66,19 @@ impl MapRequest {
     /// The task of the attitude set.
     pub fn task(&self) -> Task {
         self.attitudes.task()
+    }
+
+    /// What building this request for `model` will take, before anything is
+    /// allocated ([`MapEstimate`]; `settings_for` checks the solver).
+    pub fn estimate(&self, model: &Model) -> MapEstimate {
+        MapEstimate::of(model, &self.settings())
+    }
+
+    /// [`MapRequest::estimate`], refused when it exceeds [`MapRequest::max_memory`].
+    pub fn check_memory(&self, model: &Model) -> Result<MapEstimate, MemoryRefusal> {
+        let estimate = self.estimate(model);
+        estimate.check(&self.max_memory.resolve())?;
+        Ok(estimate)
     }
 
     /// The settings of this request without the model check.

@@ -92,13 +92,15 @@ struct PartFile {
     part: SurveyPart,
 }
 
-/// Computes `shard`'s share of the survey of `model`.
+/// Computes `shard`'s share of the survey of `model` (refused as the whole survey
+/// would be when its estimate exceeds the memory limit).
 pub fn compute(
     model: &Model,
     settings: &SurveySettings,
     shard: Shard,
     progress: &dyn SurveyProgress,
 ) -> Result<SurveyPart, SurveyError> {
+    super::check_memory(model, settings)?;
     let locks = super::plan(model, settings)?;
     let tasks = locks.len() + 1;
     let mut cases = Vec::new();
@@ -216,6 +218,7 @@ pub fn merge(dirs: &[PathBuf]) -> Result<Survey, MergeError> {
         attitudes,
         samples: settings.samples,
         seed: settings.seed,
+        max_memory: crate::memory::MemoryLimit::Available,
     };
     let mut slots = slots.into_iter().map(|s| s.expect("every task checked present"));
     let healthy = slots.next().expect("task 0 exists");

@@ -11,7 +11,10 @@
 
 use super::SurveySettings;
 use crate::attitude::AttitudeSet;
+use crate::dexterity::MapEstimate;
 use crate::grid::VoxelSize;
+use crate::memory::MemoryLimit;
+use crate::model::Model;
 use std::num::NonZeroUsize;
 
 /// Default lock angles per joint.
@@ -36,6 +39,8 @@ pub struct SurveyRequest {
     pub samples: NonZeroUsize,
     /// Seed of every random process (the same for every case).
     pub seed: u64,
+    /// How much memory each case's build may use: the available memory by default.
+    pub max_memory: MemoryLimit,
 }
 
 impl Default for SurveyRequest {
@@ -47,6 +52,7 @@ impl Default for SurveyRequest {
             attitudes: AttitudeSet::uniform(64).expect("64 rotations"),
             samples: NonZeroUsize::new(DEFAULT_SAMPLES).expect("non-zero"),
             seed: 1,
+            max_memory: MemoryLimit::Available,
         }
     }
 }
@@ -60,7 +66,13 @@ impl SurveyRequest {
             attitudes: self.attitudes.clone(),
             samples: self.samples.get(),
             seed: self.seed,
+            max_memory: self.max_memory,
         }
+    }
+
+    /// What the survey of `model` will take ([`super::estimate`]).
+    pub fn estimate(&self, model: &Model) -> Result<MapEstimate, super::SurveyError> {
+        super::estimate(model, &self.settings())
     }
 }
 
