@@ -273,15 +273,25 @@ impl MapEstimate {
         let cubes = c.cubes as u128;
         let block_words = self.block_attitudes.div_ceil(64);
         let block = if self.numeric {
-            let pairs = cubes * self.block_attitudes as u128;
-            let per_pair =
-                STATE_FLAGS + self.dof * STATE_SOLUTION + UPDATE * VEC_SLACK + chunk(self.dof * REAL) + TRY * VEC_SLACK;
-            pairs * per_pair as u128 + cubes * (PASS_CELL * VEC_SLACK + VEC + block_words * WORD * VEC_SLACK) as u128
+            self.build_state(c.cubes) as u128
+                + cubes * (PASS_CELL * VEC_SLACK + VEC + block_words * WORD * VEC_SLACK) as u128
         } else {
             cubes * (VEC * VEC_SLACK + chunk(block_words * WORD) + block_words * WORD) as u128
         };
         let index = c.grid_cells as u128 * LOOKUP as u128;
         self.kept_cubes(c) + Self::neighbours(c) + (cubes * POSITION as u128 + block).max(index)
+    }
+
+    /// The numeric stages' per-pair build state of `cubes` (0 for an analytic map):
+    /// flags, solution and one pass's update and try per pair of the block.
+    pub fn build_state(&self, cubes: u64) -> u64 {
+        if !self.numeric {
+            return 0;
+        }
+        let pairs = cubes as u128 * self.block_attitudes as u128;
+        let per_pair =
+            STATE_FLAGS + self.dof * STATE_SOLUTION + UPDATE * VEC_SLACK + chunk(self.dof * REAL) + TRY * VEC_SLACK;
+        u64::try_from(pairs * per_pair as u128).unwrap_or(u64::MAX)
     }
 
     /// The assembly (`finish`): the prepared cubes still alive, the blocks' bits, the
@@ -315,17 +325,21 @@ impl MemoryRefusal {
     /// (`--voxel` / `--max-memory 22G` for the CLI).
     pub fn line(&self, voxel: &str, limit: &dyn Fn(&str) -> String) -> String {
         let e = &self.estimate;
+        let mut detail = format!("voxel {} m, reach {:.3} m", e.voxel, e.reach);
+        let state = e.build_state(e.cubes);
+        if state > 0 {
+            detail += &format!("; the numeric build state of the pairs about {}", fmt_bytes(state));
+        }
+        let peak = fmt_bytes(e.peak_bytes);
         let what = match self.fill_cubes {
-            None => format!("needs about {} for {}", fmt_bytes(e.peak_bytes), count_text(e)),
-            Some(n) => format!(
-                "the workspace fill stopped at {n} cubes, which need about {}",
-                fmt_bytes(e.peak_bytes)
+            None => format!(
+                "needs about {peak} for at most {} cubes × {} attitudes ({:.2e} pairs; {detail})",
+                e.cubes, e.attitudes, e.pairs as f64
             ),
+            Some(n) => format!("workspace fill stopped at {n} cubes, which need about {peak} ({detail})"),
         };
         format!(
-            "map {what} (voxel {} m, reach {:.3} m), more than the memory limit of {}; use a larger {voxel}, or {} to allow it",
-            e.voxel,
-            e.reach,
+            "map {what}, more than the memory limit of {}; use a larger {voxel}, or {} to allow it",
             self.budget,
             limit(&suggested_size(e.peak_bytes))
         )
@@ -340,13 +354,6 @@ impl MemoryRefusal {
     pub fn python_line(&self) -> String {
         self.line("voxel", &|size| format!("max_memory=\"{size}\""))
     }
-}
-
-fn count_text(e: &MapEstimate) -> String {
-    format!(
-        "at most {} cubes × {} attitudes ({:.2e} pairs)",
-        e.cubes, e.attitudes, e.pairs as f64
-    )
 }
 
 /// A limit that admits `bytes`: whole GiB (`22G`), or whole MiB below 1 GiB.

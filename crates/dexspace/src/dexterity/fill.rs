@@ -254,7 +254,7 @@ mod tests {
             "{stopped} of {sampled}"
         );
         assert!(
-            refusal.to_string().contains("the workspace fill stopped at"),
+            refusal.to_string().contains("map workspace fill stopped at"),
             "{refusal}"
         );
     }
