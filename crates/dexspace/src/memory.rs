@@ -111,7 +111,7 @@ fn mem_available(meminfo: &str) -> Option<u64> {
 /// `0`, ` 2G`, `1e9`) is refused with a message saying what is accepted.
 pub fn parse_size(text: &str) -> Result<u64, String> {
     let bad =
-        || format!("not a size: write a number with K, M, G or T (powers of 1024) or none (bytes), e.g. 512M or 2G");
+        || "not a size: write a number with K, M, G or T (powers of 1024) or none (bytes), e.g. 512M or 2G".to_string();
     let (number, unit) = match text.char_indices().last() {
         Some((at, c)) if c.is_ascii_alphabetic() => (&text[..at], c.to_ascii_uppercase()),
         Some(_) => (text, 'B'),

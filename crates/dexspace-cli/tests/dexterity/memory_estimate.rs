@@ -3,11 +3,11 @@
 //! estimate an upper bound of the cube count and of the measured peak.
 //!
 //! Expected values by hand: the paper arm with joint 6 locked reaches at most
-//! R = 12.75 m (the sum of its DH lengths: 0.6 + 0.5 + 0.5 + √(5² + 0.5²) · 2 + 0.5
-//! + 0.6) less joint 6's and 7's offsets 0.5 + 0.6 m, which the lock at 149° folds
-//! into one translation of √(0.5² + 0.6²) m (d₇ lies along z₇ ⟂ z₆): R = 12.431 m.
-//! A ball of radius R holds about 4/3·π·(R/l)³ cubes of side l; the bound the
-//! estimate states is the ball grown by a cube diagonal, 4/3·π·(R/l + √3)³.
+//! R = 12.431 m: the sum of its DH lengths, 0.6, 0.5, 0.5, twice √(5² + 0.5²), 0.5 and
+//! 0.6 m (12.75 m), with joint 6's and 7's offsets of 0.5 and 0.6 m folded by the lock
+//! at 149° into one translation of √(0.5² + 0.6²) m (d₇ lies along z₇ ⟂ z₆). A ball of
+//! radius R holds about 4/3·π·(R/l)³ cubes of side l; the bound the estimate states
+//! is the ball grown by a cube diagonal, 4/3·π·(R/l + √3)³.
 
 use crate::common::{self, dexspace, rejects, rejects_leaving, s, words};
 use serde_json::Value;

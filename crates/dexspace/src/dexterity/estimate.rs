@@ -83,7 +83,7 @@ const PASS_CELL: usize = size_of::<(Vec<(usize, Vec<Real>)>, Vec<(usize, u8)>)>(
 
 /// The heap chunk glibc's malloc takes for `bytes` (its `request2size`).
 const fn chunk(bytes: usize) -> usize {
-    let c = (bytes + MALLOC_HEADER + MALLOC_ALIGN - 1) / MALLOC_ALIGN * MALLOC_ALIGN;
+    let c = (bytes + MALLOC_HEADER).div_ceil(MALLOC_ALIGN) * MALLOC_ALIGN;
     if c < MALLOC_MIN_CHUNK { MALLOC_MIN_CHUNK } else { c }
 }
 
@@ -202,15 +202,15 @@ impl MapEstimate {
     }
 
     /// Whether the estimate fits `budget`.
-    pub fn check(&self, budget: &Budget) -> Result<(), MemoryRefusal> {
+    pub fn check(&self, budget: &Budget) -> Result<(), Box<MemoryRefusal>> {
         if self.peak_bytes <= budget.bytes {
             return Ok(());
         }
-        Err(MemoryRefusal {
+        Err(Box::new(MemoryRefusal {
             estimate: self.clone(),
             budget: *budget,
             fill_cubes: None,
-        })
+        }))
     }
 
     /// One line: `≤ 614500 cubes × 125 attitudes (7.7e7 pairs), peak ≈ 419.0 MiB`.

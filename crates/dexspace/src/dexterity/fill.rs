@@ -43,7 +43,7 @@ impl FillGuard {
         if peak <= self.budget.bytes {
             return Ok(());
         }
-        Err(MapError::Memory(MemoryRefusal {
+        Err(MapError::Memory(Box::new(MemoryRefusal {
             estimate: MapEstimate {
                 peak_bytes: peak,
                 cubes: cubes as u64,
@@ -53,7 +53,7 @@ impl FillGuard {
             },
             budget: self.budget,
             fill_cubes: Some(cubes as u64),
-        }))
+        })))
     }
 }
 

@@ -330,7 +330,7 @@ pub enum MapError {
     /// The build would need more memory than its limit ([`MapEstimate`]), refused
     /// before anything was allocated or when the flood fill outgrew the limit.
     #[error("{0}")]
-    Memory(#[from] MemoryRefusal),
+    Memory(Box<MemoryRefusal>),
     /// The build was cancelled through [`Progress::cancelled`]; nothing was kept.
     #[error("map: build cancelled")]
     Cancelled,
@@ -340,6 +340,12 @@ pub enum MapError {
     /// A lock recorded in a map header could not be applied.
     #[error("map: {0}")]
     Lock(#[from] crate::fault::LockError),
+}
+
+impl From<Box<MemoryRefusal>> for MapError {
+    fn from(refusal: Box<MemoryRefusal>) -> MapError {
+        MapError::Memory(refusal)
+    }
 }
 
 /// Progress reporting for long builds; implemented by the CLI with a progress bar.

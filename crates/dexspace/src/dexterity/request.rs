@@ -75,7 +75,7 @@ impl MapRequest {
     }
 
     /// [`MapRequest::estimate`], refused when it exceeds [`MapRequest::max_memory`].
-    pub fn check_memory(&self, model: &Model) -> Result<MapEstimate, MemoryRefusal> {
+    pub fn check_memory(&self, model: &Model) -> Result<MapEstimate, Box<MemoryRefusal>> {
         let estimate = self.estimate(model);
         estimate.check(&self.max_memory.resolve())?;
         Ok(estimate)
