@@ -33,7 +33,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     ("kinematics", &["kinematics"]),
     ("ik", &["ik"]),
     ("dexterity", &["dexterity", "workspace"]),
-    ("planning", &["planner", "trajectory", "survey"]),
+    ("planning", &["planner", "trajectory", "survey", "recover"]),
     ("output", &["formats", "report", "view"]),
 ];
 

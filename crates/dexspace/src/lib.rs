@@ -49,6 +49,7 @@ pub mod math;
 pub mod model;
 pub mod names;
 pub mod planner;
+pub mod recover;
 #[cfg(feature = "figures")]
 pub mod report;
 pub mod request;

@@ -370,7 +370,7 @@ fn euler_text(r: &Rotation3<f64>) -> String {
     )
 }
 
-fn outcome_json(outcome: &FollowOutcome) -> Value {
+pub(crate) fn outcome_json(outcome: &FollowOutcome) -> Value {
     let FollowOutcome::Failed {
         s,
         segment,
@@ -449,14 +449,14 @@ fn limits_text(values: &[f64]) -> String {
 
 /// What `--out` writes, by its extension.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum TrajectoryFile {
+pub(crate) enum TrajectoryFile {
     /// CSV or `.npy`: the table of [`trajectory::export::table_columns`].
     Table,
     /// A ROS `JointTrajectory` JSON.
     RosJson,
 }
 
-fn trajectory_kind(path: &Path) -> Result<TrajectoryFile> {
+pub(crate) fn trajectory_kind(path: &Path) -> Result<TrajectoryFile> {
     match OutputKind::from_path(path) {
         Some(OutputKind::Csv | OutputKind::Npy) => Ok(TrajectoryFile::Table),
         Some(OutputKind::Json) => Ok(TrajectoryFile::RosJson),

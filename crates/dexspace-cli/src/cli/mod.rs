@@ -7,6 +7,7 @@ pub(crate) mod out;
 pub(crate) mod args;
 mod bench_ik;
 mod bench_map;
+mod bench_recover;
 mod demo;
 mod export_format;
 mod figures;
@@ -18,6 +19,7 @@ mod merge;
 mod plan;
 mod progress;
 mod query;
+mod recover;
 mod shard;
 mod survey;
 mod view;
@@ -66,6 +68,8 @@ enum Command {
     Plan(plan::PlanCmd),
     /// Plain A* against the improved planner on the same map and endpoints.
     Compare(plan::CompareCmd),
+    /// A joint fails where the arm stands: lock it there and recover to the goal from q itself.
+    Recover(recover::RecoverCmd),
     /// Fault-tolerance survey: every joint locked at N angles, what the arm keeps.
     Survey(survey::SurveyCmd),
     /// An interactive 3D viewer (one self-contained HTML file): map, plans, arm.
@@ -85,6 +89,8 @@ enum BenchCmd {
     Ik(bench_ik::BenchIkCmd),
     /// Build a dexterity map, time it, and audit its false-negative rate.
     Map(bench_map::BenchMapCmd),
+    /// `recover` from random configurations, every joint failing in turn: time and checks.
+    Recover(bench_recover::BenchRecoverCmd),
 }
 
 /// Parses the process's arguments. A value that starts with `-` and reads as a
@@ -112,6 +118,7 @@ pub(crate) fn run(cli: Cli) -> Result<ExitCode> {
         Command::Ik(c) => c.run(),
         Command::Bench(BenchCmd::Ik(c)) => c.run(),
         Command::Bench(BenchCmd::Map(c)) => c.run(),
+        Command::Bench(BenchCmd::Recover(c)) => c.run(),
         Command::Workspace(c) => c.run(outputs),
         Command::Map(c) => c.run(outputs),
         Command::Query(c) => c.run(),
@@ -120,6 +127,7 @@ pub(crate) fn run(cli: Cli) -> Result<ExitCode> {
         Command::Follow(c) => c.run(outputs),
         Command::Plan(c) => c.run(outputs),
         Command::Compare(c) => c.run(outputs),
+        Command::Recover(c) => c.run(outputs),
         Command::Survey(c) => c.run(outputs),
         Command::View(c) => c.run(outputs),
         Command::Merge(c) => c.run(outputs),

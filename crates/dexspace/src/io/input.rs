@@ -36,6 +36,8 @@ pub enum InputKind {
     PlanCsv,
     /// A `.dexmap` dexterity map.
     Map,
+    /// A trajectory table as `follow --out traj.csv` writes it.
+    TrajectoryCsv,
 }
 
 impl InputKind {
@@ -49,6 +51,8 @@ impl InputKind {
             InputKind::Xacro => 8 * MIB,
             InputKind::PlanCsv => 64 * MIB,
             InputKind::Map => 4096 * MIB,
+            // A row per centimetre with a dozen columns: 64 MiB is some 3 km of path.
+            InputKind::TrajectoryCsv => 64 * MIB,
         }
     }
 
@@ -60,6 +64,7 @@ impl InputKind {
             InputKind::Xacro => "xacro file",
             InputKind::PlanCsv => "plan CSV",
             InputKind::Map => "map file",
+            InputKind::TrajectoryCsv => "trajectory CSV",
         }
     }
 }

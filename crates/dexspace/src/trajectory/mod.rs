@@ -39,7 +39,8 @@
 //!   numeric solver is warm-started as above.
 //! - **Start.** IK from random configurations at the first pose finds up to
 //!   [`FollowOptions::start_branches`] distinct start configurations (or the caller's
-//!   [`FollowOptions::initial_q`] is used); the path is followed from each in turn until
+//!   [`FollowOptions::initial_q`] is used, as the first sample itself with
+//!   [`FollowOptions::exact_start`]); the path is followed from each in turn until
 //!   one gets through. If none does, the attempt that got farthest is reported.
 //! - **Failure.** When no sample can be accepted, the result says where (arc length `s`
 //!   in m, segment, point) and why ([`FailureReason`]): the pose has no IK solution at
@@ -164,6 +165,11 @@ pub struct FollowOptions {
     /// Start from this joint vector (IK at the first pose is warm-started from it) instead
     /// of searching for start configurations.
     pub initial_q: Option<Vec<Real>>,
+    /// With [`FollowOptions::initial_q`]: the first sample is that joint vector itself,
+    /// not the IK solution nearest it, when its tool pose is the first waypoint's with a
+    /// candidate attitude (within the IK tolerances; else the nearest solution, as without
+    /// it). For starting from where an arm stands (`recover`). Default `false`.
+    pub exact_start: bool,
     /// Which IK solver tracks the samples. [`IkMethod::Auto`] (default): the analytic
     /// solver where the chain has a closed form, the numeric one elsewhere — also for
     /// chains only the 1-D search solves: warm-started from the previous sample, LM is
@@ -193,6 +199,7 @@ impl Default for FollowOptions {
             start_branches: DEFAULT_START_BRANCHES,
             max_candidates: DEFAULT_MAX_CANDIDATES,
             initial_q: None,
+            exact_start: false,
             method: IkMethod::Auto,
             seed: 1,
         }

@@ -177,6 +177,10 @@ impl Job<'_> {
         for c in order.into_iter().take(self.options.max_candidates) {
             let target = pose(self.path.points[0], self.candidates[0][c]);
             let initial = self.options.initial_q.as_deref();
+            if let Some(q) = initial.filter(|q| self.options.exact_start && self.starts_at(&target, q)) {
+                starts.push((c, q.to_vec()));
+                break;
+            }
             if let Some(answer) = tracer.analytic_solutions(self.model, &target, initial) {
                 let mut solutions = answer.solutions;
                 if solutions.is_empty() {
@@ -227,6 +231,15 @@ impl Job<'_> {
             }
         }
         Ok(starts)
+    }
+
+    /// Whether the tool of `q` is at `target` within the IK tolerances (the task's
+    /// components only: the axis task compares tool z axes, the position task no attitude).
+    fn starts_at(&self, target: &crate::math::Pose, q: &[Real]) -> bool {
+        let at = tool_pose(self.model, q);
+        let position = (at.translation.vector - target.translation.vector).norm();
+        position <= self.ik.position_tolerance
+            && self.task_angle(&at.rotation, &target.rotation) <= self.ik.orientation_tolerance
     }
 
     /// Follows the whole path from candidate `start` at waypoint 0 and configuration `q0`.
