@@ -18,6 +18,8 @@ struct Open {
     h: OrdCost,
     key: GridKey,
     index: u32,
+    /// The node's push count when pushed: an entry of an older push is stale.
+    version: u32,
 }
 
 impl Ord for Open {
@@ -52,6 +54,9 @@ pub(crate) fn search<S: DexteritySpace + ?Sized>(
     let mut g = vec![f64::INFINITY; n];
     let mut parent = vec![NO_PARENT; n];
     let mut closed = vec![false; n];
+    let mut version = vec![0u32; n];
+    // The bound's penalty a node was entered at while undecided (NaN: exact).
+    let mut pending = vec![f64::NAN; n];
     let mut open = BinaryHeap::new();
     let mut neighbours = Vec::with_capacity(NEIGHBOUR_OFFSETS.len());
 
@@ -63,13 +68,37 @@ pub(crate) fn search<S: DexteritySpace + ?Sized>(
         h: OrdCost(h0),
         key: start_key,
         index: start as u32,
+        version: 0,
     });
 
     let mut expanded = 0usize;
-    while let Some(Open { index, key: here, .. }) = open.pop() {
-        let index = index as usize;
-        if closed[index] {
+    while let Some(entry) = open.pop() {
+        let (index, here) = (entry.index as usize, entry.key);
+        if closed[index] || entry.version != version[index] {
             continue;
+        }
+        if !pending[index].is_nan() {
+            // Entered at its bound's penalty: decide it now, and if it costs more,
+            // queue it again at its true cost (the same for every parent).
+            let q_bound = std::mem::replace(&mut pending[index], f64::NAN);
+            let Some(q) = lattice.penalty(index)? else {
+                closed[index] = true;
+                continue;
+            };
+            if q > q_bound {
+                if q_in == QIn::Cost {
+                    g[index] += q - q_bound;
+                }
+                version[index] += 1;
+                open.push(Open {
+                    f: OrdCost(entry.f.0 + (q - q_bound)),
+                    h: entry.h,
+                    key: here,
+                    index: index as u32,
+                    version: version[index],
+                });
+                continue;
+            }
         }
         closed[index] = true;
         expanded += 1;
@@ -93,7 +122,7 @@ pub(crate) fn search<S: DexteritySpace + ?Sized>(
             if closed[next_index] {
                 continue;
             }
-            let Some(q) = lattice.penalty(next_index)? else {
+            let Some((q, exact)) = lattice.optimistic(next_index)? else {
                 continue;
             };
             let g_next = match q_in {
@@ -103,6 +132,8 @@ pub(crate) fn search<S: DexteritySpace + ?Sized>(
             if g_next < g[next_index] {
                 g[next_index] = g_next;
                 parent[next_index] = index as u32;
+                pending[next_index] = if exact { f64::NAN } else { q };
+                version[next_index] += 1;
                 let h = lattice.distance(next, goal_key);
                 let f = match q_in {
                     QIn::Cost => g_next + h,
@@ -113,6 +144,7 @@ pub(crate) fn search<S: DexteritySpace + ?Sized>(
                     h: OrdCost(h),
                     key: next,
                     index: next_index as u32,
+                    version: version[next_index],
                 });
             }
         }

@@ -175,6 +175,31 @@ impl<'a, S: DexteritySpace + ?Sized> Lattice<'a, S> {
         Ok(if q == BLOCKED { None } else { Some(q) })
     }
 
+    /// The penalty (m) A* may enter indexed cube `n` at now: the exact one
+    /// ([`Lattice::penalty`], `exact` true), or for an undecided cube of a lazy space
+    /// the penalty of its dexterity bound, a lower bound of the exact one (penalties do
+    /// not increase with D); `None` when the cube cannot be entered.
+    pub fn optimistic(&mut self, n: usize) -> Result<Option<(f64, bool)>, PlanError> {
+        let bound = match self.space.dexterity_bound(n) {
+            Some(b) if self.penalty[n] == UNKNOWN && self.goal != Some(n) => b,
+            _ => return Ok(self.penalty(n)?.map(|q| (q, true))),
+        };
+        if !(0.0..=1.0).contains(&bound) {
+            return Err(PlanError::InvalidDexterity {
+                key: self.space.cube_key(n),
+                value: bound,
+            });
+        }
+        match self.cost.penalty(bound, self.voxel.get()) {
+            Ok(q) => Ok(Some((q, false))),
+            // Even the bound is blocked, so the cube is.
+            Err(_) => {
+                self.penalty[n] = BLOCKED;
+                Ok(None)
+            }
+        }
+    }
+
     /// Builds the plan through indexed cubes `path` (consecutive cubes are neighbours).
     /// Cost sums `|step| + Q(entered cube)` in path order, as the A* accumulates it.
     pub fn build_plan(&mut self, path: &[usize], expanded: usize) -> Result<Plan, PlanError> {

@@ -31,6 +31,20 @@ pub trait DexteritySpace {
     /// the workspace.
     fn cube_dexterity(&self, n: usize) -> Option<f64>;
 
+    /// An upper bound on the dexterity of indexed cube `n` that costs nothing to give,
+    /// for a space that decides its cubes on demand (`recover`'s lazy space):
+    /// `Some(bound)` while the cube is undecided, `None` once [`cube_dexterity`]
+    /// would answer at once (the default: every cube is known). A* then enters an
+    /// undecided cube at the penalty of its bound, a lower bound of the true one, and
+    /// decides it only when it leaves the open list, so it decides few more cubes than
+    /// it expands and still finds the optimal path.
+    ///
+    /// [`cube_dexterity`]: Self::cube_dexterity
+    fn dexterity_bound(&self, n: usize) -> Option<f64> {
+        let _ = n;
+        None
+    }
+
     /// Whether indexed cube `n` may be entered for reasons other than dexterity (e.g. an
     /// attitude constraint or an obstacle). Default `true`.
     fn cube_allowed(&self, n: usize) -> bool {

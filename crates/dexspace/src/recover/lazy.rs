@@ -242,6 +242,13 @@ impl DexteritySpace for LazySpace<'_> {
         self.grid.index_of(key)
     }
 
+    /// 1 (nothing known yet) for an undecided cube whose centre is within reach.
+    fn dexterity_bound(&self, n: usize) -> Option<f64> {
+        let (base, reach) = self.reach;
+        let centre = self.grid.centre(self.cube_key(n));
+        ((centre - base).norm() <= reach && !self.cubes.borrow().contains_key(&n)).then_some(1.0)
+    }
+
     fn cube_dexterity(&self, n: usize) -> Option<f64> {
         let total = self.rotations.len();
         let count = self.with_cube(n, |cube| cube.count);
