@@ -1,5 +1,5 @@
 //! Following a planned path in joint space: trajectories, timed trajectories and the
-//! analytic solver's branches.
+//! analytic solver's branches; recovering from a joint failure where the arm stands.
 //!
 //! One test binary per area (linking a binary is the slow part of building the suite):
 //! each file of this folder is a module, `tests/common/` is shared once.
@@ -9,5 +9,7 @@ mod common;
 
 mod follow_branches;
 mod follow_cli;
+mod recover;
+mod recover_cli;
 mod timed_trajectory;
 mod trajectory;
