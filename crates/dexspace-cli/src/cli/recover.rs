@@ -42,14 +42,15 @@ pub(crate) struct RecoverCmd {
     #[command(flatten)]
     robot: RobotArgs,
     /// The configuration at the failure: every joint of the robot file (deg; m for
-    /// prismatic; a `rad` suffix for radians), or a configuration name such as `initial`.
+    /// prismatic; a `rad` suffix for radians), or a configuration name such as `initial`
+    /// (default: none, then --from and --row).
     #[arg(long, allow_hyphen_values = true, conflicts_with = "from", required_unless_present = "from")]
     q: Option<String>,
     /// Read the configuration from a trajectory table as `follow --out traj.csv` writes
-    /// it (the joint columns by name), row --row.
+    /// it (the joint columns by name), row --row (default: none, then --q).
     #[arg(long, requires = "row")]
     from: Option<PathBuf>,
-    /// With --from: the row, counted from 0 after the header.
+    /// With --from: the row, counted from 0 after the header (default: none).
     #[arg(long, requires = "from")]
     row: Option<usize>,
     /// The failed joint: a number or a name, as for --lock; it locks at its value in q.
