@@ -10,5 +10,6 @@ mod common;
 mod paper_scenario;
 mod planner_endpoints;
 mod planner_greedy;
+mod planner_lazy;
 mod planner_search;
 mod planner_widest;

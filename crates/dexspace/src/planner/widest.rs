@@ -26,6 +26,8 @@ pub const AUTO_K_CAP: f64 = DEFAULT_K;
 ///
 /// A Dijkstra that maximises the bottleneck instead of minimising a sum: a max-heap on
 /// the bottleneck so far; each cube is settled once, at its widest value. O(n log n).
+/// An undecided cube of a lazy space ([`DexteritySpace::dexterity_bound`]) enters at its
+/// bound and is decided when it leaves the heap, so only the cubes settled get decided.
 pub fn widest_k<S: DexteritySpace + ?Sized>(
     space: &S,
     start: GridKey,
@@ -42,13 +44,27 @@ pub fn widest_k<S: DexteritySpace + ?Sized>(
     let n = space.cube_count();
     let mut best = vec![f64::NEG_INFINITY; n];
     let mut settled = vec![false; n];
+    // Entered at the bound of an undecided cube of a lazy space: decided when popped.
+    let mut pending = vec![false; n];
     let mut open = BinaryHeap::new();
     // The empty minimum: no cube between yet. D ≤ 1, so 1 is the neutral value.
     best[start] = 1.0;
     open.push((OrdCost(1.0), std::cmp::Reverse(start)));
     while let Some((OrdCost(width), std::cmp::Reverse(here))) = open.pop() {
-        if settled[here] {
+        // An entry below the cube's best is stale (a wider one came, or a decided D narrowed it).
+        if settled[here] || width != best[here] {
             continue;
+        }
+        if std::mem::replace(&mut pending[here], false) {
+            let Ok((d, _)) = cube_status(space, &cost, here)? else {
+                settled[here] = true;
+                continue;
+            };
+            if d < width {
+                best[here] = d;
+                open.push((OrdCost(d), std::cmp::Reverse(here)));
+                continue;
+            }
         }
         settled[here] = true;
         if here == goal {
@@ -59,14 +75,20 @@ pub fn widest_k<S: DexteritySpace + ?Sized>(
             if settled[m] {
                 continue;
             }
-            // Plain admits every workspace cube the space allows, whatever its D.
-            let Ok((d, _)) = cube_status(space, &cost, m)? else {
-                continue;
+            // An undecided cube enters at its bound (D ≤ bound); the goal is decided at once.
+            let (d, lazy) = match space.dexterity_bound(m).filter(|_| m != goal) {
+                Some(bound) => (bound, true),
+                None => match cube_status(space, &cost, m)? {
+                    // Plain admits every workspace cube the space allows, whatever its D.
+                    Ok((d, _)) => (d, false),
+                    Err(_) => continue,
+                },
             };
             // The goal is exempt: entering it does not narrow the path.
             let w = if m == goal { width } else { width.min(d) };
             if w > best[m] {
                 best[m] = w;
+                pending[m] = lazy;
                 open.push((OrdCost(w), std::cmp::Reverse(m)));
             }
         }
