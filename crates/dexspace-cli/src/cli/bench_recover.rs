@@ -143,7 +143,10 @@ fn checks_pass(recovery: &Recovery, goal: [Real; 3]) -> bool {
         let at = tool_pose(failed, &s.q);
         let dp = (at.translation.vector - nalgebra::Vector3::from(goal)).norm();
         // ‖R₁ − R₂‖_F = 2√2·sin(θ/2): exact near 0, where acos of the trace is not.
-        let dr = 2.0 * ((at.rotation.matrix() - recovery.goal.1.matrix()).norm() / 8f64.sqrt()).min(1.0).asin();
+        let dr = 2.0
+            * ((at.rotation.matrix() - recovery.goal.1.matrix()).norm() / 8f64.sqrt())
+                .min(1.0)
+                .asin();
         dp <= GOAL_TOLERANCE && dr <= GOAL_TOLERANCE
     });
     let steps = samples.windows(2).all(|w| {

@@ -44,7 +44,12 @@ pub(crate) struct RecoverCmd {
     /// The configuration at the failure: every joint of the robot file (deg; m for
     /// prismatic; a `rad` suffix for radians), or a configuration name such as `initial`
     /// (default: none, then --from and --row).
-    #[arg(long, allow_hyphen_values = true, conflicts_with = "from", required_unless_present = "from")]
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        conflicts_with = "from",
+        required_unless_present = "from"
+    )]
     q: Option<String>,
     /// Read the configuration from a trajectory table as `follow --out traj.csv` writes
     /// it (the joint columns by name), row --row (default: none, then --q).

@@ -86,13 +86,20 @@ fn lazy_a_star_is_optimal_and_decides_fewer_cubes() {
         ];
         let hole = rng.random_range(0.0..0.3);
         let grid = random_grid(&mut rng, dims, 1.0, hole);
-        let model = if trial % 2 == 0 { paper_a(0.3, 0.2) } else { paper_b(0.5, 0.4) };
+        let model = if trial % 2 == 0 {
+            paper_a(0.3, 0.2)
+        } else {
+            paper_b(0.5, 0.4)
+        };
         let reference = RefGrid::new(&grid, &model);
         let (start, goal) = (random_key(&mut rng, &reference), random_key(&mut rng, &reference));
         let options = SearchOptions::with_cost(model);
         let lazy = Lazy::new(&grid);
         let eager = Counting(Lazy::new(&grid));
-        let (got, want) = (search(&lazy, start, goal, &options), search(&eager, start, goal, &options));
+        let (got, want) = (
+            search(&lazy, start, goal, &options),
+            search(&eager, start, goal, &options),
+        );
         match (got, want) {
             (Ok(SearchResult::Found(plan)), Ok(SearchResult::Found(_))) => {
                 let best = reference.dijkstra(start, goal).expect("the reference finds it too");

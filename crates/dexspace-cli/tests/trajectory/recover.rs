@@ -47,22 +47,44 @@ fn recover_from(arm: &Model, q: &[Real], joint: usize, goal: [Real; 3], attitude
 /// keeps `q[joint]`, each sample's tool is at its claimed pose, the last at the goal
 /// pose, and no joint moves more than the follower's jump limit between samples.
 fn check_recovered(arm: &Model, q: &[Real], joint: usize, recovery: &Recovery, goal: &Pose) {
-    let found = recovery.outcome.as_ref().unwrap_or_else(|no| panic!("not recovered: {no}"));
+    let found = recovery
+        .outcome
+        .as_ref()
+        .unwrap_or_else(|no| panic!("not recovered: {no}"));
     let samples = &found.follow.samples;
-    let full: Vec<Vec<Real>> = samples.iter().map(|s| recovery.failed.full_configuration(&s.q)).collect();
+    let full: Vec<Vec<Real>> = samples
+        .iter()
+        .map(|s| recovery.failed.full_configuration(&s.q))
+        .collect();
     assert_eq!(full[0], q, "the first sample is q exactly");
     for (f, sample) in full.iter().zip(samples) {
-        assert_eq!(f[joint], q[joint], "the failed joint holds its value at s = {}", sample.s);
+        assert_eq!(
+            f[joint], q[joint],
+            "the failed joint holds its value at s = {}",
+            sample.s
+        );
         let tool = tool_pose_reference(arm, f);
-        assert!((tool.translation.vector - sample.position).norm() < SAMPLE_TOLERANCE, "s = {}", sample.s);
-        assert!(angle(&tool.rotation, &sample.attitude) < SAMPLE_TOLERANCE, "s = {}", sample.s);
+        assert!(
+            (tool.translation.vector - sample.position).norm() < SAMPLE_TOLERANCE,
+            "s = {}",
+            sample.s
+        );
+        assert!(
+            angle(&tool.rotation, &sample.attitude) < SAMPLE_TOLERANCE,
+            "s = {}",
+            sample.s
+        );
     }
     let end = tool_pose_reference(arm, full.last().unwrap());
     assert!((end.translation.vector - goal.translation.vector).norm() <= GOAL_TOLERANCE);
     assert!(angle(&end.rotation, &goal.rotation) <= GOAL_TOLERANCE);
     for w in full.windows(2) {
         for (a, b) in w[0].iter().zip(&w[1]) {
-            assert!((a - b).abs() <= DEFAULT_MAX_JOINT_JUMP, "a joint step of {} rad", (a - b).abs());
+            assert!(
+                (a - b).abs() <= DEFAULT_MAX_JOINT_JUMP,
+                "a joint step of {} rad",
+                (a - b).abs()
+            );
         }
     }
     assert!(found.timing.duration() > 0.0);
@@ -140,7 +162,10 @@ fn position_reachable(failed: &Model, goal: [Real; 3], restarts: usize) -> bool 
         ..IkOptions::default()
     };
     let target = Pose::from_parts(Vector3::from(goal).into(), Rotation3::identity());
-    IkSolver::new(failed).solve_seeded(&target, &[], &options, 7).unwrap().converged
+    IkSolver::new(failed)
+        .solve_seeded(&target, &[], &options, 7)
+        .unwrap()
+        .converged
 }
 
 #[test]
@@ -149,7 +174,9 @@ fn a_goal_outside_the_degraded_workspace_is_not_recoverable_and_ik_agrees() {
     let q = deg(&INITIAL_DEG);
     // Joint 4 (the elbow) locked at 0 fixes the shoulder-to-wrist distance.
     let recovery = recover_from(&arm, &q, 3, [0.0, -3.0, 1.0], None);
-    let Err(no) = &recovery.outcome else { panic!("recovered") };
+    let Err(no) = &recovery.outcome else {
+        panic!("recovered")
+    };
     assert!(matches!(no, NotRecoverable::GoalOutsideWorkspace { .. }), "{no}");
     assert_eq!(no.kind(), "goal-outside-workspace");
     // The independent decision: 2000 LM restarts on the locked chain (built by
@@ -167,7 +194,9 @@ fn an_unreachable_goal_attitude_is_told_from_an_unreachable_position() {
     // reachable, the tool pitched by 90° there does not.
     let attitude = euler_zyx(0.0, 90f64.to_radians(), 0.0);
     let recovery = recover_from(&arm, &q, 6, [0.0, -3.0, 1.0], Some(attitude));
-    let Err(no) = &recovery.outcome else { panic!("recovered") };
+    let Err(no) = &recovery.outcome else {
+        panic!("recovered")
+    };
     assert_eq!(no.kind(), "goal-attitude-unreachable", "{no}");
     // The independent decision: 2000 LM restarts on the locked chain miss the pose and
     // 200 find the position.
@@ -177,7 +206,12 @@ fn an_unreachable_goal_attitude_is_told_from_an_unreachable_position() {
         ..IkOptions::default()
     };
     let target = Pose::from_parts(Vector3::new(0.0, -3.0, 1.0).into(), attitude);
-    assert!(!IkSolver::new(&failed).solve_seeded(&target, &[], &options, 3).unwrap().converged);
+    assert!(
+        !IkSolver::new(&failed)
+            .solve_seeded(&target, &[], &options, 3)
+            .unwrap()
+            .converged
+    );
     assert!(position_reachable(&failed, [0.0, -3.0, 1.0], 200));
 }
 
@@ -201,5 +235,9 @@ fn bad_failures_are_errors_naming_what_is_wrong() {
     let mut outside = deg(&INITIAL_DEG);
     outside[2] = 3.2;
     assert!(run(outside, J6).expect("j3 beyond 180°").contains("j3"));
-    assert!(run(deg(&INITIAL_DEG), 7).expect("there is no free joint 8").contains("joint"));
+    assert!(
+        run(deg(&INITIAL_DEG), 7)
+            .expect("there is no free joint 8")
+            .contains("joint")
+    );
 }

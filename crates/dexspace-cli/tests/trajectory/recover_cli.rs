@@ -34,10 +34,30 @@ fn recover_writes_a_table_that_starts_at_q_and_ends_at_the_goal() {
     let (header, rows) = read_table(&out);
     assert_eq!(
         header,
-        ["s", "t", "x", "y", "z", "alpha", "beta", "gamma", "j1", "j2", "j3", "j4", "j5", "j6 (locked)", "j7"]
+        [
+            "s",
+            "t",
+            "x",
+            "y",
+            "z",
+            "alpha",
+            "beta",
+            "gamma",
+            "j1",
+            "j2",
+            "j3",
+            "j4",
+            "j5",
+            "j6 (locked)",
+            "j7"
+        ]
     );
     let arm = builtin::paper_7r();
-    assert_eq!(&rows[0][8..], &[0.0, 90.0, 0.0, 0.0, 0.0, 90.0, 0.0], "the first row is q");
+    assert_eq!(
+        &rows[0][8..],
+        &[0.0, 90.0, 0.0, 0.0, 0.0, 90.0, 0.0],
+        "the first row is q"
+    );
     for row in &rows {
         assert_eq!(row[13], 90.0, "joint 6 holds 90°");
         // The table's position is where the reference FK puts the tool at its joints.
@@ -109,8 +129,14 @@ fn bad_input_is_one_line_naming_the_flag_and_writes_nothing() {
     let out = dir.path().join("bad.csv");
     let o = s(&out);
     let rejects = |line: &str, needles: &[&str]| rejects_leaving(&args_of(line, &["--out", o]), needles, &[&out]);
-    rejects("recover --q 0,90,0,0,0,90 --fail 6 --goal 0,-3,1", &["--q", "expected 7"]);
-    rejects("recover --q 0,90,0,0,0,190,0 --fail 6 --goal 0,-3,1", &["--q", "j6", "limits"]);
+    rejects(
+        "recover --q 0,90,0,0,0,90 --fail 6 --goal 0,-3,1",
+        &["--q", "expected 7"],
+    );
+    rejects(
+        "recover --q 0,90,0,0,0,190,0 --fail 6 --goal 0,-3,1",
+        &["--q", "j6", "limits"],
+    );
     rejects(
         "recover --lock 6=90 --q 0,90,0,0,0,90,0 --fail 6 --goal 0,-3,1",
         &["--fail", "already locked"],
@@ -123,17 +149,19 @@ fn bad_input_is_one_line_naming_the_flag_and_writes_nothing() {
     );
     let no_joints = write_file(dir.path(), "plan.csv", "x,y,z,D\n0,6,-3,0.5\n");
     rejects_leaving(
-        &args_of("recover --fail 6 --goal 0,-3,1 --row 0", &["--from", &no_joints, "--out", o]),
+        &args_of(
+            "recover --fail 6 --goal 0,-3,1 --row 0",
+            &["--from", &no_joints, "--out", o],
+        ),
         &["--from", "plan.csv", "no column for joint"],
         &[&out],
     );
-    let table = write_file(
-        dir.path(),
-        "one_row.csv",
-        "s,j1,j2,j3,j4,j5,j6,j7\n0,0,90,0,0,0,90,0\n",
-    );
+    let table = write_file(dir.path(), "one_row.csv", "s,j1,j2,j3,j4,j5,j6,j7\n0,0,90,0,0,0,90,0\n");
     rejects_leaving(
-        &args_of("recover --fail 6 --goal 0,-3,1 --row 3", &["--from", &table, "--out", o]),
+        &args_of(
+            "recover --fail 6 --goal 0,-3,1 --row 3",
+            &["--from", &table, "--out", o],
+        ),
         &["--from", "row 3", "1 data rows"],
         &[&out],
     );

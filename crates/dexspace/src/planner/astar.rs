@@ -50,76 +50,35 @@ pub(crate) fn search<S: DexteritySpace + ?Sized>(
     goal: usize,
     q_in: QIn,
 ) -> Result<SearchResult, PlanError> {
-    let n = lattice.len;
-    let mut g = vec![f64::INFINITY; n];
-    let mut parent = vec![NO_PARENT; n];
-    let mut closed = vec![false; n];
-    let mut version = vec![0u32; n];
-    // The bound's penalty a node was entered at while undecided (NaN: exact).
-    let mut pending = vec![f64::NAN; n];
+    let mut nodes = Nodes::new(lattice.len);
     let mut open = BinaryHeap::new();
     let mut neighbours = Vec::with_capacity(NEIGHBOUR_OFFSETS.len());
 
     let (start_key, goal_key) = (lattice.key(start), lattice.key(goal));
-    g[start] = 0.0;
+    nodes.g[start] = 0.0;
     let h0 = lattice.distance(start_key, goal_key);
-    open.push(Open {
-        f: OrdCost(h0),
-        h: OrdCost(h0),
-        key: start_key,
-        index: start as u32,
-        version: 0,
-    });
+    nodes.push(&mut open, start, start_key, h0, h0);
 
     let mut expanded = 0usize;
     while let Some(entry) = open.pop() {
         let (index, here) = (entry.index as usize, entry.key);
-        if closed[index] || entry.version != version[index] {
+        if nodes.closed[index] || entry.version != nodes.version[index] {
             continue;
         }
-        if !pending[index].is_nan() {
-            // Entered at its bound's penalty: decide it now, and if it costs more,
-            // queue it again at its true cost (the same for every parent).
-            let q_bound = std::mem::replace(&mut pending[index], f64::NAN);
-            let Some(q) = lattice.penalty(index)? else {
-                closed[index] = true;
-                continue;
-            };
-            if q > q_bound {
-                if q_in == QIn::Cost {
-                    g[index] += q - q_bound;
-                }
-                version[index] += 1;
-                open.push(Open {
-                    f: OrdCost(entry.f.0 + (q - q_bound)),
-                    h: entry.h,
-                    key: here,
-                    index: index as u32,
-                    version: version[index],
-                });
-                continue;
-            }
+        if !nodes.decided(lattice, &mut open, &entry, q_in)? {
+            continue;
         }
-        closed[index] = true;
+        nodes.closed[index] = true;
         expanded += 1;
         if index == goal {
-            let mut path = Vec::new();
-            let mut at = index;
-            loop {
-                path.push(at);
-                if at == start {
-                    break;
-                }
-                at = parent[at] as usize;
-            }
-            path.reverse();
+            let path = nodes.path_to(start, index);
             return Ok(SearchResult::Found(lattice.build_plan(&path, expanded)?));
         }
-        let g_here = g[index];
+        let g_here = nodes.g[index];
         neighbours.clear();
         neighbours.extend(lattice.neighbours(here));
         for &(next_index, next, length) in &neighbours {
-            if closed[next_index] {
+            if nodes.closed[next_index] {
                 continue;
             }
             let Some((q, exact)) = lattice.optimistic(next_index)? else {
@@ -129,25 +88,94 @@ pub(crate) fn search<S: DexteritySpace + ?Sized>(
                 QIn::Cost => g_here + length + q,
                 QIn::Priority => g_here + length,
             };
-            if g_next < g[next_index] {
-                g[next_index] = g_next;
-                parent[next_index] = index as u32;
-                pending[next_index] = if exact { f64::NAN } else { q };
-                version[next_index] += 1;
+            if g_next < nodes.g[next_index] {
+                nodes.g[next_index] = g_next;
+                nodes.parent[next_index] = index as u32;
+                nodes.pending[next_index] = if exact { f64::NAN } else { q };
                 let h = lattice.distance(next, goal_key);
                 let f = match q_in {
                     QIn::Cost => g_next + h,
                     QIn::Priority => g_next + h + q,
                 };
-                open.push(Open {
-                    f: OrdCost(f),
-                    h: OrdCost(h),
-                    key: next,
-                    index: next_index as u32,
-                    version: version[next_index],
-                });
+                nodes.push(&mut open, next_index, next, f, h);
             }
         }
     }
     Ok(SearchResult::Unreachable { expanded })
+}
+
+/// The search's per-node state, one entry per indexed cube.
+struct Nodes {
+    g: Vec<f64>,
+    parent: Vec<u32>,
+    closed: Vec<bool>,
+    /// Pushes of each node so far: an open-list entry of an older push is stale.
+    version: Vec<u32>,
+    /// The bound's penalty a node was entered at while undecided (NaN: exact).
+    pending: Vec<f64>,
+}
+
+impl Nodes {
+    fn new(n: usize) -> Nodes {
+        Nodes {
+            g: vec![f64::INFINITY; n],
+            parent: vec![NO_PARENT; n],
+            closed: vec![false; n],
+            version: vec![0; n],
+            pending: vec![f64::NAN; n],
+        }
+    }
+
+    /// Queues node `index` (cube `key`) at priority `f`, heuristic `h`.
+    fn push(&mut self, open: &mut BinaryHeap<Open>, index: usize, key: GridKey, f: f64, h: f64) {
+        self.version[index] += 1;
+        open.push(Open {
+            f: OrdCost(f),
+            h: OrdCost(h),
+            key,
+            index: index as u32,
+            version: self.version[index],
+        });
+    }
+
+    /// Whether the node of `entry` may be expanded now. A node entered at its bound's
+    /// penalty is decided first: blocked, it is closed; dearer, it is queued again at
+    /// its true cost (the same for every parent, so `g` shifts by the difference).
+    fn decided<S: DexteritySpace + ?Sized>(
+        &mut self,
+        lattice: &mut Lattice<'_, S>,
+        open: &mut BinaryHeap<Open>,
+        entry: &Open,
+        q_in: QIn,
+    ) -> Result<bool, PlanError> {
+        let index = entry.index as usize;
+        if self.pending[index].is_nan() {
+            return Ok(true);
+        }
+        let q_bound = std::mem::replace(&mut self.pending[index], f64::NAN);
+        let Some(q) = lattice.penalty(index)? else {
+            self.closed[index] = true;
+            return Ok(false);
+        };
+        if q <= q_bound {
+            return Ok(true);
+        }
+        if q_in == QIn::Cost {
+            self.g[index] += q - q_bound;
+        }
+        self.push(open, index, entry.key, entry.f.0 + (q - q_bound), entry.h.0);
+        Ok(false)
+    }
+
+    /// The nodes from `start` to `end` along the parent links.
+    fn path_to(&self, start: usize, end: usize) -> Vec<usize> {
+        let mut path = vec![end];
+        let mut at = end;
+        while at != start {
+            at = self.parent[at] as usize;
+            path.push(at);
+        }
+        path.reverse();
+        path
+    }
 }

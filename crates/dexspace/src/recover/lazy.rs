@@ -197,7 +197,11 @@ impl<'m> LazySpace<'m> {
             self.pairs.set(self.pairs.get() + self.rotations.len());
             let stream = key_stream(self.seed, key);
             match &self.decider {
-                Decider::Analytic(a) => self.rotations.par_iter().map(|r| a.reachable(&pose(centre, *r))).collect(),
+                Decider::Analytic(a) => self
+                    .rotations
+                    .par_iter()
+                    .map(|r| a.reachable(&pose(centre, *r)))
+                    .collect(),
                 Decider::Numeric { options, seed_q } => self
                     .rotations
                     .par_iter()
@@ -206,7 +210,12 @@ impl<'m> LazySpace<'m> {
                         || IkSolver::new(self.model),
                         |solver, (a, r)| {
                             solver
-                                .solve_seeded(&pose(centre, *r), &[seed_q.as_slice()], options, mix(stream, a as u64, 0))
+                                .solve_seeded(
+                                    &pose(centre, *r),
+                                    &[seed_q.as_slice()],
+                                    options,
+                                    mix(stream, a as u64, 0),
+                                )
                                 .is_ok_and(|s| s.converged)
                         },
                     )

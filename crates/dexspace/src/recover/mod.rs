@@ -36,12 +36,11 @@ use crate::kinematics::tool_pose;
 use crate::math::{Real, Rotation3, Vector3, pose};
 use crate::model::{ConfigurationError, JointRefError, LockError, LockedJoint, Model};
 use crate::planner::{
-    self, DEFAULT_K, DexteritySpace, NoPlan, Plan, PlanError, SearchResult, Snapping, Threshold, plan_between, point_text,
+    self, DEFAULT_K, DexteritySpace, NoPlan, Plan, PlanError, SearchResult, Snapping, Threshold, plan_between,
+    point_text,
 };
 use crate::request::RequestError;
-use crate::trajectory::{
-    self, AttitudePolicy, FailureReason, FollowOutcome, FollowResult, Timing, TrajectoryError,
-};
+use crate::trajectory::{self, AttitudePolicy, FailureReason, FollowOutcome, FollowResult, Timing, TrajectoryError};
 
 /// LM restarts of the goal checks where no analytic solver decides the goal pose, and of
 /// the position check (attitude free) always: an unreachable goal costs about 0.5 ms.
@@ -334,10 +333,12 @@ fn check_goal(
     let mut solver = IkSolver::new(failed);
     let reached = match ik::choose(failed, ik::IkMethod::Auto, &options, SolverUse::Queries) {
         Ok(Chosen::Analytic(a)) => a.reachable(&target),
-        _ => solver
-            .solve_seeded(&target, &[q], &options, seed ^ GOAL_SALT)
-            .map_err(TrajectoryError::from)?
-            .converged,
+        _ => {
+            solver
+                .solve_seeded(&target, &[q], &options, seed ^ GOAL_SALT)
+                .map_err(TrajectoryError::from)?
+                .converged
+        }
     };
     if reached {
         return Ok(None);

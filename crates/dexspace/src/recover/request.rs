@@ -134,11 +134,12 @@ pub fn table_row(path: &Path, model: &Model, row: usize) -> Result<Vec<Real>, Re
         .zip(&joints)
         .map(|(&c, j)| {
             let cell = cells.get(c).copied().unwrap_or("");
-            let v: Real = cell
-                .parse()
-                .ok()
-                .filter(|v: &Real| v.is_finite())
-                .ok_or_else(|| bad(format!("row {row}, column `{}`: `{cell}` is not a finite number", header[c])))?;
+            let v: Real = cell.parse().ok().filter(|v: &Real| v.is_finite()).ok_or_else(|| {
+                bad(format!(
+                    "row {row}, column `{}`: `{cell}` is not a finite number",
+                    header[c]
+                ))
+            })?;
             Ok(match j.kind {
                 crate::model::JointKind::Revolute => v.to_radians(),
                 crate::model::JointKind::Prismatic => v,
