@@ -48,6 +48,8 @@ pub enum LazyError {
 }
 
 /// How a pair (cube centre, attitude) is decided.
+// Made once per recovery: boxing the analytic solver would buy nothing.
+#[allow(clippy::large_enum_variant)]
 enum Decider<'m> {
     /// Exactly, within the joint limits.
     Analytic(AnalyticIk<'m>),
