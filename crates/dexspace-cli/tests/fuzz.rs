@@ -35,6 +35,11 @@ mod args;
 /// Address space for data the fuzzed process may use (bytes).
 const MEMORY_LIMIT: u64 = 3 << 30;
 
+/// A trajectory table as `follow --out traj.csv` writes it (paper-7r, joint 6 locked).
+const TRAJECTORY_CSV: &str = "s,t,x,y,z,alpha,beta,gamma,j1,j2,j3,j4,j5,j6 (locked),j7\n\
+    0,0,1.5,0,11.2,0,0,0,0,90,0,0,0,90,0\n\
+    0.01,0.1,1.5,0.01,11.2,0,0,0,0.1,90,0,0,0,90,0\n";
+
 fn limit_memory() {
     static DONE: OnceLock<()> = OnceLock::new();
     DONE.get_or_init(|| {
@@ -402,6 +407,15 @@ proptest! {
     #[test]
     fn arbitrary_text_as_plan_csv_never_panics(s in "\\PC{0,400}") {
         let _ = plan_csv::parse(&s, Path::new("fuzz.csv"));
+    }
+
+    #[test]
+    fn trajectory_table_rows_never_panic(edits in edits(), row in 0usize..4) {
+        let text = text(apply(TRAJECTORY_CSV.as_bytes().to_vec(), &edits));
+        if let Ok(q) = dexspace::recover::parse_table_row(&text, Path::new("fuzz.csv"), paper_7r(), row) {
+            prop_assert_eq!(q.len(), 7);
+            prop_assert!(q.iter().all(|v| v.is_finite()));
+        }
     }
 
     #[test]

@@ -27,7 +27,7 @@ mod lazy;
 mod request;
 
 pub use lazy::{LazyError, LazySpace, MAX_LAZY_CUBES, NUMERIC_RESTARTS};
-pub use request::{RecoverRequest, table_row};
+pub use request::{RecoverRequest, parse_table_row, table_row};
 
 use crate::dexterity::MapSettings;
 use crate::fault;

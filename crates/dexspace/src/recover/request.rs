@@ -95,6 +95,11 @@ impl RecoverRequest {
 /// columns are ignored.
 pub fn table_row(path: &Path, model: &Model, row: usize) -> Result<Vec<Real>, RecoverError> {
     let text = crate::io::input::read_to_string(path, crate::io::input::InputKind::TrajectoryCsv)?;
+    parse_table_row(&text, path, model, row)
+}
+
+/// [`table_row`] of a table's text; `path` names it in messages.
+pub fn parse_table_row(text: &str, path: &Path, model: &Model, row: usize) -> Result<Vec<Real>, RecoverError> {
     let bad = |message: String| RecoverError::Table {
         path: path.display().to_string(),
         message,
