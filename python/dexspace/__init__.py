@@ -21,6 +21,7 @@ from ._dexspace import (
     __version__,
     follow,
     plan,
+    recover,
 )
 
 __all__ = [
@@ -32,4 +33,5 @@ __all__ = [
     "__version__",
     "follow",
     "plan",
+    "recover",
 ]

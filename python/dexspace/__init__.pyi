@@ -1,7 +1,7 @@
 """Type stubs of dexspace. Units: metres and radians; poses are 4×4 float64 arrays."""
 
 from os import PathLike
-from typing import Any, Callable, Dict, List, Literal, Optional, Sequence, Union, overload
+from typing import Any, Callable, Dict, List, Literal, Optional, Sequence, Tuple, Union, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -251,3 +251,22 @@ def follow(
     ``ik``: "auto" (every analytic solution where the chain has a closed form, else
     warm-started LM), "analytic" (also the 1-D search; ValueError where the chain does
     not decompose) or "numeric"; ``Trajectory.solver`` says which tracked it."""
+
+def recover(
+    robot: Robot,
+    q: ArrayLike,
+    fail: Union[int, str],
+    goal: Tuple[float, float, float],
+    goal_attitude: Optional[ArrayLike] = None,
+    *,
+    voxel: float = 1.0,
+    attitudes: str = "euler:72",
+    k: Optional[float] = None,
+    step: float = 0.01,
+    seed: int = 1,
+) -> Optional[Trajectory]:
+    """Joint ``fail`` (1-based number or name) fails where the arm stands at ``q`` (every
+    joint of the robot file, rad / m) and locks at ``q[fail]``. Returns the locked arm's
+    trajectory from ``q`` itself (its first sample) to ``goal`` (m) with ``goal_attitude``
+    (3×3; default the tool's attitude at ``q``), planned over the degraded dexterity decided
+    per cube on first use; None when the failure cannot be recovered from."""

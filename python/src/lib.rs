@@ -1,4 +1,4 @@
-//! Python bindings of dexspace: `Robot`, `DexterityMap`, `plan`, `follow`.
+//! Python bindings of dexspace: `Robot`, `DexterityMap`, `plan`, `follow`, `recover`.
 //!
 //! Units are SI (m, rad); poses are 4×4 float64 `world_from_tool` matrices. Bad input
 //! raises `ValueError` with the CLI's one-line message, missing files
@@ -9,6 +9,7 @@ mod errors;
 mod map;
 mod plan;
 mod progress;
+mod recover;
 mod robot;
 
 use pyo3::prelude::*;
@@ -21,6 +22,7 @@ fn _dexspace(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<plan::Trajectory>()?;
     m.add_function(wrap_pyfunction!(plan::plan, m)?)?;
     m.add_function(wrap_pyfunction!(plan::follow, m)?)?;
+    m.add_function(wrap_pyfunction!(recover::recover, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("BUILTIN_ROBOTS", dexspace::model::builtin::NAMES.to_vec())?;
     Ok(())

@@ -152,6 +152,13 @@ pub struct Trajectory {
     model: Arc<dexspace::model::Model>,
 }
 
+impl Trajectory {
+    /// The trajectory `result` of `model` (the arm that moved, locked joints absent).
+    pub fn new(result: FollowResult, model: Arc<dexspace::model::Model>) -> Trajectory {
+        Trajectory { result, model }
+    }
+}
+
 #[pymethods]
 impl Trajectory {
     /// Arc length of each sample `(S,)` (m).

@@ -241,3 +241,20 @@ fn bad_failures_are_errors_naming_what_is_wrong() {
             .contains("joint")
     );
 }
+
+#[test]
+fn the_answer_does_not_depend_on_the_number_of_threads() {
+    let arm = builtin::paper_7r();
+    let q = deg(&GENERIC_DEG);
+    // Joint 3 locked: a 1-D-search chain, whose cubes decide their attitudes in parallel.
+    let run = |threads| {
+        common::in_pool(threads, || {
+            let recovery = recover_from(&arm, &q, 2, [0.0, -3.0, 1.0], None);
+            let samples = recovery.outcome.map(|r| r.follow.samples);
+            (recovery.cubes_decided, samples.map_err(|no| no.to_string()))
+        })
+    };
+    let one = run(1);
+    assert!(one.0 > 10, "{} cubes decided", one.0);
+    assert_eq!(one, run(2));
+}

@@ -123,7 +123,10 @@ fn recover_reads_the_configuration_from_a_row_of_a_follow_table() {
     assert_eq!(&rows[0][8..], &[0.0, 90.0, 0.0, 0.0, 0.0, 90.0, 0.0]);
     // The table is an input: --out may not replace it.
     let before = std::fs::read(&table).unwrap();
-    let args = args_of("recover --fail 6 --goal 0,-3,1 --row 1", &["--from", &table, "--out", &table]);
+    let args = args_of(
+        "recover --fail 6 --goal 0,-3,1 --row 1",
+        &["--from", &table, "--out", &table],
+    );
     let out = common::dexspace(&args);
     assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
     assert_eq!(std::fs::read(&table).unwrap(), before);
