@@ -257,10 +257,12 @@ pub fn recover(model: &Model, failure: &Failure, request: &RecoverRequest) -> Re
             trip.run(&space, request, options)?
         }
     };
+    let (cubes_decided, analytic) = (space.decided(), space.analytic());
+    drop(space);
     Ok(Recovery {
-        cubes_decided: space.decided(),
-        analytic: space.analytic(),
-        failed: failed.clone(),
+        cubes_decided,
+        analytic,
+        failed,
         lock,
         q,
         start,
