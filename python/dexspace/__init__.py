@@ -24,6 +24,7 @@ from ._dexspace import (
     __version__,
     follow,
     plan,
+    recover,
     view,
 )
 
@@ -37,5 +38,6 @@ __all__ = [
     "__version__",
     "follow",
     "plan",
+    "recover",
     "view",
 ]

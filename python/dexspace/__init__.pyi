@@ -1,7 +1,7 @@
 """Type stubs of dexspace. Units: metres and radians; poses are 4×4 float64 arrays."""
 
 from os import PathLike
-from typing import TYPE_CHECKING, Any, Callable, Dict, List, Literal, Mapping, Optional, Sequence, Union, overload
+from typing import TYPE_CHECKING, Any, Callable, Dict, List, Literal, Mapping, Optional, Sequence, Tuple, Union, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -307,3 +307,22 @@ def view(
     """The viewer of ``m`` (the page ``dexspace view`` writes) with ``plans`` drawn over
     it (Plans or (P, 3) points in m; a dict names them) and the arm along ``trajectory``
     (of the map's arm). A notebook draws it in the cell; ``.html`` is the page."""
+
+def recover(
+    robot: Robot,
+    q: ArrayLike,
+    fail: Union[int, str],
+    goal: Tuple[float, float, float],
+    goal_attitude: Optional[ArrayLike] = None,
+    *,
+    voxel: float = 1.0,
+    attitudes: str = "euler:72",
+    k: Optional[float] = None,
+    step: float = 0.01,
+    seed: int = 1,
+) -> Optional[Trajectory]:
+    """Joint ``fail`` (1-based number or name) fails where the arm stands at ``q`` (every
+    joint of the robot file, rad / m) and locks at ``q[fail]``. Returns the locked arm's
+    trajectory from ``q`` itself (its first sample) to ``goal`` (m) with ``goal_attitude``
+    (3×3; default the tool's attitude at ``q``), planned over the degraded dexterity decided
+    per cube on first use; None when the failure cannot be recovered from."""

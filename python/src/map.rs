@@ -9,8 +9,8 @@ use dexspace::dexterity::mapfile;
 use dexspace::dexterity::{self, DexterityMap, MapEffort, MapError, MapRequest};
 use dexspace::formats::plan_csv;
 use dexspace::io::policy::Outputs;
-use dexspace::memory::MemoryLimit;
 use dexspace::math::Vector3;
+use dexspace::memory::MemoryLimit;
 use dexspace::model::Model;
 use dexspace::request::{self, RequestError};
 use numpy::ndarray::{Array1, Array2, Array3, Ix1, Ix2};
@@ -120,9 +120,7 @@ impl Map {
         let request = request(voxel, attitudes, samples, seed, workspace, ik, exhaustive, max_memory)?;
         let settings = request.settings_for(model).map_err(|e| value_error(e.python_line()))?;
         // Refused before anything is allocated when the estimate exceeds max_memory.
-        request
-            .check_memory(model)
-            .map_err(|r| value_error(r.python_line()))?;
+        request.check_memory(model).map_err(|r| value_error(r.python_line()))?;
         let display = match progress {
             Some(p) => Display::from_arg(p)?,
             None => Display::Quiet,

@@ -189,8 +189,9 @@ pub struct Trajectory {
     /// The robot as loaded, without locks, that `model` was locked from (the viewer
     /// draws its locked joints too).
     pub healthy: Arc<Model>,
-    /// The map followed on (drawn by `show`).
-    map: Arc<DexterityMap>,
+    /// The map followed on (drawn by `show`); `None` for a recovered trajectory, whose
+    /// dexterity was decided per cube, with no map.
+    pub map: Option<Arc<DexterityMap>>,
 }
 
 #[pymethods]
@@ -317,7 +318,12 @@ impl Trajectory {
     /// The viewer of the map followed on with the arm drawn along this trajectory
     /// (locked joints in red) and its path (see `view`).
     fn show(&self, py: Python<'_>) -> PyResult<Viewer> {
-        viewer(py, &self.map, Vec::new(), Some(self), None)
+        let map = self.map.as_ref().ok_or_else(|| {
+            value_error(
+                "show: this trajectory was recovered without a map; draw it over one with view(m, trajectory=t)",
+            )
+        })?;
+        viewer(py, map, Vec::new(), Some(self), None)
     }
     fn __len__(&self) -> usize {
         self.result.samples.len()
@@ -433,6 +439,6 @@ pub fn follow(
         result,
         model,
         healthy: robot.healthy.clone(),
-        map: m.map.clone(),
+        map: Some(m.map.clone()),
     }))
 }

@@ -50,6 +50,7 @@ pub mod memory;
 pub mod model;
 pub mod names;
 pub mod planner;
+pub mod recover;
 #[cfg(feature = "figures")]
 pub mod report;
 pub mod request;

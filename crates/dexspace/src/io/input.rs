@@ -34,7 +34,8 @@ pub enum InputKind {
     Xacro,
     /// A planned path as CSV.
     PlanCsv,
-    /// A trajectory as CSV (`follow --out`).
+    /// A trajectory table as CSV, as `follow --out traj.csv` writes it (`view`,
+    /// `export --trajectory`, `recover --from`).
     TrajectoryCsv,
     /// A `.dexmap` dexterity map.
     Map,
@@ -50,6 +51,7 @@ impl InputKind {
             InputKind::Urdf => 32 * MIB,
             InputKind::Xacro => 8 * MIB,
             InputKind::PlanCsv => 64 * MIB,
+            // A row per centimetre with a dozen columns: 64 MiB is some 3 km of path.
             InputKind::TrajectoryCsv => 64 * MIB,
             InputKind::Map => 4096 * MIB,
         }
