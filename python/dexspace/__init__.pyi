@@ -104,6 +104,7 @@ class DexterityMap:
         progress: ProgressArg = None,
         exhaustive: bool = False,
         ik: Literal["auto", "analytic", "numeric"] = "auto",
+        max_memory: Union[str, int, None] = None,
     ) -> "DexterityMap":
         """Builds the map on all cores, releasing the GIL. ``attitudes`` names the
         targets and with them the task, as the CLI's ``--attitudes``: ``euler:DEG``
@@ -115,6 +116,9 @@ class DexterityMap:
         chain has a closed form, the numerical solver elsewhere), ``analytic`` (a
         ValueError where the chain does not decompose) or ``numeric``.
         ``progress``: True (bar on stderr) or f(stage, done, total).
+        ``max_memory``: the build's memory limit, a size ("2G", "512M") or bytes; by
+        default the machine's available memory. A build whose estimate exceeds it
+        raises ValueError naming the estimate, before anything is allocated.
         Ctrl-C raises KeyboardInterrupt and stops the build."""
     @staticmethod
     def load(path: Union[str, "PathLike[str]"]) -> "DexterityMap":
