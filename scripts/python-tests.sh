@@ -27,7 +27,7 @@ vpy="$venv/bin/python"
 # Everything the wheel is built from: the binding crate, the library and its data.
 fingerprint() {
     find python/Cargo.toml python/pyproject.toml python/src python/dexspace \
-        Cargo.toml Cargo.lock crates/dexspace/Cargo.toml crates/dexspace/src crates/dexspace/assets robots -type f \
+        Cargo.toml Cargo.lock crates/dexspace/Cargo.toml crates/dexspace/src crates/dexspace/assets crates/workspace-hack robots -type f \
         -not -name '*.pyc' -not -path '*/__pycache__/*' -not -name '*.so' -print0 |
         sort -z | xargs -0 sha256sum | sha256sum | cut -d' ' -f1
 }
