@@ -42,7 +42,9 @@ use serde::{Deserialize, Serialize};
 pub mod part;
 mod request;
 
-pub use request::{DEFAULT_ANGLES, DEFAULT_ATTITUDES, DEFAULT_SAMPLES, DEFAULT_VOXEL, SurveyRequest};
+pub use request::{
+    DEFAULT_ANGLES, DEFAULT_ATTITUDES, DEFAULT_SAMPLES, DEFAULT_VOXEL, MAX_ANGLES, SurveyRequest, angles,
+};
 
 /// Everything that determines a survey.
 #[derive(Debug, Clone)]
@@ -194,6 +196,10 @@ pub struct SurveyCase {
     pub shared_mean_dexterity: Real,
     /// Mean dexterity of the healthy arm over the same shared cubes (0 if none).
     pub healthy_shared_mean_dexterity: Real,
+    /// The case is degenerate for the survey's task ([`dexterity::rank_decides`]:
+    /// the lock lines up axes, so D = 0 by rank): the warning naming the collinear
+    /// joints ([`dexterity::task_warning`]). `None` otherwise.
+    pub degenerate: Option<String>,
 }
 
 /// One joint's cases summarised over its lock values: worst case (minimum) and mean.
@@ -257,6 +263,11 @@ pub struct Survey {
 }
 
 impl Survey {
+    /// The cases degenerate for the survey's task ([`SurveyCase::degenerate`]), in case order.
+    pub fn degenerate_cases(&self) -> impl Iterator<Item = &SurveyCase> {
+        self.cases.iter().filter(|c| c.degenerate.is_some())
+    }
+
     /// The single-joint failure that costs the most mean dexterity.
     pub fn costliest_case(&self) -> &SurveyCase {
         &self.cases[self.costliest]
@@ -336,6 +347,12 @@ pub fn plan(model: &Model, settings: &SurveySettings) -> Result<Vec<SurveyLock>,
             message: "0: need at least one lock angle per joint".into(),
         });
     }
+    if settings.angles > MAX_ANGLES {
+        return Err(SurveyError::Settings {
+            field: "angles",
+            message: format!("{}: at most {MAX_ANGLES} lock values per joint", settings.angles),
+        });
+    }
     if !(settings.voxel > 0.0 && settings.voxel.is_finite()) {
         return Err(SurveyError::Settings {
             field: "voxel",
@@ -388,14 +405,31 @@ pub fn run_case(
 ) -> Result<CaseCells, SurveyError> {
     let map_settings = settings.map_settings();
     let limit = settings.max_memory;
-    let map = match lock {
-        None => dexterity::build_within(model, &map_settings, limit, progress)?,
+    let (map, degenerate) = match lock {
+        None => (dexterity::build_within(model, &map_settings, limit, progress)?, None),
         Some(lock) => {
             let locked = fault::lock_one(model, lock.source_index(), lock.value)?;
-            dexterity::build_within(&locked, &map_settings, limit, progress)?
+            let degenerate = degenerate_warning(&locked, &settings.attitudes);
+            (
+                dexterity::build_within(&locked, &map_settings, limit, progress)?,
+                degenerate,
+            )
         }
     };
-    Ok(CaseCells::of(&map))
+    Ok(CaseCells {
+        degenerate,
+        ..CaseCells::of(&map)
+    })
+}
+
+/// The warning of a locked model that is degenerate for the task of `attitudes`
+/// (collinear axes: D = 0 by rank, [`dexterity::rank_decides`]), else `None`.
+pub fn degenerate_warning(locked: &Model, attitudes: &AttitudeSet) -> Option<String> {
+    let task = attitudes.task();
+    if !dexterity::rank_decides(locked, task) {
+        return None;
+    }
+    dexterity::task_warning(locked, task, |t| format!("the attitude set `{}`", t.attitudes_hint()))
 }
 
 /// What the survey of `model` will take before anything is allocated: the
@@ -497,6 +531,10 @@ pub struct CaseCells {
     pub keys: Vec<[i32; 3]>,
     /// Attitudes reached per cube.
     pub reached: Vec<u32>,
+    /// [`SurveyCase::degenerate`]: the warning of a lock degenerate for the task.
+    /// Left out of part files when `None`, so parts without it keep their hash.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub degenerate: Option<String>,
 }
 
 impl CaseCells {
@@ -507,6 +545,7 @@ impl CaseCells {
             attitude_count: map.attitude_count(),
             keys: map.cells().iter().map(|c| [c.key.i, c.key.j, c.key.k]).collect(),
             reached: map.cells().iter().map(|c| c.reached).collect(),
+            degenerate: None,
         }
     }
 
@@ -559,6 +598,7 @@ fn measure(lock: Option<SurveyLock>, map: &CaseCells, healthy: &CaseCells) -> Su
         },
         shared_mean_dexterity: mean_or_zero(sum),
         healthy_shared_mean_dexterity: mean_or_zero(healthy_sum),
+        degenerate: map.degenerate.clone(),
     }
 }
 

@@ -81,7 +81,8 @@ impl MergeCmd {
         let result = survey::part::merge(&self.parts)?;
         std::fs::create_dir_all(&self.out)
             .with_context(|| format!("--out `{}`: cannot create the directory", self.out.display()))?;
-        let files = super::survey::write_outputs(&self.out, &result, outputs)?;
+        let files = super::survey::write_outputs_with_curve(&self.out, &result, outputs)?;
+        super::survey::warn_degenerate(&result);
         if self.json {
             let mut value = super::survey::survey_json(&result);
             value["files"] = json!(files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>());

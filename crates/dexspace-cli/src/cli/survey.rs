@@ -12,7 +12,6 @@ use dexspace::formats::export;
 use dexspace::grid::VoxelSize;
 use dexspace::io::policy::{OutputSet, Outputs, Sink};
 use dexspace::report::{self, TableOptions};
-use dexspace::request;
 use dexspace::survey::{self, Survey, SurveyCase, SurveyLock, SurveyProgress, SurveyRequest};
 use serde_json::{Value, json};
 use std::num::NonZeroUsize;
@@ -26,8 +25,9 @@ pub(crate) struct SurveyCmd {
     /// The robot (with `--lock`, the survey asks what a further failure costs).
     #[command(flatten)]
     robot: RobotArgs,
-    /// Lock angles per joint: the midpoints of N equal bins of the joint's limits
-    /// (N = 4 and ±180° give -135°, -45°, 45°, 135°).
+    /// Lock angles per joint, 1 to 360: the midpoints of N equal bins of the joint's
+    /// limits, endpoints excluded (N = 4 and ±180° give -135°, -45°, 45°, 135°; an odd
+    /// N on a symmetric range includes 0°).
     #[arg(long, default_value_t = NonZeroUsize::new(survey::DEFAULT_ANGLES).expect("non-zero"), value_parser = parse_angles)]
     angles: NonZeroUsize,
     /// Cube side l (m).
@@ -115,13 +115,13 @@ impl SurveyProgress for CaseLines {
     }
 }
 
-/// clap's value parser for `--angles`: at least one lock angle per joint.
+/// clap's value parser for `--angles`: 1 to [`survey::MAX_ANGLES`] lock angles per joint.
 fn parse_angles(text: &str) -> std::result::Result<NonZeroUsize, String> {
     let n: usize = text
         .trim()
         .parse()
         .map_err(|_| format!("--angles {text}: not a whole number"))?;
-    request::at_least_one("angles", n, "lock angle per joint").map_err(|e| e.cli_line())
+    survey::angles(n).map_err(|e| e.cli_line())
 }
 
 impl SurveyCmd {
@@ -180,7 +180,10 @@ impl SurveyCmd {
             return Ok(ExitCode::SUCCESS);
         }
         let result = survey::survey(&model, &settings, &progress)?;
-        let files = write_outputs(&self.out, &result, outputs)?;
+        let files = write_outputs_with_curve(&self.out, &result, outputs)?;
+        if !self.quiet {
+            warn_degenerate(&result);
+        }
 
         if self.json {
             let mut value = survey_json(&result);
@@ -255,6 +258,32 @@ pub fn print_summary(s: &Survey, files: &[PathBuf]) {
 /// in place together (when `out` is a set, e.g. the demo's, with its files).
 pub(crate) fn write_outputs(dir: &Path, s: &Survey, out: &impl Sink) -> Result<Vec<PathBuf>> {
     Ok(out.staged(|set| write_staged(dir, s, set))?.0)
+}
+
+/// [`write_outputs`] and survey_curve.png, mean D against the lock value per joint
+/// (`survey` and `merge`; the demo keeps its own figure set).
+pub(crate) fn write_outputs_with_curve(dir: &Path, s: &Survey, out: &impl Sink) -> Result<Vec<PathBuf>> {
+    let files = out.staged(|set| {
+        let mut files = write_staged(dir, s, set)?;
+        let curve = dir.join("survey_curve.png");
+        report::survey_curve(&curve, s, set)?;
+        files.push(curve);
+        Ok::<_, anyhow::Error>(files)
+    })?;
+    Ok(files.0)
+}
+
+/// One `warning:` line on stderr per case degenerate for the task.
+pub(crate) fn warn_degenerate(s: &Survey) {
+    for c in s.degenerate_cases() {
+        let l = c.lock.as_ref().expect("single-joint cases have a lock");
+        let why = c.degenerate.as_deref().unwrap_or_default();
+        errln!(
+            "warning: {} locked at {}: D = 0 by rank: {why}",
+            l.label(),
+            l.value_text()
+        );
+    }
 }
 
 fn write_staged(dir: &Path, s: &Survey, out: &OutputSet) -> Result<Vec<PathBuf>> {
@@ -357,6 +386,7 @@ fn case_json(c: &SurveyCase) -> Value {
         "workspace_kept": c.workspace_kept,
         "shared_mean_dexterity": c.shared_mean_dexterity,
         "healthy_shared_mean_dexterity": c.healthy_shared_mean_dexterity,
+        "degenerate": c.degenerate,
     })
 }
 
@@ -391,5 +421,6 @@ pub fn survey_json(s: &Survey) -> Value {
         "joints": joints,
         "costliest": case_json(s.costliest_case()),
         "costliest_joint": s.costliest_joint().number,
+        "degenerate": s.degenerate_cases().map(case_json).collect::<Vec<_>>(),
     })
 }

@@ -14,5 +14,6 @@ mod mapfile;
 mod memory_estimate;
 mod shard;
 mod survey;
+mod survey_angles;
 mod task_modes;
 mod workspace;

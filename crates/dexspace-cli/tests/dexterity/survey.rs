@@ -409,7 +409,7 @@ fn cli_survey_writes_csv_markdown_and_heat_maps() {
     assert!(md.contains("# Fault-tolerance survey of `planar-2r`"));
     assert!(md.contains("## Costliest failure"));
     assert!(md.contains("| joint 2 | -90.00° |"), "{md}");
-    for png in ["survey_dexterity.png", "survey_volume.png"] {
+    for png in ["survey_dexterity.png", "survey_volume.png", "survey_curve.png"] {
         assert_default_figure(&out.join(png));
     }
     // No temporary files are left behind.
@@ -417,7 +417,8 @@ fn cli_survey_writes_csv_markdown_and_heat_maps() {
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
-    assert_eq!(names.len(), 4, "{names:?}");
+    // The four files of the demo's survey and the curve of mean D against the lock value.
+    assert_eq!(names.len(), 5, "{names:?}");
 }
 
 #[test]

@@ -13,7 +13,25 @@ pub fn survey(survey: &Survey) -> String {
     survey_cases(&mut s, survey);
     survey_joints(&mut s, survey);
     survey_costliest(&mut s, survey);
+    survey_degenerate(&mut s, survey);
     s
+}
+
+/// The cases degenerate for the task, each with its warning; nothing when there are none.
+fn survey_degenerate(s: &mut String, survey: &Survey) {
+    if survey.degenerate_cases().next().is_none() {
+        return;
+    }
+    let _ = writeln!(s, "\n## Degenerate locks\n");
+    let _ = writeln!(
+        s,
+        "These locks line up axes: the task's Jacobian loses rank, so D = 0 by rank (no IK search).\n"
+    );
+    for c in survey.degenerate_cases() {
+        let l = c.lock.as_ref().expect("single-joint cases have a lock");
+        let why = c.degenerate.as_deref().unwrap_or_default();
+        let _ = writeln!(s, "- {} locked at {}: warning: {why}", l.label(), l.value_text());
+    }
 }
 
 fn survey_settings(s: &mut String, survey: &Survey) {

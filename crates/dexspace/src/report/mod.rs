@@ -14,6 +14,7 @@
 //! | [`paths2d`] | Fig. 10 in a plane: paths coloured by D over the map's section in their plane |
 //! | [`series`] | Fig. 11: dexterity along the paths; joint angles along a trajectory |
 //! | [`heatmap_table`] | survey: joint × lock angle → mean dexterity |
+//! | [`survey_curve`] | survey: mean dexterity against the lock value, degenerate locks marked |
 //!
 //! Conventions:
 //! - Coordinates are in metres in the frame the caller used (the robot base frame);
@@ -42,6 +43,7 @@ mod output;
 mod paths2d;
 mod plot3d;
 mod plots;
+mod survey_curve;
 
 use std::path::PathBuf;
 
@@ -49,6 +51,7 @@ pub use paths2d::{PlaneFigure, PlanePath, SectionCell, common_plane, paths2d, pl
 pub use plot3d::{GOAL_COLOR, PathsOptions, START_COLOR, ScatterOptions, View, format_point, paths3d, scatter3d};
 pub use plots::{SeriesOptions, TableOptions, heatmap_section, heatmap_table, series};
 pub use plotters::style::RGBColor;
+pub use survey_curve::survey_curve;
 
 /// Image size and text scale shared by every figure.
 #[derive(Clone, Debug, PartialEq)]

@@ -29,6 +29,9 @@ pub struct SeriesOptions {
     pub markers: bool,
     /// Line colours by series index; missing entries come from [`super::colormap::PALETTE`].
     pub colors: Vec<RGBColor>,
+    /// Points to single out (e.g. degenerate survey cases) as large black-edged
+    /// diamonds over the lines, with their legend label; none by default.
+    pub highlights: Option<(String, Vec<(f64, f64)>)>,
 }
 
 impl Default for SeriesOptions {
@@ -39,6 +42,7 @@ impl Default for SeriesOptions {
             y_range: None,
             markers: true,
             colors: Vec::new(),
+            highlights: None,
         }
     }
 }
@@ -188,6 +192,10 @@ fn check_series(series: &[(&str, &[(f64, f64)])], options: &SeriesOptions) -> Re
             ));
         }
     }
+    let highlights = options.highlights.iter().flat_map(|(_, points)| points);
+    if let Some(p) = highlights.into_iter().find(|p| !p.0.is_finite() || !p.1.is_finite()) {
+        return Err(invalid(SERIES, format!("highlighted point {p:?} is not finite")));
+    }
     if let Some(range) = options.x_range {
         check_range(SERIES, "x range", range)?;
     }
@@ -252,6 +260,12 @@ pub fn series(
             line: true,
             marker: if marked(points) { Marker::Circle } else { Marker::None },
         })
+        .chain(options.highlights.iter().map(|(label, _)| LegendEntry {
+            label: label.clone(),
+            color: HIGHLIGHT,
+            line: false,
+            marker: Marker::Diamond,
+        }))
         .collect();
     render_png(out, SERIES, path.as_ref(), &options.figure, |canvas| {
         let fonts = Fonts::new(&options.figure);
@@ -289,9 +303,25 @@ pub fn series(
                 }
             }
         }
+        let origin = body.get_base_pixel();
+        for &(x, y) in options.highlights.iter().flat_map(|(_, points)| points) {
+            let (px, py) = chart.backend_coord(&(x, y));
+            let at = (px - origin.0, py - origin.1);
+            draw_marker(
+                &body,
+                Marker::Diamond,
+                at,
+                2 * radius,
+                HIGHLIGHT,
+                Some(RGBColor(255, 255, 255)),
+            )?;
+        }
         Ok(())
     })
 }
+
+/// Fill of [`SeriesOptions::highlights`]: black, which no palette colour is.
+const HIGHLIGHT: RGBColor = RGBColor(0, 0, 0);
 
 /// `(lo, hi)` widened by `fraction` of its span on both sides; a zero span becomes ±0.5
 /// (or ±10 % of the value).

@@ -15,10 +15,15 @@ use crate::dexterity::MapEstimate;
 use crate::grid::VoxelSize;
 use crate::memory::MemoryLimit;
 use crate::model::Model;
+use crate::request::{self, RequestError};
 use std::num::NonZeroUsize;
 
 /// Default lock angles per joint.
 pub const DEFAULT_ANGLES: usize = 4;
+/// Most lock values per joint: one per degree of a full-turn joint. Each value is a
+/// map build (about 2 s at the defaults), so a 7-joint arm at this bound is already
+/// 2 521 maps; a finer scan of one joint is `recover`'s exact lock-range scan.
+pub const MAX_ANGLES: usize = 360;
 /// Default cube side (m).
 pub const DEFAULT_VOXEL: f64 = 1.5;
 /// Default attitude set.
@@ -29,7 +34,8 @@ pub const DEFAULT_SAMPLES: usize = 200_000;
 /// A survey request; [`SurveyRequest::settings`] is what the survey runs with.
 #[derive(Debug, Clone)]
 pub struct SurveyRequest {
-    /// Lock angles per joint (midpoints of `N` equal bins of the joint's limits).
+    /// Lock angles per joint (midpoints of `N` equal bins of the joint's limits),
+    /// at most [`MAX_ANGLES`]; checked by [`angles`].
     pub angles: NonZeroUsize,
     /// Cube side `l`.
     pub voxel: VoxelSize,
@@ -57,7 +63,30 @@ impl Default for SurveyRequest {
     }
 }
 
+/// `--angles N` checked: `1 ≤ N ≤` [`MAX_ANGLES`].
+pub fn angles(n: usize) -> Result<NonZeroUsize, RequestError> {
+    let n = request::at_least_one("angles", n, "lock angle per joint")?;
+    if n.get() > MAX_ANGLES {
+        return Err(RequestError::new(
+            "angles",
+            n,
+            format!("at most {MAX_ANGLES} lock values per joint (one per degree of a full turn)"),
+        ));
+    }
+    Ok(n)
+}
+
 impl SurveyRequest {
+    /// The lock values of every free joint of `model`, in joint order: `angles`
+    /// midpoints of equal bins of its limits ([`super::lock_values`]; rad or m).
+    pub fn lock_values(&self, model: &Model) -> Vec<Vec<f64>> {
+        model
+            .joints()
+            .iter()
+            .map(|j| super::lock_values(&j.limits, self.angles.get()))
+            .collect()
+    }
+
     /// The survey's settings.
     pub fn settings(&self) -> SurveySettings {
         SurveySettings {
@@ -86,5 +115,21 @@ mod tests {
         assert_eq!((s.angles, s.voxel, s.samples, s.seed), (4, 1.5, 200_000, 1));
         assert_eq!(s.attitudes.spec_string(), "uniform:64");
         assert_eq!(AttitudeSet::parse(DEFAULT_ATTITUDES).unwrap().len(), 64);
+    }
+
+    #[test]
+    fn angles_are_bounded() {
+        assert_eq!(angles(1).unwrap().get(), 1);
+        assert_eq!(angles(360).unwrap().get(), 360);
+        assert_eq!(
+            angles(0).unwrap_err().cli_line(),
+            "--angles 0: need at least one lock angle per joint"
+        );
+        assert!(
+            angles(361)
+                .unwrap_err()
+                .cli_line()
+                .starts_with("--angles 361: at most 360")
+        );
     }
 }
