@@ -7,7 +7,12 @@
 //! of its range, `lower + (k + ½)·(upper − lower)/N` for `k = 0 … N−1` (see
 //! [`lock_values`]): evenly spaced, strictly inside the limits when the range is not
 //! empty, and never both ends of a ±180° joint (which are the same pose). For
-//! `N = 4` and ±180° that is −135°, −45°, 45°, 135°.
+//! `N = 4` and ±180° that is −135°, −45°, 45°, 135°; an odd `N` on a symmetric range
+//! includes 0°. `1 ≤ N ≤` [`MAX_ANGLES`] (docs/survey.md).
+//!
+//! **Degenerate locks.** A case whose lock lines up axes for the task
+//! ([`dexterity::rank_decides`]: D = 0 by rank) carries the warning naming them
+//! ([`SurveyCase::degenerate`], [`Survey::degenerate_cases`]).
 //!
 //! **Metrics of a case**, each computed from its dexterity map
 //! ([`crate::dexterity::build`], fast effort, [`MapSettings::default_ik`]):
@@ -49,7 +54,7 @@ pub use request::{
 /// Everything that determines a survey.
 #[derive(Debug, Clone)]
 pub struct SurveySettings {
-    /// Lock angles per joint, `N ≥ 1` (midpoints of `N` equal bins of the limits).
+    /// Lock angles per joint, `1 ≤ N ≤` [`MAX_ANGLES`] (midpoints of `N` equal bins of the limits).
     pub angles: usize,
     /// Cube side `l` (m).
     pub voxel: Real,
