@@ -9,9 +9,9 @@ use anyhow::{Result, bail};
 use dexspace::ik::IkMethod;
 use dexspace::ik::IkSolver;
 use dexspace::ik::analytic::axis::AxisIk;
-use dexspace::ik::analytic::{AnalyticIk, SolutionSet};
+use dexspace::ik::analytic::{AnalyticIk, DUPLICATE_TOLERANCE, SolutionSet};
 use dexspace::kinematics::tool_pose;
-use dexspace::math::{Pose, Translation3, Vector3, euler_zyx};
+use dexspace::math::{Pose, Translation3, Vector3, axis_angle, euler_zyx, rotation_distance};
 use dexspace::model::Model;
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -59,8 +59,16 @@ struct BenchOut {
     /// The analytic decomposition, when that solver ran.
     classification: Option<String>,
     targets: usize,
-    /// Numeric: converged; analytic: the generating configuration is among the solutions.
+    /// Numeric: converged; analytic: the generating configuration is among the
+    /// solutions (`generating_rate`).
     success_rate: f64,
+    /// Some returned solution reaches the target by FK (the tolerances of `--tol-*`);
+    /// 1 on reachable targets.
+    reached_rate: f64,
+    /// Analytic: the generating configuration is among the solutions (within
+    /// [`ANALYTIC_SAME_SOLUTION`], modulo 2π). Below `reached_rate` only where a
+    /// continuum (a singular wrist) stands for the generating q; null for numeric.
+    generating_rate: Option<f64>,
     median_us: f64,
     p90_us: f64,
     mean_us: f64,
@@ -104,8 +112,10 @@ fn far_targets(model: &Model, count: usize, rng: &mut Xoshiro256PlusPlus) -> Vec
         .collect()
 }
 
-/// Two analytic joint vectors closer than this (rad, modulo 2π) are the same.
-const ANALYTIC_SAME_SOLUTION: f64 = 1e-7;
+/// Two analytic joint vectors closer than this (rad, modulo 2π) are the same: the
+/// solver merges roots closer than [`DUPLICATE_TOLERANCE`], so the one it keeps may
+/// be that far from the generating q.
+const ANALYTIC_SAME_SOLUTION: f64 = 2.0 * DUPLICATE_TOLERANCE;
 
 /// Spreads the per-target seeds of the numeric benchmark (the 64-bit golden ratio).
 const TARGET_SEED_SALT: u64 = 0x9E37_79B9_7F4A_7C15;
@@ -117,6 +127,8 @@ struct Tally {
     times: Vec<f64>,
     far_times: Vec<f64>,
     ok: usize,
+    /// Targets some solution reaches by FK.
+    reached: usize,
     iterations: usize,
     searches: usize,
     solutions: usize,
@@ -132,6 +144,8 @@ fn time_numeric(solver: &mut IkSolver, targets: &[(Vec<f64>, Pose)], far: &[Pose
         let sol = solver.solve_configured_seeded(t, &[], seed)?;
         tally.times.push(start.elapsed().as_secs_f64() * 1e6);
         tally.ok += sol.converged as usize;
+        // Converged is FK-checked by the solver itself.
+        tally.reached += sol.converged as usize;
         tally.solutions += sol.converged as usize;
         tally.iterations += sol.iterations;
         tally.searches += sol.searches;
@@ -149,15 +163,16 @@ fn time_numeric(solver: &mut IkSolver, targets: &[(Vec<f64>, Pose)], far: &[Pose
 
 /// Times the analytic solver on each target (a success when one of its solutions is
 /// the target's own joint vector) and on each unreachable target, which must have none.
-fn time_analytic(ik: &AnalyticIk, targets: &[(Vec<f64>, Pose)], far: &[Pose]) -> Result<Tally> {
+fn time_analytic(ik: &AnalyticIk, targets: &[(Vec<f64>, Pose)], far: &[Pose], tol: Tolerances) -> Result<Tally> {
     let mut tally = Tally::default();
     let mut set = SolutionSet::new();
     for (q, t) in targets {
         let start = Instant::now();
-        ik.solve_all(t, &mut set);
+        ik.solve_all_near(t, None, &mut set);
         tally.times.push(start.elapsed().as_secs_f64() * 1e6);
         tally.solutions += set.len();
         tally.ok += among(set.solutions(), q) as usize;
+        tally.reached += set.solutions().iter().any(|s| tol.reaches(ik.model(), s, t, false)) as usize;
     }
     for t in far {
         let start = Instant::now();
@@ -168,6 +183,27 @@ fn time_analytic(ik: &AnalyticIk, targets: &[(Vec<f64>, Pose)], far: &[Pose]) ->
         }
     }
     Ok(tally)
+}
+
+/// The FK check of `reached_rate` (m, rad).
+#[derive(Debug, Clone, Copy)]
+struct Tolerances {
+    position: f64,
+    orientation: f64,
+}
+
+impl Tolerances {
+    /// Whether FK of `q` meets `target` (the axis task: its position and tool z axis).
+    fn reaches(&self, model: &Model, q: &[f64], target: &Pose, axis: bool) -> bool {
+        let reached = tool_pose(model, q);
+        let position = (target.translation.vector - reached.translation.vector).norm();
+        let orientation = if axis {
+            axis_angle(&(target.rotation * Vector3::z()), &(reached.rotation * Vector3::z()))
+        } else {
+            rotation_distance(&target.rotation, &reached.rotation)
+        };
+        position <= self.position && orientation <= self.orientation
+    }
 }
 
 /// Whether `q` is among `solutions` (modulo 2π).
@@ -181,7 +217,7 @@ fn among(solutions: &[impl AsRef<[f64]>], q: &[f64]) -> bool {
 }
 
 /// [`time_analytic`] for the axis task: each target's position and tool z axis.
-fn time_axis(ik: &AxisIk, targets: &[(Vec<f64>, Pose)], far: &[Pose]) -> Result<Tally> {
+fn time_axis(model: &Model, ik: &AxisIk, targets: &[(Vec<f64>, Pose)], far: &[Pose], tol: Tolerances) -> Result<Tally> {
     let mut tally = Tally::default();
     let (mut set, mut found) = (SolutionSet::new(), Vec::new());
     let axis_of = |t: &Pose| (t.translation.vector, t.rotation * Vector3::z());
@@ -192,6 +228,7 @@ fn time_axis(ik: &AxisIk, targets: &[(Vec<f64>, Pose)], far: &[Pose]) -> Result<
         tally.times.push(start.elapsed().as_secs_f64() * 1e6);
         tally.solutions += found.len();
         tally.ok += among(&found, q) as usize;
+        tally.reached += found.iter().any(|s| tol.reaches(model, s, t, true)) as usize;
     }
     for t in far {
         let (p, d) = axis_of(t);
@@ -216,6 +253,10 @@ impl BenchIkCmd {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(self.seed);
         let targets = bench_targets(&model, self.targets, &mut rng);
         let far = far_targets(&model, self.unreachable, &mut rng);
+        let tol = Tolerances {
+            position: options.position_tolerance,
+            orientation: options.orientation_tolerance,
+        };
         let (method, classification, mut tally) = match chosen {
             Chosen::Numeric(mut solver) => (
                 IkMethod::Numeric,
@@ -225,7 +266,7 @@ impl BenchIkCmd {
             Chosen::Analytic(ik) => (
                 IkMethod::Analytic,
                 Some(ik.describe()),
-                time_analytic(&ik, &targets, &far)?,
+                time_analytic(&ik, &targets, &far, tol)?,
             ),
             Chosen::Axis(chain) => {
                 let Some(ik) = chain.solver(options.position_tolerance, options.orientation_tolerance) else {
@@ -234,7 +275,7 @@ impl BenchIkCmd {
                 (
                     IkMethod::Analytic,
                     axis_decomposition(&model),
-                    time_axis(&ik, &targets, &far)?,
+                    time_axis(&model, &ik, &targets, &far, tol)?,
                 )
             }
         };
@@ -249,6 +290,8 @@ impl BenchIkCmd {
             classification,
             targets: self.targets,
             success_rate: tally.ok as f64 / n,
+            reached_rate: tally.reached as f64 / n,
+            generating_rate: (method == IkMethod::Analytic).then(|| tally.ok as f64 / n),
             median_us: percentile(&sorted, 0.5),
             p90_us: percentile(&sorted, 0.9),
             mean_us: tally.times.iter().sum::<f64>() / n,
@@ -279,6 +322,13 @@ fn print_bench(s: &BenchOut) {
         outln!("decomposition     {c}");
     }
     outln!("success rate      {:.4} %", 100.0 * s.success_rate);
+    outln!(
+        "reached           {:.4} % (some solution reaches the target by FK)",
+        100.0 * s.reached_rate
+    );
+    if let Some(g) = s.generating_rate {
+        outln!("generating q      {:.4} % (among the solutions)", 100.0 * g);
+    }
     let what = if s.method == IkMethod::Analytic {
         "query (all solutions)"
     } else {

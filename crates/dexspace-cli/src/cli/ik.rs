@@ -133,7 +133,10 @@ fn full_display(model: &Model, full: &[f64]) -> Vec<f64> {
 
 /// One solution of `ik --all`, its errors measured by FK. `q` and `q_deg` hold every
 /// joint of the robot file (locked ones at their lock values, see `joints`); `q_free`
-/// the free joints the solver moved.
+/// the free joints the solver moved. `singular`: the analytic pose task found a
+/// singular spherical wrist here (axes 4 and 6 collinear), so this solution stands
+/// for a continuum of them: its point nearest q = 0 within the limits. Always false
+/// for the numeric solver and the axis task, which do not test for it.
 #[derive(Debug, Serialize)]
 struct SolutionOut {
     q_deg: Vec<f64>,
@@ -141,6 +144,7 @@ struct SolutionOut {
     q_free: Vec<f64>,
     position_error: f64,
     orientation_error: f64,
+    singular: bool,
 }
 
 /// `q`'s errors at `target` (FK): position (m) and orientation (rad; for the axis
@@ -159,6 +163,7 @@ fn solution_out(model: &Model, target: &Pose, q: &[f64], mask: TaskMask) -> Solu
         q_free: q.to_vec(),
         position_error: (target.translation.vector - reached.translation.vector).norm(),
         orientation_error,
+        singular: false,
     }
 }
 
@@ -197,6 +202,8 @@ fn nearest_zero(solutions: &[Vec<f64>]) -> Option<&Vec<f64>> {
 struct AnalyticAnswer {
     /// Every solution within the limits (free joints, rad or m).
     solutions: Vec<Vec<f64>>,
+    /// Per solution: a singular wrist's representative ([`AnalyticIk::wrist_singular`]).
+    singular: Vec<bool>,
     /// How many of them differ modulo 360°.
     distinct: usize,
     /// Exact solutions outside the joint limits.
@@ -213,10 +220,11 @@ impl AnalyticAnswer {
     fn pose(ik: &AnalyticIk, target: &Pose) -> AnalyticAnswer {
         let mut set = SolutionSet::new();
         let started = Instant::now();
-        ik.solve_all(target, &mut set);
+        ik.solve_all_near(target, None, &mut set);
         let micros = started.elapsed().as_secs_f64() * 1e6;
         AnalyticAnswer {
             solutions: set.solutions().iter().map(|q| q.to_vec()).collect(),
+            singular: set.solutions().iter().map(|q| ik.wrist_singular(q)).collect(),
             distinct: set.branches().len(),
             outside_limits: set.outside_limits(),
             best_rejected: set.best_residual().map(|(_, q)| q.to_vec()),
@@ -238,6 +246,7 @@ impl AnalyticAnswer {
         let micros = started.elapsed().as_secs_f64() * 1e6;
         Ok(AnalyticAnswer {
             solutions: found.iter().map(|q| q.to_vec()).collect(),
+            singular: vec![false; found.len()],
             distinct: set.branches().len(),
             outside_limits: set.outside_limits(),
             best_rejected: set.best_residual().map(|(_, q)| q[..5].to_vec()),
@@ -266,7 +275,11 @@ impl IkCmd {
             let all: Vec<SolutionOut> = a
                 .solutions
                 .iter()
-                .map(|q| solution_out(model, target, q, mask))
+                .zip(&a.singular)
+                .map(|(q, &singular)| SolutionOut {
+                    singular,
+                    ..solution_out(model, target, q, mask)
+                })
                 .collect();
             out::json(&all, false)?;
             return Ok(exit_for(converged));

@@ -14,6 +14,7 @@ mod ik;
 mod ik_analytic;
 mod ik_axis;
 mod ik_axis_analytic;
+mod ik_singular;
 mod kinematics;
 mod model_checks;
 mod urdf;

@@ -29,12 +29,15 @@ pub mod axis;
 pub mod classify;
 pub mod subproblems;
 
+pub use singular::SINGULAR_TOLERANCE;
+
 mod chain;
 mod parallel;
 mod search;
 #[cfg(test)]
 mod search_reference;
 mod search_scan;
+mod singular;
 mod spherical;
 
 use crate::kinematics::tool_pose;
@@ -51,8 +54,11 @@ pub const LIMIT_SLACK: Real = 1e-12;
 /// within the limits: far above the rounding of `x + 2π` (~1e-15 for values of a
 /// few turns), so the test never misses a copy.
 const COPY_MARGIN: Real = 1e-9;
-/// Two solutions closer than this (rad, every joint, modulo 2π) are one.
-pub const DUPLICATE_TOLERANCE: Real = 1e-9;
+/// Two solutions closer than this (rad, every joint, modulo 2π) are one: the
+/// default orientation tolerance, below which a solution is not determined. A
+/// double root of a subproblem comes out as two roots 5e-8 to 8e-7 rad apart
+/// (the square root of a rounded discriminant); this merges them.
+pub const DUPLICATE_TOLERANCE: Real = DEFAULT_ORIENTATION_TOLERANCE;
 /// Default position tolerance (m) for least-squares candidates: the numeric solver's default.
 pub const DEFAULT_POSITION_TOLERANCE: Real = 1e-6;
 /// Default orientation tolerance (rad) for least-squares candidates.

@@ -14,7 +14,7 @@ use std::ops::ControlFlow;
 /// Precomputed constants of one spherical-wrist chain.
 #[derive(Debug, Clone)]
 pub(super) struct Spherical {
-    k: Kin,
+    pub(super) k: Kin,
     case: PositionCase,
     /// `h2ᵀ(p12 + p23 + p34)` for [`PositionCase::LastTwoParallel`].
     d1: Real,
