@@ -80,7 +80,7 @@ impl AnalyticIk<'_> {
             };
             // min over t of (q_a + t - seed_a)² + (q_c - s t - seed_c)².
             let (da, dc) = (wrap_angle(seed[a] - q[a]), wrap_angle(seed[c] - q[c]));
-            let (lo, hi) = self.continuum_range(&q, a, c, s);
+            let (lo, hi) = self.continuum_range(q, a, c, s);
             let t = (0.5 * (da - s * dc)).clamp(lo, hi);
             let mut shifted = *q;
             shifted[a] = self.clamp(a, q[a] + t);

@@ -301,12 +301,12 @@ impl Rotor {
 }
 
 /// `1 - cos Δ` above which two roots of one subproblem are distinct solutions
-/// for certain: `Δ > 1.4e-6` rad, far above [`super::DUPLICATE_TOLERANCE`] and
-/// the roots' rounding (~1e-16).
+/// for certain: `Δ > 1.41e-6` rad, above [`super::DUPLICATE_TOLERANCE`] (1e-6)
+/// by far more than the roots' rounding (~1e-16).
 const DISTINCT_ROOTS: Real = 1e-12;
 
 impl Turns {
-    /// Whether the roots are one, or two whose angles differ by far more than
+    /// Whether the roots are one, or two whose angles differ by more than
     /// [`super::DUPLICATE_TOLERANCE`] modulo 2π (whatever the rounding).
     #[inline(always)]
     pub fn distinct(&self) -> bool {
@@ -346,8 +346,8 @@ pub struct TurnPairs {
 }
 
 impl TurnPairs {
-    /// Whether the pairs are one, or two that differ in one angle by far more
-    /// than [`super::DUPLICATE_TOLERANCE`] modulo 2π (see [`Turns::distinct`]).
+    /// Whether the pairs are one, or two that differ in one angle by more than
+    /// [`super::DUPLICATE_TOLERANCE`] modulo 2π (see [`Turns::distinct`]).
     #[inline(always)]
     pub fn distinct(&self) -> bool {
         let [(a, b), (c, d)] = self.pairs;
