@@ -10,7 +10,8 @@
 #
 # Environment: PYTHON (default python3) makes the venv; DEXSPACE_PY_FORCE=1 reinstalls.
 # `--prepare` only makes the venv with its test packages (scripts/test does it while
-# cargo builds), building nothing.
+# cargo builds), building nothing; `--install` also builds and installs the package,
+# running no test (scripts/test does it while the Rust tests run).
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -52,6 +53,10 @@ if [ "${DEXSPACE_PY_FORCE:-0}" = 1 ] || [ "$want" != "$have" ] || ! "$vpy" -c "i
     "$vpy" -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps ./python
     echo "python-tests: installed in $(( $(date +%s) - started )) s" >&2
     echo "$want" > "$stamp"
+fi
+
+if [ "${1:-}" = --install ]; then
+    exit 0
 fi
 
 # The CLI the tests compare against (a no-op when it is up to date).
