@@ -136,6 +136,27 @@ pub fn rejects(args: &[&str], needles: &[&str]) {
     rejects_leaving(args, needles, &[]);
 }
 
+/// The test venv's Python, `.venv-test` at the repository root, made by
+/// scripts/install-test-deps.sh (`$DEXSPACE_TEST_PYTHON` overrides it). The path
+/// whether or not it exists.
+pub fn test_venv_python_path() -> PathBuf {
+    std::env::var_os("DEXSPACE_TEST_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../.venv-test/bin/python"))
+}
+
+/// [`test_venv_python_path`], which must exist: `part` names the install part of
+/// scripts/install-test-deps.sh that makes it with the packages the test needs.
+pub fn test_venv_python(part: &str) -> PathBuf {
+    let path = test_venv_python_path();
+    assert!(
+        path.is_file(),
+        "{} is missing: run scripts/install-test-deps.sh {part} to make the test venv",
+        path.display()
+    );
+    path
+}
+
 /// A fresh temporary folder, removed when the value drops.
 pub fn temp_dir() -> tempfile::TempDir {
     tempfile::tempdir().expect("a temporary folder")

@@ -18,17 +18,9 @@ const J6_VOXEL: &str = "2";
 /// The frame of a robot given as a DH table (paper-7r).
 const DH_FRAME: &str = "world";
 
-/// The test venv's Python (`$DEXSPACE_TEST_PYTHON` overrides it).
+/// The test venv's Python, with the packages of install part `mcap`.
 fn python() -> PathBuf {
-    let path = std::env::var_os("DEXSPACE_TEST_PYTHON")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).join(".venv-test/bin/python"));
-    assert!(
-        path.is_file(),
-        "{} is missing: run scripts/install-test-deps.sh mcap to make the test venv with mcap and mcap-ros2-support",
-        path.display()
-    );
-    path
+    common::test_venv_python("mcap")
 }
 
 /// What a file should hold besides its messages' sources.

@@ -19,17 +19,9 @@ use std::process::Command;
 const STEP_DEG: &str = "120";
 const VOXEL: &str = "2";
 
-/// The test venv's Python (`$DEXSPACE_TEST_PYTHON` overrides it).
+/// The test venv's Python, with the packages of install part `h5py`.
 fn python() -> PathBuf {
-    let path = std::env::var_os("DEXSPACE_TEST_PYTHON")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).join(".venv-test/bin/python"));
-    assert!(
-        path.is_file(),
-        "{} is missing: run scripts/install-test-deps.sh to make the test venv with h5py",
-        path.display()
-    );
-    path
+    common::test_venv_python("h5py")
 }
 
 #[test]

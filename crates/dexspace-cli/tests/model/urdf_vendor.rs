@@ -522,9 +522,7 @@ fn xacro_oracle() -> Option<(PathBuf, PathBuf)> {
         eprintln!("SKIPPED: needs the xacro oracle ({SKIP_XACRO}=1)");
         return None;
     }
-    let python = std::env::var_os("DEXSPACE_TEST_PYTHON")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../.venv-test/bin/python"));
+    let python = crate::common::test_venv_python_path();
     let found = std::process::Command::new(&python)
         .args([
             "-c",
