@@ -15,10 +15,14 @@ Prints `ok: ...` and exits 0, or raises.
 """
 
 import csv
+import io
 import math
 import sys
+import zlib
 
 from mcap.reader import make_reader
+from mcap.records import Chunk, ChunkIndex, Footer, Message, MessageIndex
+from mcap.stream_reader import StreamReader, breakup_chunk
 from mcap_ros2._dynamic import serialize_dynamic
 from mcap_ros2.decoder import DecoderFactory
 
@@ -143,6 +147,46 @@ def check_trajectory(states, trajectories, traj_csv):
     return len(states)
 
 
+def check_indexes(path, summary):
+    """Every chunk is in the summary's chunk index, every message index entry points at
+    a message of its channel with its log time, and the CRCs check out (the stream
+    reader validates the chunks' and the data section's; the footer's is recomputed)."""
+    with open(path, "rb") as f:
+        data = f.read()
+    chunks, indexes = {}, []
+    for record in StreamReader(io.BytesIO(data), emit_chunks=True, validate_crcs=True).records:
+        if isinstance(record, Chunk):
+            chunks[len(chunks)] = record
+        elif isinstance(record, MessageIndex):
+            indexes.append((len(chunks) - 1, record))
+        elif isinstance(record, Footer):
+            footer = record
+    assert chunks, "the file has no chunk"
+    assert len(summary.chunk_indexes) == len(chunks), (len(summary.chunk_indexes), len(chunks))
+    for n, ci in enumerate(summary.chunk_indexes):
+        assert isinstance(ci, ChunkIndex)
+        assert data[ci.chunk_start_offset] == 0x06, "the chunk index points at a chunk"
+        assert ci.uncompressed_size == len(chunks[n].data), (ci.uncompressed_size, len(chunks[n].data))
+        for at in ci.message_index_offsets.values():
+            assert data[at] == 0x07, "the message index offset points at a message index"
+    entries = 0
+    for n, mi in indexes:
+        # The reader's own chunk parser gives the records in order; their offsets come
+        # from each record's length field.
+        by_offset, at = {}, 0
+        for rec in breakup_chunk(chunks[n], validate_crc=True):
+            by_offset[at] = rec
+            length = int.from_bytes(chunks[n].data[at + 1 : at + 9], "little")
+            at += 9 + length
+        for log_time, off in mi.records:
+            m = by_offset[off]
+            assert isinstance(m, Message) and m.channel_id == mi.channel_id and m.log_time == log_time, (off, m)
+            entries += 1
+    assert entries == summary.statistics.message_count, (entries, summary.statistics.message_count)
+    start = footer.summary_start
+    assert zlib.crc32(data[start : len(data) - 8 - 4]) == footer.summary_crc, "the summary CRC"
+
+
 def main():
     run, cubes_csv, traj_csv, frame, voxel, colour_range = sys.argv[1:7]
     plan_paths, voxel = sys.argv[7:], float(voxel)
@@ -167,6 +211,7 @@ def main():
             again = bytes(encoders[schema.id](msg))
             assert again == message.data, f"{channel.topic}: bytes differ from mcap-ros2-support's encoding"
         assert total == summary.statistics.message_count, (total, summary.statistics.message_count)
+    check_indexes(run, summary)
     [(t0, map_msg)] = by_topic["/dexspace/map"]
     assert t0 == 0
     cubes = check_map(map_msg, cubes_csv, frame, voxel, colour_range == "fit")

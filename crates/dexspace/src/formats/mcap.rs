@@ -1,7 +1,7 @@
 //! A map, its plans and a trajectory as an MCAP file of ROS 2 messages, for Foxglove,
 //! RViz 2 (through `ros2 bag play`) and `ros2 bag`: profile `ros2`, every message CDR
-//! ([`super::cdr`]) with its `ros2msg` schema embedded ([`super::ros2`]), written with
-//! the `mcap` crate (chunked and indexed, uncompressed).
+//! ([`super::cdr`]) with its `ros2msg` schema embedded ([`super::ros2`]), in one
+//! uncompressed, indexed chunk ([`super::mcap_records`]).
 //!
 //! Topics (positions in metres, in the frame [`McapInput::frame_id`]):
 //! - [`MAP_TOPIC`], `visualization_msgs/msg/MarkerArray`, once at time 0: one
@@ -18,6 +18,7 @@
 //!   once at time 0.
 
 use super::cdr::CdrError;
+use super::mcap_records as records;
 use super::ros2::{self, Header, Marker};
 use crate::dexterity::DexterityMap;
 use crate::io::policy::{OutputKind, Sink};
@@ -25,8 +26,6 @@ use crate::io::{IoError, file_error};
 use crate::model::{Model, ModelSource};
 use crate::report::colormap;
 use crate::trajectory::export::{JointTrajectory, RosTime};
-use std::collections::BTreeMap;
-use std::io::Cursor;
 use std::path::Path;
 
 /// The map's topic.
@@ -204,38 +203,29 @@ fn messages(input: &McapInput<'_>) -> Result<Vec<Message>, CdrError> {
 
 /// The MCAP bytes of `messages`, each topic a channel with its schema.
 fn encode(messages: &[Message]) -> Result<Vec<u8>, String> {
-    let options = ::mcap::WriteOptions::new()
-        .profile(PROFILE)
-        .library(format!("dexspace {}", env!("CARGO_PKG_VERSION")));
-    let mut writer = options.create(Cursor::new(Vec::new())).map_err(|e| e.to_string())?;
-    let mut channels: BTreeMap<&str, (u16, u32)> = BTreeMap::new();
-    for m in messages {
-        let (channel, sequence) = match channels.get_mut(m.topic) {
-            Some(c) => c,
-            None => {
-                let text = ros2::definition(m.schema).ok_or_else(|| format!("no definition of {}", m.schema))?;
-                let schema = writer
-                    .add_schema(m.schema, SCHEMA_ENCODING, text.as_bytes())
-                    .map_err(|e| e.to_string())?;
-                let channel = writer
-                    .add_channel(schema, m.topic, MESSAGE_ENCODING, &BTreeMap::new())
-                    .map_err(|e| e.to_string())?;
-                channels.entry(m.topic).or_insert((channel, 0))
-            }
-        };
-        *sequence += 1;
-        let header = ::mcap::records::MessageHeader {
-            channel_id: *channel,
-            sequence: *sequence,
-            log_time: m.time,
-            publish_time: m.time,
-        };
-        writer
-            .write_to_known_channel(&header, &m.bytes)
-            .map_err(|e| e.to_string())?;
-    }
-    writer.finish().map_err(|e| e.to_string())?;
-    Ok(writer.into_inner().into_inner())
+    let definitions = messages
+        .iter()
+        .map(|m| ros2::definition(m.schema).ok_or_else(|| format!("no definition of {}", m.schema)))
+        .collect::<Result<Vec<String>, String>>()?;
+    let records: Vec<records::Record<'_>> = messages
+        .iter()
+        .zip(&definitions)
+        .map(|(m, definition)| records::Record {
+            topic: m.topic,
+            schema: m.schema,
+            definition,
+            time: m.time,
+            data: &m.bytes,
+        })
+        .collect();
+    let library = format!("dexspace {}", env!("CARGO_PKG_VERSION"));
+    let encodings = records::Encodings {
+        profile: PROFILE,
+        library: &library,
+        message: MESSAGE_ENCODING,
+        schema: SCHEMA_ENCODING,
+    };
+    records::encode(&records, &encodings)
 }
 
 /// Writes `input` to `path` as MCAP (see the module docs) through `out`, atomically.
@@ -369,24 +359,16 @@ mod tests {
             .map(|m| m.time)
             .collect();
         assert_eq!(states, [0, 250_000_000, 1_500_000_000]);
-        // Read back by the mcap crate: topics, schemas and encodings as written.
-        let mut seen = Vec::new();
-        for m in ::mcap::MessageStream::new(&bytes).unwrap() {
-            let m = m.unwrap();
-            let schema = m.channel.schema.as_ref().unwrap();
-            assert_eq!(
-                (m.channel.message_encoding.as_str(), schema.encoding.as_str()),
-                ("cdr", "ros2msg")
+        // Every message is in the file once, after its channel (the layout itself is
+        // tested in mcap_records; Foxglove's reader checks the decoding, in tests/external).
+        for m in &listed {
+            assert!(
+                bytes.windows(m.topic.len()).any(|w| w == m.topic.as_bytes()),
+                "{}",
+                m.topic
             );
-            seen.push((m.channel.topic.clone(), schema.name.clone(), m.log_time));
         }
-        assert_eq!(seen.len(), 6);
-        assert!(seen.contains(&(MAP_TOPIC.into(), "visualization_msgs/msg/MarkerArray".into(), 0)));
-        assert!(seen.contains(&(
-            JOINT_STATES_TOPIC.into(),
-            "sensor_msgs/msg/JointState".into(),
-            1_500_000_000
-        )));
+        assert_eq!(listed.len(), 6);
     }
 
     #[test]

@@ -9,5 +9,7 @@ pub mod export;
 pub mod h5;
 #[cfg(feature = "mcap")]
 pub mod mcap;
+#[cfg(feature = "mcap")]
+pub mod mcap_records;
 pub mod plan_csv;
 pub mod ros2;
