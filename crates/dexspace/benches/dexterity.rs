@@ -7,7 +7,7 @@
 //! thousand workspace cubes and a plausible mean dexterity, so a faster builder
 //! that loses attitudes cannot pass unnoticed. The false-negative rate itself is
 //! measured by `dexspace bench map` (the audit), not here.
-use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
+use criterion::{Criterion, SamplingMode, criterion_group};
 use dexspace::attitude::AttitudeSet;
 use dexspace::dexterity::{self, MapEffort, MapSettings, NoProgress};
 use dexspace::fault::lock_one;
@@ -56,4 +56,3 @@ criterion_group! {
     config = Criterion::default().without_plots();
     targets = paper_map
 }
-criterion_main!(benches);

@@ -6,7 +6,7 @@
 //! must converge. The analytic solver (all solutions per query) is timed on the
 //! same kind of targets, and every query must return the generating configuration. Each target has its own fixed start seed, so a target that fails
 //! once fails on every pass and the check cannot be passed by luck.
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, criterion_group};
 use dexspace::fault::lock_one;
 use dexspace::ik::analytic::{AnalyticIk, SolutionSet};
 use dexspace::ik::{IkOptions, IkSolver};
@@ -125,4 +125,3 @@ criterion_group! {
     config = Criterion::default().without_plots();
     targets = bench
 }
-criterion_main!(benches);

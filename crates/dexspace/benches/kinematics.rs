@@ -1,5 +1,5 @@
 //! FK and FK+Jacobian of the paper's arm (issue #2 target: ≤ 0.3 µs per FK).
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, criterion_group};
 use dexspace::kinematics::{Data, forward_kinematics, forward_kinematics_with_jacobian, tool_pose};
 use dexspace::model::builtin::paper_7r;
 use std::hint::black_box;
@@ -26,4 +26,3 @@ fn bench(c: &mut Criterion) {
 }
 
 criterion_group!(benches, bench);
-criterion_main!(benches);

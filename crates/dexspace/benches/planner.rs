@@ -1,7 +1,7 @@
 //! A* over a 25³ dense dexterity grid ([`GridSpace`]) with random dexterity (seeded). Each run's plan is
 //! checked while timed: it exists, its length is finite and at least the straight-line
 //! distance between the endpoints' centres.
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, criterion_group};
 use dexspace::grid::{GridKey, VoxelGrid};
 use dexspace::planner::{self, CostModel, GridSpace, QIn, SearchOptions};
 use rand::{Rng, SeedableRng};
@@ -52,4 +52,3 @@ fn bench(c: &mut Criterion) {
 }
 
 criterion_group!(benches, bench);
-criterion_main!(benches);
