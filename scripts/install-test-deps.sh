@@ -13,9 +13,11 @@
 #   - mcap: in the same `.venv-test`, Foxglove's `mcap` reader and `mcap-ros2-support`
 #     (a CDR decoder driven by the embedded ros2msg schemas), pinned, for the MCAP
 #     export test (tests/external/mcap.rs). With $DEXSPACE_TEST_PYTHON set that Python
-#     is checked instead.
+#     is checked instead;
+#   - eaik: in the same `.venv-test`, EAIK (an analytic IK solver, pinned) for
+#     scripts/compare-ik.py's test (tests/external/eaik_compare.rs).
 #
-#   scripts/install-test-deps.sh [chromium] [h5py] [venv] [xacro] [mcap]    # no argument: all five
+#   scripts/install-test-deps.sh [chromium] [h5py] [venv] [xacro] [mcap] [eaik]    # no argument: all six
 #
 # Exit 2 with one line naming the part and how to get it when a part cannot be had.
 # Idempotent: a second run changes nothing and needs no network.
@@ -118,11 +120,16 @@ part_xacro() {
 MCAP_PACKAGES=(mcap==1.6.0 mcap-ros2-support==0.6.0)
 MCAP_IMPORT='import mcap.reader, mcap_ros2.decoder'
 
-part_mcap() {
+# venv_packages WHAT IMPORT VERSIONS PACKAGE...: PACKAGE... pip-installed into .venv-test
+# unless IMPORT already works there (or, with $DEXSPACE_TEST_PYTHON set, only checked in
+# that Python); VERSIONS is Python code printing the installed versions.
+venv_packages() {
+    local what="$1" import="$2" versions="$3"
+    shift 3
     if [ -n "${DEXSPACE_TEST_PYTHON:-}" ]; then
-        "$DEXSPACE_TEST_PYTHON" -c "$MCAP_IMPORT" >/dev/null 2>&1 \
-            || fail "DEXSPACE_TEST_PYTHON=$DEXSPACE_TEST_PYTHON cannot import mcap and mcap_ros2"
-        echo "install-test-deps: mcap reader in $DEXSPACE_TEST_PYTHON"
+        "$DEXSPACE_TEST_PYTHON" -c "$import" >/dev/null 2>&1 \
+            || fail "DEXSPACE_TEST_PYTHON=$DEXSPACE_TEST_PYTHON cannot run \`$import\` ($what)"
+        echo "install-test-deps: $what in $DEXSPACE_TEST_PYTHON"
         return 0
     fi
     if [ ! -x "$VENV/bin/python" ]; then
@@ -130,18 +137,32 @@ part_mcap() {
         part_venv
         "$python" -m venv "$VENV" || fail "$python -m venv $VENV failed"
     fi
-    if ! "$VENV/bin/python" -c "$MCAP_IMPORT" >/dev/null 2>&1; then
-        "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check "${MCAP_PACKAGES[@]}" \
-            || fail "pip install ${MCAP_PACKAGES[*]} into $VENV failed (no network?)"
+    if ! "$VENV/bin/python" -c "$import" >/dev/null 2>&1; then
+        "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check "$@" \
+            || fail "pip install $* into $VENV failed (no network?)"
     fi
-    echo "install-test-deps: mcap reader: $("$VENV/bin/python" -c 'import importlib.metadata as m; print("mcap", m.version("mcap"), "mcap-ros2-support", m.version("mcap-ros2-support"))') in $VENV"
+    echo "install-test-deps: $what: $("$VENV/bin/python" -c "import importlib.metadata as m; $versions") in $VENV"
+}
+
+part_mcap() {
+    venv_packages "mcap reader" "$MCAP_IMPORT" \
+        'print("mcap", m.version("mcap"), "mcap-ros2-support", m.version("mcap-ros2-support"))' "${MCAP_PACKAGES[@]}"
+}
+
+# Pinned: an independent analytic IK solver (C++ with Python bindings) for
+# scripts/compare-ik.py and its test (tests/external/eaik_compare.rs).
+EAIK_PACKAGES=(EAIK==1.2.2)
+EAIK_IMPORT='import eaik.IK_HP, numpy'
+
+part_eaik() {
+    venv_packages "EAIK" "$EAIK_IMPORT" 'print("EAIK", m.version("EAIK"), "numpy", m.version("numpy"))' "${EAIK_PACKAGES[@]}"
 }
 
 parts=("$@")
-[ ${#parts[@]} -gt 0 ] || parts=(chromium h5py venv xacro mcap)
+[ ${#parts[@]} -gt 0 ] || parts=(chromium h5py venv xacro mcap eaik)
 for part in "${parts[@]}"; do
     case "$part" in
-        chromium | h5py | venv | xacro | mcap) "part_$part" ;;
-        *) fail "unknown part \`$part\` (chromium, h5py, venv, xacro, mcap)" ;;
+        chromium | h5py | venv | xacro | mcap | eaik) "part_$part" ;;
+        *) fail "unknown part \`$part\` (chromium, h5py, venv, xacro, mcap, eaik)" ;;
     esac
 done

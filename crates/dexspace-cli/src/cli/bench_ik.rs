@@ -10,12 +10,14 @@ use dexspace::ik::IkMethod;
 use dexspace::ik::IkSolver;
 use dexspace::ik::analytic::axis::AxisIk;
 use dexspace::ik::analytic::{AnalyticIk, DUPLICATE_TOLERANCE, SolutionSet};
+use dexspace::io::policy::Outputs;
 use dexspace::kinematics::tool_pose;
 use dexspace::math::{Pose, Translation3, Vector3, axis_angle, euler_zyx, rotation_distance};
 use dexspace::model::Model;
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Serialize;
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -37,6 +39,10 @@ pub(crate) struct BenchIkCmd {
     /// Solver: numeric, analytic (times all solutions per query) or auto.
     #[arg(long = "ik", value_parser = named::<IkMethod>(), default_value_t = IkMethod::Numeric)]
     method: IkMethod,
+    /// Also write the targets (and dexspace's analytic solutions) to this JSON file, for
+    /// timing another solver on the same targets (scripts/compare-ik.py; docs/performance.md).
+    #[arg(long, value_name = "FILE.json")]
+    write_targets: Option<PathBuf>,
     /// Print JSON.
     #[arg(long)]
     json: bool,
@@ -243,10 +249,14 @@ fn time_axis(model: &Model, ik: &AxisIk, targets: &[(Vec<f64>, Pose)], far: &[Po
 }
 
 impl BenchIkCmd {
-    pub(crate) fn run(self) -> Result<ExitCode> {
+    pub(crate) fn run(self, outputs: &Outputs) -> Result<ExitCode> {
+        self.robot.protect(outputs);
         let model = self.robot.load()?;
         if self.targets == 0 {
             bail!("--targets 0: need at least one target");
+        }
+        if let Some(path) = &self.write_targets {
+            super::args::output_path(path, "--write-targets", outputs)?;
         }
         let options = self.ik.options()?;
         let chosen = choose(&model, self.method, &options)?;
@@ -257,6 +267,11 @@ impl BenchIkCmd {
             position: options.position_tolerance,
             orientation: options.orientation_tolerance,
         };
+        if let Some(path) = &self.write_targets {
+            let healthy = self.robot.load_healthy()?;
+            let tolerances = (tol.position, tol.orientation);
+            super::bench_ik_targets::write_targets(path, &healthy, &model, &targets, tolerances, outputs)?;
+        }
         let (method, classification, mut tally) = match chosen {
             Chosen::Numeric(mut solver) => (
                 IkMethod::Numeric,

@@ -6,6 +6,7 @@ pub(crate) mod out;
 
 pub(crate) mod args;
 mod bench_ik;
+mod bench_ik_targets;
 mod bench_map;
 mod bench_recover;
 mod demo;
@@ -118,7 +119,7 @@ pub(crate) fn run(cli: Cli) -> Result<ExitCode> {
         Command::Robot(c) => c.run(),
         Command::Fk(c) => c.run(),
         Command::Ik(c) => c.run(),
-        Command::Bench(BenchCmd::Ik(c)) => c.run(),
+        Command::Bench(BenchCmd::Ik(c)) => c.run(outputs),
         Command::Bench(BenchCmd::Map(c)) => c.run(),
         Command::Bench(BenchCmd::Recover(c)) => c.run(),
         Command::Workspace(c) => c.run(outputs),

@@ -10,6 +10,7 @@ use nalgebra::{Dyn, OMatrix, U6};
 pub mod effective;
 pub mod measures;
 mod plan;
+pub mod poe;
 pub mod sincos;
 
 pub use plan::{FkPlan, SNAP};
