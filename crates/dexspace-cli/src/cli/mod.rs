@@ -23,6 +23,7 @@ mod query;
 mod recover;
 mod shard;
 mod survey;
+mod tolerance;
 mod trajectory_csv;
 mod view;
 mod xacro;
@@ -72,6 +73,8 @@ enum Command {
     Compare(plan::CompareCmd),
     /// A joint fails where the arm stands: lock it there and recover to the goal from q itself.
     Recover(recover::RecoverCmd),
+    /// Which failures (joint × instant) a planned trajectory survives, each recovered as `recover` would.
+    Tolerance(tolerance::ToleranceCmd),
     /// Fault-tolerance survey: every joint locked at N angles, what the arm keeps.
     Survey(survey::SurveyCmd),
     /// An interactive 3D viewer (one self-contained HTML file): map, plans, arm.
@@ -131,6 +134,7 @@ pub(crate) fn run(cli: Cli) -> Result<ExitCode> {
         Command::Compare(c) => c.run(outputs),
         Command::Recover(c) => c.run(outputs),
         Command::Survey(c) => c.run(outputs),
+        Command::Tolerance(c) => c.run(outputs),
         Command::View(c) => c.run(outputs),
         Command::Merge(c) => c.run(outputs),
         Command::Xacro(c) => c.run(outputs),

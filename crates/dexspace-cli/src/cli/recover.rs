@@ -37,6 +37,33 @@ pub(crate) struct LazyArgs {
     pub(crate) seed: u64,
 }
 
+/// The follower's and the timing's settings of a recovery, as `follow` spells them.
+#[derive(Debug, Clone, clap::Args)]
+pub(crate) struct FollowerArgs {
+    /// Sample spacing along the path (m).
+    #[arg(long, default_value_t = trajectory::DEFAULT_STEP, allow_hyphen_values = true, value_parser = positive("step", "m"))]
+    pub(crate) step: f64,
+    /// Largest joint change between consecutive samples (deg) [default: 0.2 rad = 11.46°].
+    #[arg(long, allow_hyphen_values = true, value_parser = positive("max_jump", "deg"))]
+    pub(crate) max_jump: Option<f64>,
+    /// Speed limit of every joint (deg/s) [default: the robot file's, else 60°/s].
+    #[arg(long, value_name = "DEG_PER_S", allow_hyphen_values = true, value_parser = positive("max_joint_speed", "deg/s"))]
+    pub(crate) max_joint_speed: Option<f64>,
+    /// Acceleration limit of every joint (deg/s²) [default: the robot file's, else 180°/s²].
+    #[arg(long, value_name = "DEG_PER_S2", allow_hyphen_values = true, value_parser = positive("max_joint_accel", "deg/s²"))]
+    pub(crate) max_joint_accel: Option<f64>,
+}
+
+impl FollowerArgs {
+    /// Sets `request`'s follower step and jump and its rate limits (rad, rad/s, rad/s²).
+    pub(crate) fn apply(&self, request: &mut RecoverRequest) {
+        request.follow.step = self.step;
+        request.follow.max_joint_jump = self.max_jump.map(f64::to_radians);
+        request.max_joint_speed = self.max_joint_speed.map(f64::to_radians);
+        request.max_joint_accel = self.max_joint_accel.map(f64::to_radians);
+    }
+}
+
 #[derive(Debug, clap::Args)]
 pub(crate) struct RecoverCmd {
     #[command(flatten)]
@@ -72,18 +99,8 @@ pub(crate) struct RecoverCmd {
     /// Planner settings, as for `dexspace plan`.
     #[command(flatten)]
     planner: PlannerArgs,
-    /// Sample spacing along the path (m).
-    #[arg(long, default_value_t = trajectory::DEFAULT_STEP, allow_hyphen_values = true, value_parser = positive("step", "m"))]
-    step: f64,
-    /// Largest joint change between consecutive samples (deg) [default: 0.2 rad = 11.46°].
-    #[arg(long, allow_hyphen_values = true, value_parser = positive("max_jump", "deg"))]
-    max_jump: Option<f64>,
-    /// Speed limit of every joint (deg/s) [default: the robot file's, else 60°/s].
-    #[arg(long, value_name = "DEG_PER_S", allow_hyphen_values = true, value_parser = positive("max_joint_speed", "deg/s"))]
-    max_joint_speed: Option<f64>,
-    /// Acceleration limit of every joint (deg/s²) [default: the robot file's, else 180°/s²].
-    #[arg(long, value_name = "DEG_PER_S2", allow_hyphen_values = true, value_parser = positive("max_joint_accel", "deg/s²"))]
-    max_joint_accel: Option<f64>,
+    #[command(flatten)]
+    follower: FollowerArgs,
     /// Write the trajectory: `.csv` / `.npy` (the table of `follow`) or `.json` (a ROS
     /// JointTrajectory) (default: none, not written).
     #[arg(long)]
@@ -142,10 +159,7 @@ impl RecoverCmd {
 
     fn request(&self) -> RecoverRequest {
         let mut request = recover_request(&self.lazy, &self.planner);
-        request.follow.step = self.step;
-        request.follow.max_joint_jump = self.max_jump.map(f64::to_radians);
-        request.max_joint_speed = self.max_joint_speed.map(f64::to_radians);
-        request.max_joint_accel = self.max_joint_accel.map(f64::to_radians);
+        self.follower.apply(&mut request);
         request
     }
 

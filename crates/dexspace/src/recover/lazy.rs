@@ -99,10 +99,8 @@ impl<'m> LazySpace<'m> {
         seed: u64,
     ) -> Result<LazySpace<'m>, LazyError> {
         let base = model.base().translation.vector;
-        let reach = max_reach(model) + voxel.get() * 3f64.sqrt() / 2.0;
+        let (reach, span, cubes) = reach_box(model, voxel);
         let l = voxel.get();
-        let span = (reach / l).ceil() as i64 + 1;
-        let cubes = (2 * span as u128 + 1).pow(3);
         if cubes > MAX_LAZY_CUBES as u128 {
             return Err(LazyError::TooManyCubes {
                 voxel: l,
@@ -227,6 +225,14 @@ impl<'m> LazySpace<'m> {
         let count = reached.iter().filter(|r| **r).count();
         Cube { reached, count }
     }
+}
+
+/// The reach bound (m, grown by half a cube's diagonal), the box's half-span in cubes
+/// and the cubes the box of a lazy space of `model` with cubes of `voxel` holds.
+pub fn reach_box(model: &Model, voxel: VoxelSize) -> (Real, i64, u128) {
+    let reach = max_reach(model) + voxel.get() * 3f64.sqrt() / 2.0;
+    let span = (reach / voxel.get()).ceil() as i64 + 1;
+    (reach, span, (2 * span as u128 + 1).pow(3))
 }
 
 /// The random stream of cube `key`'s numeric pairs.

@@ -1,7 +1,6 @@
 //! [`RecoverRequest`]: a recovery as a user asks for it (`dexspace recover`, `bench
-//! recover`), and [`table_row`], the configuration of one row of a trajectory table.
+//! recover`, `dexspace tolerance`).
 
-use super::RecoverError;
 use crate::attitude::{AttitudeSet, Task};
 use crate::dexterity::{DEFAULT_ATTITUDES, DEFAULT_VOXEL};
 use crate::grid::VoxelSize;
@@ -10,8 +9,7 @@ use crate::math::Real;
 use crate::model::Model;
 use crate::planner::PlanRequest;
 use crate::request::RequestError;
-use crate::trajectory::{FollowOptions, FollowRequest, JointRateLimits, export};
-use std::path::Path;
+use crate::trajectory::{FollowOptions, FollowRequest, JointRateLimits};
 
 /// The settings of a recovery: the lazy space's cubes and attitudes (as for `map`), the
 /// planner's settings (as for `plan`; `k auto` by default), the follower's (as for
@@ -86,69 +84,4 @@ impl RecoverRequest {
     pub fn rate_limits(&self, failed: &Model) -> JointRateLimits {
         JointRateLimits::of_model(failed, self.max_joint_speed, self.max_joint_accel)
     }
-}
-
-/// The configuration (rad / m, every joint of `model`'s robot file, file order) in row
-/// `row` (counted from 0 after the header) of a trajectory table as `follow --out
-/// traj.csv` writes it: the columns named after the joints (a locked one with its
-/// ` (locked)` suffix), degrees for revolute and metres for prismatic joints. Other
-/// columns are ignored.
-pub fn table_row(path: &Path, model: &Model, row: usize) -> Result<Vec<Real>, RecoverError> {
-    let text = crate::io::input::read_to_string(path, crate::io::input::InputKind::TrajectoryCsv)?;
-    parse_table_row(&text, path, model, row)
-}
-
-/// [`table_row`] of a table's text; `path` names it in messages.
-pub fn parse_table_row(text: &str, path: &Path, model: &Model, row: usize) -> Result<Vec<Real>, RecoverError> {
-    let bad = |message: String| RecoverError::Table {
-        path: path.display().to_string(),
-        message,
-    };
-    let mut lines = text.lines().filter(|l| !l.trim().is_empty());
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').map(str::trim).collect();
-    let joints = model.source_joints();
-    let mut columns = Vec::with_capacity(joints.len());
-    let mut missing = Vec::new();
-    for j in &joints {
-        let plain = j.name.replace([',', '"'], "_");
-        let locked = format!("{plain}{}", export::LOCKED_COLUMN_SUFFIX);
-        match header.iter().position(|h| *h == plain || *h == locked) {
-            Some(c) => columns.push(c),
-            None => missing.push(plain),
-        }
-    }
-    if !missing.is_empty() {
-        return Err(bad(format!(
-            "no column for joint(s) {} of robot `{}` in the header `{}`",
-            missing.join(", "),
-            model.name(),
-            header.join(",")
-        )));
-    }
-    let rows: Vec<&str> = lines.collect();
-    let Some(line) = rows.get(row) else {
-        return Err(RecoverError::Row {
-            row,
-            rows: rows.len(),
-            path: path.display().to_string(),
-        });
-    };
-    let cells: Vec<&str> = line.split(',').map(str::trim).collect();
-    columns
-        .iter()
-        .zip(&joints)
-        .map(|(&c, j)| {
-            let cell = cells.get(c).copied().unwrap_or("");
-            let v: Real = cell.parse().ok().filter(|v: &Real| v.is_finite()).ok_or_else(|| {
-                bad(format!(
-                    "row {row}, column `{}`: `{cell}` is not a finite number",
-                    header[c]
-                ))
-            })?;
-            Ok(match j.kind {
-                crate::model::JointKind::Revolute => v.to_radians(),
-                crate::model::JointKind::Prismatic => v,
-            })
-        })
-        .collect()
 }

@@ -15,6 +15,7 @@
 //! | [`series`] | Fig. 11: dexterity along the paths; joint angles along a trajectory |
 //! | [`heatmap_table`] | survey: joint × lock angle → mean dexterity |
 //! | [`survey_curve`] | survey: mean dexterity against the lock value, degenerate locks marked |
+//! | [`tolerance_map`] | tolerance: failing joint × path fraction → extra length, unrecoverable failures red |
 //!
 //! Conventions:
 //! - Coordinates are in metres in the frame the caller used (the robot base frame);
@@ -44,6 +45,7 @@ mod paths2d;
 mod plot3d;
 mod plots;
 mod survey_curve;
+mod tolerance_map;
 
 use std::path::PathBuf;
 
@@ -52,6 +54,7 @@ pub use plot3d::{GOAL_COLOR, PathsOptions, START_COLOR, ScatterOptions, View, fo
 pub use plots::{SeriesOptions, TableOptions, heatmap_section, heatmap_table, series};
 pub use plotters::style::RGBColor;
 pub use survey_curve::survey_curve;
+pub use tolerance_map::{UNRECOVERABLE_COLOR, tolerance_map};
 
 /// Image size and text scale shared by every figure.
 #[derive(Clone, Debug, PartialEq)]
