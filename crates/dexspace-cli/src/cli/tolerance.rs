@@ -2,9 +2,9 @@
 //! as `recover` decides it, and at what extra length.
 
 use super::args::{RobotArgs, output_path, parse_max_memory, parse_numbers, split_list};
+use super::plan::PlannerArgs;
 use super::progress::Bar;
 use super::recover::{FollowerArgs, LazyArgs, recover_error, recover_request};
-use super::plan::PlannerArgs;
 use anyhow::{Context, Result};
 use dexspace::io::policy::{OutputKind, Outputs, Sink};
 use dexspace::math::euler_zyx;

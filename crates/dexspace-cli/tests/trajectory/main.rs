@@ -12,4 +12,6 @@ mod follow_cli;
 mod recover;
 mod recover_cli;
 mod timed_trajectory;
+mod tolerance;
+mod tolerance_cli;
 mod trajectory;

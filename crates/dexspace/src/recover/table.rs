@@ -85,8 +85,7 @@ impl TrajectoryTable {
                     let v: Real = cell.parse().ok().filter(|v: &Real| v.is_finite()).ok_or_else(|| {
                         bad(format!(
                             "row {row}, column `{}`: `{}` is not a finite number",
-                            header[c],
-                            cell
+                            header[c], cell
                         ))
                     })?;
                     Ok(match j.kind {

@@ -7,8 +7,8 @@
 //! number of threads.
 
 use super::{Failure, LIMIT_TOLERANCE, RecoverError, RecoverRequest, Recovery, TrajectoryTable, reach_box, recover};
-use crate::dexterity::Progress;
 use crate::dexterity::PROCESS_BASELINE;
+use crate::dexterity::Progress;
 use crate::kinematics::tool_pose;
 use crate::math::{Real, Rotation3, euler_zyx_from_rotation};
 use crate::memory::{Budget, MemoryLimit};
@@ -227,17 +227,8 @@ impl ToleranceRequest {
         if table.rows.is_empty() {
             return Err(bad("no data rows after the header".to_string()));
         }
-        let rows = table
-            .rows
-            .iter()
-            .enumerate()
-            .map(|(i, full)| {
-                checked_row(model, full).map_err(|e| bad(format!("row {i}: {e}")))
-            })
-            .collect::<Result<Vec<_>, _>>()?;
-        let arc = arc_lengths(model, &rows);
         let joints = self.failing_joints(model)?;
-        let instants = instants(rows.len(), self.every).map_err(RecoverError::Request)?;
+        let instants = instants(table.rows.len(), self.every).map_err(RecoverError::Request)?;
         let recoveries = joints.len() * instants.len();
         if recoveries > MAX_RECOVERIES {
             let (field, value) = match self.every {
@@ -250,14 +241,28 @@ impl ToleranceRequest {
                 format!("{recoveries} recoveries, more than the limit of {MAX_RECOVERIES}"),
             )));
         }
+        let rows = table
+            .rows
+            .iter()
+            .enumerate()
+            .map(|(i, full)| checked_row(model, full).map_err(|e| bad(format!("row {i}: {e}"))))
+            .collect::<Result<Vec<_>, _>>()?;
+        let arc = arc_lengths(model, &rows);
         let last = tool_pose(model, &free(model, rows.last().expect("rows checked non-empty")));
         let p = last.translation.vector;
-        let goal = (self.goal.unwrap_or([p.x, p.y, p.z]), self.goal_attitude.unwrap_or(last.rotation));
+        let goal = (
+            self.goal.unwrap_or([p.x, p.y, p.z]),
+            self.goal_attitude.unwrap_or(last.rotation),
+        );
         if !goal.0.iter().all(|v| v.is_finite()) {
             return Err(RecoverError::Goal(goal.0));
         }
         // The settings, checked once against the first failure's locked arm.
-        let lock = crate::model::LockedJoint::new(model, model.joints()[joints[0]].source_index, free(model, &rows[0])[joints[0]])?;
+        let lock = crate::model::LockedJoint::new(
+            model,
+            model.joints()[joints[0]].source_index,
+            free(model, &rows[0])[joints[0]],
+        )?;
         let failed = crate::fault::lock(model, std::slice::from_ref(&lock))?;
         self.recover.check(&failed).map_err(RecoverError::Request)?;
         Ok(ToleranceTask {
@@ -275,12 +280,20 @@ impl ToleranceRequest {
     fn failing_joints(&self, model: &Model) -> Result<Vec<usize>, RecoverError> {
         let Some(list) = &self.joints else {
             if model.dof() == 0 {
-                return Err(RecoverError::Request(RequestError::new("joints", "all", "the arm has no free joint")));
+                return Err(RecoverError::Request(RequestError::new(
+                    "joints",
+                    "all",
+                    "the arm has no free joint",
+                )));
             }
             return Ok((0..model.dof()).collect());
         };
         if list.is_empty() {
-            return Err(RecoverError::Request(RequestError::new("joints", "", "need at least one joint")));
+            return Err(RecoverError::Request(RequestError::new(
+                "joints",
+                "",
+                "need at least one joint",
+            )));
         }
         let mut out = Vec::with_capacity(list.len());
         for reference in list {

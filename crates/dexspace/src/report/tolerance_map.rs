@@ -108,11 +108,17 @@ fn draw_cells(table: &Canvas, frame: &Frame, tolerance: &Tolerance, range: (f64,
                 _ => UNRECOVERABLE_COLOR,
             };
             let (x0, x1) = (frame.x(from), frame.x(to).max(frame.x(from) + 1));
-            table.draw(&Rectangle::new([(x0, frame.y(row)), (x1, frame.y(row + 1))], fill.filled()))?;
+            table.draw(&Rectangle::new(
+                [(x0, frame.y(row)), (x1, frame.y(row + 1))],
+                fill.filled(),
+            ))?;
         }
         if row > 0 {
             let y = frame.y(row);
-            table.draw(&PathElement::new(vec![(frame.left, y), (frame.right, y)], WHITE.stroke_width(2)))?;
+            table.draw(&PathElement::new(
+                vec![(frame.left, y), (frame.right, y)],
+                WHITE.stroke_width(2),
+            ))?;
         }
     }
     table.draw(&Rectangle::new(
@@ -128,15 +134,42 @@ fn draw_labels(table: &Canvas, frame: &Frame, tolerance: &Tolerance, fonts: &Fon
     for (row, j) in tolerance.summary.joints.iter().enumerate() {
         let y = (frame.y(row) + frame.y(row + 1)) / 2;
         let label = row_label(j.joint, &j.name);
-        text(table, &label, (frame.left - gap, y), fonts.tick, INK, HPos::Right, VPos::Center)?;
+        text(
+            table,
+            &label,
+            (frame.left - gap, y),
+            fonts.tick,
+            INK,
+            HPos::Right,
+            VPos::Center,
+        )?;
     }
     let ticks = nice_ticks(0.0, 1.0, FRACTION_TICKS);
     for &value in &ticks.values {
         let x = frame.x(value);
-        table.draw(&PathElement::new(vec![(x, frame.bottom), (x, frame.bottom + gap)], INK.stroke_width(1)))?;
-        text(table, &ticks.label(value), (x, frame.bottom + gap), fonts.tick, INK, HPos::Center, VPos::Top)?;
+        table.draw(&PathElement::new(
+            vec![(x, frame.bottom), (x, frame.bottom + gap)],
+            INK.stroke_width(1),
+        ))?;
+        text(
+            table,
+            &ticks.label(value),
+            (x, frame.bottom + gap),
+            fonts.tick,
+            INK,
+            HPos::Center,
+            VPos::Top,
+        )?;
     }
     let y = frame.bottom + gap + (fonts.tick * 1.6 + fonts.label * 0.4).round() as i32;
     let title = "path fraction s (tool arc length so far / total)";
-    text(table, title, ((frame.left + frame.right) / 2, y), fonts.label, INK, HPos::Center, VPos::Top)
+    text(
+        table,
+        title,
+        ((frame.left + frame.right) / 2, y),
+        fonts.label,
+        INK,
+        HPos::Center,
+        VPos::Top,
+    )
 }
