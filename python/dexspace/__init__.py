@@ -19,12 +19,14 @@ from ._dexspace import (
     DexterityMap,
     Plan,
     Robot,
+    Tolerance,
     Trajectory,
     Viewer,
     __version__,
     follow,
     plan,
     recover,
+    tolerance,
     view,
 )
 
@@ -33,11 +35,13 @@ __all__ = [
     "DexterityMap",
     "Plan",
     "Robot",
+    "Tolerance",
     "Trajectory",
     "Viewer",
     "__version__",
     "follow",
     "plan",
     "recover",
+    "tolerance",
     "view",
 ]

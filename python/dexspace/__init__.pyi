@@ -253,6 +253,30 @@ class Trajectory:
         """The viewer of the map followed on with the arm drawn along this trajectory."""
     def __len__(self) -> int: ...
 
+class Tolerance:
+    """Which failures (joint × instant) a trajectory survives: one cell per failing joint
+    and instant, each decided as ``recover`` decides it (docs/tolerance.md)."""
+
+    @property
+    def surviving_fraction(self) -> float:
+        """Recoverable cells over all cells (0-1)."""
+    @property
+    def survived(self) -> int:
+        """Recoverable cells."""
+    @property
+    def summary(self) -> Dict[str, Any]:
+        """The summary ``dexspace tolerance --json`` prints: ``cells``, ``survived``,
+        ``surviving_fraction``, ``length`` (m), ``goal`` (m), ``joints`` (per joint),
+        ``worst_unrecoverable``, ``largest_extra`` (cells; lock values in rad / m)."""
+    def to_numpy(self) -> FloatArray:
+        """(N, 8) float64 in the scan's order (joint-major): joint (1-based), sample, s
+        (path fraction 0-1), lock_value (rad / m), recoverable (0 / 1), length (m),
+        extra (m), min_dexterity; NaN where a cell has no value."""
+    def to_pandas(self) -> "pandas.DataFrame":
+        """The cells with the CSV's columns (joint, name, sample, s, lock_value in rad / m,
+        recoverable, reason, length, extra, min_dexterity). Needs pandas (optional)."""
+    def __len__(self) -> int: ...
+
 class Viewer:
     """A viewer page; a notebook draws it in the cell (an iframe ``srcdoc``: no server,
     no network)."""
@@ -330,3 +354,23 @@ def recover(
     trajectory from ``q`` itself (its first sample) to ``goal`` (m) with ``goal_attitude``
     (3×3; default the tool's attitude at ``q``), planned over the degraded dexterity decided
     per cube on first use; None when the failure cannot be recovered from."""
+
+def tolerance(
+    robot: Robot,
+    trajectory: Union[str, "PathLike[str]", Trajectory, ArrayLike],
+    goal: Optional[Tuple[float, float, float]] = None,
+    goal_attitude: Optional[ArrayLike] = None,
+    *,
+    every: Optional[int] = None,
+    joints: Optional[Sequence[Union[int, str]]] = None,
+    voxel: float = 1.0,
+    attitudes: str = "euler:72",
+    k: Optional[float] = None,
+    step: float = 0.01,
+    seed: int = 1,
+) -> Tolerance:
+    """Every joint of ``robot`` (or of ``joints``: 1-based numbers or names) failing at each
+    instant of ``trajectory`` (a CSV as ``follow`` writes it, a ``Trajectory``, or an
+    (S, source_dof) array of configurations in rad / m), each recovered as ``recover``
+    would to ``goal`` (m) with ``goal_attitude`` (3×3), by default the last row's pose.
+    ``every``: an instant every N rows (default at most 100, evenly spread)."""

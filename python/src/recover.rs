@@ -69,7 +69,9 @@ pub fn recover(
     let joint = model
         .resolve_joint(&reference)
         .map_err(|e| value_error(format!("recover: fail: {e}")))?;
-    let goal_attitude = goal_attitude.map(attitude).transpose()?;
+    let goal_attitude = goal_attitude
+        .map(|a| attitude(a, "recover: goal_attitude"))
+        .transpose()?;
     let mut request = RecoverRequest {
         voxel: request::voxel(voxel).map_err(checked)?,
         attitudes: request::attitudes(attitudes).map_err(checked)?,
@@ -99,21 +101,16 @@ pub fn recover(
     })
 }
 
-/// A 3×3 rotation from a Python array.
-fn attitude(value: &Bound<'_, PyAny>) -> PyResult<dexspace::math::Rotation3<f64>> {
-    let array = float_array(value, "recover: goal_attitude")?;
+/// A 3×3 rotation from a Python array; `what` names it in errors.
+pub(crate) fn attitude(value: &Bound<'_, PyAny>, what: &str) -> PyResult<dexspace::math::Rotation3<f64>> {
+    let array = float_array(value, what)?;
     let view = array.as_array();
-    require_finite(&view, "recover: goal_attitude")?;
+    require_finite(&view, what)?;
     let r = view
         .view()
         .into_dimensionality::<Ix2>()
         .ok()
         .filter(|r| r.dim() == (3, 3))
-        .ok_or_else(|| {
-            value_error(format!(
-                "recover: goal_attitude: expected a 3×3 rotation, got shape {:?}",
-                view.shape()
-            ))
-        })?;
-    rotation_from_matrix(&Matrix3::from_fn(|i, j| r[(i, j)]), "recover: goal_attitude")
+        .ok_or_else(|| value_error(format!("{what}: expected a 3×3 rotation, got shape {:?}", view.shape())))?;
+    rotation_from_matrix(&Matrix3::from_fn(|i, j| r[(i, j)]), what)
 }

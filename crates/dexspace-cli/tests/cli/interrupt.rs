@@ -145,3 +145,55 @@ fn a_signal_during_a_save_leaves_nothing_or_the_old_file_and_the_next_run_cleans
         assert_eq!(text.lines().count(), 11, "the new file is complete");
     }
 }
+
+/// `args` as owned strings.
+fn owned(args: &[&str]) -> Vec<String> {
+    args.iter().map(|s| s.to_string()).collect()
+}
+
+#[test]
+fn a_signal_during_a_tolerance_scan_leaves_no_output() {
+    let d = tempfile::tempdir().unwrap();
+    let traj = d.path().join("traj.csv");
+    let traj_arg = traj.to_str().unwrap();
+    run_to_end(&owned(&[
+        "recover",
+        "--q",
+        "0,90,0,0,0,90,0",
+        "--fail",
+        "6",
+        "--goal",
+        "0,-3,1",
+        "--out",
+        traj_arg,
+    ]));
+    let out = d.path().join("cells.csv");
+    let figs = d.path().join("figs");
+    // Every row of a 1221-row trajectory, joints 3 and 5 (1-D-search chains): minutes.
+    let args = [
+        "tolerance",
+        "--trajectory",
+        traj_arg,
+        "--every",
+        "1",
+        "--joints",
+        "3,5",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+        "--plot",
+        figs.to_str().unwrap(),
+    ];
+    for sig in ["INT", "KILL"] {
+        let mut child = spawn(&args);
+        std::thread::sleep(Duration::from_millis(1500));
+        assert!(child.try_wait().unwrap().is_none(), "the scan is still running");
+        signal(&mut child, sig);
+        assert!(!out.exists(), "SIG{sig}: no cells table");
+        assert!(!figs.join("tolerance.png").exists(), "SIG{sig}: no heat map");
+        assert!(
+            temps(d.path()).is_empty(),
+            "SIG{sig}: no temporary file: the outputs are written at the end"
+        );
+    }
+}
