@@ -82,6 +82,33 @@ fn reference_arc(arm: &Model) -> Vec<Real> {
     arc
 }
 
+/// The recovery's samples as full configurations, checked by the reference FK: the
+/// first is `q`, joint `joint` holds its value, steps stay within the jump limit, the
+/// last is at `goal` within the tolerances.
+fn check_samples(
+    arm: &Model,
+    failed: &Model,
+    samples: &[dexspace::trajectory::TrajectorySample],
+    q: &[Real],
+    joint: usize,
+    goal: &Pose,
+) -> Vec<Vec<Real>> {
+    let full: Vec<Vec<Real>> = samples.iter().map(|s| failed.full_configuration(&s.q)).collect();
+    assert_eq!(full[0], q, "the first sample is q(t)");
+    assert!(full.iter().all(|f| f[joint] == q[joint]), "the locked joint holds");
+    for w in full.windows(2) {
+        assert!(
+            w[0].iter()
+                .zip(&w[1])
+                .all(|(a, b)| (a - b).abs() <= DEFAULT_MAX_JOINT_JUMP)
+        );
+    }
+    let end = tool_pose_reference(arm, full.last().unwrap());
+    assert!((end.translation.vector - goal.translation.vector).norm() <= GOAL_TOLERANCE);
+    assert!(angle(&end.rotation, &goal.rotation) <= GOAL_TOLERANCE);
+    full
+}
+
 #[test]
 fn every_cell_is_what_recover_decides_and_each_recovery_checks_by_reference_fk() {
     let arm = builtin::paper_7r();
@@ -117,27 +144,7 @@ fn every_cell_is_what_recover_decides_and_each_recovery_checks_by_reference_fk()
             continue;
         };
         recovered += 1;
-        let full: Vec<Vec<Real>> = found
-            .follow
-            .samples
-            .iter()
-            .map(|s| recovery.failed.full_configuration(&s.q))
-            .collect();
-        assert_eq!(full[0], q, "the first sample is q(t)");
-        assert!(
-            full.iter().all(|f| f[cell.joint - 1] == q[cell.joint - 1]),
-            "the locked joint holds"
-        );
-        for w in full.windows(2) {
-            assert!(
-                w[0].iter()
-                    .zip(&w[1])
-                    .all(|(a, b)| (a - b).abs() <= DEFAULT_MAX_JOINT_JUMP)
-            );
-        }
-        let end = tool_pose_reference(&arm, full.last().unwrap());
-        assert!((end.translation.vector - goal.translation.vector).norm() <= GOAL_TOLERANCE);
-        assert!(angle(&end.rotation, &goal.rotation) <= GOAL_TOLERANCE);
+        let full = check_samples(&arm, &recovery.failed, &found.follow.samples, &q, cell.joint - 1, &goal);
         // The recovered length is the tool path's, by the reference FK of the samples.
         let length: Real = full
             .windows(2)
