@@ -45,7 +45,7 @@ def test_the_cells_are_what_recover_decides():
 def test_a_csv_path_gives_the_same_cells_and_bad_input_is_a_value_error(tmp_path):
     arm = ds.Robot.load("paper-7r")
     path = tmp_path / "line.csv"
-    rows = "\n".join(",".join(repr(v) for v in np.degrees(q)) for q in LINE)
+    rows = "\n".join(",".join(repr(float(v)) for v in np.degrees(q)) for q in LINE)
     path.write_text("j1,j2,j3,j4,j5,j6,j7\n" + rows + "\n")
     from_csv = ds.tolerance(arm, path, GOAL, every=10, joints=[6])
     from_array = ds.tolerance(arm, LINE, GOAL, every=10, joints=[6])
