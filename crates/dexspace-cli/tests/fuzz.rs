@@ -419,6 +419,19 @@ proptest! {
     }
 
     #[test]
+    fn trajectory_tables_and_tolerance_tasks_never_panic(edits in edits(), every in 0usize..5) {
+        let text = text(apply(TRAJECTORY_CSV.as_bytes().to_vec(), &edits));
+        let path = Path::new("fuzz.csv");
+        if let Ok(table) = dexspace::recover::TrajectoryTable::parse(&text, path, paper_7r()) {
+            prop_assert!(table.rows.iter().all(|r| r.len() == 7 && r.iter().all(|v| v.is_finite())));
+            let request = dexspace::recover::ToleranceRequest { every: Some(every), ..Default::default() };
+            if let Ok(task) = request.task(paper_7r(), &table, path) {
+                prop_assert!(!task.instants.is_empty() && task.instants.iter().all(|&t| t < table.rows.len()));
+            }
+        }
+    }
+
+    #[test]
     fn a_map_file_reads_as_its_bytes_parse(edits in proptest::collection::vec(edit(), 0..4), fix_checksum in any::<bool>()) {
         limit_memory();
         let mut bytes = apply(map_bytes().to_vec(), &edits);

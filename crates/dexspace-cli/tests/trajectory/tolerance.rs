@@ -295,3 +295,19 @@ fn bad_requests_name_the_field() {
         .to_string();
     assert!(e.contains("row 0") && e.contains("j6"), "{e}");
 }
+
+#[test]
+fn trajectory_tables_are_bounded_in_rows_and_columns() {
+    let arm = builtin::paper_7r();
+    let path = Path::new("big.csv");
+    let mut wide = "j1,j2,j3,j4,j5,j6,j7".to_string();
+    wide += &",c".repeat(recover::MAX_TABLE_COLUMNS);
+    let e = TrajectoryTable::parse(&wide, path, &arm).unwrap_err().to_string();
+    assert!(e.contains("big.csv") && e.contains("columns"), "{e}");
+    let mut long = "j1,j2,j3,j4,j5,j6,j7\n".to_string();
+    long += &"0,90,0,0,0,90,0\n".repeat(recover::MAX_TABLE_ROWS + 1);
+    let e = TrajectoryTable::parse(&long, path, &arm).unwrap_err().to_string();
+    assert!(e.contains("big.csv") && e.contains("rows"), "{e}");
+    let just = TrajectoryTable::parse(&long[..long.len() - 16], path, &arm).unwrap();
+    assert_eq!(just.rows.len(), recover::MAX_TABLE_ROWS);
+}
