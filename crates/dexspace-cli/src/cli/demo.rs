@@ -57,7 +57,7 @@ pub(crate) struct DemoCmd {
     quiet: bool,
 }
 
-fn stage(quiet: bool, text: &str) {
+pub(crate) fn stage(quiet: bool, text: &str) {
     if !quiet {
         errln!("[demo] {text}");
     }
@@ -82,7 +82,7 @@ fn paper_settings(samples: usize, seed: u64) -> MapSettings {
 
 /// Loads or builds the map of `model` at `path` (a cache, written at once by
 /// `outputs`), with its summary.
-fn get_map(
+pub(crate) fn get_map(
     model: &Model,
     settings: &MapSettings,
     path: &Path,
@@ -195,6 +195,8 @@ impl DemoCmd {
         let (trajectory, viewer) = self.follow_part(&arm, &arm_j6, &map_j6, &map_path, (&p, &i), set)?;
         let survey = self.survey_part(&arm, set)?;
         let lambda_sweep = lambda_sweep(&map_j6, improved_options)?;
+        // Issue 22: a failure mid-task and the path's tolerance, in files of their own.
+        super::demo_failure::failure_part(&arm, &settings, (START, GOAL), dir, self.quiet, set)?;
 
         let summary = DemoSummary {
             seconds: started.elapsed().as_secs_f64(),

@@ -9,6 +9,7 @@ mod bench_ik;
 mod bench_map;
 mod bench_recover;
 mod demo;
+mod demo_failure;
 mod export_format;
 mod export_mcap;
 mod figures;

@@ -157,7 +157,7 @@ impl ToleranceCmd {
 
 /// The cells as CSV ([`CELL_COLUMNS`]): the lock value in degrees (m for prismatic
 /// joints), as the trajectory tables write joints; empty cells where there is no value.
-fn write_cells(path: &Path, model: &Model, cells: &[ToleranceCell], out: &impl Sink) -> Result<()> {
+pub(crate) fn write_cells(path: &Path, model: &Model, cells: &[ToleranceCell], out: &impl Sink) -> Result<()> {
     let prismatic: Vec<usize> = model
         .source_joints()
         .iter()

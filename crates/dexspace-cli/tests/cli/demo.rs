@@ -34,6 +34,19 @@ fn demo_writes_a_self_contained_viewer_listed_in_its_summary() {
     assert_eq!(summary["viewer"], "viewer.html");
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains("(viewer.html)"), "report.md does not link the viewer");
+    // The failure section (issue 22) in files of its own: the healthy path, joint 6
+    // failing half-way and recovered, the path's tolerance heat map.
+    let failure = std::fs::read_to_string(out.join("failure.md")).unwrap();
+    assert!(failure.starts_with("# A joint failing mid-task"), "{failure}");
+    if out.join("trajectory_healthy.csv").exists() {
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("failure.json")).unwrap()).unwrap();
+        assert_eq!(json["failure"]["joint"], 6);
+        let t = &json["tolerance"];
+        assert_eq!(t["cells"].as_u64().unwrap(), 7 * t["instants"].as_u64().unwrap());
+        common::png::assert_default_figure(&out.join("tolerance.png"));
+        assert!(failure.contains("(tolerance.png)"));
+    }
     // The trajectory file (written when the follow has samples) carries every joint.
     if let Ok(csv) = std::fs::read_to_string(out.join("trajectory_improved.csv")) {
         assert_eq!(
