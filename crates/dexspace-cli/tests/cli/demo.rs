@@ -41,7 +41,7 @@ fn demo_writes_a_self_contained_viewer_listed_in_its_summary() {
     if out.join("trajectory_healthy.csv").exists() {
         let json: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out.join("failure.json")).unwrap()).unwrap();
-        assert_eq!(json["failure"]["joint"], 6);
+        assert_eq!(json["halfway"]["joint"], 6);
         let t = &json["tolerance"];
         assert_eq!(t["cells"].as_u64().unwrap(), 7 * t["instants"].as_u64().unwrap());
         common::png::assert_default_figure(&out.join("tolerance.png"));
