@@ -57,7 +57,7 @@ pub(crate) struct DemoCmd {
     quiet: bool,
 }
 
-pub(crate) fn stage(quiet: bool, text: &str) {
+fn stage(quiet: bool, text: &str) {
     if !quiet {
         errln!("[demo] {text}");
     }
@@ -82,7 +82,7 @@ fn paper_settings(samples: usize, seed: u64) -> MapSettings {
 
 /// Loads or builds the map of `model` at `path` (a cache, written at once by
 /// `outputs`), with its summary.
-pub(crate) fn get_map(
+fn get_map(
     model: &Model,
     settings: &MapSettings,
     path: &Path,
@@ -196,7 +196,14 @@ impl DemoCmd {
         let survey = self.survey_part(&arm, set)?;
         let lambda_sweep = lambda_sweep(&map_j6, improved_options)?;
         // Issue 22: a failure mid-task and the path's tolerance, in files of their own.
-        super::demo_failure::failure_part(&arm, &settings, (START, GOAL), dir, self.quiet, set)?;
+        stage(
+            self.quiet,
+            "healthy arm: dexterity space, l = 1 m, Δ = 72° (the failure section)",
+        );
+        let healthy_path = dir.join("paper_healthy.dexmap");
+        let (healthy, _) = get_map(&arm, &settings, &healthy_path, self.quiet, "healthy map", set.policy())?;
+        let maps = (&healthy, healthy_path.as_path());
+        super::demo_failure::failure_part(&arm, maps, (START, GOAL), (dir, self.quiet, self.seed), set)?;
 
         let summary = DemoSummary {
             seconds: started.elapsed().as_secs_f64(),

@@ -6,7 +6,7 @@
 use super::follow::{plot_joints, write_timed_trajectory, write_trajectory};
 use super::tolerance::write_cells;
 use anyhow::{Context, Result};
-use dexspace::dexterity::{MapSettings, NoProgress};
+use dexspace::dexterity::{DexterityMap, NoProgress};
 use dexspace::io::policy::{OutputSet, Sink};
 use dexspace::math::Rotation3;
 use dexspace::model::Model;
@@ -20,37 +20,31 @@ use std::path::Path;
 /// The failed joint of the section (1-based), the paper's.
 const FAILED_JOINT: usize = 6;
 
-/// Builds (or reuses) the healthy map, follows the paper scenario's path with the healthy
-/// arm, fails joint 6 half-way and recovers, scans the path's tolerance; writes the
-/// section's files into `dir` through `set`. A scenario the healthy arm cannot follow
+/// One progress line on stderr, as the demo's other stages print them.
+fn stage(quiet: bool, text: &str) {
+    if !quiet {
+        errln!("[demo] {text}");
+    }
+}
+
+/// On the healthy arm's map (`map`, saved at `map_path`), follows the paper scenario's
+/// path with the healthy arm, fails joint 6 half-way and recovers, scans the path's tolerance; writes the
+/// section's files into `dir` through `set` (`seed`: the follower's). A scenario the healthy arm cannot follow
 /// writes only `failure.md`, saying so.
 pub(crate) fn failure_part(
     arm: &Model,
-    settings: &MapSettings,
+    (map, map_path): (&DexterityMap, &Path),
     (start, goal): ([f64; 3], [f64; 3]),
-    dir: &Path,
-    quiet: bool,
+    (dir, quiet, seed): (&Path, bool, u64),
     set: &OutputSet,
 ) -> Result<()> {
-    super::demo::stage(
-        quiet,
-        "healthy arm: dexterity space, l = 1 m, Δ = 72° (the failure section)",
-    );
-    let map_path = dir.join("paper_healthy.dexmap");
-    let (map, _) = super::demo::get_map(arm, settings, &map_path, quiet, "healthy map", set.policy())?;
-    let planned = plan_between(
-        &map,
-        start,
-        goal,
-        &PlanRequest::default(),
-        Snapping::Refuse { hint: "" },
-    )?;
+    let planned = plan_between(map, start, goal, &PlanRequest::default(), Snapping::Refuse { hint: "" })?;
     let healthy = match planned {
         Ok(p) => {
-            let policy = AttitudePolicy::best_on_map(&map, &p.plan.points)
+            let policy = AttitudePolicy::best_on_map(map, &p.plan.points)
                 .with_context(|| format!("map `{}`", map_path.display()))?;
             let options = FollowOptions {
-                seed: settings.seed,
+                seed,
                 ..FollowOptions::default()
             };
             Some(trajectory::follow(arm, &p.plan.points, policy, &options)?)
@@ -142,7 +136,7 @@ fn scan_part(
     quiet: bool,
     set: &OutputSet,
 ) -> Result<Tolerance> {
-    super::demo::stage(
+    stage(
         quiet,
         "which failures the healthy path survives: every joint × 100 instants",
     );
