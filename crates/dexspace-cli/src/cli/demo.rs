@@ -195,6 +195,15 @@ impl DemoCmd {
         let (trajectory, viewer) = self.follow_part(&arm, &arm_j6, &map_j6, &map_path, (&p, &i), set)?;
         let survey = self.survey_part(&arm, set)?;
         let lambda_sweep = lambda_sweep(&map_j6, improved_options)?;
+        // Issue 22: a failure mid-task and the path's tolerance, in files of their own.
+        stage(
+            self.quiet,
+            "healthy arm: dexterity space, l = 1 m, Δ = 72° (the failure section)",
+        );
+        let healthy_path = dir.join("paper_healthy.dexmap");
+        let (healthy, _) = get_map(&arm, &settings, &healthy_path, self.quiet, "healthy map", set.policy())?;
+        let maps = (&healthy, healthy_path.as_path());
+        super::demo_failure::failure_part(&arm, maps, (START, GOAL), (dir, self.quiet, self.seed), set)?;
 
         let summary = DemoSummary {
             seconds: started.elapsed().as_secs_f64(),
