@@ -105,7 +105,7 @@ fn paper_arm_lock_ranges_agree_with_a_dense_brute_force_scan() {
     for trial in 0..4 {
         let q: Vec<Real> = (0..7).map(|_| rng.random_range(-PI..PI)).collect();
         let pose = tool_pose(&arm, &q);
-        for joint in 0..7 {
+        for (joint, &qj) in q.iter().enumerate() {
             let family = LockFamily::new(&arm, joint, -PI, PI, &options).unwrap();
             let scanner = family.scanner(TaskMask::Full).unwrap();
             let mut scratch = scanner.scratch();
@@ -113,7 +113,7 @@ fn paper_arm_lock_ranges_agree_with_a_dense_brute_force_scan() {
             let ranges = scanner.ranges(&target, &mut scratch);
             let what = format!("trial {trial}, joint {}: {ranges:?}", joint + 1);
             // The generating value is reached.
-            assert!(covered(&ranges, q[joint], 1e-6), "{what}: q = {}", q[joint]);
+            assert!(covered(&ranges, qj, 1e-6), "{what}: q = {qj}");
             let truth = brute_force(&arm, joint, &pose, dense);
             for (i, &(c, reached)) in truth.iter().enumerate() {
                 if reached {
