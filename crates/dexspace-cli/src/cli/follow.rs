@@ -1,6 +1,7 @@
 //! `follow`: a planned path as a joint-space trajectory of the locked arm, verified by FK.
 
 use super::args::{XacroArgs, named, output_path, parse_numbers, positive, request_error};
+use super::follow_tolerant::Tolerant;
 use super::plan::PlannerArgs;
 use anyhow::{Context, Result, bail};
 use dexspace::dexterity::DexterityMap;
@@ -85,6 +86,13 @@ pub(crate) struct FollowCmd {
     /// Print only where and why the arm cannot follow (nothing when it can).
     #[arg(long)]
     quiet: bool,
+    /// Fault-tolerant following (pose-task maps): find each joint's tolerant lock range
+    /// R_J at the path's goal (the lock values from which the arm, that joint locked,
+    /// still reaches the goal pose), follow the path from more starts (other IK branches,
+    /// other points of a redundant arm's self-motion), and keep the trajectory whose
+    /// joints stay inside R_J most; R_J is drawn as bands on --plot (docs/tolerant-ranges.md).
+    #[arg(long)]
+    tolerant: bool,
 }
 
 /// The robot the map was built for: loaded by name (or `--robot`), the header's locks
@@ -202,7 +210,16 @@ impl FollowCmd {
             .policy(&map, &waypoints)
             .with_context(|| format!("map `{}`", self.map.display()))?;
         let limits = self.rate_limits(&model);
-        let result = trajectory::follow(&model, &waypoints, policy, &options)?;
+        let result = trajectory::follow(&model, &waypoints, policy.clone(), &options)?;
+        let (result, tolerant) = if self.tolerant {
+            let task = map.attitudes().task();
+            match super::follow_tolerant::choose(&model, task, &waypoints, policy, &options, result)? {
+                Ok(t) => (t.chosen.tolerant.clone(), Some(t)),
+                Err(default) => (default, None),
+            }
+        } else {
+            (result, None)
+        };
         let timing = trajectory::time_samples(&model, &result.samples, &limits)?;
         // The trajectory and its figure land together or not at all.
         let (plotted, _) = outputs.staged(|set| -> Result<bool> {
@@ -211,13 +228,14 @@ impl FollowCmd {
             }
             Ok(match &self.plot {
                 Some(plot) if !result.samples.is_empty() => {
-                    plot_joints(plot, &model, &result, set)?;
+                    let bands = tolerant.as_ref().map(|t| t.bands(&model));
+                    plot_joints_with(plot, &model, &result, bands, set)?;
                     true
                 }
                 _ => false,
             })
         })?;
-        self.print(&model, &waypoints, &result, &timing, plotted)?;
+        self.print(&model, &waypoints, &result, &timing, plotted, tolerant.as_ref())?;
         Ok(if result.followed() {
             ExitCode::SUCCESS
         } else {
@@ -232,9 +250,10 @@ impl FollowCmd {
         result: &FollowResult,
         timing: &Timing,
         plotted: bool,
+        tolerant: Option<&Tolerant>,
     ) -> Result<()> {
         if self.json {
-            self.print_json(model, waypoints, result, timing, plotted);
+            self.print_json(model, waypoints, result, timing, plotted, tolerant);
             return Ok(());
         }
         print_failure(&result.outcome);
@@ -242,6 +261,9 @@ impl FollowCmd {
             return Ok(());
         }
         self.print_summary(model, waypoints, result, timing)?;
+        if let Some(t) = tolerant {
+            t.print(model);
+        }
         if let Some(o) = &self.out {
             outln!("wrote {}", o.display());
         }
@@ -256,7 +278,15 @@ impl FollowCmd {
     }
 
     /// `follow --json`: one JSON object.
-    fn print_json(&self, model: &Model, waypoints: &[[f64; 3]], result: &FollowResult, timing: &Timing, plotted: bool) {
+    fn print_json(
+        &self,
+        model: &Model,
+        waypoints: &[[f64; 3]],
+        result: &FollowResult,
+        timing: &Timing,
+        plotted: bool,
+        tolerant: Option<&Tolerant>,
+    ) {
         let full =
             |sample: Option<&dexspace::trajectory::TrajectorySample>| sample.map(|s| model.full_configuration(&s.q));
         let mut summary = json!({
@@ -286,6 +316,9 @@ impl FollowCmd {
         }
         if plotted && let Some(p) = &self.plot {
             summary["plot"] = json!(p.display().to_string());
+        }
+        if let Some(t) = tolerant {
+            summary["tolerant"] = t.json();
         }
         outln!("{summary}");
     }
@@ -507,6 +540,17 @@ pub(crate) fn write_timed_trajectory(
 /// Every joint of the robot file along the path, named as in the file (`6 j6
 /// (locked) [deg]`): a locked joint is the flat line at its lock value.
 pub(crate) fn plot_joints(path: &Path, model: &Model, result: &FollowResult, out: &impl Sink) -> Result<()> {
+    plot_joints_with(path, model, result, None, out)
+}
+
+/// [`plot_joints`] with `bands` `(joint of the file from 0, low, high)` shaded (deg or m).
+pub(crate) fn plot_joints_with(
+    path: &Path,
+    model: &Model,
+    result: &FollowResult,
+    bands: Option<Vec<(usize, f64, f64)>>,
+    out: &impl Sink,
+) -> Result<()> {
     let full: Vec<Vec<f64>> = result.samples.iter().map(|s| model.full_configuration(&s.q)).collect();
     let series: Vec<(String, Vec<(f64, f64)>)> = model
         .source_joints()
@@ -535,5 +579,8 @@ pub(crate) fn plot_joints(path: &Path, model: &Model, result: &FollowResult, out
     } else {
         "joint angle [deg]"
     };
-    super::figures::series_figure(path, &title, "arc length s [m]", ylabel, &refs, out)
+    match bands {
+        Some(bands) => super::follow_tolerant::series_with_bands(path, &title, "arc length s [m]", &refs, &bands, out),
+        None => super::figures::series_figure(path, &title, "arc length s [m]", ylabel, &refs, out),
+    }
 }

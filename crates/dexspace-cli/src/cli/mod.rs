@@ -14,6 +14,7 @@ mod export_format;
 mod export_mcap;
 mod figures;
 mod follow;
+mod follow_tolerant;
 mod ik;
 mod kin;
 mod map;

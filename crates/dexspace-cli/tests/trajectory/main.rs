@@ -9,6 +9,7 @@ mod common;
 
 mod follow_branches;
 mod follow_cli;
+mod follow_tolerant;
 mod recover;
 mod recover_cli;
 mod timed_trajectory;

@@ -38,6 +38,7 @@ mod axes;
 pub mod colormap;
 pub mod demo;
 mod draw;
+mod joint_bands;
 pub mod markdown;
 mod output;
 mod paths2d;
@@ -47,6 +48,7 @@ mod survey_curve;
 
 use std::path::PathBuf;
 
+pub use joint_bands::{JointPanel, joint_bands};
 pub use paths2d::{PlaneFigure, PlanePath, SectionCell, common_plane, paths2d, plane_name};
 pub use plot3d::{GOAL_COLOR, PathsOptions, START_COLOR, ScatterOptions, View, format_point, paths3d, scatter3d};
 pub use plots::{SeriesOptions, TableOptions, heatmap_section, heatmap_table, series};

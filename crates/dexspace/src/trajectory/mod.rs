@@ -81,6 +81,7 @@ mod job;
 mod path;
 mod request;
 pub mod timing;
+pub mod tolerant;
 mod trace;
 
 pub use diagnose::FailureReason;
