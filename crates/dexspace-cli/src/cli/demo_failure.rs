@@ -3,7 +3,8 @@
 //! the path survives. Its files are its own (`failure.md`, `failure.json`, …): the
 //! paper part's outputs stay byte for byte what they were.
 
-use super::follow::{plot_joints, write_timed_trajectory, write_trajectory};
+use super::follow::{plot_joints, plot_joints_with, write_timed_trajectory, write_trajectory};
+use super::follow_tolerant::Tolerant;
 use super::tolerance::write_cells;
 use anyhow::{Context, Result};
 use dexspace::dexterity::{DexterityMap, NoProgress};
@@ -19,6 +20,9 @@ use std::path::Path;
 
 /// The failed joint of the section (1-based), the paper's.
 const FAILED_JOINT: usize = 6;
+/// Instants of each tolerance scan (every joint fails at each): half of `tolerance`'s
+/// default, so the demo's two scans cost what one default scan does.
+const SCAN_INSTANTS: usize = 50;
 
 /// One progress line on stderr, as the demo's other stages print them.
 fn stage(quiet: bool, text: &str) {
@@ -38,27 +42,30 @@ pub(crate) fn failure_part(
     (dir, quiet, seed): (&Path, bool, u64),
     set: &OutputSet,
 ) -> Result<()> {
-    let planned = plan_between(map, start, goal, &PlanRequest::default(), Snapping::Refuse { hint: "" })?;
-    let healthy = match planned {
-        Ok(p) => {
-            let policy = AttitudePolicy::best_on_map(map, &p.plan.points)
-                .with_context(|| format!("map `{}`", map_path.display()))?;
-            let options = FollowOptions {
-                seed,
-                ..FollowOptions::default()
-            };
-            Some(trajectory::follow(arm, &p.plan.points, policy, &options)?)
-        }
-        Err(_) => None,
-    };
-    let Some(healthy) = healthy.filter(|h| matches!(h.outcome, FollowOutcome::Followed)) else {
+    let Some((healthy, tolerant)) = healthy_paths(arm, (map, map_path), (start, goal), seed)? else {
         let text = "# A joint failing mid-task\n\nThe healthy arm cannot follow the paper scenario's path with these settings: no failure to show.\n";
         set.write_atomic(&dir.join("failure.md"), |w| w.write_all(text.as_bytes()))?;
         return Ok(());
     };
     write_trajectory(&dir.join("trajectory_healthy.csv"), arm, &healthy, set)?;
     let attitude = healthy.samples.last().expect("a followed path has samples").attitude;
-    let scan = scan_part(arm, &healthy, (goal, attitude), dir, quiet, set)?;
+    let scan = scan_part(arm, &healthy, (goal, attitude), (dir, "", quiet), set)?;
+    write_trajectory(
+        &dir.join("trajectory_tolerant.csv"),
+        arm,
+        &tolerant.chosen.tolerant,
+        set,
+    )?;
+    let bands = tolerant.bands(arm);
+    let tolerant_png = dir.join("tolerant_joint_angles.png");
+    plot_joints_with(&tolerant_png, arm, &tolerant.chosen.tolerant, Some(bands), set)?;
+    let tolerant_scan = scan_part(
+        arm,
+        &tolerant.chosen.tolerant,
+        (goal, attitude),
+        (dir, "_tolerant", quiet),
+        set,
+    )?;
     // Half-way, or the recoverable failure of joint 6 nearest it (the scan says which).
     let half = healthy
         .samples
@@ -82,12 +89,46 @@ pub(crate) fn failure_part(
         "halfway": halfway,
         "recovered": chosen,
         "tolerance": scan.summary,
+        "tolerant": {
+            "trajectory": tolerant.json(),
+            "samples": tolerant.chosen.tolerant.samples.len(),
+            "length": tolerant.chosen.tolerant.length,
+            "tolerance": tolerant_scan.summary,
+        },
     });
     let text = serde_json::to_string_pretty(&summary).context("failure.json")?;
     set.write_atomic(&dir.join("failure.json"), |w| w.write_all(text.as_bytes()))?;
     let report = markdown(&summary);
     set.write_atomic(&dir.join("failure.md"), |w| w.write_all(report.as_bytes()))?;
     Ok(())
+}
+
+/// The healthy arm's default trajectory along the paper scenario's plan and the most
+/// tolerant one (`follow --tolerant`); `None` when the healthy arm cannot follow it.
+fn healthy_paths(
+    arm: &Model,
+    (map, map_path): (&DexterityMap, &Path),
+    (start, goal): ([f64; 3], [f64; 3]),
+    seed: u64,
+) -> Result<Option<(FollowResult, Tolerant)>> {
+    let Ok(planned) = plan_between(map, start, goal, &PlanRequest::default(), Snapping::Refuse { hint: "" })? else {
+        return Ok(None);
+    };
+    let points = &planned.plan.points;
+    let policy = AttitudePolicy::best_on_map(map, points).with_context(|| format!("map `{}`", map_path.display()))?;
+    let options = FollowOptions {
+        seed,
+        ..FollowOptions::default()
+    };
+    let healthy = trajectory::follow(arm, points, policy.clone(), &options)?;
+    if !matches!(healthy.outcome, FollowOutcome::Followed) {
+        return Ok(None);
+    }
+    let task = map.attitudes().task();
+    match super::follow_tolerant::choose(arm, task, points, policy, &options, healthy)? {
+        Ok(tolerant) => Ok(Some((tolerant.chosen.default.clone(), tolerant))),
+        Err(_) => Ok(None),
+    }
 }
 
 /// Joint 6 failing at row `sample` of the healthy path and recovered to `goal`; with
@@ -127,31 +168,39 @@ fn recover_part(
     }))
 }
 
-/// Every joint failing at 100 instants of the healthy path: the cells' CSV and the heat map.
+/// Every joint failing at about [`SCAN_INSTANTS`] instants of `path` (the healthy or
+/// the tolerant trajectory): the cells' CSV and the heat map, their names ending in `suffix`.
 fn scan_part(
     arm: &Model,
-    healthy: &FollowResult,
+    path: &FollowResult,
     goal: ([f64; 3], Rotation3<f64>),
-    dir: &Path,
-    quiet: bool,
+    (dir, suffix, quiet): (&Path, &str, bool),
     set: &OutputSet,
 ) -> Result<Tolerance> {
+    let which = if suffix.is_empty() { "healthy" } else { "tolerant" };
     stage(
         quiet,
-        "which failures the healthy path survives: every joint × 100 instants",
+        &format!("which failures the {which} path survives: every joint × {SCAN_INSTANTS} instants"),
     );
     let table = TrajectoryTable {
-        rows: healthy.samples.iter().map(|s| arm.full_configuration(&s.q)).collect(),
+        rows: path.samples.iter().map(|s| arm.full_configuration(&s.q)).collect(),
     };
     let request = ToleranceRequest {
         goal: Some(goal.0),
         goal_attitude: Some(goal.1),
+        every: Some(table.rows.len().div_ceil(SCAN_INSTANTS).max(1)),
         ..ToleranceRequest::default()
     };
-    let scan = recover::tolerance(arm, &table, Path::new("trajectory_healthy.csv"), &request, &NoProgress)
+    let source = format!("trajectory{}.csv", if suffix.is_empty() { "_healthy" } else { suffix });
+    let scan = recover::tolerance(arm, &table, Path::new(&source), &request, &NoProgress)
         .map_err(super::recover::recover_error)?;
-    write_cells(&dir.join("tolerance_cells.csv"), arm, &scan.cells, set)?;
-    tolerance_map(dir.join("tolerance.png"), &scan, &FigureOptions::default(), set)?;
+    write_cells(&dir.join(format!("tolerance{suffix}_cells.csv")), arm, &scan.cells, set)?;
+    tolerance_map(
+        dir.join(format!("tolerance{suffix}.png")),
+        &scan,
+        &FigureOptions::default(),
+        set,
+    )?;
     Ok(scan)
 }
 
@@ -215,7 +264,7 @@ fn markdown(summary: &Value) -> String {
          **Which failures the path survives** (docs/tolerance.md): every joint failing at each of {} instants, \
          {} of {} failures survived ({:.1} %). [The heat map](tolerance.png) colours each failure by its \
          recovery's extra length, the unrecoverable ones red; [the cells](tolerance_cells.csv).\n\n\
-         | joint | survived | fraction |\n|---|---|---|\n{}\n",
+         | joint | survived | fraction |\n|---|---|---|\n{}\n\n{}\n",
         summary["healthy"]["samples"],
         summary["healthy"]["length"].as_f64().unwrap_or(0.0),
         failures.join("\n\n"),
@@ -223,6 +272,29 @@ fn markdown(summary: &Value) -> String {
         t["survived"],
         t["cells"],
         100.0 * t["surviving_fraction"].as_f64().unwrap_or(0.0),
-        per_joint.join("\n")
+        per_joint.join("\n"),
+        tolerant_paragraph(&summary["tolerant"], t)
+    )
+}
+
+/// The Markdown paragraph of the tolerant trajectory against the default one.
+fn tolerant_paragraph(tolerant: &Value, default_scan: &Value) -> String {
+    let fraction = |v: &Value| 100.0 * v["overall"].as_f64().unwrap_or(0.0);
+    let traj = &tolerant["trajectory"];
+    let scan = &tolerant["tolerance"];
+    format!(
+        "**Following tolerantly** (docs/tolerant-ranges.md): of {} trajectories of the healthy arm along the same \
+         path, the one whose joints stay longest inside their tolerant lock ranges R_J (the lock values from which \
+         the goal stays reachable) keeps {:.1} % of (joint, sample) pairs inside them, the default {:.1} % \
+         ([joint angles with R_J shaded](tolerant_joint_angles.png), [trajectory_tolerant.csv](trajectory_tolerant.csv)). \
+         Its failures: {} of {} survived ({:.1} %), against the default path's {:.1} % \
+         ([heat map](tolerance_tolerant.png), [cells](tolerance_tolerant_cells.csv)).",
+        traj["candidates"],
+        fraction(&traj["tolerant_fraction"]),
+        fraction(&traj["default_fraction"]),
+        scan["survived"],
+        scan["cells"],
+        100.0 * scan["surviving_fraction"].as_f64().unwrap_or(0.0),
+        100.0 * default_scan["surviving_fraction"].as_f64().unwrap_or(0.0),
     )
 }
