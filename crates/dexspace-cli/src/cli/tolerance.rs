@@ -9,8 +9,8 @@ use anyhow::{Context, Result};
 use dexspace::io::policy::{OutputKind, Outputs, Sink};
 use dexspace::math::euler_zyx;
 use dexspace::memory::MemoryLimit;
-use dexspace::model::Model;
-use dexspace::recover::{CELL_COLUMNS, Tolerance, ToleranceCell, ToleranceRequest, TrajectoryTable};
+use dexspace::model::{JointKind, Model};
+use dexspace::recover::{CELL_COLUMNS, Tolerance, ToleranceCell, ToleranceRequest, ToleranceTask, TrajectoryTable};
 use dexspace::report::{FigureOptions, tolerance_map};
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -18,6 +18,8 @@ use std::process::ExitCode;
 
 /// The heat map's file name inside `--plot DIR`.
 pub(crate) const HEAT_MAP: &str = "tolerance.png";
+/// The joint-value figure with each joint's tolerant lock range shaded, inside `--plot DIR`.
+pub(crate) const RANGES_FIGURE: &str = "tolerant_ranges.png";
 
 #[derive(Debug, clap::Args)]
 pub(crate) struct ToleranceCmd {
@@ -120,6 +122,7 @@ impl ToleranceCmd {
         if let (Some(dir), Some(p)) = (&self.plot, &heat_map) {
             super::figures::create_dir(dir, "--plot")?;
             output_path(p, "--plot", outputs)?;
+            output_path(&dir.join(RANGES_FIGURE), "--plot", outputs)?;
         }
         let bar = Bar::new(self.quiet || self.json);
         bar.note(&format!(
@@ -136,6 +139,8 @@ impl ToleranceCmd {
             }
             if let Some(p) = &heat_map {
                 tolerance_map(p, &tolerance, &FigureOptions::default(), set)?;
+                let dir = p.parent().unwrap_or(Path::new("."));
+                plot_ranges(&dir.join(RANGES_FIGURE), &model, &task, &tolerance, set)?;
             }
             Ok(())
         })?;
@@ -147,12 +152,61 @@ impl ToleranceCmd {
             outln!("{value}");
         } else {
             print_summary(&tolerance);
-            for path in self.out.iter().chain(&heat_map) {
+            let ranges = heat_map.as_ref().map(|p| p.with_file_name(RANGES_FIGURE));
+            for path in self.out.iter().chain(&heat_map).chain(&ranges) {
                 outln!("wrote {}", path.display());
             }
         }
         Ok(ExitCode::SUCCESS)
     }
+}
+
+/// Every joint of the file along the trajectory (deg or m against the arc length), the
+/// scanned joints' tolerant lock ranges shaded (docs/tolerant-ranges.md).
+fn plot_ranges(
+    path: &Path,
+    model: &Model,
+    task: &ToleranceTask<'_>,
+    tolerance: &Tolerance,
+    out: &impl Sink,
+) -> Result<()> {
+    let shown = |kind: JointKind, v: f64| if kind == JointKind::Revolute { v.to_degrees() } else { v };
+    let joints = model.source_joints();
+    let labels: Vec<String> = joints
+        .iter()
+        .enumerate()
+        .map(|(k, j)| {
+            let unit = if j.kind == JointKind::Revolute { "deg" } else { "m" };
+            format!("{} {} [{unit}]", k + 1, j.name)
+        })
+        .collect();
+    let points: Vec<Vec<(f64, f64)>> = (0..joints.len())
+        .map(|k| {
+            task.arc()
+                .iter()
+                .zip(task.rows())
+                .map(|(s, q)| (*s, shown(joints[k].kind, q[k])))
+                .collect()
+        })
+        .collect();
+    let series: Vec<(&str, &[(f64, f64)])> = labels
+        .iter()
+        .map(String::as_str)
+        .zip(points.iter().map(Vec::as_slice))
+        .collect();
+    let bands: Vec<(usize, f64, f64)> = tolerance
+        .summary
+        .joints
+        .iter()
+        .flat_map(|j| {
+            let kind = joints[j.joint - 1].kind;
+            j.tolerant_range
+                .iter()
+                .map(move |[lo, hi]| (j.joint - 1, shown(kind, *lo), shown(kind, *hi)))
+        })
+        .collect();
+    let title = format!("Joint values along the trajectory ({})", model.name());
+    super::follow_tolerant::series_with_bands(path, &title, "arc length s [m]", &series, &bands, out)
 }
 
 /// The cells as CSV ([`CELL_COLUMNS`]): the lock value in degrees (m for prismatic
@@ -215,12 +269,13 @@ fn print_summary(tolerance: &Tolerance) {
     );
     for j in &s.joints {
         outln!(
-            "  joint {} ({}): {} of {} ({:.1} %)",
+            "  joint {} ({}): {} of {} ({:.1} %); in its tolerant lock range R_J on {:.1} % of the rows",
             j.joint,
             j.name,
             j.survived,
             j.cells,
-            100.0 * j.surviving_fraction
+            100.0 * j.surviving_fraction,
+            100.0 * j.inside_tolerant_range
         );
     }
     for c in &s.worst_unrecoverable {

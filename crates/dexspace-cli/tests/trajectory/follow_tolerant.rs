@@ -197,6 +197,54 @@ fn follow_tolerant_reports_ranges_and_fractions_and_draws_the_bands() {
         text.contains("tolerant lock ranges R_J") && text.contains("tolerant fraction"),
         "{text}"
     );
+    // tolerance reports each joint's R_J and the share of rows inside it: recounted here
+    // from the trajectory's own joint columns (deg).
+    let traj = dir.path().join("traj.csv");
+    common::succeeds(&[&args[..], &["--out", s(&traj)]].concat());
+    let figs = dir.path().join("figs");
+    let t = common::json_of(&[
+        "tolerance",
+        "--robot",
+        "ur5",
+        "--trajectory",
+        s(&traj),
+        "--every",
+        "50",
+        "--plot",
+        s(&figs),
+        "--json",
+    ]);
+    let text = std::fs::read_to_string(&traj).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    for j in t["joints"].as_array().unwrap() {
+        let column = header.iter().position(|h| *h == j["name"].as_str().unwrap()).unwrap();
+        let ranges: Vec<(f64, f64)> = j["tolerant_range"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| (r[0].as_f64().unwrap().to_degrees(), r[1].as_f64().unwrap().to_degrees()))
+            .collect();
+        // Degrees as written: 1e-9° of rounding either way.
+        let inside = rows
+            .iter()
+            .filter(|r| {
+                ranges
+                    .iter()
+                    .any(|(a, b)| a - 1e-9 <= r[column] && r[column] <= b + 1e-9)
+            })
+            .count();
+        let want = inside as f64 / rows.len() as f64;
+        assert!(
+            (j["inside_tolerant_range"].as_f64().unwrap() - want).abs() < 1e-12,
+            "{j}"
+        );
+    }
+    assert!(figs.join("tolerant_ranges.png").is_file() && figs.join("tolerance.png").is_file());
     // A position-task map has no goal pose: bad input.
     let position = dir.path().join("pos.dexmap");
     let build = common::words("map --robot ur5 --voxel 0.5 --samples 500 --attitudes position --quiet --out");

@@ -85,6 +85,9 @@ pub enum RecoverError {
     /// The follower refused its input.
     #[error(transparent)]
     Trajectory(#[from] TrajectoryError),
+    /// The tolerant lock ranges' scan refused its input.
+    #[error(transparent)]
+    LockScan(#[from] crate::ik::lock_range::LockScanError),
     /// A trajectory table cannot be read.
     #[error("{0}")]
     Input(String),

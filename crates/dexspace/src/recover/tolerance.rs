@@ -9,11 +9,13 @@
 use super::{Failure, LIMIT_TOLERANCE, RecoverError, RecoverRequest, Recovery, TrajectoryTable, reach_box, recover};
 use crate::dexterity::PROCESS_BASELINE;
 use crate::dexterity::Progress;
+use crate::ik::lock_range::LockScanOptions;
 use crate::kinematics::tool_pose;
-use crate::math::{Real, Rotation3, euler_zyx_from_rotation};
+use crate::math::{Pose, Real, Rotation3, Vector3, euler_zyx_from_rotation};
 use crate::memory::{Budget, MemoryLimit};
 use crate::model::{LOCK_VALUE_TOLERANCE, Model};
 use crate::request::RequestError;
+use crate::trajectory::tolerant::{self, TolerantRange};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::path::Path;
@@ -171,6 +173,12 @@ pub struct JointTolerance {
     pub survived: usize,
     /// `survived / cells`.
     pub surviving_fraction: Real,
+    /// The joint's tolerant lock range R_J at the goal (docs/tolerant-ranges.md): sorted
+    /// disjoint intervals of lock values (rad, or m) from which the goal stays reachable.
+    pub tolerant_range: Vec<[Real; 2]>,
+    /// The share of the trajectory's rows (all of them, not only the instants) where
+    /// the joint's value lies in R_J.
+    pub inside_tolerant_range: Real,
 }
 
 /// The scan's summary (the JSON of `dexspace tolerance`).
@@ -361,6 +369,16 @@ fn instants(rows: usize, every: Option<usize>) -> Result<Vec<usize>, RequestErro
 }
 
 impl ToleranceTask<'_> {
+    /// Every joint of the robot file per row (rad / m).
+    pub fn rows(&self) -> &[Vec<Real>] {
+        &self.rows
+    }
+
+    /// The tool's arc length (m) at each row, from the first.
+    pub fn arc(&self) -> &[Real] {
+        &self.arc
+    }
+
     /// Recoveries the scan runs.
     pub fn recoveries(&self) -> usize {
         self.joints.len() * self.instants.len()
@@ -405,7 +423,14 @@ impl ToleranceTask<'_> {
             .collect::<Result<Vec<_>, _>>();
         progress.finish();
         let cells = cells?;
-        let summary = self.summary(&cells);
+        let goal = Pose::from_parts(Vector3::from(self.goal.0).into(), self.goal.1);
+        let scan = LockScanOptions {
+            method: self.request.recover.ik,
+            seed: self.request.recover.seed,
+            ..LockScanOptions::default()
+        };
+        let ranges = tolerant::tolerant_ranges(self.model, &goal, &scan)?;
+        let summary = self.summary(&cells, &ranges);
         Ok(Tolerance { cells, summary })
     }
 
@@ -443,7 +468,7 @@ impl ToleranceTask<'_> {
         Ok(cell)
     }
 
-    fn summary(&self, cells: &[ToleranceCell]) -> ToleranceSummary {
+    fn summary(&self, cells: &[ToleranceCell], ranges: &[TolerantRange]) -> ToleranceSummary {
         let survived = cells.iter().filter(|c| c.recoverable).count();
         let fraction = |n: usize, of: usize| if of == 0 { 0.0 } else { n as Real / of as Real };
         let joints = self
@@ -453,12 +478,20 @@ impl ToleranceTask<'_> {
                 let joint = &self.model.joints()[j];
                 let own: Vec<&ToleranceCell> = cells.iter().filter(|c| c.joint == joint.source_index + 1).collect();
                 let ok = own.iter().filter(|c| c.recoverable).count();
+                let range = &ranges[j];
+                let inside = self
+                    .rows
+                    .iter()
+                    .filter(|q| range.contains(q[joint.source_index]))
+                    .count();
                 JointTolerance {
                     joint: joint.source_index + 1,
                     name: joint.name.clone(),
                     cells: own.len(),
                     survived: ok,
                     surviving_fraction: fraction(ok, own.len()),
+                    tolerant_range: range.ranges.clone(),
+                    inside_tolerant_range: fraction(inside, self.rows.len()),
                 }
             })
             .collect();
