@@ -18,4 +18,5 @@ mod ik_singular;
 mod kinematics;
 mod model_checks;
 mod urdf;
+mod urdf_hand;
 mod urdf_vendor;

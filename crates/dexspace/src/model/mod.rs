@@ -18,6 +18,7 @@ pub mod file;
 pub mod joint_ref;
 mod lock;
 pub mod urdf;
+mod urdf_tree;
 pub mod xacro;
 pub mod xml_scan;
 
@@ -296,6 +297,8 @@ pub struct Model {
     configurations: Vec<NamedConfiguration>,
     locks: Vec<LockedJoint>,
     source_dof: usize,
+    /// Why a URDF chain ends where it does, when a hand rule chose its tip.
+    chain_note: Option<String>,
 }
 
 /// Everything needed to build a [`Model`]; validated by [`Model::new`].
@@ -487,6 +490,7 @@ impl Model {
             tool: spec.tool,
             configurations: spec.configurations,
             locks: Vec::new(),
+            chain_note: None,
         })
     }
 
@@ -507,7 +511,14 @@ impl Model {
             configurations,
             locks,
             source_dof: self.source_dof,
+            chain_note: self.chain_note.clone(),
         }
+    }
+
+    /// The model with the note of how its URDF chain's tip was chosen.
+    pub(crate) fn with_chain_note(mut self, note: Option<String>) -> Model {
+        self.chain_note = note;
+        self
     }
 
     /// Loads a robot: a built-in name (see [`builtin::NAMES`]) or a path to a
@@ -539,6 +550,13 @@ impl Model {
     /// caller that writes outputs protects it ([`crate::io::policy::Outputs::protect`]).
     pub fn file_of(robot: &str) -> Option<&Path> {
         (!builtin::NAMES.contains(&robot)).then(|| Path::new(robot))
+    }
+
+    /// Why a URDF chain ends where it does when a hand rule of [`urdf`] chose its tip
+    /// (e.g. `chain ends at panda_hand: 2 finger branches (panda_finger_joint2 mimics
+    /// panda_finger_joint1)`); `None` otherwise. Display only: not in the fingerprint.
+    pub fn chain_note(&self) -> Option<&str> {
+        self.chain_note.as_deref()
     }
 
     /// Robot name.
