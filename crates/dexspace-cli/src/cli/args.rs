@@ -22,14 +22,53 @@ pub(crate) struct RobotArgs {
     /// prismatic joints). Repeatable.
     #[arg(long = "lock", value_name = "J=ANGLE")]
     pub(crate) locks: Vec<String>,
+    #[command(flatten)]
+    pub(crate) chain: ChainArgs,
+}
+
+/// How a robot file's chain is read: its links (URDF, xacro) and the xacro expansion.
+/// Every command that takes `--robot` flattens this, so none misses `--tip-link`.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub(crate) struct ChainArgs {
     /// URDF and xacro only: the chain's base link (default: the root link).
     #[arg(long)]
     pub(crate) base_link: Option<String>,
-    /// URDF and xacro only: the chain's tip link (default: the unique leaf link).
+    /// URDF and xacro only: the chain's tip link (default: the leaf with the most free
+    /// joints, its `tool0` frame, or the hand where fingers branch; `robot` says which).
     #[arg(long)]
     pub(crate) tip_link: Option<String>,
     #[command(flatten)]
     pub(crate) xacro: XacroArgs,
+}
+
+impl ChainArgs {
+    /// Whether any option was given.
+    pub(crate) fn given(&self) -> bool {
+        self.base_link.is_some() || self.tip_link.is_some() || self.xacro.given()
+    }
+
+    /// Loads `robot` (a built-in name or a file) as [`Model::load`] does, with these
+    /// links and xacro options; refuses options that do not apply to its kind.
+    pub(crate) fn load(&self, robot: &str) -> Result<Model> {
+        let is_urdf = robot.to_ascii_lowercase().ends_with(".urdf");
+        let is_xacro = xacro::is_xacro(robot);
+        if (self.base_link.is_some() || self.tip_link.is_some()) && !is_urdf && !is_xacro {
+            bail!("--base-link/--tip-link apply only to .urdf and .xacro robots, not `{robot}`");
+        }
+        if !is_urdf {
+            return self
+                .xacro
+                .load(robot, self.base_link.as_deref(), self.tip_link.as_deref());
+        }
+        if self.xacro.given() {
+            bail!("--xacro-arg/--package apply only to .xacro robots, not `{robot}`");
+        }
+        Ok(dexspace::model::urdf::load_urdf(
+            std::path::Path::new(robot),
+            self.base_link.as_deref(),
+            self.tip_link.as_deref(),
+        )?)
+    }
 }
 
 /// What a `.xacro` robot file is expanded with (every command that loads a robot).
@@ -68,8 +107,8 @@ impl XacroArgs {
         Ok(opts)
     }
 
-    /// Loads `robot` as [`Model::load`] does; a `.xacro` file with these options.
-    pub(crate) fn load(&self, robot: &str, base_link: Option<&str>, tip_link: Option<&str>) -> Result<Model> {
+    /// Loads `robot` as [`Model::load`] does; a `.xacro` file with these options and links.
+    fn load(&self, robot: &str, base_link: Option<&str>, tip_link: Option<&str>) -> Result<Model> {
         if !xacro::is_xacro(robot) {
             if self.given() {
                 bail!("--xacro-arg/--package apply only to .xacro robots, not `{robot}`");
@@ -88,31 +127,7 @@ impl XacroArgs {
 impl RobotArgs {
     /// The robot as loaded, before locks.
     pub(crate) fn load_healthy(&self) -> Result<Model> {
-        let is_urdf = self.robot.to_ascii_lowercase().ends_with(".urdf");
-        let is_xacro = xacro::is_xacro(&self.robot);
-        if (self.base_link.is_some() || self.tip_link.is_some()) && !is_urdf && !is_xacro {
-            bail!(
-                "--base-link/--tip-link apply only to .urdf and .xacro robots, not `{}`",
-                self.robot
-            );
-        }
-        let model = if is_urdf {
-            if self.xacro.given() {
-                bail!(
-                    "--xacro-arg/--package apply only to .xacro robots, not `{}`",
-                    self.robot
-                );
-            }
-            dexspace::model::urdf::load_urdf(
-                std::path::Path::new(&self.robot),
-                self.base_link.as_deref(),
-                self.tip_link.as_deref(),
-            )?
-        } else {
-            self.xacro
-                .load(&self.robot, self.base_link.as_deref(), self.tip_link.as_deref())?
-        };
-        Ok(model)
+        self.chain.load(&self.robot)
     }
 
     /// Protects the robot file `--robot` names (none for a built-in robot) from

@@ -1,7 +1,7 @@
 //! `export --format mcap`: the map, plans and a trajectory as ROS 2 messages in one
 //! MCAP file (`dexspace::formats::mcap`; topics and frame in docs/ros.md).
 
-use super::args::XacroArgs;
+use super::args::ChainArgs;
 use super::figures::ColourRange;
 use super::follow::{map_model, read_plan};
 use super::trajectory_csv::{self, TrajectoryRow};
@@ -30,7 +30,7 @@ pub(crate) struct McapArgs {
     #[arg(long)]
     robot: Option<String>,
     #[command(flatten)]
-    xacro: XacroArgs,
+    chain: ChainArgs,
     /// --format mcap: the markers' frame_id [default: the URDF chain's base link; `world`
     /// for a DH robot, the frame its [base] is given in].
     #[arg(long = "frame-id", value_name = "FRAME")]
@@ -51,8 +51,8 @@ impl McapArgs {
             Some("--trajectory")
         } else if self.robot.is_some() {
             Some("--robot")
-        } else if self.xacro.given() {
-            Some("--xacro-arg/--package")
+        } else if self.chain.given() {
+            Some("--base-link/--tip-link/--xacro-arg/--package")
         } else if self.frame_id.is_some() {
             Some("--frame-id")
         } else if self.colour_range.is_some() {
@@ -89,7 +89,7 @@ impl McapArgs {
         // The arm is needed for a trajectory and for the default frame.
         let arm = if self.trajectory.is_some() || self.frame_id.is_none() {
             let robot = self.robot.as_deref();
-            Some(map_model(map, map_path, robot, outputs, &self.xacro)?)
+            Some(map_model(map, map_path, robot, outputs, &self.chain)?)
         } else {
             None
         };

@@ -1,6 +1,6 @@
 //! `follow`: a planned path as a joint-space trajectory of the locked arm, verified by FK.
 
-use super::args::{XacroArgs, named, output_path, parse_numbers, positive, request_error};
+use super::args::{ChainArgs, named, output_path, parse_numbers, positive, request_error};
 use super::plan::PlannerArgs;
 use anyhow::{Context, Result, bail};
 use dexspace::dexterity::DexterityMap;
@@ -28,7 +28,7 @@ pub(crate) struct FollowCmd {
     #[arg(long)]
     robot: Option<String>,
     #[command(flatten)]
-    xacro: XacroArgs,
+    chain: ChainArgs,
     /// The path: a CSV written by `dexspace plan --out` (header `x,y,z,D` or `x,y,z`, one
     /// cube centre of the map per row, m) (default: none, plan with --start/--goal).
     #[arg(long, conflicts_with_all = ["start", "goal"])]
@@ -95,13 +95,13 @@ pub(crate) fn map_model(
     map_path: &Path,
     robot: Option<&str>,
     outputs: &Outputs,
-    xacro: &XacroArgs,
+    chain: &ChainArgs,
 ) -> Result<Model> {
     let name = robot.unwrap_or(map.robot());
     if let Some(file) = Model::file_of(name) {
         outputs.protect(file);
     }
-    let healthy = xacro.load(name, None, None).with_context(|| {
+    let healthy = chain.load(name).with_context(|| {
         format!(
             "map `{}` was built for robot `{}`{}",
             map_path.display(),
@@ -164,7 +164,7 @@ impl FollowCmd {
             output_path(p, "--plot", outputs)?;
         }
         let map = mapfile::load(&self.map)?;
-        let model = map_model(&map, &self.map, self.robot.as_deref(), outputs, &self.xacro)?;
+        let model = map_model(&map, &self.map, self.robot.as_deref(), outputs, &self.chain)?;
         let options = self
             .request()
             .options_for(&model, map.attitudes().task())

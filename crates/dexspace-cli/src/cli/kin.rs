@@ -31,6 +31,9 @@ impl RobotCmd {
         }
         outln!("robot      {}", model.name());
         outln!("described  {}", model.source());
+        if let Some(note) = model.chain_note() {
+            outln!("chain      {note}");
+        }
         outln!("dof        {} (of {} joints)", model.dof(), model.source_dof());
         for l in model.locks() {
             outln!("locked     joint {} `{}` at {}", l.number(), l.name(), l.joint_value());
@@ -137,6 +140,7 @@ fn robot_json(model: &Model) -> serde_json::Value {
         "ik_axis": axis_task_structure(model),
         "name": model.name(),
         "described": model.source().to_string(),
+        "chain": model.chain_note(),
         "dof": model.dof(),
         "source_dof": model.source_dof(),
         "locks": model.locks().iter().map(|l| json!({"joint": l.number(), "name": l.name(), "kind": l.kind(), "value": l.value()})).collect::<Vec<_>>(),

@@ -25,7 +25,7 @@ pub struct ViewCmd {
     #[arg(long)]
     robot: Option<String>,
     #[command(flatten)]
-    xacro: super::args::XacroArgs,
+    chain: super::args::ChainArgs,
     /// Output page (.html).
     #[arg(long)]
     out: PathBuf,
@@ -54,11 +54,11 @@ impl ViewCmd {
                 &self.map,
                 self.robot.as_deref(),
                 outputs,
-                &self.xacro,
+                &self.chain,
             )?),
             None => None,
         };
-        let title = map_title(&map, &self.map, self.robot.as_deref(), outputs, &self.xacro);
+        let title = map_title(&map, &self.map, self.robot.as_deref(), outputs, &self.chain);
         let input = ViewerInput {
             map: &map,
             title,
@@ -90,9 +90,9 @@ fn map_title(
     map_path: &Path,
     robot: Option<&str>,
     outputs: &Outputs,
-    xacro: &super::args::XacroArgs,
+    chain: &super::args::ChainArgs,
 ) -> String {
-    match map_model(map, map_path, robot, outputs, xacro) {
+    match map_model(map, map_path, robot, outputs, chain) {
         Ok(model) => format!("{}, {}", model.name(), dexspace::fault::describe_locks(&model)),
         Err(_) => map.header().robot.clone(),
     }
@@ -112,10 +112,10 @@ fn read_trajectory(
     map_path: &Path,
     robot: Option<&str>,
     outputs: &Outputs,
-    xacro: &super::args::XacroArgs,
+    chain: &super::args::ChainArgs,
 ) -> Result<ArmTrajectory> {
-    let arm = map_model(map, map_path, robot, outputs, xacro)?;
-    let healthy = xacro.load(robot.unwrap_or(&map.header().robot), None, None)?;
+    let arm = map_model(map, map_path, robot, outputs, chain)?;
+    let healthy = chain.load(robot.unwrap_or(&map.header().robot))?;
     let samples: Vec<(f64, Vec<f64>)> = super::trajectory_csv::read_rows(path, &arm)?
         .into_iter()
         .map(|row| (row.s, row.q))

@@ -6,9 +6,9 @@ use crate::common;
 use common::fixture;
 use dexspace::kinematics::tool_pose;
 use dexspace::math::{Pose, Real, Translation3, UnitQuaternion};
-use nalgebra::Quaternion;
 use dexspace::model::urdf::{load_urdf, parse_urdf};
 use dexspace::model::{Model, ModelError, ModelSource};
+use nalgebra::Quaternion;
 
 /// pybullet computes in single precision: its poses agree with exact ones to ~1e-7.
 const PYBULLET_TOLERANCE: Real = 2e-6;
@@ -49,7 +49,10 @@ fn assert_matches_pybullet(m: &Model, cases: &[Reference]) {
         let theirs = pybullet_pose(*p, *xyzw);
         let dp = (ours.translation.vector - theirs.translation.vector).norm();
         let dr = ours.rotation.angle_to(&theirs.rotation);
-        assert!(dp < PYBULLET_TOLERANCE && dr < PYBULLET_TOLERANCE, "q {q:?}: Δp {dp:e} m, Δr {dr:e} rad");
+        assert!(
+            dp < PYBULLET_TOLERANCE && dr < PYBULLET_TOLERANCE,
+            "q {q:?}: Δp {dp:e} m, Δr {dr:e} rad"
+        );
     }
 }
 
@@ -60,7 +63,11 @@ fn assert_matches_pybullet(m: &Model, cases: &[Reference]) {
 //   the root link frame (getBasePositionAndOrientation times the inverse of
 //   getDynamicsInfo(b, -1)[3:5]).
 const PANDA_HAND: [Reference; 3] = [
-    (&[0.0; 7], [0.087999999523, -1e-12, 0.925999999046], [0.923879504204, 0.382683396339, -2e-12, 5e-12]),
+    (
+        &[0.0; 7],
+        [0.087999999523, -1e-12, 0.925999999046],
+        [0.923879504204, 0.382683396339, -2e-12, 5e-12],
+    ),
     (
         &[0.3, -0.5, 0.7, -1.9, 0.4, 1.6, -0.8],
         [0.138284906745, 0.431142836809, 0.645127773285],
@@ -74,7 +81,11 @@ const PANDA_HAND: [Reference; 3] = [
 ];
 
 const XARM6_GRIPPER_BASE: [Reference; 3] = [
-    (&[0.0; 6], [0.207000002265, -5.69271e-07, 0.112000003457], [1.0, 0.0, 0.0, 3.673205e-06]),
+    (
+        &[0.0; 6],
+        [0.207000002265, -5.69271e-07, 0.112000003457],
+        [1.0, 0.0, 0.0, 3.673205e-06],
+    ),
     (
         &[0.3, -0.5, -0.7, 1.9, 0.4, 1.6],
         [0.357653290033, 0.078712955117, 0.437638580799],
@@ -100,7 +111,10 @@ fn panda_with_hand_loads_without_tip_link_and_ends_at_the_hand() {
     // By hand from the file's origins at q = 0: x = 0.0825 - 0.0825 + 0.088, z = 0.333 +
     // 0.316 + 0.384 - 0.107 (joint 7's z points down, the flange 0.107 m along it).
     let p = tool_pose(&m, &[0.0; 7]).translation.vector;
-    assert!((p.x - 0.088).abs() < 1e-12 && p.y.abs() < 1e-12 && (p.z - 0.926).abs() < 1e-12, "{p:?}");
+    assert!(
+        (p.x - 0.088).abs() < 1e-12 && p.y.abs() < 1e-12 && (p.z - 0.926).abs() < 1e-12,
+        "{p:?}"
+    );
     assert_matches_pybullet(&m, &PANDA_HAND);
 }
 
@@ -120,7 +134,10 @@ fn xarm6_with_gripper_loads_without_tip_link_and_ends_at_the_gripper_base() {
     // their y into -z: z = 0.267 + 0.2845 - 0.3425 - 0.097 (rpy 1.5708 is not exactly π/2,
     // hence 1e-9 here).
     let p = tool_pose(&m, &[0.0; 6]).translation.vector;
-    assert!((p.x - 0.207).abs() < 1e-9 && p.y.abs() < 1e-6 && (p.z - 0.112).abs() < 1e-9, "{p:?}");
+    assert!(
+        (p.x - 0.207).abs() < 1e-9 && p.y.abs() < 1e-6 && (p.z - 0.112).abs() < 1e-9,
+        "{p:?}"
+    );
     assert_matches_pybullet(&m, &XARM6_GRIPPER_BASE);
 }
 
@@ -191,7 +208,10 @@ fn independent_fingers_end_the_chain_at_the_hand_and_rival_arms_stay_an_error() 
         finger("b2", "f2", "f2b", "")
     ));
     let msg = urdf_message(parse_urdf(&text, "g.urdf", None, None));
-    assert!(msg.contains("not a serial chain") && msg.contains("f1b") && msg.contains("f2b"), "{msg}");
+    assert!(
+        msg.contains("not a serial chain") && msg.contains("f1b") && msg.contains("f2b"),
+        "{msg}"
+    );
     // A coupled pair (rule 3) with the mimic in the second branch.
     let text = arm_with(&format!(
         "{}{}",
@@ -200,5 +220,8 @@ fn independent_fingers_end_the_chain_at_the_hand_and_rival_arms_stay_an_error() 
     ));
     let m = parse_urdf(&text, "g.urdf", None, None).unwrap();
     assert_eq!(chain_ends(&m).1, "hand");
-    assert_eq!(m.chain_note(), Some("chain ends at hand: 2 finger branches (b mimics a)"));
+    assert_eq!(
+        m.chain_note(),
+        Some("chain ends at hand: 2 finger branches (b mimics a)")
+    );
 }

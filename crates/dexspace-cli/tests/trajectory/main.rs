@@ -7,6 +7,7 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod chain_links;
 mod follow_branches;
 mod follow_cli;
 mod recover;

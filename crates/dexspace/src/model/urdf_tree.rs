@@ -228,7 +228,13 @@ impl Tree {
     }
 
     /// Joints from `top` down to `link` whose kind passes `count`.
-    fn count_joints(&self, robot: &urdf_rs::Robot, top: usize, link: usize, count: fn(&urdf_rs::Joint) -> bool) -> usize {
+    fn count_joints(
+        &self,
+        robot: &urdf_rs::Robot,
+        top: usize,
+        link: usize,
+        count: fn(&urdf_rs::Joint) -> bool,
+    ) -> usize {
         self.path_links(top, link)
             .iter()
             .skip(1)
