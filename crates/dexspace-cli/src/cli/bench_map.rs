@@ -169,7 +169,7 @@ struct Decisions {
 }
 
 /// Reached (cube, attitude) pairs of `map`.
-fn reached_pairs(map: &DexterityMap) -> u64 {
+pub(crate) fn reached_pairs(map: &DexterityMap) -> u64 {
     (0..map.len())
         .map(|n| map.cell_bits(n).iter().map(|w| u64::from(w.count_ones())).sum::<u64>())
         .sum()

@@ -8,6 +8,7 @@ pub(crate) mod args;
 mod bench_ik;
 mod bench_map;
 mod bench_recover;
+mod bench_sweep;
 mod demo;
 mod export_format;
 mod export_mcap;
@@ -93,6 +94,8 @@ enum BenchCmd {
     Map(bench_map::BenchMapCmd),
     /// `recover` from random configurations, every joint failing in turn: time and checks.
     Recover(bench_recover::BenchRecoverCmd),
+    /// Every joint locked at every `--every` degrees: one timed, checked map per lock.
+    Sweep(bench_sweep::BenchSweepCmd),
 }
 
 /// Parses the process's arguments. A value that starts with `-` and reads as a
@@ -121,6 +124,7 @@ pub(crate) fn run(cli: Cli) -> Result<ExitCode> {
         Command::Bench(BenchCmd::Ik(c)) => c.run(),
         Command::Bench(BenchCmd::Map(c)) => c.run(),
         Command::Bench(BenchCmd::Recover(c)) => c.run(),
+        Command::Bench(BenchCmd::Sweep(c)) => c.run(outputs),
         Command::Workspace(c) => c.run(outputs),
         Command::Map(c) => c.run(outputs),
         Command::Query(c) => c.run(),

@@ -7,6 +7,7 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod bench_sweep;
 mod dexterity;
 mod map_solvers;
 mod map_stages;

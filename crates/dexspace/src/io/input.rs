@@ -39,6 +39,8 @@ pub enum InputKind {
     TrajectoryCsv,
     /// A `.dexmap` dexterity map.
     Map,
+    /// A `bench sweep --out` CSV, read back as `--reference`: one row per map.
+    SweepCsv,
 }
 
 impl InputKind {
@@ -54,6 +56,8 @@ impl InputKind {
             // A row per centimetre with a dozen columns: 64 MiB is some 3 km of path.
             InputKind::TrajectoryCsv => 64 * MIB,
             InputKind::Map => 4096 * MIB,
+            // 360 angles × a few dozen joints of 80-byte rows.
+            InputKind::SweepCsv => 4 * MIB,
         }
     }
 
@@ -66,6 +70,7 @@ impl InputKind {
             InputKind::PlanCsv => "plan CSV",
             InputKind::TrajectoryCsv => "trajectory CSV",
             InputKind::Map => "map file",
+            InputKind::SweepCsv => "sweep reference CSV",
         }
     }
 }
