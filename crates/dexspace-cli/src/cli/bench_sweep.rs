@@ -50,8 +50,8 @@ pub(crate) struct BenchSweepCmd {
     /// cubes, reached pairs and mean D must equal its row (default: none).
     #[arg(long)]
     reference: Option<PathBuf>,
-    /// Write one CSV row per map (joint,angle_deg,seconds,solver,cubes,reached_pairs,
-    /// mean_d), usable as a later `--reference` (default: none, not written).
+    /// Write one CSV row per map (joint,angle_deg,seconds,cpu_seconds,solver,cubes,
+    /// reached_pairs,mean_d; s), usable as a later `--reference` (default: none, not written).
     #[arg(long)]
     out: Option<PathBuf>,
     /// No progress bars.
@@ -71,6 +71,9 @@ struct SweepMap {
     angle_deg: f64,
     /// Wall-clock build time (s).
     seconds: f64,
+    /// CPU time of the process over the build, every thread (s; `None` where the
+    /// system does not tell): on a busy machine it stays near the idle figure.
+    cpu_seconds: Option<f64>,
     /// `rank` (degenerate lock), `closed form`, `1-D search` or `numeric`.
     solver: &'static str,
     cubes: usize,
@@ -91,6 +94,8 @@ struct SweepSummary {
     skipped: Vec<String>,
     worst: Option<SweepMap>,
     total_seconds: f64,
+    /// CPU time of every map (s), when the system tells.
+    total_cpu_seconds: Option<f64>,
     degenerate_checked: usize,
     reference_checked: usize,
     /// One line per failed check (empty: every check passed).
@@ -133,13 +138,15 @@ impl BenchSweepCmd {
         let mut failures = Vec::new();
         let (mut degenerate_checked, mut reference_checked) = (0, 0);
         for case in &cases {
-            let started = Instant::now();
+            let (started, cpu_before) = (Instant::now(), process_cpu_seconds());
             let map = dexterity::build_within(&case.model, &case.settings, self.map.limit(), &quiet_bar)?;
             let seconds = started.elapsed().as_secs_f64();
+            let cpu_seconds = cpu_before.zip(process_cpu_seconds()).map(|(a, b)| b - a);
             let row = SweepMap {
                 joint: case.joint,
                 angle_deg: case.angle_deg,
                 seconds,
+                cpu_seconds,
                 solver: solver_of(&case.model, &map),
                 cubes: map.len(),
                 reached_pairs: super::bench_map::reached_pairs(&map),
@@ -166,10 +173,11 @@ impl BenchSweepCmd {
             }
             if !self.json {
                 outln!(
-                    "joint {} at {:>5}°: {:>7.3} s  {:>5} cubes  {:>8} pairs reached  mean D {:.4}  {}",
+                    "joint {} at {:>5}°: {:>7.3} s (CPU {})  {:>5} cubes  {:>8} pairs reached  mean D {:.4}  {}",
                     row.joint,
                     row.angle_deg,
                     row.seconds,
+                    cpu_text(row.cpu_seconds),
                     row.cubes,
                     row.reached_pairs,
                     row.mean_d,
@@ -187,6 +195,7 @@ impl BenchSweepCmd {
             threads: rayon::current_num_threads(),
             worst: maps.iter().max_by(|a, b| a.seconds.total_cmp(&b.seconds)).cloned(),
             total_seconds: maps.iter().map(|m| m.seconds).sum(),
+            total_cpu_seconds: maps.iter().map(|m| m.cpu_seconds).sum(),
             maps,
             skipped,
             degenerate_checked,
@@ -339,18 +348,40 @@ fn solver_of(model: &Model, map: &DexterityMap) -> &'static str {
     }
 }
 
+/// Clock ticks per second of `/proc/self/stat`'s times: Linux's `USER_HZ`, 100 on
+/// every architecture's user ABI.
+const USER_HZ: f64 = 100.0;
+
+/// CPU seconds (user + system, every thread) the process has used so far, from
+/// Linux's `/proc/self/stat` (fields 14 and 15, after the command name); `None`
+/// elsewhere.
+fn process_cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let after = &stat[stat.rfind(')')? + 1..];
+    let fields: Vec<&str> = after.split_whitespace().collect();
+    // After the name: state is field 3, so utime (14) and stime (15) are at 11, 12.
+    let ticks = |i: usize| fields.get(i)?.parse::<f64>().ok();
+    Some((ticks(11)? + ticks(12)?) / USER_HZ)
+}
+
+fn cpu_text(cpu: Option<f64>) -> String {
+    cpu.map_or_else(|| "unknown".to_string(), |c| format!("{c:.2} s"))
+}
+
 fn print_summary(s: &SweepSummary, out_path: Option<&PathBuf>) {
     for k in &s.skipped {
         outln!("skipped    {k}");
     }
     if let Some(w) = &s.worst {
         outln!(
-            "worst: joint {} at {}°, {:.3} s ({}); total {:.2} s over {} maps",
+            "worst: joint {} at {}°, {:.3} s (CPU {}, {}); total {:.2} s (CPU {}) over {} maps",
             w.joint,
             w.angle_deg,
             w.seconds,
+            cpu_text(w.cpu_seconds),
             w.solver,
             s.total_seconds,
+            cpu_text(s.total_cpu_seconds),
             s.maps.len()
         );
     }
@@ -383,11 +414,12 @@ fn print_summary(s: &SweepSummary, out_path: Option<&PathBuf>) {
 
 fn write_csv(w: &mut dyn Write, settings: &str, maps: &[SweepMap]) -> std::io::Result<()> {
     writeln!(w, "# dexspace bench sweep: {settings}")?;
-    writeln!(w, "joint,angle_deg,seconds,solver,cubes,reached_pairs,mean_d")?;
+    writeln!(w, "joint,angle_deg,seconds,cpu_seconds,solver,cubes,reached_pairs,mean_d")?;
     for m in maps {
+        let cpu = m.cpu_seconds.map_or_else(String::new, |c| format!("{c:.2}"));
         writeln!(
             w,
-            "{},{},{:.6},{},{},{},{:.17e}",
+            "{},{},{:.6},{cpu},{},{},{},{:.17e}",
             m.joint, m.angle_deg, m.seconds, m.solver, m.cubes, m.reached_pairs, m.mean_d
         )?;
     }
@@ -417,15 +449,15 @@ impl Reference {
         for (i, line) in lines.enumerate().skip(1) {
             let f: Vec<&str> = line.split(',').collect();
             let bad = || anyhow::anyhow!("--reference {shown}: line {}: malformed row", i + 2);
-            if f.len() != 7 {
+            if f.len() != 8 {
                 return Err(bad());
             }
             rows.push((
                 f[0].parse().map_err(|_| bad())?,
                 f[1].parse().map_err(|_| bad())?,
-                f[4].parse().map_err(|_| bad())?,
                 f[5].parse().map_err(|_| bad())?,
                 f[6].parse().map_err(|_| bad())?,
+                f[7].parse().map_err(|_| bad())?,
             ));
         }
         Ok(Reference { shown, rows })

@@ -74,7 +74,7 @@ fn a_reference_is_checked_map_by_map_and_a_difference_fails() {
     let text = std::fs::read_to_string(&reference).unwrap();
     let rows: Vec<&str> = text.lines().collect();
     let mut fields: Vec<String> = rows[2].split(',').map(str::to_string).collect();
-    fields[5] = "7".into();
+    fields[6] = "7".into();
     let tampered = dir.path().join("tampered.csv");
     let changed = [rows[0], rows[1], &fields.join(",")].join("\n");
     std::fs::write(&tampered, changed + "\n").unwrap();
