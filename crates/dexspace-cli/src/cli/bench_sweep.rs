@@ -20,7 +20,7 @@ use dexspace::io::policy::{OutputKind, Outputs, Sink};
 use dexspace::model::Model;
 use serde::Serialize;
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -133,56 +133,13 @@ impl BenchSweepCmd {
                 rayon::current_num_threads()
             );
         }
-        let quiet_bar = Bar::new(true);
+        let mut checks = Checks::default();
         let mut maps = Vec::with_capacity(cases.len());
-        let mut failures = Vec::new();
-        let (mut degenerate_checked, mut reference_checked) = (0, 0);
         for case in &cases {
-            let (started, cpu_before) = (Instant::now(), process_cpu_seconds());
-            let map = dexterity::build_within(&case.model, &case.settings, self.map.limit(), &quiet_bar)?;
-            let seconds = started.elapsed().as_secs_f64();
-            let cpu_seconds = cpu_before.zip(process_cpu_seconds()).map(|(a, b)| b - a);
-            let row = SweepMap {
-                joint: case.joint,
-                angle_deg: case.angle_deg,
-                seconds,
-                cpu_seconds,
-                solver: solver_of(&case.model, &map),
-                cubes: map.len(),
-                reached_pairs: super::bench_map::reached_pairs(&map),
-                mean_d: map.mean_dexterity(),
-                ik_queries: map.stats().ik_queries,
-            };
-            if dexterity::rank_decides(&case.model, case.settings.attitudes.task()) {
-                degenerate_checked += 1;
-                let pairs = (map.len() * map.attitude_count()) as u64;
-                let by_rank = map.stats().rank_decided;
-                if row.reached_pairs != 0 || by_rank != pairs {
-                    failures.push(format!(
-                        "joint {} at {}°: a degenerate lock reached {} pairs and decided {by_rank} of {pairs} by rank \
-                         (expected 0 and all)",
-                        row.joint, row.angle_deg, row.reached_pairs
-                    ));
-                }
-            }
-            if let Some(reference) = &reference {
-                reference_checked += 1;
-                if let Some(f) = reference.check(&row) {
-                    failures.push(f);
-                }
-            }
+            let (row, map) = self.timed(case)?;
+            checks.check(case, &map, &row, reference.as_ref());
             if !self.json {
-                outln!(
-                    "joint {} at {:>5}°: {:>7.3} s (CPU {})  {:>5} cubes  {:>8} pairs reached  mean D {:.4}  {}",
-                    row.joint,
-                    row.angle_deg,
-                    row.seconds,
-                    cpu_text(row.cpu_seconds),
-                    row.cubes,
-                    row.reached_pairs,
-                    row.mean_d,
-                    row.solver
-                );
+                print_row(&row);
             }
             maps.push(row);
         }
@@ -198,20 +155,40 @@ impl BenchSweepCmd {
             total_cpu_seconds: maps.iter().map(|m| m.cpu_seconds).sum(),
             maps,
             skipped,
-            degenerate_checked,
-            reference_checked,
-            failures,
+            degenerate_checked: checks.degenerate,
+            reference_checked: checks.referenced,
+            failures: checks.failures,
         };
         if self.json {
             out::json(&summary, false)?;
         } else {
-            print_summary(&summary, self.out.as_ref());
+            print_summary(&summary, self.out.as_deref());
         }
         Ok(if summary.failures.is_empty() {
             ExitCode::SUCCESS
         } else {
             ExitCode::from(1)
         })
+    }
+
+    /// One timed map of the sweep and its row.
+    fn timed(&self, case: &Case) -> Result<(SweepMap, DexterityMap)> {
+        let (started, cpu_before) = (Instant::now(), process_cpu_seconds());
+        let map = dexterity::build_within(&case.model, &case.settings, self.map.limit(), &Bar::new(true))?;
+        let seconds = started.elapsed().as_secs_f64();
+        let cpu_seconds = cpu_before.zip(process_cpu_seconds()).map(|(a, b)| b - a);
+        let row = SweepMap {
+            joint: case.joint,
+            angle_deg: case.angle_deg,
+            seconds,
+            cpu_seconds,
+            solver: solver_of(&case.model, &map),
+            cubes: map.len(),
+            reached_pairs: super::bench_map::reached_pairs(&map),
+            mean_d: map.mean_dexterity(),
+            ik_queries: map.stats().ik_queries,
+        };
+        Ok((row, map))
     }
 
     /// The locked models, joint by joint and angle by angle, and the locks skipped.
@@ -332,6 +309,51 @@ struct Case {
     settings: MapSettings,
 }
 
+/// The checks made while timing: their counts and failures.
+#[derive(Default)]
+struct Checks {
+    degenerate: usize,
+    referenced: usize,
+    failures: Vec<String>,
+}
+
+impl Checks {
+    /// A degenerate lock must reach nothing, every pair decided by rank; with a
+    /// reference, the map must match its row.
+    fn check(&mut self, case: &Case, map: &DexterityMap, row: &SweepMap, reference: Option<&Reference>) {
+        if dexterity::rank_decides(&case.model, case.settings.attitudes.task()) {
+            self.degenerate += 1;
+            let pairs = (map.len() * map.attitude_count()) as u64;
+            let by_rank = map.stats().rank_decided;
+            if row.reached_pairs != 0 || by_rank != pairs {
+                self.failures.push(format!(
+                    "joint {} at {}°: a degenerate lock reached {} pairs and decided {by_rank} of {pairs} by rank \
+                     (expected 0 and all)",
+                    row.joint, row.angle_deg, row.reached_pairs
+                ));
+            }
+        }
+        if let Some(reference) = reference {
+            self.referenced += 1;
+            self.failures.extend(reference.check(row));
+        }
+    }
+}
+
+fn print_row(row: &SweepMap) {
+    outln!(
+        "joint {} at {:>5}°: {:>7.3} s (CPU {})  {:>5} cubes  {:>8} pairs reached  mean D {:.4}  {}",
+        row.joint,
+        row.angle_deg,
+        row.seconds,
+        cpu_text(row.cpu_seconds),
+        row.cubes,
+        row.reached_pairs,
+        row.mean_d,
+        row.solver
+    );
+}
+
 /// Which solver decided the map's pairs.
 fn solver_of(model: &Model, map: &DexterityMap) -> &'static str {
     let pairs = (map.len() * map.attitude_count()) as u64;
@@ -368,7 +390,7 @@ fn cpu_text(cpu: Option<f64>) -> String {
     cpu.map_or_else(|| "unknown".to_string(), |c| format!("{c:.2} s"))
 }
 
-fn print_summary(s: &SweepSummary, out_path: Option<&PathBuf>) {
+fn print_summary(s: &SweepSummary, out_path: Option<&Path>) {
     for k in &s.skipped {
         outln!("skipped    {k}");
     }
@@ -414,7 +436,10 @@ fn print_summary(s: &SweepSummary, out_path: Option<&PathBuf>) {
 
 fn write_csv(w: &mut dyn Write, settings: &str, maps: &[SweepMap]) -> std::io::Result<()> {
     writeln!(w, "# dexspace bench sweep: {settings}")?;
-    writeln!(w, "joint,angle_deg,seconds,cpu_seconds,solver,cubes,reached_pairs,mean_d")?;
+    writeln!(
+        w,
+        "joint,angle_deg,seconds,cpu_seconds,solver,cubes,reached_pairs,mean_d"
+    )?;
     for m in maps {
         let cpu = m.cpu_seconds.map_or_else(String::new, |c| format!("{c:.2}"));
         writeln!(
@@ -433,7 +458,7 @@ struct Reference {
 }
 
 impl Reference {
-    fn read(path: &PathBuf, settings: &str) -> Result<Reference> {
+    fn read(path: &Path, settings: &str) -> Result<Reference> {
         let shown = dexspace::text::one_line(&path.display().to_string());
         let text = input::read_to_string(path, InputKind::SweepCsv)?;
         let mut lines = text.lines();
