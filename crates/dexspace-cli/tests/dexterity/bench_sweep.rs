@@ -117,3 +117,25 @@ fn bad_sweeps_are_refused_on_one_line() {
     );
     rejects(&["bench", "sweep", "--joints", "6", "--lock", "6=10"], &["--joints 6"]);
 }
+
+/// The shipped reference (docs/bench-sweep-paper-7r.csv, a full default sweep) still
+/// holds for two cheap maps: joint 1 at 0° (closed form) and joint 6 at 0° (rank).
+/// After a change that moves the maps on purpose, regenerate it with
+/// `dexspace bench sweep --out docs/bench-sweep-paper-7r.csv`.
+#[test]
+fn the_shipped_reference_holds_for_two_cheap_maps() {
+    let reference = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/bench-sweep-paper-7r.csv");
+    let said = succeeds(&[
+        "bench",
+        "sweep",
+        "--joints",
+        "1,6",
+        "--every",
+        "360",
+        "--quiet",
+        "--reference",
+        reference,
+    ]);
+    assert!(said.contains("2 maps against the reference; all passed"), "{said}");
+    assert!(said.contains("1 degenerate locks at D = 0 decided by rank"), "{said}");
+}
