@@ -42,6 +42,10 @@ class Robot:
     def source_dof(self) -> int:
         """Number of joints of the robot file, locked ones included."""
     @property
+    def chain(self) -> Optional[str]:
+        """Why a URDF chain ends where it does when a gripper chose its tip (the hand
+        where finger branches split), else None."""
+    @property
     def joint_names(self) -> List[str]:
         """Names of the free joints, base to tip."""
     @property

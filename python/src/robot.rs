@@ -215,6 +215,14 @@ impl Robot {
         self.model.source_dof()
     }
 
+    /// Why a URDF chain ends where it does when a gripper chose its tip (e.g. `chain
+    /// ends at panda_hand: 2 finger branches (panda_finger_joint2 mimics
+    /// panda_finger_joint1)`), else `None`.
+    #[getter]
+    fn chain(&self) -> Option<&str> {
+        self.model.chain_note()
+    }
+
     /// Names of the free joints, base to tip.
     #[getter]
     fn joint_names(&self) -> Vec<String> {

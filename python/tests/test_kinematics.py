@@ -207,3 +207,21 @@ def test_xacro_robot_loads_with_arguments():
     np.testing.assert_allclose(arm.fk(q), ds.Robot.load("ur5").fk(q), atol=1e-12)
     with pytest.raises(ValueError, match="apply only to .xacro files"):
         ds.Robot.load("ur5", xacro_args={"prefix": "x"})
+
+
+def test_urdf_with_a_hand_ends_at_the_hand_unless_a_tip_link_is_given():
+    # The Panda as pybullet_data ships it, hand and fingers included (a test fixture):
+    # the fingers' mimic joints are not free, the chain ends at panda_hand.
+    panda = ROOT / "crates" / "dexspace-cli" / "tests" / "fixtures" / "panda_with_hand.urdf"
+    arm = ds.Robot.load(panda)
+    assert arm.joint_names == [f"panda_joint{i}" for i in range(1, 8)]
+    assert arm.chain.startswith("chain ends at panda_hand: 2 finger branches")
+    left = ds.Robot.load(panda, tip_link="panda_leftfinger")
+    assert left.dof == 8 and left.chain is None
+    flange = ds.Robot.load(panda, base_link="panda_link0", tip_link="panda_link8")
+    # The hand is the flange turned -45° about z (panda_hand_joint), at the same point.
+    q = np.zeros(7)
+    np.testing.assert_allclose(arm.fk(q)[:3, 3], flange.fk(q)[:3, 3], atol=1e-12)
+    with pytest.raises(ValueError, match="mimics joint `panda_finger_joint1`"):
+        ds.Robot.load(panda, tip_link="panda_rightfinger")
+    assert ds.Robot.load("paper-7r").chain is None
