@@ -9,6 +9,7 @@ mod bench_ik;
 mod bench_ik_targets;
 mod bench_map;
 mod bench_recover;
+mod bench_sweep;
 mod demo;
 mod demo_failure;
 mod export_format;
@@ -99,6 +100,8 @@ enum BenchCmd {
     Map(bench_map::BenchMapCmd),
     /// `recover` from random configurations, every joint failing in turn: time and checks.
     Recover(bench_recover::BenchRecoverCmd),
+    /// Every joint locked at every `--every` degrees: one timed, checked map per lock.
+    Sweep(bench_sweep::BenchSweepCmd),
 }
 
 /// Parses the process's arguments. A value that starts with `-` and reads as a
@@ -127,6 +130,7 @@ pub(crate) fn run(cli: Cli) -> Result<ExitCode> {
         Command::Bench(BenchCmd::Ik(c)) => c.run(outputs),
         Command::Bench(BenchCmd::Map(c)) => c.run(),
         Command::Bench(BenchCmd::Recover(c)) => c.run(),
+        Command::Bench(BenchCmd::Sweep(c)) => c.run(outputs),
         Command::Workspace(c) => c.run(outputs),
         Command::Map(c) => c.run(outputs),
         Command::Query(c) => c.run(),
