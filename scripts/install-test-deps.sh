@@ -13,9 +13,12 @@
 #   - mcap: in the same `.venv-test`, Foxglove's `mcap` reader and `mcap-ros2-support`
 #     (a CDR decoder driven by the embedded ros2msg schemas), pinned, for the MCAP
 #     export test (tests/external/mcap.rs). With $DEXSPACE_TEST_PYTHON set that Python
-#     is checked instead.
+#     is checked instead;
+#   - coal: in the same `.venv-test`, coal (the successor of FCL), pinned, the
+#     independent shape distances of tests/external/collision_oracle.rs. With
+#     $DEXSPACE_TEST_PYTHON set that Python is checked instead.
 #
-#   scripts/install-test-deps.sh [chromium] [h5py] [venv] [xacro] [mcap]    # no argument: all five
+#   scripts/install-test-deps.sh [chromium] [h5py] [venv] [xacro] [mcap] [coal]    # no argument: all six
 #
 # Exit 2 with one line naming the part and how to get it when a part cannot be had.
 # Idempotent: a second run changes nothing and needs no network.
@@ -137,11 +140,34 @@ part_mcap() {
     echo "install-test-deps: mcap reader: $("$VENV/bin/python" -c 'import importlib.metadata as m; print("mcap", m.version("mcap"), "mcap-ros2-support", m.version("mcap-ros2-support"))') in $VENV"
 }
 
+# Pinned: the collision oracle's distances must not drift.
+COAL_PACKAGES=(coal==3.0.3)
+COAL_IMPORT='import coal, numpy'
+
+part_coal() {
+    if [ -n "${DEXSPACE_TEST_PYTHON:-}" ]; then
+        "$DEXSPACE_TEST_PYTHON" -c "$COAL_IMPORT" >/dev/null 2>&1 \
+            || fail "DEXSPACE_TEST_PYTHON=$DEXSPACE_TEST_PYTHON cannot import coal"
+        echo "install-test-deps: coal in $DEXSPACE_TEST_PYTHON"
+        return 0
+    fi
+    if [ ! -x "$VENV/bin/python" ]; then
+        local python="${PYTHON:-python3}"
+        part_venv
+        "$python" -m venv "$VENV" || fail "$python -m venv $VENV failed"
+    fi
+    if ! "$VENV/bin/python" -c "$COAL_IMPORT" >/dev/null 2>&1; then
+        "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check "${COAL_PACKAGES[@]}" \
+            || fail "pip install ${COAL_PACKAGES[*]} into $VENV failed (no network?)"
+    fi
+    echo "install-test-deps: coal $("$VENV/bin/python" -c 'import importlib.metadata as m; print(m.version("coal"))') in $VENV"
+}
+
 parts=("$@")
-[ ${#parts[@]} -gt 0 ] || parts=(chromium h5py venv xacro mcap)
+[ ${#parts[@]} -gt 0 ] || parts=(chromium h5py venv xacro mcap coal)
 for part in "${parts[@]}"; do
     case "$part" in
-        chromium | h5py | venv | xacro | mcap) "part_$part" ;;
-        *) fail "unknown part \`$part\` (chromium, h5py, venv, xacro, mcap)" ;;
+        chromium | h5py | venv | xacro | mcap | coal) "part_$part" ;;
+        *) fail "unknown part \`$part\` (chromium, h5py, venv, xacro, mcap, coal)" ;;
     esac
 done

@@ -32,6 +32,8 @@ const LAYERS: &[(&str, &[&str])] = &[
     ("io", &["io", "shard", "request", "memory"]),
     ("model", &["model", "fault"]),
     ("kinematics", &["kinematics"]),
+    // `collision`: shapes, distances and link geometry (reads `model`, places with FK).
+    ("collision", &["collision"]),
     ("ik", &["ik"]),
     ("dexterity", &["dexterity", "workspace"]),
     ("planning", &["planner", "trajectory", "survey", "recover"]),

@@ -36,6 +36,7 @@
 #![warn(missing_docs)]
 
 pub mod attitude;
+pub mod collision;
 pub mod dexterity;
 pub mod fault;
 pub mod formats;

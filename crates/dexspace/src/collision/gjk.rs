@@ -1,0 +1,134 @@
+//! GJK distance between two convex cores (van den Bergen's formulation, with an
+//! exhaustive sub-simplex search for the closest point of the simplex: at most 15
+//! small solves per step, robust where Johnson's recursion loses precision).
+//!
+//! Exact on polytopes (boxes, hulls: the iteration ends on the true closest
+//! features); on a cylinder's curved side it stops when the duality gap
+//! `|v|² − v·w` is below [`GAP_TOLERANCE`]·`|v|²`, which bounds the distance's
+//! relative error by the same factor.
+
+use super::shape::Shape;
+use crate::math::{Matrix3, Pose, Real, Vector3};
+
+/// Relative duality gap at which the iteration stops (see the module docs).
+const GAP_TOLERANCE: Real = 1e-14;
+/// Squared distance (m²) under which the cores are taken to touch.
+const TOUCH_SQUARED: Real = 1e-26;
+/// Iteration budget: polytopes end in a few steps, a cylinder's side in tens.
+const MAX_ITERATIONS: usize = 256;
+/// Relative determinant under which a sub-simplex is degenerate and skipped.
+const DEGENERATE: Real = 1e-14;
+
+/// A support point of the Minkowski difference `A − B` (world frame) in direction `d`.
+#[inline]
+fn support(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, d: &Vector3<Real>) -> Vector3<Real> {
+    let sa = pa * nalgebra::Point3::from(a.core_support(&(pa.rotation.inverse() * d)));
+    let sb = pb * nalgebra::Point3::from(b.core_support(&(pb.rotation.inverse() * -d)));
+    sa - sb
+}
+
+/// The distance (m) between the cores of `a` at `pa` and `b` at `pb` (world from
+/// shape); 0 when they touch or overlap. Neither may be a half-space.
+pub fn core_distance(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose) -> Real {
+    let mut simplex = [Vector3::zeros(); 4];
+    let mut v = support(a, pa, b, pb, &(pb.translation.vector - pa.translation.vector));
+    if v.norm_squared() <= TOUCH_SQUARED {
+        return 0.0;
+    }
+    // The simplex starts from v itself, so each step's closest point is no farther.
+    simplex[0] = v;
+    let mut n = 1usize;
+    for _ in 0..MAX_ITERATIONS {
+        let w = support(a, pa, b, pb, &-v);
+        let vv = v.norm_squared();
+        if vv - v.dot(&w) <= GAP_TOLERANCE * vv || simplex[..n].contains(&w) {
+            break;
+        }
+        simplex[n] = w;
+        n += 1;
+        let (closest, kept) = closest_on_simplex(&simplex[..n]);
+        let mut m = 0;
+        let old = simplex;
+        for (i, p) in old[..n].iter().copied().enumerate() {
+            if kept & (1 << i) != 0 {
+                simplex[m] = p;
+                m += 1;
+            }
+        }
+        n = m;
+        let closer = closest.norm_squared();
+        if n == 4 || closer <= TOUCH_SQUARED {
+            return 0.0;
+        }
+        if closer >= vv {
+            // No progress (rounding): v is as close as the arithmetic gets.
+            break;
+        }
+        v = closest;
+    }
+    v.norm()
+}
+
+/// The point of the hull of `pts` (1 to 4 points) closest to the origin, and the
+/// bit set of the points whose open face holds it.
+fn closest_on_simplex(pts: &[Vector3<Real>]) -> (Vector3<Real>, u32) {
+    let mut best = (pts[0], 1u32);
+    let mut best_norm = Real::INFINITY;
+    for mask in 1u32..(1 << pts.len()) {
+        let Some(p) = affine_closest(pts, mask) else {
+            continue;
+        };
+        let norm = p.norm_squared();
+        if norm < best_norm {
+            best_norm = norm;
+            best = (p, mask);
+        }
+    }
+    best
+}
+
+/// The origin's projection onto the affine hull of the points in `mask`, when its
+/// barycentric weights are all positive (it lies inside that face).
+fn affine_closest(pts: &[Vector3<Real>], mask: u32) -> Option<Vector3<Real>> {
+    let mut idx = [0usize; 4];
+    let mut k = 0;
+    for (i, slot) in (0..pts.len()).filter(|i| mask & (1 << i) != 0).zip(0..) {
+        idx[slot] = i;
+        k += 1;
+    }
+    let y0 = pts[idx[0]];
+    if k == 1 {
+        return Some(y0);
+    }
+    let m = k - 1;
+    let mut e = [Vector3::zeros(); 3];
+    for (slot, &i) in e.iter_mut().zip(&idx[1..k]) {
+        *slot = pts[i] - y0;
+    }
+    // Unused rows and columns stay identity, so the 3×3 solve serves every size.
+    let mut g = Matrix3::identity();
+    let mut rhs = Vector3::zeros();
+    let mut scale: Real = 0.0;
+    for i in 0..m {
+        for j in 0..m {
+            g[(i, j)] = e[i].dot(&e[j]);
+        }
+        rhs[i] = -e[i].dot(&y0);
+        scale = scale.max(g[(i, i)]);
+    }
+    let det = g.determinant();
+    if det.abs() <= DEGENERATE * scale.powi(m as i32) {
+        return None;
+    }
+    let lambda = g.try_inverse()? * rhs;
+    let mut rest = 1.0;
+    let mut p = y0;
+    for i in 0..m {
+        if lambda[i] <= 0.0 {
+            return None;
+        }
+        rest -= lambda[i];
+        p += e[i] * lambda[i];
+    }
+    (rest > 0.0).then_some(p)
+}

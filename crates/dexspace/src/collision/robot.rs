@@ -1,0 +1,314 @@
+//! A robot's collision geometry: shapes fixed to the frames of its chain, validated
+//! once into [`RobotGeometry`], and the per-thread [`Scratch`] that places them at a
+//! configuration without allocating.
+//!
+//! Frames: frame 0 is the robot's base (`world_from_base`, after `[base]`), frame
+//! `i + 1` is joint `i`'s frame after its motion (the frame the URDF link below
+//! joint `i` is drawn in, and the DH frame of link `i + 1`), frame `dof + 1` is
+//! the tool. Joints are those of the robot as first loaded: a locked model is
+//! placed through [`Scratch::place`], which puts its locks' values back.
+
+use super::shape::Shape;
+use crate::math::{Pose, Real, Vector3};
+use nalgebra::Point3;
+use crate::model::Model;
+
+/// One shape fixed to a link: `frame_from_shape`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Body {
+    /// The shape in its own frame.
+    pub shape: Shape,
+    /// `link_frame_from_shape`.
+    pub pose: Pose,
+}
+
+/// A link (rigid body) of the robot with its shapes, as given to [`RobotGeometry::new`].
+#[derive(Debug, Clone)]
+pub struct LinkSpec {
+    /// The link's name (a URDF link, or `link N` for DH files).
+    pub name: String,
+    /// The frame it moves with (see the module docs).
+    pub frame: usize,
+    /// Its shapes in that frame (empty for a geometry-less link).
+    pub bodies: Vec<Body>,
+    /// The link it hangs from (index into the same list), `None` for the root.
+    pub parent: Option<usize>,
+}
+
+/// Why a geometry was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GeometryError {
+    /// A link names a frame the model does not have.
+    #[error("link `{link}`: frame {frame} is not a frame of the robot (it has {frames})")]
+    Frame {
+        /// The link.
+        link: String,
+        /// The frame asked for.
+        frame: usize,
+        /// Number of frames (dof + 2).
+        frames: usize,
+    },
+    /// A parent index out of range or not before its child.
+    #[error("link `{0}`: its parent must be listed before it")]
+    Parent(String),
+    /// A half-space on a robot link.
+    #[error("link `{0}`: a half-space cannot be part of a robot")]
+    HalfSpace(String),
+    /// The model is locked: geometry is built on the robot as first loaded.
+    #[error("collision geometry is built on the robot as loaded, not a locked model")]
+    Locked,
+}
+
+/// A link that has shapes.
+#[derive(Debug, Clone)]
+pub struct Link {
+    name: String,
+    frame: usize,
+    bodies: Vec<Body>,
+    /// Broad-phase sphere: centre in the link frame, radius (m).
+    center: Vector3<Real>,
+    radius: Real,
+}
+
+impl Link {
+    /// The link's name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+    /// The frame it moves with.
+    pub fn frame(&self) -> usize {
+        self.frame
+    }
+    /// Its shapes.
+    pub fn bodies(&self) -> &[Body] {
+        &self.bodies
+    }
+    /// Its bounding sphere (centre in the link frame, radius in m).
+    pub fn bound(&self) -> (Vector3<Real>, Real) {
+        (self.center, self.radius)
+    }
+}
+
+/// The immutable collision geometry of one robot: links with shapes, and which
+/// pairs of them are adjacent (joined directly or through geometry-less links).
+#[derive(Debug, Clone)]
+pub struct RobotGeometry {
+    model: Model,
+    links: Vec<Link>,
+    adjacent: Vec<(usize, usize)>,
+    /// Offset of each link's first body in [`Scratch`]'s flat pose list.
+    body_start: Vec<usize>,
+}
+
+/// A sphere holding every body of a link (centre in the link frame).
+fn link_bound(bodies: &[Body]) -> (Vector3<Real>, Real) {
+    let spheres: Vec<(Vector3<Real>, Real)> = bodies
+        .iter()
+        .map(|b| {
+            let (c, r) = b.shape.bounding_sphere();
+            ((b.pose * Point3::from(c)).coords, r)
+        })
+        .collect();
+    let (mut lo, mut hi) = (spheres[0].0, spheres[0].0);
+    for (c, _) in &spheres {
+        lo = lo.inf(c);
+        hi = hi.sup(c);
+    }
+    let center = (lo + hi) / 2.0;
+    let radius = spheres.iter().map(|(c, r)| (c - center).norm() + r).fold(0.0, Real::max);
+    (center, radius)
+}
+
+impl RobotGeometry {
+    /// Validates `links` against `model` (the robot as loaded, unlocked) and keeps
+    /// the links that have shapes.
+    pub fn new(model: &Model, links: Vec<LinkSpec>) -> Result<RobotGeometry, GeometryError> {
+        if !model.locks().is_empty() {
+            return Err(GeometryError::Locked);
+        }
+        let frames = model.dof() + 2;
+        for (i, l) in links.iter().enumerate() {
+            if l.frame >= frames {
+                return Err(GeometryError::Frame {
+                    link: l.name.clone(),
+                    frame: l.frame,
+                    frames,
+                });
+            }
+            if l.parent.is_some_and(|p| p >= i) {
+                return Err(GeometryError::Parent(l.name.clone()));
+            }
+            if l.bodies.iter().any(|b| matches!(b.shape, Shape::HalfSpace)) {
+                return Err(GeometryError::HalfSpace(l.name.clone()));
+            }
+        }
+        let adjacent_all = adjacency(&links);
+        let mut index = vec![usize::MAX; links.len()];
+        let mut kept = Vec::new();
+        for (i, l) in links.into_iter().enumerate() {
+            if !l.bodies.is_empty() {
+                index[i] = kept.len();
+                let (center, radius) = link_bound(&l.bodies);
+                kept.push(Link {
+                    name: l.name,
+                    frame: l.frame,
+                    bodies: l.bodies,
+                    center,
+                    radius,
+                });
+            }
+        }
+        let adjacent = adjacent_all.into_iter().map(|(a, b)| (index[a], index[b])).collect();
+        let mut body_start = Vec::with_capacity(kept.len() + 1);
+        let mut total = 0;
+        for l in &kept {
+            body_start.push(total);
+            total += l.bodies.len();
+        }
+        body_start.push(total);
+        Ok(RobotGeometry {
+            model: model.clone(),
+            links: kept,
+            adjacent,
+            body_start,
+        })
+    }
+
+    /// The robot as loaded that the frames refer to.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+    /// The links with shapes.
+    pub fn links(&self) -> &[Link] {
+        &self.links
+    }
+    /// Pairs of links (indices into [`RobotGeometry::links`], `a < b`) joined by a
+    /// joint directly or through links without geometry.
+    pub fn adjacent(&self) -> &[(usize, usize)] {
+        &self.adjacent
+    }
+    /// The bodies of every link, flat, with the start of each link's.
+    fn body_range(&self, link: usize) -> std::ops::Range<usize> {
+        self.body_start[link]..self.body_start[link + 1]
+    }
+}
+
+/// Pairs (a < b) of geometry-carrying links joined by a path whose inner links
+/// carry no geometry (MoveIt's adjacency).
+fn adjacency(links: &[LinkSpec]) -> Vec<(usize, usize)> {
+    let n = links.len();
+    let mut neighbours = vec![Vec::new(); n];
+    for (i, l) in links.iter().enumerate() {
+        if let Some(p) = l.parent {
+            neighbours[i].push(p);
+            neighbours[p].push(i);
+        }
+    }
+    let mut pairs = Vec::new();
+    for start in (0..n).filter(|&i| !links[i].bodies.is_empty()) {
+        let mut seen = vec![false; n];
+        seen[start] = true;
+        let mut stack = neighbours[start].clone();
+        while let Some(v) = stack.pop() {
+            if std::mem::replace(&mut seen[v], true) {
+                continue;
+            }
+            if links[v].bodies.is_empty() {
+                stack.extend(neighbours[v].iter().copied().filter(|&w| !seen[w]));
+            } else if start < v {
+                pairs.push((start, v));
+            }
+        }
+    }
+    pairs.sort_unstable();
+    pairs
+}
+
+/// Per-thread scratch: the robot's frames, every body's world pose and every link's
+/// world bounding sphere at the last [`Scratch::place`].
+#[derive(Debug, Clone)]
+pub struct Scratch {
+    q: Vec<Real>,
+    frames: Vec<Pose>,
+    poses: Vec<Pose>,
+    spheres: Vec<(Vector3<Real>, Real)>,
+}
+
+impl Scratch {
+    /// Scratch sized for `geometry`.
+    pub fn new(geometry: &RobotGeometry) -> Scratch {
+        Scratch {
+            q: vec![0.0; geometry.model.dof()],
+            frames: vec![Pose::identity(); geometry.model.dof() + 2],
+            poses: vec![Pose::identity(); *geometry.body_start.last().unwrap_or(&0)],
+            spheres: vec![(Vector3::zeros(), 0.0); geometry.links.len()],
+        }
+    }
+
+    /// Places the geometry at `q`, a configuration of `model`: the robot as loaded or
+    /// a locked model of it (its locks supply the missing joints).
+    ///
+    /// # Panics
+    /// If `q.len() != model.dof()` or `model` is not `geometry`'s robot (locked or not).
+    pub fn place(&mut self, geometry: &RobotGeometry, model: &Model, q: &[Real]) {
+        assert_eq!(q.len(), model.dof(), "joint vector length");
+        for (j, &v) in model.joints().iter().zip(q) {
+            self.q[j.source_index] = v;
+        }
+        for lock in model.locks() {
+            self.q[lock.source_index()] = lock.value();
+        }
+        let source = &geometry.model;
+        let mut frame = *source.base();
+        self.frames[0] = frame;
+        for (i, (joint, &v)) in source.joints().iter().zip(&self.q).enumerate() {
+            frame = frame * joint.origin * joint.motion(v);
+            self.frames[i + 1] = frame;
+        }
+        self.frames[source.dof() + 1] = frame * source.tool();
+        for (li, link) in geometry.links.iter().enumerate() {
+            let f = self.frames[link.frame];
+            for (slot, body) in self.poses[geometry.body_range(li)].iter_mut().zip(&link.bodies) {
+                *slot = f * body.pose;
+            }
+            self.spheres[li] = ((f * Point3::from(link.center)).coords, link.radius);
+        }
+    }
+
+    /// The world pose of body `body` of link `link` at the last [`Scratch::place`].
+    pub fn body_pose(&self, geometry: &RobotGeometry, link: usize, body: usize) -> &Pose {
+        &self.poses[geometry.body_range(link).start + body]
+    }
+
+    /// World bounding sphere of `link` at the last place: centre, radius (m).
+    pub fn sphere(&self, link: usize) -> (Vector3<Real>, Real) {
+        self.spheres[link]
+    }
+
+    /// World frames at the last place (see the module docs for the numbering).
+    pub fn frames(&self) -> &[Pose] {
+        &self.frames
+    }
+
+    /// The smallest gap (m) between the bodies of links `a` and `b` at the last
+    /// place: their distance, ≤ 0 when they touch (see [`super::signed_gap`]).
+    pub fn link_gap(&self, geometry: &RobotGeometry, a: usize, b: usize) -> Real {
+        let mut best = Real::INFINITY;
+        let (la, lb) = (&geometry.links[a], &geometry.links[b]);
+        for (ba, pa) in la.bodies.iter().zip(&self.poses[geometry.body_range(a)]) {
+            for (bb, pb) in lb.bodies.iter().zip(&self.poses[geometry.body_range(b)]) {
+                best = best.min(super::distance::signed_gap(&ba.shape, pa, &bb.shape, pb));
+            }
+        }
+        best
+    }
+
+    /// The gap between the bounding spheres of links `a` and `b`: a lower bound of
+    /// [`Scratch::link_gap`] when positive.
+    #[inline]
+    pub fn sphere_gap(&self, a: usize, b: usize) -> Real {
+        let (ca, ra) = self.spheres[a];
+        let (cb, rb) = self.spheres[b];
+        (ca - cb).norm() - ra - rb
+    }
+}
