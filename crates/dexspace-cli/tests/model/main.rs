@@ -17,5 +17,7 @@ mod ik_axis_analytic;
 mod ik_singular;
 mod kinematics;
 mod model_checks;
+mod collision_robot;
+mod collision_shapes;
 mod urdf;
 mod urdf_vendor;

@@ -18,3 +18,79 @@ pub use distance::{distance, intersects, signed_gap};
 pub use matrix::{CollisionMatrix, PairEntry, PairRule, self_clearance, self_collision};
 pub use robot::{Body, GeometryError, Link, LinkSpec, RobotGeometry, Scratch};
 pub use shape::{Shape, ShapeError};
+
+mod mesh;
+pub mod resolve;
+mod toml_geometry;
+mod urdf;
+
+pub use resolve::PackageResolver;
+pub use toml_geometry::{capsule_between, toml_geometry};
+pub use urdf::urdf_geometry;
+
+use crate::model::Model;
+use std::path::Path;
+
+/// Errors raised while reading collision geometry: one line naming the file and
+/// the field or element.
+#[derive(Debug, thiserror::Error)]
+pub enum CollisionError {
+    /// A file could not be read (missing, too large, …).
+    #[error(transparent)]
+    Input(#[from] crate::io::IoError),
+    /// A field of a TOML file has an invalid value.
+    #[error("{source_name}: field `{field}`: {message}")]
+    Field {
+        /// The file.
+        source_name: String,
+        /// The field, e.g. `links[2].radius`.
+        field: String,
+        /// What is wrong, with the value.
+        message: String,
+    },
+    /// A URDF element is invalid.
+    #[error("{path}: {message}")]
+    Urdf {
+        /// The URDF file.
+        path: String,
+        /// What is wrong, naming the link and element.
+        message: String,
+    },
+    /// A mesh file is invalid.
+    #[error("{path}: {message}")]
+    Mesh {
+        /// The mesh file.
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+pub(crate) fn bad_field(source: &str, field: &str, message: String) -> CollisionError {
+    CollisionError::Field {
+        source_name: source.to_string(),
+        field: field.to_string(),
+        message,
+    }
+}
+
+/// The collision geometry of the robot `robot` names (a path, as [`Model::load`]
+/// takes it) for `model`, the robot as loaded from it: `None` for a built-in robot
+/// or a file without geometry. TOML files give `[[links]]`, URDF files
+/// `<collision>` elements (xacro files are not read for geometry yet).
+pub fn load_geometry(robot: &str, model: &Model, resolver: &PackageResolver) -> Result<Option<RobotGeometry>, CollisionError> {
+    let Some(path) = Model::file_of(robot) else {
+        return Ok(None);
+    };
+    let name = path.to_string_lossy().to_ascii_lowercase();
+    let shown = path.display().to_string();
+    if name.ends_with(".toml") {
+        let text = crate::io::input::read_to_string(path, crate::io::input::InputKind::RobotToml)?;
+        toml_geometry(&text, &shown, model)
+    } else if name.ends_with(".urdf") {
+        let text = crate::io::input::read_to_string(path, crate::io::input::InputKind::Urdf)?;
+        urdf_geometry(&text, Path::new(path), model, resolver)
+    } else {
+        Ok(None)
+    }
+}

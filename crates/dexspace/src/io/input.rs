@@ -39,6 +39,8 @@ pub enum InputKind {
     TrajectoryCsv,
     /// A `.dexmap` dexterity map.
     Map,
+    /// A collision mesh a URDF names (STL, OBJ, COLLADA).
+    Mesh,
 }
 
 impl InputKind {
@@ -54,6 +56,9 @@ impl InputKind {
             // A row per centimetre with a dozen columns: 64 MiB is some 3 km of path.
             InputKind::TrajectoryCsv => 64 * MIB,
             InputKind::Map => 4096 * MIB,
+            // Vendors' collision meshes are KiB to a few MiB; 64 MiB is some 1.3 M
+            // binary STL triangles, beyond any collision model.
+            InputKind::Mesh => 64 * MIB,
         }
     }
 
@@ -66,6 +71,7 @@ impl InputKind {
             InputKind::PlanCsv => "plan CSV",
             InputKind::TrajectoryCsv => "trajectory CSV",
             InputKind::Map => "map file",
+            InputKind::Mesh => "mesh file",
         }
     }
 }

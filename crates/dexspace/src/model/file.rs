@@ -19,6 +19,9 @@
 //! [base]                          # optional world_from_base, same fields
 //! [configurations]
 //! initial = [0, 90, 0, 0, 0, 90, 0]   # one value per joint, deg or m
+//! [[links]]                       # optional collision capsules, one per joint row
+//! radius = 0.06                   # m (docs/collision.md)
+//! [tool_shape]                    # optional collision shape in the tool frame
 //! ```
 
 use super::dh::{DhConvention, DhRow, model_from_dh};
@@ -40,6 +43,12 @@ struct RobotFile {
     tool: Option<FrameEntry>,
     #[serde(default)]
     configurations: BTreeMap<String, Vec<Real>>,
+    /// Collision geometry, read by the collision module (not kinematics).
+    #[allow(dead_code)]
+    links: Option<toml::Value>,
+    /// The tool's collision shape, read there too.
+    #[allow(dead_code)]
+    tool_shape: Option<toml::Value>,
 }
 
 #[derive(Debug, Deserialize)]
