@@ -39,9 +39,10 @@ pub(crate) struct XacroArgs {
     /// overriding the file's `<xacro:arg default=…>`. Repeatable.
     #[arg(long = "xacro-arg", value_name = "NAME=VALUE")]
     pub(crate) args: Vec<String>,
-    /// .xacro robots only: the folder of ROS package NAME for `$(find NAME)` and
-    /// `package://NAME/` [default: searched in the folders above the file: one whose
-    /// package.xml names NAME or named NAME, or a subfolder NAME]. Repeatable.
+    /// .xacro and .urdf robots: the folder of ROS package NAME for `$(find NAME)` and
+    /// `package://NAME/` (collision meshes too) [default: searched in the folders above
+    /// the file: one whose package.xml names NAME or named NAME, or a subfolder NAME].
+    /// Repeatable.
     #[arg(long = "package", value_name = "NAME=DIR")]
     pub(crate) packages: Vec<String>,
 }
@@ -97,11 +98,9 @@ impl RobotArgs {
             );
         }
         let model = if is_urdf {
-            if self.xacro.given() {
-                bail!(
-                    "--xacro-arg/--package apply only to .xacro robots, not `{}`",
-                    self.robot
-                );
+            // --package names mesh folders of a URDF too (its collision geometry).
+            if !self.xacro.args.is_empty() {
+                bail!("--xacro-arg applies only to .xacro robots, not `{}`", self.robot);
             }
             dexspace::model::urdf::load_urdf(
                 std::path::Path::new(&self.robot),

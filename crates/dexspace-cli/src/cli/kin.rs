@@ -20,10 +20,20 @@ pub(crate) struct RobotCmd {
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
+    /// Print the collision geometry and the allowed-collision matrix instead, each
+    /// pair with the rule that decided it (docs/collision.md).
+    #[arg(long)]
+    collision: bool,
+    #[command(flatten)]
+    matrix: super::collision::MatrixArgs,
 }
 
 impl RobotCmd {
     pub(crate) fn run(self) -> Result<ExitCode> {
+        if self.collision {
+            super::collision::print_matrix(&self.robot, &self.matrix, self.json)?;
+            return Ok(ExitCode::SUCCESS);
+        }
         let model = self.robot.load()?;
         if self.json {
             out::json(&robot_json(&model), true)?;

@@ -5,6 +5,7 @@
 pub(crate) mod out;
 
 pub(crate) mod args;
+mod bench_collision;
 mod bench_ik;
 mod bench_map;
 mod bench_recover;
@@ -12,6 +13,7 @@ mod demo;
 mod export_format;
 mod export_mcap;
 mod figures;
+mod collision;
 mod follow;
 mod ik;
 mod kin;
@@ -87,6 +89,8 @@ enum Command {
 
 #[derive(Debug, Subcommand)]
 enum BenchCmd {
+    /// Self-collision checks at random configurations: ns per link pair and per configuration.
+    Collision(bench_collision::BenchCollisionCmd),
     /// IK on reachable targets (FK of random configurations), one thread.
     Ik(bench_ik::BenchIkCmd),
     /// Build a dexterity map, time it, and audit its false-negative rate.
@@ -118,6 +122,7 @@ pub(crate) fn run(cli: Cli) -> Result<ExitCode> {
         Command::Robot(c) => c.run(),
         Command::Fk(c) => c.run(),
         Command::Ik(c) => c.run(),
+        Command::Bench(BenchCmd::Collision(c)) => c.run(),
         Command::Bench(BenchCmd::Ik(c)) => c.run(),
         Command::Bench(BenchCmd::Map(c)) => c.run(),
         Command::Bench(BenchCmd::Recover(c)) => c.run(),

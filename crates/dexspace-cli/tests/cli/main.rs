@@ -8,6 +8,7 @@
 mod common;
 
 mod cli;
+mod collision_cli;
 mod demo;
 mod errors;
 mod figures_cli;

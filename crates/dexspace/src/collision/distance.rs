@@ -20,14 +20,21 @@ pub fn distance(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose) -> Real {
     signed_gap(a, pa, b, pb).max(0.0)
 }
 
-/// `true` when the two placed shapes touch or overlap.
+/// `true` when the two placed shapes touch or overlap. GJK pairs stop as soon as
+/// they are known apart.
 pub fn intersects(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose) -> bool {
-    signed_gap(a, pa, b, pb) <= 0.0
+    gap_until(a, pa, b, pb, 0.0) <= 0.0
 }
 
 /// The gap between the shapes: their distance when apart; when they overlap some
 /// value ≤ 0 (a penetration depth for sphere, capsule and half-space pairs).
 pub fn signed_gap(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose) -> Real {
+    gap_until(a, pa, b, pb, Real::INFINITY)
+}
+
+/// [`signed_gap`], exact up to `stop_above`; above it possibly only a lower bound
+/// that exceeds `stop_above` (GJK pairs end early).
+pub fn gap_until(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, stop_above: Real) -> Real {
     use Shape::{Capsule, Cuboid, HalfSpace, Sphere};
     match (a, b) {
         (HalfSpace, HalfSpace) => half_space_pair(pa, pb),
@@ -40,7 +47,10 @@ pub fn signed_gap(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose) -> Real {
         }
         (Sphere { radius }, Cuboid { half }) => point_box(&pa.translation.vector, pb, half) - radius,
         (Cuboid { half }, Sphere { radius }) => point_box(&pb.translation.vector, pa, half) - radius,
-        _ => core_distance(a, pa, b, pb) - a.radius() - b.radius(),
+        _ => {
+            let radii = a.radius() + b.radius();
+            core_distance(a, pa, b, pb, stop_above + radii) - radii
+        }
     }
 }
 

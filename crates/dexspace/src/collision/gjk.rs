@@ -29,7 +29,10 @@ fn support(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, d: &Vector3<Real>) -> Vec
 
 /// The distance (m) between the cores of `a` at `pa` and `b` at `pb` (world from
 /// shape); 0 when they touch or overlap. Neither may be a half-space.
-pub fn core_distance(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose) -> Real {
+///
+/// With a finite `stop_above` the iteration ends as soon as the distance is known to
+/// exceed it, returning a lower bound above `stop_above` (a yes/no test needs no more).
+pub fn core_distance(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, stop_above: Real) -> Real {
     let mut simplex = [Vector3::zeros(); 4];
     let mut v = support(a, pa, b, pb, &(pb.translation.vector - pa.translation.vector));
     if v.norm_squared() <= TOUCH_SQUARED {
@@ -41,7 +44,12 @@ pub fn core_distance(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose) -> Real {
     for _ in 0..MAX_ITERATIONS {
         let w = support(a, pa, b, pb, &-v);
         let vv = v.norm_squared();
-        if vv - v.dot(&w) <= GAP_TOLERANCE * vv || simplex[..n].contains(&w) {
+        // v·w/|v| is a lower bound of the distance (w lies beyond the plane it defines).
+        let vw = v.dot(&w);
+        if vw > 0.0 && vw * vw > stop_above * stop_above * vv {
+            return vw / vv.sqrt();
+        }
+        if vv - vw <= GAP_TOLERANCE * vv || simplex[..n].contains(&w) {
             break;
         }
         simplex[n] = w;

@@ -112,7 +112,7 @@ impl CollisionMatrix {
                 for b in a + 1..n {
                     if rule[a][b] == PairRule::Enabled
                         && scratch.sphere_gap(a, b) <= 0.0
-                        && scratch.link_gap(geometry, a, b) <= 0.0
+                        && scratch.link_gap_until(geometry, a, b, 0.0) <= 0.0
                     {
                         contacts[a][b] += 1;
                     }
@@ -183,7 +183,7 @@ pub fn self_collision(geometry: &RobotGeometry, matrix: &CollisionMatrix, scratc
         .enabled
         .iter()
         .copied()
-        .find(|&(a, b)| scratch.sphere_gap(a, b) <= 0.0 && scratch.link_gap(geometry, a, b) <= 0.0)
+        .find(|&(a, b)| scratch.sphere_gap(a, b) <= 0.0 && scratch.link_gap_until(geometry, a, b, 0.0) <= 0.0)
 }
 
 /// The self-clearance at the configuration last placed in `scratch`: the smallest
@@ -196,7 +196,7 @@ pub fn self_clearance(geometry: &RobotGeometry, matrix: &CollisionMatrix, scratc
         if scratch.sphere_gap(a, b) >= best.0 {
             continue;
         }
-        let gap = scratch.link_gap(geometry, a, b);
+        let gap = scratch.link_gap_until(geometry, a, b, best.0);
         if gap < best.0 {
             best = (gap, Some((a, b)));
         }

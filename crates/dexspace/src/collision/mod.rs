@@ -21,6 +21,7 @@ pub use shape::{Shape, ShapeError};
 
 mod mesh;
 pub mod resolve;
+pub mod srdf;
 mod toml_geometry;
 mod urdf;
 

@@ -229,6 +229,7 @@ fn adjacency(links: &[LinkSpec]) -> Vec<(usize, usize)> {
 #[derive(Debug, Clone)]
 pub struct Scratch {
     q: Vec<Real>,
+    kinematics: crate::kinematics::Data,
     frames: Vec<Pose>,
     poses: Vec<Pose>,
     spheres: Vec<(Vector3<Real>, Real)>,
@@ -239,6 +240,7 @@ impl Scratch {
     pub fn new(geometry: &RobotGeometry) -> Scratch {
         Scratch {
             q: vec![0.0; geometry.model.dof()],
+            kinematics: crate::kinematics::Data::new(&geometry.model),
             frames: vec![Pose::identity(); geometry.model.dof() + 2],
             poses: vec![Pose::identity(); *geometry.body_start.last().unwrap_or(&0)],
             spheres: vec![(Vector3::zeros(), 0.0); geometry.links.len()],
@@ -259,13 +261,10 @@ impl Scratch {
             self.q[lock.source_index()] = lock.value();
         }
         let source = &geometry.model;
-        let mut frame = *source.base();
-        self.frames[0] = frame;
-        for (i, (joint, &v)) in source.joints().iter().zip(&self.q).enumerate() {
-            frame = frame * joint.origin * joint.motion(v);
-            self.frames[i + 1] = frame;
-        }
-        self.frames[source.dof() + 1] = frame * source.tool();
+        let tool = crate::kinematics::forward_kinematics(source, &mut self.kinematics, &self.q);
+        self.frames[0] = *source.base();
+        self.frames[1..=source.dof()].copy_from_slice(&self.kinematics.joint_frames);
+        self.frames[source.dof() + 1] = tool;
         for (li, link) in geometry.links.iter().enumerate() {
             let f = self.frames[link.frame];
             for (slot, body) in self.poses[geometry.body_range(li)].iter_mut().zip(&link.bodies) {
@@ -293,11 +292,17 @@ impl Scratch {
     /// The smallest gap (m) between the bodies of links `a` and `b` at the last
     /// place: their distance, ≤ 0 when they touch (see [`super::signed_gap`]).
     pub fn link_gap(&self, geometry: &RobotGeometry, a: usize, b: usize) -> Real {
+        self.link_gap_until(geometry, a, b, Real::INFINITY)
+    }
+
+    /// [`Scratch::link_gap`], exact up to `stop_above` (above it a lower bound that
+    /// exceeds it): enough for a yes/no test (`stop_above = 0`) or a running minimum.
+    pub fn link_gap_until(&self, geometry: &RobotGeometry, a: usize, b: usize, stop_above: Real) -> Real {
         let mut best = Real::INFINITY;
         let (la, lb) = (&geometry.links[a], &geometry.links[b]);
         for (ba, pa) in la.bodies.iter().zip(&self.poses[geometry.body_range(a)]) {
             for (bb, pb) in lb.bodies.iter().zip(&self.poses[geometry.body_range(b)]) {
-                best = best.min(super::distance::signed_gap(&ba.shape, pa, &bb.shape, pb));
+                best = best.min(super::distance::gap_until(&ba.shape, pa, &bb.shape, pb, best.min(stop_above)));
             }
         }
         best

@@ -41,6 +41,8 @@ pub enum InputKind {
     Map,
     /// A collision mesh a URDF names (STL, OBJ, COLLADA).
     Mesh,
+    /// An SRDF file (MoveIt's semantic description: `<disable_collisions>`).
+    Srdf,
 }
 
 impl InputKind {
@@ -59,6 +61,7 @@ impl InputKind {
             // Vendors' collision meshes are KiB to a few MiB; 64 MiB is some 1.3 M
             // binary STL triangles, beyond any collision model.
             InputKind::Mesh => 64 * MIB,
+            InputKind::Srdf => 8 * MIB,
         }
     }
 
@@ -72,6 +75,7 @@ impl InputKind {
             InputKind::TrajectoryCsv => "trajectory CSV",
             InputKind::Map => "map file",
             InputKind::Mesh => "mesh file",
+            InputKind::Srdf => "SRDF file",
         }
     }
 }
