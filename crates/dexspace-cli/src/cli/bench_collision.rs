@@ -78,7 +78,10 @@ impl BenchCollisionCmd {
     pub(crate) fn run(self) -> Result<ExitCode> {
         let model = self.robot.load_healthy()?;
         let Some(g) = geometry(&self.robot, &model)? else {
-            bail!("{}: the robot file has no collision geometry", dexspace::text::terminal_safe(&self.robot.robot));
+            bail!(
+                "{}: the robot file has no collision geometry",
+                dexspace::text::terminal_safe(&self.robot.robot)
+            );
         };
         if self.configs == 0 {
             bail!("--configs 0: give at least one configuration");
@@ -86,7 +89,13 @@ impl BenchCollisionCmd {
         let matrix = build_matrix(&g, &self.matrix)?;
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(self.q_seed);
         let qs: Vec<Vec<Real>> = (0..self.configs)
-            .map(|_| model.joints().iter().map(|j| rng.random_range(j.limits.lower..=j.limits.upper)).collect())
+            .map(|_| {
+                model
+                    .joints()
+                    .iter()
+                    .map(|j| rng.random_range(j.limits.lower..=j.limits.upper))
+                    .collect()
+            })
             .collect();
         let mut f = time_robot(&g, &model, &matrix, &qs);
         f.shape_pairs = time_shapes(&mut rng);
@@ -162,7 +171,13 @@ fn random_pose(rng: &mut Xoshiro256PlusPlus) -> Pose {
 
 fn time_shapes(rng: &mut Xoshiro256PlusPlus) -> Vec<ShapeFigure> {
     let hull: Vec<Vector3<Real>> = (0..12)
-        .map(|_| Vector3::new(rng.random_range(-0.2..0.2), rng.random_range(-0.2..0.2), rng.random_range(-0.2..0.2)))
+        .map(|_| {
+            Vector3::new(
+                rng.random_range(-0.2..0.2),
+                rng.random_range(-0.2..0.2),
+                rng.random_range(-0.2..0.2),
+            )
+        })
         .collect();
     let shapes = |kind: &str| -> Shape {
         match kind {
@@ -207,12 +222,29 @@ fn time_shapes(rng: &mut Xoshiro256PlusPlus) -> Vec<ShapeFigure> {
 }
 
 fn print_figures(f: &Figures) {
-    outln!("robot            {} ({} links with geometry, {} pairs checked)", dexspace::text::terminal_safe(&f.robot), f.links, f.pairs_checked);
+    outln!(
+        "robot            {} ({} links with geometry, {} pairs checked)",
+        dexspace::text::terminal_safe(&f.robot),
+        f.links,
+        f.pairs_checked
+    );
     outln!("configurations   {} ({} in self-collision)", f.configs, f.in_collision);
-    outln!("place            {:>9.0} ns per configuration (FK and body poses)", f.place_ns_per_config);
-    outln!("collision        {:>9.0} ns per configuration (place + first colliding pair)", f.collision_ns_per_config);
-    outln!("clearance        {:>9.0} ns per configuration (place + minimum distance)", f.clearance_ns_per_config);
-    outln!("narrow phase     {:>9.1} ns per link pair (no broad phase)", f.narrow_ns_per_pair);
+    outln!(
+        "place            {:>9.0} ns per configuration (FK and body poses)",
+        f.place_ns_per_config
+    );
+    outln!(
+        "collision        {:>9.0} ns per configuration (place + first colliding pair)",
+        f.collision_ns_per_config
+    );
+    outln!(
+        "clearance        {:>9.0} ns per configuration (place + minimum distance)",
+        f.clearance_ns_per_config
+    );
+    outln!(
+        "narrow phase     {:>9.1} ns per link pair (no broad phase)",
+        f.narrow_ns_per_pair
+    );
     outln!("checks           {} broad-phase mismatches", f.mismatches);
     outln!();
     outln!("{:<26} {:>12} {:>11}", "shape pair", "ns per call", "asymmetric");

@@ -91,7 +91,10 @@ fn rule_text(rule: PairRule) -> &'static str {
 pub(crate) fn print_matrix(robot: &RobotArgs, args: &MatrixArgs, json: bool) -> Result<()> {
     let healthy = robot.load_healthy()?;
     let Some(g) = geometry(robot, &healthy)? else {
-        bail!("{}: the robot file has no collision geometry", terminal_safe(&robot.robot));
+        bail!(
+            "{}: the robot file has no collision geometry",
+            terminal_safe(&robot.robot)
+        );
     };
     let m = build_matrix(&g, args).context("the allowed-collision matrix")?;
     let links = g.links();

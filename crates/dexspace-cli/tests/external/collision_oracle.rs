@@ -41,7 +41,11 @@ impl Rng {
             self.range(-1.0, 1.0),
             self.range(-1.0, 1.0),
         ));
-        let t = Vector3::new(self.range(-spread, spread), self.range(-spread, spread), self.range(-spread, spread));
+        let t = Vector3::new(
+            self.range(-spread, spread),
+            self.range(-spread, spread),
+            self.range(-spread, spread),
+        );
         Pose::from_parts(Translation3::from(t), q.to_rotation_matrix())
     }
 }
@@ -51,7 +55,10 @@ fn random_shape(kind: &str, rng: &mut Rng) -> (Shape, String) {
     let r = rng.range(0.05, 0.4);
     let l = rng.range(0.1, 0.8);
     match kind {
-        "sphere" => (Shape::sphere(r).unwrap(), format!(r#"{{"kind":"sphere","radius":{r:?}}}"#)),
+        "sphere" => (
+            Shape::sphere(r).unwrap(),
+            format!(r#"{{"kind":"sphere","radius":{r:?}}}"#),
+        ),
         "capsule" => (
             Shape::capsule(r, l).unwrap(),
             format!(r#"{{"kind":"capsule","radius":{r:?},"length":{l:?}}}"#),
@@ -85,7 +92,9 @@ fn random_shape(kind: &str, rng: &mut Rng) -> (Shape, String) {
 fn pose_json(p: &Pose) -> String {
     let m = p.rotation.matrix();
     let t = p.translation.vector;
-    let mut v: Vec<String> = (0..3).flat_map(|i| (0..3).map(move |j| format!("{:?}", m[(i, j)]))).collect();
+    let mut v: Vec<String> = (0..3)
+        .flat_map(|i| (0..3).map(move |j| format!("{:?}", m[(i, j)])))
+        .collect();
     v.extend([t.x, t.y, t.z].iter().map(|x| format!("{x:?}")));
     format!("[{}]", v.join(","))
 }
@@ -100,9 +109,18 @@ fn oracle(lines: &[String]) -> Vec<Real> {
         .stderr(Stdio::piped())
         .spawn()
         .expect("python runs");
-    child.stdin.take().unwrap().write_all(lines.join("\n").as_bytes()).unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(lines.join("\n").as_bytes())
+        .unwrap();
     let out = child.wait_with_output().unwrap();
-    assert!(out.status.success(), "oracle failed: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "oracle failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     String::from_utf8(out.stdout)
         .unwrap()
         .lines()
@@ -121,7 +139,10 @@ fn every_shape_pair_matches_coal_to_1e_9_on_random_cases() {
     let mut lines = Vec::new();
     for (i, ka) in KINDS.iter().enumerate() {
         // Two half-spaces: coal has no distance for them (tests/model/collision_shapes.rs).
-        for kb in KINDS[i..].iter().filter(|kb| !(*ka == "halfspace" && **kb == "halfspace")) {
+        for kb in KINDS[i..]
+            .iter()
+            .filter(|kb| !(*ka == "halfspace" && **kb == "halfspace"))
+        {
             for _ in 0..CASES {
                 let (a, ja) = random_shape(ka, &mut rng);
                 let (b, jb) = random_shape(kb, &mut rng);
@@ -145,7 +166,11 @@ fn every_shape_pair_matches_coal_to_1e_9_on_random_cases() {
         if w.abs() < NEAR_CONTACT {
             continue;
         }
-        assert_eq!(intersects(a, pa, b, pb), *w < 0.0, "{name}: coal says {w}, we say {got}");
+        assert_eq!(
+            intersects(a, pa, b, pb),
+            *w < 0.0,
+            "{name}: coal says {w}, we say {got}"
+        );
         if *w > 0.0 {
             if (got - w).abs() > TOLERANCE {
                 wrong.push(format!("{name}: distance {got} against coal's {w} (case {line})"));
@@ -155,8 +180,17 @@ fn every_shape_pair_matches_coal_to_1e_9_on_random_cases() {
             entry.1 += 1;
         }
     }
-    assert!(wrong.is_empty(), "{} of {} cases differ:\n{}", wrong.len(), cases.len(), wrong.join("\n"));
+    assert!(
+        wrong.is_empty(),
+        "{} of {} cases differ:\n{}",
+        wrong.len(),
+        cases.len(),
+        wrong.join("\n")
+    );
     for (name, (apart, overlapping)) in &compared {
-        assert!(*apart >= 5 && *overlapping >= 1, "{name}: {apart} apart, {overlapping} overlapping cases");
+        assert!(
+            *apart >= 5 && *overlapping >= 1,
+            "{name}: {apart} apart, {overlapping} overlapping cases"
+        );
     }
 }

@@ -28,12 +28,17 @@ fn ur5() -> (Model, RobotGeometry) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/ur5-collision.toml");
     let robot = path.to_str().unwrap();
     let model = Model::load(robot).unwrap();
-    let geometry = load_geometry(robot, &model, &PackageResolver::new()).unwrap().expect("geometry");
+    let geometry = load_geometry(robot, &model, &PackageResolver::new())
+        .unwrap()
+        .expect("geometry");
     (model, geometry)
 }
 
 fn link(g: &RobotGeometry, name: &str) -> usize {
-    g.links().iter().position(|l| l.name() == name).unwrap_or_else(|| panic!("no link {name}"))
+    g.links()
+        .iter()
+        .position(|l| l.name() == name)
+        .unwrap_or_else(|| panic!("no link {name}"))
 }
 
 fn placed(g: &RobotGeometry, m: &Model, degrees: &[Real]) -> Scratch {
@@ -89,15 +94,28 @@ fn ur5_matrix_disables_adjacent_pairs_and_is_deterministic() {
     assert_eq!(a.pairs.len(), 15);
     let rule = |x: &str, y: &str| {
         let (i, j) = (link(&g, x), link(&g, y));
-        a.pairs.iter().find(|p| p.a == i.min(j) && p.b == i.max(j)).unwrap().rule
+        a.pairs
+            .iter()
+            .find(|p| p.a == i.min(j) && p.b == i.max(j))
+            .unwrap()
+            .rule
     };
     assert_eq!(rule("link1", "link2"), PairRule::Adjacent);
     assert_eq!(rule("link5", "link6"), PairRule::Adjacent);
     // The SRDF names a pair: disabled by it unless an earlier rule took it.
-    let srdf = CollisionMatrix::build(&g, 0, 7, &[("link6".into(), "link1".into()), ("link2".into(), "link1".into())]);
+    let srdf = CollisionMatrix::build(
+        &g,
+        0,
+        7,
+        &[("link6".into(), "link1".into()), ("link2".into(), "link1".into())],
+    );
     let r = |x: &str, y: &str| {
         let (i, j) = (link(&g, x), link(&g, y));
-        srdf.pairs.iter().find(|p| p.a == i.min(j) && p.b == i.max(j)).unwrap().rule
+        srdf.pairs
+            .iter()
+            .find(|p| p.a == i.min(j) && p.b == i.max(j))
+            .unwrap()
+            .rule
     };
     assert_eq!(r("link1", "link6"), PairRule::Srdf);
     assert_eq!(r("link1", "link2"), PairRule::Adjacent);
@@ -117,8 +135,15 @@ const DH2: &str = "name = \"two\"\nconvention = \"modified-dh\"\n[[joints]]\na =
 #[test]
 fn toml_links_refuse_bad_radii_and_extra_entries() {
     let dir = temp_dir();
-    let msg = geometry_error(dir.path(), "neg.toml", &format!("{DH2}[[links]]\nradius = 0.1\n[[links]]\nradius = -0.2\n"));
-    assert!(msg.contains("links[2].radius") && msg.contains("-0.2 must be positive"), "{msg}");
+    let msg = geometry_error(
+        dir.path(),
+        "neg.toml",
+        &format!("{DH2}[[links]]\nradius = 0.1\n[[links]]\nradius = -0.2\n"),
+    );
+    assert!(
+        msg.contains("links[2].radius") && msg.contains("-0.2 must be positive"),
+        "{msg}"
+    );
     let msg = geometry_error(dir.path(), "nan.toml", &format!("{DH2}[[links]]\nradius = nan\n"));
     assert!(msg.contains("links[1].radius") && msg.contains("NaN"), "{msg}");
     let extra = format!("{DH2}[[links]]\nradius = 0.1\n[[links]]\nradius = 0.1\n[[links]]\nradius = 0.1\n");
@@ -126,7 +151,10 @@ fn toml_links_refuse_bad_radii_and_extra_entries() {
     assert!(msg.contains("3 [[links]] entries for 2 joints"), "{msg}");
     let tool = format!("{DH2}[tool_shape]\nkind = \"cone\"\nradius = 0.1\n");
     let msg = geometry_error(dir.path(), "tool.toml", &tool);
-    assert!(msg.contains("tool_shape.kind") && msg.contains("unknown kind `cone`"), "{msg}");
+    assert!(
+        msg.contains("tool_shape.kind") && msg.contains("unknown kind `cone`"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -135,7 +163,9 @@ fn toml_links_follow_modified_dh_segments() {
     // Link 1 (frame 1) carries row 2's a = 0.5 along its x; a tool sphere sits 0.1 m
     // beyond the flange. At q = 0 both lie along x: the capsule ends at x = 0.5 and the
     // sphere is centred at x = 0.6; with q2 = 0 its frame is link 1's, so they touch.
-    let text = format!("{DH2}[[links]]\nradius = 0.05\n[[links]]\nradius = 0.05\n[tool_shape]\nkind = \"sphere\"\nradius = 0.02\nxyz = [0.1, 0, 0]\n");
+    let text = format!(
+        "{DH2}[[links]]\nradius = 0.05\n[[links]]\nradius = 0.05\n[tool_shape]\nkind = \"sphere\"\nradius = 0.02\nxyz = [0.1, 0, 0]\n"
+    );
     let path = write_file(dir.path(), "two.toml", &text);
     let model = Model::load(&path).unwrap();
     let g = load_geometry(&path, &model, &PackageResolver::new()).unwrap().unwrap();
@@ -213,7 +243,11 @@ fn urdf_primitives_and_meshes_are_read_with_scale_and_packages() {
         // base: its lowest corner at z = 0.6, the base box's top at z = 0.05.
         let mut sc = Scratch::new(&g);
         sc.place(&g, &model, &[0.3]);
-        assert!((sc.link_gap(&g, 0, 1) - 0.55).abs() < 1e-9, "{file}: {}", sc.link_gap(&g, 0, 1));
+        assert!(
+            (sc.link_gap(&g, 0, 1) - 0.55).abs() < 1e-9,
+            "{file}: {}",
+            sc.link_gap(&g, 0, 1)
+        );
     }
 }
 
@@ -229,20 +263,36 @@ fn urdf_mesh_errors_name_the_file_and_value() {
         ("package://my_robot/../../etc/passwd", "escapes package `my_robot`"),
         ("package://nowhere/a.stl", "package `nowhere` not found"),
         ("package://my_robot/missing.stl", "missing.stl"),
-        ("package://my_robot/cut.stl", "header claims 4 triangles, the file holds 2"),
+        (
+            "package://my_robot/cut.stl",
+            "header claims 4 triangles, the file holds 2",
+        ),
         ("http://example.org/a.stl", "only package:// and file://"),
     ];
     for (file, want) in cases {
         let geom = format!(r#"<mesh filename="{file}"/>"#);
-        let msg = load(dir.path(), &urdf_with(&geom), &[]).map(|_| ()).unwrap_err().to_string();
+        let msg = load(dir.path(), &urdf_with(&geom), &[])
+            .map(|_| ())
+            .unwrap_err()
+            .to_string();
         assert!(msg.contains(want), "{file}: {msg}");
         assert!(!msg.contains('\n'), "{msg}");
     }
-    let msg = load(dir.path(), &urdf_with(r#"<sphere radius="-1"/>"#), &[]).map(|_| ()).unwrap_err().to_string();
-    assert!(msg.contains("link `l1` collision 1: radius -1 must be positive"), "{msg}");
-    let msg = load(dir.path(), &urdf_with(r#"<mesh filename="package://my_robot/cut.stl" scale="0 1 1"/>"#), &[])
+    let msg = load(dir.path(), &urdf_with(r#"<sphere radius="-1"/>"#), &[])
         .map(|_| ())
         .unwrap_err()
         .to_string();
+    assert!(
+        msg.contains("link `l1` collision 1: radius -1 must be positive"),
+        "{msg}"
+    );
+    let msg = load(
+        dir.path(),
+        &urdf_with(r#"<mesh filename="package://my_robot/cut.stl" scale="0 1 1"/>"#),
+        &[],
+    )
+    .map(|_| ())
+    .unwrap_err()
+    .to_string();
     assert!(msg.contains("scale 0"), "{msg}");
 }

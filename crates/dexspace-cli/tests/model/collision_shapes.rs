@@ -86,9 +86,24 @@ fn half_spaces_by_the_lowest_point_and_each_other() {
 
 #[test]
 fn shapes_refuse_bad_dimensions() {
-    assert!(Shape::sphere(-1.0).unwrap_err().to_string().contains("-1 must be positive"));
-    assert!(Shape::sphere(Real::NAN).unwrap_err().to_string().contains("NaN is not finite"));
-    assert!(Shape::cuboid(Vector3::new(1.0, 0.0, 1.0)).unwrap_err().to_string().contains("size y 0"));
+    assert!(
+        Shape::sphere(-1.0)
+            .unwrap_err()
+            .to_string()
+            .contains("-1 must be positive")
+    );
+    assert!(
+        Shape::sphere(Real::NAN)
+            .unwrap_err()
+            .to_string()
+            .contains("NaN is not finite")
+    );
+    assert!(
+        Shape::cuboid(Vector3::new(1.0, 0.0, 1.0))
+            .unwrap_err()
+            .to_string()
+            .contains("size y 0")
+    );
     assert!(Shape::cylinder(1.0, 1e9).unwrap_err().to_string().contains("beyond"));
     assert!(Shape::convex(&[]).is_err());
     // A capsule of zero length is a sphere.

@@ -8,6 +8,8 @@
 mod common;
 
 mod attitude;
+mod collision_robot;
+mod collision_shapes;
 mod fk_paper;
 mod grid;
 mod ik;
@@ -17,7 +19,5 @@ mod ik_axis_analytic;
 mod ik_singular;
 mod kinematics;
 mod model_checks;
-mod collision_robot;
-mod collision_shapes;
 mod urdf;
 mod urdf_vendor;

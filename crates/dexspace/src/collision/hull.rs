@@ -11,11 +11,7 @@ use crate::math::{Real, Vector3};
 /// The distinct points of `points`, in lexicographic order.
 pub fn hull_vertices(points: &[Vector3<Real>]) -> Vec<Vector3<Real>> {
     let mut v: Vec<Vector3<Real>> = points.to_vec();
-    v.sort_by(|a, b| {
-        a.x.total_cmp(&b.x)
-            .then(a.y.total_cmp(&b.y))
-            .then(a.z.total_cmp(&b.z))
-    });
+    v.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)).then(a.z.total_cmp(&b.z)));
     v.dedup();
     v
 }

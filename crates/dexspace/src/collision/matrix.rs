@@ -74,70 +74,47 @@ impl CollisionMatrix {
     pub fn build(geometry: &RobotGeometry, samples: usize, seed: u64, srdf: &[(String, String)]) -> CollisionMatrix {
         let links = geometry.links();
         let n = links.len();
-        let mut rule = vec![vec![PairRule::Enabled; n]; n];
-        for &(a, b) in geometry.adjacent() {
-            rule[a][b] = PairRule::Adjacent;
-        }
+        let mut pairs: Vec<PairEntry> = (0..n)
+            .flat_map(|a| (a + 1..n).map(move |b| (a, b)))
+            .map(|(a, b)| PairEntry {
+                a,
+                b,
+                rule: PairRule::Enabled,
+                contacts: 0,
+            })
+            .collect();
         let index = |name: &str| links.iter().position(|l| l.name() == name);
-        for (x, y) in srdf {
-            if let (Some(a), Some(b)) = (index(x), index(y))
-                && a != b
-            {
-                let (a, b) = (a.min(b), a.max(b));
-                if rule[a][b] == PairRule::Enabled {
-                    rule[a][b] = PairRule::Srdf;
-                }
-            }
-        }
+        let named: Vec<(usize, usize)> = srdf
+            .iter()
+            .filter_map(|(x, y)| Some((index(x)?, index(y)?)))
+            .map(|(a, b)| (a.min(b), a.max(b)))
+            .collect();
         let model = geometry.model();
         let mut scratch = Scratch::new(geometry);
         let default: Vec<Real> = model.joints().iter().map(|j| j.limits.clamp(0.0)).collect();
         scratch.place(geometry, model, &default);
-        for a in 0..n {
-            for b in a + 1..n {
-                if rule[a][b] == PairRule::Enabled && scratch.link_gap(geometry, a, b) <= 0.0 {
-                    rule[a][b] = PairRule::Default;
-                }
+        for p in &mut pairs {
+            if geometry.adjacent().contains(&(p.a, p.b)) {
+                p.rule = PairRule::Adjacent;
+            } else if named.contains(&(p.a, p.b)) {
+                p.rule = PairRule::Srdf;
+            } else if scratch.link_gap_until(geometry, p.a, p.b, 0.0) <= 0.0 {
+                p.rule = PairRule::Default;
             }
         }
-        let mut contacts = vec![vec![0usize; n]; n];
-        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
-        let mut q = default;
-        for _ in 0..samples {
-            for (v, j) in q.iter_mut().zip(model.joints()) {
-                *v = rng.random_range(j.limits.lower..=j.limits.upper);
-            }
-            scratch.place(geometry, model, &q);
-            for a in 0..n {
-                for b in a + 1..n {
-                    if rule[a][b] == PairRule::Enabled
-                        && scratch.sphere_gap(a, b) <= 0.0
-                        && scratch.link_gap_until(geometry, a, b, 0.0) <= 0.0
-                    {
-                        contacts[a][b] += 1;
-                    }
-                }
+        count_contacts(geometry, &mut scratch, &mut pairs, samples, seed);
+        for p in pairs.iter_mut().filter(|p| p.rule == PairRule::Enabled && samples > 0) {
+            if p.contacts as Real >= ALWAYS_FRACTION * samples as Real {
+                p.rule = PairRule::Always;
+            } else if p.contacts == 0 {
+                p.rule = PairRule::Never;
             }
         }
-        let mut pairs = Vec::new();
-        let mut enabled = Vec::new();
-        for a in 0..n {
-            for b in a + 1..n {
-                let c = contacts[a][b];
-                let mut r = rule[a][b];
-                if r == PairRule::Enabled && samples > 0 {
-                    if c as Real >= ALWAYS_FRACTION * samples as Real {
-                        r = PairRule::Always;
-                    } else if c == 0 {
-                        r = PairRule::Never;
-                    }
-                }
-                if r == PairRule::Enabled {
-                    enabled.push((a, b));
-                }
-                pairs.push(PairEntry { a, b, rule: r, contacts: c });
-            }
-        }
+        let enabled = pairs
+            .iter()
+            .filter(|p| p.rule == PairRule::Enabled)
+            .map(|p| (p.a, p.b))
+            .collect();
         CollisionMatrix {
             pairs,
             samples,
@@ -154,11 +131,20 @@ impl CollisionMatrix {
         for a in 0..n {
             for b in a + 1..n {
                 let adjacent = geometry.adjacent().contains(&(a, b));
-                let rule = if adjacent { PairRule::Adjacent } else { PairRule::Enabled };
+                let rule = if adjacent {
+                    PairRule::Adjacent
+                } else {
+                    PairRule::Enabled
+                };
                 if !adjacent {
                     enabled.push((a, b));
                 }
-                pairs.push(PairEntry { a, b, rule, contacts: 0 });
+                pairs.push(PairEntry {
+                    a,
+                    b,
+                    rule,
+                    contacts: 0,
+                });
             }
         }
         CollisionMatrix {
@@ -172,6 +158,24 @@ impl CollisionMatrix {
     /// The pairs checked, `(a, b)` with `a < b`.
     pub fn enabled(&self) -> &[(usize, usize)] {
         &self.enabled
+    }
+}
+
+/// Counts, for each still-enabled pair, the seeded random samples in contact.
+fn count_contacts(geometry: &RobotGeometry, scratch: &mut Scratch, pairs: &mut [PairEntry], samples: usize, seed: u64) {
+    let model = geometry.model();
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+    let mut q = vec![0.0; model.dof()];
+    for _ in 0..samples {
+        for (v, j) in q.iter_mut().zip(model.joints()) {
+            *v = rng.random_range(j.limits.lower..=j.limits.upper);
+        }
+        scratch.place(geometry, model, &q);
+        for p in pairs.iter_mut().filter(|p| p.rule == PairRule::Enabled) {
+            if scratch.sphere_gap(p.a, p.b) <= 0.0 && scratch.link_gap_until(geometry, p.a, p.b, 0.0) <= 0.0 {
+                p.contacts += 1;
+            }
+        }
     }
 }
 
@@ -190,7 +194,11 @@ pub fn self_collision(geometry: &RobotGeometry, matrix: &CollisionMatrix, scratc
 /// gap (m) over the enabled pairs (≤ 0 in contact) and that pair; `(∞, None)`
 /// with no enabled pair. A pair whose bounding-sphere gap is no smaller than the
 /// best so far is skipped (the sphere gap bounds the true gap from below).
-pub fn self_clearance(geometry: &RobotGeometry, matrix: &CollisionMatrix, scratch: &Scratch) -> (Real, Option<(usize, usize)>) {
+pub fn self_clearance(
+    geometry: &RobotGeometry,
+    matrix: &CollisionMatrix,
+    scratch: &Scratch,
+) -> (Real, Option<(usize, usize)>) {
     let mut best = (Real::INFINITY, None);
     for &(a, b) in &matrix.enabled {
         if scratch.sphere_gap(a, b) >= best.0 {

@@ -52,16 +52,23 @@ pub fn load_mesh_points(path: &Path, scale: [Real; 3]) -> Result<Vec<Vector3<Rea
     if !matches!(ext.as_str(), "stl" | "obj" | "dae") {
         return Err(mesh_error(
             path,
-            format!("unsupported mesh type `.{}` (STL, OBJ or COLLADA .dae)", crate::text::terminal_safe(&ext)),
+            format!(
+                "unsupported mesh type `.{}` (STL, OBJ or COLLADA .dae)",
+                crate::text::terminal_safe(&ext)
+            ),
         ));
     }
     // OBJ material libraries are not read: a collision hull needs no materials.
-    let no_materials = |p: &Path| -> std::io::Result<Vec<u8>> {
-        Err(std::io::Error::other(format!("{}: not read", p.display())))
-    };
+    let no_materials =
+        |p: &Path| -> std::io::Result<Vec<u8>> { Err(std::io::Error::other(format!("{}: not read", p.display()))) };
     let scene = mesh_loader::Loader::default()
         .load_from_slice_with_reader(&bytes, path, no_materials)
-        .map_err(|e| mesh_error(path, format!("malformed mesh: {}", crate::text::one_line(&e.to_string()))))?;
+        .map_err(|e| {
+            mesh_error(
+                path,
+                format!("malformed mesh: {}", crate::text::one_line(&e.to_string())),
+            )
+        })?;
     let mut points = Vec::new();
     for m in &scene.meshes {
         for v in &m.vertices {

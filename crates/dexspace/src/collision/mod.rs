@@ -79,7 +79,11 @@ pub(crate) fn bad_field(source: &str, field: &str, message: String) -> Collision
 /// takes it) for `model`, the robot as loaded from it: `None` for a built-in robot
 /// or a file without geometry. TOML files give `[[links]]`, URDF files
 /// `<collision>` elements (xacro files are not read for geometry yet).
-pub fn load_geometry(robot: &str, model: &Model, resolver: &PackageResolver) -> Result<Option<RobotGeometry>, CollisionError> {
+pub fn load_geometry(
+    robot: &str,
+    model: &Model,
+    resolver: &PackageResolver,
+) -> Result<Option<RobotGeometry>, CollisionError> {
     let Some(path) = Model::file_of(robot) else {
         return Ok(None);
     };

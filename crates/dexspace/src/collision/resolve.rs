@@ -63,16 +63,26 @@ impl PackageResolver {
         if let Some(rest) = uri.strip_prefix("package://") {
             let (name, path) = rest.split_once('/').unwrap_or((rest, ""));
             let dir = self.package_dir(name, urdf_dir).ok_or_else(|| {
-                format!("mesh `{shown}`: package `{}` not found (give --package NAME=DIR)", crate::text::terminal_safe(name))
+                format!(
+                    "mesh `{shown}`: package `{}` not found (give --package NAME=DIR)",
+                    crate::text::terminal_safe(name)
+                )
             })?;
-            let inside = lexical_inside(Path::new(path))
-                .ok_or_else(|| format!("mesh `{shown}`: the path escapes package `{}`'s folder", crate::text::terminal_safe(name)))?;
+            let inside = lexical_inside(Path::new(path)).ok_or_else(|| {
+                format!(
+                    "mesh `{shown}`: the path escapes package `{}`'s folder",
+                    crate::text::terminal_safe(name)
+                )
+            })?;
             let full = dir.join(inside);
             // A symbolic link may still lead out: compare the real paths when both exist.
             if let (Ok(real_dir), Ok(real)) = (dir.canonicalize(), full.canonicalize())
                 && !real.starts_with(&real_dir)
             {
-                return Err(format!("mesh `{shown}`: the path escapes package `{}`'s folder", crate::text::terminal_safe(name)));
+                return Err(format!(
+                    "mesh `{shown}`: the path escapes package `{}`'s folder",
+                    crate::text::terminal_safe(name)
+                ));
             }
             return Ok(full);
         }
@@ -80,7 +90,9 @@ impl PackageResolver {
             return Ok(PathBuf::from(path));
         }
         if uri.contains("://") {
-            return Err(format!("mesh `{shown}`: only package:// and file:// URIs or paths are read"));
+            return Err(format!(
+                "mesh `{shown}`: only package:// and file:// URIs or paths are read"
+            ));
         }
         Ok(urdf_dir.join(uri))
     }

@@ -10,8 +10,8 @@
 
 use super::shape::Shape;
 use crate::math::{Pose, Real, Vector3};
-use nalgebra::Point3;
 use crate::model::Model;
+use nalgebra::Point3;
 
 /// One shape fixed to a link: `frame_from_shape`.
 #[derive(Debug, Clone, PartialEq)]
@@ -115,7 +115,10 @@ fn link_bound(bodies: &[Body]) -> (Vector3<Real>, Real) {
         hi = hi.sup(c);
     }
     let center = (lo + hi) / 2.0;
-    let radius = spheres.iter().map(|(c, r)| (c - center).norm() + r).fold(0.0, Real::max);
+    let radius = spheres
+        .iter()
+        .map(|(c, r)| (c - center).norm() + r)
+        .fold(0.0, Real::max);
     (center, radius)
 }
 
@@ -302,7 +305,13 @@ impl Scratch {
         let (la, lb) = (&geometry.links[a], &geometry.links[b]);
         for (ba, pa) in la.bodies.iter().zip(&self.poses[geometry.body_range(a)]) {
             for (bb, pb) in lb.bodies.iter().zip(&self.poses[geometry.body_range(b)]) {
-                best = best.min(super::distance::gap_until(&ba.shape, pa, &bb.shape, pb, best.min(stop_above)));
+                best = best.min(super::distance::gap_until(
+                    &ba.shape,
+                    pa,
+                    &bb.shape,
+                    pb,
+                    best.min(stop_above),
+                ));
             }
         }
         best

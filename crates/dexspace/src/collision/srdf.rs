@@ -26,19 +26,32 @@ pub fn parse_srdf(text: &str, source: &str) -> Result<Vec<(String, String)>, Col
     let mut reader = quick_xml::Reader::from_str(text);
     let mut pairs = Vec::new();
     loop {
-        let event = reader
-            .read_event()
-            .map_err(|e| srdf_error(source, format!("malformed SRDF: {}", crate::text::one_line(&e.to_string()))))?;
+        let event = reader.read_event().map_err(|e| {
+            srdf_error(
+                source,
+                format!("malformed SRDF: {}", crate::text::one_line(&e.to_string())),
+            )
+        })?;
         match event {
             Event::Eof => break,
             Event::Start(e) | Event::Empty(e) if e.name().as_ref() == b"disable_collisions" => {
                 let mut link1 = None;
                 let mut link2 = None;
                 for a in e.attributes() {
-                    let a = a.map_err(|e| srdf_error(source, format!("malformed SRDF: {}", crate::text::one_line(&e.to_string()))))?;
+                    let a = a.map_err(|e| {
+                        srdf_error(
+                            source,
+                            format!("malformed SRDF: {}", crate::text::one_line(&e.to_string())),
+                        )
+                    })?;
                     let value = a
                         .unescape_value()
-                        .map_err(|e| srdf_error(source, format!("malformed SRDF: {}", crate::text::one_line(&e.to_string()))))?
+                        .map_err(|e| {
+                            srdf_error(
+                                source,
+                                format!("malformed SRDF: {}", crate::text::one_line(&e.to_string())),
+                            )
+                        })?
                         .into_owned();
                     match a.key.as_ref() {
                         b"link1" => link1 = Some(value),

@@ -70,7 +70,13 @@ pub fn capsule_between(p: &Vector3<Real>, q: &Vector3<Real>, radius: Real) -> Re
 /// A shape entry checked into a body; `field` names it in errors.
 pub(super) fn shape_body(e: &ShapeEntry, source: &str, field: &str) -> Result<Body, CollisionError> {
     let need = |v: Option<Real>, what: &str| {
-        v.ok_or_else(|| bad_field(source, &format!("{field}.{what}"), format!("a {} needs `{what}`", e.kind)))
+        v.ok_or_else(|| {
+            bad_field(
+                source,
+                &format!("{field}.{what}"),
+                format!("a {} needs `{what}`", e.kind),
+            )
+        })
     };
     let shape = match e.kind.as_str() {
         "sphere" => Shape::sphere(need(e.radius, "radius")?),
@@ -86,13 +92,25 @@ pub(super) fn shape_body(e: &ShapeEntry, source: &str, field: &str) -> Result<Bo
             return Err(bad_field(
                 source,
                 &format!("{field}.kind"),
-                format!("unknown kind `{}` (sphere, capsule, cylinder, box)", crate::text::terminal_safe(other)),
+                format!(
+                    "unknown kind `{}` (sphere, capsule, cylinder, box)",
+                    crate::text::terminal_safe(other)
+                ),
             ));
         }
     }
     .map_err(|err| bad_field(source, field, err.to_string()))?;
-    if let Some(v) = e.xyz.iter().chain(&e.rpy).find(|v| !v.is_finite() || v.abs() > super::shape::MAX_SIZE) {
-        return Err(bad_field(source, &format!("{field}.xyz/rpy"), format!("value {v} is not a finite pose value")));
+    if let Some(v) = e
+        .xyz
+        .iter()
+        .chain(&e.rpy)
+        .find(|v| !v.is_finite() || v.abs() > super::shape::MAX_SIZE)
+    {
+        return Err(bad_field(
+            source,
+            &format!("{field}.xyz/rpy"),
+            format!("value {v} is not a finite pose value"),
+        ));
     }
     let r = e.rpy.map(Real::to_radians);
     Ok(Body {
@@ -107,7 +125,10 @@ fn row_bodies(convention: DhConvention, row: &RowEntry, radius: Real) -> Result<
     let (corner, end) = match convention {
         DhConvention::Modified => {
             let corner = Vector3::new(row.a, 0.0, 0.0);
-            (corner, corner + rot_x(row.alpha.to_radians()) * Vector3::new(0.0, 0.0, row.d))
+            (
+                corner,
+                corner + rot_x(row.alpha.to_radians()) * Vector3::new(0.0, 0.0, row.d),
+            )
         }
         DhConvention::Standard => {
             let corner = Vector3::new(0.0, 0.0, row.d);
@@ -129,7 +150,8 @@ fn row_bodies(convention: DhConvention, row: &RowEntry, radius: Real) -> Result<
 /// The geometry of the TOML robot file `text` (already loaded as `model`, the
 /// robot as loaded); `None` when it has no `[[links]]` and no `[tool_shape]`.
 pub fn toml_geometry(text: &str, source: &str, model: &Model) -> Result<Option<RobotGeometry>, CollisionError> {
-    let file: GeometryFile = toml::from_str(text).map_err(|e| bad_field(source, "links", e.message().trim().replace('\n', " ")))?;
+    let file: GeometryFile =
+        toml::from_str(text).map_err(|e| bad_field(source, "links", e.message().trim().replace('\n', " ")))?;
     if file.links.is_empty() && file.tool_shape.is_none() {
         return Ok(None);
     }
@@ -141,13 +163,20 @@ pub fn toml_geometry(text: &str, source: &str, model: &Model) -> Result<Option<R
         return Err(bad_field(
             source,
             "links",
-            format!("{} [[links]] entries for {dof} joints (at most one per joint row)", file.links.len()),
+            format!(
+                "{} [[links]] entries for {dof} joints (at most one per joint row)",
+                file.links.len()
+            ),
         ));
     }
     // Frames 0..=dof and the tool (dof + 1), each a link hanging from the previous.
     let mut links: Vec<LinkSpec> = (0..=dof + 1)
         .map(|f| LinkSpec {
-            name: if f == dof + 1 { "tool".to_string() } else { format!("link{f}") },
+            name: if f == dof + 1 {
+                "tool".to_string()
+            } else {
+                format!("link{f}")
+            },
             frame: f,
             bodies: Vec::new(),
             parent: f.checked_sub(1),

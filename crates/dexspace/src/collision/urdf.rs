@@ -8,11 +8,11 @@
 //! zero position. Links above the chain's base link are not read. A mesh becomes
 //! the convex hull of its vertices (exact hull: it holds the mesh).
 
+use super::CollisionError;
 use super::mesh::load_mesh_points;
 use super::resolve::PackageResolver;
 use super::robot::{Body, LinkSpec, RobotGeometry};
 use super::shape::Shape;
-use super::CollisionError;
 use crate::math::{Pose, Translation3, Vector3, rpy};
 use crate::model::{Model, ModelSource};
 use std::collections::{HashMap, VecDeque};
@@ -27,9 +27,10 @@ fn urdf_error(path: &str, message: String) -> CollisionError {
 
 fn pose_of(p: &urdf_rs::Pose) -> Option<Pose> {
     let (x, r) = (p.xyz.0, p.rpy.0);
-    x.iter().chain(&r).all(|v| v.is_finite()).then(|| {
-        Pose::from_parts(Translation3::new(x[0], x[1], x[2]), rpy(r[0], r[1], r[2]))
-    })
+    x.iter()
+        .chain(&r)
+        .all(|v| v.is_finite())
+        .then(|| Pose::from_parts(Translation3::new(x[0], x[1], x[2]), rpy(r[0], r[1], r[2])))
 }
 
 /// The shape of one `<geometry>`; `at` names the element in errors.
@@ -48,10 +49,18 @@ fn shape_of(
         urdf_rs::Geometry::Sphere { radius } => checked(Shape::sphere(*radius)),
         urdf_rs::Geometry::Mesh { filename, scale } => {
             let scale = scale.map_or([1.0; 3], |s| s.0);
-            if let Some(s) = scale.iter().find(|s| !s.is_finite() || **s <= 0.0 || **s > super::shape::MAX_SIZE) {
-                return Err(urdf_error(path, format!("{at}: mesh scale {s} must be positive and finite")));
+            if let Some(s) = scale
+                .iter()
+                .find(|s| !s.is_finite() || **s <= 0.0 || **s > super::shape::MAX_SIZE)
+            {
+                return Err(urdf_error(
+                    path,
+                    format!("{at}: mesh scale {s} must be positive and finite"),
+                ));
             }
-            let file = resolver.resolve(filename, folder).map_err(|m| urdf_error(path, format!("{at}: {m}")))?;
+            let file = resolver
+                .resolve(filename, folder)
+                .map_err(|m| urdf_error(path, format!("{at}: {m}")))?;
             let points = load_mesh_points(&file, scale)?;
             Shape::convex(&points).map_err(|e| CollisionError::Mesh {
                 path: file.display().to_string(),
@@ -75,11 +84,23 @@ pub fn urdf_geometry(
     };
     let robot = urdf_rs::read_from_string(text).map_err(|e| urdf_error(&shown, format!("malformed URDF: {e}")))?;
     let folder = path.parent().unwrap_or(Path::new("."));
-    let link_index: HashMap<&str, usize> = robot.links.iter().enumerate().map(|(i, l)| (l.name.as_str(), i)).collect();
-    let chain_frame: HashMap<&str, usize> =
-        model.joints().iter().enumerate().map(|(i, j)| (j.name.as_str(), i + 1)).collect();
+    let link_index: HashMap<&str, usize> = robot
+        .links
+        .iter()
+        .enumerate()
+        .map(|(i, l)| (l.name.as_str(), i))
+        .collect();
+    let chain_frame: HashMap<&str, usize> = model
+        .joints()
+        .iter()
+        .enumerate()
+        .map(|(i, j)| (j.name.as_str(), i + 1))
+        .collect();
     let Some(&base) = link_index.get(base_link.as_str()) else {
-        return Err(urdf_error(&shown, format!("base link `{base_link}` is not in the file")));
+        return Err(urdf_error(
+            &shown,
+            format!("base link `{base_link}` is not in the file"),
+        ));
     };
     // Breadth first from the base, so a parent comes before its children.
     let mut specs: Vec<LinkSpec> = Vec::new();
@@ -110,7 +131,9 @@ pub fn urdf_geometry(
         });
         offsets.push(offset);
         for j in robot.joints.iter().filter(|j| j.parent.link == link.name) {
-            let Some(&child) = link_index.get(j.child.link.as_str()) else { continue };
+            let Some(&child) = link_index.get(j.child.link.as_str()) else {
+                continue;
+            };
             let below = match chain_frame.get(j.name.as_str()) {
                 Some(&f) => (child, Some(me), f, Pose::identity()),
                 None => {
@@ -129,4 +152,3 @@ pub fn urdf_geometry(
         .map(Some)
         .map_err(|e| urdf_error(&shown, e.to_string()))
 }
-
