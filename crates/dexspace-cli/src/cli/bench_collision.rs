@@ -23,6 +23,8 @@ use std::time::Instant;
 const CLEARANCE_AGREEMENT: Real = 1e-12;
 /// Placed shape pairs per kind in the distance table.
 const SHAPE_CASES: usize = 2000;
+/// Vertices of the large hull in the distance table.
+const BALL_POINTS: usize = 500;
 /// Spread of the shape-pair positions (m).
 const SHAPE_SPREAD: Real = 1.0;
 
@@ -179,23 +181,32 @@ fn time_shapes(rng: &mut Xoshiro256PlusPlus) -> Vec<ShapeFigure> {
             )
         })
         .collect();
+    // 500 points on a sphere: every one a hull vertex (a mesh-sized hull).
+    let ball: Vec<Vector3<Real>> = (0..BALL_POINTS)
+        .map(|_| {
+            let v = Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+            v.normalize() * 0.2
+        })
+        .collect();
     let shapes = |kind: &str| -> Shape {
         match kind {
             "capsule" => Shape::capsule(0.05, 0.4),
             "sphere" => Shape::sphere(0.1),
             "box" => Shape::cuboid(Vector3::new(0.2, 0.3, 0.1)),
             "cylinder" => Shape::cylinder(0.1, 0.3),
+            "ball" => Shape::convex(&ball),
             _ => Shape::convex(&hull),
         }
         .expect("fixed, valid dimensions")
     };
-    let pairs: [(&'static str, &str, &str); 6] = [
+    let pairs: [(&'static str, &str, &str); 7] = [
         ("capsule-capsule", "capsule", "capsule"),
         ("sphere-box", "sphere", "box"),
         ("capsule-box (GJK)", "capsule", "box"),
         ("box-box (GJK)", "box", "box"),
         ("cylinder-cylinder (GJK)", "cylinder", "cylinder"),
         ("hull12-capsule (GJK)", "hull", "capsule"),
+        ("hull500-capsule (GJK)", "ball", "capsule"),
     ];
     let mut out = Vec::new();
     for (name, ka, kb) in pairs {

@@ -14,7 +14,7 @@ use std::path::Path;
 /// The allowed-collision matrix's options.
 #[derive(Debug, Clone, clap::Args)]
 pub(crate) struct MatrixArgs {
-    /// An SRDF file whose `<disable_collisions>` pairs are disabled too.
+    /// An SRDF file whose `<disable_collisions>` pairs are disabled too [default: none].
     #[arg(long, value_name = "FILE")]
     pub(crate) srdf: Option<String>,
     /// Random configurations the matrix samples ("always" and "never" in contact).
