@@ -184,7 +184,11 @@ fn time_shapes(rng: &mut Xoshiro256PlusPlus) -> Vec<ShapeFigure> {
     // 500 points on a sphere: every one a hull vertex (a mesh-sized hull).
     let ball: Vec<Vector3<Real>> = (0..BALL_POINTS)
         .map(|_| {
-            let v = Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+            let v = Vector3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            );
             v.normalize() * 0.2
         })
         .collect();

@@ -9,6 +9,7 @@ mod common;
 
 mod attitude;
 mod collision_robot;
+mod collision_scene;
 mod collision_shapes;
 mod fk_paper;
 mod grid;

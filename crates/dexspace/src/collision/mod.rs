@@ -21,11 +21,13 @@ pub use shape::{Shape, ShapeError};
 
 mod mesh;
 pub mod resolve;
+pub mod scene;
 pub mod srdf;
 mod toml_geometry;
 mod urdf;
 
 pub use resolve::PackageResolver;
+pub use scene::{Obstacle, Scene, load_scene, parse_scene, scene_clearance};
 pub use toml_geometry::{capsule_between, toml_geometry};
 pub use urdf::urdf_geometry;
 

@@ -43,6 +43,8 @@ pub enum InputKind {
     Mesh,
     /// An SRDF file (MoveIt's semantic description: `<disable_collisions>`).
     Srdf,
+    /// A TOML scene of obstacles (`--scene`).
+    Scene,
 }
 
 impl InputKind {
@@ -62,6 +64,7 @@ impl InputKind {
             // binary STL triangles, beyond any collision model.
             InputKind::Mesh => 64 * MIB,
             InputKind::Srdf => 8 * MIB,
+            InputKind::Scene => MIB,
         }
     }
 
@@ -76,6 +79,7 @@ impl InputKind {
             InputKind::Map => "map file",
             InputKind::Mesh => "mesh file",
             InputKind::Srdf => "SRDF file",
+            InputKind::Scene => "scene file",
         }
     }
 }
