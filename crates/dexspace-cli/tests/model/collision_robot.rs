@@ -259,7 +259,11 @@ fn urdf_mesh_errors_name_the_file_and_value() {
     let mut stl = tetra_stl();
     stl.truncate(84 + 50 * 2);
     std::fs::write(pkg.join("cut.stl"), &stl).unwrap();
+    // An absurdly large mesh: a sparse file one byte over the input policy's 64 MiB.
+    let big = std::fs::File::create(pkg.join("big.stl")).unwrap();
+    big.set_len(64 * 1024 * 1024 + 1).unwrap();
     let cases = [
+        ("package://my_robot/big.stl", "big.stl"),
         ("package://my_robot/../../etc/passwd", "escapes package `my_robot`"),
         ("package://nowhere/a.stl", "package `nowhere` not found"),
         ("package://my_robot/missing.stl", "missing.stl"),
