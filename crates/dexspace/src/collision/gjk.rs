@@ -10,8 +10,10 @@
 use super::shape::Shape;
 use crate::math::{Matrix3, Pose, Real, Vector3};
 
-/// Relative duality gap at which the iteration stops (see the module docs).
-const GAP_TOLERANCE: Real = 1e-14;
+/// Relative duality gap at which the iteration stops (see the module docs): 1e-12
+/// keeps distances within 1e-9 m of coal's (tests/external/collision_oracle.rs) and
+/// makes a cylinder pair 2–4× faster than 1e-14 (`bench collision`).
+const GAP_TOLERANCE: Real = 1e-12;
 /// Squared distance (m²) under which the cores are taken to touch.
 const TOUCH_SQUARED: Real = 1e-26;
 /// Iteration budget: polytopes end in a few steps, a cylinder's side in tens.
