@@ -15,9 +15,12 @@
 #     export test (tests/external/mcap.rs). With $DEXSPACE_TEST_PYTHON set that Python
 #     is checked instead;
 #   - eaik: in the same `.venv-test`, EAIK (an analytic IK solver, pinned) for
-#     scripts/compare-ik.py's test (tests/external/eaik_compare.rs).
+#     scripts/compare-ik.py's test (tests/external/eaik_compare.rs);
+#   - coal: in the same `.venv-test`, coal (the successor of FCL), pinned, the
+#     independent shape distances of tests/external/collision_oracle.rs.
+#   With $DEXSPACE_TEST_PYTHON set, the venv parts are checked in that Python instead.
 #
-#   scripts/install-test-deps.sh [chromium] [h5py] [venv] [xacro] [mcap] [eaik]    # no argument: all six
+#   scripts/install-test-deps.sh [chromium] [h5py] [venv] [xacro] [mcap] [eaik] [coal]    # no argument: all seven
 #
 # Exit 2 with one line naming the part and how to get it when a part cannot be had.
 # Idempotent: a second run changes nothing and needs no network.
@@ -158,11 +161,19 @@ part_eaik() {
     venv_packages "EAIK" "$EAIK_IMPORT" 'print("EAIK", m.version("EAIK"), "numpy", m.version("numpy"))' "${EAIK_PACKAGES[@]}"
 }
 
+# Pinned: independent shape distances for the collision oracle test.
+COAL_PACKAGES=(coal==3.0.3)
+COAL_IMPORT='import coal, numpy'
+
+part_coal() {
+    venv_packages "coal" "$COAL_IMPORT" 'print("coal", m.version("coal"))' "${COAL_PACKAGES[@]}"
+}
+
 parts=("$@")
-[ ${#parts[@]} -gt 0 ] || parts=(chromium h5py venv xacro mcap eaik)
+[ ${#parts[@]} -gt 0 ] || parts=(chromium h5py venv xacro mcap eaik coal)
 for part in "${parts[@]}"; do
     case "$part" in
-        chromium | h5py | venv | xacro | mcap | eaik) "part_$part" ;;
-        *) fail "unknown part \`$part\` (chromium, h5py, venv, xacro, mcap, eaik)" ;;
+        chromium | h5py | venv | xacro | mcap | eaik | coal) "part_$part" ;;
+        *) fail "unknown part \`$part\` (chromium, h5py, venv, xacro, mcap, eaik, coal)" ;;
     esac
 done

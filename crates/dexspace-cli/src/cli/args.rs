@@ -60,8 +60,9 @@ impl ChainArgs {
                 .xacro
                 .load(robot, self.base_link.as_deref(), self.tip_link.as_deref());
         }
-        if self.xacro.given() {
-            bail!("--xacro-arg/--package apply only to .xacro robots, not `{robot}`");
+        // --package names mesh folders of a URDF too (its collision geometry).
+        if !self.xacro.args.is_empty() {
+            bail!("--xacro-arg applies only to .xacro robots, not `{robot}`");
         }
         Ok(dexspace::model::urdf::load_urdf(
             std::path::Path::new(robot),
@@ -78,9 +79,10 @@ pub(crate) struct XacroArgs {
     /// overriding the file's `<xacro:arg default=…>`. Repeatable.
     #[arg(long = "xacro-arg", value_name = "NAME=VALUE")]
     pub(crate) args: Vec<String>,
-    /// .xacro robots only: the folder of ROS package NAME for `$(find NAME)` and
-    /// `package://NAME/` [default: searched in the folders above the file: one whose
-    /// package.xml names NAME or named NAME, or a subfolder NAME]. Repeatable.
+    /// .xacro and .urdf robots: the folder of ROS package NAME for `$(find NAME)` and
+    /// `package://NAME/` (collision meshes too) [default: searched in the folders above
+    /// the file: one whose package.xml names NAME or named NAME, or a subfolder NAME].
+    /// Repeatable.
     #[arg(long = "package", value_name = "NAME=DIR")]
     pub(crate) packages: Vec<String>,
 }

@@ -5,11 +5,13 @@
 pub(crate) mod out;
 
 pub(crate) mod args;
+mod bench_collision;
 mod bench_ik;
 mod bench_ik_targets;
 mod bench_map;
 mod bench_recover;
 mod bench_sweep;
+mod collision;
 mod demo;
 mod demo_failure;
 mod export_format;
@@ -94,6 +96,8 @@ enum Command {
 
 #[derive(Debug, Subcommand)]
 enum BenchCmd {
+    /// Self-collision checks at random configurations: ns per link pair and per configuration.
+    Collision(bench_collision::BenchCollisionCmd),
     /// IK on reachable targets (FK of random configurations), one thread.
     Ik(bench_ik::BenchIkCmd),
     /// Build a dexterity map, time it, and audit its false-negative rate.
@@ -127,6 +131,7 @@ pub(crate) fn run(cli: Cli) -> Result<ExitCode> {
         Command::Robot(c) => c.run(),
         Command::Fk(c) => c.run(),
         Command::Ik(c) => c.run(),
+        Command::Bench(BenchCmd::Collision(c)) => c.run(),
         Command::Bench(BenchCmd::Ik(c)) => c.run(outputs),
         Command::Bench(BenchCmd::Map(c)) => c.run(),
         Command::Bench(BenchCmd::Recover(c)) => c.run(),

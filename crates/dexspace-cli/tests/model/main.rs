@@ -8,6 +8,9 @@
 mod common;
 
 mod attitude;
+mod collision_robot;
+mod collision_scene;
+mod collision_shapes;
 mod fk_paper;
 mod grid;
 mod ik;

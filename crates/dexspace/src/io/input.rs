@@ -41,6 +41,12 @@ pub enum InputKind {
     Map,
     /// A `bench sweep --out` CSV, read back as `--reference`: one row per map.
     SweepCsv,
+    /// A collision mesh a URDF names (STL, OBJ, COLLADA).
+    Mesh,
+    /// An SRDF file (MoveIt's semantic description: `<disable_collisions>`).
+    Srdf,
+    /// A TOML scene of obstacles (`--scene`).
+    Scene,
 }
 
 impl InputKind {
@@ -58,6 +64,11 @@ impl InputKind {
             InputKind::Map => 4096 * MIB,
             // 360 angles × a few dozen joints of 80-byte rows.
             InputKind::SweepCsv => 4 * MIB,
+            // Vendors' collision meshes are KiB to a few MiB; 64 MiB is some 1.3 M
+            // binary STL triangles, beyond any collision model.
+            InputKind::Mesh => 64 * MIB,
+            InputKind::Srdf => 8 * MIB,
+            InputKind::Scene => MIB,
         }
     }
 
@@ -71,6 +82,9 @@ impl InputKind {
             InputKind::TrajectoryCsv => "trajectory CSV",
             InputKind::Map => "map file",
             InputKind::SweepCsv => "sweep reference CSV",
+            InputKind::Mesh => "mesh file",
+            InputKind::Srdf => "SRDF file",
+            InputKind::Scene => "scene file",
         }
     }
 }
