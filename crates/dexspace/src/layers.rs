@@ -34,7 +34,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     ("kinematics", &["kinematics"]),
     ("ik", &["ik"]),
     ("dexterity", &["dexterity", "workspace"]),
-    ("planning", &["planner", "trajectory", "survey", "recover"]),
+    ("planning", &["planner", "trajectory", "survey", "recover", "tolerant"]),
     ("output", &["formats", "report", "view"]),
 ];
 

@@ -57,6 +57,7 @@ pub mod request;
 pub mod shard;
 pub mod survey;
 pub mod text;
+pub mod tolerant;
 pub mod trajectory;
 #[cfg(feature = "viewer")]
 pub mod view;

@@ -23,6 +23,7 @@ mod query;
 mod recover;
 mod shard;
 mod survey;
+mod tolerant;
 mod trajectory_csv;
 mod view;
 mod xacro;
@@ -74,6 +75,8 @@ enum Command {
     Recover(recover::RecoverCmd),
     /// Fault-tolerance survey: every joint locked at N angles, what the arm keeps.
     Survey(survey::SurveyCmd),
+    /// The failure-tolerant space: what the arm keeps whatever joint fails at whatever angle in its range.
+    Tolerant(tolerant::TolerantCmd),
     /// An interactive 3D viewer (one self-contained HTML file): map, plans, arm.
     View(view::ViewCmd),
     /// Merge the parts of sharded `map --shard` / `survey --shard` runs.
@@ -131,6 +134,7 @@ pub(crate) fn run(cli: Cli) -> Result<ExitCode> {
         Command::Compare(c) => c.run(outputs),
         Command::Recover(c) => c.run(outputs),
         Command::Survey(c) => c.run(outputs),
+        Command::Tolerant(c) => c.run(outputs),
         Command::View(c) => c.run(outputs),
         Command::Merge(c) => c.run(outputs),
         Command::Xacro(c) => c.run(outputs),

@@ -16,4 +16,5 @@ mod shard;
 mod survey;
 mod survey_angles;
 mod task_modes;
+mod tolerant;
 mod workspace;

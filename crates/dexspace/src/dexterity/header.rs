@@ -57,6 +57,34 @@ pub struct MapHeader {
     /// The solver that decided the pairs: `numeric` or `analytic` (what
     /// [`IkMethod::Auto`] resolved to, never `auto`).
     pub ik: IkMethod,
+    /// A failure-tolerant map (`dexspace tolerant`): the artificial ranges, and the
+    /// dexterity is D_FT. Absent (not written) for an ordinary map.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tolerant: Option<TolerantSpec>,
+}
+
+/// What makes a map failure tolerant: its bits are the attitudes reached with the
+/// joints inside `ranges` and after a lock of any joint at any value of its range
+/// (docs/fault-tolerance.md).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TolerantSpec {
+    /// The artificial range of every free joint, model order.
+    pub ranges: Vec<ArtificialRange>,
+    /// The lock-range scan's coarse step (rad or m, `ik::lock_range`).
+    pub scan_step: Real,
+}
+
+/// One joint's artificial range `[lower, upper]` (rad or m).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ArtificialRange {
+    /// The joint, 1-based in the robot as first loaded.
+    pub joint: usize,
+    /// Its name.
+    pub name: String,
+    /// Lower end (rad or m).
+    pub lower: Real,
+    /// Upper end (rad or m).
+    pub upper: Real,
 }
 
 /// A map's workspace cubes by origin.
@@ -85,6 +113,7 @@ pub(crate) struct Provenance {
     orientation_tolerance: Real,
     max_iterations: usize,
     ik: IkMethod,
+    tolerant: Option<TolerantSpec>,
 }
 
 impl Provenance {
@@ -106,6 +135,19 @@ impl Provenance {
             orientation_tolerance: settings.ik.orientation_tolerance,
             max_iterations: settings.ik.max_iterations,
             ik,
+            tolerant: None,
+        }
+    }
+
+    /// This provenance as a failure-tolerant map's: the model is `healthy` (its
+    /// physical limits; the pre-failure map was built within the artificial ranges).
+    pub(crate) fn tolerant(self, healthy: &Model, spec: TolerantSpec) -> Provenance {
+        Provenance {
+            model_fingerprint: model_fingerprint(healthy),
+            dof: healthy.dof(),
+            locks: healthy.locks().to_vec(),
+            tolerant: Some(spec),
+            ..self
         }
     }
 
@@ -185,6 +227,7 @@ impl MapHeader {
             orientation_tolerance: p.orientation_tolerance,
             max_iterations: p.max_iterations,
             ik: p.ik,
+            tolerant: p.tolerant.clone(),
         }
     }
 
@@ -233,6 +276,7 @@ impl MapHeader {
             orientation_tolerance: self.orientation_tolerance,
             max_iterations: self.max_iterations,
             ik: self.ik,
+            tolerant: self.tolerant,
         };
         Ok((provenance, self.voxel, attitudes, self.cubes))
     }

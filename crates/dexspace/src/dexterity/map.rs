@@ -129,6 +129,25 @@ impl DexterityMap {
             self.workspace_counts(),
         )
     }
+    /// A map with these cells' bitsets instead (same cubes, `bits[n]` for cell `n`)
+    /// and a failure-tolerant provenance (`tolerant`).
+    pub(crate) fn tolerant_from(
+        &self,
+        healthy: &Model,
+        spec: super::header::TolerantSpec,
+        bits: Vec<Vec<u64>>,
+    ) -> Result<DexterityMap, MapError> {
+        let cells = self.cells.iter().copied().zip(bits).collect();
+        let provenance = self.provenance.clone().tolerant(healthy, spec);
+        DexterityMap::assemble(
+            provenance,
+            self.voxel_size(),
+            self.attitudes.clone(),
+            self.stats.clone(),
+            cells,
+        )
+    }
+
     /// Workspace cubes by origin: sampled (with Monte Carlo samples) and added by
     /// the workspace fill (without).
     pub fn workspace_counts(&self) -> WorkspaceCounts {

@@ -67,7 +67,7 @@ pub use audit::{Audit, audit};
 pub use build::{AttitudeBlock, Prepared, build, build_profiled, build_profiled_within, build_within};
 pub use certificate::Certificate;
 pub use estimate::{MapEstimate, MemoryRefusal, PROCESS_BASELINE};
-pub use header::{MapHeader, MapStats, WorkspaceCounts};
+pub use header::{ArtificialRange, MapHeader, MapStats, TolerantSpec, WorkspaceCounts};
 pub use map::{DexterityMap, MapCell};
 pub use profile::{BuildProfile, StageFigures};
 pub use request::{DEFAULT_ATTITUDES, DEFAULT_SAMPLES, DEFAULT_VOXEL, MapRequest};

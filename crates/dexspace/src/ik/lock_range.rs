@@ -371,16 +371,21 @@ impl<'f> LockScanner<'f> {
     /// [`LockScanner::ranges`] is `[[lo, hi]]`), else `Err(c)`: the first
     /// unreached sample found, coarse to fine.
     pub fn forall(&self, target: &LockTarget, scratch: &mut ScanScratch<'f>) -> Result<(), Real> {
-        for k in coarse_to_fine(self.family.values.len()) {
-            if !self.reached_at(k, target, scratch) {
-                return Err(self.family.values[k]);
-            }
-        }
-        Ok(())
+        self.forall_sample(target, scratch).map_err(|k| self.family.values[k])
     }
 
-    /// Whether coarse sample `k` reaches `target` (no residual: the quick test).
-    fn reached_at(&self, k: usize, target: &LockTarget, scratch: &mut ScanScratch<'f>) -> bool {
+    /// [`LockScanner::forall`], the unreached sample as its index into
+    /// [`LockFamily::values`].
+    pub fn forall_sample(&self, target: &LockTarget, scratch: &mut ScanScratch<'f>) -> Result<(), usize> {
+        match coarse_to_fine(self.family.values.len()).find(|&k| !self.sample_reached(k, target, scratch)) {
+            Some(k) => Err(k),
+            None => Ok(()),
+        }
+    }
+
+    /// Whether the lock at coarse sample `k` ([`LockFamily::values`]) reaches
+    /// `target`, by its prebuilt solver (the quick test, no residual).
+    pub fn sample_reached(&self, k: usize, target: &LockTarget, scratch: &mut ScanScratch<'f>) -> bool {
         match (&self.solvers[k], target) {
             (Some(ik), LockTarget::Pose(pose)) => ik.reachable(pose),
             _ => self.coarse(k, target, scratch).reached,
@@ -390,9 +395,9 @@ impl<'f> LockScanner<'f> {
     /// Evaluates coarse sample `k` with its prebuilt solver.
     fn coarse(&self, k: usize, target: &LockTarget, scratch: &mut ScanScratch<'f>) -> Point {
         let c = self.family.values[k];
-        match &self.solvers[k] {
-            Some(ik) => self.analytic(ik, c, target, &mut scratch.set),
-            None => {
+        match (&self.solvers[k], target) {
+            (Some(ik), LockTarget::Pose(_)) => self.analytic(ik, c, target, &mut scratch.set),
+            _ => {
                 let model = &self.family.models[k];
                 let options = &self.options;
                 let solver = scratch.numeric[k]
@@ -410,7 +415,7 @@ impl<'f> LockScanner<'f> {
             return unreached(c, Real::INFINITY);
         };
         match solver_for(&model, f.options.method, &self.options) {
-            Ok(Some(ik)) => self.analytic(&ik, c, target, &mut scratch.set),
+            Ok(Some(ik)) if matches!(target, LockTarget::Pose(_)) => self.analytic(&ik, c, target, &mut scratch.set),
             _ => match IkSolver::with_options(&model, &self.options) {
                 Ok(mut solver) => self.numeric(&mut solver, c, target),
                 Err(_) => unreached(c, Real::INFINITY),

@@ -490,6 +490,38 @@ impl Model {
         })
     }
 
+    /// The same arm with other joint limits (one per free joint, model order), each
+    /// within the joint's own limits: the artificial ranges of the failure-tolerant
+    /// space (`tolerant`). The fingerprint changes with the limits.
+    pub fn with_limits(&self, limits: &[JointLimits]) -> Result<Model, ModelError> {
+        if limits.len() != self.dof() {
+            return Err(invalid(
+                &self.name,
+                "limits",
+                format!("{} ranges for {} free joints", limits.len(), self.dof()),
+            ));
+        }
+        let mut joints = self.joints.clone();
+        for (j, l) in joints.iter_mut().zip(limits) {
+            let inside = l.lower.is_finite() && l.upper.is_finite() && l.lower <= l.upper;
+            if !inside || l.lower < j.limits.lower || l.upper > j.limits.upper {
+                return Err(invalid(
+                    &self.name,
+                    format!("joint `{}`.limits", j.name),
+                    format!(
+                        "[{}, {}] is not a range within [{}, {}]",
+                        fmt_value(l.lower),
+                        fmt_value(l.upper),
+                        fmt_value(j.limits.lower),
+                        fmt_value(j.limits.upper)
+                    ),
+                ));
+            }
+            j.limits = *l;
+        }
+        Ok(self.derived(joints, self.tool, self.configurations.clone(), self.locks.clone()))
+    }
+
     /// Used by [`crate::fault::lock`]: a model derived from `self` with new joints.
     pub(crate) fn derived(
         &self,

@@ -1,0 +1,167 @@
+//! The tolerant stage: per cube of the pre-failure map, every reached attitude
+//! scanned for every joint's locks over its range (`forall`), the surviving
+//! attitudes kept, and the cube's worst failure (module docs of `tolerant`).
+
+use super::WorstFailure;
+use crate::attitude::Task;
+use crate::dexterity::{DexterityMap, MapError, Progress};
+use crate::ik::TaskMask;
+use crate::ik::lock_range::{LockFamily, LockScanner, LockTarget, ScanScratch};
+use crate::math::{Pose, Real, Rotation3, Translation3, Vector3};
+use rayon::prelude::*;
+
+/// No witness: the joint's scan reached the attitude at every sample.
+const NONE: u16 = u16::MAX;
+
+/// The tolerant bitsets and worst failures of every cube of `pre`, in cell order.
+/// `degenerate[p]`: the coarse sample of joint `p` whose lock the rank decides.
+pub(super) type Scanned = (Vec<Vec<u64>>, Vec<Option<WorstFailure>>);
+
+pub(super) fn scan_all(
+    pre: &DexterityMap,
+    families: &[LockFamily],
+    degenerate: &[Option<usize>],
+    task: Task,
+    progress: &dyn Progress,
+) -> Result<Scanned, MapError> {
+    let mask = match task {
+        Task::Pose => TaskMask::Full,
+        Task::Axis => TaskMask::Axis,
+        Task::Position => TaskMask::Position,
+    };
+    let scanners = families
+        .iter()
+        .map(|f| f.scanner(mask))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| MapError::Settings {
+            field: "range",
+            message: e.to_string(),
+        })?;
+    let stage = Stage {
+        pre,
+        scanners: &scanners,
+        degenerate,
+        task,
+    };
+    progress.start("tolerant", pre.len() as u64);
+    let results: Vec<Option<(Vec<u64>, Option<WorstFailure>)>> = (0..pre.len())
+        .into_par_iter()
+        .map_init(
+            || scanners.iter().map(LockScanner::scratch).collect::<Vec<_>>(),
+            |scratch, n| {
+                if progress.cancelled() {
+                    return None;
+                }
+                let r = stage.cube(n, scratch);
+                progress.advance(1);
+                Some(r)
+            },
+        )
+        .collect();
+    progress.finish();
+    let results: Option<Vec<_>> = results.into_iter().collect();
+    Ok(results.ok_or(MapError::Cancelled)?.into_iter().unzip())
+}
+
+struct Stage<'a, 'f> {
+    pre: &'a DexterityMap,
+    scanners: &'a [LockScanner<'f>],
+    degenerate: &'a [Option<usize>],
+    task: Task,
+}
+
+impl<'f> Stage<'_, 'f> {
+    fn target(&self, centre: &Vector3<Real>, rotation: &Rotation3<Real>) -> LockTarget {
+        match self.task {
+            Task::Position => LockTarget::Position(*centre),
+            Task::Pose | Task::Axis => LockTarget::Pose(Pose::from_parts(Translation3::from(*centre), *rotation)),
+        }
+    }
+
+    /// One cube: its tolerant bits and worst failure.
+    fn cube(&self, n: usize, scratch: &mut [ScanScratch<'f>]) -> (Vec<u64>, Option<WorstFailure>) {
+        let bits = self.pre.cell_bits(n);
+        let centre = self.pre.centre(self.pre.cells()[n].key);
+        let rotations = self.pre.attitudes().rotations();
+        let reached: Vec<usize> = (0..rotations.len())
+            .filter(|&a| bits[a / 64] >> (a % 64) & 1 == 1)
+            .collect();
+        let joints = self.scanners.len();
+        let mut keep = bits.to_vec();
+        // witness[p][i]: the sample at which joint p's scan lost attitude reached[i].
+        let mut witness = vec![vec![NONE; reached.len()]; joints];
+        for (i, &a) in reached.iter().enumerate() {
+            let target = self.target(&centre, &rotations[a]);
+            let mut lost = false;
+            for p in 0..joints {
+                let k = match self.degenerate[p] {
+                    Some(k) => Some(k),
+                    None => self.scanners[p].forall_sample(&target, &mut scratch[p]).err(),
+                };
+                if let Some(k) = k {
+                    witness[p][i] = k as u16;
+                    lost = true;
+                }
+            }
+            if lost {
+                keep[a / 64] &= !(1u64 << (a % 64));
+            }
+        }
+        let worst = self.worst(&centre, &reached, &witness, scratch);
+        (keep, worst)
+    }
+
+    /// The worst failure among each joint's most frequent witness (module docs).
+    fn worst(
+        &self,
+        centre: &Vector3<Real>,
+        reached: &[usize],
+        witness: &[Vec<u16>],
+        scratch: &mut [ScanScratch<'f>],
+    ) -> Option<WorstFailure> {
+        let rotations = self.pre.attitudes().rotations();
+        let removed: Vec<u32> = witness
+            .iter()
+            .map(|w| w.iter().filter(|&&k| k != NONE).count() as u32)
+            .collect();
+        let mut order: Vec<usize> = (0..witness.len()).collect();
+        order.sort_by_key(|&p| (std::cmp::Reverse(removed[p]), p));
+        let mut best: Option<(usize, usize, u32)> = None;
+        for p in order {
+            if removed[p] == 0 || best.is_some_and(|(_, _, c)| removed[p] < c) {
+                break;
+            }
+            let k = most_frequent(&witness[p], self.scanners[p].family().values().len());
+            let count = if self.degenerate[p] == Some(k) {
+                reached.len() as u32
+            } else {
+                let mut count = 0;
+                for (i, &a) in reached.iter().enumerate() {
+                    let lost = witness[p][i] == k as u16
+                        || !self.scanners[p].sample_reached(k, &self.target(centre, &rotations[a]), &mut scratch[p]);
+                    count += u32::from(lost);
+                }
+                count
+            };
+            let number = |p: usize| self.scanners[p].family().range().0;
+            if best.is_none_or(|(q, _, c)| count > c || (count == c && number(p) < number(q))) {
+                best = Some((p, k, count));
+            }
+        }
+        best.map(|(p, k, removed)| WorstFailure {
+            joint: self.scanners[p].family().range().0 + 1,
+            value: self.scanners[p].family().values()[k],
+            removed,
+        })
+    }
+}
+
+/// The sample most often a witness (ties: the lower sample, the smaller value).
+fn most_frequent(witness: &[u16], samples: usize) -> usize {
+    let mut counts = vec![0u32; samples];
+    for &k in witness.iter().filter(|&&k| k != NONE) {
+        counts[k as usize] += 1;
+    }
+    let top = counts.iter().copied().max().unwrap_or(0);
+    counts.iter().position(|&c| c == top).unwrap_or(0)
+}
