@@ -43,7 +43,8 @@ pub(crate) struct TolerantCmd {
     /// Output map file (.dexmap): D_FT per cube, the ranges in its header.
     #[arg(long)]
     out: PathBuf,
-    /// Also write the map's figures into this directory (created if missing).
+    /// Also write the map's figures into this directory (created if missing)
+    /// (default: none, no figures).
     #[arg(long, value_name = "DIR")]
     plot: Option<PathBuf>,
     #[command(flatten)]
