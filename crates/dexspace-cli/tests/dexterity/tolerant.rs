@@ -209,7 +209,7 @@ fn a_tolerant_map_is_read_by_query_and_plan() {
     let loaded = mapfile::load(&map).unwrap();
     let spec = loaded.header().tolerant.clone().expect("marked tolerant");
     assert_eq!(spec.ranges.len(), 3);
-    assert!((spec.ranges[1].lower - (-PI / 2.0)).abs() < 1e-12, "{spec:?}");
+    assert!((spec.ranges[1].lower - A[1][0].to_radians()).abs() < 1e-12, "{spec:?}");
     assert_eq!(
         loaded.reachable_cells(),
         json["tolerant_cubes"].as_u64().unwrap() as usize

@@ -128,7 +128,9 @@ impl<'f> Stage<'_, 'f> {
         order.sort_by_key(|&p| (std::cmp::Reverse(removed[p]), p));
         let mut best: Option<(usize, usize, u32)> = None;
         for p in order {
-            if removed[p] == 0 || best.is_some_and(|(_, _, c)| removed[p] < c) {
+            // `order` is by count, then joint: a later joint removing no more than the
+            // best count cannot beat it (a tie goes to the lower joint).
+            if removed[p] == 0 || best.is_some_and(|(_, _, c)| removed[p] <= c) {
                 break;
             }
             let k = most_frequent(&witness[p], self.scanners[p].family().values().len());
