@@ -198,6 +198,10 @@ fn bad_ranges_are_one_line_and_exit_2() {
         ],
         &["--range", "two ranges"],
     );
+    rejects(
+        &["tolerant", "--voxel", "4", "--max-memory", "1K", "--out", s(&out)],
+        &["--max-memory"],
+    );
     assert!(!out.exists());
 }
 
