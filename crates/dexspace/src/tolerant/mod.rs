@@ -186,9 +186,13 @@ pub fn build(model: &Model, request: &TolerantRequest, progress: &dyn Progress) 
     let task = settings.attitudes.task();
     let options = LockScanOptions {
         step: request.scan_step,
+        // LM's full budget, not the map's fast one: `forall` loses an attitude at the
+        // first miss of 129 samples, so a false negative costs more than a search.
         ik: crate::ik::IkOptions {
+            position_tolerance: settings.ik.position_tolerance,
+            orientation_tolerance: settings.ik.orientation_tolerance,
             random_restarts: SCAN_RESTARTS,
-            ..settings.ik.clone()
+            ..crate::ik::IkOptions::default()
         },
         method: settings.method,
         seed: settings.seed,

@@ -11,7 +11,8 @@ use crate::request::RequestError;
 /// Default coarse step of the lock-range scans (rad): the library's, 128 a turn.
 pub const DEFAULT_SCAN_STEP: Real = lock_range::DEFAULT_SCAN_STEP;
 
-/// LM random restarts per lock value where the locked chain has no analytic
+/// LM random restarts per lock value (100 iterations each, LM's defaults, not the
+/// map's fast budget) where the locked chain has no analytic
 /// solver (position task, non-decomposing chains): a few, since the scan asks many
 /// neighbouring values and a miss at one shows as a gap of one sample.
 pub const SCAN_RESTARTS: usize = 8;
