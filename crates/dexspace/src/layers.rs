@@ -36,7 +36,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     ("collision", &["collision"]),
     ("ik", &["ik"]),
     ("dexterity", &["dexterity", "workspace"]),
-    ("planning", &["planner", "trajectory", "survey", "recover"]),
+    ("planning", &["planner", "trajectory", "survey", "recover", "tolerant"]),
     ("output", &["formats", "report", "view"]),
 ];
 

@@ -17,4 +17,5 @@ mod shard;
 mod survey;
 mod survey_angles;
 mod task_modes;
+mod tolerant;
 mod workspace;
