@@ -40,7 +40,8 @@ pub(crate) struct BenchIkCmd {
     #[arg(long = "ik", value_parser = named::<IkMethod>(), default_value_t = IkMethod::Numeric)]
     method: IkMethod,
     /// Also write the targets (and dexspace's analytic solutions) to this JSON file, for
-    /// timing another solver on the same targets (scripts/compare-ik.py; docs/performance.md).
+    /// timing another solver on the same targets (scripts/compare-ik.py; docs/performance.md)
+    /// (default: none, not written).
     #[arg(long, value_name = "FILE.json")]
     write_targets: Option<PathBuf>,
     /// Print JSON.
