@@ -153,6 +153,7 @@ pub fn viewer(
         title: title.clone(),
         plans,
         trajectory,
+        colour_by_quality: false,
     };
     let html = py
         .detach(|| render_html(&input))

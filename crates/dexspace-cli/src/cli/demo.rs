@@ -121,6 +121,7 @@ fn demo_figures(stem: &str) -> figures::MapFigures<'_> {
         stem,
         sections: &[],
         colour: figures::ColourRange::Fixed,
+        colour_by: super::quality::ColourBy::Dexterity,
     }
 }
 
@@ -336,6 +337,7 @@ impl DemoCmd {
                 })
                 .to_vec(),
             trajectory: drawn,
+            colour_by_quality: false,
         };
         view::write_html(&dir.join(VIEWER_FILE), &input, set)?;
         let attitudes = map_j6.attitudes();

@@ -5,6 +5,7 @@
 //! collide: `<stem>_dexterity_space.png`, `<stem>_section_x0.png`,
 //! `<stem>_section_x1.5.png`, `<stem>_plan_fig10_paths.png`, …
 
+use super::quality::{ColourBy, colour_values};
 use anyhow::{Context, Result, bail};
 use clap::ValueEnum;
 use dexspace::dexterity::DexterityMap;
@@ -15,7 +16,7 @@ use dexspace::report::{self, PathsOptions, PlaneFigure, PlanePath, RGBColor, Sca
 use std::path::{Path, PathBuf};
 
 /// Colour-bar label of every dexterity figure.
-const D_LABEL: &str = "dexterity D";
+pub(crate) const D_LABEL: &str = "dexterity D";
 /// Paths whose nodes all share one coordinate within this fraction of the cube side are
 /// drawn in that plane (2D); cube centres are exact multiples of the side, so any
 /// rounding noise is far below it.
@@ -86,6 +87,10 @@ pub(crate) struct FigureArgs {
     pub(crate) sections: Vec<Section>,
     #[command(flatten)]
     pub(crate) colour: ColourArg,
+    /// What colours the cubes: `dexterity` (D) or `quality` (the map's `map --quality`
+    /// measure; cubes without a value are left out, files `<stem>_quality_*.png`).
+    #[arg(long = "colour-by", value_enum, default_value = "dexterity")]
+    pub(crate) colour_by: ColourBy,
 }
 
 /// `--colour-range`, shared by every command that draws dexterity.
@@ -103,6 +108,7 @@ impl FigureArgs {
             stem,
             sections: &self.sections,
             colour: self.colour.range,
+            colour_by: self.colour_by,
         }
     }
 }
@@ -115,6 +121,23 @@ pub(crate) struct MapFigures<'a> {
     /// Sections to draw; empty means [`DEFAULT_SECTIONS`] (skipping empty ones).
     pub(crate) sections: &'a [Section],
     pub(crate) colour: ColourRange,
+    /// D or the map's quality.
+    pub(crate) colour_by: ColourBy,
+}
+
+impl MapFigures<'_> {
+    /// The colour range of `values` (the cubes' coloured values): for D as
+    /// [`ColourRange::of`]; for a quality fitted to its values, or `fixed` from 0 to its largest.
+    pub(crate) fn range(&self, map: &DexterityMap, values: &[f64]) -> (f64, f64) {
+        match (self.colour_by, self.colour) {
+            (ColourBy::Dexterity, c) => c.of(map),
+            (ColourBy::Quality, ColourRange::Fit) => report::colormap::fit_range(values.iter().copied(), (0.0, 1.0)),
+            (ColourBy::Quality, ColourRange::Fixed) => {
+                let max = values.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max);
+                (0.0, if max > 0.0 { max } else { 1.0 })
+            }
+        }
+    }
 }
 
 /// The stem figures of `map_path` are named with: its file stem, "map" if it has none.
@@ -143,6 +166,12 @@ pub(crate) fn workspace_figure(path: &Path, model: &Model, points: &[[f64; 3]], 
 /// The cells `(u, v, D)` of the cube layer holding the plane `section`, and the centre
 /// coordinate of that layer (m).
 fn section_cells(map: &DexterityMap, section: Section) -> (Vec<(f64, f64, f64)>, f64) {
+    let values: Vec<f64> = (0..map.len()).map(|n| map.cell_dexterity(n)).collect();
+    section_cells_of(map, section, &values)
+}
+
+/// [`section_cells`] coloured by `values` (per cube, cell order); NaN cubes are left out.
+fn section_cells_of(map: &DexterityMap, section: Section, values: &[f64]) -> (Vec<(f64, f64, f64)>, f64) {
     let mut point = nalgebra::Vector3::zeros();
     point[section.axis] = section.value;
     let key = map.key_at_point(&point);
@@ -152,11 +181,11 @@ fn section_cells(map: &DexterityMap, section: Section) -> (Vec<(f64, f64, f64)>,
         .cells()
         .iter()
         .enumerate()
-        .filter(|(_, c)| [c.key.i, c.key.j, c.key.k][section.axis] == layer)
+        .filter(|(n, c)| [c.key.i, c.key.j, c.key.k][section.axis] == layer && !values[*n].is_nan())
         .map(|(n, c)| {
             let centre = map.centre(c.key);
             let others: Vec<f64> = (0..3).filter(|&a| a != section.axis).map(|a| centre[a]).collect();
-            (others[0], others[1], map.cell_dexterity(n))
+            (others[0], others[1], values[n])
         })
         .collect();
     (cells, centre)
@@ -176,21 +205,32 @@ pub(crate) fn map_figures(
     out: &impl Sink,
 ) -> Result<Vec<PathBuf>> {
     let caption = dexspace::fault::describe(&map.header().locks);
-    let range = figures.colour.of(map);
-    let (points, values): (Vec<[f64; 3]>, Vec<f64>) = map.points().unzip();
+    let (coloured, label) = colour_values(map, figures.colour_by)?;
+    let range = figures.range(map, &coloured);
+    let (points, values): (Vec<[f64; 3]>, Vec<f64>) = map
+        .points()
+        .zip(&coloured)
+        .filter(|(_, v)| !v.is_nan())
+        .map(|((p, _), v)| (p, *v))
+        .unzip();
+    // Quality figures get their own names: they sit beside the D figures of the map.
+    let (kind, what) = match figures.colour_by {
+        ColourBy::Dexterity => ("dexterity", "Dexterity space".to_string()),
+        ColourBy::Quality => ("quality", format!("Best {label} over the dexterity space")),
+    };
     let mut written = Vec::new();
-    let p = dir.join(format!("{}_dexterity_space.png", figures.stem));
+    let p = dir.join(format!("{}_{kind}_space.png", figures.stem));
     report::scatter3d(
         &p,
         &format!(
-            "Dexterity space of {} ({caption}), l = {} m, task {} ({})",
+            "{what} of {} ({caption}), l = {} m, task {} ({})",
             map.robot(),
             map.voxel(),
             map.header().task.name(),
             map.header().attitudes
         ),
         &points,
-        Some((&values, D_LABEL, range)),
+        Some((&values, &label, range)),
         &ScatterOptions::default(),
         out,
     )?;
@@ -198,7 +238,7 @@ pub(crate) fn map_figures(
     let asked = !figures.sections.is_empty();
     let sections = if asked { figures.sections } else { &DEFAULT_SECTIONS[..] };
     for &section in sections {
-        let (cells, centre) = section_cells(map, section);
+        let (cells, centre) = section_cells_of(map, section, &coloured);
         let name = ["x", "y", "z"][section.axis];
         let value = report::plane_name(section.axis, section.value);
         if cells.is_empty() {
@@ -212,19 +252,31 @@ pub(crate) fn map_figures(
             continue;
         }
         let [u, v] = plane_axes(section.axis);
-        let title = if (centre - section.value).abs() <= PLANE_TOLERANCE_VOXELS * map.voxel() {
-            format!("Section {value} of the dexterity space ({caption})")
-        } else {
-            format!("Section {value} (cubes centred at {name} = {centre}) of the dexterity space ({caption})")
+        let of = match figures.colour_by {
+            ColourBy::Dexterity => "the dexterity space".to_string(),
+            ColourBy::Quality => format!("the best {label}"),
         };
-        let p = dir.join(format!("{}_section_{}.png", figures.stem, value.replace(" = ", "")));
+        let title = if (centre - section.value).abs() <= PLANE_TOLERANCE_VOXELS * map.voxel() {
+            format!("Section {value} of {of} ({caption})")
+        } else {
+            format!("Section {value} (cubes centred at {name} = {centre}) of {of} ({caption})")
+        };
+        let prefix = match figures.colour_by {
+            ColourBy::Dexterity => "",
+            ColourBy::Quality => "quality_",
+        };
+        let p = dir.join(format!(
+            "{}_{prefix}section_{}.png",
+            figures.stem,
+            value.replace(" = ", "")
+        ));
         report::heatmap_section(
             &p,
             &title,
             [&format!("{u} [m]"), &format!("{v} [m]")],
             &cells,
             map.voxel(),
-            (D_LABEL, range),
+            (&label, range),
             &Default::default(),
             out,
         )?;

@@ -275,6 +275,8 @@ pub(crate) struct MapCmd {
     /// (default: none, no checkpoints).
     #[arg(long, value_name = "DIR")]
     checkpoint: Option<PathBuf>,
+    #[command(flatten)]
+    quality: super::quality::QualityArgs,
 }
 
 /// `map --json` (and the start of `bench map --json`): what the map holds and
@@ -315,6 +317,9 @@ pub(crate) struct MapSummary {
     /// What the build was estimated to take before it started (`map --json` only).
     #[serde(skip_serializing_if = "Option::is_none")]
     estimate: Option<EstimateSummary>,
+    /// The per-cube quality's measure, rows and range (`map --quality` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    quality: Option<super::quality::QualitySummary>,
 }
 
 /// `map --json`'s `estimate`: the bounds the build was checked against.
@@ -368,6 +373,7 @@ impl MapSummary {
             added_voxels: map.workspace_counts().added,
             interior_holes: map.interior_holes(),
             estimate: None,
+            quality: map.quality().map(super::quality::QualitySummary::of),
         }
     }
 }
@@ -427,6 +433,9 @@ impl MapCmd {
         if shard.is_some() && self.plot.is_some() {
             bail!("--plot needs the whole map: draw it after `dexspace merge`");
         }
+        if shard.is_some() && self.quality.quality.is_some() {
+            bail!("--quality needs the whole map: build it without --shard");
+        }
         let bar = Bar::new(self.quiet);
         let share = shard.unwrap_or(Shard::WHOLE);
         let mut block = share.tasks(settings.attitudes.len()).count();
@@ -446,6 +455,9 @@ impl MapCmd {
         if let Some(shard) = shard {
             return save_map_shard(&map, shard, &self.out, seconds, self.json, outputs);
         }
+        let started = Instant::now();
+        let map = self.quality.apply(&model, map, &bar)?;
+        let quality_seconds = started.elapsed().as_secs_f64();
         // The map and its figures land together or not at all.
         outputs.staged(|set| -> Result<()> {
             mapfile::save(&map, &self.out, set)?;
@@ -460,11 +472,18 @@ impl MapCmd {
             let summary = MapSummary {
                 warnings,
                 estimate: Some(EstimateSummary::of(&estimate, &budget)),
+                quality: map
+                    .quality()
+                    .map(|q| super::quality::QualitySummary::of(q).timed(quality_seconds)),
                 ..MapSummary::new(&map, seconds)
             };
             out::json(&summary, false)?;
         } else {
             print_map(&model, &map, seconds);
+            if let Some(q) = map.quality() {
+                let summary = super::quality::QualitySummary::of(q).timed(quality_seconds);
+                outln!("{}", summary.line());
+            }
             outln!("wrote {}", self.out.display());
         }
         Ok(ExitCode::SUCCESS)
@@ -571,9 +590,15 @@ impl PlotCmd {
         let stem = super::figures::stem_of(&self.map);
         let figures = self.figures.for_map(&stem);
         let (written, _) = outputs.staged(|set| super::figures::map_figures(&self.out, &map, &figures, set))?;
-        let (low, high) = figures.colour.of(&map);
+        let (values, label) = super::quality::colour_values(&map, figures.colour_by)?;
+        let (low, high) = figures.range(&map, &values);
+        let label = if figures.colour_by == super::quality::ColourBy::Dexterity {
+            "D".to_string()
+        } else {
+            label
+        };
         outln!(
-            "colour range of D: {low} to {high} ({})",
+            "colour range of {label}: {low} to {high} ({})",
             match figures.colour {
                 super::figures::ColourRange::Fit => "fitted to the map",
                 super::figures::ColourRange::Fixed => "fixed",

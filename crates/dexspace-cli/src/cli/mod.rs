@@ -19,6 +19,7 @@ mod map;
 mod merge;
 mod plan;
 mod progress;
+mod quality;
 mod query;
 mod recover;
 mod shard;

@@ -46,6 +46,11 @@ impl QueryCmd {
                 dexterity: d,
                 reached_attitudes: reached.as_deref(),
                 reached_directions: directions.as_deref(),
+                quality: map.quality().map(|q| QualityAnswer {
+                    measure: q.spec.measure.name(),
+                    rows: &q.spec.rows,
+                    value: map.cell_quality(key).filter(|v| !v.is_nan()),
+                }),
             };
             out::json(&answer, false)?;
         } else {
@@ -69,6 +74,18 @@ impl QueryCmd {
                     .map(|d| format!("({:.3}, {:.3}, {:.3})", d[0], d[1], d[2]))
                     .collect();
                 outln!("tool z directions reached (world frame): {}", list.join(" "));
+            }
+            if let (Some(q), Some(v)) = (map.quality(), map.cell_quality(key)) {
+                let value = if v.is_nan() {
+                    "none (no IK solution at the cube)".to_string()
+                } else {
+                    format!("{v:.6}")
+                };
+                outln!(
+                    "best {} (rows {}) over the solutions: {value}",
+                    q.spec.measure,
+                    q.spec.rows
+                );
             }
         }
         // A point outside the workspace is a "no" result: the answer is printed, exit 1.
@@ -94,4 +111,18 @@ struct QueryAnswer<'a> {
     /// The axis task only: the reached tool z directions (unit vectors, world frame).
     #[serde(skip_serializing_if = "Option::is_none")]
     reached_directions: Option<&'a [[f64; 3]]>,
+    /// Maps built with `map --quality` only: the cube's best measure.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    quality: Option<QualityAnswer<'a>>,
+}
+
+/// `query --json`'s `quality`.
+#[derive(Serialize)]
+struct QualityAnswer<'a> {
+    /// `manipulability` or `fault-tolerance`.
+    measure: &'static str,
+    /// The Jacobian rows (`all`, `position`, `x,y`, …).
+    rows: &'a str,
+    /// The best value over the cube's IK solutions (null: none, or outside the workspace).
+    value: Option<f64>,
 }

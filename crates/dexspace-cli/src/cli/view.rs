@@ -29,6 +29,10 @@ pub struct ViewCmd {
     /// Output page (.html).
     #[arg(long)]
     out: PathBuf,
+    /// What colours the cubes: `dexterity` (D) or `quality` (the map's `map --quality`
+    /// measure, fitted to its range; D still filters the cubes).
+    #[arg(long = "colour-by", value_enum, default_value = "dexterity")]
+    colour_by: super::quality::ColourBy,
 }
 
 impl ViewCmd {
@@ -37,6 +41,11 @@ impl ViewCmd {
         inputs.for_each(|p| outputs.protect(p));
         super::args::output_path(&self.out, "--out", outputs)?;
         let map = mapfile::load(&self.map)?;
+        let colour_by_quality = self.colour_by == super::quality::ColourBy::Quality;
+        if colour_by_quality {
+            // The one error line of a map without a quality section.
+            super::quality::colour_values(&map, self.colour_by)?;
+        }
         let plans = self
             .plan
             .iter()
@@ -64,6 +73,7 @@ impl ViewCmd {
             title,
             plans,
             trajectory,
+            colour_by_quality,
         };
         view::write_html(&self.out, &input, outputs)?;
         let bytes = std::fs::metadata(&self.out).map(|m| m.len()).unwrap_or(0);

@@ -3,6 +3,7 @@
 
 use super::MapError;
 use super::header::{MapHeader, MapStats, Provenance, WorkspaceCounts, model_fingerprint};
+use super::quality::MapQuality;
 use crate::attitude::AttitudeSet;
 use crate::fault;
 use crate::grid::{GridKey, VoxelGrid, VoxelSize};
@@ -33,6 +34,8 @@ pub struct DexterityMap {
     cells: Vec<MapCell>,
     words: usize,
     bits: Vec<u64>,
+    /// The optional per-cube quality (`map --quality`), cell order.
+    quality: Option<MapQuality>,
 }
 
 const NONE: u32 = u32::MAX;
@@ -117,7 +120,31 @@ impl DexterityMap {
             cells,
             words,
             bits,
+            quality: None,
         })
+    }
+
+    /// The map with `quality` attached (one value per cube, cell order).
+    pub fn with_quality(mut self, quality: MapQuality) -> Result<DexterityMap, MapError> {
+        if quality.values.len() != self.cells.len() {
+            return Err(MapError::Settings {
+                field: "quality",
+                message: format!("{} values for {} cubes", quality.values.len(), self.cells.len()),
+            });
+        }
+        self.quality = Some(quality);
+        Ok(self)
+    }
+
+    /// The per-cube quality, if the map carries one.
+    pub fn quality(&self) -> Option<&MapQuality> {
+        self.quality.as_ref()
+    }
+
+    /// The quality of cube `key`: `None` outside the workspace or without a quality
+    /// section; NaN for a cube with no solution.
+    pub fn cell_quality(&self, key: GridKey) -> Option<Real> {
+        Some(self.quality.as_ref()?.values[self.cell_index(key)?])
     }
 
     /// The header, derived from the map's grid, attitude set and provenance.

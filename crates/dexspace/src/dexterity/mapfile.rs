@@ -8,11 +8,14 @@
 //! cell_count       u64
 //! words_per_cell   u32      ceil(attitudes / 64)
 //! cells            cell_count × (i32 i, i32 j, i32 k, u32 samples, words_per_cell × u64 bitset)
+//! quality          cell_count × f64, only when the header JSON has a "quality" key
 //! checksum         u64      FNV-1a of every byte before it
 //! ```
 //! Attitude `a` of a cube is reached when bit `a % 64` of word `a / 64` is set.
+//! The quality section (`map --quality`, [`super::quality`]) is optional: a map
+//! without it has exactly the bytes it had before the section existed.
 
-use super::{DexterityMap, MAP_FORMAT_VERSION, MapCell, MapHeader, MapStats};
+use super::{DexterityMap, MAP_FORMAT_VERSION, MapCell, MapHeader, MapQuality, MapStats, QualitySpec};
 use crate::grid::GridKey;
 use crate::io::input::{self, InputKind};
 use crate::io::policy::Sink;
@@ -27,6 +30,17 @@ const MAGIC: &[u8; 8] = b"DEXMAP\r\n";
 struct HeaderBlock {
     header: MapHeader,
     stats: MapStats,
+    /// Present when the cell table is followed by a quality section.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    quality: Option<QualitySpec>,
+}
+
+/// The one key of the header JSON that [`load`] reads before the whole file: whether
+/// a quality section follows the cells (its size counts in the file's length).
+#[derive(Deserialize)]
+struct QualityProbe {
+    #[serde(default)]
+    quality: Option<serde::de::IgnoredAny>,
 }
 
 /// Serialises a map to bytes.
@@ -35,6 +49,7 @@ pub fn to_bytes(map: &DexterityMap) -> Vec<u8> {
     let json = serde_json::to_vec(&HeaderBlock {
         header: map.header().clone(),
         stats: map.stats().clone(),
+        quality: map.quality().map(|q| q.spec.clone()),
     })
     .expect("headers serialise");
     let mut out = Vec::with_capacity(64 + json.len() + map.len() * (16 + 8 * words));
@@ -51,6 +66,11 @@ pub fn to_bytes(map: &DexterityMap) -> Vec<u8> {
         out.extend_from_slice(&c.samples.to_le_bytes());
         for w in map.cell_bits(n) {
             out.extend_from_slice(&w.to_le_bytes());
+        }
+    }
+    if let Some(q) = map.quality() {
+        for v in &q.values {
+            out.extend_from_slice(&v.to_le_bytes());
         }
     }
     let mut h = Fnv1a::new();
@@ -139,7 +159,8 @@ pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<DexterityMap, IoError> {
     }
     // Checked against the bytes present before anything is allocated: a corrupt
     // count or width must not ask for gigabytes.
-    let cell_bytes = words.checked_mul(8).and_then(|w| w.checked_add(16));
+    let per_cell = 16 + if block.quality.is_some() { 8 } else { 0 };
+    let cell_bytes = words.checked_mul(8).and_then(|w| w.checked_add(per_cell));
     if cell_bytes.and_then(|b| b.checked_mul(count)) != Some(body_len - r.at) {
         return Err(bad(
             "cell table size does not match the file length (truncated or corrupt)",
@@ -165,10 +186,25 @@ pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<DexterityMap, IoError> {
             bits,
         ));
     }
+    let values = match &block.quality {
+        None => None,
+        Some(_) => Some(
+            (0..count)
+                .map(|_| r.u64().map(f64::from_bits))
+                .collect::<Option<Vec<f64>>>()
+                .ok_or_else(|| bad("truncated quality section"))?,
+        ),
+    };
     if r.at != body_len {
         return Err(bad("trailing bytes after the cell table"));
     }
-    DexterityMap::from_parts(block.header, block.stats, cells).map_err(|e| file_error(path, e))
+    let map = DexterityMap::from_parts(block.header, block.stats, cells).map_err(|e| file_error(path, e))?;
+    match (block.quality, values) {
+        (Some(spec), Some(values)) => map
+            .with_quality(MapQuality { spec, values })
+            .map_err(|e| file_error(path, e)),
+        _ => Ok(map),
+    }
 }
 
 /// `true` if `path` starts with the map magic bytes (whatever its version or state).
@@ -184,6 +220,8 @@ const PREAMBLE: u64 = MAGIC.len() as u64 + 4 + 8;
 const TABLE_PREAMBLE: u64 = 8 + 4;
 /// Bytes of a cell besides its bitset: i, j, k, samples.
 const CELL_FIXED: u64 = 16;
+/// Bytes of a cell's value in the quality section (f64).
+const QUALITY_VALUE: u64 = 8;
 /// Largest header JSON accepted (bytes): a header is a few KiB; the bound keeps a
 /// forged length on a FIFO from asking for gigabytes before the checksum is seen.
 const MAX_HEADER_BYTES: u64 = 16 << 20;
@@ -218,13 +256,16 @@ pub fn load(path: &Path) -> Result<DexterityMap, IoError> {
         ));
     }
     bytes.extend(input.read_vec(header_len, "header")?);
+    // A malformed header is reported by `from_bytes`; here it only means no quality.
+    let quality =
+        serde_json::from_slice::<QualityProbe>(&bytes[PREAMBLE as usize..]).is_ok_and(|p| p.quality.is_some());
     bytes.extend(input.read_vec(TABLE_PREAMBLE, "cell table")?);
     let at = bytes.len();
     let count = u64::from_le_bytes(bytes[at - 12..at - 4].try_into().expect("8 bytes"));
     let words = u64::from(u32::from_le_bytes(bytes[at - 4..].try_into().expect("4 bytes")));
     let cells = words
         .checked_mul(8)
-        .and_then(|w| w.checked_add(CELL_FIXED))
+        .and_then(|w| w.checked_add(CELL_FIXED + if quality { QUALITY_VALUE } else { 0 }))
         .and_then(|c| c.checked_mul(count));
     let total = cells.and_then(|c| c.checked_add(at as u64 + CHECKSUM));
     input.expect_total(total)?;

@@ -42,7 +42,8 @@
 //! workspace cubes and their IK seeds), `solver` (the choice of the deciding
 //! solver), `build` (the assembly of a map), `stages` (the analytic and numerical
 //! stages), `driver` (the one parallel driver of every stage), `certificate` (the
-//! unreachability certificates) and `audit` (the reference re-check).
+//! unreachability certificates), `audit` (the reference re-check) and [`quality`]
+//! (the optional per-cube best local measure, computed on a finished map).
 
 mod audit;
 mod build;
@@ -55,6 +56,7 @@ pub mod header;
 pub mod map;
 pub mod mapfile;
 pub mod profile;
+pub mod quality;
 mod request;
 mod seeds;
 pub mod shard;
@@ -70,6 +72,7 @@ pub use estimate::{MapEstimate, MemoryRefusal, PROCESS_BASELINE};
 pub use header::{MapHeader, MapStats, WorkspaceCounts};
 pub use map::{DexterityMap, MapCell};
 pub use profile::{BuildProfile, StageFigures};
+pub use quality::{MapQuality, QualityMeasure, QualitySpec};
 pub use request::{DEFAULT_ATTITUDES, DEFAULT_SAMPLES, DEFAULT_VOXEL, MapRequest};
 pub use solver::decided_by;
 pub use task_fit::{rank_decides, task_warning};

@@ -144,15 +144,25 @@ pub fn measures_of(j: &DMatrix<Real>, rows: &TaskRows) -> Measures {
             }
         })
         .collect();
-    let fault_tolerance = (0..n)
-        .map(|i| mth_singular_value(&j.clone().remove_column(i)))
-        .fold(Real::INFINITY, Real::min);
     Measures {
         rows: rows.to_string(),
         manipulability: w,
         relative_manipulability,
-        fault_tolerance: if n == 0 { 0.0 } else { fault_tolerance },
+        fault_tolerance: fault_tolerance(j),
     }
+}
+
+/// The fault-tolerance measure `k = min_i σ_m(J without column i)` of a task
+/// Jacobian `j` (m rows × n joints): 0 when n − 1 < m (a lock always costs a task
+/// direction) or when `j` has no column.
+pub fn fault_tolerance(j: &DMatrix<Real>) -> Real {
+    let n = j.ncols();
+    if n == 0 {
+        return 0.0;
+    }
+    (0..n)
+        .map(|i| mth_singular_value(&j.clone().remove_column(i)))
+        .fold(Real::INFINITY, Real::min)
 }
 
 /// Singular values below this fraction of the largest count as zero: the rank

@@ -90,6 +90,9 @@ pub struct ViewerInput<'a> {
     pub plans: Vec<PlanPath>,
     /// The arm along a trajectory, if any.
     pub trajectory: Option<ArmTrajectory>,
+    /// Colour the cubes by the map's quality (`map --quality`) instead of D; D still
+    /// filters them. Ignored for a map without a quality.
+    pub colour_by_quality: bool,
 }
 
 #[derive(Serialize)]
@@ -130,6 +133,22 @@ struct CubesPayload {
     /// of byte `a / 8`.
     reached: String,
     bytes_per_cube: usize,
+    /// Present when the cubes are coloured by the map's quality.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    quality: Option<QualityPayload>,
+}
+
+/// The quality the cubes are coloured by: the colour bar spans `low`..`high`.
+#[derive(Serialize)]
+struct QualityPayload {
+    /// `manipulability (rows all)`, …
+    label: String,
+    /// The colour bar's title: `w` (manipulability) or `k` (fault tolerance).
+    symbol: &'static str,
+    /// The value per cube, float32 (NaN: no IK solution at the cube).
+    values: String,
+    low: Real,
+    high: Real,
 }
 
 #[derive(Serialize)]
@@ -178,7 +197,22 @@ fn attitudes_payload(set: &AttitudeSet) -> AttitudesPayload {
     }
 }
 
-fn cubes_payload(map: &DexterityMap) -> CubesPayload {
+fn quality_payload(map: &DexterityMap) -> Option<QualityPayload> {
+    let q = map.quality()?;
+    let (low, high) = crate::report::colormap::fit_range(q.values.iter().copied(), (0.0, 1.0));
+    Some(QualityPayload {
+        label: format!("{} (rows {})", q.spec.measure, q.spec.rows),
+        symbol: match q.spec.measure {
+            crate::dexterity::QualityMeasure::Manipulability => "w",
+            crate::dexterity::QualityMeasure::FaultTolerance => "k",
+        },
+        values: encode::base64_f32(q.values.iter().copied()),
+        low,
+        high,
+    })
+}
+
+fn cubes_payload(map: &DexterityMap, by_quality: bool) -> CubesPayload {
     let bytes_per_cube = map.attitude_count().div_ceil(8);
     let mut reached = Vec::with_capacity(map.len() * bytes_per_cube);
     for n in 0..map.len() {
@@ -192,6 +226,7 @@ fn cubes_payload(map: &DexterityMap) -> CubesPayload {
         dexterity: encode::base64_f32(map.points().map(|(_, d)| d)),
         reached: encode::base64(&reached),
         bytes_per_cube,
+        quality: if by_quality { quality_payload(map) } else { None },
     }
 }
 
@@ -268,7 +303,7 @@ fn payload<'a>(input: &'a ViewerInput<'a>) -> Result<Payload<'a>, ViewError> {
         bounds: bounds(map),
         colormap,
         attitudes: attitudes_payload(set),
-        cubes: cubes_payload(map),
+        cubes: cubes_payload(map, input.colour_by_quality),
         plans,
         trajectory: input.trajectory.as_ref().map(trajectory_payload),
     })

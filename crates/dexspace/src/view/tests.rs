@@ -80,6 +80,7 @@ fn input(map: &DexterityMap) -> ViewerInput<'_> {
             points: vec![[0.5, 0.0, 0.0], [0.5, 1.0, 0.0], [0.5, 1.0, 2.0]],
         }],
         trajectory: None,
+        colour_by_quality: false,
     }
 }
 
@@ -195,4 +196,44 @@ fn write_html_writes_the_rendered_page() {
         write_html(&missing, &input(&map), &outputs),
         Err(ViewError::Io(_))
     ));
+}
+
+/// `colour_by_quality` puts the map's quality into the page; without it (or without a
+/// quality) the page has no `quality` key, so older pages keep their data.
+#[test]
+fn page_carries_the_quality_only_when_coloured_by_it() {
+    use crate::dexterity::{MapQuality, QualityMeasure, QualitySpec};
+    let plain = tiny_map();
+    for by in [false, true] {
+        let page = ViewerInput {
+            colour_by_quality: by,
+            ..input(&plain)
+        };
+        assert!(
+            embedded_json(&render_html(&page).unwrap())["cubes"]
+                .get("quality")
+                .is_none()
+        );
+    }
+    let spec = QualitySpec {
+        measure: QualityMeasure::FaultTolerance,
+        rows: "position".into(),
+    };
+    let values = vec![0.25, Real::NAN, 0.75];
+    let map = tiny_map().with_quality(MapQuality { spec, values }).unwrap();
+    let v = embedded_json(
+        &render_html(&ViewerInput {
+            colour_by_quality: true,
+            ..input(&map)
+        })
+        .unwrap(),
+    );
+    let q = &v["cubes"]["quality"];
+    assert_eq!(q["label"], "fault-tolerance (rows position)");
+    assert_eq!(q["symbol"], "k");
+    assert_eq!((q["low"].as_f64(), q["high"].as_f64()), (Some(0.25), Some(0.75)));
+    let got = decode_f32(q["values"].as_str().unwrap());
+    assert_eq!(got[0], 0.25);
+    assert!(got[1].is_nan());
+    assert_eq!(got[2], 0.75);
 }

@@ -23,6 +23,10 @@
   const toolZ = floats(data.attitudes.tool_z);
   const voxel = data.voxel;
   const isReached = (cube, a) => (reached[cube * BPC + (a >> 3)] >> (a & 7)) & 1;
+  // Colour by the map's quality when the page carries one (NaN: no solution, low end).
+  const quality = data.cubes.quality;
+  const qv = quality ? floats(quality.values) : null;
+  const shade = (i) => (qv ? (isNaN(qv[i]) ? 0 : (qv[i] - quality.low) / (quality.high - quality.low)) : dex[i]);
 
   // Viridis: the page's stops (sRGB), interpolated in sRGB like the CSS colour bar.
   const stops = data.colormap.map((h) => [1, 3, 5].map((k) => parseInt(h.substr(k, 2), 16) / 255));
@@ -35,8 +39,16 @@
   }
   $('colorbar').style.background = 'linear-gradient(to top, ' + data.colormap.join(', ') + ')';
   $('title').textContent = data.title;
+  if (quality) {
+    $('colorbar-title').textContent = quality.symbol;
+    const spans = $('colorbar-labels').children;
+    for (let k = 0; k < spans.length; k++) {
+      spans[k].textContent = (quality.high - (k / (spans.length - 1)) * (quality.high - quality.low)).toPrecision(3);
+    }
+  }
   $('subtitle').textContent =
-    `${N} cubes of ${voxel} m · ${A} attitudes (${data.attitudes.spec}) · mean D ${data.mean_dexterity.toFixed(3)}`;
+    `${N} cubes of ${voxel} m · ${A} attitudes (${data.attitudes.spec}) · mean D ${data.mean_dexterity.toFixed(3)}` +
+    (quality ? ` · coloured by the best ${quality.label}` : '');
 
   // Scene, camera (z up) and controls.
   const renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
@@ -96,7 +108,7 @@
   const visible = new Int32Array(Math.max(N, 1));
   const matrix = new THREE.Matrix4();
   const color = new THREE.Color();
-  for (let i = 0; i < N; i++) cubes.setColorAt(i, viridis(dex[i], color));
+  for (let i = 0; i < N; i++) cubes.setColorAt(i, viridis(shade(i), color));
   scene.add(cubes);
 
   const state = { dmin: 0, cut: [null, null, null], pinned: -1 };
@@ -116,7 +128,7 @@
       if (!shown(i)) continue;
       matrix.makeTranslation(centres[3 * i], centres[3 * i + 1], centres[3 * i + 2]);
       cubes.setMatrixAt(n, matrix);
-      cubes.setColorAt(n, viridis(dex[i], color));
+      cubes.setColorAt(n, viridis(shade(i), color));
       visible[n++] = i;
     }
     cubes.count = n;
@@ -325,6 +337,7 @@
       `<b>cube ${cube}${state.pinned === cube ? ' (pinned: click elsewhere to release)' : ''}</b><br>` +
       `centre (${c.map((v) => v.toFixed(3)).join(', ')}) m<br>` +
       `D = ${dex[cube].toFixed(3)}: ${list.length} of ${A} attitudes reached<br>` +
+      (qv ? `best ${quality.label} = ${isNaN(qv[cube]) ? 'none' : qv[cube].toPrecision(4)}<br>` : '') +
       (list.length ? '<div class="att"><table><tr><td>#</td><td>α°</td><td>β°</td><td>γ°</td></tr>' + rows.join('') + '</table></div>' +
         '<div class="sub">Z-Y-X Euler angles: R = Rz(α)·Ry(β)·Rx(γ)</div>' : '');
     info.style.display = 'block';
