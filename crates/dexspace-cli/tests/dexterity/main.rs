@@ -8,6 +8,7 @@
 mod common;
 
 mod dexterity;
+mod map_quality;
 mod map_solvers;
 mod map_stages;
 mod mapfile;
