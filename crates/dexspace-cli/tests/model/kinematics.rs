@@ -174,7 +174,7 @@ fn angle_axis(r: &Matrix3<Real>) -> Vector3<Real> {
 
 /// Central finite differences of FK: linear part d p / d q_i, angular part the
 /// angle-axis vector of R(q + h e_i) · R(q - h e_i)ᵀ divided by 2h.
-fn finite_difference_jacobian(model: &Model, q: &[Real], h: Real) -> Vec<[Real; 6]> {
+pub(crate) fn finite_difference_jacobian(model: &Model, q: &[Real], h: Real) -> Vec<[Real; 6]> {
     let mut columns = Vec::with_capacity(q.len());
     let mut plus = q.to_vec();
     let mut minus = q.to_vec();
@@ -465,66 +465,5 @@ proptest! {
         prop_assert_eq!(&fault::expand_configuration(&locked, &free), &full);
         let d = pose_distance(&tool_pose(&locked, &free), &tool_pose(robot, &full));
         prop_assert!(d < 1e-12, "{} joint {}: {}", robot.name(), joint, d);
-    }
-}
-
-/// A planar 3R arm in the x-y plane with links `l` (m), joints about z within ±180°.
-fn planar_3r(l: [Real; 3]) -> Model {
-    let joint = |a: Real| format!("[[joints]]\na = {a}\nalpha = 0.0\nd = 0.0\ntheta = 0.0\nlimits = [-180, 180]\n");
-    let text = format!(
-        "name = \"planar-3r\"\nconvention = \"modified-dh\"\n{}{}{}[tool]\nxyz = [{}, 0, 0]\n",
-        joint(0.0),
-        joint(l[0]),
-        joint(l[1]),
-        l[2]
-    );
-    dexspace::model::file::parse_toml(&text, "planar 3R").expect("a valid planar 3R arm")
-}
-
-/// Roberts & Maciejewski's optimally fault-tolerant planar 3R: links (√3, √3, 1) at
-/// (0°, −120°, −150°), position rows x, y. By hand: the joints stand at (0, 0),
-/// (√3, 0), (√3/2, −3/2) and the tool at (√3/2, −1/2), so the Jacobian columns
-/// z × (tool − joint) are the unit vectors at 60°, −60° and 180°, 120° apart. Then
-/// J Jᵀ = (3/2) I and w = 3/2; two columns 120° apart span √3/2, so ρ_i = 1/√3; their
-/// Gram matrix [[1, −½], [−½, 1]] has eigenvalues 3/2 and 1/2, so k = 1/√2.
-#[test]
-fn the_optimally_fault_tolerant_planar_3r_has_equal_relative_manipulability() {
-    use dexspace::kinematics::measures::{TaskRows, measures};
-    let s3 = 3f64.sqrt();
-    let arm = planar_3r([s3, s3, 1.0]);
-    let q: Vec<Real> = [0.0, -120.0, -150.0].iter().map(|d: &Real| d.to_radians()).collect();
-    let rows: TaskRows = "x,y".parse().unwrap();
-    let m = measures(&arm, &q, &rows);
-    for (i, rho) in m.relative_manipulability.iter().enumerate() {
-        assert!((rho - 1.0 / s3).abs() < 1e-12, "joint {}: ρ = {rho}", i + 1);
-    }
-    assert!(
-        (m.fault_tolerance - 1.0 / 2f64.sqrt()).abs() < 1e-12,
-        "k = {}",
-        m.fault_tolerance
-    );
-    assert!((m.manipulability - 1.5).abs() < 1e-12, "w = {}", m.manipulability);
-}
-
-/// w = √det(J Jᵀ) against the Jacobian of central finite differences of the
-/// reference FK ([`finite_difference_jacobian`]), on the healthy paper arm, with all
-/// six rows and with the position rows.
-#[test]
-fn manipulability_matches_a_finite_difference_jacobian() {
-    use dexspace::kinematics::measures::{TaskRows, manipulability, measures};
-    let arm = Model::load("paper-7r").unwrap();
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(23);
-    for _ in 0..20 {
-        let q = random_q(&arm, &mut rng);
-        let columns = finite_difference_jacobian(&arm, &q, 1e-6);
-        let fd = nalgebra::DMatrix::from_fn(6, q.len(), |r, c| columns[c][r]);
-        for (rows, picked) in [("all", vec![0, 1, 2, 3, 4, 5]), ("position", vec![0, 1, 2])] {
-            let want = manipulability(&fd.select_rows(&picked));
-            let got = measures(&arm, &q, &rows.parse::<TaskRows>().unwrap()).manipulability;
-            assert!(
-                (got - want).abs() <= 1e-6 * want.max(1.0),
-                "{rows}: {got} vs finite differences {want}"
-            );
-        }
     }
 }

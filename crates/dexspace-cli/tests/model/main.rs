@@ -16,6 +16,7 @@ mod ik_axis;
 mod ik_axis_analytic;
 mod ik_singular;
 mod kinematics;
+mod measures;
 mod model_checks;
 mod urdf;
 mod urdf_vendor;
