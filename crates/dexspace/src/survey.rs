@@ -44,6 +44,7 @@ use crate::memory::MemoryLimit;
 use crate::model::{JointKind, JointLimits, JointValue, Model};
 use serde::{Deserialize, Serialize};
 
+pub mod pairs;
 pub mod part;
 mod request;
 

@@ -24,6 +24,7 @@ mod query;
 mod recover;
 mod shard;
 mod survey;
+mod survey_pairs;
 mod trajectory_csv;
 mod view;
 mod xacro;

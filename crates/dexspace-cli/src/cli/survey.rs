@@ -63,6 +63,11 @@ pub(crate) struct SurveyCmd {
     /// Compute one shard of the cases into OUT/survey-part.json (see docs/cluster.md).
     #[command(flatten)]
     shard: super::shard::ShardArgs,
+    /// Double failures: lock every pair of joints together, each at the N values of
+    /// --angles (N² cases per pair), and write survey_pairs.csv and one heat map per
+    /// pair, survey_pairs_j<a>_j<b>.png (default: off, one joint at a time).
+    #[arg(long)]
+    pairs: bool,
 }
 
 /// One line per case on stderr (and the map-build bars when stderr is a terminal).
@@ -141,6 +146,13 @@ impl SurveyCmd {
         let settings = self.request().settings();
         self.robot.protect(outputs);
         let model = self.robot.load()?;
+        if self.pairs {
+            if self.shard.resolve()?.is_some() {
+                bail!("--pairs cannot be sharded: run the pair survey whole");
+            }
+            self.create_out()?;
+            return super::survey_pairs::run(&model, &settings, &self.out, self.json, self.quiet, outputs);
+        }
         if model.dof() < 2 {
             bail!(
                 "--robot {}: {} free joint(s); the survey locks one joint at a time and needs at least 2",
@@ -149,11 +161,7 @@ impl SurveyCmd {
             );
         }
         self.check_memory(&model, &settings)?;
-        if self.out.exists() && !self.out.is_dir() {
-            bail!("--out `{}`: not a directory", self.out.display());
-        }
-        std::fs::create_dir_all(&self.out)
-            .with_context(|| format!("--out `{}`: cannot create the directory", self.out.display()))?;
+        self.create_out()?;
 
         let progress = CaseLines {
             quiet: self.quiet,
@@ -197,6 +205,15 @@ impl SurveyCmd {
 }
 
 impl SurveyCmd {
+    /// Creates `--out` if missing; one line if it is not a directory.
+    fn create_out(&self) -> Result<()> {
+        if self.out.exists() && !self.out.is_dir() {
+            bail!("--out `{}`: not a directory", self.out.display());
+        }
+        std::fs::create_dir_all(&self.out)
+            .with_context(|| format!("--out `{}`: cannot create the directory", self.out.display()))
+    }
+
     /// The survey's estimate (its largest case's map), refused in one line naming it
     /// and `--max-memory` past the limit; else one line on stderr unless `--quiet`.
     fn check_memory(&self, model: &dexspace::model::Model, settings: &survey::SurveySettings) -> Result<()> {

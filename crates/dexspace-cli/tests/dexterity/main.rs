@@ -16,5 +16,6 @@ mod memory_estimate;
 mod shard;
 mod survey;
 mod survey_angles;
+mod survey_pairs;
 mod task_modes;
 mod workspace;
