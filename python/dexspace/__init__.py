@@ -25,6 +25,7 @@ from ._dexspace import (
     follow,
     plan,
     recover,
+    survey,
     view,
 )
 
@@ -39,5 +40,6 @@ __all__ = [
     "follow",
     "plan",
     "recover",
+    "survey",
     "view",
 ]

@@ -330,3 +330,20 @@ def recover(
     trajectory from ``q`` itself (its first sample) to ``goal`` (m) with ``goal_attitude``
     (3×3; default the tool's attitude at ``q``), planned over the degraded dexterity decided
     per cube on first use; None when the failure cannot be recovered from."""
+
+def survey(
+    robot: Robot,
+    *,
+    angles: int = 4,
+    voxel: float = 1.5,
+    attitudes: str = "uniform:64",
+    samples: int = 200_000,
+    seed: int = 1,
+    pairs: bool = False,
+) -> Dict[str, Any]:
+    """What every single failure costs ``robot`` (each free joint locked in turn at the
+    midpoints of ``angles`` equal bins of its limits), or with ``pairs=True`` every double
+    failure (each pair of joints at ``angles`` × ``angles`` values), as ``dexspace survey``
+    computes it: a dict of the settings, ``healthy_mean_dexterity`` and ``cases`` (one per
+    case: its lock(s), ``mean_dexterity``, ``volume_m3``, ``cubes``); ``pairs`` adds, per
+    joint pair, the grid of mean D (docs/survey.md)."""

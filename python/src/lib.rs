@@ -1,4 +1,4 @@
-//! Python bindings of dexspace: `Robot`, `DexterityMap`, `plan`, `follow`, `recover`, `view`.
+//! Python bindings of dexspace: `Robot`, `DexterityMap`, `plan`, `follow`, `recover`, `survey`, `view`.
 //!
 //! Units are SI (m, rad); poses are 4×4 float64 `world_from_tool` matrices. Bad input
 //! raises `ValueError` with the CLI's one-line message, missing files
@@ -11,6 +11,7 @@ mod plan;
 mod progress;
 mod recover;
 mod robot;
+mod survey;
 mod view;
 
 use pyo3::prelude::*;
@@ -26,6 +27,7 @@ fn _dexspace(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<view::Viewer>()?;
     m.add_function(wrap_pyfunction!(view::view, m)?)?;
     m.add_function(wrap_pyfunction!(recover::recover, m)?)?;
+    m.add_function(wrap_pyfunction!(survey::survey, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("BUILTIN_ROBOTS", dexspace::model::builtin::NAMES.to_vec())?;
     Ok(())

@@ -34,6 +34,13 @@ const SURVEY_ANGLES: usize = 4;
 const SURVEY_VOXEL: f64 = 2.0;
 const SURVEY_ATTITUDES: usize = 64;
 const SURVEY_SAMPLES: usize = 100_000;
+/// Lock values per joint of the demo's survey over the continuum (`survey --angles`):
+/// at least 36, and odd so that 0° is among them (joints 2 and 6 of paper-7r are
+/// degenerate there: their curve marks it). The other settings are the survey's above.
+const CONTINUUM_ANGLES: usize = 37;
+/// The folder (in the output folder) of the survey over the continuum, apart from the
+/// 4-angle survey's files so those stay as they were.
+const CONTINUUM_DIR: &str = "survey_continuum";
 /// The interactive viewer page in the output folder.
 const VIEWER_FILE: &str = "viewer.html";
 /// The search coefficients λ (voxel lengths) of the sweep.
@@ -195,6 +202,7 @@ impl DemoCmd {
         let c = planner::compare(&p, &i);
         let (trajectory, viewer) = self.follow_part(&arm, &arm_j6, &map_j6, &map_path, (&p, &i), set)?;
         let survey = self.survey_part(&arm, set)?;
+        self.continuum_part(&arm, set)?;
         let lambda_sweep = lambda_sweep(&map_j6, improved_options)?;
 
         let summary = DemoSummary {
@@ -374,6 +382,37 @@ impl DemoCmd {
         let seconds = t.elapsed().as_secs_f64();
         super::survey::write_outputs(&self.out, &survey, set)?;
         Ok(SurveySummary::new(survey, seconds))
+    }
+
+    /// Every joint over [`CONTINUUM_ANGLES`] lock values, into [`CONTINUUM_DIR`]: the
+    /// survey's files and survey_curve.png, mean D against the lock value per joint.
+    fn continuum_part(&self, arm: &Model, set: &OutputSet) -> Result<()> {
+        stage(
+            self.quiet,
+            &format!("survey over the continuum: 7 joints × {CONTINUUM_ANGLES} lock values (survey_continuum/)"),
+        );
+        let settings = SurveySettings {
+            angles: CONTINUUM_ANGLES,
+            voxel: SURVEY_VOXEL,
+            attitudes: AttitudeSet::uniform(SURVEY_ATTITUDES)?,
+            samples: SURVEY_SAMPLES,
+            seed: self.seed,
+            max_memory: dexspace::memory::MemoryLimit::Available,
+        };
+        let t = Instant::now();
+        let survey = dexspace::survey::survey(arm, &settings, &super::survey::CaseLines::new(self.quiet))?;
+        let dir = self.out.join(CONTINUUM_DIR);
+        super::figures::create_dir(&dir, "--out")?;
+        super::survey::write_outputs_with_curve(&dir, &survey, set)?;
+        if !self.quiet {
+            errln!(
+                "  {} cases in {:.1} s; {} degenerate",
+                survey.cases.len() + 1,
+                t.elapsed().as_secs_f64(),
+                survey.degenerate_cases().count()
+            );
+        }
+        Ok(())
     }
 }
 
