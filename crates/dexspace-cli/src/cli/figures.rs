@@ -237,52 +237,79 @@ pub(crate) fn map_figures(
     written.push(p);
     let asked = !figures.sections.is_empty();
     let sections = if asked { figures.sections } else { &DEFAULT_SECTIONS[..] };
+    let colouring = Colouring {
+        values: &coloured,
+        label: &label,
+        range,
+    };
     for &section in sections {
-        let (cells, centre) = section_cells_of(map, section, &coloured);
-        let name = ["x", "y", "z"][section.axis];
-        let value = report::plane_name(section.axis, section.value);
-        if cells.is_empty() {
-            if asked {
-                let (low, high) = extent(&points, section.axis);
-                bail!(
-                    "--section {name}={}: no cube of the map lies in that plane (its cubes span {name} = {low}..{high} m)",
-                    section.value
-                );
-            }
-            continue;
+        if let Some(p) = section_figure(dir, map, figures, &colouring, section, &points, out)? {
+            written.push(p);
         }
-        let [u, v] = plane_axes(section.axis);
-        let of = match figures.colour_by {
-            ColourBy::Dexterity => "the dexterity space".to_string(),
-            ColourBy::Quality => format!("the best {label}"),
-        };
-        let title = if (centre - section.value).abs() <= PLANE_TOLERANCE_VOXELS * map.voxel() {
-            format!("Section {value} of {of} ({caption})")
-        } else {
-            format!("Section {value} (cubes centred at {name} = {centre}) of {of} ({caption})")
-        };
-        let prefix = match figures.colour_by {
-            ColourBy::Dexterity => "",
-            ColourBy::Quality => "quality_",
-        };
-        let p = dir.join(format!(
-            "{}_{prefix}section_{}.png",
-            figures.stem,
-            value.replace(" = ", "")
-        ));
-        report::heatmap_section(
-            &p,
-            &title,
-            [&format!("{u} [m]"), &format!("{v} [m]")],
-            &cells,
-            map.voxel(),
-            (&label, range),
-            &Default::default(),
-            out,
-        )?;
-        written.push(p);
     }
     Ok(written)
+}
+
+/// The values a figure colours its cubes by (per cube, cell order), their colour-bar
+/// label and range.
+struct Colouring<'a> {
+    values: &'a [f64],
+    label: &'a str,
+    range: (f64, f64),
+}
+
+/// One section of [`map_figures`]: `None` for a default section with no cube; an
+/// asked-for one without cubes is an error naming the extent of `points`.
+fn section_figure(
+    dir: &Path,
+    map: &DexterityMap,
+    figures: &MapFigures,
+    colouring: &Colouring,
+    section: Section,
+    points: &[[f64; 3]],
+    out: &impl Sink,
+) -> Result<Option<PathBuf>> {
+    let caption = dexspace::fault::describe(&map.header().locks);
+    let label = colouring.label;
+    let (cells, centre) = section_cells_of(map, section, colouring.values);
+    let name = ["x", "y", "z"][section.axis];
+    let value = report::plane_name(section.axis, section.value);
+    if cells.is_empty() {
+        if !figures.sections.is_empty() {
+            let (low, high) = extent(points, section.axis);
+            bail!(
+                "--section {name}={}: no cube of the map lies in that plane (its cubes span {name} = {low}..{high} m)",
+                section.value
+            );
+        }
+        return Ok(None);
+    }
+    let [u, v] = plane_axes(section.axis);
+    let (of, prefix) = match figures.colour_by {
+        ColourBy::Dexterity => ("the dexterity space".to_string(), ""),
+        ColourBy::Quality => (format!("the best {label}"), "quality_"),
+    };
+    let title = if (centre - section.value).abs() <= PLANE_TOLERANCE_VOXELS * map.voxel() {
+        format!("Section {value} of {of} ({caption})")
+    } else {
+        format!("Section {value} (cubes centred at {name} = {centre}) of {of} ({caption})")
+    };
+    let p = dir.join(format!(
+        "{}_{prefix}section_{}.png",
+        figures.stem,
+        value.replace(" = ", "")
+    ));
+    report::heatmap_section(
+        &p,
+        &title,
+        [&format!("{u} [m]"), &format!("{v} [m]")],
+        &cells,
+        map.voxel(),
+        (label, colouring.range),
+        &Default::default(),
+        out,
+    )?;
+    Ok(Some(p))
 }
 
 /// The smallest and largest cube centre along `axis` (m).

@@ -258,3 +258,57 @@ fn bad_quality_input_is_one_line_and_exit_2() {
         assert!(!out.exists());
     }
 }
+
+/// A numeric map (the planar 3R of docs/fault-tolerance.md, position task: LM decides):
+/// every reached cube gets the best of its searches' solutions, which is at most the
+/// largest k over the arm's configurations (sampled densely here: the joint-1 rotation
+/// does not change k, so a 1° grid of joints 2 and 3 covers them).
+#[test]
+fn a_numeric_map_stores_the_best_of_its_searches() {
+    let dir = temp_dir();
+    let map = dir.path().join("planar.dexmap");
+    let args = [
+        "map",
+        "--robot",
+        "robots/planar3r-ft.toml",
+        "--voxel",
+        "0.5",
+        "--attitudes",
+        "position",
+        "--samples",
+        "20000",
+        "--quality",
+        "fault-tolerance",
+        "--quality-rows",
+        "x,y",
+        "--quiet",
+        "--json",
+        "--out",
+        s(&map),
+    ];
+    let json = json_of(&args);
+    assert_eq!(json["ik"], "numeric");
+    let loaded = dexspace::dexterity::mapfile::load(&map).unwrap();
+    let arm = dexspace::model::Model::load("robots/planar3r-ft.toml").unwrap();
+    let rows: TaskRows = "x,y".parse().unwrap();
+    let mut sup: f64 = 0.0;
+    for a in -180..180 {
+        for b in -180..180 {
+            let q = [0.0, (a as f64).to_radians(), (b as f64).to_radians()];
+            sup = sup.max(measures(&arm, &q, &rows).fault_tolerance);
+        }
+    }
+    let values = &loaded.quality().unwrap().values;
+    let mut valued = 0;
+    for (c, v) in loaded.cells().iter().zip(values) {
+        if c.reached > 0 && v.is_finite() {
+            valued += 1;
+            assert!(
+                *v >= 0.0 && *v <= sup * (1.0 + 1e-9),
+                "cube {}: k = {v}, sup {sup}",
+                c.key
+            );
+        }
+    }
+    assert!(valued > 10, "{valued} reached cubes with a value");
+}

@@ -80,9 +80,11 @@ fn a_pair_cell_is_the_mean_d_of_the_map_with_both_locks() {
                     (cell - want).abs() < 1e-12,
                     "joints {a} at {x}°, {b} at {y}°: survey {cell}, map {want}"
                 );
+                largest = largest.max(cell);
             }
         }
     }
+    assert!(largest > 0.05, "some of these cells keep dexterity: {largest}");
 }
 
 #[test]

@@ -78,9 +78,10 @@ pub struct MapQuality {
 
 /// Where the solutions of one target come from.
 enum Source<'m> {
-    Analytic(ik::analytic::AnalyticIk<'m>),
-    Axis(ik::analytic::axis::AxisChain, IkOptions),
-    Numeric(IkOptions),
+    // Boxed: the solvers are large, and the source is made once per map.
+    Analytic(Box<ik::analytic::AnalyticIk<'m>>),
+    Axis(Box<ik::analytic::axis::AxisChain>),
+    Numeric,
 }
 
 /// The IK options of `map`'s queries, as its header records them.
@@ -106,16 +107,16 @@ pub fn compute(
 ) -> Result<MapQuality, MapError> {
     let options = map_options(map);
     let source = match ik::choose(model, map.header().ik, &options, SolverUse::Queries) {
-        Ok(Chosen::Analytic(a)) => Source::Analytic(a),
-        Ok(Chosen::Axis(c)) => Source::Axis(c, options.clone()),
-        Ok(Chosen::Numeric) | Err(_) => Source::Numeric(IkOptions {
-            random_restarts: 0,
-            ..options
-        }),
+        Ok(Chosen::Analytic(a)) => Source::Analytic(Box::new(a)),
+        Ok(Chosen::Axis(c)) => Source::Axis(Box::new(c)),
+        Ok(Chosen::Numeric) | Err(_) => Source::Numeric,
     };
-    if let Source::Numeric(o) = &source {
-        o.validate()?;
-    }
+    // Independent single searches: the restarts are the loop over NUMERIC_SEARCHES.
+    let options = IkOptions {
+        random_restarts: 0,
+        ..options
+    };
+    options.validate()?;
     let rotations = map.attitudes().rotations();
     let seed = map.header().seed;
     progress.start("quality", map.len() as u64);
@@ -132,7 +133,7 @@ pub fn compute(
             for a in map.reached_attitudes(map.cells()[n].key).unwrap_or_default() {
                 let target = Pose::from_parts(Translation3::from(centre), rotations[a]);
                 let stream = mix(seed ^ QUALITY_SALT, n as u64, a as u64);
-                for q in solutions(model, &source, &target, stream)? {
+                for q in solutions(model, &source, &options, &target, stream)? {
                     forward_kinematics_with_jacobian(model, &mut data, &q);
                     let j = DMatrix::from_fn(picked.len(), model.dof(), |r, c| data.jacobian[(picked[r], c)]);
                     let v = measure.of(&j);
@@ -155,14 +156,20 @@ pub fn compute(
 }
 
 /// The solutions (free joints) of `target` from `source`; `stream` seeds the numeric searches.
-fn solutions(model: &Model, source: &Source, target: &Pose, stream: u64) -> Result<Vec<Vec<Real>>, MapError> {
+fn solutions(
+    model: &Model,
+    source: &Source,
+    options: &IkOptions,
+    target: &Pose,
+    stream: u64,
+) -> Result<Vec<Vec<Real>>, MapError> {
     Ok(match source {
         Source::Analytic(a) => {
             let mut set = SolutionSet::new();
             a.solve_all_near(target, None, &mut set);
             set.solutions().iter().map(|q| q.to_vec()).collect()
         }
-        Source::Axis(chain, options) => {
+        Source::Axis(chain) => {
             let Some(ik) = chain.solver(options.position_tolerance, options.orientation_tolerance) else {
                 return Ok(Vec::new());
             };
@@ -171,7 +178,7 @@ fn solutions(model: &Model, source: &Source, target: &Pose, stream: u64) -> Resu
             ik.solve_all(&target.translation.vector, &direction, &mut set, &mut found);
             found.iter().map(|q| q.to_vec()).collect()
         }
-        Source::Numeric(options) => {
+        Source::Numeric => {
             let mut solver = IkSolver::with_options(model, options)?;
             let mut found = Vec::new();
             for s in 0..NUMERIC_SEARCHES {
