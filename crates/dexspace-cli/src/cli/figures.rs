@@ -5,7 +5,7 @@
 //! collide: `<stem>_dexterity_space.png`, `<stem>_section_x0.png`,
 //! `<stem>_section_x1.5.png`, `<stem>_plan_fig10_paths.png`, …
 
-use super::quality::{ColourBy, colour_values};
+use super::quality::{ColourBy, D_LABEL, colour_values};
 use anyhow::{Context, Result, bail};
 use clap::ValueEnum;
 use dexspace::dexterity::DexterityMap;
@@ -15,8 +15,6 @@ use dexspace::planner::Plan;
 use dexspace::report::{self, PathsOptions, PlaneFigure, PlanePath, RGBColor, ScatterOptions, SeriesOptions};
 use std::path::{Path, PathBuf};
 
-/// Colour-bar label of every dexterity figure.
-pub(crate) const D_LABEL: &str = "dexterity D";
 /// Paths whose nodes all share one coordinate within this fraction of the cube side are
 /// drawn in that plane (2D); cube centres are exact multiples of the side, so any
 /// rounding noise is far below it.

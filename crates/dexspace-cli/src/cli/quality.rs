@@ -9,6 +9,9 @@ use dexspace::kinematics::measures::TaskRows;
 use dexspace::model::Model;
 use serde::Serialize;
 
+/// Colour-bar label of every dexterity figure.
+pub(crate) const D_LABEL: &str = "dexterity D";
+
 /// `map --quality` and `--quality-rows`.
 #[derive(Debug, Clone, clap::Args)]
 pub(crate) struct QualityArgs {
@@ -99,7 +102,7 @@ pub(crate) enum ColourBy {
 /// Per cube (cell order) the coloured value, and the colour bar's label.
 pub(crate) fn colour_values(map: &DexterityMap, by: ColourBy) -> Result<(Vec<f64>, String)> {
     match by {
-        ColourBy::Dexterity => Ok((map.points().map(|(_, d)| d).collect(), super::figures::D_LABEL.into())),
+        ColourBy::Dexterity => Ok((map.points().map(|(_, d)| d).collect(), D_LABEL.into())),
         ColourBy::Quality => {
             let Some(q) = map.quality() else {
                 bail!("--colour-by quality: the map has no quality section (build it with `map --quality`)");

@@ -3,7 +3,7 @@
 
 use super::MapError;
 use super::header::{MapHeader, MapStats, Provenance, WorkspaceCounts, model_fingerprint};
-use super::quality::MapQuality;
+use super::quality_spec::MapQuality;
 use crate::attitude::AttitudeSet;
 use crate::fault;
 use crate::grid::{GridKey, VoxelGrid, VoxelSize};

@@ -16,13 +16,14 @@
 use super::{DexterityMap, MapError, Progress, mix};
 use crate::ik::analytic::SolutionSet;
 use crate::ik::{self, Chosen, IkOptions, IkSolver, SolverUse, TaskMask};
-use crate::kinematics::measures::{self, TaskRows};
+use crate::kinematics::measures::TaskRows;
 use crate::kinematics::{Data, forward_kinematics_with_jacobian};
 use crate::math::{Pose, Real, Translation3};
 use crate::model::Model;
 use nalgebra::DMatrix;
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
+
+pub use super::quality_spec::{MapQuality, QualityMeasure, QualitySpec};
 
 /// Independent random-start LM searches per reached target of a numeric map.
 /// 8 finds, on a redundant arm, several distinct solutions per target at a
@@ -31,50 +32,6 @@ use serde::{Deserialize, Serialize};
 pub const NUMERIC_SEARCHES: usize = 8;
 /// Salt of the numeric quality searches' random streams (apart from the build's).
 const QUALITY_SALT: u64 = 0x9A11;
-
-/// Which measure a map's quality holds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum QualityMeasure {
-    /// Yoshikawa's manipulability w = √det(J Jᵀ).
-    Manipulability,
-    /// The fault-tolerance measure k = min_i σ_m(J without column i).
-    FaultTolerance,
-}
-
-crate::names::named_enum!(QualityMeasure, "quality measure", {
-    QualityMeasure::Manipulability => "manipulability",
-    QualityMeasure::FaultTolerance => "fault-tolerance",
-});
-
-impl QualityMeasure {
-    /// This measure of the task Jacobian `j` (the same value as
-    /// [`crate::kinematics::measures::measures_of`] gives, without the other measures).
-    pub fn of(self, j: &DMatrix<Real>) -> Real {
-        match self {
-            QualityMeasure::Manipulability => measures::manipulability(j),
-            QualityMeasure::FaultTolerance => measures::fault_tolerance(j),
-        }
-    }
-}
-
-/// What a map's quality section holds: the measure and the Jacobian rows.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-pub struct QualitySpec {
-    /// The measure.
-    pub measure: QualityMeasure,
-    /// The task rows it was computed on, as [`TaskRows`] prints them (`all`, `x,y`, …).
-    pub rows: String,
-}
-
-/// The quality of every cube of a map, in cell order.
-#[derive(Debug, Clone, PartialEq)]
-pub struct MapQuality {
-    /// The measure and rows.
-    pub spec: QualitySpec,
-    /// Per cube (cell order): the best value over its solutions, NaN where there is none.
-    pub values: Vec<Real>,
-}
 
 /// Where the solutions of one target come from.
 enum Source<'m> {
