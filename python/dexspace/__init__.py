@@ -26,6 +26,7 @@ from ._dexspace import (
     follow,
     plan,
     recover,
+    survey,
     tolerance,
     view,
 )
@@ -42,6 +43,7 @@ __all__ = [
     "follow",
     "plan",
     "recover",
+    "survey",
     "tolerance",
     "view",
 ]

@@ -1,4 +1,4 @@
-//! Python bindings of dexspace: `Robot`, `DexterityMap`, `plan`, `follow`, `recover`, `tolerance`, `view`.
+//! Python bindings of dexspace: `Robot`, `DexterityMap`, `plan`, `follow`, `recover`, `tolerance`, `survey`, `view`.
 //!
 //! Units are SI (m, rad); poses are 4×4 float64 `world_from_tool` matrices. Bad input
 //! raises `ValueError` with the CLI's one-line message, missing files
@@ -11,6 +11,7 @@ mod plan;
 mod progress;
 mod recover;
 mod robot;
+mod survey;
 mod tolerance;
 mod view;
 
@@ -29,6 +30,7 @@ fn _dexspace(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(recover::recover, m)?)?;
     m.add_class::<tolerance::Tolerance>()?;
     m.add_function(wrap_pyfunction!(tolerance::tolerance, m)?)?;
+    m.add_function(wrap_pyfunction!(survey::survey, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("BUILTIN_ROBOTS", dexspace::model::builtin::NAMES.to_vec())?;
     Ok(())

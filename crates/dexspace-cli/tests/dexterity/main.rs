@@ -9,6 +9,7 @@ mod common;
 
 mod bench_sweep;
 mod dexterity;
+mod map_quality;
 mod map_solvers;
 mod map_stages;
 mod mapfile;
@@ -16,6 +17,7 @@ mod memory_estimate;
 mod shard;
 mod survey;
 mod survey_angles;
+mod survey_pairs;
 mod task_modes;
 mod tolerant;
 mod workspace;
