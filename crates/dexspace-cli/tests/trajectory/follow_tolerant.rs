@@ -182,7 +182,11 @@ fn follow_tolerant_reports_ranges_and_fractions_and_draws_the_bands() {
     assert_eq!(json["followed"], true, "{json}");
     let t = &json["tolerant"];
     assert_eq!(t["ranges"].as_array().unwrap().len(), 6, "{t}");
-    assert_eq!(t["candidates"], tolerant::TOLERANT_STARTS + 1);
+    // The default, the random starts and every IK branch at the first pose (the UR5's
+    // closed form: at most 8 modulo whole turns, at least the default's own).
+    let candidates = t["candidates"].as_u64().unwrap() as usize;
+    let random = tolerant::TOLERANT_STARTS + 1;
+    assert!((random + 1..=random + 8).contains(&candidates), "{t}");
     let (d, best) = (
         t["default_fraction"]["overall"].as_f64().unwrap(),
         t["tolerant_fraction"]["overall"].as_f64().unwrap(),

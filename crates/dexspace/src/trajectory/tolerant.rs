@@ -12,17 +12,18 @@
 //! that are tolerant, each joint weighted equally.
 //!
 //! [`follow_tolerant`] follows the same path from several starts on the arm's solution
-//! set at the first pose — for a closed-form arm the IK branch nearest each of
-//! [`TOLERANT_STARTS`] seeded random configurations, for a redundant one the point of
-//! the self-motion LM reaches from it — and keeps the followed trajectory with the
+//! set at the first pose — for a closed-form arm every IK branch there, then the branch
+//! nearest each of [`TOLERANT_STARTS`] seeded random configurations; for a redundant one
+//! the point of the self-motion LM reaches from each of them — and keeps the followed trajectory with the
 //! largest tolerant fraction (ties: the earlier candidate). The self-motion is chosen at
 //! the start only: along the path each candidate is tracked as [`follow`] tracks it. The default trajectory ([`follow`] with the caller's options) is always
 //! among the candidates and wins ties, so the result is never less tolerant than it.
 
 use super::{AttitudePolicy, FollowOptions, FollowResult, TrajectoryError, follow};
 use crate::ik::TaskMask;
+use crate::ik::analytic::{AnalyticIk, SolutionSet};
 use crate::ik::lock_range::{LockFamily, LockScanError, LockScanOptions, LockTarget};
-use crate::math::{Pose, Real};
+use crate::math::{Pose, Real, wrap_angle};
 use crate::model::Model;
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -105,6 +106,20 @@ pub fn tolerant_fraction<'a>(
     TolerantFraction { overall, per_joint }
 }
 
+/// The branches among `solutions`, one per class of joint vectors equal modulo whole
+/// turns (within [`SAME_GOAL`]): the follower shifts angles by turns itself, so copies
+/// 2π apart would follow the same joint path.
+fn distinct_modulo_turns<'a>(solutions: impl Iterator<Item = &'a [Real]>) -> Vec<Vec<Real>> {
+    let mut out: Vec<Vec<Real>> = Vec::new();
+    for q in solutions {
+        let same = |p: &Vec<Real>| p.iter().zip(q).all(|(a, b)| wrap_angle(a - b).abs() <= SAME_GOAL);
+        if !out.iter().any(same) {
+            out.push(q.to_vec());
+        }
+    }
+    out
+}
+
 /// What [`follow_tolerant`] found.
 #[derive(Debug, Clone)]
 pub struct TolerantFollow {
@@ -132,7 +147,8 @@ pub fn goal_of(result: &FollowResult) -> Option<Pose> {
         .map(|s| Pose::from_parts(s.position.into(), s.attitude))
 }
 
-/// Follows `waypoints` from [`TOLERANT_STARTS`] more starts than `default` (the
+/// Follows `waypoints` from every analytic IK branch at `default`'s first pose (arms
+/// with a closed form) and [`TOLERANT_STARTS`] more starts than `default` (the
 /// trajectory [`follow`] gave with `options`) and keeps the one that stays inside
 /// `ranges` (of the same `model`, at `default`'s goal) most (see the module docs). Only
 /// trajectories that follow the whole path to `default`'s goal pose compete; when
@@ -157,6 +173,22 @@ pub fn follow_tolerant(
                 .collect()
         })
         .collect();
+    // A closed-form arm: every IK branch at the default's first pose starts one candidate.
+    let mut starts = starts;
+    let first = default
+        .samples
+        .first()
+        .map(|s| Pose::from_parts(s.position.into(), s.attitude));
+    let branches = match (AnalyticIk::new(model), first) {
+        (Some(ik), Some(pose)) => {
+            let mut set = SolutionSet::new();
+            ik.solve_all(&pose, &mut set);
+            distinct_modulo_turns(set.solutions().iter().map(|q| q.as_slice()))
+        }
+        _ => Vec::new(),
+    };
+    let branch_count = branches.len();
+    starts.splice(0..0, branches);
     let others = if default.followed() {
         starts
             .into_par_iter()
@@ -193,6 +225,6 @@ pub fn follow_tolerant(
         default_fraction,
         tolerant,
         tolerant_fraction,
-        candidates: TOLERANT_STARTS + 1,
+        candidates: TOLERANT_STARTS + branch_count + 1,
     })
 }
