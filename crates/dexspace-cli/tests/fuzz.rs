@@ -2,7 +2,8 @@
 //! every parser — robot TOML, URDF, xacro (the expander, on mutated files and on
 //! documents built from random macro, property and expression fragments), `.dexmap`
 //! bytes (parsed in memory and read from a file through the input policy), plan CSV,
-//! joint references and the
+//! trajectory tables, collision inputs (TOML link capsules, scene TOML, SRDF, and STL
+//! and OBJ meshes through a URDF), joint references and the
 //! CLI's number, list, pose, joint-value, configuration and lock parsers — and
 //! assert that each returns (a value or an error) without panicking.
 //!
@@ -58,6 +59,35 @@ const DIGIT_NAMES: &str = include_str!("fixtures/digit_names.toml");
 const PLAN_CSV: &str = "x,y,z,D\n0,0,0,0.5\n0.1,0.2,0.3,1\n\n 1 , 2 , 3 , 0.25 \n";
 
 const SMALL_ARM: &str = include_str!("fixtures/small_ppr.toml");
+/// A DH arm with `[[links]]` capsules and a tool shape (the collision geometry's TOML).
+const UR5_COLLISION: &str = include_str!("../robots/ur5-collision.toml");
+/// A scene of every obstacle kind (docs/collision.md).
+const SCENE: &str = "[[obstacles]]\nname = \"table\"\nkind = \"box\"\nsize = [1.0, 0.6, 0.05]\nxyz = [0.5, 0, 0.3]\nzyx = [90, 0, 0]\nmargin = 0.02\n\
+    [[obstacles]]\nkind = \"sphere\"\nradius = 0.1\n[[obstacles]]\nkind = \"capsule\"\nradius = 0.1\nlength = 0.4\n\
+    [[obstacles]]\nkind = \"cylinder\"\nradius = 0.1\nlength = 0.4\n[[obstacles]]\nkind = \"mesh\"\nfile = \"t.obj\"\nscale = [2, 2, 2]\n\
+    [[obstacles]]\nkind = \"half-space\"\n";
+/// An SRDF with the elements MoveIt writes.
+const SRDF: &str = "<?xml version=\"1.0\"?>\n<robot name=\"r\">\n  <group name=\"arm\"><chain base_link=\"base\" tip_link=\"tool\"/></group>\n\
+    <disable_collisions link1=\"base\" link2=\"link1\" reason=\"Adjacent\"/>\n  <disable_collisions link1=\"link1\" link2=\"link3\" reason=\"Never\"/>\n</robot>\n";
+/// A one-joint URDF whose link's collision geometry is the mesh `m.EXT` beside it.
+fn mesh_urdf(ext: &str) -> String {
+    format!(
+        "<robot name=\"m\"><link name=\"base\"/><link name=\"tip\"><collision><geometry><mesh filename=\"m.{ext}\" scale=\"1 1 1\"/></geometry></collision></link>\
+         <joint name=\"j\" type=\"revolute\"><parent link=\"base\"/><child link=\"tip\"/><axis xyz=\"0 0 1\"/><limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint></robot>"
+    )
+}
+/// A binary STL of one triangle (80-byte header, count, normal, 3 vertices, attribute).
+fn binary_stl() -> Vec<u8> {
+    let mut b = vec![0u8; 80];
+    b.extend_from_slice(&1u32.to_le_bytes());
+    for v in [0f32, 0., 1., 0., 0., 0., 1., 0., 0., 0., 1., 0.] {
+        b.extend_from_slice(&v.to_le_bytes());
+    }
+    b.extend_from_slice(&[0, 0]);
+    b
+}
+const ASCII_STL: &str = "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n";
+const OBJ: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\n";
 const UR5_XACRO: &str = include_str!("../robots/ur5.urdf.xacro");
 /// Most constructs of the expander in one small file.
 const XACRO_MIX: &str = r#"<robot name="mix" xmlns:xacro="http://www.ros.org/wiki/xacro">
@@ -297,7 +327,7 @@ fn cli_text() -> impl Strategy<Value = String> {
 
 proptest! {
     #[test]
-    fn robot_toml_never_panics(edits in edits(), base in prop::sample::select(vec![PAPER_7R, SMALL_ARM, DIGIT_NAMES])) {
+    fn robot_toml_never_panics(edits in edits(), base in prop::sample::select(vec![PAPER_7R, SMALL_ARM, DIGIT_NAMES, UR5_COLLISION])) {
         limit_memory();
         let _ = parse_toml(&text(apply(base.as_bytes().to_vec(), &edits)), "fuzz.toml");
     }
@@ -448,4 +478,74 @@ proptest! {
         prop_assert_eq!(from_file.is_ok(), in_memory.is_ok(), "file: {:?} memory: {:?}",
             from_file.as_ref().err().map(ToString::to_string), in_memory.as_ref().err().map(ToString::to_string));
     }
+
+    #[test]
+    fn toml_link_geometry_never_panics(edits in edits()) {
+        let text = text(apply(UR5_COLLISION.as_bytes().to_vec(), &edits));
+        let model = parse_toml(UR5_COLLISION, "ur5-collision.toml").unwrap();
+        let _ = dexspace::collision::toml_geometry(&text, "fuzz.toml", &model);
+    }
+
+    #[test]
+    fn scene_toml_never_panics(edits in edits()) {
+        let text = text(apply(SCENE.as_bytes().to_vec(), &edits));
+        if let Ok(scene) = dexspace::collision::parse_scene(&text, "fuzz.toml", Path::new("/nonexistent")) {
+            prop_assert!(scene.obstacles().len() <= SCENE.len());
+        }
+    }
+
+    #[test]
+    fn srdf_never_panics(edits in edits()) {
+        let text = text(apply(SRDF.as_bytes().to_vec(), &edits));
+        if let Ok(pairs) = dexspace::collision::srdf::parse_srdf(&text, "fuzz.srdf") {
+            prop_assert!(pairs.iter().all(|(a, b)| !a.is_empty() && !b.is_empty()));
+        }
+    }
+
+    #[test]
+    fn mesh_files_never_panic(edits in proptest::collection::vec(edit(), 0..6), kind in 0usize..3) {
+        limit_memory();
+        let (ext, base) = match kind {
+            0 => ("stl", binary_stl()),
+            1 => ("stl", ASCII_STL.as_bytes().to_vec()),
+            _ => ("obj", OBJ.as_bytes().to_vec()),
+        };
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join(format!("m.{ext}")), apply(base, &edits)).unwrap();
+        let urdf = dir.path().join("m.urdf");
+        std::fs::write(&urdf, mesh_urdf(ext)).unwrap();
+        let robot = urdf.to_str().unwrap();
+        let model = Model::load(robot).unwrap();
+        if let Ok(Some(g)) = dexspace::collision::load_geometry(robot, &model, &dexspace::collision::PackageResolver::new()) {
+            prop_assert!(!g.links().is_empty());
+        }
+    }
+}
+
+/// The mesh fuzz's unmutated inputs load: its cases start from meshes that parse.
+#[test]
+fn the_mesh_fuzz_bases_load() {
+    for (ext, base) in [
+        ("stl", binary_stl()),
+        ("stl", ASCII_STL.as_bytes().to_vec()),
+        ("obj", OBJ.as_bytes().to_vec()),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join(format!("m.{ext}")), base).unwrap();
+        let urdf = dir.path().join("m.urdf");
+        std::fs::write(&urdf, mesh_urdf(ext)).unwrap();
+        let robot = urdf.to_str().unwrap();
+        let model = Model::load(robot).unwrap();
+        let g = dexspace::collision::load_geometry(robot, &model, &dexspace::collision::PackageResolver::new());
+        assert!(matches!(g, Ok(Some(_))), "{ext}: {:?}", g.err().map(|e| e.to_string()));
+    }
+    assert!(
+        dexspace::collision::parse_scene(
+            SCENE.replace("\"mesh\"", "\"sphere\"\nradius = 1").as_str(),
+            "s.toml",
+            Path::new(".")
+        )
+        .is_ok()
+    );
+    assert_eq!(dexspace::collision::srdf::parse_srdf(SRDF, "s.srdf").unwrap().len(), 2);
 }
