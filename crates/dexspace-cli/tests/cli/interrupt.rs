@@ -197,3 +197,33 @@ fn a_signal_during_a_tolerance_scan_leaves_no_output() {
         );
     }
 }
+
+#[test]
+fn a_signal_during_a_tolerant_space_build_leaves_no_output() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("ftw.dexmap");
+    let figs = d.path().join("figs");
+    // The paper arm's failure-tolerant space at l = 1 m: minutes of lock-range scans.
+    let args = [
+        "tolerant",
+        "--robot",
+        "paper-7r",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+        "--plot",
+        figs.to_str().unwrap(),
+    ];
+    for sig in ["INT", "KILL"] {
+        let mut child = spawn(&args);
+        std::thread::sleep(Duration::from_millis(1500));
+        assert!(child.try_wait().unwrap().is_none(), "the build is still running");
+        signal(&mut child, sig);
+        assert!(!out.exists(), "SIG{sig}: no map");
+        assert!(
+            !figs.exists() || std::fs::read_dir(&figs).unwrap().next().is_none(),
+            "SIG{sig}: no figure"
+        );
+        assert!(temps(d.path()).is_empty(), "SIG{sig}: no temporary file");
+    }
+}
