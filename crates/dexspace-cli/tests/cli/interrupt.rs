@@ -147,6 +147,21 @@ fn a_signal_during_a_save_leaves_nothing_or_the_old_file_and_the_next_run_cleans
 }
 
 /// `args` as owned strings.
+/// How long a long run is left to work before it is signalled.
+const MID_RUN: Duration = Duration::from_millis(1500);
+
+/// Runs `args` twice, stopping it mid-run by SIGINT, then by SIGKILL; `check(sig)`
+/// asserts what each leaves behind.
+fn interrupted_mid_run(args: &[&str], check: impl Fn(&str)) {
+    for sig in ["INT", "KILL"] {
+        let mut child = spawn(args);
+        std::thread::sleep(MID_RUN);
+        assert!(child.try_wait().unwrap().is_none(), "the run is still going");
+        signal(&mut child, sig);
+        check(sig);
+    }
+}
+
 fn owned(args: &[&str]) -> Vec<String> {
     args.iter().map(|s| s.to_string()).collect()
 }
@@ -184,18 +199,14 @@ fn a_signal_during_a_tolerance_scan_leaves_no_output() {
         "--plot",
         figs.to_str().unwrap(),
     ];
-    for sig in ["INT", "KILL"] {
-        let mut child = spawn(&args);
-        std::thread::sleep(Duration::from_millis(1500));
-        assert!(child.try_wait().unwrap().is_none(), "the scan is still running");
-        signal(&mut child, sig);
+    interrupted_mid_run(&args, |sig| {
         assert!(!out.exists(), "SIG{sig}: no cells table");
         assert!(!figs.join("tolerance.png").exists(), "SIG{sig}: no heat map");
         assert!(
             temps(d.path()).is_empty(),
             "SIG{sig}: no temporary file: the outputs are written at the end"
         );
-    }
+    });
 }
 
 #[test]
@@ -214,16 +225,12 @@ fn a_signal_during_a_tolerant_space_build_leaves_no_output() {
         "--plot",
         figs.to_str().unwrap(),
     ];
-    for sig in ["INT", "KILL"] {
-        let mut child = spawn(&args);
-        std::thread::sleep(Duration::from_millis(1500));
-        assert!(child.try_wait().unwrap().is_none(), "the build is still running");
-        signal(&mut child, sig);
+    interrupted_mid_run(&args, |sig| {
         assert!(!out.exists(), "SIG{sig}: no map");
         assert!(
             !figs.exists() || std::fs::read_dir(&figs).unwrap().next().is_none(),
             "SIG{sig}: no figure"
         );
         assert!(temps(d.path()).is_empty(), "SIG{sig}: no temporary file");
-    }
+    });
 }
