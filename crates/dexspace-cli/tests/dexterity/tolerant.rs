@@ -283,3 +283,49 @@ fn optimise_ranges_climbs_and_reports_its_history() {
     assert_eq!(o["planar"], true);
     assert_eq!(json["tolerant_area"], o["objective"], "the map is the best ranges'");
 }
+
+#[test]
+fn a_degenerate_lock_in_a_range_leaves_nothing_and_is_the_worst_failure() {
+    // The paper arm's full ranges hold joint 2 at ±180° (axes 1∥3∥4∥5), joint 4 at
+    // ±180° (3∥5) and joint 6 at ±180° (3∥4∥5∥7): each lock leaves 5 effective joints
+    // for the pose task (the DH table's α), so every attitude of every cube is lost.
+    let dir = temp_dir();
+    let out = dir.path().join("ftw.dexmap");
+    let j = json_of(&[
+        "tolerant",
+        "--robot",
+        "paper-7r",
+        "--voxel",
+        "3",
+        "--attitudes",
+        "uniform:8",
+        "--samples",
+        "20000",
+        "--quiet",
+        "--json",
+        "--out",
+        s(&out),
+    ]);
+    assert_eq!(j["tolerant_cubes"], 0, "{j}");
+    let before = j["cubes_before"].as_u64().unwrap();
+    assert!(before > 100, "{j}");
+    // Every cube's worst failure removes all its attitudes: the degenerate joint 2, or
+    // joint 1 where it removes as many (a tie goes to the lower joint); never a joint
+    // numbered above 2.
+    let worst = j["worst_failures"].as_array().unwrap();
+    assert!(worst.iter().all(|w| w["joint"] == 1 || w["joint"] == 2), "{j}");
+    let counted: u64 = worst.iter().map(|w| w["cubes"].as_u64().unwrap()).sum();
+    assert_eq!(counted, before, "{j}");
+    let degenerate: Vec<&str> = j["degenerate"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|d| d.as_str().unwrap())
+        .collect();
+    for joint in ["joint 2 ", "joint 4 ", "joint 6 "] {
+        assert!(
+            degenerate.iter().any(|d| d.starts_with(joint)),
+            "{joint}: {degenerate:?}"
+        );
+    }
+}

@@ -87,13 +87,19 @@ impl<'f> Stage<'_, 'f> {
             .filter(|&a| bits[a / 64] >> (a % 64) & 1 == 1)
             .collect();
         let joints = self.scanners.len();
+        let number = |p: usize| self.scanners[p].family().range().0;
+        // A degenerate lock removes every attitude: each is lost, and no joint numbered
+        // above the first degenerate one can be the worst failure (it removes no more,
+        // and a tie goes to the lower joint), so those joints need no scan.
+        let first_degenerate = (0..joints).filter(|&p| self.degenerate[p].is_some()).map(number).min();
+        let needed = |p: usize| self.degenerate[p].is_some() || first_degenerate.is_none_or(|d| number(p) < d);
         let mut keep = bits.to_vec();
         // witness[p][i]: the sample at which joint p's scan lost attitude reached[i].
         let mut witness = vec![vec![NONE; reached.len()]; joints];
         for (i, &a) in reached.iter().enumerate() {
             let target = self.target(&centre, &rotations[a]);
             let mut lost = false;
-            for p in 0..joints {
+            for p in (0..joints).filter(|&p| needed(p)) {
                 let k = match self.degenerate[p] {
                     Some(k) => Some(k),
                     None => self.scanners[p].forall_sample(&target, &mut scratch[p]).err(),
