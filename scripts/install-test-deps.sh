@@ -101,22 +101,9 @@ XACRO_PACKAGES=(xacrodoc==2.0.1 xacro==2.2.0 rtb-data==2.0.0)
 XACRO_IMPORT='import xacrodoc, xacro, rtbdata'
 
 part_xacro() {
-    if [ -n "${DEXSPACE_TEST_PYTHON:-}" ]; then
-        "$DEXSPACE_TEST_PYTHON" -c "$XACRO_IMPORT" >/dev/null 2>&1 \
-            || fail "DEXSPACE_TEST_PYTHON=$DEXSPACE_TEST_PYTHON cannot import xacrodoc, xacro and rtbdata"
-        echo "install-test-deps: xacro oracle in $DEXSPACE_TEST_PYTHON"
-        return 0
-    fi
-    if [ ! -x "$VENV/bin/python" ]; then
-        local python="${PYTHON:-python3}"
-        part_venv
-        "$python" -m venv "$VENV" || fail "$python -m venv $VENV failed"
-    fi
-    if ! "$VENV/bin/python" -c "$XACRO_IMPORT" >/dev/null 2>&1; then
-        "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check "${XACRO_PACKAGES[@]}" \
-            || fail "pip install ${XACRO_PACKAGES[*]} into $VENV failed (no network?)"
-    fi
-    echo "install-test-deps: xacro oracle: $("$VENV/bin/python" -c 'import importlib.metadata as m; print("xacrodoc", m.version("xacrodoc"), "xacro", m.version("xacro"), "rtb-data", m.version("rtb-data"))') in $VENV"
+    venv_packages "xacro oracle" "$XACRO_IMPORT" \
+        'print("xacrodoc", m.version("xacrodoc"), "xacro", m.version("xacro"), "rtb-data", m.version("rtb-data"))' \
+        "${XACRO_PACKAGES[@]}"
 }
 
 # Pinned: an independent reader of the files `export --format mcap` writes.
