@@ -54,7 +54,7 @@ fn within_limits(model: &Model, q: &[Real]) -> bool {
 }
 
 /// Every analytic case among the shipped arms: the model and a label.
-fn analytic_cases() -> Vec<(Model, String)> {
+pub(crate) fn analytic_cases() -> Vec<(Model, String)> {
     let paper = builtin::paper_7r();
     let panda = builtin::panda();
     let mut cases = vec![(builtin::ur5(), "ur5".to_string())];

@@ -18,6 +18,7 @@ mod ik_analytic;
 mod ik_axis;
 mod ik_axis_analytic;
 mod ik_singular;
+mod ik_where;
 mod kinematics;
 mod measures;
 mod model_checks;

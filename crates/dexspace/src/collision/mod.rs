@@ -7,6 +7,7 @@
 //! [`RobotGeometry`] (validated once) and a per-thread [`Scratch`]; after
 //! [`Scratch::new`] no check allocates.
 
+pub mod checker;
 pub mod distance;
 mod gjk;
 pub mod hull;
@@ -14,6 +15,7 @@ pub mod matrix;
 pub mod robot;
 pub mod shape;
 
+pub use checker::{Checker, CheckerError, Clearance, CollisionMode, Contact};
 pub use distance::{distance, intersects, signed_gap};
 pub use matrix::{CollisionMatrix, PairEntry, PairRule, self_clearance, self_collision};
 pub use robot::{Body, GeometryError, Link, LinkSpec, RobotGeometry, Scratch};
