@@ -5,7 +5,10 @@
 use super::args::RobotArgs;
 use crate::cli::out;
 use anyhow::{Context, Result, bail};
-use dexspace::collision::{CollisionMatrix, PackageResolver, PairRule, RobotGeometry, load_geometry, matrix, srdf};
+use dexspace::collision::{
+    Checker, CollisionMatrix, CollisionMode, CollisionRequest, PackageResolver, PairRule, RobotGeometry, load_geometry,
+    matrix, srdf,
+};
 use dexspace::model::Model;
 use dexspace::text::terminal_safe;
 use serde::Serialize;
@@ -23,6 +26,47 @@ pub(crate) struct MatrixArgs {
     /// Seed of those samples.
     #[arg(long = "acm-seed", default_value_t = matrix::DEFAULT_SEED)]
     pub(crate) seed: u64,
+}
+
+/// What a command checks for collisions (docs/collision.md): `--collision`, the
+/// scene (`--scene`, `--floor`) and the allowed-collision matrix's options.
+#[derive(Debug, Clone, clap::Args)]
+pub(crate) struct CollisionArgs {
+    /// What is checked: none, self, scene or all [default: all when the robot file
+    /// has collision geometry or a scene is given, else none].
+    #[arg(long = "collision", value_name = "MODE")]
+    pub(crate) mode: Option<CollisionMode>,
+    /// A TOML scene of obstacles, in the world frame (the robot's base frame after `[base]`).
+    #[arg(long, value_name = "FILE")]
+    pub(crate) scene: Option<String>,
+    /// A floor: the half-space below height Z (m, world frame); links touching it at
+    /// the default configuration (the base standing on it) are exempt.
+    #[arg(long, value_name = "Z", allow_hyphen_values = true)]
+    pub(crate) floor: Option<f64>,
+    #[command(flatten)]
+    pub(crate) matrix: MatrixArgs,
+}
+
+impl CollisionArgs {
+    /// The library request these flags name.
+    #[allow(dead_code)] // used by the commands as they gain collision checks (issue 24)
+    pub(crate) fn request(&self) -> CollisionRequest {
+        CollisionRequest {
+            mode: self.mode,
+            scene: self.scene.as_ref().map(Into::into),
+            floor: self.floor,
+            srdf: self.matrix.srdf.as_ref().map(Into::into),
+            acm_samples: self.matrix.samples,
+            acm_seed: self.matrix.seed,
+        }
+    }
+
+    /// The checker for `--robot` (`healthy`: the robot as loaded, before any lock);
+    /// `None` when nothing is checked.
+    #[allow(dead_code)] // as above
+    pub(crate) fn checker(&self, robot: &RobotArgs, healthy: &Model) -> Result<Option<Checker>> {
+        Ok(self.request().checker(&robot.robot, healthy, &resolver(robot)?)?)
+    }
 }
 
 /// The packages `--package NAME=DIR` names, for mesh paths.

@@ -22,12 +22,14 @@ pub use robot::{Body, GeometryError, Link, LinkSpec, RobotGeometry, Scratch};
 pub use shape::{Shape, ShapeError};
 
 mod mesh;
+pub mod request;
 pub mod resolve;
 pub mod scene;
 pub mod srdf;
 mod toml_geometry;
 mod urdf;
 
+pub use request::{CollisionRequest, CollisionRequestError};
 pub use resolve::PackageResolver;
 pub use scene::{Obstacle, Scene, load_scene, parse_scene, scene_clearance};
 pub use toml_geometry::{capsule_between, toml_geometry};
