@@ -108,6 +108,11 @@ pub(crate) struct RecoverCmd {
     /// Draw the joint angles (deg) against the arc length s (m) to this PNG (default: none).
     #[arg(long)]
     plot: Option<PathBuf>,
+    /// Keep the degraded space's decided cubes in this folder (created if missing), one
+    /// entry per locked arm and settings, and reuse them: the same recovery, fewer
+    /// cubes decided (docs/recover.md) (default: none, no cache).
+    #[arg(long, value_name = "DIR")]
+    cache: Option<PathBuf>,
     /// Print JSON.
     #[arg(long)]
     json: bool,
@@ -135,6 +140,18 @@ pub(crate) fn recover_error(e: RecoverError) -> anyhow::Error {
         RecoverError::Request(r) => request_error(r),
         other => anyhow!(other),
     }
+}
+
+/// On stderr: what the map cache did (its warnings, cubes reused and decided).
+pub(crate) fn cache_note(cache: &recover::MapCache<'_>) {
+    for w in cache.warnings() {
+        errln!("warning: {}", dexspace::text::one_line(&w));
+    }
+    errln!(
+        "map cache: {} cubes reused, {} decided",
+        cache.reused(),
+        cache.decided()
+    );
 }
 
 impl RecoverCmd {
@@ -194,7 +211,16 @@ impl RecoverCmd {
             goal,
             goal_attitude,
         };
-        let recovery = recover::recover(&model, &failure, &self.request()).map_err(recover_error)?;
+        let cache = self
+            .cache
+            .as_deref()
+            .map(|dir| recover::MapCache::open(dir, outputs))
+            .transpose()?;
+        let recovery =
+            recover::recover_cached(&model, &failure, &self.request(), cache.as_ref()).map_err(recover_error)?;
+        if let Some(cache) = &cache {
+            cache_note(cache);
+        }
         let Ok(found) = &recovery.outcome else {
             self.print_no(&recovery);
             return Ok(ExitCode::from(1));

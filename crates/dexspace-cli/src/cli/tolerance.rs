@@ -10,7 +10,7 @@ use dexspace::io::policy::{OutputKind, Outputs, Sink};
 use dexspace::math::euler_zyx;
 use dexspace::memory::MemoryLimit;
 use dexspace::model::{JointKind, Model};
-use dexspace::recover::{CELL_COLUMNS, Tolerance, ToleranceCell, ToleranceRequest, ToleranceTask, TrajectoryTable};
+use dexspace::recover::{CELL_COLUMNS, MapCache, ScanStore, Tolerance, ToleranceCell, ToleranceRequest, ToleranceTask, TrajectoryTable};
 use dexspace::report::{FigureOptions, tolerance_map};
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -62,6 +62,16 @@ pub(crate) struct ToleranceCmd {
     /// unrecoverable failures red) into this folder as tolerance.png (default: none, not drawn).
     #[arg(long, value_name = "DIR")]
     plot: Option<PathBuf>,
+    /// Keep finished cells in this folder (created if missing) and, run again with the
+    /// same inputs after an interrupt, resume from them: the outputs are the
+    /// uninterrupted scan's, byte for byte. A folder of another scan is refused
+    /// (default: none, no checkpoint).
+    #[arg(long, value_name = "DIR")]
+    checkpoint: Option<PathBuf>,
+    /// Keep the degraded spaces' decided cubes in this folder (created if missing) and
+    /// reuse them, as `recover --cache` (default: none, no cache).
+    #[arg(long, value_name = "DIR")]
+    cache: Option<PathBuf>,
     /// Print the summary as JSON.
     #[arg(long)]
     json: bool,
@@ -131,7 +141,20 @@ impl ToleranceCmd {
             task.instants.len(),
             estimate.summary()
         ));
-        let tolerance = task.run(&bar).map_err(recover_error)?;
+        let cache = self
+            .cache
+            .as_deref()
+            .map(|dir| MapCache::open(dir, outputs))
+            .transpose()?;
+        let store = ScanStore {
+            checkpoint: self.checkpoint.as_deref(),
+            cache: cache.as_ref(),
+            outputs: Some(outputs),
+        };
+        let tolerance = task.run_stored(&bar, &store).map_err(recover_error)?;
+        if let Some(cache) = &cache {
+            super::recover::cache_note(cache);
+        }
         // The table and the figure land together or not at all.
         outputs.staged(|set| -> Result<()> {
             if let Some(out) = &self.out {

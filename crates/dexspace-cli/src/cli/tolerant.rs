@@ -37,6 +37,12 @@ pub(crate) struct TolerantCmd {
     /// coordinate ascent from the middle quarter of the given ranges.
     #[arg(long)]
     optimise_ranges: bool,
+    /// Keep finished work (the pre-failure map's blocks, then the tolerant stage's cube
+    /// blocks) in this folder (created if missing) and, run again with the same inputs
+    /// after an interrupt, resume from it: the same map, byte for byte. A folder of
+    /// another build is refused (default: none, no checkpoint).
+    #[arg(long, value_name = "DIR", conflicts_with = "optimise_ranges")]
+    checkpoint: Option<PathBuf>,
     /// Rounds of `--optimise-ranges`.
     #[arg(long, default_value_t = tolerant::DEFAULT_MAX_ITERATIONS)]
     iterations: usize,
@@ -165,7 +171,9 @@ impl TolerantCmd {
             let o = tolerant::optimise(&model, &request, &options, &mut line).map_err(cli_error)?;
             (o.best.clone(), Some(o))
         } else {
-            (tolerant::build(&model, &request, &bar).map_err(cli_error)?, None)
+            let checkpoint = self.checkpoint.as_deref();
+            let built = tolerant::build_checkpointed(&model, &request, &bar, checkpoint, outputs).map_err(cli_error)?;
+            (built, None)
         };
         let seconds = started.elapsed().as_secs_f64();
         self.save(&result, outputs)?;

@@ -30,7 +30,7 @@ fn signal(child: &mut Child, name: &str) {
     assert!(!exit.success(), "the run was stopped by SIG{name}");
 }
 
-fn temps(dir: &Path) -> Vec<PathBuf> {
+pub(crate) fn temps(dir: &Path) -> Vec<PathBuf> {
     std::fs::read_dir(dir)
         .unwrap()
         .flatten()
@@ -68,7 +68,7 @@ fn map_args(out: &Path) -> Vec<String> {
         .collect()
 }
 
-fn run_to_end(args: &[String]) {
+pub(crate) fn run_to_end(args: &[String]) {
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
     let status = spawn(&args).wait().unwrap();
     assert!(status.success(), "{args:?}");
@@ -152,17 +152,23 @@ const MID_RUN: Duration = Duration::from_millis(1500);
 
 /// Runs `args` twice, stopping it mid-run by SIGINT, then by SIGKILL; `check(sig)`
 /// asserts what each leaves behind.
-fn interrupted_mid_run(args: &[&str], check: impl Fn(&str)) {
+pub(crate) fn interrupted_mid_run(args: &[&str], check: impl Fn(&str)) {
+    interrupted_when(args, |_| std::thread::sleep(MID_RUN), check);
+}
+
+/// [`interrupted_mid_run`], each run signalled once `ready(sig)` returns (it waits
+/// for what the run must have done by then, e.g. a checkpoint block saved).
+pub(crate) fn interrupted_when(args: &[&str], ready: impl Fn(&str), check: impl Fn(&str)) {
     for sig in ["INT", "KILL"] {
         let mut child = spawn(args);
-        std::thread::sleep(MID_RUN);
+        ready(sig);
         assert!(child.try_wait().unwrap().is_none(), "the run is still going");
         signal(&mut child, sig);
         check(sig);
     }
 }
 
-fn owned(args: &[&str]) -> Vec<String> {
+pub(crate) fn owned(args: &[&str]) -> Vec<String> {
     args.iter().map(|s| s.to_string()).collect()
 }
 

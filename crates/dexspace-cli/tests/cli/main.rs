@@ -14,6 +14,7 @@ mod errors;
 mod figures_cli;
 mod ik_axis_cli;
 mod interrupt;
+mod interrupt_resume;
 mod map_cli;
 mod names;
 mod outputs;

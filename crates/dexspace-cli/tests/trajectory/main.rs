@@ -12,6 +12,7 @@ mod follow_branches;
 mod follow_cli;
 mod follow_tolerant;
 mod recover;
+mod recover_cache;
 mod recover_cli;
 mod timed_trajectory;
 mod tolerance;

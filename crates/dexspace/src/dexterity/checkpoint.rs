@@ -17,6 +17,7 @@ use crate::math::Fnv1a;
 use crate::memory::MemoryLimit;
 use crate::model::Model;
 use crate::shard::{Shard, differences};
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -126,26 +127,39 @@ pub fn build_share(
 
 /// Creates the folder for `meta`, or checks that it already belongs to it.
 fn open(dir: &Path, meta: &Meta, outputs: &Outputs) -> Result<(), CheckpointError> {
+    open_folder(dir, meta, outputs, |this, stored| {
+        if stored.header != this.header {
+            differences(&this.header, &stored.header)
+        } else {
+            differences(this, stored)
+        }
+    })
+}
+
+/// Creates the checkpoint folder `dir` for `meta` (written as `checkpoint.json`), or
+/// checks that it already belongs to it: a folder of another run is refused, naming
+/// the fields `differ(this, stored)` finds, so its finished units are never mixed in.
+pub fn open_folder<M: Serialize + DeserializeOwned + PartialEq>(
+    dir: &Path,
+    meta: &M,
+    outputs: &Outputs,
+    differ: impl Fn(&M, &M) -> Vec<(String, String, String)>,
+) -> Result<(), CheckpointError> {
     if dir.exists() && !dir.is_dir() {
         return Err(error(dir, "--checkpoint is not a directory"));
     }
     std::fs::create_dir_all(dir).map_err(|e| os_error(dir, "cannot create the checkpoint folder", e))?;
     let path = dir.join(META_FILE);
     if path.exists() {
-        let text = std::fs::read(&path).map_err(|e| os_error(&path, "cannot read", e))?;
-        let stored: Meta = serde_json::from_slice(&text).map_err(|e| {
+        let text = read_file(&path)?;
+        let stored: M = serde_json::from_slice(&text).map_err(|e| {
             error(
                 &path,
                 format!("not a dexspace checkpoint ({e}); remove the folder to start over"),
             )
         })?;
         if stored != *meta {
-            let found = if stored.header != meta.header {
-                differences(&meta.header, &stored.header)
-            } else {
-                differences(meta, &stored)
-            };
-            let found: Vec<String> = found
+            let found: Vec<String> = differ(meta, &stored)
                 .iter()
                 .map(|(field, this, there)| format!("{field} {there}, this build has {this}"))
                 .collect();
@@ -164,59 +178,99 @@ fn open(dir: &Path, meta: &Meta, outputs: &Outputs) -> Result<(), CheckpointErro
 }
 
 fn block_bytes(n: usize, block: &AttitudeBlock) -> Vec<u8> {
-    let json = serde_json::to_vec(&BlockHeader {
+    let header = BlockHeader {
         block: n,
         attitudes: block.attitudes.clone(),
         stats: block.stats.clone(),
-    })
-    .expect("block headers serialise");
-    let mut out = Vec::with_capacity(32 + json.len() + 8 * block.bits.len());
-    out.extend_from_slice(MAGIC);
-    out.extend_from_slice(&VERSION.to_le_bytes());
-    out.extend_from_slice(&(json.len() as u64).to_le_bytes());
-    out.extend_from_slice(&json);
-    for w in &block.bits {
-        out.extend_from_slice(&w.to_le_bytes());
-    }
-    let mut h = Fnv1a::new();
-    h.bytes(&out);
-    out.extend_from_slice(&h.finish().to_le_bytes());
-    out
+    };
+    record_bytes(MAGIC, VERSION, &header, &words_bytes(&block.bits))
 }
 
 /// The finished block `n` with `attitudes` from `path`, or `None` when it is absent
 /// or unusable (then it is built again: blocks are written atomically, so only an
 /// edited file can be unusable).
 fn read_block(path: &Path, n: usize, attitudes: &[usize], cubes: usize) -> Option<AttitudeBlock> {
-    let bytes = std::fs::read(path).ok()?;
-    let body = bytes.len().checked_sub(8)?;
-    let mut h = Fnv1a::new();
-    h.bytes(&bytes[..body]);
-    if h.finish() != u64::from_le_bytes(bytes[body..].try_into().ok()?) || !bytes.starts_with(MAGIC) {
-        return None;
-    }
-    let at = MAGIC.len();
-    let version = u32::from_le_bytes(bytes.get(at..at + 4)?.try_into().ok()?);
-    let len = u64::from_le_bytes(bytes.get(at + 4..at + 12)?.try_into().ok()?) as usize;
-    let json_end = (at + 12).checked_add(len)?;
-    let header: BlockHeader = serde_json::from_slice(bytes.get(at + 12..json_end)?).ok()?;
+    let bytes = read_file(path).ok()?;
+    let (header, payload): (BlockHeader, _) = read_record(&bytes, MAGIC, VERSION)?;
     let words = attitudes.len().div_ceil(64) * cubes;
-    if version != VERSION || header.block != n || header.attitudes != attitudes || body - json_end != 8 * words {
+    if header.block != n || header.attitudes != attitudes || payload.len() != 8 * words {
         return None;
     }
-    let bits = bytes[json_end..body]
-        .chunks_exact(8)
-        .map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes")))
-        .collect();
     Some(AttitudeBlock {
         attitudes: header.attitudes,
-        bits,
+        bits: bytes_words(payload)?,
         stats: header.stats,
     })
 }
 
+/// A record file's bytes (map blocks, tolerance and tolerant checkpoints, recover's
+/// cache): `magic`, u32 `version`, u64 JSON length, the JSON `header`, `payload`, and
+/// the FNV-1a of every byte before, all little-endian.
+pub fn record_bytes(magic: &[u8; 8], version: u32, header: &impl Serialize, payload: &[u8]) -> Vec<u8> {
+    let json = serde_json::to_vec(header).expect("record headers serialise");
+    let mut out = Vec::with_capacity(28 + json.len() + payload.len());
+    out.extend_from_slice(magic);
+    out.extend_from_slice(&version.to_le_bytes());
+    out.extend_from_slice(&(json.len() as u64).to_le_bytes());
+    out.extend_from_slice(&json);
+    out.extend_from_slice(payload);
+    let mut h = Fnv1a::new();
+    h.bytes(&out);
+    out.extend_from_slice(&h.finish().to_le_bytes());
+    out
+}
+
+/// The header and payload of a record ([`record_bytes`]), or `None` when the bytes
+/// are not one of `magic` and `version` or fail their checksum (truncated, edited).
+pub fn read_record<'a, H: DeserializeOwned>(bytes: &'a [u8], magic: &[u8; 8], version: u32) -> Option<(H, &'a [u8])> {
+    let body = bytes.len().checked_sub(8)?;
+    let mut h = Fnv1a::new();
+    h.bytes(&bytes[..body]);
+    if h.finish() != u64::from_le_bytes(bytes[body..].try_into().ok()?) || !bytes.starts_with(magic) {
+        return None;
+    }
+    let at = magic.len();
+    let found = u32::from_le_bytes(bytes.get(at..at + 4)?.try_into().ok()?);
+    let len = usize::try_from(u64::from_le_bytes(bytes.get(at + 4..at + 12)?.try_into().ok()?)).ok()?;
+    let json_end = (at + 12).checked_add(len)?;
+    if found != version || json_end > body {
+        return None;
+    }
+    let header = serde_json::from_slice(&bytes[at + 12..json_end]).ok()?;
+    Some((header, &bytes[json_end..body]))
+}
+
+/// The bytes of a checkpoint file, through the input policy (bounded; a FIFO or a
+/// device never blocks the build).
+pub fn read_file(path: &Path) -> Result<Vec<u8>, crate::io::IoError> {
+    crate::io::input::read(path, crate::io::input::InputKind::Checkpoint)
+}
+
+/// Words as little-endian bytes.
+pub fn words_bytes(words: &[u64]) -> Vec<u8> {
+    words.iter().flat_map(|w| w.to_le_bytes()).collect()
+}
+
+/// Little-endian bytes as words (`None` unless a whole number of words).
+pub fn bytes_words(bytes: &[u8]) -> Option<Vec<u64>> {
+    if bytes.len() % 8 != 0 {
+        return None;
+    }
+    Some(
+        bytes
+            .chunks_exact(8)
+            .map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes")))
+            .collect(),
+    )
+}
+
 /// The block files of a checkpoint folder (for tests and progress reports).
 pub fn finished_blocks(dir: &Path) -> Vec<PathBuf> {
+    finished_files(dir, "block-")
+}
+
+/// The files `PREFIX*.bin` of a checkpoint folder, sorted.
+pub fn finished_files(dir: &Path, prefix: &str) -> Vec<PathBuf> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .into_iter()
         .flatten()
@@ -225,7 +279,7 @@ pub fn finished_blocks(dir: &Path) -> Vec<PathBuf> {
         .filter(|p| {
             p.file_name()
                 .and_then(|n| n.to_str())
-                .is_some_and(|n| n.starts_with("block-") && n.ends_with(".bin"))
+                .is_some_and(|n| n.starts_with(prefix) && n.ends_with(".bin"))
         })
         .collect();
     files.sort();
@@ -234,7 +288,7 @@ pub fn finished_blocks(dir: &Path) -> Vec<PathBuf> {
 
 /// Writes a checkpoint file in place at once: through the policy itself, never a
 /// set of a command's staged outputs.
-fn write_now(path: &Path, bytes: &[u8], outputs: &Outputs) -> Result<(), crate::io::IoError> {
+pub fn write_now(path: &Path, bytes: &[u8], outputs: &Outputs) -> Result<(), crate::io::IoError> {
     outputs.write_atomic(path, |w| w.write_all(bytes))
 }
 

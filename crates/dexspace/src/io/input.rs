@@ -47,6 +47,10 @@ pub enum InputKind {
     Srdf,
     /// A TOML scene of obstacles (`--scene`).
     Scene,
+    /// A file of a checkpoint folder (`--checkpoint`: its metadata, finished blocks).
+    Checkpoint,
+    /// An entry of recover's map cache (`--cache`): the decided cubes of one lazy space.
+    LazyCubes,
 }
 
 impl InputKind {
@@ -69,6 +73,10 @@ impl InputKind {
             InputKind::Mesh => 64 * MIB,
             InputKind::Srdf => 8 * MIB,
             InputKind::Scene => MIB,
+            // A block of a map's attitudes holds up to the map's bits.
+            InputKind::Checkpoint => 4096 * MIB,
+            // 8 M cubes (a lazy space's most) × 2 words of attitudes and an index.
+            InputKind::LazyCubes => 1024 * MIB,
         }
     }
 
@@ -85,6 +93,8 @@ impl InputKind {
             InputKind::Mesh => "mesh file",
             InputKind::Srdf => "SRDF file",
             InputKind::Scene => "scene file",
+            InputKind::Checkpoint => "checkpoint file",
+            InputKind::LazyCubes => "map cache entry",
         }
     }
 }

@@ -82,8 +82,13 @@ pub struct LazySpace<'m> {
     reach: (Vector3<Real>, Real),
     seed: u64,
     kept: Vec<usize>,
+    /// The cubes the planner has used (decided here or taken from `known`).
     cubes: RefCell<HashMap<usize, Cube>>,
+    /// Cubes decided by an earlier run ([`LazySpace::preload`], recover's cache), not
+    /// used yet: kept apart so that the search sees the same undecided cubes.
+    known: RefCell<HashMap<usize, Cube>>,
     pairs: Cell<usize>,
+    computed: Cell<usize>,
 }
 
 impl<'m> LazySpace<'m> {
@@ -135,7 +140,9 @@ impl<'m> LazySpace<'m> {
             seed,
             kept: Vec::new(),
             cubes: RefCell::new(HashMap::new()),
+            known: RefCell::new(HashMap::new()),
             pairs: Cell::new(0),
+            computed: Cell::new(0),
         })
     }
 
@@ -150,6 +157,76 @@ impl<'m> LazySpace<'m> {
     /// Cubes decided so far.
     pub fn decided(&self) -> usize {
         self.cubes.borrow().len()
+    }
+
+    /// Cubes decided by this space itself so far (not taken from [`LazySpace::preload`]).
+    pub fn computed(&self) -> usize {
+        self.computed.get()
+    }
+
+    /// The locked arm.
+    pub fn model(&self) -> &Model {
+        self.model
+    }
+
+    /// Attitudes per cube.
+    pub fn attitude_count(&self) -> usize {
+        self.rotations.len()
+    }
+
+    /// A stable 64-bit fingerprint of everything that decides a cube: the locked
+    /// arm ([`Model::fingerprint`]), the box, the attitudes (their matrices), the
+    /// decider and, for LM, its options, seed configuration and seed. Spaces with the
+    /// same fingerprint decide every cube alike (recover's cache keys its entries by it).
+    pub fn fingerprint(&self) -> u64 {
+        let mut h = crate::math::Fnv1a::new();
+        h.bytes(b"dexspace-lazy-space-v1:");
+        h.bytes(&self.model.fingerprint().to_le_bytes());
+        h.f64(self.grid.voxel_size().get());
+        for k in [self.grid.min_key(), self.grid.max_key()] {
+            for v in [k.i, k.j, k.k] {
+                h.bytes(&v.to_le_bytes());
+            }
+        }
+        for r in &self.rotations {
+            r.matrix().iter().for_each(|v| h.f64(*v));
+        }
+        let (base, reach) = self.reach;
+        base.iter().chain([reach].iter()).for_each(|v| h.f64(*v));
+        match &self.decider {
+            Decider::Analytic(_) => h.bytes(b"analytic"),
+            Decider::Numeric { options, seed_q } => {
+                h.bytes(format!("numeric {options:?}").as_bytes());
+                seed_q.iter().for_each(|v| h.f64(*v));
+                h.bytes(&self.seed.to_le_bytes());
+            }
+        }
+        h.finish()
+    }
+
+    /// Offers cubes decided before by a space of the same [`LazySpace::fingerprint`]:
+    /// `(cube index, reached per attitude)`. They are used instead of deciding the
+    /// cube again; entries of the wrong size or outside the box are ignored.
+    pub fn preload(&mut self, cubes: impl IntoIterator<Item = (usize, Vec<bool>)>) {
+        let known = self.known.get_mut();
+        for (n, reached) in cubes {
+            if n < self.grid.len() && reached.len() == self.rotations.len() {
+                let count = reached.iter().filter(|r| **r).count();
+                known.insert(n, Cube { reached, count });
+            }
+        }
+    }
+
+    /// Every cube known: decided here or preloaded, `(index, reached)` by index.
+    pub fn known_cubes(&self) -> Vec<(usize, Vec<bool>)> {
+        let (cubes, known) = (self.cubes.borrow(), self.known.borrow());
+        let mut out: Vec<(usize, Vec<bool>)> = cubes
+            .iter()
+            .chain(known.iter())
+            .map(|(n, c)| (*n, c.reached.clone()))
+            .collect();
+        out.sort_by_key(|(n, _)| *n);
+        out
     }
 
     /// (cube, attitude) pairs decided so far.
@@ -180,7 +257,11 @@ impl<'m> LazySpace<'m> {
         if let Some(cube) = self.cubes.borrow().get(&n) {
             return read(cube);
         }
-        let cube = self.decide(n);
+        let known = self.known.borrow_mut().remove(&n);
+        let cube = known.unwrap_or_else(|| {
+            self.computed.set(self.computed.get() + 1);
+            self.decide(n)
+        });
         let out = read(&cube);
         self.cubes.borrow_mut().insert(n, cube);
         out

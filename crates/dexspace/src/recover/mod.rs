@@ -23,17 +23,19 @@
 //! of the locked model). A recovery that cannot be made is a [`NotRecoverable`] result,
 //! not an error; errors are bad input.
 
+mod cache;
 mod lazy;
 mod request;
 mod table;
 mod tolerance;
 
+pub use cache::MapCache;
 pub use lazy::{LazyError, LazySpace, MAX_LAZY_CUBES, NUMERIC_RESTARTS, reach_box};
 pub use request::RecoverRequest;
 pub use table::{MAX_TABLE_COLUMNS, MAX_TABLE_ROWS, TrajectoryTable, parse_table_row, table_row};
 pub use tolerance::{
-    CELL_COLUMNS, DEFAULT_INSTANTS, JointTolerance, MAX_RECOVERIES, Tolerance, ToleranceCell, ToleranceEstimate,
-    ToleranceRequest, ToleranceSummary, ToleranceTask, WORST_LISTED, tolerance,
+    BLOCK_CELLS, CELL_COLUMNS, DEFAULT_INSTANTS, JointTolerance, MAX_RECOVERIES, Tolerance, ToleranceCell, ToleranceEstimate,
+    ScanStore, ToleranceRequest, ToleranceSummary, ToleranceTask, WORST_LISTED, tolerance,
 };
 
 use crate::dexterity::MapSettings;
@@ -91,6 +93,9 @@ pub enum RecoverError {
     /// A trajectory table cannot be read.
     #[error("{0}")]
     Input(String),
+    /// A checkpoint folder cannot be used (`tolerance --checkpoint`).
+    #[error(transparent)]
+    Checkpoint(crate::dexterity::checkpoint::CheckpointError),
     /// A trajectory table has no column for a joint, or a bad cell.
     #[error("trajectory table `{path}`: {message}")]
     Table {
@@ -166,6 +171,15 @@ pub enum NotRecoverable {
 }
 
 impl NotRecoverable {
+    /// Every [`NotRecoverable::kind`] (a tolerance checkpoint reads its cells' reasons back by it).
+    pub const KINDS: [&'static str; 5] = [
+        "goal-outside-workspace",
+        "goal-attitude-unreachable",
+        "no-path",
+        "cannot-leave-q",
+        "cannot-follow",
+    ];
+
     /// The reason's short name, as JSON and tests spell it.
     pub fn kind(&self) -> &'static str {
         match self {
@@ -226,6 +240,17 @@ impl Recovery {
 /// Locks the failed joint where it stands and recovers from there to the goal (see the
 /// module docs). `model` is the arm before this failure (it may have other locked joints).
 pub fn recover(model: &Model, failure: &Failure, request: &RecoverRequest) -> Result<Recovery, RecoverError> {
+    recover_cached(model, failure, request, None)
+}
+
+/// [`recover`] with the degraded space's cubes taken from, and added to, `cache`
+/// ([`MapCache`]): the same recovery, fewer cubes decided.
+pub fn recover_cached(
+    model: &Model,
+    failure: &Failure,
+    request: &RecoverRequest,
+    cache: Option<&MapCache<'_>>,
+) -> Result<Recovery, RecoverError> {
     let mut q = model.free_configuration(&failure.q, crate::model::LOCK_VALUE_TOLERANCE)?;
     model.check_configuration(&q, LIMIT_TOLERANCE)?;
     // Within the tolerance a value is on its limit (a table's degrees round-trip).
@@ -253,6 +278,9 @@ pub fn recover(model: &Model, failure: &Failure, request: &RecoverRequest) -> Re
     let start = ([p0.x, p0.y, p0.z], at.rotation);
     let goal = (failure.goal, failure.goal_attitude.unwrap_or(at.rotation));
     let mut space = LazySpace::new(&failed, request.voxel, &request.attitudes, request.ik, &q, request.seed)?;
+    if let Some(cache) = cache {
+        cache.load(&mut space);
+    }
     let outcome = match check_goal(&failed, &q, goal, request.seed)? {
         Some(no) => Err(no),
         None => {
@@ -268,6 +296,9 @@ pub fn recover(model: &Model, failure: &Failure, request: &RecoverRequest) -> Re
         }
     };
     let (cubes_decided, analytic) = (space.decided(), space.analytic());
+    if let Some(cache) = cache {
+        cache.store(&space, cubes_decided);
+    }
     drop(space);
     Ok(Recovery {
         cubes_decided,

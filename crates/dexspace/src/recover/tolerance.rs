@@ -6,7 +6,12 @@
 //! joints × instants, each decided by the same deterministic recovery whatever the
 //! number of threads.
 
-use super::{Failure, LIMIT_TOLERANCE, RecoverError, RecoverRequest, Recovery, TrajectoryTable, reach_box, recover};
+mod checkpoint;
+
+pub use checkpoint::BLOCK_CELLS;
+
+use super::{Failure, LIMIT_TOLERANCE, MapCache, RecoverError, RecoverRequest, Recovery, TrajectoryTable, reach_box};
+use crate::io::policy::Outputs;
 use crate::dexterity::PROCESS_BASELINE;
 use crate::dexterity::Progress;
 use crate::ik::lock_range::LockScanOptions;
@@ -16,7 +21,6 @@ use crate::memory::{Budget, MemoryLimit};
 use crate::model::{LOCK_VALUE_TOLERANCE, Model};
 use crate::request::RequestError;
 use crate::trajectory::tolerant::{self, TolerantRange};
-use rayon::prelude::*;
 use serde::Serialize;
 use std::path::Path;
 
@@ -131,6 +135,26 @@ impl ToleranceEstimate {
                 self.summary()
             ),
         ))
+    }
+}
+
+/// Where a scan keeps its work ([`ToleranceTask::run_stored`]): finished cells in a
+/// checkpoint folder (`tolerance --checkpoint`), the degraded spaces' cubes in a map
+/// cache (`--cache`), files written through `outputs` (default: the default policy).
+#[derive(Debug, Default, Clone, Copy)]
+pub struct ScanStore<'a> {
+    /// The checkpoint folder.
+    pub checkpoint: Option<&'a Path>,
+    /// The map cache.
+    pub cache: Option<&'a MapCache<'a>>,
+    /// The output policy of the checkpoint's files.
+    pub outputs: Option<&'a Outputs>,
+}
+
+impl ScanStore<'_> {
+    fn outputs(&self) -> &Outputs {
+        static DEFAULT: Outputs = Outputs::new(crate::io::policy::Replace::SameKind);
+        self.outputs.unwrap_or(&DEFAULT)
     }
 }
 
@@ -407,20 +431,20 @@ impl ToleranceTask<'_> {
 
     /// Runs every recovery (in parallel), reporting each to `progress`.
     pub fn run(&self, progress: &dyn Progress) -> Result<Tolerance, RecoverError> {
+        self.run_stored(progress, &ScanStore::default())
+    }
+
+    /// [`ToleranceTask::run`] keeping its work in `store`: finished cells in its
+    /// checkpoint folder, degraded spaces' cubes in its map cache. The answer is the
+    /// same.
+    pub fn run_stored(&self, progress: &dyn Progress, store: &ScanStore<'_>) -> Result<Tolerance, RecoverError> {
         let pairs: Vec<(usize, usize)> = self
             .joints
             .iter()
             .flat_map(|&j| self.instants.iter().map(move |&t| (j, t)))
             .collect();
         progress.start("recoveries", pairs.len() as u64);
-        let cells = pairs
-            .par_iter()
-            .map(|&(j, t)| {
-                let cell = self.cell(j, t);
-                progress.advance(1);
-                cell
-            })
-            .collect::<Result<Vec<_>, _>>();
+        let cells = self.scan(&pairs, progress, store);
         progress.finish();
         let cells = cells?;
         let goal = Pose::from_parts(Vector3::from(self.goal.0).into(), self.goal.1);
@@ -435,14 +459,14 @@ impl ToleranceTask<'_> {
     }
 
     /// Joint `j` (free index) fails at row `t`.
-    fn cell(&self, j: usize, t: usize) -> Result<ToleranceCell, RecoverError> {
+    fn cell(&self, j: usize, t: usize, cache: Option<&MapCache<'_>>) -> Result<ToleranceCell, RecoverError> {
         let failure = Failure {
             q: self.rows[t].clone(),
             joint: j,
             goal: self.goal.0,
             goal_attitude: Some(self.goal.1),
         };
-        let recovery: Recovery = recover(self.model, &failure, &self.request.recover)?;
+        let recovery: Recovery = super::recover_cached(self.model, &failure, &self.request.recover, cache)?;
         let total = self.arc.last().copied().unwrap_or(0.0);
         let joint = &self.model.joints()[j];
         let mut cell = ToleranceCell {

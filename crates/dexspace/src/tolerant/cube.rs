@@ -2,13 +2,15 @@
 //! scanned for every joint's locks over its range (`forall`), the surviving
 //! attitudes kept, and the cube's worst failure (module docs of `tolerant`).
 
-use super::WorstFailure;
+use super::checkpoint::{BLOCK_CUBES, CubeBlocks};
+use super::{TolerantError, WorstFailure};
 use crate::attitude::Task;
 use crate::dexterity::{DexterityMap, MapError, Progress};
 use crate::ik::TaskMask;
 use crate::ik::lock_range::{LockFamily, LockScanner, LockTarget, ScanScratch};
 use crate::math::{Pose, Real, Rotation3, Translation3, Vector3};
 use rayon::prelude::*;
+use std::ops::Range;
 
 /// No witness: the joint's scan reached the attitude at every sample.
 const NONE: u16 = u16::MAX;
@@ -23,7 +25,8 @@ pub(super) fn scan_all(
     degenerate: &[Option<usize>],
     task: Task,
     progress: &dyn Progress,
-) -> Result<Scanned, MapError> {
+    blocks: Option<&CubeBlocks<'_>>,
+) -> Result<Scanned, TolerantError> {
     let mask = match task {
         Task::Pose => TaskMask::Full,
         Task::Axis => TaskMask::Axis,
@@ -33,9 +36,11 @@ pub(super) fn scan_all(
         .iter()
         .map(|f| f.scanner(mask))
         .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| MapError::Settings {
-            field: "range",
-            message: e.to_string(),
+        .map_err(|e| {
+            TolerantError::Map(MapError::Settings {
+                field: "range",
+                message: e.to_string(),
+            })
         })?;
     let stage = Stage {
         pre,
@@ -44,23 +49,57 @@ pub(super) fn scan_all(
         task,
     };
     progress.start("tolerant", pre.len() as u64);
-    let results: Vec<Option<(Vec<u64>, Option<WorstFailure>)>> = (0..pre.len())
-        .into_par_iter()
-        .map_init(
-            || scanners.iter().map(LockScanner::scratch).collect::<Vec<_>>(),
-            |scratch, n| {
-                if progress.cancelled() {
-                    return None;
-                }
-                let r = stage.cube(n, scratch);
-                progress.advance(1);
-                Some(r)
-            },
-        )
-        .collect();
+    let scanned = stage.blocks(progress, blocks);
     progress.finish();
-    let results: Option<Vec<_>> = results.into_iter().collect();
-    Ok(results.ok_or(MapError::Cancelled)?.into_iter().unzip())
+    scanned
+}
+
+impl<'f> Stage<'_, 'f> {
+    /// Every cube, in blocks taken from and saved to `blocks` when there is a checkpoint.
+    fn blocks(&self, progress: &dyn Progress, blocks: Option<&CubeBlocks<'_>>) -> Result<Scanned, TolerantError> {
+        let cubes = self.pre.len();
+        let size = blocks.map_or(cubes.max(1), |_| BLOCK_CUBES);
+        let (mut bits, mut worst) = (Vec::with_capacity(cubes), Vec::with_capacity(cubes));
+        for (n, first) in (0..cubes).step_by(size).enumerate() {
+            let range = first..(first + size).min(cubes);
+            let part = match blocks.and_then(|b| b.load(n, &range)) {
+                Some(part) => {
+                    progress.advance(range.len() as u64);
+                    part
+                }
+                None => {
+                    let part = self.range(range, progress)?;
+                    if let Some(b) = blocks {
+                        b.save(n, first, &part)?;
+                    }
+                    part
+                }
+            };
+            bits.extend(part.0);
+            worst.extend(part.1);
+        }
+        Ok((bits, worst))
+    }
+
+    /// The cubes of `range`, in parallel.
+    fn range(&self, range: Range<usize>, progress: &dyn Progress) -> Result<Scanned, MapError> {
+        let results: Vec<Option<(Vec<u64>, Option<WorstFailure>)>> = range
+            .into_par_iter()
+            .map_init(
+                || self.scanners.iter().map(LockScanner::scratch).collect::<Vec<_>>(),
+                |scratch, n| {
+                    if progress.cancelled() {
+                        return None;
+                    }
+                    let r = self.cube(n, scratch);
+                    progress.advance(1);
+                    Some(r)
+                },
+            )
+            .collect();
+        let results: Option<Vec<_>> = results.into_iter().collect();
+        Ok(results.ok_or(MapError::Cancelled)?.into_iter().unzip())
+    }
 }
 
 struct Stage<'a, 'f> {

@@ -21,10 +21,12 @@
 //! Each cube's result depends on that cube alone, so the map is the same whatever
 //! the thread count.
 
+mod checkpoint;
 mod cube;
 mod optimise;
 mod request;
 
+pub use checkpoint::{BLOCK_CUBES, PRE_FOLDER};
 pub use optimise::{DEFAULT_MAX_ITERATIONS, MIN_STEP, OptimiseOptions, OptimiseStep, Optimised, optimise};
 pub use request::{DEFAULT_SCAN_STEP, JointRange, SCAN_RESTARTS, TolerantRequest};
 
@@ -36,7 +38,9 @@ use crate::ik::lock_range::{LockFamily, LockScanError, LockScanOptions};
 use crate::math::{Real, Vector3};
 use crate::model::{JointLimits, Model};
 use crate::request::RequestError;
+use crate::io::policy::Outputs;
 use serde::Serialize;
+use std::path::Path;
 
 /// Why a tolerant build did not run.
 #[derive(Debug, thiserror::Error)]
@@ -53,6 +57,9 @@ pub enum TolerantError {
     /// A lock scan could not be set up.
     #[error(transparent)]
     Scan(#[from] LockScanError),
+    /// The checkpoint folder cannot be used (`tolerant --checkpoint`).
+    #[error(transparent)]
+    Checkpoint(#[from] crate::dexterity::checkpoint::CheckpointError),
 }
 
 /// The worst failures of the cubes, by joint.
@@ -67,7 +74,7 @@ pub struct WorstFailures {
 }
 
 /// One cube's worst failure.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct WorstFailure {
     /// The joint, 1-based in the robot as first loaded.
     pub joint: usize,
@@ -174,6 +181,19 @@ pub fn estimate(model: &Model, request: &TolerantRequest) -> Result<TolerantEsti
 /// Builds the failure-tolerant map of `request` on `model` (see the module docs):
 /// refused past `request.map.max_memory` before anything is built.
 pub fn build(model: &Model, request: &TolerantRequest, progress: &dyn Progress) -> Result<Tolerant, TolerantError> {
+    build_checkpointed(model, request, progress, None, &Outputs::default())
+}
+
+/// [`build`] with a checkpoint folder (`tolerant --checkpoint`, [`checkpoint`]'s module
+/// docs): finished work is saved there through `outputs` at once and reused by a run of
+/// the same build; the map is the same.
+pub fn build_checkpointed(
+    model: &Model,
+    request: &TolerantRequest,
+    progress: &dyn Progress,
+    checkpoint: Option<&Path>,
+    outputs: &Outputs,
+) -> Result<Tolerant, TolerantError> {
     let limits = request.limits(model)?;
     estimate(model, request)?
         .total()
@@ -182,7 +202,19 @@ pub fn build(model: &Model, request: &TolerantRequest, progress: &dyn Progress) 
         .with_limits(&limits)
         .map_err(|e| RequestError::new("range", "", e.to_string()))?;
     let settings = request.map.settings_for(&limited)?;
-    let pre = dexterity::build_within(&limited, &settings, request.map.max_memory, progress)?;
+    let limit = request.map.max_memory;
+    let pre = match checkpoint {
+        None => dexterity::build_within(&limited, &settings, limit, progress)?,
+        Some(dir) => {
+            let pre_dir = dir.join(PRE_FOLDER);
+            let whole = crate::shard::Shard::WHOLE;
+            dexterity::checkpoint::build_share(&limited, &settings, whole, Some(&pre_dir), limit, progress, outputs)
+                .map_err(|e| match e {
+                    dexterity::checkpoint::CheckpointError::Map(m) => TolerantError::Map(m),
+                    other => TolerantError::Checkpoint(other),
+                })?
+        }
+    };
     let task = settings.attitudes.task();
     let options = LockScanOptions {
         step: request.scan_step,
@@ -205,7 +237,10 @@ pub fn build(model: &Model, request: &TolerantRequest, progress: &dyn Progress) 
         .map(|(j, l)| LockFamily::new(model, j.source_index, l.lower, l.upper, &options))
         .collect::<Result<Vec<_>, _>>()?;
     let (degenerate, warnings) = degenerate_locks(model, &families, task);
-    let (bits, worst) = cube::scan_all(&pre, &families, &degenerate, task, progress)?;
+    let blocks = checkpoint
+        .map(|dir| checkpoint::CubeBlocks::open(dir, model, &pre, &limits, request.scan_step, outputs))
+        .transpose()?;
+    let (bits, worst) = cube::scan_all(&pre, &families, &degenerate, task, progress, blocks.as_ref())?;
     let spec = TolerantSpec {
         ranges: artificial_ranges(model, &limits),
         scan_step: request.scan_step,
