@@ -10,7 +10,9 @@ use dexspace::io::policy::{OutputKind, Outputs, Sink};
 use dexspace::math::euler_zyx;
 use dexspace::memory::MemoryLimit;
 use dexspace::model::{JointKind, Model};
-use dexspace::recover::{CELL_COLUMNS, MapCache, ScanStore, Tolerance, ToleranceCell, ToleranceRequest, ToleranceTask, TrajectoryTable};
+use dexspace::recover::{
+    CELL_COLUMNS, MapCache, ScanStore, Tolerance, ToleranceCell, ToleranceRequest, ToleranceTask, TrajectoryTable,
+};
 use dexspace::report::{FigureOptions, tolerance_map};
 use serde_json::json;
 use std::path::{Path, PathBuf};

@@ -84,7 +84,10 @@ fn an_interrupted_tolerance_scan_resumes_from_its_checkpoint_to_the_same_bytes()
     let first = ck.join("cells-00000.bin");
     let (before, when) = (std::fs::read(&first).expect("block 0"), modified(&first));
     succeeds(&args);
-    assert!(std::fs::read(&out).unwrap() == std::fs::read(&whole).unwrap(), "resumed cells differ");
+    assert!(
+        std::fs::read(&out).unwrap() == std::fs::read(&whole).unwrap(),
+        "resumed cells differ"
+    );
     assert_eq!(modified(&first), when, "the saved block was reused, not rebuilt");
     assert_eq!(std::fs::read(&first).unwrap(), before);
     assert_eq!(finished_files(&ck, "cells-").len(), total);
@@ -159,11 +162,17 @@ fn an_interrupted_tolerant_build_resumes_from_its_checkpoint_to_the_same_bytes()
     );
     let saved = finished_files(&ck, "cubes-").len();
     assert!(saved >= 2, "{saved} blocks saved");
-    assert!(!finished_files(&ck.join("pre"), "block-").is_empty(), "the pre-failure map's blocks");
+    assert!(
+        !finished_files(&ck.join("pre"), "block-").is_empty(),
+        "the pre-failure map's blocks"
+    );
     let first = ck.join("cubes-00000.bin");
     let when = modified(&first);
     succeeds(&args);
-    assert!(std::fs::read(&out).unwrap() == std::fs::read(&whole).unwrap(), "resumed map differs");
+    assert!(
+        std::fs::read(&out).unwrap() == std::fs::read(&whole).unwrap(),
+        "resumed map differs"
+    );
     assert_eq!(modified(&first), when, "the saved block was reused, not rebuilt");
 }
 
@@ -176,7 +185,15 @@ fn a_tolerant_checkpoint_of_other_inputs_is_refused() {
     let d = temp_dir();
     let ck = d.path().join("ck");
     let first = d.path().join("first.dexmap");
-    let quick = ["--voxel", "4", "--samples", "2000", "--attitudes", "uniform:4", "--quiet"];
+    let quick = [
+        "--voxel",
+        "4",
+        "--samples",
+        "2000",
+        "--attitudes",
+        "uniform:4",
+        "--quiet",
+    ];
     let with = |out: &Path, extra: &[&str]| -> Vec<String> {
         let mut args = vec!["tolerant", "--checkpoint", s(&ck), "--out", s(out)];
         args.extend(quick);

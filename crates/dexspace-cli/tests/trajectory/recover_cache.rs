@@ -69,7 +69,10 @@ fn two_processes_filling_one_cache_at_once_both_give_the_uncached_bytes() {
     for (out, r) in outs.iter().zip(&results) {
         let stderr = String::from_utf8_lossy(&r.stderr);
         assert!(r.status.success(), "{stderr}");
-        assert!(!stderr.contains("warning"), "a half-written entry was never read: {stderr}");
+        assert!(
+            !stderr.contains("warning"),
+            "a half-written entry was never read: {stderr}"
+        );
         assert!(std::fs::read(out).unwrap() == expected, "{} differs", out.display());
     }
     // One complete entry, no temporary file left; a third run finds every cube in it.
@@ -94,8 +97,14 @@ fn a_truncated_foreign_or_special_cache_entry_is_rebuilt_with_a_warning_never_tr
     let full = std::fs::read(&entry).unwrap();
     let again = |what: &str, needle: &str| {
         let stderr = run(&out, Some(&cache));
-        assert!(stderr.contains("warning") && stderr.contains(needle), "{what}: {stderr}");
-        assert!(std::fs::read(&out).unwrap() == expected, "{what}: the trajectory differs");
+        assert!(
+            stderr.contains("warning") && stderr.contains(needle),
+            "{what}: {stderr}"
+        );
+        assert!(
+            std::fs::read(&out).unwrap() == expected,
+            "{what}: the trajectory differs"
+        );
     };
 
     // Truncated: the cubes are decided again and the entry is written whole again.

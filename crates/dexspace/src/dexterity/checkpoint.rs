@@ -329,6 +329,27 @@ mod tests {
         assert!(text.contains("refusing to replace the link"), "{text}");
     }
 
+    /// A record reads back as written; any truncation, any flipped bit or another
+    /// version is refused (FNV-1a's steps are bijections, so one changed byte always
+    /// changes the checksum).
+    #[test]
+    fn a_record_reads_back_and_a_truncated_or_edited_one_is_refused() {
+        const M: &[u8; 8] = b"TESTREC\n";
+        let bytes = record_bytes(M, 3, &vec![1u32, 2], &[9u8; 17]);
+        let (header, payload): (Vec<u32>, _) = read_record(&bytes, M, 3).unwrap();
+        assert_eq!((header, payload), (vec![1, 2], &[9u8; 17][..]));
+        for n in 0..bytes.len() {
+            assert!(read_record::<Vec<u32>>(&bytes[..n], M, 3).is_none(), "truncated to {n}");
+        }
+        for i in 0..bytes.len() * 8 {
+            let mut edited = bytes.clone();
+            edited[i / 8] ^= 1 << (i % 8);
+            assert!(read_record::<Vec<u32>>(&edited, M, 3).is_none(), "bit {i} flipped");
+        }
+        assert!(read_record::<Vec<u32>>(&bytes, M, 4).is_none());
+        assert!(read_record::<Vec<u32>>(&bytes, b"OTHERREC", 3).is_none());
+    }
+
     /// An OS error stays the source of the checkpoint error (it was only its text).
     #[test]
     fn a_folder_that_cannot_be_made_keeps_the_os_error_as_its_source() {

@@ -24,10 +24,10 @@
 //!   depends on the cube alone), so a recovery with a cache is the recovery without.
 
 use super::LazySpace;
-use crate::planner::DexteritySpace;
 use crate::dexterity::checkpoint::{read_record, record_bytes};
 use crate::io::input::{InputKind, open_limited};
 use crate::io::policy::{Outputs, Sink};
+use crate::planner::DexteritySpace;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -127,7 +127,10 @@ impl<'a> MapCache<'a> {
         // Entries are regular files: the policy would write through a FIFO or a
         // device, which a cache must never do.
         if std::fs::symlink_metadata(&path).is_ok_and(|m| !m.file_type().is_file()) {
-            self.warn(format!("{}: not a regular file; the cache entry is not written", path.display()));
+            self.warn(format!(
+                "{}: not a regular file; the cache entry is not written",
+                path.display()
+            ));
             return;
         }
         let mut cubes = space.known_cubes();
@@ -185,7 +188,11 @@ impl<'a> MapCache<'a> {
             ));
         }
         if body.len() as u64 != per_cube * header.cubes as u64 {
-            return Err(format!("{} bytes of cubes, not {} cubes' worth", body.len(), header.cubes));
+            return Err(format!(
+                "{} bytes of cubes, not {} cubes' worth",
+                body.len(),
+                header.cubes
+            ));
         }
         let word = |c: &[u8]| u64::from_le_bytes(c.try_into().expect("8 bytes"));
         let cubes = body

@@ -177,7 +177,8 @@ impl<'m> LazySpace<'m> {
     /// A stable 64-bit fingerprint of everything that decides a cube: the locked
     /// arm ([`Model::fingerprint`]), the box, the attitudes (their matrices), the
     /// decider and, for LM, its options, seed configuration and seed. Spaces with the
-    /// same fingerprint decide every cube alike (recover's cache keys its entries by it).
+    /// same fingerprint decide every cube alike (recover's cache keys its entries by it),
+    /// so whatever else comes to decide a cube (a collision checker) must join it.
     pub fn fingerprint(&self) -> u64 {
         let mut h = crate::math::Fnv1a::new();
         h.bytes(b"dexspace-lazy-space-v1:");

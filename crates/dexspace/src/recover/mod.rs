@@ -34,8 +34,8 @@ pub use lazy::{LazyError, LazySpace, MAX_LAZY_CUBES, NUMERIC_RESTARTS, reach_box
 pub use request::RecoverRequest;
 pub use table::{MAX_TABLE_COLUMNS, MAX_TABLE_ROWS, TrajectoryTable, parse_table_row, table_row};
 pub use tolerance::{
-    BLOCK_CELLS, CELL_COLUMNS, DEFAULT_INSTANTS, JointTolerance, MAX_RECOVERIES, Tolerance, ToleranceCell, ToleranceEstimate,
-    ScanStore, ToleranceRequest, ToleranceSummary, ToleranceTask, WORST_LISTED, tolerance,
+    BLOCK_CELLS, CELL_COLUMNS, DEFAULT_INSTANTS, JointTolerance, MAX_RECOVERIES, ScanStore, Tolerance, ToleranceCell,
+    ToleranceEstimate, ToleranceRequest, ToleranceSummary, ToleranceTask, WORST_LISTED, tolerance,
 };
 
 use crate::dexterity::MapSettings;

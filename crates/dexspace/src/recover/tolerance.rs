@@ -11,10 +11,10 @@ mod checkpoint;
 pub use checkpoint::BLOCK_CELLS;
 
 use super::{Failure, LIMIT_TOLERANCE, MapCache, RecoverError, RecoverRequest, Recovery, TrajectoryTable, reach_box};
-use crate::io::policy::Outputs;
 use crate::dexterity::PROCESS_BASELINE;
 use crate::dexterity::Progress;
 use crate::ik::lock_range::LockScanOptions;
+use crate::io::policy::Outputs;
 use crate::kinematics::tool_pose;
 use crate::math::{Pose, Real, Rotation3, Vector3, euler_zyx_from_rotation};
 use crate::memory::{Budget, MemoryLimit};

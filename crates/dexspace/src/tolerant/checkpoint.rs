@@ -8,7 +8,7 @@
 //! Each cube's result depends on that cube alone, so a resumed build is the
 //! uninterrupted one, byte for byte.
 
-use super::{SCAN_RESTARTS, WorstFailure};
+use super::{SCAN_RESTARTS, Scanned, WorstFailure};
 use crate::dexterity::checkpoint::{
     CheckpointError, bytes_words, open_folder, read_file, read_record, record_bytes, words_bytes, write_now,
 };
@@ -96,7 +96,7 @@ impl<'a> CubeBlocks<'a> {
     }
 
     /// Block `n` (cubes `range`), `None` when absent or not that block's.
-    pub(super) fn load(&self, n: usize, range: &Range<usize>) -> Option<super::cube::Scanned> {
+    pub(super) fn load(&self, n: usize, range: &Range<usize>) -> Option<Scanned> {
         let bytes = read_file(&self.path(n)).ok()?;
         let (header, payload): (BlockHeader, _) = read_record(&bytes, MAGIC, VERSION)?;
         let count = range.len();
@@ -112,7 +112,7 @@ impl<'a> CubeBlocks<'a> {
     }
 
     /// Saves block `n` (cubes from `first`) at once.
-    pub(super) fn save(&self, n: usize, first: usize, block: &super::cube::Scanned) -> Result<(), CheckpointError> {
+    pub(super) fn save(&self, n: usize, first: usize, block: &Scanned) -> Result<(), CheckpointError> {
         let (bits, worst) = block;
         let header = BlockHeader {
             block: n,

@@ -3,7 +3,7 @@
 //! attitudes kept, and the cube's worst failure (module docs of `tolerant`).
 
 use super::checkpoint::{BLOCK_CUBES, CubeBlocks};
-use super::{TolerantError, WorstFailure};
+use super::{Scanned, TolerantError, WorstFailure};
 use crate::attitude::Task;
 use crate::dexterity::{DexterityMap, MapError, Progress};
 use crate::ik::TaskMask;
@@ -17,7 +17,6 @@ const NONE: u16 = u16::MAX;
 
 /// The tolerant bitsets and worst failures of every cube of `pre`, in cell order.
 /// `degenerate[p]`: the coarse sample of joint `p` whose lock the rank decides.
-pub(super) type Scanned = (Vec<Vec<u64>>, Vec<Option<WorstFailure>>);
 
 pub(super) fn scan_all(
     pre: &DexterityMap,

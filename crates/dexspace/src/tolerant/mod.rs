@@ -35,10 +35,10 @@ use crate::dexterity::{
     self, ArtificialRange, DexterityMap, MapError, MapEstimate, MemoryRefusal, Progress, TolerantSpec, rank_decides,
 };
 use crate::ik::lock_range::{LockFamily, LockScanError, LockScanOptions};
+use crate::io::policy::Outputs;
 use crate::math::{Real, Vector3};
 use crate::model::{JointLimits, Model};
 use crate::request::RequestError;
-use crate::io::policy::Outputs;
 use serde::Serialize;
 use std::path::Path;
 
@@ -83,6 +83,10 @@ pub struct WorstFailure {
     /// Pre-failure attitudes of the cube the lock removes.
     pub removed: u32,
 }
+
+/// The tolerant stage's answer: per cube (cell order) its tolerant bitset and worst
+/// failure.
+type Scanned = (Vec<Vec<u64>>, Vec<Option<WorstFailure>>);
 
 /// What a tolerant build found (JSON of `dexspace tolerant`).
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -8,8 +8,8 @@
 //! outputs, are the uninterrupted scan's, byte for byte.
 
 use super::{ScanStore, ToleranceCell, ToleranceTask};
-use crate::dexterity::checkpoint::{CheckpointError, open_folder, read_file, read_record, record_bytes, write_now};
 use crate::dexterity::Progress;
+use crate::dexterity::checkpoint::{CheckpointError, open_folder, read_file, read_record, record_bytes, write_now};
 use crate::math::Real;
 use crate::recover::{MapCache, NotRecoverable, RecoverError};
 use crate::shard::{content_hash, differences};
@@ -126,7 +126,13 @@ impl ToleranceTask<'_> {
                 .map(|&j| self.model.joints()[j].source_index + 1)
                 .collect(),
             instants: self.instants.len(),
-            instant_rows: content_hash(&self.instants.iter().flat_map(|t| (*t as u64).to_le_bytes()).collect::<Vec<_>>()),
+            instant_rows: content_hash(
+                &self
+                    .instants
+                    .iter()
+                    .flat_map(|t| (*t as u64).to_le_bytes())
+                    .collect::<Vec<_>>(),
+            ),
             goal: self.goal.0,
             goal_attitude: self.goal.1.matrix().iter().copied().collect(),
             voxel: settings.voxel.get(),
