@@ -38,6 +38,9 @@ const VERSION: u32 = 1;
 /// Bytes allowed for an entry's header beside its cubes.
 const HEADER_BYTES: u64 = 64 * 1024;
 
+/// Decided cubes: `(index in the box, reached per attitude)`.
+type Cubes = Vec<(usize, Vec<bool>)>;
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 struct Header {
     /// [`LazySpace::fingerprint`], hex.
@@ -152,7 +155,7 @@ impl<'a> MapCache<'a> {
         }
     }
 
-    fn read(&self, path: &Path, space: &LazySpace<'_>) -> Option<Vec<(usize, Vec<bool>)>> {
+    fn read(&self, path: &Path, space: &LazySpace<'_>) -> Option<Cubes> {
         match self.parse(path, space) {
             Ok(cubes) => cubes,
             Err(why) => {
@@ -162,12 +165,12 @@ impl<'a> MapCache<'a> {
         }
     }
 
-    fn read_quiet(&self, path: &Path, space: &LazySpace<'_>) -> Option<Vec<(usize, Vec<bool>)>> {
+    fn read_quiet(&self, path: &Path, space: &LazySpace<'_>) -> Option<Cubes> {
         self.parse(path, space).ok().flatten()
     }
 
     /// `Ok(None)`: no entry; `Err`: an entry that cannot be trusted.
-    fn parse(&self, path: &Path, space: &LazySpace<'_>) -> Result<Option<Vec<(usize, Vec<bool>)>>, String> {
+    fn parse(&self, path: &Path, space: &LazySpace<'_>) -> Result<Option<Cubes>, String> {
         match std::fs::metadata(path) {
             Err(_) => return Ok(None),
             Ok(m) if !m.is_file() => return Err("not a regular file".into()),

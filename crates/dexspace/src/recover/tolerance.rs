@@ -4,7 +4,8 @@
 //!
 //! The cells are independent: they run in parallel (rayon) and come back in the order
 //! joints × instants, each decided by the same deterministic recovery whatever the
-//! number of threads.
+//! number of threads; so finished blocks of cells can be kept in a checkpoint folder
+//! and a resumed scan gives the same cells ([`ScanStore`], `checkpoint`).
 
 mod checkpoint;
 

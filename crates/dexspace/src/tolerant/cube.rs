@@ -17,7 +17,6 @@ const NONE: u16 = u16::MAX;
 
 /// The tolerant bitsets and worst failures of every cube of `pre`, in cell order.
 /// `degenerate[p]`: the coarse sample of joint `p` whose lock the rank decides.
-
 pub(super) fn scan_all(
     pre: &DexterityMap,
     families: &[LockFamily],
