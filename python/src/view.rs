@@ -154,6 +154,7 @@ pub fn viewer(
         plans,
         trajectory,
         colour_by_quality: false,
+        collision: None,
     };
     let html = py
         .detach(|| render_html(&input))

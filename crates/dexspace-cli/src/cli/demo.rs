@@ -355,6 +355,7 @@ impl DemoCmd {
                 .to_vec(),
             trajectory: drawn,
             colour_by_quality: false,
+            collision: None,
         };
         view::write_html(&dir.join(VIEWER_FILE), &input, set)?;
         let attitudes = map_j6.attitudes();

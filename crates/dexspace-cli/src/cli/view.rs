@@ -5,7 +5,8 @@ use anyhow::Result;
 use dexspace::dexterity::DexterityMap;
 use dexspace::dexterity::mapfile;
 use dexspace::io::policy::Outputs;
-use dexspace::view::{self, ArmTrajectory, PlanPath, ViewerInput};
+use dexspace::collision::{CollisionRequest, PackageResolver, load_geometry};
+use dexspace::view::{self, ArmTrajectory, CollisionView, PlanPath, ViewerInput};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -33,11 +34,22 @@ pub struct ViewCmd {
     /// measure, fitted to its range; D still filters the cubes).
     #[arg(long = "colour-by", value_enum, default_value = "dexterity")]
     colour_by: super::quality::ColourBy,
+    /// A TOML scene of obstacles to draw, in the world frame (the robot's base frame
+    /// after `[base]`; docs/collision.md) [default: none]. The robot's link shapes are
+    /// drawn whenever its file has collision geometry.
+    #[arg(long, value_name = "FILE")]
+    scene: Option<PathBuf>,
+    /// A floor to draw: the half-space below height Z (m, world frame) [default: none].
+    #[arg(long, value_name = "Z", allow_hyphen_values = true)]
+    floor: Option<f64>,
 }
 
 impl ViewCmd {
     pub fn run(self, outputs: &Outputs) -> Result<ExitCode> {
-        let inputs = std::iter::once(&self.map).chain(&self.plan).chain(&self.trajectory);
+        let inputs = std::iter::once(&self.map)
+            .chain(&self.plan)
+            .chain(&self.trajectory)
+            .chain(&self.scene);
         inputs.for_each(|p| outputs.protect(p));
         super::args::output_path(&self.out, "--out", outputs)?;
         let map = mapfile::load(&self.map)?;
@@ -68,17 +80,19 @@ impl ViewCmd {
             None => None,
         };
         let title = map_title(&map, &self.map, self.robot.as_deref(), outputs, &self.chain);
+        let collision = self.collision_view(&map, outputs)?;
         let input = ViewerInput {
             map: &map,
             title,
             plans,
             trajectory,
             colour_by_quality,
+            collision,
         };
         view::write_html(&self.out, &input, outputs)?;
         let bytes = std::fs::metadata(&self.out).map(|m| m.len()).unwrap_or(0);
         outln!(
-            "wrote {} ({:.2} MB: {} cubes, {} plans{})",
+            "wrote {} ({:.2} MB: {} cubes, {} plans{}{})",
             self.out.display(),
             bytes as f64 / 1e6,
             map.len(),
@@ -87,10 +101,54 @@ impl ViewCmd {
                 ", 1 trajectory"
             } else {
                 ""
-            }
+            },
+            collision_note(input.collision.as_ref())
         );
         Ok(ExitCode::SUCCESS)
     }
+
+    /// The scene (`--scene`, `--floor`) and the map's robot's link shapes, `None` when
+    /// there is neither (the page is then the one without collision data).
+    fn collision_view(&self, map: &DexterityMap, outputs: &Outputs) -> Result<Option<CollisionView>> {
+        let request = CollisionRequest {
+            scene: self.scene.clone(),
+            floor: self.floor,
+            ..CollisionRequest::default()
+        };
+        let scene = request.load_scene()?;
+        let robot = self.robot.as_deref().unwrap_or(map.robot());
+        // A map whose robot does not load has no shapes to draw (its title says so).
+        let Ok(arm) = map_model(map, &self.map, self.robot.as_deref(), outputs, &self.chain) else {
+            return Ok((!scene.obstacles().is_empty()).then_some(CollisionView {
+                geometry: None,
+                arm: None,
+                scene,
+            }));
+        };
+        let healthy = self.chain.load(robot)?;
+        let mut resolver = PackageResolver::new();
+        for p in &self.chain.xacro.packages {
+            resolver.add_spec(p).map_err(anyhow::Error::msg)?;
+        }
+        let geometry = load_geometry(robot, &healthy, &resolver)?;
+        if geometry.is_none() && scene.obstacles().is_empty() {
+            return Ok(None);
+        }
+        Ok(Some(CollisionView {
+            geometry,
+            arm: Some(arm),
+            scene,
+        }))
+    }
+}
+
+/// `, 2 obstacles, 7 link shapes` for the summary line.
+fn collision_note(view: Option<&CollisionView>) -> String {
+    let Some(v) = view else {
+        return String::new();
+    };
+    let links = v.geometry.as_ref().map_or(0, |g| g.links().len());
+    format!(", {} obstacles, {links} links with shapes", v.scene.obstacles().len())
 }
 
 /// `paper-7r, joint 6 locked at 149°` (the failure from the robot when it loads, else

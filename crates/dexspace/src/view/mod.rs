@@ -25,9 +25,13 @@
 //! `error` with the messages in `#errors`, which tests read.
 
 mod arm;
+mod collision;
 mod encode;
+mod hull;
 
 pub use arm::{ArmSample, ArmTrajectory};
+pub use collision::CollisionView;
+pub use hull::{MAX_DRAWN_POINTS, hull_triangles};
 
 use crate::attitude::AttitudeSet;
 use crate::dexterity::DexterityMap;
@@ -46,6 +50,11 @@ const THREE_JS: &str = include_str!("../../assets/three/three-viewer.min.js");
 const TEMPLATE: &str = include_str!("viewer.html");
 /// The viewer's own script.
 const VIEWER_JS: &str = include_str!("viewer.js");
+/// The collision part's script, put before [`VIEWER_JS`] on pages with collision data.
+const COLLISION_JS: &str = include_str!("viewer_collision.js");
+/// Lines of [`VIEWER_JS`] ending in this comment are the collision part's hooks: they
+/// are dropped from pages without collision data, which stay as they were before it.
+const COLLISION_HOOK: &str = " // @collision";
 
 /// Placeholders of [`TEMPLATE`], each present once, in this order.
 const SLOT_TITLE: &str = "@TITLE@";
@@ -93,6 +102,9 @@ pub struct ViewerInput<'a> {
     /// Colour the cubes by the map's quality (`map --quality`) instead of D; D still
     /// filters them. Ignored for a map without a quality.
     pub colour_by_quality: bool,
+    /// The robot's link shapes and the scene's obstacles, if any (with a trajectory,
+    /// the shapes move with the arm).
+    pub collision: Option<CollisionView>,
 }
 
 #[derive(Serialize)]
@@ -110,6 +122,8 @@ struct Payload<'a> {
     cubes: CubesPayload,
     plans: Vec<PlanPayload<'a>>,
     trajectory: Option<TrajectoryPayload<'a>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    collision: Option<collision::CollisionPayload>,
 }
 
 #[derive(Serialize)]
@@ -306,6 +320,11 @@ fn payload<'a>(input: &'a ViewerInput<'a>) -> Result<Payload<'a>, ViewError> {
         cubes: cubes_payload(map, input.colour_by_quality),
         plans,
         trajectory: input.trajectory.as_ref().map(trajectory_payload),
+        collision: input
+            .collision
+            .as_ref()
+            .map(|c| collision::collision_payload(c, input.trajectory.as_ref()))
+            .transpose()?,
     })
 }
 
@@ -316,15 +335,35 @@ fn html_escape(text: &str) -> String {
         .replace('"', "&quot;")
 }
 
+/// The viewer's script: with the collision part and its hooks, or without both.
+fn viewer_script(with_collision: bool) -> String {
+    let mut out = String::with_capacity(VIEWER_JS.len() + COLLISION_JS.len());
+    if with_collision {
+        out.push_str(COLLISION_JS);
+    }
+    for line in VIEWER_JS.split_inclusive('\n') {
+        match line.trim_end_matches('\n').strip_suffix(COLLISION_HOOK) {
+            Some(hook) if with_collision => {
+                out.push_str(hook);
+                out.push('\n');
+            }
+            Some(_) => {}
+            None => out.push_str(line),
+        }
+    }
+    out
+}
+
 /// The page: [`TEMPLATE`] with its slots filled, in order.
-fn fill(title: &str, data_json: &str) -> String {
-    let mut html = String::with_capacity(TEMPLATE.len() + THREE_JS.len() + VIEWER_JS.len() + data_json.len());
+fn fill(title: &str, data_json: &str, with_collision: bool) -> String {
+    let script = viewer_script(with_collision);
+    let mut html = String::with_capacity(TEMPLATE.len() + THREE_JS.len() + script.len() + data_json.len());
     let mut rest = TEMPLATE;
     for (slot, value) in [
         (SLOT_TITLE, html_escape(title).as_str()),
         (SLOT_THREE, THREE_JS),
         (SLOT_DATA, data_json),
-        (SLOT_VIEWER, VIEWER_JS),
+        (SLOT_VIEWER, script.as_str()),
     ] {
         let (before, after) = rest.split_once(slot).expect("the template holds every slot, in order");
         html.push_str(before);
@@ -339,9 +378,10 @@ fn fill(title: &str, data_json: &str) -> String {
 pub fn render_html(input: &ViewerInput) -> Result<String, ViewError> {
     let payload = payload(input)?;
     let json = serde_json::to_string(&payload).expect("plain data always serializes");
-    // Inside <script>, `</` could end the element early; `<\/` is the same JSON string.
-    let json = json.replace("</", "<\\/");
-    Ok(fill(&input.title, &json))
+    // Inside <script>, `</` could end the element early and `<!--` change how it is
+    // parsed; `<\/` and `\u003c` are the same JSON strings.
+    let json = json.replace("</", "<\\/").replace("<!--", "\\u003c!--");
+    Ok(fill(&input.title, &json, input.collision.is_some()))
 }
 
 /// Writes the viewer page for `input` to `path` atomically, to `out`.

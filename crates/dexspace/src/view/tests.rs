@@ -81,6 +81,7 @@ fn input(map: &DexterityMap) -> ViewerInput<'_> {
         }],
         trajectory: None,
         colour_by_quality: false,
+        collision: None,
     }
 }
 
@@ -236,4 +237,145 @@ fn page_carries_the_quality_only_when_coloured_by_it() {
     assert_eq!(got[0], 0.25);
     assert!(got[1].is_nan());
     assert_eq!(got[2], 0.75);
+}
+
+/// Lines of the viewer's script that are the collision part's hooks.
+const HOOK_LINES: usize = 3;
+
+#[test]
+fn pages_without_collision_data_carry_neither_its_script_nor_its_hooks() {
+    let map = tiny_map();
+    let html = render_html(&input(&map)).unwrap();
+    assert!(embedded_json(&html).get("collision").is_none());
+    assert!(!html.contains("collision"), "a page without collision data mentions it");
+    let hooks = VIEWER_JS.lines().filter(|l| l.ends_with(COLLISION_HOOK)).count();
+    assert_eq!(hooks, HOOK_LINES);
+    let plain = viewer_script(false);
+    assert_eq!(plain.lines().count(), VIEWER_JS.lines().count() - HOOK_LINES);
+    assert!(html.contains(&plain));
+    let with = viewer_script(true);
+    assert!(with.starts_with(COLLISION_JS));
+    assert_eq!(with.matches("collision.pose(").count(), 2);
+    assert!(!with.contains("@collision"));
+}
+
+fn ur5_collision() -> (Model, crate::collision::RobotGeometry) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/ur5-collision.toml");
+    let model = Model::load(path.to_str().unwrap()).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    let geometry = crate::collision::toml_geometry(&text, "ur5-collision.toml", &model)
+        .unwrap()
+        .unwrap();
+    (model, geometry)
+}
+
+#[test]
+fn collision_data_lists_each_obstacle_and_poses_the_links_at_the_default_configuration() {
+    let scene = crate::collision::parse_scene(
+        "[[obstacles]]\nname = \"ball </script><!-- <1>\"\nkind = \"sphere\"\nradius = 0.1\nxyz = [1, 2, 3]\nzyx = [90, 0, 0]\nmargin = 0.05\n\
+         [[obstacles]]\nkind = \"half-space\"\nxyz = [0, 0, -0.5]\n",
+        "scene.toml",
+        std::path::Path::new("."),
+    )
+    .unwrap();
+    let (model, geometry) = ur5_collision();
+    let arm = crate::fault::lock_one(&model, 5, 0.0).unwrap();
+    let map = tiny_map();
+    let page = ViewerInput {
+        collision: Some(CollisionView {
+            geometry: Some(geometry),
+            arm: Some(arm),
+            scene,
+        }),
+        ..input(&map)
+    };
+    let v = embedded_json(&render_html(&page).unwrap());
+    let c = &v["collision"];
+    let o = c["obstacles"].as_array().unwrap();
+    assert_eq!(o.len(), 2);
+    assert_eq!(o[0]["name"], "ball </script><!-- <1>");
+    assert_eq!(o[0]["kind"], "sphere");
+    assert_eq!(o[0]["radius"], 0.1);
+    assert_eq!(o[0]["margin"], 0.05);
+    assert_eq!(o[0]["xyz"], serde_json::json!([1.0, 2.0, 3.0]));
+    // Rz(90°) as a quaternion: (0, 0, sin 45°, cos 45°).
+    let q: Vec<f64> = o[0]["quaternion"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    for (got, want) in q.iter().zip([0.0, 0.0, h, h]) {
+        assert!((got - want).abs() < 1e-12, "{q:?}");
+    }
+    assert!((o[0]["zyx"][0].as_f64().unwrap() - 90.0).abs() < 1e-9);
+    assert_eq!(o[1]["name"], "obstacle 2");
+    assert_eq!(o[1]["kind"], "half-space");
+    assert_eq!(o[1]["xyz"], serde_json::json!([0.0, 0.0, -0.5]));
+    // Six capsule links on frames 1 … 6 (one per DH row), posed once.
+    let links = c["links"].as_array().unwrap();
+    assert_eq!(links.len(), 6);
+    for (i, l) in links.iter().enumerate() {
+        assert_eq!(l["frame"], i + 1);
+        assert_eq!(l["bodies"][0]["kind"], "capsule");
+    }
+    assert_eq!(c["frames"], 8);
+    assert_eq!(c["count"], 1);
+    assert_eq!(c["posed_at"], "default");
+    let poses = decode_f32(c["poses"].as_str().unwrap());
+    assert_eq!(poses.len(), 8 * 7);
+    // Standard DH: frame 0 is the base and frame 1 joint 1's frame after its motion
+    // Rz(q1), both the identity at q = 0; frame 2 is then Rz(0)·Tz(d1 = 0.089159)·
+    // Rx(alpha1 = 90°), the quaternion (sin 45°, 0, 0, cos 45°).
+    let identity = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+    let want2 = [0.0, 0.0, 0.089159, h, 0.0, 0.0, h];
+    for (k, want) in identity.iter().chain(&identity).chain(&want2).enumerate() {
+        assert!((f64::from(poses[k]) - want).abs() < 1e-6, "pose value {k}: {}", poses[k]);
+    }
+    // The page carries the collision script and its hooks; a name cannot end the data's
+    // script element or open a comment in it (the page sets names as text, never HTML).
+    let html = render_html(&page).unwrap();
+    assert!(html.contains("function dexspaceCollision") && html.contains("collision.pose(0);"));
+    assert!(!html.contains("ball </script>") && !html.contains("<!--"), "a name from a file is in the page unescaped");
+}
+
+#[test]
+fn link_shapes_follow_a_trajectory_and_a_mesh_is_drawn_as_its_hull() {
+    let (model, geometry) = ur5_collision();
+    let q1 = vec![0.0; 6];
+    let mut q2 = vec![0.0; 6];
+    q2[0] = std::f64::consts::FRAC_PI_2;
+    let t = ArmTrajectory::new(&model, &model, "t", [(0.0, q1), (0.1, q2)]).unwrap();
+    let cube: Vec<crate::math::Vector3<Real>> = (0..8)
+        .map(|i| crate::math::Vector3::new((i & 1) as Real, (i >> 1 & 1) as Real, (i >> 2) as Real))
+        .collect();
+    let mut scene = crate::collision::Scene::default();
+    scene.add_floor(-1.0).unwrap();
+    let hull = crate::collision::Shape::convex(&cube).unwrap();
+    let map = tiny_map();
+    let page = ViewerInput {
+        trajectory: Some(t),
+        collision: Some(CollisionView {
+            geometry: Some(geometry),
+            arm: None,
+            scene,
+        }),
+        ..input(&map)
+    };
+    let v = embedded_json(&render_html(&page).unwrap());
+    let c = &v["collision"];
+    assert_eq!(c["posed_at"], "trajectory");
+    assert_eq!(c["count"], 2);
+    let poses = decode_f32(c["poses"].as_str().unwrap());
+    assert_eq!(poses.len(), 2 * 8 * 7);
+    // Sample 2 turns joint 1 by 90° about z: frame 2 is Rz(90°)·Tz(d1)·Rx(90°), whose
+    // quaternion is (cos 45°, 0, 0, sin 45°)·(cos 45°, sin 45°, 0, 0) = ½(1, 1, 1, 1)
+    // (w first), written x, y, z, w.
+    let f2 = &poses[8 * 7 + 14..8 * 7 + 21];
+    for (k, want) in [0.0, 0.0, 0.089159, 0.5, 0.5, 0.5, 0.5].iter().enumerate() {
+        assert!((f64::from(f2[k]) - want).abs() < 1e-6, "{f2:?}");
+    }
+    assert_eq!(c["obstacles"][0]["name"], "floor");
+    // A cube's hull: 8 vertices, 12 triangles.
+    let (vertices, triangles) = match &hull {
+        crate::collision::Shape::Convex { points } => hull_triangles(points),
+        _ => unreachable!(),
+    };
+    assert_eq!((vertices.len(), triangles.len()), (8, 12));
 }

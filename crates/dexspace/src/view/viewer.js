@@ -110,6 +110,7 @@
   const color = new THREE.Color();
   for (let i = 0; i < N; i++) cubes.setColorAt(i, viridis(shade(i), color));
   scene.add(cubes);
+  const collision = dexspaceCollision(THREE, { scene, data, requestRender, centre, radius, panel: $('controls'), legend: $('legend') }); // @collision
 
   const state = { dmin: 0, cut: [null, null, null], pinned: -1 };
   const axes = ['x', 'y', 'z'];
@@ -288,6 +289,7 @@
       $('sample-info').textContent =
         `s = ${s[k].toFixed(3)} m · tool (${tool.map((v) => v.toFixed(2)).join(', ')}) m\n` + qs.join(', ');
       $('sample-info').style.whiteSpace = 'pre-line';
+      collision.pose(k); // @collision
       requestRender();
     }
     slider.addEventListener('input', () => showSample(parseInt(slider.value, 10)));
@@ -314,6 +316,7 @@
     row.lastChild.textContent = `arm along ${traj.name} (locked joints red, tool path orange)`;
     $('legend').appendChild(row);
   }
+  if (!traj) collision.pose(0); // @collision
 
   // Hover and click: a cube's centre, D and reached attitudes; a click pins it and
   // draws the reached attitudes' tool z-axes.
