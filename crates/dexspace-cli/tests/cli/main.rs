@@ -9,6 +9,7 @@ mod common;
 
 mod cli;
 mod collision_cli;
+mod collision_view;
 mod demo;
 mod errors;
 mod figures_cli;

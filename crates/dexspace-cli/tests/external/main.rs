@@ -21,6 +21,7 @@ mod eaik_compare;
 mod mcap_export;
 mod reuleaux;
 mod view;
+mod view_collision;
 
 /// Skips the tests that need Chromium.
 pub const SKIP_VIEW: &str = "DEXSPACE_SKIP_VIEW";

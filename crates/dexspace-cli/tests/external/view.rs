@@ -18,8 +18,8 @@ use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 /// Window size of the screenshots (CSS px at device scale 1).
-const WIDTH: u32 = 1280;
-const HEIGHT: u32 = 800;
+pub(crate) const WIDTH: u32 = 1280;
+pub(crate) const HEIGHT: u32 = 800;
 /// Browser time the page gets before the DOM is dumped and the screenshot taken (ms).
 const VIRTUAL_TIME_BUDGET_MS: u32 = 5000;
 /// A browser run that takes longer than this has hung.
@@ -51,13 +51,13 @@ fn chromium() -> PathBuf {
     );
 }
 
-struct BrowserRun {
-    stdout: String,
-    stderr: String,
+pub(crate) struct BrowserRun {
+    pub(crate) stdout: String,
+    pub(crate) stderr: String,
 }
 
 /// Runs headless Chromium on `url` with `extra` flags (e.g. `--dump-dom`, `--screenshot=…`).
-fn browse(url: &str, profile: &Path, extra: &[String]) -> BrowserRun {
+pub(crate) fn browse(url: &str, profile: &Path, extra: &[String]) -> BrowserRun {
     let mut child = Command::new(chromium())
         .args([
             "--headless",
@@ -117,7 +117,7 @@ fn browse(url: &str, profile: &Path, extra: &[String]) -> BrowserRun {
 }
 
 /// The `data-status` of `<body>` and the text of `#errors` in a DOM dump.
-fn page_status(dom: &str) -> (String, String) {
+pub(crate) fn page_status(dom: &str) -> (String, String) {
     let status = dom
         .split("<body data-status=\"")
         .nth(1)
@@ -134,7 +134,7 @@ fn page_status(dom: &str) -> (String, String) {
 }
 
 /// Console messages Chromium logged as errors or uncaught exceptions.
-fn console_errors(stderr: &str) -> Vec<&str> {
+pub(crate) fn console_errors(stderr: &str) -> Vec<&str> {
     stderr
         .lines()
         .filter(|l| l.contains(":CONSOLE"))
@@ -197,7 +197,7 @@ fn page() -> &'static Page {
     })
 }
 
-fn decode_png(path: &Path) -> (u32, u32, Vec<[u8; 3]>) {
+pub(crate) fn decode_png(path: &Path) -> (u32, u32, Vec<[u8; 3]>) {
     let mut decoder = png::Decoder::new(std::fs::File::open(path).expect("the screenshot exists"));
     decoder.set_transformations(png::Transformations::normalize_to_color8());
     let mut reader = decoder.read_info().unwrap();

@@ -163,7 +163,9 @@ fn obstacle(e: &ObstacleEntry, source: &str, at: &str, folder: &Path, i: usize) 
                     format!("value {s} must be positive and finite"),
                 ));
             }
-            let points = load_mesh_points(&folder.join(file), scale)?;
+            // The mesh's own error names its file; the field says which obstacle it is.
+            let points = load_mesh_points(&folder.join(file), scale)
+                .map_err(|err| bad_field(source, &format!("{at}.file"), err.to_string()))?;
             shaped(Shape::convex(&points), "file")?
         }
         other => {

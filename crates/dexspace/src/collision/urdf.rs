@@ -61,7 +61,8 @@ fn shape_of(
             let file = resolver
                 .resolve(filename, folder)
                 .map_err(|m| urdf_error(path, format!("{at}: {m}")))?;
-            let points = load_mesh_points(&file, scale)?;
+            // The mesh's own error names its file; the URDF element says where it is used.
+            let points = load_mesh_points(&file, scale).map_err(|e| urdf_error(path, format!("{at}: {e}")))?;
             Shape::convex(&points).map_err(|e| CollisionError::Mesh {
                 path: file.display().to_string(),
                 message: e.to_string(),

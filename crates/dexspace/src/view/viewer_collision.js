@@ -11,7 +11,7 @@ function dexspaceCollision(THREE, ctx) {
   const DOUBLE_SIDE = 2; // THREE.DoubleSide (constants are not in the bundled subset)
   const material = (colour, opacity) => new THREE.MeshLambertMaterial({
     color: colour, transparent: opacity < 1, opacity, depthWrite: opacity >= 0.5, side: DOUBLE_SIDE });
-  const linkMaterial = material('#5b7fa6', 0.85);
+  const linkMaterial = material('#5b7fa6', 1);
   const obstacleMaterial = material('#c8782e', 0.6);
   const floorMaterial = material('#8d6e4f', 0.25);
   const marginMaterial = material('#c8782e', 0.15);
