@@ -335,10 +335,14 @@ def view(
     trajectory: Optional[Trajectory] = None,
     *,
     title: Optional[str] = None,
+    scene: Optional[str] = None,
+    floor: Optional[float] = None,
 ) -> Viewer:
     """The viewer of ``m`` (the page ``dexspace view`` writes) with ``plans`` drawn over
-    it (Plans or (P, 3) points in m; a dict names them) and the arm along ``trajectory``
-    (of the map's arm). A notebook draws it in the cell; ``.html`` is the page."""
+    it (Plans or (P, 3) points in m; a dict names them), the arm along ``trajectory``
+    (of the map's arm), and the obstacles of the TOML scene file ``scene`` and of a floor
+    at height ``floor`` (m, world frame; docs/collision.md), as ``view --scene --floor``
+    draws them. A notebook draws it in the cell; ``.html`` is the page."""
 
 def recover(
     robot: Robot,

@@ -299,7 +299,7 @@ impl Map {
     /// The viewer of this map: the page `dexspace view` writes, drawn in a notebook
     /// cell (see `view`, which also draws plans and a trajectory).
     fn show(&self, py: Python<'_>) -> PyResult<crate::view::Viewer> {
-        crate::view::viewer(py, &self.map, Vec::new(), None, None)
+        crate::view::viewer(py, &self.map, Vec::new(), None, None, None)
     }
 
     /// Number of workspace cubes.

@@ -99,7 +99,7 @@ impl Plan {
             name: "plan 1".to_string(),
             points: self.plan.points.clone(),
         };
-        viewer(py, &self.map, vec![path], None, None)
+        viewer(py, &self.map, vec![path], None, None, None)
     }
     fn __len__(&self) -> usize {
         self.plan.node_count()
@@ -323,7 +323,7 @@ impl Trajectory {
                 "show: this trajectory was recovered without a map; draw it over one with view(m, trajectory=t)",
             )
         })?;
-        viewer(py, map, Vec::new(), Some(self), None)
+        viewer(py, map, Vec::new(), Some(self), None, None)
     }
     fn __len__(&self) -> usize {
         self.result.samples.len()

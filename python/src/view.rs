@@ -7,9 +7,10 @@
 use crate::errors::{require_parent_dir, value_error};
 use crate::map::Map;
 use crate::plan::{Plan, Trajectory, waypoints};
+use dexspace::collision::CollisionRequest;
 use dexspace::dexterity::DexterityMap;
 use dexspace::io::policy::{Outputs, Sink};
-use dexspace::view::{ArmTrajectory, PlanPath, ViewerInput, render_html};
+use dexspace::view::{ArmTrajectory, CollisionView, PlanPath, ViewerInput, render_html};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 use std::path::PathBuf;
@@ -145,6 +146,7 @@ pub fn viewer(
     plans: Vec<PlanPath>,
     trajectory: Option<&Trajectory>,
     title: Option<String>,
+    collision: Option<CollisionView>,
 ) -> PyResult<Viewer> {
     let trajectory = trajectory.map(|t| arm_trajectory(map, t)).transpose()?;
     let title = title.unwrap_or_else(|| map_title(map));
@@ -154,7 +156,7 @@ pub fn viewer(
         plans,
         trajectory,
         colour_by_quality: false,
-        collision: None,
+        collision,
     };
     let html = py
         .detach(|| render_html(&input))
@@ -164,16 +166,31 @@ pub fn viewer(
 
 /// The viewer of map `m` (the page `dexspace view` writes) with `plans` drawn over it
 /// (a list of `Plan`s or points `(P, 3)` in m, or a dict `{name: plan}`) and the arm
-/// along `trajectory` (a `Trajectory` of the map's arm). A notebook draws the result
-/// in the cell; `.html` is the page, `.save(path)` writes it.
+/// along `trajectory` (a `Trajectory` of the map's arm), and the obstacles of the scene
+/// file `scene` and of a floor at height `floor` (m; world frame, docs/collision.md).
+/// A notebook draws the result in the cell; `.html` is the page, `.save(path)` writes it.
 #[pyfunction]
-#[pyo3(signature = (m, plans=None, trajectory=None, *, title=None))]
+#[pyo3(signature = (m, plans=None, trajectory=None, *, title=None, scene=None, floor=None))]
 pub fn view(
     py: Python<'_>,
     m: &Map,
     plans: Option<&Bound<'_, PyAny>>,
     trajectory: Option<&Trajectory>,
     title: Option<String>,
+    scene: Option<String>,
+    floor: Option<f64>,
 ) -> PyResult<Viewer> {
-    viewer(py, &m.map, plan_paths(plans)?, trajectory, title)
+    let request = CollisionRequest {
+        scene: scene.map(PathBuf::from),
+        floor,
+        ..CollisionRequest::default()
+    };
+    let obstacles = request.load_scene().map_err(|e| value_error(format!("view: {e}")))?;
+    // Obstacles only: the link shapes need the robot file, which a map does not hold.
+    let collision = (!obstacles.obstacles().is_empty()).then_some(CollisionView {
+        geometry: None,
+        arm: None,
+        scene: obstacles,
+    });
+    viewer(py, &m.map, plan_paths(plans)?, trajectory, title, collision)
 }

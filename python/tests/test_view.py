@@ -87,3 +87,21 @@ def test_view_refuses_what_it_cannot_draw(coarse_map, coarse_plan, arm):
         ds.view(coarse_map, trajectory=t)
     with pytest.raises(FileNotFoundError):
         coarse_map.show().save("/nonexistent-dir/view.html")
+
+
+def test_view_draws_a_scene_as_dexspace_view_does(coarse_map, coarse_cli, tmp_path):
+    scene = tmp_path / "scene.toml"
+    scene.write_text('[[obstacles]]\nname = "pillar"\nkind = "cylinder"\nradius = 0.5\nlength = 4\nxyz = [2, 0, 1]\nmargin = 0.1\n')
+    page = tmp_path / "scene.html"
+    r = run_cli("view", "--map", coarse_cli["map"], "--scene", str(scene), "--floor", "-3", "--out", str(page))
+    assert r.returncode == 0, r.stderr
+    v = ds.view(coarse_map, scene=str(scene), floor=-3.0)
+    assert v.html == page.read_text(encoding="utf-8")
+    obstacles = pages.payload(v.html)["collision"]["obstacles"]
+    assert [(o["name"], o["kind"]) for o in obstacles] == [("pillar", "cylinder"), ("floor", "half-space")]
+    assert obstacles[0]["xyz"] == [2.0, 0.0, 1.0] and obstacles[0]["margin"] == 0.1
+    assert "collision" not in pages.payload(ds.view(coarse_map).html)
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[[obstacles]]\nkind = "cone"\n')
+    with pytest.raises(ValueError, match=r"view: .*bad.toml: field `obstacles\[1\].kind`: unknown kind `cone`"):
+        ds.view(coarse_map, scene=str(bad))

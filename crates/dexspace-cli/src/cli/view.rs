@@ -2,10 +2,10 @@
 
 use super::follow::{map_model, read_plan};
 use anyhow::Result;
+use dexspace::collision::{CollisionRequest, PackageResolver, load_geometry};
 use dexspace::dexterity::DexterityMap;
 use dexspace::dexterity::mapfile;
 use dexspace::io::policy::Outputs;
-use dexspace::collision::{CollisionRequest, PackageResolver, load_geometry};
 use dexspace::view::{self, ArmTrajectory, CollisionView, PlanPath, ViewerInput};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;

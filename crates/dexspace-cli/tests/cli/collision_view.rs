@@ -52,7 +52,16 @@ fn view_lists_the_cells_obstacles_with_pose_and_size_and_the_ur5s_links() {
     let map = ur5_map(dir.path());
     let out = dir.path().join("cell.html");
     let said = succeeds(&[
-        "view", "--map", &map, "--robot", UR5, "--scene", CELL, "--floor", "-0.05", "--out",
+        "view",
+        "--map",
+        &map,
+        "--robot",
+        UR5,
+        "--scene",
+        CELL,
+        "--floor",
+        "-0.05",
+        "--out",
         out.to_str().unwrap(),
     ]);
     assert!(said.contains("3 obstacles, 6 links with shapes"), "{said}");
@@ -81,7 +90,10 @@ fn view_lists_the_cells_obstacles_with_pose_and_size_and_the_ur5s_links() {
     let b = &links[0]["bodies"][0];
     assert_eq!((&b["kind"], &b["radius"]), (&json!("capsule"), &json!(0.075)));
     assert!((b["length"].as_f64().unwrap() - 0.089159).abs() < 1e-12, "{b}");
-    assert_eq!((&c["posed_at"], &c["count"], &c["frames"]), (&json!("default"), &json!(1), &json!(8)));
+    assert_eq!(
+        (&c["posed_at"], &c["count"], &c["frames"]),
+        (&json!("default"), &json!(1), &json!(8))
+    );
 }
 
 #[test]
@@ -107,7 +119,17 @@ fn view_writes_every_obstacle_kind_with_its_rotation_and_a_meshs_hull() {
          [[obstacles]]\nkind = \"half-space\"\nxyz = [0, 0, -0.1]\nzyx = [0, 0, 90]\n",
     );
     let out = dir.path().join("all.html");
-    succeeds(&["view", "--map", &map, "--robot", UR5, "--scene", &scene, "--out", out.to_str().unwrap()]);
+    succeeds(&[
+        "view",
+        "--map",
+        &map,
+        "--robot",
+        UR5,
+        "--scene",
+        &scene,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     let v = embedded(&std::fs::read_to_string(&out).unwrap());
     let o = v["collision"]["obstacles"].as_array().unwrap();
     let kinds: Vec<&str> = o.iter().map(|x| x["kind"].as_str().unwrap()).collect();
@@ -133,7 +155,18 @@ fn view_without_scene_or_geometry_writes_the_page_of_before() {
     let dir = temp_dir();
     let map = dir.path().join("j6.dexmap").to_str().unwrap().to_string();
     succeeds(&[
-        "map", "--lock", "6=149", "--voxel", "2", "--step", "120", "--samples", "2000", "--quiet", "--out", &map,
+        "map",
+        "--lock",
+        "6=149",
+        "--voxel",
+        "2",
+        "--step",
+        "120",
+        "--samples",
+        "2000",
+        "--quiet",
+        "--out",
+        &map,
     ]);
     let out = dir.path().join("v.html");
     let said = succeeds(&["view", "--map", &map, "--out", out.to_str().unwrap()]);
@@ -142,17 +175,42 @@ fn view_without_scene_or_geometry_writes_the_page_of_before() {
     assert!(embedded(&html).get("collision").is_none());
     assert!(!html.contains("collision"), "the paper arm's page mentions collisions");
     // A floor alone is drawn for the paper arm too (it has no link shapes).
-    let said = succeeds(&["view", "--map", &map, "--floor", "0", "--out", out.to_str().unwrap(), "--force"]);
+    let said = succeeds(&[
+        "view",
+        "--map",
+        &map,
+        "--floor",
+        "0",
+        "--out",
+        out.to_str().unwrap(),
+        "--force",
+    ]);
     assert!(said.contains("1 obstacles, 0 links with shapes"), "{said}");
     let c = &embedded(&std::fs::read_to_string(&out).unwrap())["collision"];
-    assert_eq!((c["obstacles"].as_array().unwrap().len(), c["links"].as_array().unwrap().len()), (1, 0));
+    assert_eq!(
+        (
+            c["obstacles"].as_array().unwrap().len(),
+            c["links"].as_array().unwrap().len()
+        ),
+        (1, 0)
+    );
 }
 
 /// `view --scene FILE` with a bad scene: one line naming each needle, exit 2, no page.
 fn bad_scene(dir: &Path, map: &str, text: &str, needles: &[&str]) {
     let scene = write_file(dir, "bad.toml", text);
     let out = dir.join("bad.html");
-    let args = ["view", "--map", map, "--robot", UR5, "--scene", &scene, "--out", out.to_str().unwrap()];
+    let args = [
+        "view",
+        "--map",
+        map,
+        "--robot",
+        UR5,
+        "--scene",
+        &scene,
+        "--out",
+        out.to_str().unwrap(),
+    ];
     rejects_leaving(&args, needles, &[&out]);
 }
 
@@ -162,20 +220,57 @@ fn bad_scenes_and_meshes_are_one_line_naming_file_field_and_value() {
     let d = dir.path();
     let map = ur5_map(d);
     let field = "bad.toml: field `obstacles[1].";
-    bad_scene(d, &map, "[[obstacles]]\nkind = \"box\"\nsize = [1, 1, 1]\nxyz = [nan, 0, 0]\n", &[&format!("{field}xyz`"), "NaN"]);
-    bad_scene(d, &map, "[[obstacles]]\nkind = \"sphere\"\nradius = nan\n", &[&format!("{field}radius`"), "NaN"]);
-    bad_scene(d, &map, "[[obstacles]]\nkind = \"box\"\nsize = [0.5, -1, 1]\n", &[&format!("{field}size`"), "-1 must be positive"]);
-    bad_scene(d, &map, "[[obstacles]]\nkind = \"cone\"\n", &[&format!("{field}kind`"), "unknown kind `cone`"]);
+    bad_scene(
+        d,
+        &map,
+        "[[obstacles]]\nkind = \"box\"\nsize = [1, 1, 1]\nxyz = [nan, 0, 0]\n",
+        &[&format!("{field}xyz`"), "NaN"],
+    );
+    bad_scene(
+        d,
+        &map,
+        "[[obstacles]]\nkind = \"sphere\"\nradius = nan\n",
+        &[&format!("{field}radius`"), "NaN"],
+    );
+    bad_scene(
+        d,
+        &map,
+        "[[obstacles]]\nkind = \"box\"\nsize = [0.5, -1, 1]\n",
+        &[&format!("{field}size`"), "-1 must be positive"],
+    );
+    bad_scene(
+        d,
+        &map,
+        "[[obstacles]]\nkind = \"cone\"\n",
+        &[&format!("{field}kind`"), "unknown kind `cone`"],
+    );
     // Meshes: missing, truncated (a binary STL whose header claims 4 triangles and holds
     // 2), absurdly large (a sparse file one byte over the input policy's 64 MiB).
     let mut stl = vec![0u8; 80];
     stl.extend(4u32.to_le_bytes());
     stl.extend(vec![0u8; 50 * 2]);
     std::fs::write(d.join("cut.stl"), &stl).unwrap();
-    std::fs::File::create(d.join("big.stl")).unwrap().set_len(64 * 1024 * 1024 + 1).unwrap();
+    std::fs::File::create(d.join("big.stl"))
+        .unwrap()
+        .set_len(64 * 1024 * 1024 + 1)
+        .unwrap();
     let mesh = |file: &str| format!("[[obstacles]]\nkind = \"mesh\"\nfile = \"{file}\"\n");
-    bad_scene(d, &map, &mesh("missing.stl"), &[&format!("{field}file`"), "missing.stl"]);
-    bad_scene(d, &map, &mesh("cut.stl"), &[&format!("{field}file`"), "cut.stl", "claims 4 triangles, the file holds 2"]);
+    bad_scene(
+        d,
+        &map,
+        &mesh("missing.stl"),
+        &[&format!("{field}file`"), "missing.stl"],
+    );
+    bad_scene(
+        d,
+        &map,
+        &mesh("cut.stl"),
+        &[
+            &format!("{field}file`"),
+            "cut.stl",
+            "claims 4 triangles, the file holds 2",
+        ],
+    );
     bad_scene(d, &map, &mesh("big.stl"), &[&format!("{field}file`"), "big.stl", "64"]);
 }
 
@@ -189,16 +284,25 @@ fn bad_robot_meshes_and_an_escaping_package_path_are_one_line() {
     stl.extend(4u32.to_le_bytes());
     stl.extend(vec![0u8; 50 * 2]);
     std::fs::write(pkg.join("meshes/cut.stl"), &stl).unwrap();
-    std::fs::File::create(pkg.join("meshes/big.stl")).unwrap().set_len(64 * 1024 * 1024 + 1).unwrap();
+    std::fs::File::create(pkg.join("meshes/big.stl"))
+        .unwrap()
+        .set_len(64 * 1024 * 1024 + 1)
+        .unwrap();
     // A symbolic link inside the package that points out of it.
     std::fs::write(d.join("outside.stl"), b"solid x\nendsolid x\n").unwrap();
     std::os::unix::fs::symlink(d.join("outside.stl"), pkg.join("meshes/link.stl")).unwrap();
     let package = format!("pkg={}", pkg.display());
     for (file, needles) in [
         ("package://pkg/meshes/missing.stl", vec!["missing.stl"]),
-        ("package://pkg/meshes/cut.stl", vec!["cut.stl", "claims 4 triangles, the file holds 2"]),
+        (
+            "package://pkg/meshes/cut.stl",
+            vec!["cut.stl", "claims 4 triangles, the file holds 2"],
+        ),
         ("package://pkg/meshes/big.stl", vec!["big.stl", "64"]),
-        ("package://pkg/meshes/link.stl", vec!["link.stl", "escapes package `pkg`"]),
+        (
+            "package://pkg/meshes/link.stl",
+            vec!["link.stl", "escapes package `pkg`"],
+        ),
     ] {
         let urdf = write_file(
             d,

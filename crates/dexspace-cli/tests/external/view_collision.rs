@@ -22,14 +22,46 @@ fn the_cell_and_the_moving_link_shapes_render_in_headless_chromium() {
     let p = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
     let (map, traj, html) = (p("ur5.dexmap"), p("traj.csv"), p("cell.html"));
     succeeds(&[
-        "map", "--robot", UR5, "--lock", "6=0", "--attitudes", "directions:8", "--voxel", "0.3", "--samples",
-        "2000", "--quiet", "--out", &map,
+        "map",
+        "--robot",
+        UR5,
+        "--lock",
+        "6=0",
+        "--attitudes",
+        "directions:8",
+        "--voxel",
+        "0.3",
+        "--samples",
+        "2000",
+        "--quiet",
+        "--out",
+        &map,
     ]);
     succeeds(&[
-        "follow", "--map", &map, "--robot", UR5, "--start", "0.3,0.3,0.3", "--goal", "0.3,-0.3,0.3", "--out", &traj,
+        "follow",
+        "--map",
+        &map,
+        "--robot",
+        UR5,
+        "--start",
+        "0.3,0.3,0.3",
+        "--goal",
+        "0.3,-0.3,0.3",
+        "--out",
+        &traj,
     ]);
     let said = succeeds(&[
-        "view", "--map", &map, "--robot", UR5, "--scene", CELL, "--trajectory", &traj, "--out", &html,
+        "view",
+        "--map",
+        &map,
+        "--robot",
+        UR5,
+        "--scene",
+        CELL,
+        "--trajectory",
+        &traj,
+        "--out",
+        &html,
     ]);
     assert!(said.contains("2 obstacles, 6 links with shapes"), "{said}");
     let shot = dir.path().join("cell.png");
@@ -44,14 +76,22 @@ fn the_cell_and_the_moving_link_shapes_render_in_headless_chromium() {
     let console = console_errors(&run.stderr);
     assert!(console.is_empty(), "console errors: {console:#?}");
     assert!(
-        run.stdout.contains(r#"data-collision="links 18 obstacles 2 margins 1""#),
+        run.stdout
+            .contains(r#"data-collision="links 18 obstacles 2 margins 1""#),
         "the scene graph lacks collision meshes: {}",
-        run.stdout.split("<body").nth(1).and_then(|b| b.split('>').next()).unwrap_or("")
+        run.stdout
+            .split("<body")
+            .nth(1)
+            .and_then(|b| b.split('>').next())
+            .unwrap_or("")
     );
     for toggle in ["show-link", "show-obstacle", "show-margin"] {
         assert!(run.stdout.contains(&format!(r#"id="{toggle}""#)), "no toggle {toggle}");
     }
-    assert!(run.stdout.contains("box: box, margin 0.02 m"), "the legend lacks the box");
+    assert!(
+        run.stdout.contains("box: box, margin 0.02 m"),
+        "the legend lacks the box"
+    );
     assert!(run.stdout.contains("(moving with the arm)"));
     let (w, h, px) = decode_png(&shot);
     assert_eq!((w, h), (WIDTH, HEIGHT));
@@ -66,5 +106,8 @@ fn the_cell_and_the_moving_link_shapes_render_in_headless_chromium() {
         .iter()
         .filter(|p| i32::from(p[r]) > i32::from(p[b]) + 50 && i32::from(p[r]) > i32::from(p[g]) + 15)
         .count();
-    assert!(blue > 500 && orange > 5000, "link pixels {blue}, obstacle pixels {orange}");
+    assert!(
+        blue > 500 && orange > 5000,
+        "link pixels {blue}, obstacle pixels {orange}"
+    );
 }

@@ -111,7 +111,10 @@ fn frames_at<'q>(geometry: &RobotGeometry, qs: impl Iterator<Item = &'q [Real]>)
     for q in qs {
         scratch.place(geometry, geometry.model(), q);
         for f in scratch.frames() {
-            let (t, r) = (f.translation.vector, nalgebra::UnitQuaternion::from_rotation_matrix(&f.rotation));
+            let (t, r) = (
+                f.translation.vector,
+                nalgebra::UnitQuaternion::from_rotation_matrix(&f.rotation),
+            );
             out.extend([t.x, t.y, t.z, r.i, r.j, r.k, r.w]);
         }
     }

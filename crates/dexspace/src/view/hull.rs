@@ -62,7 +62,9 @@ fn triangulate(p: &[Vector3<Real>]) -> Vec<[u32; 3]> {
         return Vec::new();
     }
     let far = |key: &dyn Fn(&Vector3<Real>) -> Real| {
-        (0..p.len()).max_by(|&a, &b| key(&p[a]).total_cmp(&key(&p[b]))).expect("points")
+        (0..p.len())
+            .max_by(|&a, &b| key(&p[a]).total_cmp(&key(&p[b])))
+            .expect("points")
     };
     let i0 = (0..p.len()).min_by(|&a, &b| p[a].x.total_cmp(&p[b].x)).expect("points");
     let i1 = far(&|q| (q - p[i0]).norm());
@@ -103,7 +105,11 @@ fn triangulate(p: &[Vector3<Real>]) -> Vec<[u32; 3]> {
             .filter(|(_, s)| **s)
             .flat_map(|(f, _)| [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])])
             .collect();
-        let horizon: Vec<(u32, u32)> = edges.iter().filter(|(u, v)| !edges.contains(&(*v, *u))).copied().collect();
+        let horizon: Vec<(u32, u32)> = edges
+            .iter()
+            .filter(|(u, v)| !edges.contains(&(*v, *u)))
+            .copied()
+            .collect();
         let mut kept: Vec<[u32; 3]> = faces.iter().zip(&seen).filter(|(_, s)| !**s).map(|(f, _)| *f).collect();
         kept.extend(horizon.into_iter().map(|(u, v)| [u, v, i as u32]));
         faces = kept;
@@ -158,7 +164,13 @@ mod tests {
     fn a_cube_with_inner_points_has_twelve_outward_triangles_and_its_volume() {
         // The 8 corners of a 2 × 3 × 4 box plus its centre and a face centre.
         let mut p: Vec<Vector3<Real>> = (0..8)
-            .map(|i| Vector3::new((i & 1) as Real * 2.0, (i >> 1 & 1) as Real * 3.0, (i >> 2) as Real * 4.0))
+            .map(|i| {
+                Vector3::new(
+                    (i & 1) as Real * 2.0,
+                    (i >> 1 & 1) as Real * 3.0,
+                    (i >> 2) as Real * 4.0,
+                )
+            })
             .collect();
         p.push(Vector3::new(1.0, 1.5, 2.0));
         p.push(Vector3::new(1.0, 1.5, 4.0));
@@ -168,7 +180,10 @@ mod tests {
         assert!(t.len() == 12 || t.len() == 14, "{} triangles", t.len());
         assert!((volume(&v, &t) - 24.0).abs() < 1e-9, "volume {}", volume(&v, &t));
         // Every edge is shared by exactly two triangles, in opposite directions.
-        let edges: Vec<(u32, u32)> = t.iter().flat_map(|f| [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])]).collect();
+        let edges: Vec<(u32, u32)> = t
+            .iter()
+            .flat_map(|f| [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])])
+            .collect();
         for (a, b) in &edges {
             assert_eq!(edges.iter().filter(|e| **e == (*b, *a)).count(), 1);
         }
@@ -179,7 +194,11 @@ mod tests {
         let sq = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.5, 0.5]].map(|[x, y]| Vector3::new(x, y, 0.2));
         let (_, t) = hull_triangles(&sq);
         assert_eq!(t.len(), 2);
-        let line = [Vector3::new(0.0, 0.0, 0.0), Vector3::new(1.0, 1.0, 1.0), Vector3::new(2.0, 2.0, 2.0)];
+        let line = [
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(1.0, 1.0, 1.0),
+            Vector3::new(2.0, 2.0, 2.0),
+        ];
         assert!(hull_triangles(&line).1.is_empty());
     }
 

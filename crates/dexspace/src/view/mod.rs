@@ -18,6 +18,11 @@
 //! - the arm at one sample of a trajectory, links as segments between the origins of
 //!   consecutive joint frames ([`ArmTrajectory`]), locked joints in red, with a slider
 //!   over the samples and the tool path.
+//! - with [`CollisionView`] (docs/collision.md): the scene's obstacles (a half-space as a
+//!   translucent square of its plane around the view, margins as faint shells) and the
+//!   robot's link shapes on their frames, moving with the arm along the trajectory (or at
+//!   the default configuration), with toggles. Only such pages carry the collision
+//!   script; every other page is byte for byte the page of before.
 //!
 //! The URL fragment sets the initial state, e.g. `view.html#dmin=0.3&xmax=0&sample=40`
 //! (keys `dmin`, `xmin`/`xmax`, `ymin`/`ymax`, `zmin`/`zmax`, `sample`, `pick` a cube

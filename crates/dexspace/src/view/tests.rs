@@ -299,7 +299,12 @@ fn collision_data_lists_each_obstacle_and_poses_the_links_at_the_default_configu
     assert_eq!(o[0]["margin"], 0.05);
     assert_eq!(o[0]["xyz"], serde_json::json!([1.0, 2.0, 3.0]));
     // Rz(90°) as a quaternion: (0, 0, sin 45°, cos 45°).
-    let q: Vec<f64> = o[0]["quaternion"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    let q: Vec<f64> = o[0]["quaternion"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
     let h = std::f64::consts::FRAC_1_SQRT_2;
     for (got, want) in q.iter().zip([0.0, 0.0, h, h]) {
         assert!((got - want).abs() < 1e-12, "{q:?}");
@@ -326,13 +331,20 @@ fn collision_data_lists_each_obstacle_and_poses_the_links_at_the_default_configu
     let identity = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
     let want2 = [0.0, 0.0, 0.089159, h, 0.0, 0.0, h];
     for (k, want) in identity.iter().chain(&identity).chain(&want2).enumerate() {
-        assert!((f64::from(poses[k]) - want).abs() < 1e-6, "pose value {k}: {}", poses[k]);
+        assert!(
+            (f64::from(poses[k]) - want).abs() < 1e-6,
+            "pose value {k}: {}",
+            poses[k]
+        );
     }
     // The page carries the collision script and its hooks; a name cannot end the data's
     // script element or open a comment in it (the page sets names as text, never HTML).
     let html = render_html(&page).unwrap();
     assert!(html.contains("function dexspaceCollision") && html.contains("collision.pose(0);"));
-    assert!(!html.contains("ball </script>") && !html.contains("<!--"), "a name from a file is in the page unescaped");
+    assert!(
+        !html.contains("ball </script>") && !html.contains("<!--"),
+        "a name from a file is in the page unescaped"
+    );
 }
 
 #[test]
