@@ -26,11 +26,13 @@ pub mod request;
 pub mod resolve;
 pub mod scene;
 pub mod srdf;
+pub mod sweep;
 mod toml_geometry;
 mod urdf;
 
 pub use request::{CollisionRequest, CollisionRequestError};
 pub use resolve::PackageResolver;
+pub use sweep::{MIN_SWEEP_STEP, Motion, MotionCheck, SweepBound, certify_motion};
 pub use scene::{Obstacle, Scene, load_scene, parse_scene, scene_clearance};
 pub use toml_geometry::{capsule_between, toml_geometry};
 pub use urdf::urdf_geometry;
