@@ -62,6 +62,17 @@ pub enum FailureReason {
         /// The joint's upper limit.
         upper: Real,
     },
+    /// Every continuous IK solution here collides (`--collision`), or the motion to it
+    /// from the previous sample does (the swept check), or cannot be proven free.
+    Collision {
+        /// The pair, in words: `link `tool` and obstacle `box``, `links `a` and `b``.
+        contact: String,
+        /// The contact is on the motion from the previous sample, not at this sample.
+        between: bool,
+        /// No contact was found, but the swept bound exceeds the clearance down to the
+        /// minimum step ([`crate::collision::MIN_SWEEP_STEP`]).
+        unproven: bool,
+    },
 }
 
 impl fmt::Display for FailureReason {
@@ -108,6 +119,24 @@ impl fmt::Display for FailureReason {
                 fmt_joint_value(*kind, *value),
                 fmt_joint_value(*kind, *lower),
                 fmt_joint_value(*kind, *upper)
+            ),
+            FailureReason::Collision {
+                contact,
+                between: false,
+                ..
+            } => write!(f, "every continuous IK solution here is in collision ({contact})"),
+            FailureReason::Collision {
+                contact,
+                unproven: false,
+                ..
+            } => write!(
+                f,
+                "the motion from the previous sample to every continuous IK solution here collides ({contact})"
+            ),
+            FailureReason::Collision { contact, .. } => write!(
+                f,
+                "the motion from the previous sample cannot be proven collision-free: the swept bound exceeds \
+                 the clearance ({contact}) down to the minimum step"
             ),
         }
     }

@@ -3,6 +3,7 @@
 //! ([`Tracer`]: IK solvers, random stream, seed buffer and running totals), and the
 //! joint-space measures the tracer and the diagnosis share.
 
+use super::collide::{Blocked, Collisions};
 use super::path::Polyline;
 use super::{FollowOptions, SAME_ATTITUDE, TrajectoryError};
 use crate::ik::analytic::{AnalyticIk, SolutionSet};
@@ -24,6 +25,8 @@ pub(super) struct Job<'a> {
     pub(super) candidates: Vec<Vec<Rotation3<Real>>>,
     /// Per waypoint and candidate, the run of following waypoints listing it (≥ 1).
     pub(super) runs: Vec<Vec<usize>>,
+    /// The collision checker every sample and motion must pass, if any.
+    pub(super) checker: Option<&'a crate::collision::Checker>,
 }
 
 /// The mutable state of one run: solvers with their scratch, the random stream and
@@ -41,6 +44,10 @@ pub(super) struct Tracer<'a> {
     pub(super) attempts: usize,
     /// Smallest (position, orientation) error of the start searches, when none converged.
     pub(super) start_error: (Real, Real),
+    /// The collision checks (see [`super::collide`]), with `--collision`.
+    pub(super) collisions: Option<Collisions<'a>>,
+    /// A start configuration refused for a collision, when no start was left.
+    pub(super) start_blocked: Option<Blocked>,
 }
 
 impl<'a> Tracer<'a> {
@@ -50,6 +57,7 @@ impl<'a> Tracer<'a> {
         relaxed: Option<&'a Model>,
         analytic: Option<AnalyticIk<'a>>,
         seed: u64,
+        checker: Option<&'a crate::collision::Checker>,
     ) -> Tracer<'a> {
         Tracer {
             solver: IkSolver::new(model),
@@ -60,6 +68,32 @@ impl<'a> Tracer<'a> {
             seed_buffer: vec![0.0; model.dof()],
             attempts: 0,
             start_error: (Real::INFINITY, Real::INFINITY),
+            collisions: checker.map(Collisions::new),
+            start_blocked: None,
+        }
+    }
+
+    /// Whether `q` may be the motion's next sample after `previous`: always without
+    /// collision checks; else `q` free and the motion certified (see [`super::collide`]).
+    pub(super) fn admit(&mut self, model: &Model, previous: &[Real], q: &[Real]) -> Result<(), Blocked> {
+        match self.collisions.as_mut() {
+            Some(c) => c.admit(model, previous, q),
+            None => Ok(()),
+        }
+    }
+
+    /// Whether `q` may start the motion: free (always without collision checks); a
+    /// refusal is kept in `start_blocked`.
+    pub(super) fn free_start(&mut self, model: &Model, q: &[Real]) -> bool {
+        let Some(c) = self.collisions.as_mut() else {
+            return true;
+        };
+        match c.free(model, q) {
+            Ok(_) => true,
+            Err(b) => {
+                self.start_blocked.get_or_insert(b);
+                false
+            }
         }
     }
 

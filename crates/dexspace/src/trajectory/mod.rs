@@ -75,6 +75,7 @@
 //! assert_eq!(result.samples.len(), 11); // the start, then 0.1 m in 1 cm samples
 //! ```
 
+mod collide;
 mod diagnose;
 pub mod export;
 mod job;
@@ -84,6 +85,7 @@ pub mod timing;
 pub mod tolerant;
 mod trace;
 
+pub use collide::{COLLISION_RESTARTS, TrajectoryClearance, measure};
 pub use diagnose::FailureReason;
 pub use request::{AttitudeChoice, FollowRequest};
 pub use timing::{JointRateLimits, Timing, time_samples};
@@ -336,6 +338,9 @@ pub struct FollowResult {
     pub solver: IkMethod,
     /// Followed, or where and why not.
     pub outcome: FollowOutcome,
+    /// With collision checks ([`follow_checked`]): the clearance of the samples and of
+    /// the motions between them, measured after tracing; `None` without.
+    pub clearance: Option<TrajectoryClearance>,
 }
 
 impl FollowResult {
@@ -415,6 +420,23 @@ pub fn follow(
     attitude: AttitudePolicy,
     options: &FollowOptions,
 ) -> Result<FollowResult, TrajectoryError> {
+    follow_checked(model, waypoints, attitude, options, None)
+}
+
+/// [`follow`] with collision checks when `checker` is given (built for the robot as
+/// loaded; `model` may be a locked model of it): every sample's configuration is free
+/// and the motion from the previous sample is certified free by the swept bound
+/// (docs/collision.md); a colliding IK solution is passed over for the next nearest
+/// (analytic) or more searches ([`COLLISION_RESTARTS`], numeric). When none is left
+/// the failure is [`FailureReason::Collision`]. The result's
+/// [`FollowResult::clearance`] reports the trajectory's clearance.
+pub fn follow_checked(
+    model: &Model,
+    waypoints: &[[Real; 3]],
+    attitude: AttitudePolicy,
+    options: &FollowOptions,
+    checker: Option<&crate::collision::Checker>,
+) -> Result<FollowResult, TrajectoryError> {
     options.validate(model)?;
     if waypoints.is_empty() {
         return Err(TrajectoryError::NoWaypoints);
@@ -459,8 +481,9 @@ pub fn follow(
         path,
         candidates,
         runs,
+        checker,
     };
-    let mut tracer = Tracer::new(model, relaxed.as_ref(), options.analytic(model), options.seed);
+    let mut tracer = Tracer::new(model, relaxed.as_ref(), options.analytic(model), options.seed, checker);
     job.run(&mut tracer)
 }
 

@@ -16,10 +16,10 @@
 //! nearest each of [`TOLERANT_STARTS`] seeded random configurations; for a redundant one
 //! the point of the self-motion LM reaches from each of them — and keeps the followed trajectory with the
 //! largest tolerant fraction (ties: the earlier candidate). The self-motion is chosen at
-//! the start only: along the path each candidate is tracked as [`follow`] tracks it. The default trajectory ([`follow`] with the caller's options) is always
+//! the start only: along the path each candidate is tracked as [`super::follow`] tracks it. The default trajectory ([`super::follow`] with the caller's options) is always
 //! among the candidates and wins ties, so the result is never less tolerant than it.
 
-use super::{AttitudePolicy, FollowOptions, FollowResult, TrajectoryError, follow};
+use super::{AttitudePolicy, FollowOptions, FollowResult, TrajectoryError};
 use crate::ik::TaskMask;
 use crate::ik::analytic::{AnalyticIk, SolutionSet};
 use crate::ik::lock_range::{LockFamily, LockScanError, LockScanOptions, LockTarget};
@@ -123,7 +123,7 @@ fn distinct_modulo_turns<'a>(solutions: impl Iterator<Item = &'a [Real]>) -> Vec
 /// What [`follow_tolerant`] found.
 #[derive(Debug, Clone)]
 pub struct TolerantFollow {
-    /// The trajectory [`follow`] gives with the caller's options.
+    /// The trajectory [`super::follow`] gives with the caller's options.
     pub default: FollowResult,
     /// Its tolerant fraction.
     pub default_fraction: TolerantFraction,
@@ -149,7 +149,7 @@ pub fn goal_of(result: &FollowResult) -> Option<Pose> {
 
 /// Follows `waypoints` from every analytic IK branch at `default`'s first pose (arms
 /// with a closed form) and [`TOLERANT_STARTS`] more starts than `default` (the
-/// trajectory [`follow`] gave with `options`) and keeps the one that stays inside
+/// trajectory [`super::follow`] gave with `options`) and keeps the one that stays inside
 /// `ranges` (of the same `model`, at `default`'s goal) most (see the module docs). Only
 /// trajectories that follow the whole path to `default`'s goal pose compete; when
 /// `default` does not follow the path, it is returned as both.
@@ -160,6 +160,21 @@ pub fn follow_tolerant(
     options: &FollowOptions,
     default: FollowResult,
     ranges: &[TolerantRange],
+) -> Result<TolerantFollow, TrajectoryError> {
+    follow_tolerant_checked(model, waypoints, attitude, options, default, ranges, None)
+}
+
+/// [`follow_tolerant`] with every candidate followed by [`super::follow_checked`] with
+/// `checker` (collision-free samples and motions; `default` must come from the same
+/// checks).
+pub fn follow_tolerant_checked(
+    model: &Model,
+    waypoints: &[[Real; 3]],
+    attitude: AttitudePolicy,
+    options: &FollowOptions,
+    default: FollowResult,
+    ranges: &[TolerantRange],
+    checker: Option<&crate::collision::Checker>,
 ) -> Result<TolerantFollow, TrajectoryError> {
     let default_fraction = fraction_of(&default, ranges);
     let goal = goal_of(&default);
@@ -198,7 +213,7 @@ pub fn follow_tolerant(
                     exact_start: false,
                     ..options.clone()
                 };
-                follow(model, waypoints, attitude.clone(), &o)
+                super::follow_checked(model, waypoints, attitude.clone(), &o, checker)
             })
             .collect::<Result<Vec<_>, _>>()?
     } else {

@@ -86,12 +86,13 @@ impl Job<'_> {
             // search already failed `start_restarts` times.
             let first = self.start_order()[0];
             let (position_error, orientation_error) = tracer.start_error;
-            let reason = match &self.options.initial_q {
-                Some(_) => Pending::NoSolution {
+            let reason = match (&self.options.initial_q, tracer.start_blocked.take()) {
+                (_, Some(blocked)) => Pending::Final(blocked.reason()),
+                (Some(_), None) => Pending::NoSolution {
                     position_error,
                     orientation_error,
                 },
-                None => Pending::Final(FailureReason::Unreachable {
+                (None, None) => Pending::Final(FailureReason::Unreachable {
                     restarts: self.options.start_restarts,
                     position_error,
                     orientation_error,
@@ -178,11 +179,19 @@ impl Job<'_> {
             let target = pose(self.path.points[0], self.candidates[0][c]);
             let initial = self.options.initial_q.as_deref();
             if let Some(q) = initial.filter(|q| self.options.exact_start && self.starts_at(&target, q)) {
-                starts.push((c, q.to_vec()));
+                // The arm stands there: in collision, it cannot start at all.
+                if tracer.free_start(self.model, q) {
+                    starts.push((c, q.to_vec()));
+                }
                 break;
             }
             if let Some(answer) = tracer.analytic_solutions(self.model, &target, initial) {
                 let mut solutions = answer.solutions;
+                let any = !solutions.is_empty();
+                solutions.retain(|(q, _)| tracer.free_start(self.model, q));
+                if any && solutions.is_empty() {
+                    continue;
+                }
                 if solutions.is_empty() {
                     keep_lower(&mut tracer.start_error, answer.residual);
                     continue;
@@ -205,7 +214,7 @@ impl Job<'_> {
             }
             if let Some(initial) = &self.options.initial_q {
                 let solution = tracer.solver.solve(&target, &[initial], &self.ik, &mut tracer.rng)?;
-                if solution.converged {
+                if solution.converged && tracer.free_start(self.model, &solution.q) {
                     starts.push((c, solution.q));
                     break;
                 }
@@ -218,7 +227,10 @@ impl Job<'_> {
                 if !solution.converged {
                     tracer.note_start_error(&solution);
                 }
-                if solution.converged && found.iter().all(|q| largest_jump(q, &solution.q).1 > DISTINCT_START) {
+                if solution.converged
+                    && found.iter().all(|q| largest_jump(q, &solution.q).1 > DISTINCT_START)
+                    && tracer.free_start(self.model, &solution.q)
+                {
                     found.push(solution.q);
                     if starts.len() + found.len() >= self.options.start_branches {
                         break;
@@ -363,8 +375,12 @@ impl Job<'_> {
         if tracer.analytic.is_some() {
             return self.analytic_step_to(tracer, step);
         }
-        for attempt in 0..2 + self.options.restarts {
-            match attempt {
+        let mut budget = 2 + self.options.restarts;
+        let mut blocked = None;
+        let mut attempt = 0;
+        while attempt < budget {
+            attempt += 1;
+            match attempt - 1 {
                 0 => tracer.seed_buffer.copy_from_slice(previous),
                 1 => {
                     let Some(before) = before else { continue };
@@ -383,11 +399,23 @@ impl Job<'_> {
                 continue;
             };
             if jump <= limit {
-                return Ok(Ok(q));
+                match tracer.admit(self.model, previous, &q) {
+                    Ok(()) => return Ok(Ok(q)),
+                    Err(b) => {
+                        if blocked.is_none() {
+                            budget += super::COLLISION_RESTARTS;
+                        }
+                        blocked.get_or_insert(b);
+                        continue;
+                    }
+                }
             }
             if nearest_far.is_none_or(|(_, j)| jump < j) {
                 nearest_far = Some((joint, jump));
             }
+        }
+        if let Some(b) = blocked {
+            return Ok(Err(Pending::Final(b.reason())));
         }
         self.refused_step(tracer, step, nearest_far, best_error)
     }
@@ -421,13 +449,22 @@ impl Job<'_> {
         let answer = tracer
             .analytic_solutions(self.model, step.target, Some(step.previous))
             .expect("called with an analytic solver");
-        let nearest = answer.solutions.into_iter().min_by(|a, b| a.1.1.total_cmp(&b.1.1));
-        if let Some((q, (_, jump))) = &nearest
-            && *jump <= self.options.max_joint_jump
-        {
-            return Ok(Ok(q.clone()));
+        let mut solutions = answer.solutions;
+        solutions.sort_by(|a, b| a.1.1.total_cmp(&b.1.1));
+        // The nearest collision-free solution within the jump limit.
+        let mut blocked = None;
+        for (q, _) in solutions.iter().take_while(|s| s.1.1 <= self.options.max_joint_jump) {
+            match tracer.admit(self.model, step.previous, q) {
+                Ok(()) => return Ok(Ok(q.clone())),
+                Err(b) => {
+                    blocked.get_or_insert(b);
+                }
+            }
         }
-        let nearest_far = nearest.map(|(_, jump)| jump);
+        if let Some(b) = blocked {
+            return Ok(Err(Pending::Final(b.reason())));
+        }
+        let nearest_far = solutions.into_iter().next().map(|(_, jump)| jump);
         self.refused_step(tracer, step, nearest_far, answer.residual)
     }
 
@@ -457,7 +494,11 @@ impl Job<'_> {
                 max_joint_jump = max_joint_jump.max(largest_jump(&sample.q, &samples[i - 1].q).1);
             }
         }
+        let clearance = self
+            .checker
+            .map(|checker| super::collide::measure(checker, self.model, &samples));
         FollowResult {
+            clearance,
             samples,
             waypoint_samples,
             length: self.path.length(),
