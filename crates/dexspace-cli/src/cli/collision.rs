@@ -21,10 +21,10 @@ pub(crate) struct MatrixArgs {
     #[arg(long, value_name = "FILE")]
     pub(crate) srdf: Option<String>,
     /// Random configurations the matrix samples ("always" and "never" in contact).
-    #[arg(long = "acm-samples", default_value_t = matrix::DEFAULT_SAMPLES)]
+    #[arg(long = "acm-samples", id = "acm_samples", default_value_t = matrix::DEFAULT_SAMPLES)]
     pub(crate) samples: usize,
     /// Seed of those samples.
-    #[arg(long = "acm-seed", default_value_t = matrix::DEFAULT_SEED)]
+    #[arg(long = "acm-seed", id = "acm_seed", default_value_t = matrix::DEFAULT_SEED)]
     pub(crate) seed: u64,
 }
 
@@ -34,7 +34,7 @@ pub(crate) struct MatrixArgs {
 pub(crate) struct CollisionArgs {
     /// What is checked: none, self, scene or all [default: all when the robot file
     /// has collision geometry or a scene is given, else none].
-    #[arg(long = "collision", value_name = "MODE")]
+    #[arg(long = "collision", id = "collision_mode", value_name = "MODE")]
     pub(crate) mode: Option<CollisionMode>,
     /// A TOML scene of obstacles, in the world frame (the robot's base frame after `[base]`).
     #[arg(long, value_name = "FILE")]
@@ -49,7 +49,6 @@ pub(crate) struct CollisionArgs {
 
 impl CollisionArgs {
     /// The library request these flags name.
-    #[allow(dead_code)] // used by the commands as they gain collision checks (issue 24)
     pub(crate) fn request(&self) -> CollisionRequest {
         CollisionRequest {
             mode: self.mode,
@@ -63,7 +62,6 @@ impl CollisionArgs {
 
     /// The checker for `--robot` (`healthy`: the robot as loaded, before any lock);
     /// `None` when nothing is checked.
-    #[allow(dead_code)] // as above
     pub(crate) fn checker(&self, robot: &RobotArgs, healthy: &Model) -> Result<Option<Checker>> {
         Ok(self.request().checker(&robot.robot, healthy, &resolver(robot)?)?)
     }

@@ -125,7 +125,7 @@ fn healthy_paths(
         return Ok(None);
     }
     let task = map.attitudes().task();
-    match super::follow_tolerant::choose(arm, task, points, policy, &options, healthy)? {
+    match super::follow_tolerant::choose(arm, task, points, policy, (&options, healthy), None)? {
         Ok(tolerant) => Ok(Some((tolerant.chosen.default.clone(), tolerant))),
         Err(_) => Ok(None),
     }

@@ -1,6 +1,8 @@
 //! `follow`: a planned path as a joint-space trajectory of the locked arm, verified by FK.
 
 use super::args::{ChainArgs, named, output_path, parse_numbers, positive, request_error};
+use super::collision::CollisionArgs;
+use super::follow_collision::{checker_for, clearance_json, clearance_line};
 use super::follow_tolerant::Tolerant;
 use super::plan::PlannerArgs;
 use anyhow::{Context, Result, bail};
@@ -93,6 +95,9 @@ pub(crate) struct FollowCmd {
     /// joints stay inside R_J most; R_J is drawn as bands on --plot (docs/tolerant-ranges.md).
     #[arg(long)]
     tolerant: bool,
+    /// Collision checks of every sample and of the motion between samples (docs/collision.md).
+    #[command(flatten)]
+    collision: CollisionArgs,
 }
 
 /// The robot the map was built for: loaded by name (or `--robot`), the header's locks
@@ -173,6 +178,8 @@ impl FollowCmd {
         }
         let map = mapfile::load(&self.map)?;
         let model = map_model(&map, &self.map, self.robot.as_deref(), outputs, &self.chain)?;
+        let robot = self.robot.as_deref().unwrap_or(map.robot());
+        let checker = checker_for(&self.collision, robot, &self.chain)?;
         let options = self
             .request()
             .options_for(&model, map.attitudes().task())
@@ -210,10 +217,11 @@ impl FollowCmd {
             .policy(&map, &waypoints)
             .with_context(|| format!("map `{}`", self.map.display()))?;
         let limits = self.rate_limits(&model);
-        let result = trajectory::follow(&model, &waypoints, policy.clone(), &options)?;
+        let result = trajectory::follow_checked(&model, &waypoints, policy.clone(), &options, checker.as_ref())?;
         let (result, tolerant) = if self.tolerant {
             let task = map.attitudes().task();
-            match super::follow_tolerant::choose(&model, task, &waypoints, policy, &options, result)? {
+            let default = (&options, result);
+            match super::follow_tolerant::choose(&model, task, &waypoints, policy, default, checker.as_ref())? {
                 Ok(t) => (t.chosen.tolerant.clone(), Some(t)),
                 Err(default) => (default, None),
             }
@@ -320,6 +328,9 @@ impl FollowCmd {
         if let Some(t) = tolerant {
             summary["tolerant"] = t.json();
         }
+        if let Some(c) = &result.clearance {
+            summary["clearance"] = clearance_json(c);
+        }
         outln!("{summary}");
     }
 
@@ -359,6 +370,9 @@ impl FollowCmd {
                 "SOME JOINT OUTSIDE ITS LIMITS"
             }
         );
+        if let Some(c) = &result.clearance {
+            outln!("{}", clearance_line(c));
+        }
         if !result.samples.is_empty() {
             let limits = self.rate_limits(model);
             outln!(
@@ -455,6 +469,11 @@ pub(crate) fn outcome_json(outcome: &FollowOutcome) -> Value {
             "kind": "joint-limit", "joint": joint, "name": name, "value": value, "lower": lower, "upper": upper,
             "unit": unit(kind)
         }),
+        FailureReason::Collision {
+            contact,
+            between,
+            unproven,
+        } => json!({"kind": "collision", "contact": contact, "between_samples": between, "unproven": unproven}),
     };
     value
 }

@@ -4,6 +4,7 @@
 
 use anyhow::{Result, bail};
 use dexspace::attitude::Task;
+use dexspace::collision::Checker;
 use dexspace::ik::lock_range::LockScanOptions;
 use dexspace::io::policy::Sink;
 use dexspace::model::{JointKind, Model};
@@ -20,14 +21,15 @@ pub(crate) struct Tolerant {
 }
 
 /// R_J at `default`'s goal and the most tolerant trajectory (see the module docs).
-/// `None` when `default` did not follow the path (there is no goal to keep).
+/// `None` when `default` did not follow the path (there is no goal to keep). With
+/// `checker` every candidate is followed with the same collision checks as `default`.
 pub(crate) fn choose(
     model: &Model,
     task: Task,
     waypoints: &[[f64; 3]],
     policy: AttitudePolicy,
-    options: &FollowOptions,
-    default: FollowResult,
+    (options, default): (&FollowOptions, FollowResult),
+    checker: Option<&Checker>,
 ) -> Result<std::result::Result<Tolerant, FollowResult>> {
     if task != Task::Pose {
         bail!("--tolerant needs a map of the pose task (its goal is a tool pose); this map's task is {task}");
@@ -41,7 +43,7 @@ pub(crate) fn choose(
         ..LockScanOptions::default()
     };
     let ranges = tolerant::tolerant_ranges(model, &goal, &scan)?;
-    let chosen = tolerant::follow_tolerant(model, waypoints, policy, options, default, &ranges)?;
+    let chosen = tolerant::follow_tolerant_checked(model, waypoints, policy, options, default, &ranges, checker)?;
     Ok(Ok(Tolerant { ranges, chosen }))
 }
 

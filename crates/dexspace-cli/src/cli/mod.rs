@@ -18,6 +18,7 @@ mod export_format;
 mod export_mcap;
 mod figures;
 mod follow;
+mod follow_collision;
 mod follow_tolerant;
 mod ik;
 mod kin;

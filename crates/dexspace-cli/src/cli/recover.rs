@@ -4,6 +4,8 @@
 use super::args::{RobotArgs, named, output_path, parse_attitudes, parse_configuration, parse_numbers, parse_voxel};
 use super::args::{positive, request_error};
 use super::follow::{outcome_json, plot_joints, trajectory_kind, write_timed_trajectory};
+use super::collision::CollisionArgs;
+use super::follow_collision::{clearance_json, clearance_line};
 use super::plan::PlannerArgs;
 use anyhow::{Context, Result, anyhow, bail};
 use dexspace::attitude::AttitudeSet;
@@ -111,6 +113,9 @@ pub(crate) struct RecoverCmd {
     /// Print JSON.
     #[arg(long)]
     json: bool,
+    /// Collision checks of every sample and of the motion between samples (docs/collision.md).
+    #[command(flatten)]
+    collision: CollisionArgs,
 }
 
 /// The library request of a recovery's settings.
@@ -194,7 +199,12 @@ impl RecoverCmd {
             goal,
             goal_attitude,
         };
-        let recovery = recover::recover(&model, &failure, &self.request()).map_err(recover_error)?;
+        let mut request = self.request();
+        request.checker = self
+            .collision
+            .checker(&self.robot, &self.robot.load_healthy()?)?
+            .map(std::sync::Arc::new);
+        let recovery = recover::recover(&model, &failure, &request).map_err(recover_error)?;
         let Ok(found) = &recovery.outcome else {
             self.print_no(&recovery);
             return Ok(ExitCode::from(1));
@@ -287,6 +297,9 @@ fn print_recovered(recovery: &Recovery, found: &Recovered) {
         f.max_joint_jump.to_degrees(),
         found.timing.duration(),
     );
+    if let Some(c) = &f.clearance {
+        outln!("{}", clearance_line(c));
+    }
 }
 
 /// What every `--json` answer of `recover` starts with.
@@ -329,5 +342,8 @@ fn summary_json(recovery: &Recovery, found: &Recovered) -> Value {
     value["q_end"] = json!(f.samples.last().map(|s| failed.full_configuration(&s.q)));
     value["duration"] = json!(found.timing.duration());
     value["outcome"] = outcome_json(&f.outcome);
+    if let Some(c) = &f.clearance {
+        value["clearance"] = clearance_json(c);
+    }
     value
 }

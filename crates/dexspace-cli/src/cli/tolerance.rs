@@ -2,6 +2,7 @@
 //! as `recover` decides it, and at what extra length.
 
 use super::args::{RobotArgs, output_path, parse_max_memory, parse_numbers, split_list};
+use super::collision::CollisionArgs;
 use super::plan::PlannerArgs;
 use super::progress::Bar;
 use super::recover::{FollowerArgs, LazyArgs, recover_error, recover_request};
@@ -68,12 +69,19 @@ pub(crate) struct ToleranceCmd {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// Collision checks of each recovery's samples and motions (docs/collision.md).
+    #[command(flatten)]
+    collision: CollisionArgs,
 }
 
 impl ToleranceCmd {
     fn request(&self) -> Result<ToleranceRequest> {
         let mut recover = recover_request(&self.lazy, &self.planner);
         self.follower.apply(&mut recover);
+        recover.checker = self
+            .collision
+            .checker(&self.robot, &self.robot.load_healthy()?)?
+            .map(std::sync::Arc::new);
         let goal = self
             .goal
             .as_deref()

@@ -17,7 +17,10 @@
 //!    the waypoints are the tool's position, the centres of the cubes between and the
 //!    goal; the attitudes are the tool's current one at the start, at each cube between
 //!    one the lazy space reached at its centre (nearest to the last), and the goal's at
-//!    the end; then times it under the joint rate limits.
+//!    the end; then times it under the joint rate limits. With
+//!    [`RecoverRequest::checker`] every sample and the motion between samples must be
+//!    collision-free ([`trajectory::follow_checked`]); `q` itself in collision is a
+//!    [`NotRecoverable::CannotFollow`] at s = 0.
 //!
 //! The first sample is `q` exactly and `J` holds its value throughout (it is not a joint
 //! of the locked model). A recovery that cannot be made is a [`NotRecoverable`] result,
@@ -307,7 +310,8 @@ impl Trip<'_> {
         let policy = AttitudePolicy::Best {
             per_waypoint_candidates: candidates,
         };
-        let follow = trajectory::follow(self.failed, &waypoints, policy, &options)?;
+        let checker = request.checker.as_deref();
+        let follow = trajectory::follow_checked(self.failed, &waypoints, policy, &options, checker)?;
         if let FollowOutcome::Failed { s, point, reason, .. } = &follow.outcome {
             return Ok(Err(NotRecoverable::CannotFollow {
                 leaves: follow.samples.len() > 1,

@@ -34,10 +34,14 @@ pub struct RecoverRequest {
     pub max_joint_speed: Option<Real>,
     /// Acceleration limit of every free joint (rad/s² or m/s²); `None` as above.
     pub max_joint_accel: Option<Real>,
+    /// The collision checker of the robot as loaded (docs/collision.md): the follower's
+    /// samples and the motions between them must be free; `None`: no checks.
+    pub checker: Option<std::sync::Arc<crate::collision::Checker>>,
 }
 
 impl Default for RecoverRequest {
-    /// 1 m cubes, `euler:72`, `auto` solvers, seed 1, the planner's and follower's defaults.
+    /// 1 m cubes, `euler:72`, `auto` solvers, seed 1, the planner's and follower's
+    /// defaults, no collision checks.
     fn default() -> RecoverRequest {
         RecoverRequest {
             voxel: VoxelSize::new(DEFAULT_VOXEL).expect("1 m is a valid cube side"),
@@ -48,6 +52,7 @@ impl Default for RecoverRequest {
             follow: FollowRequest::default(),
             max_joint_speed: None,
             max_joint_accel: None,
+            checker: None,
         }
     }
 }

@@ -1,0 +1,54 @@
+//! The collision side of `follow` and `recover` (docs/collision.md "Trajectories and
+//! the swept bound"): the checker of a map's robot and the trajectory's clearance in
+//! text and JSON.
+
+use super::args::{ChainArgs, RobotArgs};
+use super::collision::CollisionArgs;
+use anyhow::Result;
+use dexspace::collision::Checker;
+use dexspace::text::terminal_safe;
+use dexspace::trajectory::TrajectoryClearance;
+use serde_json::{Value, json};
+
+/// The checker of `robot` (a map's robot, as `follow` loads it with `chain`), for
+/// the robot as loaded (`None` when nothing is checked).
+pub(crate) fn checker_for(args: &CollisionArgs, robot: &str, chain: &ChainArgs) -> Result<Option<Checker>> {
+    let robot = RobotArgs {
+        robot: robot.to_string(),
+        locks: Vec::new(),
+        chain: chain.clone(),
+    };
+    let healthy = robot.load_healthy()?;
+    args.checker(&robot, &healthy)
+}
+
+/// A length (m) for people; `∞` when nothing is checked.
+fn metres(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.4} m")
+    } else {
+        "∞ (nothing checked)".into()
+    }
+}
+
+/// The text line of a trajectory's clearance.
+pub(crate) fn clearance_line(c: &TrajectoryClearance) -> String {
+    let pair = c
+        .pair
+        .as_deref()
+        .map_or(String::new(), |p| format!(", {}", terminal_safe(p)));
+    format!(
+        "collision check: min clearance {} at sample {} (s = {:.3} m{pair}); motions between samples {} (swept lower bound {}; {} clearances computed)",
+        metres(c.min_gap),
+        c.sample,
+        c.s,
+        if c.certified { "certified free" } else { "NOT CERTIFIED" },
+        metres(c.swept_lower_bound),
+        c.evaluations
+    )
+}
+
+/// The `clearance` object of `--json` (lengths in m; `null` for `∞`).
+pub(crate) fn clearance_json(c: &TrajectoryClearance) -> Value {
+    json!(c)
+}
