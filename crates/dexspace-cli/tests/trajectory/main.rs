@@ -8,6 +8,7 @@
 mod common;
 
 mod chain_links;
+mod collision_follow;
 mod follow_branches;
 mod follow_cli;
 mod follow_tolerant;
