@@ -189,8 +189,14 @@ impl FollowCmd {
             (None, Some(start), Some(goal)) => {
                 let start = parse_numbers::<3>(start, "--start")?;
                 let goal = parse_numbers::<3>(goal, "--goal")?;
+                let scene = super::follow_collision::plan_scene(&self.collision)?;
+                let guarded = scene.as_ref().map(|s| dexspace::planner::ObstacleBlocked::new(&map, s));
+                let view: &dyn dexspace::planner::DexteritySpace = match &guarded {
+                    Some(g) => g,
+                    None => &map,
+                };
                 match super::plan::plan_between(
-                    &map,
+                    view,
                     start,
                     goal,
                     &self.planner.request(),

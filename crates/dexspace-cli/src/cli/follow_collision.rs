@@ -5,7 +5,7 @@
 use super::args::{ChainArgs, RobotArgs};
 use super::collision::CollisionArgs;
 use anyhow::Result;
-use dexspace::collision::Checker;
+use dexspace::collision::{Checker, Scene};
 use dexspace::text::terminal_safe;
 use dexspace::trajectory::TrajectoryClearance;
 use serde_json::{Value, json};
@@ -51,4 +51,20 @@ pub(crate) fn clearance_line(c: &TrajectoryClearance) -> String {
 /// The `clearance` object of `--json` (lengths in m; `null` for `∞`).
 pub(crate) fn clearance_json(c: &TrajectoryClearance) -> Value {
     json!(c)
+}
+
+/// The scene a plan avoids (`plan`, `follow --start/--goal`): `--scene` and `--floor`
+/// alone, no robot geometry needed (the cubes are tool positions); `None` without a
+/// scene or with `--collision none|self`.
+pub(crate) fn plan_scene(args: &CollisionArgs) -> Result<Option<Scene>> {
+    let request = args.request();
+    if !request.has_scene() || request.mode.is_some_and(|m| !m.checks_scene()) {
+        return Ok(None);
+    }
+    Ok(Some(request.load_scene()?))
+}
+
+/// The text line of the cubes a scene blocked.
+pub(crate) fn blocked_line(blocked: usize) -> String {
+    format!("obstacles: {blocked} workspace cubes blocked (centre inside an obstacle grown by its margin)")
 }

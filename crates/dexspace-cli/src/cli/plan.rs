@@ -9,8 +9,10 @@ use dexspace::dexterity::mapfile;
 use dexspace::formats::plan_csv;
 use dexspace::io::policy::{Outputs, Sink};
 use dexspace::math::{Vector3, euler_zyx};
+use super::collision::CollisionArgs;
+use super::follow_collision::{blocked_line, plan_scene};
 use dexspace::planner::{
-    self, AttitudeConstrained, CostKind, CostModel, DEFAULT_LAMBDA, DexteritySpace, NoPlan, Plan, PlanError,
+    self, AttitudeConstrained, ObstacleBlocked, CostKind, CostModel, DEFAULT_LAMBDA, DexteritySpace, NoPlan, Plan, PlanError,
     PlanRequest, PlanRequestError, Planned, QIn, SearchKind, SearchOptions, SearchResult, Snapped, Snapping, Threshold,
     point_text,
 };
@@ -353,6 +355,11 @@ pub(crate) struct PlanCmd {
     /// a "no" result prints {"outcome","message","widest_k","suggestion",…}.
     #[arg(long)]
     json: bool,
+    /// Obstacles the path avoids (`--scene`, `--floor`): a cube whose centre lies inside
+    /// an obstacle grown by its margin is blocked; the robot's geometry is not needed
+    /// (docs/collision.md "Plans").
+    #[command(flatten)]
+    collision: CollisionArgs,
 }
 
 fn planned_json(p: &Planned) -> Result<serde_json::Value> {
@@ -378,8 +385,19 @@ impl PlanCmd {
             .map(|a| format!(" (holding attitude {a})"))
             .unwrap_or_default();
         let space = space_of(&map, attitude)?;
+        let scene = plan_scene(&self.collision)?;
+        let guarded = scene.as_ref().map(|s| ObstacleBlocked::new(space.as_dyn(), s));
+        let view: &dyn DexteritySpace = match &guarded {
+            Some(g) => g,
+            None => space.as_dyn(),
+        };
+        if let Some(g) = &guarded
+            && !self.json
+        {
+            outln!("{}", blocked_line(g.blocked()));
+        }
         let planned = match plan_between(
-            space.as_dyn(),
+            view,
             start,
             goal,
             &self.planner.request(),
@@ -410,6 +428,9 @@ impl PlanCmd {
             let mut v = planned_json(&planned)?;
             v["figures"] = json!(figures);
             v["task"] = json!(task);
+            if let Some(g) = &guarded {
+                v["blocked_by_obstacles"] = json!(g.blocked());
+            }
             outln!("{v}");
         } else {
             snap_lines(&planned.snapped);

@@ -8,6 +8,7 @@
 mod common;
 
 mod paper_scenario;
+mod plan_obstacles;
 mod planner_endpoints;
 mod planner_greedy;
 mod planner_lazy;

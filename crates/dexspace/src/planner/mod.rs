@@ -49,6 +49,7 @@ mod greedy;
 mod lattice;
 mod map;
 mod metrics;
+mod obstacles;
 mod request;
 mod space;
 mod widest;
@@ -59,6 +60,7 @@ pub use cost::{Blocked, CostError, CostKind, CostModel, DEFAULT_K, DEFAULT_LAMBD
 pub use endpoint::{
     Endpoint, EndpointError, Location, Nearest, Snapped, nearest_traversable, nearest_usable, snap_endpoint, snap_point,
 };
+pub use obstacles::ObstacleBlocked;
 pub use metrics::{Comparison, PathSample, PlanMetrics, compare, percent_change};
 pub use request::{PlanRequest, PlanRequestError, Threshold};
 pub use space::{DexteritySpace, GridSpace, SpaceError};
