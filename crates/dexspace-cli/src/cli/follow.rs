@@ -155,6 +155,45 @@ impl FollowCmd {
         )
     }
 
+    /// The path's waypoints (m): the plan file, or a plan from --start to --goal around
+    /// the scene's obstacles; `Err(exit code)` when there is no plan (already printed).
+    fn waypoints(&self, map: &DexterityMap) -> Result<std::result::Result<Vec<[f64; 3]>, ExitCode>> {
+        Ok(Ok(match (&self.plan, &self.start, &self.goal) {
+            (Some(plan), _, _) => read_plan(plan, map)?,
+            (None, Some(start), Some(goal)) => {
+                let start = parse_numbers::<3>(start, "--start")?;
+                let goal = parse_numbers::<3>(goal, "--goal")?;
+                let guarded = super::follow_collision::guarded_view(map, &self.collision, false)?;
+                let view: &dyn dexspace::planner::DexteritySpace = match &guarded {
+                    Some(g) => g,
+                    None => map,
+                };
+                match super::plan::plan_between(
+                    view,
+                    start,
+                    goal,
+                    &self.planner.request(),
+                    Snapping::Refuse { hint: "" },
+                )? {
+                    Ok(planned) => planned.plan.points,
+                    Err(no) => {
+                        let message = no.message;
+                        if self.json {
+                            outln!(
+                                "{}",
+                                json!({"followed": false, "outcome": {"status": "no-path", "message": message}})
+                            );
+                        } else {
+                            outln!("{message}");
+                        }
+                        return Ok(Err(ExitCode::from(1)));
+                    }
+                }
+            }
+            _ => bail!("give --plan FILE or both --start and --goal"),
+        }))
+    }
+
     pub(crate) fn run(self, outputs: &Outputs) -> Result<ExitCode> {
         outputs.protect(&self.map);
         if let Some(plan) = &self.plan {
@@ -184,40 +223,9 @@ impl FollowCmd {
             .request()
             .options_for(&model, map.attitudes().task())
             .map_err(request_error)?;
-        let waypoints = match (&self.plan, &self.start, &self.goal) {
-            (Some(plan), _, _) => read_plan(plan, &map)?,
-            (None, Some(start), Some(goal)) => {
-                let start = parse_numbers::<3>(start, "--start")?;
-                let goal = parse_numbers::<3>(goal, "--goal")?;
-                let scene = super::follow_collision::plan_scene(&self.collision)?;
-                let guarded = scene.as_ref().map(|s| dexspace::planner::ObstacleBlocked::new(&map, s));
-                let view: &dyn dexspace::planner::DexteritySpace = match &guarded {
-                    Some(g) => g,
-                    None => &map,
-                };
-                match super::plan::plan_between(
-                    view,
-                    start,
-                    goal,
-                    &self.planner.request(),
-                    Snapping::Refuse { hint: "" },
-                )? {
-                    Ok(planned) => planned.plan.points,
-                    Err(no) => {
-                        let message = no.message;
-                        if self.json {
-                            outln!(
-                                "{}",
-                                json!({"followed": false, "outcome": {"status": "no-path", "message": message}})
-                            );
-                        } else {
-                            outln!("{message}");
-                        }
-                        return Ok(ExitCode::from(1));
-                    }
-                }
-            }
-            _ => bail!("give --plan FILE or both --start and --goal"),
+        let waypoints = match self.waypoints(&map)? {
+            Ok(w) => w,
+            Err(no) => return Ok(no),
         };
         let policy = attitude
             .policy(&map, &waypoints)

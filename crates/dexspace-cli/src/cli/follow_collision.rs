@@ -6,6 +6,7 @@ use super::args::{ChainArgs, RobotArgs};
 use super::collision::CollisionArgs;
 use anyhow::Result;
 use dexspace::collision::{Checker, Scene};
+use dexspace::planner::{DexteritySpace, ObstacleBlocked};
 use dexspace::text::terminal_safe;
 use dexspace::trajectory::TrajectoryClearance;
 use serde_json::{Value, json};
@@ -64,7 +65,22 @@ pub(crate) fn plan_scene(args: &CollisionArgs) -> Result<Option<Scene>> {
     Ok(Some(request.load_scene()?))
 }
 
-/// The text line of the cubes a scene blocked.
-pub(crate) fn blocked_line(blocked: usize) -> String {
-    format!("obstacles: {blocked} workspace cubes blocked (centre inside an obstacle grown by its margin)")
+/// `space` with the cubes inside `args`'s scene blocked (`None` without a scene, see
+/// [`plan_scene`]); with `print`, the line saying how many.
+pub(crate) fn guarded_view<'a>(
+    space: &'a dyn DexteritySpace,
+    args: &CollisionArgs,
+    print: bool,
+) -> Result<Option<ObstacleBlocked<'a, dyn DexteritySpace + 'a>>> {
+    let Some(scene) = plan_scene(args)? else {
+        return Ok(None);
+    };
+    let view = ObstacleBlocked::new(space, &scene);
+    if print {
+        outln!(
+            "obstacles: {} workspace cubes blocked (centre inside an obstacle grown by its margin)",
+            view.blocked()
+        );
+    }
+    Ok(Some(view))
 }

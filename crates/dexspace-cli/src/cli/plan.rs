@@ -1,6 +1,8 @@
 //! `plan` and `compare`.
 
 use super::args::{named, output_path, parse_numbers};
+use super::collision::CollisionArgs;
+use super::follow_collision::guarded_view;
 use crate::cli::out;
 use anyhow::{Result, anyhow, bail};
 use dexspace::attitude::Task;
@@ -9,10 +11,8 @@ use dexspace::dexterity::mapfile;
 use dexspace::formats::plan_csv;
 use dexspace::io::policy::{Outputs, Sink};
 use dexspace::math::{Vector3, euler_zyx};
-use super::collision::CollisionArgs;
-use super::follow_collision::{blocked_line, plan_scene};
 use dexspace::planner::{
-    self, AttitudeConstrained, ObstacleBlocked, CostKind, CostModel, DEFAULT_LAMBDA, DexteritySpace, NoPlan, Plan, PlanError,
+    self, AttitudeConstrained, CostKind, CostModel, DEFAULT_LAMBDA, DexteritySpace, NoPlan, Plan, PlanError,
     PlanRequest, PlanRequestError, Planned, QIn, SearchKind, SearchOptions, SearchResult, Snapped, Snapping, Threshold,
     point_text,
 };
@@ -385,24 +385,12 @@ impl PlanCmd {
             .map(|a| format!(" (holding attitude {a})"))
             .unwrap_or_default();
         let space = space_of(&map, attitude)?;
-        let scene = plan_scene(&self.collision)?;
-        let guarded = scene.as_ref().map(|s| ObstacleBlocked::new(space.as_dyn(), s));
+        let guarded = guarded_view(space.as_dyn(), &self.collision, !self.json)?;
         let view: &dyn DexteritySpace = match &guarded {
             Some(g) => g,
             None => space.as_dyn(),
         };
-        if let Some(g) = &guarded
-            && !self.json
-        {
-            outln!("{}", blocked_line(g.blocked()));
-        }
-        let planned = match plan_between(
-            view,
-            start,
-            goal,
-            &self.planner.request(),
-            self.endpoints.snapping(),
-        )? {
+        let planned = match plan_between(view, start, goal, &self.planner.request(), self.endpoints.snapping())? {
             Ok(p) => p,
             Err(no) => return report_no(&no, self.json, &constraint),
         };

@@ -3,8 +3,8 @@
 
 use super::args::{RobotArgs, named, output_path, parse_attitudes, parse_configuration, parse_numbers, parse_voxel};
 use super::args::{positive, request_error};
-use super::follow::{outcome_json, plot_joints, trajectory_kind, write_timed_trajectory};
 use super::collision::CollisionArgs;
+use super::follow::{outcome_json, plot_joints, trajectory_kind, write_timed_trajectory};
 use super::follow_collision::{clearance_json, clearance_line};
 use super::plan::PlannerArgs;
 use anyhow::{Context, Result, anyhow, bail};

@@ -51,20 +51,41 @@ fn plan_with_a_scene_reports_the_blocked_cubes_and_goes_around_them() {
     let dir = temp_dir();
     let map = dir.path().join("ur5.dexmap");
     let built = dexspace(&[
-        "map", "--robot", "ur5", "--voxel", "0.2", "--samples", "20000", "--quiet", "--out", s(&map),
+        "map",
+        "--robot",
+        "ur5",
+        "--voxel",
+        "0.2",
+        "--samples",
+        "20000",
+        "--quiet",
+        "--out",
+        s(&map),
     ]);
     assert!(built.status.success(), "{}", String::from_utf8_lossy(&built.stderr));
     let loaded = dexspace::dexterity::mapfile::load(&map).unwrap();
     // A 0.1 m cube at (0.4, 0, 0.2): it holds exactly the centre (0.4, 0, 0.2).
     let key = loaded.key_at_point(&[0.4, 0.0, 0.2].into());
-    assert!(loaded.dexterity(key).is_some(), "the test needs that cube in the workspace");
+    assert!(
+        loaded.dexterity(key).is_some(),
+        "the test needs that cube in the workspace"
+    );
     let scene = write_file(
         dir.path(),
         "cube.toml",
         "[[obstacles]]\nname = \"cube\"\nkind = \"box\"\nsize = [0.1, 0.1, 0.1]\nxyz = [0.4, 0, 0.2]\n",
     );
     let args = [
-        "plan", "--map", s(&map), "--start", "0.4,-0.4,0.2", "--goal", "0.4,0.4,0.2", "--scene", &scene, "--json",
+        "plan",
+        "--map",
+        s(&map),
+        "--start",
+        "0.4,-0.4,0.2",
+        "--goal",
+        "0.4,0.4,0.2",
+        "--scene",
+        &scene,
+        "--json",
     ];
     let out = dexspace(&args);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));

@@ -70,7 +70,14 @@ fn a_motion_through_a_ball_between_two_free_samples_is_refused() {
         .map(|(a, b)| (a + b) / 2.0)
         .collect();
     assert!(checker.collides(&mut scratch, &model, &mid).is_some());
-    let checked = follow_checked(&model, &LINE, AttitudePolicy::Fixed(rot_z(0.0)), &options, Some(&checker)).unwrap();
+    let checked = follow_checked(
+        &model,
+        &LINE,
+        AttitudePolicy::Fixed(rot_z(0.0)),
+        &options,
+        Some(&checker),
+    )
+    .unwrap();
     let FollowOutcome::Failed { reason, s, .. } = &checked.outcome else {
         panic!("followed through the ball: {:?}", checked.clearance)
     };
@@ -93,11 +100,23 @@ fn the_minimum_clearance_of_a_line_past_a_ball_is_the_hand_computed_one() {
     assert!(result.followed(), "{:?}", result.outcome);
     let c = result.clearance.expect("a checked trajectory reports its clearance");
     assert!((c.min_gap - 0.7).abs() < 1e-9, "{c:?}");
-    assert_eq!((c.sample, c.pair.as_deref()), (25, Some("link `tip` and obstacle `ball`")));
+    assert_eq!(
+        (c.sample, c.pair.as_deref()),
+        (25, Some("link `tip` and obstacle `ball`"))
+    );
     assert!((c.s - 0.25).abs() < 1e-9);
-    assert!(c.certified && c.swept_lower_bound > 0.0 && c.swept_lower_bound <= 0.7, "{c:?}");
+    assert!(
+        c.certified && c.swept_lower_bound > 0.0 && c.swept_lower_bound <= 0.7,
+        "{c:?}"
+    );
     // Without a checker nothing is reported.
-    let plain = follow(&model, &LINE, AttitudePolicy::Fixed(rot_z(0.0)), &FollowOptions::default()).unwrap();
+    let plain = follow(
+        &model,
+        &LINE,
+        AttitudePolicy::Fixed(rot_z(0.0)),
+        &FollowOptions::default(),
+    )
+    .unwrap();
     assert_eq!(plain.clearance, None);
 }
 
@@ -110,7 +129,10 @@ fn ur5_checker(scene: &Path) -> (Model, Checker) {
         scene: Some(scene.to_path_buf()),
         ..CollisionRequest::default()
     };
-    let checker = request.checker(robot, &model, &PackageResolver::new()).unwrap().unwrap();
+    let checker = request
+        .checker(robot, &model, &PackageResolver::new())
+        .unwrap()
+        .unwrap();
     (model, checker)
 }
 
@@ -146,7 +168,15 @@ fn contacts(checker: &Checker, model: &Model, rows: &[Vec<Real>], between: usize
 fn follow_ur5(map: &Path, scene: &str, extra: &[&str]) -> std::process::Output {
     let robot = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/ur5-collision.toml");
     let mut args = vec![
-        "follow", "--map", s(map), "--robot", robot, "--start", "0.4,-0.4,0.2", "--goal", "0.4,0.4,0.2",
+        "follow",
+        "--map",
+        s(map),
+        "--robot",
+        robot,
+        "--start",
+        "0.4,-0.4,0.2",
+        "--goal",
+        "0.4,0.4,0.2",
     ];
     args.extend(["--attitude", "0,180,0", "--scene", scene]);
     args.extend(extra);
@@ -159,7 +189,16 @@ fn follow_on_ur5_collision_refuses_a_path_through_a_box_and_certifies_one_past_i
     let robot = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/ur5-collision.toml");
     let map = dir.path().join("ur5c.dexmap");
     let built = dexspace(&[
-        "map", "--robot", robot, "--voxel", "0.2", "--samples", "20000", "--quiet", "--out", s(&map),
+        "map",
+        "--robot",
+        robot,
+        "--voxel",
+        "0.2",
+        "--samples",
+        "20000",
+        "--quiet",
+        "--out",
+        s(&map),
     ]);
     assert!(built.status.success(), "{}", String::from_utf8_lossy(&built.stderr));
     // A 10 cm box (1 cm margin) under the path's middle: the tool, 0.2 m up and
@@ -174,7 +213,10 @@ fn follow_on_ur5_collision_refuses_a_path_through_a_box_and_certifies_one_past_i
     let out = follow_ur5(&map, &scene, &["--collision", "none", "--out", s(&unchecked)]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let rows = trajectory_rows(&unchecked, model.dof());
-    assert!(contacts(&checker, &model, &rows, 1) > 0, "the unchecked path must hit the box");
+    assert!(
+        contacts(&checker, &model, &rows, 1) > 0,
+        "the unchecked path must hit the box"
+    );
     let out = follow_ur5(&map, &scene, &["--collision", "all"]);
     let text = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(1), "{text}");

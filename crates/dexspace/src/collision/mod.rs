@@ -32,8 +32,8 @@ mod urdf;
 
 pub use request::{CollisionRequest, CollisionRequestError};
 pub use resolve::PackageResolver;
-pub use sweep::{MIN_SWEEP_STEP, Motion, MotionCheck, SweepBound, certify_motion};
 pub use scene::{Obstacle, Scene, load_scene, parse_scene, scene_clearance};
+pub use sweep::{MIN_SWEEP_STEP, Motion, MotionCheck, SweepBound, certify_motion};
 pub use toml_geometry::{capsule_between, toml_geometry};
 pub use urdf::urdf_geometry;
 

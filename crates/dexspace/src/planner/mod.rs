@@ -60,8 +60,8 @@ pub use cost::{Blocked, CostError, CostKind, CostModel, DEFAULT_K, DEFAULT_LAMBD
 pub use endpoint::{
     Endpoint, EndpointError, Location, Nearest, Snapped, nearest_traversable, nearest_usable, snap_endpoint, snap_point,
 };
-pub use obstacles::ObstacleBlocked;
 pub use metrics::{Comparison, PathSample, PlanMetrics, compare, percent_change};
+pub use obstacles::ObstacleBlocked;
 pub use request::{PlanRequest, PlanRequestError, Threshold};
 pub use space::{DexteritySpace, GridSpace, SpaceError};
 pub use widest::{AUTO_K_CAP, auto_k, widest_k};

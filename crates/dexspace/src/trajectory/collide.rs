@@ -153,15 +153,7 @@ pub fn measure(checker: &Checker, model: &Model, samples: &[TrajectorySample]) -
             out.s = sample.s;
         }
         if let Some(a) = previous {
-            let check = certify_motion(
-                checker,
-                &bound,
-                &mut scratch,
-                model,
-                a,
-                (&sample.q, c),
-                MIN_SWEEP_STEP,
-            );
+            let check = certify_motion(checker, &bound, &mut scratch, model, a, (&sample.q, c), MIN_SWEEP_STEP);
             out.evaluations += check.evaluations;
             match check.motion {
                 Motion::Free { lower } => out.swept_lower_bound = out.swept_lower_bound.min(lower),
