@@ -34,17 +34,6 @@ pub(super) struct Collisions<'a> {
     last: Option<(Vec<Real>, Clearance)>,
 }
 
-impl Blocked {
-    /// The failure this refusal is when no candidate is left.
-    pub(super) fn reason(self) -> super::FailureReason {
-        super::FailureReason::Collision {
-            contact: self.contact,
-            between: self.between,
-            unproven: self.unproven,
-        }
-    }
-}
-
 impl<'a> Collisions<'a> {
     pub(super) fn new(checker: &'a Checker) -> Collisions<'a> {
         Collisions {

@@ -142,6 +142,17 @@ impl fmt::Display for FailureReason {
     }
 }
 
+impl super::collide::Blocked {
+    /// The failure this refusal is when no candidate is left.
+    pub(super) fn reason(self) -> FailureReason {
+        FailureReason::Collision {
+            contact: self.contact,
+            between: self.between,
+            unproven: self.unproven,
+        }
+    }
+}
+
 /// A failure found while tracing, before its final classification.
 #[derive(Debug, Clone)]
 pub(super) enum Pending {
