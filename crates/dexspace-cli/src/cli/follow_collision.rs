@@ -12,7 +12,9 @@ use dexspace::trajectory::TrajectoryClearance;
 use serde_json::{Value, json};
 
 /// The checker of `robot` (a map's robot, as `follow` loads it with `chain`), for
-/// the robot as loaded (`None` when nothing is checked).
+/// the robot as loaded (`None` when nothing is checked, or when the robot has no
+/// geometry and no `--collision` mode is named: then a scene only blocks the plan's
+/// cubes).
 pub(crate) fn checker_for(args: &CollisionArgs, robot: &str, chain: &ChainArgs) -> Result<Option<Checker>> {
     let robot = RobotArgs {
         robot: robot.to_string(),
@@ -20,6 +22,11 @@ pub(crate) fn checker_for(args: &CollisionArgs, robot: &str, chain: &ChainArgs) 
         chain: chain.clone(),
     };
     let healthy = robot.load_healthy()?;
+    // A scene without a mode on a robot without geometry: the plan avoids it (tool
+    // positions), nothing else can be checked.
+    if args.mode.is_none() && super::collision::geometry(&robot, &healthy)?.is_none() {
+        return Ok(None);
+    }
     args.checker(&robot, &healthy)
 }
 
