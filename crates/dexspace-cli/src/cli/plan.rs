@@ -1,6 +1,8 @@
 //! `plan` and `compare`.
 
 use super::args::{named, output_path, parse_numbers};
+use super::collision::CollisionArgs;
+use super::follow_collision::guarded_view;
 use crate::cli::out;
 use anyhow::{Result, anyhow, bail};
 use dexspace::attitude::Task;
@@ -353,6 +355,11 @@ pub(crate) struct PlanCmd {
     /// a "no" result prints {"outcome","message","widest_k","suggestion",…}.
     #[arg(long)]
     json: bool,
+    /// Obstacles the path avoids (`--scene`, `--floor`): a cube whose centre lies inside
+    /// an obstacle grown by its margin is blocked; the robot's geometry is not needed
+    /// (docs/collision.md "Plans").
+    #[command(flatten)]
+    collision: CollisionArgs,
 }
 
 fn planned_json(p: &Planned) -> Result<serde_json::Value> {
@@ -378,13 +385,12 @@ impl PlanCmd {
             .map(|a| format!(" (holding attitude {a})"))
             .unwrap_or_default();
         let space = space_of(&map, attitude)?;
-        let planned = match plan_between(
-            space.as_dyn(),
-            start,
-            goal,
-            &self.planner.request(),
-            self.endpoints.snapping(),
-        )? {
+        let guarded = guarded_view(space.as_dyn(), &self.collision, !self.json)?;
+        let view: &dyn DexteritySpace = match &guarded {
+            Some(g) => g,
+            None => space.as_dyn(),
+        };
+        let planned = match plan_between(view, start, goal, &self.planner.request(), self.endpoints.snapping())? {
             Ok(p) => p,
             Err(no) => return report_no(&no, self.json, &constraint),
         };
@@ -410,6 +416,9 @@ impl PlanCmd {
             let mut v = planned_json(&planned)?;
             v["figures"] = json!(figures);
             v["task"] = json!(task);
+            if let Some(g) = &guarded {
+                v["blocked_by_obstacles"] = json!(g.blocked());
+            }
             outln!("{v}");
         } else {
             snap_lines(&planned.snapped);

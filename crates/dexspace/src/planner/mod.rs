@@ -49,6 +49,7 @@ mod greedy;
 mod lattice;
 mod map;
 mod metrics;
+mod obstacles;
 mod request;
 mod space;
 mod widest;
@@ -60,6 +61,7 @@ pub use endpoint::{
     Endpoint, EndpointError, Location, Nearest, Snapped, nearest_traversable, nearest_usable, snap_endpoint, snap_point,
 };
 pub use metrics::{Comparison, PathSample, PlanMetrics, compare, percent_change};
+pub use obstacles::ObstacleBlocked;
 pub use request::{PlanRequest, PlanRequestError, Threshold};
 pub use space::{DexteritySpace, GridSpace, SpaceError};
 pub use widest::{AUTO_K_CAP, auto_k, widest_k};
