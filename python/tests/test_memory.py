@@ -10,11 +10,11 @@ import dexspace as ds
 def test_a_fine_voxel_is_refused_at_once_naming_max_memory(failed):
     started = time.monotonic()
     with pytest.raises(ValueError) as e:
-        ds.DexterityMap.build(failed, voxel=0.0625, max_memory="16G")
+        ds.DexterityMap.build(failed, voxel=0.0625, max_memory="4G")
     assert time.monotonic() - started < 10
     text = str(e.value)
     assert "\n" not in text
-    assert 'max_memory="19G"' in text and "needs about 18.3 GiB" in text and "16.0 GiB (given)" in text
+    assert 'max_memory="6G"' in text and "needs about 5.4 GiB" in text and "4.0 GiB (given)" in text
 
 
 def test_max_memory_lowers_and_lifts_the_limit(failed):

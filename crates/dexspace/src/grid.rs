@@ -17,7 +17,6 @@
 //! cubes of a cube set.
 
 use crate::math::{Real, Vector3};
-use std::collections::VecDeque;
 use std::fmt;
 
 /// Grids with more cubes than this are refused (a per-cube value map would not fit
@@ -538,14 +537,19 @@ pub fn interior_holes(cubes: &[GridKey]) -> usize {
         (hi.k - lo.k + 1) as usize,
     ];
     let at = |i: usize, j: usize, k: usize| (k * dims[1] + j) * dims[0] + i;
-    let mut member = vec![false; dims[0] * dims[1] * dims[2]];
+    // One byte per cell (empty, member, outside) and a depth-first stack of cell
+    // indices: a fine map's box holds tens of millions of cells.
+    const EMPTY: u8 = 0;
+    const MEMBER: u8 = 1;
+    const OUTSIDE: u8 = 2;
+    let mut state = vec![EMPTY; dims[0] * dims[1] * dims[2]];
     for c in cubes {
-        member[at((c.i - lo.i) as usize, (c.j - lo.j) as usize, (c.k - lo.k) as usize)] = true;
+        state[at((c.i - lo.i) as usize, (c.j - lo.j) as usize, (c.k - lo.k) as usize)] = MEMBER;
     }
-    let mut outside = vec![false; member.len()];
-    let mut queue = VecDeque::from([[0usize, 0, 0]]);
-    outside[0] = true;
-    while let Some([i, j, k]) = queue.pop_front() {
+    let mut stack = vec![0usize];
+    state[0] = OUTSIDE;
+    while let Some(n) = stack.pop() {
+        let (i, j, k) = (n % dims[0], n / dims[0] % dims[1], n / (dims[0] * dims[1]));
         let steps: [[isize; 3]; 6] = [[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]];
         for [di, dj, dk] in steps {
             let (ni, nj, nk) = (i as isize + di, j as isize + dj, k as isize + dk);
@@ -556,12 +560,12 @@ pub fn interior_holes(cubes: &[GridKey]) -> usize {
             if ni >= dims[0] || nj >= dims[1] || nk >= dims[2] {
                 continue;
             }
-            let n = at(ni, nj, nk);
-            if !member[n] && !outside[n] {
-                outside[n] = true;
-                queue.push_back([ni, nj, nk]);
+            let m = at(ni, nj, nk);
+            if state[m] == EMPTY {
+                state[m] = OUTSIDE;
+                stack.push(m);
             }
         }
     }
-    member.iter().zip(&outside).filter(|&(&m, &o)| !m && !o).count()
+    state.iter().filter(|&&s| s == EMPTY).count()
 }

@@ -52,8 +52,9 @@ fn refusal(args: &[&str]) -> String {
 fn a_fine_voxel_on_the_paper_arm_is_refused_within_seconds_with_its_estimate() {
     let dir = common::temp_dir();
     let out = dir.path().join("fine.dexmap");
-    // The machine reached 16 GB before the build was killed.
-    let args = words("map --robot paper-7r --lock 6=149 --voxel 0.0625 --max-memory 16G --out");
+    // The machine reached 16 GB before the build was killed; the compact
+    // build needs about 5.4 GiB, so a 4 GiB limit refuses it.
+    let args = words("map --robot paper-7r --lock 6=149 --voxel 0.0625 --max-memory 4G --out");
     let args: Vec<&str> = args.iter().copied().chain([s(&out)]).collect();
     let started = Instant::now();
     rejects_leaving(
@@ -64,7 +65,7 @@ fn a_fine_voxel_on_the_paper_arm_is_refused_within_seconds_with_its_estimate() {
             "GiB",
             "voxel 0.0625 m",
             "reach 12.431 m",
-            "16.0 GiB (given)",
+            "4.0 GiB (given)",
         ],
         &[&out],
     );
@@ -80,7 +81,7 @@ fn a_fine_voxel_on_the_paper_arm_is_refused_within_seconds_with_its_estimate() {
     );
     assert!(n <= ball_cubes(r + 3f64.sqrt() * l, l) + 1.0, "{line}");
     // 0.05 m: (0.0625 / 0.05)³ ≈ 1.95 times as many cubes.
-    let args = words("map --robot paper-7r --lock 6=149 --voxel 0.05 --max-memory 16G --out");
+    let args = words("map --robot paper-7r --lock 6=149 --voxel 0.05 --max-memory 4G --out");
     let args: Vec<&str> = args.iter().copied().chain([s(&out)]).collect();
     let finer = cubes_in(&refusal(&args));
     assert!((finer / n / 1.953_125 - 1.0).abs() < 0.02, "{finer} vs {n}");

@@ -5,17 +5,19 @@
 use super::driver::Counters;
 use super::estimate::MapEstimate;
 use super::fill::FillGuard;
+use super::fill::FillStart;
 use super::header::WorkspaceCounts;
 use super::header::{MapHeader, MapStats, Provenance};
 use super::map::{DexterityMap, MapCell};
 use super::profile::BuildProfile;
-use super::seeds::{CubeSeeds, neighbour_table, workspace_cubes};
+use super::seeds::{CubeSeeds, Cubes, neighbour_table, workspace_cubes};
 use super::solver::{check_method, chosen, effective_settings};
 use super::stages::{Builder, PROPAGATION, PROPAGATION_AFTER_BOUNDARY, State};
 use super::{Certificate, MapError, MapSettings, Progress, WorkspaceMode};
 use crate::attitude::Task;
 use crate::grid::{GridKey, VoxelGrid};
 use crate::ik::Chosen;
+use crate::math::Real;
 use crate::memory::MemoryLimit;
 use crate::model::Model;
 use std::sync::Mutex;
@@ -92,7 +94,13 @@ pub struct Prepared<'m> {
     model: &'m Model,
     settings: MapSettings,
     grid: VoxelGrid,
-    cubes: Vec<CubeSeeds>,
+    /// The workspace cubes, sorted by `(k, j, i)`: the map's cells.
+    keys: Vec<GridKey>,
+    /// Monte Carlo samples per cube (0 for a cube the fill added).
+    samples: Vec<u32>,
+    /// The numeric stages' IK seeds and neighbour lists per cube; both empty when
+    /// the analytic solver (or the rank) decides the pairs, which needs neither.
+    seeds: Vec<CubeSeeds>,
     neighbours: Vec<Vec<u32>>,
     /// IK effort of the workspace fill (added to the map's once, in `finish`).
     fill_stats: MapStats,
@@ -140,33 +148,47 @@ impl<'m> Prepared<'m> {
             budget: limit.resolve(),
         };
         guard.estimate.check(&guard.budget)?;
-        let (grid, mut cubes) = workspace_cubes(model, &settings, progress)?;
+        let rank_decides = super::rank_decides(model, settings.attitudes.task());
+        let numeric = !rank_decides && !decided_analytically(model, &settings);
+        let (grid, sampled) = workspace_cubes(model, &settings, numeric, progress)?;
         let counters = Counters::default();
-        let grid = match settings.workspace {
-            WorkspaceMode::Sampled => grid,
+        let (grid, cubes) = match settings.workspace {
+            WorkspaceMode::Sampled => (grid, Cubes::sampled(sampled, numeric)),
             WorkspaceMode::Filled => {
-                if super::fill::fill(model, &settings, &mut cubes, &counters, &guard, progress)? == 0 {
-                    grid
+                let keys: Vec<GridKey> = sampled.iter().map(|c| c.key).collect();
+                let dof = model.dof();
+                let first_seeds: Vec<Real> = sampled.iter().flat_map(|c| c.configs[..dof].iter().copied()).collect();
+                let start = FillStart {
+                    keys: &keys,
+                    first_seeds: &first_seeds,
+                    keep_solutions: numeric,
+                };
+                let added = super::fill::fill(model, &settings, &start, &counters, &guard, progress)?;
+                drop((keys, first_seeds));
+                if added.keys.is_empty() {
+                    (grid, Cubes::sampled(sampled, numeric))
                 } else {
+                    let cubes = Cubes::merged(model, sampled, added, numeric);
                     // Added cubes may lie outside the samples' bounding box.
-                    let first = cubes.first().expect("added cubes").key;
-                    let (lo, hi) = cubes.iter().fold((first, first), |(lo, hi), c| {
-                        (
-                            GridKey::new(lo.i.min(c.key.i), lo.j.min(c.key.j), lo.k.min(c.key.k)),
-                            GridKey::new(hi.i.max(c.key.i), hi.j.max(c.key.j), hi.k.max(c.key.k)),
-                        )
-                    });
-                    VoxelGrid::from_size_keys(settings.voxel, lo, hi)?
+                    (
+                        VoxelGrid::from_size_keys(settings.voxel, cubes.lo(), cubes.hi())?,
+                        cubes,
+                    )
                 }
             }
         };
-        let neighbours = neighbour_table(&grid, &cubes);
-        let rank_decides = super::rank_decides(model, settings.attitudes.task());
+        let neighbours = if numeric {
+            neighbour_table(&grid, &cubes.keys)
+        } else {
+            Vec::new()
+        };
         Ok(Prepared {
             model,
             settings,
             grid,
-            cubes,
+            keys: cubes.keys,
+            samples: cubes.samples,
+            seeds: cubes.seeds,
             neighbours,
             fill_stats: counters.stats(),
             rank_decides,
@@ -180,7 +202,7 @@ impl<'m> Prepared<'m> {
 
     /// Workspace cubes.
     pub fn cube_count(&self) -> usize {
-        self.cubes.len()
+        self.keys.len()
     }
 
     /// The header of the map this build makes.
@@ -195,10 +217,10 @@ impl<'m> Prepared<'m> {
 
     /// Workspace cubes by origin.
     fn workspace_counts(&self) -> WorkspaceCounts {
-        let sampled = self.cubes.iter().filter(|c| c.samples > 0).count();
+        let sampled = self.samples.iter().filter(|&&n| n > 0).count();
         WorkspaceCounts {
             sampled,
-            added: self.cubes.len() - sampled,
+            added: self.keys.len() - sampled,
         }
     }
 
@@ -225,9 +247,9 @@ impl<'m> Prepared<'m> {
             let words = attitudes.len().div_ceil(64);
             let block = AttitudeBlock {
                 attitudes: attitudes.to_vec(),
-                bits: vec![0; self.cubes.len() * words],
+                bits: vec![0; self.keys.len() * words],
                 stats: MapStats {
-                    rank_decided: (self.cubes.len() * attitudes.len()) as u64,
+                    rank_decided: (self.keys.len() * attitudes.len()) as u64,
                     ..MapStats::default()
                 },
             };
@@ -237,7 +259,7 @@ impl<'m> Prepared<'m> {
         let builder = Builder {
             model: self.model,
             settings,
-            centres: self.cubes.iter().map(|c| self.grid.centre(c.key)).collect(),
+            centres: self.keys.iter().map(|&k| self.grid.centre(k)).collect(),
             rotations: settings.attitudes.rotations(),
             block: attitudes,
             neighbours: &self.neighbours,
@@ -267,17 +289,17 @@ impl<'m> Prepared<'m> {
             };
             return Ok((block, builder.profile.into_inner().unwrap_or_else(|e| e.into_inner())));
         }
-        let mut state = State::try_new(self.cubes.len(), attitudes.len(), self.model.dof())?;
-        builder.seeded_pass(&self.cubes, &mut state)?;
+        let mut state = State::try_new(self.keys.len(), attitudes.len(), self.model.dof())?;
+        builder.seeded_pass(&self.seeds, &mut state)?;
         builder.propagate(PROPAGATION, &mut state)?;
         let budget = settings.effort.budget();
         if budget.boundary_restarts > 0 || budget.boundary_seeds > 0 {
-            builder.boundary_pass(&self.cubes, &mut state)?;
+            builder.boundary_pass(&self.seeds, &mut state)?;
             builder.propagate(PROPAGATION_AFTER_BOUNDARY, &mut state)?;
         }
         let block = AttitudeBlock {
             attitudes: attitudes.to_vec(),
-            bits: (0..self.cubes.len()).flat_map(|cell| state.bitset(cell)).collect(),
+            bits: (0..self.keys.len()).flat_map(|cell| state.bitset(cell)).collect(),
             stats: builder.counters.stats(),
         };
         Ok((block, builder.profile.into_inner().unwrap_or_else(|e| e.into_inner())))
@@ -292,59 +314,148 @@ impl<'m> Prepared<'m> {
     /// The map from `blocks` (each attitude in at most one; attitudes in none stay
     /// unreached, as in a shard's share).
     pub fn finish(self, blocks: Vec<AttitudeBlock>) -> Result<DexterityMap, MapError> {
-        let n_att = self.attitude_count();
-        let words = n_att.div_ceil(64);
-        let n_cells = self.cubes.len();
-        let mut seen = vec![false; n_att];
-        let mut bits = vec![0u64; n_cells * words];
-        let mut stats = self.fill_stats.clone();
-        let bad = |message: String| MapError::Settings {
-            field: "attitude block",
-            message,
-        };
-        for block in &blocks {
-            let own = block.words();
-            if block.bits.len() != n_cells * own {
-                return Err(bad(format!(
-                    "has {} words, expected {}",
-                    block.bits.len(),
-                    n_cells * own
-                )));
+        let Prepared {
+            model,
+            settings,
+            keys,
+            samples,
+            seeds,
+            neighbours,
+            fill_stats,
+            ..
+        } = self;
+        drop((seeds, neighbours));
+        let n_att = settings.attitudes.len();
+        let (bits, stats) = merge_blocks(blocks, keys.len(), n_att, fill_stats)?;
+        let cells = keys
+            .into_iter()
+            .zip(samples)
+            .map(|(key, samples)| MapCell {
+                key,
+                samples,
+                reached: 0,
+            })
+            .collect();
+        DexterityMap::assemble_sorted(
+            Provenance::of(model, &settings),
+            settings.voxel,
+            settings.attitudes.clone(),
+            stats,
+            cells,
+            bits,
+        )
+    }
+}
+
+/// The map's bits (`ceil(n_att / 64)` words per cube) and statistics from `blocks`
+/// over `n_cells` cubes, after the fill's `stats`; one block of every attitude in
+/// order is the map's bits as they are.
+fn merge_blocks(
+    blocks: Vec<AttitudeBlock>,
+    n_cells: usize,
+    n_att: usize,
+    mut stats: MapStats,
+) -> Result<(Vec<u64>, MapStats), MapError> {
+    let words = n_att.div_ceil(64);
+    let mut seen = vec![false; n_att];
+    let bad = |message: String| MapError::Settings {
+        field: "attitude block",
+        message,
+    };
+    for block in &blocks {
+        if block.bits.len() != n_cells * block.words() {
+            return Err(bad(format!(
+                "has {} words, expected {}",
+                block.bits.len(),
+                n_cells * block.words()
+            )));
+        }
+        for &a in &block.attitudes {
+            if a >= n_att || std::mem::replace(&mut seen[a], true) {
+                return Err(bad(format!("attitude {a} is out of range or in two blocks")));
             }
-            for &a in &block.attitudes {
-                if a >= n_att || std::mem::replace(&mut seen[a], true) {
-                    return Err(bad(format!("attitude {a} is out of range or in two blocks")));
-                }
-            }
-            stats = stats.combined(&block.stats);
-            for cell in 0..n_cells {
-                let src = &block.bits[cell * own..(cell + 1) * own];
-                for (m, &a) in block.attitudes.iter().enumerate() {
-                    if src[m / 64] >> (m % 64) & 1 == 1 {
-                        bits[cell * words + a / 64] |= 1 << (a % 64);
-                    }
+        }
+        stats = stats.combined(&block.stats);
+    }
+    let whole = blocks.len() == 1 && blocks[0].attitudes.iter().copied().eq(0..n_att);
+    if whole {
+        let block = blocks.into_iter().next().expect("one block");
+        return Ok((block.bits, stats));
+    }
+    let mut bits = vec![0u64; n_cells * words];
+    for block in &blocks {
+        let own = block.words();
+        for cell in 0..n_cells {
+            let src = &block.bits[cell * own..(cell + 1) * own];
+            for (m, &a) in block.attitudes.iter().enumerate() {
+                if src[m / 64] >> (m % 64) & 1 == 1 {
+                    bits[cell * words + a / 64] |= 1 << (a % 64);
                 }
             }
         }
-        let cells_bits = self
-            .cubes
-            .iter()
-            .enumerate()
-            .map(|(cell, c)| {
-                let cell_info = MapCell {
-                    key: c.key,
-                    samples: c.samples,
-                    reached: 0,
-                };
-                (cell_info, bits[cell * words..(cell + 1) * words].to_vec())
-            })
-            .collect();
-        DexterityMap::assemble(
-            Provenance::of(self.model, &self.settings),
-            self.settings.voxel,
-            self.settings.attitudes.clone(),
-            stats,
-            cells_bits,
-        )
+    }
+    Ok((bits, stats))
+}
+
+/// Whether the analytic solver decides the pairs of a build (as
+/// [`Prepared::build_block_profiled`] chooses it): then no numeric stage runs, and
+/// the cubes keep neither seeds nor neighbour lists.
+fn decided_analytically(model: &Model, settings: &MapSettings) -> bool {
+    match chosen(model, settings) {
+        Ok(Chosen::Analytic(_)) => true,
+        Ok(Chosen::Axis(c)) => c
+            .solver(settings.ik.position_tolerance, settings.ik.orientation_tolerance)
+            .is_some(),
+        _ => false,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::attitude::AttitudeSet;
+    use crate::dexterity::PROCESS_BASELINE;
+    use crate::grid::VoxelSize;
+    use crate::ik::IkMethod;
+
+    fn settings(method: IkMethod) -> MapSettings {
+        MapSettings {
+            voxel: VoxelSize::new(2.0).unwrap(),
+            attitudes: AttitudeSet::euler_grid(72.0).unwrap(),
+            samples: 3000,
+            workspace: WorkspaceMode::Filled,
+            seed: 1,
+            effort: super::super::MapEffort::Fast,
+            ik: MapSettings::default_ik(),
+            method,
+        }
+    }
+
+    /// The analytic path keeps neither per-cube seeds nor neighbour lists, and its
+    /// estimate counts no per-pair numeric state: with joint 6 locked the paper arm
+    /// decomposes (closed form); the same map by LM keeps both, and its estimate holds
+    /// the per-pair state (with the paper's 125 attitudes, more than the whole
+    /// analytic estimate beyond the process).
+    #[test]
+    fn the_analytic_path_allocates_no_numeric_state() {
+        let arm = crate::model::Model::load("paper-7r").unwrap();
+        let locked = crate::fault::lock_one(&arm, 5, 149f64.to_radians()).unwrap();
+        let analytic = Prepared::new(&locked, &settings(IkMethod::Auto), &super::super::NoProgress).unwrap();
+        assert!(analytic.cube_count() > 100, "{}", analytic.cube_count());
+        assert!(analytic.seeds.is_empty() && analytic.neighbours.is_empty());
+        let numeric = Prepared::new(&locked, &settings(IkMethod::Numeric), &super::super::NoProgress).unwrap();
+        assert_eq!(numeric.keys, analytic.keys, "the fill does not depend on the solver");
+        assert_eq!(numeric.seeds.len(), numeric.cube_count());
+        assert_eq!(numeric.neighbours.len(), numeric.cube_count());
+        let (a, n) = (
+            MapEstimate::of(&locked, &settings(IkMethod::Auto)),
+            MapEstimate::of(&locked, &settings(IkMethod::Numeric)),
+        );
+        assert!(!a.numeric && n.numeric);
+        assert_eq!(a.build_state(a.cubes), 0);
+        assert!(n.build_state(n.cubes) > 0);
+        let state = n.build_state(n.cubes);
+        assert!(n.peak_bytes >= PROCESS_BASELINE + state, "{n:?}");
+        assert!(a.peak_bytes < PROCESS_BASELINE + state, "{a:?} holds the state {state}");
     }
 }

@@ -1,4 +1,4 @@
-//! The one parallel driver of the build's stages ([`run_stage`]), with the IK
+//! The one parallel driver of the build's stages ([`Stage::run`]), with the IK
 //! effort counters every stage adds to and the per-thread [`Query`] handle.
 
 use super::{MapError, MapStats, Progress};
@@ -133,55 +133,85 @@ impl Query<'_, '_> {
     }
 }
 
-/// The one parallel driver of the build's stages: runs `task` on every item
-/// `0..count` (a cell, or a fill candidate) with a per-thread IK solver and
-/// scratch value, adds each task's IK effort to `counters` and advances the
-/// progress display by one per item. Results come back in item order, and a task
-/// sees only its item and the state of the previous stage, so the outcome does
-/// not depend on the thread count. Before each item it asks
-/// [`Progress::cancelled`]; once that is true no further item starts and the
-/// stage returns [`MapError::Cancelled`].
-pub(super) fn run_stage<S, T, I, F>(
-    model: &Model,
-    counters: &Counters,
-    progress: &dyn Progress,
-    name: &str,
-    count: usize,
-    scratch: I,
-    task: F,
-) -> Result<Vec<T>, MapError>
-where
-    T: Send,
-    I: Fn() -> S + Sync + Send,
-    F: Fn(&mut Query<'_, '_>, &mut S, usize) -> T + Sync + Send,
-{
-    if progress.cancelled() {
-        return Err(MapError::Cancelled);
-    }
-    progress.start(name, count as u64);
-    let results: Option<Vec<T>> = (0..count)
-        .into_par_iter()
-        .map_init(
-            || (IkSolver::new(model), scratch()),
-            |(solver, scratch), item| {
-                if progress.cancelled() {
-                    return None;
-                }
-                let mut tally = Tally::default();
-                let out = task(
-                    &mut Query {
-                        solver,
-                        tally: &mut tally,
+/// Items per chunk of a chunked [`Stage::run`]: one chunk's results are alive at once.
+pub(super) const STAGE_CHUNK: usize = 1 << 16;
+
+/// What every run of a stage shares: the model, the IK counters, the progress display.
+pub(super) struct Stage<'a> {
+    pub(super) model: &'a Model,
+    pub(super) counters: &'a Counters,
+    pub(super) progress: &'a dyn Progress,
+}
+
+impl Stage<'_> {
+    /// The one parallel driver of the build's stages: runs `task` on every item
+    /// `0..count` (a cell, or a fill candidate) with a per-thread IK solver and
+    /// scratch value, adds each task's IK effort to `counters` and advances the
+    /// progress display by one per item. Results come back in item order, and a task
+    /// sees only its item and the state of the previous stage, so the outcome does
+    /// not depend on the thread count. Before each item it asks
+    /// [`Progress::cancelled`]; once that is true no further item starts and the
+    /// stage returns [`MapError::Cancelled`].
+    /// The results are handed to `consume` chunk by chunk (`consume(first item,
+    /// results)`, items in order, at most `chunk` at a time, one progress display for
+    /// all), so a stage over millions of items never holds all their results at once.
+    pub(super) fn run<S, T, I, F, C>(
+        &self,
+        name: &str,
+        count: usize,
+        chunk: usize,
+        scratch: I,
+        task: F,
+        mut consume: C,
+    ) -> Result<(), MapError>
+    where
+        T: Send,
+        I: Fn() -> S + Sync + Send,
+        F: Fn(&mut Query<'_, '_>, &mut S, usize) -> T + Sync + Send,
+        C: FnMut(usize, Vec<T>),
+    {
+        let (model, counters, progress) = (self.model, self.counters, self.progress);
+        if progress.cancelled() {
+            return Err(MapError::Cancelled);
+        }
+        progress.start(name, count as u64);
+        let mut first = 0;
+        loop {
+            let end = count.min(first + chunk);
+            let results: Option<Vec<T>> = (first..end)
+                .into_par_iter()
+                .map_init(
+                    || (IkSolver::new(model), scratch()),
+                    |(solver, scratch), item| {
+                        if progress.cancelled() {
+                            return None;
+                        }
+                        let mut tally = Tally::default();
+                        let out = task(
+                            &mut Query {
+                                solver,
+                                tally: &mut tally,
+                            },
+                            scratch,
+                            item,
+                        );
+                        counters.add(&tally);
+                        progress.advance(1);
+                        Some(out)
                     },
-                    scratch,
-                    item,
-                );
-                counters.add(&tally);
-                progress.advance(1);
-                Some(out)
-            },
-        )
-        .collect();
-    progress.finish();
-    results.ok_or(MapError::Cancelled)
+                )
+                .collect();
+            let Some(results) = results else {
+                progress.finish();
+                return Err(MapError::Cancelled);
+            };
+            consume(first, results);
+            if end == count {
+                break;
+            }
+            first = end;
+        }
+        progress.finish();
+        Ok(())
+    }
 }

@@ -28,7 +28,10 @@
 //! than its reach ball (a planar arm) is overestimated more; the limit can be
 //! raised, and the fill is guarded by the same limit at its real counts.
 
+use super::driver::STAGE_CHUNK;
+use super::fill::{FILL_BOX_MARGIN, KeyBits};
 use super::map::MapCell;
+use super::mapfile::SAVE_BUFFER;
 use super::seeds::CubeSeeds;
 use super::{MapSettings, SEEDS_PER_CUBE, WorkspaceMode, solver};
 use crate::grid::GridKey;
@@ -49,10 +52,6 @@ const MALLOC_MIN_CHUNK: usize = 32;
 /// A vector grown by pushes (or collected by rayon from an unindexed iterator, in
 /// pieces appended at the end) holds at most twice its length.
 const VEC_SLACK: usize = 2;
-/// A hash table (hashbrown) keeps at most 7 entries per 8 buckets, doubles its
-/// buckets when full and holds the old table while it rehashes: at most 24/7
-/// buckets per entry at that moment, each bucket its entry and one control byte.
-const HASH_BUCKETS_PER_ENTRY: (usize, usize) = (24, 7);
 /// The process before any map: `dexspace map --voxel 4 --samples 1000` (122
 /// cubes) peaks at 7.6 MB (max RSS): the binary, its libraries, rayon's threads.
 pub const PROCESS_BASELINE: u64 = 8 << 20;
@@ -60,6 +59,9 @@ pub const PROCESS_BASELINE: u64 = 8 << 20;
 const NEIGHBOUR_CAPACITY: usize = 32;
 
 const REAL: usize = size_of::<Real>();
+/// A cube's key and its sample count in the build's compact cube lists.
+const KEY: usize = size_of::<GridKey>();
+const SAMPLES: usize = size_of::<u32>();
 const POSITION: usize = size_of::<Vector3<Real>>();
 const ROTATION: usize = size_of::<Rotation3<Real>>();
 const VEC: usize = size_of::<Vec<u8>>();
@@ -85,11 +87,6 @@ const PASS_CELL: usize = size_of::<(Vec<(usize, Vec<Real>)>, Vec<(usize, u8)>)>(
 const fn chunk(bytes: usize) -> usize {
     let c = (bytes + MALLOC_HEADER).div_ceil(MALLOC_ALIGN) * MALLOC_ALIGN;
     if c < MALLOC_MIN_CHUNK { MALLOC_MIN_CHUNK } else { c }
-}
-
-/// Bytes per entry of a hash table of `entry`-byte entries at its peak.
-const fn hash_entry(entry: usize) -> usize {
-    ((entry + 1) * HASH_BUCKETS_PER_ENTRY.0).div_ceil(HASH_BUCKETS_PER_ENTRY.1)
 }
 
 /// A map build's size, estimated from the voxel, the reach, the workspace mode and
@@ -231,44 +228,103 @@ impl MapEstimate {
         let arrays = samples * (POSITION as u128 + d * REAL as u128);
         let occupancy = samples * (HIT * VEC_SLACK + DISTANCE + INDEX) as u128
             + c.sampled as u128 * ((GROUP + size_of::<OccupiedVoxel>()) * VEC_SLACK + MALLOC_MIN_CHUNK) as u128;
-        let phases = [occupancy + self.seeds(c), self.fill(c), self.stages(c), self.finish(c)];
+        let phases = [
+            occupancy + self.seeds(c),
+            self.fill(c),
+            self.merge(c),
+            self.stages(c),
+            self.finish(c),
+            self.save(c),
+        ];
         let peak = PROCESS_BASELINE as u128 + arrays + phases.into_iter().max().unwrap_or(0);
         u64::try_from(peak).unwrap_or(u64::MAX)
     }
 
-    /// The sampled cubes with their seed configurations and rotations.
+    /// The sampled cubes with their seed configurations (and, for the numeric
+    /// stages, their rotations): [`SEEDS_PER_CUBE`] per cube for the numeric stages,
+    /// the fill's one otherwise.
     fn seeds(&self, c: Counts) -> u128 {
-        let kept = (self.samples as u128).min(c.sampled as u128 * SEEDS_PER_CUBE as u128);
-        kept * (self.dof * REAL + ROTATION) as u128
+        let (per_cube, rotation) = if self.numeric {
+            (SEEDS_PER_CUBE, ROTATION)
+        } else {
+            (1, 0)
+        };
+        let kept = (self.samples as u128).min(c.sampled as u128 * per_cube as u128);
+        kept * (self.dof * REAL + rotation) as u128
             + c.sampled as u128 * (size_of::<CubeSeeds>() + 2 * MALLOC_MIN_CHUNK) as u128
     }
 
-    /// Every workspace cube with its seeds (the vector's growth slack, the fill's
-    /// one configuration and rotation per added cube) and its neighbour list.
+    /// Every workspace cube's key and sample count, and for the numeric stages its
+    /// seeds (the fill's one configuration and rotation per added cube) and its
+    /// neighbour list.
     fn kept_cubes(&self, c: Counts) -> u128 {
+        let cubes = c.cubes as u128;
+        let compact = cubes * (KEY + SAMPLES) as u128;
+        if !self.numeric {
+            return compact;
+        }
         let added = c.cubes.saturating_sub(c.sampled) as u128;
-        self.seeds(c)
-            + c.cubes as u128 * (size_of::<CubeSeeds>() * (VEC_SLACK - 1)) as u128
+        compact
+            + self.seeds(c)
+            + cubes * size_of::<CubeSeeds>() as u128
             + added * (chunk(self.dof * REAL) + chunk(ROTATION)) as u128
+            + cubes * (VEC + chunk(NEIGHBOUR_CAPACITY * LOOKUP)) as u128
     }
 
-    fn neighbours(c: Counts) -> u128 {
-        c.cubes as u128 * (VEC + chunk(NEIGHBOUR_CAPACITY * LOOKUP)) as u128
+    /// A configuration of the fill (its layers, its added cubes' solutions).
+    fn config(&self) -> usize {
+        self.dof * REAL
     }
 
-    /// The flood fill: the cubes so far, its hash index of them and of the tested
-    /// cubes, each layer's candidates and results, and the final sort's buffer.
+    /// The flood fill: the sampled cubes with their seeds and the start's copy of
+    /// their keys and first seeds, its two bit sets over the reach box, the last and
+    /// the next layer (disjoint: at most every cube, grown by pushes), one round's
+    /// candidates, one chunk of results, and the added keys (and solutions, for the
+    /// numeric stages) with their sort.
     fn fill(&self, c: Counts) -> u128 {
         if !self.filled {
             return 0;
         }
-        let per_cube = size_of::<CubeSeeds>() + hash_entry(size_of::<(GridKey, usize)>()) + INDEX * VEC_SLACK;
-        let per_tested = hash_entry(size_of::<GridKey>()) + (size_of::<GridKey>() + VEC) * VEC_SLACK;
-        self.kept_cubes(c) + c.cubes as u128 * per_cube as u128 + c.tested as u128 * per_tested as u128
+        let (cubes, added) = (c.cubes as u128, c.cubes.saturating_sub(c.sampled) as u128);
+        let layer = (KEY + self.config()) * VEC_SLACK;
+        let solution = if self.numeric {
+            self.config() * (VEC_SLACK + 1) + INDEX
+        } else {
+            0
+        };
+        let box_bits = 2 * KeyBits::bytes(self.fill_box_cells()) as u128;
+        let chunk_items = c.tested.min(STAGE_CHUNK as u64) as u128;
+        let chunk_results = chunk_items * (size_of::<Option<Vec<Real>>>() * VEC_SLACK + chunk(self.config())) as u128;
+        self.seeds(c)
+            + c.sampled as u128 * (KEY + self.config()) as u128
+            + box_bits
+            + cubes * layer as u128
+            + c.tested as u128 * (KEY * VEC_SLACK) as u128
+            + chunk_results
+            + added * (KEY * VEC_SLACK + solution) as u128
     }
 
-    /// The stages of one attitude block: the cubes, neighbours and centres, and the
-    /// analytic bits or the numeric state with one pass's updates and tries.
+    /// Cells of the fill's box: the reach ball's box grown by [`FILL_BOX_MARGIN`] on each side.
+    fn fill_box_cells(&self) -> u64 {
+        let r = self.reach / self.voxel;
+        let side = ((2.0 * r).floor() + 2.0 + 2.0 * FILL_BOX_MARGIN as f64).min(u64::MAX as f64) as u64;
+        side.saturating_pow(3)
+    }
+
+    /// The merge of the sampled and the added cubes: both inputs and the result.
+    fn merge(&self, c: Counts) -> u128 {
+        if !self.filled {
+            return 0;
+        }
+        let added = c.cubes.saturating_sub(c.sampled) as u128;
+        let solutions = if self.numeric { self.config() as u128 } else { 0 };
+        self.seeds(c) + added * (KEY as u128 + solutions) + self.kept_cubes(c)
+    }
+
+    /// The stages of one attitude block: the cubes and centres, the numeric stages'
+    /// seeds and neighbours (their grid index while the table is built), and the
+    /// analytic bits (one chunk of cells' own bitsets at a time) or the numeric
+    /// state with one pass's updates and tries.
     fn stages(&self, c: Counts) -> u128 {
         let cubes = c.cubes as u128;
         let block_words = self.block_attitudes.div_ceil(64);
@@ -276,10 +332,15 @@ impl MapEstimate {
             self.build_state(c.cubes) as u128
                 + cubes * (PASS_CELL * VEC_SLACK + VEC + block_words * WORD * VEC_SLACK) as u128
         } else {
-            cubes * (VEC * VEC_SLACK + chunk(block_words * WORD) + block_words * WORD) as u128
+            cubes * (block_words * WORD) as u128
+                + cubes.min(STAGE_CHUNK as u128) * (VEC * VEC_SLACK + chunk(block_words * WORD)) as u128
         };
-        let index = c.grid_cells as u128 * LOOKUP as u128;
-        self.kept_cubes(c) + Self::neighbours(c) + (cubes * POSITION as u128 + block).max(index)
+        let index = if self.numeric {
+            c.grid_cells as u128 * LOOKUP as u128
+        } else {
+            0
+        };
+        self.kept_cubes(c) + (cubes * POSITION as u128 + block).max(index)
     }
 
     /// The numeric stages' per-pair build state of `cubes` (0 for an analytic map):
@@ -294,16 +355,27 @@ impl MapEstimate {
         u64::try_from(pairs * per_pair as u128).unwrap_or(u64::MAX)
     }
 
-    /// The assembly (`finish`): the prepared cubes still alive, the blocks' bits, the
-    /// map's bits and (cell, bits) list with its sort buffer, and the map itself.
+    /// The assembly (`finish`): the cubes' keys and counts, the blocks' bits and
+    /// the map's (a copy unless one block holds every attitude), and the map's cells
+    /// and grid lookup.
     fn finish(&self, c: Counts) -> u128 {
         let words = self.attitudes.div_ceil(64);
-        let cell_bits = size_of::<(MapCell, Vec<u64>)>();
-        let per_cube = 2 * words * WORD + cell_bits * 2 + chunk(words * WORD) + size_of::<MapCell>() + words * WORD;
-        self.kept_cubes(c)
-            + Self::neighbours(c)
-            + c.cubes as u128 * per_cube as u128
-            + c.grid_cells as u128 * LOOKUP as u128
+        let copies = if self.block_attitudes < self.attitudes { 2 } else { 1 };
+        let per_cube = KEY + SAMPLES + copies * words * WORD + size_of::<MapCell>();
+        c.cubes as u128 * per_cube as u128 + c.grid_cells as u128 * LOOKUP as u128
+    }
+
+    /// After the build: the map (cells, bits, lookup) with one buffer of the file's
+    /// writer, or with its hole count's keys, one byte per cell of its box grown by
+    /// one cube, and that flood's stack (at most every cell, grown by pushes).
+    fn save(&self, c: Counts) -> u128 {
+        let words = self.attitudes.div_ceil(64);
+        let map =
+            c.cubes as u128 * (size_of::<MapCell>() + words * WORD) as u128 + c.grid_cells as u128 * LOOKUP as u128;
+        let r = self.reach / self.voxel;
+        let grown = ((2.0 * r).floor() + 4.0).min(u64::MAX as f64) as u128;
+        let holes = c.cubes as u128 * KEY as u128 + grown.saturating_pow(3) * (1 + INDEX * VEC_SLACK) as u128;
+        map + holes.max(SAVE_BUFFER as u128)
     }
 }
 
@@ -379,7 +451,6 @@ mod tests {
         assert_eq!(chunk(25), 48);
         assert_eq!(chunk(48), 64);
         assert_eq!(chunk(72), 80);
-        assert_eq!(hash_entry(24), 86);
     }
 
     /// Lattice points of a ball: radius 0 (at a lattice point) holds one, within

@@ -11,16 +11,14 @@
 //! each candidate's random stream derives from `(seed, cube key)`, so the result
 //! does not depend on the thread count.
 
-use super::driver::{Counters, run_stage};
+use super::driver::{Counters, STAGE_CHUNK, Stage};
 use super::estimate::{MapEstimate, MemoryRefusal};
-use super::seeds::CubeSeeds;
 use super::{FILL_SALT, MapError, MapSettings, Progress, mix};
 use crate::grid::{GridKey, NEIGHBOUR_OFFSETS};
 use crate::ik::{IkOptions, TaskMask};
 use crate::math::{Pose, Real, Rotation3, Translation3};
 use crate::memory::Budget;
 use crate::model::Model;
-use std::collections::{HashMap, HashSet};
 
 /// Random restarts per tested cube after its neighbours' configurations.
 pub const FILL_RESTARTS: usize = 2;
@@ -63,19 +61,133 @@ fn key_code(key: GridKey) -> u64 {
     part(key.i) | part(key.j) << 21 | part(key.k) << 42
 }
 
-/// Closes `cubes` (the sampled workspace cubes, in key order) under the fill and
-/// returns how many cubes it added; `cubes` comes back sorted by `(k, j, i)`.
-/// Added cubes have no samples and one seed configuration, the IK solution.
+/// Cubes of a box of the grid as one bit each (`k`, then `j`, then `i` fastest):
+/// the fill's workspace and tested sets, 1 bit per cell of the reach box instead of
+/// a hash entry per cube.
+pub(super) struct KeyBits {
+    lo: GridKey,
+    dims: [usize; 3],
+    words: Vec<u64>,
+}
+
+impl KeyBits {
+    /// An empty set over the box `lo ..= hi`.
+    pub(super) fn new(lo: GridKey, hi: GridKey) -> KeyBits {
+        let side = |a: i32, b: i32| (b as i64 - a as i64 + 1).max(0) as usize;
+        let dims = [side(lo.i, hi.i), side(lo.j, hi.j), side(lo.k, hi.k)];
+        let cells = dims[0] * dims[1] * dims[2];
+        KeyBits {
+            lo,
+            dims,
+            words: vec![0; cells.div_ceil(64)],
+        }
+    }
+
+    fn index(&self, key: GridKey) -> Option<usize> {
+        let at = |v: i32, lo: i32, n: usize| {
+            let d = v as i64 - lo as i64;
+            (d >= 0 && (d as usize) < n).then_some(d as usize)
+        };
+        let (i, j, k) = (
+            at(key.i, self.lo.i, self.dims[0])?,
+            at(key.j, self.lo.j, self.dims[1])?,
+            at(key.k, self.lo.k, self.dims[2])?,
+        );
+        Some((k * self.dims[1] + j) * self.dims[0] + i)
+    }
+
+    /// Whether `key` is in the set (never, outside the box).
+    pub(super) fn contains(&self, key: GridKey) -> bool {
+        self.index(key).is_some_and(|n| self.words[n / 64] >> (n % 64) & 1 == 1)
+    }
+
+    /// Adds `key`; `true` if it was not in the set. A key outside the box is never added.
+    pub(super) fn insert(&mut self, key: GridKey) -> bool {
+        let Some(n) = self.index(key) else {
+            return false;
+        };
+        let (word, bit) = (&mut self.words[n / 64], 1u64 << (n % 64));
+        let fresh = *word & bit == 0;
+        *word |= bit;
+        fresh
+    }
+
+    /// Bytes of a set over `cells` cells.
+    pub(super) fn bytes(cells: u64) -> u64 {
+        cells.div_ceil(64) * 8
+    }
+}
+
+/// The box of keys the fill may reach: every workspace cube's centre lies within
+/// `reach + l` of the base origin (a sample's cube holds the sample, a fill cube's
+/// centre is reached within the IK tolerance), so the reach ball's box grown by
+/// [`FILL_BOX_MARGIN`] cubes holds every workspace cube and every candidate next to
+/// one; grown further to hold `sampled` whatever the reach bound says.
+fn fill_box(model: &Model, voxel: Real, reach: Real, sampled: &[GridKey]) -> (GridKey, GridKey) {
+    let base = model.base().translation.vector;
+    let key = |v: Real| {
+        (v / voxel)
+            .round()
+            .clamp(i32::MIN as Real / 2.0, i32::MAX as Real / 2.0) as i32
+    };
+    let m = FILL_BOX_MARGIN;
+    let mut lo = GridKey::new(
+        key(base.x - reach) - m,
+        key(base.y - reach) - m,
+        key(base.z - reach) - m,
+    );
+    let mut hi = GridKey::new(
+        key(base.x + reach) + m,
+        key(base.y + reach) + m,
+        key(base.z + reach) + m,
+    );
+    for c in sampled {
+        lo = GridKey::new(lo.i.min(c.i - m), lo.j.min(c.j - m), lo.k.min(c.k - m));
+        hi = GridKey::new(hi.i.max(c.i + m), hi.j.max(c.j + m), hi.k.max(c.k + m));
+    }
+    (lo, hi)
+}
+
+/// Cubes the fill's box extends past the reach ball's box on each side.
+pub(super) const FILL_BOX_MARGIN: i32 = 3;
+
+/// The sampled workspace the fill starts from.
+pub(super) struct FillStart<'a> {
+    /// The sampled cubes, sorted by `(k, j, i)`.
+    pub(super) keys: &'a [GridKey],
+    /// Each sampled cube's first seed configuration (nearest its centre), `dof` values each.
+    pub(super) first_seeds: &'a [Real],
+    /// Whether the added cubes' IK solutions are returned (the numeric stages' seeds).
+    pub(super) keep_solutions: bool,
+}
+
+/// The cubes the fill added, sorted by `(k, j, i)`, and (if asked for) each one's IK
+/// solution, `dof` values each in the same order.
+pub(super) struct Added {
+    pub(super) keys: Vec<GridKey>,
+    pub(super) solutions: Vec<Real>,
+}
+
+/// A layer of the fill: its cubes in `(k, j, i)` order and their seed configurations.
+struct Layer {
+    keys: Vec<GridKey>,
+    configs: Vec<Real>,
+}
+
+/// Closes the sampled workspace `start` under the fill and returns the cubes it added.
+/// Only the last layer's configurations are kept: a candidate of round `r` is next to
+/// a cube of layer `r - 1` and to none of an earlier layer (it would have been a
+/// candidate, and tested, before), so its workspace neighbours are all in layer `r - 1`.
 /// Fails when the build is cancelled, or when `guard` finds the cubes and tests so
 /// far need more memory than its limit.
 pub(super) fn fill(
     model: &Model,
     settings: &MapSettings,
-    cubes: &mut Vec<CubeSeeds>,
+    start: &FillStart<'_>,
     counters: &Counters,
     guard: &FillGuard,
     progress: &dyn Progress,
-) -> Result<usize, MapError> {
+) -> Result<Added, MapError> {
     let voxel = settings.voxel;
     let dof = model.dof();
     let options = IkOptions {
@@ -83,71 +195,101 @@ pub(super) fn fill(
         random_restarts: FILL_RESTARTS,
         ..settings.ik.clone()
     };
-    let mut index: HashMap<GridKey, usize> = cubes.iter().enumerate().map(|(n, c)| (c.key, n)).collect();
-    let mut tested: HashSet<GridKey> = HashSet::new();
-    let mut layer: Vec<usize> = (0..cubes.len()).collect();
-    let sampled = cubes.len();
+    let (lo, hi) = fill_box(model, voxel.get(), guard.estimate.reach, start.keys);
+    let mut workspace = KeyBits::new(lo, hi);
+    let mut tested = KeyBits::new(lo, hi);
+    for &k in start.keys {
+        workspace.insert(k);
+    }
+    let mut layer = Layer {
+        keys: start.keys.to_vec(),
+        configs: start.first_seeds.to_vec(),
+    };
+    let (mut added, mut solutions) = (Vec::new(), Vec::new());
+    let (sampled, mut tested_count) = (start.keys.len(), 0);
+    let stage = Stage {
+        model,
+        counters,
+        progress,
+    };
     for round in 1.. {
-        let candidates = next_candidates(cubes, &layer, &index, &mut tested);
+        let candidates = next_candidates(&layer.keys, &workspace, &mut tested);
         if candidates.is_empty() {
             break;
         }
+        tested_count += candidates.len();
         // Before the layer's IK: the cubes so far (the last layer's included) and
         // every cube tested, this layer's candidates included.
-        guard.check(sampled, cubes.len(), tested.len())?;
-        let (cubes_ref, index_ref) = (&*cubes, &index);
-        let found = run_stage(
-            model,
-            counters,
-            progress,
+        guard.check(sampled, sampled + added.len(), tested_count)?;
+        let mut next = Layer {
+            keys: Vec::new(),
+            configs: Vec::new(),
+        };
+        let (last, workspace_ref) = (&layer, &workspace);
+        stage.run(
             &format!("workspace fill {round}"),
             candidates.len(),
+            STAGE_CHUNK,
             || (),
             |query, _, c| {
                 let key = candidates[c];
-                let (seeds, count) = neighbour_seeds(key, cubes_ref, index_ref, dof);
+                let (seeds, count) = neighbour_seeds(key, last, workspace_ref, dof);
                 let target = Pose::from_parts(Translation3::from(voxel.centre(key)), Rotation3::identity());
                 let stream = mix(settings.seed ^ FILL_SALT, key_code(key), 0);
                 let sol = query.solve(&target, &seeds[..count], &options, stream);
                 sol.converged.then_some(sol.q)
             },
+            |first, found| {
+                for (c, q) in found.into_iter().enumerate() {
+                    if let Some(q) = q {
+                        next.keys.push(candidates[first + c]);
+                        next.configs.extend_from_slice(&q);
+                    }
+                }
+            },
         )?;
-        layer.clear();
-        for (key, q) in candidates.into_iter().zip(found) {
-            if let Some(q) = q {
-                let rotation = crate::kinematics::tool_pose(model, &q).rotation;
-                index.insert(key, cubes.len());
-                layer.push(cubes.len());
-                cubes.push(CubeSeeds {
-                    key,
-                    samples: 0,
-                    configs: q,
-                    rotations: vec![rotation],
-                });
-            }
-        }
-        if layer.is_empty() {
+        if next.keys.is_empty() {
             break;
         }
+        for &k in &next.keys {
+            workspace.insert(k);
+        }
+        added.extend_from_slice(&next.keys);
+        if start.keep_solutions {
+            solutions.extend_from_slice(&next.configs);
+        }
+        layer = next;
     }
-    cubes.sort_by_key(|c| (c.key.k, c.key.j, c.key.i));
-    Ok(cubes.len() - sampled)
+    Ok(sorted_added(added, solutions, dof))
+}
+
+/// `keys` (and their `dof`-value solutions, if any) sorted by `(k, j, i)`.
+fn sorted_added(keys: Vec<GridKey>, solutions: Vec<Real>, dof: usize) -> Added {
+    let order_key = |k: &GridKey| (k.k, k.j, k.i);
+    if solutions.is_empty() {
+        let mut keys = keys;
+        keys.sort_unstable_by_key(order_key);
+        return Added { keys, solutions };
+    }
+    let mut order: Vec<usize> = (0..keys.len()).collect();
+    order.sort_unstable_by_key(|&n| order_key(&keys[n]));
+    Added {
+        keys: order.iter().map(|&n| keys[n]).collect(),
+        solutions: order
+            .iter()
+            .flat_map(|&n| solutions[n * dof..(n + 1) * dof].iter().copied())
+            .collect(),
+    }
 }
 
 /// The untested cubes next to the cubes of `layer` that are not workspace cubes
 /// yet, each marked tested, sorted by `(k, j, i)`.
-fn next_candidates(
-    cubes: &[CubeSeeds],
-    layer: &[usize],
-    index: &HashMap<GridKey, usize>,
-    tested: &mut HashSet<GridKey>,
-) -> Vec<GridKey> {
+fn next_candidates(layer: &[GridKey], workspace: &KeyBits, tested: &mut KeyBits) -> Vec<GridKey> {
     let mut candidates: Vec<GridKey> = Vec::new();
-    for &n in layer {
-        let key = cubes[n].key;
+    for &key in layer {
         for &[di, dj, dk] in &NEIGHBOUR_OFFSETS {
             if let Some(k) = key.checked_offset(di, dj, dk)
-                && !index.contains_key(&k)
+                && !workspace.contains(k)
                 && tested.insert(k)
             {
                 candidates.push(k);
@@ -159,12 +301,12 @@ fn next_candidates(
 }
 
 /// The first configurations (at most [`FILL_NEIGHBOUR_SEEDS`], in neighbour order) of
-/// the workspace cubes next to `key`, and how many there are. On the stack: this runs
-/// once per tested cube.
+/// the workspace cubes next to `key` (all of them in `layer`), and how many there
+/// are. On the stack: this runs once per tested cube.
 fn neighbour_seeds<'c>(
     key: GridKey,
-    cubes: &'c [CubeSeeds],
-    index: &HashMap<GridKey, usize>,
+    layer: &'c Layer,
+    workspace: &KeyBits,
     dof: usize,
 ) -> ([&'c [Real]; FILL_NEIGHBOUR_SEEDS], usize) {
     let mut seeds: [&[Real]; FILL_NEIGHBOUR_SEEDS] = [&[]; FILL_NEIGHBOUR_SEEDS];
@@ -173,8 +315,11 @@ fn neighbour_seeds<'c>(
         if count == FILL_NEIGHBOUR_SEEDS {
             break;
         }
-        if let Some(&m) = key.checked_offset(di, dj, dk).and_then(|k| index.get(&k)) {
-            seeds[count] = &cubes[m].configs[..dof];
+        let Some(k) = key.checked_offset(di, dj, dk).filter(|&k| workspace.contains(k)) else {
+            continue;
+        };
+        if let Ok(m) = layer.keys.binary_search_by_key(&(k.k, k.j, k.i), |c| (c.k, c.j, c.i)) {
+            seeds[count] = &layer.configs[m * dof..(m + 1) * dof];
             count += 1;
         }
     }
@@ -208,8 +353,14 @@ mod tests {
             ik: MapSettings::default_ik(),
             method: crate::ik::IkMethod::Auto,
         };
-        let (_, mut cubes) = workspace_cubes(&locked, &settings, &NoProgress).unwrap();
-        let (_, mut again) = workspace_cubes(&locked, &settings, &NoProgress).unwrap();
+        let (_, cubes) = workspace_cubes(&locked, &settings, false, &NoProgress).unwrap();
+        let keys: Vec<GridKey> = cubes.iter().map(|c| c.key).collect();
+        let first_seeds: Vec<Real> = cubes.iter().flat_map(|c| c.configs.iter().copied()).collect();
+        let start = FillStart {
+            keys: &keys,
+            first_seeds: &first_seeds,
+            keep_solutions: false,
+        };
         let sampled = cubes.len();
         let estimate = MapEstimate::of(&locked, &settings);
         let whole = FillGuard {
@@ -219,15 +370,10 @@ mod tests {
                 source: BudgetSource::Given,
             },
         };
-        let added = fill(
-            &locked,
-            &settings,
-            &mut again,
-            &Counters::default(),
-            &whole,
-            &NoProgress,
-        )
-        .unwrap();
+        let added = fill(&locked, &settings, &start, &Counters::default(), &whole, &NoProgress)
+            .unwrap()
+            .keys
+            .len();
         assert!(added > 10, "the fill adds cubes to 3000 samples at 1 m: {added}");
         let room = estimate.peak_at(sampled as u64, sampled as u64 + 10, 0);
         let guard = FillGuard {
@@ -237,16 +383,9 @@ mod tests {
                 source: BudgetSource::Given,
             },
         };
-        let result = fill(
-            &locked,
-            &settings,
-            &mut cubes,
-            &Counters::default(),
-            &guard,
-            &NoProgress,
-        );
+        let result = fill(&locked, &settings, &start, &Counters::default(), &guard, &NoProgress);
         let Err(MapError::Memory(refusal)) = result else {
-            panic!("the fill was not stopped: {:?}", result.map(|_| ()));
+            panic!("the fill was not stopped: {:?}", result.map(|a| a.keys.len()));
         };
         let stopped = refusal.fill_cubes.expect("a fill refusal");
         assert!(

@@ -74,11 +74,59 @@ impl DexterityMap {
                 message: "is empty".into(),
             });
         }
-        let words = count.div_ceil(64);
         cells_bits.sort_by_key(|(c, _)| (c.key.k, c.key.j, c.key.i));
-        let (lo, hi) = match cells_bits.first() {
+        let words = count.div_ceil(64);
+        let mut cells = Vec::with_capacity(cells_bits.len());
+        let mut bits = Vec::with_capacity(cells_bits.len() * words);
+        for (cell, b) in cells_bits {
+            if b.len() != words {
+                return Err(MapError::Settings {
+                    field: "cells",
+                    message: format!("bitset of {} words, expected {words}", b.len()),
+                });
+            }
+            cells.push(cell);
+            bits.extend_from_slice(&b);
+        }
+        DexterityMap::assemble_sorted(provenance, voxel, attitudes, stats, cells, bits)
+    }
+
+    /// [`DexterityMap::assemble`] from cells sorted by `(k, j, i)` and their bits in one
+    /// vector (`words` per cell, cell order): no bitset per cell, for fine maps.
+    pub(crate) fn assemble_sorted(
+        provenance: Provenance,
+        voxel: VoxelSize,
+        attitudes: AttitudeSet,
+        stats: MapStats,
+        mut cells: Vec<MapCell>,
+        bits: Vec<u64>,
+    ) -> Result<DexterityMap, MapError> {
+        let count = attitudes.len();
+        if count == 0 {
+            return Err(MapError::Settings {
+                field: "attitudes",
+                message: "is empty".into(),
+            });
+        }
+        let words = count.div_ceil(64);
+        let bad = |message: String| MapError::Settings {
+            field: "cells",
+            message,
+        };
+        if bits.len() != cells.len() * words {
+            return Err(bad(format!(
+                "{} bit words for {} cells of {words}",
+                bits.len(),
+                cells.len()
+            )));
+        }
+        let order = |c: &MapCell| (c.key.k, c.key.j, c.key.i);
+        if let Some(w) = cells.windows(2).find(|w| order(&w[0]) >= order(&w[1])) {
+            return Err(bad(format!("cube {} appears twice", w[1].key)));
+        }
+        let (lo, hi) = match cells.first() {
             None => (GridKey::new(0, 0, 0), GridKey::new(0, 0, 0)),
-            Some((first, _)) => cells_bits.iter().fold((first.key, first.key), |(lo, hi), (c, _)| {
+            Some(first) => cells.iter().fold((first.key, first.key), |(lo, hi), c| {
                 (
                     GridKey::new(lo.i.min(c.key.i), lo.j.min(c.key.j), lo.k.min(c.key.k)),
                     GridKey::new(hi.i.max(c.key.i), hi.j.max(c.key.j), hi.k.max(c.key.k)),
@@ -87,29 +135,15 @@ impl DexterityMap {
         };
         let grid = VoxelGrid::from_keys(voxel.get(), lo, hi)?;
         let mut lookup = vec![NONE; grid.len()];
-        let mut cells = Vec::with_capacity(cells_bits.len());
-        let mut bits = Vec::with_capacity(cells_bits.len() * words);
-        let bad = |message: String| MapError::Settings {
-            field: "cells",
-            message,
-        };
-        for (n, (mut cell, b)) in cells_bits.into_iter().enumerate() {
-            if b.len() != words {
-                return Err(bad(format!("bitset of {} words, expected {words}", b.len())));
-            }
-            let index = grid.index_of(cell.key).expect("key inside its own bounds");
-            if lookup[index] != NONE {
-                return Err(bad(format!("cube {} appears twice", cell.key)));
-            }
-            lookup[index] = n as u32;
+        // Bits past the last attitude must be clear (they would count towards D).
+        let spare = words * 64 - count;
+        for (n, cell) in cells.iter_mut().enumerate() {
+            let b = &bits[n * words..(n + 1) * words];
+            lookup[grid.index_of(cell.key).expect("key inside its own bounds")] = n as u32;
             cell.reached = b.iter().map(|w| w.count_ones()).sum();
-            // Bits past the last attitude must be clear (they would count towards D).
-            let spare = words * 64 - count;
             if spare > 0 && b[words - 1] >> (64 - spare) != 0 {
                 return Err(bad(format!("cube {} has bits beyond the attitude count", cell.key)));
             }
-            cells.push(cell);
-            bits.extend_from_slice(&b);
         }
         Ok(DexterityMap {
             provenance,

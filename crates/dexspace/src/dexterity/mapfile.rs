@@ -45,6 +45,18 @@ struct QualityProbe {
 
 /// Serialises a map to bytes.
 pub fn to_bytes(map: &DexterityMap) -> Vec<u8> {
+    let mut out = Vec::with_capacity(64 + map.len() * (16 + 8 * map.words_per_cell()));
+    write_to(map, &mut out).expect("writing to memory does not fail");
+    out
+}
+
+/// Bytes [`save`] hands to its writer at a time: a fine map is written through one
+/// buffer of this size, not a copy of the whole file.
+pub(crate) const SAVE_BUFFER: usize = 1 << 20;
+
+/// Writes the bytes of [`to_bytes`] to `w` a buffer at a time, the checksum fed
+/// along the way.
+fn write_to(map: &DexterityMap, w: &mut dyn std::io::Write) -> std::io::Result<()> {
     let words = map.words_per_cell();
     let json = serde_json::to_vec(&HeaderBlock {
         header: map.header().clone(),
@@ -52,7 +64,14 @@ pub fn to_bytes(map: &DexterityMap) -> Vec<u8> {
         quality: map.quality().map(|q| q.spec.clone()),
     })
     .expect("headers serialise");
-    let mut out = Vec::with_capacity(64 + json.len() + map.len() * (16 + 8 * words));
+    let mut h = Fnv1a::new();
+    let mut out = Vec::with_capacity(SAVE_BUFFER);
+    let flush = |out: &mut Vec<u8>, h: &mut Fnv1a, w: &mut dyn std::io::Write| {
+        h.bytes(out);
+        let written = w.write_all(out);
+        out.clear();
+        written
+    };
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&MAP_FORMAT_VERSION.to_le_bytes());
     out.extend_from_slice(&(json.len() as u64).to_le_bytes());
@@ -60,29 +79,32 @@ pub fn to_bytes(map: &DexterityMap) -> Vec<u8> {
     out.extend_from_slice(&(map.len() as u64).to_le_bytes());
     out.extend_from_slice(&(words as u32).to_le_bytes());
     for (n, c) in map.cells().iter().enumerate() {
+        if out.len() + 16 + 8 * words > SAVE_BUFFER {
+            flush(&mut out, &mut h, w)?;
+        }
         for v in [c.key.i, c.key.j, c.key.k] {
             out.extend_from_slice(&v.to_le_bytes());
         }
         out.extend_from_slice(&c.samples.to_le_bytes());
-        for w in map.cell_bits(n) {
-            out.extend_from_slice(&w.to_le_bytes());
+        for word in map.cell_bits(n) {
+            out.extend_from_slice(&word.to_le_bytes());
         }
     }
     if let Some(q) = map.quality() {
         for v in &q.values {
+            if out.len() + 8 > SAVE_BUFFER {
+                flush(&mut out, &mut h, w)?;
+            }
             out.extend_from_slice(&v.to_le_bytes());
         }
     }
-    let mut h = Fnv1a::new();
-    h.bytes(&out);
-    out.extend_from_slice(&h.finish().to_le_bytes());
-    out
+    flush(&mut out, &mut h, w)?;
+    w.write_all(&h.finish().to_le_bytes())
 }
 
 /// Writes a map atomically to `out` (an [`super::policy::Outputs`] policy or a set of it).
 pub fn save(map: &DexterityMap, path: &Path, out: &impl Sink) -> Result<(), IoError> {
-    let bytes = to_bytes(map);
-    out.write_atomic(path, |w| std::io::Write::write_all(w, &bytes))
+    out.write_atomic(path, |w| write_to(map, w))
 }
 
 /// Little-endian reads from a byte slice, `None` past its end: the reader of map

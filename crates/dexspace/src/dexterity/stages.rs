@@ -1,9 +1,9 @@
 //! The stages of a build: the analytic decision of every pair where the chain
 //! decomposes, else the numerical seeded pass, propagation and boundary restarts
 //! (see the module docs of [`crate::dexterity`]), all run by the one parallel
-//! driver ([`run_stage`]) over the cells of one attitude block.
+//! driver ([`Stage::run`]) over the cells of one attitude block.
 
-use super::driver::{Counters, Query, run_stage};
+use super::driver::{Counters, Query, STAGE_CHUNK, Stage};
 use super::profile::BuildProfile;
 use super::seeds::CubeSeeds;
 use super::{BOUNDARY_SALT, Certificate, MapError, MapSettings, Progress, SEEDS_PER_CUBE, mix};
@@ -151,7 +151,7 @@ impl Builder<'_> {
         }
     }
 
-    /// [`run_stage`] over the cells of the block, shown as `name`, its time and IK
+    /// [`Stage::run`] over the cells of the block, shown as `name`, its time and IK
     /// effort counted to `stage` in the profile.
     fn stage<S, T, I, F>(&self, stage: &str, name: &str, scratch: I, task: F) -> Result<Vec<T>, MapError>
     where
@@ -159,21 +159,42 @@ impl Builder<'_> {
         I: Fn() -> S + Sync + Send,
         F: Fn(&mut Query<'_, '_>, &mut S, usize) -> T + Sync + Send,
     {
+        let mut out = Vec::new();
+        self.stage_chunks(stage, name, self.cells().max(1), scratch, task, |_, results| {
+            out = results
+        })?;
+        Ok(out)
+    }
+
+    /// [`Builder::stage`] with the results handed to `consume` at most `chunk` cells at a
+    /// time, in cell order ([`Stage::run`]).
+    fn stage_chunks<S, T, I, F, C>(
+        &self,
+        stage: &str,
+        name: &str,
+        chunk: usize,
+        scratch: I,
+        task: F,
+        consume: C,
+    ) -> Result<(), MapError>
+    where
+        T: Send,
+        I: Fn() -> S + Sync + Send,
+        F: Fn(&mut Query<'_, '_>, &mut S, usize) -> T + Sync + Send,
+        C: FnMut(usize, Vec<T>),
+    {
         let before = self.counters.snapshot();
         let started = Instant::now();
-        let out = run_stage(
-            self.model,
-            &self.counters,
-            self.progress,
-            name,
-            self.cells(),
-            scratch,
-            task,
-        )?;
+        let driver = Stage {
+            model: self.model,
+            counters: &self.counters,
+            progress: self.progress,
+        };
+        driver.run(name, self.cells(), chunk, scratch, task, consume)?;
         let seconds = started.elapsed().as_secs_f64();
         self.lock_profile()
             .add_round(stage, seconds, &before, &self.counters.snapshot());
-        Ok(out)
+        Ok(())
     }
 
     fn lock_profile(&self) -> std::sync::MutexGuard<'_, BuildProfile> {
@@ -398,9 +419,12 @@ impl Builder<'_> {
     pub(super) fn analytic_pass(&self, ik: &AnalyticIk<'_>) -> Result<Vec<u64>, MapError> {
         let n_att = self.attitudes();
         let words = n_att.div_ceil(64);
-        let per_cell = self.stage(
+        // One flat vector: the cells' own bitsets live one chunk at a time.
+        let mut bits = Vec::with_capacity(self.cells() * words);
+        self.stage_chunks(
             ANALYTIC,
             "analytic IK",
+            STAGE_CHUNK,
             || (),
             |query, _, cell| {
                 let mut bits = vec![0u64; words];
@@ -412,7 +436,8 @@ impl Builder<'_> {
                 query.tally.analytic += n_att as u64;
                 bits
             },
+            |_, per_cell| per_cell.iter().for_each(|b| bits.extend_from_slice(b)),
         )?;
-        Ok(per_cell.concat())
+        Ok(bits)
     }
 }
