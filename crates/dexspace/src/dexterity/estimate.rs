@@ -15,14 +15,16 @@
 //! **Bytes.** Per sample, per sampled cube, per cube, per tested cube and per pair,
 //! from the sizes of the build's own data structures (`size_of`), glibc's heap
 //! chunk rounding and the growth slack of vectors and hash tables; the peak is the
-//! largest of the build's phases (sampling, fill, stages, assembly), each summing
+//! largest of the build's phases (sampling, fill, merge, stages, assembly, the
+//! saved map with its hole count), each summing
 //! what is alive in it, plus [`PROCESS_BASELINE`] and the sample arrays (freed
 //! before the fill, but their pages may stay with the allocator). Saving the map
 //! comes after the build's state is dropped and needs less than the assembly.
 //!
 //! **Error.** An upper bound up to the reach bound: for the paper arm (whose
-//! workspace nearly fills its reach ball) the estimate is 1.5–2.5× the measured
-//! peak (max RSS) of analytic maps and 2–4× for numeric maps, whose per-pair
+//! workspace nearly fills its reach ball) the estimate is 1.2–3× the measured
+//! peak (max RSS) of analytic maps (3× at l = 0.1 m, where the fill's layers,
+//! counted as if they held every cube, are thinnest) and 2–4× for numeric maps, whose per-pair
 //! update lists are counted as if every pair were reached in one pass
 //! (docs/files-and-safety.md has the measurements). A workspace much smaller
 //! than its reach ball (a planar arm) is overestimated more; the limit can be
