@@ -31,7 +31,7 @@
 //! raised, and the fill is guarded by the same limit at its real counts.
 
 use super::driver::STAGE_CHUNK;
-use super::fill::{FILL_BOX_MARGIN, KeyBits};
+use super::keybits::{FILL_BOX_MARGIN, KeyBits};
 use super::map::MapCell;
 use super::mapfile::SAVE_BUFFER;
 use super::seeds::CubeSeeds;

@@ -53,6 +53,7 @@ mod driver;
 mod estimate;
 mod fill;
 pub mod header;
+mod keybits;
 pub mod map;
 pub mod mapfile;
 pub mod profile;

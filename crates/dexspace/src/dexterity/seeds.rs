@@ -2,7 +2,6 @@
 //! configurations that landed in each cube (or the fill's solution), and each
 //! cube's neighbours.
 
-use super::fill::Added;
 use super::{MapError, MapSettings, Progress, SEEDS_PER_CUBE};
 use crate::grid::{GridError, GridKey, NEIGHBOUR_OFFSETS, VoxelGrid};
 use crate::math::{Real, Rotation3};
@@ -93,6 +92,13 @@ pub(super) fn neighbour_table(grid: &VoxelGrid, keys: &[GridKey]) -> Vec<Vec<u32
                 .collect()
         })
         .collect()
+}
+
+/// The cubes the fill added, sorted by `(k, j, i)`, and (if asked for) each one's IK
+/// solution, `dof` values each in the same order.
+pub(super) struct Added {
+    pub(super) keys: Vec<GridKey>,
+    pub(super) solutions: Vec<Real>,
 }
 
 /// The workspace cubes of a build in `(k, j, i)` order: keys and sample counts, and
