@@ -104,6 +104,7 @@ pub(super) struct FillStart<'a> {
 }
 
 /// A layer of the fill: its cubes in `(k, j, i)` order and their seed configurations.
+#[derive(Default)]
 struct Layer {
     keys: Vec<GridKey>,
     configs: Vec<Real>,
@@ -156,10 +157,7 @@ pub(super) fn fill(
         // Before the layer's IK: the cubes so far (the last layer's included) and
         // every cube tested, this layer's candidates included.
         guard.check(sampled, sampled + added.len(), tested_count)?;
-        let mut next = Layer {
-            keys: Vec::new(),
-            configs: Vec::new(),
-        };
+        let mut next = Layer::default();
         let (last, workspace_ref) = (&layer, &workspace);
         stage.run(
             &format!("workspace fill {round}"),
