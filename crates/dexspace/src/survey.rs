@@ -83,6 +83,7 @@ impl SurveySettings {
             effort: MapEffort::Fast,
             ik: MapSettings::default_ik(),
             method: crate::ik::IkMethod::Auto,
+            collision: None,
         }
     }
 }

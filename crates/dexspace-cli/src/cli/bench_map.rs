@@ -21,6 +21,13 @@ pub(crate) struct BenchMapCmd {
     robot: RobotArgs,
     #[command(flatten)]
     map: MapArgs,
+    /// With collision checks, the kinematic map (`--collision none`) is built too in
+    /// the same run, for the time ratio and the pairs the checks removed.
+    #[command(flatten)]
+    collision: super::collision::CollisionArgs,
+    /// Skip the numerical map of the same settings an analytic map is compared with.
+    #[arg(long)]
+    no_numeric: bool,
     /// Cubes re-checked with the reference budget to measure false negatives.
     #[arg(long, default_value_t = 100)]
     audit_cubes: usize,
@@ -38,7 +45,8 @@ pub(crate) struct BenchMapCmd {
 impl BenchMapCmd {
     pub(crate) fn run(self) -> Result<ExitCode> {
         let model = self.robot.load()?;
-        let settings = self.map.settings_for(&model)?;
+        let mut settings = self.map.settings_for(&model)?;
+        settings.collision = self.collision.shared_checker(&self.robot)?;
         let bar = Bar::new(self.quiet);
         let all = settings.attitudes.len();
         self.map.check_memory(&model, &settings, all, &bar)?;
@@ -49,7 +57,18 @@ impl BenchMapCmd {
         // every numeric solution is FK-verified, so a pair only it reaches is an
         // analytic false negative, and a pair only the analytic map reaches is a
         // numeric one.
-        let numeric = if map.header().ik == IkMethod::Analytic {
+        let kinematic = match settings.collision {
+            Some(_) => {
+                let none = MapSettings {
+                    collision: None,
+                    ..settings.clone()
+                };
+                let (free, _, free_seconds) = profiled_build(&model, &none, self.map.limit(), &bar)?;
+                Some(CollisionComparison::of(&map, seconds, &free, free_seconds))
+            }
+            None => None,
+        };
+        let numeric = if map.header().ik == IkMethod::Analytic && !self.no_numeric {
             let numeric_settings = MapSettings {
                 method: IkMethod::Numeric,
                 ..settings.clone()
@@ -71,6 +90,7 @@ impl BenchMapCmd {
                 audit,
                 stages: profile.stages,
                 numeric,
+                collision_comparison: kinematic,
             };
             out::json(&summary, false)?;
         } else {
@@ -90,6 +110,18 @@ impl BenchMapCmd {
                 decided.numeric_unreached
             );
             print_stages("stages", &profile.stages);
+            if let Some(k) = &kinematic {
+                outln!(
+                    "collision: {:.2} s with the checks, {:.2} s without ({:.2}x); {} of {} kinematically reached \
+                     pairs blocked by collision ({:.2} %)",
+                    seconds,
+                    k.seconds_without,
+                    k.time_ratio,
+                    k.kinematic_reached.saturating_sub(k.reached),
+                    k.kinematic_reached,
+                    100.0 * k.removed_fraction
+                );
+            }
             self.print_audit("audit", &audit);
             if let Some(n) = &numeric {
                 print_stages("numeric stages", &n.stages);
@@ -245,6 +277,41 @@ impl NumericComparison {
     }
 }
 
+/// `bench map` with collision checks: the same map without them, built in the same run.
+#[derive(Debug, Serialize)]
+struct CollisionComparison {
+    /// Wall-clock seconds of the kinematic build.
+    seconds_without: f64,
+    /// Seconds with the checks / seconds without.
+    time_ratio: f64,
+    /// Pairs the map with the checks reaches.
+    reached: u64,
+    /// Pairs the kinematic map reaches.
+    kinematic_reached: u64,
+    /// Of the kinematic map's reached pairs, the fraction the checks removed.
+    removed_fraction: f64,
+    /// Mean D without the checks.
+    kinematic_mean_dexterity: f64,
+}
+
+impl CollisionComparison {
+    fn of(map: &DexterityMap, seconds: f64, kinematic: &DexterityMap, seconds_without: f64) -> CollisionComparison {
+        let (reached, kinematic_reached) = (reached_pairs(map), reached_pairs(kinematic));
+        CollisionComparison {
+            seconds_without,
+            time_ratio: seconds / seconds_without,
+            reached,
+            kinematic_reached,
+            removed_fraction: if kinematic_reached == 0 {
+                0.0
+            } else {
+                kinematic_reached.saturating_sub(reached) as f64 / kinematic_reached as f64
+            },
+            kinematic_mean_dexterity: kinematic.mean_dexterity(),
+        }
+    }
+}
+
 /// `bench map --json`: the map summary, rates, the decisions and the audits.
 #[derive(Serialize)]
 struct BenchMapSummary {
@@ -258,4 +325,7 @@ struct BenchMapSummary {
     stages: Vec<StageFigures>,
     /// For an analytic map: the numerical map of the same settings, compared pair by pair.
     numeric: Option<NumericComparison>,
+    /// With collision checks: the kinematic map of the same settings.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    collision_comparison: Option<CollisionComparison>,
 }

@@ -18,13 +18,13 @@ use std::path::Path;
 #[derive(Debug, Clone, clap::Args)]
 pub(crate) struct MatrixArgs {
     /// An SRDF file whose `<disable_collisions>` pairs are disabled too [default: none].
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, id = "srdf", value_name = "FILE")]
     pub(crate) srdf: Option<String>,
     /// Random configurations the matrix samples ("always" and "never" in contact).
-    #[arg(long = "acm-samples", default_value_t = matrix::DEFAULT_SAMPLES)]
+    #[arg(long = "acm-samples", id = "acm_samples", default_value_t = matrix::DEFAULT_SAMPLES)]
     pub(crate) samples: usize,
     /// Seed of those samples.
-    #[arg(long = "acm-seed", default_value_t = matrix::DEFAULT_SEED)]
+    #[arg(long = "acm-seed", id = "acm_seed", default_value_t = matrix::DEFAULT_SEED)]
     pub(crate) seed: u64,
 }
 
@@ -49,7 +49,6 @@ pub(crate) struct CollisionArgs {
 
 impl CollisionArgs {
     /// The library request these flags name.
-    #[allow(dead_code)] // used by the commands as they gain collision checks (issue 24)
     pub(crate) fn request(&self) -> CollisionRequest {
         CollisionRequest {
             mode: self.mode,
@@ -63,9 +62,14 @@ impl CollisionArgs {
 
     /// The checker for `--robot` (`healthy`: the robot as loaded, before any lock);
     /// `None` when nothing is checked.
-    #[allow(dead_code)] // as above
     pub(crate) fn checker(&self, robot: &RobotArgs, healthy: &Model) -> Result<Option<Checker>> {
         Ok(self.request().checker(&robot.robot, healthy, &resolver(robot)?)?)
+    }
+
+    /// [`CollisionArgs::checker`] for `--robot` as loaded, shared by threads
+    /// (`MapSettings::collision`).
+    pub(crate) fn shared_checker(&self, robot: &RobotArgs) -> Result<Option<std::sync::Arc<Checker>>> {
+        Ok(self.checker(robot, &robot.load_healthy()?)?.map(std::sync::Arc::new))
     }
 }
 

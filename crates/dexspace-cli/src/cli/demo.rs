@@ -84,6 +84,7 @@ fn paper_settings(samples: usize, seed: u64) -> MapSettings {
         effort: MapEffort::Fast,
         ik: MapSettings::default_ik(),
         method: dexspace::ik::IkMethod::Auto,
+        collision: None,
     }
 }
 

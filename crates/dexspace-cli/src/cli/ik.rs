@@ -1,12 +1,15 @@
 //! `ik` and `bench ik`.
 
 use super::args::{RobotArgs, named, parse_numbers};
+use super::collision::CollisionArgs;
 use super::kin::axis_decomposition;
 use super::kin::{pose_json, print_pose};
 use crate::cli::out;
 use anyhow::{Result, anyhow, bail};
+use dexspace::collision::Checker;
 use dexspace::ik::analytic::axis::AxisChain;
 use dexspace::ik::analytic::{AnalyticIk, SolutionSet};
+use dexspace::ik::free::{Filtered, filter_free, solve_free};
 use dexspace::ik::{self, IkMethod, IkOptions, IkSolver, SolverUnavailable, SolverUse, TaskMask};
 use dexspace::kinematics::tool_pose;
 use dexspace::math::{Pose, Translation3, Vector3, axis_angle, euler_zyx};
@@ -101,12 +104,15 @@ pub(crate) struct IkCmd {
     seed: u64,
     #[command(flatten)]
     ik: IkArgs,
+    #[command(flatten)]
+    collision: CollisionArgs,
     /// Solver: numeric (LM), analytic (subproblem decomposition, every solution) or
     /// auto (analytic where the chain decomposes, numeric elsewhere).
     #[arg(long = "ik", value_parser = named::<IkMethod>(), default_value_t = IkMethod::Auto)]
     method: IkMethod,
     /// Print every solution as a JSON array (numeric: the distinct solutions found
-    /// by independent searches from each restart).
+    /// by independent searches from each restart); with collision checks only the
+    /// collision-free ones, the count of the others on stderr.
     #[arg(long)]
     all: bool,
     /// Print JSON.
@@ -185,6 +191,58 @@ struct IkOut {
     solutions: usize,
     micros: f64,
     reached: serde_json::Value,
+    /// With collision checks: solutions dropped because they collide (analytic:
+    /// of every solution; numeric: converged searches whose solution collided).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    dropped_in_collision: Option<usize>,
+    /// The contact of the first dropped solution, in words.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    contact: Option<String>,
+}
+
+/// The collision checks of one `ik` run: the checker and what it dropped.
+struct Checks {
+    checker: Option<Checker>,
+}
+
+impl Checks {
+    /// `solutions` without the colliding ones (all of them without a checker).
+    fn filter(&self, model: &Model, solutions: Vec<Vec<f64>>) -> Filtered {
+        match &self.checker {
+            Some(c) => filter_free(c, &mut c.scratch(), model, solutions),
+            None => Filtered {
+                kept: (0..solutions.len()).collect(),
+                free: solutions,
+                dropped: 0,
+                first_contact: None,
+            },
+        }
+    }
+
+    /// The JSON fields: `None` without a checker.
+    fn json(&self, dropped: usize, contact: Option<&dexspace::collision::Contact>) -> (Option<usize>, Option<String>) {
+        match &self.checker {
+            Some(c) => (Some(dropped), contact.map(|k| c.describe(k))),
+            None => (None, None),
+        }
+    }
+
+    /// The stderr line of `ik --all` with a checker.
+    fn note_all(&self, kept: usize, f: &Filtered) {
+        if let Some(c) = &self.checker {
+            let first = f
+                .first_contact
+                .as_ref()
+                .map(|k| format!(" (the first: {})", c.describe(k)))
+                .unwrap_or_default();
+            errln!(
+                "collision ({}): dropped_in_collision: {} of {} solutions{first}",
+                c.mode(),
+                f.dropped,
+                kept + f.dropped
+            );
+        }
+    }
 }
 
 /// The shortest joint vector (largest |q_i| smallest, then the sum of squares).
@@ -259,18 +317,33 @@ impl AnalyticAnswer {
 impl IkCmd {
     pub(crate) fn run(self) -> Result<ExitCode> {
         let model = self.robot.load()?;
+        let checks = Checks {
+            checker: self.collision.checker(&self.robot, &self.robot.load_healthy()?)?,
+        };
         let target = parse_pose(&self.pose)?;
         let options = self.ik.options()?;
-        let answer = match choose(&model, self.method, &options)? {
+        let mut answer = match choose(&model, self.method, &options)? {
             Chosen::Analytic(ik) => AnalyticAnswer::pose(&ik, &target),
             Chosen::Axis(chain) => AnalyticAnswer::axis(&model, &chain, &options, &target)?,
-            Chosen::Numeric(solver) => return self.run_numeric(&model, solver, &target, options.mask),
+            Chosen::Numeric(solver) => return self.run_numeric(&model, solver, &target, options.mask, &checks),
         };
-        self.report_analytic(&model, &target, options.mask, &answer)
+        let f = checks.filter(&model, std::mem::take(&mut answer.solutions));
+        answer.singular = f.kept.iter().map(|&i| answer.singular[i]).collect();
+        answer.solutions = f.free.clone();
+        self.report_analytic(&model, &target, options.mask, &answer, &checks, &f)
     }
 
-    fn report_analytic(&self, model: &Model, target: &Pose, mask: TaskMask, a: &AnalyticAnswer) -> Result<ExitCode> {
+    fn report_analytic(
+        &self,
+        model: &Model,
+        target: &Pose,
+        mask: TaskMask,
+        a: &AnalyticAnswer,
+        checks: &Checks,
+        f: &Filtered,
+    ) -> Result<ExitCode> {
         let converged = !a.solutions.is_empty();
+        let (dropped_in_collision, contact) = checks.json(f.dropped, f.first_contact.as_ref());
         if self.all {
             let all: Vec<SolutionOut> = a
                 .solutions
@@ -282,7 +355,17 @@ impl IkCmd {
                 })
                 .collect();
             out::json(&all, false)?;
+            checks.note_all(all.len(), f);
             return Ok(exit_for(converged));
+        }
+        if !converged && f.dropped > 0 && !self.json {
+            outln!(
+                "no collision-free solution: all {} solutions within the limits collide (the first: {}; analytic: {})",
+                f.dropped,
+                contact.as_deref().unwrap_or("?"),
+                a.describe
+            );
+            return Ok(exit_for(false));
         }
         let best: Vec<f64> = nearest_zero(&a.solutions)
             .or(a.best_rejected.as_ref())
@@ -304,6 +387,8 @@ impl IkCmd {
                 solutions: a.solutions.len(),
                 micros: a.micros,
                 reached: pose_json(&tool_pose(model, &best)),
+                dropped_in_collision,
+                contact,
             };
             out::json(&out, false)?;
             return Ok(exit_for(converged));
@@ -316,6 +401,13 @@ impl IkCmd {
                 a.describe,
                 a.micros
             );
+            if f.dropped > 0 {
+                outln!(
+                    "dropped_in_collision: {} more collide (the first: {})",
+                    f.dropped,
+                    contact.as_deref().unwrap_or("?")
+                );
+            }
         } else {
             outln!(
                 "no solution: out of reach (analytic: {}); best least-squares candidate: position error {:.3e} m, {} {:.3e} rad{}",
@@ -334,7 +426,14 @@ impl IkCmd {
         Ok(exit_for(converged))
     }
 
-    fn run_numeric(&self, model: &Model, mut solver: IkSolver, target: &Pose, mask: TaskMask) -> Result<ExitCode> {
+    fn run_numeric(
+        &self,
+        model: &Model,
+        mut solver: IkSolver,
+        target: &Pose,
+        mask: TaskMask,
+        checks: &Checks,
+    ) -> Result<ExitCode> {
         if self.all {
             // Independent searches, one per restart, each from its own start.
             let mut single = solver.options().clone();
@@ -351,18 +450,31 @@ impl IkCmd {
                     found.push(sol.q);
                 }
             }
-            let all: Vec<SolutionOut> = found.iter().map(|q| solution_out(model, target, q, mask)).collect();
+            let f = checks.filter(model, found);
+            let all: Vec<SolutionOut> = f.free.iter().map(|q| solution_out(model, target, q, mask)).collect();
             out::json(&all, false)?;
-            return Ok(exit_for(!found.is_empty()));
+            checks.note_all(all.len(), &f);
+            return Ok(exit_for(!all.is_empty()));
         }
         let started = Instant::now();
-        let sol = solver.solve_configured_seeded(target, &[], self.seed)?;
+        let (sol, free, collided, contact) = match &checks.checker {
+            Some(c) => {
+                let r = solve_free(&mut solver, c, &mut c.scratch(), target, self.seed)?;
+                (r.solution, r.free, r.collided, r.contact)
+            }
+            None => {
+                let sol = solver.solve_configured_seeded(target, &[], self.seed)?;
+                let converged = sol.converged;
+                (sol, converged, 0, None)
+            }
+        };
         let micros = started.elapsed().as_secs_f64() * 1e6;
+        let (dropped_in_collision, contact) = checks.json(collided, contact.as_ref());
         if self.json {
             let one = solution_out(model, target, &sol.q, mask);
             let out = IkOut {
                 method: IkMethod::Numeric,
-                converged: sol.converged,
+                converged: free,
                 joints: model.source_joints(),
                 q_deg: one.q_deg,
                 q: one.q,
@@ -371,32 +483,47 @@ impl IkCmd {
                 orientation_error: sol.orientation_error,
                 iterations: sol.iterations,
                 searches: sol.searches,
-                solutions: sol.converged as usize,
+                solutions: free as usize,
                 micros,
                 reached: pose_json(&tool_pose(model, &sol.q)),
+                dropped_in_collision,
+                contact,
             };
             out::json(&out, false)?;
-        } else {
-            if sol.converged {
+            return Ok(exit_for(free));
+        }
+        if free {
+            outln!(
+                "solution found ({} searches, {} iterations, {:.1} µs)",
+                sol.searches,
+                sol.iterations,
+                micros
+            );
+            if collided > 0 {
                 outln!(
-                    "solution found ({} searches, {} iterations, {:.1} µs)",
-                    sol.searches,
-                    sol.iterations,
-                    micros
-                );
-            } else {
-                outln!(
-                    "no solution: best position error {:.3e} m, {} {:.3e} rad after {} searches ({} iterations)",
-                    sol.position_error,
-                    orientation_label(mask),
-                    sol.orientation_error,
-                    sol.searches,
-                    sol.iterations
+                    "dropped_in_collision: {collided} converged solutions collided first (the first: {})",
+                    contact.as_deref().unwrap_or("?")
                 );
             }
-            print_joints(model, &sol.q, sol.position_error, sol.orientation_error, mask);
+        } else if sol.converged {
+            outln!(
+                "no collision-free solution: all {collided} converged solutions of {} searches collide (the first: {}); \
+                 the first of them:",
+                sol.searches,
+                contact.as_deref().unwrap_or("?")
+            );
+        } else {
+            outln!(
+                "no solution: best position error {:.3e} m, {} {:.3e} rad after {} searches ({} iterations)",
+                sol.position_error,
+                orientation_label(mask),
+                sol.orientation_error,
+                sol.searches,
+                sol.iterations
+            );
         }
-        Ok(exit_for(sol.converged))
+        print_joints(model, &sol.q, sol.position_error, sol.orientation_error, mask);
+        Ok(exit_for(free))
     }
 }
 

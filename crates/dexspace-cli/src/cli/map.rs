@@ -88,6 +88,7 @@ impl MapArgs {
             },
             ik: self.ik,
             max_memory: self.limit(),
+            collision: None,
         }
     }
 
@@ -252,6 +253,8 @@ pub(crate) struct MapCmd {
     robot: RobotArgs,
     #[command(flatten)]
     map: MapArgs,
+    #[command(flatten)]
+    collision: super::collision::CollisionArgs,
     /// Output map file (.dexmap).
     #[arg(long)]
     out: PathBuf,
@@ -320,6 +323,13 @@ pub(crate) struct MapSummary {
     /// The per-cube quality's measure, rows and range (`map --quality` only).
     #[serde(skip_serializing_if = "Option::is_none")]
     quality: Option<super::quality::QualitySummary>,
+    /// The collision checks the pairs passed (maps built with them only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    collision: Option<dexspace::dexterity::CollisionSpec>,
+    /// (cube, attitude) pairs reached kinematically but only in collision, apart
+    /// from the kinematically unreachable ones (maps built with collision checks only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    blocked_by_collision: Option<u64>,
 }
 
 /// `map --json`'s `estimate`: the bounds the build was checked against.
@@ -374,6 +384,8 @@ impl MapSummary {
             interior_holes: map.interior_holes(),
             estimate: None,
             quality: map.quality().map(super::quality::QualitySummary::of),
+            collision: map.header().collision,
+            blocked_by_collision: map.header().collision.map(|_| s.collision_blocked),
         }
     }
 }
@@ -423,7 +435,8 @@ impl MapCmd {
     pub(crate) fn run(self, outputs: &Outputs) -> Result<ExitCode> {
         self.robot.protect(outputs);
         let model = self.robot.load()?;
-        let settings = self.map.settings_for(&model)?;
+        let mut settings = self.map.settings_for(&model)?;
+        settings.collision = self.collision.shared_checker(&self.robot)?;
         output_path(&self.out, "--out", outputs)?;
         let warnings: Vec<String> = task_warning(&model, settings.attitudes.task()).into_iter().collect();
         for w in &warnings {
@@ -520,6 +533,20 @@ fn print_map(model: &Model, map: &DexterityMap, seconds: f64) {
         counts.added,
         map.interior_holes()
     );
+    if let Some(c) = map.header().collision {
+        let pairs = (map.len() * map.attitude_count()) as f64;
+        let reached: u64 = map.cells().iter().map(|c| u64::from(c.reached)).sum();
+        outln!(
+            "collision {} (fingerprint {}): {} pairs reached, {} blocked by collision ({:.2} % of all pairs), {} \
+             kinematically unreachable",
+            c.mode,
+            c.fingerprint,
+            reached,
+            s.collision_blocked,
+            100.0 * s.collision_blocked as f64 / pairs.max(1.0),
+            (pairs as u64).saturating_sub(reached + s.collision_blocked)
+        );
+    }
     outln!(
         "{seconds:.2} s, {:.0} cubes/s, {} IK queries ({:.0}/s)",
         map.len() as f64 / seconds,

@@ -26,12 +26,14 @@ pub mod request;
 pub mod resolve;
 pub mod scene;
 pub mod srdf;
+pub mod target;
 mod toml_geometry;
 mod urdf;
 
 pub use request::{CollisionRequest, CollisionRequestError};
 pub use resolve::PackageResolver;
 pub use scene::{Obstacle, Scene, load_scene, parse_scene, scene_clearance};
+pub use target::TargetCheck;
 pub use toml_geometry::{capsule_between, toml_geometry};
 pub use urdf::urdf_geometry;
 

@@ -28,8 +28,9 @@ pub struct Audit {
 /// map marks unreached gets `restarts` random IK restarts of the reference search
 /// ([`MapSettings::reference_ik`]), without the fast mode's early exits. Converged
 /// solutions are verified by FK, so the reference has no false positives and every
-/// solution it finds is a false negative of the map. `settings` gives the seed and
-/// IK tolerances; the attitudes are the map's own.
+/// solution it finds is a false negative of the map (with collision checks in
+/// `settings`, a collision-free one). `settings` gives the seed, IK tolerances and
+/// collision checks; the attitudes are the map's own.
 pub fn audit(
     model: &Model,
     map: &DexterityMap,
@@ -55,8 +56,8 @@ pub fn audit(
     let per_cell: Vec<(usize, usize, usize)> = picked
         .par_iter()
         .map_init(
-            || IkSolver::new(model),
-            |solver, &cell| {
+            || (IkSolver::new(model), settings.collision.as_ref().map(|c| c.scratch())),
+            |(solver, col), &cell| {
                 let key = map.cells()[cell].key;
                 let centre = map.centre(key);
                 let (mut queries, mut reached, mut missed) = (0, 0, 0);
@@ -70,7 +71,12 @@ pub fn audit(
                     let stream = mix(settings.seed ^ AUDIT_SALT, cell as u64, a as u64);
                     let mut rng = Xoshiro256PlusPlus::seed_from_u64(stream);
                     let sol = solver.solve(&target, &[], &options, &mut rng).expect("validated input");
-                    missed += sol.converged as usize;
+                    // With collision checks a colliding solution is no miss.
+                    let free = match (settings.collision.as_deref(), col.as_mut()) {
+                        (Some(c), Some(s)) => sol.converged && c.collides(s, model, &sol.q).is_none(),
+                        _ => sol.converged,
+                    };
+                    missed += free as usize;
                 }
                 (queries, reached, missed)
             },

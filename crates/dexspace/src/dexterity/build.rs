@@ -73,9 +73,25 @@ pub struct AttitudeBlock {
     pub bits: Vec<u64>,
     /// IK effort spent on the block.
     pub stats: MapStats,
+    /// Per cube (map order), the block's pairs reached only in collision; empty
+    /// without collision checks.
+    pub blocked: Vec<u32>,
 }
 
 impl AttitudeBlock {
+    /// A block with its blocked pairs counted into its statistics.
+    fn new(attitudes: &[usize], bits: Vec<u64>, stats: MapStats, blocked: Vec<u32>) -> AttitudeBlock {
+        AttitudeBlock {
+            attitudes: attitudes.to_vec(),
+            bits,
+            stats: MapStats {
+                collision_blocked: blocked.iter().map(|&b| u64::from(b)).sum(),
+                ..stats
+            },
+            blocked,
+        }
+    }
+
     /// Words per cube, `ceil(attitudes / 64)`.
     pub fn words(&self) -> usize {
         self.attitudes.len().div_ceil(64)
@@ -230,6 +246,7 @@ impl<'m> Prepared<'m> {
                     rank_decided: (self.cubes.len() * attitudes.len()) as u64,
                     ..MapStats::default()
                 },
+                blocked: self.no_blocked(),
             };
             return Ok((block, BuildProfile::default()));
         }
@@ -248,6 +265,10 @@ impl<'m> Prepared<'m> {
                 Task::Position | Task::Axis => None,
             },
             profile: Mutex::new(BuildProfile::default()),
+            target_check: settings
+                .collision
+                .as_deref()
+                .and_then(crate::collision::TargetCheck::new),
         };
         let chosen = chosen(self.model, settings).ok();
         let axis_ik = match &chosen {
@@ -259,15 +280,12 @@ impl<'m> Prepared<'m> {
             _ => axis_ik.map(|a| a.pose_solver().clone()),
         };
         if let Some(ik) = analytic {
-            let bits = builder.analytic_pass(&ik)?;
-            let block = AttitudeBlock {
-                attitudes: attitudes.to_vec(),
-                bits,
-                stats: builder.counters.stats(),
-            };
+            let (bits, blocked) = builder.analytic_pass(&ik)?;
+            let block = AttitudeBlock::new(attitudes, bits, builder.counters.stats(), self.keep_blocked(blocked));
             return Ok((block, builder.profile.into_inner().unwrap_or_else(|e| e.into_inner())));
         }
-        let mut state = State::try_new(self.cubes.len(), attitudes.len(), self.model.dof())?;
+        let checks = settings.collision.is_some();
+        let mut state = State::try_new(self.cubes.len(), attitudes.len(), self.model.dof(), checks)?;
         builder.seeded_pass(&self.cubes, &mut state)?;
         builder.propagate(PROPAGATION, &mut state)?;
         let budget = settings.effort.budget();
@@ -275,12 +293,24 @@ impl<'m> Prepared<'m> {
             builder.boundary_pass(&self.cubes, &mut state)?;
             builder.propagate(PROPAGATION_AFTER_BOUNDARY, &mut state)?;
         }
-        let block = AttitudeBlock {
-            attitudes: attitudes.to_vec(),
-            bits: (0..self.cubes.len()).flat_map(|cell| state.bitset(cell)).collect(),
-            stats: builder.counters.stats(),
-        };
+        let bits = (0..self.cubes.len()).flat_map(|cell| state.bitset(cell)).collect();
+        let blocked = (0..self.cubes.len()).map(|cell| state.blocked(cell)).collect();
+        let block = AttitudeBlock::new(attitudes, bits, builder.counters.stats(), self.keep_blocked(blocked));
         Ok((block, builder.profile.into_inner().unwrap_or_else(|e| e.into_inner())))
+    }
+
+    /// Per cube, no pair blocked: zeros with collision checks, else empty.
+    fn no_blocked(&self) -> Vec<u32> {
+        self.keep_blocked(vec![0; self.cubes.len()])
+    }
+
+    /// `blocked` with collision checks, else empty.
+    fn keep_blocked(&self, blocked: Vec<u32>) -> Vec<u32> {
+        if self.settings.collision.is_some() {
+            blocked
+        } else {
+            Vec::new()
+        }
     }
 
     /// Drops the fill's IK effort from the statistics `finish` reports (for every
@@ -298,6 +328,7 @@ impl<'m> Prepared<'m> {
         let mut seen = vec![false; n_att];
         let mut bits = vec![0u64; n_cells * words];
         let mut stats = self.fill_stats.clone();
+        let mut blocked = self.no_blocked();
         let bad = |message: String| MapError::Settings {
             field: "attitude block",
             message,
@@ -317,6 +348,14 @@ impl<'m> Prepared<'m> {
                 }
             }
             stats = stats.combined(&block.stats);
+            if block.blocked.len() == blocked.len() {
+                blocked.iter_mut().zip(&block.blocked).for_each(|(t, b)| *t += b);
+            } else if !block.blocked.is_empty() {
+                return Err(bad(format!(
+                    "has {} blocked counts for {n_cells} cubes",
+                    block.blocked.len()
+                )));
+            }
             for cell in 0..n_cells {
                 let src = &block.bits[cell * own..(cell + 1) * own];
                 for (m, &a) in block.attitudes.iter().enumerate() {
@@ -339,12 +378,21 @@ impl<'m> Prepared<'m> {
                 (cell_info, bits[cell * words..(cell + 1) * words].to_vec())
             })
             .collect();
-        DexterityMap::assemble(
+        let map = DexterityMap::assemble(
             Provenance::of(self.model, &self.settings),
             self.settings.voxel,
             self.settings.attitudes.clone(),
             stats,
             cells_bits,
-        )
+        )?;
+        if self.settings.collision.is_some() {
+            let mut ordered = vec![0; map.len()];
+            for (c, b) in self.cubes.iter().zip(blocked) {
+                ordered[map.cell_index(c.key).expect("a cube of the map")] = b;
+            }
+            map.with_blocked(ordered)
+        } else {
+            Ok(map)
+        }
     }
 }

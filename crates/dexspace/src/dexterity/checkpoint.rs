@@ -41,6 +41,9 @@ struct BlockHeader {
     block: usize,
     attitudes: Vec<usize>,
     stats: MapStats,
+    /// Per cube, the block's pairs blocked by collision (absent without checks).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    blocked: Vec<u32>,
 }
 
 /// Why a checkpointed build failed.
@@ -168,6 +171,7 @@ fn block_bytes(n: usize, block: &AttitudeBlock) -> Vec<u8> {
         block: n,
         attitudes: block.attitudes.clone(),
         stats: block.stats.clone(),
+        blocked: block.blocked.clone(),
     })
     .expect("block headers serialise");
     let mut out = Vec::with_capacity(32 + json.len() + 8 * block.bits.len());
@@ -201,7 +205,13 @@ fn read_block(path: &Path, n: usize, attitudes: &[usize], cubes: usize) -> Optio
     let json_end = (at + 12).checked_add(len)?;
     let header: BlockHeader = serde_json::from_slice(bytes.get(at + 12..json_end)?).ok()?;
     let words = attitudes.len().div_ceil(64) * cubes;
-    if version != VERSION || header.block != n || header.attitudes != attitudes || body - json_end != 8 * words {
+    let blocked_ok = header.blocked.is_empty() || header.blocked.len() == cubes;
+    if version != VERSION
+        || header.block != n
+        || header.attitudes != attitudes
+        || body - json_end != 8 * words
+        || !blocked_ok
+    {
         return None;
     }
     let bits = bytes[json_end..body]
@@ -212,6 +222,7 @@ fn read_block(path: &Path, n: usize, attitudes: &[usize], cubes: usize) -> Optio
         attitudes: header.attitudes,
         bits,
         stats: header.stats,
+        blocked: header.blocked,
     })
 }
 

@@ -74,6 +74,8 @@ impl Counters {
             analytic_pairs: self.analytic.load(Ordering::Relaxed),
             certificate_rejected: self.rejected.load(Ordering::Relaxed),
             rank_decided: 0,
+            // Counted from the pairs' final state, not per query ([`super::build`]).
+            collision_blocked: 0,
         }
     }
 }

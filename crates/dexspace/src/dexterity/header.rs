@@ -3,6 +3,7 @@
 
 use super::{MAP_FORMAT_VERSION, MapBudget, MapEffort, MapError, MapSettings, WorkspaceMode};
 use crate::attitude::{AttitudeKind, AttitudeSet, Task};
+use crate::collision::{Checker, CollisionMode};
 use crate::grid::VoxelSize;
 use crate::ik::IkMethod;
 use crate::math::Real;
@@ -61,6 +62,31 @@ pub struct MapHeader {
     /// dexterity is D_FT. Absent (not written) for an ordinary map.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tolerant: Option<TolerantSpec>,
+    /// The collision checks the pairs passed (docs/collision.md). Absent (not
+    /// written) for a kinematic map, so maps of arms without geometry keep their bytes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub collision: Option<CollisionSpec>,
+}
+
+/// A map's collision checks: what was checked and the checker's fingerprint (its
+/// geometry, allowed-collision matrix, scene with margins and exemptions). Maps
+/// with different specs answer different questions: a merge refuses to mix them.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct CollisionSpec {
+    /// `self`, `scene` or `all`.
+    pub mode: CollisionMode,
+    /// [`Checker::fingerprint`], hex.
+    pub fingerprint: String,
+}
+
+impl CollisionSpec {
+    /// The spec of `checker`.
+    pub fn of(checker: &Checker) -> CollisionSpec {
+        CollisionSpec {
+            mode: checker.mode(),
+            fingerprint: format!("{:016x}", checker.fingerprint()),
+        }
+    }
 }
 
 /// What makes a map failure tolerant: its bits are the attitudes reached with the
@@ -114,6 +140,7 @@ pub(crate) struct Provenance {
     max_iterations: usize,
     ik: IkMethod,
     tolerant: Option<TolerantSpec>,
+    collision: Option<CollisionSpec>,
 }
 
 impl Provenance {
@@ -136,6 +163,7 @@ impl Provenance {
             max_iterations: settings.ik.max_iterations,
             ik,
             tolerant: None,
+            collision: settings.collision.as_deref().map(CollisionSpec::of),
         }
     }
 
@@ -228,6 +256,7 @@ impl MapHeader {
             max_iterations: p.max_iterations,
             ik: p.ik,
             tolerant: p.tolerant.clone(),
+            collision: p.collision.clone(),
         }
     }
 
@@ -277,6 +306,7 @@ impl MapHeader {
             max_iterations: self.max_iterations,
             ik: self.ik,
             tolerant: self.tolerant,
+            collision: self.collision,
         };
         Ok((provenance, self.voxel, attitudes, self.cubes))
     }
@@ -305,6 +335,11 @@ pub struct MapStats {
     /// joints than the task's constraints ([`super::rank_decides`]). Not written when 0.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub rank_decided: u64,
+    /// (cube, attitude) pairs the arm reaches kinematically but only in collision:
+    /// a solution was found and every one tried collides (analytic: every branch
+    /// within the limits). Not written when 0 (kinematic maps).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub collision_blocked: u64,
 }
 
 fn is_zero(n: &u64) -> bool {
@@ -321,6 +356,7 @@ impl MapStats {
             analytic_pairs: self.analytic_pairs + other.analytic_pairs,
             certificate_rejected: self.certificate_rejected + other.certificate_rejected,
             rank_decided: self.rank_decided + other.rank_decided,
+            collision_blocked: self.collision_blocked + other.collision_blocked,
         }
     }
 }

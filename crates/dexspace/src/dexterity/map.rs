@@ -36,6 +36,9 @@ pub struct DexterityMap {
     bits: Vec<u64>,
     /// The optional per-cube quality (`map --quality`), cell order.
     quality: Option<MapQuality>,
+    /// With collision checks: per cube (cell order), the attitudes reached
+    /// kinematically but only in collision.
+    blocked: Option<Vec<u32>>,
 }
 
 const NONE: u32 = u32::MAX;
@@ -121,6 +124,7 @@ impl DexterityMap {
             words,
             bits,
             quality: None,
+            blocked: None,
         })
     }
 
@@ -134,6 +138,41 @@ impl DexterityMap {
         }
         self.quality = Some(quality);
         Ok(self)
+    }
+
+    /// The map with per-cube counts of the attitudes blocked by collision (cell order).
+    pub fn with_blocked(mut self, blocked: Vec<u32>) -> Result<DexterityMap, MapError> {
+        if blocked.len() != self.cells.len() {
+            return Err(MapError::Settings {
+                field: "blocked",
+                message: format!("{} counts for {} cubes", blocked.len(), self.cells.len()),
+            });
+        }
+        if let Some(n) =
+            (0..self.cells.len()).find(|&n| self.cells[n].reached + blocked[n] > self.attitude_count() as u32)
+        {
+            return Err(MapError::Settings {
+                field: "blocked",
+                message: format!(
+                    "cube {}: reached and blocked exceed the attitude count",
+                    self.cells[n].key
+                ),
+            });
+        }
+        self.blocked = Some(blocked);
+        Ok(self)
+    }
+
+    /// Per cube (cell order), the attitudes the arm reaches only in collision: `None`
+    /// for a map built without collision checks (or merged from shards, which keep
+    /// only the total, [`MapStats::collision_blocked`]).
+    pub fn blocked(&self) -> Option<&[u32]> {
+        self.blocked.as_deref()
+    }
+
+    /// The attitudes blocked by collision at cube `key` (see [`DexterityMap::blocked`]).
+    pub fn cell_blocked(&self, key: GridKey) -> Option<u32> {
+        Some(self.blocked.as_ref()?[self.cell_index(key)?])
     }
 
     /// The per-cube quality, if the map carries one.

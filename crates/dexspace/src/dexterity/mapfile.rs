@@ -9,11 +9,14 @@
 //! words_per_cell   u32      ceil(attitudes / 64)
 //! cells            cell_count × (i32 i, i32 j, i32 k, u32 samples, words_per_cell × u64 bitset)
 //! quality          cell_count × f64, only when the header JSON has a "quality" key
+//! blocked          cell_count × u32, only when the header JSON has "blocked": true
 //! checksum         u64      FNV-1a of every byte before it
 //! ```
 //! Attitude `a` of a cube is reached when bit `a % 64` of word `a / 64` is set.
 //! The quality section (`map --quality`, [`super::quality`]) is optional: a map
-//! without it has exactly the bytes it had before the section existed.
+//! without it has exactly the bytes it had before the section existed. So is the
+//! blocked section (per cube, the attitudes reached only in collision; maps built
+//! with collision checks).
 
 use super::{DexterityMap, MAP_FORMAT_VERSION, MapCell, MapHeader, MapQuality, MapStats, QualitySpec};
 use crate::grid::GridKey;
@@ -33,6 +36,9 @@ struct HeaderBlock {
     /// Present when the cell table is followed by a quality section.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     quality: Option<QualitySpec>,
+    /// Present (true) when a blocked section follows.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    blocked: bool,
 }
 
 /// The one key of the header JSON that [`load`] reads before the whole file: whether
@@ -41,6 +47,8 @@ struct HeaderBlock {
 struct QualityProbe {
     #[serde(default)]
     quality: Option<serde::de::IgnoredAny>,
+    #[serde(default)]
+    blocked: bool,
 }
 
 /// Serialises a map to bytes.
@@ -50,6 +58,7 @@ pub fn to_bytes(map: &DexterityMap) -> Vec<u8> {
         header: map.header().clone(),
         stats: map.stats().clone(),
         quality: map.quality().map(|q| q.spec.clone()),
+        blocked: map.blocked().is_some(),
     })
     .expect("headers serialise");
     let mut out = Vec::with_capacity(64 + json.len() + map.len() * (16 + 8 * words));
@@ -72,6 +81,9 @@ pub fn to_bytes(map: &DexterityMap) -> Vec<u8> {
         for v in &q.values {
             out.extend_from_slice(&v.to_le_bytes());
         }
+    }
+    for b in map.blocked().unwrap_or_default() {
+        out.extend_from_slice(&b.to_le_bytes());
     }
     let mut h = Fnv1a::new();
     h.bytes(&out);
@@ -159,7 +171,7 @@ pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<DexterityMap, IoError> {
     }
     // Checked against the bytes present before anything is allocated: a corrupt
     // count or width must not ask for gigabytes.
-    let per_cell = 16 + if block.quality.is_some() { 8 } else { 0 };
+    let per_cell = 16 + if block.quality.is_some() { 8 } else { 0 } + if block.blocked { 4 } else { 0 };
     let cell_bytes = words.checked_mul(8).and_then(|w| w.checked_add(per_cell));
     if cell_bytes.and_then(|b| b.checked_mul(count)) != Some(body_len - r.at) {
         return Err(bad(
@@ -195,15 +207,28 @@ pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<DexterityMap, IoError> {
                 .ok_or_else(|| bad("truncated quality section"))?,
         ),
     };
+    let blocked = match block.blocked {
+        false => None,
+        true => Some(
+            (0..count)
+                .map(|_| r.u32())
+                .collect::<Option<Vec<u32>>>()
+                .ok_or_else(|| bad("truncated blocked section"))?,
+        ),
+    };
     if r.at != body_len {
         return Err(bad("trailing bytes after the cell table"));
     }
-    let map = DexterityMap::from_parts(block.header, block.stats, cells).map_err(|e| file_error(path, e))?;
-    match (block.quality, values) {
-        (Some(spec), Some(values)) => map
+    let mut map = DexterityMap::from_parts(block.header, block.stats, cells).map_err(|e| file_error(path, e))?;
+    if let (Some(spec), Some(values)) = (block.quality, values) {
+        map = map
             .with_quality(MapQuality { spec, values })
-            .map_err(|e| file_error(path, e)),
-        _ => Ok(map),
+            .map_err(|e| file_error(path, e))?;
+    }
+    match blocked {
+        // Cells come sorted by (k, j, i) in the file as in the map.
+        Some(b) => map.with_blocked(b).map_err(|e| file_error(path, e)),
+        None => Ok(map),
     }
 }
 
@@ -222,6 +247,8 @@ const TABLE_PREAMBLE: u64 = 8 + 4;
 const CELL_FIXED: u64 = 16;
 /// Bytes of a cell's value in the quality section (f64).
 const QUALITY_VALUE: u64 = 8;
+/// Bytes of a cell's value in the blocked section (u32).
+const BLOCKED_VALUE: u64 = 4;
 /// Largest header JSON accepted (bytes): a header is a few KiB; the bound keeps a
 /// forged length on a FIFO from asking for gigabytes before the checksum is seen.
 const MAX_HEADER_BYTES: u64 = 16 << 20;
@@ -256,16 +283,22 @@ pub fn load(path: &Path) -> Result<DexterityMap, IoError> {
         ));
     }
     bytes.extend(input.read_vec(header_len, "header")?);
-    // A malformed header is reported by `from_bytes`; here it only means no quality.
-    let quality =
-        serde_json::from_slice::<QualityProbe>(&bytes[PREAMBLE as usize..]).is_ok_and(|p| p.quality.is_some());
+    // A malformed header is reported by `from_bytes`; here it only means no
+    // optional sections.
+    let probe = serde_json::from_slice::<QualityProbe>(&bytes[PREAMBLE as usize..]).ok();
+    let quality = probe.as_ref().is_some_and(|p| p.quality.is_some());
+    let blocked = probe.is_some_and(|p| p.blocked);
     bytes.extend(input.read_vec(TABLE_PREAMBLE, "cell table")?);
     let at = bytes.len();
     let count = u64::from_le_bytes(bytes[at - 12..at - 4].try_into().expect("8 bytes"));
     let words = u64::from(u32::from_le_bytes(bytes[at - 4..].try_into().expect("4 bytes")));
     let cells = words
         .checked_mul(8)
-        .and_then(|w| w.checked_add(CELL_FIXED + if quality { QUALITY_VALUE } else { 0 }))
+        .and_then(|w| {
+            w.checked_add(
+                CELL_FIXED + if quality { QUALITY_VALUE } else { 0 } + if blocked { BLOCKED_VALUE } else { 0 },
+            )
+        })
         .and_then(|c| c.checked_mul(count));
     let total = cells.and_then(|c| c.checked_add(at as u64 + CHECKSUM));
     input.expect_total(total)?;

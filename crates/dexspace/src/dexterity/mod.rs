@@ -70,7 +70,7 @@ pub use audit::{Audit, audit};
 pub use build::{AttitudeBlock, Prepared, build, build_profiled, build_profiled_within, build_within};
 pub use certificate::Certificate;
 pub use estimate::{MapEstimate, MemoryRefusal, PROCESS_BASELINE};
-pub use header::{ArtificialRange, MapHeader, MapStats, TolerantSpec, WorkspaceCounts};
+pub use header::{ArtificialRange, CollisionSpec, MapHeader, MapStats, TolerantSpec, WorkspaceCounts};
 pub use map::{DexterityMap, MapCell};
 pub use profile::{BuildProfile, StageFigures};
 pub use quality_spec::{MapQuality, QualityMeasure, QualitySpec};
@@ -79,10 +79,12 @@ pub use solver::decided_by;
 pub use task_fit::{rank_decides, task_warning};
 
 use crate::attitude::{AttitudeError, AttitudeSet, Task};
+use crate::collision::Checker;
 use crate::grid::{GridError, VoxelSize};
 use crate::ik::{IkMethod, IkOptions, TaskMask};
 use crate::workspace::WorkspaceError;
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// Version of the map format and of the builder's semantics. 2: the build time
 /// left the file (content identity), locks record their joint kind. 3: the
@@ -265,6 +267,11 @@ pub struct MapSettings {
     /// analytic one where the chain decomposes and the task is `pose`;
     /// [`IkMethod::Analytic`] on any other chain or task is a settings error.
     pub method: IkMethod,
+    /// The collision checks (docs/collision.md): a pair counts as reached only with
+    /// a collision-free solution. `None`: the kinematic map. The checker belongs to
+    /// the robot as loaded (the model built may be a locked model of it); the
+    /// header records its mode and fingerprint.
+    pub collision: Option<Arc<Checker>>,
 }
 
 impl MapSettings {

@@ -3,12 +3,14 @@
 
 use super::{MapEffort, MapEstimate, MapSettings, MemoryRefusal, WorkspaceMode, solver};
 use crate::attitude::{AttitudeSet, Task};
+use crate::collision::Checker;
 use crate::grid::VoxelSize;
 use crate::ik::IkMethod;
 use crate::memory::MemoryLimit;
 use crate::model::Model;
 use crate::request::RequestError;
 use std::num::NonZeroUsize;
+use std::sync::Arc;
 
 /// Default Monte Carlo samples: enough to hit every cube of a 1 m grid over an
 /// 11 m arm many times (the paper's 1000 leaves most cubes empty).
@@ -43,6 +45,8 @@ pub struct MapRequest {
     /// How much memory the build may use: the machine's available memory by default.
     /// Not part of the map: only whether it is built.
     pub max_memory: MemoryLimit,
+    /// The collision checks ([`MapSettings::collision`]); `None` by default.
+    pub collision: Option<Arc<Checker>>,
 }
 
 impl Default for MapRequest {
@@ -58,6 +62,7 @@ impl Default for MapRequest {
             effort: MapEffort::Fast,
             ik: IkMethod::Auto,
             max_memory: MemoryLimit::Available,
+            collision: None,
         }
     }
 }
@@ -92,6 +97,7 @@ impl MapRequest {
             effort: self.effort,
             ik: MapSettings::default_ik(),
             method: self.ik,
+            collision: self.collision.clone(),
         }
     }
 

@@ -8,8 +8,10 @@ use super::profile::BuildProfile;
 use super::seeds::CubeSeeds;
 use super::{BOUNDARY_SALT, Certificate, MapError, MapSettings, Progress, SEEDS_PER_CUBE, mix};
 use crate::attitude::Task;
+use crate::collision::{Scratch, TargetCheck};
 use crate::ik::IkOptions;
 use crate::ik::analytic::AnalyticIk;
+use crate::ik::free::COLLISION_RETRIES;
 use crate::math::{Pose, Real, Rotation3, Translation3, Vector3};
 use crate::model::Model;
 use std::sync::Mutex;
@@ -24,12 +26,14 @@ pub(super) struct State {
     tries: Vec<u8>,
     boundary_done: Vec<bool>,
     solutions: Vec<f32>,
+    /// Per query: a converged solution collided (empty without collision checks).
+    blocked: Vec<bool>,
 }
 
 impl State {
     /// Zeroed state for `cells × attitudes` queries, or an error when it cannot be
     /// allocated (many samples with a tiny voxel make millions of cubes).
-    pub(super) fn try_new(cells: usize, attitudes: usize, dof: usize) -> Result<State, MapError> {
+    pub(super) fn try_new(cells: usize, attitudes: usize, dof: usize, collision: bool) -> Result<State, MapError> {
         let out_of_memory = || {
             let bytes = (cells as u128) * (attitudes as u128) * (4 + 4 * dof as u128);
             MapError::Settings {
@@ -56,6 +60,7 @@ impl State {
             fresh: filled(queries, false).ok_or_else(out_of_memory)?,
             tries: filled(queries, 0).ok_or_else(out_of_memory)?,
             boundary_done: filled(queries, false).ok_or_else(out_of_memory)?,
+            blocked: filled(queries.filter(|_| collision).or(Some(0)), false).ok_or_else(out_of_memory)?,
         })
     }
 
@@ -65,11 +70,18 @@ impl State {
         self.fresh.iter_mut().for_each(|f| *f = false);
         let mut count = 0;
         for (cell, list) in updates.into_iter().enumerate() {
-            for (a, q) in list {
+            for (a, found) in list {
                 let idx = cell * self.attitudes + a;
                 if self.reached[idx] {
                     continue;
                 }
+                let q = match found {
+                    Found::Free(q) => q,
+                    Found::Blocked => {
+                        self.blocked[idx] = true;
+                        continue;
+                    }
+                };
                 self.reached[idx] = true;
                 self.fresh[idx] = true;
                 for (dst, v) in self.solutions[idx * self.dof..(idx + 1) * self.dof].iter_mut().zip(&q) {
@@ -91,6 +103,19 @@ impl State {
         }
         b
     }
+
+    /// Queries of `cell` reached kinematically whose every solution tried collides.
+    pub(super) fn blocked(&self, cell: usize) -> u32 {
+        if self.blocked.is_empty() {
+            return 0;
+        }
+        let range = cell * self.attitudes..(cell + 1) * self.attitudes;
+        self.blocked[range.clone()]
+            .iter()
+            .zip(&self.reached[range])
+            .filter(|&(&b, &r)| b && !r)
+            .count() as u32
+    }
 }
 
 /// Profile names of the stages.
@@ -100,8 +125,19 @@ pub(super) const BOUNDARY: &str = "boundary";
 pub(super) const PROPAGATION_AFTER_BOUNDARY: &str = "propagation after boundary";
 pub(super) const ANALYTIC: &str = "analytic";
 
-/// An update found by one pass for one cell: (attitude, solution).
-type Updates = Vec<(usize, Vec<Real>)>;
+/// What one search of a query found that the state keeps.
+pub(super) enum Found {
+    /// A collision-free solution.
+    Free(Vec<Real>),
+    /// Only solutions in collision.
+    Blocked,
+}
+
+/// An update found by one pass for one cell: (attitude, what was found).
+type Updates = Vec<(usize, Found)>;
+
+/// Salt of the random streams of the searches after a colliding solution.
+const COLLISION_SALT: u64 = 0xC011;
 
 /// What every stage reads: the model, the settings, the query targets and the
 /// neighbour table; plus the shared IK counters and the progress display.
@@ -120,6 +156,8 @@ pub(super) struct Builder<'a> {
     pub(super) certificate: Option<Certificate>,
     /// Per-stage figures of this block's build.
     pub(super) profile: Mutex<BuildProfile>,
+    /// The broad phase per target of the collision checks (links fixed to the tool).
+    pub(super) target_check: Option<TargetCheck>,
 }
 
 impl Builder<'_> {
@@ -182,6 +220,56 @@ impl Builder<'_> {
         self.profile.lock().unwrap_or_else(|e| e.into_inner())
     }
 
+    /// A thread's collision scratch (`None` without collision checks).
+    fn collision_scratch(&self) -> Option<Scratch> {
+        self.settings.collision.as_ref().map(|c| c.scratch())
+    }
+
+    /// Whether a link fixed to the tool touches an obstacle at `target`: every
+    /// solution collides.
+    fn target_blocked(&self, target: &Pose) -> bool {
+        match (&self.target_check, self.settings.collision.as_deref()) {
+            (Some(t), Some(c)) => t.blocks(c, target),
+            _ => false,
+        }
+    }
+
+    /// Whether `q` (a configuration of the map's model) passes the collision checks.
+    fn is_free(&self, col: &mut Option<Scratch>, q: &[Real]) -> bool {
+        match (self.settings.collision.as_deref(), col.as_mut()) {
+            (Some(c), Some(s)) => c.collides(s, self.model, q).is_none(),
+            _ => true,
+        }
+    }
+
+    /// What a converged solution `q` of `target` gives: itself when free, else the
+    /// first free solution of up to `retries` searches from random starts (streams
+    /// apart from the query's), else [`Found::Blocked`].
+    fn settle(
+        &self,
+        query: &mut Query<'_, '_>,
+        col: &mut Option<Scratch>,
+        target: &Pose,
+        q: Vec<Real>,
+        stream: u64,
+        retries: usize,
+    ) -> Found {
+        if self.is_free(col, &q) {
+            return Found::Free(q);
+        }
+        if self.target_blocked(target) {
+            return Found::Blocked;
+        }
+        let options = self.options(0);
+        for k in 0..retries {
+            let sol = query.solve(target, &[], &options, mix(stream ^ COLLISION_SALT, k as u64, 0));
+            if sol.converged && self.is_free(col, &sol.q) {
+                return Found::Free(sol.q);
+            }
+        }
+        Found::Blocked
+    }
+
     /// Applies a stage's updates and counts them to `stage`.
     fn apply(&self, stage: &str, state: &mut State, updates: Vec<Updates>) -> usize {
         let n = state.apply(updates);
@@ -198,8 +286,8 @@ impl Builder<'_> {
         let updates = self.stage(
             SEEDED,
             "seeded IK pass",
-            Vec::<(Real, usize)>::new,
-            |query, order, cell| {
+            || (Vec::<(Real, usize)>::new(), self.collision_scratch()),
+            |query, (order, col), cell| {
                 let cube = &cubes[cell];
                 let mut updates = Updates::new();
                 for a in 0..self.attitudes() {
@@ -218,7 +306,7 @@ impl Builder<'_> {
                     let stream = self.stream(0, cell, a);
                     let sol = query.solve(&target, &seeds[..count], &options, stream);
                     if sol.converged {
-                        updates.push((a, sol.q));
+                        updates.push((a, self.settle(query, col, &target, sol.q, stream, COLLISION_RETRIES)));
                     }
                 }
                 updates
@@ -240,8 +328,8 @@ impl Builder<'_> {
             let results = self.stage(
                 stage,
                 &format!("{stage} {round}"),
-                || vec![0.0; dof],
-                |query, seed, cell| {
+                || (vec![0.0; dof], self.collision_scratch()),
+                |query, (seed, col), cell| {
                     let mut updates = Updates::new();
                     let mut tries = Vec::new();
                     for a in 0..n_att {
@@ -254,6 +342,7 @@ impl Builder<'_> {
                             continue;
                         }
                         let mut used = st.tries[idx];
+                        let mut found = None;
                         for &m in &self.neighbours[cell] {
                             if used as usize >= tries_budget {
                                 break;
@@ -268,10 +357,17 @@ impl Builder<'_> {
                             }
                             let stream = self.stream(0, cell, a);
                             let sol = query.solve(&target, &[seed.as_slice()], &options, stream);
+                            // A colliding solution: the next neighbour's may continue
+                            // to a free branch.
                             if sol.converged {
-                                updates.push((a, sol.q));
-                                break;
+                                found = Some(self.settle(query, col, &target, sol.q, stream, 0));
+                                if matches!(found, Some(Found::Free(_))) {
+                                    break;
+                                }
                             }
+                        }
+                        if let Some(f) = found {
+                            updates.push((a, f));
                         }
                         if used != st.tries[idx] {
                             tries.push((a, used));
@@ -309,8 +405,8 @@ impl Builder<'_> {
         let results = self.stage(
             BOUNDARY,
             "boundary seeds and restarts",
-            Vec::<(Real, usize)>::new,
-            |query, order, cell| {
+            || (Vec::<(Real, usize)>::new(), self.collision_scratch()),
+            |query, (order, col), cell| {
                 let mut updates = Updates::new();
                 let mut tried = Vec::new();
                 for a in 0..n_att {
@@ -338,16 +434,21 @@ impl Builder<'_> {
                         let seed = &cube.configs[i * dof..(i + 1) * dof];
                         let sol = query.solve(&target, &[seed], &seed_options, stream);
                         if sol.converged {
-                            found = Some(sol.q);
-                            break;
+                            found = Some(self.settle(query, col, &target, sol.q, stream, 0));
+                            if matches!(found, Some(Found::Free(_))) {
+                                break;
+                            }
                         }
                     }
-                    if found.is_none() && budget.boundary_restarts > 0 {
+                    let free = matches!(found, Some(Found::Free(_)));
+                    if !free && budget.boundary_restarts > 0 {
                         let sol = query.solve(&target, &[], &restart_options, stream);
-                        found = sol.converged.then_some(sol.q);
+                        if sol.converged {
+                            found = Some(self.settle(query, col, &target, sol.q, stream, COLLISION_RETRIES));
+                        }
                     }
-                    if let Some(q) = found {
-                        updates.push((a, q));
+                    if let Some(f) = found {
+                        updates.push((a, f));
                     }
                 }
                 (updates, tried)
@@ -394,25 +495,48 @@ impl Builder<'_> {
     }
 
     /// The analytic stage: every pair of the block decided exactly (within the
-    /// joint limits) by `ik`; returns the block's bits, cells in map order.
-    pub(super) fn analytic_pass(&self, ik: &AnalyticIk<'_>) -> Result<Vec<u64>, MapError> {
+    /// joint limits) by `ik`; with collision checks, every branch is offered to the
+    /// checker until one is free. Returns the block's bits, cells in map order, and
+    /// per cell the pairs reached only in collision.
+    pub(super) fn analytic_pass(&self, ik: &AnalyticIk<'_>) -> Result<(Vec<u64>, Vec<u32>), MapError> {
         let n_att = self.attitudes();
         let words = n_att.div_ceil(64);
+        // An axis chain's solver has the virtual roll as a sixth joint: dropped.
+        let dof = self.model.dof();
         let per_cell = self.stage(
             ANALYTIC,
             "analytic IK",
-            || (),
-            |query, _, cell| {
+            || self.collision_scratch(),
+            |query, col, cell| {
                 let mut bits = vec![0u64; words];
+                let mut blocked = 0;
                 for a in 0..n_att {
-                    if ik.reachable(&self.target(cell, a)) {
+                    let target = self.target(cell, a);
+                    let hit = match (self.settings.collision.as_deref(), col.as_mut()) {
+                        (Some(_), _) if self.target_blocked(&target) => {
+                            blocked += u32::from(ik.reachable(&target));
+                            false
+                        }
+                        (Some(c), Some(s)) => {
+                            let mut offered = false;
+                            let hit = ik.reachable_where(&target, |q| {
+                                offered = true;
+                                c.collides(s, self.model, &q[..dof]).is_none()
+                            });
+                            blocked += u32::from(offered && !hit);
+                            hit
+                        }
+                        _ => ik.reachable(&target),
+                    };
+                    if hit {
                         bits[a / 64] |= 1 << (a % 64);
                     }
                 }
                 query.tally.analytic += n_att as u64;
-                bits
+                (bits, blocked)
             },
         )?;
-        Ok(per_cell.concat())
+        Ok(per_cell.into_iter().unzip::<_, _, Vec<Vec<u64>>, Vec<u32>>())
+            .map(|(bits, blocked)| (bits.concat(), blocked))
     }
 }

@@ -14,6 +14,7 @@
 pub mod analytic;
 mod axis;
 mod choice;
+pub mod free;
 pub mod lock_range;
 pub mod numeric;
 
