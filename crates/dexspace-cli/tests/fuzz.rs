@@ -176,6 +176,7 @@ fn map_bytes() -> &'static [u8] {
             effort: MapEffort::Fast,
             ik: MapSettings::default_ik(),
             method: dexspace::ik::IkMethod::Numeric,
+            collision: None,
         };
         let map: DexterityMap = dexterity::build(&arm, &settings, &NoProgress).unwrap();
         to_bytes(&map)

@@ -31,6 +31,7 @@ fn paper_map(c: &mut Criterion) {
         effort: MapEffort::Fast,
         ik: MapSettings::default_ik(),
         method: dexspace::ik::IkMethod::Numeric,
+        collision: None,
     };
     let mut group = c.benchmark_group("dexterity_map");
     group

@@ -96,6 +96,7 @@ fn settings(voxel: f64, attitudes: &str, samples: usize, seed: u64, effort: MapE
         effort,
         ik: MapSettings::default_ik(),
         method: dexspace::ik::IkMethod::Numeric,
+        collision: None,
     }
 }
 

@@ -8,6 +8,7 @@
 mod common;
 
 mod bench_sweep;
+mod collision_map;
 mod dexterity;
 mod map_quality;
 mod map_solvers;

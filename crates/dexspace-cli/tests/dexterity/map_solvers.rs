@@ -33,6 +33,7 @@ fn settings(voxel: Real, attitudes: &str, samples: usize, effort: MapEffort, met
         effort,
         ik: MapSettings::default_ik(),
         method,
+        collision: None,
     }
 }
 

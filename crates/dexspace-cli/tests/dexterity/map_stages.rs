@@ -31,6 +31,7 @@ fn settings(voxel: f64, attitudes: &str, samples: usize, method: IkMethod) -> Ma
         effort: MapEffort::Fast,
         ik: MapSettings::default_ik(),
         method,
+        collision: None,
     }
 }
 

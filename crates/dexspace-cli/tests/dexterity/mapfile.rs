@@ -32,6 +32,7 @@ fn settings(attitudes: &str) -> MapSettings {
         effort: MapEffort::Fast,
         ik: MapSettings::default_ik(),
         method: dexspace::ik::IkMethod::Numeric,
+        collision: None,
     }
 }
 
@@ -51,6 +52,7 @@ fn synthetic_map() -> DexterityMap {
         analytic_pairs: 10,
         certificate_rejected: 11,
         rank_decided: 12,
+        collision_blocked: 0,
     };
     let cells = vec![
         (

@@ -48,6 +48,7 @@ fn settings(attitudes: usize) -> MapSettings {
         effort: MapEffort::Fast,
         ik: MapSettings::default_ik(),
         method: dexspace::ik::IkMethod::Numeric,
+        collision: None,
     }
 }
 

@@ -61,6 +61,7 @@ fn position_task_on_the_gantry_is_one_inside_the_box_and_zero_outside() {
         effort: MapEffort::Fast,
         ik: MapSettings::default_ik(),
         method: dexspace::ik::IkMethod::Numeric,
+        collision: None,
     };
     let map = dexterity::build(&gantry(), &settings, &NoProgress).unwrap();
     assert_eq!(map.header().task, Task::Position);
@@ -149,6 +150,7 @@ fn axis_settings(voxel: f64, directions: usize, samples: usize, seed: u64) -> Ma
         method: dexspace::ik::IkMethod::Numeric,
         effort: MapEffort::Fast,
         ik: MapSettings::default_ik(),
+        collision: None,
     }
 }
 

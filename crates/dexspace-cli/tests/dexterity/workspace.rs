@@ -280,6 +280,7 @@ fn fill_settings(voxel: f64, samples: usize, workspace: WorkspaceMode) -> MapSet
         effort: MapEffort::Fast,
         ik: MapSettings::default_ik(),
         method: dexspace::ik::IkMethod::Numeric,
+        collision: None,
     }
 }
 

@@ -149,6 +149,7 @@ fn axis_settings(method: IkMethod) -> MapSettings {
         method,
         effort: MapEffort::Fast,
         ik: MapSettings::default_ik(),
+        collision: None,
     }
 }
 

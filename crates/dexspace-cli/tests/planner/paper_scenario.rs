@@ -23,6 +23,7 @@ fn paper_map() -> &'static DexterityMap {
             effort: MapEffort::Fast,
             ik: MapSettings::default_ik(),
             method: dexspace::ik::IkMethod::Numeric,
+            collision: None,
         };
         dexterity::build(&arm, &settings, &NoProgress).unwrap()
     })

@@ -264,6 +264,7 @@ mod tests {
             workspace: super::super::WorkspaceMode::Sampled,
             ik: MapSettings::default_ik(),
             method: crate::ik::IkMethod::Numeric,
+            collision: None,
         };
         Meta {
             header: MapHeader::expected(&crate::model::builtin::paper_7r(), &settings),

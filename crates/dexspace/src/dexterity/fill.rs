@@ -207,6 +207,7 @@ mod tests {
             effort: super::super::MapEffort::Fast,
             ik: MapSettings::default_ik(),
             method: crate::ik::IkMethod::Auto,
+            collision: None,
         };
         let (_, mut cubes) = workspace_cubes(&locked, &settings, &NoProgress).unwrap();
         let (_, mut again) = workspace_cubes(&locked, &settings, &NoProgress).unwrap();

@@ -16,6 +16,7 @@ pub(crate) fn tiny_map() -> DexterityMap {
         workspace: crate::dexterity::WorkspaceMode::Sampled,
         ik: MapSettings::default_ik(),
         method: crate::ik::IkMethod::Numeric,
+        collision: None,
     };
     let header = MapHeader::expected(&model, &settings);
     let cell = |i, j, k| MapCell {
