@@ -36,7 +36,8 @@ pub(crate) struct CollisionArgs {
     /// has collision geometry or a scene is given, else none].
     #[arg(long = "collision", value_name = "MODE")]
     pub(crate) mode: Option<CollisionMode>,
-    /// A TOML scene of obstacles, in the world frame (the robot's base frame after `[base]`).
+    /// A TOML scene of obstacles, in the world frame (the robot's base frame after `[base]`)
+    /// [default: none, no obstacles].
     #[arg(long, value_name = "FILE")]
     pub(crate) scene: Option<String>,
     /// A floor: the half-space below height Z (m, world frame); links touching it at

@@ -51,6 +51,7 @@ impl QueryCmd {
                     rows: &q.spec.rows,
                     value: map.cell_quality(key).filter(|v| !v.is_nan()),
                 }),
+                blocked_by_collision: map.cell_blocked(key),
             };
             out::json(&answer, false)?;
         } else {
@@ -67,6 +68,9 @@ impl QueryCmd {
                 None => {
                     outln!("point ({x}, {y}, {z}) m is in cube {key}, which is outside the workspace of this map")
                 }
+            }
+            if let Some(b) = map.cell_blocked(key) {
+                outln!("{b} more targets reached kinematically but only in collision (blocked by collision)");
             }
             if let Some(ds) = &directions {
                 let list: Vec<String> = ds
@@ -114,6 +118,10 @@ struct QueryAnswer<'a> {
     /// Maps built with `map --quality` only: the cube's best measure.
     #[serde(skip_serializing_if = "Option::is_none")]
     quality: Option<QualityAnswer<'a>>,
+    /// Maps built with collision checks only: the targets reached kinematically but
+    /// only in collision.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    blocked_by_collision: Option<u32>,
 }
 
 /// `query --json`'s `quality`.

@@ -165,6 +165,11 @@ fn a_floor_removes_exactly_the_cubes_below_it() {
     }
     assert_eq!(removed, 9);
     assert_eq!(floor.stats().collision_blocked, 9 * attitudes as u64);
+    // `query` reports a cube's blocked count (the map file keeps it).
+    let f = dir.path().join("f.dexmap");
+    let q = common::json_of(&["query", "--map", f.to_str().unwrap(), "--point", "0,0,-1", "--json"]);
+    assert_eq!(q["dexterity"], 0.0);
+    assert_eq!(q["blocked_by_collision"], attitudes);
 }
 
 #[test]
