@@ -74,6 +74,8 @@ fn request(
         },
         ik: named(ik, "ik")?,
         max_memory: memory_limit(max_memory)?,
+        // Python maps are kinematic: collision checks are not exposed here yet.
+        collision: None,
     })
 }
 
