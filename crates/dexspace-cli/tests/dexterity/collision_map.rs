@@ -173,6 +173,55 @@ fn a_floor_removes_exactly_the_cubes_below_it() {
 }
 
 #[test]
+fn shards_built_with_other_collision_checks_do_not_merge() {
+    // Two shards of one map, one built with a floor at -0.5 m and one at -0.6 m:
+    // their headers record different checker fingerprints, so `merge` refuses them
+    // (one error line naming the differing field, exit 2); with the same floor they merge.
+    let dir = temp_dir();
+    let fixture = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/gantry_zyz.toml");
+    let text = std::fs::read_to_string(fixture).unwrap() + "[tool_shape]\nkind = \"sphere\"\nradius = 0.1\n";
+    let robot = write(dir.path(), "gantry.toml", &text);
+    let part = |shard: &str, floor: &str, name: &str| {
+        let out = dir.path().join(name);
+        let args = [
+            "map",
+            "--robot",
+            &robot,
+            "--voxel",
+            "1",
+            "--attitudes",
+            "euler:120",
+            "--samples",
+            "5000",
+            "--quiet",
+            "--shard",
+            shard,
+            "--floor",
+            floor,
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        let o = dexspace(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        out.to_str().unwrap().to_string()
+    };
+    let (a, b, c) = (
+        part("0/2", "-0.5", "a"),
+        part("1/2", "-0.6", "b"),
+        part("1/2", "-0.5", "c"),
+    );
+    let merged = dir.path().join("m.dexmap");
+    let o = dexspace(&["merge", "--out", merged.to_str().unwrap(), &a, &b]);
+    assert_eq!(o.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("collision"), "{stderr}");
+    assert!(!merged.exists());
+    let o = dexspace(&["merge", "--out", merged.to_str().unwrap(), &a, &c]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
 fn ik_all_drops_the_elbow_branch_that_passes_through_an_obstacle() {
     // The planar arm at the tool pose (2, 1, 0), tool x along world x: the wrist
     // (joint 3) is at (1, 1), 1 m back along x, and the elbow at a unit distance
