@@ -9,11 +9,13 @@ mod common;
 
 mod cli;
 mod collision_cli;
+mod collision_view;
 mod demo;
 mod errors;
 mod figures_cli;
 mod ik_axis_cli;
 mod interrupt;
+mod interrupt_resume;
 mod map_cli;
 mod names;
 mod outputs;
