@@ -18,7 +18,7 @@ use std::path::Path;
 #[derive(Debug, Clone, clap::Args)]
 pub(crate) struct MatrixArgs {
     /// An SRDF file whose `<disable_collisions>` pairs are disabled too [default: none].
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, id = "srdf", value_name = "FILE")]
     pub(crate) srdf: Option<String>,
     /// Random configurations the matrix samples ("always" and "never" in contact).
     #[arg(long = "acm-samples", id = "acm_samples", default_value_t = matrix::DEFAULT_SAMPLES)]
@@ -65,6 +65,12 @@ impl CollisionArgs {
     /// `None` when nothing is checked.
     pub(crate) fn checker(&self, robot: &RobotArgs, healthy: &Model) -> Result<Option<Checker>> {
         Ok(self.request().checker(&robot.robot, healthy, &resolver(robot)?)?)
+    }
+
+    /// [`CollisionArgs::checker`] for `--robot` as loaded, shared by threads
+    /// (`MapSettings::collision`).
+    pub(crate) fn shared_checker(&self, robot: &RobotArgs) -> Result<Option<std::sync::Arc<Checker>>> {
+        Ok(self.checker(robot, &robot.load_healthy()?)?.map(std::sync::Arc::new))
     }
 }
 

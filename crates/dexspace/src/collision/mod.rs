@@ -27,6 +27,7 @@ pub mod resolve;
 pub mod scene;
 pub mod srdf;
 pub mod sweep;
+pub mod target;
 mod toml_geometry;
 mod urdf;
 
@@ -34,6 +35,7 @@ pub use request::{CollisionRequest, CollisionRequestError};
 pub use resolve::PackageResolver;
 pub use scene::{Obstacle, Scene, load_scene, parse_scene, scene_clearance};
 pub use sweep::{MIN_SWEEP_STEP, Motion, MotionCheck, SweepBound, certify_motion};
+pub use target::TargetCheck;
 pub use toml_geometry::{capsule_between, toml_geometry};
 pub use urdf::urdf_geometry;
 

@@ -75,9 +75,25 @@ pub struct AttitudeBlock {
     pub bits: Vec<u64>,
     /// IK effort spent on the block.
     pub stats: MapStats,
+    /// Per cube (map order), the block's pairs reached only in collision; empty
+    /// without collision checks.
+    pub blocked: Vec<u32>,
 }
 
 impl AttitudeBlock {
+    /// A block with its blocked pairs counted into its statistics.
+    fn new(attitudes: &[usize], bits: Vec<u64>, stats: MapStats, blocked: Vec<u32>) -> AttitudeBlock {
+        AttitudeBlock {
+            attitudes: attitudes.to_vec(),
+            bits,
+            stats: MapStats {
+                collision_blocked: blocked.iter().map(|&b| u64::from(b)).sum(),
+                ..stats
+            },
+            blocked,
+        }
+    }
+
     /// Words per cube, `ceil(attitudes / 64)`.
     pub fn words(&self) -> usize {
         self.attitudes.len().div_ceil(64)
@@ -252,6 +268,7 @@ impl<'m> Prepared<'m> {
                     rank_decided: (self.keys.len() * attitudes.len()) as u64,
                     ..MapStats::default()
                 },
+                blocked: self.no_blocked(),
             };
             return Ok((block, BuildProfile::default()));
         }
@@ -270,6 +287,10 @@ impl<'m> Prepared<'m> {
                 Task::Position | Task::Axis => None,
             },
             profile: Mutex::new(BuildProfile::default()),
+            target_check: settings
+                .collision
+                .as_deref()
+                .and_then(crate::collision::TargetCheck::new),
         };
         let chosen = chosen(self.model, settings).ok();
         let axis_ik = match &chosen {
@@ -281,15 +302,12 @@ impl<'m> Prepared<'m> {
             _ => axis_ik.map(|a| a.pose_solver().clone()),
         };
         if let Some(ik) = analytic {
-            let bits = builder.analytic_pass(&ik)?;
-            let block = AttitudeBlock {
-                attitudes: attitudes.to_vec(),
-                bits,
-                stats: builder.counters.stats(),
-            };
+            let (bits, blocked) = builder.analytic_pass(&ik)?;
+            let block = AttitudeBlock::new(attitudes, bits, builder.counters.stats(), self.keep_blocked(blocked));
             return Ok((block, builder.profile.into_inner().unwrap_or_else(|e| e.into_inner())));
         }
-        let mut state = State::try_new(self.keys.len(), attitudes.len(), self.model.dof())?;
+        let checks = settings.collision.is_some();
+        let mut state = State::try_new(self.keys.len(), attitudes.len(), self.model.dof(), checks)?;
         builder.seeded_pass(&self.seeds, &mut state)?;
         builder.propagate(PROPAGATION, &mut state)?;
         let budget = settings.effort.budget();
@@ -297,12 +315,24 @@ impl<'m> Prepared<'m> {
             builder.boundary_pass(&self.seeds, &mut state)?;
             builder.propagate(PROPAGATION_AFTER_BOUNDARY, &mut state)?;
         }
-        let block = AttitudeBlock {
-            attitudes: attitudes.to_vec(),
-            bits: (0..self.keys.len()).flat_map(|cell| state.bitset(cell)).collect(),
-            stats: builder.counters.stats(),
-        };
+        let bits = (0..self.keys.len()).flat_map(|cell| state.bitset(cell)).collect();
+        let blocked = (0..self.keys.len()).map(|cell| state.blocked(cell)).collect();
+        let block = AttitudeBlock::new(attitudes, bits, builder.counters.stats(), self.keep_blocked(blocked));
         Ok((block, builder.profile.into_inner().unwrap_or_else(|e| e.into_inner())))
+    }
+
+    /// Per cube, no pair blocked: zeros with collision checks, else empty.
+    fn no_blocked(&self) -> Vec<u32> {
+        self.keep_blocked(vec![0; self.keys.len()])
+    }
+
+    /// `blocked` with collision checks, else empty.
+    fn keep_blocked(&self, blocked: Vec<u32>) -> Vec<u32> {
+        if self.settings.collision.is_some() {
+            blocked
+        } else {
+            Vec::new()
+        }
     }
 
     /// Drops the fill's IK effort from the statistics `finish` reports (for every
@@ -314,6 +344,8 @@ impl<'m> Prepared<'m> {
     /// The map from `blocks` (each attitude in at most one; attitudes in none stay
     /// unreached, as in a shard's share).
     pub fn finish(self, blocks: Vec<AttitudeBlock>) -> Result<DexterityMap, MapError> {
+        let collision = self.settings.collision.is_some();
+        let no_blocked = self.no_blocked();
         let Prepared {
             model,
             settings,
@@ -326,6 +358,7 @@ impl<'m> Prepared<'m> {
         } = self;
         drop((seeds, neighbours));
         let n_att = settings.attitudes.len();
+        let blocked = merge_blocked(&blocks, no_blocked, keys.len())?;
         let (bits, stats) = merge_blocks(blocks, keys.len(), n_att, fill_stats)?;
         let cells = keys
             .into_iter()
@@ -336,15 +369,33 @@ impl<'m> Prepared<'m> {
                 reached: 0,
             })
             .collect();
-        DexterityMap::assemble_sorted(
+        let map = DexterityMap::assemble_sorted(
             Provenance::of(model, &settings),
             settings.voxel,
             settings.attitudes.clone(),
             stats,
             cells,
             bits,
-        )
+        )?;
+        // The cells are the sorted keys: the blocked counts are in map order already.
+        if collision { map.with_blocked(blocked) } else { Ok(map) }
     }
+}
+
+/// The blocked counts per cube of `blocks` summed onto `total` (zeros with collision
+/// checks, else empty; a block without counts adds none).
+fn merge_blocked(blocks: &[AttitudeBlock], mut total: Vec<u32>, n_cells: usize) -> Result<Vec<u32>, MapError> {
+    for block in blocks {
+        if block.blocked.len() == total.len() {
+            total.iter_mut().zip(&block.blocked).for_each(|(t, b)| *t += b);
+        } else if !block.blocked.is_empty() {
+            return Err(MapError::Settings {
+                field: "attitude block",
+                message: format!("has {} blocked counts for {n_cells} cubes", block.blocked.len()),
+            });
+        }
+    }
+    Ok(total)
 }
 
 /// The map's bits (`ceil(n_att / 64)` words per cube) and statistics from `blocks`

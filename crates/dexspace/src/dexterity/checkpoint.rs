@@ -42,6 +42,9 @@ struct BlockHeader {
     block: usize,
     attitudes: Vec<usize>,
     stats: MapStats,
+    /// Per cube, the block's pairs blocked by collision (absent without checks).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    blocked: Vec<u32>,
 }
 
 /// Why a checkpointed build failed.
@@ -182,6 +185,7 @@ fn block_bytes(n: usize, block: &AttitudeBlock) -> Vec<u8> {
         block: n,
         attitudes: block.attitudes.clone(),
         stats: block.stats.clone(),
+        blocked: block.blocked.clone(),
     };
     record_bytes(MAGIC, VERSION, &header, &words_bytes(&block.bits))
 }
@@ -193,13 +197,15 @@ fn read_block(path: &Path, n: usize, attitudes: &[usize], cubes: usize) -> Optio
     let bytes = read_file(path).ok()?;
     let (header, payload): (BlockHeader, _) = read_record(&bytes, MAGIC, VERSION)?;
     let words = attitudes.len().div_ceil(64) * cubes;
-    if header.block != n || header.attitudes != attitudes || payload.len() != 8 * words {
+    let blocked_ok = header.blocked.is_empty() || header.blocked.len() == cubes;
+    if header.block != n || header.attitudes != attitudes || payload.len() != 8 * words || !blocked_ok {
         return None;
     }
     Some(AttitudeBlock {
         attitudes: header.attitudes,
         bits: bytes_words(payload)?,
         stats: header.stats,
+        blocked: header.blocked,
     })
 }
 
@@ -307,6 +313,7 @@ mod tests {
             workspace: super::super::WorkspaceMode::Sampled,
             ik: MapSettings::default_ik(),
             method: crate::ik::IkMethod::Numeric,
+            collision: None,
         };
         Meta {
             header: MapHeader::expected(&crate::model::builtin::paper_7r(), &settings),

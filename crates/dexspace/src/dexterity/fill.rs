@@ -285,6 +285,7 @@ mod tests {
             effort: super::super::MapEffort::Fast,
             ik: MapSettings::default_ik(),
             method: crate::ik::IkMethod::Auto,
+            collision: None,
         };
         let (_, cubes) = workspace_cubes(&locked, &settings, false, &NoProgress).unwrap();
         let keys: Vec<GridKey> = cubes.iter().map(|c| c.key).collect();
