@@ -24,6 +24,7 @@
 //!     effort: dexterity::MapEffort::Fast,
 //!     ik: dexterity::MapSettings::default_ik(),
 //!     method: dexspace::ik::IkMethod::Auto,
+//!     collision: None, // no collision checks: the paper arm has no geometry
 //! };
 //! let map = dexterity::build(&failed, &settings, &dexterity::NoProgress).unwrap();
 //! assert!(map.len() > 100 && map.mean_dexterity() > 0.0);

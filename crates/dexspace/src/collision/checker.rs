@@ -215,13 +215,11 @@ impl Checker {
         self.contact_placed(scratch)
     }
 
-    /// [`Checker::collides`] for the configuration last placed in `scratch`.
+    /// [`Checker::collides`] for the configuration last placed in `scratch`. The scene
+    /// is checked before the self pairs: a link against a floor or a box is a bounding
+    /// sphere and one plane or box test, cheaper than the matrix's pairs, and where a
+    /// scene blocks a pair it blocks most of the branches tried.
     pub fn contact_placed(&self, scratch: &Scratch) -> Option<Contact> {
-        if self.mode.checks_self()
-            && let Some((a, b)) = matrix::self_collision(&self.geometry, &self.matrix, scratch)
-        {
-            return Some(Contact::SelfCollision { a, b });
-        }
         if self.mode.checks_scene() {
             for (oi, o) in self.scene.obstacles().iter().enumerate() {
                 for &li in &self.checked[oi] {
@@ -230,6 +228,11 @@ impl Checker {
                     }
                 }
             }
+        }
+        if self.mode.checks_self()
+            && let Some((a, b)) = matrix::self_collision(&self.geometry, &self.matrix, scratch)
+        {
+            return Some(Contact::SelfCollision { a, b });
         }
         None
     }

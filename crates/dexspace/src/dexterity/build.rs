@@ -479,6 +479,7 @@ mod tests {
             effort: super::super::MapEffort::Fast,
             ik: MapSettings::default_ik(),
             method,
+            collision: None,
         }
     }
 
