@@ -13,7 +13,7 @@ use super::matrix::{self, CollisionMatrix};
 use super::robot::{RobotGeometry, Scratch};
 use super::scene::Scene;
 use super::shape::Shape;
-use crate::math::{Fnv1a, Real};
+use crate::math::{Fnv1a, Real, Vector3};
 use crate::model::Model;
 
 /// What a [`Checker`] checks (`--collision`).
@@ -151,7 +151,7 @@ impl Checker {
         let mut checked = vec![Vec::new(); scene.obstacles().len()];
         for (oi, o) in scene.obstacles().iter().enumerate() {
             for li in 0..geometry.links().len() {
-                if link_obstacle_gap(&geometry, &scratch, li, o, 0.0) <= 0.0 {
+                if link_obstacle_gap(&geometry, &scratch, li, o, Gap::Contact) <= 0.0 {
                     exempt.push((li, oi));
                 } else {
                     checked[oi].push(li);
@@ -223,7 +223,7 @@ impl Checker {
         if self.mode.checks_scene() {
             for (oi, o) in self.scene.obstacles().iter().enumerate() {
                 for &li in &self.checked[oi] {
-                    if link_obstacle_gap(&self.geometry, scratch, li, o, 0.0) <= 0.0 {
+                    if link_obstacle_gap(&self.geometry, scratch, li, o, Gap::Contact) <= 0.0 {
                         return Some(Contact::Obstacle { link: li, obstacle: oi });
                     }
                 }
@@ -261,7 +261,7 @@ impl Checker {
         if self.mode.checks_scene() {
             for (oi, o) in self.scene.obstacles().iter().enumerate() {
                 for &li in &self.checked[oi] {
-                    let gap = link_obstacle_gap(&self.geometry, scratch, li, o, best.gap);
+                    let gap = link_obstacle_gap(&self.geometry, scratch, li, o, Gap::Until(best.gap));
                     if gap < best.gap {
                         best = Clearance {
                             gap,
@@ -289,39 +289,109 @@ impl Checker {
     }
 }
 
+/// What [`link_obstacle_gap`] is asked.
+#[derive(Clone, Copy)]
+enum Gap {
+    /// Only whether they touch: any value ≤ 0 for yes, > 0 for no.
+    Contact,
+    /// The gap, exact up to this value (above it a lower bound exceeding it).
+    Until(Real),
+}
+
 /// The gap (m) between link `li` placed in `scratch` and obstacle `o`, its margin
-/// subtracted; exact up to `stop_above` (above it a lower bound exceeding it). The
-/// link's bounding sphere answers first when it is apart.
+/// subtracted, as `ask` asks for it. The link's bounding sphere answers first when
+/// it is apart.
 fn link_obstacle_gap(
     geometry: &RobotGeometry,
     scratch: &Scratch,
     li: usize,
     o: &super::scene::Obstacle,
-    stop_above: Real,
+    ask: Gap,
 ) -> Real {
+    let stop_above = match ask {
+        Gap::Contact => 0.0,
+        Gap::Until(v) => v,
+    };
     let (lc, lr) = scratch.sphere(li);
-    let bound = match o.shape {
-        Shape::HalfSpace => {
-            let n = o.pose.rotation.matrix().column(2).into_owned();
-            n.dot(&(lc - o.pose.translation.vector)) - lr
-        }
-        _ => {
-            let (oc, or) = o.shape.bounding_sphere();
-            let centre = o.pose * nalgebra::Point3::from(oc);
-            (lc - centre.coords).norm() - lr - or
-        }
-    } - o.margin;
+    let bound = sphere_obstacle_bound(&lc, lr, o);
     if bound > stop_above {
         return bound;
     }
     let mut best = Real::INFINITY;
     for (bi, body) in geometry.links()[li].bodies().iter().enumerate() {
         let pose = scratch.body_pose(geometry, li, bi);
+        if matches!(ask, Gap::Contact)
+            && let Some(contact) = capsule_box_contact(&body.shape, pose, o)
+        {
+            if contact {
+                return 0.0;
+            }
+            continue;
+        }
         let stop = best.min(stop_above) + o.margin;
         let gap = super::distance::gap_until(&body.shape, pose, &o.shape, &o.pose, stop) - o.margin;
         best = best.min(gap);
     }
     best
+}
+
+/// The yes/no contact test of a capsule against a box obstacle (margin included)
+/// where it is decided without GJK: `Some(true)` when an end of the capsule's
+/// segment lies within its radius of the box (the segment's distance to the box is at
+/// most that end's), `Some(false)` when even the segment's midpoint is farther than
+/// half the segment plus the radius (every point of it is then farther than the
+/// radius) or the segment is farther than the radius from one of the box's slabs;
+/// `None` otherwise, and for other shape pairs. Point–box distances are exact.
+fn capsule_box_contact(shape: &Shape, pose: &crate::math::Pose, o: &super::scene::Obstacle) -> Option<bool> {
+    let (Shape::Capsule { radius, half_length }, Shape::Cuboid { half }) = (shape, &o.shape) else {
+        return None;
+    };
+    let reach = radius + o.margin;
+    let axis = pose.rotation * Vector3::z() * *half_length;
+    let centre = pose.translation.vector;
+    let local = |p: Vector3<Real>| o.pose.inverse_transform_point(&nalgebra::Point3::from(p)).coords;
+    let (a, b) = (local(centre + axis), local(centre - axis));
+    let to_box = |p: &Vector3<Real>| (p.abs() - half).sup(&Vector3::zeros()).norm();
+    if to_box(&a) <= reach || to_box(&b) <= reach {
+        return Some(true);
+    }
+    // Along each of the box's axes the segment spans [lo, hi]; its distance to the
+    // box is at least its distance to the slab |x_i| ≤ half_i on every axis.
+    let slab = (0..3)
+        .map(|i| {
+            let (lo, hi) = (a[i].min(b[i]), a[i].max(b[i]));
+            (lo - half[i]).max(-half[i] - hi).max(0.0)
+        })
+        .fold(0.0, Real::max);
+    if slab > reach || to_box(&((a + b) / 2.0)) > half_length + reach {
+        return Some(false);
+    }
+    None
+}
+
+/// A lower bound (m) on the gap between any point within `radius` of `centre`
+/// (world frame) and obstacle `o`, its margin subtracted: exact for the sphere
+/// itself against a half-space or a box (the point's distance to the box, which a
+/// box's bounding sphere would overstate badly for a flat table), else through the
+/// obstacle's bounding sphere.
+pub(crate) fn sphere_obstacle_bound(centre: &Vector3<Real>, radius: Real, o: &super::scene::Obstacle) -> Real {
+    let gap = match &o.shape {
+        Shape::HalfSpace => {
+            let n = o.pose.rotation.matrix().column(2).into_owned();
+            n.dot(&(centre - o.pose.translation.vector)) - radius
+        }
+        Shape::Cuboid { half } => {
+            let local = o.pose.inverse_transform_point(&nalgebra::Point3::from(*centre)).coords;
+            let outside = local.abs() - half;
+            outside.sup(&Vector3::zeros()).norm() - radius
+        }
+        shape => {
+            let (oc, or) = shape.bounding_sphere();
+            let c = o.pose * nalgebra::Point3::from(oc);
+            (centre - c.coords).norm() - radius - or
+        }
+    };
+    gap - o.margin
 }
 
 fn hash_pose(h: &mut Fnv1a, p: &crate::math::Pose) {
@@ -508,5 +578,37 @@ mod tests {
             .unwrap();
         assert_ne!(a.fingerprint(), b.fingerprint());
         assert_ne!(a.fingerprint(), c.fingerprint());
+    }
+
+    #[test]
+    fn the_capsule_box_shortcut_agrees_with_the_exact_distance() {
+        // Random capsules around a flat box (a table top) and a cube, margins 0 and
+        // 2 cm: every decided case must be the exact distance's answer.
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(7);
+        let table = "[[obstacles]]\nkind = \"box\"\nsize = [1.2, 1.2, 0.05]\nxyz = [0.3, 0, -0.025]\n";
+        let cube = "[[obstacles]]\nkind = \"box\"\nsize = [0.2, 0.3, 0.3]\nxyz = [0.45, 0.3, 0.15]\nzyx = [30, 10, 5]\nmargin = 0.02\n";
+        let mut decided = 0;
+        for text in [table, cube] {
+            let o = scene(text).obstacles()[0].clone();
+            for _ in 0..20_000 {
+                let shape = Shape::capsule(rng.random_range(0.01..0.1), rng.random_range(0.0..0.5)).unwrap();
+                let xyz = Translation3::new(
+                    rng.random_range(-0.5..1.1),
+                    rng.random_range(-0.8..0.8),
+                    rng.random_range(-0.3..0.6),
+                );
+                let [a, b, c]: [f64; 3] = std::array::from_fn(|_| rng.random_range(-3.2..3.2));
+                let pose = Pose::from_parts(xyz, crate::math::euler_zyx(a, b, c));
+                let exact =
+                    crate::collision::distance::gap_until(&shape, &pose, &o.shape, &o.pose, o.margin) - o.margin;
+                if let Some(contact) = capsule_box_contact(&shape, &pose, &o) {
+                    decided += 1;
+                    assert_eq!(contact, exact <= 1e-12, "{shape:?} at {pose:?}: exact gap {exact}");
+                }
+            }
+        }
+        // The shortcut decides most cases (else it would not pay).
+        assert!(decided > 30_000, "decided {decided}");
     }
 }

@@ -49,6 +49,11 @@ impl TargetCheck {
                     continue;
                 }
                 let frame = world_from_tool * tool_from_link;
+                let (c, r) = g.links()[*li].bound();
+                let centre = (frame * nalgebra::Point3::from(c)).coords;
+                if super::checker::sphere_obstacle_bound(&centre, r, o) > 0.0 {
+                    continue;
+                }
                 for body in g.links()[*li].bodies() {
                     let pose = frame * body.pose;
                     if gap_until(&body.shape, &pose, &o.shape, &o.pose, o.margin) - o.margin <= 0.0 {
