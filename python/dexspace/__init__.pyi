@@ -15,6 +15,7 @@ BUILTIN_ROBOTS: List[str]
 ArrayLike = npt.ArrayLike
 FloatArray = npt.NDArray[np.float64]
 ProgressArg = Union[bool, Callable[[str, int, int], object], None]
+CollisionMode = Literal["none", "self", "scene", "all"]
 
 class Robot:
     """A serial-chain robot (built-in, TOML DH table or URDF chain). Immutable."""
@@ -32,7 +33,8 @@ class Robot:
         ``tip_link``/``base_link`` choose the chain of a URDF or xacro file. A .xacro
         file is expanded without ROS: ``xacro_args`` set ``$(arg NAME)`` (values as
         ``str()``), ``packages`` give ``$(find NAME)`` folders (others are searched in
-        the folders above the file)."""
+        the folders above the file). ``packages`` also resolve a URDF's (or xacro's)
+        ``package://NAME/`` mesh paths for the collision checks."""
     @property
     def name(self) -> str: ...
     @property
@@ -109,6 +111,11 @@ class DexterityMap:
         exhaustive: bool = False,
         ik: Literal["auto", "analytic", "numeric"] = "auto",
         max_memory: Union[str, int, None] = None,
+        *,
+        collision: Optional[CollisionMode] = None,
+        scene: Optional[Union[str, "PathLike[str]"]] = None,
+        floor: Optional[float] = None,
+        srdf: Optional[Union[str, "PathLike[str]"]] = None,
     ) -> "DexterityMap":
         """Builds the map on all cores, releasing the GIL. ``attitudes`` names the
         targets and with them the task, as the CLI's ``--attitudes``: ``euler:DEG``
@@ -123,7 +130,12 @@ class DexterityMap:
         ``max_memory``: the build's memory limit, a size ("2G", "512M") or bytes; by
         default the machine's available memory. A build whose estimate exceeds it
         raises ValueError naming the estimate, before anything is allocated.
-        Ctrl-C raises KeyboardInterrupt and stops the build."""
+        Ctrl-C raises KeyboardInterrupt and stops the build.
+        ``collision`` (``none``, ``self``, ``scene``, ``all``; default ``all`` when the
+        robot file has collision geometry or a scene is given), ``scene`` (a TOML scene
+        file), ``floor`` (m, world frame) and ``srdf``: as ``map --collision --scene
+        --floor --srdf`` (docs/collision.md), a pair counts only with a collision-free
+        solution."""
     @staticmethod
     def load(path: Union[str, "PathLike[str]"]) -> "DexterityMap":
         """Reads a .dexmap file (as written by ``save`` or ``dexspace map``)."""
@@ -136,6 +148,10 @@ class DexterityMap:
     def header(self) -> Dict[str, object]: ...
     @property
     def stats(self) -> Dict[str, object]: ...
+    @property
+    def blocked(self) -> Optional[npt.NDArray[np.uint32]]:
+        """(N,) per cube, the attitudes reached kinematically but blocked by collision;
+        None for a map built without collision checks."""
     @property
     def centres(self) -> FloatArray:
         """(N, 3) cube centres (m)."""
@@ -238,6 +254,11 @@ class Trajectory:
     @property
     def max_joint_jump(self) -> float: ...
     @property
+    def clearance(self) -> Optional[Dict[str, Any]]:
+        """The collision check: ``min_gap`` (m), ``sample``, ``s`` (m), ``pair``,
+        ``certified``, ``swept_lower_bound`` (m), ``evaluations``; None when nothing
+        was checked."""
+    @property
     def solver(self) -> Literal["analytic", "numeric"]: ...
     @property
     def waypoint_samples(self) -> List[int]: ...
@@ -306,9 +327,14 @@ def plan(
     *,
     q_in: Literal["cost", "priority"] = "cost",
     search: Literal["astar", "greedy"] = "astar",
+    collision: Optional[CollisionMode] = None,
+    scene: Optional[Union[str, "PathLike[str]"]] = None,
+    floor: Optional[float] = None,
 ) -> Optional[Plan]:
     """Plans from ``start`` to ``goal`` (m) through ``m``; None when there is no path.
-    ``lam`` (voxel lengths) and ``k`` default to the CLI's 0.25 and 0.25."""
+    ``lam`` (voxel lengths) and ``k`` default to the CLI's 0.25 and 0.25. ``scene`` and
+    ``floor`` block the cubes whose centre lies inside an obstacle grown by its margin,
+    as ``plan --scene --floor`` does (``collision="none"`` or ``"self"`` ignores them)."""
 
 def follow(
     robot: Robot,
@@ -321,13 +347,20 @@ def follow(
     seed: int = 1,
     partial: bool = False,
     ik: Literal["auto", "analytic", "numeric"] = "auto",
+    collision: Optional[CollisionMode] = None,
+    scene: Optional[Union[str, "PathLike[str]"]] = None,
+    floor: Optional[float] = None,
+    srdf: Optional[Union[str, "PathLike[str]"]] = None,
 ) -> Optional[Trajectory]:
     """Follows ``p`` with ``robot`` (the model ``m`` was built for, or the healthy robot
     it was locked from). ``attitude``: "best" (also None, the
     default) or a 3×3 rotation. None when the arm cannot follow (``partial=True``: the part it can).
     ``ik``: "auto" (every analytic solution where the chain has a closed form, else
     warm-started LM), "analytic" (also the 1-D search; ValueError where the chain does
-    not decompose) or "numeric"; ``Trajectory.solver`` says which tracked it."""
+    not decompose) or "numeric"; ``Trajectory.solver`` says which tracked it.
+    ``collision``, ``scene``, ``floor``, ``srdf``: as ``follow --collision --scene --floor
+    --srdf``, every sample and the motion between samples are checked (a robot without
+    geometry and no ``collision`` mode checks nothing); ``Trajectory.clearance`` reports it."""
 
 def view(
     m: DexterityMap,
@@ -356,12 +389,18 @@ def recover(
     k: Optional[float] = None,
     step: float = 0.01,
     seed: int = 1,
+    collision: Optional[CollisionMode] = None,
+    scene: Optional[Union[str, "PathLike[str]"]] = None,
+    floor: Optional[float] = None,
+    srdf: Optional[Union[str, "PathLike[str]"]] = None,
 ) -> Optional[Trajectory]:
     """Joint ``fail`` (1-based number or name) fails where the arm stands at ``q`` (every
     joint of the robot file, rad / m) and locks at ``q[fail]``. Returns the locked arm's
     trajectory from ``q`` itself (its first sample) to ``goal`` (m) with ``goal_attitude``
     (3×3; default the tool's attitude at ``q``), planned over the degraded dexterity decided
-    per cube on first use; None when the failure cannot be recovered from."""
+    per cube on first use; None when the failure cannot be recovered from. ``collision``,
+    ``scene``, ``floor``, ``srdf``: the collision checks of every sample and of the motion
+    between samples, as ``recover --collision --scene --floor --srdf``."""
 
 def tolerance(
     robot: Robot,
@@ -376,12 +415,18 @@ def tolerance(
     k: Optional[float] = None,
     step: float = 0.01,
     seed: int = 1,
+    collision: Optional[CollisionMode] = None,
+    scene: Optional[Union[str, "PathLike[str]"]] = None,
+    floor: Optional[float] = None,
+    srdf: Optional[Union[str, "PathLike[str]"]] = None,
 ) -> Tolerance:
     """Every joint of ``robot`` (or of ``joints``: 1-based numbers or names) failing at each
     instant of ``trajectory`` (a CSV as ``follow`` writes it, a ``Trajectory``, or an
     (S, source_dof) array of configurations in rad / m), each recovered as ``recover``
     would to ``goal`` (m) with ``goal_attitude`` (3×3), by default the last row's pose.
-    ``every``: an instant every N rows (default at most 100, evenly spread)."""
+    ``every``: an instant every N rows (default at most 100, evenly spread). ``collision``,
+    ``scene``, ``floor``, ``srdf``: the recoveries' collision checks, as ``tolerance
+    --collision --scene --floor --srdf``."""
 def survey(
     robot: Robot,
     *,

@@ -5,6 +5,7 @@
 //! `FileNotFoundError`, and "no solution" / "no path" results are `None`.
 
 mod arrays;
+mod collision;
 mod errors;
 mod map;
 mod plan;

@@ -1,10 +1,12 @@
 //! `DexterityMap`: build, save, load, arrays and point queries.
 
 use crate::arrays::{float_array, require_finite};
+use crate::collision::CollisionKw;
 use crate::errors::{named, require_file, require_parent_dir, value_error};
 use crate::progress::{Display, Monitor, run_interruptible};
 use crate::robot::Robot;
 use dexspace::attitude::Task;
+use dexspace::collision::Checker;
 use dexspace::dexterity::mapfile;
 use dexspace::dexterity::{self, DexterityMap, MapEffort, MapError, MapRequest};
 use dexspace::formats::plan_csv;
@@ -48,6 +50,7 @@ fn request(
     ik: &str,
     exhaustive: bool,
     max_memory: Option<&Bound<'_, PyAny>>,
+    collision: Option<Arc<Checker>>,
 ) -> PyResult<MapRequest> {
     let checked = |e: RequestError| value_error(e.python_line());
     // Python ints are signed: a negative count is a ValueError naming its keyword,
@@ -74,8 +77,7 @@ fn request(
         },
         ik: named(ik, "ik")?,
         max_memory: memory_limit(max_memory)?,
-        // Python maps are kinematic: collision checks are not exposed here yet.
-        collision: None,
+        collision,
     })
 }
 
@@ -102,8 +104,11 @@ impl Map {
     /// Builds the map of `robot` (already locked, for a failed arm) on all cores without
     /// the GIL. `progress`: `False`, `True` (a bar on `sys.stderr`) or a callable
     /// `f(stage, done, total)`. Ctrl-C interrupts the build (`KeyboardInterrupt`).
+    /// `collision`, `scene`, `floor`, `srdf`: the collision checks, as `map --collision
+    /// --scene --floor --srdf` (docs/collision.md): a pair counts only with a
+    /// collision-free solution.
     #[staticmethod]
-    #[pyo3(signature = (robot, voxel=dexterity::DEFAULT_VOXEL, attitudes=dexterity::DEFAULT_ATTITUDES, samples=dexterity::DEFAULT_SAMPLES as i64, seed=1, workspace="filled", progress=None, exhaustive=false, ik="auto", max_memory=None))]
+    #[pyo3(signature = (robot, voxel=dexterity::DEFAULT_VOXEL, attitudes=dexterity::DEFAULT_ATTITUDES, samples=dexterity::DEFAULT_SAMPLES as i64, seed=1, workspace="filled", progress=None, exhaustive=false, ik="auto", max_memory=None, *, collision=None, scene=None, floor=None, srdf=None))]
     #[allow(clippy::too_many_arguments)]
     fn build(
         py: Python<'_>,
@@ -117,9 +122,22 @@ impl Map {
         exhaustive: bool,
         ik: &str,
         max_memory: Option<&Bound<'_, PyAny>>,
+        collision: Option<String>,
+        scene: Option<PathBuf>,
+        floor: Option<f64>,
+        srdf: Option<PathBuf>,
     ) -> PyResult<Map> {
         let model = &*robot.model;
-        let request = request(voxel, attitudes, samples, seed, workspace, ik, exhaustive, max_memory)?;
+        let checks = CollisionKw {
+            collision,
+            scene,
+            floor,
+            srdf,
+        };
+        let checker = checks.checker(robot, "DexterityMap.build")?;
+        let request = request(
+            voxel, attitudes, samples, seed, workspace, ik, exhaustive, max_memory, checker,
+        )?;
         let settings = request.settings_for(model).map_err(|e| value_error(e.python_line()))?;
         // Refused before anything is allocated when the estimate exceeds max_memory.
         request.check_memory(model).map_err(|r| value_error(r.python_line()))?;
@@ -180,6 +198,13 @@ impl Map {
     #[getter]
     fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         to_python(py, self.map.stats())
+    }
+
+    /// Per cube, the attitudes reached kinematically but blocked by collision `(N,)`, in
+    /// the map's cell order; `None` for a map built without collision checks.
+    #[getter]
+    fn blocked<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<u32>>> {
+        self.map.blocked().map(|b| Array1::from(b.to_vec()).into_pyarray(py))
     }
 
     /// Cube centres `(N, 3)` (m), in the map's cell order.

@@ -1,6 +1,7 @@
 //! `plan` and `follow`, with their results `Plan` and `Trajectory`.
 
 use crate::arrays::{float_array, require_finite, rotation_from_matrix};
+use crate::collision::CollisionKw;
 use crate::errors::{named, value_error};
 use crate::map::{Map, map_model, to_python};
 use crate::robot::Robot;
@@ -9,7 +10,9 @@ use dexspace::dexterity::DexterityMap;
 use dexspace::fault::expand_configuration;
 use dexspace::math::Matrix3;
 use dexspace::model::Model;
-use dexspace::planner::{self, CostKind, DEFAULT_K, DEFAULT_LAMBDA, PlanRequest, SearchOptions, Threshold};
+use dexspace::planner::{
+    self, CostKind, DEFAULT_K, DEFAULT_LAMBDA, ObstacleBlocked, PlanRequest, SearchOptions, Threshold,
+};
 use dexspace::request::{self, RequestError};
 use dexspace::trajectory::{
     self, AttitudeChoice, AttitudePolicy, FollowOutcome, FollowRequest, FollowResult, JointRateLimits,
@@ -19,6 +22,7 @@ use numpy::ndarray::{Array1, Array2, Array3, Ix2};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3};
 use pyo3::prelude::*;
 use pyo3::types::PyString;
+use std::path::PathBuf;
 use std::sync::Arc;
 
 /// A path through cube centres (m, world frame) from start to goal, on the map it was
@@ -153,9 +157,11 @@ fn search_options(cost: &str, lam: Option<f64>, k: Option<f64>, q_in: &str, sear
 
 /// Plans a tool path from `start` to `goal` (points, m) through map `m`, or `None` when
 /// there is no path. `cost`: `plain`, `paper-a` (default) or `paper-b`; `lam` (voxel
-/// lengths) and `k` default to the CLI's values.
+/// lengths) and `k` default to the CLI's values. `scene` (a TOML file) and `floor` (m)
+/// block the cubes whose centre lies inside an obstacle grown by its margin, as `plan
+/// --scene --floor` does; `collision="none"|"self"` ignores them.
 #[pyfunction]
-#[pyo3(signature = (m, start, goal, cost="paper-a", lam=None, k=None, *, q_in="cost", search="astar"))]
+#[pyo3(signature = (m, start, goal, cost="paper-a", lam=None, k=None, *, q_in="cost", search="astar", collision=None, scene=None, floor=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn plan(
     py: Python<'_>,
@@ -167,12 +173,25 @@ pub fn plan(
     k: Option<f64>,
     q_in: &str,
     search: &str,
+    collision: Option<String>,
+    scene: Option<PathBuf>,
+    floor: Option<f64>,
 ) -> PyResult<Option<Plan>> {
     let options = search_options(cost, lam, k, q_in, search)?;
     let (start, goal) = (point(start, "plan: start")?, point(goal, "plan: goal")?);
+    let checks = CollisionKw {
+        collision,
+        scene,
+        floor,
+        srdf: None,
+    };
+    let obstacles = checks.plan_scene("plan")?;
     let map = &*m.map;
     let result = py
-        .detach(|| planner::plan_points(map, start, goal, &options))
+        .detach(|| match &obstacles {
+            Some(scene) => planner::plan_points(&ObstacleBlocked::new(map, scene), start, goal, &options),
+            None => planner::plan_points(map, start, goal, &options),
+        })
         .map_err(|e| value_error(format!("plan: {e}")))?;
     Ok(result.into_plan().map(|plan| Plan {
         plan,
@@ -276,6 +295,14 @@ impl Trajectory {
     #[getter]
     fn max_joint_jump(&self) -> f64 {
         self.result.max_joint_jump
+    }
+    /// The collision check's result as a dict (`min_gap` m, the `sample` and `s` where it
+    /// is smallest, the closest `pair`, whether the motions between samples are
+    /// `certified` free, `swept_lower_bound` m, `evaluations`); `None` when nothing was
+    /// checked (docs/collision.md "Trajectories and the swept bound").
+    #[getter]
+    fn clearance<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        self.result.clearance.as_ref().map(|c| to_python(py, c)).transpose()
     }
     /// The solver that tracked the samples: "analytic" or "numeric".
     #[getter]
@@ -399,7 +426,7 @@ fn policy(map: &Map, attitude: &Bound<'_, PyAny>, points: &[[f64; 3]]) -> PyResu
 /// warm-started LM), "analytic" (also the 1-D search; an error where the chain does
 /// not decompose) or "numeric".
 #[pyfunction]
-#[pyo3(signature = (robot, m, p, attitude=None, *, step=trajectory::DEFAULT_STEP, max_jump=None, seed=1, partial=false, ik="auto"))]
+#[pyo3(signature = (robot, m, p, attitude=None, *, step=trajectory::DEFAULT_STEP, max_jump=None, seed=1, partial=false, ik="auto", collision=None, scene=None, floor=None, srdf=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn follow(
     py: Python<'_>,
@@ -412,8 +439,19 @@ pub fn follow(
     seed: u64,
     partial: bool,
     ik: &str,
+    collision: Option<String>,
+    scene: Option<PathBuf>,
+    floor: Option<f64>,
+    srdf: Option<PathBuf>,
 ) -> PyResult<Option<Trajectory>> {
     let model = map_model(&m.map, robot)?;
+    let checks = CollisionKw {
+        collision,
+        scene,
+        floor,
+        srdf,
+    };
+    let checker = checks.follow_checker(robot, "follow")?;
     let request = FollowRequest {
         step,
         max_joint_jump: max_jump,
@@ -430,7 +468,7 @@ pub fn follow(
         None => policy(m, &PyString::new(py, "best").into_any(), &points)?,
     };
     let result = py
-        .detach(|| trajectory::follow(&model, &points, policy, &options))
+        .detach(|| trajectory::follow_checked(&model, &points, policy, &options, checker.as_deref()))
         .map_err(value_error)?;
     if !result.followed() && !partial {
         return Ok(None);

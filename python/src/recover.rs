@@ -1,6 +1,7 @@
 //! `recover`: a joint fails where the arm stands; the trajectory from there to the goal.
 
 use crate::arrays::{float_array, require_finite, rotation_from_matrix};
+use crate::collision::CollisionKw;
 use crate::errors::value_error;
 use crate::plan::Trajectory;
 use crate::robot::Robot;
@@ -11,6 +12,7 @@ use dexspace::request::{self, RequestError};
 use numpy::ndarray::{Ix1, Ix2};
 use pyo3::prelude::*;
 use pyo3::types::PyString;
+use std::path::PathBuf;
 use std::sync::Arc;
 
 fn checked(e: RequestError) -> PyErr {
@@ -30,8 +32,10 @@ fn failed(e: RecoverError) -> PyErr {
 /// rotation; default the tool's attitude at `q`), planned over the degraded dexterity
 /// decided per cube on first use (`voxel` m, `attitudes` as for maps, `k` None = auto),
 /// or `None` when the failure cannot be recovered from (`dexspace recover` says why).
+/// `collision`, `scene`, `floor`, `srdf`: the collision checks of every sample and of
+/// the motion between samples, as `recover --collision --scene --floor --srdf`.
 #[pyfunction]
-#[pyo3(signature = (robot, q, fail, goal, goal_attitude=None, *, voxel=1.0, attitudes="euler:72", k=None, step=0.01, seed=1))]
+#[pyo3(signature = (robot, q, fail, goal, goal_attitude=None, *, voxel=1.0, attitudes="euler:72", k=None, step=0.01, seed=1, collision=None, scene=None, floor=None, srdf=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn recover(
     py: Python<'_>,
@@ -45,8 +49,18 @@ pub fn recover(
     k: Option<f64>,
     step: f64,
     seed: u64,
+    collision: Option<String>,
+    scene: Option<PathBuf>,
+    floor: Option<f64>,
+    srdf: Option<PathBuf>,
 ) -> PyResult<Option<Trajectory>> {
     let model = &robot.model;
+    let checks = CollisionKw {
+        collision,
+        scene,
+        floor,
+        srdf,
+    };
     let array = float_array(q, "recover: q")?;
     let view = array.as_array();
     require_finite(&view, "recover: q")?;
@@ -76,6 +90,7 @@ pub fn recover(
         voxel: request::voxel(voxel).map_err(checked)?,
         attitudes: request::attitudes(attitudes).map_err(checked)?,
         seed,
+        checker: checks.checker(robot, "recover")?,
         ..RecoverRequest::default()
     };
     request.plan.k = k.map(Threshold::Fixed);

@@ -4,6 +4,7 @@ use crate::arrays::{float_array, pose_from_matrix, require_finite, write_pose};
 use crate::errors::{named, not_found, value_error};
 use crate::progress::{Display, Monitor, run_interruptible};
 use dexspace::attitude::Task;
+use dexspace::collision::PackageResolver;
 use dexspace::fault::{self, LockedJoint};
 use dexspace::ik::{IkOptions, IkSolver, TaskMask};
 use dexspace::kinematics::measures::{TaskRows, measures};
@@ -32,6 +33,17 @@ pub struct Robot {
     /// The robot as loaded, without locks: `model` itself, or the robot it was locked
     /// from (the viewer draws an arm's locked joints on it).
     pub healthy: Arc<Model>,
+    /// Where it was loaded from: its collision geometry is read from there.
+    pub origin: Arc<Origin>,
+}
+
+/// The robot file a `Robot` was loaded from and the package folders its mesh paths
+/// resolve through (`packages=`).
+#[derive(Debug)]
+pub struct Origin {
+    /// The built-in name or the path, as given to `Robot.load`.
+    pub robot: String,
+    pub resolver: PackageResolver,
 }
 
 /// `ModelError` as a Python exception: missing files are `FileNotFoundError`.
@@ -62,7 +74,7 @@ pub fn load_model(
     }
     if xacro.is_some() && !is_xacro {
         return Err(value_error(format!(
-            "xacro_args/packages apply only to .xacro files, not `{robot}`"
+            "xacro_args apply only to .xacro files, packages to .urdf and .xacro files, not `{robot}`"
         )));
     }
     let model = if is_urdf {
@@ -117,11 +129,12 @@ fn robot_text(robot: &Bound<'_, PyAny>) -> PyResult<String> {
 
 impl Robot {
     /// A robot as loaded (no locks yet): its own healthy robot.
-    pub fn new(model: Model) -> Robot {
+    pub fn new(model: Model, origin: Origin) -> Robot {
         let model = Arc::new(model);
         Robot {
             healthy: model.clone(),
             model,
+            origin: Arc::new(origin),
         }
     }
 
@@ -193,8 +206,20 @@ impl Robot {
         packages: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Robot> {
         let text = robot_text(robot)?;
+        // `packages=` also resolves a URDF's `package://` mesh paths.
+        let is_urdf = text.to_ascii_lowercase().ends_with(".urdf");
         let xacro = xacro_options(xacro_args, packages)?;
-        Ok(Robot::new(load_model(&text, base_link, tip_link, xacro.as_ref())?))
+        let expander = if is_urdf && xacro_args.is_none() {
+            None
+        } else {
+            xacro.as_ref()
+        };
+        let model = load_model(&text, base_link, tip_link, expander)?;
+        let mut resolver = PackageResolver::new();
+        for (name, dir) in xacro.iter().flat_map(|x| x.packages.iter()) {
+            resolver.add(name, dir);
+        }
+        Ok(Robot::new(model, Origin { robot: text, resolver }))
     }
 
     /// Robot name.
@@ -360,6 +385,7 @@ impl Robot {
         Ok(Robot {
             model: Arc::new(locked),
             healthy: self.healthy.clone(),
+            origin: self.origin.clone(),
         })
     }
 

@@ -1,6 +1,7 @@
 //! `tolerance`: which failures (joint × instant) a trajectory survives (docs/tolerance.md).
 
 use crate::arrays::{float_array, require_finite};
+use crate::collision::CollisionKw;
 use crate::errors::{require_file, value_error};
 use crate::plan::Trajectory;
 use crate::robot::Robot;
@@ -193,9 +194,10 @@ fn joint_refs(joints: &Bound<'_, PyAny>) -> PyResult<Vec<String>> {
 /// `trajectory` (a path to a CSV as `follow` writes it, a `Trajectory`, or an (S,
 /// source_dof) array, rad / m): each decided as `recover` decides it, to `goal` (m) with
 /// `goal_attitude` (3×3), by default the last row's pose. `every`: an instant every N
-/// rows (default at most 100 evenly spread).
+/// rows (default at most 100 evenly spread). `collision`, `scene`, `floor`, `srdf`: the
+/// recoveries' collision checks, as `tolerance --collision --scene --floor --srdf`.
 #[pyfunction]
-#[pyo3(signature = (robot, trajectory, goal=None, goal_attitude=None, *, every=None, joints=None, voxel=1.0, attitudes="euler:72", k=None, step=0.01, seed=1))]
+#[pyo3(signature = (robot, trajectory, goal=None, goal_attitude=None, *, every=None, joints=None, voxel=1.0, attitudes="euler:72", k=None, step=0.01, seed=1, collision=None, scene=None, floor=None, srdf=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn tolerance(
     py: Python<'_>,
@@ -210,7 +212,17 @@ pub fn tolerance(
     k: Option<f64>,
     step: f64,
     seed: u64,
+    collision: Option<String>,
+    scene: Option<PathBuf>,
+    floor: Option<f64>,
+    srdf: Option<PathBuf>,
 ) -> PyResult<Tolerance> {
+    let checks = CollisionKw {
+        collision,
+        scene,
+        floor,
+        srdf,
+    };
     let (table, path) = table(robot, trajectory)?;
     let mut request = ToleranceRequest {
         goal: goal.map(|g| [g.0, g.1, g.2]),
@@ -228,6 +240,7 @@ pub fn tolerance(
     r.plan.k = k.map(Threshold::Fixed);
     r.follow.step = request::positive("step", step, "m").map_err(checked)?;
     r.follow.seed = seed;
+    r.checker = checks.checker(robot, "tolerance")?;
     let model = &robot.model;
     let inner = py
         .detach(|| dexspace::recover::tolerance(model, &table, Path::new(&path), &request, &NoProgress))

@@ -1,5 +1,5 @@
 """The Python examples of README.md and python/README.md run as written: each file's
-```python blocks in order, in one namespace, in a temporary folder (they write files)."""
+```python blocks in order, in one namespace, in a temporary folder (they write files) that links the repository's robots/."""
 
 import re
 
@@ -16,6 +16,8 @@ def test_python_blocks_run(readme, tmp_path, monkeypatch):
     blocks = BLOCK.findall((ROOT / readme).read_text(encoding="utf-8"))
     assert blocks, f"{readme} has Python examples"
     monkeypatch.chdir(tmp_path)
+    # The examples run from the repository's root, where robots/ holds the robot files.
+    (tmp_path / "robots").symlink_to(ROOT / "robots")
     namespace = {}
     for code in blocks:
         exec(compile(code, readme, "exec"), namespace)  # noqa: S102 - the README's own code
