@@ -6,9 +6,16 @@ paper's Z-Y-X Euler grid rebuilt here from its formula, and the reached attitude
 indices that `dexspace query --json` reports for a few cubes.
 
 usage: reuleaux_check.py H5 CSV STEP_DEG VOXEL SPOT_JSON
+       reuleaux_check.py tables H5 SPHERES POSES RESOLUTION
+
+The `tables` form checks a file of synthetic tables (tests/external/reuleaux.rs writes
+them through the library): sphere row s is 4s + (0.5, 1.5, 2.5, 3.5), pose row r is
+10r + (0, ..., 9), so every value is known here without the writer.
 """
 import json
+import math
 import sys
+import zlib
 
 import h5py
 import numpy as np
@@ -38,7 +45,79 @@ def quat_to_matrix(q):
     ])
 
 
+CHUNK_ROWS = 4096
+DEFLATE_LEVEL = 4
+
+
+def check_layout(f, voxel):
+    """The layout Reuleaux's ROS tools read: names, dtypes, shapes, the attribute, and
+    the poses' chunking, maximum shape and filters; returns (spheres, poses) arrays."""
+    spheres_ds = f["/Spheres/sphere_dataset"]
+    poses_ds = f["/Poses/poses_dataset"]
+    assert sorted(f.keys()) == ["Poses", "Spheres"], list(f.keys())
+    assert spheres_ds.dtype == np.float64, spheres_ds.dtype
+    assert spheres_ds.ndim == 2 and spheres_ds.shape[1] == 4, spheres_ds.shape
+    assert spheres_ds.maxshape == spheres_ds.shape, spheres_ds.maxshape
+    assert spheres_ds.chunks is None and spheres_ds.compression is None
+    assert list(spheres_ds.attrs.keys()) == ["Resolution"], list(spheres_ds.attrs.keys())
+    res = spheres_ds.attrs["Resolution"]
+    assert res.dtype == np.float32 and res.shape == (1,), (res.dtype, res.shape)
+    assert abs(float(res[0]) - voxel) < 1e-6, res
+    assert poses_ds.dtype == np.float32, poses_ds.dtype
+    assert poses_ds.ndim == 2 and poses_ds.shape[1] == 10, poses_ds.shape
+    assert poses_ds.chunks == (CHUNK_ROWS, 10), poses_ds.chunks
+    assert poses_ds.maxshape == (None, 10), poses_ds.maxshape
+    assert poses_ds.compression == "gzip", poses_ds.compression
+    assert poses_ds.compression_opts == DEFLATE_LEVEL, poses_ds.compression_opts
+    assert poses_ds.shuffle, "poses are not shuffled"
+    assert poses_ds.fillvalue == 0, poses_ds.fillvalue
+    filters = poses_ds.id.get_create_plist()
+    assert [filters.get_filter(i)[0] for i in range(filters.get_nfilters())] == [
+        h5py.h5z.FILTER_SHUFFLE,
+        h5py.h5z.FILTER_DEFLATE,
+    ], "filter order is not shuffle, deflate"
+    check_chunks(poses_ds)
+    return spheres_ds[()], poses_ds[()]
+
+
+def check_chunks(ds):
+    """Every chunk is indexed at its offset with every filter applied, and the first
+    and last decode by hand (zlib, then un-shuffling 4-byte elements) to their rows."""
+    n = ds.shape[0]
+    count = math.ceil(n / CHUNK_ROWS)
+    assert ds.id.get_num_chunks() == count, (ds.id.get_num_chunks(), count)
+    for i in range(count):
+        info = ds.id.get_chunk_info(i)
+        assert info.chunk_offset == (i * CHUNK_ROWS, 0), (i, info.chunk_offset)
+        assert info.filter_mask == 0, (i, info.filter_mask)
+    for i in sorted({0, count - 1}) if count else []:
+        mask, raw = ds.id.read_direct_chunk((i * CHUNK_ROWS, 0))
+        plain = np.frombuffer(zlib.decompress(raw), dtype=np.uint8)
+        values = plain.reshape(4, -1).T.copy().view("<f4").reshape(CHUNK_ROWS, 10)
+        rows = ds[i * CHUNK_ROWS : (i + 1) * CHUNK_ROWS]
+        assert np.array_equal(values[: len(rows)], rows), ("chunk", i)
+        assert not values[len(rows) :].any(), ("chunk padding", i)
+
+
+def check_tables(h5_path, spheres, poses, voxel):
+    """A file of synthetic tables: every value against its formula."""
+    want_spheres = np.arange(spheres * 4, dtype=np.float64).reshape(spheres, 4) + 0.5
+    want_poses = np.arange(poses * 10, dtype=np.float64).reshape(poses, 10).astype(np.float32)
+    with h5py.File(h5_path, "r") as f:
+        got_spheres, got_poses = check_layout(f, voxel)
+    assert got_spheres.shape == (spheres, 4), got_spheres.shape
+    assert got_poses.shape == (poses, 10), got_poses.shape
+    assert np.array_equal(got_spheres, want_spheres), "sphere values differ"
+    assert np.array_equal(got_poses, want_poses), "pose values differ"
+    chunks = math.ceil(poses / CHUNK_ROWS)
+    print(f"ok: {spheres} spheres, {poses} poses in {chunks} chunks")
+
+
 def main():
+    if sys.argv[1] == "tables":
+        h5_path, spheres, poses, voxel = sys.argv[2:6]
+        check_tables(h5_path, int(spheres), int(poses), float(voxel))
+        return
     h5_path, csv_path, step, voxel, spot_path = sys.argv[1:6]
     step, voxel = float(step), float(voxel)
     n = round(360 / step)
@@ -51,19 +130,7 @@ def main():
     reached_cubes = table[table[:, 3] > 0]
 
     with h5py.File(h5_path, "r") as f:
-        spheres_ds = f["/Spheres/sphere_dataset"]
-        poses_ds = f["/Poses/poses_dataset"]
-        assert spheres_ds.dtype == np.float64, spheres_ds.dtype
-        assert spheres_ds.ndim == 2 and spheres_ds.shape[1] == 4, spheres_ds.shape
-        res = spheres_ds.attrs["Resolution"]
-        assert res.dtype == np.float32 and res.shape == (1,), (res.dtype, res.shape)
-        assert abs(float(res[0]) - voxel) < 1e-6, res
-        assert poses_ds.dtype == np.float32, poses_ds.dtype
-        assert poses_ds.ndim == 2 and poses_ds.shape[1] == 10, poses_ds.shape
-        assert poses_ds.chunks is not None, "poses dataset is not chunked"
-        assert poses_ds.maxshape == (None, 10), poses_ds.maxshape
-        spheres = spheres_ds[()]
-        poses = poses_ds[()]
+        spheres, poses = check_layout(f, voxel)
 
     # Spheres: exactly the CSV's cubes with D > 0, D in percent.
     assert spheres.shape[0] == reached_cubes.shape[0], (spheres.shape, reached_cubes.shape)

@@ -90,6 +90,47 @@ fn reuleaux_export_reads_back_in_h5py_with_the_maps_values() {
     eprintln!("{text}");
 }
 
+/// Synthetic tables written through the library (the CLI's maps are small): no row,
+/// one partial and one full chunk, and more chunks (71) than one chunk B-tree node
+/// holds (64), so the index has two levels. Values follow the formulas of
+/// `reuleaux_check.py tables`.
+#[test]
+fn reuleaux_tables_of_every_size_read_back_in_h5py() {
+    if crate::skipped(crate::SKIP_H5PY, "the h5py venv") {
+        return;
+    }
+    use dexspace::formats::h5::{POSE_CHUNK_ROWS, POSE_COLUMNS, reuleaux_bytes};
+    let python = python();
+    let dir = tempfile::tempdir().unwrap();
+    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/reuleaux_check.py");
+    let chunk = POSE_CHUNK_ROWS as usize;
+    for (spheres, poses) in [(0, 0), (3, 1000), (1, chunk), (5, 70 * chunk + 17)] {
+        let sphere_rows: Vec<[f64; 4]> = (0..spheres)
+            .map(|s| std::array::from_fn(|c| (4 * s + c) as f64 + 0.5))
+            .collect();
+        let pose_rows: Vec<[f32; POSE_COLUMNS]> = (0..poses)
+            .map(|r| std::array::from_fn(|c| (POSE_COLUMNS * r + c) as f32))
+            .collect();
+        let bytes = reuleaux_bytes(&sphere_rows, &pose_rows, 0.25).unwrap();
+        let h5 = dir.path().join(format!("t{poses}.h5"));
+        std::fs::write(&h5, bytes).unwrap();
+        let out = Command::new(&python)
+            .arg(&script)
+            .arg("tables")
+            .arg(&h5)
+            .args([spheres.to_string(), poses.to_string(), "0.25".to_string()])
+            .output()
+            .expect("python runs");
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            out.status.success() && text.starts_with("ok: "),
+            "h5py check of {spheres} spheres, {poses} poses failed:\n{text}{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        eprintln!("{text}");
+    }
+}
+
 #[test]
 fn bad_reuleaux_output_is_refused_without_a_file() {
     let dir = tempfile::tempdir().unwrap();

@@ -1,5 +1,5 @@
 //! A dexterity map in the HDF5 layout of Reuleaux's reachability maps (ROS), written
-//! with the pure-Rust `hdf5-pure` crate (no HDF5 C library).
+//! by dexspace's own HDF5 writer, [`crate::formats::hdf5`] (no HDF5 C library).
 //!
 //! Layout (Reuleaux `map_creator`, `hdf5_dataset`):
 //! - `/Spheres/sphere_dataset`: float64, shape (M, 4), one row per cube with D > 0:
@@ -16,20 +16,20 @@
 //! reached pose.
 
 use crate::dexterity::DexterityMap;
+use crate::formats::hdf5::{self, Attribute, Chunking, Dataset, Float, Group, Hdf5Error};
 use crate::io::policy::Sink;
 use crate::io::{IoError, file_error};
 use crate::math::Real;
-use hdf5_pure::{AttrValue, FileBuilder, MaxExtent};
 use nalgebra::UnitQuaternion;
 use std::path::Path;
 
 /// Columns of a pose row.
 pub const POSE_COLUMNS: usize = 10;
 /// Rows per chunk of the poses dataset (at 40 bytes a row, 160 KB chunks).
-const POSE_CHUNK_ROWS: u64 = 4096;
+pub const POSE_CHUNK_ROWS: u64 = 4096;
 /// zlib level of the poses (with the shuffle filter): both are filters every HDF5
 /// build reads, and they shrink the poses about tenfold (rows repeat centres and quaternions).
-const POSE_DEFLATE_LEVEL: u32 = 4;
+pub const POSE_DEFLATE_LEVEL: u8 = 4;
 
 /// The counts of an export.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -73,6 +73,41 @@ pub fn reuleaux_tables(
     (spheres, poses)
 }
 
+/// The file of Reuleaux's layout (see the module docs) for `spheres` (x, y, z, D %)
+/// and `poses` rows, with the cube side `resolution` (m). Public for tests that write
+/// tables of chosen sizes (none, one chunk, a multi-level chunk index).
+pub fn reuleaux_bytes(
+    spheres: &[[f64; 4]],
+    poses: &[[f32; POSE_COLUMNS]],
+    resolution: f32,
+) -> Result<Vec<u8>, Hdf5Error> {
+    let flat: Vec<f64> = spheres.iter().flatten().copied().collect();
+    let mut sphere_dataset = Dataset::f64("sphere_dataset", &[spheres.len() as u64, 4], &flat);
+    sphere_dataset.attributes.push(Attribute {
+        name: "Resolution".into(),
+        float: Float::F32,
+        values: vec![f64::from(resolution)],
+    });
+    let flat: Vec<f32> = poses.iter().flatten().copied().collect();
+    let mut poses_dataset = Dataset::f32("poses_dataset", &[poses.len() as u64, POSE_COLUMNS as u64], &flat);
+    poses_dataset.chunking = Some(Chunking {
+        chunk: vec![POSE_CHUNK_ROWS, POSE_COLUMNS as u64],
+        max: vec![None, Some(POSE_COLUMNS as u64)],
+        shuffle: true,
+        deflate: Some(POSE_DEFLATE_LEVEL),
+    });
+    hdf5::encode(&[
+        Group {
+            name: "Spheres".into(),
+            datasets: vec![sphere_dataset],
+        },
+        Group {
+            name: "Poses".into(),
+            datasets: vec![poses_dataset],
+        },
+    ])
+}
+
 /// Writes `map` to `path` in Reuleaux's layout (see the module docs), atomically.
 /// `rotations` is the map's attitude set in order (e.g. from
 /// [`crate::dexterity::DexterityMap::attitudes`]); its length must be the map's attitude count.
@@ -93,28 +128,7 @@ pub fn write_reuleaux(
         ));
     }
     let (spheres, poses) = reuleaux_tables(map, rotations);
-    let mut builder = FileBuilder::new();
-    let mut group = builder.create_group("Spheres");
-    let flat: Vec<f64> = spheres.iter().flatten().copied().collect();
-    group
-        .create_dataset("sphere_dataset")
-        .with_f64_data(&flat)
-        .with_shape(&[spheres.len() as u64, 4])
-        .set_attr("Resolution", AttrValue::F32Array(vec![map.voxel() as f32]));
-    builder.add_group(group.finish());
-    let mut group = builder.create_group("Poses");
-    let flat: Vec<f32> = poses.iter().flatten().copied().collect();
-    group
-        .create_dataset("poses_dataset")
-        .with_f32_data(&flat)
-        .with_shape(&[poses.len() as u64, POSE_COLUMNS as u64])
-        .with_maxshape(&[MaxExtent::Unlimited, MaxExtent::Fixed(POSE_COLUMNS as u64)])
-        .with_chunks(&[POSE_CHUNK_ROWS, POSE_COLUMNS as u64])
-        .with_shuffle()
-        .with_deflate(POSE_DEFLATE_LEVEL);
-    builder.add_group(group.finish());
-    let bytes = builder
-        .finish()
+    let bytes = reuleaux_bytes(&spheres, &poses, map.voxel() as f32)
         .map_err(|e| file_error(path, format!("cannot encode HDF5: {e}")))?;
     out.write_atomic(path, |w| w.write_all(&bytes))?;
     Ok(ReuleauxCounts {
