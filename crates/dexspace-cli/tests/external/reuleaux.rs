@@ -131,6 +131,60 @@ fn reuleaux_tables_of_every_size_read_back_in_h5py() {
     }
 }
 
+/// A map whose only cubes have D = 0 (written through the library: `map` always
+/// reaches some cube) exports to a valid file of empty tables.
+#[test]
+fn a_map_without_reached_cubes_exports_empty_tables() {
+    if crate::skipped(crate::SKIP_H5PY, "the h5py venv") {
+        return;
+    }
+    use dexspace::dexterity::{DexterityMap, MapCell, MapEffort, MapHeader, MapSettings, MapStats, WorkspaceMode};
+    let model = dexspace::model::Model::load("paper-7r").unwrap();
+    let settings = MapSettings {
+        voxel: dexspace::grid::VoxelSize::new(0.5).unwrap(),
+        attitudes: dexspace::attitude::AttitudeSet::euler_grid(120.0).unwrap(),
+        samples: 1,
+        seed: 1,
+        effort: MapEffort::Fast,
+        workspace: WorkspaceMode::Sampled,
+        ik: MapSettings::default_ik(),
+        method: dexspace::ik::IkMethod::Numeric,
+        collision: None,
+    };
+    let cell = MapCell {
+        key: dexspace::grid::GridKey::new(1, 0, 0),
+        samples: 1,
+        reached: 0,
+    };
+    let header = MapHeader::expected(&model, &settings);
+    let map = DexterityMap::from_parts(header, MapStats::default(), vec![(cell, vec![0])]).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let (map_path, h5) = (dir.path().join("empty.dexmap"), dir.path().join("empty.h5"));
+    dexspace::dexterity::mapfile::save(&map, &map_path, &dexspace::io::policy::Outputs::default()).unwrap();
+    let said = succeeds(&[
+        "export",
+        "--map",
+        map_path.to_str().unwrap(),
+        "--format",
+        "reuleaux",
+        "--out",
+        h5.to_str().unwrap(),
+    ]);
+    assert!(said.contains("0 spheres and 0 poses"), "{said}");
+    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/reuleaux_check.py");
+    let out = Command::new(python())
+        .arg(&script)
+        .args(["tables", h5.to_str().unwrap(), "0", "0", "0.5"])
+        .output()
+        .expect("python runs");
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success() && text.starts_with("ok: 0 spheres"),
+        "h5py check of the empty map failed:\n{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 #[test]
 fn bad_reuleaux_output_is_refused_without_a_file() {
     let dir = tempfile::tempdir().unwrap();
