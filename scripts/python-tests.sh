@@ -60,5 +60,6 @@ if [ "${1:-}" = --install ]; then
 fi
 
 # The CLI the tests compare against (a no-op when it is up to date).
-cargo build --release --quiet --bin dexspace
+# With scripts/test's build settings, so that the binary it built is reused.
+cargo build --release --quiet --config "$root/scripts/test-build.toml" --bin dexspace
 DEXSPACE_BIN="$root/target/release/dexspace" "$vpy" -m pytest -q "$root/python/tests" "$@"

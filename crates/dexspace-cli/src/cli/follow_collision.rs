@@ -83,11 +83,8 @@ pub(crate) fn guarded_view<'a>(
         return Ok(None);
     };
     let view = ObstacleBlocked::new(space, &scene);
-    if print {
-        outln!(
-            "obstacles: {} workspace cubes blocked (centre inside an obstacle grown by its margin)",
-            view.blocked()
-        );
+    if let (true, Some(count)) = (print, view.blocked()) {
+        outln!("obstacles: {count} workspace cubes blocked (centre inside an obstacle grown by its margin)");
     }
     Ok(Some(view))
 }

@@ -28,21 +28,29 @@ fn a_box_blocks_exactly_the_cubes_whose_centres_it_holds() {
     // z ∈ [0.15, 0.25] only 0.2: 3 cubes.
     let bare = parse_scene(&slab(0.0), "slab.toml", Path::new(".")).unwrap();
     let view = ObstacleBlocked::new(&space, &bare);
-    assert_eq!(view.blocked(), 3);
+    assert_eq!(view.blocked(), Some(3));
     let blocked: Vec<GridKey> = (0..view.cube_count())
         .filter(|&n| !view.cube_allowed(n))
         .map(|n| view.cube_key(n))
         .collect();
     let want: Vec<GridKey> = (1..=3).map(|i| GridKey::new(i, 0, 1)).collect();
     assert_eq!(blocked, want);
+    // Decided on demand (recover's lazy space): the same cubes, none counted ahead.
+    let lazy = ObstacleBlocked::on_demand(&space, &bare);
+    assert_eq!(lazy.blocked(), None);
+    let asked: Vec<GridKey> = (0..lazy.cube_count())
+        .filter(|&n| !lazy.cube_allowed(n))
+        .map(|n| lazy.cube_key(n))
+        .collect();
+    assert_eq!(asked, want);
     // A 6 cm margin reaches y = ±0.2 (0.05 m beyond the faces) but not x = 0.8 or 0
     // (0.15 m) nor z = 0 or 0.4 (0.15 m): 3 × 3 = 9 cubes.
     let grown = parse_scene(&slab(0.06), "slab.toml", Path::new(".")).unwrap();
-    assert_eq!(ObstacleBlocked::new(&space, &grown).blocked(), 9);
+    assert_eq!(ObstacleBlocked::new(&space, &grown).blocked(), Some(9));
     // A floor at z = 0.1: the 10 × 10 cubes at z = 0.
     let mut floor = parse_scene("", "none.toml", Path::new(".")).unwrap();
     floor.add_floor(0.1).unwrap();
-    assert_eq!(ObstacleBlocked::new(&space, &floor).blocked(), 100);
+    assert_eq!(ObstacleBlocked::new(&space, &floor).blocked(), Some(100));
 }
 
 #[test]

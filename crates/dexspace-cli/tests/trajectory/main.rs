@@ -15,6 +15,7 @@ mod follow_tolerant;
 mod recover;
 mod recover_cache;
 mod recover_cli;
+mod recover_scene;
 mod timed_trajectory;
 mod tolerance;
 mod tolerance_cli;

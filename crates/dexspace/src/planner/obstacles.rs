@@ -17,36 +17,58 @@ use crate::math::{Pose, Translation3};
 /// included) not allowed ([`crate::planner::Blocked::NotAllowed`]).
 pub struct ObstacleBlocked<'a, S: DexteritySpace + ?Sized> {
     space: &'a S,
-    blocked: Vec<bool>,
-    count: usize,
+    decided: Decided<'a>,
+}
+
+/// When the cubes are decided.
+enum Decided<'a> {
+    /// Every workspace cube, at construction: the count is known.
+    Ahead { blocked: Vec<bool>, count: usize },
+    /// Each cube when the planner asks, so a lazy space (recover's) is not made to
+    /// decide its every cube's dexterity first.
+    OnDemand(&'a Scene),
+}
+
+/// Whether the centre of cube `key` lies inside an obstacle of `scene` grown by its margin.
+fn centre_blocked(scene: &Scene, voxel: VoxelSize, key: GridKey) -> bool {
+    let point = Shape::Sphere { radius: 0.0 };
+    let centre = Pose::from_parts(Translation3::from(voxel.centre(key)), Default::default());
+    scene
+        .obstacles()
+        .iter()
+        .any(|o| signed_gap(&point, &centre, &o.shape, &o.pose) <= o.margin)
 }
 
 impl<'a, S: DexteritySpace + ?Sized> ObstacleBlocked<'a, S> {
     /// The view of `space` with `scene`'s obstacles (world frame = the map's frame).
     /// Every workspace cube is decided here, once.
     pub fn new(space: &'a S, scene: &Scene) -> ObstacleBlocked<'a, S> {
-        let point = Shape::Sphere { radius: 0.0 };
         let voxel = space.voxel();
         let blocked: Vec<bool> = (0..space.cube_count())
-            .map(|n| {
-                if space.cube_dexterity(n).is_none() {
-                    return false;
-                }
-                let c = voxel.centre(space.cube_key(n));
-                let centre = Pose::from_parts(Translation3::from(c), Default::default());
-                scene
-                    .obstacles()
-                    .iter()
-                    .any(|o| signed_gap(&point, &centre, &o.shape, &o.pose) <= o.margin)
-            })
+            .map(|n| space.cube_dexterity(n).is_some() && centre_blocked(scene, voxel, space.cube_key(n)))
             .collect();
         let count = blocked.iter().filter(|b| **b).count();
-        ObstacleBlocked { space, blocked, count }
+        ObstacleBlocked {
+            space,
+            decided: Decided::Ahead { blocked, count },
+        }
     }
 
-    /// Workspace cubes blocked by an obstacle.
-    pub fn blocked(&self) -> usize {
-        self.count
+    /// The same view deciding each cube only when the planner asks whether it may be
+    /// entered (for a space whose cubes are decided lazily); it counts nothing ahead.
+    pub fn on_demand(space: &'a S, scene: &'a Scene) -> ObstacleBlocked<'a, S> {
+        ObstacleBlocked {
+            space,
+            decided: Decided::OnDemand(scene),
+        }
+    }
+
+    /// Workspace cubes blocked by an obstacle; `None` for an [`on_demand`](Self::on_demand) view.
+    pub fn blocked(&self) -> Option<usize> {
+        match &self.decided {
+            Decided::Ahead { count, .. } => Some(*count),
+            Decided::OnDemand(_) => None,
+        }
     }
 }
 
@@ -70,6 +92,10 @@ impl<S: DexteritySpace + ?Sized> DexteritySpace for ObstacleBlocked<'_, S> {
         self.space.dexterity_bound(n)
     }
     fn cube_allowed(&self, n: usize) -> bool {
-        !self.blocked[n] && self.space.cube_allowed(n)
+        let blocked = match &self.decided {
+            Decided::Ahead { blocked, .. } => blocked[n],
+            Decided::OnDemand(scene) => centre_blocked(scene, self.space.voxel(), self.space.cube_key(n)),
+        };
+        !blocked && self.space.cube_allowed(n)
     }
 }

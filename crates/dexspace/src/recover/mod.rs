@@ -48,8 +48,8 @@ use crate::kinematics::tool_pose;
 use crate::math::{Real, Rotation3, Vector3, pose};
 use crate::model::{ConfigurationError, JointRefError, LockError, LockedJoint, Model};
 use crate::planner::{
-    self, DEFAULT_K, DexteritySpace, NoPlan, Plan, PlanError, SearchResult, Snapping, Threshold, plan_between,
-    point_text,
+    self, DEFAULT_K, DexteritySpace, NoPlan, ObstacleBlocked, Plan, PlanError, SearchResult, Snapping, Threshold,
+    plan_between, point_text,
 };
 use crate::request::RequestError;
 use crate::trajectory::{self, AttitudePolicy, FailureReason, FollowOutcome, FollowResult, Timing, TrajectoryError};
@@ -331,7 +331,19 @@ impl Trip<'_> {
         request: &RecoverRequest,
         mut options: trajectory::FollowOptions,
     ) -> Result<Result<Recovered, NotRecoverable>, RecoverError> {
-        let (plan, k, auto_k) = match plan_lazily(space, self.start.0, self.goal.0, request)? {
+        // The plan avoids the scene's obstacles as `plan --scene` does, each cube
+        // decided as the search reaches it (the space is lazy).
+        let scene = request
+            .checker
+            .as_deref()
+            .filter(|c| c.mode().checks_scene())
+            .map(|c| c.scene());
+        let guarded = scene.map(|scene| ObstacleBlocked::on_demand(space, scene));
+        let view: &dyn DexteritySpace = match &guarded {
+            Some(g) => g,
+            None => space,
+        };
+        let (plan, k, auto_k) = match plan_lazily(view, self.start.0, self.goal.0, request)? {
             Ok(found) => found,
             Err(no) => return Ok(Err(NotRecoverable::NoPath(no))),
         };
@@ -411,11 +423,11 @@ fn check_goal(
 /// A plan found: the path, its k and whether k was `auto`.
 type Found = (Plan, Option<Real>, bool);
 
-/// Plans over the lazy space. With `k auto` under reading A, A* with the paper's k
+/// Plans over the lazy space (with the scene's obstacles blocked, if any). With `k auto` under reading A, A* with the paper's k
 /// first: when it connects start and goal it is `auto`'s answer too (auto is
 /// min(widest, 0.25)), found without the widest-path search over every reachable cube.
 fn plan_lazily(
-    space: &LazySpace<'_>,
+    space: &dyn DexteritySpace,
     start: [Real; 3],
     goal: [Real; 3],
     request: &RecoverRequest,
