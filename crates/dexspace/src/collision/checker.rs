@@ -9,6 +9,7 @@
 //! the floor or the table, as the allowed-collision matrix exempts pairs in contact
 //! there. [`Checker::exempt`] lists them, and `robot --collision` prints them.
 
+use super::box_contact::capsule_box_contact;
 use super::matrix::{self, CollisionMatrix};
 use super::robot::{RobotGeometry, Scratch};
 use super::scene::Scene;
@@ -118,6 +119,8 @@ pub struct Checker {
     exempt: Vec<(usize, usize)>,
     /// Per obstacle, the links checked against it.
     checked: Vec<Vec<usize>>,
+    /// Per link, the obstacles it is checked against ([`Checker::is_free`]).
+    obstacles_of: Vec<Vec<usize>>,
     fingerprint: u64,
 }
 
@@ -158,6 +161,12 @@ impl Checker {
                 }
             }
         }
+        let mut obstacles_of = vec![Vec::new(); geometry.links().len()];
+        for (oi, links) in checked.iter().enumerate() {
+            for &li in links {
+                obstacles_of[li].push(oi);
+            }
+        }
         let fingerprint = fingerprint(&geometry, &matrix, &scene, mode, &exempt);
         Ok(Some(Checker {
             geometry,
@@ -166,6 +175,7 @@ impl Checker {
             mode,
             exempt,
             checked,
+            obstacles_of,
             fingerprint,
         }))
     }
@@ -213,6 +223,52 @@ impl Checker {
     pub fn collides(&self, scratch: &mut Scratch, model: &Model, q: &[Real]) -> Option<Contact> {
         scratch.place(&self.geometry, model, q);
         self.contact_placed(scratch)
+    }
+
+    /// Whether `q` is free: `collides(…).is_none()`, decided with less work. Links
+    /// are placed lazily from the base ([`Scratch::begin`]) and each is checked
+    /// against the scene as it is placed, so the first contact ends the test before
+    /// the rest of the arm is placed; frames of leading joints that repeat the last
+    /// configuration's values are kept (IK branches share their first joints); body
+    /// poses are computed only where a bounding sphere does not settle the pair.
+    /// The same placements and tests, bit for bit, as [`Checker::collides`]: only
+    /// their order and the work skipped differ. Afterwards `scratch` holds a partial
+    /// placement: the `*_placed` methods need a [`Scratch::place`] first.
+    pub fn is_free(&self, scratch: &mut Scratch, model: &Model, q: &[Real]) -> bool {
+        let g = &self.geometry;
+        scratch.begin(g, model, q);
+        let n = g.links().len();
+        if self.mode.checks_scene() {
+            for li in 0..n {
+                scratch.place_sphere(g, li);
+                for &oi in &self.obstacles_of[li] {
+                    let o = &self.scene.obstacles()[oi];
+                    let (c, r) = scratch.sphere(li);
+                    if sphere_obstacle_bound(&c, r, o) > 0.0 {
+                        continue;
+                    }
+                    scratch.place_bodies(g, li);
+                    if link_obstacle_gap(g, scratch, li, o, Gap::Contact) <= 0.0 {
+                        return false;
+                    }
+                }
+            }
+        }
+        if self.mode.checks_self() {
+            for li in 0..n {
+                scratch.place_sphere(g, li);
+            }
+            for &(a, b) in self.matrix.enabled() {
+                if scratch.sphere_gap(a, b) <= 0.0 {
+                    scratch.place_bodies(g, a);
+                    scratch.place_bodies(g, b);
+                    if scratch.link_gap_until(g, a, b, 0.0) <= 0.0 {
+                        return false;
+                    }
+                }
+            }
+        }
+        true
     }
 
     /// [`Checker::collides`] for the configuration last placed in `scratch`. The scene
@@ -333,40 +389,6 @@ fn link_obstacle_gap(
         best = best.min(gap);
     }
     best
-}
-
-/// The yes/no contact test of a capsule against a box obstacle (margin included)
-/// where it is decided without GJK: `Some(true)` when an end of the capsule's
-/// segment lies within its radius of the box (the segment's distance to the box is at
-/// most that end's), `Some(false)` when even the segment's midpoint is farther than
-/// half the segment plus the radius (every point of it is then farther than the
-/// radius) or the segment is farther than the radius from one of the box's slabs;
-/// `None` otherwise, and for other shape pairs. Point–box distances are exact.
-fn capsule_box_contact(shape: &Shape, pose: &crate::math::Pose, o: &super::scene::Obstacle) -> Option<bool> {
-    let (Shape::Capsule { radius, half_length }, Shape::Cuboid { half }) = (shape, &o.shape) else {
-        return None;
-    };
-    let reach = radius + o.margin;
-    let axis = pose.rotation * Vector3::z() * *half_length;
-    let centre = pose.translation.vector;
-    let local = |p: Vector3<Real>| o.pose.inverse_transform_point(&nalgebra::Point3::from(p)).coords;
-    let (a, b) = (local(centre + axis), local(centre - axis));
-    let to_box = |p: &Vector3<Real>| (p.abs() - half).sup(&Vector3::zeros()).norm();
-    if to_box(&a) <= reach || to_box(&b) <= reach {
-        return Some(true);
-    }
-    // Along each of the box's axes the segment spans [lo, hi]; its distance to the
-    // box is at least its distance to the slab |x_i| ≤ half_i on every axis.
-    let slab = (0..3)
-        .map(|i| {
-            let (lo, hi) = (a[i].min(b[i]), a[i].max(b[i]));
-            (lo - half[i]).max(-half[i] - hi).max(0.0)
-        })
-        .fold(0.0, Real::max);
-    if slab > reach || to_box(&((a + b) / 2.0)) > half_length + reach {
-        return Some(false);
-    }
-    None
 }
 
 /// A lower bound (m) on the gap between any point within `radius` of `centre`
@@ -578,37 +600,5 @@ mod tests {
             .unwrap();
         assert_ne!(a.fingerprint(), b.fingerprint());
         assert_ne!(a.fingerprint(), c.fingerprint());
-    }
-
-    #[test]
-    fn the_capsule_box_shortcut_agrees_with_the_exact_distance() {
-        // Random capsules around a flat box (a table top) and a cube, margins 0 and
-        // 2 cm: every decided case must be the exact distance's answer.
-        use rand::{Rng, SeedableRng};
-        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(7);
-        let table = "[[obstacles]]\nkind = \"box\"\nsize = [1.2, 1.2, 0.05]\nxyz = [0.3, 0, -0.025]\n";
-        let cube = "[[obstacles]]\nkind = \"box\"\nsize = [0.2, 0.3, 0.3]\nxyz = [0.45, 0.3, 0.15]\nzyx = [30, 10, 5]\nmargin = 0.02\n";
-        let mut decided = 0;
-        for text in [table, cube] {
-            let o = scene(text).obstacles()[0].clone();
-            for _ in 0..20_000 {
-                let shape = Shape::capsule(rng.random_range(0.01..0.1), rng.random_range(0.0..0.5)).unwrap();
-                let xyz = Translation3::new(
-                    rng.random_range(-0.5..1.1),
-                    rng.random_range(-0.8..0.8),
-                    rng.random_range(-0.3..0.6),
-                );
-                let [a, b, c]: [f64; 3] = std::array::from_fn(|_| rng.random_range(-3.2..3.2));
-                let pose = Pose::from_parts(xyz, crate::math::euler_zyx(a, b, c));
-                let exact =
-                    crate::collision::distance::gap_until(&shape, &pose, &o.shape, &o.pose, o.margin) - o.margin;
-                if let Some(contact) = capsule_box_contact(&shape, &pose, &o) {
-                    decided += 1;
-                    assert_eq!(contact, exact <= 1e-12, "{shape:?} at {pose:?}: exact gap {exact}");
-                }
-            }
-        }
-        // The shortcut decides most cases (else it would not pay).
-        assert!(decided > 30_000, "decided {decided}");
     }
 }

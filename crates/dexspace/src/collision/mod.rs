@@ -7,6 +7,7 @@
 //! [`RobotGeometry`] (validated once) and a per-thread [`Scratch`]; after
 //! [`Scratch::new`] no check allocates.
 
+mod box_contact;
 pub mod checker;
 pub mod distance;
 mod gjk;

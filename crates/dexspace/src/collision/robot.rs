@@ -236,6 +236,11 @@ pub struct Scratch {
     frames: Vec<Pose>,
     poses: Vec<Pose>,
     spheres: Vec<(Vector3<Real>, Real)>,
+    /// Lazy placement ([`Scratch::begin`]): `frames[..frames_ok]` hold `q`'s frames.
+    frames_ok: usize,
+    /// Per link: its sphere, its body poses are those of `q`.
+    sphere_ok: Vec<bool>,
+    bodies_ok: Vec<bool>,
 }
 
 impl Scratch {
@@ -247,7 +252,89 @@ impl Scratch {
             frames: vec![Pose::identity(); geometry.model.dof() + 2],
             poses: vec![Pose::identity(); *geometry.body_start.last().unwrap_or(&0)],
             spheres: vec![(Vector3::zeros(), 0.0); geometry.links.len()],
+            frames_ok: 0,
+            sphere_ok: vec![false; geometry.links.len()],
+            bodies_ok: vec![false; geometry.links.len()],
         }
+    }
+
+    /// Starts a lazy placement at `q` (a configuration of `model`, as in
+    /// [`Scratch::place`]): nothing is computed until asked for
+    /// ([`Scratch::place_sphere`], [`Scratch::place_bodies`]), and the frames of a
+    /// leading run of joints whose values are bit for bit those of the last
+    /// placement are kept. Frames come from the same joint steps as
+    /// [`Scratch::place`]'s FK, so every value is bit-identical to its.
+    pub(super) fn begin(&mut self, geometry: &RobotGeometry, model: &Model, q: &[Real]) {
+        assert_eq!(q.len(), model.dof(), "joint vector length");
+        let mut ok = self.frames_ok;
+        let mut set = |i: usize, v: Real, ok: &mut usize| {
+            if self.q[i].to_bits() != v.to_bits() {
+                self.q[i] = v;
+                // Frame i + 1 is the first to depend on joint i.
+                *ok = (*ok).min(i + 1);
+            }
+        };
+        for (j, &v) in model.joints().iter().zip(q) {
+            set(j.source_index, v, &mut ok);
+        }
+        for lock in model.locks() {
+            set(lock.source_index(), lock.value(), &mut ok);
+        }
+        self.frames_ok = ok;
+        let n = geometry.links.len();
+        for li in 0..n {
+            let fresh = geometry.links[li].frame < ok;
+            self.sphere_ok[li] &= fresh;
+            self.bodies_ok[li] &= fresh;
+        }
+    }
+
+    /// Computes frames up to `frame` (inclusive) of the lazy placement.
+    #[inline]
+    fn frame_upto(&mut self, geometry: &RobotGeometry, frame: usize) {
+        let source = &geometry.model;
+        let dof = source.dof();
+        while self.frames_ok <= frame {
+            let f = self.frames_ok;
+            self.frames[f] = if f == 0 {
+                *source.base()
+            } else if f <= dof {
+                let mut x = self.frames[f - 1];
+                crate::kinematics::joint_step(&mut x, &source.joints()[f - 1], self.q[f - 1]);
+                x
+            } else {
+                self.frames[dof] * source.tool()
+            };
+            self.frames_ok += 1;
+        }
+    }
+
+    /// Link `li`'s world bounding sphere in the lazy placement (see [`Scratch::sphere`]).
+    #[inline]
+    pub(super) fn place_sphere(&mut self, geometry: &RobotGeometry, li: usize) {
+        if self.sphere_ok[li] {
+            return;
+        }
+        let link = &geometry.links[li];
+        self.frame_upto(geometry, link.frame);
+        let f = &self.frames[link.frame];
+        self.spheres[li] = ((f * Point3::from(link.center)).coords, link.radius);
+        self.sphere_ok[li] = true;
+    }
+
+    /// Link `li`'s body poses in the lazy placement (see [`Scratch::body_pose`]).
+    #[inline]
+    pub(super) fn place_bodies(&mut self, geometry: &RobotGeometry, li: usize) {
+        if self.bodies_ok[li] {
+            return;
+        }
+        let link = &geometry.links[li];
+        self.frame_upto(geometry, link.frame);
+        let f = self.frames[link.frame];
+        for (slot, body) in self.poses[geometry.body_range(li)].iter_mut().zip(&link.bodies) {
+            *slot = f * body.pose;
+        }
+        self.bodies_ok[li] = true;
     }
 
     /// Places the geometry at `q`, a configuration of `model`: the robot as loaded or
@@ -275,6 +362,9 @@ impl Scratch {
             }
             self.spheres[li] = ((f * Point3::from(link.center)).coords, link.radius);
         }
+        self.frames_ok = self.frames.len();
+        self.sphere_ok.fill(true);
+        self.bodies_ok.fill(true);
     }
 
     /// The world pose of body `body` of link `link` at the last [`Scratch::place`].

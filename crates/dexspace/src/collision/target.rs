@@ -56,6 +56,12 @@ impl TargetCheck {
                 }
                 for body in g.links()[*li].bodies() {
                     let pose = frame * body.pose;
+                    if let Some(contact) = super::box_contact::capsule_box_contact(&body.shape, &pose, o) {
+                        if contact {
+                            return true;
+                        }
+                        continue;
+                    }
                     if gap_until(&body.shape, &pose, &o.shape, &o.pose, o.margin) - o.margin <= 0.0 {
                         return true;
                     }

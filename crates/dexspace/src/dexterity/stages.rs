@@ -258,7 +258,7 @@ impl Builder<'_> {
     /// Whether `q` (a configuration of the map's model) passes the collision checks.
     fn is_free(&self, col: &mut Option<Scratch>, q: &[Real]) -> bool {
         match (self.settings.collision.as_deref(), col.as_mut()) {
-            (Some(c), Some(s)) => c.collides(s, self.model, q).is_none(),
+            (Some(c), Some(s)) => c.is_free(s, self.model, q),
             _ => true,
         }
     }
@@ -548,7 +548,7 @@ impl Builder<'_> {
                             let mut offered = false;
                             let hit = ik.reachable_where(&target, |q| {
                                 offered = true;
-                                c.collides(s, self.model, &q[..dof]).is_none()
+                                c.is_free(s, self.model, &q[..dof])
                             });
                             blocked += u32::from(offered && !hit);
                             hit

@@ -80,10 +80,18 @@ pub fn tool_pose(model: &Model, q: &[Real]) -> Pose {
     assert_eq!(q.len(), model.dof(), "joint vector length");
     let mut frame = *model.base();
     for (joint, &qi) in model.joints().iter().zip(q) {
-        frame *= joint.origin;
-        apply_motion(&mut frame, joint.kind, &joint.axis, qi + joint.offset);
+        joint_step(&mut frame, joint, qi);
     }
     frame * model.tool()
+}
+
+/// Moves `frame` (`world_from_joint_before`) through `joint` at value `q`: its
+/// origin, then its motion. Every FK here goes through it, so a chain placed one
+/// joint at a time (the collision checker's lazy placement) has the same bits.
+#[inline(always)]
+pub(crate) fn joint_step(frame: &mut Pose, joint: &crate::model::Joint, q: Real) {
+    *frame *= joint.origin;
+    apply_motion(frame, joint.kind, &joint.axis, q + joint.offset);
 }
 
 /// Forward kinematics at `q`: fills `data.joint_frames` and `data.tool` and returns
@@ -92,8 +100,7 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[Real]) -> Pose {
     assert_eq!(q.len(), model.dof(), "joint vector length");
     let mut frame = *model.base();
     for ((joint, &qi), slot) in model.joints().iter().zip(q).zip(data.joint_frames.iter_mut()) {
-        frame *= joint.origin;
-        apply_motion(&mut frame, joint.kind, &joint.axis, qi + joint.offset);
+        joint_step(&mut frame, joint, qi);
         *slot = frame;
     }
     data.tool = frame * model.tool();
