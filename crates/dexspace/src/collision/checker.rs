@@ -9,7 +9,7 @@
 //! the floor or the table, as the allowed-collision matrix exempts pairs in contact
 //! there. [`Checker::exempt`] lists them, and `robot --collision` prints them.
 
-use super::box_contact::capsule_box_contact;
+use super::shortcut::obstacle_contact;
 use super::matrix::{self, CollisionMatrix};
 use super::robot::{RobotGeometry, Scratch};
 use super::scene::Scene;
@@ -244,11 +244,11 @@ impl Checker {
                 for &oi in &self.obstacles_of[li] {
                     let o = &self.scene.obstacles()[oi];
                     let (c, r) = scratch.sphere(li);
-                    if sphere_obstacle_bound(&c, r, o) > 0.0 {
+                    if sphere_apart(&c, r, o) {
                         continue;
                     }
                     scratch.place_bodies(g, li);
-                    if link_obstacle_gap(g, scratch, li, o, Gap::Contact) <= 0.0 {
+                    if link_obstacle_narrow(g, scratch, li, o, Gap::Contact) <= 0.0 {
                         return false;
                     }
                 }
@@ -373,11 +373,26 @@ fn link_obstacle_gap(
     if bound > stop_above {
         return bound;
     }
+    link_obstacle_narrow(geometry, scratch, li, o, ask)
+}
+
+/// [`link_obstacle_gap`] without its bounding-sphere test.
+fn link_obstacle_narrow(
+    geometry: &RobotGeometry,
+    scratch: &Scratch,
+    li: usize,
+    o: &super::scene::Obstacle,
+    ask: Gap,
+) -> Real {
+    let stop_above = match ask {
+        Gap::Contact => 0.0,
+        Gap::Until(v) => v,
+    };
     let mut best = Real::INFINITY;
     for (bi, body) in geometry.links()[li].bodies().iter().enumerate() {
         let pose = scratch.body_pose(geometry, li, bi);
         if matches!(ask, Gap::Contact)
-            && let Some(contact) = capsule_box_contact(&body.shape, pose, o)
+            && let Some(contact) = obstacle_contact(&body.shape, pose, o)
         {
             if contact {
                 return 0.0;
@@ -396,6 +411,7 @@ fn link_obstacle_gap(
 /// itself against a half-space or a box (the point's distance to the box, which a
 /// box's bounding sphere would overstate badly for a flat table), else through the
 /// obstacle's bounding sphere.
+#[inline]
 pub(crate) fn sphere_obstacle_bound(centre: &Vector3<Real>, radius: Real, o: &super::scene::Obstacle) -> Real {
     let gap = match &o.shape {
         Shape::HalfSpace => {
@@ -414,6 +430,20 @@ pub(crate) fn sphere_obstacle_bound(centre: &Vector3<Real>, radius: Real, o: &su
         }
     };
     gap - o.margin
+}
+
+/// `sphere_obstacle_bound(centre, radius, o) > 0`, for a box without the square
+/// root: the point's squared distance to the box against the squared reach.
+#[inline]
+pub(crate) fn sphere_apart(centre: &Vector3<Real>, radius: Real, o: &super::scene::Obstacle) -> bool {
+    match &o.shape {
+        Shape::Cuboid { half } => {
+            let local = o.pose.inverse_transform_point(&nalgebra::Point3::from(*centre)).coords;
+            let reach = radius + o.margin;
+            (local.abs() - half).sup(&Vector3::zeros()).norm_squared() > reach * reach
+        }
+        _ => sphere_obstacle_bound(centre, radius, o) > 0.0,
+    }
 }
 
 fn hash_pose(h: &mut Fnv1a, p: &crate::math::Pose) {

@@ -7,7 +7,7 @@
 //! [`RobotGeometry`] (validated once) and a per-thread [`Scratch`]; after
 //! [`Scratch::new`] no check allocates.
 
-mod box_contact;
+mod shortcut;
 pub mod checker;
 pub mod distance;
 mod gjk;

@@ -51,12 +51,12 @@ impl TargetCheck {
                 let frame = world_from_tool * tool_from_link;
                 let (c, r) = g.links()[*li].bound();
                 let centre = (frame * nalgebra::Point3::from(c)).coords;
-                if super::checker::sphere_obstacle_bound(&centre, r, o) > 0.0 {
+                if super::checker::sphere_apart(&centre, r, o) {
                     continue;
                 }
                 for body in g.links()[*li].bodies() {
                     let pose = frame * body.pose;
-                    if let Some(contact) = super::box_contact::capsule_box_contact(&body.shape, &pose, o) {
+                    if let Some(contact) = super::shortcut::obstacle_contact(&body.shape, &pose, o) {
                         if contact {
                             return true;
                         }

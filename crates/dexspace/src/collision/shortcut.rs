@@ -1,17 +1,51 @@
-//! The yes/no contact test of a capsule against a box obstacle without GJK: the
-//! segment's ends, slabs and midpoint first, then the segment–box distance in
-//! closed form. The closed form decides only outside a band of [`DECIDED_BAND`]
-//! around contact, where GJK (the exact distance elsewhere) answers, so every
-//! decision is GJK's.
+//! Yes/no contact tests of a capsule against a box or a half-space obstacle
+//! without GJK or the general distance: for a box the segment's ends, slabs and
+//! midpoint first, then the segment–box distance in closed form; for a half-space
+//! the segment's lower end. They decide only outside a band of [`DECIDED_BAND`]
+//! around contact, where the exact distance answers, so every decision is the
+//! exact distance's.
 
 use super::scene::Obstacle;
 use super::shape::Shape;
 use crate::math::{Pose, Real, Vector3};
 
-/// Half-width (m) of the band around contact where the closed form leaves the
-/// decision to GJK: far above both computations' rounding (≈1e-15 m at robot
-/// scale) and GJK's tolerance (within 1e-9 m of coal, `gjk.rs`).
+/// Half-width (m) of the band around contact where the shortcuts leave the
+/// decision to the exact distance: far above both computations' rounding
+/// (≈1e-15 m at robot scale) and GJK's tolerance (within 1e-9 m of coal, `gjk.rs`).
 pub(crate) const DECIDED_BAND: Real = 1e-9;
+
+/// Whether `shape` at `pose` (world) touches obstacle `o` (its margin included):
+/// [`capsule_box_contact`] and [`capsule_half_space_contact`]; `None` for other
+/// pairs and where those leave it open.
+#[inline]
+pub(crate) fn obstacle_contact(shape: &Shape, pose: &Pose, o: &Obstacle) -> Option<bool> {
+    match o.shape {
+        Shape::Cuboid { .. } => capsule_box_contact(shape, pose, o),
+        Shape::HalfSpace => capsule_half_space_contact(shape, pose, o),
+        _ => None,
+    }
+}
+
+/// The capsule `shape` at `pose` against the half-space `o` (its boundary plane
+/// through `o`'s origin, normal its z axis, the solid below): the capsule's lowest
+/// point is its segment's lower end less the radius, `n·(c − o) − |n·u| − r` for
+/// centre `c` and half-axis `u`. `None` for other shapes and within the band.
+pub(crate) fn capsule_half_space_contact(shape: &Shape, pose: &Pose, o: &Obstacle) -> Option<bool> {
+    let (Shape::Capsule { radius, half_length }, Shape::HalfSpace) = (shape, &o.shape) else {
+        return None;
+    };
+    let n = o.pose.rotation.matrix().column(2).into_owned();
+    let u = pose.rotation.matrix().column(2) * *half_length;
+    let low = n.dot(&(pose.translation.vector - o.pose.translation.vector)) - n.dot(&u).abs();
+    let gap = low - radius - o.margin;
+    if gap > DECIDED_BAND {
+        Some(false)
+    } else if gap < -DECIDED_BAND {
+        Some(true)
+    } else {
+        None
+    }
+}
 
 /// `Some(true)` when the capsule `shape` at `pose` (world) touches obstacle `o`, a
 /// box (its margin included), `Some(false)` when it does not, `None` when the
@@ -31,8 +65,9 @@ pub(crate) fn capsule_box_contact(shape: &Shape, pose: &Pose, o: &Obstacle) -> O
     let centre = pose.translation.vector;
     let local = |p: Vector3<Real>| o.pose.inverse_transform_point(&nalgebra::Point3::from(p)).coords;
     let (a, b) = (local(centre + axis), local(centre - axis));
-    let to_box = |p: &Vector3<Real>| (p.abs() - half).sup(&Vector3::zeros()).norm();
-    if to_box(&a) <= reach || to_box(&b) <= reach {
+    // Squared distances to the box (no square roots on this hot path).
+    let to_box2 = |p: &Vector3<Real>| (p.abs() - half).sup(&Vector3::zeros()).norm_squared();
+    if to_box2(&a) <= reach * reach || to_box2(&b) <= reach * reach {
         return Some(true);
     }
     // Along each of the box's axes the segment spans [lo, hi]; its distance to the
@@ -43,7 +78,7 @@ pub(crate) fn capsule_box_contact(shape: &Shape, pose: &Pose, o: &Obstacle) -> O
             (lo - half[i]).max(-half[i] - hi).max(0.0)
         })
         .fold(0.0, Real::max);
-    if slab > reach || to_box(&((a + b) / 2.0)) > half_length + reach {
+    if slab > reach || to_box2(&((a + b) / 2.0)) > (half_length + reach).powi(2) {
         return Some(false);
     }
     let d2 = segment_box_squared(&a, &b, half);
@@ -216,5 +251,42 @@ mod tests {
         assert_eq!(capsule_box_contact(&shape, &at(-1e-6), &o), Some(true));
         assert_eq!(capsule_box_contact(&shape, &at(1e-10), &o), None);
         assert_eq!(capsule_box_contact(&shape, &at(-1e-10), &o), None);
+    }
+
+    #[test]
+    fn the_capsule_half_space_shortcut_agrees_with_the_exact_distance() {
+        // Random capsules about a floor and a tilted wall with a 2 cm margin.
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(9);
+        let floor = "[[obstacles]]\nkind = \"half-space\"\n";
+        let wall = "[[obstacles]]\nkind = \"half-space\"\nxyz = [0.2, 0.1, 0]\nzyx = [20, 70, 10]\nmargin = 0.02\n";
+        let (mut decided, mut touching) = (0, 0);
+        for text in [floor, wall] {
+            let o = scene(text).obstacles()[0].clone();
+            for _ in 0..20_000 {
+                let shape = Shape::capsule(rng.random_range(0.01..0.1), rng.random_range(0.0..0.5)).unwrap();
+                let xyz = Translation3::from(Vector3::from_fn(|_, _| rng.random_range(-0.6..0.6)));
+                let [a, b, c]: [f64; 3] = std::array::from_fn(|_| rng.random_range(-3.2..3.2));
+                let pose = Pose::from_parts(xyz, crate::math::euler_zyx(a, b, c));
+                let exact =
+                    crate::collision::distance::gap_until(&shape, &pose, &o.shape, &o.pose, o.margin) - o.margin;
+                if let Some(contact) = obstacle_contact(&shape, &pose, &o) {
+                    decided += 1;
+                    touching += usize::from(contact);
+                    assert_eq!(contact, exact <= 0.0, "{shape:?} at {pose:?}: exact gap {exact}");
+                }
+            }
+        }
+        assert!(decided >= 39_990, "decided {decided}");
+        // Both answers are exercised.
+        assert!(touching > 5_000 && decided - touching > 5_000, "{touching} of {decided}");
+        // By hand: a capsule (radius 0.05, half length 0.2) lying 0.05 m + 1 µm
+        // above the floor is clear; tilted 90° to stand on its end at the same
+        // height, its lower cap reaches 0.2 m below the floor.
+        let o = scene(floor).obstacles()[0].clone();
+        let shape = Shape::capsule(0.05, 0.2).unwrap();
+        let lying = crate::math::euler_zyx(0.0, std::f64::consts::FRAC_PI_2, 0.0);
+        let at = |r| Pose::from_parts(Translation3::new(0.0, 0.0, 0.050001), r);
+        assert_eq!(obstacle_contact(&shape, &at(lying), &o), Some(false));
+        assert_eq!(obstacle_contact(&shape, &at(Default::default()), &o), Some(true));
     }
 }
