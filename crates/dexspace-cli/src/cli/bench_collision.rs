@@ -8,7 +8,10 @@ use super::args::RobotArgs;
 use super::collision::{MatrixArgs, build_matrix, geometry};
 use crate::cli::out;
 use anyhow::{Result, bail};
-use dexspace::collision::{CollisionMatrix, RobotGeometry, Scratch, Shape, distance, self_clearance, self_collision};
+use dexspace::collision::{
+    Checker, CollisionMatrix, CollisionMode, RobotGeometry, Scene, Scratch, Shape, distance, self_clearance,
+    self_collision,
+};
 use dexspace::math::{Pose, Real, Translation3, UnitQuaternion, Vector3};
 use dexspace::model::Model;
 use rand::{Rng, SeedableRng};
@@ -60,8 +63,14 @@ struct Figures {
     clearance_ns_per_config: f64,
     /// The narrow phase alone over every checked pair.
     narrow_ns_per_pair: f64,
+    /// The maps' lazy test (`Checker::is_free`: links placed from the base,
+    /// body poses only where a bounding sphere does not decide).
+    free_ns_per_config: f64,
     /// Configurations where the broad phase changed an answer (must be 0).
     mismatches: usize,
+    /// Configurations where the lazy test disagrees with place + first colliding
+    /// pair (must be 0).
+    free_mismatches: usize,
     shape_pairs: Vec<ShapeFigure>,
 }
 
@@ -101,7 +110,7 @@ impl BenchCollisionCmd {
             .collect();
         let mut f = time_robot(&g, &model, &matrix, &qs);
         f.shape_pairs = time_shapes(&mut rng);
-        let bad = f.mismatches > 0 || f.shape_pairs.iter().any(|s| s.asymmetric > 0);
+        let bad = f.mismatches > 0 || f.free_mismatches > 0 || f.shape_pairs.iter().any(|s| s.asymmetric > 0);
         if self.json {
             out::json(&f, false)?;
         } else {
@@ -149,6 +158,7 @@ fn time_robot(g: &RobotGeometry, model: &Model, matrix: &CollisionMatrix, qs: &[
             mismatches += 1;
         }
     }
+    let (free, free_mismatches) = time_free(g, model, matrix, qs);
     Figures {
         robot: model.name().to_string(),
         links: g.links().len(),
@@ -159,9 +169,46 @@ fn time_robot(g: &RobotGeometry, model: &Model, matrix: &CollisionMatrix, qs: &[
         collision_ns_per_config: per(collision, qs.len()),
         clearance_ns_per_config: per(clearance, qs.len()),
         narrow_ns_per_pair: per(narrow, qs.len() * matrix.enabled().len()),
+        free_ns_per_config: per(free, qs.len()),
         mismatches,
+        free_mismatches,
         shape_pairs: Vec::new(),
     }
+}
+
+/// Times `Checker::is_free` (self pairs only, as here) over `qs`, and counts the
+/// configurations where it disagrees with `self_collision` after a full place.
+fn time_free(
+    g: &RobotGeometry,
+    model: &Model,
+    matrix: &CollisionMatrix,
+    qs: &[Vec<Real>],
+) -> (std::time::Duration, usize) {
+    let checker = Checker::new(
+        model,
+        Some(g.clone()),
+        Some(matrix.clone()),
+        Scene::default(),
+        CollisionMode::SelfOnly,
+    );
+    let Ok(Some(checker)) = checker else {
+        return (std::time::Duration::ZERO, 0);
+    };
+    let mut sc = checker.scratch();
+    let clock = Instant::now();
+    for q in qs {
+        black_box(checker.is_free(&mut sc, model, q));
+    }
+    let elapsed = clock.elapsed();
+    let mut exact = Scratch::new(g);
+    let mismatches = qs
+        .iter()
+        .filter(|q| {
+            exact.place(g, model, q);
+            checker.is_free(&mut sc, model, q) != self_collision(g, matrix, &exact).is_none()
+        })
+        .count();
+    (elapsed, mismatches)
 }
 
 fn random_pose(rng: &mut Xoshiro256PlusPlus) -> Pose {
@@ -260,7 +307,15 @@ fn print_figures(f: &Figures) {
         "narrow phase     {:>9.1} ns per link pair (no broad phase)",
         f.narrow_ns_per_pair
     );
-    outln!("checks           {} broad-phase mismatches", f.mismatches);
+    outln!(
+        "free test        {:>9.0} ns per configuration (the maps' lazy test, Checker::is_free)",
+        f.free_ns_per_config
+    );
+    outln!(
+        "checks           {} broad-phase mismatches, {} lazy-test mismatches",
+        f.mismatches,
+        f.free_mismatches
+    );
     outln!();
     outln!("{:<26} {:>12} {:>11}", "shape pair", "ns per call", "asymmetric");
     for s in &f.shape_pairs {

@@ -9,11 +9,11 @@
 //! the floor or the table, as the allowed-collision matrix exempts pairs in contact
 //! there. [`Checker::exempt`] lists them, and `robot --collision` prints them.
 
-use super::shortcut::obstacle_contact;
 use super::matrix::{self, CollisionMatrix};
 use super::robot::{RobotGeometry, Scratch};
 use super::scene::Scene;
 use super::shape::Shape;
+use super::shortcut::obstacle_contact;
 use crate::math::{Fnv1a, Real, Vector3};
 use crate::model::Model;
 

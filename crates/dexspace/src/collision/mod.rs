@@ -7,14 +7,16 @@
 //! [`RobotGeometry`] (validated once) and a per-thread [`Scratch`]; after
 //! [`Scratch::new`] no check allocates.
 
-mod shortcut;
 pub mod checker;
 pub mod distance;
+#[cfg(test)]
+mod free_tests;
 mod gjk;
 pub mod hull;
 pub mod matrix;
 pub mod robot;
 pub mod shape;
+mod shortcut;
 
 pub use checker::{Checker, CheckerError, Clearance, CollisionMode, Contact};
 pub use distance::{distance, intersects, signed_gap};

@@ -278,7 +278,10 @@ mod tests {
         }
         assert!(decided >= 39_990, "decided {decided}");
         // Both answers are exercised.
-        assert!(touching > 5_000 && decided - touching > 5_000, "{touching} of {decided}");
+        assert!(
+            touching > 5_000 && decided - touching > 5_000,
+            "{touching} of {decided}"
+        );
         // By hand: a capsule (radius 0.05, half length 0.2) lying 0.05 m + 1 µm
         // above the floor is clear; tilted 90° to stand on its end at the same
         // height, its lower cap reaches 0.2 m below the floor.
