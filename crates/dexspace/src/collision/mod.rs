@@ -9,11 +9,14 @@
 
 pub mod checker;
 pub mod distance;
+#[cfg(test)]
+mod free_tests;
 mod gjk;
 pub mod hull;
 pub mod matrix;
 pub mod robot;
 pub mod shape;
+mod shortcut;
 
 pub use checker::{Checker, CheckerError, Clearance, CollisionMode, Contact};
 pub use distance::{distance, intersects, signed_gap};

@@ -51,11 +51,17 @@ impl TargetCheck {
                 let frame = world_from_tool * tool_from_link;
                 let (c, r) = g.links()[*li].bound();
                 let centre = (frame * nalgebra::Point3::from(c)).coords;
-                if super::checker::sphere_obstacle_bound(&centre, r, o) > 0.0 {
+                if super::checker::sphere_apart(&centre, r, o) {
                     continue;
                 }
                 for body in g.links()[*li].bodies() {
                     let pose = frame * body.pose;
+                    if let Some(contact) = super::shortcut::obstacle_contact(&body.shape, &pose, o) {
+                        if contact {
+                            return true;
+                        }
+                        continue;
+                    }
                     if gap_until(&body.shape, &pose, &o.shape, &o.pose, o.margin) - o.margin <= 0.0 {
                         return true;
                     }
