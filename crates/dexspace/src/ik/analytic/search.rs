@@ -246,9 +246,24 @@ pub(super) fn smoothstep(u: Real) -> Real {
     u * u * (3.0 - 2.0 * u)
 }
 
+/// Subproblem 2 of one θ4 root at one θ1, up to its discriminant ([`Search::sp2_setup`]).
+#[derive(Clone, Copy)]
+struct Sp2 {
+    t4: Turn,
+    /// `u = p34 + R4 p45` and `h3ᵀu`.
+    u: Vector3<Real>,
+    a2: Real,
+    /// The roots' common part `x0` and `|x0|²`, `|u|²`.
+    x0: Vector3<Real>,
+    x0_sq: Real,
+    u_sq: Real,
+    disc: Real,
+}
+
 /// The four branch errors at one θ1 and each θ4 root's subproblem-2 discriminant.
 #[derive(Debug, Clone, Copy, Default)]
 pub(super) struct Sample {
+    /// Branch `b`'s error, computed only where `disc[b >> 1] ≥ 0` (else 0).
     pub e: [Real; BRANCHES],
     pub disc: [Real; 2],
 }
@@ -384,7 +399,7 @@ impl Search {
     /// The subproblem-2 discriminant of θ4 root `i4` at `t1`.
     #[inline]
     pub(super) fn discriminant(&self, q: &Query, t1: Turn, i4: usize) -> Real {
-        self.sp2_errors::<false>(&self.at(q, t1), i4, 0).0
+        self.sp2_setup(&self.at(q, t1), i4).disc
     }
 
     /// The θ1-dependent part of every branch error at `t1`.
@@ -405,22 +420,48 @@ impl Search {
         }
     }
 
-    /// Subproblem 2 `R(h2, -θ2) y = R(h3, θ3) u` of θ4 root `i4`: its discriminant,
-    /// then per root the branch error `(R3 R4 h5)ᵀ(R2ᵀ z) - h5ᵀh6` (the
-    /// least-squares root twice where the discriminant is negative).
+    /// Subproblem 2 `R(h2, -θ2) y = R(h3, θ3) u` of θ4 root `i4` up to its
+    /// discriminant (negative: no exact `(θ2, θ3)`).
     #[inline]
-    fn sp2_errors<const BOTH: bool>(&self, at: &AtTheta1, i4: usize, only: usize) -> (Real, [Real; 2]) {
-        let (f, h) = (&self.fast, &self.k.h);
+    fn sp2_setup(&self, at: &AtTheta1, i4: usize) -> Sp2 {
+        let f = &self.fast;
         let t4 = at.t4[i4];
         let u = f.u[0] + f.u[1] * t4.c + f.u[2] * t4.s;
-        let v = f.v[0] + f.v[1] * t4.c + f.v[2] * t4.s;
-        let (a1, a2) = (at.h2y, h[2].dot(&u));
+        let (a1, a2) = (at.h2y, self.k.h[2].dot(&u));
         let alpha = (a1 - f.c23 * a2) * f.inv_n2;
         let beta = (a2 - f.c23 * a1) * f.inv_n2;
-        let x0 = h[1] * alpha + h[2] * beta;
+        let x0 = self.k.h[1] * alpha + self.k.h[2] * beta;
         let x0_sq = x0.norm_squared();
         let u_sq = u.norm_squared();
         let disc = (0.5 * (at.y_sq + u_sq) - x0_sq) * f.inv_n2;
+        Sp2 {
+            t4,
+            u,
+            a2,
+            x0,
+            x0_sq,
+            u_sq,
+            disc,
+        }
+    }
+
+    /// The branch errors `(R3 R4 h5)ᵀ(R2ᵀ z) - h5ᵀh6` of both subproblem-2 roots
+    /// of `sp` (only root `only` unless `BOTH`; the least-squares root twice where
+    /// the discriminant is negative).
+    #[inline]
+    fn sp2_errors<const BOTH: bool>(&self, at: &AtTheta1, sp: &Sp2, only: usize) -> [Real; 2] {
+        let (f, h) = (&self.fast, &self.k.h);
+        let Sp2 {
+            t4,
+            u,
+            a2,
+            x0,
+            x0_sq,
+            u_sq,
+            disc,
+        } = *sp;
+        let a1 = at.h2y;
+        let v = f.v[0] + f.v[1] * t4.c + f.v[2] * t4.s;
         let g = if disc < 0.0 { 0.0 } else { disc.sqrt() };
         // Both roots x = x0 ± g (h2 × h3) have |x|² = |x0|² + g²|h2 × h3|², h3ᵀx = h3ᵀu
         // and h2ᵀx = h2ᵀy, so subproblem 1's normalisers |u⊥||x⊥| (about h3) and
@@ -458,19 +499,24 @@ impl Search {
             let r2z = at.z[0] + at.z[1] * c2 + at.z[2] * s2;
             e[i2] = r3v.dot(&r2z) - self.h56;
         }
-        (disc, e)
+        e
     }
 
-    /// All four branch errors and both discriminants at `t1`.
+    /// Both discriminants at `t1`, and the branch errors of each θ4 root whose
+    /// discriminant is not negative (else 0: the scan reads a branch's error only
+    /// where its subproblem 2 is exact, [`Sample::e`]).
     #[inline]
     pub(super) fn sample(&self, q: &Query, t1: Turn) -> Sample {
         let at = self.at(q, t1);
         let mut s = Sample::default();
         for i4 in 0..2 {
-            let (disc, e) = self.sp2_errors::<true>(&at, i4, 0);
-            s.disc[i4] = disc;
-            s.e[2 * i4] = e[0];
-            s.e[2 * i4 + 1] = e[1];
+            let sp = self.sp2_setup(&at, i4);
+            s.disc[i4] = sp.disc;
+            if sp.disc >= 0.0 {
+                let e = self.sp2_errors::<true>(&at, &sp, 0);
+                s.e[2 * i4] = e[0];
+                s.e[2 * i4 + 1] = e[1];
+            }
         }
         s
     }
@@ -479,7 +525,8 @@ impl Search {
     #[inline]
     pub(super) fn error(&self, q: &Query, t1: Turn, b: usize) -> Real {
         let at = self.at(q, t1);
-        self.sp2_errors::<false>(&at, b >> 1, b & 1).1[b & 1]
+        let sp = self.sp2_setup(&at, b >> 1);
+        self.sp2_errors::<false>(&at, &sp, b & 1)[b & 1]
     }
 
     /// Finishes the zero of branch `b` at θ1 = `t1` and emits it unless it repeats one.

@@ -102,7 +102,22 @@ fn illinois(f: impl Fn(Real) -> Real, (a, fa): (Real, Real), (c, fc): (Real, Rea
 /// parabolic steps; R. P. Brent, "Algorithms for minimization without
 /// derivatives", ch. 5): its argument and value, the argument within
 /// [`MIN_TOLERANCE`] of `c - a`.
-pub(super) fn brent_min(f: impl Fn(Real) -> Real, mut a: Real, mut c: Real) -> (Real, Real) {
+#[cfg(test)]
+pub(super) fn brent_min(f: impl Fn(Real) -> Real, a: Real, c: Real) -> (Real, Real) {
+    brent_min_above(f, (a, Real::INFINITY), (c, Real::INFINITY), Real::INFINITY)
+}
+
+/// [`brent_min`] from the end values `fa = f(a)`, `fc = f(c)`, stopping early once
+/// the minimum provably lies above `floor` for a convex `f` (its point and value
+/// are then the best so far, above `floor`): the caller only asks whether the
+/// minimum reaches `floor`, so a long run to the argument's tolerance is wasted
+/// there. Bound: [`convex_floor`].
+pub(super) fn brent_min_above(
+    f: impl Fn(Real) -> Real,
+    (mut a, mut fa): (Real, Real),
+    (mut c, mut fc): (Real, Real),
+    floor: Real,
+) -> (Real, Real) {
     const G: Real = 0.381_966_011_250_105_1;
     let mut x = a + G * (c - a);
     let (mut w, mut v) = (x, x);
@@ -114,6 +129,9 @@ pub(super) fn brent_min(f: impl Fn(Real) -> Real, mut a: Real, mut c: Real) -> (
         let m = 0.5 * (a + c);
         let t2 = 2.0 * tol;
         if (x - m).abs() <= t2 - 0.5 * (c - a) {
+            break;
+        }
+        if convex_floor([(a, fa), (c, fc), (v, fv), (w, fw)], (x, fx)) > floor {
             break;
         }
         let (mut p, mut q) = (0.0, 0.0);
@@ -146,16 +164,16 @@ pub(super) fn brent_min(f: impl Fn(Real) -> Real, mut a: Real, mut c: Real) -> (
         let fu = f(u);
         if fu <= fx {
             if u < x {
-                c = x;
+                (c, fc) = (x, fx);
             } else {
-                a = x;
+                (a, fa) = (x, fx);
             }
             (v, fv, w, fw, x, fx) = (w, fw, x, fx, u, fu);
         } else {
             if u < x {
-                a = u;
+                (a, fa) = (u, fu);
             } else {
-                c = u;
+                (c, fc) = (u, fu);
             }
             if fu <= fw || w == x {
                 (v, fv, w, fw) = (w, fw, u, fu);
@@ -165,6 +183,33 @@ pub(super) fn brent_min(f: impl Fn(Real) -> Real, mut a: Real, mut c: Real) -> (
         }
     }
     (x, fx)
+}
+
+/// Safety factor on the slopes of [`convex_floor`]'s bound.
+const FLOOR_SAFETY: Real = 2.0;
+
+/// A lower bound of a convex `f` on `[a, c]` from its values at the ends (the
+/// first two points), other points inside, and the best point `(x, fx)`: a convex
+/// function lies above each secant's extension, so right of `x` it is at least
+/// `fx + s_l (u - x)` with `s_l` the slope from the nearest point left of `x`,
+/// and left of `x` at least `fx - s_r (x - u)`; the slopes are taken
+/// [`FLOOR_SAFETY`] times steeper, and the ends' own values bound a concave `f`.
+fn convex_floor(points: [(Real, Real); 4], (x, fx): (Real, Real)) -> Real {
+    let [(a, fa), (c, fc), ..] = points;
+    // The nearest points on each side of x (the ends are on their sides or at x).
+    let (mut l, mut r) = ((a, fa), (c, fc));
+    for (u, fu) in points {
+        if u < x && u > l.0 {
+            l = (u, fu);
+        } else if u > x && u < r.0 {
+            r = (u, fu);
+        }
+    }
+    let left = if x > l.0 { ((l.1 - fx) / (x - l.0)).max(0.0) * (c - x) } else { 0.0 };
+    let right = if r.0 > x { ((r.1 - fx) / (r.0 - x)).max(0.0) * (x - a) } else { 0.0 };
+    let bound = fx - FLOOR_SAFETY * left.max(right);
+    // NaN (an infinite end value) gives no bound.
+    if bound.is_nan() { Real::NEG_INFINITY } else { bound.min(fa).min(fc) }
 }
 
 impl Search {
@@ -188,11 +233,14 @@ impl Search {
         let mut grid = [Sample::default(); MAX_POINTS];
         let mut us = [0.0; MAX_POINTS];
         let done = self.sample_grid(q, arc, cells, (&mut grid, &mut us), seen, out)?;
+        // The discriminant roots per θ4 root and cell, located once for both of
+        // its branches (NaN: not yet).
+        let mut edges = [[Real::NAN; MAX_POINTS]; 2];
         for (b, &refined) in done.iter().enumerate() {
             self.branch_segments(
                 OnArc { q, arc, b },
                 (&grid[..=cells], &us[..=cells]),
-                refined,
+                (refined, &mut edges[b >> 1]),
                 seen,
                 out,
             )?;
@@ -284,7 +332,7 @@ impl Search {
         &self,
         on: OnArc,
         (grid, us): (&[Sample], &[Real]),
-        refined: u128,
+        (refined, edges): (u128, &mut [Real; MAX_POINTS]),
         seen: &mut Seen,
         out: &mut impl Emit,
     ) -> ControlFlow<()> {
@@ -298,7 +346,8 @@ impl Search {
         let mut left = None;
         for k in 0..=cells {
             if k > 0 && ok(k - 1) != ok(k) {
-                let (ue, ee) = self.edge(on, (us[k - 1], grid[k - 1].disc[i4]), (us[k], grid[k].disc[i4]));
+                let cell = (us[k - 1], grid[k - 1].disc[i4]);
+                let (ue, ee) = self.edge(on, cell, (us[k], grid[k].disc[i4]), &mut edges[k]);
                 if ok(k - 1) {
                     pts[n] = Point { u: ue, e: ee };
                     n += 1;
@@ -336,13 +385,16 @@ impl Search {
     }
 
     /// Where branch `b`'s subproblem 2 turns exact or inexact between two samples
-    /// `(u, discriminant)` of opposite signs: the root on the exact side, and the
-    /// branch error there.
-    fn edge(&self, on: OnArc, a: (Real, Real), c: (Real, Real)) -> (Real, Real) {
-        let d = |u: Real| self.discriminant(on.q, turn(on.arc.theta(u)), on.b >> 1);
-        let [x, y] = illinois(d, a, c, 0.0);
-        let u = if x.1 >= 0.0 { x.0 } else { y.0 };
-        (u, self.error_at(on, u))
+    /// `(u, discriminant)` of opposite signs: the root on the exact side (kept in
+    /// `cached` for the other branch of the same θ4 root, whose discriminant it
+    /// is too), and the branch error there.
+    fn edge(&self, on: OnArc, a: (Real, Real), c: (Real, Real), cached: &mut Real) -> (Real, Real) {
+        if cached.is_nan() {
+            let d = |u: Real| self.discriminant(on.q, turn(on.arc.theta(u)), on.b >> 1);
+            let [x, y] = illinois(d, a, c, 0.0);
+            *cached = if x.1 >= 0.0 { x.0 } else { y.0 };
+        }
+        (*cached, self.error_at(on, *cached))
     }
 
     /// Refines and emits the zero of branch `b` between two points of opposite signs.
@@ -465,7 +517,8 @@ impl Search {
             if lo.u == hi.u {
                 continue;
             }
-            let (um, em) = brent_min(|u| s * f(u), lo.u, hi.u);
+            // Only whether the minimum reaches TANGENT_ERROR matters below.
+            let (um, em) = brent_min_above(|u| s * f(u), (lo.u, s * lo.e), (hi.u, s * hi.e), TANGENT_ERROR);
             let m = Point { u: um, e: s * em };
             if em <= 0.0 {
                 // Crossed: two sign changes (the ends are on the minimum's side).
