@@ -209,6 +209,7 @@ mod tests {
     #[test]
     fn brents_minimum_matches_hand_derived_minima() {
         use super::super::search_scan::brent_min;
+        // (The early-stopping variant: `brents_early_stop_agrees_with_hand_derived_minima`.)
         // (u - 0.3)² + 0.1: at 0.3, value 0.1.
         let (x, fx) = brent_min(|u| (u - 0.3) * (u - 0.3) + 0.1, 0.0, 1.0);
         assert!((x - 0.3).abs() < 1e-7 && (fx - 0.1).abs() < 1e-14, "{x} {fx}");
@@ -226,6 +227,119 @@ mod tests {
             (x - 0.9).abs() < 1e-7 && (fx + (0.9 * TAU).cos()).abs() < 1e-7,
             "{x} {fx}"
         );
+    }
+
+    #[test]
+    fn brents_early_stop_agrees_with_hand_derived_minima() {
+        use super::super::search_scan::{brent_min, brent_min_above};
+        use std::cell::Cell;
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+        let (mut saved, mut total) = (0, 0);
+        for case in 0..400 {
+            // k (u - t)² + m, cosh(k (u - t)) - 1 + m (convex, minimum m at t inside
+            // [0, 1] or beyond an end) and m - k (u - t)² (concave: minimum at an end).
+            let (k, t, m) = (
+                rng.random_range(0.01..50.0),
+                rng.random_range(-0.2..1.2),
+                rng.random_range(-1e-3..1e-2),
+            );
+            let f = move |u: Real| match case % 3 {
+                0 => k * (u - t) * (u - t) + m,
+                1 => (k.sqrt() * (u - t)).cosh() - 1.0 + m,
+                _ => m - k * (u - t) * (u - t),
+            };
+            let tc = t.clamp(0.0, 1.0);
+            let min = if case % 3 == 2 { f(0.0).min(f(1.0)) } else { f(tc) };
+            let calls = Cell::new(0);
+            let counted = |u: Real| {
+                calls.set(calls.get() + 1);
+                f(u)
+            };
+            // Brent's argument tolerance (1e-8) moves an end minimum's value by up to
+            // the slope times it: near floors only for a flat interior minimum.
+            let interior = case % 3 != 2 && (0.05..=0.95).contains(&t);
+            let near = if interior { 1e-9 } else { 1e-4 };
+            for floor in [min - 1e-4, min - near, min + near, min + 1e-4] {
+                calls.set(0);
+                let (x, fx) = brent_min_above(counted, (0.0, f(0.0)), (1.0, f(1.0)), floor);
+                let early = calls.get();
+                let (_, full) = brent_min(f, 0.0, 1.0);
+                assert!((0.0..=1.0).contains(&x), "case {case}: {x}");
+                // The question asked: does the minimum reach the floor?
+                assert_eq!(
+                    fx <= floor,
+                    min <= floor,
+                    "case {case} floor {floor:e}: {fx:e} vs {min:e}"
+                );
+                assert_eq!(fx <= floor, full <= floor, "case {case}: the full run decides alike");
+                calls.set(0);
+                let _ = brent_min(counted, 0.0, 1.0);
+                saved += calls.get() - early.min(calls.get());
+                total += calls.get();
+            }
+        }
+        // The early stop is the point: it saves evaluations.
+        assert!(saved * 10 > total, "saved {saved} of {total}");
+    }
+
+    /// The receiver of a reachability query ([`super::super::chain::Pruning::skip`]):
+    /// stops at the first candidate that reaches `(r, p)` within [`TOLERANCE`].
+    struct Reach<'a> {
+        s: &'a Search,
+        r: Matrix3<Real>,
+        p: Vector3<Real>,
+    }
+
+    impl Emit for Reach<'_> {
+        fn emit(&mut self, theta: &[Real; 6], _exact: bool) -> ControlFlow<()> {
+            let (rr, pr) = self.s.chain_pose(theta);
+            if (pr - self.p).norm() <= TOLERANCE && orientation_error(&self.r, &rr).norm() <= TOLERANCE {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        }
+
+        fn pruning(&self) -> Option<super::super::chain::Pruning> {
+            Some(super::super::chain::Pruning {
+                position: TOLERANCE,
+                orientation: TOLERANCE,
+                conditional: true,
+                skip: true,
+            })
+        }
+    }
+
+    #[test]
+    fn reachability_stops_early_and_misses_no_pose_the_dense_grid_reaches() {
+        for (c, (label, s)) in chains().iter().enumerate() {
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(90 + c as u64);
+            let (mut dense_reached, mut reached) = (0, 0);
+            for _ in 0..150 {
+                // A reachable pose turned about a random axis by up to π: positions
+                // in reach, attitudes reachable or not.
+                let (r, p) = s.chain_pose(&random_theta(&mut rng));
+                let axis = Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), 0.5).normalize();
+                let r = r * rot(&axis, Turn::from_angle(rng.random_range(0.0..PI)));
+                let dense = !solutions(s, &r, &p, true).is_empty();
+                let fast = s.solve(&r, &p, &mut Reach { s, r, p }).is_break();
+                assert!(
+                    fast || !dense,
+                    "{label}: the dense grid reaches a pose reachability misses"
+                );
+                assert!(
+                    !fast || !solutions(s, &r, &p, false).is_empty(),
+                    "{label}: reached without a solution"
+                );
+                dense_reached += usize::from(dense);
+                reached += usize::from(fast);
+            }
+            // Both kinds of pose occur (else the test proves little).
+            assert!(
+                dense_reached > 10 && reached < 150,
+                "{label}: {dense_reached} {reached}"
+            );
+        }
     }
 
     #[test]

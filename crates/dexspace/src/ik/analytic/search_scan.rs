@@ -205,11 +205,23 @@ fn convex_floor(points: [(Real, Real); 4], (x, fx): (Real, Real)) -> Real {
             r = (u, fu);
         }
     }
-    let left = if x > l.0 { ((l.1 - fx) / (x - l.0)).max(0.0) * (c - x) } else { 0.0 };
-    let right = if r.0 > x { ((r.1 - fx) / (r.0 - x)).max(0.0) * (x - a) } else { 0.0 };
+    let left = if x > l.0 {
+        ((l.1 - fx) / (x - l.0)).max(0.0) * (c - x)
+    } else {
+        0.0
+    };
+    let right = if r.0 > x {
+        ((r.1 - fx) / (r.0 - x)).max(0.0) * (x - a)
+    } else {
+        0.0
+    };
     let bound = fx - FLOOR_SAFETY * left.max(right);
     // NaN (an infinite end value) gives no bound.
-    if bound.is_nan() { Real::NEG_INFINITY } else { bound.min(fa).min(fc) }
+    if bound.is_nan() {
+        Real::NEG_INFINITY
+    } else {
+        bound.min(fa).min(fc)
+    }
 }
 
 impl Search {
