@@ -94,6 +94,8 @@ struct Fast {
     a4: Real,
     b4: Real,
     rho2: Real,
+    /// `1 / (A² + B²)`.
+    inv_rho2: Real,
     rho: Real,
     flat4: bool,
     /// `u(θ4) = p34 + R4 p45 = ua + cos θ4 uc + sin θ4 us`.
@@ -132,6 +134,7 @@ impl Fast {
             a4,
             b4,
             rho2,
+            inv_rho2: 1.0 / rho2,
             rho: rho2.sqrt(),
             flat4,
             u: [ua + p[3], uc, us],
@@ -161,7 +164,7 @@ impl Fast {
             return [t; 2];
         }
         let root = disc.sqrt();
-        let inv = 1.0 / self.rho2;
+        let inv = self.inv_rho2;
         [
             Turn {
                 c: (self.a4 * e - self.b4 * root) * inv,
@@ -175,16 +178,22 @@ impl Fast {
     }
 }
 
-/// The θ1-dependent vectors of one evaluation (see [`Search::at`]).
+/// The θ1-dependent vectors of one evaluation up to the discriminants (see [`Search::at`]).
 struct AtTheta1 {
     y: Vector3<Real>,
     y_sq: Real,
-    /// `h2ᵀy` and `h2 × y`.
+    /// `h2ᵀy`.
     h2y: Real,
+    t4: [Turn; 2],
+}
+
+/// The θ1-dependent vectors only the branch errors need ([`Search::orient`]):
+/// computed only where a discriminant allows an exact subproblem 2.
+struct Orient {
+    /// `h2 × y`.
     h2xy: Vector3<Real>,
     /// `z = R1ᵀ R06 h6` split about `h2`: `(h2ᵀz) h2`, its normal part, `h2 × z`.
     z: [Vector3<Real>; 3],
-    t4: [Turn; 2],
 }
 
 /// Candidates emitted so far in one query (on the stack).
@@ -402,21 +411,29 @@ impl Search {
         self.sp2_setup(&self.at(q, t1), i4).disc
     }
 
-    /// The θ1-dependent part of every branch error at `t1`.
+    /// The θ1-dependent part of every discriminant at `t1`.
     #[inline]
     fn at(&self, q: &Query, t1: Turn) -> AtTheta1 {
         let h2 = &self.k.h[1];
         let y = q.yv[0] + q.yv[1] * t1.c + q.yv[2] * t1.s;
-        let z = q.zv[0] + q.zv[1] * t1.c + q.zv[2] * t1.s;
         let y_sq = y.norm_squared();
-        let zp = h2 * h2.dot(&z);
         AtTheta1 {
             y,
             y_sq,
             h2y: h2.dot(&y),
-            h2xy: h2.cross(&y),
-            z: [zp, z - zp, h2.cross(&z)],
             t4: self.fast.theta4(y_sq),
+        }
+    }
+
+    /// The rest of every branch error's θ1-dependent part at `t1` (`y` from [`Search::at`]).
+    #[inline]
+    fn orient(&self, q: &Query, t1: Turn, y: &Vector3<Real>) -> Orient {
+        let h2 = &self.k.h[1];
+        let z = q.zv[0] + q.zv[1] * t1.c + q.zv[2] * t1.s;
+        let zp = h2 * h2.dot(&z);
+        Orient {
+            h2xy: h2.cross(y),
+            z: [zp, z - zp, h2.cross(&z)],
         }
     }
 
@@ -449,7 +466,7 @@ impl Search {
     /// of `sp` (only root `only` unless `BOTH`; the least-squares root twice where
     /// the discriminant is negative).
     #[inline]
-    fn sp2_errors<const BOTH: bool>(&self, at: &AtTheta1, sp: &Sp2, only: usize) -> [Real; 2] {
+    fn sp2_errors<const BOTH: bool>(&self, (at, o): (&AtTheta1, &Orient), sp: &Sp2, only: usize) -> [Real; 2] {
         let (f, h) = (&self.fast, &self.k.h);
         let Sp2 {
             t4,
@@ -491,12 +508,12 @@ impl Search {
                 (1.0, 0.0)
             };
             let (c2, s2) = if m2 > 0.0 {
-                ((at.y.dot(&x) - a1 * h[1].dot(&x)) * m2, at.h2xy.dot(&x) * m2)
+                ((at.y.dot(&x) - a1 * h[1].dot(&x)) * m2, o.h2xy.dot(&x) * m2)
             } else {
                 (1.0, 0.0)
             };
             let r3v = vp + vn * c3 + h3xv * s3;
-            let r2z = at.z[0] + at.z[1] * c2 + at.z[2] * s2;
+            let r2z = o.z[0] + o.z[1] * c2 + o.z[2] * s2;
             e[i2] = r3v.dot(&r2z) - self.h56;
         }
         e
@@ -508,12 +525,18 @@ impl Search {
     #[inline]
     pub(super) fn sample(&self, q: &Query, t1: Turn) -> Sample {
         let at = self.at(q, t1);
-        let mut s = Sample::default();
-        for i4 in 0..2 {
-            let sp = self.sp2_setup(&at, i4);
-            s.disc[i4] = sp.disc;
+        let sp = [self.sp2_setup(&at, 0), self.sp2_setup(&at, 1)];
+        let mut s = Sample {
+            disc: [sp[0].disc, sp[1].disc],
+            ..Sample::default()
+        };
+        if s.disc.iter().all(|&d| d < 0.0) {
+            return s;
+        }
+        let o = self.orient(q, t1, &at.y);
+        for (i4, sp) in sp.iter().enumerate() {
             if sp.disc >= 0.0 {
-                let e = self.sp2_errors::<true>(&at, &sp, 0);
+                let e = self.sp2_errors::<true>((&at, &o), sp, 0);
                 s.e[2 * i4] = e[0];
                 s.e[2 * i4 + 1] = e[1];
             }
@@ -526,7 +549,8 @@ impl Search {
     pub(super) fn error(&self, q: &Query, t1: Turn, b: usize) -> Real {
         let at = self.at(q, t1);
         let sp = self.sp2_setup(&at, b >> 1);
-        self.sp2_errors::<false>(&at, &sp, b & 1)[b & 1]
+        let o = self.orient(q, t1, &at.y);
+        self.sp2_errors::<false>((&at, &o), &sp, b & 1)[b & 1]
     }
 
     /// Finishes the zero of branch `b` at θ1 = `t1` and emits it unless it repeats one.
