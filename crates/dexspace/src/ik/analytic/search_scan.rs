@@ -9,14 +9,23 @@
 //! - near a local minimum of `|e|` that does not cross zero at the points: if the
 //!   rise to the neighbours (`dip`) is large enough for the error to reach zero in
 //!   between (a parabola through three points dips at most `dip / 8` below the
-//!   smallest; [`DIP_MARGIN`] allows far more), the minimum is refined by golden
-//!   section; a crossing gives two sign changes, and a minimum within
+//!   smallest; [`DIP_MARGIN`] allows far more), the minimum is refined by Brent's
+//!   method; a crossing gives two sign changes, and a minimum within
 //!   [`TANGENT_ERROR`] of zero (a tangential zero, two solutions merging) is
-//!   emitted as it is, for the FK check to decide.
+//!   emitted as it is, for the FK check to decide. Only whether the minimum
+//!   reaches [`TANGENT_ERROR`] matters, so Brent stops once a convex lower bound
+//!   from its points shows it cannot ([`brent_min_above`]).
 //!
 //! At a segment's end the branch continues as its partner (the other θ4 root at
 //! an arc end, the other subproblem-2 root at a discriminant root): the partner's
 //! error at the neighbouring sample stands in for the missing neighbour.
+//!
+//! Cost (paper arm, l = 1 m, 125 attitudes): most of a map's time goes to poses
+//! whose 5–6 point is in reach (so arcs exist) but whose orientation is not
+//! (joint 5 at 90°: 34 % of the queries, 85 % of the work before these savings),
+//! which sample the whole grid. A grid sample therefore computes a branch's
+//! error only where its subproblem 2 is exact (the only errors read), and each
+//! discriminant root is located once for both branches of its θ4 root.
 
 use super::chain::Emit;
 use super::search::{Arc, BRANCHES, MIN_ARC_SAMPLES, Query, SEARCH_SAMPLES, Sample, Search, Seen, smoothstep, turn};
