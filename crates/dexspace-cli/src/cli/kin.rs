@@ -6,6 +6,7 @@ use anyhow::Result;
 use dexspace::attitude::Task;
 use dexspace::ik::analytic::axis::AxisChain;
 use dexspace::ik::analytic::{AnalyticIk, describe_model_axes};
+use dexspace::ik::redundant::RedundantChain;
 use dexspace::kinematics::measures::{TaskRows, measures};
 use dexspace::kinematics::{Data, forward_kinematics};
 use dexspace::math::{Pose, euler_zyx_from_rotation};
@@ -51,6 +52,9 @@ impl RobotCmd {
         outln!("ik         {}", ik_structure(&model));
         if let Some(axis) = axis_task_structure(&model) {
             outln!("ik axis    {axis}");
+        }
+        if let Some(map) = redundant_map_structure(&model) {
+            outln!("map        {map}");
         }
         if let Some(w) = degenerate_warning(&model) {
             outln!("warning    {w}");
@@ -137,6 +141,12 @@ pub(crate) fn axis_decomposition(model: &Model) -> Option<String> {
     Some(format!("{text} (axis {roll}: the virtual tool roll)"))
 }
 
+/// How a healthy 7R arm's pose maps are decided when an end joint's lock leaves
+/// a closed form ([`RedundantChain`]); `None` for other chains.
+fn redundant_map_structure(model: &Model) -> Option<String> {
+    RedundantChain::new(model).map(|c| format!("analytic: {} (pose maps, no collision checks)", c.describe()))
+}
+
 /// The warning for a chain that cannot do the task its free-joint count promises
 /// (a lock that lines up axes), as `map` prints it.
 fn degenerate_warning(model: &Model) -> Option<String> {
@@ -148,6 +158,7 @@ fn robot_json(model: &Model) -> serde_json::Value {
         "ik": ik_structure(model),
         "warning": degenerate_warning(model),
         "ik_axis": axis_task_structure(model),
+        "map": redundant_map_structure(model),
         "name": model.name(),
         "described": model.source().to_string(),
         "chain": model.chain_note(),

@@ -61,8 +61,11 @@ pub(crate) struct MapArgs {
     pub(crate) workspace: WorkspaceMode,
     /// Solver deciding each (cube, attitude) pair: `auto` (default: analytic where
     /// the chain decomposes, exact within the joint limits: the pose task on a 6R
-    /// chain, the axis task on a 5R chain that decomposes with a virtual tool roll;
-    /// numeric elsewhere), `analytic` (exit 2 where it cannot) or `numeric` (LM).
+    /// chain, the axis task on a 5R chain that decomposes with a virtual tool roll,
+    /// the pose task on a 7R chain without collision checks by a 1-D search over an
+    /// end joint whose lock leaves a closed form (lock values 0.70° apart, `robot`
+    /// names the joint); numeric elsewhere), `analytic` (exit 2 where it cannot) or
+    /// `numeric` (LM).
     #[arg(long = "ik", value_parser = named::<IkMethod>(), default_value_t = IkMethod::Auto)]
     pub(crate) ik: IkMethod,
     /// Most memory the build may use, e.g. `512M`, `2G` (K, M, G, T: powers of 1024;

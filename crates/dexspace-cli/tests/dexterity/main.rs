@@ -10,6 +10,7 @@ mod common;
 mod bench_sweep;
 mod collision_map;
 mod dexterity;
+mod healthy_7r;
 mod map_quality;
 mod map_solvers;
 mod map_stages;

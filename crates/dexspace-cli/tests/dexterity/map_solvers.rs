@@ -95,10 +95,30 @@ fn analytic_map_contains_the_exhaustive_numeric_map_on_the_paper_arm() {
     }
 }
 
+/// A 7R arm with skew consecutive axes: no decomposition, healthy or with an end
+/// joint locked (the Panda, with joint 7 fixed, has a closed form).
+fn skew_7r() -> Model {
+    let rows = [
+        (0.3, 40.0, 0.2),
+        (0.25, -65.0, 0.1),
+        (0.35, 50.0, 0.15),
+        (0.2, 75.0, 0.1),
+        (0.3, -45.0, 0.2),
+        (0.15, 60.0, 0.1),
+        (0.1, 35.0, 0.1),
+    ];
+    let joints: String = rows
+        .iter()
+        .map(|(a, alpha, d)| format!("[[joints]]\na = {a}\nalpha = {alpha}\nd = {d}\ntheta = 0.0\n"))
+        .collect();
+    let text = format!("name = \"skew-7r\"\nconvention = \"standard-dh\"\n{joints}");
+    dexspace::model::file::parse_toml(&text, "skew-7r").unwrap()
+}
+
 /// `--ik analytic` where the chain does not decompose is a settings error.
 #[test]
 fn analytic_on_a_chain_without_decomposition_is_an_error() {
-    let model = builtin::panda();
+    let model = skew_7r();
     let err = dexterity::build(
         &model,
         &settings(1.0, "euler:120", 1000, MapEffort::Fast, IkMethod::Analytic),

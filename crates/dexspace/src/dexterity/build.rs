@@ -11,7 +11,7 @@ use super::header::{MapHeader, MapStats, Provenance};
 use super::map::{DexterityMap, MapCell};
 use super::profile::BuildProfile;
 use super::seeds::{CubeSeeds, Cubes, neighbour_table, workspace_cubes};
-use super::solver::{check_method, chosen, effective_settings};
+use super::solver::{check_method, chosen, effective_settings, redundant};
 use super::stages::{Builder, PROPAGATION, PROPAGATION_AFTER_BOUNDARY, State};
 use super::{Certificate, MapError, MapSettings, Progress, WorkspaceMode};
 use crate::attitude::Task;
@@ -292,6 +292,15 @@ impl<'m> Prepared<'m> {
                 .as_deref()
                 .and_then(crate::collision::TargetCheck::new),
         };
+        let healthy_7r = redundant(self.model, settings);
+        if let Some(ik) = healthy_7r
+            .as_ref()
+            .and_then(|c| c.solver(settings.ik.position_tolerance, settings.ik.orientation_tolerance))
+        {
+            let bits = builder.redundant_pass(&ik)?;
+            let block = AttitudeBlock::new(attitudes, bits, builder.counters.stats(), self.no_blocked());
+            return Ok((block, builder.profile.into_inner().unwrap_or_else(|e| e.into_inner())));
+        }
         let chosen = chosen(self.model, settings).ok();
         let axis_ik = match &chosen {
             Some(Chosen::Axis(c)) => c.solver(settings.ik.position_tolerance, settings.ik.orientation_tolerance),
@@ -452,6 +461,9 @@ fn merge_blocks(
 /// [`Prepared::build_block_profiled`] chooses it): then no numeric stage runs, and
 /// the cubes keep neither seeds nor neighbour lists.
 fn decided_analytically(model: &Model, settings: &MapSettings) -> bool {
+    if redundant(model, settings).is_some() {
+        return true;
+    }
     match chosen(model, settings) {
         Ok(Chosen::Analytic(_)) => true,
         Ok(Chosen::Axis(c)) => c

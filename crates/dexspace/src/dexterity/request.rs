@@ -105,7 +105,7 @@ impl MapRequest {
     /// where the analytic solver decides the pairs (an error of field `ik` otherwise).
     pub fn settings_for(&self, model: &Model) -> Result<MapSettings, RequestError> {
         let settings = self.settings();
-        solver::chosen(model, &settings)
+        solver::available(model, &settings)
             .map_err(|e| RequestError::new("ik", self.ik, e.to_string()).or_use(&["numeric", "auto"]))?;
         Ok(settings)
     }

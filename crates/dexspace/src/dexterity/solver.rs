@@ -1,8 +1,11 @@
 //! The choice of the solver that decides a map's pairs ([`ik::choose`] for the map's
 //! task: the analytic solver where the locked chain decomposes, closed form or 1-D
-//! search, and the task allows it; LM elsewhere), and the settings a build actually uses.
+//! search, and the task allows it; the 1-D search over an end joint of a healthy 7R
+//! arm that has a closed form with it fixed ([`redundant`]); LM elsewhere), and the
+//! settings a build actually uses.
 
 use super::{MapEffort, MapError, MapSettings};
+use crate::ik::redundant::RedundantChain;
 use crate::ik::{self, Chosen, IkMethod, IkOptions, SolverUnavailable, SolverUse, TaskMask};
 use crate::model::Model;
 
@@ -28,15 +31,37 @@ pub(crate) fn chosen<'m>(model: &'m Model, settings: &MapSettings) -> Result<Cho
     ik::choose(model, settings.method, &options, SolverUse::Queries)
 }
 
+/// The healthy 7R chain whose pairs a 1-D search over an end joint decides
+/// ([`RedundantChain`]): the pose task without collision checks, `auto` or
+/// `analytic`, on a chain that has a closed form with that joint fixed.
+pub(crate) fn redundant(model: &Model, settings: &MapSettings) -> Option<RedundantChain> {
+    let pose = super::task_mask(settings.attitudes.task(), TaskMask::Full) == TaskMask::Full;
+    if settings.method == IkMethod::Numeric || !pose || settings.collision.is_some() {
+        return None;
+    }
+    RedundantChain::new(model)
+}
+
 /// The solver that decides the pairs of a map of `model` built with `settings`:
 /// [`IkMethod::Analytic`] or [`IkMethod::Numeric`] (what the header records).
 pub fn decided_by(model: &Model, settings: &MapSettings) -> IkMethod {
+    if redundant(model, settings).is_some() {
+        return IkMethod::Analytic;
+    }
     chosen(model, settings).map_or(IkMethod::Numeric, |c| c.method())
+}
+
+/// Whether the solver `settings` ask for can decide the pairs of `model`'s map.
+pub(crate) fn available(model: &Model, settings: &MapSettings) -> Result<(), SolverUnavailable> {
+    if redundant(model, settings).is_some() {
+        return Ok(());
+    }
+    chosen(model, settings).map(|_| ())
 }
 
 /// Why `settings` ask for the analytic solver where it cannot decide the pairs.
 pub(super) fn check_method(model: &Model, settings: &MapSettings) -> Result<(), MapError> {
-    chosen(model, settings).map(|_| ()).map_err(|e| MapError::Settings {
+    available(model, settings).map_err(|e| MapError::Settings {
         field: "ik",
         message: format!("analytic: {e}"),
     })

@@ -17,6 +17,9 @@ use crate::model::Model;
 use std::sync::Mutex;
 use std::time::Instant;
 
+#[path = "stages_redundant.rs"]
+mod redundant;
+
 /// Mutable build state: per (cell, attitude) reach flag, solution, tries.
 pub(super) struct State {
     attitudes: usize,

@@ -8,6 +8,9 @@
 //!   intersecting pairs of axes (1-D search), *every* solution within the joint
 //!   limits, and "out of reach" with a least-squares residual.
 //!
+//! - [`redundant`]: healthy 7R arms whose chain has a closed form once an end
+//!   joint is fixed: a 1-D search over that joint ([`redundant::RedundantIk`]).
+//!
 //! [`IkMethod`] names the choice; [`IkMethod::Auto`] takes the analytic solver
 //! wherever the chain decomposes ([`analytic::AnalyticIk::chosen_by_auto`]).
 
@@ -17,6 +20,7 @@ mod choice;
 pub mod free;
 pub mod lock_range;
 pub mod numeric;
+pub mod redundant;
 
 pub use choice::{Chosen, SolverUnavailable, SolverUse, choose};
 pub use numeric::{IkError, IkOptions, IkSolution, IkSolver, TaskMask, project};

@@ -1,0 +1,273 @@
+//! Healthy 7R arms decided exactly: a 1-D search over one end joint with the
+//! closed form of the other six inside.
+//!
+//! Fix the first (or last) joint of a 7R chain at `c`: what is left is a 6R chain
+//! `T_0` (the arm with that joint locked at 0), moved rigidly with `c`:
+//! - first joint, `F = base · origin_1` (world frame of the joint's line):
+//!   `world_from_tool = F R(c) F⁻¹ · T_0(q)`, so the 6R solves `F R(-c) F⁻¹ · target`;
+//! - last joint, `X = tool` (joint frame to tool frame):
+//!   `world_from_tool = T_0(q) · X⁻¹ R(c) X`, so the 6R solves `target · X⁻¹ R(-c) X`.
+//!
+//! One [`AnalyticIk`] of `T_0` serves every `c`. The pose is reachable iff some `c`
+//! within the joint's limits gives a 6R solution within the other limits.
+//!
+//! # The search and what it guarantees
+//! The lock values tried are the hint (the value that solved the previous target
+//! of the caller's scratch), then a grid of spacing at most [`RESOLUTION`] over the
+//! joint's limits, coarse to fine (both ends, the middle, the quarters, ...), each
+//! a closed-form existence test; the first value with a solution ends the search.
+//! So "reachable" is always a solution, and "unreachable" means no grid value
+//! reaches: a pose is missed only if every lock interval that reaches it is
+//! narrower than the grid spacing (a pose within that of the 7R's reach boundary).
+//!
+//! Why no Lipschitz certificate between samples: the closed form's best
+//! least-squares candidate is not the distance to the 6R's reach. On the paper
+//! arm (joint 7 searched) at (5, 1, −9) m, Euler (0°, 72°, 288°), the candidate at
+//! c = 100° is 0.477 m off while c = 105° reaches: a step certified by that
+//! residual would skip the whole reaching interval (about 101°–110.2°).
+
+use super::analytic::classify::{Classification, Structure};
+use super::analytic::{AnalyticIk, SolutionSet};
+use crate::fault;
+use crate::math::{Pose, Real, Rotation3, Vector3};
+use crate::model::{JointKind, Model};
+use nalgebra::Unit;
+use std::f64::consts::TAU;
+
+/// Largest spacing (rad) of the grid of lock values: 512 a turn, 0.70°.
+pub const RESOLUTION: Real = TAU / 512.0;
+
+/// Most grid intervals (limits spanning many turns are searched more coarsely).
+const MAX_INTERVALS: usize = 4096;
+
+/// Which end joint is searched over.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FreeEnd {
+    /// The chain's first joint.
+    First,
+    /// The chain's last joint.
+    Last,
+}
+
+/// A 7R model whose chain, one end joint locked, has a closed form.
+#[derive(Debug, Clone)]
+pub struct RedundantChain {
+    /// The model with the searched joint locked at 0.
+    six: Model,
+    end: FreeEnd,
+    /// The searched joint's index in the robot as first loaded (0-based).
+    joint: usize,
+    lo: Real,
+    hi: Real,
+    /// `F` (first joint) or `X` (last joint), see the module docs.
+    frame: Pose,
+    axis: Unit<Vector3<Real>>,
+    /// Grid intervals over `[lo, hi]`: a power of two, spacing at most [`RESOLUTION`].
+    intervals: usize,
+    classification: Classification,
+}
+
+/// Cost rank of a closed form (lower first): the spherical wrist's, then the
+/// three-parallel one's.
+fn cost(s: &Structure) -> u8 {
+    match s {
+        Structure::SphericalWrist { .. } => 0,
+        Structure::ThreeParallel => 1,
+        Structure::TwoIntersecting => 2,
+    }
+}
+
+impl RedundantChain {
+    /// The chain of `model` (seven revolute joints), searched over the end joint
+    /// whose lock gives the cheapest closed form (the last on a tie: its moved
+    /// target keeps its point when the tool lies on the axis); `None` when neither
+    /// end's lock has one.
+    pub fn new(model: &Model) -> Option<RedundantChain> {
+        if model.dof() != 7 || model.joints().iter().any(|j| j.kind != JointKind::Revolute) {
+            return None;
+        }
+        [FreeEnd::Last, FreeEnd::First]
+            .into_iter()
+            .filter_map(|end| RedundantChain::at_end(model, end))
+            .min_by_key(|c| cost(&c.classification.structure))
+    }
+
+    fn at_end(model: &Model, end: FreeEnd) -> Option<RedundantChain> {
+        let i = if end == FreeEnd::First { 0 } else { 6 };
+        let j = &model.joints()[i];
+        let six = fault::lock_one(model, j.source_index, 0.0).ok()?;
+        let classification = AnalyticIk::new(&six)?.classification();
+        if !classification.structure.closed_form() {
+            return None;
+        }
+        let frame = match end {
+            FreeEnd::First => *model.base() * j.origin,
+            FreeEnd::Last => *model.tool(),
+        };
+        Some(RedundantChain {
+            six,
+            end,
+            joint: j.source_index,
+            lo: j.limits.lower,
+            hi: j.limits.upper,
+            frame,
+            axis: j.axis,
+            intervals: ((j.limits.span() / RESOLUTION).ceil() as usize)
+                .clamp(1, MAX_INTERVALS)
+                .next_power_of_two(),
+            classification,
+        })
+    }
+
+    /// The searched joint (0-based, robot numbering) and its end.
+    pub fn joint(&self) -> (usize, FreeEnd) {
+        (self.joint, self.end)
+    }
+
+    /// The 6R model: the arm with the searched joint locked at 0.
+    pub fn six(&self) -> &Model {
+        &self.six
+    }
+
+    /// The search in words, e.g. `1-D search over joint 7, closed form inside
+    /// (three parallel axes 3, 4, 5, axes 1 and 2 intersect)` on the
+    /// paper arm.
+    pub fn describe(&self) -> String {
+        let inside = self
+            .classification
+            .describe_with(|m| self.six.joints()[m].source_index + 1);
+        let inside = inside.trim_end_matches(", closed form");
+        format!(
+            "1-D search over joint {}, closed form inside ({inside})",
+            self.joint + 1
+        )
+    }
+
+    /// The solver at tolerances (m, rad); `None` for invalid tolerances.
+    pub fn solver(&self, position_tolerance: Real, orientation_tolerance: Real) -> Option<RedundantIk<'_>> {
+        Some(RedundantIk {
+            chain: self,
+            ik: AnalyticIk::with_tolerances(&self.six, position_tolerance, orientation_tolerance)?,
+        })
+    }
+}
+
+/// Per-thread scratch of a [`RedundantIk`]: the solution set and the lock value
+/// that solved the last reached target.
+#[derive(Debug, Clone, Default)]
+pub struct RedundantScratch {
+    set: SolutionSet,
+    hint: Option<Real>,
+}
+
+impl RedundantScratch {
+    /// Fresh scratch, no hint.
+    pub fn new() -> RedundantScratch {
+        RedundantScratch::default()
+    }
+
+    /// Forgets the hint (so that answers do not depend on earlier targets' order).
+    pub fn forget_hint(&mut self) {
+        self.hint = None;
+    }
+}
+
+/// The 1-D search of a [`RedundantChain`] at fixed tolerances. Immutable and `Sync`.
+#[derive(Debug, Clone)]
+pub struct RedundantIk<'c> {
+    chain: &'c RedundantChain,
+    ik: AnalyticIk<'c>,
+}
+
+/// One target's lock-independent part: `F⁻¹ target` or `target X⁻¹`.
+struct Moved {
+    part: Pose,
+}
+
+impl<'c> RedundantIk<'c> {
+    /// The chain.
+    pub fn chain(&self) -> &'c RedundantChain {
+        self.chain
+    }
+
+    fn moved(&self, target: &Pose) -> Moved {
+        let c = self.chain;
+        let part = match c.end {
+            FreeEnd::First => c.frame.inverse() * target,
+            FreeEnd::Last => target * c.frame.inverse(),
+        };
+        Moved { part }
+    }
+
+    /// The 6R target at lock value `value` (rad).
+    fn at(&self, m: &Moved, value: Real) -> Pose {
+        let c = self.chain;
+        let turn = Pose::from_parts(
+            nalgebra::Translation3::identity(),
+            Rotation3::from_axis_angle(&c.axis, -value),
+        );
+        match c.end {
+            FreeEnd::First => c.frame * turn * m.part,
+            FreeEnd::Last => m.part * turn * c.frame,
+        }
+    }
+
+    /// Whether `target` (`world_from_tool`) has a solution within the limits (see
+    /// the module docs for the guarantee).
+    pub fn reachable(&self, target: &Pose, scratch: &mut RedundantScratch) -> bool {
+        self.lock_value(target, scratch).is_some()
+    }
+
+    /// A lock value (rad) of the searched joint at which `target` is reached, or
+    /// `None` when no grid value is (see the module docs). Remembered as the hint.
+    pub fn lock_value(&self, target: &Pose, scratch: &mut RedundantScratch) -> Option<Real> {
+        let m = self.moved(target);
+        let (lo, hi) = (self.chain.lo, self.chain.hi);
+        let k = self.chain.intervals;
+        let grid = coarse_to_fine(k).map(|i| {
+            if i == k {
+                hi
+            } else {
+                lo + (hi - lo) * i as Real / k as Real
+            }
+        });
+        let found = scratch
+            .hint
+            .into_iter()
+            .chain(grid)
+            .find(|&v| self.ik.reachable(&self.at(&m, v)));
+        if found.is_some() {
+            scratch.hint = found;
+        }
+        found
+    }
+
+    /// The model's joint vector (rad, 7 values) of a solution of `target` with the
+    /// searched joint at `value`, if there is one there.
+    pub fn configuration(&self, target: &Pose, value: Real, scratch: &mut RedundantScratch) -> Option<Vec<Real>> {
+        let m = self.moved(target);
+        self.ik.solve_all(&self.at(&m, value), &mut scratch.set);
+        let q6 = scratch.set.solutions().first()?;
+        let mut q = q6.to_vec();
+        match self.chain.end {
+            FreeEnd::First => q.insert(0, value),
+            FreeEnd::Last => q.push(value),
+        }
+        Some(q)
+    }
+}
+
+/// The indices `0..=k` (`k` a power of two) coarse to fine: both ends, then the
+/// middle, the quarters, ... each once.
+fn coarse_to_fine(k: usize) -> impl Iterator<Item = usize> {
+    let levels = k.trailing_zeros();
+    [0, k].into_iter().chain((0..levels).rev().flat_map(move |level| {
+        let s = 1usize << level;
+        (s..k).step_by(2 * s)
+    }))
+}
+
+#[cfg(test)]
+#[path = "redundant_tests.rs"]
+mod tests;

@@ -1,0 +1,152 @@
+use super::*;
+use crate::ik::{IkOptions, IkSolver};
+use crate::kinematics::tool_pose;
+use crate::math::Translation3;
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use std::f64::consts::PI;
+
+/// LM's random restarts per pose in the agreement test: the independent reference.
+const LM_RESTARTS: usize = 300;
+
+fn random_q(model: &Model, rng: &mut Xoshiro256PlusPlus) -> Vec<Real> {
+    model
+        .joints()
+        .iter()
+        .map(|j| rng.random_range(j.limits.lower..=j.limits.upper))
+        .collect()
+}
+
+fn pose_error(a: &Pose, b: &Pose) -> (Real, Real) {
+    let p = (a.translation.vector - b.translation.vector).norm();
+    let r = crate::math::orientation_error(a.rotation.matrix(), b.rotation.matrix()).norm();
+    (p, r)
+}
+
+/// The moved 6R target is the healthy FK with the searched joint turned: the
+/// 6R's FK at the other joints equals the 7R's at every lock value.
+#[test]
+fn the_moved_target_is_the_locked_chains_pose() {
+    for name in ["paper-7r", "panda"] {
+        let arm = Model::load(name).unwrap();
+        let chain = RedundantChain::new(&arm).unwrap_or_else(|| panic!("{name} decomposes"));
+        let ik = chain.solver(1e-6, 1e-6).unwrap();
+        let (joint, end) = chain.joint();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+        for _ in 0..50 {
+            let q = random_q(&arm, &mut rng);
+            let at = if end == FreeEnd::First { 0 } else { 6 };
+            assert_eq!(arm.joints()[at].source_index, joint);
+            let mut rest = q.clone();
+            let value = rest.remove(at);
+            let target = tool_pose(&arm, &q);
+            let moved = ik.at(&ik.moved(&target), value);
+            let (p, r) = pose_error(&moved, &tool_pose(chain.six(), &rest));
+            assert!(p < 1e-9 && r < 1e-9, "{name}: {p} m, {r} rad");
+        }
+    }
+}
+
+/// The paper arm searches over joint 7 (three parallel axes 3–5, axes 5 and 6
+/// intersecting: a closed form); the Panda over joint 7 too (spherical shoulder
+/// 1–3); a 6R arm has no redundant chain.
+#[test]
+fn the_search_joint_is_an_end_with_a_closed_form() {
+    let paper = RedundantChain::new(&Model::load("paper-7r").unwrap()).unwrap();
+    assert_eq!(paper.joint(), (6, FreeEnd::Last));
+    assert_eq!(paper.classification.structure, Structure::ThreeParallel);
+    assert!(
+        paper.describe().starts_with("1-D search over joint 7"),
+        "{}",
+        paper.describe()
+    );
+    let panda = RedundantChain::new(&Model::load("panda").unwrap()).unwrap();
+    assert_eq!(panda.joint(), (6, FreeEnd::Last));
+    assert!(matches!(
+        panda.classification.structure,
+        Structure::SphericalWrist { .. }
+    ));
+    assert!(RedundantChain::new(&Model::load("ur5").unwrap()).is_none());
+}
+
+/// Random poses, half the FK of random joint vectors (reachable by construction)
+/// and half those poses moved by up to `shift` m and turned at random: every pose
+/// LM reaches from many restarts (checked by FK) the search reaches, and every
+/// pose the search reaches has a solution it returns (checked by FK).
+fn agrees_with_lm(name: &str, poses: usize, shift: Real) -> (usize, usize, usize) {
+    let arm = Model::load(name).unwrap();
+    let chain = RedundantChain::new(&arm).unwrap();
+    let ik = chain.solver(1e-6, 1e-6).unwrap();
+    let options = IkOptions {
+        random_restarts: LM_RESTARTS,
+        ..IkOptions::default()
+    };
+    let mut lm = IkSolver::with_options(&arm, &options).unwrap();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(25);
+    let mut scratch = RedundantScratch::new();
+    let (mut both, mut search_only, mut neither) = (0, 0, 0);
+    for k in 0..poses {
+        let mut target = tool_pose(&arm, &random_q(&arm, &mut rng));
+        let constructed = k % 2 == 0;
+        if !constructed {
+            let d = Vector3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            );
+            let turn = Rotation3::from_euler_angles(
+                rng.random_range(-PI..PI),
+                rng.random_range(-PI..PI),
+                rng.random_range(-PI..PI),
+            );
+            target = Pose::from_parts(Translation3::from(target.translation.vector + d * shift), turn);
+        }
+        scratch.forget_hint();
+        let value = ik.lock_value(&target, &mut scratch);
+        if let Some(v) = value {
+            let q = ik
+                .configuration(&target, v, &mut scratch)
+                .expect("a solution at its value");
+            let (p, r) = pose_error(&tool_pose(&arm, &q), &target);
+            assert!(
+                p < 1e-5 && r < 1e-5,
+                "{name} pose {k}: the search's solution is off by {p} m, {r} rad"
+            );
+            let inside = q
+                .iter()
+                .zip(arm.joints())
+                .all(|(v, j)| *v >= j.limits.lower - 1e-9 && *v <= j.limits.upper + 1e-9);
+            assert!(inside, "{name} pose {k}: {q:?} leaves the limits");
+        }
+        let reference = lm.solve_configured_seeded(&target, &[], k as u64).unwrap();
+        if reference.converged {
+            assert!(
+                value.is_some(),
+                "{name} pose {k} (constructed: {constructed}): LM reaches it, the search does not"
+            );
+        }
+        assert!(
+            !constructed || value.is_some(),
+            "{name} pose {k}: the FK of a joint vector is reachable"
+        );
+        match (value.is_some(), reference.converged) {
+            (true, true) => both += 1,
+            (true, false) => search_only += 1,
+            _ => neither += 1,
+        }
+    }
+    (both, search_only, neither)
+}
+
+#[test]
+fn the_paper_arms_search_agrees_with_lm_from_many_restarts() {
+    // Moves of up to 6 m per axis take about a third of the moved poses out of reach.
+    let (both, _, neither) = agrees_with_lm("paper-7r", 240, 6.0);
+    assert!(both > 120 && neither > 10, "both {both}, neither {neither}");
+}
+
+#[test]
+fn the_pandas_search_agrees_with_lm_from_many_restarts() {
+    let (both, _, neither) = agrees_with_lm("panda", 240, 0.3);
+    assert!(both > 120 && neither > 20, "both {both}, neither {neither}");
+}
