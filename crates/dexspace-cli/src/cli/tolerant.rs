@@ -37,6 +37,19 @@ pub(crate) struct TolerantCmd {
     /// coordinate ascent from the middle quarter of the given ranges.
     #[arg(long)]
     optimise_ranges: bool,
+    /// With `--optimise-ranges`: rank range sets by the tolerant volume, then by the
+    /// soft tolerant volume (per cube reached before a failure, its best attitude's
+    /// product over joints of the share of the joint's lock samples that keep it), so
+    /// the ascent climbs where the volume is flat at 0. Slower: every lock sample is
+    /// evaluated (default: off, the volume alone).
+    #[arg(long, requires = "optimise_ranges")]
+    soft: bool,
+    /// With `--optimise-ranges`: start at the given ranges themselves (steps: an
+    /// eighth of each span) and search within the joints' limits, e.g. to refine an
+    /// earlier ascent on a finer grid (default: off, the middle quarter of the given
+    /// ranges, searched within them).
+    #[arg(long, requires = "optimise_ranges")]
+    from_given: bool,
     /// Keep finished work (the pre-failure map's blocks, then the tolerant stage's cube
     /// blocks) in this folder (created if missing) and, run again with the same inputs
     /// after an interrupt, resume from it: the same map, byte for byte. A folder of
@@ -161,6 +174,8 @@ impl TolerantCmd {
         let (result, optimised) = if self.optimise_ranges {
             let options = OptimiseOptions {
                 max_iterations: self.iterations,
+                soft: self.soft,
+                from_given: self.from_given,
                 ..OptimiseOptions::default()
             };
             let json = self.json;
@@ -236,8 +251,9 @@ fn ranges_text(ranges: &[[f64; 2]]) -> String {
 }
 
 fn step_line(s: &OptimiseStep) -> String {
+    let soft = s.soft_objective.map_or(String::new(), |v| format!(", soft {v:.4}"));
     format!(
-        "round {}: {} → objective {:.4} ({} range sets evaluated): A = {}",
+        "round {}: {} → objective {:.4}{soft} ({} range sets evaluated): A = {}",
         s.iteration,
         s.action,
         s.objective,

@@ -21,4 +21,5 @@ mod survey_angles;
 mod survey_pairs;
 mod task_modes;
 mod tolerant;
+mod tolerant_soft;
 mod workspace;

@@ -17,14 +17,14 @@ use std::f64::consts::PI;
 /// Cube side of the oracle tests (m): no cube centre lies on a boundary the
 /// oracle's sampling could misjudge (the nearest, radius 2 cos 22.5° − 1 ≈ 0.8478 m of
 /// the joint-2/3 annuli, misses the centre at √0.72 m by 7e-4 m).
-const VOXEL: f64 = 0.3;
+pub(super) const VOXEL: f64 = 0.3;
 /// θ1 samples of the oracle's pre-failure sweep over A_1.
-const SWEEP: usize = 20_000;
+pub(super) const SWEEP: usize = 20_000;
 
 /// The artificial ranges of the oracle test (degrees).
-const A: [[f64; 2]; 3] = [[-90.0, 90.0], [45.0, 135.0], [45.0, 135.0]];
+pub(super) const A: [[f64; 2]; 3] = [[-90.0, 90.0], [45.0, 135.0], [45.0, 135.0]];
 
-fn wrap(a: f64) -> f64 {
+pub(super) fn wrap(a: f64) -> f64 {
     (a + PI).rem_euclid(2.0 * PI) - PI
 }
 
@@ -35,7 +35,7 @@ fn inside(v: f64, r: [f64; 2]) -> bool {
 
 /// Pre-failure reach: θ1 swept over A_1, the 2R beyond solved in closed form for
 /// θ2 ∈ A_2, θ3 ∈ A_3.
-fn pre_failure(x: [f64; 2], a: &[[f64; 2]; 3]) -> bool {
+pub(super) fn pre_failure(x: [f64; 2], a: &[[f64; 2]; 3]) -> bool {
     (0..=SWEEP).any(|i| {
         let t1 = a[0][0] + (a[0][1] - a[0][0]) * i as f64 / SWEEP as f64;
         let (dx, dy) = (x[0] - t1.cos(), x[1] - t1.sin());
@@ -100,14 +100,14 @@ fn oracle(a_deg: &[[f64; 2]; 3]) -> (usize, usize) {
     (before, tolerant)
 }
 
-fn range_args(a: &[[f64; 2]; 3]) -> Vec<String> {
+pub(super) fn range_args(a: &[[f64; 2]; 3]) -> Vec<String> {
     a.iter()
         .enumerate()
         .flat_map(|(i, r)| ["--range".to_string(), format!("{}={}..{}", i + 1, r[0], r[1])])
         .collect()
 }
 
-fn planar_json(extra: &[String], out: &std::path::Path) -> Value {
+pub(super) fn planar_json(extra: &[String], out: &std::path::Path) -> Value {
     let robot = fixture("planar_3r_unit.toml");
     let mut args = vec![
         "tolerant",

@@ -279,6 +279,24 @@ fn solver_for<'m>(
     })
 }
 
+/// [`LockScanner::coverage`]: the share of a range's coarse samples that keep a target.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Coverage {
+    /// Samples whose lock reaches the target.
+    pub reached: usize,
+    /// Samples of the range ([`LockFamily::values`]).
+    pub samples: usize,
+    /// The first unreached sample in `forall`'s coarse-to-fine order, `None` when all reach.
+    pub witness: Option<usize>,
+}
+
+impl Coverage {
+    /// `reached / samples`, in [0, 1].
+    pub fn fraction(&self) -> Real {
+        self.reached as Real / self.samples.max(1) as Real
+    }
+}
+
 /// One evaluated lock value.
 #[derive(Debug, Clone, Copy)]
 struct Point {
@@ -380,6 +398,27 @@ impl<'f> LockScanner<'f> {
         match coarse_to_fine(self.family.values.len()).find(|&k| !self.sample_reached(k, target, scratch)) {
             Some(k) => Err(k),
             None => Ok(()),
+        }
+    }
+
+    /// Every coarse sample evaluated (no early stop): how many reach `target`, and
+    /// the first unreached one in [`LockScanner::forall_sample`]'s order (its `Err`),
+    /// skipping the sample `skip` (counted unreached and, when no other sample is
+    /// found unreached first, the witness: a degenerate lock).
+    pub fn coverage(&self, target: &LockTarget, skip: Option<usize>, scratch: &mut ScanScratch<'f>) -> Coverage {
+        let mut reached = 0;
+        let mut witness = None;
+        for k in coarse_to_fine(self.family.values.len()) {
+            let hit = skip != Some(k) && self.sample_reached(k, target, scratch);
+            reached += usize::from(hit);
+            if !hit && witness.is_none() {
+                witness = Some(k);
+            }
+        }
+        Coverage {
+            reached,
+            samples: self.family.values.len(),
+            witness,
         }
     }
 

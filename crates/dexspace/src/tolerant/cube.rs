@@ -15,16 +15,19 @@ use std::ops::Range;
 /// No witness: the joint's scan reached the attitude at every sample.
 const NONE: u16 = u16::MAX;
 
-/// The tolerant bitsets and worst failures of every cube of `pre`, in cell order.
-/// `degenerate[p]`: the coarse sample of joint `p` whose lock the rank decides.
+/// The tolerant bitsets and worst failures of every cube of `pre`, in cell order,
+/// and, when `soft`, the sum over cubes of their soft scores ([`Stage::cube`]; 0
+/// otherwise). `degenerate[p]`: the coarse sample of joint `p` whose lock the rank
+/// decides.
 pub(super) fn scan_all(
     pre: &DexterityMap,
     families: &[LockFamily],
     degenerate: &[Option<usize>],
     task: Task,
+    soft: bool,
     progress: &dyn Progress,
     blocks: Option<&CubeBlocks<'_>>,
-) -> Result<Scanned, TolerantError> {
+) -> Result<(Scanned, Real), TolerantError> {
     let mask = match task {
         Task::Pose => TaskMask::Full,
         Task::Axis => TaskMask::Axis,
@@ -45,6 +48,7 @@ pub(super) fn scan_all(
         scanners: &scanners,
         degenerate,
         task,
+        soft,
     };
     progress.start("tolerant", pre.len() as u64);
     let scanned = stage.blocks(progress, blocks);
@@ -53,11 +57,17 @@ pub(super) fn scan_all(
 }
 
 impl<'f> Stage<'_, 'f> {
-    /// Every cube, in blocks taken from and saved to `blocks` when there is a checkpoint.
-    fn blocks(&self, progress: &dyn Progress, blocks: Option<&CubeBlocks<'_>>) -> Result<Scanned, TolerantError> {
+    /// Every cube, in blocks taken from and saved to `blocks` when there is a
+    /// checkpoint (a block loaded from it adds no soft score: the soft build keeps none).
+    fn blocks(
+        &self,
+        progress: &dyn Progress,
+        blocks: Option<&CubeBlocks<'_>>,
+    ) -> Result<(Scanned, Real), TolerantError> {
         let cubes = self.pre.len();
         let size = blocks.map_or(cubes.max(1), |_| BLOCK_CUBES);
         let (mut bits, mut worst) = (Vec::with_capacity(cubes), Vec::with_capacity(cubes));
+        let mut soft = 0.0;
         for (n, first) in (0..cubes).step_by(size).enumerate() {
             let range = first..(first + size).min(cubes);
             let part = match blocks.and_then(|b| b.load(n, &range)) {
@@ -66,7 +76,8 @@ impl<'f> Stage<'_, 'f> {
                     part
                 }
                 None => {
-                    let part = self.range(range, progress)?;
+                    let (part, score) = self.range(range, progress)?;
+                    soft += score;
                     if let Some(b) = blocks {
                         b.save(n, first, &part)?;
                     }
@@ -76,12 +87,13 @@ impl<'f> Stage<'_, 'f> {
             bits.extend(part.0);
             worst.extend(part.1);
         }
-        Ok((bits, worst))
+        Ok(((bits, worst), soft))
     }
 
-    /// The cubes of `range`, in parallel.
-    fn range(&self, range: Range<usize>, progress: &dyn Progress) -> Result<Scanned, MapError> {
-        let results: Vec<Option<(Vec<u64>, Option<WorstFailure>)>> = range
+    /// The cubes of `range`, in parallel, and the sum of their soft scores.
+    fn range(&self, range: Range<usize>, progress: &dyn Progress) -> Result<(Scanned, Real), MapError> {
+        type Cube = (Vec<u64>, Option<WorstFailure>, Real);
+        let results: Vec<Option<Cube>> = range
             .into_par_iter()
             .map_init(
                 || self.scanners.iter().map(LockScanner::scratch).collect::<Vec<_>>(),
@@ -96,7 +108,10 @@ impl<'f> Stage<'_, 'f> {
             )
             .collect();
         let results: Option<Vec<_>> = results.into_iter().collect();
-        Ok(results.ok_or(MapError::Cancelled)?.into_iter().unzip())
+        let results = results.ok_or(MapError::Cancelled)?;
+        // Summed in cell order, so the score does not depend on the thread count.
+        let soft = results.iter().map(|r| r.2).sum();
+        Ok((results.into_iter().map(|(b, w, _)| (b, w)).unzip(), soft))
     }
 }
 
@@ -105,6 +120,8 @@ struct Stage<'a, 'f> {
     scanners: &'a [LockScanner<'f>],
     degenerate: &'a [Option<usize>],
     task: Task,
+    /// Also score each cube softly (every sample of every joint evaluated).
+    soft: bool,
 }
 
 impl<'f> Stage<'_, 'f> {
@@ -115,8 +132,12 @@ impl<'f> Stage<'_, 'f> {
         }
     }
 
-    /// One cube: its tolerant bits and worst failure.
-    fn cube(&self, n: usize, scratch: &mut [ScanScratch<'f>]) -> (Vec<u64>, Option<WorstFailure>) {
+    /// One cube: its tolerant bits, worst failure and soft score. The soft score (0
+    /// unless `soft`) is the best, over the cube's pre-failure attitudes, of the
+    /// product over joints of the share of the joint's lock samples that keep the
+    /// attitude ([`LockScanner::coverage`]; a degenerate sample keeps none): 1 for a
+    /// cube with a tolerant attitude, and short of it by how much of the ranges fail.
+    fn cube(&self, n: usize, scratch: &mut [ScanScratch<'f>]) -> (Vec<u64>, Option<WorstFailure>, Real) {
         let bits = self.pre.cell_bits(n);
         let centre = self.pre.centre(self.pre.cells()[n].key);
         let rotations = self.pre.attitudes().rotations();
@@ -133,13 +154,22 @@ impl<'f> Stage<'_, 'f> {
         let mut keep = bits.to_vec();
         // witness[p][i]: the sample at which joint p's scan lost attitude reached[i].
         let mut witness = vec![vec![NONE; reached.len()]; joints];
+        let mut soft: Real = 0.0;
         for (i, &a) in reached.iter().enumerate() {
             let target = self.target(&centre, &rotations[a]);
             let mut lost = false;
-            for p in (0..joints).filter(|&p| needed(p)) {
-                let k = match self.degenerate[p] {
-                    Some(k) => Some(k),
-                    None => self.scanners[p].forall_sample(&target, &mut scratch[p]).err(),
+            let mut share = 1.0;
+            for p in (0..joints).filter(|&p| self.soft || needed(p)) {
+                let k = if self.soft {
+                    let c = self.scanners[p].coverage(&target, self.degenerate[p], &mut scratch[p]);
+                    share *= c.fraction();
+                    // A degenerate sample is the witness, as without the soft score.
+                    self.degenerate[p].or(c.witness).filter(|_| needed(p))
+                } else {
+                    match self.degenerate[p] {
+                        Some(k) => Some(k),
+                        None => self.scanners[p].forall_sample(&target, &mut scratch[p]).err(),
+                    }
                 };
                 if let Some(k) = k {
                     witness[p][i] = k as u16;
@@ -149,9 +179,10 @@ impl<'f> Stage<'_, 'f> {
             if lost {
                 keep[a / 64] &= !(1u64 << (a % 64));
             }
+            soft = soft.max(share);
         }
         let worst = self.worst(&centre, &reached, &witness, scratch);
-        (keep, worst)
+        (keep, worst, if self.soft { soft } else { 0.0 })
     }
 
     /// The worst failure among each joint's most frequent witness (module docs).

@@ -123,6 +123,13 @@ pub struct TolerantSummary {
     pub degenerate: Vec<String>,
     /// The scan's coarse step (rad or m).
     pub scan_step: Real,
+    /// [`build_soft`] only (`--optimise-ranges --soft`): the soft tolerant volume
+    /// (m³; area, m², for a planar arm): the sum over the cubes reached before a
+    /// failure of each one's best, over its attitudes, product over joints of the
+    /// share of the joint's lock samples in A that keep it, times l³ (l²). At least
+    /// the tolerant volume, at most the volume reached before a failure.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub soft_objective: Option<Real>,
 }
 
 /// A failure-tolerant map with its summary and per-cube worst failures.
@@ -198,6 +205,30 @@ pub fn build_checkpointed(
     checkpoint: Option<&Path>,
     outputs: &Outputs,
 ) -> Result<Tolerant, TolerantError> {
+    build_inner(model, request, progress, checkpoint, outputs, false)
+}
+
+/// [`build`] with the soft tolerant volume (area for a planar arm) in
+/// [`TolerantSummary::soft_objective`]: the ascent's second key
+/// ([`OptimiseOptions::soft`]). Every lock sample of every joint is evaluated for
+/// every pre-failure attitude (no early stop), so it costs more than [`build`];
+/// the map and the other fields are [`build`]'s.
+pub fn build_soft(
+    model: &Model,
+    request: &TolerantRequest,
+    progress: &dyn Progress,
+) -> Result<Tolerant, TolerantError> {
+    build_inner(model, request, progress, None, &Outputs::default(), true)
+}
+
+fn build_inner(
+    model: &Model,
+    request: &TolerantRequest,
+    progress: &dyn Progress,
+    checkpoint: Option<&Path>,
+    outputs: &Outputs,
+    soft: bool,
+) -> Result<Tolerant, TolerantError> {
     let limits = request.limits(model)?;
     estimate(model, request)?
         .total()
@@ -244,13 +275,25 @@ pub fn build_checkpointed(
     let blocks = checkpoint
         .map(|dir| checkpoint::CubeBlocks::open(dir, model, &pre, &limits, request.scan_step, outputs))
         .transpose()?;
-    let (bits, worst) = cube::scan_all(&pre, &families, &degenerate, task, progress, blocks.as_ref())?;
+    let ((bits, worst), soft_cubes) =
+        cube::scan_all(&pre, &families, &degenerate, task, soft, progress, blocks.as_ref())?;
     let spec = TolerantSpec {
         ranges: artificial_ranges(model, &limits),
         scan_step: request.scan_step,
     };
     let map = pre.tolerant_from(model, spec.clone(), bits)?;
-    let summary = summarise(model, &pre, &map, &worst, spec, warnings);
+    let mut summary = summarise(model, &pre, &map, &worst, spec, warnings);
+    if soft {
+        let l = summary.voxel;
+        summary.soft_objective = Some(
+            soft_cubes
+                * if summary.tolerant_area.is_some() {
+                    l * l
+                } else {
+                    l.powi(3)
+                },
+        );
+    }
     Ok(Tolerant { map, summary, worst })
 }
 
@@ -331,6 +374,7 @@ fn summarise(
         worst_failures,
         degenerate,
         scan_step: spec.scan_step,
+        soft_objective: None,
     }
 }
 
