@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import dexspace as ds
-from conftest import SMALL, run_cli
+from conftest import ROOT, SMALL, run_cli
 
 
 def read_export(path):
@@ -192,7 +192,10 @@ def test_ik_keyword_chooses_the_solver(failed):
     assert auto.header["ik"] == "analytic" and numeric.header["ik"] == "numeric"
     np.testing.assert_array_equal(auto.centres, numeric.centres)
     assert not (numeric.reached & ~auto.reached).any()
+    # A 4R chain with general axes: no closed form (the healthy Panda has one now,
+    # through the 1-D search over its joint 7).
+    general = ds.Robot.load(ROOT / "crates" / "dexspace-cli" / "tests" / "fixtures" / "general_axes.urdf")
     with pytest.raises(ValueError, match="no analytic decomposition"):
-        ds.DexterityMap.build(ds.Robot.load("panda"), ik="analytic", **kw)
+        ds.DexterityMap.build(general, ik="analytic", **kw)
     with pytest.raises(ValueError, match="ik `fast`"):
         ds.DexterityMap.build(failed, ik="fast", **kw)
