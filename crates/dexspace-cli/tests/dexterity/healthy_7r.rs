@@ -43,8 +43,17 @@ fn missed(map: &DexterityMap, reference: &DexterityMap) -> (u32, u32) {
 
 fn contains_the_exhaustive_numeric_map(model: &Model, voxel: f64) {
     let name = model.name();
-    let search = dexterity::build(model, &settings(voxel, MapEffort::Fast, IkMethod::Analytic), &NoProgress).unwrap();
-    assert_eq!(search.header().ik, IkMethod::Analytic, "{name}: analytic takes the search");
+    let search = dexterity::build(
+        model,
+        &settings(voxel, MapEffort::Fast, IkMethod::Analytic),
+        &NoProgress,
+    )
+    .unwrap();
+    assert_eq!(
+        search.header().ik,
+        IkMethod::Analytic,
+        "{name}: analytic takes the search"
+    );
     assert_eq!(search.stats().ik_queries, 0, "{name}: no numeric pose query");
     let pairs = (search.len() * search.attitude_count()) as u64;
     assert_eq!(search.stats().analytic_pairs, pairs);
@@ -96,7 +105,8 @@ fn robot_names_the_search_joint_and_numeric_keeps_lm() {
             "{robot}: {line}"
         );
     }
-    let expected = |method| dexterity::MapHeader::expected(&builtin::paper_7r(), &settings(2.5, MapEffort::Fast, method)).ik;
+    let expected =
+        |method| dexterity::MapHeader::expected(&builtin::paper_7r(), &settings(2.5, MapEffort::Fast, method)).ik;
     assert_eq!(expected(IkMethod::Numeric), IkMethod::Numeric);
     // The search is asked for: `auto` keeps LM (the search costs about 2.5× its time).
     assert_eq!(expected(IkMethod::Auto), IkMethod::Numeric);

@@ -13,6 +13,8 @@ pub mod distance;
 mod free_tests;
 mod gjk;
 pub mod hull;
+#[cfg(test)]
+mod hull_tests;
 pub mod matrix;
 pub mod robot;
 pub mod shape;

@@ -10,8 +10,8 @@
 //! radius [`Shape::radius`]: a sphere is a point, a capsule a segment, the others
 //! are their own core with radius 0.
 
+use super::hull::ConvexPoints;
 use crate::math::{Real, Vector3};
-use std::sync::Arc;
 
 /// Largest size (m) of any shape dimension: beyond it a value is a typo.
 pub const MAX_SIZE: Real = 1e4;
@@ -80,8 +80,8 @@ pub enum Shape {
     },
     /// The convex hull of `points` (shared: meshes are loaded once).
     Convex {
-        /// The hull's vertices (m).
-        points: Arc<[Vector3<Real>]>,
+        /// The hull's vertices (m), with their support table.
+        points: ConvexPoints,
     },
     /// `{p : p.z ≤ 0}`.
     HalfSpace,
@@ -149,7 +149,9 @@ impl Shape {
             }
         }
         let hull = super::hull::hull_vertices(points);
-        Ok(Shape::Convex { points: hull.into() })
+        Ok(Shape::Convex {
+            points: ConvexPoints::new(hull),
+        })
     }
 
     /// The radius swept around the core (see the module docs).
@@ -192,18 +194,7 @@ impl Shape {
                     Vector3::new(0.0, 0.0, z)
                 }
             }
-            Shape::Convex { points } => {
-                let mut best = points[0];
-                let mut best_dot = best.dot(d);
-                for p in points.iter().skip(1) {
-                    let v = p.dot(d);
-                    if v > best_dot {
-                        best_dot = v;
-                        best = *p;
-                    }
-                }
-                best
-            }
+            Shape::Convex { points } => points.support(d),
         }
     }
 
