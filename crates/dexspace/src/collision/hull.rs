@@ -16,10 +16,11 @@
 use crate::math::{Real, Vector3};
 use std::sync::Arc;
 
-/// Cells per edge of each cube face of the support table (6·16² = 1536 cells):
-/// on the iiwa's link hulls (584–1512 points) each cell keeps 1–3 % of the points;
-/// 8 per edge keeps about 4× as many, 32 builds 4× longer for ~2× fewer.
-const TABLE_EDGE: usize = 16;
+/// Cells per edge of each cube face of the support table (6·32² = 6144 cells): on
+/// pybullet's iiwa link hulls (584–1512 points) a cell keeps 2.5–3.3 % of the points
+/// (19–43), against 6–7 % at 16 and 14–17 % at 8; `bench collision` on the iiwa:
+/// 3.4 µs per link pair at 32, 4.4 µs at 16 (18 µs with the full scan).
+const TABLE_EDGE: usize = 32;
 /// Smallest hull given a table: below it the full scan is as fast.
 pub const TABLE_MIN_POINTS: usize = 32;
 /// Largest hull given a table (the build costs cells × points dot products; a
