@@ -184,8 +184,8 @@ fn cell_of(d: &Vector3<Real>) -> Option<usize> {
     } else {
         (2, d.z, d.x, d.y)
     };
-    // Zero and NaN directions (m = 0 or NaN fails the test) take the full scan.
-    if !(m.abs() > 0.0) || !u.is_finite() || !v.is_finite() || !m.is_finite() {
+    // Zero and non-finite directions take the full scan.
+    if m == 0.0 || !(m.is_finite() && u.is_finite() && v.is_finite()) {
         return None;
     }
     let face = 2 * axis + usize::from(m < 0.0);
