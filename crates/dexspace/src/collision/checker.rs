@@ -354,6 +354,16 @@ enum Gap {
     Until(Real),
 }
 
+impl Gap {
+    /// The gap above which the answer need not be exact.
+    fn stop_above(self) -> Real {
+        match self {
+            Gap::Contact => 0.0,
+            Gap::Until(v) => v,
+        }
+    }
+}
+
 /// The gap (m) between link `li` placed in `scratch` and obstacle `o`, its margin
 /// subtracted, as `ask` asks for it. The link's bounding sphere answers first when
 /// it is apart.
@@ -364,10 +374,7 @@ fn link_obstacle_gap(
     o: &super::scene::Obstacle,
     ask: Gap,
 ) -> Real {
-    let stop_above = match ask {
-        Gap::Contact => 0.0,
-        Gap::Until(v) => v,
-    };
+    let stop_above = ask.stop_above();
     let (lc, lr) = scratch.sphere(li);
     let bound = sphere_obstacle_bound(&lc, lr, o);
     if bound > stop_above {
@@ -384,10 +391,7 @@ fn link_obstacle_narrow(
     o: &super::scene::Obstacle,
     ask: Gap,
 ) -> Real {
-    let stop_above = match ask {
-        Gap::Contact => 0.0,
-        Gap::Until(v) => v,
-    };
+    let stop_above = ask.stop_above();
     let mut best = Real::INFINITY;
     for (bi, body) in geometry.links()[li].bodies().iter().enumerate() {
         let pose = scratch.body_pose(geometry, li, bi);
