@@ -5,32 +5,14 @@
 //! line naming the file, field and value, exit 2, no page written.
 use crate::common;
 
-use common::{rejects_leaving, succeeds, temp_dir, write_file};
+use common::{CELL_SCENE as CELL, UR5_COLLISION as UR5, rejects_leaving, succeeds, temp_dir, write_file};
 use serde_json::{Value, json};
 use std::path::Path;
 
-const UR5: &str = "robots/ur5-collision.toml";
-const CELL: &str = "robots/cell-scene.toml";
-
-/// A map of the UR5 with capsules (wrist 3 locked, tool axes; 0.2 m cubes): small and fast.
+/// A map of the capsule UR5: small and fast.
 fn ur5_map(dir: &Path) -> String {
     let map = dir.join("ur5.dexmap").to_str().unwrap().to_string();
-    succeeds(&[
-        "map",
-        "--robot",
-        UR5,
-        "--lock",
-        "6=0",
-        "--attitudes",
-        "directions:8",
-        "--voxel",
-        "0.3",
-        "--samples",
-        "500",
-        "--quiet",
-        "--out",
-        &map,
-    ]);
+    common::ur5_collision_map(&map, "500");
     map
 }
 

@@ -107,6 +107,31 @@ pub fn succeeds(args: &[&str]) -> String {
     exits(args, 0)
 }
 
+/// The UR5 with collision capsules and its example cell (robots/, docs/collision.md).
+pub const UR5_COLLISION: &str = "robots/ur5-collision.toml";
+pub const CELL_SCENE: &str = "robots/cell-scene.toml";
+
+/// Writes a small, fast map of the capsule UR5 to `map` (wrist 3 locked, 8 tool axes,
+/// 0.3 m cubes, `samples` workspace samples).
+pub fn ur5_collision_map(map: &str, samples: &str) {
+    succeeds(&[
+        "map",
+        "--robot",
+        UR5_COLLISION,
+        "--lock",
+        "6=0",
+        "--attitudes",
+        "directions:8",
+        "--voxel",
+        "0.3",
+        "--samples",
+        samples,
+        "--quiet",
+        "--out",
+        map,
+    ]);
+}
+
 /// Runs a successful command and parses its stdout as JSON.
 pub fn json_of(args: &[&str]) -> Value {
     let text = succeeds(args);

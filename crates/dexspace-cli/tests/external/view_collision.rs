@@ -8,10 +8,7 @@
 use crate::common;
 
 use super::view::{HEIGHT, WIDTH, browse, console_errors, decode_png, page_status};
-use common::succeeds;
-
-const UR5: &str = "robots/ur5-collision.toml";
-const CELL: &str = "robots/cell-scene.toml";
+use common::{CELL_SCENE as CELL, UR5_COLLISION as UR5, succeeds};
 
 #[test]
 fn the_cell_and_the_moving_link_shapes_render_in_headless_chromium() {
@@ -21,22 +18,7 @@ fn the_cell_and_the_moving_link_shapes_render_in_headless_chromium() {
     let dir = tempfile::tempdir().unwrap();
     let p = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
     let (map, traj, html) = (p("ur5.dexmap"), p("traj.csv"), p("cell.html"));
-    succeeds(&[
-        "map",
-        "--robot",
-        UR5,
-        "--lock",
-        "6=0",
-        "--attitudes",
-        "directions:8",
-        "--voxel",
-        "0.3",
-        "--samples",
-        "2000",
-        "--quiet",
-        "--out",
-        &map,
-    ]);
+    common::ur5_collision_map(&map, "2000");
     succeeds(&[
         "follow",
         "--map",
