@@ -172,11 +172,10 @@ pub(crate) fn owned(args: &[&str]) -> Vec<String> {
     args.iter().map(|s| s.to_string()).collect()
 }
 
-#[test]
-fn a_signal_during_a_tolerance_scan_leaves_no_output() {
-    let d = tempfile::tempdir().unwrap();
-    let traj = d.path().join("traj.csv");
-    let traj_arg = traj.to_str().unwrap();
+/// The healthy arm's trajectory of 1221 rows in `dir` (`recover`'s answer: joint 6
+/// fails at the initial configuration, goal (0, −3, 1) m).
+pub(crate) fn recovered_trajectory(dir: &std::path::Path) -> std::path::PathBuf {
+    let traj = dir.join("traj.csv");
     run_to_end(&owned(&[
         "recover",
         "--q",
@@ -186,8 +185,16 @@ fn a_signal_during_a_tolerance_scan_leaves_no_output() {
         "--goal",
         "0,-3,1",
         "--out",
-        traj_arg,
+        traj.to_str().unwrap(),
     ]));
+    traj
+}
+
+#[test]
+fn a_signal_during_a_tolerance_scan_leaves_no_output() {
+    let d = tempfile::tempdir().unwrap();
+    let traj = recovered_trajectory(d.path());
+    let traj_arg = traj.to_str().unwrap();
     let out = d.path().join("cells.csv");
     let figs = d.path().join("figs");
     // Every row of a 1221-row trajectory, joints 3 and 5 (1-D-search chains): minutes.

@@ -2,10 +2,10 @@
 //! interrupted mid-run (SIGINT, then SIGKILL) and run again with the same checkpoint,
 //! give the uninterrupted run's bytes; a checkpoint of other inputs is refused.
 
-use super::interrupt::{interrupted_when, owned, run_to_end, temps};
+use super::interrupt::{interrupted_when, recovered_trajectory, temps};
 use crate::common::{rejects_leaving, s, succeeds, temp_dir};
 use dexspace::dexterity::checkpoint::finished_files;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::{Duration, Instant, SystemTime};
 
 /// Longest wait for a checkpoint block.
@@ -23,23 +23,6 @@ fn wait_for_one_more(dir: &Path, prefix: &str) {
 
 fn modified(path: &Path) -> SystemTime {
     std::fs::metadata(path).and_then(|m| m.modified()).expect("mtime")
-}
-
-/// The healthy arm's trajectory of 1221 rows (`recover`'s answer, as in interrupt.rs).
-fn trajectory(dir: &Path) -> PathBuf {
-    let traj = dir.join("traj.csv");
-    run_to_end(&owned(&[
-        "recover",
-        "--q",
-        "0,90,0,0,0,90,0",
-        "--fail",
-        "6",
-        "--goal",
-        "0,-3,1",
-        "--out",
-        s(&traj),
-    ]));
-    traj
 }
 
 fn tolerance_args<'a>(traj: &'a Path, out: &'a Path, extra: &[&'a str]) -> Vec<&'a str> {
@@ -60,7 +43,7 @@ fn tolerance_args<'a>(traj: &'a Path, out: &'a Path, extra: &[&'a str]) -> Vec<&
 #[test]
 fn an_interrupted_tolerance_scan_resumes_from_its_checkpoint_to_the_same_bytes() {
     let d = temp_dir();
-    let traj = trajectory(d.path());
+    let traj = recovered_trajectory(d.path());
     // 32 instants × joints 3 and 5 (1-D-search chains): 64 cells, 4 blocks of 16.
     let every = ["--every", "40"];
     let whole = d.path().join("whole.csv");
@@ -96,7 +79,7 @@ fn an_interrupted_tolerance_scan_resumes_from_its_checkpoint_to_the_same_bytes()
 #[test]
 fn a_tolerance_checkpoint_of_other_inputs_is_refused() {
     let d = temp_dir();
-    let traj = trajectory(d.path());
+    let traj = recovered_trajectory(d.path());
     let ck = d.path().join("ck");
     let (first, other) = (d.path().join("first.csv"), d.path().join("other.csv"));
     let small = ["--every", "1000", "--checkpoint", s(&ck)];
