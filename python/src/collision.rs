@@ -27,9 +27,6 @@ impl CollisionKw {
             Some(text) => Some(named(text, &format!("{what}: collision"))?),
             None => None,
         };
-        if let Some(z) = self.floor.filter(|z| !z.is_finite()) {
-            return Err(value_error(format!("{what}: floor {z}: must be a finite height (m)")));
-        }
         Ok(CollisionRequest {
             mode,
             scene: self.scene.clone(),

@@ -110,7 +110,7 @@ def test_follow_checks_the_floor_and_reports_its_clearance(arm):
 def test_bad_collision_keywords_are_one_line_errors(arm):
     with pytest.raises(ValueError, match="collision `sideways`"):
         ds.DexterityMap.build(arm, **MAP, collision="sideways")
-    with pytest.raises(ValueError, match="floor NaN"):
+    with pytest.raises(ValueError, match="floor.*value NaN is not a finite height"):
         ds.DexterityMap.build(arm, **MAP, floor=float("nan"))
     with pytest.raises(FileNotFoundError):
         ds.DexterityMap.build(arm, **MAP, scene=ROOT / "no-such-scene.toml")
