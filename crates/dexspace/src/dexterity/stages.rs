@@ -8,7 +8,7 @@ use super::profile::BuildProfile;
 use super::seeds::CubeSeeds;
 use super::{BOUNDARY_SALT, Certificate, MapError, MapSettings, Progress, SEEDS_PER_CUBE, mix};
 use crate::attitude::Task;
-use crate::collision::{Scratch, TargetCheck};
+use crate::collision::{Checker, Scratch, TargetCheck};
 use crate::ik::IkOptions;
 use crate::ik::analytic::AnalyticIk;
 use crate::ik::free::COLLISION_RETRIES;
@@ -530,8 +530,9 @@ impl Builder<'_> {
         let mut bits = Vec::with_capacity(self.cells() * words);
         let checks = self.settings.collision.is_some();
         let mut blocked_per_cell = Vec::with_capacity(if checks { self.cells() } else { 0 });
-        // An axis chain's solver has the virtual roll as a sixth joint: dropped.
-        let dof = self.model.dof();
+        // The attitudes' share of the closed forms' work, done once for every cube.
+        let rotations: Vec<Rotation3<Real>> = self.block.iter().map(|&i| self.rotations[i]).collect();
+        let prepared = ik.prepare_attitudes(&rotations);
         self.stage_chunks(
             ANALYTIC,
             "analytic IK",
@@ -539,29 +540,13 @@ impl Builder<'_> {
             || self.collision_scratch(),
             |query, col, cell| {
                 let mut bits = vec![0u64; words];
-                let mut blocked = 0;
-                for a in 0..n_att {
-                    let target = self.target(cell, a);
-                    let hit = match (self.settings.collision.as_deref(), col.as_mut()) {
-                        (Some(_), _) if self.target_blocked(&target) => {
-                            blocked += u32::from(ik.reachable(&target));
-                            false
-                        }
-                        (Some(c), Some(s)) => {
-                            let mut offered = false;
-                            let hit = ik.reachable_where(&target, |q| {
-                                offered = true;
-                                c.is_free(s, self.model, &q[..dof])
-                            });
-                            blocked += u32::from(offered && !hit);
-                            hit
-                        }
-                        _ => ik.reachable(&target),
-                    };
-                    if hit {
-                        bits[a / 64] |= 1 << (a % 64);
+                let blocked = match (self.settings.collision.as_deref(), col.as_mut()) {
+                    (Some(c), Some(s)) => self.analytic_checked(ik, (c, s), cell, &mut bits),
+                    _ => {
+                        ik.reachable_each(&prepared, &self.centres[cell], |a| bits[a / 64] |= 1 << (a % 64));
+                        0
                     }
-                }
+                };
                 query.tally.analytic += n_att as u64;
                 (bits, blocked)
             },
@@ -575,5 +560,39 @@ impl Builder<'_> {
             },
         )?;
         Ok((bits, blocked_per_cell))
+    }
+
+    /// One cell of the analytic stage with the collision checker `c` (and its
+    /// scratch `col`): its reached attitudes set in `bits`; returns how many are
+    /// reached only in collision.
+    fn analytic_checked(
+        &self,
+        ik: &AnalyticIk<'_>,
+        (c, col): (&Checker, &mut Scratch),
+        cell: usize,
+        bits: &mut [u64],
+    ) -> u32 {
+        // An axis chain's solver has the virtual roll as a sixth joint: dropped.
+        let dof = self.model.dof();
+        let mut blocked = 0;
+        for a in 0..self.attitudes() {
+            let target = self.target(cell, a);
+            let hit = if self.target_blocked(&target) {
+                blocked += u32::from(ik.reachable(&target));
+                false
+            } else {
+                let mut offered = false;
+                let hit = ik.reachable_where(&target, |q| {
+                    offered = true;
+                    c.is_free(col, self.model, &q[..dof])
+                });
+                blocked += u32::from(offered && !hit);
+                hit
+            };
+            if hit {
+                bits[a / 64] |= 1 << (a % 64);
+            }
+        }
+        blocked
     }
 }

@@ -29,10 +29,12 @@ pub mod axis;
 pub mod classify;
 pub mod subproblems;
 
+pub use prepared::PreparedAttitudes;
 pub use singular::SINGULAR_TOLERANCE;
 
 mod chain;
 mod parallel;
+mod prepared;
 mod search;
 #[cfg(test)]
 mod search_reference;

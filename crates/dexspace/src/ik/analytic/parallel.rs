@@ -100,7 +100,25 @@ impl ThreeParallel {
     ///   by at most `B`, so `½ ||p23 + R3p34|² - |v|²| ≤ ½ B (2|v| + B)`.
     ///
     /// An [`Emit::EAGER`] receiver gets the candidates as one [`Batch`].
+    #[inline]
     pub fn solve<O: Emit>(&self, r0t: &Matrix3<Real>, p0t: &Vector3<Real>, out: &mut O) -> ControlFlow<()> {
+        self.solve_with(&self.rotation_terms(r0t), p0t, out)
+    }
+
+    /// The terms of [`ThreeParallel::solve`] that depend on `R_0T` alone, for
+    /// queries sharing a target rotation (a map's attitude at every cube).
+    pub fn rotation_terms(&self, r0t: &Matrix3<Real>) -> RotationTerms {
+        let r06 = r0t * self.k.r6t.transpose();
+        RotationTerms {
+            r06,
+            r06p6: r06 * self.k.p[6],
+            r06h6: Rotor::new(&self.k.h[0], &(r06 * self.k.h[5])),
+        }
+    }
+
+    /// [`ThreeParallel::solve`] with the rotation's terms computed beforehand
+    /// (the same operations, so the same candidates to the bit).
+    pub fn solve_with<O: Emit>(&self, terms: &RotationTerms, p0t: &Vector3<Real>, out: &mut O) -> ControlFlow<()> {
         let (h, p) = (&self.k.h, &self.k.p);
         let Bounds {
             skip,
@@ -108,15 +126,14 @@ impl ThreeParallel {
             conditional,
             orientation_bound,
         } = Bounds::new(out.pruning(), self.p6t_norm);
-        let r06 = r0t * self.k.r6t.transpose();
-        let w = p0t - p[0] - r06 * p[6];
+        let RotationTerms { r06, r06p6, r06h6 } = *terms;
+        let w = p0t - p[0] - r06p6;
         // wᵀ R1 h2 = d1.
         let t1s = self.sp4_t1.solve(&w, self.d1);
         let hopeless1 = !t1s.exact && exceeds(t1s.residual, wrist_bound, self.reach);
         if hopeless1 && skip {
             return ControlFlow::Continue(());
         }
-        let r06h6 = Rotor::new(&h[0], &(r06 * h[5]));
         let r1w_of = Rotor::new(&h[0], &w);
         let mut batch = Batch::new(t1s.distinct());
         for &t1 in t1s.as_slice() {
@@ -210,6 +227,15 @@ impl ThreeParallel {
         let a4 = wrap_pi(self.s4 * (a_phi - a2 - self.s3 * a3));
         [a1, a2, a3, a4, a5, a6]
     }
+}
+
+/// The terms of [`ThreeParallel::solve`] fixed by the target rotation `R_0T`:
+/// `R06 = R_0T R_6Tᵀ`, `R06 p6T` and the rotor of `R06 h6` about `h1`.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct RotationTerms {
+    r06: Matrix3<Real>,
+    r06p6: Vector3<Real>,
+    r06h6: Rotor,
 }
 
 /// One query's pruning bounds ([`super::chain::Pruning`]; infinite without one).
