@@ -20,6 +20,11 @@
 //! reaches: a pose is missed only if every lock interval that reaches it is
 //! narrower than the grid spacing (a pose within that of the 7R's reach boundary).
 //!
+//! Before the closed form, a lock value is rejected when the 6R target's wrist
+//! point lies outside the 6R's wrist-to-base reach ([`Reach`]): a necessary
+//! condition, so the answer is the same, and on the paper arm most unreachable
+//! pairs (beyond the outer shell) are rejected without a closed form at all.
+//!
 //! Why no Lipschitz certificate between samples: the closed form's best
 //! least-squares candidate is not the distance to the 6R's reach. On the paper
 //! arm (joint 7 searched) at (5, 1, −9) m, Euler (0°, 72°, 288°), the candidate at
@@ -28,11 +33,12 @@
 
 use super::analytic::classify::{Classification, Structure};
 use super::analytic::{AnalyticIk, SolutionSet};
+pub use reach::Reach;
 use crate::fault;
 use crate::math::{Pose, Real, Rotation3, Vector3};
 use crate::model::{JointKind, Model};
 use nalgebra::Unit;
-use std::f64::consts::TAU;
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 /// Largest spacing (rad) of the grid of lock values: 512 a turn, 0.70°.
 pub const RESOLUTION: Real = TAU / 512.0;
@@ -58,13 +64,12 @@ pub struct RedundantChain {
     end: FreeEnd,
     /// The searched joint's index in the robot as first loaded (0-based).
     joint: usize,
-    lo: Real,
-    hi: Real,
     /// `F` (first joint) or `X` (last joint), see the module docs.
     frame: Pose,
     axis: Unit<Vector3<Real>>,
-    /// Grid intervals over `[lo, hi]`: a power of two, spacing at most [`RESOLUTION`].
-    intervals: usize,
+    /// The grid's lock values coarse to fine, with their cosines and sines.
+    grid: Vec<[Real; 3]>,
+    reach: Option<Reach>,
     classification: Classification,
 }
 
@@ -105,17 +110,29 @@ impl RedundantChain {
             FreeEnd::First => *model.base() * j.origin,
             FreeEnd::Last => *model.tool(),
         };
+        // Grid intervals: a power of two, spacing at most RESOLUTION.
+        let intervals = ((j.limits.span() / RESOLUTION).ceil() as usize)
+            .clamp(1, MAX_INTERVALS)
+            .next_power_of_two();
+        let (lo, hi) = (j.limits.lower, j.limits.upper);
+        let grid = coarse_to_fine(intervals)
+            .map(|i| {
+                let v = if i == intervals {
+                    hi
+                } else {
+                    lo + (hi - lo) * i as Real / intervals as Real
+                };
+                [v, v.cos(), v.sin()]
+            })
+            .collect();
         Some(RedundantChain {
+            reach: Reach::new(&six),
             six,
             end,
             joint: j.source_index,
-            lo: j.limits.lower,
-            hi: j.limits.upper,
             frame,
             axis: j.axis,
-            intervals: ((j.limits.span() / RESOLUTION).ceil() as usize)
-                .clamp(1, MAX_INTERVALS)
-                .next_power_of_two(),
+            grid,
             classification,
         })
     }
@@ -128,6 +145,11 @@ impl RedundantChain {
     /// The 6R model: the arm with the searched joint locked at 0.
     pub fn six(&self) -> &Model {
         &self.six
+    }
+
+    /// The 6R's wrist-to-base reach, if its axes give one.
+    pub fn reach(&self) -> Option<&Reach> {
+        self.reach.as_ref()
     }
 
     /// The search in words, e.g. `1-D search over joint 7, closed form inside
@@ -149,6 +171,10 @@ impl RedundantChain {
         Some(RedundantIk {
             chain: self,
             ik: AnalyticIk::with_tolerances(&self.six, position_tolerance, orientation_tolerance)?,
+            window: self
+                .reach
+                .as_ref()
+                .map(|r| r.window(position_tolerance, orientation_tolerance)),
         })
     }
 }
@@ -178,6 +204,8 @@ impl RedundantScratch {
 pub struct RedundantIk<'c> {
     chain: &'c RedundantChain,
     ik: AnalyticIk<'c>,
+    /// The admitted interval of the squared wrist-to-base distance (m²).
+    window: Option<(Real, Real)>,
 }
 
 /// One target's lock-independent part: `F⁻¹ target` or `target X⁻¹`.
@@ -223,24 +251,40 @@ impl<'c> RedundantIk<'c> {
     /// `None` when no grid value is (see the module docs). Remembered as the hint.
     pub fn lock_value(&self, target: &Pose, scratch: &mut RedundantScratch) -> Option<Real> {
         let m = self.moved(target);
-        let (lo, hi) = (self.chain.lo, self.chain.hi);
-        let k = self.chain.intervals;
-        let grid = coarse_to_fine(k).map(|i| {
-            if i == k {
-                hi
-            } else {
-                lo + (hi - lo) * i as Real / k as Real
-            }
-        });
+        let admits = self.admitted(&m)?;
+        let turn = |v: Real| [v, v.cos(), v.sin()];
         let found = scratch
             .hint
-            .into_iter()
-            .chain(grid)
-            .find(|&v| self.ik.reachable(&self.at(&m, v)));
+            .map(turn)
+            .iter()
+            .chain(&self.chain.grid)
+            .find(|&&[v, cos, sin]| admits(cos, sin) && self.ik.reachable(&self.at(&m, v)))
+            .map(|&[v, ..]| v);
         if found.is_some() {
             scratch.hint = found;
         }
         found
+    }
+
+    /// The test of a lock value `c` (by `cos c`, `sin c`) against the reach, or
+    /// `None` when the whole circle of the target's wrist point misses it.
+    fn admitted(&self, m: &Moved) -> Option<impl Fn(Real, Real) -> bool + use<>> {
+        let (mut abc, mut window) = ([0.0; 3], (Real::NEG_INFINITY, Real::INFINITY));
+        if let (Some(reach), Some(w)) = (&self.chain.reach, self.window) {
+            // w(c) = k + cos c · u + sin c · v: a rotation about a fixed line.
+            let [p0, p1, p2] = [0.0, FRAC_PI_2, PI].map(|v| reach.wrist_of(&self.at(m, v)));
+            let k = (p0 + p2) * 0.5;
+            abc = reach.circle(&k, &(p0 - k), &(p1 - k));
+            let amplitude = abc[1].hypot(abc[2]);
+            if abc[0] - amplitude > w.1 || abc[0] + amplitude < w.0 {
+                return None;
+            }
+            window = w;
+        }
+        Some(move |cos: Real, sin: Real| {
+            let d2 = abc[0] + abc[1] * cos + abc[2] * sin;
+            d2 >= window.0 && d2 <= window.1
+        })
     }
 
     /// The model's joint vector (rad, 7 values) of a solution of `target` with the
@@ -267,6 +311,9 @@ fn coarse_to_fine(k: usize) -> impl Iterator<Item = usize> {
         (s..k).step_by(2 * s)
     }))
 }
+
+#[path = "redundant_reach.rs"]
+mod reach;
 
 #[cfg(test)]
 #[path = "redundant_tests.rs"]
