@@ -1,7 +1,8 @@
 //! The pass of a healthy 7R map decided by the 1-D search over an end joint
 //! ([`crate::ik::redundant`]): every pair of a cube in turn, the lock value that
 //! solved the cube's last reached attitude tried first; pairs the unreachability
-//! certificate rejects (wrist-centre reach, axis cone) are not searched.
+//! certificate rejects (wrist-centre reach, axis cone) are not searched, and the
+//! search itself skips lock values outside the 6R's reach ([`crate::ik::redundant::Reach`]).
 
 use super::{ANALYTIC, Builder};
 use crate::dexterity::MapError;

@@ -33,11 +33,11 @@
 
 use super::analytic::classify::{Classification, Structure};
 use super::analytic::{AnalyticIk, SolutionSet};
-pub use reach::Reach;
 use crate::fault;
 use crate::math::{Pose, Real, Rotation3, Vector3};
 use crate::model::{JointKind, Model};
 use nalgebra::Unit;
+pub use reach::Reach;
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 /// Largest spacing (rad) of the grid of lock values: 512 a turn, 0.70°.

@@ -60,7 +60,10 @@ fn lines(model: &Model, q: &[Real]) -> Vec<(Vector3<Real>, Vector3<Real>)> {
     let mut out = Vec::with_capacity(model.dof());
     for (j, &qi) in model.joints().iter().zip(q) {
         frame *= j.origin;
-        out.push((frame.translation.vector, (frame.rotation * j.axis.into_inner()).normalize()));
+        out.push((
+            frame.translation.vector,
+            (frame.rotation * j.axis.into_inner()).normalize(),
+        ));
         frame *= j.motion(qi);
     }
     out
@@ -102,7 +105,11 @@ impl Reach {
         let zero = vec![0.0; n];
         let l = lines(six, &zero);
         let tool = tool_pose(six, &zero);
-        let scale = l.windows(2).map(|w| w[1].0.metric_distance(&w[0].0)).sum::<Real>().max(1.0)
+        let scale = l
+            .windows(2)
+            .map(|w| w[1].0.metric_distance(&w[0].0))
+            .sum::<Real>()
+            .max(1.0)
             + tool.translation.vector.metric_distance(&l[n - 1].0);
         let tol = MEET * scale;
         let (base, first) = match meet(&l[0], &l[1], tol) {
@@ -110,7 +117,10 @@ impl Reach {
             None => (l[0].0, 1),
         };
         let (wrist_world, last) = match meet(&l[n - 1], &l[n - 2], tol) {
-            Some(w) => (w, n - 2 - l[..n - 2].iter().rev().take_while(|a| off_line(&w, a) <= tol).count()),
+            Some(w) => (
+                w,
+                n - 2 - l[..n - 2].iter().rev().take_while(|a| off_line(&w, a) <= tol).count(),
+            ),
             None => (l[n - 1].0, n - 1),
         };
         let wrist = tool.inverse() * nalgebra::Point3::from(wrist_world);
@@ -174,9 +184,9 @@ impl Reach {
         (lo, hi)
     }
 
-    /// `(A, B, C)` of `|w(c) - b|² = A + B cos c + C sin c` for the 6R target
-    /// `m · R(axis, -c) · y`-moved wrist point: `point` is `M (R(axis, -c) y)`
-    /// written as `k + cos c · u + sin c · v`.
+    /// `(A, B, C)` of `|w(c) - b|² = A + B cos c + C sin c` (m²) for a wrist point
+    /// on the circle `w(c) = k + cos c · u + sin c · v` (`u ⟂ v`, `|u| = |v|`:
+    /// the target turned about a fixed line).
     pub fn circle(&self, k: &Vector3<Real>, u: &Vector3<Real>, v: &Vector3<Real>) -> [Real; 3] {
         let r = k - self.base;
         [r.norm_squared() + u.norm_squared(), 2.0 * r.dot(u), 2.0 * r.dot(v)]
@@ -289,9 +299,9 @@ impl Problem<'_> {
                 return bound;
             }
             // Halve the side that moves `w` most.
-            let Some(j) = (0..half.len()).max_by(|&a, &b| {
-                (speed[middle[a]] * half[a]).total_cmp(&(speed[middle[b]] * half[b]))
-            }) else {
+            let Some(j) =
+                (0..half.len()).max_by(|&a, &b| (speed[middle[a]] * half[a]).total_cmp(&(speed[middle[b]] * half[b])))
+            else {
                 return best + self.eps;
             };
             for s in [-0.5, 0.5] {

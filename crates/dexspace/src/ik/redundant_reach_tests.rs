@@ -6,13 +6,18 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use std::f64::consts::PI;
 
 fn iiwa() -> Model {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../dexspace-cli/tests/fixtures/pybullet_kuka_iiwa.urdf");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../dexspace-cli/tests/fixtures/pybullet_kuka_iiwa.urdf"
+    );
     Model::load(path).unwrap()
 }
 
 fn random_q(model: &Model, rng: &mut Xoshiro256PlusPlus) -> Vec<Real> {
     let j = model.joints();
-    j.iter().map(|j| rng.random_range(j.limits.lower..=j.limits.upper)).collect()
+    j.iter()
+        .map(|j| rng.random_range(j.limits.lower..=j.limits.upper))
+        .collect()
 }
 
 /// The paper arm's 6R (joint 7 locked), by hand from its DH table: the base point is
@@ -29,9 +34,11 @@ fn the_paper_arms_reach_is_its_geometry() {
     let reach = chain.reach().expect("axes 1, 2 and 5, 6 meet");
     let (lo, hi) = reach.interval();
     let exact_hi = (10.5f64 * 10.5 + 1.5 * 1.5).sqrt();
-    assert!(hi >= exact_hi && hi <= exact_hi + BOUND_TIGHTNESS, "hi {hi}, by hand {exact_hi}");
-    assert!(lo <= 1.5 && lo >= 1.5 - BOUND_TIGHTNESS, "lo {lo}, by hand 1.5");
-    eprintln!("paper reach [{lo}, {hi}]");
+    assert!(
+        (exact_hi..=exact_hi + BOUND_TIGHTNESS).contains(&hi),
+        "hi {hi}, by hand {exact_hi}"
+    );
+    assert!((1.5 - BOUND_TIGHTNESS..=1.5).contains(&lo), "lo {lo}, by hand 1.5");
 }
 
 /// Every configuration within the limits puts the wrist point within the bounds
@@ -48,12 +55,20 @@ fn the_reach_holds_at_random_configurations() {
         for _ in 0..20_000 {
             let q = random_q(chain.six(), &mut rng);
             let d = reach.wrist_of(&tool_pose(chain.six(), &q)).metric_distance(&reach.base);
-            assert!(d >= lo - 1e-9 && d <= hi + 1e-9, "{}: {d} outside [{lo}, {hi}]", arm.name());
+            assert!(
+                d >= lo - 1e-9 && d <= hi + 1e-9,
+                "{}: {d} outside [{lo}, {hi}]",
+                arm.name()
+            );
             near = near.min(d);
             far = far.max(d);
         }
         // Tight: the samples come close to both bounds.
-        assert!(far > hi - 0.05 && near < lo + 0.2, "{}: samples [{near}, {far}], bounds [{lo}, {hi}]", arm.name());
+        assert!(
+            far > hi - 0.05 && near < lo + 0.2,
+            "{}: samples [{near}, {far}], bounds [{lo}, {hi}]",
+            arm.name()
+        );
     }
 }
 
@@ -61,15 +76,27 @@ fn the_reach_holds_at_random_configurations() {
 /// (FK poses moved up to `shift` m and turned), every grid value is tried both ways.
 #[test]
 fn a_rejected_lock_value_has_no_solution() {
-    for (arm, shift) in [(Model::load("paper-7r").unwrap(), 3.0), (Model::load("panda").unwrap(), 0.3), (iiwa(), 0.3)] {
+    for (arm, shift) in [
+        (Model::load("paper-7r").unwrap(), 3.0),
+        (Model::load("panda").unwrap(), 0.3),
+        (iiwa(), 0.3),
+    ] {
         let chain = RedundantChain::new(&arm).unwrap();
         let ik = chain.solver(1e-6, 1e-6).unwrap();
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
         let mut rejected = 0;
         for k in 0..40 {
             let fk = tool_pose(&arm, &random_q(&arm, &mut rng));
-            let d = Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
-            let turn = Rotation3::from_euler_angles(rng.random_range(-PI..PI), rng.random_range(-PI..PI), rng.random_range(-PI..PI));
+            let d = Vector3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            );
+            let turn = Rotation3::from_euler_angles(
+                rng.random_range(-PI..PI),
+                rng.random_range(-PI..PI),
+                rng.random_range(-PI..PI),
+            );
             let target = if k % 4 == 0 {
                 fk
             } else {
@@ -82,7 +109,11 @@ fn a_rejected_lock_value_has_no_solution() {
                     continue;
                 }
                 rejected += 1;
-                assert!(!ik.ik.reachable(&ik.at(&m, v)), "{} pose {k}: lock {v} rejected but reached", arm.name());
+                assert!(
+                    !ik.ik.reachable(&ik.at(&m, v)),
+                    "{} pose {k}: lock {v} rejected but reached",
+                    arm.name()
+                );
             }
             if admits.is_none() {
                 assert!(ik.lock_value(&target, &mut RedundantScratch::new()).is_none());
