@@ -34,8 +34,8 @@ pub(crate) fn chosen<'m>(model: &'m Model, settings: &MapSettings) -> Result<Cho
 /// The healthy 7R chain whose pairs a 1-D search over an end joint decides
 /// ([`RedundantChain`]): the pose task without collision checks, asked for with
 /// `analytic`, on a chain that has a closed form with that joint fixed. `auto` keeps
-/// LM for these maps: the search finds the pairs LM misses but costs about 2.5× its
-/// CPU time on the paper arm (docs/performance.md).
+/// LM for these maps: the search finds the pairs LM misses and is faster on the paper
+/// arm and the Panda, but costs 2.6× LM's CPU time on the iiwa (docs/performance.md).
 pub(crate) fn redundant(model: &Model, settings: &MapSettings) -> Option<RedundantChain> {
     let pose = super::task_mask(settings.attitudes.task(), TaskMask::Full) == TaskMask::Full;
     if settings.method != IkMethod::Analytic || !pose || settings.collision.is_some() {
