@@ -50,7 +50,9 @@ impl BenchMapCmd {
         let bar = Bar::new(self.quiet);
         let all = settings.attitudes.len();
         self.map.check_memory(&model, &settings, all, &bar)?;
+        let cpu_before = process_cpu_seconds();
         let (map, profile, seconds) = profiled_build(&model, &settings, self.map.limit(), &bar)?;
+        let cpu = cpu_since(cpu_before);
         let audit = dexterity::audit(&model, &map, &settings, self.audit_cubes, self.audit_restarts)?;
         let decided = Decisions::of(&map);
         // An analytic map is compared with the numerical map of the same settings:
@@ -63,8 +65,17 @@ impl BenchMapCmd {
                     collision: None,
                     ..settings.clone()
                 };
+                let cpu_free_before = process_cpu_seconds();
                 let (free, _, free_seconds) = profiled_build(&model, &none, self.map.limit(), &bar)?;
-                Some(CollisionComparison::of(&map, seconds, &free, free_seconds))
+                let mut k = CollisionComparison::of(&map, seconds, &free, free_seconds);
+                if let (Some(with), Some(without)) = (cpu, cpu_since(cpu_free_before)) {
+                    k.cpu = Some(CpuComparison {
+                        seconds_with: with,
+                        seconds_without: without,
+                        ratio: with / without,
+                    });
+                }
+                Some(k)
             }
             None => None,
         };
@@ -121,6 +132,14 @@ impl BenchMapCmd {
                     k.kinematic_reached,
                     100.0 * k.removed_fraction
                 );
+                if let Some(c) = &k.cpu {
+                    outln!(
+                        "collision CPU: {:.2} s with the checks, {:.2} s without ({:.2}x), all threads",
+                        c.seconds_with,
+                        c.seconds_without,
+                        c.ratio
+                    );
+                }
             }
             self.print_audit("audit", &audit);
             if let Some(n) = &numeric {
@@ -292,6 +311,34 @@ struct CollisionComparison {
     removed_fraction: f64,
     /// Mean D without the checks.
     kinematic_mean_dexterity: f64,
+    /// The same comparison in CPU time (Linux), which a loaded machine disturbs less.
+    cpu: Option<CpuComparison>,
+}
+
+/// CPU seconds of the two builds, summed over the process's threads.
+#[derive(Debug, Serialize)]
+struct CpuComparison {
+    seconds_with: f64,
+    seconds_without: f64,
+    /// `seconds_with / seconds_without`.
+    ratio: f64,
+}
+
+/// The CPU time (s) the process's live threads have used: the sum of
+/// `/proc/self/task/*/schedstat`'s first field (ns); `None` off Linux. The map's
+/// worker threads live as long as the process, so differences time one build.
+fn process_cpu_seconds() -> Option<f64> {
+    let mut ns: u64 = 0;
+    for task in std::fs::read_dir("/proc/self/task").ok()? {
+        let text = std::fs::read_to_string(task.ok()?.path().join("schedstat")).ok()?;
+        ns += text.split_whitespace().next()?.parse::<u64>().ok()?;
+    }
+    Some(ns as f64 * 1e-9)
+}
+
+/// CPU seconds since `before` ([`process_cpu_seconds`]).
+fn cpu_since(before: Option<f64>) -> Option<f64> {
+    Some(process_cpu_seconds()? - before?)
 }
 
 impl CollisionComparison {
@@ -308,6 +355,7 @@ impl CollisionComparison {
                 kinematic_reached.saturating_sub(reached) as f64 / kinematic_reached as f64
             },
             kinematic_mean_dexterity: kinematic.mean_dexterity(),
+            cpu: None,
         }
     }
 }

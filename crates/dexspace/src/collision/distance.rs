@@ -54,6 +54,20 @@ pub fn gap_until(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, stop_above: Real) -
     }
 }
 
+/// Whether [`gap_until`] takes a pair of these shapes to GJK (no closed form).
+#[inline]
+pub(super) fn by_gjk(a: &Shape, b: &Shape) -> bool {
+    use Shape::{Capsule, Cuboid, HalfSpace, Sphere};
+    !matches!(
+        (a, b),
+        (HalfSpace, _)
+            | (_, HalfSpace)
+            | (Sphere { .. } | Capsule { .. }, Sphere { .. } | Capsule { .. })
+            | (Sphere { .. }, Cuboid { .. })
+            | (Cuboid { .. }, Sphere { .. })
+    )
+}
+
 /// A sphere's centre or a capsule's axis in the world frame.
 #[inline]
 fn segment(s: &Shape, p: &Pose) -> (Vector3<Real>, Vector3<Real>) {

@@ -18,6 +18,10 @@ const GAP_TOLERANCE: Real = 1e-12;
 const TOUCH_SQUARED: Real = 1e-26;
 /// Iteration budget: polytopes end in a few steps, a cylinder's side in tens.
 const MAX_ITERATIONS: usize = 256;
+/// Margin (m) by which [`apart_along`]'s bound must exceed the distance asked
+/// about: far above the rounding of a support point's dot product (~1e-16 m at
+/// robot sizes), the same band the closed forms keep (`shortcut::DECIDED_BAND`).
+pub const APART_BAND: Real = 1e-9;
 /// Relative determinant under which a sub-simplex is degenerate and skipped.
 const DEGENERATE: Real = 1e-14;
 
@@ -35,10 +39,16 @@ fn support(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, d: &Vector3<Real>) -> Vec
 /// With a finite `stop_above` the iteration ends as soon as the distance is known to
 /// exceed it, returning a lower bound above `stop_above` (a yes/no test needs no more).
 pub fn core_distance(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, stop_above: Real) -> Real {
+    core_distance_dir(a, pa, b, pb, stop_above).0
+}
+
+/// [`core_distance`] and its last iterate `v`, a point of `A − B` (world frame):
+/// when the distance is positive, `v` is a separating direction ([`apart_along`]).
+pub fn core_distance_dir(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, stop_above: Real) -> (Real, Vector3<Real>) {
     let mut simplex = [Vector3::zeros(); 4];
     let mut v = support(a, pa, b, pb, &(pb.translation.vector - pa.translation.vector));
     if v.norm_squared() <= TOUCH_SQUARED {
-        return 0.0;
+        return (0.0, v);
     }
     // The simplex starts from v itself, so each step's closest point is no farther.
     simplex[0] = v;
@@ -49,7 +59,7 @@ pub fn core_distance(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, stop_above: Rea
         // v·w/|v| is a lower bound of the distance (w lies beyond the plane it defines).
         let vw = v.dot(&w);
         if vw > 0.0 && vw * vw > stop_above * stop_above * vv {
-            return vw / vv.sqrt();
+            return (vw / vv.sqrt(), v);
         }
         if vv - vw <= GAP_TOLERANCE * vv || simplex[..n].contains(&w) {
             break;
@@ -68,7 +78,7 @@ pub fn core_distance(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, stop_above: Rea
         n = m;
         let closer = closest.norm_squared();
         if n == 4 || closer <= TOUCH_SQUARED {
-            return 0.0;
+            return (0.0, v);
         }
         if closer >= vv {
             // No progress (rounding): v is as close as the arithmetic gets.
@@ -76,7 +86,21 @@ pub fn core_distance(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, stop_above: Rea
         }
         v = closest;
     }
-    v.norm()
+    (v.norm(), v)
+}
+
+/// Whether direction `n` (world frame, any length) proves the cores of `a` at `pa`
+/// and `b` at `pb` farther apart than `stop_above` + [`APART_BAND`]: `n · w / |n|`,
+/// with `w` the support point of `A − B` in `−n`, is a lower bound of their
+/// distance (GJK's own bound). The band keeps every yes far from the rounding of
+/// that bound, so a yes is also [`core_distance`]'s answer (a distance above
+/// `stop_above`). A zero or non-finite `n` gives no.
+#[inline]
+pub fn apart_along(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, n: &Vector3<Real>, stop_above: Real) -> bool {
+    let w = support(a, pa, b, pb, &-n);
+    let nw = n.dot(&w);
+    let floor = stop_above + APART_BAND;
+    nw > 0.0 && floor >= 0.0 && nw * nw > floor * floor * n.norm_squared()
 }
 
 /// The point of the hull of `pts` (1 to 4 points) closest to the origin, and the

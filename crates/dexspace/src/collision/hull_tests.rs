@@ -160,3 +160,47 @@ fn gjk_through_the_table_gives_the_full_scans_distances() {
     let (pa, pb) = (random_pose(&mut rng, 0.3), random_pose(&mut rng, 0.3));
     assert_eq!(distance(&b, &pb, &a, &pa), distance(&b_full, &pb, &a_full, &pa));
 }
+
+#[test]
+fn a_kept_separating_direction_never_claims_more_than_the_exact_distance() {
+    // Random poses of two hulls: GJK's last iterate proves (almost) the whole
+    // distance, and any direction, fresh or left over from the previous pose,
+    // claims a gap only below the exact distance (the full scan's GJK).
+    use super::gjk::{APART_BAND, apart_along, core_distance_dir};
+    let mut rng = Rng64::seed_from_u64(7);
+    let a = hull(&ellipsoid(
+        &mut rng,
+        500,
+        Vector3::new(0.06, 0.08, 0.15),
+        Vector3::zeros(),
+    ));
+    let b = hull(&ellipsoid(
+        &mut rng,
+        300,
+        Vector3::new(0.05, 0.05, 0.09),
+        Vector3::zeros(),
+    ));
+    let (a_full, b_full) = (scanned(&a), scanned(&b));
+    let (mut kept, mut proved, mut apart) = (Vector3::zeros(), 0, 0);
+    for _ in 0..20_000 {
+        let (pa, pb) = (random_pose(&mut rng, 0.25), random_pose(&mut rng, 0.25));
+        let exact = distance(&a_full, &pa, &b_full, &pb);
+        let (d, v) = core_distance_dir(&a, &pa, &b, &pb, Real::INFINITY);
+        assert!((d - exact).abs() <= 1e-12, "{d} vs {exact}");
+        if exact > 4.0 * APART_BAND {
+            apart += 1;
+            assert!(apart_along(&a, &pa, &b, &pb, &v, exact - 2.0 * APART_BAND - 1e-12));
+        }
+        let fresh = Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0));
+        for n in [kept, fresh, v] {
+            for stop in [0.0, exact / 2.0, exact * 0.999] {
+                if apart_along(&a, &pa, &b, &pb, &n, stop) {
+                    assert!(exact > stop + APART_BAND * 0.5, "{n:?} claims {stop} > {exact}");
+                    proved += 1;
+                }
+            }
+        }
+        kept = v;
+    }
+    assert!(apart > 5_000 && proved > 10_000, "{apart} apart, {proved} proved");
+}

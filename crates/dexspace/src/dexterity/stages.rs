@@ -540,6 +540,8 @@ impl Builder<'_> {
             |query, col, cell| {
                 let mut bits = vec![0u64; words];
                 let mut blocked = 0;
+                // The cell's attitudes in turn mostly have the same branch free.
+                let mut start = crate::ik::analytic::BranchStart::default();
                 for a in 0..n_att {
                     let target = self.target(cell, a);
                     let hit = match (self.settings.collision.as_deref(), col.as_mut()) {
@@ -549,7 +551,7 @@ impl Builder<'_> {
                         }
                         (Some(c), Some(s)) => {
                             let mut offered = false;
-                            let hit = ik.reachable_where(&target, |q| {
+                            let hit = ik.reachable_where_from(&target, &mut start, |q| {
                                 offered = true;
                                 c.is_free(s, self.model, &q[..dof])
                             });
