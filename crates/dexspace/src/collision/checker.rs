@@ -239,23 +239,16 @@ impl Checker {
         scratch.begin(g, model, q);
         let n = g.links().len();
         if self.mode.checks_scene() {
-            // The link and obstacle last found in contact first: a blocked target's
-            // branches mostly hit with the same link. The answer is the same in any
-            // order; only the work before the first contact shrinks.
-            // (A scratch of another checker may name a pair this one exempts.)
-            let last = scratch
-                .last_hit
-                .filter(|&(li, oi)| self.obstacles_of.get(li).is_some_and(|o| o.contains(&oi)));
-            if let Some((li, oi)) = last
-                && self.link_hits(scratch, li, oi)
-            {
-                return false;
-            }
             for li in 0..n {
                 scratch.place_sphere(g, li);
                 for &oi in &self.obstacles_of[li] {
-                    if last != Some((li, oi)) && self.link_hits(scratch, li, oi) {
-                        scratch.last_hit = Some((li, oi));
+                    let o = &self.scene.obstacles()[oi];
+                    let (c, r) = scratch.sphere(li);
+                    if sphere_apart(&c, r, o) {
+                        continue;
+                    }
+                    scratch.place_bodies(g, li);
+                    if link_obstacle_narrow(g, scratch, li, o, Gap::Contact) <= 0.0 {
                         return false;
                     }
                 }
@@ -265,48 +258,17 @@ impl Checker {
             for li in 0..n {
                 scratch.place_sphere(g, li);
             }
-            let last = scratch.last_pair.filter(|&k| k < self.matrix.enabled().len());
-            if let Some(k) = last
-                && self.pair_hits(scratch, k)
-            {
-                return false;
-            }
-            for k in 0..self.matrix.enabled().len() {
-                if last != Some(k) && self.pair_hits(scratch, k) {
-                    scratch.last_pair = Some(k);
-                    return false;
+            for &(a, b) in self.matrix.enabled() {
+                if scratch.sphere_gap(a, b) <= 0.0 {
+                    scratch.place_bodies(g, a);
+                    scratch.place_bodies(g, b);
+                    if scratch.links_touch(g, a, b) {
+                        return false;
+                    }
                 }
             }
         }
         true
-    }
-
-    /// Whether link `li` (lazily placed) touches obstacle `oi`: its bounding sphere,
-    /// then its bodies.
-    #[inline]
-    fn link_hits(&self, scratch: &mut Scratch, li: usize, oi: usize) -> bool {
-        let g = &self.geometry;
-        let o = &self.scene.obstacles()[oi];
-        scratch.place_sphere(g, li);
-        let (c, r) = scratch.sphere(li);
-        if sphere_apart(&c, r, o) {
-            return false;
-        }
-        scratch.place_bodies(g, li);
-        link_obstacle_narrow(g, scratch, li, o, Gap::Contact) <= 0.0
-    }
-
-    /// Whether the matrix's `k`-th enabled pair touches (spheres placed).
-    #[inline]
-    fn pair_hits(&self, scratch: &mut Scratch, k: usize) -> bool {
-        let g = &self.geometry;
-        let (a, b) = self.matrix.enabled()[k];
-        if scratch.sphere_gap(a, b) > 0.0 {
-            return false;
-        }
-        scratch.place_bodies(g, a);
-        scratch.place_bodies(g, b);
-        scratch.links_touch(g, a, b)
     }
 
     /// [`Checker::collides`] for the configuration last placed in `scratch`. The scene

@@ -241,41 +241,17 @@ pub struct Scratch {
     /// Per link: its sphere, its body poses are those of `q`.
     sphere_ok: Vec<bool>,
     bodies_ok: Vec<bool>,
-    /// Per pair of bodies (`a · bodies + b`) and [`Scratch::way`], the separating
-    /// direction GJK last found, in body `a`'s frame (zero: none yet):
-    /// [`Scratch::links_touch`] tries it first. Empty above [`MAX_CACHED_BODIES`]
-    /// bodies.
+    /// Per pair of bodies (`a · bodies + b`), the separating direction GJK last
+    /// found, in body `a`'s frame (zero: none yet): [`Scratch::links_touch`] tries
+    /// it first. Empty above [`MAX_CACHED_BODIES`] bodies.
     separating: Vec<Vector3<Real>>,
-    /// Which of [`WAYS`] directions per body pair the configuration being placed
-    /// uses: a hash of its joint values in quarter turns, so that an IK branch
-    /// finds its own direction from the previous target (the next attitude), not
-    /// the one another branch left.
-    way: usize,
-    /// The (link, obstacle) and the self pair (index among the matrix's enabled
-    /// pairs) last found in contact by [`super::Checker::is_free`], tried first.
-    pub(super) last_hit: Option<(usize, usize)>,
-    pub(super) last_pair: Option<usize>,
 }
 
-/// Most bodies for which [`Scratch`] keeps separating directions per body pair
-/// (32² · [`WAYS`] directions, 192 KiB).
-const MAX_CACHED_BODIES: usize = 32;
-/// Directions kept per body pair: at least the 8 branches of a 6R arm.
-const WAYS: usize = 8;
+/// Most bodies for which [`Scratch`] keeps a separating direction per body pair
+/// (64² directions, 96 KiB).
+const MAX_CACHED_BODIES: usize = 64;
 
-/// [`Scratch::way`] of configuration `q`: its joint values' quarter turns, hashed.
-#[inline]
-fn way_of(q: &[Real]) -> usize {
-    let mut h: u64 = 0;
-    for v in q {
-        // Non-finite values give some bin: the hash only picks a cache slot.
-        let bin = (v / std::f64::consts::FRAC_PI_2).floor() as i64;
-        h = (h ^ bin as u64).wrapping_mul(0x0100_0000_01b3);
-    }
-    (h >> 32) as usize % WAYS
-}
-
-/// The number of directions [`Scratch`] keeps.
+/// The number of body pairs [`Scratch`] keeps a separating direction for.
 fn cached_pairs(geometry: &RobotGeometry) -> usize {
     let bodies = *geometry.body_start.last().unwrap_or(&0);
     if bodies <= MAX_CACHED_BODIES {
@@ -298,9 +274,6 @@ impl Scratch {
             sphere_ok: vec![false; geometry.links.len()],
             bodies_ok: vec![false; geometry.links.len()],
             separating: vec![Vector3::zeros(); cached_pairs(geometry)],
-            way: 0,
-            last_hit: None,
-            last_pair: None,
         }
     }
 
@@ -327,7 +300,6 @@ impl Scratch {
             set(lock.source_index(), lock.value(), &mut ok);
         }
         self.frames_ok = ok;
-        self.way = way_of(q);
         let n = geometry.links.len();
         for li in 0..n {
             let fresh = geometry.links[li].frame < ok;
@@ -467,7 +439,7 @@ impl Scratch {
         for (ia, ba) in ra.clone().zip(&la.bodies) {
             for (ib, bb) in rb.clone().zip(&lb.bodies) {
                 let (pa, pb) = (self.poses[ia], self.poses[ib]);
-                let slot = (ia * bodies + ib) * WAYS + self.way;
+                let slot = ia * bodies + ib;
                 if slot >= self.separating.len() || !super::distance::by_gjk(&ba.shape, &bb.shape) {
                     if super::distance::gap_until(&ba.shape, &pa, &bb.shape, &pb, 0.0) <= 0.0 {
                         return true;

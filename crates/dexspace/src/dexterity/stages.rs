@@ -540,8 +540,6 @@ impl Builder<'_> {
             |query, col, cell| {
                 let mut bits = vec![0u64; words];
                 let mut blocked = 0;
-                // The cell's attitudes in turn mostly have the same branch free.
-                let mut start = crate::ik::analytic::BranchStart::default();
                 for a in 0..n_att {
                     let target = self.target(cell, a);
                     let hit = match (self.settings.collision.as_deref(), col.as_mut()) {
@@ -551,7 +549,7 @@ impl Builder<'_> {
                         }
                         (Some(c), Some(s)) => {
                             let mut offered = false;
-                            let hit = ik.reachable_where_from(&target, &mut start, |q| {
+                            let hit = ik.reachable_where(&target, |q| {
                                 offered = true;
                                 c.is_free(s, self.model, &q[..dof])
                             });

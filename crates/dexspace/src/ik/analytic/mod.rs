@@ -29,12 +29,10 @@ pub mod axis;
 pub mod classify;
 pub mod subproblems;
 
-pub use reach::BranchStart;
 pub use singular::SINGULAR_TOLERANCE;
 
 mod chain;
 mod parallel;
-mod reach;
 mod search;
 #[cfg(test)]
 mod search_reference;
@@ -500,6 +498,19 @@ impl<'m> AnalyticIk<'m> {
         self.enumerate(target, &mut reach).is_break()
     }
 
+    /// Whether `target` has a solution within the limits that `accept` takes (a
+    /// collision check, say): every candidate branch in turn, its first copy within
+    /// the limits (2π copies of a joint place the arm alike), until `accept` says yes.
+    pub fn reachable_where(&self, target: &Pose, accept: impl FnMut(&[Real; 6]) -> bool) -> bool {
+        let mut reach = ReachWhere {
+            ik: self,
+            target,
+            pruning: self.pruning(target, true),
+            accept,
+        };
+        self.enumerate(target, &mut reach).is_break()
+    }
+
     /// `q`'s first 2π copy within the limits (clamped onto them within the slack),
     /// `None` when no copy is within them.
     #[inline]
@@ -611,6 +622,42 @@ impl Emit for Reach<'_, '_> {
         }
         if exact && self.all_full_turn {
             return ControlFlow::Break(());
+        }
+        self.emit(&theta(), exact)
+    }
+
+    #[inline]
+    fn pruning(&self) -> Option<chain::Pruning> {
+        Some(self.pruning)
+    }
+}
+
+/// The receiver of [`AnalyticIk::reachable_where`]: breaks at the first solution
+/// within the limits that its predicate accepts.
+struct ReachWhere<'a, 'm, F> {
+    ik: &'a AnalyticIk<'m>,
+    target: &'a Pose,
+    pruning: chain::Pruning,
+    accept: F,
+}
+
+impl<F: FnMut(&[Real; 6]) -> bool> Emit for ReachWhere<'_, '_, F> {
+    #[inline]
+    fn emit(&mut self, theta: &[Real; 6], exact: bool) -> ControlFlow<()> {
+        let q = self.ik.joint_values(theta);
+        if !exact && !self.ik.meets(&self.ik.error(self.target, &q)) {
+            return ControlFlow::Continue(());
+        }
+        match self.ik.within_limits(&q) {
+            Some(q) if (self.accept)(&q) => ControlFlow::Break(()),
+            _ => ControlFlow::Continue(()),
+        }
+    }
+
+    #[inline]
+    fn emit_lazy(&mut self, theta: impl FnOnce() -> [Real; 6], exact: bool, hopeless: bool) -> ControlFlow<()> {
+        if hopeless {
+            return ControlFlow::Continue(());
         }
         self.emit(&theta(), exact)
     }
