@@ -262,7 +262,7 @@ impl Checker {
                 if scratch.sphere_gap(a, b) <= 0.0 {
                     scratch.place_bodies(g, a);
                     scratch.place_bodies(g, b);
-                    if scratch.link_gap_until(g, a, b, 0.0) <= 0.0 {
+                    if scratch.links_touch(g, a, b) {
                         return false;
                     }
                 }

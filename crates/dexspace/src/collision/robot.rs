@@ -241,6 +241,24 @@ pub struct Scratch {
     /// Per link: its sphere, its body poses are those of `q`.
     sphere_ok: Vec<bool>,
     bodies_ok: Vec<bool>,
+    /// Per pair of bodies (`a · bodies + b`), the separating direction GJK last
+    /// found, in body `a`'s frame (zero: none yet): [`Scratch::links_touch`] tries
+    /// it first. Empty above [`MAX_CACHED_BODIES`] bodies.
+    separating: Vec<Vector3<Real>>,
+}
+
+/// Most bodies for which [`Scratch`] keeps a separating direction per body pair
+/// (64² directions, 96 KiB).
+const MAX_CACHED_BODIES: usize = 64;
+
+/// The number of body pairs [`Scratch`] keeps a separating direction for.
+fn cached_pairs(geometry: &RobotGeometry) -> usize {
+    let bodies = *geometry.body_start.last().unwrap_or(&0);
+    if bodies <= MAX_CACHED_BODIES {
+        bodies * bodies
+    } else {
+        0
+    }
 }
 
 impl Scratch {
@@ -255,6 +273,7 @@ impl Scratch {
             frames_ok: 0,
             sphere_ok: vec![false; geometry.links.len()],
             bodies_ok: vec![false; geometry.links.len()],
+            separating: vec![Vector3::zeros(); cached_pairs(geometry)],
         }
     }
 
@@ -405,6 +424,42 @@ impl Scratch {
             }
         }
         best
+    }
+
+    /// Whether links `a` and `b` (their bodies placed) touch: the same answer as
+    /// `link_gap_until(geometry, a, b, 0.0) <= 0.0`, with less work. A GJK pair is
+    /// first tried along the separating direction found for it last time (it
+    /// mostly still separates the next IK branch or attitude); only when that
+    /// direction proves nothing does GJK run, from its usual start, and its new
+    /// direction is kept.
+    pub fn links_touch(&mut self, geometry: &RobotGeometry, a: usize, b: usize) -> bool {
+        let (ra, rb) = (geometry.body_range(a), geometry.body_range(b));
+        let bodies = *geometry.body_start.last().unwrap_or(&0);
+        let (la, lb) = (&geometry.links[a], &geometry.links[b]);
+        for (ia, ba) in ra.clone().zip(&la.bodies) {
+            for (ib, bb) in rb.clone().zip(&lb.bodies) {
+                let (pa, pb) = (self.poses[ia], self.poses[ib]);
+                let slot = ia * bodies + ib;
+                if slot >= self.separating.len() || !super::distance::by_gjk(&ba.shape, &bb.shape) {
+                    if super::distance::gap_until(&ba.shape, &pa, &bb.shape, &pb, 0.0) <= 0.0 {
+                        return true;
+                    }
+                    continue;
+                }
+                // As `gap_until` asks GJK: the cores' distance against the radii.
+                let radii = ba.shape.radius() + bb.shape.radius();
+                let n = pa.rotation * self.separating[slot];
+                if super::gjk::apart_along(&ba.shape, &pa, &bb.shape, &pb, &n, radii) {
+                    continue;
+                }
+                let (d, v) = super::gjk::core_distance_dir(&ba.shape, &pa, &bb.shape, &pb, radii);
+                if d - radii <= 0.0 {
+                    return true;
+                }
+                self.separating[slot] = pa.rotation.inverse() * v;
+            }
+        }
+        false
     }
 
     /// The gap between the bounding spheres of links `a` and `b`: a lower bound of
