@@ -34,6 +34,7 @@ pub use singular::SINGULAR_TOLERANCE;
 mod chain;
 mod parallel;
 mod search;
+mod search_certify;
 #[cfg(test)]
 mod search_reference;
 mod search_scan;

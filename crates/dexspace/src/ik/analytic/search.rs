@@ -26,6 +26,7 @@
 
 use super::chain::{Emit, Kin};
 use super::classify::{ChainGeometry, perpendicular};
+use super::search_certify::Certificate;
 use super::subproblems::{Turn, rot, rotate, sp1, sp2, sp3_squared};
 use crate::kinematics::sincos::sin_cos;
 use crate::math::{Matrix3, Matrix6, Real, Vector3, Vector6, orientation_error, wrap_angle};
@@ -80,6 +81,8 @@ pub(super) struct Search {
     r2: (Real, Real),
     /// The θ1-independent parts of the branch errors ([`Search::sample`]).
     fast: Fast,
+    /// The certificate of no solution, where the chain has its structure.
+    pub(super) certificate: Option<Certificate>,
 }
 
 /// Constants of the branch-error evaluation: everything that depends on neither
@@ -217,9 +220,9 @@ pub(super) struct Query {
     p0t: Vector3<Real>,
     r06: Matrix3<Real>,
     /// `w`, see the module doc.
-    w: Vector3<Real>,
+    pub(super) w: Vector3<Real>,
     /// `R06 h6`.
-    r06h6: Vector3<Real>,
+    pub(super) r06h6: Vector3<Real>,
     /// `y(θ1) = R1ᵀw - p12 = y[0] + cos θ1 y[1] + sin θ1 y[2]`.
     yv: [Vector3<Real>; 3],
     /// `R1ᵀ R06 h6 = z[0] + cos θ1 z[1] + sin θ1 z[2]`.
@@ -303,6 +306,7 @@ impl Search {
             h1xp12: h[0].cross(&p[1]),
             r2: ((base - 2.0 * rho).max(0.0), base + 2.0 * rho),
             fast: Fast::new(h, p),
+            certificate: Certificate::new(&k),
             k,
         })
     }

@@ -240,6 +240,13 @@ impl Search {
             return ControlFlow::Continue(());
         };
         let (arcs, count) = self.arcs(&q);
+        // A certified pose has no candidate the receiver would keep.
+        if count > 0
+            && let (Some(c), Some(tol)) = (&self.certificate, out.pruning().filter(|p| p.skip))
+            && c.excludes(&q.w, &q.r06h6, &tol)
+        {
+            return ControlFlow::Continue(());
+        }
         let mut seen = Seen::new();
         for arc in &arcs[..count] {
             self.scan(&q, arc, &mut seen, out)?;

@@ -1,0 +1,490 @@
+//! A certificate, before the 1-D search samples anything, that no configuration
+//! of the chain reaches the target within the tolerances ([`Pruning`]): the
+//! search then emits nothing, which is what it would have emitted that the FK
+//! check keeps.
+//!
+//! It applies to the search's chains whose axes 3, 4 are parallel (`k`), with
+//! `h1 ⟂ h2`, `h2 ⟂ k`, `h5 ⟂ k`, `h5 ⟂ h6` and `p12` in the plane of `h1`, `h2`
+//! (the paper arm with joint 3, 4 or 5 locked). Write `p12 = λh1 + μh2`,
+//! `p45 = κk + αh5 + β(k × h5)`, `A = R1R2`, `S = R3R4` (a turn about `k`), and
+//! in the world `n = Ak` (the common axis), `m = R1h2`, `v = ASh5` (axis 5),
+//! `z = R06h6` (axis 6, fixed by the target) and `W = w - λh1`. Then for a
+//! solution:
+//! - `m ⟂ h1` and `m ⟂ n`, so `m = ±(h1 × n)/|h1 × n|`;
+//! - `v ⟂ n` and, as `R5R6` must give `R06`, `vᵀz = h5ᵀh6 = 0`, so
+//!   `v = ±(n × z)/|n × z|`;
+//! - `R1y = W - μm = AR3p34 + ASp45` with `ASp45 = κn + αv + β(n × v)`, so
+//!   `nᵀW = kᵀ(p34 + p45) = c0` (`n` on a circle about `W`) and
+//!   `F = |W - μm - κn - αv - β(n × v)|² - |p34|² = 0`.
+//!
+//! So a solution is a zero of `F` over the circle's angle φ and the two signs.
+//! A target within the tolerances of a reached pose moves `W` by at most
+//! `ε_w = position + orientation·|p6T|` and `z` by at most `orientation`: its
+//! `n` lies in the band `|nᵀW - c0| ≤ ε_w`, and within angle `ρ` of a cell's
+//! centre `n_c` its `G = W - μm - …` differs from the target's at `n_c` by at
+//! most `dG` (each normalised vector `u/|u|` moves by at most `|Δu| / min|u|`).
+//! With `|G| ≤ G_max`, `|ΔF| ≤ 2 G_max dG`, so a cell where every branch has
+//! `|F(n_c)|` above that holds no solution. Cells are halved where the test
+//! fails; near `n ∥ h1` or `n ∥ z` (where the branches meet) or a zero it gives
+//! up, and the scan runs as before.
+
+use super::chain::{Kin, PRUNE_MARGIN, Pruning};
+use super::classify::perpendicular;
+use crate::kinematics::sincos::sin_cos;
+use crate::math::{Real, Vector3};
+use std::f64::consts::PI;
+
+/// Largest residual (of unit vectors, and of `p12`'s normal part relative to its
+/// size) for which the chain counts as having the structure (far below
+/// [`PRUNE_MARGIN`], which absorbs it).
+const STRUCTURE: Real = 1e-12;
+/// Halvings at most of any [`Limits`] (the stack's size).
+const MAX_DEPTH: u32 = 16;
+/// Cells of the first pass over the circle.
+const FIRST_CELLS: usize = 8;
+/// Halvings of a cell at most, and cells tested at most per query (the
+/// certificate is given up beyond).
+const LIMITS: Limits = Limits { depth: 12, cells: 2000 };
+
+/// How far the certificate refines before it gives up.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Limits {
+    pub depth: u32,
+    pub cells: usize,
+}
+
+/// The constants of the certificate for one chain.
+#[derive(Debug, Clone)]
+pub(super) struct Certificate {
+    h1: Vector3<Real>,
+    lambda: Real,
+    mu: Real,
+    kappa: Real,
+    alpha: Real,
+    beta: Real,
+    /// `|p34|²` (m²) and `c0 = kᵀ(p34 + p45)` (m).
+    p34_sq: Real,
+    c0: Real,
+    /// `|p6T|` (m), for [`Pruning::wrist`].
+    p6t: Real,
+    /// `|μ| + |κ| + √(α² + β²)`: the bound of `|G - W|`.
+    lever: Real,
+}
+
+/// One cell of the circle: centre angle φ and half width (rad).
+#[derive(Debug, Clone, Copy)]
+struct Cell {
+    phi: Real,
+    half: Real,
+    depth: u32,
+}
+
+/// The query's circle and tolerances.
+struct Band {
+    w: Vector3<Real>,
+    /// `Ŵ`.
+    axis: Vector3<Real>,
+    z: Vector3<Real>,
+    /// `n(φ) = c Ŵ + s (cos φ e1 + sin φ e2)`.
+    c: Real,
+    s: Real,
+    e: [Vector3<Real>; 2],
+    /// Half width of the band in the polar angle (rad).
+    dtheta: Real,
+    eps_w: Real,
+    eps_z: Real,
+    g_max: Real,
+}
+
+/// What one cell's test found.
+enum Verdict {
+    /// No solution within the tolerances in the cell; the branches' `F` at the centre.
+    Empty([Real; 4]),
+    /// Undecided near a point where branches meet: halve the cell.
+    Split,
+    /// Undecided, with the branches' `F` at the centre.
+    Open([Real; 4]),
+}
+
+impl Certificate {
+    /// `None` unless the chain has the structure of the module doc.
+    pub(super) fn new(kin: &Kin) -> Option<Certificate> {
+        let (h, p) = (&kin.h, &kin.p);
+        let k = h[2];
+        let small = |x: Real| x.abs() <= STRUCTURE;
+        let plane = h[0].cross(&h[1]).dot(&p[1]);
+        let ok = small(h[0].dot(&h[1]))
+            && small(h[1].dot(&k))
+            && small(k.cross(&h[3]).norm())
+            && small(h[4].dot(&k))
+            && small(h[4].dot(&h[5]))
+            && small(plane / p[1].norm().max(1.0));
+        if !ok {
+            return None;
+        }
+        let kxh5 = k.cross(&h[4]);
+        let (kappa, alpha, beta) = (k.dot(&p[4]), h[4].dot(&p[4]), kxh5.dot(&p[4]));
+        let (mu, lambda) = (h[1].dot(&p[1]), h[0].dot(&p[1]));
+        Some(Certificate {
+            h1: h[0],
+            lambda,
+            mu,
+            kappa,
+            alpha,
+            beta,
+            p34_sq: p[3].norm_squared(),
+            c0: k.dot(&(p[3] + p[4])),
+            p6t: p[6].norm(),
+            lever: mu.abs() + kappa.abs() + alpha.hypot(beta),
+        })
+    }
+
+    /// Whether no configuration reaches any pose within `tol` of the target whose
+    /// 5–6 point (relative to `p01`) is `w` and whose axis 6 is `z` (world).
+    /// `false` means undecided.
+    pub(super) fn excludes(&self, w: &Vector3<Real>, z: &Vector3<Real>, tol: &Pruning) -> bool {
+        self.excludes_within(w, z, tol, LIMITS).0
+    }
+
+    /// [`Certificate::excludes`] refined within `limits`, and the cells tested.
+    pub(super) fn excludes_within(
+        &self,
+        w: &Vector3<Real>,
+        z: &Vector3<Real>,
+        tol: &Pruning,
+        limits: Limits,
+    ) -> (bool, usize) {
+        let w = w - self.h1 * self.lambda;
+        let d = w.norm();
+        let eps_w = tol.wrist(self.p6t);
+        if !(d.is_finite() && z.iter().all(|v| v.is_finite())) || d <= eps_w {
+            return (false, 0);
+        }
+        // The band c0 - ε_w ≤ nᵀW ≤ c0 + ε_w, as polar angles from Ŵ.
+        let (lo, hi) = ((self.c0 - eps_w) / d, (self.c0 + eps_w) / d);
+        let margin = PRUNE_MARGIN;
+        if lo > 1.0 + margin || hi < -1.0 - margin {
+            return (true, 0);
+        }
+        let (t_lo, t_hi) = (hi.min(1.0).acos(), lo.max(-1.0).acos());
+        let theta = 0.5 * (t_lo + t_hi);
+        let axis = w / d;
+        let e1 = perpendicular(&axis);
+        let band = Band {
+            c: theta.cos(),
+            s: theta.sin(),
+            e: [e1, axis.cross(&e1)],
+            // Rounding of acos and of the basis, far below the tolerances.
+            dtheta: 0.5 * (t_hi - t_lo) + margin,
+            eps_w,
+            eps_z: tol.orientation,
+            g_max: d + eps_w + self.lever,
+            w,
+            axis,
+            z: *z,
+        };
+        self.cover(&band, limits)
+    }
+
+    /// Whether every cell of the circle is [`Verdict::Empty`], halving undecided
+    /// cells, and the cells tested; gives up at the `limits`, or at a sign change
+    /// of a branch between neighbouring first-pass cells (a zero, most likely).
+    fn cover(&self, band: &Band, limits: Limits) -> (bool, usize) {
+        let half = PI / FIRST_CELLS as Real;
+        let first: [Cell; FIRST_CELLS] = std::array::from_fn(|i| Cell {
+            phi: (2 * i + 1) as Real * half,
+            half,
+            depth: 0,
+        });
+        // Each branch's sign at the first cell that gave one: away from the
+        // points where branches meet, a branch without a zero keeps its sign.
+        let mut signs: Option<[bool; 4]> = None;
+        let mut same_sign = |v: &Verdict| match v {
+            Verdict::Empty(f) | Verdict::Open(f) => {
+                let now = f.map(|x| x < 0.0);
+                *signs.get_or_insert(now) == now
+            }
+            Verdict::Split => true,
+        };
+        // The first pass over the whole circle first: a sign change there (most
+        // reached poses) gives up before any refinement.
+        let verdicts = first.map(|c| self.test(band, &c));
+        if !verdicts.iter().all(&mut same_sign) {
+            return (false, FIRST_CELLS);
+        }
+        let mut stack = [first[0]; 2 * MAX_DEPTH as usize + 2];
+        let mut tested = FIRST_CELLS;
+        for (cell, verdict) in first.iter().zip(verdicts) {
+            if matches!(verdict, Verdict::Empty(_)) {
+                continue;
+            }
+            let mut top = push_halves(&mut stack, 0, cell);
+            while top > 0 {
+                top -= 1;
+                let cell = stack[top];
+                tested += 1;
+                if tested > limits.cells {
+                    return (false, tested);
+                }
+                let verdict = self.test(band, &cell);
+                if !same_sign(&verdict) {
+                    return (false, tested);
+                }
+                if !matches!(verdict, Verdict::Empty(_)) {
+                    if cell.depth >= limits.depth.min(MAX_DEPTH) {
+                        return (false, tested);
+                    }
+                    top = push_halves(&mut stack, top, &cell);
+                }
+            }
+        }
+        (true, tested)
+    }
+
+    /// The test of one cell (module doc).
+    fn test(&self, band: &Band, cell: &Cell) -> Verdict {
+        let (sp, cp) = sin_cos(cell.phi);
+        let ring = band.e[0] * cp + band.e[1] * sp;
+        let n = band.axis * band.c + ring * band.s;
+        // Every n of the cell and band is within angle rho of the centre.
+        let rho = band.dtheta + (band.s + band.dtheta) * cell.half;
+        let h1xn = self.h1.cross(&n);
+        let nxz = n.cross(&band.z);
+        let (l1, l6) = (h1xn.norm(), nxz.norm());
+        let s1 = l1 - rho;
+        let s6 = l6 - rho - band.eps_z;
+        if s1 <= 0.0 || s6 <= 0.0 {
+            return Verdict::Split;
+        }
+        let (m, v) = (h1xn / l1, nxz / l6);
+        let nxv = n.cross(&v);
+        // n × z moves by at most ρ + ε_z (z moved along a chord, |z| ≤ 1).
+        let dv = (rho + band.eps_z) / s6;
+        let dg = band.eps_w
+            + self.mu.abs() * rho / s1
+            + self.kappa.abs() * rho
+            + self.alpha.abs() * dv
+            + self.beta.abs() * (rho + dv);
+        let round = PRUNE_MARGIN * band.g_max * band.g_max;
+        let a = band.w - n * self.kappa;
+        let b = m * self.mu;
+        let c = v * self.alpha + nxv * self.beta;
+        let base = a.norm_squared() + b.norm_squared() + c.norm_squared() - self.p34_sq;
+        let (ab, ac, bc) = (a.dot(&b), a.dot(&c), b.dot(&c));
+        // G = a - σ2 b - σ6 c.
+        let f = [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)]
+            .map(|(s2, s6): (Real, Real)| base - 2.0 * s2 * ab - 2.0 * s6 * ac + 2.0 * s2 * s6 * bc);
+        // |F - F'| ≤ (|G| + |G'|)|G - G'| ≤ (2|G| + dG) dG, |G|² = F + |p34|².
+        let bound = |f: Real| (2.0 * (f + self.p34_sq).max(0.0).sqrt() + dg) * dg + round;
+        if f.iter().all(|&x| x.abs() > bound(x)) {
+            Verdict::Empty(f)
+        } else {
+            Verdict::Open(f)
+        }
+    }
+}
+
+/// Pushes the two halves of `cell` onto the stack; the new top.
+fn push_halves(stack: &mut [Cell], top: usize, cell: &Cell) -> usize {
+    let half = 0.5 * cell.half;
+    for (i, side) in [-1.0, 1.0].into_iter().enumerate() {
+        stack[top + i] = Cell {
+            phi: cell.phi + side * half,
+            half,
+            depth: cell.depth + 1,
+        };
+    }
+    top + 2
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::chain::Pruning;
+    use super::super::classify::{ChainGeometry, classify};
+    use super::super::search::Search;
+    use super::super::subproblems::{Turn, rot};
+    use crate::fault::lock_one;
+    use crate::math::{Matrix3, Matrix6, Real, Vector3, Vector6, orientation_error};
+    use crate::model::builtin;
+    use rand::{Rng, SeedableRng};
+    use rand_xoshiro::Xoshiro256PlusPlus;
+    use std::f64::consts::PI;
+    use std::ops::ControlFlow;
+
+    /// Pose tolerance (m, rad) of the tests' FK checks.
+    const TOLERANCE: Real = 1e-6;
+    /// Restarts of the numeric oracle.
+    const RESTARTS: usize = 40;
+
+    fn tolerance() -> Pruning {
+        Pruning {
+            position: TOLERANCE,
+            orientation: TOLERANCE,
+            conditional: true,
+            skip: true,
+        }
+    }
+
+    /// The search chain of the paper arm with `joint` (0-based) locked at `deg`.
+    fn paper(joint: usize, deg: Real) -> Search {
+        let m = lock_one(&builtin::paper_7r(), joint, deg.to_radians()).unwrap();
+        let g = ChainGeometry::from_model(&m).unwrap();
+        let c = classify(&g).unwrap();
+        let g = if c.reversed { g.reversed() } else { g };
+        Search::new(&g).unwrap()
+    }
+
+    fn excludes(s: &Search, r: &Matrix3<Real>, p: &Vector3<Real>, tol: &Pruning) -> bool {
+        let q = s.query(r, p).unwrap();
+        s.certificate.as_ref().unwrap().excludes(&q.w, &q.r06h6, tol)
+    }
+
+    fn random_theta(rng: &mut Xoshiro256PlusPlus) -> [Real; 6] {
+        std::array::from_fn(|_| rng.random_range(-PI..PI))
+    }
+
+    /// A random unit axis.
+    fn random_axis(rng: &mut Xoshiro256PlusPlus) -> Vector3<Real> {
+        loop {
+            let v = Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0));
+            if v.norm() > 0.1 && v.norm() < 1.0 {
+                return v.normalize();
+            }
+        }
+    }
+
+    /// The pose error `(position, orientation)` of θ against `(r, p)`.
+    fn error(s: &Search, theta: &[Real; 6], r: &Matrix3<Real>, p: &Vector3<Real>) -> Vector6<Real> {
+        let (rr, pr) = s.chain_pose(theta);
+        let (dp, dr) = (p - pr, orientation_error(r, &rr));
+        Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z)
+    }
+
+    /// Levenberg–Marquardt with a finite-difference Jacobian from random starts:
+    /// an oracle independent of every closed form (it may miss a solution, never
+    /// invent one: a hit is checked by FK).
+    fn numeric_reaches(s: &Search, r: &Matrix3<Real>, p: &Vector3<Real>, rng: &mut Xoshiro256PlusPlus) -> bool {
+        const H: Real = 1e-7;
+        for _ in 0..RESTARTS {
+            let mut theta = random_theta(rng);
+            let mut e = error(s, &theta, r, p);
+            let mut damping = 1e-2;
+            for _ in 0..200 {
+                if e.rows(0, 3).norm() <= TOLERANCE && e.rows(3, 3).norm() <= TOLERANCE {
+                    return true;
+                }
+                let mut jac = Matrix6::zeros();
+                for i in 0..6 {
+                    let mut t = theta;
+                    t[i] += H;
+                    jac.set_column(i, &((e - error(s, &t, r, p)) / H));
+                }
+                let a = jac.transpose() * jac + Matrix6::identity() * damping;
+                let Some(step) = a.lu().solve(&(jac.transpose() * e)) else {
+                    break;
+                };
+                let trial: [Real; 6] = std::array::from_fn(|i| theta[i] + step[i]);
+                let et = error(s, &trial, r, p);
+                if et.norm() < e.norm() {
+                    (theta, e, damping) = (trial, et, (damping * 0.3).max(1e-12));
+                } else {
+                    damping *= 10.0;
+                }
+            }
+        }
+        false
+    }
+
+    #[test]
+    fn the_certificate_applies_to_the_paper_arms_search_locks() {
+        for joint in [2, 3, 4] {
+            for deg in [-90.0, 0.0, 75.0, 90.0] {
+                assert!(paper(joint, deg).certificate.is_some(), "joint {} at {deg}°", joint + 1);
+            }
+        }
+    }
+
+    #[test]
+    fn reached_poses_and_poses_within_the_tolerances_are_never_excluded() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+        for (joint, deg) in [(2, 0.0), (2, 75.0), (3, 0.0), (4, -90.0), (4, 0.0), (4, 90.0)] {
+            let s = paper(joint, deg);
+            for _ in 0..400 {
+                let (r, p) = s.chain_pose(&random_theta(&mut rng));
+                assert!(!excludes(&s, &r, &p, &tolerance()), "joint {} at {deg}°", joint + 1);
+                // Moved to the tolerances' edge: still a pose the FK check keeps.
+                let moved = p + random_axis(&mut rng) * (0.99 * TOLERANCE);
+                let turned = r * rot(&random_axis(&mut rng), Turn::from_angle(0.99 * TOLERANCE));
+                assert!(
+                    !excludes(&s, &turned, &moved, &tolerance()),
+                    "joint {} at {deg}°: a pose within the tolerances",
+                    joint + 1
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn excluded_poses_are_unreachable_by_the_dense_grid_and_by_numeric_restarts() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(25);
+        for (joint, deg) in [(2, 75.0), (3, 0.0), (4, 90.0), (4, -90.0)] {
+            let s = paper(joint, deg);
+            let (mut excluded, mut unreachable) = (0, 0);
+            for _ in 0..120 {
+                // A reached pose turned about a random axis: positions in reach,
+                // attitudes reachable or not.
+                let (r, p) = s.chain_pose(&random_theta(&mut rng));
+                let r = r * rot(&random_axis(&mut rng), Turn::from_angle(rng.random_range(0.0..PI)));
+                let mut dense = false;
+                let _ = s.solve_dense(&r, &p, &mut |theta: &[Real; 6], _exact: bool| {
+                    let e = error(&s, theta, &r, &p);
+                    dense |= e.rows(0, 3).norm() <= TOLERANCE && e.rows(3, 3).norm() <= TOLERANCE;
+                    ControlFlow::Continue(())
+                });
+                let numeric = !dense && numeric_reaches(&s, &r, &p, &mut rng);
+                let cut = excludes(&s, &r, &p, &tolerance());
+                assert!(!(cut && (dense || numeric)), "joint {} at {deg}°: excluded a reachable pose", joint + 1);
+                excluded += usize::from(cut);
+                unreachable += usize::from(!dense && !numeric);
+            }
+            // The certificate decides most unreachable poses (else it saves little).
+            assert!(
+                2 * excluded > unreachable,
+                "joint {} at {deg}°: {excluded} of {unreachable}",
+                joint + 1
+            );
+        }
+    }
+
+    #[test]
+    #[ignore = "diagnostic: prints how many unreachable poses each refinement limit decides"]
+    fn refinement_limits_and_decided_poses() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+        let limits = [(5, 80), (7, 160), (9, 400), (12, 600), (12, 4000), (16, 100_000)];
+        for (joint, deg) in [(4, 90.0), (4, -90.0), (2, 75.0)] {
+            let s = paper(joint, deg);
+            let c = s.certificate.as_ref().unwrap();
+            let mut decided = [(0usize, 0usize); 6];
+            let mut unreachable = 0;
+            for _ in 0..400 {
+                let (r, p) = s.chain_pose(&random_theta(&mut rng));
+                let r = r * rot(&random_axis(&mut rng), Turn::from_angle(rng.random_range(0.0..PI)));
+                let mut dense = false;
+                let _ = s.solve_dense(&r, &p, &mut |theta: &[Real; 6], _exact: bool| {
+                    let e = error(&s, theta, &r, &p);
+                    dense |= e.rows(0, 3).norm() <= TOLERANCE && e.rows(3, 3).norm() <= TOLERANCE;
+                    ControlFlow::Continue(())
+                });
+                unreachable += usize::from(!dense);
+                let q = s.query(&r, &p).unwrap();
+                for (i, &(depth, cells)) in limits.iter().enumerate() {
+                    let (cut, tested) = c.excludes_within(&q.w, &q.r06h6, &tolerance(), super::Limits { depth, cells });
+                    decided[i].0 += usize::from(cut);
+                    decided[i].1 += tested;
+                }
+            }
+            eprintln!("joint {} at {deg}°: {unreachable} of 400 unreachable; decided (limits, count, cells tested in all): {:?}",
+                joint + 1, limits.iter().zip(decided).collect::<Vec<_>>());
+        }
+    }
+}
