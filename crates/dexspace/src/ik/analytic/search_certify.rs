@@ -44,7 +44,7 @@ const MAX_DEPTH: u32 = 16;
 const FIRST_CELLS: usize = 8;
 /// Halvings of a cell at most, and cells tested at most per query (the
 /// certificate is given up beyond).
-const LIMITS: Limits = Limits { depth: 12, cells: 2000 };
+const LIMITS: Limits = Limits { depth: 10, cells: 400 };
 
 /// How far the certificate refines before it gives up.
 #[derive(Debug, Clone, Copy)]
@@ -443,7 +443,11 @@ mod tests {
                 });
                 let numeric = !dense && numeric_reaches(&s, &r, &p, &mut rng);
                 let cut = excludes(&s, &r, &p, &tolerance());
-                assert!(!(cut && (dense || numeric)), "joint {} at {deg}°: excluded a reachable pose", joint + 1);
+                assert!(
+                    !(cut && (dense || numeric)),
+                    "joint {} at {deg}°: excluded a reachable pose",
+                    joint + 1
+                );
                 excluded += usize::from(cut);
                 unreachable += usize::from(!dense && !numeric);
             }
@@ -483,8 +487,11 @@ mod tests {
                     decided[i].1 += tested;
                 }
             }
-            eprintln!("joint {} at {deg}°: {unreachable} of 400 unreachable; decided (limits, count, cells tested in all): {:?}",
-                joint + 1, limits.iter().zip(decided).collect::<Vec<_>>());
+            eprintln!(
+                "joint {} at {deg}°: {unreachable} of 400 unreachable; decided (limits, count, cells tested in all): {:?}",
+                joint + 1,
+                limits.iter().zip(decided).collect::<Vec<_>>()
+            );
         }
     }
 }

@@ -240,27 +240,26 @@ impl Search {
             return ControlFlow::Continue(());
         };
         let (arcs, count) = self.arcs(&q);
-        // A certified pose has no candidate the receiver would keep.
-        if count > 0
-            && let (Some(c), Some(tol)) = (&self.certificate, out.pruning().filter(|p| p.skip))
-            && c.excludes(&q.w, &q.r06h6, &tol)
-        {
-            return ControlFlow::Continue(());
-        }
         let mut seen = Seen::new();
-        for arc in &arcs[..count] {
-            self.scan(&q, arc, &mut seen, out)?;
+        for (i, arc) in arcs[..count].iter().enumerate() {
+            // Certified by the first arc's scan: no more candidates to look for.
+            if !self.scan(&q, arc, i == 0, &mut seen, out)? {
+                break;
+            }
         }
         ControlFlow::Continue(())
     }
 
-    /// Every zero on one arc.
-    fn scan(&self, q: &Query, arc: &Arc, seen: &mut Seen, out: &mut impl Emit) -> ControlFlow<()> {
+    /// Every zero on one arc; `false` when `certify` and the pose is certified
+    /// to have no solution within the tolerances ([`Search::certified`]).
+    fn scan(&self, q: &Query, arc: &Arc, certify: bool, seen: &mut Seen, out: &mut impl Emit) -> ControlFlow<(), bool> {
         let share = (arc.len / TAU * SEARCH_SAMPLES as Real).ceil();
         let cells = (share as usize).clamp(MIN_ARC_SAMPLES, MAX_POINTS - 1);
         let mut grid = [Sample::default(); MAX_POINTS];
         let mut us = [0.0; MAX_POINTS];
-        let done = self.sample_grid(q, arc, cells, (&mut grid, &mut us), seen, out)?;
+        let Some(done) = self.sample_grid(q, (arc, certify), cells, (&mut grid, &mut us), seen, out)? else {
+            return ControlFlow::Continue(false);
+        };
         // The discriminant roots per θ4 root and cell, located once for both of
         // its branches (NaN: not yet).
         let mut edges = [[Real::NAN; MAX_POINTS]; 2];
@@ -273,7 +272,7 @@ impl Search {
                 out,
             )?;
         }
-        ControlFlow::Continue(())
+        ControlFlow::Continue(true)
     }
 
     /// Samples `cells + 1` grid points of the arc into `(grid, us)`. Sign changes
@@ -281,16 +280,19 @@ impl Search {
     /// stops at its first solution before the rest of the scan; for `reachable`
     /// ([`Emit::pruning`] skips), every `cells / COARSE_CELLS`-th point comes first
     /// and its sign changes are refined at once, so a reachable pose usually finds
-    /// a solution from a few samples. Returns, per branch, the cells refined.
+    /// a solution from a few samples. With `certify`, a pose the coarse pass
+    /// does not reach is then put to [`Search::certified`] (most reached poses
+    /// never get there). Returns, per branch, the cells refined; `None` when
+    /// certified.
     fn sample_grid(
         &self,
         q: &Query,
-        arc: &Arc,
+        (arc, certify): (&Arc, bool),
         cells: usize,
         (grid, us): (&mut [Sample; MAX_POINTS], &mut [Real; MAX_POINTS]),
         seen: &mut Seen,
         out: &mut impl Emit,
-    ) -> ControlFlow<(), [u128; BRANCHES]> {
+    ) -> ControlFlow<(), Option<[u128; BRANCHES]>> {
         // Grid point k, sampled once.
         let mut have = 0u128;
         let mut at = |k: usize| {
@@ -318,6 +320,9 @@ impl Search {
                 k = (k + stride).min(cells);
             }
         }
+        if certify && self.certified(q, out) {
+            return ControlFlow::Continue(None);
+        }
         let mut done = [0u128; BRANCHES];
         let mut left = None;
         for k in 0..=cells {
@@ -331,7 +336,19 @@ impl Search {
             }
             left = Some(point);
         }
-        ControlFlow::Continue(done)
+        ControlFlow::Continue(Some(done))
+    }
+
+    /// Whether the receiver skips hopeless branches and the [`Certificate`] proves
+    /// that no configuration meets its tolerances: the scan then emits nothing
+    /// the receiver would keep.
+    ///
+    /// [`Certificate`]: super::search_certify::Certificate
+    fn certified(&self, q: &Query, out: &impl Emit) -> bool {
+        match (&self.certificate, out.pruning()) {
+            (Some(c), Some(tol)) if tol.skip => c.excludes(&q.w, &q.r06h6, &tol),
+            _ => false,
+        }
     }
 
     /// Refines the zero of branch `b` between two samples `(u, sample)` if its
