@@ -81,8 +81,9 @@ pub(super) struct Search {
     r2: (Real, Real),
     /// The θ1-independent parts of the branch errors ([`Search::sample`]).
     fast: Fast,
-    /// The certificate of no solution, where the chain has its structure.
-    pub(super) certificate: Option<Certificate>,
+    /// The certificate of no solution, where the chain has its structure (boxed:
+    /// the solver enums that hold a search stay within clippy's size ratio).
+    pub(super) certificate: Option<Box<Certificate>>,
 }
 
 /// Constants of the branch-error evaluation: everything that depends on neither
@@ -306,7 +307,7 @@ impl Search {
             h1xp12: h[0].cross(&p[1]),
             r2: ((base - 2.0 * rho).max(0.0), base + 2.0 * rho),
             fast: Fast::new(h, p),
-            certificate: Certificate::new(&k),
+            certificate: Certificate::new(&k).map(Box::new),
             k,
         })
     }
