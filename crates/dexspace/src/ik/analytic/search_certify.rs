@@ -44,7 +44,7 @@ const MAX_DEPTH: u32 = 16;
 const FIRST_CELLS: usize = 8;
 /// Halvings of a cell at most, and cells tested at most per query (the
 /// certificate is given up beyond).
-const LIMITS: Limits = Limits { depth: 10, cells: 400 };
+const LIMITS: Limits = Limits { depth: 8, cells: 120 };
 
 /// How far the certificate refines before it gives up.
 #[derive(Debug, Clone, Copy)]
