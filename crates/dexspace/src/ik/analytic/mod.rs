@@ -36,6 +36,7 @@ mod chain;
 mod parallel;
 mod prepared;
 mod search;
+mod search_certify;
 #[cfg(test)]
 mod search_reference;
 mod search_scan;
