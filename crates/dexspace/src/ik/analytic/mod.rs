@@ -38,6 +38,8 @@ mod prepared;
 mod search;
 mod search_certify;
 #[cfg(test)]
+mod search_certify_tests;
+#[cfg(test)]
 mod search_reference;
 mod search_scan;
 mod singular;

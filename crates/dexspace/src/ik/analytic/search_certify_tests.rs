@@ -1,0 +1,203 @@
+//! Tests of the 1-D search's certificate of no solution (`search_certify`), in their own
+//! file: they drive it through the search, which holds the certificate.
+
+use super::chain::Pruning;
+use super::classify::{ChainGeometry, classify};
+use super::search::Search;
+use super::subproblems::{Turn, rot};
+use crate::fault::lock_one;
+use crate::math::{Matrix3, Matrix6, Real, Vector3, Vector6, orientation_error};
+use crate::model::builtin;
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use std::f64::consts::PI;
+use std::ops::ControlFlow;
+
+/// Pose tolerance (m, rad) of the tests' FK checks.
+const TOLERANCE: Real = 1e-6;
+/// Restarts of the numeric oracle.
+const RESTARTS: usize = 40;
+
+fn tolerance() -> Pruning {
+    Pruning {
+        position: TOLERANCE,
+        orientation: TOLERANCE,
+        conditional: true,
+        skip: true,
+    }
+}
+
+/// The search chain of the paper arm with `joint` (0-based) locked at `deg`.
+fn paper(joint: usize, deg: Real) -> Search {
+    let m = lock_one(&builtin::paper_7r(), joint, deg.to_radians()).unwrap();
+    let g = ChainGeometry::from_model(&m).unwrap();
+    let c = classify(&g).unwrap();
+    let g = if c.reversed { g.reversed() } else { g };
+    Search::new(&g).unwrap()
+}
+
+fn excludes(s: &Search, r: &Matrix3<Real>, p: &Vector3<Real>, tol: &Pruning) -> bool {
+    let q = s.query(r, p).unwrap();
+    s.certificate.as_ref().unwrap().excludes(&q.w, &q.r06h6, tol)
+}
+
+fn random_theta(rng: &mut Xoshiro256PlusPlus) -> [Real; 6] {
+    std::array::from_fn(|_| rng.random_range(-PI..PI))
+}
+
+/// A random unit axis.
+fn random_axis(rng: &mut Xoshiro256PlusPlus) -> Vector3<Real> {
+    loop {
+        let v = Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0));
+        if v.norm() > 0.1 && v.norm() < 1.0 {
+            return v.normalize();
+        }
+    }
+}
+
+/// The pose error `(position, orientation)` of θ against `(r, p)`.
+fn error(s: &Search, theta: &[Real; 6], r: &Matrix3<Real>, p: &Vector3<Real>) -> Vector6<Real> {
+    let (rr, pr) = s.chain_pose(theta);
+    let (dp, dr) = (p - pr, orientation_error(r, &rr));
+    Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z)
+}
+
+/// Levenberg–Marquardt with a finite-difference Jacobian from random starts:
+/// an oracle independent of every closed form (it may miss a solution, never
+/// invent one: a hit is checked by FK).
+fn numeric_reaches(s: &Search, r: &Matrix3<Real>, p: &Vector3<Real>, rng: &mut Xoshiro256PlusPlus) -> bool {
+    const H: Real = 1e-7;
+    for _ in 0..RESTARTS {
+        let mut theta = random_theta(rng);
+        let mut e = error(s, &theta, r, p);
+        let mut damping = 1e-2;
+        for _ in 0..200 {
+            if e.rows(0, 3).norm() <= TOLERANCE && e.rows(3, 3).norm() <= TOLERANCE {
+                return true;
+            }
+            let mut jac = Matrix6::zeros();
+            for i in 0..6 {
+                let mut t = theta;
+                t[i] += H;
+                jac.set_column(i, &((e - error(s, &t, r, p)) / H));
+            }
+            let a = jac.transpose() * jac + Matrix6::identity() * damping;
+            let Some(step) = a.lu().solve(&(jac.transpose() * e)) else {
+                break;
+            };
+            let trial: [Real; 6] = std::array::from_fn(|i| theta[i] + step[i]);
+            let et = error(s, &trial, r, p);
+            if et.norm() < e.norm() {
+                (theta, e, damping) = (trial, et, (damping * 0.3).max(1e-12));
+            } else {
+                damping *= 10.0;
+            }
+        }
+    }
+    false
+}
+
+#[test]
+fn the_certificate_applies_to_the_paper_arms_search_locks() {
+    for joint in [2, 3, 4] {
+        for deg in [-90.0, 0.0, 75.0, 90.0] {
+            assert!(paper(joint, deg).certificate.is_some(), "joint {} at {deg}°", joint + 1);
+        }
+    }
+}
+
+#[test]
+fn reached_poses_and_poses_within_the_tolerances_are_never_excluded() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+    for (joint, deg) in [(2, 0.0), (2, 75.0), (3, 0.0), (4, -90.0), (4, 0.0), (4, 90.0)] {
+        let s = paper(joint, deg);
+        for _ in 0..400 {
+            let (r, p) = s.chain_pose(&random_theta(&mut rng));
+            assert!(!excludes(&s, &r, &p, &tolerance()), "joint {} at {deg}°", joint + 1);
+            // Moved to the tolerances' edge: still a pose the FK check keeps.
+            let moved = p + random_axis(&mut rng) * (0.99 * TOLERANCE);
+            let turned = r * rot(&random_axis(&mut rng), Turn::from_angle(0.99 * TOLERANCE));
+            assert!(
+                !excludes(&s, &turned, &moved, &tolerance()),
+                "joint {} at {deg}°: a pose within the tolerances",
+                joint + 1
+            );
+        }
+    }
+}
+
+#[test]
+fn excluded_poses_are_unreachable_by_the_dense_grid_and_by_numeric_restarts() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(25);
+    for (joint, deg) in [(2, 75.0), (3, 0.0), (4, 90.0), (4, -90.0)] {
+        let s = paper(joint, deg);
+        let (mut excluded, mut unreachable) = (0, 0);
+        for _ in 0..120 {
+            // A reached pose turned about a random axis: positions in reach,
+            // attitudes reachable or not.
+            let (r, p) = s.chain_pose(&random_theta(&mut rng));
+            let r = r * rot(&random_axis(&mut rng), Turn::from_angle(rng.random_range(0.0..PI)));
+            let mut dense = false;
+            let _ = s.solve_dense(&r, &p, &mut |theta: &[Real; 6], _exact: bool| {
+                let e = error(&s, theta, &r, &p);
+                dense |= e.rows(0, 3).norm() <= TOLERANCE && e.rows(3, 3).norm() <= TOLERANCE;
+                ControlFlow::Continue(())
+            });
+            let numeric = !dense && numeric_reaches(&s, &r, &p, &mut rng);
+            let cut = excludes(&s, &r, &p, &tolerance());
+            assert!(
+                !(cut && (dense || numeric)),
+                "joint {} at {deg}°: excluded a reachable pose",
+                joint + 1
+            );
+            excluded += usize::from(cut);
+            unreachable += usize::from(!dense && !numeric);
+        }
+        // The certificate decides most unreachable poses (else it saves little).
+        assert!(
+            2 * excluded > unreachable,
+            "joint {} at {deg}°: {excluded} of {unreachable}",
+            joint + 1
+        );
+    }
+}
+
+#[test]
+#[ignore = "diagnostic: prints how many unreachable poses each refinement limit decides"]
+fn refinement_limits_and_decided_poses() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+    let limits = [(5, 80), (7, 160), (9, 400), (12, 600), (12, 4000), (16, 100_000)];
+    for (joint, deg) in [(4, 90.0), (4, -90.0), (2, 75.0)] {
+        let s = paper(joint, deg);
+        let c = s.certificate.as_ref().unwrap();
+        let mut decided = [(0usize, 0usize); 6];
+        let mut unreachable = 0;
+        for _ in 0..400 {
+            let (r, p) = s.chain_pose(&random_theta(&mut rng));
+            let r = r * rot(&random_axis(&mut rng), Turn::from_angle(rng.random_range(0.0..PI)));
+            let mut dense = false;
+            let _ = s.solve_dense(&r, &p, &mut |theta: &[Real; 6], _exact: bool| {
+                let e = error(&s, theta, &r, &p);
+                dense |= e.rows(0, 3).norm() <= TOLERANCE && e.rows(3, 3).norm() <= TOLERANCE;
+                ControlFlow::Continue(())
+            });
+            unreachable += usize::from(!dense);
+            let q = s.query(&r, &p).unwrap();
+            for (i, &(depth, cells)) in limits.iter().enumerate() {
+                let (cut, tested) = c.excludes_within(
+                    &q.w,
+                    &q.r06h6,
+                    &tolerance(),
+                    super::search_certify::Limits { depth, cells },
+                );
+                decided[i].0 += usize::from(cut);
+                decided[i].1 += tested;
+            }
+        }
+        eprintln!(
+            "joint {} at {deg}°: {unreachable} of 400 unreachable; decided (limits, count, cells tested in all): {:?}",
+            joint + 1,
+            limits.iter().zip(decided).collect::<Vec<_>>()
+        );
+    }
+}
