@@ -21,6 +21,8 @@ pub mod free;
 pub mod lock_range;
 pub mod numeric;
 pub mod redundant;
+#[cfg(test)]
+pub(crate) mod test_poses;
 
 pub use choice::{Chosen, SolverUnavailable, SolverUse, choose};
 pub use numeric::{IkError, IkOptions, IkSolution, IkSolver, TaskMask, project};

@@ -1,9 +1,8 @@
 use super::*;
 use crate::ik::redundant::{RedundantChain, RedundantScratch};
-use crate::math::{Rotation3, Translation3};
-use rand::{Rng, SeedableRng};
+use crate::ik::test_poses::{random_q, shifted_pose};
+use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
-use std::f64::consts::PI;
 
 fn iiwa() -> Model {
     let path = concat!(
@@ -11,13 +10,6 @@ fn iiwa() -> Model {
         "/../dexspace-cli/tests/fixtures/pybullet_kuka_iiwa.urdf"
     );
     Model::load(path).unwrap()
-}
-
-fn random_q(model: &Model, rng: &mut Xoshiro256PlusPlus) -> Vec<Real> {
-    let j = model.joints();
-    j.iter()
-        .map(|j| rng.random_range(j.limits.lower..=j.limits.upper))
-        .collect()
 }
 
 /// The paper arm's 6R (joint 7 locked), by hand from its DH table: the base point is
@@ -87,21 +79,9 @@ fn a_rejected_lock_value_has_no_solution() {
         let mut rejected = 0;
         for k in 0..40 {
             let fk = tool_pose(&arm, &random_q(&arm, &mut rng));
-            let d = Vector3::new(
-                rng.random_range(-1.0..1.0),
-                rng.random_range(-1.0..1.0),
-                rng.random_range(-1.0..1.0),
-            );
-            let turn = Rotation3::from_euler_angles(
-                rng.random_range(-PI..PI),
-                rng.random_range(-PI..PI),
-                rng.random_range(-PI..PI),
-            );
-            let target = if k % 4 == 0 {
-                fk
-            } else {
-                Pose::from_parts(Translation3::from(fk.translation.vector + d * shift), turn)
-            };
+            // Drawn for every pose, so the random stream does not depend on `k`.
+            let shifted = shifted_pose(&fk, shift, &mut rng);
+            let target = if k % 4 == 0 { fk } else { shifted };
             let m = ik.moved(&target);
             let admits = ik.admitted(&m);
             for &[v, cos, sin] in &chain.grid {

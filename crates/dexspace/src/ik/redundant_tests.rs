@@ -1,21 +1,12 @@
 use super::*;
+use crate::ik::test_poses::{random_q, shifted_pose};
 use crate::ik::{IkOptions, IkSolver};
 use crate::kinematics::tool_pose;
-use crate::math::Translation3;
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
-use std::f64::consts::PI;
 
 /// LM's random restarts per pose in the agreement test: the independent reference.
 const LM_RESTARTS: usize = 300;
-
-fn random_q(model: &Model, rng: &mut Xoshiro256PlusPlus) -> Vec<Real> {
-    model
-        .joints()
-        .iter()
-        .map(|j| rng.random_range(j.limits.lower..=j.limits.upper))
-        .collect()
-}
 
 fn pose_error(a: &Pose, b: &Pose) -> (Real, Real) {
     let p = (a.translation.vector - b.translation.vector).norm();
@@ -89,17 +80,7 @@ fn agrees_with_lm(name: &str, poses: usize, shift: Real) -> (usize, usize, usize
         let mut target = tool_pose(&arm, &random_q(&arm, &mut rng));
         let constructed = k % 2 == 0;
         if !constructed {
-            let d = Vector3::new(
-                rng.random_range(-1.0..1.0),
-                rng.random_range(-1.0..1.0),
-                rng.random_range(-1.0..1.0),
-            );
-            let turn = Rotation3::from_euler_angles(
-                rng.random_range(-PI..PI),
-                rng.random_range(-PI..PI),
-                rng.random_range(-PI..PI),
-            );
-            target = Pose::from_parts(Translation3::from(target.translation.vector + d * shift), turn);
+            target = shifted_pose(&target, shift, &mut rng);
         }
         scratch.forget_hint();
         let value = ik.lock_value(&target, &mut scratch);

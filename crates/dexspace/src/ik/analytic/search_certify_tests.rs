@@ -126,6 +126,20 @@ fn reached_poses_and_poses_within_the_tolerances_are_never_excluded() {
     }
 }
 
+/// A reached pose turned about a random axis (positions in reach, attitudes reachable
+/// or not), and whether the dense reference grid reaches it within `TOLERANCE`.
+fn turned_pose(s: &Search, rng: &mut Xoshiro256PlusPlus) -> (Matrix3<Real>, Vector3<Real>, bool) {
+    let (r, p) = s.chain_pose(&random_theta(rng));
+    let r = r * rot(&random_axis(rng), Turn::from_angle(rng.random_range(0.0..PI)));
+    let mut dense = false;
+    let _ = s.solve_dense(&r, &p, &mut |theta: &[Real; 6], _exact: bool| {
+        let e = error(s, theta, &r, &p);
+        dense |= e.rows(0, 3).norm() <= TOLERANCE && e.rows(3, 3).norm() <= TOLERANCE;
+        ControlFlow::Continue(())
+    });
+    (r, p, dense)
+}
+
 #[test]
 fn excluded_poses_are_unreachable_by_the_dense_grid_and_by_numeric_restarts() {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(25);
@@ -133,16 +147,7 @@ fn excluded_poses_are_unreachable_by_the_dense_grid_and_by_numeric_restarts() {
         let s = paper(joint, deg);
         let (mut excluded, mut unreachable) = (0, 0);
         for _ in 0..120 {
-            // A reached pose turned about a random axis: positions in reach,
-            // attitudes reachable or not.
-            let (r, p) = s.chain_pose(&random_theta(&mut rng));
-            let r = r * rot(&random_axis(&mut rng), Turn::from_angle(rng.random_range(0.0..PI)));
-            let mut dense = false;
-            let _ = s.solve_dense(&r, &p, &mut |theta: &[Real; 6], _exact: bool| {
-                let e = error(&s, theta, &r, &p);
-                dense |= e.rows(0, 3).norm() <= TOLERANCE && e.rows(3, 3).norm() <= TOLERANCE;
-                ControlFlow::Continue(())
-            });
+            let (r, p, dense) = turned_pose(&s, &mut rng);
             let numeric = !dense && numeric_reaches(&s, &r, &p, &mut rng);
             let cut = excludes(&s, &r, &p, &tolerance());
             assert!(
@@ -173,14 +178,7 @@ fn refinement_limits_and_decided_poses() {
         let mut decided = [(0usize, 0usize); 6];
         let mut unreachable = 0;
         for _ in 0..400 {
-            let (r, p) = s.chain_pose(&random_theta(&mut rng));
-            let r = r * rot(&random_axis(&mut rng), Turn::from_angle(rng.random_range(0.0..PI)));
-            let mut dense = false;
-            let _ = s.solve_dense(&r, &p, &mut |theta: &[Real; 6], _exact: bool| {
-                let e = error(&s, theta, &r, &p);
-                dense |= e.rows(0, 3).norm() <= TOLERANCE && e.rows(3, 3).norm() <= TOLERANCE;
-                ControlFlow::Continue(())
-            });
+            let (r, p, dense) = turned_pose(&s, &mut rng);
             unreachable += usize::from(!dense);
             let q = s.query(&r, &p).unwrap();
             for (i, &(depth, cells)) in limits.iter().enumerate() {
