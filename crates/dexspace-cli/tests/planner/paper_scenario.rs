@@ -1,6 +1,7 @@
 //! The paper's §4.3 scenario end to end: joint 6 locked at 149°, l = 1 m, Δ = 72°,
 //! start (0, 6, -3), goal (0, -3, 1). Expected relations from the paper (docs/conventions.md §7) and
-//! the lattice geometry, not from the code under test.
+//! the lattice geometry, not from the code under test. The map comes from the analytic IK
+//! (exact for this lock, and 0.3 s where Levenberg–Marquardt took 11 s).
 
 use dexspace::attitude::AttitudeSet;
 use dexspace::dexterity::{self, DexterityMap, MapEffort, MapSettings, NoProgress};
@@ -22,7 +23,7 @@ fn paper_map() -> &'static DexterityMap {
             seed: 1,
             effort: MapEffort::Fast,
             ik: MapSettings::default_ik(),
-            method: dexspace::ik::IkMethod::Numeric,
+            method: dexspace::ik::IkMethod::Analytic,
             collision: None,
         };
         dexterity::build(&arm, &settings, &NoProgress).unwrap()
