@@ -36,6 +36,7 @@ use super::analytic::{AnalyticIk, SolutionSet};
 use crate::fault;
 use crate::math::{Pose, Real, Rotation3, Vector3};
 use crate::model::{JointKind, Model};
+pub use cones::Cones;
 use nalgebra::Unit;
 pub use reach::Reach;
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
@@ -70,6 +71,7 @@ pub struct RedundantChain {
     /// The grid's lock values coarse to fine, with their cosines and sines.
     grid: Vec<[Real; 3]>,
     reach: Option<Reach>,
+    cones: Option<Cones>,
     classification: Classification,
 }
 
@@ -125,8 +127,16 @@ impl RedundantChain {
                 [v, v.cos(), v.sin()]
             })
             .collect();
+        let reach = Reach::new(&six);
+        // The searched axis in the 6R's tool frame (last end: through `X⁻¹ 0`).
+        let cones = reach.as_ref().filter(|_| end == FreeEnd::Last).and_then(|r| {
+            let x = frame.inverse();
+            let line = (x.translation.vector, x.rotation * j.axis.into_inner());
+            Cones::new(&six, r.points(), line, r.scale())
+        });
         Some(RedundantChain {
-            reach: Reach::new(&six),
+            reach,
+            cones,
             six,
             end,
             joint: j.source_index,
@@ -152,6 +162,11 @@ impl RedundantChain {
         self.reach.as_ref()
     }
 
+    /// The shoulder and wrist cones of joints 2 and 6's limits, if the axes give them.
+    pub fn cones(&self) -> Option<&Cones> {
+        self.cones.as_ref()
+    }
+
     /// The search in words, e.g. `1-D search over joint 7, closed form inside
     /// (three parallel axes 3, 4, 5, axes 1 and 2 intersect)` on the
     /// paper arm.
@@ -175,6 +190,7 @@ impl RedundantChain {
                 .reach
                 .as_ref()
                 .map(|r| r.window(position_tolerance, orientation_tolerance)),
+            tolerances: (position_tolerance, orientation_tolerance),
         })
     }
 }
@@ -206,6 +222,8 @@ pub struct RedundantIk<'c> {
     ik: AnalyticIk<'c>,
     /// The admitted interval of the squared wrist-to-base distance (m²).
     window: Option<(Real, Real)>,
+    /// Position (m) and orientation (rad) tolerances.
+    tolerances: (Real, Real),
 }
 
 /// One target's lock-independent part: `F⁻¹ target` or `target X⁻¹`.
@@ -267,16 +285,26 @@ impl<'c> RedundantIk<'c> {
     }
 
     /// The test of a lock value `c` (by `cos c`, `sin c`) against the reach, or
-    /// `None` when the whole circle of the target's wrist point misses it.
+    /// `None` when the whole circle of the target's wrist point misses it or the
+    /// cones reject the pose.
     fn admitted(&self, m: &Moved) -> Option<impl Fn(Real, Real) -> bool + use<>> {
         let (mut abc, mut window) = ([0.0; 3], (Real::NEG_INFINITY, Real::INFINITY));
         if let (Some(reach), Some(w)) = (&self.chain.reach, self.window) {
             // w(c) = k + cos c · u + sin c · v: a rotation about a fixed line.
-            let [p0, p1, p2] = [0.0, FRAC_PI_2, PI].map(|v| reach.wrist_of(&self.at(m, v)));
+            let at0 = self.at(m, 0.0);
+            let [p0, p1, p2] = [
+                reach.wrist_of(&at0),
+                reach.wrist_of(&self.at(m, FRAC_PI_2)),
+                reach.wrist_of(&self.at(m, PI)),
+            ];
             let k = (p0 + p2) * 0.5;
             abc = reach.circle(&k, &(p0 - k), &(p1 - k));
             let amplitude = abc[1].hypot(abc[2]);
             if abc[0] - amplitude > w.1 || abc[0] + amplitude < w.0 {
+                return None;
+            }
+            let (p, r) = self.tolerances;
+            if self.chain.cones.as_ref().is_some_and(|c| !c.admits(&at0, p, r)) {
                 return None;
             }
             window = w;
@@ -314,6 +342,9 @@ fn coarse_to_fine(k: usize) -> impl Iterator<Item = usize> {
 
 #[path = "redundant_reach.rs"]
 mod reach;
+
+#[path = "redundant_cones.rs"]
+mod cones;
 
 #[cfg(test)]
 #[path = "redundant_tests.rs"]

@@ -55,7 +55,7 @@ pub struct Reach {
 }
 
 /// The axis lines (point, unit direction) of `model`'s free joints at `q`, world frame.
-fn lines(model: &Model, q: &[Real]) -> Vec<(Vector3<Real>, Vector3<Real>)> {
+pub(super) fn lines(model: &Model, q: &[Real]) -> Vec<(Vector3<Real>, Vector3<Real>)> {
     let mut frame = *model.base();
     let mut out = Vec::with_capacity(model.dof());
     for (j, &qi) in model.joints().iter().zip(q) {
@@ -83,13 +83,17 @@ fn nearest(p: &Vector3<Real>, u: &Vector3<Real>, q: &Vector3<Real>, v: &Vector3<
     Some([p + u * s, q + v * t])
 }
 
-fn off_line(x: &Vector3<Real>, (p, u): &(Vector3<Real>, Vector3<Real>)) -> Real {
+pub(super) fn off_line(x: &Vector3<Real>, (p, u): &(Vector3<Real>, Vector3<Real>)) -> Real {
     let r = x - p;
     (r - u * u.dot(&r)).norm()
 }
 
 /// The point where `a` and `b` meet, if they do (within `tol`).
-fn meet(a: &(Vector3<Real>, Vector3<Real>), b: &(Vector3<Real>, Vector3<Real>), tol: Real) -> Option<Vector3<Real>> {
+pub(super) fn meet(
+    a: &(Vector3<Real>, Vector3<Real>),
+    b: &(Vector3<Real>, Vector3<Real>),
+    tol: Real,
+) -> Option<Vector3<Real>> {
     let [x, y] = nearest(&a.0, &a.1, &b.0, &b.1)?;
     (x.metric_distance(&y) <= tol).then_some((x + y) * 0.5)
 }
@@ -197,6 +201,16 @@ impl Reach {
         let slack = position_tolerance + orientation_tolerance * self.wrist.norm() + ROUNDING * self.scale;
         let lo = (self.lo - slack).max(0.0);
         (lo * lo, (self.hi + slack) * (self.hi + slack))
+    }
+
+    /// The base point `b` (world) and the wrist point `w` (tool frame), m.
+    pub fn points(&self) -> (Vector3<Real>, Vector3<Real>) {
+        (self.base, self.wrist)
+    }
+
+    /// The chain's length scale (m), at least 1.
+    pub fn scale(&self) -> Real {
+        self.scale
     }
 
     /// The bounds of `|w - b|` (m).
