@@ -65,8 +65,8 @@ pub(crate) struct MapArgs {
     /// numeric elsewhere), `analytic` (exit 2 where it cannot; on a healthy 7R chain
     /// without collision checks, the pose task by a 1-D search over an end joint whose
     /// lock leaves a closed form, lock values 0.70° apart, `robot` names the joint:
-    /// it finds pairs LM misses; faster than LM on the paper arm and the Panda, slower
-    /// on the iiwa: docs/performance.md) or `numeric` (LM).
+    /// it finds pairs LM misses; faster than LM on the paper arm, the Panda and the
+    /// iiwa: docs/performance.md) or `numeric` (LM).
     #[arg(long = "ik", value_parser = named::<IkMethod>(), default_value_t = IkMethod::Auto)]
     pub(crate) ik: IkMethod,
     /// Most memory the build may use, e.g. `512M`, `2G` (K, M, G, T: powers of 1024;

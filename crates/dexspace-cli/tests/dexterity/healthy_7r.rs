@@ -108,8 +108,8 @@ fn robot_names_the_search_joint_and_numeric_keeps_lm() {
     let expected =
         |method| dexterity::MapHeader::expected(&builtin::paper_7r(), &settings(2.5, MapEffort::Fast, method)).ik;
     assert_eq!(expected(IkMethod::Numeric), IkMethod::Numeric);
-    // The search is asked for: `auto` keeps LM (the search is faster on the paper arm and
-    // the Panda, but 2.6× LM's CPU time on the iiwa: docs/performance.md).
+    // The search is asked for: `auto` keeps LM (the search is faster on the paper arm, the
+    // Panda and the iiwa, but slower where no rejection applies: docs/performance.md).
     assert_eq!(expected(IkMethod::Auto), IkMethod::Numeric);
     assert_eq!(expected(IkMethod::Analytic), IkMethod::Analytic);
 }

@@ -35,7 +35,9 @@ pub(crate) fn chosen<'m>(model: &'m Model, settings: &MapSettings) -> Result<Cho
 /// ([`RedundantChain`]): the pose task without collision checks, asked for with
 /// `analytic`, on a chain that has a closed form with that joint fixed. `auto` keeps
 /// LM for these maps: the search finds the pairs LM misses and is faster on the paper
-/// arm and the Panda, but costs 2.6× LM's CPU time on the iiwa (docs/performance.md).
+/// arm, the Panda and the iiwa (their rejections skip most unreachable pairs), but
+/// where no rejection applies it tests every grid value of every unreachable pair
+/// (the paper arm without one: 2.2× LM's CPU time; docs/performance.md).
 pub(crate) fn redundant(model: &Model, settings: &MapSettings) -> Option<RedundantChain> {
     let pose = super::task_mask(settings.attitudes.task(), TaskMask::Full) == TaskMask::Full;
     if settings.method != IkMethod::Analytic || !pose || settings.collision.is_some() {
