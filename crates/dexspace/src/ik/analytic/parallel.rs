@@ -194,6 +194,57 @@ impl ThreeParallel {
         }
     }
 
+    /// [`ThreeParallel::solve_with`] for a receiver that skips hopeless branches,
+    /// applies the conditional bounds and takes every exact candidate (limits
+    /// spanning full turns): `Some(true)` at the first exact candidate,
+    /// `Some(false)` when every branch is hopeless, `None` when a candidate would
+    /// need the receiver's FK check (then `solve_with` decides). The same
+    /// operations on every value a decision reads, so the same answer; no angle,
+    /// no θ3 root and no candidate batch is formed.
+    #[inline]
+    pub fn reaches_exactly(&self, terms: &RotationTerms, p0t: &Vector3<Real>, prune: Pruning) -> Option<bool> {
+        if !(prune.skip && prune.conditional) {
+            return None;
+        }
+        let (h, p) = (&self.k.h, &self.k.p);
+        let bounds = Bounds::new(Some(prune), self.p6t_norm);
+        let RotationTerms { r06, r06p6, r06h6 } = *terms;
+        let w = p0t - p[0] - r06p6;
+        let t1s = self.sp4_t1.solve(&w, self.d1);
+        if !t1s.exact {
+            // Every candidate would be inexact: hopeless, or FK-checked.
+            return exceeds(t1s.residual, bounds.wrist_bound, self.reach).then_some(false);
+        }
+        let r1w_of = Rotor::new(&h[0], &w);
+        for &t1 in t1s.as_slice() {
+            let t5s = self.sp4_t5.solve(h[1].dot(&r06h6.apply(t1.negated())));
+            if !t5s.exact {
+                if exceeds(t5s.residual, bounds.orientation_bound, 1.0) {
+                    continue;
+                }
+                return None;
+            }
+            let r1w = r1w_of.apply(t1.negated());
+            let ([c6, s6], [phi_c, phi_s]) = self.wrist_terms(&r06, t1);
+            for &t5 in t5s.as_slice() {
+                let (c5, s5) = (t5.c, t5.s);
+                let t6 = Turn::normalised(c6[0] + c5 * c6[1] + s5 * c6[2], s6[0] + c5 * s6[1] + s5 * s6[2]);
+                let y = rotate(&h[5], t6.negated(), &self.r5u2.apply(t5.negated()));
+                let phi = Turn::normalised(phi_c.dot(&y), phi_s.dot(&y));
+                let v = r1w - p[1] - self.r2p45.apply(phi);
+                let v2 = v.norm_squared();
+                if self.sp3_t3.sp3_exact(v2) {
+                    return Some(true);
+                }
+                let residual = self.sp3_t3.solve_sp3(v2).residual;
+                if !self.elbow_hopeless(residual, v2, bounds.wrist_bound) {
+                    return None;
+                }
+            }
+        }
+        Some(false)
+    }
+
     /// The θ1 branch's linear forms in `(1, cos θ5, sin θ5)` of θ6's cosine and
     /// sine, and the vectors whose dot products with `y = R6ᵀR5ᵀ u2` are φ's.
     #[inline(always)]

@@ -9,6 +9,7 @@
 use super::parallel::RotationTerms;
 use super::{AnalyticIk, Reach, Solver};
 use crate::math::{Matrix3, Pose, Real, Rotation3, Translation3, Vector3};
+use std::ops::ControlFlow;
 
 /// Target rotations prepared for [`AnalyticIk::reachable_each`] by the solver
 /// that prepared them ([`AnalyticIk::prepare_attitudes`]).
@@ -85,6 +86,13 @@ impl AnalyticIk<'_> {
             let r = &attitudes.solved[a];
             let p = if reversed { r * negated } else { *position };
             let flow = match &self.solver {
+                Solver::ThreeParallel(s) if all_full_turn => {
+                    match s.reaches_exactly(&attitudes.parallel[a], &p, pruning) {
+                        Some(true) => ControlFlow::Break(()),
+                        Some(false) => ControlFlow::Continue(()),
+                        None => s.solve_with(&attitudes.parallel[a], &p, &mut reach),
+                    }
+                }
                 Solver::ThreeParallel(s) => s.solve_with(&attitudes.parallel[a], &p, &mut reach),
                 Solver::Spherical(s) => s.solve(r, &p, &mut reach),
                 Solver::Search(s) => s.solve(r, &p, &mut reach),

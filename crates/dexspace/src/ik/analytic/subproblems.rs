@@ -229,6 +229,14 @@ impl Sp4Fixed {
         sp4_roots(self.a, self.b, d - self.hkkp, self.rho2, self.degenerate)
     }
 
+    /// Whether [`Sp4Fixed::solve_sp3`] of `d2` is exact (the same operations,
+    /// without the roots).
+    #[inline(always)]
+    pub fn sp3_exact(&self, d2: Real) -> bool {
+        let e = 0.5 * (self.sum2 - d2) - self.hkkp;
+        !self.degenerate && !(self.rho2 - e * e < 0.0)
+    }
+
     /// The roots of subproblem 3 for the squared distance `d2`, as [`sp3_squared`].
     #[inline(always)]
     pub fn solve_sp3(&self, d2: Real) -> Turns {
