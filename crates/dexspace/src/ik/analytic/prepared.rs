@@ -153,4 +153,58 @@ mod tests {
         structures.dedup();
         assert_eq!(structures.len(), 3, "every solver once at least");
     }
+
+    /// The three-parallel reach test (the paper arm with joint 6 locked, every
+    /// limit a full turn: [`super::super::parallel::ThreeParallel::reaches_exactly`]
+    /// and its fallback) against FK and the triangle inequality: the FK pose of a
+    /// random configuration is reached, also with the elbow (joint 4, between the
+    /// two 5 m booms) straight, where the elbow's subproblem is at its boundary
+    /// and rounding may leave it inexact; a position beyond the summed lengths of
+    /// the joint offsets and the tool from the base is reached under no attitude.
+    #[test]
+    fn reachable_each_reaches_fk_poses_and_nothing_beyond_the_links() {
+        use crate::ik::test_poses::random_q;
+        use rand::SeedableRng;
+        let arm = Model::load("paper-7r").unwrap();
+        let locked = lock_one(&arm, 5, 149f64.to_radians()).unwrap();
+        let ik = AnalyticIk::new(&locked).unwrap();
+        let Solver::ThreeParallel(solver) = &ik.solver else {
+            panic!("{}: not the three-parallel closed form", ik.describe());
+        };
+        let links: Real = locked
+            .joints()
+            .iter()
+            .map(|j| j.origin.translation.vector.norm())
+            .sum::<Real>()
+            + locked.tool().translation.vector.norm();
+        let base = locked.base().translation.vector;
+        let all = AttitudeSet::euler_grid(90.0).unwrap().rotations().to_vec();
+        let every = ik.prepare_attitudes(&all);
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(25);
+        let mut fallbacks = 0;
+        for n in 0..400 {
+            let mut q = random_q(&locked, &mut rng);
+            if n % 2 == 0 {
+                q[3] = 0.0;
+            }
+            let pose = crate::kinematics::tool_pose(&locked, &q);
+            let position = pose.translation.vector;
+            let prepared = ik.prepare_attitudes(&[pose.rotation]);
+            let mut hit = false;
+            ik.reachable_each(&prepared, &position, |_| hit = true);
+            assert!(hit, "the FK pose of {q:?} is not reached");
+            // The position in the solved chain's frame, as `reachable_each` turns it.
+            let p = prepared.solved[0] * -position;
+            fallbacks += usize::from(
+                solver
+                    .reaches_exactly(&prepared.parallel[0], &p, ik.pruning(&pose, true))
+                    .is_none(),
+            );
+            let far = base + (position - base).normalize() * (links + 0.5);
+            ik.reachable_each(&every, &far, |a| {
+                panic!("{far:?} beyond {links} m reached at attitude {a}")
+            });
+        }
+        assert!(fallbacks > 0, "no straight elbow left to the FK check");
+    }
 }
