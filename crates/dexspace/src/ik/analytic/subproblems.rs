@@ -234,7 +234,9 @@ impl Sp4Fixed {
     #[inline(always)]
     pub fn sp3_exact(&self, d2: Real) -> bool {
         let e = 0.5 * (self.sum2 - d2) - self.hkkp;
-        !self.degenerate && !(self.rho2 - e * e < 0.0)
+        let disc = self.rho2 - e * e;
+        // `sp4_roots` takes a NaN discriminant as exact (it tests `disc < 0`).
+        !self.degenerate && (disc >= 0.0 || disc.is_nan())
     }
 
     /// The roots of subproblem 3 for the squared distance `d2`, as [`sp3_squared`].
