@@ -30,9 +30,11 @@
 
 use super::chain::{Kin, PRUNE_MARGIN, Pruning};
 use super::classify::perpendicular;
+use super::subproblems::sp1;
 use crate::kinematics::sincos::sin_cos;
 use crate::math::{Real, Vector3};
-use std::f64::consts::PI;
+use std::f64::consts::{PI, TAU};
+use std::ops::ControlFlow;
 
 /// Largest residual (of unit vectors, and of `p12`'s normal part relative to its
 /// size) for which the chain counts as having the structure (far below
@@ -57,6 +59,7 @@ pub(super) struct Limits {
 #[derive(Debug, Clone)]
 pub(super) struct Certificate {
     h1: Vector3<Real>,
+    h2: Vector3<Real>,
     lambda: Real,
     mu: Real,
     kappa: Real,
@@ -94,6 +97,25 @@ struct Band {
     eps_w: Real,
     eps_z: Real,
     g_max: Real,
+    /// `(cos, sin)` of the polar angle of the target's own circle `nᵀW = c0`,
+    /// where it exists (its zeros of `F` are the exact solutions).
+    exact: Option<(Real, Real)>,
+}
+
+/// Illinois iterations at most on one bracket of `F`.
+const MAX_ZERO_ITERATIONS: usize = 60;
+/// A zero of `F` is located once the bracket in φ is this narrow (rad): θ1 is
+/// then within about as much of the solution, which the Newton polish finishes.
+const ZERO_TOLERANCE: Real = 1e-12;
+
+/// What the cover of the circle found for one query.
+enum Decision {
+    /// No configuration meets the tolerances.
+    Excluded,
+    /// Undecided.
+    Undecided,
+    /// Undecided at a sign change of the first pass, whose verdicts these are.
+    Zeros([Verdict; FIRST_CELLS]),
 }
 
 /// What one cell's test found.
@@ -127,6 +149,7 @@ impl Certificate {
         let (mu, lambda) = (h[1].dot(&p[1]), h[0].dot(&p[1]));
         Some(Certificate {
             h1: h[0],
+            h2: h[1],
             lambda,
             mu,
             kappa,
@@ -142,11 +165,38 @@ impl Certificate {
     /// Whether no configuration reaches any pose within `tol` of the target whose
     /// 5–6 point (relative to `p01`) is `w` and whose axis 6 is `z` (world).
     /// `false` means undecided.
+    #[cfg(test)]
     pub(super) fn excludes(&self, w: &Vector3<Real>, z: &Vector3<Real>, tol: &Pruning) -> bool {
         self.excludes_within(w, z, tol, LIMITS).0
     }
 
+    /// Whether [`Certificate::excludes`] holds, or where the first pass finds a
+    /// branch of `F` changing sign between neighbouring cells, the zeros located
+    /// there on the target's own circle, each passed to `each` as θ1 (rad) as it
+    /// is found: a candidate for the caller to finish and check by FK (`false`
+    /// after them: undecided).
+    pub(super) fn decide(
+        &self,
+        w: &Vector3<Real>,
+        z: &Vector3<Real>,
+        tol: &Pruning,
+        each: impl FnMut(Real) -> ControlFlow<()>,
+    ) -> ControlFlow<(), bool> {
+        match self.band(w, z, tol) {
+            Err(excluded) => ControlFlow::Continue(excluded),
+            Ok(band) => match self.cover(&band, LIMITS, true).0 {
+                Decision::Excluded => ControlFlow::Continue(true),
+                Decision::Undecided => ControlFlow::Continue(false),
+                Decision::Zeros(verdicts) => {
+                    self.zeros(&band, &verdicts, each)?;
+                    ControlFlow::Continue(false)
+                }
+            },
+        }
+    }
+
     /// [`Certificate::excludes`] refined within `limits`, and the cells tested.
+    #[cfg(test)]
     pub(super) fn excludes_within(
         &self,
         w: &Vector3<Real>,
@@ -154,23 +204,36 @@ impl Certificate {
         tol: &Pruning,
         limits: Limits,
     ) -> (bool, usize) {
+        match self.band(w, z, tol) {
+            Err(excluded) => (excluded, 0),
+            Ok(band) => {
+                let (decision, tested) = self.cover(&band, limits, false);
+                (matches!(decision, Decision::Excluded), tested)
+            }
+        }
+    }
+
+    /// The query's [`Band`], or whether the pose is excluded before any cell
+    /// (`false`: undecided).
+    fn band(&self, w: &Vector3<Real>, z: &Vector3<Real>, tol: &Pruning) -> Result<Band, bool> {
         let w = w - self.h1 * self.lambda;
         let d = w.norm();
         let eps_w = tol.wrist(self.p6t);
         if !(d.is_finite() && z.iter().all(|v| v.is_finite())) || d <= eps_w {
-            return (false, 0);
+            return Err(false);
         }
         // The band c0 - ε_w ≤ nᵀW ≤ c0 + ε_w, as polar angles from Ŵ.
         let (lo, hi) = ((self.c0 - eps_w) / d, (self.c0 + eps_w) / d);
         let margin = PRUNE_MARGIN;
         if lo > 1.0 + margin || hi < -1.0 - margin {
-            return (true, 0);
+            return Err(true);
         }
         let (t_lo, t_hi) = (hi.min(1.0).acos(), lo.max(-1.0).acos());
         let theta = 0.5 * (t_lo + t_hi);
         let axis = w / d;
         let e1 = perpendicular(&axis);
-        let band = Band {
+        let c = self.c0 / d;
+        Ok(Band {
             c: theta.cos(),
             s: theta.sin(),
             e: [e1, axis.cross(&e1)],
@@ -179,17 +242,18 @@ impl Certificate {
             eps_w,
             eps_z: tol.orientation,
             g_max: d + eps_w + self.lever,
+            exact: (c.abs() <= 1.0).then(|| (c, (1.0 - c * c).sqrt())),
             w,
             axis,
             z: *z,
-        };
-        self.cover(&band, limits)
+        })
     }
 
     /// Whether every cell of the circle is [`Verdict::Empty`], halving undecided
     /// cells, and the cells tested; gives up at the `limits`, or at a sign change
-    /// of a branch between neighbouring first-pass cells (a zero, most likely).
-    fn cover(&self, band: &Band, limits: Limits) -> (bool, usize) {
+    /// of a branch between first-pass cells (a zero, most likely: with `solve`,
+    /// located as [`Decision::Zeros`]).
+    fn cover(&self, band: &Band, limits: Limits, solve: bool) -> (Decision, usize) {
         let half = PI / FIRST_CELLS as Real;
         let first: [Cell; FIRST_CELLS] = std::array::from_fn(|i| Cell {
             phi: (2 * i + 1) as Real * half,
@@ -210,7 +274,8 @@ impl Certificate {
         // reached poses) gives up before any refinement.
         let verdicts = first.map(|c| self.test(band, &c));
         if !verdicts.iter().all(&mut same_sign) {
-            return (false, FIRST_CELLS);
+            let found = if solve { Decision::Zeros(verdicts) } else { Decision::Undecided };
+            return (found, FIRST_CELLS);
         }
         let mut stack = [first[0]; 2 * MAX_DEPTH as usize + 2];
         let mut tested = FIRST_CELLS;
@@ -224,21 +289,21 @@ impl Certificate {
                 let cell = stack[top];
                 tested += 1;
                 if tested > limits.cells {
-                    return (false, tested);
+                    return (Decision::Undecided, tested);
                 }
                 let verdict = self.test(band, &cell);
                 if !same_sign(&verdict) {
-                    return (false, tested);
+                    return (Decision::Undecided, tested);
                 }
                 if !matches!(verdict, Verdict::Empty(_)) {
                     if cell.depth >= limits.depth.min(MAX_DEPTH) {
-                        return (false, tested);
+                        return (Decision::Undecided, tested);
                     }
                     top = push_halves(&mut stack, top, &cell);
                 }
             }
         }
-        (true, tested)
+        (Decision::Excluded, tested)
     }
 
     /// The test of one cell (module doc).
@@ -281,6 +346,98 @@ impl Certificate {
         } else {
             Verdict::Open(f)
         }
+    }
+}
+
+impl Certificate {
+    /// The zeros of `F` between neighbouring first-pass cells where a branch
+    /// changes sign, located on the target's own circle (none if it has no such
+    /// circle or no bracket holds on it), each passed to `each` as θ1 (rad).
+    /// Where branches meet between the cells the sign change may be no zero:
+    /// every zero is only a candidate.
+    fn zeros(
+        &self,
+        band: &Band,
+        verdicts: &[Verdict; FIRST_CELLS],
+        mut each: impl FnMut(Real) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        let Some(circle) = band.exact else {
+            return ControlFlow::Continue(());
+        };
+        let f = |v: &Verdict| match v {
+            Verdict::Empty(f) | Verdict::Open(f) => Some(*f),
+            Verdict::Split => None,
+        };
+        let width = TAU / FIRST_CELLS as Real;
+        for i in 0..FIRST_CELLS {
+            let (Some(left), Some(right)) = (f(&verdicts[i]), f(&verdicts[(i + 1) % FIRST_CELLS])) else {
+                continue;
+            };
+            let a = (i as Real + 0.5) * width;
+            for b in 0..4 {
+                if (left[b] < 0.0) == (right[b] < 0.0) {
+                    continue;
+                }
+                if let Some(t1) = self.zero_between(band, circle, b, (a, a + width)) {
+                    each(t1)?;
+                }
+            }
+        }
+        ControlFlow::Continue(())
+    }
+
+    /// Branch `b`'s zero of `F` on the circle of polar angle `(cos, sin)` between
+    /// `phi` (rad), by the Illinois method, as θ1 (rad) with `R1 h2 = m`; `None`
+    /// if `F` has the same sign at both ends there.
+    fn zero_between(&self, band: &Band, (c, s): (Real, Real), b: usize, phi: (Real, Real)) -> Option<Real> {
+        let at = |p: Real| self.on_circle(band, (c, s), b, p);
+        let (mut x0, mut x1) = phi;
+        let (mut f0, mut f1) = (at(x0)?.0, at(x1)?.0);
+        if (f0 < 0.0) == (f1 < 0.0) {
+            return None;
+        }
+        let mut side = 0i8;
+        for _ in 0..MAX_ZERO_ITERATIONS {
+            if (x1 - x0).abs() < ZERO_TOLERANCE || f0 == 0.0 || f1 == 0.0 {
+                break;
+            }
+            let x = (x0 * f1 - x1 * f0) / (f1 - f0);
+            let x = if x > x0.min(x1) && x < x0.max(x1) { x } else { 0.5 * (x0 + x1) };
+            let fx = at(x)?.0;
+            if (fx < 0.0) == (f1 < 0.0) {
+                (x1, f1) = (x, fx);
+                if side == -1 {
+                    f0 *= 0.5;
+                }
+                side = -1;
+            } else {
+                (x0, f0) = (x, fx);
+                if side == 1 {
+                    f1 *= 0.5;
+                }
+                side = 1;
+            }
+        }
+        let x = if f0.abs() <= f1.abs() { x0 } else { x1 };
+        let m = at(x)?.1;
+        Some(sp1(&self.h2, &m, &self.h1).angle())
+    }
+
+    /// Branch `b`'s `F` and `m = R1 h2` at angle `phi` of the circle of polar
+    /// angle `(cos, sin)` about `Ŵ`; `None` where `m` or `v` is undefined.
+    fn on_circle(&self, band: &Band, (c, s): (Real, Real), b: usize, phi: Real) -> Option<(Real, Vector3<Real>)> {
+        let (sp, cp) = sin_cos(phi);
+        let n = band.axis * c + (band.e[0] * cp + band.e[1] * sp) * s;
+        let (h1xn, nxz) = (self.h1.cross(&n), n.cross(&band.z));
+        let (l1, l6) = (h1xn.norm(), nxz.norm());
+        if l1 == 0.0 || l6 == 0.0 {
+            return None;
+        }
+        let (s2, s6) = ([1.0, 1.0, -1.0, -1.0][b], [1.0, -1.0, 1.0, -1.0][b]);
+        let m = h1xn * (s2 / l1);
+        let v = nxz * (s6 / l6);
+        let g = band.w - m * self.mu - n * self.kappa - v * self.alpha - n.cross(&v) * self.beta;
+        Some((g.norm_squared() - self.p34_sq, m))
     }
 }
 

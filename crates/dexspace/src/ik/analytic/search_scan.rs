@@ -240,26 +240,23 @@ impl Search {
             return ControlFlow::Continue(());
         };
         let (arcs, count) = self.arcs(&q);
+        if count == 0 || self.certified(&q, out)? {
+            return ControlFlow::Continue(());
+        }
         let mut seen = Seen::new();
-        for (i, arc) in arcs[..count].iter().enumerate() {
-            // Certified by the first arc's scan: no more candidates to look for.
-            if !self.scan(&q, arc, i == 0, &mut seen, out)? {
-                break;
-            }
+        for arc in &arcs[..count] {
+            self.scan(&q, arc, &mut seen, out)?;
         }
         ControlFlow::Continue(())
     }
 
-    /// Every zero on one arc; `false` when `certify` and the pose is certified
-    /// to have no solution within the tolerances ([`Search::certified`]).
-    fn scan(&self, q: &Query, arc: &Arc, certify: bool, seen: &mut Seen, out: &mut impl Emit) -> ControlFlow<(), bool> {
+    /// Every zero on one arc.
+    fn scan(&self, q: &Query, arc: &Arc, seen: &mut Seen, out: &mut impl Emit) -> ControlFlow<()> {
         let share = (arc.len / TAU * SEARCH_SAMPLES as Real).ceil();
         let cells = (share as usize).clamp(MIN_ARC_SAMPLES, MAX_POINTS - 1);
         let mut grid = [Sample::default(); MAX_POINTS];
         let mut us = [0.0; MAX_POINTS];
-        let Some(done) = self.sample_grid(q, (arc, certify), cells, (&mut grid, &mut us), seen, out)? else {
-            return ControlFlow::Continue(false);
-        };
+        let done = self.sample_grid(q, arc, cells, (&mut grid, &mut us), seen, out)?;
         // The discriminant roots per θ4 root and cell, located once for both of
         // its branches (NaN: not yet).
         let mut edges = [[Real::NAN; MAX_POINTS]; 2];
@@ -272,7 +269,7 @@ impl Search {
                 out,
             )?;
         }
-        ControlFlow::Continue(true)
+        ControlFlow::Continue(())
     }
 
     /// Samples `cells + 1` grid points of the arc into `(grid, us)`. Sign changes
@@ -280,19 +277,16 @@ impl Search {
     /// stops at its first solution before the rest of the scan; for `reachable`
     /// ([`Emit::pruning`] skips), every `cells / COARSE_CELLS`-th point comes first
     /// and its sign changes are refined at once, so a reachable pose usually finds
-    /// a solution from a few samples. With `certify`, a pose the coarse pass
-    /// does not reach is then put to [`Search::certified`] (most reached poses
-    /// never get there). Returns, per branch, the cells refined; `None` when
-    /// certified.
+    /// a solution from a few samples. Returns, per branch, the cells refined.
     fn sample_grid(
         &self,
         q: &Query,
-        (arc, certify): (&Arc, bool),
+        arc: &Arc,
         cells: usize,
         (grid, us): (&mut [Sample; MAX_POINTS], &mut [Real; MAX_POINTS]),
         seen: &mut Seen,
         out: &mut impl Emit,
-    ) -> ControlFlow<(), Option<[u128; BRANCHES]>> {
+    ) -> ControlFlow<(), [u128; BRANCHES]> {
         // Grid point k, sampled once.
         let mut have = 0u128;
         let mut at = |k: usize| {
@@ -320,9 +314,6 @@ impl Search {
                 k = (k + stride).min(cells);
             }
         }
-        if certify && self.certified(q, out) {
-            return ControlFlow::Continue(None);
-        }
         let mut done = [0u128; BRANCHES];
         let mut left = None;
         for k in 0..=cells {
@@ -336,18 +327,38 @@ impl Search {
             }
             left = Some(point);
         }
-        ControlFlow::Continue(Some(done))
+        ControlFlow::Continue(done)
     }
 
     /// Whether the receiver skips hopeless branches and the [`Certificate`] proves
     /// that no configuration meets its tolerances: the scan then emits nothing
-    /// the receiver would keep.
+    /// the receiver would keep. Where the certificate locates zeros of its `F`
+    /// instead, each is emitted as a candidate ([`Search::circle_candidate`]) as
+    /// it is found: a receiver that keeps one stops there, before any sampling.
     ///
     /// [`Certificate`]: super::search_certify::Certificate
-    fn certified(&self, q: &Query, out: &impl Emit) -> bool {
-        match (&self.certificate, out.pruning()) {
-            (Some(c), Some(tol)) if tol.skip => c.excludes(&q.w, &q.r06h6, &tol),
-            _ => false,
+    fn certified(&self, q: &Query, out: &mut impl Emit) -> ControlFlow<(), bool> {
+        let (Some(c), Some(tol)) = (&self.certificate, out.pruning()) else {
+            return ControlFlow::Continue(false);
+        };
+        if !tol.skip {
+            return ControlFlow::Continue(false);
+        }
+        c.decide(&q.w, &q.r06h6, &tol, |t1| self.circle_candidate(q, t1, out))
+    }
+
+    /// The candidate of a zero of the certificate's `F` at θ1 = `t1` (rad): the
+    /// branch with the smallest error there, finished and emitted as the scan's
+    /// zeros are (remembered in no [`Seen`]: the scan may still emit its own).
+    fn circle_candidate(&self, q: &Query, t1: Real, out: &mut impl Emit) -> ControlFlow<()> {
+        let turn1 = turn(t1);
+        let best = (0..BRANCHES)
+            .map(|b| (b, self.error(q, turn1, b).abs()))
+            .filter(|(_, e)| e.is_finite())
+            .min_by(|x, y| x.1.total_cmp(&y.1));
+        match best {
+            Some((b, _)) => self.candidate(q, t1, b, &mut Seen::new(), out),
+            None => ControlFlow::Continue(()),
         }
     }
 
