@@ -108,6 +108,17 @@ const MAX_ZERO_ITERATIONS: usize = 60;
 /// then within about as much of the solution, which the Newton polish finishes.
 const ZERO_TOLERANCE: Real = 1e-12;
 
+/// What [`Certificate::decide`] found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Certified {
+    /// No configuration meets the tolerances.
+    Excluded,
+    /// Undecided (after any candidates at the zeros of `F`).
+    Undecided,
+    /// Undecided after the first pass alone, with no sign change in it.
+    Unrefined,
+}
+
 /// What the cover of the circle found for one query.
 enum Decision {
     /// No configuration meets the tolerances.
@@ -173,26 +184,38 @@ impl Certificate {
     /// Whether [`Certificate::excludes`] holds, or where the first pass finds a
     /// branch of `F` changing sign between neighbouring cells, the zeros located
     /// there on the target's own circle, each passed to `each` as θ1 (rad) as it
-    /// is found: a candidate for the caller to finish and check by FK (`false`
-    /// after them: undecided).
+    /// is found: a candidate for the caller to finish and check by FK (then
+    /// undecided). With `first`, only the first pass: undecided cells are left
+    /// for a later call ([`Certified::Unrefined`]).
     pub(super) fn decide(
         &self,
-        w: &Vector3<Real>,
-        z: &Vector3<Real>,
+        (w, z): (&Vector3<Real>, &Vector3<Real>),
         tol: &Pruning,
+        first: bool,
         each: impl FnMut(Real) -> ControlFlow<()>,
-    ) -> ControlFlow<(), bool> {
-        match self.band(w, z, tol) {
-            Err(excluded) => ControlFlow::Continue(excluded),
-            Ok(band) => match self.cover(&band, LIMITS, true).0 {
-                Decision::Excluded => ControlFlow::Continue(true),
-                Decision::Undecided => ControlFlow::Continue(false),
-                Decision::Zeros(verdicts) => {
-                    self.zeros(&band, &verdicts, each)?;
-                    ControlFlow::Continue(false)
-                }
-            },
-        }
+    ) -> ControlFlow<(), Certified> {
+        let band = match self.band(w, z, tol) {
+            Err(true) => return ControlFlow::Continue(Certified::Excluded),
+            Err(false) => return ControlFlow::Continue(Certified::Undecided),
+            Ok(band) => band,
+        };
+        let limits = if first {
+            Limits {
+                depth: 0,
+                cells: FIRST_CELLS,
+            }
+        } else {
+            LIMITS
+        };
+        ControlFlow::Continue(match self.cover(&band, limits, true).0 {
+            Decision::Excluded => Certified::Excluded,
+            Decision::Undecided if first => Certified::Unrefined,
+            Decision::Undecided => Certified::Undecided,
+            Decision::Zeros(verdicts) => {
+                self.zeros(&band, &verdicts, each)?;
+                Certified::Undecided
+            }
+        })
     }
 
     /// [`Certificate::excludes`] refined within `limits`, and the cells tested.
@@ -274,7 +297,11 @@ impl Certificate {
         // reached poses) gives up before any refinement.
         let verdicts = first.map(|c| self.test(band, &c));
         if !verdicts.iter().all(&mut same_sign) {
-            let found = if solve { Decision::Zeros(verdicts) } else { Decision::Undecided };
+            let found = if solve {
+                Decision::Zeros(verdicts)
+            } else {
+                Decision::Undecided
+            };
             return (found, FIRST_CELLS);
         }
         let mut stack = [first[0]; 2 * MAX_DEPTH as usize + 2];
@@ -402,7 +429,11 @@ impl Certificate {
                 break;
             }
             let x = (x0 * f1 - x1 * f0) / (f1 - f0);
-            let x = if x > x0.min(x1) && x < x0.max(x1) { x } else { 0.5 * (x0 + x1) };
+            let x = if x > x0.min(x1) && x < x0.max(x1) {
+                x
+            } else {
+                0.5 * (x0 + x1)
+            };
             let fx = at(x)?.0;
             if (fx < 0.0) == (f1 < 0.0) {
                 (x1, f1) = (x, fx);

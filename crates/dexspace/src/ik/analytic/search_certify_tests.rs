@@ -1,9 +1,10 @@
 //! Tests of the 1-D search's certificate of no solution (`search_certify`), in their own
 //! file: they drive it through the search, which holds the certificate.
 
-use super::chain::Pruning;
+use super::chain::{Emit, Pruning};
 use super::classify::{ChainGeometry, classify};
 use super::search::Search;
+use super::search_certify::Certified;
 use super::subproblems::{Turn, rot};
 use crate::fault::lock_one;
 use crate::math::{Matrix3, Matrix6, Real, Vector3, Vector6, orientation_error};
@@ -197,5 +198,123 @@ fn refinement_limits_and_decided_poses() {
             joint + 1,
             limits.iter().zip(decided).collect::<Vec<_>>()
         );
+    }
+}
+
+/// Whether θ meets `TOLERANCE` at `(r, p)` by FK.
+fn fk_reaches(s: &Search, theta: &[Real; 6], r: &Matrix3<Real>, p: &Vector3<Real>) -> bool {
+    let e = error(s, theta, r, p);
+    e.rows(0, 3).norm() <= TOLERANCE && e.rows(3, 3).norm() <= TOLERANCE
+}
+
+/// A receiver that asks only whether a solution exists (as `reachable` does):
+/// each candidate checked by FK, the first kept ends the query.
+struct Reach<'a> {
+    s: &'a Search,
+    r: Matrix3<Real>,
+    p: Vector3<Real>,
+    hit: bool,
+}
+
+impl Emit for Reach<'_> {
+    fn emit(&mut self, theta: &[Real; 6], _exact: bool) -> ControlFlow<()> {
+        self.hit = fk_reaches(self.s, theta, &self.r, &self.p);
+        if self.hit {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    }
+
+    fn pruning(&self) -> Option<Pruning> {
+        Some(tolerance())
+    }
+}
+
+fn reached(s: &Search, r: &Matrix3<Real>, p: &Vector3<Real>) -> bool {
+    let mut out = Reach {
+        s,
+        r: *r,
+        p: *p,
+        hit: false,
+    };
+    let _ = s.solve(r, p, &mut out);
+    out.hit
+}
+
+/// θ1 (rad) of every solution the dense reference grid finds within `TOLERANCE`.
+fn dense_theta1(s: &Search, r: &Matrix3<Real>, p: &Vector3<Real>) -> Vec<Real> {
+    let mut found = Vec::new();
+    let _ = s.solve_dense(r, p, &mut |theta: &[Real; 6], _exact: bool| {
+        if fk_reaches(s, theta, r, p) {
+            found.push(theta[0]);
+        }
+        ControlFlow::Continue(())
+    });
+    found
+}
+
+#[test]
+fn the_zeros_of_f_on_the_circle_are_the_dense_grids_solutions() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(14);
+    for (joint, deg) in [(2, 0.0), (2, 75.0), (3, 0.0), (4, -90.0), (4, 90.0), (4, 180.0)] {
+        let s = paper(joint, deg);
+        let c = s.certificate.as_ref().unwrap();
+        let (mut located, mut poses_with_zero) = (0, 0);
+        for _ in 0..300 {
+            let (r, p) = s.chain_pose(&random_theta(&mut rng));
+            let q = s.query(&r, &p).unwrap();
+            let mut zeros = Vec::new();
+            let flow = c.decide((&q.w, &q.r06h6), &tolerance(), true, |t1| {
+                zeros.push(t1);
+                ControlFlow::Continue(())
+            });
+            assert_ne!(
+                flow,
+                ControlFlow::Continue(Certified::Excluded),
+                "joint {} at {deg}°",
+                joint + 1
+            );
+            let dense = dense_theta1(&s, &r, &p);
+            for t1 in &zeros {
+                let near = dense.iter().any(|d| crate::math::wrap_angle(d - t1).abs() < 1e-6);
+                assert!(
+                    near,
+                    "joint {} at {deg}°: θ1 = {t1} is no solution of the grid's {dense:?}",
+                    joint + 1
+                );
+            }
+            located += zeros.len();
+            poses_with_zero += usize::from(!zeros.is_empty());
+        }
+        // The circle finds most reached poses' solutions before any sampling.
+        assert!(
+            poses_with_zero > 150,
+            "joint {} at {deg}°: {poses_with_zero} of 300 ({located} zeros)",
+            joint + 1
+        );
+    }
+}
+
+#[test]
+fn reachable_through_the_circle_agrees_with_the_dense_grid_and_numeric_restarts() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(41);
+    for (joint, deg) in [(2, 0.0), (2, 75.0), (3, 0.0), (4, -90.0), (4, 90.0), (4, 180.0)] {
+        let s = paper(joint, deg);
+        for _ in 0..300 {
+            let (r, p) = s.chain_pose(&random_theta(&mut rng));
+            assert!(reached(&s, &r, &p), "joint {} at {deg}°: a reached pose", joint + 1);
+        }
+        for _ in 0..60 {
+            let (r, p, dense) = turned_pose(&s, &mut rng);
+            let hit = reached(&s, &r, &p);
+            let numeric = !hit && numeric_reaches(&s, &r, &p, &mut rng);
+            assert!(
+                !(dense && !hit),
+                "joint {} at {deg}°: the dense grid reaches it",
+                joint + 1
+            );
+            assert!(!numeric, "joint {} at {deg}°: numeric restarts reach it", joint + 1);
+        }
     }
 }

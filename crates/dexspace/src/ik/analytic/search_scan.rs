@@ -29,6 +29,7 @@
 
 use super::chain::Emit;
 use super::search::{Arc, BRANCHES, MIN_ARC_SAMPLES, Query, SEARCH_SAMPLES, Sample, Search, Seen, smoothstep, turn};
+use super::search_certify::Certified;
 use crate::math::{Matrix3, Real, Vector3};
 use std::f64::consts::TAU;
 use std::ops::ControlFlow;
@@ -240,23 +241,37 @@ impl Search {
             return ControlFlow::Continue(());
         };
         let (arcs, count) = self.arcs(&q);
-        if count == 0 || self.certified(&q, out)? {
+        if count == 0 {
             return ControlFlow::Continue(());
         }
+        // The certificate's first pass before any sampling: its zeros of `F`
+        // are candidates at once; what it leaves open is refined after the
+        // first arc's coarse pass, which most reached poses do not get past.
+        let refine = match self.certified(&q, true, out)? {
+            Certified::Excluded => return ControlFlow::Continue(()),
+            Certified::Undecided => false,
+            Certified::Unrefined => true,
+        };
         let mut seen = Seen::new();
-        for arc in &arcs[..count] {
-            self.scan(&q, arc, &mut seen, out)?;
+        for (i, arc) in arcs[..count].iter().enumerate() {
+            // Certified by the first arc's scan: no more candidates to look for.
+            if !self.scan(&q, arc, refine && i == 0, &mut seen, out)? {
+                break;
+            }
         }
         ControlFlow::Continue(())
     }
 
-    /// Every zero on one arc.
-    fn scan(&self, q: &Query, arc: &Arc, seen: &mut Seen, out: &mut impl Emit) -> ControlFlow<()> {
+    /// Every zero on one arc; `false` when `certify` and the pose is certified
+    /// to have no solution within the tolerances ([`Search::certified`]).
+    fn scan(&self, q: &Query, arc: &Arc, certify: bool, seen: &mut Seen, out: &mut impl Emit) -> ControlFlow<(), bool> {
         let share = (arc.len / TAU * SEARCH_SAMPLES as Real).ceil();
         let cells = (share as usize).clamp(MIN_ARC_SAMPLES, MAX_POINTS - 1);
         let mut grid = [Sample::default(); MAX_POINTS];
         let mut us = [0.0; MAX_POINTS];
-        let done = self.sample_grid(q, arc, cells, (&mut grid, &mut us), seen, out)?;
+        let Some(done) = self.sample_grid(q, (arc, certify), cells, (&mut grid, &mut us), seen, out)? else {
+            return ControlFlow::Continue(false);
+        };
         // The discriminant roots per θ4 root and cell, located once for both of
         // its branches (NaN: not yet).
         let mut edges = [[Real::NAN; MAX_POINTS]; 2];
@@ -269,7 +284,7 @@ impl Search {
                 out,
             )?;
         }
-        ControlFlow::Continue(())
+        ControlFlow::Continue(true)
     }
 
     /// Samples `cells + 1` grid points of the arc into `(grid, us)`. Sign changes
@@ -277,16 +292,19 @@ impl Search {
     /// stops at its first solution before the rest of the scan; for `reachable`
     /// ([`Emit::pruning`] skips), every `cells / COARSE_CELLS`-th point comes first
     /// and its sign changes are refined at once, so a reachable pose usually finds
-    /// a solution from a few samples. Returns, per branch, the cells refined.
+    /// a solution from a few samples. With `certify`, a pose the coarse pass
+    /// does not reach is then put to the certificate's refinement
+    /// ([`Search::certified`]). Returns, per branch, the cells refined; `None`
+    /// when certified.
     fn sample_grid(
         &self,
         q: &Query,
-        arc: &Arc,
+        (arc, certify): (&Arc, bool),
         cells: usize,
         (grid, us): (&mut [Sample; MAX_POINTS], &mut [Real; MAX_POINTS]),
         seen: &mut Seen,
         out: &mut impl Emit,
-    ) -> ControlFlow<(), [u128; BRANCHES]> {
+    ) -> ControlFlow<(), Option<[u128; BRANCHES]>> {
         // Grid point k, sampled once.
         let mut have = 0u128;
         let mut at = |k: usize| {
@@ -314,6 +332,9 @@ impl Search {
                 k = (k + stride).min(cells);
             }
         }
+        if certify && self.certified(q, false, out)? == Certified::Excluded {
+            return ControlFlow::Continue(None);
+        }
         let mut done = [0u128; BRANCHES];
         let mut left = None;
         for k in 0..=cells {
@@ -327,24 +348,24 @@ impl Search {
             }
             left = Some(point);
         }
-        ControlFlow::Continue(done)
+        ControlFlow::Continue(Some(done))
     }
 
     /// Whether the receiver skips hopeless branches and the [`Certificate`] proves
-    /// that no configuration meets its tolerances: the scan then emits nothing
-    /// the receiver would keep. Where the certificate locates zeros of its `F`
-    /// instead, each is emitted as a candidate ([`Search::circle_candidate`]) as
-    /// it is found: a receiver that keeps one stops there, before any sampling.
+    /// that no configuration meets its tolerances (the scan then emits nothing
+    /// the receiver would keep), with `first` from its first pass alone. Where
+    /// the certificate locates zeros of its `F` instead, each is emitted as a
+    /// candidate ([`Search::circle_candidate`]) as it is found: a receiver that
+    /// keeps one stops there, before any sampling.
     ///
     /// [`Certificate`]: super::search_certify::Certificate
-    fn certified(&self, q: &Query, out: &mut impl Emit) -> ControlFlow<(), bool> {
-        let (Some(c), Some(tol)) = (&self.certificate, out.pruning()) else {
-            return ControlFlow::Continue(false);
-        };
-        if !tol.skip {
-            return ControlFlow::Continue(false);
+    fn certified(&self, q: &Query, first: bool, out: &mut impl Emit) -> ControlFlow<(), Certified> {
+        match (&self.certificate, out.pruning()) {
+            (Some(c), Some(tol)) if tol.skip => {
+                c.decide((&q.w, &q.r06h6), &tol, first, |t1| self.circle_candidate(q, t1, out))
+            }
+            _ => ControlFlow::Continue(Certified::Undecided),
         }
-        c.decide(&q.w, &q.r06h6, &tol, |t1| self.circle_candidate(q, t1, out))
     }
 
     /// The candidate of a zero of the certificate's `F` at θ1 = `t1` (rad): the
