@@ -125,8 +125,8 @@ enum Decision {
     Excluded,
     /// Undecided.
     Undecided,
-    /// Undecided at a sign change of the first pass, whose verdicts these are.
-    Zeros([Verdict; FIRST_CELLS]),
+    /// Undecided at a sign change of the first pass (its verdicts written out).
+    Zeros,
 }
 
 /// What one cell's test found.
@@ -207,12 +207,15 @@ impl Certificate {
         } else {
             LIMITS
         };
-        ControlFlow::Continue(match self.cover(&band, limits, true).0 {
+        let mut verdicts = None;
+        ControlFlow::Continue(match self.cover(&band, limits, &mut verdicts).0 {
             Decision::Excluded => Certified::Excluded,
             Decision::Undecided if first => Certified::Unrefined,
             Decision::Undecided => Certified::Undecided,
-            Decision::Zeros(verdicts) => {
-                self.zeros(&band, &verdicts, each)?;
+            Decision::Zeros => {
+                if let Some(verdicts) = &verdicts {
+                    self.zeros(&band, verdicts, each)?;
+                }
                 Certified::Undecided
             }
         })
@@ -230,7 +233,7 @@ impl Certificate {
         match self.band(w, z, tol) {
             Err(excluded) => (excluded, 0),
             Ok(band) => {
-                let (decision, tested) = self.cover(&band, limits, false);
+                let (decision, tested) = self.cover(&band, limits, &mut None);
                 (matches!(decision, Decision::Excluded), tested)
             }
         }
@@ -274,9 +277,9 @@ impl Certificate {
 
     /// Whether every cell of the circle is [`Verdict::Empty`], halving undecided
     /// cells, and the cells tested; gives up at the `limits`, or at a sign change
-    /// of a branch between first-pass cells (a zero, most likely: with `solve`,
-    /// located as [`Decision::Zeros`]).
-    fn cover(&self, band: &Band, limits: Limits, solve: bool) -> (Decision, usize) {
+    /// of a branch between first-pass cells (a zero, most likely:
+    /// [`Decision::Zeros`], the first pass's verdicts written to `out`).
+    fn cover(&self, band: &Band, limits: Limits, out: &mut Option<[Verdict; FIRST_CELLS]>) -> (Decision, usize) {
         let half = PI / FIRST_CELLS as Real;
         let first: [Cell; FIRST_CELLS] = std::array::from_fn(|i| Cell {
             phi: (2 * i + 1) as Real * half,
@@ -297,12 +300,8 @@ impl Certificate {
         // reached poses) gives up before any refinement.
         let verdicts = first.map(|c| self.test(band, &c));
         if !verdicts.iter().all(&mut same_sign) {
-            let found = if solve {
-                Decision::Zeros(verdicts)
-            } else {
-                Decision::Undecided
-            };
-            return (found, FIRST_CELLS);
+            *out = Some(verdicts);
+            return (Decision::Zeros, FIRST_CELLS);
         }
         let mut stack = [first[0]; 2 * MAX_DEPTH as usize + 2];
         let mut tested = FIRST_CELLS;

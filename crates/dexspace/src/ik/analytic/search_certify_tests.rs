@@ -310,7 +310,7 @@ fn reachable_through_the_circle_agrees_with_the_dense_grid_and_numeric_restarts(
             let hit = reached(&s, &r, &p);
             let numeric = !hit && numeric_reaches(&s, &r, &p, &mut rng);
             assert!(
-                !(dense && !hit),
+                !dense || hit,
                 "joint {} at {deg}°: the dense grid reaches it",
                 joint + 1
             );
