@@ -26,7 +26,11 @@
 //! With `|G| ≤ G_max`, `|ΔF| ≤ 2 G_max dG`, so a cell where every branch has
 //! `|F(n_c)|` above that holds no solution. Cells are halved where the test
 //! fails; near `n ∥ h1` or `n ∥ z` (where the branches meet) or a zero it gives
-//! up, and the scan runs as before.
+//! up, and the scan runs as before. A branch changing sign between neighbouring
+//! cells of the first pass brackets a zero of `F`: [`Certificate::decide`]
+//! locates it on the target's own circle and hands its θ1 to the search, which
+//! finishes it and lets the receiver's FK check decide (a solution before any
+//! sampling, for the receivers that need only one).
 
 use super::chain::{Kin, PRUNE_MARGIN, Pruning};
 use super::classify::perpendicular;
