@@ -29,6 +29,7 @@
 
 use super::chain::Emit;
 use super::search::{Arc, BRANCHES, MIN_ARC_SAMPLES, Query, SEARCH_SAMPLES, Sample, Search, Seen, smoothstep, turn};
+use super::search_certify::Certified;
 use crate::math::{Matrix3, Real, Vector3};
 use std::f64::consts::TAU;
 use std::ops::ControlFlow;
@@ -240,10 +241,21 @@ impl Search {
             return ControlFlow::Continue(());
         };
         let (arcs, count) = self.arcs(&q);
+        if count == 0 {
+            return ControlFlow::Continue(());
+        }
+        // The certificate's first pass before any sampling: its zeros of `F`
+        // are candidates at once; what it leaves open is refined after the
+        // first arc's coarse pass, which most reached poses do not get past.
+        let refine = match self.certified(&q, true, out)? {
+            Certified::Excluded => return ControlFlow::Continue(()),
+            Certified::Undecided => false,
+            Certified::Unrefined => true,
+        };
         let mut seen = Seen::new();
         for (i, arc) in arcs[..count].iter().enumerate() {
             // Certified by the first arc's scan: no more candidates to look for.
-            if !self.scan(&q, arc, i == 0, &mut seen, out)? {
+            if !self.scan(&q, arc, refine && i == 0, &mut seen, out)? {
                 break;
             }
         }
@@ -281,9 +293,9 @@ impl Search {
     /// ([`Emit::pruning`] skips), every `cells / COARSE_CELLS`-th point comes first
     /// and its sign changes are refined at once, so a reachable pose usually finds
     /// a solution from a few samples. With `certify`, a pose the coarse pass
-    /// does not reach is then put to [`Search::certified`] (most reached poses
-    /// never get there). Returns, per branch, the cells refined; `None` when
-    /// certified.
+    /// does not reach is then put to the certificate's refinement
+    /// ([`Search::certified`]). Returns, per branch, the cells refined; `None`
+    /// when certified.
     fn sample_grid(
         &self,
         q: &Query,
@@ -320,7 +332,7 @@ impl Search {
                 k = (k + stride).min(cells);
             }
         }
-        if certify && self.certified(q, out) {
+        if certify && self.certified(q, false, out)? == Certified::Excluded {
             return ControlFlow::Continue(None);
         }
         let mut done = [0u128; BRANCHES];
@@ -340,14 +352,34 @@ impl Search {
     }
 
     /// Whether the receiver skips hopeless branches and the [`Certificate`] proves
-    /// that no configuration meets its tolerances: the scan then emits nothing
-    /// the receiver would keep.
+    /// that no configuration meets its tolerances (the scan then emits nothing
+    /// the receiver would keep), with `first` from its first pass alone. Where
+    /// the certificate locates zeros of its `F` instead, each is emitted as a
+    /// candidate ([`Search::circle_candidate`]) as it is found: a receiver that
+    /// keeps one stops there, before any sampling.
     ///
     /// [`Certificate`]: super::search_certify::Certificate
-    fn certified(&self, q: &Query, out: &impl Emit) -> bool {
+    fn certified(&self, q: &Query, first: bool, out: &mut impl Emit) -> ControlFlow<(), Certified> {
         match (&self.certificate, out.pruning()) {
-            (Some(c), Some(tol)) if tol.skip => c.excludes(&q.w, &q.r06h6, &tol),
-            _ => false,
+            (Some(c), Some(tol)) if tol.skip => {
+                c.decide((&q.w, &q.r06h6), &tol, first, |t1| self.circle_candidate(q, t1, out))
+            }
+            _ => ControlFlow::Continue(Certified::Undecided),
+        }
+    }
+
+    /// The candidate of a zero of the certificate's `F` at θ1 = `t1` (rad): the
+    /// branch with the smallest error there, finished and emitted as the scan's
+    /// zeros are (remembered in no [`Seen`]: the scan may still emit its own).
+    fn circle_candidate(&self, q: &Query, t1: Real, out: &mut impl Emit) -> ControlFlow<()> {
+        let turn1 = turn(t1);
+        let best = (0..BRANCHES)
+            .map(|b| (b, self.error(q, turn1, b).abs()))
+            .filter(|(_, e)| e.is_finite())
+            .min_by(|x, y| x.1.total_cmp(&y.1));
+        match best {
+            Some((b, _)) => self.candidate(q, t1, b, &mut Seen::new(), out),
+            None => ControlFlow::Continue(()),
         }
     }
 
