@@ -200,6 +200,11 @@ impl Checker {
         self.mode
     }
 
+    /// The obstacles link `li` is checked against (indices into [`Scene::obstacles`]).
+    pub(crate) fn obstacles_of(&self, li: usize) -> &[usize] {
+        &self.obstacles_of[li]
+    }
+
     /// (link, obstacle) pairs in contact at the default configuration, not checked.
     pub fn exempt(&self) -> &[(usize, usize)] {
         &self.exempt

@@ -35,6 +35,7 @@ pub mod sweep;
 pub mod target;
 mod toml_geometry;
 mod urdf;
+pub mod wrist;
 
 pub use request::{CollisionRequest, CollisionRequestError};
 pub use resolve::PackageResolver;
@@ -43,6 +44,7 @@ pub use sweep::{MIN_SWEEP_STEP, Motion, MotionCheck, SweepBound, certify_motion}
 pub use target::TargetCheck;
 pub use toml_geometry::{capsule_between, toml_geometry};
 pub use urdf::urdf_geometry;
+pub use wrist::{WristCheck, WristGate};
 
 use crate::model::Model;
 use std::path::Path;

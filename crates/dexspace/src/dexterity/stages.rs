@@ -8,7 +8,7 @@ use super::profile::BuildProfile;
 use super::seeds::CubeSeeds;
 use super::{BOUNDARY_SALT, Certificate, MapError, MapSettings, Progress, SEEDS_PER_CUBE, mix};
 use crate::attitude::Task;
-use crate::collision::{Checker, Scratch, TargetCheck};
+use crate::collision::{Checker, Scratch, TargetCheck, WristCheck, WristGate};
 use crate::ik::IkOptions;
 use crate::ik::analytic::AnalyticIk;
 use crate::ik::free::COLLISION_RETRIES;
@@ -533,6 +533,7 @@ impl Builder<'_> {
         // The attitudes' share of the closed forms' work, done once for every cube.
         let rotations: Vec<Rotation3<Real>> = self.block.iter().map(|&i| self.rotations[i]).collect();
         let prepared = ik.prepare_attitudes(&rotations);
+        let wrist = self.settings.collision.as_deref().and_then(|c| ik.wrist_check(c));
         self.stage_chunks(
             ANALYTIC,
             "analytic IK",
@@ -541,7 +542,7 @@ impl Builder<'_> {
             |query, col, cell| {
                 let mut bits = vec![0u64; words];
                 let blocked = match (self.settings.collision.as_deref(), col.as_mut()) {
-                    (Some(c), Some(s)) => self.analytic_checked(ik, (c, s), cell, &mut bits),
+                    (Some(c), Some(s)) => self.analytic_checked(ik, (c, s, wrist.as_ref()), cell, &mut bits),
                     _ => {
                         ik.reachable_each(&prepared, &self.centres[cell], |a| bits[a / 64] |= 1 << (a % 64));
                         0
@@ -563,23 +564,32 @@ impl Builder<'_> {
     }
 
     /// One cell of the analytic stage with the collision checker `c` (and its
-    /// scratch `col`): its reached attitudes set in `bits`; returns how many are
-    /// reached only in collision.
+    /// scratch `col`, its wrist test): its reached attitudes set in `bits`; returns
+    /// how many are reached only in collision.
     fn analytic_checked(
         &self,
         ik: &AnalyticIk<'_>,
-        (c, col): (&Checker, &mut Scratch),
+        (c, col, wrist): (&Checker, &mut Scratch, Option<&WristCheck>),
         cell: usize,
         bits: &mut [u64],
     ) -> u32 {
         // An axis chain's solver has the virtual roll as a sixth joint: dropped.
         let dof = self.model.dof();
         let mut blocked = 0;
+        let mut gate = WristGate::default();
         for a in 0..self.attitudes() {
             let target = self.target(cell, a);
             let hit = if self.target_blocked(&target) {
                 blocked += u32::from(ik.reachable(&target));
                 false
+            } else if let Some(w) = wrist {
+                let r = ik.reachable_where_wrist(
+                    &target,
+                    |last| gate.blocks(w, c, &target, last),
+                    |q| c.is_free(col, self.model, &q[..dof]),
+                );
+                blocked += u32::from(r.offered && !r.hit);
+                r.hit
             } else {
                 let mut offered = false;
                 let hit = ik.reachable_where(&target, |q| {

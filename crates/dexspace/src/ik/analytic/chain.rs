@@ -67,6 +67,16 @@ pub(super) trait Emit {
         self.emit(&theta(), exact)
     }
 
+    /// Said before the candidates sharing the solver's last two angles (a wrist
+    /// group; `wrist` gives θ5 and θ6, the same bits the candidates will carry):
+    /// whether the receiver may skip them all, none of them being a solution it
+    /// could still need. Only the lazy (non-[`Emit::EAGER`]) path asks.
+    #[inline]
+    fn skip_wrist(&mut self, wrist: impl FnOnce() -> [Real; 2]) -> bool {
+        let _ = wrist;
+        false
+    }
+
     /// When the receiver discards candidates that miss the tolerances: the
     /// tolerances in the solved chain's frame, so the solver may flag or skip
     /// ([`Pruning::skip`]) a branch that provably has none.

@@ -44,6 +44,7 @@ mod search_reference;
 mod search_scan;
 mod singular;
 mod spherical;
+mod wrist;
 
 use crate::kinematics::tool_pose;
 use crate::math::{Pose, Real, Vector3, orientation_error};
@@ -52,6 +53,7 @@ use chain::Emit;
 use classify::{ChainGeometry, Classification, Structure};
 use std::f64::consts::TAU;
 use std::ops::ControlFlow;
+pub use wrist::WristReach;
 
 /// Joint values this close (rad) to a limit count as within it (then clamped).
 pub const LIMIT_SLACK: Real = 1e-12;

@@ -164,6 +164,14 @@ impl ThreeParallel {
                 if hopeless3 && skip {
                     continue;
                 }
+                if !O::EAGER
+                    && out.skip_wrist(|| {
+                        let [a5, a6, _] = *a56phi.get_or_insert_with(|| [t5.angle(), t6.angle(), phi.angle()]);
+                        [a5, a6]
+                    })
+                {
+                    continue;
+                }
                 batch.distinct &= t3s.distinct();
                 batch.push_t5([t5, t6, phi]);
                 let hopeless = hopeless5 || hopeless3;
