@@ -126,3 +126,74 @@ impl<W: FnMut([Real; 2]) -> bool, F: FnMut(&[Real; 6]) -> bool> Emit for ReachWr
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::collision::{CollisionMode, parse_scene, toml_geometry};
+    use crate::ik::test_poses::{random_q, shifted_pose};
+    use crate::kinematics::tool_pose;
+    use crate::model::Model;
+    use rand::SeedableRng;
+    use rand_xoshiro::Xoshiro256PlusPlus;
+
+    fn checker(scene: &str) -> (Model, Checker) {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/ur5-collision.toml");
+        let model = Model::load(path.to_str().unwrap()).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let g = toml_geometry(&text, "ur5-collision.toml", &model).unwrap().unwrap();
+        let scene = parse_scene(scene, "scene.toml", std::path::Path::new(".")).unwrap();
+        let c = Checker::new(&model, Some(g), None, scene, CollisionMode::All)
+            .unwrap()
+            .unwrap();
+        (model, c)
+    }
+
+    /// On FK poses and shifted poses, the skipping search finds what the plain
+    /// one finds and offers a candidate exactly when it does; groups are skipped.
+    fn agrees_with_reachable_where(scene: &str) {
+        let (model, c) = checker(scene);
+        let ik = AnalyticIk::new(&model).unwrap();
+        let w = ik.wrist_check(&c).expect("a wrist check");
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(2424);
+        let (mut s_old, mut s_new) = (c.scratch(), c.scratch());
+        let (mut skipped, mut hits, mut blocked) = (0, 0, 0);
+        for k in 0..3000 {
+            let q = random_q(&model, &mut rng);
+            let fk = tool_pose(&model, &q);
+            let target = if k % 2 == 0 {
+                fk
+            } else {
+                shifted_pose(&fk, 0.2, &mut rng)
+            };
+            let mut offered = false;
+            let hit = ik.reachable_where(&target, |q| {
+                offered = true;
+                c.is_free(&mut s_old, &model, q)
+            });
+            let r = ik.reachable_where_wrist(
+                &target,
+                |last| {
+                    let b = w.blocks(&c, &target, last);
+                    skipped += usize::from(b);
+                    b
+                },
+                |q| c.is_free(&mut s_new, &model, q),
+            );
+            assert_eq!(r, WristReach { hit, offered }, "target {target:?}");
+            hits += usize::from(hit);
+            blocked += usize::from(offered && !hit);
+        }
+        assert!(
+            skipped >= 50 && hits >= 300 && blocked >= 100,
+            "{skipped} skipped, {hits} hits, {blocked} blocked"
+        );
+    }
+
+    #[test]
+    fn skipping_blocked_wrist_groups_keeps_every_answer_and_offer() {
+        agrees_with_reachable_where("[[obstacles]]\nkind = \"half-space\"\nxyz = [0, 0, 0]\n");
+        let cell = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/cell-scene.toml");
+        agrees_with_reachable_where(&std::fs::read_to_string(cell).unwrap());
+    }
+}
