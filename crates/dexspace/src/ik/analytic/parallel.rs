@@ -165,6 +165,7 @@ impl ThreeParallel {
                     continue;
                 }
                 if !O::EAGER
+                    && !t3s.as_slice().is_empty()
                     && out.skip_wrist(|| {
                         let [a5, a6, _] = *a56phi.get_or_insert_with(|| [t5.angle(), t6.angle(), phi.angle()]);
                         [a5, a6]
