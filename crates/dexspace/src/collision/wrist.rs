@@ -15,6 +15,7 @@
 use super::checker::{Checker, sphere_apart};
 use super::distance::gap_until;
 use super::scene::Obstacle;
+use super::shape::Shape;
 use super::shortcut::obstacle_contact;
 use crate::math::{Pose, Real};
 use crate::model::{JointKind, Model};
@@ -39,13 +40,18 @@ pub struct WristCheck {
 impl WristCheck {
     /// The check for `checker` when the map's `model` is its robot unlocked with
     /// at least two revolute joints; candidates meet `position` (m) and
-    /// `orientation` (rad) tolerances. `None` when no scene is checked or no link
-    /// sits in the two frames.
+    /// `orientation` (rad) tolerances. `None` when no scene is checked, the scene
+    /// has no half-space (a floor) or no link sits in the two frames.
     pub fn new(checker: &Checker, model: &Model, position: Real, orientation: Real) -> Option<WristCheck> {
         let g = checker.geometry();
         let dof = model.dof();
         let same = model.locks().is_empty() && g.model().dof() == dof && dof >= 2;
-        if !same || !checker.mode().checks_scene() || checker.scene().obstacles().is_empty() {
+        // Without a half-space the wrist rarely blocks: with ur5-collision's cell
+        // (two boxes) 8 % of the tests did (a floor: 91 %), and the test cost more
+        // than the groups it skipped (docs/performance.md).
+        let obstacles = checker.scene().obstacles();
+        let floor = obstacles.iter().any(|o| matches!(o.shape, Shape::HalfSpace));
+        if !same || !checker.mode().checks_scene() || !floor {
             return None;
         }
         let joints = [model.joints()[dof - 2].clone(), model.joints()[dof - 1].clone()];

@@ -80,8 +80,12 @@ fn agrees_with_the_full_check(scene_text: &str, min_blocked: usize) {
 #[test]
 fn the_wrist_test_blocks_only_where_the_full_check_finds_the_wrist_in_contact() {
     agrees_with_the_full_check("[[obstacles]]\nkind = \"half-space\"\nxyz = [0, 0, 0]\n", 100);
+    // The cell with a floor under the table (the boxes alone get no wrist test).
     let cell = std::fs::read_to_string(robots().join("cell-scene.toml")).unwrap();
-    agrees_with_the_full_check(&cell, 100);
+    agrees_with_the_full_check(
+        &format!("{cell}\n[[obstacles]]\nkind = \"half-space\"\nxyz = [0, 0, -0.05]\n"),
+        100,
+    );
 }
 
 #[test]
@@ -91,6 +95,11 @@ fn the_wrist_test_needs_a_scene_and_an_unlocked_arm() {
         .unwrap()
         .unwrap();
     assert!(WristCheck::new(&c, &model, 1e-6, 1e-6).is_none(), "no scene");
+    let cell = std::fs::read_to_string(robots().join("cell-scene.toml")).unwrap();
+    let c = Checker::new(&model, Some(g.clone()), None, scene(&cell), CollisionMode::All)
+        .unwrap()
+        .unwrap();
+    assert!(WristCheck::new(&c, &model, 1e-6, 1e-6).is_none(), "boxes only");
     let floor = scene("[[obstacles]]\nkind = \"half-space\"\nxyz = [0, 0, 0]\n");
     let c = Checker::new(&model, Some(g.clone()), None, floor.clone(), CollisionMode::SelfOnly)
         .unwrap()

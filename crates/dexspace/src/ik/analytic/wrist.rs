@@ -193,7 +193,11 @@ mod tests {
     #[test]
     fn skipping_blocked_wrist_groups_keeps_every_answer_and_offer() {
         agrees_with_reachable_where("[[obstacles]]\nkind = \"half-space\"\nxyz = [0, 0, 0]\n");
+        // The cell with a floor under its table.
         let cell = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/cell-scene.toml");
-        agrees_with_reachable_where(&std::fs::read_to_string(cell).unwrap());
+        let cell = std::fs::read_to_string(cell).unwrap();
+        agrees_with_reachable_where(&format!(
+            "{cell}\n[[obstacles]]\nkind = \"half-space\"\nxyz = [0, 0, -0.05]\n"
+        ));
     }
 }
