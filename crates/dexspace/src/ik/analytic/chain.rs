@@ -68,11 +68,11 @@ pub(super) trait Emit {
     }
 
     /// Said before the candidates sharing the solver's last two angles (a wrist
-    /// group; `wrist` gives θ5 and θ6, the same bits the candidates will carry):
+    /// group; `wrist` gives θ5, θ6 and φ, the same bits the candidates will carry):
     /// whether the receiver may skip them all, none of them being a solution it
     /// could still need. Only the lazy (non-[`Emit::EAGER`]) path asks.
     #[inline]
-    fn skip_wrist(&mut self, wrist: impl FnOnce() -> [Real; 2]) -> bool {
+    fn skip_wrist(&mut self, wrist: impl FnOnce() -> [Real; 3]) -> bool {
         let _ = wrist;
         false
     }

@@ -161,15 +161,10 @@ impl ThreeParallel {
                 let t3s = self.sp3_t3.solve_sp3(v2);
                 let exact = t1s.exact && t5s.exact && t3s.exact;
                 let hopeless3 = conditional && !t3s.exact && self.elbow_hopeless(t3s.residual, v2, wrist_bound);
-                if hopeless3 && skip {
-                    continue;
-                }
-                if !O::EAGER
-                    && !t3s.as_slice().is_empty()
-                    && out.skip_wrist(|| {
-                        let [a5, a6, _] = *a56phi.get_or_insert_with(|| [t5.angle(), t6.angle(), phi.angle()]);
-                        [a5, a6]
-                    })
+                if (hopeless3 && skip)
+                    || (!O::EAGER
+                        && !t3s.as_slice().is_empty()
+                        && out.skip_wrist(|| wrist_angles(&mut a56phi, [t5, t6, phi])))
                 {
                     continue;
                 }
@@ -185,7 +180,7 @@ impl ThreeParallel {
                     out.emit_lazy(
                         || {
                             let a1 = *a1.get_or_insert_with(|| t1.angle());
-                            let [a5, a6, a_phi] = *a56phi.get_or_insert_with(|| [t5.angle(), t6.angle(), phi.angle()]);
+                            let [a5, a6, a_phi] = wrist_angles(&mut a56phi, [t5, t6, phi]);
                             let u = p[2] + self.r3p34.apply(t3);
                             let a2 = sp1_angle(&u, &v, &h[1]);
                             self.candidate(a1, a2, t3.angle(), [a5, a6, a_phi])
@@ -236,6 +231,12 @@ impl ThreeParallel {
         let a4 = wrap_pi(self.s4 * (a_phi - a2 - self.s3 * a3));
         [a1, a2, a3, a4, a5, a6]
     }
+}
+
+/// θ5, θ6 and φ of a wrist group's turns, computed at the first call.
+#[inline(always)]
+fn wrist_angles(cache: &mut Option<[Real; 3]>, turns: [Turn; 3]) -> [Real; 3] {
+    *cache.get_or_insert_with(|| turns.map(|t| t.angle()))
 }
 
 /// The terms of [`ThreeParallel::solve`] fixed by the target rotation `R_0T`:

@@ -110,12 +110,12 @@ impl<W: FnMut([Real; 2]) -> bool, F: FnMut(&[Real; 6]) -> bool> Emit for ReachWr
     }
 
     #[inline]
-    fn skip_wrist(&mut self, wrist: impl FnOnce() -> [Real; 2]) -> bool {
+    fn skip_wrist(&mut self, wrist: impl FnOnce() -> [Real; 3]) -> bool {
         if !self.offered || !self.in_order {
             return false;
         }
         // `joint_values` and `within_limits` of the group's candidates, joints 5, 6.
-        let [a5, a6] = wrist();
+        let [a5, a6, _] = wrist();
         let ik = self.ik;
         match (
             ik.joint_within(4, a5 - ik.offset[4]),
