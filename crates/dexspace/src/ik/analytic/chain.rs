@@ -86,6 +86,21 @@ pub(super) trait Emit {
     }
 }
 
+/// [`Emit::emit_lazy`] of a receiver that keeps only candidates meeting the
+/// tolerances: a hopeless branch has none, so its angles are never computed.
+#[inline(always)]
+pub(super) fn emit_unless_hopeless<E: Emit>(
+    out: &mut E,
+    theta: impl FnOnce() -> [Real; 6],
+    exact: bool,
+    hopeless: bool,
+) -> ControlFlow<()> {
+    if hopeless {
+        return ControlFlow::Continue(());
+    }
+    out.emit(&theta(), exact)
+}
+
 /// Relative margin (of the quantity's own scale) a subproblem residual must
 /// exceed its bound by before a branch counts as hopeless: far above rounding
 /// (~1e-15), far below the tolerances (~1e-6).

@@ -663,10 +663,7 @@ impl<F: FnMut(&[Real; 6]) -> bool> Emit for ReachWhere<'_, '_, F> {
 
     #[inline]
     fn emit_lazy(&mut self, theta: impl FnOnce() -> [Real; 6], exact: bool, hopeless: bool) -> ControlFlow<()> {
-        if hopeless {
-            return ControlFlow::Continue(());
-        }
-        self.emit(&theta(), exact)
+        chain::emit_unless_hopeless(self, theta, exact, hopeless)
     }
 
     #[inline]

@@ -151,12 +151,7 @@ impl ThreeParallel {
             let ([c6, s6], [phi_c, phi_s]) = self.wrist_terms(&r06, t1);
             for &t5 in t5s.as_slice() {
                 let mut a56phi: Option<[Real; 3]> = None;
-                let (c5, s5) = (t5.c, t5.s);
-                let t6 = Turn::normalised(c6[0] + c5 * c6[1] + s5 * c6[2], s6[0] + c5 * s6[1] + s5 * s6[2]);
-                let y = rotate(&h[5], t6.negated(), &self.r5u2.apply(t5.negated()));
-                let phi = Turn::normalised(phi_c.dot(&y), phi_s.dot(&y));
-                // v = R2 (p23 + R3 p34).
-                let v = r1w - p[1] - self.r2p45.apply(phi);
+                let (t6, phi, v) = self.elbow_target(&r1w, [&c6, &s6], [&phi_c, &phi_s], t5);
                 let v2 = v.norm_squared();
                 let t3s = self.sp3_t3.solve_sp3(v2);
                 let exact = t1s.exact && t5s.exact && t3s.exact;
@@ -231,11 +226,7 @@ impl ThreeParallel {
             let r1w = r1w_of.apply(t1.negated());
             let ([c6, s6], [phi_c, phi_s]) = self.wrist_terms(&r06, t1);
             for &t5 in t5s.as_slice() {
-                let (c5, s5) = (t5.c, t5.s);
-                let t6 = Turn::normalised(c6[0] + c5 * c6[1] + s5 * c6[2], s6[0] + c5 * s6[1] + s5 * s6[2]);
-                let y = rotate(&h[5], t6.negated(), &self.r5u2.apply(t5.negated()));
-                let phi = Turn::normalised(phi_c.dot(&y), phi_s.dot(&y));
-                let v = r1w - p[1] - self.r2p45.apply(phi);
+                let (_, _, v) = self.elbow_target(&r1w, [&c6, &s6], [&phi_c, &phi_s], t5);
                 let v2 = v.norm_squared();
                 if self.sp3_t3.sp3_exact(v2) {
                     return Some(true);
@@ -266,6 +257,27 @@ impl ThreeParallel {
         let phi_c = r06.tr_mul(&self.r1u2.apply(t1));
         let phi_s = r06.tr_mul(&self.r1v2.apply(t1));
         ([c6, s6], [phi_c, phi_s])
+    }
+
+    /// θ6 and φ of one θ5 root of the θ1 branch whose wrist point is `r1w` (with
+    /// [`ThreeParallel::wrist_terms`]' forms), and the vector v = R2 (p23 + R3 p34)
+    /// whose length θ3's subproblem 3 takes. One function, so that
+    /// [`ThreeParallel::solve_with`] and [`ThreeParallel::reaches_exactly`] decide
+    /// on the same bits.
+    #[inline(always)]
+    fn elbow_target(
+        &self,
+        r1w: &Vector3<Real>,
+        [c6, s6]: [&[Real; 3]; 2],
+        [phi_c, phi_s]: [&Vector3<Real>; 2],
+        t5: Turn,
+    ) -> (Turn, Turn, Vector3<Real>) {
+        let (c5, s5) = (t5.c, t5.s);
+        let t6 = Turn::normalised(c6[0] + c5 * c6[1] + s5 * c6[2], s6[0] + c5 * s6[1] + s5 * s6[2]);
+        let y = rotate(&self.k.h[5], t6.negated(), &self.r5u2.apply(t5.negated()));
+        let phi = Turn::normalised(phi_c.dot(&y), phi_s.dot(&y));
+        let v = r1w - self.k.p[1] - self.r2p45.apply(phi);
+        (t6, phi, v)
     }
 
     /// Whether θ3's subproblem-3 residual on `|v|² = v2` is hopeless (see [`ThreeParallel::solve`]).

@@ -98,10 +98,7 @@ impl<W: FnMut([Real; 2]) -> bool, F: FnMut(&[Real; 6]) -> bool> Emit for ReachWr
 
     #[inline]
     fn emit_lazy(&mut self, theta: impl FnOnce() -> [Real; 6], exact: bool, hopeless: bool) -> ControlFlow<()> {
-        if hopeless {
-            return ControlFlow::Continue(());
-        }
-        self.emit(&theta(), exact)
+        chain::emit_unless_hopeless(self, theta, exact, hopeless)
     }
 
     #[inline]
