@@ -1,7 +1,8 @@
 //! The choice of the solver that decides a map's pairs ([`ik::choose`] for the map's
 //! task: the analytic solver where the locked chain decomposes, closed form or 1-D
 //! search, and the task allows it; the 1-D search over an end joint of a healthy 7R
-//! arm that has a closed form with it fixed ([`redundant`]); LM elsewhere), and the
+//! arm that has a closed form with it fixed ([`redundant`], also for `auto`); LM
+//! elsewhere), and the
 //! settings a build actually uses.
 
 use super::{MapEffort, MapError, MapSettings};
@@ -33,17 +34,23 @@ pub(crate) fn chosen<'m>(model: &'m Model, settings: &MapSettings) -> Result<Cho
 
 /// The healthy 7R chain whose pairs a 1-D search over an end joint decides
 /// ([`RedundantChain`]): the pose task without collision checks, asked for with
-/// `analytic`, on a chain that has a closed form with that joint fixed. `auto` keeps
-/// LM for these maps: the search finds the pairs LM misses and is faster on the paper
-/// arm, the Panda and the iiwa (their rejections skip most unreachable pairs), but
-/// where no rejection applies it tests every grid value of every unreachable pair
-/// (the paper arm without one: 2.2× LM's CPU time; docs/performance.md).
+/// `analytic`, or with `auto` where the chain has a rejection
+/// ([`RedundantChain::chosen_by_auto`]), on a chain that has a closed form with that
+/// joint fixed. The search finds the pairs LM misses and is faster than LM where a
+/// rejection skips the unreachable pairs (the paper arm, the iiwa and the Panda:
+/// 0.12–0.37 times LM's CPU time); without one it would test every grid value of
+/// every unreachable pair (the paper arm without the reach: 2.2× LM's CPU time;
+/// docs/performance.md).
 pub(crate) fn redundant(model: &Model, settings: &MapSettings) -> Option<RedundantChain> {
     let pose = super::task_mask(settings.attitudes.task(), TaskMask::Full) == TaskMask::Full;
-    if settings.method != IkMethod::Analytic || !pose || settings.collision.is_some() {
+    if !pose || settings.collision.is_some() {
         return None;
     }
-    RedundantChain::new(model)
+    match settings.method {
+        IkMethod::Analytic => RedundantChain::new(model),
+        IkMethod::Auto => RedundantChain::new(model).filter(RedundantChain::chosen_by_auto),
+        IkMethod::Numeric => None,
+    }
 }
 
 /// The solver that decides the pairs of a map of `model` built with `settings`:

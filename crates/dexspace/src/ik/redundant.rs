@@ -16,9 +16,14 @@
 //! of the caller's scratch), then a grid of spacing at most [`RESOLUTION`] over the
 //! joint's limits, coarse to fine (both ends, the middle, the quarters, ...), each
 //! a closed-form existence test; the first value with a solution ends the search.
-//! So "reachable" is always a solution, and "unreachable" means no grid value
-//! reaches: a pose is missed only if every lock interval that reaches it is
-//! narrower than the grid spacing (a pose within that of the 7R's reach boundary).
+//! When no grid value reaches, the lock values within one spacing of the grid
+//! values whose closed-form candidates came nearest are searched by golden
+//! section on that miss (`redundant_refine.rs`): intervals narrower than the spacing where
+//! a miss leads to them (the paper arm's six pairs LM reached and the grid
+//! missed). So "reachable" is always a solution, and "unreachable" means neither
+//! the grid nor the refinement reaches: a pose can still be missed where every
+//! reaching lock interval is narrower than the grid spacing and no near miss of
+//! the closed form points to it.
 //!
 //! Before the closed form, a lock value is rejected when the 6R target's wrist
 //! point lies outside the 6R's wrist-to-base reach ([`Reach`]): a necessary
@@ -70,6 +75,9 @@ pub struct RedundantChain {
     axis: Unit<Vector3<Real>>,
     /// The grid's lock values coarse to fine, with their cosines and sines.
     grid: Vec<[Real; 3]>,
+    /// The searched joint's limits and the grid's spacing (rad).
+    limits: (Real, Real),
+    spacing: Real,
     reach: Option<Reach>,
     cones: Option<Cones>,
     classification: Classification,
@@ -143,6 +151,8 @@ impl RedundantChain {
             frame,
             axis: j.axis,
             grid,
+            limits: (lo, hi),
+            spacing: (hi - lo) / intervals as Real,
             classification,
         })
     }
@@ -160,6 +170,15 @@ impl RedundantChain {
     /// The 6R's wrist-to-base reach, if its axes give one.
     pub fn reach(&self) -> Option<&Reach> {
         self.reach.as_ref()
+    }
+
+    /// Whether `--ik auto` takes the search: the chain has a rejection before the
+    /// closed form (the reach, [`Reach`]; the cones need it), so the unreachable
+    /// pairs beyond it cost no grid of closed forms. Every 6R inside has a reach
+    /// today ([`Reach::new`]); without one the search would cost about 2.2 times
+    /// LM's CPU time on the paper arm (docs/performance.md).
+    pub fn chosen_by_auto(&self) -> bool {
+        self.reach.is_some()
     }
 
     /// The shoulder and wrist cones of joints 2 and 6's limits, if the axes give them.
@@ -186,6 +205,7 @@ impl RedundantChain {
         Some(RedundantIk {
             chain: self,
             ik: AnalyticIk::with_tolerances(&self.six, position_tolerance, orientation_tolerance)?,
+            near: refine::near_solver(self, position_tolerance, orientation_tolerance)?,
             window: self
                 .reach
                 .as_ref()
@@ -220,6 +240,8 @@ impl RedundantScratch {
 pub struct RedundantIk<'c> {
     chain: &'c RedundantChain,
     ik: AnalyticIk<'c>,
+    /// The same closed form at the loose tolerances of the refinement (`redundant_refine.rs`).
+    near: AnalyticIk<'c>,
     /// The admitted interval of the squared wrist-to-base distance (m²).
     window: Option<(Real, Real)>,
     /// Position (m) and orientation (rad) tolerances.
@@ -271,13 +293,24 @@ impl<'c> RedundantIk<'c> {
         let m = self.moved(target);
         let admits = self.admitted(&m)?;
         let turn = |v: Real| [v, v.cos(), v.sin()];
+        let mut nearest = Nearest::default();
         let found = scratch
             .hint
             .map(turn)
             .iter()
             .chain(&self.chain.grid)
-            .find(|&&[v, cos, sin]| admits(cos, sin) && self.ik.reachable(&self.at(&m, v)))
-            .map(|&[v, ..]| v);
+            .find(|&&[v, cos, sin]| {
+                if !admits(cos, sin) {
+                    return false;
+                }
+                let near = self
+                    .near
+                    .reachable_or_near(&self.at(&m, v), self.tolerances, refine::NEAR_EXCESS);
+                nearest.keep(v, near.miss);
+                near.reached
+            })
+            .map(|&[v, ..]| v)
+            .or_else(|| self.refine(&m, &admits, &nearest));
         if found.is_some() {
             scratch.hint = found;
         }
@@ -339,6 +372,10 @@ fn coarse_to_fine(k: usize) -> impl Iterator<Item = usize> {
         (s..k).step_by(2 * s)
     }))
 }
+
+#[path = "redundant_refine.rs"]
+mod refine;
+use refine::Nearest;
 
 #[path = "redundant_reach.rs"]
 mod reach;

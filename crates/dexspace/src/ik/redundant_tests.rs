@@ -131,3 +131,44 @@ fn the_pandas_search_agrees_with_lm_from_many_restarts() {
     let (both, _, neither) = agrees_with_lm("panda", 240, 0.3);
     assert!(both > 120 && neither > 20, "both {both}, neither {neither}");
 }
+
+/// The refinement's closed form at loose tolerances answers "reached" exactly as
+/// the strict closed form does (looser pruning skips a subset and finds the same
+/// solutions), on the paper arm's three-parallel 6R and the Panda's spherical one,
+/// at targets on, near and off the reach (shifted in position).
+#[test]
+fn the_near_test_reaches_where_the_strict_closed_form_does() {
+    for name in ["paper-7r", "panda"] {
+        let arm = Model::load(name).unwrap();
+        let chain = RedundantChain::new(&arm).unwrap();
+        let ik = chain.solver(1e-6, 1e-6).unwrap();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+        let mut reached = 0;
+        for t in 0..600 {
+            let q = random_q(chain.six(), &mut rng);
+            let exact = tool_pose(chain.six(), &q);
+            let shift = [0.0, 1e-7, 1e-4, 1e-2][t % 4];
+            let mut target = shifted_pose(&exact, 1e-9, &mut rng);
+            // A position-only shift: the refinement's misses are positional.
+            target.translation.vector += Vector3::new(shift, -shift, shift);
+            let answer = ik.near.reachable_or_near(&target, ik.tolerances, refine::NEAR_EXCESS);
+            assert_eq!(answer.reached, ik.ik.reachable(&target), "{name} target {t}");
+            reached += answer.reached as usize;
+            assert!(answer.reached || answer.miss > 0.0, "{name} target {t}");
+        }
+        assert!(reached > 100, "{name}: {reached} reached");
+    }
+    // Near the reach: the paper arm at (−2, 0, −10) m, euler:72 attitude 89, whose
+    // joint-7 interval (147.663°–147.762°, scanned) lies 0.007° above grid value
+    // 466 (147.656°): not reached there, but within the loose tolerances.
+    let arm = Model::load("paper-7r").unwrap();
+    let chain = RedundantChain::new(&arm).unwrap();
+    let ik = chain.solver(1e-6, 1e-6).unwrap();
+    let rotation = crate::attitude::AttitudeSet::parse("euler:72").unwrap().rotations()[89];
+    let pose = Pose::from_parts(nalgebra::Translation3::new(-2.0, 0.0, -10.0), rotation);
+    let at = |v: Real| ik.at(&ik.moved(&pose), v);
+    let grid = -PI + TAU * 466.0 / 512.0;
+    let answer = ik.near.reachable_or_near(&at(grid), ik.tolerances, refine::NEAR_EXCESS);
+    assert!(!answer.reached && answer.miss < 1.0, "{answer:?}");
+    assert!(ik.ik.reachable(&at(147.7f64.to_radians())));
+}

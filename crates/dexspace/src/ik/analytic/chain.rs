@@ -77,6 +77,16 @@ pub(super) trait Emit {
         false
     }
 
+    /// Said before a candidate that is not hopeless (the lazy path only): whether
+    /// the receiver may skip it, not being a solution it could still need. `arm`
+    /// gives `[cos θ, sin θ]` of the solver's first three angles, unit up to
+    /// rounding: the turns the candidate's angles are the `atan2` of.
+    #[inline]
+    fn skip_arm(&mut self, arm: impl FnOnce() -> [[Real; 2]; 3], exact: bool) -> bool {
+        let _ = (arm, exact);
+        false
+    }
+
     /// When the receiver discards candidates that miss the tolerances: the
     /// tolerances in the solved chain's frame, so the solver may flag or skip
     /// ([`Pruning::skip`]) a branch that provably has none.
@@ -99,6 +109,23 @@ pub(super) fn emit_unless_hopeless<E: Emit>(
         return ControlFlow::Continue(());
     }
     out.emit(&theta(), exact)
+}
+
+/// [`Emit::emit_lazy`] of a receiver that stops at the first solution: as
+/// [`emit_unless_hopeless`], and an exact candidate ends the query without its angles
+/// when every limit spans a full turn (`all_full_turn`: no limit can bind).
+#[inline(always)]
+pub(super) fn emit_reach_lazy<E: Emit>(
+    out: &mut E,
+    theta: impl FnOnce() -> [Real; 6],
+    exact: bool,
+    hopeless: bool,
+    all_full_turn: bool,
+) -> ControlFlow<()> {
+    if !hopeless && exact && all_full_turn {
+        return ControlFlow::Break(());
+    }
+    emit_unless_hopeless(out, theta, exact, hopeless)
 }
 
 /// Relative margin (of the quantity's own scale) a subproblem residual must

@@ -29,10 +29,12 @@ pub mod axis;
 pub mod classify;
 pub mod subproblems;
 
+pub use near::NearMiss;
 pub use prepared::PreparedAttitudes;
 pub use singular::SINGULAR_TOLERANCE;
 
 mod chain;
+mod near;
 mod parallel;
 mod prepared;
 mod search;
@@ -624,13 +626,7 @@ impl Emit for Reach<'_, '_> {
 
     #[inline]
     fn emit_lazy(&mut self, theta: impl FnOnce() -> [Real; 6], exact: bool, hopeless: bool) -> ControlFlow<()> {
-        if hopeless {
-            return ControlFlow::Continue(());
-        }
-        if exact && self.all_full_turn {
-            return ControlFlow::Break(());
-        }
-        self.emit(&theta(), exact)
+        chain::emit_reach_lazy(self, theta, exact, hopeless, self.all_full_turn)
     }
 
     #[inline]

@@ -172,11 +172,14 @@ impl ThreeParallel {
                         batch.push_t3(t3, sp1_sin_cos(&u, &v, &h[1]), exact, hopeless);
                         continue;
                     }
+                    let u = p[2] + self.r3p34.apply(t3);
+                    if !hopeless && self.skip_arm(out, [t1, t3], [&u, &v], exact) {
+                        continue;
+                    }
                     out.emit_lazy(
                         || {
                             let a1 = *a1.get_or_insert_with(|| t1.angle());
                             let [a5, a6, a_phi] = wrist_angles(&mut a56phi, [t5, t6, phi]);
-                            let u = p[2] + self.r3p34.apply(t3);
                             let a2 = sp1_angle(&u, &v, &h[1]);
                             self.candidate(a1, a2, t3.angle(), [a5, a6, a_phi])
                         },
@@ -238,6 +241,18 @@ impl ThreeParallel {
             }
         }
         Some(false)
+    }
+
+    /// [`Emit::skip_arm`] for the candidate of turns θ1, θ3 whose θ2 is
+    /// subproblem 1's from `u` to `v` (the turns of its angles).
+    #[inline(always)]
+    fn skip_arm<O: Emit>(&self, out: &mut O, [t1, t3]: [Turn; 2], [u, v]: [&Vector3<Real>; 2], exact: bool) -> bool {
+        let arm = || {
+            let (s2, c2) = sp1_sin_cos(u, v, &self.k.h[1]);
+            let t2 = Turn::normalised(c2, s2);
+            [[t1.c, t1.s], [t2.c, t2.s], [t3.c, t3.s]]
+        };
+        out.skip_arm(arm, exact)
     }
 
     /// The θ1 branch's linear forms in `(1, cos θ5, sin θ5)` of θ6's cosine and

@@ -24,8 +24,13 @@
 //! centre `n_c` its `G = W - μm - …` differs from the target's at `n_c` by at
 //! most `dG` (each normalised vector `u/|u|` moves by at most `|Δu| / min|u|`).
 //! With `|G| ≤ G_max`, `|ΔF| ≤ 2 G_max dG`, so a cell where every branch has
-//! `|F(n_c)|` above that holds no solution. Cells are halved where the test
-//! fails; near `n ∥ h1` or `n ∥ z` (where the branches meet) or a zero it gives
+//! `|F(n_c)|` above that holds no solution. Where that fails in a cell at
+//! least [`SECOND_ORDER_DEPTH`] deep, a second-order bound is tried: along the
+//! centre's circle `|F - F(n_c)| ≤ |F'(n_c)| h + ½ max|F''| h²` (`h` the half
+//! width in φ, `F'` exact at the centre, `|F''| ≤ 2|G'|² + 2|G||G''|` bounded
+//! over the cell), plus the first-order bound for the band and the tolerances
+//! alone; near the minimum of `|F|` (`F' ≈ 0`) it lets cells grow as `√|F|`
+//! rather than `|F|`. Cells are halved where both fail; near `n ∥ h1` or `n ∥ z` (where the branches meet) or a zero it gives
 //! up, and the scan runs as before. A branch changing sign between neighbouring
 //! cells of the first pass brackets a zero of `F`: [`Certificate::decide`]
 //! locates it on the target's own circle and hands its θ1 to the search, which
@@ -49,8 +54,13 @@ const MAX_DEPTH: u32 = 16;
 /// Cells of the first pass over the circle.
 const FIRST_CELLS: usize = 8;
 /// Halvings of a cell at most, and cells tested at most per query (the
-/// certificate is given up beyond).
-const LIMITS: Limits = Limits { depth: 8, cells: 120 };
+/// certificate is given up beyond; with the second-order bound, 10 and 200
+/// counted fewer instructions per map than 8 and 120 or 12 and 300).
+const LIMITS: Limits = Limits { depth: 10, cells: 200 };
+/// The least depth of a cell whose test tries the second-order bound where the
+/// first-order one fails: shallower cells are too wide for it to win (measured,
+/// callgrind: from depth 0 it cost more than it saved).
+const SECOND_ORDER_DEPTH: u32 = 2;
 
 /// How far the certificate refines before it gives up.
 #[derive(Debug, Clone, Copy)]
@@ -336,8 +346,30 @@ impl Certificate {
         (Decision::Excluded, tested)
     }
 
-    /// The test of one cell (module doc).
+    /// The test of one cell (module doc): the first-order bound, then, in cells
+    /// at least [`SECOND_ORDER_DEPTH`] deep, the second-order one.
     fn test(&self, band: &Band, cell: &Cell) -> Verdict {
+        let Some(c) = self.centre(band, cell) else {
+            return Verdict::Split;
+        };
+        let f = c.f;
+        if f.iter().zip(c.first).all(|(&x, bound)| x.abs() > bound) {
+            return Verdict::Empty(f);
+        }
+        if cell.depth < SECOND_ORDER_DEPTH {
+            return Verdict::Open(f);
+        }
+        let second = self.second_order(band, cell.half, &c);
+        if f.iter().zip(second).all(|(&x, bound)| x.abs() > bound) {
+            Verdict::Empty(f)
+        } else {
+            Verdict::Open(f)
+        }
+    }
+
+    /// The branches' `F` at a cell's centre and the first-order bounds of
+    /// `|F - F(centre)|` over the cell and band; `None` near `n ∥ h1` or `n ∥ z`.
+    fn centre(&self, band: &Band, cell: &Cell) -> Option<Centre> {
         let (sp, cp) = sin_cos(cell.phi);
         let ring = band.e[0] * cp + band.e[1] * sp;
         let n = band.axis * band.c + ring * band.s;
@@ -349,17 +381,10 @@ impl Certificate {
         let s1 = l1 - rho;
         let s6 = l6 - rho - band.eps_z;
         if s1 <= 0.0 || s6 <= 0.0 {
-            return Verdict::Split;
+            return None;
         }
         let (m, v) = (h1xn / l1, nxz / l6);
         let nxv = n.cross(&v);
-        // n × z moves by at most ρ + ε_z (z moved along a chord, |z| ≤ 1).
-        let dv = (rho + band.eps_z) / s6;
-        let dg = band.eps_w
-            + self.mu.abs() * rho / s1
-            + self.kappa.abs() * rho
-            + self.alpha.abs() * dv
-            + self.beta.abs() * (rho + dv);
         let round = PRUNE_MARGIN * band.g_max * band.g_max;
         let a = band.w - n * self.kappa;
         let b = m * self.mu;
@@ -367,16 +392,95 @@ impl Certificate {
         let base = a.norm_squared() + b.norm_squared() + c.norm_squared() - self.p34_sq;
         let (ab, ac, bc) = (a.dot(&b), a.dot(&c), b.dot(&c));
         // G = a - σ2 b - σ6 c.
-        let f = [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)]
-            .map(|(s2, s6): (Real, Real)| base - 2.0 * s2 * ab - 2.0 * s6 * ac + 2.0 * s2 * s6 * bc);
+        let f = SIGNS.map(|(s2, s6)| base - 2.0 * s2 * ab - 2.0 * s6 * ac + 2.0 * s2 * s6 * bc);
         // |F - F'| ≤ (|G| + |G'|)|G - G'| ≤ (2|G| + dG) dG, |G|² = F + |p34|².
-        let bound = |f: Real| (2.0 * (f + self.p34_sq).max(0.0).sqrt() + dg) * dg + round;
-        if f.iter().all(|&x| x.abs() > bound(x)) {
-            Verdict::Empty(f)
-        } else {
-            Verdict::Open(f)
-        }
+        let dg = self.moved(band, rho, (s1, s6));
+        let first = f.map(|f| (2.0 * (f + self.p34_sq).max(0.0).sqrt() + dg) * dg + round);
+        Some(Centre {
+            f,
+            first,
+            round,
+            n,
+            t: (band.e[1] * cp - band.e[0] * sp) * band.s,
+            m,
+            v,
+            l: (l1, l6),
+            s: (s1, s6),
+            g: (a, b, c),
+        })
     }
+
+    /// The most `G` moves (m) when `n` moves by at most `rho` (rad) and the target
+    /// within its tolerances, with `|h1 × n| ≥ s1`, `|n × z| ≥ s6` throughout (each
+    /// normalised vector `u/|u|` moves by at most `|Δu| / min|u|`).
+    fn moved(&self, band: &Band, rho: Real, (s1, s6): (Real, Real)) -> Real {
+        // n × z moves by at most ρ + ε_z (z moved along a chord, |z| ≤ 1).
+        let dv = (rho + band.eps_z) / s6;
+        band.eps_w
+            + self.mu.abs() * rho / s1
+            + self.kappa.abs() * rho
+            + self.alpha.abs() * dv
+            + self.beta.abs() * (rho + dv)
+    }
+
+    /// Per branch, a bound of `|F - F(centre)|` over the cell and band, second order in the cell's half width `h` (rad): along the
+    /// centre's circle `|F'(centre)| h + ½ max|F''| h²`, then the band and the
+    /// target's tolerances to first order from there ([`Certificate::moved`] with
+    /// the band's half width alone), and the rounding margin.
+    fn second_order(&self, band: &Band, h: Real, fr: &Centre) -> [Real; 4] {
+        let (s, t, (s1, s6), f) = (band.s, fr.t, fr.s, &fr.f);
+        // Derivatives in φ of the normalised u/|u|: P u' / |u| (P the projection
+        // normal to u/|u|), with u = h1 × n and u = n × z.
+        let unit_d = |u1: Vector3<Real>, e: &Vector3<Real>, l: Real| (u1 - e * e.dot(&u1)) / l;
+        let dm = unit_d(self.h1.cross(&t), &fr.m, fr.l.0);
+        let dv = unit_d(t.cross(&band.z), &fr.v, fr.l.1);
+        let (a, b, c) = fr.g;
+        let da = t * -self.kappa;
+        let db = dm * self.mu;
+        let dc = dv * self.alpha + (t.cross(&fr.v) + fr.n.cross(&dv)) * self.beta;
+        let base = a.dot(&da) + b.dot(&db) + c.dot(&dc);
+        let (ab, ac, bc) = (
+            a.dot(&db) + b.dot(&da),
+            a.dot(&dc) + c.dot(&da),
+            b.dot(&dc) + c.dot(&db),
+        );
+        // Bounds over the cell, with |n'| = |n''| = s: |N'| ≤ |u'|/|u| and
+        // |N''| ≤ 2|u''|/|u| + 5|u'|²/|u|² for N = u/|u|.
+        let (m1, v1) = (s / s1, s / s6);
+        let (m2, v2) = (2.0 * m1 + 5.0 * m1 * m1, 2.0 * v1 + 5.0 * v1 * v1);
+        let (k, mu, al, be) = (self.kappa.abs(), self.mu.abs(), self.alpha.abs(), self.beta.abs());
+        let d1 = k * s + mu * m1 + al * v1 + be * (s + v1);
+        let d2 = k * s + mu * m2 + al * v2 + be * (s + 2.0 * s * v1 + v2);
+        // The band: n within its half width of the centre's circle at every φ.
+        let db_band = self.moved(band, band.dtheta, (s1, s6));
+        std::array::from_fn(|i| {
+            let (s2, s6) = SIGNS[i];
+            let slope = 2.0 * (base - s2 * ab - s6 * ac + s2 * s6 * bc);
+            let g_max = (f[i] + self.p34_sq).max(0.0).sqrt() + d1 * h;
+            let curvature = 2.0 * d1 * d1 + 2.0 * g_max * d2;
+            slope.abs() * h + 0.5 * curvature * h * h + (2.0 * g_max + db_band) * db_band + fr.round
+        })
+    }
+}
+
+/// The branches' signs `(σ2, σ6)`: `m = σ2 (h1 × n)/|h1 × n|`, `v = σ6 (n × z)/|n × z|`.
+pub(super) const SIGNS: [(Real, Real); 4] = [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)];
+
+/// At a cell's centre: the branches' `F`, the first-order bounds, the rounding
+/// margin (m²), `n`, `dn/dφ` (`t`), `m`, `v` (both for σ = +1), `|h1 × n|` and
+/// `|n × z|`, their least values over the cell and band, and the parts
+/// `(a, b, c)` of `G = a - σ2 b - σ6 c`.
+struct Centre {
+    f: [Real; 4],
+    first: [Real; 4],
+    round: Real,
+    n: Vector3<Real>,
+    t: Vector3<Real>,
+    m: Vector3<Real>,
+    v: Vector3<Real>,
+    l: (Real, Real),
+    s: (Real, Real),
+    g: (Vector3<Real>, Vector3<Real>, Vector3<Real>),
 }
 
 impl Certificate {
@@ -472,6 +576,58 @@ impl Certificate {
         let v = nxz * (s6 / l6);
         let g = band.w - m * self.mu - n * self.kappa - v * self.alpha - n.cross(&v) * self.beta;
         Some((g.norm_squared() - self.p34_sq, m))
+    }
+}
+
+/// A cell's test seen from outside, for the tests: the branches' `F` at the
+/// centre, the first- and second-order bounds of `|F - F(centre)|`, and the
+/// region they cover: polar angles (rad) from `Ŵ` within `dtheta` of
+/// `(cos, sin)`, `φ` in the frame `e` normal to `Ŵ`, the target within
+/// `eps_w` (m) and `eps_z` (rad).
+#[cfg(test)]
+pub(super) struct Probe {
+    pub f: [Real; 4],
+    pub first: [Real; 4],
+    pub second: [Real; 4],
+    pub axis: Vector3<Real>,
+    pub e: [Vector3<Real>; 2],
+    pub polar: (Real, Real),
+    pub dtheta: Real,
+    pub eps: (Real, Real),
+}
+
+#[cfg(test)]
+impl Certificate {
+    /// The [`Probe`] of the cell of centre `phi` and half width `half` (rad), or
+    /// `None` where there is no band or the cell is split.
+    pub(super) fn probe(
+        &self,
+        (w, z): (&Vector3<Real>, &Vector3<Real>),
+        tol: &Pruning,
+        phi: Real,
+        half: Real,
+    ) -> Option<Probe> {
+        let band = self.band(w, z, tol).ok()?;
+        let c = self.centre(&band, &Cell { phi, half, depth: 0 })?;
+        Some(Probe {
+            f: c.f,
+            first: c.first,
+            second: self.second_order(&band, half, &c),
+            axis: band.axis,
+            e: band.e,
+            polar: (band.c, band.s),
+            dtheta: band.dtheta,
+            eps: (band.eps_w, band.eps_z),
+        })
+    }
+
+    /// Branch `(σ2, σ6)`'s `F` (m², module doc) at axis `n` for the 5–6 point `w`
+    /// (relative to `p01`) and axis 6 `z`, from the definition.
+    pub(super) fn f_at(&self, w: &Vector3<Real>, z: &Vector3<Real>, n: &Vector3<Real>, (s2, s6): (Real, Real)) -> Real {
+        let m = self.h1.cross(n).normalize() * s2;
+        let v = n.cross(z).normalize() * s6;
+        let g = w - self.h1 * self.lambda - m * self.mu - n * self.kappa - v * self.alpha - n.cross(&v) * self.beta;
+        g.norm_squared() - self.p34_sq
     }
 }
 

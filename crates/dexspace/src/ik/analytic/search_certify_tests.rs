@@ -4,7 +4,7 @@
 use super::chain::{Emit, Pruning};
 use super::classify::{ChainGeometry, classify};
 use super::search::Search;
-use super::search_certify::Certified;
+use super::search_certify::{Certificate, Certified, Probe, SIGNS};
 use super::subproblems::{Turn, rot};
 use crate::fault::lock_one;
 use crate::math::{Matrix3, Matrix6, Real, Vector3, Vector6, orientation_error};
@@ -317,4 +317,88 @@ fn reachable_through_the_circle_agrees_with_the_dense_grid_and_numeric_restarts(
             assert!(!numeric, "joint {} at {deg}°: numeric restarts reach it", joint + 1);
         }
     }
+}
+
+/// A pose of the chain for the bound tests: reached, or turned about a random axis.
+fn some_pose(s: &Search, rng: &mut Xoshiro256PlusPlus) -> (Matrix3<Real>, Vector3<Real>) {
+    let (r, p) = s.chain_pose(&random_theta(rng));
+    if rng.random_bool(0.5) {
+        return (r, p);
+    }
+    (
+        r * rot(&random_axis(rng), Turn::from_angle(rng.random_range(0.0..PI))),
+        p,
+    )
+}
+
+/// The most `|F - F(centre)|` of any branch found by sampling the cell's region
+/// densely (φ, polar angle, the target moved within its tolerances), each against
+/// its bound: `(largest ratio to the first-order bound, to the second-order one)`.
+fn sampled_ratio(
+    c: &Certificate,
+    (w, z): (&Vector3<Real>, &Vector3<Real>),
+    p: &Probe,
+    (phi, half): (Real, Real),
+    rng: &mut Xoshiro256PlusPlus,
+) -> (Real, Real) {
+    let theta = p.polar.1.atan2(p.polar.0);
+    let mut worst: (Real, Real) = (0.0, 0.0);
+    for i in 0..400 {
+        // The cell's ends and centre line first, then random points.
+        let u = if i < 21 {
+            -1.0 + 0.1 * i as Real
+        } else {
+            rng.random_range(-1.0..=1.0)
+        };
+        let f = phi + u * half;
+        let t = theta + rng.random_range(-1.0..=1.0) * p.dtheta;
+        let n = p.axis * t.cos() + (p.e[0] * f.cos() + p.e[1] * f.sin()) * t.sin();
+        let w2 = w + random_axis(rng) * (rng.random_range(0.0..=1.0) * p.eps.0);
+        let z2 = rot(
+            &random_axis(rng),
+            Turn::from_angle(rng.random_range(0.0..=1.0) * p.eps.1),
+        ) * z;
+        for (b, signs) in SIGNS.into_iter().enumerate() {
+            let d = (c.f_at(&w2, &z2, &n, signs) - p.f[b]).abs();
+            worst = (worst.0.max(d / p.first[b]), worst.1.max(d / p.second[b]));
+        }
+    }
+    worst
+}
+
+#[test]
+fn the_cell_bounds_hold_on_dense_samples_and_the_second_order_one_is_tighter_in_narrow_cells() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(41);
+    // Tolerances large enough that the band and the target's motion count.
+    let wide = Pruning {
+        position: 1e-3,
+        orientation: 1e-3,
+        ..tolerance()
+    };
+    let (mut probes, mut tighter) = (0, 0);
+    for (joint, deg) in [(2, 0.0), (2, 75.0), (3, 0.0), (4, 90.0), (4, 180.0)] {
+        let s = paper(joint, deg);
+        let c = s.certificate.as_ref().unwrap();
+        for i in 0..300 {
+            let (r, p) = some_pose(&s, &mut rng);
+            let q = s.query(&r, &p).unwrap();
+            let tol = if i % 2 == 0 { wide } else { tolerance() };
+            let half = PI / 8.0 / Real::from(2u32.pow(rng.random_range(0..12)));
+            let phi = rng.random_range(0.0..std::f64::consts::TAU);
+            let Some(probe) = c.probe((&q.w, &q.r06h6), &tol, phi, half) else {
+                continue;
+            };
+            let (first, second) = sampled_ratio(c, (&q.w, &q.r06h6), &probe, (phi, half), &mut rng);
+            assert!(
+                first <= 1.0 && second <= 1.0,
+                "joint {} at {deg}°: ratios {first} {second}",
+                joint + 1
+            );
+            probes += 1;
+            tighter += usize::from(half < 0.01 && (0..4).all(|b| probe.second[b] < probe.first[b]));
+        }
+    }
+    assert!(probes > 1000, "{probes} cells probed");
+    // In narrow cells the second-order bound is the tighter one (its reason to be).
+    assert!(4 * tighter > probes, "{tighter} of {probes}");
 }

@@ -6,7 +6,7 @@
 
 use super::AnalyticIk;
 use super::chain::{self, Emit};
-use crate::collision::{Checker, WristCheck};
+use crate::collision::{ArmCheck, Checker, WristCheck};
 use crate::math::{Pose, Real};
 use std::ops::ControlFlow;
 
@@ -30,6 +30,18 @@ impl AnalyticIk<'_> {
         WristCheck::new(checker, self.model, self.position_tolerance, self.orientation_tolerance)
     }
 
+    /// The per-branch arm check for `checker` ([`AnalyticIk::reachable_where_checked`]):
+    /// for the three-parallel solver (the only one that asks) when its angles are
+    /// the model's joints in order. The full check gets joint values clamped by up
+    /// to [`super::LIMIT_SLACK`] onto the limits.
+    pub fn arm_check(&self, checker: &Checker) -> Option<ArmCheck> {
+        let parallel = matches!(self.solver, super::Solver::ThreeParallel(_));
+        if !parallel || self.classification.reversed || self.axis_task {
+            return None;
+        }
+        ArmCheck::new(checker, self.model, super::LIMIT_SLACK)
+    }
+
     /// [`AnalyticIk::reachable_where`], also telling whether any candidate was
     /// offered to `accept`. `wrist_blocked(last)` promises that `accept` rejects
     /// every candidate meeting the tolerances whose last two joint values are
@@ -42,14 +54,34 @@ impl AnalyticIk<'_> {
         wrist_blocked: impl FnMut([Real; 2]) -> bool,
         accept: impl FnMut(&[Real; 6]) -> bool,
     ) -> WristReach {
+        self.reachable_where_checked(target, Some(wrist_blocked), |_| false, accept)
+    }
+
+    /// [`AnalyticIk::reachable_where_wrist`] that also skips single candidates:
+    /// `arm_blocked(cs)` promises that `accept` rejects every configuration whose
+    /// first three joints' motion angles `θ_i = q_i + offset_i` have
+    /// `[cos θ_i, sin θ_i] = cs[i]` ([`crate::collision::ArmCheck::blocks`]). A
+    /// candidate it blocks is skipped once one has been offered, or when it would
+    /// be offered itself (exact, every joint's limits spanning a turn), which then
+    /// counts as its offer; without `wrist_blocked` no wrist group is skipped (nor
+    /// its angles formed early). Both answers are those of [`AnalyticIk::reachable_where`].
+    pub fn reachable_where_checked(
+        &self,
+        target: &Pose,
+        wrist_blocked: Option<impl FnMut([Real; 2]) -> bool>,
+        arm_blocked: impl FnMut([[Real; 2]; 3]) -> bool,
+        accept: impl FnMut(&[Real; 6]) -> bool,
+    ) -> WristReach {
         let mut reach = ReachWrist {
             ik: self,
             target,
             pruning: self.pruning(target, true),
             wrist_blocked,
+            arm_blocked,
             accept,
             offered: false,
             in_order: !self.classification.reversed && !self.axis_task,
+            every_turn: self.full_turn.iter().all(|&f| f),
         };
         let hit = self.enumerate(target, &mut reach).is_break();
         WristReach {
@@ -67,18 +99,26 @@ impl AnalyticIk<'_> {
 }
 
 /// The receiver of [`AnalyticIk::reachable_where_wrist`].
-struct ReachWrist<'a, 'm, W, F> {
+struct ReachWrist<'a, 'm, W, A, F> {
     ik: &'a AnalyticIk<'m>,
     target: &'a Pose,
     pruning: chain::Pruning,
-    wrist_blocked: W,
+    wrist_blocked: Option<W>,
+    arm_blocked: A,
     accept: F,
     offered: bool,
-    /// The solver's θ5 and θ6 are the model's last two joints.
+    /// The solver's angles are the model's joints in order.
     in_order: bool,
+    /// Every joint's limits span a turn: every exact candidate is within them.
+    every_turn: bool,
 }
 
-impl<W: FnMut([Real; 2]) -> bool, F: FnMut(&[Real; 6]) -> bool> Emit for ReachWrist<'_, '_, W, F> {
+impl<W, A, F> Emit for ReachWrist<'_, '_, W, A, F>
+where
+    W: FnMut([Real; 2]) -> bool,
+    A: FnMut([[Real; 2]; 3]) -> bool,
+    F: FnMut(&[Real; 6]) -> bool,
+{
     #[inline]
     fn emit(&mut self, theta: &[Real; 6], exact: bool) -> ControlFlow<()> {
         let q = self.ik.joint_values(theta);
@@ -107,10 +147,27 @@ impl<W: FnMut([Real; 2]) -> bool, F: FnMut(&[Real; 6]) -> bool> Emit for ReachWr
     }
 
     #[inline]
+    fn skip_arm(&mut self, arm: impl FnOnce() -> [[Real; 2]; 3], exact: bool) -> bool {
+        // Unless one was offered, only a candidate that `emit` would offer (exact,
+        // so no FK check; within the limits whatever its values) may be skipped.
+        if !self.in_order || !(self.offered || (exact && self.every_turn)) {
+            return false;
+        }
+        if (self.arm_blocked)(arm()) {
+            self.offered = true;
+            return true;
+        }
+        false
+    }
+
+    #[inline]
     fn skip_wrist(&mut self, wrist: impl FnOnce() -> [Real; 3]) -> bool {
         if !self.offered || !self.in_order {
             return false;
         }
+        let Some(wrist_blocked) = self.wrist_blocked.as_mut() else {
+            return false;
+        };
         // `joint_values` and `within_limits` of the group's candidates, joints 5, 6.
         let [a5, a6, _] = wrist();
         let ik = self.ik;
@@ -118,7 +175,7 @@ impl<W: FnMut([Real; 2]) -> bool, F: FnMut(&[Real; 6]) -> bool> Emit for ReachWr
             ik.joint_within(4, a5 - ik.offset[4]),
             ik.joint_within(5, a6 - ik.offset[5]),
         ) {
-            (Some(q5), Some(q6)) => (self.wrist_blocked)([q5, q6]),
+            (Some(q5), Some(q6)) => wrist_blocked([q5, q6]),
             _ => true,
         }
     }
@@ -127,23 +184,31 @@ impl<W: FnMut([Real; 2]) -> bool, F: FnMut(&[Real; 6]) -> bool> Emit for ReachWr
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::collision::{CollisionMode, parse_scene, toml_geometry};
+    use crate::collision::test_fixtures::{scene as fixture_scene, ur5};
+    use crate::collision::{CollisionMode, Scratch};
     use crate::ik::test_poses::{random_q, shifted_pose};
     use crate::kinematics::tool_pose;
+    use crate::math::Vector3;
     use crate::model::Model;
-    use rand::SeedableRng;
+    use rand::{Rng, SeedableRng};
     use rand_xoshiro::Xoshiro256PlusPlus;
 
     fn checker(scene: &str) -> (Model, Checker) {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/ur5-collision.toml");
-        let model = Model::load(path.to_str().unwrap()).unwrap();
-        let text = std::fs::read_to_string(&path).unwrap();
-        let g = toml_geometry(&text, "ur5-collision.toml", &model).unwrap().unwrap();
-        let scene = parse_scene(scene, "scene.toml", std::path::Path::new(".")).unwrap();
-        let c = Checker::new(&model, Some(g), None, scene, CollisionMode::All)
+        let (model, g) = ur5();
+        let c = Checker::new(&model, Some(g), None, fixture_scene(scene), CollisionMode::All)
             .unwrap()
             .unwrap();
         (model, c)
+    }
+
+    /// The plain search's answer at `target`, and whether it offered a candidate.
+    fn plain(ik: &AnalyticIk, c: &Checker, model: &Model, s: &mut Scratch, target: &Pose) -> WristReach {
+        let mut offered = false;
+        let hit = ik.reachable_where(target, |q| {
+            offered = true;
+            c.is_free(s, model, q)
+        });
+        WristReach { hit, offered }
     }
 
     /// On FK poses and shifted poses, the skipping search finds what the plain
@@ -163,11 +228,7 @@ mod tests {
             } else {
                 shifted_pose(&fk, 0.2, &mut rng)
             };
-            let mut offered = false;
-            let hit = ik.reachable_where(&target, |q| {
-                offered = true;
-                c.is_free(&mut s_old, &model, q)
-            });
+            let want = plain(&ik, &c, &model, &mut s_old, &target);
             let r = ik.reachable_where_wrist(
                 &target,
                 |last| {
@@ -177,14 +238,72 @@ mod tests {
                 },
                 |q| c.is_free(&mut s_new, &model, q),
             );
-            assert_eq!(r, WristReach { hit, offered }, "target {target:?}");
-            hits += usize::from(hit);
-            blocked += usize::from(offered && !hit);
+            assert_eq!(r, want, "target {target:?}");
+            hits += usize::from(want.hit);
+            blocked += usize::from(want.offered && !want.hit);
         }
         assert!(
             skipped >= 50 && hits >= 300 && blocked >= 100,
             "{skipped} skipped, {hits} hits, {blocked} blocked"
         );
+    }
+
+    /// With the arm test (and the wrist test where the scene has a floor), the
+    /// skipping search finds what the plain one finds and offers a candidate
+    /// exactly when it does, on FK poses, shifted poses and poses of the cell's
+    /// workspace; many candidates are skipped.
+    fn arm_agrees_with_reachable_where(scene: &str) {
+        let (model, c) = checker(scene);
+        let ik = AnalyticIk::new(&model).unwrap();
+        let arm = ik.arm_check(&c).expect("an arm check");
+        let wrist = ik.wrist_check(&c);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(2426);
+        let (mut s_old, mut s_new) = (c.scratch(), c.scratch());
+        let (mut skipped, mut hits, mut blocked) = (0, 0, 0);
+        for k in 0..4000 {
+            let q = random_q(&model, &mut rng);
+            let fk = tool_pose(&model, &q);
+            let target = match k % 3 {
+                0 => fk,
+                1 => shifted_pose(&fk, 0.2, &mut rng),
+                _ => {
+                    // A tool over the table, near the box, at the pose's attitude.
+                    let mut t = fk;
+                    t.translation.vector = Vector3::new(
+                        rng.random_range(-0.2..0.8),
+                        rng.random_range(-0.5..0.6),
+                        rng.random_range(0.0..0.6),
+                    );
+                    t
+                }
+            };
+            let want = plain(&ik, &c, &model, &mut s_old, &target);
+            let r = ik.reachable_where_checked(
+                &target,
+                wrist.as_ref().map(|w| |last| w.blocks(&c, &target, last)),
+                |cs| {
+                    let b = arm.blocks(&c, cs);
+                    skipped += usize::from(b);
+                    b
+                },
+                |q| c.is_free(&mut s_new, &model, q),
+            );
+            assert_eq!(r, want, "target {target:?}");
+            hits += usize::from(want.hit);
+            blocked += usize::from(want.offered && !want.hit);
+        }
+        assert!(
+            skipped >= 1000 && hits >= 300 && blocked >= 300,
+            "{skipped} skipped, {hits} hits, {blocked} blocked"
+        );
+    }
+
+    #[test]
+    fn skipping_blocked_arm_candidates_keeps_every_answer_and_offer() {
+        let cell = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/cell-scene.toml");
+        let cell = std::fs::read_to_string(cell).unwrap();
+        arm_agrees_with_reachable_where(&cell);
+        arm_agrees_with_reachable_where("[[obstacles]]\nkind = \"half-space\"\nxyz = [0, 0, 0]\n");
     }
 
     #[test]
