@@ -7,8 +7,10 @@
 //! [`RobotGeometry`] (validated once) and a per-thread [`Scratch`]; after
 //! [`Scratch::new`] no check allocates.
 
+pub mod arm;
 pub mod checker;
 pub mod distance;
+mod early;
 #[cfg(test)]
 mod free_tests;
 mod gjk;
@@ -20,6 +22,7 @@ pub mod robot;
 pub mod shape;
 mod shortcut;
 
+pub use arm::{ArmCheck, ArmGate};
 pub use checker::{Checker, CheckerError, Clearance, CollisionMode, Contact};
 pub use distance::{distance, intersects, signed_gap};
 pub use matrix::{CollisionMatrix, PairEntry, PairRule, self_clearance, self_collision};
@@ -33,6 +36,8 @@ pub mod scene;
 pub mod srdf;
 pub mod sweep;
 pub mod target;
+#[cfg(test)]
+pub(crate) mod test_fixtures;
 mod toml_geometry;
 mod urdf;
 pub mod wrist;

@@ -55,7 +55,8 @@ pub(crate) fn capsule_half_space_contact(shape: &Shape, pose: &Pose, o: &Obstacl
 /// In order: an end of the segment within reach of the box is a contact (the
 /// segment's distance is at most that end's); the segment farther than the reach
 /// from one of the box's slabs, or its midpoint farther than half the segment plus
-/// the reach, is apart; else the exact segment–box distance decides.
+/// the reach, is apart; a segment through the box is a contact; else the exact
+/// segment–box distance decides.
 pub(crate) fn capsule_box_contact(shape: &Shape, pose: &Pose, o: &Obstacle) -> Option<bool> {
     let (Shape::Capsule { radius, half_length }, Shape::Cuboid { half }) = (shape, &o.shape) else {
         return None;
@@ -81,6 +82,11 @@ pub(crate) fn capsule_box_contact(shape: &Shape, pose: &Pose, o: &Obstacle) -> O
     if slab > reach || to_box2(&((a + b) / 2.0)) > (half_length + reach).powi(2) {
         return Some(false);
     }
+    // A segment through the box is at distance 0 (to rounding, far inside the
+    // band below a reach above it: the distance would say the same).
+    if reach > 2.0 * DECIDED_BAND && segment_meets_box(&a, &b, half) {
+        return Some(true);
+    }
     let d2 = segment_box_squared(&a, &b, half);
     if d2 > (reach + DECIDED_BAND).powi(2) {
         Some(false)
@@ -89,6 +95,27 @@ pub(crate) fn capsule_box_contact(shape: &Shape, pose: &Pose, o: &Obstacle) -> O
     } else {
         None
     }
+}
+
+/// Whether segment `a b` meets the box `|x_i| ≤ half_i` (all in the box's
+/// frame): the parameters `t ∈ [0, 1]` within each axis' slab overlap.
+#[inline]
+pub(crate) fn segment_meets_box(a: &Vector3<Real>, b: &Vector3<Real>, half: &Vector3<Real>) -> bool {
+    let d = b - a;
+    let (mut t0, mut t1): (Real, Real) = (0.0, 1.0);
+    for i in 0..3 {
+        if d[i] == 0.0 {
+            if a[i].abs() > half[i] {
+                return false;
+            }
+            continue;
+        }
+        let inv = 1.0 / d[i];
+        let (u, v) = ((-half[i] - a[i]) * inv, (half[i] - a[i]) * inv);
+        t0 = t0.max(u.min(v));
+        t1 = t1.min(u.max(v));
+    }
+    t0 <= t1
 }
 
 /// The squared distance (m²) from segment `a b` to the box `|x_i| ≤ half_i`, all
@@ -199,6 +226,49 @@ mod tests {
         // distance (2 − 1)/√2.
         let d = segment_box_squared(&Vector3::new(2.0, 0.0, 0.0), &Vector3::new(0.0, 2.0, 0.0), &half);
         assert!((d.sqrt() - 1.0 / 2f64.sqrt()).abs() < 1e-15, "{d}");
+    }
+
+    #[test]
+    fn a_segment_meets_the_box_where_its_distance_is_zero() {
+        // Against the golden-section distance: met means no distance, a distance
+        // above rounding means not met; both cases occur often.
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(12);
+        let (mut met, mut apart) = (0, 0);
+        for k in 0..20_000 {
+            let half = Vector3::from_fn(|_, _| rng.random_range(0.01..0.6));
+            let a = Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0));
+            let mut b = Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0));
+            if k % 4 == 0 {
+                // Parallel to a face: one coordinate shared.
+                b[k % 3] = a[k % 3];
+            }
+            let d2 = golden(&a, &b, &half);
+            if segment_meets_box(&a, &b, &half) {
+                met += 1;
+                assert!(d2 <= 1e-18, "{a:?} {b:?} {half:?}: met at {d2}");
+            } else {
+                apart += 1;
+                assert!(d2 > 0.0, "{a:?} {b:?} {half:?}: not met at {d2}");
+            }
+        }
+        assert!(met > 2000 && apart > 2000, "{met} met, {apart} apart");
+        // By hand: through the unit cube's centre; past its corner.
+        let half = Vector3::new(0.5, 0.5, 0.5);
+        assert!(segment_meets_box(
+            &Vector3::new(-2.0, 0.0, 0.0),
+            &Vector3::new(2.0, 0.1, 0.1),
+            &half
+        ));
+        assert!(!segment_meets_box(
+            &Vector3::new(0.0, 2.0, 0.0),
+            &Vector3::new(2.0, 0.0, 0.0),
+            &half
+        ));
+        assert!(!segment_meets_box(
+            &Vector3::new(-2.0, 0.0, 0.0),
+            &Vector3::new(-0.6, 0.0, 0.0),
+            &half
+        ));
     }
 
     #[test]

@@ -43,14 +43,14 @@ impl TargetCheck {
     /// when the tool is at `world_from_tool`: then every solution collides.
     pub fn blocks(&self, checker: &Checker, world_from_tool: &Pose) -> bool {
         let g = checker.geometry();
-        for (oi, o) in checker.scene().obstacles().iter().enumerate() {
-            for (li, tool_from_link) in &self.links {
-                if checker.exempt().contains(&(*li, oi)) {
-                    continue;
-                }
-                let frame = world_from_tool * tool_from_link;
-                let (c, r) = g.links()[*li].bound();
-                let centre = (frame * nalgebra::Point3::from(c)).coords;
+        let obstacles = checker.scene().obstacles();
+        // Each link placed once; its non-exempt obstacles in turn (any contact
+        // blocks, so the order does not matter).
+        for (li, tool_from_link) in &self.links {
+            let frame = world_from_tool * tool_from_link;
+            let (c, r) = g.links()[*li].bound();
+            let centre = (frame * nalgebra::Point3::from(c)).coords;
+            for o in checker.obstacles_of(*li).iter().map(|&oi| &obstacles[oi]) {
                 if super::checker::sphere_apart(&centre, r, o) {
                     continue;
                 }

@@ -12,11 +12,10 @@
 //! distance from the tool). The test shrinks every margin by that slack, so it
 //! never reports a contact that the base-placed check would not find.
 
-use super::checker::{Checker, sphere_apart};
-use super::distance::gap_until;
+use super::checker::Checker;
+use super::early::{Tally, link_meets, shrunk_obstacles};
 use super::scene::Obstacle;
 use super::shape::Shape;
-use super::shortcut::obstacle_contact;
 use crate::math::{Pose, Real};
 use crate::model::{JointKind, Model};
 
@@ -78,15 +77,7 @@ impl WristCheck {
             return None;
         }
         let slack = position + orientation * lever + ROUNDING_SLACK;
-        let obstacles = checker
-            .scene()
-            .obstacles()
-            .iter()
-            .map(|o| Obstacle {
-                margin: o.margin - slack,
-                ..o.clone()
-            })
-            .collect();
+        let obstacles = shrunk_obstacles(checker, slack);
         Some(WristCheck {
             tool_inv: model.tool().inverse(),
             joints,
@@ -113,22 +104,8 @@ impl WristCheck {
             } else {
                 *two.get_or_insert_with(|| back(&one, &self.joints[0], last[0]))
             };
-            let link = &g.links()[*li];
-            let (c, r) = link.bound();
-            let centre = (frame * nalgebra::Point3::from(c)).coords;
-            for o in obstacles.iter().map(|&oi| &self.obstacles[oi]) {
-                if sphere_apart(&centre, r, o) {
-                    continue;
-                }
-                for body in link.bodies() {
-                    let pose = frame * body.pose;
-                    let contact = obstacle_contact(&body.shape, &pose, o).unwrap_or_else(|| {
-                        gap_until(&body.shape, &pose, &o.shape, &o.pose, o.margin) - o.margin <= 0.0
-                    });
-                    if contact {
-                        return true;
-                    }
-                }
+            if link_meets(&g.links()[*li], &frame, obstacles, &self.obstacles) {
+                return true;
             }
         }
         false
@@ -146,21 +123,14 @@ const GATE_RATIO: u32 = 4;
 /// testing only forgoes a skip, so the answers do not depend on the gate.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct WristGate {
-    tests: u32,
-    blocks: u32,
+    tally: Tally,
 }
 
 impl WristGate {
     /// [`WristCheck::blocks`], or `false` without testing when the gate is shut.
     #[inline]
     pub fn blocks(&mut self, w: &WristCheck, checker: &Checker, world_from_tool: &Pose, last: [Real; 2]) -> bool {
-        if self.tests >= GATE_TRIAL && self.blocks * GATE_RATIO < self.tests {
-            return false;
-        }
-        let blocked = w.blocks(checker, world_from_tool, last);
-        self.tests += 1;
-        self.blocks += u32::from(blocked);
-        blocked
+        self.tally.open(GATE_TRIAL, GATE_RATIO) && self.tally.record(w.blocks(checker, world_from_tool, last))
     }
 }
 

@@ -1,25 +1,11 @@
 //! [`WristCheck`] against the base-placed full check and GJK distances.
 
 use super::*;
-use crate::collision::{CollisionMode, RobotGeometry, Scene, parse_scene, signed_gap, toml_geometry};
+use crate::collision::{CollisionMode, Scene, signed_gap};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-fn robots() -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots")
-}
-
-fn ur5() -> (Model, RobotGeometry) {
-    let path = robots().join("ur5-collision.toml");
-    let model = Model::load(path.to_str().unwrap()).unwrap();
-    let text = std::fs::read_to_string(&path).unwrap();
-    let g = toml_geometry(&text, "ur5-collision.toml", &model).unwrap().unwrap();
-    (model, g)
-}
-
-fn scene(text: &str) -> Scene {
-    parse_scene(text, "scene.toml", std::path::Path::new(".")).unwrap()
-}
+use crate::collision::test_fixtures::{robots, scene, ur5};
 
 /// The smallest gap (m, margin subtracted) of the wrist links (frames 4 and 5)
 /// to the non-exempt obstacles, from GJK distances of the base-placed bodies.

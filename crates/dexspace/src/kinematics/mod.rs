@@ -42,27 +42,34 @@ impl Data {
     }
 }
 
+/// `frame · R(axis, θ)` in place, from `sin θ` and `cos θ` (a revolute joint's
+/// motion; `axis` unit, in the joint's frame).
+#[inline(always)]
+pub(crate) fn turn_frame(frame: &mut Pose, axis: &Vector3<Real>, s: Real, c: Real) {
+    // Fast path for DH joints (axis = +z): R·Rz(v) mixes the first two columns.
+    if axis.x == 0.0 && axis.y == 0.0 && axis.z == 1.0 {
+        let m = frame.rotation.matrix();
+        let c0 = m.column(0).into_owned();
+        let c1 = m.column(1).into_owned();
+        let n0 = c0 * c + c1 * s;
+        let n1 = c1 * c - c0 * s;
+        let mut r = *m;
+        r.set_column(0, &n0);
+        r.set_column(1, &n1);
+        frame.rotation = Rotation3::from_matrix_unchecked(r);
+    } else {
+        let rot = Rotation3::from_matrix_unchecked(rodrigues(axis, s, c));
+        frame.rotation *= rot;
+    }
+}
+
 /// `joint_before_motion_from_after` for a joint value, built without allocation.
 #[inline(always)]
 fn apply_motion(frame: &mut Pose, kind: JointKind, axis: &Vector3<Real>, v: Real) {
     match kind {
         JointKind::Revolute => {
             let (s, c) = sincos::sin_cos(v);
-            // Fast path for DH joints (axis = +z): R·Rz(v) mixes the first two columns.
-            if axis.x == 0.0 && axis.y == 0.0 && axis.z == 1.0 {
-                let m = frame.rotation.matrix();
-                let c0 = m.column(0).into_owned();
-                let c1 = m.column(1).into_owned();
-                let n0 = c0 * c + c1 * s;
-                let n1 = c1 * c - c0 * s;
-                let mut r = *m;
-                r.set_column(0, &n0);
-                r.set_column(1, &n1);
-                frame.rotation = Rotation3::from_matrix_unchecked(r);
-            } else {
-                let rot = Rotation3::from_matrix_unchecked(rodrigues(axis, s, c));
-                frame.rotation *= rot;
-            }
+            turn_frame(frame, axis, s, c);
         }
         JointKind::Prismatic => {
             let t = frame.rotation * (axis * v);
