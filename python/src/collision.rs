@@ -21,6 +21,16 @@ pub struct CollisionKw {
 }
 
 impl CollisionKw {
+    /// The keywords of one call, as its signature takes them.
+    pub fn new(collision: Option<String>, scene: Option<PathBuf>, floor: Option<f64>, srdf: Option<PathBuf>) -> Self {
+        CollisionKw {
+            collision,
+            scene,
+            floor,
+            srdf,
+        }
+    }
+
     /// The library request, `what` naming the call in errors.
     pub fn request(&self, what: &str) -> PyResult<CollisionRequest> {
         let mode = match &self.collision {

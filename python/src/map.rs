@@ -128,12 +128,7 @@ impl Map {
         srdf: Option<PathBuf>,
     ) -> PyResult<Map> {
         let model = &*robot.model;
-        let checks = CollisionKw {
-            collision,
-            scene,
-            floor,
-            srdf,
-        };
+        let checks = CollisionKw::new(collision, scene, floor, srdf);
         let checker = checks.checker(robot, "DexterityMap.build")?;
         let request = request(
             voxel, attitudes, samples, seed, workspace, ik, exhaustive, max_memory, checker,

@@ -179,12 +179,7 @@ pub fn plan(
 ) -> PyResult<Option<Plan>> {
     let options = search_options(cost, lam, k, q_in, search)?;
     let (start, goal) = (point(start, "plan: start")?, point(goal, "plan: goal")?);
-    let checks = CollisionKw {
-        collision,
-        scene,
-        floor,
-        srdf: None,
-    };
+    let checks = CollisionKw::new(collision, scene, floor, None);
     let obstacles = checks.plan_scene("plan")?;
     let map = &*m.map;
     let result = py
@@ -445,12 +440,7 @@ pub fn follow(
     srdf: Option<PathBuf>,
 ) -> PyResult<Option<Trajectory>> {
     let model = map_model(&m.map, robot)?;
-    let checks = CollisionKw {
-        collision,
-        scene,
-        floor,
-        srdf,
-    };
+    let checks = CollisionKw::new(collision, scene, floor, srdf);
     let checker = checks.follow_checker(robot, "follow")?;
     let request = FollowRequest {
         step,

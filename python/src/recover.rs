@@ -55,12 +55,7 @@ pub fn recover(
     srdf: Option<PathBuf>,
 ) -> PyResult<Option<Trajectory>> {
     let model = &robot.model;
-    let checks = CollisionKw {
-        collision,
-        scene,
-        floor,
-        srdf,
-    };
+    let checks = CollisionKw::new(collision, scene, floor, srdf);
     let array = float_array(q, "recover: q")?;
     let view = array.as_array();
     require_finite(&view, "recover: q")?;

@@ -217,12 +217,7 @@ pub fn tolerance(
     floor: Option<f64>,
     srdf: Option<PathBuf>,
 ) -> PyResult<Tolerance> {
-    let checks = CollisionKw {
-        collision,
-        scene,
-        floor,
-        srdf,
-    };
+    let checks = CollisionKw::new(collision, scene, floor, srdf);
     let (table, path) = table(robot, trajectory)?;
     let mut request = ToleranceRequest {
         goal: goal.map(|g| [g.0, g.1, g.2]),

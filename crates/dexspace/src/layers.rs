@@ -1,7 +1,7 @@
 //! The architecture check (tests only; ARCHITECTURE.md, "Layers"): every module of the
 //! library sits in a layer, no file imports a file of a higher layer, and no files
 //! import each other in a cycle, within a layer too; the CLI's files have no cycles
-//! either. Imports are read from the sources: every `use`, every written path
+//! either, and no source file of the workspace is longer than 700 lines. Imports are read from the sources: every `use`, every written path
 //! (`crate::…`, `super::…`, a child module's or a `use`d module's name) and every
 //! invocation of the crate's own macros, resolved to the file that defines the item,
 //! through `pub use` re-exports. A re-export is a name, not a use: it must not point
@@ -274,6 +274,40 @@ fn the_cli_files_import_each_other_without_cycles() {
         ));
     }
     assert!(bad.is_empty(), "{} cycles in the CLI:\n{}", bad.len(), bad.join("\n"));
+}
+
+/// The standard's longest source file, in lines.
+const MAX_FILE_LINES: usize = 700;
+
+/// Every Rust file of the workspace (the library, the CLI and its tests, the Python
+/// binding) has at most [`MAX_FILE_LINES`] lines. (The 80-line function limit is
+/// clippy's `too_many_lines`, set in `clippy.toml`.)
+#[test]
+fn no_source_file_is_longer_than_the_limit() {
+    let dirs = [
+        "src",
+        "benches",
+        "../dexspace-cli/src",
+        "../dexspace-cli/tests",
+        "../../python/src",
+    ];
+    let mut scanned = 0;
+    let mut long = Vec::new();
+    for dir in dirs {
+        for (file, text) in read_sources(&crate_dir(dir)) {
+            scanned += 1;
+            let lines = text.lines().count();
+            if lines > MAX_FILE_LINES {
+                long.push(format!("{dir}/{file}: {lines} lines"));
+            }
+        }
+    }
+    assert!(scanned > 200, "the scan reached {scanned} files");
+    assert!(
+        long.is_empty(),
+        "files over {MAX_FILE_LINES} lines:\n{}",
+        long.join("\n")
+    );
 }
 
 mod tests {

@@ -55,108 +55,118 @@ impl BenchMapCmd {
         let cpu = cpu_since(cpu_before);
         let audit = dexterity::audit(&model, &map, &settings, self.audit_cubes, self.audit_restarts)?;
         let decided = Decisions::of(&map);
-        // An analytic map is compared with the numerical map of the same settings:
-        // every numeric solution is FK-verified, so a pair only it reaches is an
-        // analytic false negative, and a pair only the analytic map reaches is a
-        // numeric one.
-        let kinematic = match settings.collision {
-            Some(_) => {
-                let none = MapSettings {
-                    collision: None,
-                    ..settings.clone()
-                };
-                let cpu_free_before = process_cpu_seconds();
-                let (free, _, free_seconds) = profiled_build(&model, &none, self.map.limit(), &bar)?;
-                let mut k = CollisionComparison::of(&map, seconds, &free, free_seconds);
-                if let (Some(with), Some(without)) = (cpu, cpu_since(cpu_free_before)) {
-                    k.cpu = Some(CpuComparison {
-                        seconds_with: with,
-                        seconds_without: without,
-                        ratio: with / without,
-                    });
-                }
-                Some(k)
-            }
-            None => None,
-        };
-        let numeric = if map.header().ik == IkMethod::Analytic && !self.no_numeric {
-            let numeric_settings = MapSettings {
-                method: IkMethod::Numeric,
-                ..settings.clone()
-            };
-            self.map.check_memory(&model, &numeric_settings, all, &bar)?;
-            let (numeric, profile, seconds) = profiled_build(&model, &numeric_settings, self.map.limit(), &bar)?;
-            let audit = dexterity::audit(&model, &numeric, &settings, self.audit_cubes, self.audit_restarts)?;
-            Some(NumericComparison::of(&map, &numeric, seconds, audit, profile))
-        } else {
-            None
-        };
+        let kinematic = self.collision_comparison(&model, &settings, (&map, seconds, cpu), &bar)?;
+        let numeric = self.numeric_comparison(&model, &settings, &map, &bar)?;
         let s = map.stats();
+        let summary = BenchMapSummary {
+            map: MapSummary::new(&map, seconds),
+            cubes_per_second: map.len() as f64 / seconds,
+            ik_queries_per_second: s.ik_queries as f64 / seconds,
+            decided,
+            audit,
+            stages: profile.stages,
+            numeric,
+            collision_comparison: kinematic,
+        };
         if self.json {
-            let summary = BenchMapSummary {
-                map: MapSummary::new(&map, seconds),
-                cubes_per_second: map.len() as f64 / seconds,
-                ik_queries_per_second: s.ik_queries as f64 / seconds,
-                decided,
-                audit,
-                stages: profile.stages,
-                numeric,
-                collision_comparison: kinematic,
-            };
             out::json(&summary, false)?;
         } else {
-            outln!(
-                "map ({} IK): {} cubes, mean D {:.4}, {seconds:.2} s, {:.0} cubes/s, {:.0} IK queries/s",
-                map.header().ik,
-                map.len(),
-                map.mean_dexterity(),
-                map.len() as f64 / seconds,
-                s.ik_queries as f64 / seconds
-            );
-            outln!(
-                "pairs: {} decided analytically, {} rejected by the certificates, {} reached and {} unreached by numeric IK",
-                decided.analytic,
-                decided.certificate_rejected,
-                decided.numeric_reached,
-                decided.numeric_unreached
-            );
-            print_stages("stages", &profile.stages);
-            if let Some(k) = &kinematic {
-                outln!(
-                    "collision: {:.2} s with the checks, {:.2} s without ({:.2}x); {} of {} kinematically reached \
-                     pairs blocked by collision ({:.2} %)",
-                    seconds,
-                    k.seconds_without,
-                    k.time_ratio,
-                    k.kinematic_reached.saturating_sub(k.reached),
-                    k.kinematic_reached,
-                    100.0 * k.removed_fraction
-                );
-                if let Some(c) = &k.cpu {
-                    outln!(
-                        "collision CPU: {:.2} s with the checks, {:.2} s without ({:.2}x), all threads",
-                        c.seconds_with,
-                        c.seconds_without,
-                        c.ratio
-                    );
-                }
-            }
-            self.print_audit("audit", &audit);
-            if let Some(n) = &numeric {
-                print_stages("numeric stages", &n.stages);
-                outln!(
-                    "numeric map of the same settings: {:.2} s, {} pairs reached; {} reached only by the analytic map \
-                     (numeric false-negative rate {:.3} %), {} only by the numeric map (analytic false negatives)",
-                    n.seconds,
-                    n.reached,
-                    n.analytic_only,
-                    100.0 * n.false_negative_rate,
-                    n.numeric_only
-                );
-                self.print_audit("numeric audit", &n.audit);
-            }
+            self.print(&map, seconds, &summary);
         }
         Ok(ExitCode::SUCCESS)
+    }
+
+    /// With collision checks: the kinematic map of the same settings, built now and
+    /// compared with `built` (the map with the checks, its wall and CPU seconds).
+    fn collision_comparison(
+        &self,
+        model: &Model,
+        settings: &MapSettings,
+        built: (&DexterityMap, f64, Option<f64>),
+        bar: &Bar,
+    ) -> Result<Option<CollisionComparison>> {
+        let (map, seconds, cpu) = built;
+        if settings.collision.is_none() {
+            return Ok(None);
+        }
+        let none = MapSettings {
+            collision: None,
+            ..settings.clone()
+        };
+        let cpu_free_before = process_cpu_seconds();
+        let (free, _, free_seconds) = profiled_build(model, &none, self.map.limit(), bar)?;
+        let mut k = CollisionComparison::of(map, seconds, &free, free_seconds);
+        if let (Some(with), Some(without)) = (cpu, cpu_since(cpu_free_before)) {
+            k.cpu = Some(CpuComparison {
+                seconds_with: with,
+                seconds_without: without,
+                ratio: with / without,
+            });
+        }
+        Ok(Some(k))
+    }
+
+    /// An analytic map is compared with the numerical map of the same settings:
+    /// every numeric solution is FK-verified, so a pair only it reaches is an
+    /// analytic false negative, and a pair only the analytic map reaches is a
+    /// numeric one. `None` for a numerical map or with `--no-numeric`.
+    fn numeric_comparison(
+        &self,
+        model: &Model,
+        settings: &MapSettings,
+        map: &DexterityMap,
+        bar: &Bar,
+    ) -> Result<Option<NumericComparison>> {
+        if map.header().ik != IkMethod::Analytic || self.no_numeric {
+            return Ok(None);
+        }
+        let numeric_settings = MapSettings {
+            method: IkMethod::Numeric,
+            ..settings.clone()
+        };
+        self.map
+            .check_memory(model, &numeric_settings, settings.attitudes.len(), bar)?;
+        let (numeric, profile, seconds) = profiled_build(model, &numeric_settings, self.map.limit(), bar)?;
+        let audit = dexterity::audit(model, &numeric, settings, self.audit_cubes, self.audit_restarts)?;
+        Ok(Some(NumericComparison::of(map, &numeric, seconds, audit, profile)))
+    }
+
+    /// The text report of `summary` (the JSON's figures, as lines).
+    fn print(&self, map: &DexterityMap, seconds: f64, summary: &BenchMapSummary) {
+        let decided = &summary.decided;
+        outln!(
+            "map ({} IK): {} cubes, mean D {:.4}, {seconds:.2} s, {:.0} cubes/s, {:.0} IK queries/s",
+            map.header().ik,
+            map.len(),
+            map.mean_dexterity(),
+            summary.cubes_per_second,
+            summary.ik_queries_per_second
+        );
+        outln!(
+            "pairs: {} decided analytically, {} rejected by the certificates, {} reached and {} unreached by numeric IK",
+            decided.analytic,
+            decided.certificate_rejected,
+            decided.numeric_reached,
+            decided.numeric_unreached
+        );
+        print_stages("stages", &summary.stages);
+        if let Some(k) = &summary.collision_comparison {
+            print_collision(seconds, k);
+        }
+        self.print_audit("audit", &summary.audit);
+        if let Some(n) = &summary.numeric {
+            print_stages("numeric stages", &n.stages);
+            outln!(
+                "numeric map of the same settings: {:.2} s, {} pairs reached; {} reached only by the analytic map \
+                 (numeric false-negative rate {:.3} %), {} only by the numeric map (analytic false negatives)",
+                n.seconds,
+                n.reached,
+                n.analytic_only,
+                100.0 * n.false_negative_rate,
+                n.numeric_only
+            );
+            self.print_audit("numeric audit", &n.audit);
+        }
     }
 
     fn print_audit(&self, what: &str, audit: &Audit) {
@@ -202,6 +212,28 @@ fn print_stages(what: &str, stages: &[StageFigures]) {
             s.converged_iterations_p50,
             s.converged_iterations_p99,
             s.converged_iterations_max
+        );
+    }
+}
+
+/// The collision comparison's lines: wall time (`seconds`: with the checks), then CPU time.
+fn print_collision(seconds: f64, k: &CollisionComparison) {
+    outln!(
+        "collision: {:.2} s with the checks, {:.2} s without ({:.2}x); {} of {} kinematically reached \
+         pairs blocked by collision ({:.2} %)",
+        seconds,
+        k.seconds_without,
+        k.time_ratio,
+        k.kinematic_reached.saturating_sub(k.reached),
+        k.kinematic_reached,
+        100.0 * k.removed_fraction
+    );
+    if let Some(c) = &k.cpu {
+        outln!(
+            "collision CPU: {:.2} s with the checks, {:.2} s without ({:.2}x), all threads",
+            c.seconds_with,
+            c.seconds_without,
+            c.ratio
         );
     }
 }

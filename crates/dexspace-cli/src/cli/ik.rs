@@ -393,36 +393,7 @@ impl IkCmd {
             out::json(&out, false)?;
             return Ok(exit_for(converged));
         }
-        if converged {
-            outln!(
-                "{} solutions ({} distinct modulo 360°, analytic: {}, {:.1} µs); the one nearest q = 0 (--all lists every one):",
-                a.solutions.len(),
-                a.distinct,
-                a.describe,
-                a.micros
-            );
-            if f.dropped > 0 {
-                outln!(
-                    "dropped_in_collision: {} more collide (the first: {})",
-                    f.dropped,
-                    contact.as_deref().unwrap_or("?")
-                );
-            }
-        } else {
-            outln!(
-                "no solution: out of reach (analytic: {}); best least-squares candidate: position error {:.3e} m, {} {:.3e} rad{}",
-                a.describe,
-                one.position_error,
-                orientation_label(mask),
-                one.orientation_error,
-                if a.outside_limits > 0 {
-                    format!(" ({} exact solutions outside the joint limits)", a.outside_limits)
-                } else {
-                    String::new()
-                }
-            );
-        }
-        print_joints(model, &best, one.position_error, one.orientation_error, mask);
+        print_analytic(model, mask, a, (f.dropped, contact.as_deref()), &best, &one);
         Ok(exit_for(converged))
     }
 
@@ -435,26 +406,7 @@ impl IkCmd {
         checks: &Checks,
     ) -> Result<ExitCode> {
         if self.all {
-            // Independent searches, one per restart, each from its own start.
-            let mut single = solver.options().clone();
-            let searches = single.random_restarts.max(1);
-            single.random_restarts = 0;
-            let mut one = IkSolver::with_options(model, &single)?;
-            let mut found: Vec<Vec<f64>> = Vec::new();
-            for s in 0..searches {
-                let sol = one.solve_configured_seeded(target, &[], self.seed.wrapping_add(s as u64))?;
-                let new = !found
-                    .iter()
-                    .any(|f| f.iter().zip(&sol.q).all(|(a, b)| (a - b).abs() < NUMERIC_SAME_SOLUTION));
-                if sol.converged && new {
-                    found.push(sol.q);
-                }
-            }
-            let f = checks.filter(model, found);
-            let all: Vec<SolutionOut> = f.free.iter().map(|q| solution_out(model, target, q, mask)).collect();
-            out::json(&all, false)?;
-            checks.note_all(all.len(), &f);
-            return Ok(exit_for(!all.is_empty()));
+            return self.list_numeric(model, &solver, target, mask, checks);
         }
         let started = Instant::now();
         let (sol, free, collided, contact) = match &checks.checker {
@@ -492,39 +444,127 @@ impl IkCmd {
             out::json(&out, false)?;
             return Ok(exit_for(free));
         }
-        if free {
-            outln!(
-                "solution found ({} searches, {} iterations, {:.1} µs)",
-                sol.searches,
-                sol.iterations,
-                micros
-            );
-            if collided > 0 {
-                outln!(
-                    "dropped_in_collision: {collided} converged solutions collided first (the first: {})",
-                    contact.as_deref().unwrap_or("?")
-                );
-            }
-        } else if sol.converged {
-            outln!(
-                "no collision-free solution: all {collided} converged solutions of {} searches collide (the first: {}); \
-                 the first of them:",
-                sol.searches,
-                contact.as_deref().unwrap_or("?")
-            );
-        } else {
-            outln!(
-                "no solution: best position error {:.3e} m, {} {:.3e} rad after {} searches ({} iterations)",
-                sol.position_error,
-                orientation_label(mask),
-                sol.orientation_error,
-                sol.searches,
-                sol.iterations
-            );
-        }
-        print_joints(model, &sol.q, sol.position_error, sol.orientation_error, mask);
+        print_numeric(model, mask, &sol, (free, collided, contact.as_deref()), micros);
         Ok(exit_for(free))
     }
+
+    /// `ik --all` with the numerical solver: independent searches, one per restart,
+    /// each from its own start; the distinct converged (and collision-free) solutions
+    /// as a JSON array.
+    fn list_numeric(
+        &self,
+        model: &Model,
+        solver: &IkSolver,
+        target: &Pose,
+        mask: TaskMask,
+        checks: &Checks,
+    ) -> Result<ExitCode> {
+        let mut single = solver.options().clone();
+        let searches = single.random_restarts.max(1);
+        single.random_restarts = 0;
+        let mut one = IkSolver::with_options(model, &single)?;
+        let mut found: Vec<Vec<f64>> = Vec::new();
+        for s in 0..searches {
+            let sol = one.solve_configured_seeded(target, &[], self.seed.wrapping_add(s as u64))?;
+            let new = !found
+                .iter()
+                .any(|f| f.iter().zip(&sol.q).all(|(a, b)| (a - b).abs() < NUMERIC_SAME_SOLUTION));
+            if sol.converged && new {
+                found.push(sol.q);
+            }
+        }
+        let f = checks.filter(model, found);
+        let all: Vec<SolutionOut> = f.free.iter().map(|q| solution_out(model, target, q, mask)).collect();
+        out::json(&all, false)?;
+        checks.note_all(all.len(), &f);
+        Ok(exit_for(!all.is_empty()))
+    }
+}
+
+/// The text answer of an analytic solver: the count of solutions and the one nearest
+/// q = 0 (`best`, its errors in `one`), or why there is none. `dropped` is how many
+/// solutions collided, `contact` the first one's contact.
+fn print_analytic(
+    model: &Model,
+    mask: TaskMask,
+    a: &AnalyticAnswer,
+    (dropped, contact): (usize, Option<&str>),
+    best: &[f64],
+    one: &SolutionOut,
+) {
+    if !a.solutions.is_empty() {
+        outln!(
+            "{} solutions ({} distinct modulo 360°, analytic: {}, {:.1} µs); the one nearest q = 0 (--all lists every one):",
+            a.solutions.len(),
+            a.distinct,
+            a.describe,
+            a.micros
+        );
+        if dropped > 0 {
+            outln!(
+                "dropped_in_collision: {} more collide (the first: {})",
+                dropped,
+                contact.unwrap_or("?")
+            );
+        }
+    } else {
+        outln!(
+            "no solution: out of reach (analytic: {}); best least-squares candidate: position error {:.3e} m, {} {:.3e} rad{}",
+            a.describe,
+            one.position_error,
+            orientation_label(mask),
+            one.orientation_error,
+            if a.outside_limits > 0 {
+                format!(" ({} exact solutions outside the joint limits)", a.outside_limits)
+            } else {
+                String::new()
+            }
+        );
+    }
+    print_joints(model, best, one.position_error, one.orientation_error, mask);
+}
+
+/// The text answer of the numerical solver: the solution found (`free`: converged and
+/// collision-free), the collided one, or the best failed search; `collided` solutions
+/// collided first, `contact` the first one's contact.
+fn print_numeric(
+    model: &Model,
+    mask: TaskMask,
+    sol: &ik::IkSolution,
+    (free, collided, contact): (bool, usize, Option<&str>),
+    micros: f64,
+) {
+    if free {
+        outln!(
+            "solution found ({} searches, {} iterations, {:.1} µs)",
+            sol.searches,
+            sol.iterations,
+            micros
+        );
+        if collided > 0 {
+            outln!(
+                "dropped_in_collision: {collided} converged solutions collided first (the first: {})",
+                contact.unwrap_or("?")
+            );
+        }
+    } else if sol.converged {
+        outln!(
+            "no collision-free solution: all {collided} converged solutions of {} searches collide (the first: {}); \
+             the first of them:",
+            sol.searches,
+            contact.unwrap_or("?")
+        );
+    } else {
+        outln!(
+            "no solution: best position error {:.3e} m, {} {:.3e} rad after {} searches ({} iterations)",
+            sol.position_error,
+            orientation_label(mask),
+            sol.orientation_error,
+            sol.searches,
+            sol.iterations
+        );
+    }
+    print_joints(model, &sol.q, sol.position_error, sol.orientation_error, mask);
 }
 
 /// Two numeric solutions closer than this (rad or m, every joint) are one.

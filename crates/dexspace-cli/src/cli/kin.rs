@@ -144,7 +144,14 @@ pub(crate) fn axis_decomposition(model: &Model) -> Option<String> {
 /// How a healthy 7R arm's pose maps are decided when an end joint's lock leaves
 /// a closed form ([`RedundantChain`]); `None` for other chains.
 fn redundant_map_structure(model: &Model) -> Option<String> {
-    RedundantChain::new(model).map(|c| format!("with --ik analytic: {} (pose maps, no collision checks)", c.describe()))
+    RedundantChain::new(model).map(|c| {
+        let methods = if c.chosen_by_auto() {
+            "auto or analytic"
+        } else {
+            "analytic"
+        };
+        format!("with --ik {methods}: {} (pose maps, no collision checks)", c.describe())
+    })
 }
 
 /// The warning for a chain that cannot do the task its free-joint count promises

@@ -61,12 +61,12 @@ pub(crate) struct MapArgs {
     pub(crate) workspace: WorkspaceMode,
     /// Solver deciding each (cube, attitude) pair: `auto` (default: analytic where
     /// the chain decomposes, exact within the joint limits: the pose task on a 6R
-    /// chain, the axis task on a 5R chain that decomposes with a virtual tool roll;
-    /// numeric elsewhere), `analytic` (exit 2 where it cannot; on a healthy 7R chain
-    /// without collision checks, the pose task by a 1-D search over an end joint whose
-    /// lock leaves a closed form, lock values 0.70° apart, `robot` names the joint:
-    /// it finds pairs LM misses; faster than LM on the paper arm, the Panda and the
-    /// iiwa: docs/performance.md) or `numeric` (LM).
+    /// chain, the axis task on a 5R chain that decomposes with a virtual tool roll,
+    /// and on a healthy 7R chain without collision checks the pose task by a 1-D
+    /// search over an end joint whose lock leaves a closed form, lock values 0.70°
+    /// apart, `robot` names the joint: it finds pairs LM misses and is faster than LM
+    /// on the paper arm, the Panda and the iiwa, docs/performance.md; numeric
+    /// elsewhere), `analytic` (exit 2 where it cannot) or `numeric` (LM).
     #[arg(long = "ik", value_parser = named::<IkMethod>(), default_value_t = IkMethod::Auto)]
     pub(crate) ik: IkMethod,
     /// Most memory the build may use, e.g. `512M`, `2G` (K, M, G, T: powers of 1024;

@@ -36,28 +36,7 @@ pub(crate) fn run(
     quiet: bool,
     outputs: &Outputs,
 ) -> Result<ExitCode> {
-    if model.dof() < 3 {
-        bail!(
-            "--pairs: `{}` has {} free joint(s); locking two joints must leave one free (3 or more needed)",
-            model.name(),
-            model.dof()
-        );
-    }
-    let (maps, estimate) = pairs::estimate_pairs(model, settings)?;
-    let budget = settings.max_memory.resolve();
-    estimate
-        .check(&budget)
-        .map_err(|refusal| anyhow::anyhow!(refusal.cli_line()))?;
-    if !quiet {
-        let pairs = model.dof() * (model.dof() - 1) / 2;
-        errln!(
-            "pair survey: {pairs} joint pairs × {}² lock values = {} maps (and the arm as given)",
-            settings.angles,
-            maps - 1
-        );
-        let line = super::args::estimate_line(&estimate, &budget);
-        errln!("{}", line.replacen("estimate:", "estimate (the largest case):", 1));
-    }
+    check_and_announce(model, settings, quiet)?;
     let bar = super::progress::Bar::new(quiet);
     let started = Instant::now();
     let on_case = |n: usize, total: usize, c: &PairCase| {
@@ -95,31 +74,64 @@ pub(crate) fn run(
         value["files"] = json!(files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>());
         outln!("{value}");
     } else {
-        let w = result.worst();
-        outln!(
-            "pair survey of `{}`: {} joint pairs × {}² lock values, voxel {} m, {} ({} samples, seed {})",
-            result.robot,
-            result.pairs().len(),
-            result.angles,
-            result.voxel,
-            result.attitudes,
-            result.samples,
-            result.seed
-        );
-        outln!(
-            "as given: mean D {:.4}; worst double failure: {} at {} and {} at {}: mean D {:.4}",
-            result.healthy_mean_dexterity,
-            w.a.label(),
-            w.a.value_text(),
-            w.b.label(),
-            w.b.value_text(),
-            w.mean_dexterity
-        );
-        for f in &files {
-            outln!("wrote {}", f.display());
-        }
+        print_summary(&result, &files);
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Refuses a survey that would leave no joint free or whose largest case exceeds the
+/// memory budget, before any map is built; unless `quiet`, says how many maps it builds.
+fn check_and_announce(model: &Model, settings: &SurveySettings, quiet: bool) -> Result<()> {
+    if model.dof() < 3 {
+        bail!(
+            "--pairs: `{}` has {} free joint(s); locking two joints must leave one free (3 or more needed)",
+            model.name(),
+            model.dof()
+        );
+    }
+    let (maps, estimate) = pairs::estimate_pairs(model, settings)?;
+    let budget = settings.max_memory.resolve();
+    estimate
+        .check(&budget)
+        .map_err(|refusal| anyhow::anyhow!(refusal.cli_line()))?;
+    if !quiet {
+        let pairs = model.dof() * (model.dof() - 1) / 2;
+        errln!(
+            "pair survey: {pairs} joint pairs × {}² lock values = {} maps (and the arm as given)",
+            settings.angles,
+            maps - 1
+        );
+        let line = super::args::estimate_line(&estimate, &budget);
+        errln!("{}", line.replacen("estimate:", "estimate (the largest case):", 1));
+    }
+    Ok(())
+}
+
+/// The text summary: the survey's settings, the worst double failure, the files written.
+fn print_summary(result: &PairSurvey, files: &[PathBuf]) {
+    let w = result.worst();
+    outln!(
+        "pair survey of `{}`: {} joint pairs × {}² lock values, voxel {} m, {} ({} samples, seed {})",
+        result.robot,
+        result.pairs().len(),
+        result.angles,
+        result.voxel,
+        result.attitudes,
+        result.samples,
+        result.seed
+    );
+    outln!(
+        "as given: mean D {:.4}; worst double failure: {} at {} and {} at {}: mean D {:.4}",
+        result.healthy_mean_dexterity,
+        w.a.label(),
+        w.a.value_text(),
+        w.b.label(),
+        w.b.value_text(),
+        w.mean_dexterity
+    );
+    for f in files {
+        outln!("wrote {}", f.display());
+    }
 }
 
 fn degrees(l: &SurveyLock) -> f64 {

@@ -140,24 +140,31 @@ fn planar(path: &serde_json::Value) -> bool {
     (0..3).any(|a| nodes.iter().all(|n| (n[a] - nodes[0][a]).abs() < 1e-9))
 }
 
+/// `plan --json` on `map` from `start` to `goal` (points, m) with `extra` flags, its
+/// figures drawn into `figs`.
+fn plan_plotted(map: &str, (start, goal): (&str, &str), extra: &[&str], figs: &Path) -> serde_json::Value {
+    let args = [
+        "plan",
+        "--map",
+        map,
+        "--start",
+        start,
+        "--goal",
+        goal,
+        "--plot",
+        s(figs),
+        "--json",
+    ];
+    json_of(&[&args[..], extra].concat())
+}
+
 #[test]
 fn plan_and_compare_draw_figs_10_and_11() {
     let dir = common::temp_dir();
     let figs = dir.path().join("plan figs");
     let map = s(small_map());
     // Start and goal differ in every coordinate, so no axis plane holds the path: 3D.
-    let v = json_of(&[
-        "plan",
-        "--map",
-        map,
-        "--start",
-        "0,6,-3",
-        "--goal",
-        "2,-2,2",
-        "--plot",
-        s(&figs),
-        "--json",
-    ]);
+    let v = plan_plotted(map, ("0,6,-3", "2,-2,2"), &[], &figs);
     assert!(!planar(&v["path"]));
     let files: Vec<PathBuf> = v["figures"]
         .as_array()
@@ -178,20 +185,7 @@ fn plan_and_compare_draw_figs_10_and_11() {
     assert_plausible(&read_image(&files[1]), 900, 700);
 
     // Plain A* between two points of the plane x = 0: drawn in 2D when its path stays there.
-    let v = json_of(&[
-        "plan",
-        "--map",
-        map,
-        "--start",
-        "0,6,-2",
-        "--goal",
-        "0,-2,2",
-        "--cost",
-        "plain",
-        "--plot",
-        s(&figs),
-        "--json",
-    ]);
+    let v = plan_plotted(map, ("0,6,-2", "0,-2,2"), &["--cost", "plain"], &figs);
     let fig10 = read_image(&figs.join("j6_plan_fig10_paths.png"));
     assert_plausible(&fig10, 900, 700);
     let panels = fig10.count_near(PANEL, 0);

@@ -60,9 +60,10 @@ fn wait_for_save(child: &mut Child, dir: &Path) -> bool {
     false
 }
 
-/// A map build of several seconds (the default 200 000 samples, 125 attitudes).
+/// A map build of several seconds (the default 200 000 samples, 125 attitudes, LM:
+/// `auto`'s 1-D search over joint 7 can end within the wait).
 fn map_args(out: &Path) -> Vec<String> {
-    ["map", "--quiet", "--out", out.to_str().unwrap()]
+    ["map", "--quiet", "--ik", "numeric", "--out", out.to_str().unwrap()]
         .iter()
         .map(|s| s.to_string())
         .collect()

@@ -402,6 +402,19 @@ fn build_state_too_large_for_memory_is_an_error() {
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
 }
 
+/// Writes to `copy` the map file `map` with the next format version, its checksum
+/// recomputed (valid); returns `copy` and that version.
+fn future_version_copy(map: &Path, copy: &Path) -> (PathBuf, u32) {
+    let mut bytes = std::fs::read(map).unwrap();
+    let future = dexspace::dexterity::MAP_FORMAT_VERSION + 1;
+    bytes[8..12].copy_from_slice(&future.to_le_bytes());
+    let body = bytes.len() - 8;
+    let sum = fnv1a(&bytes[..body]);
+    bytes[body..].copy_from_slice(&sum.to_le_bytes());
+    std::fs::write(copy, &bytes).unwrap();
+    (copy.to_path_buf(), future)
+}
+
 #[test]
 fn bad_map_files_exit_2_and_write_nothing() {
     let dir = temp_dir();
@@ -430,15 +443,7 @@ fn bad_map_files_exit_2_and_write_nothing() {
         rejects_leaving(&cmd, &["robot.toml", "not a dexspace map file"], &[&csv]);
     }
 
-    // A map of another format version, with a valid checksum.
-    let mut bytes = std::fs::read(&good).unwrap();
-    let future = dexspace::dexterity::MAP_FORMAT_VERSION + 1;
-    bytes[8..12].copy_from_slice(&future.to_le_bytes());
-    let body = bytes.len() - 8;
-    let sum = fnv1a(&bytes[..body]);
-    bytes[body..].copy_from_slice(&sum.to_le_bytes());
-    let v2 = dir.path().join("v2.dexmap");
-    std::fs::write(&v2, &bytes).unwrap();
+    let (v2, future) = future_version_copy(&good, &dir.path().join("v2.dexmap"));
     let version = format!("version {future}");
     rejects_leaving(
         &["query", "--map", s(&v2), "--point", "0,0,0"],

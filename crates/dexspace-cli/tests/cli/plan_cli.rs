@@ -172,30 +172,9 @@ fn euler_text(r: &dexspace::math::Rotation3<f64>) -> String {
     )
 }
 
-#[test]
-fn on_an_axis_map_the_attitude_names_a_direction_whatever_its_roll() {
-    use dexspace::math::{Rotation3, Vector3};
-    let dir = common::temp_dir();
-    let path = dir.path().join("axis.dexmap");
-    let path = s(&path);
-    succeeds(&[
-        "map",
-        "--robot",
-        "ur5",
-        "--lock",
-        "6=0",
-        "--attitudes",
-        "directions:8",
-        "--voxel",
-        "0.3",
-        "--samples",
-        "3000",
-        "--quiet",
-        "--out",
-        path,
-    ]);
-    let map = dexspace::dexterity::mapfile::load(Path::new(path)).unwrap();
-    // A direction two cubes reach, and those cubes as start and goal.
+/// A direction (attitude index) two cubes of `map` reach, and those cubes' centres as
+/// `plan --start` and `--goal` texts (`x,y,z`, m).
+fn two_cubes_of_one_direction(map: &dexspace::dexterity::DexterityMap) -> (usize, String, String) {
     let (attitude, cubes) = (0..map.attitude_count())
         .map(|i| {
             let cubes: Vec<_> = map
@@ -211,7 +190,18 @@ fn on_an_axis_map_the_attitude_names_a_direction_whatever_its_roll() {
         let p = map.centre(c.key);
         format!("{},{},{}", p.x, p.y, p.z)
     };
-    let (start, goal) = (text(cubes[0]), text(cubes[cubes.len() - 1]));
+    (attitude, text(cubes[0]), text(cubes[cubes.len() - 1]))
+}
+
+#[test]
+fn on_an_axis_map_the_attitude_names_a_direction_whatever_its_roll() {
+    use dexspace::math::{Rotation3, Vector3};
+    let dir = common::temp_dir();
+    let path = dir.path().join("axis.dexmap");
+    let path = s(&path);
+    common::ur5_axis_map("ur5", path, "3000");
+    let map = dexspace::dexterity::mapfile::load(Path::new(path)).unwrap();
+    let (attitude, start, goal) = two_cubes_of_one_direction(&map);
     let member = map.attitudes().rotations()[attitude];
     let z = member * Vector3::z();
     // The member itself, and the same z axis with the roll turned by 1 rad: one answer.

@@ -6,7 +6,7 @@ use crate::common;
 use common::png::{assert_plausible, decode_png, read_image};
 use dexspace::report::colormap::PALETTE;
 use dexspace::report::{self, FigureOptions, PathsOptions, ReportError, ScatterOptions, SeriesOptions, TableOptions};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 fn entries(dir: &Path) -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(dir)
@@ -159,12 +159,21 @@ fn empty_inputs_are_errors() {
     assert!(entries(out.path()).is_empty());
 }
 
+/// Whether `r` is an `InvalidInput` error.
+fn invalid(r: Result<(), ReportError>) -> bool {
+    matches!(r, Err(ReportError::InvalidInput { .. }))
+}
+
+/// Two valid points (m), for the checks that fail on something else.
+const TWO_POINTS: [[f64; 3]; 2] = [[0.0, 0.0, 0.0], [1.0, 2.0, 3.0]];
+
+/// Non-finite points, values of the wrong count, an inverted range, a zero section
+/// voxel: an `InvalidInput` error, and no file.
 #[test]
-fn malformed_inputs_are_errors() {
+fn malformed_scatter_and_section_inputs_are_errors() {
     let out = tempfile::tempdir().unwrap();
     let p = |name: &str| out.path().join(name);
-    let invalid = |r: Result<(), ReportError>| matches!(r, Err(ReportError::InvalidInput { .. }));
-    let points = [[0.0, 0.0, 0.0], [1.0, 2.0, 3.0]];
+    let points = TWO_POINTS;
     let options = ScatterOptions::default();
     assert!(invalid(report::scatter3d(
         p("a.png"),
@@ -219,6 +228,14 @@ fn malformed_inputs_are_errors() {
         &figure,
         &OUT
     )));
+    assert!(entries(out.path()).is_empty());
+}
+
+#[test]
+fn malformed_path_series_and_table_inputs_are_errors() {
+    let out = tempfile::tempdir().unwrap();
+    let p = |name: &str| out.path().join(name);
+    let points = TWO_POINTS;
     assert!(invalid(report::paths3d(
         p("c.png"),
         "T",
@@ -270,7 +287,16 @@ fn malformed_inputs_are_errors() {
         &TableOptions::default(),
         &OUT
     )));
-    // Size and path checks.
+    assert!(entries(out.path()).is_empty());
+}
+
+/// A side below the minimum, a name without `.png` and a folder as the file.
+#[test]
+fn bad_sizes_and_paths_are_errors() {
+    let out = tempfile::tempdir().unwrap();
+    let p = |name: &str| out.path().join(name);
+    let points = TWO_POINTS;
+    let options = ScatterOptions::default();
     let tiny = ScatterOptions {
         figure: FigureOptions {
             width: 10,
@@ -318,83 +344,15 @@ fn all_nan_table_is_a_blank_but_valid_figure() {
 #[test]
 fn extreme_sizes_and_font_scales_within_the_limits_are_drawn() {
     let out = tempfile::tempdir().unwrap();
-    let (points, values) = shell(300);
-    let line: Vec<(f64, f64)> = (0..20).map(|k| (f64::from(k), f64::from(k).sqrt())).collect();
-    let rows = vec!["joint 1".to_string(), "joint 2".to_string()];
-    let cols: Vec<String> = (0..5).map(|k| k.to_string()).collect();
-    let table = vec![vec![0.1, 0.2, 0.3, 0.4, 0.5], vec![0.5, f64::NAN, 0.7, 0.8, 0.9]];
     for (width, height, font_scale) in [(200, 200, 10.0), (200, 200, 0.01), (2000, 200, 1.0), (200, 2000, 3.0)] {
         let figure = FigureOptions {
             width,
             height,
             font_scale,
         };
-        let name = |kind: &str| out.path().join(format!("{kind}_{width}x{height}_{font_scale}.png"));
-        let scatter = ScatterOptions {
-            figure: figure.clone(),
-            ..ScatterOptions::default()
-        };
-        let paths = PathsOptions {
-            figure: figure.clone(),
-            ..PathsOptions::default()
-        };
-        let series_options = SeriesOptions {
-            figure: figure.clone(),
-            ..SeriesOptions::default()
-        };
-        let table_options = TableOptions {
-            figure: figure.clone(),
-            ..TableOptions::default()
-        };
         // Every size here is within [MIN_SIDE, MAX_SIDE]: each figure must be drawn, and
         // decode to the requested size with a white background and something on it.
-        let results = [
-            (
-                name("scatter"),
-                report::scatter3d(
-                    name("scatter"),
-                    "T",
-                    &points,
-                    Some((&values, "D", (0.0, 1.0))),
-                    &scatter,
-                    &OUT,
-                ),
-            ),
-            (
-                name("section"),
-                report::heatmap_section(
-                    name("section"),
-                    "T",
-                    ["u", "v"],
-                    &x_shaped_section(),
-                    1.0,
-                    ("D", (0.0, 1.0)),
-                    &figure,
-                    &OUT,
-                ),
-            ),
-            (
-                name("paths"),
-                report::paths3d(
-                    name("paths"),
-                    "T",
-                    Some((&points, &values)),
-                    &[("p", &points[..5], PALETTE[0])],
-                    points[0],
-                    points[4],
-                    &paths,
-                    &OUT,
-                ),
-            ),
-            (
-                name("series"),
-                report::series(name("series"), "T", "x", "y", &[("a", &line)], &series_options, &OUT),
-            ),
-            (
-                name("table"),
-                report::heatmap_table(name("table"), "T", &rows, &cols, &table, "D", &table_options, &OUT),
-            ),
-        ];
+        let results = draw_each_kind(out.path(), &figure);
         assert!((report::MIN_SIDE..=report::MAX_SIDE).contains(&width));
         assert!((report::MIN_SIDE..=report::MAX_SIDE).contains(&height));
         for (path, result) in results {
@@ -407,6 +365,81 @@ fn extreme_sizes_and_font_scales_within_the_limits_are_drawn() {
             assert!(image.distinct_colours() > 2, "{}: blank", path.display());
         }
     }
+}
+
+/// One figure of each kind (scatter, section, paths, series, table) drawn with
+/// `figure` into `dir`, each file named by its kind and the figure's size and scale.
+fn draw_each_kind(dir: &Path, figure: &FigureOptions) -> [(PathBuf, Result<(), ReportError>); 5] {
+    let (points, values) = shell(300);
+    let line: Vec<(f64, f64)> = (0..20).map(|k| (f64::from(k), f64::from(k).sqrt())).collect();
+    let rows = vec!["joint 1".to_string(), "joint 2".to_string()];
+    let cols: Vec<String> = (0..5).map(|k| k.to_string()).collect();
+    let table = vec![vec![0.1, 0.2, 0.3, 0.4, 0.5], vec![0.5, f64::NAN, 0.7, 0.8, 0.9]];
+    let (width, height, font_scale) = (figure.width, figure.height, figure.font_scale);
+    let name = |kind: &str| dir.join(format!("{kind}_{width}x{height}_{font_scale}.png"));
+    let scatter = ScatterOptions {
+        figure: figure.clone(),
+        ..ScatterOptions::default()
+    };
+    let paths = PathsOptions {
+        figure: figure.clone(),
+        ..PathsOptions::default()
+    };
+    let series_options = SeriesOptions {
+        figure: figure.clone(),
+        ..SeriesOptions::default()
+    };
+    let table_options = TableOptions {
+        figure: figure.clone(),
+        ..TableOptions::default()
+    };
+    [
+        (
+            name("scatter"),
+            report::scatter3d(
+                name("scatter"),
+                "T",
+                &points,
+                Some((&values, "D", (0.0, 1.0))),
+                &scatter,
+                &OUT,
+            ),
+        ),
+        (
+            name("section"),
+            report::heatmap_section(
+                name("section"),
+                "T",
+                ["u", "v"],
+                &x_shaped_section(),
+                1.0,
+                ("D", (0.0, 1.0)),
+                figure,
+                &OUT,
+            ),
+        ),
+        (
+            name("paths"),
+            report::paths3d(
+                name("paths"),
+                "T",
+                Some((&points, &values)),
+                &[("p", &points[..5], PALETTE[0])],
+                points[0],
+                points[4],
+                &paths,
+                &OUT,
+            ),
+        ),
+        (
+            name("series"),
+            report::series(name("series"), "T", "x", "y", &[("a", &line)], &series_options, &OUT),
+        ),
+        (
+            name("table"),
+            report::heatmap_table(name("table"), "T", &rows, &cols, &table, "D", &table_options, &OUT),
+        ),
+    ]
 }
 
 #[test]

@@ -114,10 +114,16 @@ pub const CELL_SCENE: &str = "robots/cell-scene.toml";
 /// Writes a small, fast map of the capsule UR5 to `map` (wrist 3 locked, 8 tool axes,
 /// 0.3 m cubes, `samples` workspace samples).
 pub fn ur5_collision_map(map: &str, samples: &str) {
+    ur5_axis_map(UR5_COLLISION, map, samples);
+}
+
+/// Writes a small, fast map of `robot` (a UR5 file or `ur5`) to `map`: joint 6 locked
+/// at 0, 8 tool axes, 0.3 m cubes, `samples` workspace samples.
+pub fn ur5_axis_map(robot: &str, map: &str, samples: &str) {
     succeeds(&[
         "map",
         "--robot",
-        UR5_COLLISION,
+        robot,
         "--lock",
         "6=0",
         "--attitudes",
@@ -241,6 +247,30 @@ pub fn deg(v: &[Real]) -> Vec<Real> {
 /// `model` with its joint `joint` (0-based, in the robot as first loaded) locked at `degrees`.
 pub fn locked(model: &Model, joint: usize, degrees: Real) -> Model {
     dexspace::fault::lock_one(model, joint, degrees.to_radians()).expect("a valid lock")
+}
+
+/// Map settings of a sampled workspace (`samples` random configurations, `seed`),
+/// `voxel` m cubes, the attitude set `attitudes` (e.g. `euler:120`), the default IK
+/// budget, no collision checks.
+pub fn sampled_settings(
+    voxel: Real,
+    attitudes: &str,
+    samples: usize,
+    seed: u64,
+    effort: dexspace::dexterity::MapEffort,
+    method: dexspace::ik::IkMethod,
+) -> dexspace::dexterity::MapSettings {
+    dexspace::dexterity::MapSettings {
+        voxel: dexspace::grid::VoxelSize::new(voxel).unwrap(),
+        attitudes: dexspace::attitude::AttitudeSet::parse(attitudes).unwrap(),
+        samples,
+        workspace: dexspace::dexterity::WorkspaceMode::Sampled,
+        seed,
+        effort,
+        ik: dexspace::dexterity::MapSettings::default_ik(),
+        method,
+        collision: None,
+    }
 }
 
 /// A configuration drawn uniformly within the model's joint limits.

@@ -260,36 +260,7 @@ fn zlib_decompress(data: &[u8]) -> Vec<u8> {
                 inflate_block(&mut bits, &mut out, &Huffman::new(&lengths), &Huffman::new(&[5u8; 30]));
             }
             2 => {
-                let literal_count = bits.bits(5) as usize + 257;
-                let distance_count = bits.bits(5) as usize + 1;
-                let code_count = bits.bits(4) as usize + 4;
-                const ORDER: [usize; 19] = [16, 17, 18, 0, 8, 7, 9, 6, 10, 5, 11, 4, 12, 3, 13, 2, 14, 1, 15];
-                let mut code_lengths = [0u8; 19];
-                for &slot in &ORDER[..code_count] {
-                    code_lengths[slot] = bits.bits(3) as u8;
-                }
-                let code_code = Huffman::new(&code_lengths);
-                let mut lengths = Vec::with_capacity(literal_count + distance_count);
-                while lengths.len() < literal_count + distance_count {
-                    match code_code.decode(&mut bits) {
-                        symbol @ 0..=15 => lengths.push(symbol as u8),
-                        16 => {
-                            let previous = *lengths.last().expect("repeat with no previous length");
-                            let repeat = 3 + bits.bits(2);
-                            lengths.extend(std::iter::repeat_n(previous, repeat as usize));
-                        }
-                        17 => {
-                            let repeat = 3 + bits.bits(3);
-                            lengths.extend(std::iter::repeat_n(0, repeat as usize));
-                        }
-                        _ => {
-                            let repeat = 11 + bits.bits(7);
-                            lengths.extend(std::iter::repeat_n(0, repeat as usize));
-                        }
-                    }
-                }
-                let literal = Huffman::new(&lengths[..literal_count]);
-                let distance = Huffman::new(&lengths[literal_count..]);
+                let (literal, distance) = dynamic_codes(&mut bits);
                 inflate_block(&mut bits, &mut out, &literal, &distance);
             }
             _ => panic!("reserved deflate block type"),
@@ -308,6 +279,43 @@ fn zlib_decompress(data: &[u8]) -> Vec<u8> {
     }
     assert_eq!(stored, (b << 16) | a, "adler32");
     out
+}
+
+/// A dynamic block's literal/length and distance codes (RFC 1951 3.2.7): code lengths
+/// coded by a code-length code, with runs (16 repeats the last length, 17 and 18 zeros).
+fn dynamic_codes(bits: &mut BitReader) -> (Huffman, Huffman) {
+    let literal_count = bits.bits(5) as usize + 257;
+    let distance_count = bits.bits(5) as usize + 1;
+    let code_count = bits.bits(4) as usize + 4;
+    const ORDER: [usize; 19] = [16, 17, 18, 0, 8, 7, 9, 6, 10, 5, 11, 4, 12, 3, 13, 2, 14, 1, 15];
+    let mut code_lengths = [0u8; 19];
+    for &slot in &ORDER[..code_count] {
+        code_lengths[slot] = bits.bits(3) as u8;
+    }
+    let code_code = Huffman::new(&code_lengths);
+    let mut lengths = Vec::with_capacity(literal_count + distance_count);
+    while lengths.len() < literal_count + distance_count {
+        match code_code.decode(bits) {
+            symbol @ 0..=15 => lengths.push(symbol as u8),
+            16 => {
+                let previous = *lengths.last().expect("repeat with no previous length");
+                let repeat = 3 + bits.bits(2);
+                lengths.extend(std::iter::repeat_n(previous, repeat as usize));
+            }
+            17 => {
+                let repeat = 3 + bits.bits(3);
+                lengths.extend(std::iter::repeat_n(0, repeat as usize));
+            }
+            _ => {
+                let repeat = 11 + bits.bits(7);
+                lengths.extend(std::iter::repeat_n(0, repeat as usize));
+            }
+        }
+    }
+    (
+        Huffman::new(&lengths[..literal_count]),
+        Huffman::new(&lengths[literal_count..]),
+    )
 }
 
 fn inflate_block(bits: &mut BitReader, out: &mut Vec<u8>, literal: &Huffman, distance: &Huffman) {

@@ -86,18 +86,9 @@ fn euler_grid_reference(step_deg: f64) -> Vec<Matrix3<f64>> {
     out
 }
 
+/// Numerical IK.
 fn settings(voxel: f64, attitudes: &str, samples: usize, seed: u64, effort: MapEffort) -> MapSettings {
-    MapSettings {
-        voxel: VoxelSize::new(voxel).unwrap(),
-        attitudes: AttitudeSet::parse(attitudes).unwrap(),
-        samples,
-        workspace: dexspace::dexterity::WorkspaceMode::Sampled,
-        seed,
-        effort,
-        ik: MapSettings::default_ik(),
-        method: dexspace::ik::IkMethod::Numeric,
-        collision: None,
-    }
+    common::sampled_settings(voxel, attitudes, samples, seed, effort, dexspace::ik::IkMethod::Numeric)
 }
 
 fn build(model: &Model, s: &MapSettings) -> DexterityMap {

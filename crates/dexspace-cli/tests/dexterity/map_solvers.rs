@@ -6,9 +6,7 @@
 use crate::common;
 
 use common::{in_pool, locked, planar_2r, random_q};
-use dexspace::attitude::AttitudeSet;
 use dexspace::dexterity::{self, Certificate, MapEffort, MapError, MapSettings, NoProgress, Progress, WorkspaceMode};
-use dexspace::grid::VoxelSize;
 use dexspace::ik::IkMethod;
 use dexspace::kinematics::tool_pose_reference;
 use dexspace::math::{Pose, Real, Rotation3, Translation3, Vector3};
@@ -23,18 +21,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 const POSITION_TOLERANCE: Real = 1e-6;
 const ORIENTATION_TOLERANCE: Real = 1e-6;
 
+/// Seed 3.
 fn settings(voxel: Real, attitudes: &str, samples: usize, effort: MapEffort, method: IkMethod) -> MapSettings {
-    MapSettings {
-        voxel: VoxelSize::new(voxel).unwrap(),
-        attitudes: AttitudeSet::parse(attitudes).unwrap(),
-        samples,
-        workspace: WorkspaceMode::Sampled,
-        seed: 3,
-        effort,
-        ik: MapSettings::default_ik(),
-        method,
-        collision: None,
-    }
+    common::sampled_settings(voxel, attitudes, samples, 3, effort, method)
 }
 
 /// An analytic map (filled workspace, so the fill's numeric IK runs too) is the same

@@ -7,9 +7,7 @@
 use crate::common;
 
 use common::locked;
-use dexspace::attitude::AttitudeSet;
-use dexspace::dexterity::{self, DexterityMap, FAST_MAX_ITERATIONS, MapEffort, MapSettings, NoProgress, WorkspaceMode};
-use dexspace::grid::VoxelSize;
+use dexspace::dexterity::{self, DexterityMap, FAST_MAX_ITERATIONS, MapEffort, MapSettings, NoProgress};
 use dexspace::ik::IkMethod;
 use dexspace::model::{Model, builtin};
 
@@ -21,18 +19,9 @@ use dexspace::model::{Model, builtin};
 /// tries, 3 boundary restarts, no boundary seeds) missed 236 (1.18 %).
 const COARSE_FALSE_NEGATIVE_RATE: f64 = 0.0025;
 
+/// Seed 1, the fast effort.
 fn settings(voxel: f64, attitudes: &str, samples: usize, method: IkMethod) -> MapSettings {
-    MapSettings {
-        voxel: VoxelSize::new(voxel).unwrap(),
-        attitudes: AttitudeSet::parse(attitudes).unwrap(),
-        samples,
-        workspace: WorkspaceMode::Sampled,
-        seed: 1,
-        effort: MapEffort::Fast,
-        ik: MapSettings::default_ik(),
-        method,
-        collision: None,
-    }
+    common::sampled_settings(voxel, attitudes, samples, 1, MapEffort::Fast, method)
 }
 
 /// The paper arm with joint 4 locked at 75°: no closed form, an exact 1-D search.

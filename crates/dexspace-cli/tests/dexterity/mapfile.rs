@@ -5,12 +5,11 @@
 use crate::common;
 
 use common::fnv1a;
-use dexspace::attitude::AttitudeSet;
 use dexspace::dexterity::mapfile::{from_bytes, load, save, to_bytes};
 use dexspace::dexterity::{
     self, DexterityMap, MAP_FORMAT_VERSION, MapCell, MapEffort, MapHeader, MapSettings, MapStats, NoProgress,
 };
-use dexspace::grid::{GridKey, VoxelSize};
+use dexspace::grid::GridKey;
 use dexspace::io::policy::Outputs;
 use dexspace::model::Model;
 use proptest::prelude::*;
@@ -22,18 +21,16 @@ fn small_arm() -> Model {
     common::fixture_robot("small_ppr.toml")
 }
 
+/// 1 m cubes, 5 000 samples, seed 3, the fast effort, numerical IK.
 fn settings(attitudes: &str) -> MapSettings {
-    MapSettings {
-        voxel: VoxelSize::new(1.0).unwrap(),
-        attitudes: AttitudeSet::parse(attitudes).unwrap(),
-        samples: 5_000,
-        workspace: dexspace::dexterity::WorkspaceMode::Sampled,
-        seed: 3,
-        effort: MapEffort::Fast,
-        ik: MapSettings::default_ik(),
-        method: dexspace::ik::IkMethod::Numeric,
-        collision: None,
-    }
+    common::sampled_settings(
+        1.0,
+        attitudes,
+        5_000,
+        3,
+        MapEffort::Fast,
+        dexspace::ik::IkMethod::Numeric,
+    )
 }
 
 /// A built map with one bitset word per cube (27 attitudes).

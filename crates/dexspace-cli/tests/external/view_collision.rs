@@ -10,13 +10,10 @@ use crate::common;
 use super::view::{HEIGHT, WIDTH, browse, console_errors, decode_png, page_status};
 use common::{CELL_SCENE as CELL, UR5_COLLISION as UR5, succeeds};
 
-#[test]
-fn the_cell_and_the_moving_link_shapes_render_in_headless_chromium() {
-    if crate::skipped(crate::SKIP_VIEW, "Chromium") {
-        return;
-    }
-    let dir = tempfile::tempdir().unwrap();
-    let p = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+/// The viewer page of a small capsule-UR5 map in the cell, with the arm following a
+/// path of that map, written into `dir`; returns the page's path.
+fn cell_page(dir: &std::path::Path) -> String {
+    let p = |name: &str| dir.join(name).to_str().unwrap().to_string();
     let (map, traj, html) = (p("ur5.dexmap"), p("traj.csv"), p("cell.html"));
     common::ur5_collision_map(&map, "2000");
     succeeds(&[
@@ -46,6 +43,16 @@ fn the_cell_and_the_moving_link_shapes_render_in_headless_chromium() {
         &html,
     ]);
     assert!(said.contains("2 obstacles, 6 links with shapes"), "{said}");
+    html
+}
+
+#[test]
+fn the_cell_and_the_moving_link_shapes_render_in_headless_chromium() {
+    if crate::skipped(crate::SKIP_VIEW, "Chromium") {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let html = cell_page(dir.path());
     let shot = dir.path().join("cell.png");
     let run = browse(
         &format!("file://{html}#dmin=1.01&sample=3"),

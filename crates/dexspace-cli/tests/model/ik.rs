@@ -254,7 +254,7 @@ fn zero_restarts_without_seeds_still_searches_once() {
 }
 
 #[test]
-fn bad_input_is_an_error() {
+fn bad_seeds_are_errors() {
     let model = builtin::paper_7r();
     let options = IkOptions::default();
     let (q, target) = reachable_targets(&model, 1, 4).remove(0);
@@ -278,7 +278,13 @@ fn bad_input_is_an_error() {
         assert!(matches!(e, IkError::Seed { index: 0, .. }), "{e:?}");
         assert!(e.to_string().contains(&bad.to_string()), "{e}");
     }
+}
 
+#[test]
+fn non_finite_targets_are_errors() {
+    let model = builtin::paper_7r();
+    let options = IkOptions::default();
+    let mut solver = IkSolver::new(&model);
     let nan_translation = Pose::from_parts(Translation3::new(1.0, Real::NAN, 2.0), Rotation3::identity());
     let mut inf_rotation = nalgebra::Matrix3::identity();
     inf_rotation[(1, 2)] = Real::INFINITY;
@@ -289,9 +295,29 @@ fn bad_input_is_an_error() {
     for t in [nan_translation, inf_rotation] {
         assert_eq!(solver.solve_seeded(&t, &[], &options, 1).unwrap_err(), IkError::Target);
     }
+}
 
+#[test]
+fn bad_options_are_errors() {
+    let model = builtin::paper_7r();
+    let (_, target) = reachable_targets(&model, 1, 4).remove(0);
+    let mut solver = IkSolver::new(&model);
+    for (o, field) in invalid_options() {
+        let e = solver.solve_seeded(&target, &[], &o, 1).unwrap_err();
+        assert!(
+            matches!(e, IkError::Option { field: f, .. } if f == field),
+            "{field}: {e:?}"
+        );
+        assert!(e.to_string().contains(field), "{e}");
+        assert_eq!(o.validate().unwrap_err(), e);
+    }
+    assert_eq!(IkOptions::default().validate(), Ok(()));
+}
+
+/// Options each invalid in one field, and that field's name (the one the error names).
+fn invalid_options() -> Vec<(IkOptions, &'static str)> {
     let d = IkOptions::default;
-    let bad_options: Vec<(IkOptions, &str)> = vec![
+    vec![
         (
             IkOptions {
                 position_tolerance: 0.0,
@@ -356,17 +382,7 @@ fn bad_input_is_an_error() {
             },
             "stall_iterations",
         ),
-    ];
-    for (o, field) in bad_options {
-        let e = solver.solve_seeded(&target, &[], &o, 1).unwrap_err();
-        assert!(
-            matches!(e, IkError::Option { field: f, .. } if f == field),
-            "{field}: {e:?}"
-        );
-        assert!(e.to_string().contains(field), "{e}");
-        assert_eq!(o.validate().unwrap_err(), e);
-    }
-    assert_eq!(IkOptions::default().validate(), Ok(()));
+    ]
 }
 
 /// A planar 3R arm (standard DH, links 1, 0.8, 0.5 m, all axes along world z): its

@@ -571,14 +571,11 @@ fn dexspace(args: &[&str]) -> std::process::Output {
         .expect("the dexspace binary runs")
 }
 
-#[test]
-fn cli_lists_every_analytic_solution_and_refuses_analytic_on_other_chains() {
-    let paper = locked(&builtin::paper_7r(), 5, 149.0);
-    let q = [0.3, 1.2, -0.8, 1.1, 0.5, -2.0];
-    let target = tool_pose_reference(&paper, &q);
+/// `target` as `ik --pose` text: x,y,z (m) and Z-Y-X Euler angles (deg), 15 decimals.
+fn pose_text(target: &Pose) -> String {
     let t = target.translation.vector;
     let (a, b, g) = dexspace::math::euler_zyx_from_rotation(&target.rotation);
-    let pose = format!(
+    format!(
         "{:.15},{:.15},{:.15},{:.15},{:.15},{:.15}",
         t.x,
         t.y,
@@ -586,7 +583,15 @@ fn cli_lists_every_analytic_solution_and_refuses_analytic_on_other_chains() {
         a.to_degrees(),
         b.to_degrees(),
         g.to_degrees()
-    );
+    )
+}
+
+#[test]
+fn cli_lists_every_analytic_solution_and_refuses_analytic_on_other_chains() {
+    let paper = locked(&builtin::paper_7r(), 5, 149.0);
+    let q = [0.3, 1.2, -0.8, 1.1, 0.5, -2.0];
+    let target = tool_pose_reference(&paper, &q);
+    let pose = pose_text(&target);
     let out = dexspace(&["ik", "--lock", "6=149", "--pose", &pose, "--ik", "analytic", "--all"]);
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     let all: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();

@@ -44,24 +44,7 @@ fn astar_cost_equals_independent_dijkstra_on_random_grids() {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(0x5eed_6a57);
     let (mut found, mut unreachable, mut endpoint_errors) = (0, 0, 0);
     for trial in 0..240 {
-        let dims = [
-            rng.random_range(1..=6),
-            rng.random_range(2..=6),
-            rng.random_range(1..=5),
-        ];
-        let voxel = [1.0, 0.5, 0.2][trial % 3];
-        let hole = rng.random_range(0.0..0.45);
-        let mut grid = random_grid(&mut rng, dims, voxel, hole);
-        if trial % 2 == 0 {
-            // A wall across y makes both sides mutually unreachable.
-            let (lo, hi) = bounds(&grid);
-            let y = rng.random_range(lo[1]..=hi[1]);
-            for x in lo[0]..=hi[0] {
-                for z in lo[2]..=hi[2] {
-                    grid.set(gk([x, y, z]), None).unwrap();
-                }
-            }
-        }
+        let grid = trial_grid(&mut rng, trial);
         let lambda = rng.random_range(0.0..2.0);
         let k = rng.random_range(0.05..0.95);
         let model = [CostModel::Plain, paper_a(lambda, k), paper_b(lambda, k)][(trial / 3) % 3];
@@ -91,22 +74,7 @@ fn astar_cost_equals_independent_dijkstra_on_random_grids() {
                         plan.cost
                     );
                     assert!((cost - plan.cost).abs() < 1e-9 && (length - plan.length).abs() < 1e-9);
-                    // The literal variants find valid paths, never cheaper than the optimum.
-                    let priority = SearchOptions {
-                        q_in: QIn::Priority,
-                        ..SearchOptions::with_cost(model)
-                    };
-                    for options in [priority, greedy(model)] {
-                        let result = search(&grid, start, goal, &options).unwrap();
-                        let plan = match &result {
-                            SearchResult::Found(plan) => plan,
-                            SearchResult::Stuck { .. } if options.search == SearchKind::Greedy => continue,
-                            other => panic!("trial {trial} {options:?}: {other:?}"),
-                        };
-                        let (cost, _) = reference.check_path(plan, start, goal);
-                        assert!((cost - plan.cost).abs() < 1e-9);
-                        assert!(plan.cost >= best - 1e-9, "{options:?} beat the optimum");
-                    }
+                    check_literal_variants(&reference, (&grid, start, goal), model, best, trial);
                     found += 1;
                 }
                 (SearchResult::Unreachable { .. }, None) => {
@@ -129,6 +97,56 @@ fn astar_cost_equals_independent_dijkstra_on_random_grids() {
         found > 300 && unreachable > 50 && endpoint_errors > 50,
         "{found} {unreachable} {endpoint_errors}"
     );
+}
+
+/// Trial `trial`'s random grid: random dimensions and holes, the voxel cycling through
+/// 1, 0.5 and 0.2 m, and on even trials a wall across y, which makes both sides
+/// mutually unreachable.
+fn trial_grid(rng: &mut Xoshiro256PlusPlus, trial: usize) -> GridSpace {
+    let dims = [
+        rng.random_range(1..=6),
+        rng.random_range(2..=6),
+        rng.random_range(1..=5),
+    ];
+    let voxel = [1.0, 0.5, 0.2][trial % 3];
+    let hole = rng.random_range(0.0..0.45);
+    let mut grid = random_grid(rng, dims, voxel, hole);
+    if trial % 2 == 0 {
+        let (lo, hi) = bounds(&grid);
+        let y = rng.random_range(lo[1]..=hi[1]);
+        for x in lo[0]..=hi[0] {
+            for z in lo[2]..=hi[2] {
+                grid.set(gk([x, y, z]), None).unwrap();
+            }
+        }
+    }
+    grid
+}
+
+/// The literal variants (A* with the priority Q_in, greedy) find valid paths, never
+/// cheaper than the optimum `best` (the reference Dijkstra's); greedy may be stuck.
+fn check_literal_variants(
+    reference: &RefGrid,
+    (grid, start, goal): (&GridSpace, Key, Key),
+    model: CostModel,
+    best: f64,
+    trial: usize,
+) {
+    let priority = SearchOptions {
+        q_in: QIn::Priority,
+        ..SearchOptions::with_cost(model)
+    };
+    for options in [priority, greedy(model)] {
+        let result = search(grid, start, goal, &options).unwrap();
+        let plan = match &result {
+            SearchResult::Found(plan) => plan,
+            SearchResult::Stuck { .. } if options.search == SearchKind::Greedy => continue,
+            other => panic!("trial {trial} {options:?}: {other:?}"),
+        };
+        let (cost, _) = reference.check_path(plan, start, goal);
+        assert!((cost - plan.cost).abs() < 1e-9);
+        assert!(plan.cost >= best - 1e-9, "{options:?} beat the optimum");
+    }
 }
 
 #[test]

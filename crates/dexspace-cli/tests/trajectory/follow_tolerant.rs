@@ -11,6 +11,7 @@ use dexspace::math::{Pose, Real, rotation_distance};
 use dexspace::model::builtin;
 use dexspace::trajectory::tolerant::{self, TolerantRange};
 use dexspace::trajectory::{self, AttitudePolicy, FollowOptions};
+use std::path::Path;
 
 /// LM restarts of the independent reachability check.
 const RESTARTS: usize = 200;
@@ -158,54 +159,12 @@ fn the_tolerant_trajectory_is_exact_and_at_least_as_tolerant_as_the_default() {
     assert!(rotation_distance(&end.rotation, &goal.rotation) < 1e-9);
 }
 
-#[test]
-fn follow_tolerant_reports_ranges_and_fractions_and_draws_the_bands() {
-    let dir = common::temp_dir();
-    let map = dir.path().join("ur5.dexmap");
-    let build = common::words("map --robot ur5 --voxel 0.5 --samples 500 --step 120 --quiet --out");
-    assert!(dexspace(&[&build[..], &[s(&map)]].concat()).status.success());
-    let (a, b) = common::dexterous_pair(&dexspace::dexterity::mapfile::load(&map).unwrap());
-    let start = format!("{},{},{}", a[0], a[1], a[2]);
-    let goal = format!("{},{},{}", b[0], b[1], b[2]);
-    let plot = dir.path().join("joints.png");
-    let args = [
-        "follow",
-        "--map",
-        s(&map),
-        "--start",
-        &start,
-        "--goal",
-        &goal,
-        "--tolerant",
-    ];
-    let json = common::json_of(&[&args[..], &["--plot", s(&plot), "--json"]].concat());
-    assert_eq!(json["followed"], true, "{json}");
-    let t = &json["tolerant"];
-    assert_eq!(t["ranges"].as_array().unwrap().len(), 6, "{t}");
-    // The default, the random starts and every IK branch at the first pose (the UR5's
-    // closed form: at most 8 modulo whole turns, at least the default's own).
-    let candidates = t["candidates"].as_u64().unwrap() as usize;
-    let random = tolerant::TOLERANT_STARTS + 1;
-    assert!((random + 1..=random + 8).contains(&candidates), "{t}");
-    let (d, best) = (
-        t["default_fraction"]["overall"].as_f64().unwrap(),
-        t["tolerant_fraction"]["overall"].as_f64().unwrap(),
-    );
-    assert!((0.0..=1.0).contains(&d) && d <= best && best <= 1.0, "{t}");
-    // One panel per joint of the file: 6 × 260 px and the title.
-    let png = std::fs::read(&plot).unwrap();
-    let height = u32::from_be_bytes(png[20..24].try_into().unwrap());
-    assert!(height > 6 * 260, "{height}");
-    let text = common::succeeds(&args);
-    assert!(
-        text.contains("tolerant lock ranges R_J") && text.contains("tolerant fraction"),
-        "{text}"
-    );
-    // tolerance reports each joint's R_J and the share of rows inside it: recounted here
-    // from the trajectory's own joint columns (deg).
-    let traj = dir.path().join("traj.csv");
-    common::succeeds(&[&args[..], &["--out", s(&traj)]].concat());
-    let figs = dir.path().join("figs");
+/// `tolerance` of the trajectory `follow args` writes reports each joint's R_J and the
+/// share of rows inside it: recounted here from the trajectory's own joint columns (deg).
+fn tolerance_matches_a_recount(dir: &Path, args: &[&str]) {
+    let traj = dir.join("traj.csv");
+    common::succeeds(&[args, &["--out", s(&traj)]].concat());
+    let figs = dir.join("figs");
     let t = common::json_of(&[
         "tolerance",
         "--robot",
@@ -249,6 +208,52 @@ fn follow_tolerant_reports_ranges_and_fractions_and_draws_the_bands() {
         );
     }
     assert!(figs.join("tolerant_ranges.png").is_file() && figs.join("tolerance.png").is_file());
+}
+
+#[test]
+fn follow_tolerant_reports_ranges_and_fractions_and_draws_the_bands() {
+    let dir = common::temp_dir();
+    let map = dir.path().join("ur5.dexmap");
+    let build = common::words("map --robot ur5 --voxel 0.5 --samples 500 --step 120 --quiet --out");
+    assert!(dexspace(&[&build[..], &[s(&map)]].concat()).status.success());
+    let (a, b) = common::dexterous_pair(&dexspace::dexterity::mapfile::load(&map).unwrap());
+    let start = format!("{},{},{}", a[0], a[1], a[2]);
+    let goal = format!("{},{},{}", b[0], b[1], b[2]);
+    let plot = dir.path().join("joints.png");
+    let args = [
+        "follow",
+        "--map",
+        s(&map),
+        "--start",
+        &start,
+        "--goal",
+        &goal,
+        "--tolerant",
+    ];
+    let json = common::json_of(&[&args[..], &["--plot", s(&plot), "--json"]].concat());
+    assert_eq!(json["followed"], true, "{json}");
+    let t = &json["tolerant"];
+    assert_eq!(t["ranges"].as_array().unwrap().len(), 6, "{t}");
+    // The default, the random starts and every IK branch at the first pose (the UR5's
+    // closed form: at most 8 modulo whole turns, at least the default's own).
+    let candidates = t["candidates"].as_u64().unwrap() as usize;
+    let random = tolerant::TOLERANT_STARTS + 1;
+    assert!((random + 1..=random + 8).contains(&candidates), "{t}");
+    let (d, best) = (
+        t["default_fraction"]["overall"].as_f64().unwrap(),
+        t["tolerant_fraction"]["overall"].as_f64().unwrap(),
+    );
+    assert!((0.0..=1.0).contains(&d) && d <= best && best <= 1.0, "{t}");
+    // One panel per joint of the file: 6 × 260 px and the title.
+    let png = std::fs::read(&plot).unwrap();
+    let height = u32::from_be_bytes(png[20..24].try_into().unwrap());
+    assert!(height > 6 * 260, "{height}");
+    let text = common::succeeds(&args);
+    assert!(
+        text.contains("tolerant lock ranges R_J") && text.contains("tolerant fraction"),
+        "{text}"
+    );
+    tolerance_matches_a_recount(dir.path(), &args);
     // A position-task map has no goal pose: bad input.
     let position = dir.path().join("pos.dexmap");
     let build = common::words("map --robot ur5 --voxel 0.5 --samples 500 --attitudes position --quiet --out");

@@ -196,6 +196,29 @@ fn worst_ratios(message: &Value, vmax: Real, amax: Real) -> (Real, Real) {
     (worst_v, worst_a)
 }
 
+/// A timed trajectory of paper-7r with joint 6 locked at 149° (the small j6 map's lock):
+/// the seven joints named, more than ten points of seven positions and velocities,
+/// and joint 6 fixed at its lock with zero velocity at every point.
+fn check_points_of_paper_7r_with_j6_locked(trajectory: &Value) {
+    let names: Vec<&str> = trajectory["joint_names"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["j1", "j2", "j3", "j4", "j5", "j6", "j7"]);
+    let points = trajectory["points"].as_array().unwrap();
+    assert!(points.len() > 10);
+    for p in points {
+        assert_eq!(p["positions"].as_array().unwrap().len(), 7);
+        assert_eq!(p["velocities"].as_array().unwrap().len(), 7);
+        assert!(p["time_from_start"]["nanosec"].as_u64().unwrap() < 1_000_000_000);
+        // The locked joint stays at the command line's 149° and does not move.
+        assert!((p["positions"][5].as_f64().unwrap() - 149f64.to_radians()).abs() < 1e-12);
+        assert_eq!(p["velocities"][5], 0.0);
+    }
+}
+
 #[test]
 fn follow_writes_a_timed_ros_trajectory_within_the_limits() {
     let dir = temp_dir();
@@ -217,23 +240,7 @@ fn follow_writes_a_timed_ros_trajectory_within_the_limits() {
     };
     // Defaults: paper-7r's robot file has no velocity limits, so 60°/s and 180°/s².
     let default = run(&dir.path().join("traj.json"), &[]);
-    let names: Vec<&str> = default["joint_names"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_str().unwrap())
-        .collect();
-    assert_eq!(names, ["j1", "j2", "j3", "j4", "j5", "j6", "j7"]);
-    let points = default["points"].as_array().unwrap();
-    assert!(points.len() > 10);
-    for p in points {
-        assert_eq!(p["positions"].as_array().unwrap().len(), 7);
-        assert_eq!(p["velocities"].as_array().unwrap().len(), 7);
-        assert!(p["time_from_start"]["nanosec"].as_u64().unwrap() < 1_000_000_000);
-        // The locked joint stays at the command line's 149° and does not move.
-        assert!((p["positions"][5].as_f64().unwrap() - 149f64.to_radians()).abs() < 1e-12);
-        assert_eq!(p["velocities"][5], 0.0);
-    }
+    check_points_of_paper_7r_with_j6_locked(&default);
     // Finite differences within the limits (1e-6 slack for the nanosecond rounding), and the
     // profile is not padded: some joint uses at least half a limit.
     let (v, a) = worst_ratios(&default, 60f64.to_radians(), 180f64.to_radians());

@@ -260,38 +260,10 @@ impl<'m> Prepared<'m> {
             });
         }
         if self.rank_decides {
-            let words = attitudes.len().div_ceil(64);
-            let block = AttitudeBlock {
-                attitudes: attitudes.to_vec(),
-                bits: vec![0; self.keys.len() * words],
-                stats: MapStats {
-                    rank_decided: (self.keys.len() * attitudes.len()) as u64,
-                    ..MapStats::default()
-                },
-                blocked: self.no_blocked(),
-            };
-            return Ok((block, BuildProfile::default()));
+            return Ok((self.rank_decided_block(attitudes), BuildProfile::default()));
         }
         let settings = &self.settings;
-        let builder = Builder {
-            model: self.model,
-            settings,
-            centres: self.keys.iter().map(|&k| self.grid.centre(k)).collect(),
-            rotations: settings.attitudes.rotations(),
-            block: attitudes,
-            neighbours: &self.neighbours,
-            counters: Counters::default(),
-            progress,
-            certificate: match settings.attitudes.task() {
-                Task::Pose => Certificate::new(self.model),
-                Task::Position | Task::Axis => None,
-            },
-            profile: Mutex::new(BuildProfile::default()),
-            target_check: settings
-                .collision
-                .as_deref()
-                .and_then(crate::collision::TargetCheck::new),
-        };
+        let builder = self.builder(attitudes, progress);
         let healthy_7r = redundant(self.model, settings);
         if let Some(ik) = healthy_7r
             .as_ref()
@@ -328,6 +300,45 @@ impl<'m> Prepared<'m> {
         let blocked = (0..self.keys.len()).map(|cell| state.blocked(cell)).collect();
         let block = AttitudeBlock::new(attitudes, bits, builder.counters.stats(), self.keep_blocked(blocked));
         Ok((block, builder.profile.into_inner().unwrap_or_else(|e| e.into_inner())))
+    }
+
+    /// The block when the chain's rank decides every pair unreachable: no bit set, no IK.
+    fn rank_decided_block(&self, attitudes: &[usize]) -> AttitudeBlock {
+        let words = attitudes.len().div_ceil(64);
+        AttitudeBlock {
+            attitudes: attitudes.to_vec(),
+            bits: vec![0; self.keys.len() * words],
+            stats: MapStats {
+                rank_decided: (self.keys.len() * attitudes.len()) as u64,
+                ..MapStats::default()
+            },
+            blocked: self.no_blocked(),
+        }
+    }
+
+    /// The stages' shared state for the block `attitudes`: cube centres, the
+    /// certificate of a pose task, the collision broad phase per target.
+    fn builder<'a>(&'a self, attitudes: &'a [usize], progress: &'a dyn Progress) -> Builder<'a> {
+        let settings = &self.settings;
+        Builder {
+            model: self.model,
+            settings,
+            centres: self.keys.iter().map(|&k| self.grid.centre(k)).collect(),
+            rotations: settings.attitudes.rotations(),
+            block: attitudes,
+            neighbours: &self.neighbours,
+            counters: Counters::default(),
+            progress,
+            certificate: match settings.attitudes.task() {
+                Task::Pose => Certificate::new(self.model),
+                Task::Position | Task::Axis => None,
+            },
+            profile: Mutex::new(BuildProfile::default()),
+            target_check: settings
+                .collision
+                .as_deref()
+                .and_then(crate::collision::TargetCheck::new),
+        }
     }
 
     /// Per cube, no pair blocked: zeros with collision checks, else empty.

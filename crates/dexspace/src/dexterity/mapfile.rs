@@ -156,6 +156,55 @@ impl<'a> Reader<'a> {
 /// Parses a map from bytes; `path` names the source in errors.
 pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<DexterityMap, IoError> {
     let bad = |m: &str| file_error(path, m);
+    let mut r = checked_body(bytes, path)?;
+    let header_len = r.u64().ok_or_else(|| bad("truncated header"))? as usize;
+    let json = r.take(header_len).ok_or_else(|| bad("truncated header"))?;
+    let block: HeaderBlock =
+        serde_json::from_slice(json).map_err(|e| file_error(path, format!("malformed map header: {e}")))?;
+    if block.header.format_version != MAP_FORMAT_VERSION {
+        return Err(bad("header format version does not match the file's"));
+    }
+    let cells = read_cells(&mut r, &block, path)?;
+    let count = cells.len();
+    let values = match &block.quality {
+        None => None,
+        Some(_) => Some(
+            (0..count)
+                .map(|_| r.u64().map(f64::from_bits))
+                .collect::<Option<Vec<f64>>>()
+                .ok_or_else(|| bad("truncated quality section"))?,
+        ),
+    };
+    let blocked = match block.blocked {
+        false => None,
+        true => Some(
+            (0..count)
+                .map(|_| r.u32())
+                .collect::<Option<Vec<u32>>>()
+                .ok_or_else(|| bad("truncated blocked section"))?,
+        ),
+    };
+    if r.at != r.bytes.len() {
+        return Err(bad("trailing bytes after the cell table"));
+    }
+    let mut map = DexterityMap::from_parts(block.header, block.stats, cells).map_err(|e| file_error(path, e))?;
+    if let (Some(spec), Some(values)) = (block.quality, values) {
+        map = map
+            .with_quality(MapQuality { spec, values })
+            .map_err(|e| file_error(path, e))?;
+    }
+    match blocked {
+        // Cells come sorted by (k, j, i) in the file as in the map.
+        Some(b) => map.with_blocked(b).map_err(|e| file_error(path, e)),
+        None => Ok(map),
+    }
+}
+
+/// The reader of a map file's body (all but the trailing checksum), placed after the
+/// format version, once the magic bytes, the version and the checksum are checked
+/// (in that order, so an old or foreign file says so rather than "corrupt").
+fn checked_body<'a>(bytes: &'a [u8], path: &Path) -> Result<Reader<'a>, IoError> {
+    let bad = |m: &str| file_error(path, m);
     if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
         return Err(bad("not a dexspace map file (wrong magic bytes)"));
     }
@@ -182,23 +231,23 @@ pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<DexterityMap, IoError> {
     if h.finish() != stored {
         return Err(bad("checksum mismatch: the map file is corrupt or truncated"));
     }
-    let header_len = r.u64().ok_or_else(|| bad("truncated header"))? as usize;
-    let json = r.take(header_len).ok_or_else(|| bad("truncated header"))?;
-    let block: HeaderBlock =
-        serde_json::from_slice(json).map_err(|e| file_error(path, format!("malformed map header: {e}")))?;
-    if block.header.format_version != MAP_FORMAT_VERSION {
-        return Err(bad("header format version does not match the file's"));
-    }
+    Ok(r)
+}
+
+/// The cell table (count, words per cell, then each cell's key, samples and bitset),
+/// its size checked against the bytes left (with the quality and blocked sections
+/// `block` announces) before anything is allocated: a corrupt count or width must not
+/// ask for gigabytes.
+fn read_cells(r: &mut Reader<'_>, block: &HeaderBlock, path: &Path) -> Result<Vec<(MapCell, Vec<u64>)>, IoError> {
+    let bad = |m: &str| file_error(path, m);
     let count = r.u64().ok_or_else(|| bad("truncated cell table"))? as usize;
     let words = r.u32().ok_or_else(|| bad("truncated cell table"))? as usize;
     if words != block.header.attitude_count.div_ceil(64) {
         return Err(bad("bitset width does not match the header's attitude count"));
     }
-    // Checked against the bytes present before anything is allocated: a corrupt
-    // count or width must not ask for gigabytes.
     let per_cell = 16 + if block.quality.is_some() { 8 } else { 0 } + if block.blocked { 4 } else { 0 };
     let cell_bytes = words.checked_mul(8).and_then(|w| w.checked_add(per_cell));
-    if cell_bytes.and_then(|b| b.checked_mul(count)) != Some(body_len - r.at) {
+    if cell_bytes.and_then(|b| b.checked_mul(count)) != Some(r.bytes.len() - r.at) {
         return Err(bad(
             "cell table size does not match the file length (truncated or corrupt)",
         ));
@@ -223,38 +272,7 @@ pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<DexterityMap, IoError> {
             bits,
         ));
     }
-    let values = match &block.quality {
-        None => None,
-        Some(_) => Some(
-            (0..count)
-                .map(|_| r.u64().map(f64::from_bits))
-                .collect::<Option<Vec<f64>>>()
-                .ok_or_else(|| bad("truncated quality section"))?,
-        ),
-    };
-    let blocked = match block.blocked {
-        false => None,
-        true => Some(
-            (0..count)
-                .map(|_| r.u32())
-                .collect::<Option<Vec<u32>>>()
-                .ok_or_else(|| bad("truncated blocked section"))?,
-        ),
-    };
-    if r.at != body_len {
-        return Err(bad("trailing bytes after the cell table"));
-    }
-    let mut map = DexterityMap::from_parts(block.header, block.stats, cells).map_err(|e| file_error(path, e))?;
-    if let (Some(spec), Some(values)) = (block.quality, values) {
-        map = map
-            .with_quality(MapQuality { spec, values })
-            .map_err(|e| file_error(path, e))?;
-    }
-    match blocked {
-        // Cells come sorted by (k, j, i) in the file as in the map.
-        Some(b) => map.with_blocked(b).map_err(|e| file_error(path, e)),
-        None => Ok(map),
-    }
+    Ok(cells)
 }
 
 /// `true` if `path` starts with the map magic bytes (whatever its version or state).

@@ -8,7 +8,7 @@ use super::profile::BuildProfile;
 use super::seeds::CubeSeeds;
 use super::{BOUNDARY_SALT, Certificate, MapError, MapSettings, Progress, SEEDS_PER_CUBE, mix};
 use crate::attitude::Task;
-use crate::collision::{Checker, Scratch, TargetCheck, WristCheck, WristGate};
+use crate::collision::{ArmCheck, ArmGate, Checker, Scratch, TargetCheck, WristCheck, WristGate};
 use crate::ik::IkOptions;
 use crate::ik::analytic::AnalyticIk;
 use crate::ik::free::COLLISION_RETRIES;
@@ -534,6 +534,7 @@ impl Builder<'_> {
         let rotations: Vec<Rotation3<Real>> = self.block.iter().map(|&i| self.rotations[i]).collect();
         let prepared = ik.prepare_attitudes(&rotations);
         let wrist = self.settings.collision.as_deref().and_then(|c| ik.wrist_check(c));
+        let arm = self.settings.collision.as_deref().and_then(|c| ik.arm_check(c));
         self.stage_chunks(
             ANALYTIC,
             "analytic IK",
@@ -542,7 +543,9 @@ impl Builder<'_> {
             |query, col, cell| {
                 let mut bits = vec![0u64; words];
                 let blocked = match (self.settings.collision.as_deref(), col.as_mut()) {
-                    (Some(c), Some(s)) => self.analytic_checked(ik, (c, s, wrist.as_ref()), cell, &mut bits),
+                    (Some(c), Some(s)) => {
+                        self.analytic_checked(ik, (c, s, wrist.as_ref(), arm.as_ref()), cell, &mut bits)
+                    }
                     _ => {
                         ik.reachable_each(&prepared, &self.centres[cell], |a| bits[a / 64] |= 1 << (a % 64));
                         0
@@ -564,12 +567,12 @@ impl Builder<'_> {
     }
 
     /// One cell of the analytic stage with the collision checker `c` (and its
-    /// scratch `col`, its wrist test): its reached attitudes set in `bits`; returns
-    /// how many are reached only in collision.
+    /// scratch `col`, its wrist and arm tests): its reached attitudes set in
+    /// `bits`; returns how many are reached only in collision.
     fn analytic_checked(
         &self,
         ik: &AnalyticIk<'_>,
-        (c, col, wrist): (&Checker, &mut Scratch, Option<&WristCheck>),
+        (c, col, wrist, arm): (&Checker, &mut Scratch, Option<&WristCheck>, Option<&ArmCheck>),
         cell: usize,
         bits: &mut [u64],
     ) -> u32 {
@@ -577,15 +580,17 @@ impl Builder<'_> {
         let dof = self.model.dof();
         let mut blocked = 0;
         let mut gate = WristGate::default();
+        let mut arm_gate = ArmGate::default();
         for a in 0..self.attitudes() {
             let target = self.target(cell, a);
             let hit = if self.target_blocked(&target) {
                 blocked += u32::from(ik.reachable(&target));
                 false
-            } else if let Some(w) = wrist {
-                let r = ik.reachable_where_wrist(
+            } else if wrist.is_some() || arm.is_some() {
+                let r = ik.reachable_where_checked(
                     &target,
-                    |last| gate.blocks(w, c, &target, last),
+                    wrist.map(|w| |last| gate.blocks(w, c, &target, last)),
+                    |cs| arm.is_some_and(|a| arm_gate.blocks(a, c, cs)),
                     |q| c.is_free(col, self.model, &q[..dof]),
                 );
                 blocked += u32::from(r.offered && !r.hit);

@@ -202,98 +202,14 @@ pub fn encode(records: &[Record<'_>], enc: &Encodings<'_>) -> Result<Vec<u8>, St
         b.string(enc.profile)?;
         b.string(enc.library)
     })?;
-    let chunk_start = f.len();
-    let uncompressed = chunk.records.len();
-    f.record(OP_CHUNK, |b| {
-        b.u64(chunk.start);
-        b.u64(chunk.end);
-        b.u64(uncompressed);
-        b.u32(crc32fast::hash(&chunk.records.0));
-        b.string("")?; // no compression
-        b.u64(uncompressed);
-        b.0.extend_from_slice(&chunk.records.0);
-        Ok(())
-    })?;
-    let chunk_length = f.len() - chunk_start;
-    // Message indexes, one per channel, entries in log-time order.
-    let mut index_offsets = Vec::new();
-    for (id, channel) in chunk.channels.iter().enumerate() {
-        index_offsets.push((id as u16, f.len()));
-        let mut entries = channel.index.clone();
-        entries.sort_unstable();
-        f.record(OP_MESSAGE_INDEX, |b| {
-            b.u16(id as u16);
-            let mut e = Buf::default();
-            for (time, offset) in &entries {
-                e.u64(*time);
-                e.u64(*offset);
-            }
-            b.bytes32(&e.0)
-        })?;
-    }
-    let index_length = f.len() - chunk_start - chunk_length;
+    let layout = data_section(&mut f, &chunk)?;
     let data_crc = crc32fast::hash(&f.0);
     f.record(OP_DATA_END, |b| {
         b.u32(data_crc);
         Ok(())
     })?;
     let summary_start = f.len();
-    let mut groups = Vec::new();
-    let mut group = |f: &mut Buf, op: u8, write: &mut dyn FnMut(&mut Buf) -> Result<(), String>| {
-        let start = f.len();
-        write(f)?;
-        groups.push((op, start, f.len() - start));
-        Ok::<(), String>(())
-    };
-    group(&mut f, OP_SCHEMA, &mut |f| {
-        for (n, (name, text)) in chunk.schemas.iter().enumerate() {
-            schema_record(f, n as u16 + 1, name, enc.schema, text)?;
-        }
-        Ok(())
-    })?;
-    group(&mut f, OP_CHANNEL, &mut |f| {
-        for (id, ch) in chunk.channels.iter().enumerate() {
-            channel_record(f, id as u16, ch.schema, ch.topic, enc.message)?;
-        }
-        Ok(())
-    })?;
-    group(&mut f, OP_STATISTICS, &mut |f| {
-        f.record(OP_STATISTICS, |b| {
-            b.u64(records.len() as u64);
-            b.u16(chunk.schemas.len() as u16);
-            b.u32(chunk.channels.len() as u32);
-            b.u32(0); // attachments
-            b.u32(0); // metadata
-            b.u32(1); // chunks
-            b.u64(chunk.start);
-            b.u64(chunk.end);
-            let mut counts = Buf::default();
-            for (id, ch) in chunk.channels.iter().enumerate() {
-                counts.u16(id as u16);
-                counts.u64(ch.index.len() as u64);
-            }
-            b.bytes32(&counts.0)
-        })
-    })?;
-    group(&mut f, OP_CHUNK_INDEX, &mut |f| {
-        f.record(OP_CHUNK_INDEX, |b| {
-            b.u64(chunk.start);
-            b.u64(chunk.end);
-            b.u64(chunk_start);
-            b.u64(chunk_length);
-            let mut offsets = Buf::default();
-            for (id, at) in &index_offsets {
-                offsets.u16(*id);
-                offsets.u64(*at);
-            }
-            b.bytes32(&offsets.0)?;
-            b.u64(index_length);
-            b.string("")?;
-            b.u64(uncompressed);
-            b.u64(uncompressed);
-            Ok(())
-        })
-    })?;
+    let groups = summary(&mut f, records.len() as u64, &chunk, &layout, enc)?;
     let summary_offset_start = f.len();
     for (op, start, length) in groups {
         f.record(OP_SUMMARY_OFFSET, |b| {
@@ -312,6 +228,129 @@ pub fn encode(records: &[Record<'_>], enc: &Encodings<'_>) -> Result<Vec<u8>, St
     f.u32(summary_crc);
     f.0.extend_from_slice(MAGIC);
     Ok(f.0)
+}
+
+/// Where the data section put the chunk and its message indexes: what the summary's
+/// chunk index points at (offsets and lengths in bytes from the file's start).
+struct DataLayout {
+    chunk_start: u64,
+    chunk_length: u64,
+    /// `(channel id, offset of the channel's message index record)`.
+    index_offsets: Vec<(u16, u64)>,
+    index_length: u64,
+}
+
+/// Writes the chunk, then one message index per channel (entries in log-time order).
+fn data_section(f: &mut Buf, chunk: &Chunk<'_>) -> Result<DataLayout, String> {
+    let chunk_start = f.len();
+    let uncompressed = chunk.records.len();
+    f.record(OP_CHUNK, |b| {
+        b.u64(chunk.start);
+        b.u64(chunk.end);
+        b.u64(uncompressed);
+        b.u32(crc32fast::hash(&chunk.records.0));
+        b.string("")?; // no compression
+        b.u64(uncompressed);
+        b.0.extend_from_slice(&chunk.records.0);
+        Ok(())
+    })?;
+    let chunk_length = f.len() - chunk_start;
+    let mut index_offsets = Vec::new();
+    for (id, channel) in chunk.channels.iter().enumerate() {
+        index_offsets.push((id as u16, f.len()));
+        let mut entries = channel.index.clone();
+        entries.sort_unstable();
+        f.record(OP_MESSAGE_INDEX, |b| {
+            b.u16(id as u16);
+            let mut e = Buf::default();
+            for (time, offset) in &entries {
+                e.u64(*time);
+                e.u64(*offset);
+            }
+            b.bytes32(&e.0)
+        })?;
+    }
+    Ok(DataLayout {
+        chunk_start,
+        chunk_length,
+        index_offsets,
+        index_length: f.len() - chunk_start - chunk_length,
+    })
+}
+
+/// Writes the summary's groups (schemas, channels, statistics, chunk index) and
+/// returns each group's `(opcode, start, length)` for the summary offsets.
+fn summary(
+    f: &mut Buf,
+    message_count: u64,
+    chunk: &Chunk<'_>,
+    layout: &DataLayout,
+    enc: &Encodings<'_>,
+) -> Result<Vec<(u8, u64, u64)>, String> {
+    let mut groups = Vec::new();
+    let mut group = |f: &mut Buf, op: u8, write: &mut dyn FnMut(&mut Buf) -> Result<(), String>| {
+        let start = f.len();
+        write(f)?;
+        groups.push((op, start, f.len() - start));
+        Ok::<(), String>(())
+    };
+    group(f, OP_SCHEMA, &mut |f| {
+        for (n, (name, text)) in chunk.schemas.iter().enumerate() {
+            schema_record(f, n as u16 + 1, name, enc.schema, text)?;
+        }
+        Ok(())
+    })?;
+    group(f, OP_CHANNEL, &mut |f| {
+        for (id, ch) in chunk.channels.iter().enumerate() {
+            channel_record(f, id as u16, ch.schema, ch.topic, enc.message)?;
+        }
+        Ok(())
+    })?;
+    group(f, OP_STATISTICS, &mut |f| statistics_record(f, message_count, chunk))?;
+    group(f, OP_CHUNK_INDEX, &mut |f| chunk_index_record(f, chunk, layout))?;
+    Ok(groups)
+}
+
+/// The statistics record: counts, the time range and each channel's message count.
+fn statistics_record(f: &mut Buf, message_count: u64, chunk: &Chunk<'_>) -> Result<(), String> {
+    f.record(OP_STATISTICS, |b| {
+        b.u64(message_count);
+        b.u16(chunk.schemas.len() as u16);
+        b.u32(chunk.channels.len() as u32);
+        b.u32(0); // attachments
+        b.u32(0); // metadata
+        b.u32(1); // chunks
+        b.u64(chunk.start);
+        b.u64(chunk.end);
+        let mut counts = Buf::default();
+        for (id, ch) in chunk.channels.iter().enumerate() {
+            counts.u16(id as u16);
+            counts.u64(ch.index.len() as u64);
+        }
+        b.bytes32(&counts.0)
+    })
+}
+
+/// The chunk index record: where the chunk and its message indexes are.
+fn chunk_index_record(f: &mut Buf, chunk: &Chunk<'_>, layout: &DataLayout) -> Result<(), String> {
+    let uncompressed = chunk.records.len();
+    f.record(OP_CHUNK_INDEX, |b| {
+        b.u64(chunk.start);
+        b.u64(chunk.end);
+        b.u64(layout.chunk_start);
+        b.u64(layout.chunk_length);
+        let mut offsets = Buf::default();
+        for (id, at) in &layout.index_offsets {
+            offsets.u16(*id);
+            offsets.u64(*at);
+        }
+        b.bytes32(&offsets.0)?;
+        b.u64(layout.index_length);
+        b.string("")?;
+        b.u64(uncompressed);
+        b.u64(uncompressed);
+        Ok(())
+    })
 }
 
 #[cfg(test)]

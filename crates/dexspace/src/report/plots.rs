@@ -249,24 +249,9 @@ pub fn series(
 ) -> Result<(), ReportError> {
     check_series(series, options)?;
     let (x_range, y_range) = series_ranges(series, options);
-    let color = |index: usize| options.colors.get(index).copied().unwrap_or_else(|| palette(index));
-    let marked = |points: &[(f64, f64)]| options.markers && points.len() <= MAX_MARKED_POINTS;
-    let entries: Vec<LegendEntry> = series
-        .iter()
-        .enumerate()
-        .map(|(index, (label, points))| LegendEntry {
-            label: label.to_string(),
-            color: color(index),
-            line: true,
-            marker: if marked(points) { Marker::Circle } else { Marker::None },
-        })
-        .chain(options.highlights.iter().map(|(label, _)| LegendEntry {
-            label: label.clone(),
-            color: HIGHLIGHT,
-            line: false,
-            marker: Marker::Diamond,
-        }))
-        .collect();
+    let color = |index: usize| series_color(options, index);
+    let marked = |points: &[(f64, f64)]| series_marked(options, points);
+    let entries = series_legend(series, options);
     render_png(out, SERIES, path.as_ref(), &options.figure, |canvas| {
         let fonts = Fonts::new(&options.figure);
         let (head, rest) = canvas.split_vertically(title_height(&fonts, false));
@@ -318,6 +303,41 @@ pub fn series(
         }
         Ok(())
     })
+}
+
+/// Series `index`'s colour: the options' own, else the palette's.
+fn series_color(options: &SeriesOptions, index: usize) -> RGBColor {
+    options.colors.get(index).copied().unwrap_or_else(|| palette(index))
+}
+
+/// Whether a series of `points` gets markers: if asked for and not too many.
+fn series_marked(options: &SeriesOptions, points: &[(f64, f64)]) -> bool {
+    options.markers && points.len() <= MAX_MARKED_POINTS
+}
+
+/// The legend of [`series`]: a line per series (with a circle where it has markers),
+/// then a diamond for the highlights.
+fn series_legend(series: &[(&str, &[(f64, f64)])], options: &SeriesOptions) -> Vec<LegendEntry> {
+    series
+        .iter()
+        .enumerate()
+        .map(|(index, (label, points))| LegendEntry {
+            label: label.to_string(),
+            color: series_color(options, index),
+            line: true,
+            marker: if series_marked(options, points) {
+                Marker::Circle
+            } else {
+                Marker::None
+            },
+        })
+        .chain(options.highlights.iter().map(|(label, _)| LegendEntry {
+            label: label.clone(),
+            color: HIGHLIGHT,
+            line: false,
+            marker: Marker::Diamond,
+        }))
+        .collect()
 }
 
 /// Fill of [`SeriesOptions::highlights`]: black, which no palette colour is.
