@@ -43,7 +43,7 @@ pub(crate) fn choose(
         ..LockScanOptions::default()
     };
     let ranges = tolerant::tolerant_ranges(model, &goal, &scan)?;
-    let chosen = tolerant::follow_tolerant_checked(model, waypoints, policy, options, default, &ranges, checker)?;
+    let chosen = tolerant::follow_tolerant(model, waypoints, policy, options, default, &ranges, checker)?;
     Ok(Ok(Tolerant { ranges, chosen }))
 }
 

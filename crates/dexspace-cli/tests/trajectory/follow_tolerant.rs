@@ -115,7 +115,7 @@ fn the_tolerant_trajectory_is_exact_and_at_least_as_tolerant_as_the_default() {
     let default = trajectory::follow(&arm, &waypoints, policy.clone(), &options).unwrap();
     let goal = tolerant::goal_of(&default).unwrap();
     let ranges = tolerant::tolerant_ranges(&arm, &goal, &LockScanOptions::default()).unwrap();
-    let chosen = tolerant::follow_tolerant(&arm, &waypoints, policy, &options, default.clone(), &ranges).unwrap();
+    let chosen = tolerant::follow_tolerant(&arm, &waypoints, policy, &options, default.clone(), &ranges, None).unwrap();
     assert_eq!(chosen.default, default);
     let t = &chosen.tolerant;
     assert!(t.followed());

@@ -547,6 +547,13 @@ mod tests {
         parse_scene(text, "scene.toml", std::path::Path::new(".")).unwrap()
     }
 
+    /// The arm's checker of the scene `text` in `mode`.
+    fn arm_checker(text: &str, mode: CollisionMode) -> (Model, Checker) {
+        let (model, g) = arm();
+        let c = Checker::new(&model, Some(g), None, scene(text), mode).unwrap().unwrap();
+        (model, c)
+    }
+
     #[test]
     fn modes_spell_as_the_cli_does_and_default_to_all_with_something_to_check() {
         for m in ["none", "self", "scene", "all"] {
@@ -571,11 +578,8 @@ mod tests {
     fn a_wall_behind_the_base_exempts_the_base_and_stops_the_tip() {
         // The half-space x ≤ -0.05 (z ≤ 0 of a frame turned 90° about y): the base
         // sphere reaches x = -0.1 at every q, so it is exempt; the tip is checked.
-        let (model, g) = arm();
-        let wall = scene("[[obstacles]]\nkind = \"half-space\"\nxyz = [-0.05, 0, 0]\nzyx = [0, 90, 0]\n");
-        let c = Checker::new(&model, Some(g), None, wall, CollisionMode::Scene)
-            .unwrap()
-            .unwrap();
+        let wall = "[[obstacles]]\nkind = \"half-space\"\nxyz = [-0.05, 0, 0]\nzyx = [0, 90, 0]\n";
+        let (model, c) = arm_checker(wall, CollisionMode::Scene);
         assert_eq!(c.exempt(), &[(0, 0)]);
         let mut s = c.scratch();
         assert_eq!(c.collides(&mut s, &model, &[0.0; 3]), None);
@@ -591,21 +595,15 @@ mod tests {
         let cl = c.clearance(&mut s, &model, &[FRAC_PI_2, -FRAC_PI_2, 0.0]);
         assert!((cl.gap - 1.95).abs() < 1e-9, "{cl:?}");
         // Only the scene is checked in `scene` mode; `self` mode ignores the wall.
-        let (model, g) = arm();
-        let c = Checker::new(&model, Some(g), None, Scene::default(), CollisionMode::SelfOnly)
-            .unwrap()
-            .unwrap();
+        let (model, c) = arm_checker("", CollisionMode::SelfOnly);
         assert_eq!(c.collides(&mut c.scratch(), &model, &back), None);
     }
 
     #[test]
     fn clearance_to_a_box_is_the_hand_computed_gap() {
         // A 0.2 m cube centred at (0, 2, 0).
-        let (model, g) = arm();
-        let cube = scene("[[obstacles]]\nname = \"cube\"\nkind = \"box\"\nsize = [0.2, 0.2, 0.2]\nxyz = [0, 2, 0]\n");
-        let c = Checker::new(&model, Some(g), None, cube, CollisionMode::All)
-            .unwrap()
-            .unwrap();
+        let cube = "[[obstacles]]\nname = \"cube\"\nkind = \"box\"\nsize = [0.2, 0.2, 0.2]\nxyz = [0, 2, 0]\n";
+        let (model, c) = arm_checker(cube, CollisionMode::All);
         let mut s = c.scratch();
         // Tip at (0, 3, 0): 3 - 0.1 (sphere) - 2.1 (the cube's face) = 0.8 m.
         let cl = c.clearance(&mut s, &model, &[FRAC_PI_2, 0.0, 0.0]);
@@ -621,22 +619,10 @@ mod tests {
 
     #[test]
     fn the_fingerprint_changes_with_the_scene_and_the_mode() {
-        let (model, g) = arm();
-        let a = Checker::new(&model, Some(g.clone()), None, scene(""), CollisionMode::All)
-            .unwrap()
-            .unwrap();
-        let b = Checker::new(
-            &model,
-            Some(g.clone()),
-            None,
-            scene("[[obstacles]]\nkind = \"sphere\"\nradius = 0.1\nxyz = [5, 0, 0]\n"),
-            CollisionMode::All,
-        )
-        .unwrap()
-        .unwrap();
-        let c = Checker::new(&model, Some(g), None, scene(""), CollisionMode::SelfOnly)
-            .unwrap()
-            .unwrap();
+        let (_, a) = arm_checker("", CollisionMode::All);
+        let sphere = "[[obstacles]]\nkind = \"sphere\"\nradius = 0.1\nxyz = [5, 0, 0]\n";
+        let (_, b) = arm_checker(sphere, CollisionMode::All);
+        let (_, c) = arm_checker("", CollisionMode::SelfOnly);
         assert_ne!(a.fingerprint(), b.fingerprint());
         assert_ne!(a.fingerprint(), c.fingerprint());
     }

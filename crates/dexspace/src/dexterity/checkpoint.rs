@@ -24,8 +24,10 @@ use std::path::{Path, PathBuf};
 /// Attitudes per checkpoint block: small enough that a kill loses little work, large
 /// enough that the per-block overhead (a propagation round over every cube) is small.
 pub const BLOCK_ATTITUDES: usize = 8;
-const MAGIC: &[u8; 8] = b"DEXCKPT\n";
-const VERSION: u32 = 1;
+const RECORD: RecordKind = RecordKind {
+    magic: b"DEXCKPT\n",
+    version: 1,
+};
 const META_FILE: &str = "checkpoint.json";
 
 /// What a checkpoint folder belongs to.
@@ -187,7 +189,7 @@ fn block_bytes(n: usize, block: &AttitudeBlock) -> Vec<u8> {
         stats: block.stats.clone(),
         blocked: block.blocked.clone(),
     };
-    record_bytes(MAGIC, VERSION, &header, &words_bytes(&block.bits))
+    RECORD.bytes(&header, &words_bytes(&block.bits))
 }
 
 /// The finished block `n` with `attitudes` from `path`, or `None` when it is absent
@@ -195,7 +197,7 @@ fn block_bytes(n: usize, block: &AttitudeBlock) -> Vec<u8> {
 /// edited file can be unusable).
 fn read_block(path: &Path, n: usize, attitudes: &[usize], cubes: usize) -> Option<AttitudeBlock> {
     let bytes = read_file(path).ok()?;
-    let (header, payload): (BlockHeader, _) = read_record(&bytes, MAGIC, VERSION)?;
+    let (header, payload): (BlockHeader, _) = RECORD.read(&bytes)?;
     let words = attitudes.len().div_ceil(64) * cubes;
     let blocked_ok = header.blocked.is_empty() || header.blocked.len() == cubes;
     if header.block != n || header.attitudes != attitudes || payload.len() != 8 * words || !blocked_ok {
@@ -209,41 +211,52 @@ fn read_block(path: &Path, n: usize, attitudes: &[usize], cubes: usize) -> Optio
     })
 }
 
-/// A record file's bytes (map blocks, tolerance and tolerant checkpoints, recover's
-/// cache): `magic`, u32 `version`, u64 JSON length, the JSON `header`, `payload`, and
-/// the FNV-1a of every byte before, all little-endian.
-pub fn record_bytes(magic: &[u8; 8], version: u32, header: &impl Serialize, payload: &[u8]) -> Vec<u8> {
-    let json = serde_json::to_vec(header).expect("record headers serialise");
-    let mut out = Vec::with_capacity(28 + json.len() + payload.len());
-    out.extend_from_slice(magic);
-    out.extend_from_slice(&version.to_le_bytes());
-    out.extend_from_slice(&(json.len() as u64).to_le_bytes());
-    out.extend_from_slice(&json);
-    out.extend_from_slice(payload);
-    let mut h = Fnv1a::new();
-    h.bytes(&out);
-    out.extend_from_slice(&h.finish().to_le_bytes());
-    out
+/// A kind of record file (map blocks, tolerance and tolerant checkpoints, recover's
+/// cache): its magic and the version this dexspace writes and reads.
+#[derive(Debug, Clone, Copy)]
+pub struct RecordKind {
+    /// The first 8 bytes of every record of the kind.
+    pub magic: &'static [u8; 8],
+    /// The format version written after the magic.
+    pub version: u32,
 }
 
-/// The header and payload of a record ([`record_bytes`]), or `None` when the bytes
-/// are not one of `magic` and `version` or fail their checksum (truncated, edited).
-pub fn read_record<'a, H: DeserializeOwned>(bytes: &'a [u8], magic: &[u8; 8], version: u32) -> Option<(H, &'a [u8])> {
-    let body = bytes.len().checked_sub(8)?;
-    let mut h = Fnv1a::new();
-    h.bytes(&bytes[..body]);
-    if h.finish() != u64::from_le_bytes(bytes[body..].try_into().ok()?) || !bytes.starts_with(magic) {
-        return None;
+impl RecordKind {
+    /// A record's bytes: the magic, u32 version, u64 JSON length, the JSON `header`,
+    /// `payload`, and the FNV-1a of every byte before, all little-endian.
+    pub fn bytes(&self, header: &impl Serialize, payload: &[u8]) -> Vec<u8> {
+        let json = serde_json::to_vec(header).expect("record headers serialise");
+        let mut out = Vec::with_capacity(28 + json.len() + payload.len());
+        out.extend_from_slice(self.magic);
+        out.extend_from_slice(&self.version.to_le_bytes());
+        out.extend_from_slice(&(json.len() as u64).to_le_bytes());
+        out.extend_from_slice(&json);
+        out.extend_from_slice(payload);
+        let mut h = Fnv1a::new();
+        h.bytes(&out);
+        out.extend_from_slice(&h.finish().to_le_bytes());
+        out
     }
-    let at = magic.len();
-    let found = u32::from_le_bytes(bytes.get(at..at + 4)?.try_into().ok()?);
-    let len = usize::try_from(u64::from_le_bytes(bytes.get(at + 4..at + 12)?.try_into().ok()?)).ok()?;
-    let json_end = (at + 12).checked_add(len)?;
-    if found != version || json_end > body {
-        return None;
+
+    /// The header and payload of a record ([`RecordKind::bytes`]), or `None` when the
+    /// bytes are not a record of this kind or fail their checksum (truncated, edited).
+    pub fn read<'a, H: DeserializeOwned>(&self, bytes: &'a [u8]) -> Option<(H, &'a [u8])> {
+        let body = bytes.len().checked_sub(8)?;
+        let mut h = Fnv1a::new();
+        h.bytes(&bytes[..body]);
+        if h.finish() != u64::from_le_bytes(bytes[body..].try_into().ok()?) || !bytes.starts_with(self.magic) {
+            return None;
+        }
+        let at = self.magic.len();
+        let found = u32::from_le_bytes(bytes.get(at..at + 4)?.try_into().ok()?);
+        let len = usize::try_from(u64::from_le_bytes(bytes.get(at + 4..at + 12)?.try_into().ok()?)).ok()?;
+        let json_end = (at + 12).checked_add(len)?;
+        if found != self.version || json_end > body {
+            return None;
+        }
+        let header = serde_json::from_slice(&bytes[at + 12..json_end]).ok()?;
+        Some((header, &bytes[json_end..body]))
     }
-    let header = serde_json::from_slice(&bytes[at + 12..json_end]).ok()?;
-    Some((header, &bytes[json_end..body]))
 }
 
 /// The bytes of a checkpoint file, through the input policy (bounded; a FIFO or a
@@ -341,20 +354,48 @@ mod tests {
     /// changes the checksum).
     #[test]
     fn a_record_reads_back_and_a_truncated_or_edited_one_is_refused() {
-        const M: &[u8; 8] = b"TESTREC\n";
-        let bytes = record_bytes(M, 3, &vec![1u32, 2], &[9u8; 17]);
-        let (header, payload): (Vec<u32>, _) = read_record(&bytes, M, 3).unwrap();
+        let kind = RecordKind {
+            magic: b"TESTREC\n",
+            version: 3,
+        };
+        let bytes = kind.bytes(&vec![1u32, 2], &[9u8; 17]);
+        let (header, payload): (Vec<u32>, _) = kind.read(&bytes).unwrap();
         assert_eq!((header, payload), (vec![1, 2], &[9u8; 17][..]));
         for n in 0..bytes.len() {
-            assert!(read_record::<Vec<u32>>(&bytes[..n], M, 3).is_none(), "truncated to {n}");
+            assert!(kind.read::<Vec<u32>>(&bytes[..n]).is_none(), "truncated to {n}");
         }
         for i in 0..bytes.len() * 8 {
             let mut edited = bytes.clone();
             edited[i / 8] ^= 1 << (i % 8);
-            assert!(read_record::<Vec<u32>>(&edited, M, 3).is_none(), "bit {i} flipped");
+            assert!(kind.read::<Vec<u32>>(&edited).is_none(), "bit {i} flipped");
         }
-        assert!(read_record::<Vec<u32>>(&bytes, M, 4).is_none());
-        assert!(read_record::<Vec<u32>>(&bytes, b"OTHERREC", 3).is_none());
+        let other_version = RecordKind { version: 4, ..kind };
+        assert!(other_version.read::<Vec<u32>>(&bytes).is_none());
+        let other_magic = RecordKind {
+            magic: b"OTHERREC",
+            ..kind
+        };
+        assert!(other_magic.read::<Vec<u32>>(&bytes).is_none());
+    }
+
+    /// A record's bytes as the module docs lay them out, built here by hand with
+    /// FNV-1a 64's published offset basis and prime.
+    #[test]
+    fn a_record_is_laid_out_as_documented() {
+        let kind = RecordKind {
+            magic: b"TESTREC\n",
+            version: 3,
+        };
+        let mut want = b"TESTREC\n".to_vec();
+        want.extend_from_slice(&[3, 0, 0, 0]);
+        want.extend_from_slice(&[5, 0, 0, 0, 0, 0, 0, 0]);
+        want.extend_from_slice(b"[1,2]");
+        want.extend_from_slice(&[9u8; 2]);
+        let fnv = want.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
+            (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+        });
+        want.extend_from_slice(&fnv.to_le_bytes());
+        assert_eq!(kind.bytes(&vec![1u32, 2], &[9u8; 2]), want);
     }
 
     /// An OS error stays the source of the checkpoint error (it was only its text).

@@ -70,15 +70,8 @@ impl DexterityMap {
         stats: MapStats,
         mut cells_bits: Vec<(MapCell, Vec<u64>)>,
     ) -> Result<DexterityMap, MapError> {
-        let count = attitudes.len();
-        if count == 0 {
-            return Err(MapError::Settings {
-                field: "attitudes",
-                message: "is empty".into(),
-            });
-        }
+        let words = bitset_words(&attitudes)?;
         cells_bits.sort_by_key(|(c, _)| (c.key.k, c.key.j, c.key.i));
-        let words = count.div_ceil(64);
         let mut cells = Vec::with_capacity(cells_bits.len());
         let mut bits = Vec::with_capacity(cells_bits.len() * words);
         for (cell, b) in cells_bits {
@@ -105,13 +98,7 @@ impl DexterityMap {
         bits: Vec<u64>,
     ) -> Result<DexterityMap, MapError> {
         let count = attitudes.len();
-        if count == 0 {
-            return Err(MapError::Settings {
-                field: "attitudes",
-                message: "is empty".into(),
-            });
-        }
-        let words = count.div_ceil(64);
+        let words = bitset_words(&attitudes)?;
         let bad = |message: String| MapError::Settings {
             field: "cells",
             message,
@@ -419,4 +406,17 @@ impl DexterityMap {
         }
         Ok(model)
     }
+}
+
+/// The `u64` words of one cube's bitset over `attitudes`; a map of no attitudes is
+/// refused.
+fn bitset_words(attitudes: &AttitudeSet) -> Result<usize, MapError> {
+    let count = attitudes.len();
+    if count == 0 {
+        return Err(MapError::Settings {
+            field: "attitudes",
+            message: "is empty".into(),
+        });
+    }
+    Ok(count.div_ceil(64))
 }

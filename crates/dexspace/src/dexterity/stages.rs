@@ -201,29 +201,17 @@ impl Builder<'_> {
         F: Fn(&mut Query<'_, '_>, &mut S, usize) -> T + Sync + Send,
     {
         let mut out = Vec::new();
-        self.stage_chunks(stage, name, self.cells().max(1), scratch, task, |_, results| {
-            out = results
+        self.timed(stage, |driver| {
+            driver.run(name, self.cells(), self.cells().max(1), scratch, task, |_, results| {
+                out = results
+            })
         })?;
         Ok(out)
     }
 
-    /// [`Builder::stage`] with the results handed to `consume` at most `chunk` cells at a
-    /// time, in cell order ([`Stage::run`]).
-    fn stage_chunks<S, T, I, F, C>(
-        &self,
-        stage: &str,
-        name: &str,
-        chunk: usize,
-        scratch: I,
-        task: F,
-        consume: C,
-    ) -> Result<(), MapError>
-    where
-        T: Send,
-        I: Fn() -> S + Sync + Send,
-        F: Fn(&mut Query<'_, '_>, &mut S, usize) -> T + Sync + Send,
-        C: FnMut(usize, Vec<T>),
-    {
+    /// Runs `stage`'s passes with the block's driver ([`Stage::run`]), their time and
+    /// IK effort counted to `stage` in the profile.
+    fn timed(&self, stage: &str, run: impl FnOnce(&Stage<'_>) -> Result<(), MapError>) -> Result<(), MapError> {
         let before = self.counters.snapshot();
         let started = Instant::now();
         let driver = Stage {
@@ -231,7 +219,7 @@ impl Builder<'_> {
             counters: &self.counters,
             progress: self.progress,
         };
-        driver.run(name, self.cells(), chunk, scratch, task, consume)?;
+        run(&driver)?;
         let seconds = started.elapsed().as_secs_f64();
         self.lock_profile()
             .add_round(stage, seconds, &before, &self.counters.snapshot());
@@ -535,34 +523,36 @@ impl Builder<'_> {
         let prepared = ik.prepare_attitudes(&rotations);
         let wrist = self.settings.collision.as_deref().and_then(|c| ik.wrist_check(c));
         let arm = self.settings.collision.as_deref().and_then(|c| ik.arm_check(c));
-        self.stage_chunks(
-            ANALYTIC,
-            "analytic IK",
-            STAGE_CHUNK,
-            || self.collision_scratch(),
-            |query, col, cell| {
-                let mut bits = vec![0u64; words];
-                let blocked = match (self.settings.collision.as_deref(), col.as_mut()) {
-                    (Some(c), Some(s)) => {
-                        self.analytic_checked(ik, (c, s, wrist.as_ref(), arm.as_ref()), cell, &mut bits)
+        self.timed(ANALYTIC, |driver| {
+            driver.run(
+                "analytic IK",
+                self.cells(),
+                STAGE_CHUNK,
+                || self.collision_scratch(),
+                |query, col, cell| {
+                    let mut bits = vec![0u64; words];
+                    let blocked = match (self.settings.collision.as_deref(), col.as_mut()) {
+                        (Some(c), Some(s)) => {
+                            self.analytic_checked(ik, (c, s, wrist.as_ref(), arm.as_ref()), cell, &mut bits)
+                        }
+                        _ => {
+                            ik.reachable_each(&prepared, &self.centres[cell], |a| bits[a / 64] |= 1 << (a % 64));
+                            0
+                        }
+                    };
+                    query.tally.analytic += n_att as u64;
+                    (bits, blocked)
+                },
+                |_, per_cell| {
+                    for (b, n) in per_cell {
+                        bits.extend_from_slice(&b);
+                        if checks {
+                            blocked_per_cell.push(n);
+                        }
                     }
-                    _ => {
-                        ik.reachable_each(&prepared, &self.centres[cell], |a| bits[a / 64] |= 1 << (a % 64));
-                        0
-                    }
-                };
-                query.tally.analytic += n_att as u64;
-                (bits, blocked)
-            },
-            |_, per_cell| {
-                for (b, n) in per_cell {
-                    bits.extend_from_slice(&b);
-                    if checks {
-                        blocked_per_cell.push(n);
-                    }
-                }
-            },
-        )?;
+                },
+            )
+        })?;
         Ok((bits, blocked_per_cell))
     }
 

@@ -17,29 +17,31 @@ impl Builder<'_> {
         let n_att = self.attitudes();
         let words = n_att.div_ceil(64);
         let mut bits = Vec::with_capacity(self.cells() * words);
-        self.stage_chunks(
-            ANALYTIC,
-            "analytic IK (1-D search over a joint)",
-            STAGE_CHUNK,
-            RedundantScratch::new,
-            |query, scratch, cell| {
-                scratch.forget_hint();
-                let mut cube = vec![0u64; words];
-                for a in 0..n_att {
-                    let target = self.target(cell, a);
-                    if self.admits(&target) && ik.reachable(&target, scratch) {
-                        cube[a / 64] |= 1 << (a % 64);
+        self.timed(ANALYTIC, |driver| {
+            driver.run(
+                "analytic IK (1-D search over a joint)",
+                self.cells(),
+                STAGE_CHUNK,
+                RedundantScratch::new,
+                |query, scratch, cell| {
+                    scratch.forget_hint();
+                    let mut cube = vec![0u64; words];
+                    for a in 0..n_att {
+                        let target = self.target(cell, a);
+                        if self.admits(&target) && ik.reachable(&target, scratch) {
+                            cube[a / 64] |= 1 << (a % 64);
+                        }
                     }
-                }
-                query.tally.analytic += n_att as u64;
-                cube
-            },
-            |_, per_cell| {
-                for cube in per_cell {
-                    bits.extend_from_slice(&cube);
-                }
-            },
-        )?;
+                    query.tally.analytic += n_att as u64;
+                    cube
+                },
+                |_, per_cell| {
+                    for cube in per_cell {
+                        bits.extend_from_slice(&cube);
+                    }
+                },
+            )
+        })?;
         Ok(bits)
     }
 }

@@ -307,6 +307,22 @@ struct Point {
     residual: Real,
 }
 
+/// Two neighbouring evaluated lock values and how many times the coarse gap they
+/// lie in has been halved to reach them.
+#[derive(Debug, Clone, Copy)]
+struct Gap {
+    a: Point,
+    b: Point,
+    depth: u32,
+}
+
+impl Gap {
+    /// Neighbouring coarse samples.
+    fn new(a: Point, b: Point) -> Gap {
+        Gap { a, b, depth: 0 }
+    }
+}
+
 /// Scans targets over one [`LockFamily`]. Immutable and `Sync`: share it across
 /// threads, each with its own [`ScanScratch`].
 #[derive(Debug, Clone)]
@@ -354,7 +370,7 @@ impl<'f> LockScanner<'f> {
         let mut out = Vec::new();
         let mut open = coarse[0].reached.then_some(coarse[0].c);
         for w in coarse.windows(2) {
-            self.segment(w[0], w[1], 0, target, scratch, &mut open, &mut out);
+            self.segment(Gap::new(w[0], w[1]), target, scratch, &mut open, &mut out);
         }
         if let Some(start) = open {
             out.push([start, coarse[n - 1].c]);
@@ -377,7 +393,7 @@ impl<'f> LockScanner<'f> {
         let mut a = self.coarse(0, target, scratch);
         for k in 1..n {
             let b = self.coarse(k, target, scratch);
-            if let Some(c) = self.find_in_gap(a, b, 0, target, scratch) {
+            if let Some(c) = self.find_in_gap(Gap::new(a, b), target, scratch) {
                 return Some(c);
             }
             a = b;
@@ -521,17 +537,28 @@ impl<'f> LockScanner<'f> {
         (a.residual + b.residual - (b.c - a.c)) / 2.0 > self.tolerance()
     }
 
-    #[allow(clippy::too_many_arguments)]
+    /// The halves of `gap` at its middle sample, or `None` where it is refined no
+    /// further: at [`REFINE_DEPTH`], or where the residuals rule out a reached value
+    /// inside it.
+    fn split(&self, gap: Gap, target: &LockTarget, scratch: &mut ScanScratch<'f>) -> Option<(Gap, Gap)> {
+        let Gap { a, b, depth } = gap;
+        if depth >= REFINE_DEPTH || self.certified(a, b) {
+            return None;
+        }
+        let m = self.at(0.5 * (a.c + b.c), target, scratch);
+        let depth = depth + 1;
+        Some((Gap { a, b: m, depth }, Gap { a: m, b, depth }))
+    }
+
     fn segment(
         &self,
-        a: Point,
-        b: Point,
-        depth: u32,
+        gap: Gap,
         target: &LockTarget,
         scratch: &mut ScanScratch<'f>,
         open: &mut Option<Real>,
         out: &mut Vec<[Real; 2]>,
     ) {
+        let Gap { a, b, .. } = gap;
         match (a.reached, b.reached) {
             (true, true) => {}
             (true, false) => {
@@ -543,35 +570,23 @@ impl<'f> LockScanner<'f> {
                 *open = Some(first.c);
             }
             (false, false) => {
-                if depth >= REFINE_DEPTH || self.certified(a, b) {
-                    return;
+                if let Some((left, right)) = self.split(gap, target, scratch) {
+                    self.segment(left, target, scratch, open, out);
+                    self.segment(right, target, scratch, open, out);
                 }
-                let m = self.at(0.5 * (a.c + b.c), target, scratch);
-                self.segment(a, m, depth + 1, target, scratch, open, out);
-                self.segment(m, b, depth + 1, target, scratch, open, out);
             }
         }
     }
 
-    /// The first reached value in the gap `(a, b)` that [`LockScanner::segment`]'s
-    /// refinement would find, if any.
-    fn find_in_gap(
-        &self,
-        a: Point,
-        b: Point,
-        depth: u32,
-        target: &LockTarget,
-        scratch: &mut ScanScratch<'f>,
-    ) -> Option<Real> {
-        if depth >= REFINE_DEPTH || self.certified(a, b) {
-            return None;
+    /// The first reached value in `gap` that [`LockScanner::segment`]'s refinement
+    /// would find, if any.
+    fn find_in_gap(&self, gap: Gap, target: &LockTarget, scratch: &mut ScanScratch<'f>) -> Option<Real> {
+        let (left, right) = self.split(gap, target, scratch)?;
+        if left.b.reached {
+            return Some(left.b.c);
         }
-        let m = self.at(0.5 * (a.c + b.c), target, scratch);
-        if m.reached {
-            return Some(m.c);
-        }
-        self.find_in_gap(a, m, depth + 1, target, scratch)
-            .or_else(|| self.find_in_gap(m, b, depth + 1, target, scratch))
+        self.find_in_gap(left, target, scratch)
+            .or_else(|| self.find_in_gap(right, target, scratch))
     }
 
     /// Bisects a transition between `a` and `b` (one reached, one not) down to the

@@ -7,7 +7,7 @@
 //! [`LazySpace::fingerprint`] (the locked arm, the box, the attitudes, the decider):
 //! `DIR/lazy-FINGERPRINT.dexcubes`. An entry is a checkpoint record (magic
 //! `DEXCUBES`, u32 version, JSON header, payload, FNV-1a;
-//! [`crate::dexterity::checkpoint::record_bytes`]) whose payload is, per cube, its
+//! [`crate::dexterity::checkpoint::RecordKind`]) whose payload is, per cube, its
 //! index in the box (u64) and its reached attitudes as u64 words.
 //!
 //! - **Reading** goes through the input policy, bounded by the largest entry the box
@@ -24,7 +24,7 @@
 //!   depends on the cube alone), so a recovery with a cache is the recovery without.
 
 use super::LazySpace;
-use crate::dexterity::checkpoint::{read_record, record_bytes};
+use crate::dexterity::checkpoint::RecordKind;
 use crate::io::input::{InputKind, open_limited};
 use crate::io::policy::{Outputs, Sink};
 use crate::planner::DexteritySpace;
@@ -33,8 +33,10 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-const MAGIC: &[u8; 8] = b"DEXCUBES";
-const VERSION: u32 = 1;
+const RECORD: RecordKind = RecordKind {
+    magic: b"DEXCUBES",
+    version: 1,
+};
 /// Bytes allowed for an entry's header beside its cubes.
 const HEADER_BYTES: u64 = 64 * 1024;
 
@@ -149,7 +151,7 @@ impl<'a> MapCache<'a> {
             attitudes: space.attitude_count(),
             cubes: cubes.len(),
         };
-        let bytes = record_bytes(MAGIC, VERSION, &header, &payload(&cubes));
+        let bytes = RECORD.bytes(&header, &payload(&cubes));
         if let Err(e) = self.outputs.write_atomic(&path, |w| w.write_all(&bytes)) {
             self.warn(format!("cache entry not written: {e}"));
         }
@@ -182,8 +184,9 @@ impl<'a> MapCache<'a> {
         let bytes = open_limited(path, InputKind::LazyCubes, limit)
             .and_then(|input| input.read_all())
             .map_err(|e| e.to_string())?;
-        let (header, body): (Header, &[u8]) =
-            read_record(&bytes, MAGIC, VERSION).ok_or("not a complete cache entry (truncated or edited)")?;
+        let (header, body): (Header, &[u8]) = RECORD
+            .read(&bytes)
+            .ok_or("not a complete cache entry (truncated or edited)")?;
         if header.fingerprint != format!("{:016x}", space.fingerprint()) || header.attitudes != space.attitude_count() {
             return Err(format!(
                 "an entry of another space (fingerprint {}, {} attitudes)",

@@ -10,7 +10,7 @@
 
 use super::{SCAN_RESTARTS, Scanned, WorstFailure};
 use crate::dexterity::checkpoint::{
-    CheckpointError, bytes_words, open_folder, read_file, read_record, record_bytes, words_bytes, write_now,
+    CheckpointError, RecordKind, bytes_words, open_folder, read_file, words_bytes, write_now,
 };
 use crate::dexterity::{DexterityMap, MapHeader};
 use crate::io::policy::Outputs;
@@ -26,8 +26,10 @@ use std::path::{Path, PathBuf};
 pub const BLOCK_CUBES: usize = 8;
 /// The pre-failure map's checkpoint, inside the folder.
 pub const PRE_FOLDER: &str = "pre";
-const MAGIC: &[u8; 8] = b"DEXFTCK\n";
-const VERSION: u32 = 1;
+const RECORD: RecordKind = RecordKind {
+    magic: b"DEXFTCK\n",
+    version: 1,
+};
 
 /// What a tolerant checkpoint's cube blocks belong to.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -98,7 +100,7 @@ impl<'a> CubeBlocks<'a> {
     /// Block `n` (cubes `range`), `None` when absent or not that block's.
     pub(super) fn load(&self, n: usize, range: &Range<usize>) -> Option<Scanned> {
         let bytes = read_file(&self.path(n)).ok()?;
-        let (header, payload): (BlockHeader, _) = read_record(&bytes, MAGIC, VERSION)?;
+        let (header, payload): (BlockHeader, _) = RECORD.read(&bytes)?;
         let count = range.len();
         if header.block != n || header.first != range.start || header.worst.len() != count {
             return None;
@@ -120,7 +122,7 @@ impl<'a> CubeBlocks<'a> {
             worst: worst.clone(),
         };
         let words: Vec<u64> = bits.iter().flatten().copied().collect();
-        let bytes = record_bytes(MAGIC, VERSION, &header, &words_bytes(&words));
+        let bytes = RECORD.bytes(&header, &words_bytes(&words));
         Ok(write_now(&self.path(n), &bytes, self.outputs)?)
     }
 }

@@ -149,25 +149,13 @@ pub fn goal_of(result: &FollowResult) -> Option<Pose> {
 
 /// Follows `waypoints` from every analytic IK branch at `default`'s first pose (arms
 /// with a closed form) and [`TOLERANT_STARTS`] more starts than `default` (the
-/// trajectory [`super::follow`] gave with `options`) and keeps the one that stays inside
-/// `ranges` (of the same `model`, at `default`'s goal) most (see the module docs). Only
-/// trajectories that follow the whole path to `default`'s goal pose compete; when
-/// `default` does not follow the path, it is returned as both.
+/// trajectory [`super::follow_checked`] gave with `options` and `checker`) and keeps
+/// the one that stays inside `ranges` (of the same `model`, at `default`'s goal) most
+/// (see the module docs). Only trajectories that follow the whole path to `default`'s
+/// goal pose compete; when `default` does not follow the path, it is returned as both.
+/// With `checker`, every candidate is followed with it (collision-free samples and
+/// motions).
 pub fn follow_tolerant(
-    model: &Model,
-    waypoints: &[[Real; 3]],
-    attitude: AttitudePolicy,
-    options: &FollowOptions,
-    default: FollowResult,
-    ranges: &[TolerantRange],
-) -> Result<TolerantFollow, TrajectoryError> {
-    follow_tolerant_checked(model, waypoints, attitude, options, default, ranges, None)
-}
-
-/// [`follow_tolerant`] with every candidate followed by [`super::follow_checked`] with
-/// `checker` (collision-free samples and motions; `default` must come from the same
-/// checks).
-pub fn follow_tolerant_checked(
     model: &Model,
     waypoints: &[[Real; 3]],
     attitude: AttitudePolicy,

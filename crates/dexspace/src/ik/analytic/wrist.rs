@@ -211,41 +211,63 @@ mod tests {
         WristReach { hit, offered }
     }
 
+    /// What an agreement run counted: candidates skipped, targets reached and
+    /// targets where every candidate offered was blocked.
+    #[derive(Debug, Default)]
+    struct Tally {
+        skipped: usize,
+        hits: usize,
+        blocked: usize,
+    }
+
+    /// On `count` targets (`target_of` the query number, the FK pose of a random
+    /// configuration and the generator, seeded `seed`), the skipping search
+    /// (`skipping` of the target, its scratch and the skip counter) finds what the
+    /// plain one finds and offers a candidate exactly when it does.
+    fn agreement(
+        (model, c, ik): (&Model, &Checker, &AnalyticIk),
+        (seed, count): (u64, usize),
+        mut target_of: impl FnMut(usize, Pose, &mut Xoshiro256PlusPlus) -> Pose,
+        mut skipping: impl FnMut(&Pose, &mut Scratch, &mut usize) -> WristReach,
+    ) -> Tally {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        let (mut s_old, mut s_new) = (c.scratch(), c.scratch());
+        let mut tally = Tally::default();
+        for k in 0..count {
+            let q = random_q(model, &mut rng);
+            let target = target_of(k, tool_pose(model, &q), &mut rng);
+            let want = plain(ik, c, model, &mut s_old, &target);
+            let r = skipping(&target, &mut s_new, &mut tally.skipped);
+            assert_eq!(r, want, "target {target:?}");
+            tally.hits += usize::from(want.hit);
+            tally.blocked += usize::from(want.offered && !want.hit);
+        }
+        tally
+    }
+
     /// On FK poses and shifted poses, the skipping search finds what the plain
     /// one finds and offers a candidate exactly when it does; groups are skipped.
     fn agrees_with_reachable_where(scene: &str) {
         let (model, c) = checker(scene);
         let ik = AnalyticIk::new(&model).unwrap();
         let w = ik.wrist_check(&c).expect("a wrist check");
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(2424);
-        let (mut s_old, mut s_new) = (c.scratch(), c.scratch());
-        let (mut skipped, mut hits, mut blocked) = (0, 0, 0);
-        for k in 0..3000 {
-            let q = random_q(&model, &mut rng);
-            let fk = tool_pose(&model, &q);
-            let target = if k % 2 == 0 {
-                fk
-            } else {
-                shifted_pose(&fk, 0.2, &mut rng)
-            };
-            let want = plain(&ik, &c, &model, &mut s_old, &target);
-            let r = ik.reachable_where_wrist(
-                &target,
-                |last| {
-                    let b = w.blocks(&c, &target, last);
-                    skipped += usize::from(b);
-                    b
-                },
-                |q| c.is_free(&mut s_new, &model, q),
-            );
-            assert_eq!(r, want, "target {target:?}");
-            hits += usize::from(want.hit);
-            blocked += usize::from(want.offered && !want.hit);
-        }
-        assert!(
-            skipped >= 50 && hits >= 300 && blocked >= 100,
-            "{skipped} skipped, {hits} hits, {blocked} blocked"
+        let t = agreement(
+            (&model, &c, &ik),
+            (2424, 3000),
+            |k, fk, rng| if k % 2 == 0 { fk } else { shifted_pose(&fk, 0.2, rng) },
+            |target, s, skipped| {
+                ik.reachable_where_wrist(
+                    target,
+                    |last| {
+                        let b = w.blocks(&c, target, last);
+                        *skipped += usize::from(b);
+                        b
+                    },
+                    |q| c.is_free(s, &model, q),
+                )
+            },
         );
+        assert!(t.skipped >= 50 && t.hits >= 300 && t.blocked >= 100, "{t:?}");
     }
 
     /// With the arm test (and the wrist test where the scene has a floor), the
@@ -257,45 +279,33 @@ mod tests {
         let ik = AnalyticIk::new(&model).unwrap();
         let arm = ik.arm_check(&c).expect("an arm check");
         let wrist = ik.wrist_check(&c);
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(2426);
-        let (mut s_old, mut s_new) = (c.scratch(), c.scratch());
-        let (mut skipped, mut hits, mut blocked) = (0, 0, 0);
-        for k in 0..4000 {
-            let q = random_q(&model, &mut rng);
-            let fk = tool_pose(&model, &q);
-            let target = match k % 3 {
-                0 => fk,
-                1 => shifted_pose(&fk, 0.2, &mut rng),
-                _ => {
-                    // A tool over the table, near the box, at the pose's attitude.
-                    let mut t = fk;
-                    t.translation.vector = Vector3::new(
-                        rng.random_range(-0.2..0.8),
-                        rng.random_range(-0.5..0.6),
-                        rng.random_range(0.0..0.6),
-                    );
-                    t
-                }
-            };
-            let want = plain(&ik, &c, &model, &mut s_old, &target);
-            let r = ik.reachable_where_checked(
-                &target,
-                wrist.as_ref().map(|w| |last| w.blocks(&c, &target, last)),
+        let target_of = |k: usize, fk: Pose, rng: &mut Xoshiro256PlusPlus| match k % 3 {
+            0 => fk,
+            1 => shifted_pose(&fk, 0.2, rng),
+            _ => {
+                // A tool over the table, near the box, at the pose's attitude.
+                let mut t = fk;
+                t.translation.vector = Vector3::new(
+                    rng.random_range(-0.2..0.8),
+                    rng.random_range(-0.5..0.6),
+                    rng.random_range(0.0..0.6),
+                );
+                t
+            }
+        };
+        let t = agreement((&model, &c, &ik), (2426, 4000), target_of, |target, s, skipped| {
+            ik.reachable_where_checked(
+                target,
+                wrist.as_ref().map(|w| |last| w.blocks(&c, target, last)),
                 |cs| {
                     let b = arm.blocks(&c, cs);
-                    skipped += usize::from(b);
+                    *skipped += usize::from(b);
                     b
                 },
-                |q| c.is_free(&mut s_new, &model, q),
-            );
-            assert_eq!(r, want, "target {target:?}");
-            hits += usize::from(want.hit);
-            blocked += usize::from(want.offered && !want.hit);
-        }
-        assert!(
-            skipped >= 1000 && hits >= 300 && blocked >= 300,
-            "{skipped} skipped, {hits} hits, {blocked} blocked"
-        );
+                |q| c.is_free(s, &model, q),
+            )
+        });
+        assert!(t.skipped >= 1000 && t.hits >= 300 && t.blocked >= 300, "{t:?}");
     }
 
     #[test]

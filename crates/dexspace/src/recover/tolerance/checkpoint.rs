@@ -1,7 +1,7 @@
 //! A tolerance scan's checkpoint (`tolerance --checkpoint DIR`): the cells, joints ×
 //! instants in the scan's order, in blocks of [`BLOCK_CELLS`], each finished block
 //! saved at once as `cells-NNNNN.bin` (a checkpoint record: magic `DEXTOLCK`, JSON of
-//! its cells; [`crate::dexterity::checkpoint::record_bytes`]). `checkpoint.json`
+//! its cells; [`crate::dexterity::checkpoint::RecordKind`]). `checkpoint.json`
 //! records what the cells depend on (the arm, the trajectory, the goal, every setting
 //! of the recoveries); a folder of another scan is refused, as `map --checkpoint`
 //! refuses one. Every cell is decided alone, so a resumed scan's cells, and so its
@@ -9,7 +9,7 @@
 
 use super::{ScanStore, ToleranceCell, ToleranceTask};
 use crate::dexterity::Progress;
-use crate::dexterity::checkpoint::{CheckpointError, open_folder, read_file, read_record, record_bytes, write_now};
+use crate::dexterity::checkpoint::{CheckpointError, RecordKind, open_folder, read_file, write_now};
 use crate::math::Real;
 use crate::recover::{MapCache, NotRecoverable, RecoverError};
 use crate::shard::{content_hash, differences};
@@ -19,8 +19,10 @@ use std::path::Path;
 /// Cells per checkpoint block: at 0.2–100 ms a cell, a kill loses a second or two of
 /// work, and a block keeps both threads busy but at its end.
 pub const BLOCK_CELLS: usize = 16;
-const MAGIC: &[u8; 8] = b"DEXTOLCK";
-const VERSION: u32 = 1;
+const RECORD: RecordKind = RecordKind {
+    magic: b"DEXTOLCK",
+    version: 1,
+};
 
 /// What a tolerance checkpoint belongs to.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -171,7 +173,7 @@ impl ToleranceTask<'_> {
                         block: n,
                         cells: block.iter().map(CellRecord::of).collect(),
                     };
-                    write_now(&path, &record_bytes(MAGIC, VERSION, &header, &[]), outputs)
+                    write_now(&path, &RECORD.bytes(&header, &[]), outputs)
                         .map_err(|e| RecoverError::Checkpoint(CheckpointError::Io(e)))?;
                     block
                 }
@@ -203,7 +205,7 @@ impl ToleranceTask<'_> {
     /// (blocks are written atomically: only an edited file is unusable).
     fn read_block(&self, path: &Path, n: usize, pairs: &[(usize, usize)]) -> Option<Vec<ToleranceCell>> {
         let bytes = read_file(path).ok()?;
-        let (header, payload): (BlockHeader, _) = read_record(&bytes, MAGIC, VERSION)?;
+        let (header, payload): (BlockHeader, _) = RECORD.read(&bytes)?;
         if header.block != n || header.cells.len() != pairs.len() || !payload.is_empty() {
             return None;
         }
