@@ -17,17 +17,22 @@ use std::collections::BTreeMap;
 /// Starts and ends every MCAP file: `0x89 MCAP` and the major version `0`.
 pub const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
 
-const OP_HEADER: u8 = 0x01;
-const OP_FOOTER: u8 = 0x02;
-const OP_SCHEMA: u8 = 0x03;
-const OP_CHANNEL: u8 = 0x04;
-const OP_MESSAGE: u8 = 0x05;
-const OP_CHUNK: u8 = 0x06;
-const OP_MESSAGE_INDEX: u8 = 0x07;
-const OP_CHUNK_INDEX: u8 = 0x08;
-const OP_STATISTICS: u8 = 0x0B;
-const OP_SUMMARY_OFFSET: u8 = 0x0E;
-const OP_DATA_END: u8 = 0x0F;
+/// Record opcodes (the specification's opcode table).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u8)]
+enum Op {
+    Header = 0x01,
+    Footer = 0x02,
+    Schema = 0x03,
+    Channel = 0x04,
+    Message = 0x05,
+    Chunk = 0x06,
+    MessageIndex = 0x07,
+    ChunkIndex = 0x08,
+    Statistics = 0x0B,
+    SummaryOffset = 0x0E,
+    DataEnd = 0x0F,
+}
 
 /// One message to write, on a topic whose schema is `schema` (a `ros2msg` definition).
 pub struct Record<'a> {
@@ -83,8 +88,8 @@ impl Buf {
         self.bytes32(s.as_bytes())
     }
     /// A record: the opcode, a length filled in once `content` has written it.
-    fn record(&mut self, op: u8, content: impl FnOnce(&mut Buf) -> Result<(), String>) -> Result<(), String> {
-        self.u8(op);
+    fn record(&mut self, op: Op, content: impl FnOnce(&mut Buf) -> Result<(), String>) -> Result<(), String> {
+        self.u8(op as u8);
         let at = self.0.len();
         self.u64(0);
         content(self)?;
@@ -98,7 +103,7 @@ impl Buf {
 }
 
 fn schema_record(b: &mut Buf, id: u16, name: &str, encoding: &str, text: &str) -> Result<(), String> {
-    b.record(OP_SCHEMA, |b| {
+    b.record(Op::Schema, |b| {
         b.u16(id);
         b.string(name)?;
         b.string(encoding)?;
@@ -107,7 +112,7 @@ fn schema_record(b: &mut Buf, id: u16, name: &str, encoding: &str, text: &str) -
 }
 
 fn channel_record(b: &mut Buf, id: u16, schema: u16, topic: &str, encoding: &str) -> Result<(), String> {
-    b.record(OP_CHANNEL, |b| {
+    b.record(Op::Channel, |b| {
         b.u16(id);
         b.u16(schema);
         b.string(topic)?;
@@ -177,7 +182,7 @@ fn chunk<'a>(records: &[Record<'a>], enc: &Encodings<'_>) -> Result<Chunk<'a>, S
         *sequence += 1;
         let offset = c.records.len();
         let seq = *sequence;
-        c.records.record(OP_MESSAGE, |b| {
+        c.records.record(Op::Message, |b| {
             b.u16(id);
             b.u32(seq);
             b.u64(r.time);
@@ -198,13 +203,13 @@ pub fn encode(records: &[Record<'_>], enc: &Encodings<'_>) -> Result<Vec<u8>, St
     let chunk = chunk(records, enc)?;
     let mut f = Buf::default();
     f.0.extend_from_slice(MAGIC);
-    f.record(OP_HEADER, |b| {
+    f.record(Op::Header, |b| {
         b.string(enc.profile)?;
         b.string(enc.library)
     })?;
     let layout = data_section(&mut f, &chunk)?;
     let data_crc = crc32fast::hash(&f.0);
-    f.record(OP_DATA_END, |b| {
+    f.record(Op::DataEnd, |b| {
         b.u32(data_crc);
         Ok(())
     })?;
@@ -212,15 +217,15 @@ pub fn encode(records: &[Record<'_>], enc: &Encodings<'_>) -> Result<Vec<u8>, St
     let groups = summary(&mut f, records.len() as u64, &chunk, &layout, enc)?;
     let summary_offset_start = f.len();
     for (op, start, length) in groups {
-        f.record(OP_SUMMARY_OFFSET, |b| {
-            b.u8(op);
+        f.record(Op::SummaryOffset, |b| {
+            b.u8(op as u8);
             b.u64(start);
             b.u64(length);
             Ok(())
         })?;
     }
     // The footer's CRC covers the summary up to and including the footer's fields before it.
-    f.u8(OP_FOOTER);
+    f.u8(Op::Footer as u8);
     f.u64(8 + 8 + 4);
     f.u64(summary_start);
     f.u64(summary_offset_start);
@@ -244,7 +249,7 @@ struct DataLayout {
 fn data_section(f: &mut Buf, chunk: &Chunk<'_>) -> Result<DataLayout, String> {
     let chunk_start = f.len();
     let uncompressed = chunk.records.len();
-    f.record(OP_CHUNK, |b| {
+    f.record(Op::Chunk, |b| {
         b.u64(chunk.start);
         b.u64(chunk.end);
         b.u64(uncompressed);
@@ -260,7 +265,7 @@ fn data_section(f: &mut Buf, chunk: &Chunk<'_>) -> Result<DataLayout, String> {
         index_offsets.push((id as u16, f.len()));
         let mut entries = channel.index.clone();
         entries.sort_unstable();
-        f.record(OP_MESSAGE_INDEX, |b| {
+        f.record(Op::MessageIndex, |b| {
             b.u16(id as u16);
             let mut e = Buf::default();
             for (time, offset) in &entries {
@@ -286,34 +291,34 @@ fn summary(
     chunk: &Chunk<'_>,
     layout: &DataLayout,
     enc: &Encodings<'_>,
-) -> Result<Vec<(u8, u64, u64)>, String> {
+) -> Result<Vec<(Op, u64, u64)>, String> {
     let mut groups = Vec::new();
-    let mut group = |f: &mut Buf, op: u8, write: &mut dyn FnMut(&mut Buf) -> Result<(), String>| {
+    let mut group = |f: &mut Buf, op: Op, write: &mut dyn FnMut(&mut Buf) -> Result<(), String>| {
         let start = f.len();
         write(f)?;
         groups.push((op, start, f.len() - start));
         Ok::<(), String>(())
     };
-    group(f, OP_SCHEMA, &mut |f| {
+    group(f, Op::Schema, &mut |f| {
         for (n, (name, text)) in chunk.schemas.iter().enumerate() {
             schema_record(f, n as u16 + 1, name, enc.schema, text)?;
         }
         Ok(())
     })?;
-    group(f, OP_CHANNEL, &mut |f| {
+    group(f, Op::Channel, &mut |f| {
         for (id, ch) in chunk.channels.iter().enumerate() {
             channel_record(f, id as u16, ch.schema, ch.topic, enc.message)?;
         }
         Ok(())
     })?;
-    group(f, OP_STATISTICS, &mut |f| statistics_record(f, message_count, chunk))?;
-    group(f, OP_CHUNK_INDEX, &mut |f| chunk_index_record(f, chunk, layout))?;
+    group(f, Op::Statistics, &mut |f| statistics_record(f, message_count, chunk))?;
+    group(f, Op::ChunkIndex, &mut |f| chunk_index_record(f, chunk, layout))?;
     Ok(groups)
 }
 
 /// The statistics record: counts, the time range and each channel's message count.
 fn statistics_record(f: &mut Buf, message_count: u64, chunk: &Chunk<'_>) -> Result<(), String> {
-    f.record(OP_STATISTICS, |b| {
+    f.record(Op::Statistics, |b| {
         b.u64(message_count);
         b.u16(chunk.schemas.len() as u16);
         b.u32(chunk.channels.len() as u32);
@@ -334,7 +339,7 @@ fn statistics_record(f: &mut Buf, message_count: u64, chunk: &Chunk<'_>) -> Resu
 /// The chunk index record: where the chunk and its message indexes are.
 fn chunk_index_record(f: &mut Buf, chunk: &Chunk<'_>, layout: &DataLayout) -> Result<(), String> {
     let uncompressed = chunk.records.len();
-    f.record(OP_CHUNK_INDEX, |b| {
+    f.record(Op::ChunkIndex, |b| {
         b.u64(chunk.start);
         b.u64(chunk.end);
         b.u64(layout.chunk_start);
@@ -427,7 +432,7 @@ mod tests {
         for k in 0..2 {
             let time = le(&b, idx + 6 + 16 * k, 8);
             let off = le(&b, idx + 14 + 16 * k, 8) as usize;
-            assert_eq!(b[inner + off], OP_MESSAGE);
+            assert_eq!(b[inner + off], 0x05, "a Message record's opcode");
             assert_eq!(le(&b, inner + off + 9 + 2 + 4, 8), time, "the log time at the offset");
         }
         // Data end: the CRC of everything before it.

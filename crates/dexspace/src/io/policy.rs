@@ -139,6 +139,10 @@ pub trait Sink {
     /// place at once, also while a set of it is open (checkpoints, caches).
     fn policy(&self) -> &Outputs;
 
+    /// The set the outputs join, or `None` where each is put in place at once (the
+    /// policy itself).
+    fn open_set(&self) -> Option<&OutputSet<'_>>;
+
     /// Writes (or stages) one output at `path`: `kind` is what an existing file
     /// must hold; `None` judges it by the new bytes' kind, sniffed once written.
     fn write_judged(
@@ -146,7 +150,12 @@ pub trait Sink {
         path: &Path,
         kind: Option<OutputKind>,
         write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
-    ) -> Result<(), IoError>;
+    ) -> Result<(), IoError> {
+        match self.open_set() {
+            None => write_now(self.policy(), path, kind, write),
+            Some(set) => set.push(path, || Staged::new(self.policy(), path, kind, write)),
+        }
+    }
 
     /// Like [`Sink::write`] for encoders that write to a path themselves: `encode`
     /// gets a temporary path with the same extension as `path`.
@@ -155,7 +164,13 @@ pub trait Sink {
         path: &Path,
         kind: OutputKind,
         encode: impl FnOnce(&Path) -> Result<(), String>,
-    ) -> Result<(), IoError>;
+    ) -> Result<(), IoError> {
+        let stage = || Staged::via_path(self.policy(), path, kind, encode);
+        match self.open_set() {
+            None => stage()?.commit(self.policy()),
+            Some(set) => set.push(path, stage),
+        }
+    }
 
     /// Runs `f` with a set that every output it writes joins, committed if `f`
     /// succeeds: the paths written come back with its value, in order. If `f` fails
@@ -164,7 +179,14 @@ pub trait Sink {
     fn staged<T, E: From<IoError>>(
         &self,
         f: impl FnOnce(&OutputSet<'_>) -> Result<T, E>,
-    ) -> Result<(T, Vec<PathBuf>), E>;
+    ) -> Result<(T, Vec<PathBuf>), E> {
+        if let Some(set) = self.open_set() {
+            return f(set).map(|v| (v, Vec::new()));
+        }
+        let set = self.policy().set();
+        let value = f(&set)?;
+        Ok((value, set.commit()?))
+    }
 
     /// Writes (or stages) one output of `kind` at `path` by the policy (module docs).
     fn write(
@@ -192,31 +214,8 @@ impl Sink for Outputs {
         self
     }
 
-    fn write_judged(
-        &self,
-        path: &Path,
-        kind: Option<OutputKind>,
-        write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
-    ) -> Result<(), IoError> {
-        write_now(self, path, kind, write)
-    }
-
-    fn write_via_path(
-        &self,
-        path: &Path,
-        kind: OutputKind,
-        encode: impl FnOnce(&Path) -> Result<(), String>,
-    ) -> Result<(), IoError> {
-        Staged::via_path(self, path, kind, encode)?.commit(self)
-    }
-
-    fn staged<T, E: From<IoError>>(
-        &self,
-        f: impl FnOnce(&OutputSet<'_>) -> Result<T, E>,
-    ) -> Result<(T, Vec<PathBuf>), E> {
-        let set = self.set();
-        let value = f(&set)?;
-        Ok((value, set.commit()?))
+    fn open_set(&self) -> Option<&OutputSet<'_>> {
+        None
     }
 }
 

@@ -63,6 +63,7 @@ pub use endpoint::{
 pub use metrics::{Comparison, PathSample, PlanMetrics, compare, percent_change};
 pub use obstacles::ObstacleBlocked;
 pub use request::{PlanRequest, PlanRequestError, Threshold};
+pub(crate) use space::every_cube_of_grid;
 pub use space::{DexteritySpace, GridSpace, SpaceError};
 pub use widest::{AUTO_K_CAP, auto_k, widest_k};
 

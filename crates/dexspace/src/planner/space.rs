@@ -195,23 +195,32 @@ impl GridSpace {
     }
 }
 
+/// The indexing methods of a [`DexteritySpace`] whose cells are every cube of its
+/// field `grid` (a [`VoxelGrid`]), numbered by the grid's linear index.
+macro_rules! every_cube_of_grid {
+    () => {
+        fn voxel(&self) -> $crate::grid::VoxelSize {
+            self.grid.voxel_size()
+        }
+
+        fn cube_count(&self) -> usize {
+            self.grid.len()
+        }
+
+        fn cube_key(&self, n: usize) -> $crate::grid::GridKey {
+            // Callers pass n < cube_count(), for which the grid always has a key.
+            self.grid.key_of(n).unwrap_or(self.grid.min_key())
+        }
+
+        fn cube_index(&self, key: $crate::grid::GridKey) -> Option<usize> {
+            self.grid.index_of(key)
+        }
+    };
+}
+pub(crate) use every_cube_of_grid;
+
 impl DexteritySpace for GridSpace {
-    fn voxel(&self) -> VoxelSize {
-        self.grid.voxel_size()
-    }
-
-    fn cube_count(&self) -> usize {
-        self.grid.len()
-    }
-
-    fn cube_key(&self, n: usize) -> GridKey {
-        // Callers pass n < cube_count(), for which the grid always has a key.
-        self.grid.key_of(n).unwrap_or(self.grid.min_key())
-    }
-
-    fn cube_index(&self, key: GridKey) -> Option<usize> {
-        self.grid.index_of(key)
-    }
+    every_cube_of_grid!();
 
     fn cube_dexterity(&self, n: usize) -> Option<f64> {
         self.dexterity[n]

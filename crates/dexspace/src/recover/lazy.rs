@@ -324,22 +324,7 @@ fn key_stream(seed: u64, key: GridKey) -> u64 {
 }
 
 impl DexteritySpace for LazySpace<'_> {
-    fn voxel(&self) -> VoxelSize {
-        self.grid.voxel_size()
-    }
-
-    fn cube_count(&self) -> usize {
-        self.grid.len()
-    }
-
-    fn cube_key(&self, n: usize) -> GridKey {
-        // Callers pass n < cube_count(), for which the grid always has a key.
-        self.grid.key_of(n).unwrap_or(self.grid.min_key())
-    }
-
-    fn cube_index(&self, key: GridKey) -> Option<usize> {
-        self.grid.index_of(key)
-    }
+    crate::planner::every_cube_of_grid!();
 
     /// 1 (nothing known yet) for an undecided cube whose centre is within reach.
     fn dexterity_bound(&self, n: usize) -> Option<f64> {

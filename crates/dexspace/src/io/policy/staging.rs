@@ -73,7 +73,7 @@ enum StagedBody {
 }
 
 impl Staged {
-    fn new(
+    pub(super) fn new(
         outputs: &Outputs,
         path: &Path,
         kind: Option<OutputKind>,
@@ -238,7 +238,7 @@ impl<'a> OutputSet<'a> {
 
     /// Stages one output made by `stage`; a path staged twice is a bug of the
     /// caller, named before any byte is written.
-    fn push(&self, path: &Path, stage: impl FnOnce() -> Result<Staged, IoError>) -> Result<(), IoError> {
+    pub(super) fn push(&self, path: &Path, stage: impl FnOnce() -> Result<Staged, IoError>) -> Result<(), IoError> {
         if self.staged_list().iter().any(|s| s.shown == path) {
             return Err(file_error(path, "is written twice by one command"));
         }
@@ -288,28 +288,7 @@ impl Sink for OutputSet<'_> {
         self.outputs
     }
 
-    fn write_judged(
-        &self,
-        path: &Path,
-        kind: Option<OutputKind>,
-        write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
-    ) -> Result<(), IoError> {
-        self.push(path, || Staged::new(self.outputs, path, kind, write))
-    }
-
-    fn write_via_path(
-        &self,
-        path: &Path,
-        kind: OutputKind,
-        encode: impl FnOnce(&Path) -> Result<(), String>,
-    ) -> Result<(), IoError> {
-        self.push(path, || Staged::via_path(self.outputs, path, kind, encode))
-    }
-
-    fn staged<T, E: From<IoError>>(
-        &self,
-        f: impl FnOnce(&OutputSet<'_>) -> Result<T, E>,
-    ) -> Result<(T, Vec<PathBuf>), E> {
-        f(self).map(|v| (v, Vec::new()))
+    fn open_set(&self) -> Option<&OutputSet<'_>> {
+        Some(self)
     }
 }
