@@ -13,6 +13,7 @@ import shutil
 import subprocess
 
 import pytest
+from conftest import ROOT
 
 # Window size (CSS px at device scale 1) and the browser time the page gets before the
 # DOM is dumped (ms), as in tests/external/view.rs.
@@ -21,26 +22,8 @@ VIRTUAL_TIME_BUDGET_MS = 5000
 # A browser run that takes longer than this has hung (s).
 BROWSER_TIMEOUT_S = 180
 
-FLAGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--use-angle=swiftshader",
-    "--enable-unsafe-swiftshader",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-default-apps",
-    "--disable-extensions",
-    "--disable-sync",
-    "--disable-dev-shm-usage",
-    "--no-first-run",
-    "--no-default-browser-check",
-    "--hide-scrollbars",
-    "--mute-audio",
-    "--force-device-scale-factor=1",
-    "--enable-logging=stderr",
-    "--v=0",
-]
+# The flags, one a line: the file crates/dexspace-cli/tests/external/view.rs runs with.
+FLAGS = (ROOT / "crates" / "dexspace-cli" / "tests" / "external" / "chromium-flags.txt").read_text().split()
 
 
 def find() -> pathlib.Path:

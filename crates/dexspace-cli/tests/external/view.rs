@@ -51,6 +51,10 @@ fn chromium() -> PathBuf {
     );
 }
 
+/// Chromium's flags, one a line; Python's viewer tests (python/tests/chromium.py)
+/// read the same file.
+const CHROMIUM_FLAGS: &str = include_str!("chromium-flags.txt");
+
 pub(crate) struct BrowserRun {
     pub(crate) stdout: String,
     pub(crate) stderr: String,
@@ -59,26 +63,7 @@ pub(crate) struct BrowserRun {
 /// Runs headless Chromium on `url` with `extra` flags (e.g. `--dump-dom`, `--screenshot=…`).
 pub(crate) fn browse(url: &str, profile: &Path, extra: &[String]) -> BrowserRun {
     let mut child = Command::new(chromium())
-        .args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--use-angle=swiftshader",
-            "--enable-unsafe-swiftshader",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--disable-default-apps",
-            "--disable-extensions",
-            "--disable-sync",
-            "--disable-dev-shm-usage",
-            "--no-first-run",
-            "--no-default-browser-check",
-            "--hide-scrollbars",
-            "--mute-audio",
-            "--force-device-scale-factor=1",
-            "--enable-logging=stderr",
-            "--v=0",
-        ])
+        .args(CHROMIUM_FLAGS.lines())
         .arg(format!("--user-data-dir={}", profile.display()))
         .arg(format!("--window-size={WIDTH},{HEIGHT}"))
         .arg(format!("--virtual-time-budget={VIRTUAL_TIME_BUDGET_MS}"))

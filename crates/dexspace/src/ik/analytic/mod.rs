@@ -34,6 +34,7 @@ pub use prepared::PreparedAttitudes;
 pub use singular::SINGULAR_TOLERANCE;
 
 mod chain;
+mod first;
 mod near;
 mod parallel;
 mod prepared;
@@ -53,6 +54,7 @@ use crate::math::{Pose, Real, Vector3, orientation_error};
 use crate::model::Model;
 use chain::Emit;
 use classify::{ChainGeometry, Classification, Structure};
+use first::FirstSolution;
 use std::f64::consts::TAU;
 use std::ops::ControlFlow;
 pub use wrist::WristReach;
@@ -498,25 +500,15 @@ impl<'m> AnalyticIk<'m> {
     /// skips the angle computation for joints whose limits span a full turn, and
     /// skips branches that provably miss the tolerances ([`chain::Pruning`]).
     pub fn reachable(&self, target: &Pose) -> bool {
-        let mut reach = Reach {
-            ik: self,
-            target,
-            pruning: self.pruning(target, true),
-            all_full_turn: self.full_turn.iter().all(|&f| f),
-        };
-        self.enumerate(target, &mut reach).is_break()
+        self.enumerate(target, &mut FirstSolution::new(self, target, first::Any))
+            .is_break()
     }
 
     /// Whether `target` has a solution within the limits that `accept` takes (a
     /// collision check, say): every candidate branch in turn, its first copy within
     /// the limits (2π copies of a joint place the arm alike), until `accept` says yes.
     pub fn reachable_where(&self, target: &Pose, accept: impl FnMut(&[Real; 6]) -> bool) -> bool {
-        let mut reach = ReachWhere {
-            ik: self,
-            target,
-            pruning: self.pruning(target, true),
-            accept,
-        };
+        let mut reach = FirstSolution::new(self, target, first::Accepting(accept));
         self.enumerate(target, &mut reach).is_break()
     }
 
@@ -598,68 +590,6 @@ impl Emit for Collect<'_, '_> {
             return ControlFlow::Continue(());
         }
         self.emit(&theta(), exact)
-    }
-
-    #[inline]
-    fn pruning(&self) -> Option<chain::Pruning> {
-        Some(self.pruning)
-    }
-}
-
-/// The receiver of [`AnalyticIk::reachable`]: breaks at the first solution.
-struct Reach<'a, 'm> {
-    ik: &'a AnalyticIk<'m>,
-    target: &'a Pose,
-    pruning: chain::Pruning,
-    all_full_turn: bool,
-}
-
-impl Emit for Reach<'_, '_> {
-    #[inline]
-    fn emit(&mut self, theta: &[Real; 6], exact: bool) -> ControlFlow<()> {
-        if self.ik.accepts(self.target, theta, exact) {
-            ControlFlow::Break(())
-        } else {
-            ControlFlow::Continue(())
-        }
-    }
-
-    #[inline]
-    fn emit_lazy(&mut self, theta: impl FnOnce() -> [Real; 6], exact: bool, hopeless: bool) -> ControlFlow<()> {
-        chain::emit_reach_lazy(self, theta, exact, hopeless, self.all_full_turn)
-    }
-
-    #[inline]
-    fn pruning(&self) -> Option<chain::Pruning> {
-        Some(self.pruning)
-    }
-}
-
-/// The receiver of [`AnalyticIk::reachable_where`]: breaks at the first solution
-/// within the limits that its predicate accepts.
-struct ReachWhere<'a, 'm, F> {
-    ik: &'a AnalyticIk<'m>,
-    target: &'a Pose,
-    pruning: chain::Pruning,
-    accept: F,
-}
-
-impl<F: FnMut(&[Real; 6]) -> bool> Emit for ReachWhere<'_, '_, F> {
-    #[inline]
-    fn emit(&mut self, theta: &[Real; 6], exact: bool) -> ControlFlow<()> {
-        let q = self.ik.joint_values(theta);
-        if !exact && !self.ik.meets(&self.ik.error(self.target, &q)) {
-            return ControlFlow::Continue(());
-        }
-        match self.ik.within_limits(&q) {
-            Some(q) if (self.accept)(&q) => ControlFlow::Break(()),
-            _ => ControlFlow::Continue(()),
-        }
-    }
-
-    #[inline]
-    fn emit_lazy(&mut self, theta: impl FnOnce() -> [Real; 6], exact: bool, hopeless: bool) -> ControlFlow<()> {
-        chain::emit_unless_hopeless(self, theta, exact, hopeless)
     }
 
     #[inline]

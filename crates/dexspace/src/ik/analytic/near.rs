@@ -9,7 +9,7 @@
 //! pruning skips a subset of what stricter pruning skips and finds the same
 //! solutions), and its miss measured against the loose ones.
 
-use super::chain::{self, Emit};
+use super::first::{Candidate, FirstSolution};
 use super::{AnalyticIk, Residual};
 use crate::math::{Pose, Real};
 use std::f64::consts::TAU;
@@ -32,19 +32,16 @@ impl AnalyticIk<'_> {
     /// Whether `target` has a solution within the limits at the strict tolerances
     /// `strict` (m, rad), and if not how near a candidate comes (see [`NearMiss`]).
     pub fn reachable_or_near(&self, target: &Pose, strict: (Real, Real), excess: Real) -> NearMiss {
-        let mut near = Near {
-            ik: self,
-            target,
-            pruning: self.pruning(target, true),
+        let nearest = Nearest {
             strict,
             excess,
             miss: Real::INFINITY,
-            all_full_turn: self.full_turn.iter().all(|&f| f),
         };
+        let mut near = FirstSolution::new(self, target, nearest);
         let reached = self.enumerate(target, &mut near).is_break();
         NearMiss {
             reached,
-            miss: if reached { 0.0 } else { near.miss },
+            miss: if reached { 0.0 } else { near.kind.miss },
         }
     }
 
@@ -64,46 +61,35 @@ impl AnalyticIk<'_> {
     }
 }
 
-/// The receiver of [`AnalyticIk::reachable_or_near`].
-struct Near<'a, 'm> {
-    ik: &'a AnalyticIk<'m>,
-    target: &'a Pose,
-    pruning: chain::Pruning,
+/// [`AnalyticIk::reachable_or_near`]: a candidate within the limits that meets the
+/// `strict` tolerances; the least miss of the others is kept.
+struct Nearest {
     strict: (Real, Real),
     excess: Real,
     miss: Real,
-    all_full_turn: bool,
 }
 
-impl Emit for Near<'_, '_> {
+impl Candidate for Nearest {
+    const TAKES_EVERY_EXACT: bool = true;
+
     #[inline]
-    fn emit(&mut self, theta: &[Real; 6], exact: bool) -> ControlFlow<()> {
-        let q = self.ik.joint_values(theta);
-        let excess = self.ik.limit_excess(&q);
+    fn take(&mut self, ik: &AnalyticIk<'_>, target: &Pose, theta: &[Real; 6], exact: bool) -> ControlFlow<()> {
+        let q = ik.joint_values(theta);
+        let excess = ik.limit_excess(&q);
         let r = if exact {
             Residual {
                 position: 0.0,
                 orientation: 0.0,
             }
         } else {
-            self.ik.error(self.target, &q)
+            ik.error(target, &q)
         };
         if excess == 0.0 && r.position <= self.strict.0 && r.orientation <= self.strict.1 {
             return ControlFlow::Break(());
         }
-        let (p, o) = (self.ik.position_tolerance, self.ik.orientation_tolerance);
+        let (p, o) = (ik.position_tolerance, ik.orientation_tolerance);
         let miss = (r.position / p).max(r.orientation / o).max(excess / self.excess);
         self.miss = self.miss.min(miss);
         ControlFlow::Continue(())
-    }
-
-    #[inline]
-    fn emit_lazy(&mut self, theta: impl FnOnce() -> [Real; 6], exact: bool, hopeless: bool) -> ControlFlow<()> {
-        chain::emit_reach_lazy(self, theta, exact, hopeless, self.all_full_turn)
-    }
-
-    #[inline]
-    fn pruning(&self) -> Option<chain::Pruning> {
-        Some(self.pruning)
     }
 }

@@ -6,8 +6,9 @@
 //! the position alone (the pruning bounds) once per position. The operations are
 //! those of [`AnalyticIk::reachable`], so every answer is the same.
 
+use super::first::{Any, FirstSolution};
 use super::parallel::RotationTerms;
-use super::{AnalyticIk, Reach, Solver};
+use super::{AnalyticIk, Solver};
 use crate::math::{Matrix3, Pose, Real, Rotation3, Translation3, Vector3};
 use std::ops::ControlFlow;
 
@@ -77,12 +78,7 @@ impl AnalyticIk<'_> {
         let negated = -position;
         for (a, rotation) in attitudes.rotations.iter().enumerate() {
             let target = Pose::from_parts(Translation3::from(*position), *rotation);
-            let mut reach = Reach {
-                ik: self,
-                target: &target,
-                pruning,
-                all_full_turn,
-            };
+            let mut reach = FirstSolution::with_pruning(self, &target, (pruning, all_full_turn), Any);
             let r = &attitudes.solved[a];
             let p = if reversed { r * negated } else { *position };
             let flow = match &self.solver {

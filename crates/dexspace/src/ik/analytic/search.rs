@@ -473,27 +473,18 @@ impl Search {
     #[inline]
     fn sp2_errors<const BOTH: bool>(&self, (at, o): (&AtTheta1, &Orient), sp: &Sp2, only: usize) -> [Real; 2] {
         let (f, h) = (&self.fast, &self.k.h);
-        let Sp2 {
-            t4,
-            u,
-            a2,
-            x0,
-            x0_sq,
-            u_sq,
-            disc,
-        } = *sp;
-        let a1 = at.h2y;
-        let v = f.v[0] + f.v[1] * t4.c + f.v[2] * t4.s;
-        let g = if disc < 0.0 { 0.0 } else { disc.sqrt() };
+        let (u, a1, a2) = (sp.u, at.h2y, sp.a2);
+        let v = f.v[0] + f.v[1] * sp.t4.c + f.v[2] * sp.t4.s;
+        let g = if sp.disc < 0.0 { 0.0 } else { sp.disc.sqrt() };
         // Both roots x = x0 ± g (h2 × h3) have |x|² = |x0|² + g²|h2 × h3|², h3ᵀx = h3ᵀu
         // and h2ᵀx = h2ᵀy, so subproblem 1's normalisers |u⊥||x⊥| (about h3) and
         // |y⊥||x⊥| (about h2) are shared by the two roots.
-        let x_sq = x0_sq + g * g * f.n2;
+        let x_sq = sp.x0_sq + g * g * f.n2;
         let inv = |a: Real, b: Real| {
             let n = (a.max(0.0) * b.max(0.0)).sqrt();
             if n > 0.0 { 1.0 / n } else { 0.0 }
         };
-        let m3 = inv(u_sq - a2 * a2, x_sq - a2 * a2);
+        let m3 = inv(sp.u_sq - a2 * a2, x_sq - a2 * a2);
         let m2 = inv(at.y_sq - a1 * a1, x_sq - a1 * a1);
         // R3 v split about h3; R2ᵀ z = R(h2, a) z with R(h2, a) y = x.
         let h3v = h[2].dot(&v);
@@ -505,7 +496,7 @@ impl Search {
             if !BOTH && i2 != only {
                 continue;
             }
-            let x = x0 + f.n23 * (sign * g);
+            let x = sp.x0 + f.n23 * (sign * g);
             // Subproblem 1's (cos, sin), the zero angle where it is degenerate.
             let (c3, s3) = if m3 > 0.0 {
                 ((u.dot(&x) - a2 * h[2].dot(&x)) * m3, h3xu.dot(&x) * m3)

@@ -402,10 +402,16 @@ impl Certificate {
             round,
             n,
             t: (band.e[1] * cp - band.e[0] * sp) * band.s,
-            m,
-            v,
-            l: (l1, l6),
-            s: (s1, s6),
+            m: Normalised {
+                unit: m,
+                norm: l1,
+                least: s1,
+            },
+            v: Normalised {
+                unit: v,
+                norm: l6,
+                least: s6,
+            },
             g: (a, b, c),
         })
     }
@@ -428,16 +434,16 @@ impl Certificate {
     /// target's tolerances to first order from there ([`Certificate::moved`] with
     /// the band's half width alone), and the rounding margin.
     fn second_order(&self, band: &Band, h: Real, fr: &Centre) -> [Real; 4] {
-        let (s, t, (s1, s6), f) = (band.s, fr.t, fr.s, &fr.f);
+        let (s, t, (s1, s6), f) = (band.s, fr.t, (fr.m.least, fr.v.least), &fr.f);
         // Derivatives in φ of the normalised u/|u|: P u' / |u| (P the projection
         // normal to u/|u|), with u = h1 × n and u = n × z.
         let unit_d = |u1: Vector3<Real>, e: &Vector3<Real>, l: Real| (u1 - e * e.dot(&u1)) / l;
-        let dm = unit_d(self.h1.cross(&t), &fr.m, fr.l.0);
-        let dv = unit_d(t.cross(&band.z), &fr.v, fr.l.1);
+        let dm = unit_d(self.h1.cross(&t), &fr.m.unit, fr.m.norm);
+        let dv = unit_d(t.cross(&band.z), &fr.v.unit, fr.v.norm);
         let (a, b, c) = fr.g;
         let da = t * -self.kappa;
         let db = dm * self.mu;
-        let dc = dv * self.alpha + (t.cross(&fr.v) + fr.n.cross(&dv)) * self.beta;
+        let dc = dv * self.alpha + (t.cross(&fr.v.unit) + fr.n.cross(&dv)) * self.beta;
         let base = a.dot(&da) + b.dot(&db) + c.dot(&dc);
         let (ab, ac, bc) = (
             a.dot(&db) + b.dot(&da),
@@ -467,20 +473,25 @@ impl Certificate {
 pub(super) const SIGNS: [(Real, Real); 4] = [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)];
 
 /// At a cell's centre: the branches' `F`, the first-order bounds, the rounding
-/// margin (m²), `n`, `dn/dφ` (`t`), `m`, `v` (both for σ = +1), `|h1 × n|` and
-/// `|n × z|`, their least values over the cell and band, and the parts
-/// `(a, b, c)` of `G = a - σ2 b - σ6 c`.
+/// margin (m²), `n`, `dn/dφ` (`t`), `m` and `v` (both for σ = +1, normalised from
+/// `h1 × n` and `n × z`), and the parts `(a, b, c)` of `G = a - σ2 b - σ6 c`.
 struct Centre {
     f: [Real; 4],
     first: [Real; 4],
     round: Real,
     n: Vector3<Real>,
     t: Vector3<Real>,
-    m: Vector3<Real>,
-    v: Vector3<Real>,
-    l: (Real, Real),
-    s: (Real, Real),
+    m: Normalised,
+    v: Normalised,
     g: (Vector3<Real>, Vector3<Real>, Vector3<Real>),
+}
+
+/// A vector `u` normalised at a cell's centre: `u/|u|`, `|u|` there and the least
+/// `|u|` over the cell and band.
+struct Normalised {
+    unit: Vector3<Real>,
+    norm: Real,
+    least: Real,
 }
 
 impl Certificate {
