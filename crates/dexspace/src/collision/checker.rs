@@ -10,11 +10,11 @@
 //! there. [`Checker::exempt`] lists them, and `robot --collision` prints them.
 
 use super::matrix::{self, CollisionMatrix};
-use super::robot::{RobotGeometry, Scratch};
+use super::robot::{Body, RobotGeometry, Scratch};
 use super::scene::Scene;
 use super::shape::Shape;
 use super::shortcut::obstacle_contact;
-use crate::math::{Fnv1a, Real, Vector3};
+use crate::math::{Fnv1a, Pose, Real, Vector3};
 use crate::model::Model;
 
 /// What a [`Checker`] checks (`--collision`).
@@ -253,7 +253,7 @@ impl Checker {
                         continue;
                     }
                     scratch.place_bodies(g, li);
-                    if link_obstacle_narrow(g, scratch, li, o, Gap::Contact) <= 0.0 {
+                    if bodies_obstacle_gap(scratch.placed_bodies(g, li), o, Gap::Contact) <= 0.0 {
                         return false;
                     }
                 }
@@ -385,21 +385,20 @@ fn link_obstacle_gap(
     if bound > stop_above {
         return bound;
     }
-    link_obstacle_narrow(geometry, scratch, li, o, ask)
+    bodies_obstacle_gap(scratch.placed_bodies(geometry, li), o, ask)
 }
 
-/// [`link_obstacle_gap`] without its bounding-sphere test.
-fn link_obstacle_narrow(
-    geometry: &RobotGeometry,
-    scratch: &Scratch,
-    li: usize,
+/// The gap (m) between `bodies` (each with its world pose) and obstacle `o`, its
+/// margin subtracted, as `ask` asks for it: [`link_obstacle_gap`] without its
+/// bounding-sphere test.
+fn bodies_obstacle_gap<'b>(
+    bodies: impl Iterator<Item = (&'b Body, &'b Pose)>,
     o: &super::scene::Obstacle,
     ask: Gap,
 ) -> Real {
     let stop_above = ask.stop_above();
     let mut best = Real::INFINITY;
-    for (bi, body) in geometry.links()[li].bodies().iter().enumerate() {
-        let pose = scratch.body_pose(geometry, li, bi);
+    for (body, pose) in bodies {
         if matches!(ask, Gap::Contact)
             && let Some(contact) = obstacle_contact(&body.shape, pose, o)
         {

@@ -391,6 +391,18 @@ impl Scratch {
         &self.poses[geometry.body_range(link).start + body]
     }
 
+    /// `link`'s bodies with their world poses at the last [`Scratch::place`].
+    pub(super) fn placed_bodies<'s>(
+        &'s self,
+        geometry: &'s RobotGeometry,
+        link: usize,
+    ) -> impl Iterator<Item = (&'s Body, &'s Pose)> {
+        geometry.links[link]
+            .bodies
+            .iter()
+            .zip(&self.poses[geometry.body_range(link)])
+    }
+
     /// World bounding sphere of `link` at the last place: centre, radius (m).
     pub fn sphere(&self, link: usize) -> (Vector3<Real>, Real) {
         self.spheres[link]

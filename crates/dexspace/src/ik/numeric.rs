@@ -250,10 +250,35 @@ impl<'m> IkSolver<'m> {
         seeds: &[&[Real]],
         rng: &mut Xoshiro256PlusPlus,
     ) -> Result<IkSolution, IkError> {
-        let options = std::mem::take(&mut self.options);
-        let result = self.run(target, seeds, &options, rng);
-        self.options = options;
-        result
+        // A copy of plain numbers: the searches borrow the solver mutably.
+        let options = self.options.clone();
+        check_query(target, seeds, self.model.dof())?;
+        let mut iterations = 0;
+        let mut searches = 0;
+        let mut best: Option<Residual> = None;
+        let mut best_pose = Pose::identity();
+        // At least one search, so the answer never is a stale or unset `best_q`.
+        let total = (seeds.len() + options.random_restarts).max(1);
+        for s in 0..total {
+            if s < seeds.len() {
+                self.q.copy_from_slice(seeds[s]);
+                self.project_q();
+            } else {
+                self.random_configuration(rng);
+            }
+            searches += 1;
+            let (res, iters) = self.search(target, &options);
+            iterations += iters;
+            if best.is_none_or(|b| res.energy < b.energy) {
+                best = Some(res);
+                self.best_q.copy_from_slice(&self.q);
+                best_pose = self.data[self.current].tool;
+            }
+            if self.meets(&res, &options) {
+                break;
+            }
+        }
+        Ok(self.verified(target, &best_pose, &options, iterations, searches))
     }
 
     /// [`IkSolver::solve_configured`] with a generator seeded from `seed`.
@@ -291,44 +316,10 @@ impl<'m> IkSolver<'m> {
         rng: &mut Xoshiro256PlusPlus,
     ) -> Result<IkSolution, IkError> {
         options.validate()?;
-        self.run(target, seeds, options, rng)
-    }
-
-    /// The query behind both `solve` forms; `options` are valid.
-    fn run(
-        &mut self,
-        target: &Pose,
-        seeds: &[&[Real]],
-        options: &IkOptions,
-        rng: &mut Xoshiro256PlusPlus,
-    ) -> Result<IkSolution, IkError> {
-        check_query(target, seeds, self.model.dof())?;
-        let mut iterations = 0;
-        let mut searches = 0;
-        let mut best: Option<Residual> = None;
-        let mut best_pose = Pose::identity();
-        // At least one search, so the answer never is a stale or unset `best_q`.
-        let total = (seeds.len() + options.random_restarts).max(1);
-        for s in 0..total {
-            if s < seeds.len() {
-                self.q.copy_from_slice(seeds[s]);
-                self.project_q();
-            } else {
-                self.random_configuration(rng);
-            }
-            searches += 1;
-            let (res, iters) = self.search(target, options);
-            iterations += iters;
-            if best.is_none_or(|b| res.energy < b.energy) {
-                best = Some(res);
-                self.best_q.copy_from_slice(&self.q);
-                best_pose = self.data[self.current].tool;
-            }
-            if self.meets(&res, options) {
-                break;
-            }
-        }
-        Ok(self.verified(target, &best_pose, options, iterations, searches))
+        let own = std::mem::replace(&mut self.options, options.clone());
+        let result = self.solve_configured(target, seeds, rng);
+        self.options = own;
+        result
     }
 
     /// The answer at `best_q`, re-checked from `pose`, the FK there (the search
