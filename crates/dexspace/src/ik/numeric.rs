@@ -250,9 +250,9 @@ impl<'m> IkSolver<'m> {
         seeds: &[&[Real]],
         rng: &mut Xoshiro256PlusPlus,
     ) -> Result<IkSolution, IkError> {
-        // A copy of plain numbers: the searches borrow the solver mutably.
-        let options = self.options.clone();
         check_query(target, seeds, self.model.dof())?;
+        // Moved out while the searches borrow the solver mutably; put back below.
+        let options = std::mem::take(&mut self.options);
         let mut iterations = 0;
         let mut searches = 0;
         let mut best: Option<Residual> = None;
@@ -278,7 +278,9 @@ impl<'m> IkSolver<'m> {
                 break;
             }
         }
-        Ok(self.verified(target, &best_pose, &options, iterations, searches))
+        let solution = self.verified(target, &best_pose, &options, iterations, searches);
+        self.options = options;
+        Ok(solution)
     }
 
     /// [`IkSolver::solve_configured`] with a generator seeded from `seed`.
