@@ -13,6 +13,7 @@
 //! most the two placements can differ, so it never reports a contact that the
 //! full check would not find.
 
+use super::arm_segments::{SegmentScratch, Segments};
 use super::checker::Checker;
 use super::early::{Tally, link_meets, shrunk_obstacles};
 use super::scene::Obstacle;
@@ -39,6 +40,8 @@ pub struct ArmCheck {
     links: Vec<(usize, usize, Vec<usize>)>,
     /// The scene's obstacles, each margin less the slack.
     obstacles: Vec<Obstacle>,
+    /// The same test on the capsules' ends where the links and scene allow it.
+    segments: Option<Segments>,
 }
 
 impl ArmCheck {
@@ -86,8 +89,10 @@ impl ArmCheck {
             + reach;
         let slack = 3.0 * angle_slack * lever + ROUNDING_SLACK;
         let obstacles = shrunk_obstacles(checker, slack);
+        let first = g.model().base() * joints[0].origin;
         Some(ArmCheck {
-            first: g.model().base() * joints[0].origin,
+            segments: Segments::new(checker, &links, &first, &obstacles),
+            first,
             origins: [joints[1].origin, joints[2].origin],
             axes: [0, 1, 2].map(|i| joints[i].axis.into_inner()),
             links,
@@ -120,6 +125,23 @@ impl ArmCheck {
         }
         false
     }
+
+    /// [`ArmCheck::blocks`], on the capsules' segment ends where the links are
+    /// capsules and the scene boxes and half-spaces (`arm_segments.rs`), with the
+    /// per-thread `scratch`; it may leave a contact within 1e-9 m of the shrunk
+    /// margins unblocked (a forgone skip).
+    #[inline]
+    pub fn blocks_with(&self, checker: &Checker, scratch: &mut SegmentScratch, cs: [[Real; 2]; 3]) -> bool {
+        match &self.segments {
+            Some(s) => s.blocks(scratch, (&self.axes, &self.origins[0], &self.origins[1]), cs),
+            None => self.blocks(checker, cs),
+        }
+    }
+
+    /// Whether [`ArmCheck::blocks_with`] tests segment ends.
+    pub fn on_segments(&self) -> bool {
+        self.segments.is_some()
+    }
 }
 
 /// Arm tests an [`ArmGate`] runs before judging their yield.
@@ -133,13 +155,14 @@ const GATE_RATIO: u32 = 4;
 #[derive(Debug, Clone, Copy, Default)]
 pub struct ArmGate {
     tally: Tally,
+    scratch: SegmentScratch,
 }
 
 impl ArmGate {
     /// [`ArmCheck::blocks`], or `false` without testing when the gate is shut.
     #[inline]
     pub fn blocks(&mut self, a: &ArmCheck, checker: &Checker, cs: [[Real; 2]; 3]) -> bool {
-        self.tally.open(GATE_TRIAL, GATE_RATIO) && self.tally.record(a.blocks(checker, cs))
+        self.tally.open(GATE_TRIAL, GATE_RATIO) && self.tally.record(a.blocks_with(checker, &mut self.scratch, cs))
     }
 }
 

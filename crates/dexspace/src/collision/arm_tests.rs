@@ -1,7 +1,7 @@
 //! [`ArmCheck`] against the base-placed full check and GJK distances.
 
 use super::*;
-use crate::collision::{CollisionMode, Scene, Scratch, signed_gap};
+use crate::collision::{CollisionMode, Scene, Scratch, SegmentScratch, signed_gap};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
@@ -57,6 +57,17 @@ fn checker(text: &str) -> (Model, Checker) {
 fn agrees_with_the_full_check(text: &str, min_blocked: usize) {
     let (model, c) = checker(text);
     let a = ArmCheck::new(&c, &model, 1e-12).expect("an arm check");
+    test_agrees_with_the_full_check(&c, &model, min_blocked, |cs| a.blocks(&c, cs));
+}
+
+/// [`agrees_with_the_full_check`] for the test `blocks` of the first three joints'
+/// turns.
+fn test_agrees_with_the_full_check(
+    c: &Checker,
+    model: &Model,
+    min_blocked: usize,
+    mut blocks: impl FnMut([[Real; 2]; 3]) -> bool,
+) {
     let dof = model.dof();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(2425);
     let mut s = c.scratch();
@@ -65,10 +76,10 @@ fn agrees_with_the_full_check(text: &str, min_blocked: usize) {
         let q: Vec<Real> = (0..dof)
             .map(|_| rng.random_range(-std::f64::consts::PI..std::f64::consts::PI))
             .collect();
-        s.place(c.geometry(), &model, &q);
-        let gap = arm_gap(&c, &s);
-        if a.blocks(&c, turns(&model, &q)) {
-            assert!(c.collides(&mut s, &model, &q).is_some(), "q = {q:?}");
+        s.place(c.geometry(), model, &q);
+        let gap = arm_gap(c, &s);
+        if blocks(turns(model, &q)) {
+            assert!(c.collides(&mut s, model, &q).is_some(), "q = {q:?}");
             assert!(gap <= 1e-5, "blocked with an arm gap of {gap} m at q = {q:?}");
             blocked.push(q);
         } else {
@@ -86,15 +97,15 @@ fn agrees_with_the_full_check(text: &str, min_blocked: usize) {
         let (mut lo, mut hi) = (0.0, 1.0);
         for _ in 0..80 {
             let mid = 0.5 * (lo + hi);
-            s.place(c.geometry(), &model, &along(x, y, mid));
-            if arm_gap(&c, &s) <= 0.0 { lo = mid } else { hi = mid }
+            s.place(c.geometry(), model, &along(x, y, mid));
+            if arm_gap(c, &s) <= 0.0 { lo = mid } else { hi = mid }
         }
         // Just inside (the test blocks only deeper than its 1e-9 m slack) and out.
         for t in [lo, hi, lo - 1e-10, lo - 1e-9, lo - 1e-8, lo - 1e-7, hi + 1e-9] {
             let q = along(x, y, t);
-            if a.blocks(&c, turns(&model, &q)) {
+            if blocks(turns(model, &q)) {
                 boundary += 1;
-                assert!(c.collides(&mut s, &model, &q).is_some(), "on the boundary, q = {q:?}");
+                assert!(c.collides(&mut s, model, &q).is_some(), "on the boundary, q = {q:?}");
             }
         }
     }
@@ -105,6 +116,55 @@ fn agrees_with_the_full_check(text: &str, min_blocked: usize) {
 fn the_arm_test_blocks_only_where_the_full_check_finds_a_contact() {
     agrees_with_the_full_check(&cell(), 500);
     agrees_with_the_full_check("[[obstacles]]\nkind = \"half-space\"\nxyz = [0, 0, 0]\n", 500);
+}
+
+/// The segment-end test ([`ArmCheck::blocks_with`]) passes the full check's and
+/// GJK's tests above, its θ1-fixed poses kept across calls.
+#[test]
+fn the_segment_test_blocks_only_where_the_full_check_finds_a_contact() {
+    for text in [cell(), "[[obstacles]]\nkind = \"half-space\"\nxyz = [0, 0, 0]\n".to_string()] {
+        let (model, c) = checker(&text);
+        let a = ArmCheck::new(&c, &model, 1e-12).expect("an arm check");
+        assert!(a.on_segments(), "capsules against boxes and half-spaces");
+        let mut scratch = SegmentScratch::default();
+        test_agrees_with_the_full_check(&c, &model, 500, |cs| a.blocks_with(&c, &mut scratch, cs));
+    }
+}
+
+/// Configurations sharing θ1 in runs (as an IK branch's candidates come), the
+/// segment test against the posed test: the same verdict wherever the GJK gap of
+/// the arm links is beyond 1e-6 m of contact, every block a contact of the full
+/// check; and most verdicts are blocks and frees, so the comparison can fail.
+#[test]
+fn the_segment_test_keeps_the_posed_verdicts_across_shared_first_turns() {
+    let (model, c) = checker(&cell());
+    let a = ArmCheck::new(&c, &model, 1e-12).expect("an arm check");
+    let mut scratch = SegmentScratch::default();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(2427);
+    let mut s = c.scratch();
+    let (mut blocked, mut free) = (0, 0);
+    let pi = std::f64::consts::PI;
+    for _ in 0..1500 {
+        let q1 = rng.random_range(-pi..pi);
+        for _ in 0..4 {
+            let q: Vec<Real> = std::iter::once(q1)
+                .chain((1..model.dof()).map(|_| rng.random_range(-pi..pi)))
+                .collect();
+            let cs = turns(&model, &q);
+            let fast = a.blocks_with(&c, &mut scratch, cs);
+            s.place(c.geometry(), &model, &q);
+            let gap = arm_gap(&c, &s);
+            if fast {
+                assert!(c.collides(&mut s, &model, &q).is_some(), "q = {q:?}");
+            }
+            if gap.abs() > 1e-6 {
+                assert_eq!(fast, a.blocks(&c, cs), "q = {q:?}, arm gap {gap}");
+            }
+            blocked += usize::from(fast);
+            free += usize::from(!fast);
+        }
+    }
+    assert!(blocked >= 1000 && free >= 1000, "{blocked} blocked, {free} free");
 }
 
 #[test]

@@ -8,6 +8,7 @@
 //! [`Scratch::new`] no check allocates.
 
 pub mod arm;
+mod arm_segments;
 pub mod checker;
 pub mod distance;
 mod early;
@@ -23,6 +24,7 @@ pub mod shape;
 mod shortcut;
 
 pub use arm::{ArmCheck, ArmGate};
+pub use arm_segments::SegmentScratch;
 pub use checker::{Checker, CheckerError, Clearance, CollisionMode, Contact};
 pub use distance::{distance, intersects, signed_gap};
 pub use matrix::{CollisionMatrix, PairEntry, PairRule, self_clearance, self_collision};

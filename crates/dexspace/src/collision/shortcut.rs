@@ -66,6 +66,21 @@ pub(crate) fn capsule_box_contact(shape: &Shape, pose: &Pose, o: &Obstacle) -> O
     let centre = pose.translation.vector;
     let local = |p: Vector3<Real>| o.pose.inverse_transform_point(&nalgebra::Point3::from(p)).coords;
     let (a, b) = (local(centre + axis), local(centre - axis));
+    segment_box_contact(&a, &b, half, reach, *half_length)
+}
+
+/// [`capsule_box_contact`] for the capsule's segment ends `a`, `b` in the box's
+/// frame (the box `|x_i| ≤ half_i`), its half-length and `reach` = radius plus the
+/// box's margin.
+#[inline]
+pub(crate) fn segment_box_contact(
+    a: &Vector3<Real>,
+    b: &Vector3<Real>,
+    half: &Vector3<Real>,
+    reach: Real,
+    half_length: Real,
+) -> Option<bool> {
+    let (a, b) = (*a, *b);
     // Squared distances to the box (no square roots on this hot path).
     let to_box2 = |p: &Vector3<Real>| (p.abs() - half).sup(&Vector3::zeros()).norm_squared();
     if to_box2(&a) <= reach * reach || to_box2(&b) <= reach * reach {

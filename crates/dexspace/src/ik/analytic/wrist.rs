@@ -252,10 +252,11 @@ mod tests {
     /// skipping search finds what the plain one finds and offers a candidate
     /// exactly when it does, on FK poses, shifted poses and poses of the cell's
     /// workspace; many candidates are skipped.
-    fn arm_agrees_with_reachable_where(scene: &str) {
+    fn arm_agrees_with_reachable_where(scene: &str, segments: bool) {
         let (model, c) = checker(scene);
         let ik = AnalyticIk::new(&model).unwrap();
         let arm = ik.arm_check(&c).expect("an arm check");
+        let mut arm_scratch = crate::collision::SegmentScratch::default();
         let wrist = ik.wrist_check(&c);
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(2426);
         let (mut s_old, mut s_new) = (c.scratch(), c.scratch());
@@ -282,7 +283,11 @@ mod tests {
                 &target,
                 wrist.as_ref().map(|w| |last| w.blocks(&c, &target, last)),
                 |cs| {
-                    let b = arm.blocks(&c, cs);
+                    let b = if segments {
+                        arm.blocks_with(&c, &mut arm_scratch, cs)
+                    } else {
+                        arm.blocks(&c, cs)
+                    };
                     skipped += usize::from(b);
                     b
                 },
@@ -302,8 +307,11 @@ mod tests {
     fn skipping_blocked_arm_candidates_keeps_every_answer_and_offer() {
         let cell = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/cell-scene.toml");
         let cell = std::fs::read_to_string(cell).unwrap();
-        arm_agrees_with_reachable_where(&cell);
-        arm_agrees_with_reachable_where("[[obstacles]]\nkind = \"half-space\"\nxyz = [0, 0, 0]\n");
+        let floor = "[[obstacles]]\nkind = \"half-space\"\nxyz = [0, 0, 0]\n";
+        for segments in [false, true] {
+            arm_agrees_with_reachable_where(&cell, segments);
+            arm_agrees_with_reachable_where(floor, segments);
+        }
     }
 
     #[test]
