@@ -13,7 +13,7 @@
 
 use super::scene::Obstacle;
 use super::shape::Shape;
-use super::shortcut::{DECIDED_BAND, segment_box_contact};
+use super::shortcut::{DECIDED_BAND, segment_box_squared, segment_meets_box};
 use crate::kinematics::turn_frame;
 use crate::math::{Pose, Real, Vector3};
 use nalgebra::Point3;
@@ -37,7 +37,6 @@ struct Segment {
     forearm: bool,
     ends: [Vector3<Real>; 2],
     radius: Real,
-    half_length: Real,
     /// The obstacles it is checked against (indices into the scene).
     obstacles: Vec<usize>,
 }
@@ -105,7 +104,6 @@ impl Segments {
                     forearm: *frame == 3,
                     ends: [end(half_length), end(-half_length)],
                     radius,
-                    half_length,
                     obstacles: checked.clone(),
                 });
             }
@@ -168,12 +166,40 @@ impl Segments {
         let a = (local * Point3::from(ends[0])).coords;
         let b = (local * Point3::from(ends[1])).coords;
         match self.solids[oi] {
-            Solid::Cuboid { half, margin } => {
-                segment_box_contact(&a, &b, &half, seg.radius + margin, seg.half_length) == Some(true)
-            }
+            Solid::Cuboid { half, margin } => segment_meets_reach(&a, &b, &half, seg.radius + margin),
             Solid::HalfSpace { margin } => a.z.min(b.z) - seg.radius - margin < -DECIDED_BAND,
         }
     }
+}
+
+/// Whether segment `a b` comes within `reach` of the box `|x_i| ≤ half_i` (all in
+/// the box's frame), decided as [`super::shortcut::capsule_box_contact`] decides a
+/// contact (an end within reach, the segment through the box, the exact distance
+/// below the reach by more than [`DECIDED_BAND`]), `false` elsewhere; a segment
+/// beyond reach of one of the box's slabs is apart, tested first (cheap, and most
+/// pairs the arm test meets are apart there or blocked at an end). Scalar, without
+/// NaN-aware `min`/`max` (the ends are finite).
+#[inline(always)]
+fn segment_meets_reach(a: &Vector3<Real>, b: &Vector3<Real>, half: &Vector3<Real>, reach: Real) -> bool {
+    for i in 0..3 {
+        let (lo, hi) = if a[i] < b[i] { (a[i], b[i]) } else { (b[i], a[i]) };
+        if lo - half[i] > reach || -half[i] - hi > reach {
+            return false;
+        }
+    }
+    let outside = |x: Real, h: Real| {
+        let e = x.abs() - h;
+        if e > 0.0 { e * e } else { 0.0 }
+    };
+    let to_box2 = |p: &Vector3<Real>| outside(p.x, half.x) + outside(p.y, half.y) + outside(p.z, half.z);
+    let r2 = reach * reach;
+    if to_box2(a) <= r2 || to_box2(b) <= r2 {
+        return true;
+    }
+    if reach <= 2.0 * DECIDED_BAND {
+        return false;
+    }
+    segment_meets_box(a, b, half) || segment_box_squared(a, b, half) <= (reach - DECIDED_BAND).powi(2)
 }
 
 /// `R(axis, θ) · v` for `(cos θ, sin θ) = (c, s)` and a unit `axis`: the rotation

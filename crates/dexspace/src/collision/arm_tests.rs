@@ -122,7 +122,10 @@ fn the_arm_test_blocks_only_where_the_full_check_finds_a_contact() {
 /// GJK's tests above, its θ1-fixed poses kept across calls.
 #[test]
 fn the_segment_test_blocks_only_where_the_full_check_finds_a_contact() {
-    for text in [cell(), "[[obstacles]]\nkind = \"half-space\"\nxyz = [0, 0, 0]\n".to_string()] {
+    for text in [
+        cell(),
+        "[[obstacles]]\nkind = \"half-space\"\nxyz = [0, 0, 0]\n".to_string(),
+    ] {
         let (model, c) = checker(&text);
         let a = ArmCheck::new(&c, &model, 1e-12).expect("an arm check");
         assert!(a.on_segments(), "capsules against boxes and half-spaces");

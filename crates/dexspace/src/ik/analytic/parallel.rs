@@ -135,18 +135,24 @@ impl ThreeParallel {
             return ControlFlow::Continue(());
         }
         let r1w_of = Rotor::new(&h[0], &w);
-        let mut batch = Batch::new(t1s.distinct());
+        // Only an eager receiver's candidates are batched (the lazy path's would be
+        // dead stores the bounds checks keep alive).
+        let mut batch = O::EAGER.then(|| Batch::new(t1s.distinct()));
         for &t1 in t1s.as_slice() {
             // Angles shared by a branch's candidates, computed once when first needed.
             let mut a1: Option<Real> = None;
-            batch.push_t1(t1);
+            if let Some(b) = batch.as_mut() {
+                b.push_t1(t1);
+            }
             // A = R1ᵀ R06 = R2 R3 R4 R5 R6.
             let t5s = self.sp4_t5.solve(h[1].dot(&r06h6.apply(t1.negated())));
             let hopeless5 = hopeless1 || (!t5s.exact && exceeds(t5s.residual, orientation_bound, 1.0));
             if hopeless5 && skip {
                 continue;
             }
-            batch.distinct &= t5s.distinct();
+            if let Some(b) = batch.as_mut() {
+                b.distinct &= t5s.distinct();
+            }
             let r1w = r1w_of.apply(t1.negated());
             let ([c6, s6], [phi_c, phi_s]) = self.wrist_terms(&r06, t1);
             for &t5 in t5s.as_slice() {
@@ -163,13 +169,15 @@ impl ThreeParallel {
                 {
                     continue;
                 }
-                batch.distinct &= t3s.distinct();
-                batch.push_t5([t5, t6, phi]);
+                if let Some(b) = batch.as_mut() {
+                    b.distinct &= t3s.distinct();
+                    b.push_t5([t5, t6, phi]);
+                }
                 let hopeless = hopeless5 || hopeless3;
                 for &t3 in t3s.as_slice() {
-                    if O::EAGER {
+                    if let Some(b) = batch.as_mut() {
                         let u = p[2] + self.r3p34.apply(t3);
-                        batch.push_t3(t3, sp1_sin_cos(&u, &v, &h[1]), exact, hopeless);
+                        b.push_t3(t3, sp1_sin_cos(&u, &v, &h[1]), exact, hopeless);
                         continue;
                     }
                     let u = p[2] + self.r3p34.apply(t3);
@@ -189,10 +197,9 @@ impl ThreeParallel {
                 }
             }
         }
-        if O::EAGER {
-            batch.emit(self, out)
-        } else {
-            ControlFlow::Continue(())
+        match batch {
+            Some(b) => b.emit(self, out),
+            None => ControlFlow::Continue(()),
         }
     }
 
