@@ -581,9 +581,14 @@ impl Builder<'_> {
         let mut blocked = 0;
         let mut gate = WristGate::default();
         let mut arm_gate = ArmGate::default();
+        // One broad phase for the cube's targets: tool links clear at every attitude.
+        let clear = self
+            .target_check
+            .as_ref()
+            .is_none_or(|t| t.clear_around(c, &self.centres[cell]));
         for a in 0..self.attitudes() {
             let target = self.target(cell, a);
-            let hit = if self.target_blocked(&target) {
+            let hit = if !clear && self.target_blocked(&target) {
                 blocked += u32::from(ik.reachable(&target));
                 false
             } else if wrist.is_some() || arm.is_some() {
