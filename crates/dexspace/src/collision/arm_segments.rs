@@ -133,26 +133,17 @@ impl Segments {
             scratch.key = Some(key);
         }
         let [[c2, s2], [c3, s3]] = [cs[1], cs[2]];
-        // An end in the frame after origin₂ (the obstacles' poses take it on).
-        let shoulder = |e: &Vector3<Real>, forearm: bool| {
-            let e = if forearm {
-                (origin3 * Point3::from(turn_vector(&axes[2], c3, s3, e))).coords
-            } else {
-                *e
-            };
-            turn_vector(&axes[1], c2, s2, &e)
-        };
-        // Frame 2's capsules first, as the posed test orders its links.
-        for forearm in [false, true] {
-            for seg in self.segments.iter().filter(|s| s.forearm == forearm) {
-                let ends = [shoulder(&seg.ends[0], forearm), shoulder(&seg.ends[1], forearm)];
-                if seg
-                    .obstacles
-                    .iter()
-                    .any(|&oi| self.touches(seg, &scratch.local[oi], oi, &ends))
-                {
-                    return true;
-                }
+        // Frame 2's capsules come first (`links` lists them first), as the posed
+        // test orders its links.
+        for seg in &self.segments {
+            let end = |e: &Vector3<Real>| shoulder_point(seg.forearm, (axes, origin3), [c2, s2, c3, s3], e);
+            let ends = [end(&seg.ends[0]), end(&seg.ends[1])];
+            if seg
+                .obstacles
+                .iter()
+                .any(|&oi| self.touches(seg, &scratch.local[oi], oi, &ends))
+            {
+                return true;
             }
         }
         false
@@ -200,6 +191,24 @@ fn segment_meets_reach(a: &Vector3<Real>, b: &Vector3<Real>, half: &Vector3<Real
         return false;
     }
     segment_meets_box(a, b, half) || segment_box_squared(a, b, half) <= (reach - DECIDED_BAND).powi(2)
+}
+
+/// A capsule's end `e` (in its link frame: 3 if `forearm`, else 2) in the frame
+/// after origin₂, the obstacles' poses taking it on: `R(h2, θ2) · e`, or
+/// `R(h2, θ2) · origin₃ · R(h3, θ3) · e`.
+#[inline(always)]
+fn shoulder_point(
+    forearm: bool,
+    (axes, origin3): (&[Vector3<Real>; 3], &Pose),
+    [c2, s2, c3, s3]: [Real; 4],
+    e: &Vector3<Real>,
+) -> Vector3<Real> {
+    let e = if forearm {
+        (origin3 * Point3::from(turn_vector(&axes[2], c3, s3, e))).coords
+    } else {
+        *e
+    };
+    turn_vector(&axes[1], c2, s2, &e)
 }
 
 /// `R(axis, θ) · v` for `(cos θ, sin θ) = (c, s)` and a unit `axis`: the rotation
