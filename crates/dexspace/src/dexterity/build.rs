@@ -11,7 +11,7 @@ use super::header::{MapHeader, MapStats, Provenance};
 use super::map::{DexterityMap, MapCell};
 use super::profile::BuildProfile;
 use super::seeds::{CubeSeeds, Cubes, neighbour_table, workspace_cubes};
-use super::solver::{check_method, chosen, effective_settings, redundant};
+use super::solver::{check_method, chosen, effective_settings, redundant, redundant_applies};
 use super::stages::{Builder, PROPAGATION, PROPAGATION_AFTER_BOUNDARY, State};
 use super::{Certificate, MapError, MapSettings, Progress, WorkspaceMode};
 use crate::attitude::Task;
@@ -472,7 +472,7 @@ fn merge_blocks(
 /// [`Prepared::build_block_profiled`] chooses it): then no numeric stage runs, and
 /// the cubes keep neither seeds nor neighbour lists.
 fn decided_analytically(model: &Model, settings: &MapSettings) -> bool {
-    if redundant(model, settings).is_some() {
+    if redundant_applies(model, settings) {
         return true;
     }
     match chosen(model, settings) {

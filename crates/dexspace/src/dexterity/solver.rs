@@ -42,21 +42,30 @@ pub(crate) fn chosen<'m>(model: &'m Model, settings: &MapSettings) -> Result<Cho
 /// every unreachable pair (the paper arm without the reach: 2.2× LM's CPU time;
 /// docs/performance.md).
 pub(crate) fn redundant(model: &Model, settings: &MapSettings) -> Option<RedundantChain> {
-    let pose = super::task_mask(settings.attitudes.task(), TaskMask::Full) == TaskMask::Full;
-    if !pose || settings.collision.is_some() {
+    if !redundant_applies(model, settings) {
         return None;
     }
+    RedundantChain::new(model)
+}
+
+/// Whether [`redundant`] gives a chain, without building it (its reach's branch
+/// and bound is most of the cost; the settings checks ask several times a map).
+pub(crate) fn redundant_applies(model: &Model, settings: &MapSettings) -> bool {
+    let pose = super::task_mask(settings.attitudes.task(), TaskMask::Full) == TaskMask::Full;
+    if !pose || settings.collision.is_some() {
+        return false;
+    }
     match settings.method {
-        IkMethod::Analytic => RedundantChain::new(model),
-        IkMethod::Auto => RedundantChain::new(model).filter(RedundantChain::chosen_by_auto),
-        IkMethod::Numeric => None,
+        IkMethod::Analytic => RedundantChain::applies(model, false),
+        IkMethod::Auto => RedundantChain::applies(model, true),
+        IkMethod::Numeric => false,
     }
 }
 
 /// The solver that decides the pairs of a map of `model` built with `settings`:
 /// [`IkMethod::Analytic`] or [`IkMethod::Numeric`] (what the header records).
 pub fn decided_by(model: &Model, settings: &MapSettings) -> IkMethod {
-    if redundant(model, settings).is_some() {
+    if redundant_applies(model, settings) {
         return IkMethod::Analytic;
     }
     chosen(model, settings).map_or(IkMethod::Numeric, |c| c.method())
@@ -64,7 +73,7 @@ pub fn decided_by(model: &Model, settings: &MapSettings) -> IkMethod {
 
 /// Whether the solver `settings` ask for can decide the pairs of `model`'s map.
 pub(crate) fn available(model: &Model, settings: &MapSettings) -> Result<(), SolverUnavailable> {
-    if redundant(model, settings).is_some() {
+    if redundant_applies(model, settings) {
         return Ok(());
     }
     chosen(model, settings).map(|_| ())

@@ -39,12 +39,12 @@
 use super::analytic::classify::{Classification, Structure};
 use super::analytic::{AnalyticIk, SolutionSet};
 use crate::fault;
-use crate::math::{Pose, Real, Rotation3, Vector3};
+use crate::math::{Matrix3, Pose, Real, Rotation3, Vector3};
 use crate::model::{JointKind, Model};
 pub use cones::Cones;
 use nalgebra::Unit;
 pub use reach::Reach;
-use std::f64::consts::{FRAC_PI_2, PI, TAU};
+use std::f64::consts::TAU;
 
 /// Largest spacing (rad) of the grid of lock values: 512 a turn, 0.70°.
 pub const RESOLUTION: Real = TAU / 512.0;
@@ -99,23 +99,56 @@ impl RedundantChain {
     /// target keeps its point when the tool lies on the axis); `None` when neither
     /// end's lock has one.
     pub fn new(model: &Model) -> Option<RedundantChain> {
+        RedundantChain::chosen_end(model).map(|end| end.finish(model))
+    }
+
+    /// Whether [`RedundantChain::new`] gives a chain (with `auto`: one
+    /// [`RedundantChain::chosen_by_auto`] takes), without bounding its reach: the
+    /// settings checks ask this several times a map, and the reach's branch and
+    /// bound is most of a chain's construction.
+    pub fn applies(model: &Model, auto: bool) -> bool {
+        RedundantChain::chosen_end(model).is_some_and(|end| !auto || Reach::applies(&end.six))
+    }
+
+    /// The end whose lock gives the cheapest closed form (the last on a tie).
+    fn chosen_end(model: &Model) -> Option<EndLock> {
         if model.dof() != 7 || model.joints().iter().any(|j| j.kind != JointKind::Revolute) {
             return None;
         }
         [FreeEnd::Last, FreeEnd::First]
             .into_iter()
-            .filter_map(|end| RedundantChain::at_end(model, end))
+            .filter_map(|end| EndLock::new(model, end))
             .min_by_key(|c| cost(&c.classification.structure))
     }
+}
 
-    fn at_end(model: &Model, end: FreeEnd) -> Option<RedundantChain> {
+/// One end joint locked at 0 whose 6R has a closed form: what choosing the end
+/// needs, before the grid, the reach and the cones.
+struct EndLock {
+    six: Model,
+    end: FreeEnd,
+    classification: Classification,
+}
+
+impl EndLock {
+    fn new(model: &Model, end: FreeEnd) -> Option<EndLock> {
         let i = if end == FreeEnd::First { 0 } else { 6 };
-        let j = &model.joints()[i];
-        let six = fault::lock_one(model, j.source_index, 0.0).ok()?;
+        let six = fault::lock_one(model, model.joints()[i].source_index, 0.0).ok()?;
         let classification = AnalyticIk::new(&six)?.classification();
-        if !classification.structure.closed_form() {
-            return None;
-        }
+        classification.structure.closed_form().then_some(EndLock {
+            six,
+            end,
+            classification,
+        })
+    }
+
+    fn finish(self, model: &Model) -> RedundantChain {
+        let EndLock {
+            six,
+            end,
+            classification,
+        } = self;
+        let j = &model.joints()[if end == FreeEnd::First { 0 } else { 6 }];
         let frame = match end {
             FreeEnd::First => *model.base() * j.origin,
             FreeEnd::Last => *model.tool(),
@@ -142,7 +175,7 @@ impl RedundantChain {
             let line = (x.translation.vector, x.rotation * j.axis.into_inner());
             Cones::new(&six, r.points(), line, r.scale())
         });
-        Some(RedundantChain {
+        RedundantChain {
             reach,
             cones,
             six,
@@ -154,9 +187,11 @@ impl RedundantChain {
             limits: (lo, hi),
             spacing: (hi - lo) / intervals as Real,
             classification,
-        })
+        }
     }
+}
 
+impl RedundantChain {
     /// The searched joint (0-based, robot numbering) and its end.
     pub fn joint(&self) -> (usize, FreeEnd) {
         (self.joint, self.end)
@@ -248,9 +283,32 @@ pub struct RedundantIk<'c> {
     tolerances: (Real, Real),
 }
 
-/// One target's lock-independent part: `F⁻¹ target` or `target X⁻¹`.
+/// One target's 6R targets over the lock values `c`: `A R(-c) B` (`A = F`,
+/// `B = F⁻¹ target` for the first joint, `A = target X⁻¹`, `B = X` for the last),
+/// whose rotation and translation are `x₀ + cos c · x₁ + sin c · x₂` since
+/// `R(k, -c) = kkᵀ + cos c (I - kkᵀ) - sin c [k]×`: a lock value's target costs a
+/// few multiply-adds, no sine or pose product.
 struct Moved {
-    part: Pose,
+    rotation: [Matrix3<Real>; 3],
+    translation: [Vector3<Real>; 3],
+}
+
+impl Moved {
+    /// The 6R target at the lock value of cosine `cos` and sine `sin`.
+    #[inline]
+    fn at(&self, cos: Real, sin: Real) -> Pose {
+        let [r0, r1, r2] = &self.rotation;
+        let [t0, t1, t2] = &self.translation;
+        Pose::from_parts(
+            nalgebra::Translation3::from(t0 + t1 * cos + t2 * sin),
+            Rotation3::from_matrix_unchecked(r0 + r1 * cos + r2 * sin),
+        )
+    }
+
+    /// The circle `k + cos c · u + sin c · v` of the point `x` of the 6R's tool frame.
+    fn circle_of(&self, x: &Vector3<Real>) -> [Vector3<Real>; 3] {
+        std::array::from_fn(|i| self.rotation[i] * x + self.translation[i])
+    }
 }
 
 impl<'c> RedundantIk<'c> {
@@ -261,24 +319,27 @@ impl<'c> RedundantIk<'c> {
 
     fn moved(&self, target: &Pose) -> Moved {
         let c = self.chain;
-        let part = match c.end {
-            FreeEnd::First => c.frame.inverse() * target,
-            FreeEnd::Last => target * c.frame.inverse(),
+        let (a, b) = match c.end {
+            FreeEnd::First => (c.frame, c.frame.inverse() * target),
+            FreeEnd::Last => (target * c.frame.inverse(), c.frame),
         };
-        Moved { part }
+        let k = c.axis.into_inner();
+        let kk = k * k.transpose();
+        let turn = [kk, Matrix3::identity() - kk, -k.cross_matrix()];
+        let (ra, rb) = (a.rotation.matrix(), b.rotation.matrix());
+        let tb = b.translation.vector;
+        let mut translation = turn.map(|t| ra * (t * tb));
+        translation[0] += a.translation.vector;
+        Moved {
+            rotation: turn.map(|t| ra * t * rb),
+            translation,
+        }
     }
 
     /// The 6R target at lock value `value` (rad).
     fn at(&self, m: &Moved, value: Real) -> Pose {
-        let c = self.chain;
-        let turn = Pose::from_parts(
-            nalgebra::Translation3::identity(),
-            Rotation3::from_axis_angle(&c.axis, -value),
-        );
-        match c.end {
-            FreeEnd::First => c.frame * turn * m.part,
-            FreeEnd::Last => m.part * turn * c.frame,
-        }
+        let (sin, cos) = value.sin_cos();
+        m.at(cos, sin)
     }
 
     /// Whether `target` (`world_from_tool`) has a solution within the limits (see
@@ -292,7 +353,10 @@ impl<'c> RedundantIk<'c> {
     pub fn lock_value(&self, target: &Pose, scratch: &mut RedundantScratch) -> Option<Real> {
         let m = self.moved(target);
         let admits = self.admitted(&m)?;
-        let turn = |v: Real| [v, v.cos(), v.sin()];
+        let turn = |v: Real| {
+            let (sin, cos) = v.sin_cos();
+            [v, cos, sin]
+        };
         let mut nearest = Nearest::default();
         let found = scratch
             .hint
@@ -305,7 +369,7 @@ impl<'c> RedundantIk<'c> {
                 }
                 let near = self
                     .near
-                    .reachable_or_near(&self.at(&m, v), self.tolerances, refine::NEAR_EXCESS);
+                    .reachable_or_near(&m.at(cos, sin), self.tolerances, refine::NEAR_EXCESS);
                 nearest.keep(v, near.miss);
                 near.reached
             })
@@ -324,20 +388,19 @@ impl<'c> RedundantIk<'c> {
         let (mut abc, mut window) = ([0.0; 3], (Real::NEG_INFINITY, Real::INFINITY));
         if let (Some(reach), Some(w)) = (&self.chain.reach, self.window) {
             // w(c) = k + cos c · u + sin c · v: a rotation about a fixed line.
-            let at0 = self.at(m, 0.0);
-            let [p0, p1, p2] = [
-                reach.wrist_of(&at0),
-                reach.wrist_of(&self.at(m, FRAC_PI_2)),
-                reach.wrist_of(&self.at(m, PI)),
-            ];
-            let k = (p0 + p2) * 0.5;
-            abc = reach.circle(&k, &(p0 - k), &(p1 - k));
+            let [k, u, v] = m.circle_of(&reach.points().1);
+            abc = reach.circle(&k, &u, &v);
             let amplitude = abc[1].hypot(abc[2]);
             if abc[0] - amplitude > w.1 || abc[0] + amplitude < w.0 {
                 return None;
             }
             let (p, r) = self.tolerances;
-            if self.chain.cones.as_ref().is_some_and(|c| !c.admits(&at0, p, r)) {
+            if self
+                .chain
+                .cones
+                .as_ref()
+                .is_some_and(|c| !c.admits(&m.at(1.0, 0.0), p, r))
+            {
                 return None;
             }
             window = w;

@@ -102,10 +102,10 @@ impl Reach {
     /// The reach of the 6R `six`; `None` unless it has six joints. Without meeting
     /// axes, `b` is a point of `L_1` and `w` one of `L_6`: still sound, only wider.
     pub fn new(six: &Model) -> Option<Reach> {
-        let n = six.dof();
-        if n != 6 {
+        if !Reach::applies(six) {
             return None;
         }
+        let n = six.dof();
         let zero = vec![0.0; n];
         let l = lines(six, &zero);
         let tool = tool_pose(six, &zero);
@@ -140,6 +140,11 @@ impl Reach {
         reach.lo = lo;
         reach.hi = hi;
         Some(reach)
+    }
+
+    /// Whether [`Reach::new`] gives a reach for `six` (without its bounds).
+    pub fn applies(six: &Model) -> bool {
+        six.dof() == 6
     }
 
     /// Bounds (m) of `|w - b|` over the `middle` joints' limits (the others at 0).
