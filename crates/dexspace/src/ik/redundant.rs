@@ -323,16 +323,18 @@ impl<'c> RedundantIk<'c> {
             FreeEnd::First => (c.frame, c.frame.inverse() * target),
             FreeEnd::Last => (target * c.frame.inverse(), c.frame),
         };
+        // With `a = Ra k`, `b = Rbᵀ k`, `M = Ra Rb`: `Ra kkᵀ Rb = a bᵀ` and
+        // `Ra [k]× Rb = [a]× M` (`R [k]× Rᵀ = [Rk]×`); likewise for `tb`.
         let k = c.axis.into_inner();
-        let kk = k * k.transpose();
-        let turn = [kk, Matrix3::identity() - kk, -k.cross_matrix()];
         let (ra, rb) = (a.rotation.matrix(), b.rotation.matrix());
         let tb = b.translation.vector;
-        let mut translation = turn.map(|t| ra * (t * tb));
-        translation[0] += a.translation.vector;
+        let (ak, bk, m) = (ra * k, rb.tr_mul(&k), ra * rb);
+        let along = ak * bk.transpose();
+        let ra_tb = ra * tb;
+        let t_along = ak * k.dot(&tb);
         Moved {
-            rotation: turn.map(|t| ra * t * rb),
-            translation,
+            rotation: [along, m - along, -ak.cross_matrix() * m],
+            translation: [t_along + a.translation.vector, ra_tb - t_along, -ak.cross(&ra_tb)],
         }
     }
 
