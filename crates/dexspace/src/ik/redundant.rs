@@ -37,9 +37,9 @@
 //! residual would skip the whole reaching interval (about 101°–110.2°).
 
 use super::analytic::classify::{Classification, Structure};
-use super::analytic::{AnalyticIk, SolutionSet, Turned as Moved};
+use super::analytic::{AnalyticIk, SolutionSet};
 use crate::fault;
-use crate::math::{Pose, Real, Vector3};
+use crate::math::{Matrix3, Pose, Real, Rotation3, Vector3};
 use crate::model::{JointKind, Model};
 pub use cones::Cones;
 use nalgebra::Unit;
@@ -283,21 +283,59 @@ pub struct RedundantIk<'c> {
     tolerances: (Real, Real),
 }
 
+/// One target's 6R targets over the lock values `c`: `A R(-c) B` (`A = F`,
+/// `B = F⁻¹ target` for the first joint, `A = target X⁻¹`, `B = X` for the last),
+/// whose rotation and translation are `x₀ + cos c · x₁ + sin c · x₂` since
+/// `R(k, -c) = kkᵀ + cos c (I - kkᵀ) - sin c [k]×`: a lock value's target costs a
+/// few multiply-adds, no sine or pose product.
+struct Moved {
+    rotation: [Matrix3<Real>; 3],
+    translation: [Vector3<Real>; 3],
+}
+
+impl Moved {
+    /// The 6R target at the lock value of cosine `cos` and sine `sin`.
+    #[inline]
+    fn at(&self, cos: Real, sin: Real) -> Pose {
+        let [r0, r1, r2] = &self.rotation;
+        let [t0, t1, t2] = &self.translation;
+        Pose::from_parts(
+            nalgebra::Translation3::from(t0 + t1 * cos + t2 * sin),
+            Rotation3::from_matrix_unchecked(r0 + r1 * cos + r2 * sin),
+        )
+    }
+
+    /// The circle `k + cos c · u + sin c · v` of the point `x` of the 6R's tool frame.
+    fn circle_of(&self, x: &Vector3<Real>) -> [Vector3<Real>; 3] {
+        std::array::from_fn(|i| self.rotation[i] * x + self.translation[i])
+    }
+}
+
 impl<'c> RedundantIk<'c> {
     /// The chain.
     pub fn chain(&self) -> &'c RedundantChain {
         self.chain
     }
 
-    /// The 6R targets of `target` over the lock values: `F R(-c) F⁻¹ target`
-    /// (first joint) or `target X⁻¹ R(-c) X` (last joint), as forms in `(cos c, sin c)`.
     fn moved(&self, target: &Pose) -> Moved {
         let c = self.chain;
         let (a, b) = match c.end {
             FreeEnd::First => (c.frame, c.frame.inverse() * target),
             FreeEnd::Last => (target * c.frame.inverse(), c.frame),
         };
-        self.near.turned(&a, &c.axis.into_inner(), &b)
+        // With `a = Ra k`, `b = Rbᵀ k`, `M = Ra Rb`: `Ra kkᵀ Rb = a bᵀ` and
+        // `Ra [k]× Rb = [a]× M` (`R [k]× Rᵀ = [Rk]×`); likewise for `tb`.
+        let k = c.axis.into_inner();
+        let (ra, rb) = (a.rotation.matrix(), b.rotation.matrix());
+        let tb = b.translation.vector;
+        let (ak, bk, m) = (ra * k, rb.tr_mul(&k), ra * rb);
+        let along = ak * bk.transpose();
+        let ra_tb = ra * tb;
+        let t_along = ak * k.dot(&tb);
+        Moved {
+            rotation: [along, m - along, -ak.cross_matrix() * m],
+            translation: [t_along + a.translation.vector, ra_tb - t_along, -ak.cross(&ra_tb)],
+        }
     }
 
     /// The 6R target at lock value `value` (rad).
@@ -333,7 +371,7 @@ impl<'c> RedundantIk<'c> {
                 }
                 let near = self
                     .near
-                    .reachable_or_near_turned(&m, (cos, sin), self.tolerances, refine::NEAR_EXCESS);
+                    .reachable_or_near(&m.at(cos, sin), self.tolerances, refine::NEAR_EXCESS);
                 nearest.keep(v, near.miss);
                 near.reached
             })

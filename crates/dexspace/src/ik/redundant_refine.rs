@@ -101,7 +101,7 @@ impl RedundantIk<'_> {
             }
             let near = self
                 .near
-                .reachable_or_near_turned(m, (cos, sin), self.tolerances, NEAR_EXCESS);
+                .reachable_or_near(&m.at(cos, sin), self.tolerances, NEAR_EXCESS);
             if near.reached {
                 ControlFlow::Break(c)
             } else {

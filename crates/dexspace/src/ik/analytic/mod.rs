@@ -32,7 +32,6 @@ pub mod subproblems;
 pub use near::NearMiss;
 pub use prepared::PreparedAttitudes;
 pub use singular::SINGULAR_TOLERANCE;
-pub use turned::Turned;
 
 mod chain;
 mod near;
@@ -47,7 +46,6 @@ mod search_reference;
 mod search_scan;
 mod singular;
 mod spherical;
-mod turned;
 mod wrist;
 
 use crate::kinematics::tool_pose;
@@ -374,14 +372,8 @@ impl<'m> AnalyticIk<'m> {
     /// the tool, the target is `(R*ᵀ, -R*ᵀp*)`: the orientation error is the
     /// same angle, and `|R*ᵀp* - Rᵀp| ≤ |p* - p| + φ|p|` with `|p| ≤ |p*| + |p* - p|`.
     fn pruning(&self, target: &Pose, skip: bool) -> chain::Pruning {
-        self.pruning_at(&target.translation.vector, skip)
-    }
-
-    /// [`AnalyticIk::pruning`] of a target with translation `p`.
-    #[inline]
-    fn pruning_at(&self, p: &Vector3<Real>, skip: bool) -> chain::Pruning {
         let position = if self.classification.reversed {
-            let reach = p.norm() + self.position_tolerance;
+            let reach = target.translation.vector.norm() + self.position_tolerance;
             self.position_tolerance + self.orientation_tolerance * reach
         } else {
             self.position_tolerance

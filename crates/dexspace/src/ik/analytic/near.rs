@@ -10,9 +10,8 @@
 //! solutions), and its miss measured against the loose ones.
 
 use super::chain::{self, Emit};
-use super::turned::Turned;
-use super::{AnalyticIk, Residual, Solver};
-use crate::math::{Pose, Real, Vector3};
+use super::{AnalyticIk, Residual};
+use crate::math::{Pose, Real};
 use std::f64::consts::TAU;
 use std::ops::ControlFlow;
 
@@ -29,51 +28,23 @@ pub struct NearMiss {
     pub miss: Real,
 }
 
-impl<'m> AnalyticIk<'m> {
+impl AnalyticIk<'_> {
     /// Whether `target` has a solution within the limits at the strict tolerances
     /// `strict` (m, rad), and if not how near a candidate comes (see [`NearMiss`]).
     pub fn reachable_or_near(&self, target: &Pose, strict: (Real, Real), excess: Real) -> NearMiss {
-        let mut near = self.near(Target::Pose(target), &target.translation.vector, strict, excess);
-        let reached = self.enumerate(target, &mut near).is_break();
-        near.answer(reached)
-    }
-
-    /// [`AnalyticIk::reachable_or_near`] of the target `turned.at(cos, sin)`: the
-    /// same candidates, the three-parallel closed form's terms from the forms.
-    pub fn reachable_or_near_turned(
-        &self,
-        turned: &Turned,
-        (cos, sin): (Real, Real),
-        strict: (Real, Real),
-        excess: Real,
-    ) -> NearMiss {
-        let Solver::ThreeParallel(s) = &self.solver else {
-            return self.reachable_or_near(&turned.at(cos, sin), strict, excess);
-        };
-        let Some((terms, p0t)) = turned.parallel_at(s, cos, sin) else {
-            return self.reachable_or_near(&turned.at(cos, sin), strict, excess);
-        };
-        let translation = turned.translation_at(cos, sin);
-        let mut near = self.near(Target::Turned(turned, cos, sin), &translation, strict, excess);
-        let reached = s.solve_with(&terms, &p0t, &mut near).is_break();
-        near.answer(reached)
-    }
-
-    fn near<'a>(
-        &'a self,
-        target: Target<'a>,
-        translation: &Vector3<Real>,
-        strict: (Real, Real),
-        excess: Real,
-    ) -> Near<'a, 'm> {
-        Near {
+        let mut near = Near {
             ik: self,
             target,
-            pruning: self.pruning_at(translation, true),
+            pruning: self.pruning(target, true),
             strict,
             excess,
             miss: Real::INFINITY,
             all_full_turn: self.full_turn.iter().all(|&f| f),
+        };
+        let reached = self.enumerate(target, &mut near).is_break();
+        NearMiss {
+            reached,
+            miss: if reached { 0.0 } else { near.miss },
         }
     }
 
@@ -93,40 +64,15 @@ impl<'m> AnalyticIk<'m> {
     }
 }
 
-/// The target of a [`Near`] query; a turned one is formed only for an FK check.
-#[derive(Clone, Copy)]
-enum Target<'a> {
-    Pose(&'a Pose),
-    Turned(&'a Turned, Real, Real),
-}
-
-impl Target<'_> {
-    fn pose(self) -> Pose {
-        match self {
-            Target::Pose(p) => *p,
-            Target::Turned(t, cos, sin) => t.at(cos, sin),
-        }
-    }
-}
-
 /// The receiver of [`AnalyticIk::reachable_or_near`].
 struct Near<'a, 'm> {
     ik: &'a AnalyticIk<'m>,
-    target: Target<'a>,
+    target: &'a Pose,
     pruning: chain::Pruning,
     strict: (Real, Real),
     excess: Real,
     miss: Real,
     all_full_turn: bool,
-}
-
-impl Near<'_, '_> {
-    fn answer(&self, reached: bool) -> NearMiss {
-        NearMiss {
-            reached,
-            miss: if reached { 0.0 } else { self.miss },
-        }
-    }
 }
 
 impl Emit for Near<'_, '_> {
@@ -140,7 +86,7 @@ impl Emit for Near<'_, '_> {
                 orientation: 0.0,
             }
         } else {
-            self.ik.error(&self.target.pose(), &q)
+            self.ik.error(self.target, &q)
         };
         if excess == 0.0 && r.position <= self.strict.0 && r.orientation <= self.strict.1 {
             return ControlFlow::Break(());

@@ -116,22 +116,6 @@ impl ThreeParallel {
         }
     }
 
-    /// `R_6T`, `p6T` and `h6`: what [`ThreeParallel::rotation_terms`] reads of the chain.
-    pub fn rotation_constants(&self) -> (Matrix3<Real>, Vector3<Real>, Vector3<Real>) {
-        (self.k.r6t, self.k.p[6], self.k.h[5])
-    }
-
-    /// [`RotationTerms`] from `R06`, `R06 p6T` and `R06 h6` formed by the caller
-    /// (e.g. as forms in a turned target's angle, [`super::turned`]).
-    #[inline(always)]
-    pub fn terms_from(&self, r06: Matrix3<Real>, r06p6: Vector3<Real>, r06h6: &Vector3<Real>) -> RotationTerms {
-        RotationTerms {
-            r06,
-            r06p6,
-            r06h6: Rotor::new(&self.k.h[0], r06h6),
-        }
-    }
-
     /// [`ThreeParallel::solve`] with the rotation's terms computed beforehand
     /// (the same operations, so the same candidates to the bit).
     pub fn solve_with<O: Emit>(&self, terms: &RotationTerms, p0t: &Vector3<Real>, out: &mut O) -> ControlFlow<()> {
