@@ -139,14 +139,19 @@ impl ThreeParallel {
         for &t1 in t1s.as_slice() {
             // Angles shared by a branch's candidates, computed once when first needed.
             let mut a1: Option<Real> = None;
-            batch.push_t1(t1);
+            // The batch serves eager receivers only (dead code for the others).
+            if O::EAGER {
+                batch.push_t1(t1);
+            }
             // A = R1ᵀ R06 = R2 R3 R4 R5 R6.
             let t5s = self.sp4_t5.solve(h[1].dot(&r06h6.apply(t1.negated())));
             let hopeless5 = hopeless1 || (!t5s.exact && exceeds(t5s.residual, orientation_bound, 1.0));
             if hopeless5 && skip {
                 continue;
             }
-            batch.distinct &= t5s.distinct();
+            if O::EAGER {
+                batch.distinct &= t5s.distinct();
+            }
             let r1w = r1w_of.apply(t1.negated());
             let ([c6, s6], [phi_c, phi_s]) = self.wrist_terms(&r06, t1);
             for &t5 in t5s.as_slice() {
@@ -163,8 +168,10 @@ impl ThreeParallel {
                 {
                     continue;
                 }
-                batch.distinct &= t3s.distinct();
-                batch.push_t5([t5, t6, phi]);
+                if O::EAGER {
+                    batch.distinct &= t3s.distinct();
+                    batch.push_t5([t5, t6, phi]);
+                }
                 let hopeless = hopeless5 || hopeless3;
                 for &t3 in t3s.as_slice() {
                     if O::EAGER {
