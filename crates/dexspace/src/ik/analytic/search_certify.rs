@@ -129,9 +129,16 @@ pub(super) enum Certified {
     Excluded,
     /// Undecided (after any candidates at the zeros of `F`).
     Undecided,
-    /// Undecided after the first pass alone, with no sign change in it.
+    /// Undecided after the first pass alone, with no sign change in it (its
+    /// verdicts kept in the caller's [`FirstPass`] for the refinement).
     Unrefined,
 }
+
+/// The first pass's verdicts of one query, kept by the caller between the first
+/// pass and the refinement ([`Certificate::decide`]) so that the refinement does
+/// not test those cells again (the same values: the same decisions).
+#[derive(Debug, Default)]
+pub(super) struct FirstPass(Option<[Verdict; FIRST_CELLS]>);
 
 /// What the cover of the circle found for one query.
 enum Decision {
@@ -144,6 +151,7 @@ enum Decision {
 }
 
 /// What one cell's test found.
+#[derive(Debug, Clone, Copy)]
 enum Verdict {
     /// No solution within the tolerances in the cell; the branches' `F` at the centre.
     Empty([Real; 4]),
@@ -205,7 +213,7 @@ impl Certificate {
         &self,
         (w, z): (&Vector3<Real>, &Vector3<Real>),
         tol: &Pruning,
-        first: bool,
+        (first, kept): (bool, &mut FirstPass),
         each: impl FnMut(Real) -> ControlFlow<()>,
     ) -> ControlFlow<(), Certified> {
         let band = match self.band(w, z, tol) {
@@ -221,13 +229,16 @@ impl Certificate {
         } else {
             LIMITS
         };
-        let mut verdicts = None;
-        ControlFlow::Continue(match self.cover(&band, limits, &mut verdicts).0 {
+        if first {
+            kept.0 = None;
+        }
+        let verdicts = &mut kept.0;
+        ControlFlow::Continue(match self.cover(&band, limits, verdicts).0 {
             Decision::Excluded => Certified::Excluded,
             Decision::Undecided if first => Certified::Unrefined,
             Decision::Undecided => Certified::Undecided,
             Decision::Zeros => {
-                if let Some(verdicts) = &verdicts {
+                if let Some(verdicts) = verdicts {
                     self.zeros(&band, verdicts, each)?;
                 }
                 Certified::Undecided
@@ -292,7 +303,8 @@ impl Certificate {
     /// Whether every cell of the circle is [`Verdict::Empty`], halving undecided
     /// cells, and the cells tested; gives up at the `limits`, or at a sign change
     /// of a branch between first-pass cells (a zero, most likely:
-    /// [`Decision::Zeros`], the first pass's verdicts written to `out`).
+    /// [`Decision::Zeros`]). The first pass's verdicts are read from `out` when
+    /// given (the same query's, [`Pass::Refine`]) and written to it otherwise.
     fn cover(&self, band: &Band, limits: Limits, out: &mut Option<[Verdict; FIRST_CELLS]>) -> (Decision, usize) {
         let half = PI / FIRST_CELLS as Real;
         let first: [Cell; FIRST_CELLS] = std::array::from_fn(|i| Cell {
@@ -312,9 +324,8 @@ impl Certificate {
         };
         // The first pass over the whole circle first: a sign change there (most
         // reached poses) gives up before any refinement.
-        let verdicts = first.map(|c| self.test(band, &c));
+        let verdicts = *out.get_or_insert_with(|| first.map(|c| self.test(band, &c)));
         if !verdicts.iter().all(&mut same_sign) {
-            *out = Some(verdicts);
             return (Decision::Zeros, FIRST_CELLS);
         }
         let mut stack = [first[0]; 2 * MAX_DEPTH as usize + 2];

@@ -4,7 +4,7 @@
 use super::chain::{Emit, Pruning};
 use super::classify::{ChainGeometry, classify};
 use super::search::Search;
-use super::search_certify::{Certificate, Certified, Probe, SIGNS};
+use super::search_certify::{Certificate, Certified, FirstPass, Probe, SIGNS};
 use super::subproblems::{Turn, rot};
 use crate::fault::lock_one;
 use crate::math::{Matrix3, Matrix6, Real, Vector3, Vector6, orientation_error};
@@ -265,10 +265,15 @@ fn the_zeros_of_f_on_the_circle_are_the_dense_grids_solutions() {
             let (r, p) = s.chain_pose(&random_theta(&mut rng));
             let q = s.query(&r, &p).unwrap();
             let mut zeros = Vec::new();
-            let flow = c.decide((&q.w, &q.r06h6), &tolerance(), true, |t1| {
-                zeros.push(t1);
-                ControlFlow::Continue(())
-            });
+            let flow = c.decide(
+                (&q.w, &q.r06h6),
+                &tolerance(),
+                (true, &mut FirstPass::default()),
+                |t1| {
+                    zeros.push(t1);
+                    ControlFlow::Continue(())
+                },
+            );
             assert_ne!(
                 flow,
                 ControlFlow::Continue(Certified::Excluded),
