@@ -86,6 +86,8 @@ pub(super) struct Certificate {
     p6t: Real,
     /// `|μ| + |κ| + √(α² + β²)`: the bound of `|G - W|`.
     lever: Real,
+    /// The first pass's cells, their centres' sines and cosines computed once.
+    first: [Cell; FIRST_CELLS],
 }
 
 /// One cell of the circle: centre angle φ and half width (rad).
@@ -94,6 +96,8 @@ struct Cell {
     phi: Real,
     half: Real,
     depth: u32,
+    /// `sin φ`, `cos φ` when known (the first pass's cells: the same values).
+    sc: Option<(Real, Real)>,
 }
 
 /// The query's circle and tolerances.
@@ -192,6 +196,16 @@ impl Certificate {
             c0: k.dot(&(p[3] + p[4])),
             p6t: p[6].norm(),
             lever: mu.abs() + kappa.abs() + alpha.hypot(beta),
+            first: std::array::from_fn(|i| {
+                let half = PI / FIRST_CELLS as Real;
+                let phi = (2 * i + 1) as Real * half;
+                Cell {
+                    phi,
+                    half,
+                    depth: 0,
+                    sc: Some(sin_cos(phi)),
+                }
+            }),
         })
     }
 
@@ -304,14 +318,9 @@ impl Certificate {
     /// cells, and the cells tested; gives up at the `limits`, or at a sign change
     /// of a branch between first-pass cells (a zero, most likely:
     /// [`Decision::Zeros`]). The first pass's verdicts are read from `out` when
-    /// given (the same query's, [`Pass::Refine`]) and written to it otherwise.
+    /// given (the same query's, [`FirstPass`]) and written to it otherwise.
     fn cover(&self, band: &Band, limits: Limits, out: &mut Option<[Verdict; FIRST_CELLS]>) -> (Decision, usize) {
-        let half = PI / FIRST_CELLS as Real;
-        let first: [Cell; FIRST_CELLS] = std::array::from_fn(|i| Cell {
-            phi: (2 * i + 1) as Real * half,
-            half,
-            depth: 0,
-        });
+        let first = &self.first;
         // Each branch's sign at the first cell that gave one: away from the
         // points where branches meet, a branch without a zero keeps its sign.
         let mut signs: Option<[bool; 4]> = None;
@@ -324,7 +333,7 @@ impl Certificate {
         };
         // The first pass over the whole circle first: a sign change there (most
         // reached poses) gives up before any refinement.
-        let verdicts = *out.get_or_insert_with(|| first.map(|c| self.test(band, &c)));
+        let verdicts = *out.get_or_insert_with(|| first.each_ref().map(|c| self.test(band, c)));
         if !verdicts.iter().all(&mut same_sign) {
             return (Decision::Zeros, FIRST_CELLS);
         }
@@ -381,7 +390,7 @@ impl Certificate {
     /// The branches' `F` at a cell's centre and the first-order bounds of
     /// `|F - F(centre)|` over the cell and band; `None` near `n ∥ h1` or `n ∥ z`.
     fn centre(&self, band: &Band, cell: &Cell) -> Option<Centre> {
-        let (sp, cp) = sin_cos(cell.phi);
+        let (sp, cp) = cell.sc.unwrap_or_else(|| sin_cos(cell.phi));
         let ring = band.e[0] * cp + band.e[1] * sp;
         let n = band.axis * band.c + ring * band.s;
         // Every n of the cell and band is within angle rho of the centre.
@@ -619,7 +628,15 @@ impl Certificate {
         half: Real,
     ) -> Option<Probe> {
         let band = self.band(w, z, tol).ok()?;
-        let c = self.centre(&band, &Cell { phi, half, depth: 0 })?;
+        let c = self.centre(
+            &band,
+            &Cell {
+                phi,
+                half,
+                depth: 0,
+                sc: None,
+            },
+        )?;
         Some(Probe {
             f: c.f,
             first: c.first,
@@ -650,6 +667,7 @@ fn push_halves(stack: &mut [Cell], top: usize, cell: &Cell) -> usize {
             phi: cell.phi + side * half,
             half,
             depth: cell.depth + 1,
+            sc: None,
         };
     }
     top + 2
