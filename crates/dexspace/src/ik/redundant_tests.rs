@@ -4,6 +4,7 @@ use crate::ik::{IkOptions, IkSolver};
 use crate::kinematics::tool_pose;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
+use std::f64::consts::PI;
 
 /// LM's random restarts per pose in the agreement test: the independent reference.
 const LM_RESTARTS: usize = 300;
@@ -130,6 +131,65 @@ fn the_paper_arms_search_agrees_with_lm_from_many_restarts() {
 fn the_pandas_search_agrees_with_lm_from_many_restarts() {
     let (both, _, neither) = agrees_with_lm("panda", 240, 0.3);
     assert!(both > 120 && neither > 20, "both {both}, neither {neither}");
+}
+
+/// The lock value's target from the per-pose forms in `(cos c, sin c)` is the
+/// pose product it replaces, `F R(-c) F⁻¹ target` (first joint) or `target X⁻¹
+/// R(-c) X` (last joint), composed with nalgebra's axis-angle rotation, on the
+/// paper arm searched over either end (both ends' locks have closed forms).
+#[test]
+fn the_lock_values_target_is_the_turned_pose_product() {
+    let arm = Model::load("paper-7r").unwrap();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(13);
+    for end in [FreeEnd::First, FreeEnd::Last] {
+        let chain = EndLock::new(&arm, end).expect("a closed form").finish(&arm);
+        let ik = chain.solver(1e-6, 1e-6).unwrap();
+        for _ in 0..50 {
+            let target = tool_pose(&arm, &random_q(&arm, &mut rng));
+            let m = ik.moved(&target);
+            for &[v, cos, sin] in chain.grid.iter().step_by(37) {
+                let turn = Pose::from_parts(
+                    nalgebra::Translation3::identity(),
+                    Rotation3::from_axis_angle(&chain.axis, -v),
+                );
+                let product = match end {
+                    FreeEnd::First => chain.frame * turn * chain.frame.inverse() * target,
+                    FreeEnd::Last => target * chain.frame.inverse() * turn * chain.frame,
+                };
+                let (p, r) = pose_error(&m.at(cos, sin), &product);
+                assert!(p < 1e-12 && r < 1e-12, "{end:?} at {v}: {p} m, {r} rad");
+            }
+        }
+    }
+}
+
+/// `RedundantChain::applies` (the settings checks' test, without the reach's
+/// branch and bound) agrees with building the chain, for `analytic` and `auto`,
+/// on every built-in robot, the pybullet iiwa and Panda and locked 6R arms.
+#[test]
+fn applies_agrees_with_building_the_chain() {
+    let fixtures = concat!(env!("CARGO_MANIFEST_DIR"), "/../dexspace-cli/tests/fixtures/");
+    let mut arms: Vec<Model> = crate::model::builtin::NAMES
+        .iter()
+        .map(|n| Model::load(n).unwrap())
+        .collect();
+    for file in ["pybullet_kuka_iiwa.urdf", "pybullet_franka_panda.urdf"] {
+        arms.push(Model::load(&format!("{fixtures}{file}")).unwrap());
+    }
+    arms.push(fault::lock_one(&arms[0], 2, 0.5).unwrap());
+    let mut chains = 0;
+    for arm in &arms {
+        let built = RedundantChain::new(arm);
+        chains += built.is_some() as usize;
+        assert_eq!(RedundantChain::applies(arm, false), built.is_some(), "{}", arm.name());
+        assert_eq!(
+            RedundantChain::applies(arm, true),
+            built.as_ref().is_some_and(RedundantChain::chosen_by_auto),
+            "{}",
+            arm.name()
+        );
+    }
+    assert!(chains >= 4, "{chains} chains");
 }
 
 /// The refinement's closed form at loose tolerances answers "reached" exactly as

@@ -407,3 +407,47 @@ fn the_cell_bounds_hold_on_dense_samples_and_the_second_order_one_is_tighter_in_
     // In narrow cells the second-order bound is the tighter one (its reason to be).
     assert!(4 * tighter > probes, "{tighter} of {probes}");
 }
+
+/// The refinement reading the first pass's kept verdicts decides as the
+/// refinement that tests those cells afresh (the code before the verdicts were
+/// kept): the same `Certified` and the same zeros, on reached and turned poses of
+/// four locks, with enough of them refined (first pass undecided, no sign change).
+#[test]
+fn the_refinement_with_the_kept_first_pass_decides_as_a_fresh_one() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(29);
+    let mut refined = 0;
+    for (joint, deg) in [(2, 0.0), (2, 120.0), (4, 90.0), (4, -90.0)] {
+        let s = paper(joint, deg);
+        let c = s.certificate.as_ref().unwrap();
+        for i in 0..400 {
+            let (r, p) = if i % 2 == 0 {
+                s.chain_pose(&random_theta(&mut rng))
+            } else {
+                let (r, p, _) = turned_pose(&s, &mut rng);
+                (r, p)
+            };
+            let q = s.query(&r, &p).unwrap();
+            let decide = |kept: &mut FirstPass, first: bool| {
+                let mut zeros = Vec::new();
+                let flow = c.decide((&q.w, &q.r06h6), &tolerance(), (first, kept), |t1| {
+                    zeros.push(t1);
+                    ControlFlow::Continue(())
+                });
+                (flow, zeros)
+            };
+            let mut kept = FirstPass::default();
+            if decide(&mut kept, true).0 != ControlFlow::Continue(Certified::Unrefined) {
+                continue;
+            }
+            refined += 1;
+            let fresh = decide(&mut FirstPass::default(), false);
+            assert_eq!(
+                decide(&mut kept, false),
+                fresh,
+                "joint {} at {deg}°, pose {i}",
+                joint + 1
+            );
+        }
+    }
+    assert!(refined > 100, "{refined} refined poses");
+}
