@@ -29,7 +29,11 @@
 
 use super::chain::Emit;
 use super::search::{Arc, BRANCHES, MIN_ARC_SAMPLES, Query, SEARCH_SAMPLES, Sample, Search, Seen, smoothstep, turn};
-use super::search_certify::Certified;
+use super::search_certify::{Certified, Pending};
+
+/// Whether a scan puts the pose to the certificate's refinement after its
+/// coarse pass, with the first pass's band and verdicts.
+type Certify<'a> = Option<&'a mut Option<Pending>>;
 use crate::math::{Matrix3, Real, Vector3};
 use std::f64::consts::TAU;
 use std::ops::ControlFlow;
@@ -247,7 +251,8 @@ impl Search {
         // The certificate's first pass before any sampling: its zeros of `F`
         // are candidates at once; what it leaves open is refined after the
         // first arc's coarse pass, which most reached poses do not get past.
-        let refine = match self.certified(&q, true, out)? {
+        let mut pending = None;
+        let refine = match self.certified(&q, (true, &mut pending), out)? {
             Certified::Excluded => return ControlFlow::Continue(()),
             Certified::Undecided => false,
             Certified::Unrefined => true,
@@ -255,7 +260,7 @@ impl Search {
         let mut seen = Seen::new();
         for (i, arc) in arcs[..count].iter().enumerate() {
             // Certified by the first arc's scan: no more candidates to look for.
-            if !self.scan(&q, arc, refine && i == 0, &mut seen, out)? {
+            if !self.scan(&q, arc, (refine && i == 0).then_some(&mut pending), &mut seen, out)? {
                 break;
             }
         }
@@ -264,7 +269,14 @@ impl Search {
 
     /// Every zero on one arc; `false` when `certify` and the pose is certified
     /// to have no solution within the tolerances ([`Search::certified`]).
-    fn scan(&self, q: &Query, arc: &Arc, certify: bool, seen: &mut Seen, out: &mut impl Emit) -> ControlFlow<(), bool> {
+    fn scan(
+        &self,
+        q: &Query,
+        arc: &Arc,
+        certify: Certify,
+        seen: &mut Seen,
+        out: &mut impl Emit,
+    ) -> ControlFlow<(), bool> {
         let share = (arc.len / TAU * SEARCH_SAMPLES as Real).ceil();
         let cells = (share as usize).clamp(MIN_ARC_SAMPLES, MAX_POINTS - 1);
         let mut grid = [Sample::default(); MAX_POINTS];
@@ -299,7 +311,7 @@ impl Search {
     fn sample_grid(
         &self,
         q: &Query,
-        (arc, certify): (&Arc, bool),
+        (arc, certify): (&Arc, Certify),
         cells: usize,
         (grid, us): (&mut [Sample; MAX_POINTS], &mut [Real; MAX_POINTS]),
         seen: &mut Seen,
@@ -332,7 +344,9 @@ impl Search {
                 k = (k + stride).min(cells);
             }
         }
-        if certify && self.certified(q, false, out)? == Certified::Excluded {
+        if let Some(pending) = certify
+            && self.certified(q, (false, pending), out)? == Certified::Excluded
+        {
             return ControlFlow::Continue(None);
         }
         let mut done = [0u128; BRANCHES];
@@ -359,10 +373,15 @@ impl Search {
     /// keeps one stops there, before any sampling.
     ///
     /// [`Certificate`]: super::search_certify::Certificate
-    fn certified(&self, q: &Query, first: bool, out: &mut impl Emit) -> ControlFlow<(), Certified> {
+    fn certified(
+        &self,
+        q: &Query,
+        stage: (bool, &mut Option<Pending>),
+        out: &mut impl Emit,
+    ) -> ControlFlow<(), Certified> {
         match (&self.certificate, out.pruning()) {
             (Some(c), Some(tol)) if tol.skip => {
-                c.decide((&q.w, &q.r06h6), &tol, first, |t1| self.circle_candidate(q, t1, out))
+                c.decide((&q.w, &q.r06h6), &tol, stage, |t1| self.circle_candidate(q, t1, out))
             }
             _ => ControlFlow::Continue(Certified::Undecided),
         }
