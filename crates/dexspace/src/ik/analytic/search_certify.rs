@@ -45,9 +45,6 @@ use crate::math::{Real, Vector3};
 use std::f64::consts::{PI, TAU};
 use std::ops::ControlFlow;
 
-#[path = "search_certify_bound.rs"]
-mod bound;
-
 /// Largest residual (of unit vectors, and of `p12`'s normal part relative to its
 /// size) for which the chain counts as having the structure (far below
 /// [`PRUNE_MARGIN`], which absorbs it).
@@ -64,14 +61,6 @@ const LIMITS: Limits = Limits { depth: 10, cells: 200 };
 /// first-order one fails: shallower cells are too wide for it to win (measured,
 /// callgrind: from depth 0 it cost more than it saved).
 const SECOND_ORDER_DEPTH: u32 = 2;
-/// Halvings at most by which one open cell is refined at once
-/// ([`Certificate::halvings`]).
-const MAX_JUMP: u32 = 2;
-/// The multiple of the predicted widest empty half width aimed at (the
-/// sub-cells' centres have other `|F|` than their parent's). With
-/// [`MAX_JUMP`], tuned by the cells tested at `5 = 90°` (`--voxel 2`): 1.5 and
-/// 2 halvings fewer than 1 or 2, and than 3 or 4 halvings.
-const JUMP_SLACK: Real = 1.5;
 
 /// How far the certificate refines before it gives up.
 #[derive(Debug, Clone, Copy)]
@@ -108,7 +97,6 @@ struct Cell {
 }
 
 /// The query's circle and tolerances.
-#[derive(Clone, Copy)]
 struct Band {
     w: Vector3<Real>,
     /// `Ŵ`.
@@ -155,33 +143,14 @@ enum Decision {
     Zeros,
 }
 
-/// The first pass's band and verdicts, for the refinement.
-pub(super) struct Pending {
-    band: Band,
-    verdicts: [Verdict; FIRST_CELLS],
-}
-
 /// What one cell's test found.
-#[derive(Clone, Copy)]
 enum Verdict {
     /// No solution within the tolerances in the cell; the branches' `F` at the centre.
     Empty([Real; 4]),
     /// Undecided near a point where branches meet: halve the cell.
     Split,
-    /// Undecided, with the branches' `F` at the centre and the halvings at
-    /// once its cell is refined by ([`Certificate::halvings`]).
-    Open([Real; 4], u32),
-}
-
-impl Verdict {
-    /// The halvings at once by which the cell is refined; `None` if it is empty.
-    fn halvings(&self) -> Option<u32> {
-        match self {
-            Verdict::Empty(_) => None,
-            Verdict::Split => Some(1),
-            Verdict::Open(_, jump) => Some(*jump),
-        }
-    }
+    /// Undecided, with the branches' `F` at the centre.
+    Open([Real; 4]),
 }
 
 impl Certificate {
@@ -231,22 +200,18 @@ impl Certificate {
     /// there on the target's own circle, each passed to `each` as θ1 (rad) as it
     /// is found: a candidate for the caller to finish and check by FK (then
     /// undecided). With `first`, only the first pass: undecided cells are left
-    /// for a later call ([`Certified::Unrefined`]), which takes its band and
-    /// verdicts from `pending` rather than computing them again.
+    /// for a later call ([`Certified::Unrefined`]).
     pub(super) fn decide(
         &self,
         (w, z): (&Vector3<Real>, &Vector3<Real>),
         tol: &Pruning,
-        (first, pending): (bool, &mut Option<Pending>),
+        first: bool,
         each: impl FnMut(Real) -> ControlFlow<()>,
     ) -> ControlFlow<(), Certified> {
-        let (band, given) = match pending.take() {
-            Some(p) if !first => (p.band, Some(p.verdicts)),
-            _ => match self.band(w, z, tol) {
-                Err(true) => return ControlFlow::Continue(Certified::Excluded),
-                Err(false) => return ControlFlow::Continue(Certified::Undecided),
-                Ok(band) => (band, None),
-            },
+        let band = match self.band(w, z, tol) {
+            Err(true) => return ControlFlow::Continue(Certified::Excluded),
+            Err(false) => return ControlFlow::Continue(Certified::Undecided),
+            Ok(band) => band,
         };
         let limits = if first {
             Limits {
@@ -256,13 +221,10 @@ impl Certificate {
         } else {
             LIMITS
         };
-        let mut verdicts = given;
+        let mut verdicts = None;
         ControlFlow::Continue(match self.cover(&band, limits, &mut verdicts).0 {
             Decision::Excluded => Certified::Excluded,
-            Decision::Undecided if first => {
-                *pending = verdicts.map(|verdicts| Pending { band, verdicts });
-                Certified::Unrefined
-            }
+            Decision::Undecided if first => Certified::Unrefined,
             Decision::Undecided => Certified::Undecided,
             Decision::Zeros => {
                 if let Some(verdicts) = &verdicts {
@@ -330,21 +292,8 @@ impl Certificate {
     /// Whether every cell of the circle is [`Verdict::Empty`], halving undecided
     /// cells, and the cells tested; gives up at the `limits`, or at a sign change
     /// of a branch between first-pass cells (a zero, most likely:
-    /// [`Decision::Zeros`]). The first pass's verdicts are taken from `out`
-    /// where it holds them, and written to it.
+    /// [`Decision::Zeros`], the first pass's verdicts written to `out`).
     fn cover(&self, band: &Band, limits: Limits, out: &mut Option<[Verdict; FIRST_CELLS]>) -> (Decision, usize) {
-        self.cover_or_stop(band, limits, out)
-            .unwrap_or_else(|tested| (Decision::Undecided, tested))
-    }
-
-    /// [`Certificate::cover`], `Err` (the cells tested) where it gives up
-    /// after the first pass.
-    fn cover_or_stop(
-        &self,
-        band: &Band,
-        limits: Limits,
-        out: &mut Option<[Verdict; FIRST_CELLS]>,
-    ) -> Result<(Decision, usize), usize> {
         let half = PI / FIRST_CELLS as Real;
         let first: [Cell; FIRST_CELLS] = std::array::from_fn(|i| Cell {
             phi: (2 * i + 1) as Real * half,
@@ -355,7 +304,7 @@ impl Certificate {
         // points where branches meet, a branch without a zero keeps its sign.
         let mut signs: Option<[bool; 4]> = None;
         let mut same_sign = |v: &Verdict| match v {
-            Verdict::Empty(f) | Verdict::Open(f, _) => {
+            Verdict::Empty(f) | Verdict::Open(f) => {
                 let now = f.map(|x| x < 0.0);
                 *signs.get_or_insert(now) == now
             }
@@ -363,53 +312,43 @@ impl Certificate {
         };
         // The first pass over the whole circle first: a sign change there (most
         // reached poses) gives up before any refinement.
-        let verdicts = *out.get_or_insert_with(|| first.map(|c| self.test(band, &c, false)));
+        let verdicts = first.map(|c| self.test(band, &c));
         if !verdicts.iter().all(&mut same_sign) {
-            return Ok((Decision::Zeros, FIRST_CELLS));
+            *out = Some(verdicts);
+            return (Decision::Zeros, FIRST_CELLS);
         }
-        // Runs of equal sibling cells, deepest on top: one run a depth at most.
-        let mut stack = [Run::default(); MAX_DEPTH as usize + 1];
+        let mut stack = [first[0]; 2 * MAX_DEPTH as usize + 2];
         let mut tested = FIRST_CELLS;
         for (cell, verdict) in first.iter().zip(verdicts) {
-            if verdict.halvings().is_none() {
+            if matches!(verdict, Verdict::Empty(_)) {
                 continue;
             }
-            // The first pass leaves an open cell's halvings out (most queries
-            // stop there): its test again, with them.
-            let Some(jump) = self.test(band, cell, true).halvings() else {
-                continue;
-            };
-            stack[0] = Run::within(cell, jump.min(limits.depth.max(1)));
-            let mut top = 1;
+            let mut top = push_halves(&mut stack, 0, cell);
             while top > 0 {
-                let Some(cell) = stack[top - 1].next() else {
-                    top -= 1;
-                    continue;
-                };
+                top -= 1;
+                let cell = stack[top];
                 tested += 1;
                 if tested > limits.cells {
-                    return Err(tested);
+                    return (Decision::Undecided, tested);
                 }
-                let verdict = self.test(band, &cell, true);
+                let verdict = self.test(band, &cell);
                 if !same_sign(&verdict) {
-                    return Err(tested);
+                    return (Decision::Undecided, tested);
                 }
-                if let Some(jump) = verdict.halvings() {
-                    let room = limits.depth.min(MAX_DEPTH).saturating_sub(cell.depth);
-                    if room == 0 {
-                        return Err(tested);
+                if !matches!(verdict, Verdict::Empty(_)) {
+                    if cell.depth >= limits.depth.min(MAX_DEPTH) {
+                        return (Decision::Undecided, tested);
                     }
-                    stack[top] = Run::within(&cell, jump.min(room));
-                    top += 1;
+                    top = push_halves(&mut stack, top, &cell);
                 }
             }
         }
-        Ok((Decision::Excluded, tested))
+        (Decision::Excluded, tested)
     }
 
     /// The test of one cell (module doc): the first-order bound, then, in cells
     /// at least [`SECOND_ORDER_DEPTH`] deep, the second-order one.
-    fn test(&self, band: &Band, cell: &Cell, refined: bool) -> Verdict {
+    fn test(&self, band: &Band, cell: &Cell) -> Verdict {
         let Some(c) = self.centre(band, cell) else {
             return Verdict::Split;
         };
@@ -417,14 +356,15 @@ impl Certificate {
         if f.iter().zip(c.first).all(|(&x, bound)| x.abs() > bound) {
             return Verdict::Empty(f);
         }
-        if !refined && cell.depth < SECOND_ORDER_DEPTH {
-            return Verdict::Open(f, 1);
+        if cell.depth < SECOND_ORDER_DEPTH {
+            return Verdict::Open(f);
         }
-        let second = self.second_terms(band, &c);
-        if cell.depth >= SECOND_ORDER_DEPTH && (0..4).all(|i| f[i].abs() > second.bound(i, cell.half)) {
-            return Verdict::Empty(f);
+        let second = self.second_order(band, cell.half, &c);
+        if f.iter().zip(second).all(|(&x, bound)| x.abs() > bound) {
+            Verdict::Empty(f)
+        } else {
+            Verdict::Open(f)
         }
-        Verdict::Open(f, self.halvings(band, cell, &c, &second))
     }
 
     /// The branches' `F` at a cell's centre and the first-order bounds of
@@ -482,6 +422,45 @@ impl Certificate {
             + self.alpha.abs() * dv
             + self.beta.abs() * (rho + dv)
     }
+
+    /// Per branch, a bound of `|F - F(centre)|` over the cell and band, second order in the cell's half width `h` (rad): along the
+    /// centre's circle `|F'(centre)| h + ½ max|F''| h²`, then the band and the
+    /// target's tolerances to first order from there ([`Certificate::moved`] with
+    /// the band's half width alone), and the rounding margin.
+    fn second_order(&self, band: &Band, h: Real, fr: &Centre) -> [Real; 4] {
+        let (s, t, (s1, s6), f) = (band.s, fr.t, fr.s, &fr.f);
+        // Derivatives in φ of the normalised u/|u|: P u' / |u| (P the projection
+        // normal to u/|u|), with u = h1 × n and u = n × z.
+        let unit_d = |u1: Vector3<Real>, e: &Vector3<Real>, l: Real| (u1 - e * e.dot(&u1)) / l;
+        let dm = unit_d(self.h1.cross(&t), &fr.m, fr.l.0);
+        let dv = unit_d(t.cross(&band.z), &fr.v, fr.l.1);
+        let (a, b, c) = fr.g;
+        let da = t * -self.kappa;
+        let db = dm * self.mu;
+        let dc = dv * self.alpha + (t.cross(&fr.v) + fr.n.cross(&dv)) * self.beta;
+        let base = a.dot(&da) + b.dot(&db) + c.dot(&dc);
+        let (ab, ac, bc) = (
+            a.dot(&db) + b.dot(&da),
+            a.dot(&dc) + c.dot(&da),
+            b.dot(&dc) + c.dot(&db),
+        );
+        // Bounds over the cell, with |n'| = |n''| = s: |N'| ≤ |u'|/|u| and
+        // |N''| ≤ 2|u''|/|u| + 5|u'|²/|u|² for N = u/|u|.
+        let (m1, v1) = (s / s1, s / s6);
+        let (m2, v2) = (2.0 * m1 + 5.0 * m1 * m1, 2.0 * v1 + 5.0 * v1 * v1);
+        let (k, mu, al, be) = (self.kappa.abs(), self.mu.abs(), self.alpha.abs(), self.beta.abs());
+        let d1 = k * s + mu * m1 + al * v1 + be * (s + v1);
+        let d2 = k * s + mu * m2 + al * v2 + be * (s + 2.0 * s * v1 + v2);
+        // The band: n within its half width of the centre's circle at every φ.
+        let db_band = self.moved(band, band.dtheta, (s1, s6));
+        std::array::from_fn(|i| {
+            let (s2, s6) = SIGNS[i];
+            let slope = 2.0 * (base - s2 * ab - s6 * ac + s2 * s6 * bc);
+            let g_max = (f[i] + self.p34_sq).max(0.0).sqrt() + d1 * h;
+            let curvature = 2.0 * d1 * d1 + 2.0 * g_max * d2;
+            slope.abs() * h + 0.5 * curvature * h * h + (2.0 * g_max + db_band) * db_band + fr.round
+        })
+    }
 }
 
 /// The branches' signs `(σ2, σ6)`: `m = σ2 (h1 × n)/|h1 × n|`, `v = σ6 (n × z)/|n × z|`.
@@ -520,7 +499,7 @@ impl Certificate {
             return ControlFlow::Continue(());
         };
         let f = |v: &Verdict| match v {
-            Verdict::Empty(f) | Verdict::Open(f, _) => Some(*f),
+            Verdict::Empty(f) | Verdict::Open(f) => Some(*f),
             Verdict::Split => None,
         };
         let width = TAU / FIRST_CELLS as Real;
@@ -633,10 +612,7 @@ impl Certificate {
         Some(Probe {
             f: c.f,
             first: c.first,
-            second: {
-                let second = self.second_terms(&band, &c);
-                std::array::from_fn(|i| second.bound(i, half))
-            },
+            second: self.second_order(&band, half, &c),
             axis: band.axis,
             e: band.e,
             polar: (band.c, band.s),
@@ -655,40 +631,15 @@ impl Certificate {
     }
 }
 
-/// `count` equal cells side by side, the first `next` from the left.
-#[derive(Debug, Clone, Copy, Default)]
-struct Run {
-    start: Real,
-    half: Real,
-    depth: u32,
-    next: u32,
-    count: u32,
-}
-
-impl Run {
-    /// The `2^halvings` cells of `cell` halved that many times.
-    fn within(cell: &Cell, halvings: u32) -> Run {
-        let count = 1 << halvings;
-        Run {
-            start: cell.phi - cell.half,
-            half: cell.half / count as Real,
-            depth: cell.depth + halvings,
-            next: 0,
-            count,
-        }
+/// Pushes the two halves of `cell` onto the stack; the new top.
+fn push_halves(stack: &mut [Cell], top: usize, cell: &Cell) -> usize {
+    let half = 0.5 * cell.half;
+    for (i, side) in [-1.0, 1.0].into_iter().enumerate() {
+        stack[top + i] = Cell {
+            phi: cell.phi + side * half,
+            half,
+            depth: cell.depth + 1,
+        };
     }
-
-    /// The run's next cell, if any is left.
-    fn next(&mut self) -> Option<Cell> {
-        if self.next == self.count {
-            return None;
-        }
-        let phi = self.start + (2 * self.next + 1) as Real * self.half;
-        self.next += 1;
-        Some(Cell {
-            phi,
-            half: self.half,
-            depth: self.depth,
-        })
-    }
+    top + 2
 }

@@ -168,57 +168,6 @@ fn excluded_poses_are_unreachable_by_the_dense_grid_and_by_numeric_restarts() {
     }
 }
 
-/// The certificate's verdict as the search takes it: the first pass, then,
-/// where it leaves cells open, the refinement from its band and verdicts.
-fn decided_in_two_stages(s: &Search, r: &Matrix3<Real>, p: &Vector3<Real>) -> Certified {
-    let q = s.query(r, p).unwrap();
-    let c = s.certificate.as_ref().unwrap();
-    let mut pending = None;
-    let none = |_| ControlFlow::Continue(());
-    let ControlFlow::Continue(first) = c.decide((&q.w, &q.r06h6), &tolerance(), (true, &mut pending), none) else {
-        unreachable!("no candidate stops it")
-    };
-    if first != Certified::Unrefined {
-        return first;
-    }
-    assert!(pending.is_some(), "an unrefined first pass hands its verdicts on");
-    match c.decide((&q.w, &q.r06h6), &tolerance(), (false, &mut pending), none) {
-        ControlFlow::Continue(refined) => refined,
-        ControlFlow::Break(()) => unreachable!("no candidate stops it"),
-    }
-}
-
-#[test]
-fn the_refinement_from_the_first_passs_verdicts_excludes_only_unreachable_poses() {
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(33);
-    for (joint, deg) in [(2, 120.0), (3, 0.0), (4, 90.0), (4, 180.0)] {
-        let s = paper(joint, deg);
-        let (mut excluded, mut refined) = (0, 0);
-        for _ in 0..120 {
-            let (r, p, dense) = turned_pose(&s, &mut rng);
-            let staged = decided_in_two_stages(&s, &r, &p);
-            // The fresh cover (its first pass computed again) decides alike.
-            let fresh = excludes(&s, &r, &p, &tolerance());
-            assert_eq!(staged == Certified::Excluded, fresh, "joint {} at {deg}°", joint + 1);
-            if staged == Certified::Excluded {
-                excluded += 1;
-                let numeric = !dense && numeric_reaches(&s, &r, &p, &mut rng);
-                assert!(
-                    !dense && !numeric,
-                    "joint {} at {deg}°: excluded a reachable pose",
-                    joint + 1
-                );
-            }
-            refined += usize::from(staged == Certified::Excluded || staged == Certified::Undecided);
-        }
-        assert!(
-            excluded > 10 && refined > 10,
-            "joint {} at {deg}°: {excluded}, {refined}",
-            joint + 1
-        );
-    }
-}
-
 #[test]
 #[ignore = "diagnostic: prints how many unreachable poses each refinement limit decides"]
 fn refinement_limits_and_decided_poses() {
@@ -316,7 +265,7 @@ fn the_zeros_of_f_on_the_circle_are_the_dense_grids_solutions() {
             let (r, p) = s.chain_pose(&random_theta(&mut rng));
             let q = s.query(&r, &p).unwrap();
             let mut zeros = Vec::new();
-            let flow = c.decide((&q.w, &q.r06h6), &tolerance(), (true, &mut None), |t1| {
+            let flow = c.decide((&q.w, &q.r06h6), &tolerance(), true, |t1| {
                 zeros.push(t1);
                 ControlFlow::Continue(())
             });

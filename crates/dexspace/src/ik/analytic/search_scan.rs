@@ -29,11 +29,7 @@
 
 use super::chain::Emit;
 use super::search::{Arc, BRANCHES, MIN_ARC_SAMPLES, Query, SEARCH_SAMPLES, Sample, Search, Seen, smoothstep, turn};
-use super::search_certify::{Certified, Pending};
-
-/// Whether a scan puts the pose to the certificate's refinement after its
-/// coarse pass, with the first pass's band and verdicts.
-type Certify<'a> = Option<&'a mut Option<Pending>>;
+use super::search_certify::Certified;
 use crate::math::{Matrix3, Real, Vector3};
 use std::f64::consts::TAU;
 use std::ops::ControlFlow;
@@ -251,8 +247,7 @@ impl Search {
         // The certificate's first pass before any sampling: its zeros of `F`
         // are candidates at once; what it leaves open is refined after the
         // first arc's coarse pass, which most reached poses do not get past.
-        let mut pending = None;
-        let refine = match self.certified(&q, (true, &mut pending), out)? {
+        let refine = match self.certified(&q, true, out)? {
             Certified::Excluded => return ControlFlow::Continue(()),
             Certified::Undecided => false,
             Certified::Unrefined => true,
@@ -260,7 +255,7 @@ impl Search {
         let mut seen = Seen::new();
         for (i, arc) in arcs[..count].iter().enumerate() {
             // Certified by the first arc's scan: no more candidates to look for.
-            if !self.scan(&q, arc, (refine && i == 0).then_some(&mut pending), &mut seen, out)? {
+            if !self.scan(&q, arc, refine && i == 0, &mut seen, out)? {
                 break;
             }
         }
@@ -269,14 +264,7 @@ impl Search {
 
     /// Every zero on one arc; `false` when `certify` and the pose is certified
     /// to have no solution within the tolerances ([`Search::certified`]).
-    fn scan(
-        &self,
-        q: &Query,
-        arc: &Arc,
-        certify: Certify,
-        seen: &mut Seen,
-        out: &mut impl Emit,
-    ) -> ControlFlow<(), bool> {
+    fn scan(&self, q: &Query, arc: &Arc, certify: bool, seen: &mut Seen, out: &mut impl Emit) -> ControlFlow<(), bool> {
         let share = (arc.len / TAU * SEARCH_SAMPLES as Real).ceil();
         let cells = (share as usize).clamp(MIN_ARC_SAMPLES, MAX_POINTS - 1);
         let mut grid = [Sample::default(); MAX_POINTS];
@@ -311,7 +299,7 @@ impl Search {
     fn sample_grid(
         &self,
         q: &Query,
-        (arc, certify): (&Arc, Certify),
+        (arc, certify): (&Arc, bool),
         cells: usize,
         (grid, us): (&mut [Sample; MAX_POINTS], &mut [Real; MAX_POINTS]),
         seen: &mut Seen,
@@ -344,9 +332,7 @@ impl Search {
                 k = (k + stride).min(cells);
             }
         }
-        if let Some(pending) = certify
-            && self.certified(q, (false, pending), out)? == Certified::Excluded
-        {
+        if certify && self.certified(q, false, out)? == Certified::Excluded {
             return ControlFlow::Continue(None);
         }
         let mut done = [0u128; BRANCHES];
@@ -373,15 +359,10 @@ impl Search {
     /// keeps one stops there, before any sampling.
     ///
     /// [`Certificate`]: super::search_certify::Certificate
-    fn certified(
-        &self,
-        q: &Query,
-        stage: (bool, &mut Option<Pending>),
-        out: &mut impl Emit,
-    ) -> ControlFlow<(), Certified> {
+    fn certified(&self, q: &Query, first: bool, out: &mut impl Emit) -> ControlFlow<(), Certified> {
         match (&self.certificate, out.pruning()) {
             (Some(c), Some(tol)) if tol.skip => {
-                c.decide((&q.w, &q.r06h6), &tol, stage, |t1| self.circle_candidate(q, t1, out))
+                c.decide((&q.w, &q.r06h6), &tol, first, |t1| self.circle_candidate(q, t1, out))
             }
             _ => ControlFlow::Continue(Certified::Undecided),
         }
