@@ -44,6 +44,7 @@ use crate::kinematics::sincos::sin_cos;
 use crate::math::{Real, Vector3};
 use std::f64::consts::{PI, TAU};
 use std::ops::ControlFlow;
+use std::sync::OnceLock;
 
 /// Largest residual (of unit vectors, and of `p12`'s normal part relative to its
 /// size) for which the chain counts as having the structure (far below
@@ -88,12 +89,32 @@ pub(super) struct Certificate {
     lever: Real,
 }
 
-/// One cell of the circle: centre angle φ and half width (rad).
+/// One cell of the circle: half width (rad), depth and `(sin φ, cos φ)` of its
+/// centre angle φ (a halved cell's from its parent's by one turn,
+/// [`push_halves`]: `sin_cos` was about a sixth of a cell test's instructions).
 #[derive(Debug, Clone, Copy)]
 struct Cell {
-    phi: Real,
     half: Real,
     depth: u32,
+    sc: (Real, Real),
+}
+
+/// `(sin, cos)` of the first pass's centres and of each depth's half width.
+type Turns = ([(Real, Real); FIRST_CELLS], [(Real, Real); MAX_DEPTH as usize + 1]);
+
+/// `(sin, cos)` of the first pass's cell centres, and of the half width
+/// `π / FIRST_CELLS / 2^d` of the cells `d` halvings deep (the turn from a
+/// parent's centre to its halves'), by `sin_cos` (the cells' `n` then
+/// differ from the nominal angle's by rounding, far inside `PRUNE_MARGIN`).
+fn turns() -> &'static Turns {
+    static TURNS: OnceLock<Turns> = OnceLock::new();
+    TURNS.get_or_init(|| {
+        let half = PI / FIRST_CELLS as Real;
+        (
+            std::array::from_fn(|i| sin_cos((2 * i + 1) as Real * half)),
+            std::array::from_fn(|d| sin_cos(half / (1u64 << d) as Real)),
+        )
+    })
 }
 
 /// The query's circle and tolerances.
@@ -295,10 +316,11 @@ impl Certificate {
     /// [`Decision::Zeros`], the first pass's verdicts written to `out`).
     fn cover(&self, band: &Band, limits: Limits, out: &mut Option<[Verdict; FIRST_CELLS]>) -> (Decision, usize) {
         let half = PI / FIRST_CELLS as Real;
+        let first_sc = &turns().0;
         let first: [Cell; FIRST_CELLS] = std::array::from_fn(|i| Cell {
-            phi: (2 * i + 1) as Real * half,
             half,
             depth: 0,
+            sc: first_sc[i],
         });
         // Each branch's sign at the first cell that gave one: away from the
         // points where branches meet, a branch without a zero keeps its sign.
@@ -370,7 +392,7 @@ impl Certificate {
     /// The branches' `F` at a cell's centre and the first-order bounds of
     /// `|F - F(centre)|` over the cell and band; `None` near `n ∥ h1` or `n ∥ z`.
     fn centre(&self, band: &Band, cell: &Cell) -> Option<Centre> {
-        let (sp, cp) = sin_cos(cell.phi);
+        let (sp, cp) = cell.sc;
         let ring = band.e[0] * cp + band.e[1] * sp;
         let n = band.axis * band.c + ring * band.s;
         // Every n of the cell and band is within angle rho of the centre.
@@ -608,7 +630,14 @@ impl Certificate {
         half: Real,
     ) -> Option<Probe> {
         let band = self.band(w, z, tol).ok()?;
-        let c = self.centre(&band, &Cell { phi, half, depth: 0 })?;
+        let c = self.centre(
+            &band,
+            &Cell {
+                half,
+                depth: 0,
+                sc: sin_cos(phi),
+            },
+        )?;
         Some(Probe {
             f: c.f,
             first: c.first,
@@ -634,12 +663,20 @@ impl Certificate {
 /// Pushes the two halves of `cell` onto the stack; the new top.
 fn push_halves(stack: &mut [Cell], top: usize, cell: &Cell) -> usize {
     let half = 0.5 * cell.half;
+    let depth = cell.depth + 1;
+    let ((s, c), (sd, cd)) = (cell.sc, turns().1[depth as usize]);
     for (i, side) in [-1.0, 1.0].into_iter().enumerate() {
+        // sin and cos of φ ± half.
+        let sd = side * sd;
         stack[top + i] = Cell {
-            phi: cell.phi + side * half,
             half,
-            depth: cell.depth + 1,
+            depth,
+            sc: (s * cd + c * sd, c * cd - s * sd),
         };
     }
     top + 2
 }
+
+#[cfg(test)]
+#[path = "search_certify_turn_tests.rs"]
+mod turn_tests;
