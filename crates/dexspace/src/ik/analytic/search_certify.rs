@@ -44,6 +44,7 @@ use crate::kinematics::sincos::sin_cos;
 use crate::math::{Real, Vector3};
 use std::f64::consts::{PI, TAU};
 use std::ops::ControlFlow;
+use std::sync::OnceLock;
 
 /// Largest residual (of unit vectors, and of `p12`'s normal part relative to its
 /// size) for which the chain counts as having the structure (far below
@@ -90,14 +91,32 @@ pub(super) struct Certificate {
     first: [Cell; FIRST_CELLS],
 }
 
-/// One cell of the circle: centre angle φ and half width (rad).
+/// One cell of the circle: half width (rad), depth and `(sin φ, cos φ)` of its
+/// centre angle φ (a halved cell's from its parent's by one turn,
+/// [`push_halves`]: `sin_cos` was about a sixth of a cell test's instructions).
 #[derive(Debug, Clone, Copy)]
 struct Cell {
-    phi: Real,
     half: Real,
     depth: u32,
-    /// `sin φ`, `cos φ` when known (the first pass's cells: the same values).
-    sc: Option<(Real, Real)>,
+    sc: (Real, Real),
+}
+
+/// `(sin, cos)` of the first pass's centres and of each depth's half width.
+type Turns = ([(Real, Real); FIRST_CELLS], [(Real, Real); MAX_DEPTH as usize + 1]);
+
+/// `(sin, cos)` of the first pass's cell centres, and of the half width
+/// `π / FIRST_CELLS / 2^d` of the cells `d` halvings deep (the turn from a
+/// parent's centre to its halves'), by `sin_cos` (the cells' `n` then
+/// differ from the nominal angle's by rounding, far inside `PRUNE_MARGIN`).
+fn turns() -> &'static Turns {
+    static TURNS: OnceLock<Turns> = OnceLock::new();
+    TURNS.get_or_init(|| {
+        let half = PI / FIRST_CELLS as Real;
+        (
+            std::array::from_fn(|i| sin_cos((2 * i + 1) as Real * half)),
+            std::array::from_fn(|d| sin_cos(half / (1u64 << d) as Real)),
+        )
+    })
 }
 
 /// The query's circle and tolerances.
@@ -196,15 +215,10 @@ impl Certificate {
             c0: k.dot(&(p[3] + p[4])),
             p6t: p[6].norm(),
             lever: mu.abs() + kappa.abs() + alpha.hypot(beta),
-            first: std::array::from_fn(|i| {
-                let half = PI / FIRST_CELLS as Real;
-                let phi = (2 * i + 1) as Real * half;
-                Cell {
-                    phi,
-                    half,
-                    depth: 0,
-                    sc: Some(sin_cos(phi)),
-                }
+            first: std::array::from_fn(|i| Cell {
+                half: PI / FIRST_CELLS as Real,
+                depth: 0,
+                sc: turns().0[i],
             }),
         })
     }
@@ -390,7 +404,7 @@ impl Certificate {
     /// The branches' `F` at a cell's centre and the first-order bounds of
     /// `|F - F(centre)|` over the cell and band; `None` near `n ∥ h1` or `n ∥ z`.
     fn centre(&self, band: &Band, cell: &Cell) -> Option<Centre> {
-        let (sp, cp) = cell.sc.unwrap_or_else(|| sin_cos(cell.phi));
+        let (sp, cp) = cell.sc;
         let ring = band.e[0] * cp + band.e[1] * sp;
         let n = band.axis * band.c + ring * band.s;
         // Every n of the cell and band is within angle rho of the centre.
@@ -642,10 +656,9 @@ impl Certificate {
         let c = self.centre(
             &band,
             &Cell {
-                phi,
                 half,
                 depth: 0,
-                sc: None,
+                sc: sin_cos(phi),
             },
         )?;
         Some(Probe {
@@ -673,13 +686,20 @@ impl Certificate {
 /// Pushes the two halves of `cell` onto the stack; the new top.
 fn push_halves(stack: &mut [Cell], top: usize, cell: &Cell) -> usize {
     let half = 0.5 * cell.half;
+    let depth = cell.depth + 1;
+    let ((s, c), (sd, cd)) = (cell.sc, turns().1[depth as usize]);
     for (i, side) in [-1.0, 1.0].into_iter().enumerate() {
+        // sin and cos of φ ± half.
+        let sd = side * sd;
         stack[top + i] = Cell {
-            phi: cell.phi + side * half,
             half,
-            depth: cell.depth + 1,
-            sc: None,
+            depth,
+            sc: (s * cd + c * sd, c * cd - s * sd),
         };
     }
     top + 2
 }
+
+#[cfg(test)]
+#[path = "search_certify_turn_tests.rs"]
+mod turn_tests;
