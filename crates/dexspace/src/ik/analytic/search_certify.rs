@@ -624,65 +624,6 @@ impl Certificate {
     }
 }
 
-/// A cell's test seen from outside, for the tests: the branches' `F` at the
-/// centre, the first- and second-order bounds of `|F - F(centre)|`, and the
-/// region they cover: polar angles (rad) from `Ŵ` within `dtheta` of
-/// `(cos, sin)`, `φ` in the frame `e` normal to `Ŵ`, the target within
-/// `eps_w` (m) and `eps_z` (rad).
-#[cfg(test)]
-pub(super) struct Probe {
-    pub f: [Real; 4],
-    pub first: [Real; 4],
-    pub second: [Real; 4],
-    pub axis: Vector3<Real>,
-    pub e: [Vector3<Real>; 2],
-    pub polar: (Real, Real),
-    pub dtheta: Real,
-    pub eps: (Real, Real),
-}
-
-#[cfg(test)]
-impl Certificate {
-    /// The [`Probe`] of the cell of centre `phi` and half width `half` (rad), or
-    /// `None` where there is no band or the cell is split.
-    pub(super) fn probe(
-        &self,
-        (w, z): (&Vector3<Real>, &Vector3<Real>),
-        tol: &Pruning,
-        phi: Real,
-        half: Real,
-    ) -> Option<Probe> {
-        let band = self.band(w, z, tol).ok()?;
-        let c = self.centre(
-            &band,
-            &Cell {
-                half,
-                depth: 0,
-                sc: sin_cos(phi),
-            },
-        )?;
-        Some(Probe {
-            f: c.f,
-            first: c.first,
-            second: self.second_order(&band, half, &c),
-            axis: band.axis,
-            e: band.e,
-            polar: (band.c, band.s),
-            dtheta: band.dtheta,
-            eps: (band.eps_w, band.eps_z),
-        })
-    }
-
-    /// Branch `(σ2, σ6)`'s `F` (m², module doc) at axis `n` for the 5–6 point `w`
-    /// (relative to `p01`) and axis 6 `z`, from the definition.
-    pub(super) fn f_at(&self, w: &Vector3<Real>, z: &Vector3<Real>, n: &Vector3<Real>, (s2, s6): (Real, Real)) -> Real {
-        let m = self.h1.cross(n).normalize() * s2;
-        let v = n.cross(z).normalize() * s6;
-        let g = w - self.h1 * self.lambda - m * self.mu - n * self.kappa - v * self.alpha - n.cross(&v) * self.beta;
-        g.norm_squared() - self.p34_sq
-    }
-}
-
 /// Pushes the two halves of `cell` onto the stack; the new top.
 fn push_halves(stack: &mut [Cell], top: usize, cell: &Cell) -> usize {
     let half = 0.5 * cell.half;
@@ -703,3 +644,9 @@ fn push_halves(stack: &mut [Cell], top: usize, cell: &Cell) -> usize {
 #[cfg(test)]
 #[path = "search_certify_turn_tests.rs"]
 mod turn_tests;
+
+#[cfg(test)]
+#[path = "search_certify_probe.rs"]
+mod probe;
+#[cfg(test)]
+pub(super) use probe::Probe;
